@@ -1,0 +1,223 @@
+"""The robot's action catalogue: what it can do, what it says, how long it takes, where items go.
+
+Built from a :class:`~sandtray.foodweb.FoodWeb`, so each action has a stable id for a given web (its
+position in the catalogue) and a stable key (``"move_close:eagle:mouse"``) that survives a change of web.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
+
+ActionKind = Literal[
+    "draw_attention", "move_to", "move_close", "move_away", "congratulate", "encourage", "remind_rules", "wait"
+]
+MOVE_KINDS: tuple[str, ...] = ("move_to", "move_close", "move_away")
+SPEECH_KINDS: tuple[str, ...] = ("congratulate", "encourage", "remind_rules")
+
+#: Which "time since the last action of this type" dimension each kind updates (wait: none).
+ACTION_TYPE_OF: dict[str, str | None] = {
+    "draw_attention": "attention",
+    "move_to": "move",
+    "move_close": "move",
+    "move_away": "move",
+    "congratulate": "congratulate",
+    "encourage": "encourage",
+    "remind_rules": "remind_rules",
+    "wait": None,
+}
+
+DEFAULT_DURATIONS_S: dict[str, float] = {
+    "draw_attention": 2.5,
+    "move_to": 3.0,
+    "move_close": 3.0,
+    "move_away": 3.0,
+    "congratulate": 2.0,
+    "encourage": 2.0,
+    "remind_rules": 3.0,
+    "wait": 0.0,
+}
+
+#: Gaps (board units, between the two contact circles) that a move leaves.
+GAP_TO = 0.01
+GAP_CLOSE = 0.07
+DISTANCE_AWAY = 0.35
+
+_UTTERANCES: dict[str, tuple[str, ...]] = {
+    "congratulate": ("Well done!", "Great job!", "That's right, brilliant!", "Yes, you got it!"),
+    "encourage": (
+        "Go on, try moving an animal!",
+        "You can do it, pick an animal!",
+        "Which animal is hungry? Give it a go!",
+    ),
+    "remind_rules": (
+        "Remember, animals only eat their food.",
+        "Careful: give each animal something it can eat.",
+        "Think about what this animal eats before you move it.",
+    ),
+    "draw_attention": ("Look at the {subject}!", "Have you seen the {subject}?", "What about the {subject}?"),
+    "move_to": (
+        "I think the {subject} could eat the {target}.",
+        "The {subject} might like the {target}.",
+        "Maybe the {subject} wants the {target}.",
+    ),
+    "move_close": (
+        "I'll bring the {subject} near the {target}.",
+        "Look, the {subject} is close to the {target} now.",
+        "The {subject} and the {target}, hmm...",
+    ),
+    "move_away": (
+        "Let's keep the {subject} away from the {target}.",
+        "The {subject} should stay away from the {target}.",
+        "I'll move the {subject} away from the {target}.",
+    ),
+    "wait": ("",),
+}
+
+
+@dataclass(frozen=True)
+class RobotAction:
+    """One action of the catalogue."""
+
+    id: int
+    """Position in the catalogue: what the learner calls the action."""
+    key: str
+    """Stable text id, e.g. ``"move_close:eagle:mouse"``."""
+    kind: str
+    subject: str | None
+    """The item the action is about (the moved animal, the item to look at)."""
+    target: str | None
+    """The item a move is relative to."""
+    duration_s: float
+    """How long the robot is busy: no proposal is made meanwhile."""
+
+    @property
+    def items(self) -> tuple[str, ...]:
+        return tuple(i for i in (self.subject, self.target) if i is not None)
+
+    @property
+    def action_type(self) -> str | None:
+        return ACTION_TYPE_OF[self.kind]
+
+    @property
+    def is_move(self) -> bool:
+        return self.kind in MOVE_KINDS
+
+    @property
+    def sentence(self) -> str:
+        """What the supervisor reads on the tablet."""
+        s, t = _label(self.subject), _label(self.target)
+        return {
+            "draw_attention": f"Draw attention to the {s}",
+            "move_to": f"Move the {s} to the {t}",
+            "move_close": f"Move the {s} close to the {t}",
+            "move_away": f"Move the {s} away from the {t}",
+            "congratulate": "Congratulate the child",
+            "encourage": "Encourage the child",
+            "remind_rules": "Remind the rules",
+            "wait": "Wait",
+        }[self.kind]
+
+
+def _label(name: str | None) -> str:
+    return "" if name is None else name.replace("-", " ")
+
+
+class ActionCatalogue:
+    """Every action the robot can take in a game with this food web.
+
+    Draw attention to each item; move each animal to / close to / away from every *other* item (moving
+    an animal relative to itself is meaningless and left out); congratulate, encourage, remind the
+    rules, wait. For the study's web: 21 + 3 x 200 + 4 = 625 actions.
+    """
+
+    def __init__(self, web: FoodWeb, *, durations: dict[str, float] | None = None) -> None:
+        self.web = web
+        dur = {**DEFAULT_DURATIONS_S, **(durations or {})}
+        specs: list[tuple[str, str | None, str | None]] = [("draw_attention", n, None) for n in web.names]
+        for kind in MOVE_KINDS:
+            specs += [(kind, a, t) for a in web.animals for t in web.names if t != a]
+        specs += [(k, None, None) for k in (*SPEECH_KINDS, "wait")]
+        self.actions: tuple[RobotAction, ...] = tuple(
+            RobotAction(i, ":".join(x for x in (k, s, t) if x), k, s, t, dur[k])
+            for i, (k, s, t) in enumerate(specs)
+        )
+        self._by_key = {a.key: a for a in self.actions}
+        names = list(web.names)
+        self._involves = np.zeros((len(self.actions), len(names)), dtype=bool)
+        for a in self.actions:
+            for it in a.items:
+                self._involves[a.id, names.index(it)] = True
+        self.wait = self._by_key["wait"]
+
+    def __len__(self) -> int:
+        return len(self.actions)
+
+    def __getitem__(self, action_id: int) -> RobotAction:
+        if not 0 <= action_id < len(self.actions):
+            raise IndexError(f"action id {action_id} out of range 0..{len(self.actions) - 1}")
+        return self.actions[action_id]
+
+    def get(self, key: str) -> RobotAction:
+        """The action with this key, or a KeyError that says what keys look like."""
+        try:
+            return self._by_key[key]
+        except KeyError:
+            raise KeyError(
+                f"unknown action {key!r}; actions are 'draw_attention:ITEM', "
+                "'move_to|move_close|move_away:ANIMAL:ITEM', 'congratulate', 'encourage', "
+                f"'remind_rules', 'wait' with items from: {', '.join(self.web.names)}"
+            ) from None
+
+    def find(self, kind: str, subject: str | None = None, target: str | None = None) -> RobotAction:
+        return self.get(":".join(x for x in (kind, subject, target) if x))
+
+    def involving(self, items: Iterable[str]) -> np.ndarray:
+        """Bool per action: does it involve any of these items (e.g. the dead animals)."""
+        cols = [self.web.names.index(i) for i in items]
+        if not cols:
+            return np.zeros(len(self.actions), dtype=bool)
+        return self._involves[:, cols].any(axis=1)
+
+    def destination(
+        self, action: RobotAction, positions: dict[str, tuple[float, float]]
+    ) -> tuple[float, float]:
+        """Where a move puts its animal, given where the items are now. Deterministic."""
+        if not action.is_move or action.subject is None or action.target is None:
+            raise ValueError(f"{action.key} is not a move")
+        sx, sy = positions[action.subject]
+        tx, ty = positions[action.target]
+        dx, dy = sx - tx, sy - ty
+        norm = math.hypot(dx, dy)
+        if norm < 1e-9:
+            dx, dy, norm = 1.0, 0.0, 1.0
+        reach = self.web.spec(action.subject).radius + self.web.spec(action.target).radius
+        dist = {"move_to": reach + GAP_TO, "move_close": reach + GAP_CLOSE, "move_away": DISTANCE_AWAY}[action.kind]
+        x = min(max(tx + dx / norm * dist, 0.0), BOARD_WIDTH)
+        y = min(max(ty + dy / norm * dist, 0.0), BOARD_HEIGHT)
+        return x, y
+
+
+class UtterancePool:
+    """Chooses what the robot says: one of 3-4 phrasings, never one of the recent few (seeded)."""
+
+    def __init__(self, rng: np.random.Generator, *, memory: int = 2) -> None:
+        self._rng = rng
+        self._recent: dict[str, deque[int]] = {}
+        self._memory = memory
+
+    def say(self, action: RobotAction) -> str:
+        pool = _UTTERANCES[action.kind]
+        recent = self._recent.setdefault(action.kind, deque(maxlen=min(self._memory, len(pool) - 1)))
+        choices = [i for i in range(len(pool)) if i not in recent]
+        k = choices[int(self._rng.integers(len(choices)))]
+        if recent.maxlen:
+            recent.append(k)
+        return pool[k].format(subject=_label(action.subject), target=_label(action.target))

@@ -1,0 +1,79 @@
+"""The interface between the session and a child: what a child perceives, what it may do.
+
+Real children touch a real screen; simulated ones implement :class:`ChildModel` (see
+``scenarios/children.py`` for the shipped, parameterised one). The session only ever calls these
+methods, so a researcher's own model in Python plugs in the same way.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from sandtray.foodweb import FoodWeb
+
+
+@dataclass(frozen=True)
+class RobotDeed:
+    """A robot action as the child experiences it, once, when it starts."""
+
+    kind: str
+    subject: str | None
+    target: str | None
+    t: float
+
+
+@dataclass(frozen=True)
+class ChildPerception:
+    """What the child can see at one moment of a round."""
+
+    t: float
+    """Round time in seconds."""
+    dt: float
+    """Seconds since the previous perception (the session's tick)."""
+    positions: Mapping[str, tuple[float, float]]
+    energies: Mapping[str, float]
+    alive: frozenset[str]
+    """Animals with energy left and plants with food left."""
+    robot: Sequence[RobotDeed]
+    """Robot actions that started since the previous perception."""
+    outcomes: Sequence[tuple[str, tuple[str, ...]]]
+    """Game events since the previous perception: ``("eat", (eater, eaten))``,
+    ``("failed_interaction", (a, b))``, ``("death", (animal,))``."""
+    robot_busy: bool
+
+
+@dataclass(frozen=True)
+class ChildMove:
+    """The child drags ``animal`` to (x, y), meaning to bring it to ``target`` (or nowhere)."""
+
+    animal: str
+    x: float
+    y: float
+    target: str | None = None
+
+
+class ChildModel(Protocol):
+    """A simulated child. All randomness must come from the generator given to :meth:`begin`."""
+
+    profile: str
+    """A short name for logs ("shy", "my-model")."""
+
+    def begin(self, web: FoodWeb, rng: np.random.Generator) -> None:
+        """A session starts: set up knowledge and state."""
+
+    def start_round(self, index: int) -> None:
+        """A round starts (index from 1)."""
+
+    def act(self, perception: ChildPerception) -> ChildMove | None:
+        """Called every tick: react to what happened and maybe move an animal."""
+
+    @property
+    def gaze(self) -> str:
+        """Where the child looks now: ``robot``, ``screen`` or ``away``."""
+
+    def knowledge(self) -> float:
+        """The child's score on the food-web test, in [0, 1] (fraction of links it knows)."""

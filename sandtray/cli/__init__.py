@@ -1,0 +1,219 @@
+"""The ``sandtray`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from sandtray.eventlog import EventLog
+from sandtray.metrics import summarise
+from sandtray.supervision import CONDITIONS
+from scenarios.catalog import DEFAULT_SCENARIO, ScenarioError, describe_shipped, load_scenario
+
+console = Console(highlight=False, width=None if sys.stdout.isatty() else 160)
+err_console = Console(stderr=True, highlight=False)
+
+
+class CliError(Exception):
+    """A user error: printed as one message, exit status 2."""
+
+
+def _window(text: str) -> float | str:
+    if text == "never":
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"window must be seconds (e.g. 2.0) or 'never', got {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"window must be positive or 'never', got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="sandtray",
+        description="Teach a social robot in situ: the food-web Sandtray with SPARC supervision.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    sim = sub.add_parser("simulate", help="run a whole session headless, in virtual time")
+    sim.add_argument("--scenario", default=DEFAULT_SCENARIO, help="a shipped scenario's name or a .toml path")
+    sim.add_argument("--condition", choices=CONDITIONS, help="override the scenario's condition")
+    sim.add_argument("--rounds", type=int, help="override the number of rounds")
+    sim.add_argument("--seed", type=int, help="override the scenario's seed")
+    sim.add_argument("--supervisor", help="override the supervisor bot profile (expert, noisy, lazy)")
+    sim.add_argument("--window", type=_window, help="supervisor window in seconds, or 'never'")
+    sim.add_argument("--out", type=Path, help="output folder (default: runs/SCENARIO-CONDITION-sSEED-TIME)")
+    sim.add_argument("--memory", type=Path, help="learner memory: loaded if it exists, saved at the end")
+    sim.add_argument("--force", action="store_true", help="overwrite an existing log in --out")
+    sim.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    sub.add_parser("scenarios", help="list the shipped scenarios and child profiles")
+
+    rep = sub.add_parser("replay", help="recompute a session's summary and final state from its log")
+    rep.add_argument("dir", type=Path, help="a folder written by simulate/supervise")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "simulate":
+            return cmd_simulate(args)
+        if args.command == "scenarios":
+            return cmd_scenarios()
+        if args.command == "replay":
+            return cmd_replay(args)
+    except (CliError, ScenarioError) as e:
+        err_console.print(f"[bold red]error:[/] {e}", markup=True, soft_wrap=True)
+        return 2
+    except KeyboardInterrupt:
+        err_console.print("interrupted")
+        return 130
+    return 1
+
+
+# ------------------------------------------------------------------------------------------ simulate
+def _prepare_out(out: Path | None, name: str, condition: str, seed: int, force: bool) -> Path:
+    if out is None:
+        out = Path("runs") / f"{name}-{condition}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+    if out.exists() and not out.is_dir():
+        raise CliError(f"--out {out}: exists and is not a folder")
+    if (out / "events.jsonl").exists() and not force:
+        raise CliError(f"--out {out}: already holds a session log (events.jsonl); choose another folder or --force")
+    out.mkdir(parents=True, exist_ok=True)
+    for stale in ("events.jsonl", "summary.json"):
+        (out / stale).unlink(missing_ok=True)
+    return out
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from sandtray.cli.wiring import build_session, with_overrides
+
+    scenario, path = load_scenario(args.scenario)
+    try:
+        scenario = with_overrides(
+            scenario, condition=args.condition, rounds=args.rounds, seed=args.seed,
+            supervisor=args.supervisor, window_s=args.window,
+        )
+    except Exception as e:  # pydantic.ValidationError: the override broke a rule of the file format
+        raise CliError(f"bad option: {e}") from None
+    from supervisor_ui.bot import PROFILES
+
+    if scenario.supervisor.profile not in PROFILES:
+        raise CliError(f"unknown supervisor profile {scenario.supervisor.profile!r}; allowed: {', '.join(PROFILES)}")
+    if args.memory is not None and args.memory.exists():
+        try:
+            from partial_state import PartialStateLearner
+
+            PartialStateLearner.load(args.memory)
+        except Exception as e:
+            raise CliError(f"--memory {args.memory}: cannot load: {e}") from None
+    out = _prepare_out(args.out, scenario.name, scenario.condition, scenario.seed, args.force)
+    log = EventLog(out / "events.jsonl")
+    try:
+        session = build_session(scenario, scenario_file=path, log=log, memory=args.memory)
+    except ValueError as e:
+        log.close()
+        (out / "events.jsonl").unlink(missing_ok=True)
+        raise CliError(str(e)) from None
+    started = time.perf_counter()
+    try:
+        _run_with_progress(session, quiet=args.quiet)
+    finally:
+        log.close()
+    elapsed = time.perf_counter() - started
+    summary = summarise(log.events)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if args.memory is not None:
+        session.learner.save(args.memory)
+    print_summary(summary)
+    simulated = sum(r["duration_s"] for r in summary["rounds"])
+    console.print(
+        f"{len(summary['rounds'])} rounds, {simulated:.0f} s of play simulated in {elapsed:.2f} s "
+        f"({simulated / max(elapsed, 1e-9):.0f}x real time). Log: {out / 'events.jsonl'}"
+        + (f"; memory: {args.memory} ({len(session.learner)} instances)" if args.memory else "")
+    )
+    return 0
+
+
+def _run_with_progress(session: Any, *, quiet: bool) -> None:
+    if quiet or not console.is_terminal:
+        session.run()
+        return
+    with Progress(
+        TextColumn("[bold]round {task.fields[round]}/{task.total}"), BarColumn(), TimeElapsedColumn(),
+        console=console, transient=True,
+    ) as progress:
+        task = progress.add_task("session", total=session.config.rounds, round=1)
+
+        def on_tick(s: Any) -> None:
+            progress.update(task, completed=s.round - 1 if not s.finished else s.round, round=s.round)
+
+        session.run(on_tick=on_tick)
+
+
+def _fmt(value: Any, spec: str = "") -> str:
+    if value is None:
+        return "-"
+    return format(value, spec)
+
+
+def print_summary(summary: dict[str, Any]) -> None:
+    table = Table(title=f"{summary.get('scenario')} | {summary.get('condition')} | seed {summary.get('seed')}")
+    cols = [
+        ("round", "round", "d"), ("proposals", "prop.", "d"), ("accepted", "acc.", "d"),
+        ("cancelled", "canc.", "d"), ("skipped", "skip", "d"), ("teacher_selected", "teacher", "d"),
+        ("acceptance_ratio", "acc. ratio", ".2f"), ("autonomy", "autonomy", ".2f"),
+        ("interventions_per_min", "interv./min", ".1f"), ("unique_eatings", "uniq. eat", "d"),
+        ("failed_interactions", "failed", "d"), ("deaths", "deaths", "d"), ("points", "points", ".0f"),
+        ("duration_s", "time (s)", ".0f"),
+    ]  # fmt: skip
+    for _, title, _ in cols:
+        table.add_column(title, justify="right")
+    for r in summary["rounds"]:
+        table.add_row(*[_fmt(r[k], spec) for k, _, spec in cols])
+    console.print(table)
+    console.print(
+        f"knowledge test: pre {_fmt(summary.get('knowledge_pre'), '.2f')}, "
+        f"post {_fmt(summary.get('knowledge_post'), '.2f')}"
+    )
+
+
+# ------------------------------------------------------------------------------------------ others
+def cmd_scenarios() -> int:
+    table = Table(show_header=True)
+    table.add_column("kind")
+    table.add_column("name", style="bold")
+    table.add_column("description")
+    for kind, name, description in describe_shipped():
+        table.add_row(kind, name, description)
+    console.print(table)
+    console.print("Use: sandtray simulate --scenario NAME (or a path to your own .toml)")
+    return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from sandtray.replay import ReplayError, replay
+
+    try:
+        result = replay(args.dir)
+    except ReplayError as e:
+        raise CliError(str(e)) from None
+    print_summary(result.summary)
+    console.print(result.report())
+    return 0 if result.ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,135 @@
+"""Building a session from a scenario: the one place where scenarios, supervisors and the session meet."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from partial_state import PartialStateLearner
+from sandtray.eventlog import EventLog
+from sandtray.features import FeatureSpace
+from sandtray.actions import ActionCatalogue
+from sandtray.session import Session, SessionConfig
+from sandtray.supervision import Supervisor
+from scenarios.catalog import build_web, game_rules, make_child
+from scenarios.schema import Scenario
+from supervisor_ui.bot import make_bot
+
+
+def package_version() -> str:
+    try:
+        return version("sparc-sandtray")
+    except PackageNotFoundError:
+        return "0+unknown"
+
+
+def with_overrides(
+    scenario: Scenario,
+    *,
+    condition: str | None = None,
+    rounds: int | None = None,
+    seed: int | None = None,
+    supervisor: str | None = None,
+    window_s: float | str | None = None,
+) -> Scenario:
+    """The scenario with command-line overrides applied (validated like the file itself)."""
+    data = scenario.model_dump()
+    if condition is not None:
+        data["condition"] = condition
+    if rounds is not None:
+        data["rounds"]["count"] = rounds
+    if seed is not None:
+        data["seed"] = seed
+    if supervisor is not None:
+        data["supervisor"]["profile"] = supervisor
+    if window_s is not None:
+        data["supervisor"]["window_s"] = window_s
+    return Scenario.model_validate(data)
+
+
+def new_learner(scenario: Scenario, n_features: int, n_actions: int) -> PartialStateLearner:
+    cfg = scenario.learner
+    return PartialStateLearner(
+        n_features,
+        n_actions,
+        threshold=cfg.threshold,
+        adapt_threshold=cfg.adapt_threshold,
+        replace_identical=cfg.replace_identical,
+    )
+
+
+def load_or_new_learner(
+    scenario: Scenario, memory: Path | None, n_features: int, n_actions: int
+) -> PartialStateLearner:
+    if memory is not None and memory.exists():
+        learner = PartialStateLearner.load(memory)
+        if learner.n_features != n_features or learner.n_actions != n_actions:
+            raise ValueError(
+                f"{memory}: memory is for {learner.n_features} features and {learner.n_actions} actions; "
+                f"scenario {scenario.name!r} has {n_features} and {n_actions}"
+            )
+        return learner
+    return new_learner(scenario, n_features, n_actions)
+
+
+def web_record(scenario: Scenario) -> dict[str, Any]:
+    """The food web and rules as logged, so a replay needs nothing but the log."""
+    web = build_web(scenario)
+    return {
+        "web": {
+            "items": [dataclasses.asdict(i) for i in web.items],
+            "eats": {a: sorted(f) for a, f in web.eats.items()},
+        },
+        "rules": dataclasses.asdict(game_rules(scenario)),
+    }
+
+
+def build_session(
+    scenario: Scenario,
+    *,
+    scenario_file: Path | None = None,
+    log: EventLog | None = None,
+    memory: Path | None = None,
+    supervisors: Sequence[Supervisor] | None = None,
+) -> Session:
+    """A ready session; the scenario's supervisor bot supervises unless ``supervisors`` is given."""
+    web = build_web(scenario)
+    n_features, n_actions = len(FeatureSpace(web)), len(ActionCatalogue(web))
+    learner = load_or_new_learner(scenario, memory, n_features, n_actions)
+    window = scenario.supervisor.window_s
+    config = SessionConfig(
+        rounds=scenario.rounds.count,
+        tick_s=scenario.tick_s,
+        condition=scenario.condition,
+        window_s=None if window == "never" else float(window),
+        proposal_gap_s=scenario.learner.proposal_gap_s,
+        jitter=scenario.game.jitter,
+    )
+    if supervisors is None:
+        bot_seed = np.random.SeedSequence([scenario.seed, 1])
+        supervisors = [make_bot(web, scenario.supervisor.profile, np.random.default_rng(bot_seed))]
+    meta = {
+        "scenario": scenario.name,
+        "scenario_file": None if scenario_file is None else str(scenario_file),
+        "version": package_version(),
+        "child": scenario.child.profile,
+        "supervisor": scenario.supervisor.profile,
+        "settings": scenario.model_dump(mode="json"),
+        **web_record(scenario),
+    }
+    return Session(
+        web=web,
+        rules=game_rules(scenario),
+        child=make_child(scenario),
+        learner=learner,
+        supervisors=supervisors,
+        config=config,
+        seed=scenario.seed,
+        log=log,
+        meta=meta,
+    )

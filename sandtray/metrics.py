@@ -1,0 +1,103 @@
+"""Per-round and per-session figures, computed from the event log alone (the log is the truth)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+#: Supervisor responses that count as an intervention (a reaction of the teacher).
+INTERVENTIONS = ("cancel", "skip", "do_it", "remove")
+ROUND_FIELDS = (
+    "proposals", "accepted", "cancelled", "skipped", "removed", "teacher_selected", "acceptance_ratio",
+    "autonomy", "interventions_per_min", "unique_eatings", "failed_interactions", "deaths", "points",
+    "duration_s",
+)  # fmt: skip
+
+
+def _empty_round(index: int) -> dict[str, Any]:
+    return {
+        "round": index,
+        "proposals": 0,
+        "accepted": 0,
+        "cancelled": 0,
+        "skipped": 0,
+        "removed": 0,
+        "teacher_selected": 0,
+        "_executed": 0,
+        "_own": 0,
+        "_interventions": 0,
+        "_eatings": set(),
+        "failed_interactions": 0,
+        "deaths": 0,
+        "points": 0.0,
+        "duration_s": 0.0,
+    }
+
+
+def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
+    """The summary of a session: what ``summary.json`` holds, recomputable from ``events.jsonl``."""
+    rounds: dict[int, dict[str, Any]] = {}
+    session: dict[str, Any] = {}
+    species: dict[str, str] = {}
+    for ev in events:
+        kind = ev["type"]
+        if kind == "session_start":
+            session = {
+                k: ev.get(k) for k in ("scenario", "scenario_file", "seed", "condition", "version", "child", "supervisor")
+            }
+            species = {n: n.split("-")[0] for n in ev["items"]}
+            continue
+        if kind == "knowledge_test":
+            session[f"knowledge_{ev['phase']}"] = ev["score"]
+            continue
+        r = ev.get("round", 0)
+        if r <= 0:
+            continue
+        rs = rounds.setdefault(r, _empty_round(r))
+        if kind == "proposal":
+            rs["proposals"] += 1
+        elif kind == "response":
+            resp = ev["response"]
+            if resp in ("none", "do_it"):
+                rs["accepted"] += 1
+            elif resp == "cancel":
+                rs["cancelled"] += 1
+            elif resp == "skip":
+                rs["skipped"] += 1
+            elif resp == "remove":
+                rs["removed"] += 1
+            if resp in INTERVENTIONS:
+                rs["_interventions"] += 1
+        elif kind == "execute" and ev["action"] != "wait":
+            rs["_executed"] += 1
+            if ev["source"] in ("proposal", "autonomous"):
+                rs["_own"] += 1
+            if ev["source"] == "autonomous":
+                rs["accepted"] += 1
+        elif kind == "reward" and ev["source"] == "teacher":
+            rs["teacher_selected"] += 1
+            rs["_interventions"] += 1
+        elif kind == "game":
+            if ev["kind"] == "eat":
+                eater, eaten = ev["items"]
+                rs["_eatings"].add((eater, species.get(eaten, eaten)))
+            elif ev["kind"] == "failed_interaction":
+                rs["failed_interactions"] += 1
+            elif ev["kind"] == "death":
+                rs["deaths"] += 1
+        elif kind == "round_end":
+            rs["points"] = ev["points"]
+            rs["duration_s"] = ev["t"]
+    out_rounds = []
+    for r in sorted(rounds):
+        rs = rounds[r]
+        minutes = rs["duration_s"] / 60.0
+        out = {"round": r}
+        out.update({k: rs[k] for k in ("proposals", "accepted", "cancelled", "skipped", "removed", "teacher_selected")})
+        out["acceptance_ratio"] = rs["accepted"] / rs["proposals"] if rs["proposals"] else None
+        out["autonomy"] = rs["_own"] / rs["_executed"] if rs["_executed"] else None
+        out["interventions_per_min"] = rs["_interventions"] / minutes if minutes > 0 else None
+        out["unique_eatings"] = len(rs["_eatings"])
+        out.update({k: rs[k] for k in ("failed_interactions", "deaths", "points", "duration_s")})
+        out_rounds.append(out)
+    return {**session, "rounds": out_rounds}

@@ -1,0 +1,625 @@
+"""The SPARC session: the game, a child, the learner and its supervisors, one tick at a time.
+
+The session is the one writer (DESIGN.md): only it touches the game and the learner. Supervisors send
+commands (:mod:`sandtray.supervision`) and read snapshots and the event log. Time is virtual: each
+:meth:`Session.tick` advances it by ``tick_s``; a headless run ticks as fast as it can, the GUI runner
+paces ticks to the wall clock.
+
+One decision step:
+
+* the learner proposes (not while the robot acts, the supervisor composes an action, a proposal is
+  on screen, or within ``proposal_gap_s`` of the previous one); a proposal involving a dead animal is
+  rejected at once with -1;
+* *supervised*: the proposal is offered for ``window_s``. No reaction: executed, +1 on its partial
+  state. Cancel: not executed, -1. Skip ("not now"): not executed, +1 for *wait* on that partial
+  state. Do it: executed at once, +1. Remove: not executed, the closest instance deleted.
+  A selected action is executed with +1 on the mask of the items the supervisor highlighted (a
+  proposal on screen is withdrawn);
+* *autonomous*: the robot executes its own proposals; nothing is learned;
+* *passive*: the robot does nothing.
+"""
+
+from __future__ import annotations
+
+import queue
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from partial_state import PartialStateLearner
+from sandtray.actions import ActionCatalogue, RobotAction, UtterancePool
+from sandtray.child import ChildModel, ChildPerception, RobotDeed
+from sandtray.eventlog import EventLog
+from sandtray.features import FeatureContext, FeatureSpace
+from sandtray.foodweb import FoodWeb
+from sandtray.game import GameEvent, GameRules, SandtrayGame
+from sandtray.supervision import (
+    CONDITIONS,
+    Command,
+    Control,
+    ProposalView,
+    Respond,
+    Select,
+    Selecting,
+    SessionView,
+    Supervisor,
+)
+
+#: How many attempts a tick makes to find a proposal that involves no dead animal.
+MAX_DEAD_REJECTIONS = 10
+
+
+@dataclass(frozen=True)
+class SessionConfig:
+    rounds: int = 4
+    tick_s: float = 0.1
+    condition: str = "supervised"
+    window_s: float | None = 2.0
+    """Seconds a proposal waits before executing by itself; None: never."""
+    proposal_gap_s: float = 2.0
+    jitter: float = 0.02
+
+
+@dataclass
+class _Pending:
+    id: int
+    action: RobotAction
+    state: np.ndarray
+    mask: np.ndarray
+    similarity: float
+    expected_reward: float
+    offered_at: float
+    deadline: float | None
+    destination: tuple[float, float] | None
+    highlights: tuple[str, ...]
+
+
+@dataclass
+class _Running:
+    action: RobotAction
+    source: str
+    ends_at: float
+    destination: tuple[float, float] | None
+
+
+class Session:
+    """One supervised-autonomy session (pre-test, rounds, post-test) on a virtual clock."""
+
+    def __init__(
+        self,
+        *,
+        web: FoodWeb,
+        rules: GameRules,
+        child: ChildModel,
+        learner: PartialStateLearner,
+        supervisors: Sequence[Supervisor] = (),
+        config: SessionConfig | None = None,
+        seed: int = 0,
+        log: EventLog | None = None,
+        meta: dict[str, Any] | None = None,
+    ) -> None:
+        self.config = config or SessionConfig()
+        if self.config.condition not in CONDITIONS:
+            raise ValueError(f"unknown condition {self.config.condition!r}; allowed: {', '.join(CONDITIONS)}")
+        self.web = web
+        self.game = SandtrayGame(web, rules=rules)
+        self.features = FeatureSpace(web)
+        self.catalogue = ActionCatalogue(web)
+        if learner.n_features != len(self.features) or learner.n_actions != len(self.catalogue):
+            raise ValueError(
+                f"learner has {learner.n_features} features and {learner.n_actions} actions; this game "
+                f"needs {len(self.features)} and {len(self.catalogue)}"
+            )
+        self.learner = learner
+        # what "reset memory" starts again from
+        self._fresh_learner = {
+            "threshold": learner.threshold,
+            "adapt_threshold": learner.adapt_threshold,
+            "replace_identical": learner.replace_identical,
+        }
+        self.child = child
+        self.supervisors = list(supervisors)
+        self.log = log or EventLog()
+        self.meta = meta or {}
+        self.seed = seed
+        streams = np.random.SeedSequence(seed).spawn(3)
+        self._child_rng = np.random.default_rng(streams[0])
+        self._layout_rng = np.random.default_rng(streams[1])
+        self._speech = UtterancePool(np.random.default_rng(streams[2]))
+        self.context = FeatureContext(web)
+        self.condition = self.config.condition
+        self.window_s = self.config.window_s
+        self.commands: queue.SimpleQueue[Command] = queue.SimpleQueue()
+        self.round = 0
+        self.paused = False
+        self.finished = False
+        self.started = False
+        self._tick_in_round = 0
+        self._pending: _Pending | None = None
+        self._running: _Running | None = None
+        self._queued: tuple[RobotAction, tuple[str, ...]] | None = None
+        self._selecting = False
+        self._last_proposal_t = -np.inf
+        self._next_proposal_id = 1
+        self._state: np.ndarray | None = None
+        self._deeds: list[RobotDeed] = []
+        self._outcomes: list[tuple[str, tuple[str, ...]]] = []
+        self._last_child_touch: tuple[str, float] | None = None
+        self._recent: deque[dict[str, Any]] = deque(maxlen=50)
+        for sup in self.supervisors:
+            self.log.subscribe(sup.observe)
+        self.log.subscribe(self._recent.append)
+
+    # ================================================================================ running
+    @property
+    def t(self) -> float:
+        return self.game.t
+
+    def submit(self, command: Command) -> None:
+        """Thread-safe: queue a command for the next tick (GUI callbacks and sockets use this)."""
+        self.commands.put(command)
+
+    def start(self) -> None:
+        """Log the session's start and the pre-test, and start round 1."""
+        if self.started:
+            return
+        self.started = True
+        self.child.begin(self.web, self._child_rng)
+        self._emit(
+            "session_start",
+            seed=self.seed,
+            condition=self.condition,
+            rounds=self.config.rounds,
+            tick_s=self.config.tick_s,
+            window_s=self.window_s,
+            proposal_gap_s=self.config.proposal_gap_s,
+            items=list(self.web.names),
+            n_features=len(self.features),
+            n_actions=len(self.catalogue),
+            memory_instances=len(self.learner),
+            **self.meta,
+        )
+        self._emit("knowledge_test", phase="pre", score=self.child.knowledge())
+        self._start_round(1)
+
+    def run(self, *, on_tick: Any = None) -> None:
+        """Run the whole session headless, as fast as possible."""
+        self.start()
+        while self.tick():
+            if on_tick is not None:
+                on_tick(self)
+
+    def tick(self) -> bool:
+        """Advance one step. Returns False once the session is over."""
+        if not self.started:
+            self.start()
+        if self.finished:
+            return False
+        if self.paused:
+            self._apply_commands()
+            return not self.finished
+        self._state = None
+        self._tick_in_round += 1
+        dt = self.config.tick_s
+        self.context.decay(dt)
+        self._game_events(self.game.step(dt))
+        if self.game.over:
+            self._end_round(self._end_reason())
+            return not self.finished
+        self._finish_robot_action()
+        self._child_turn()
+        if self.game.over:
+            self._end_round(self._end_reason())
+            return not self.finished
+        self._apply_commands()
+        if self.finished or self.paused:
+            return not self.finished
+        self._check_deadline()
+        self._start_queued()
+        self._maybe_propose()
+        return not self.finished
+
+    # ================================================================================ views
+    def state(self) -> np.ndarray:
+        """The learner's view of this tick (computed once per tick)."""
+        if self._state is None:
+            self.context.gaze = self.child.gaze
+            self._state = self.features.vector(self.game, self.context)
+        return self._state
+
+    def view(self) -> SessionView:
+        g = self.game
+        pos = {n: (float(x), float(y)) for n, (x, y) in zip(g.names, g.positions, strict=True)}
+        p = self._pending
+        proposal = None
+        if p is not None:
+            proposal = ProposalView(
+                id=p.id,
+                action=p.action.key,
+                sentence=p.action.sentence,
+                subject=p.action.subject,
+                target=p.action.target,
+                destination=p.destination,
+                highlights=p.highlights,
+                similarity=p.similarity,
+                expected_reward=p.expected_reward,
+                offered_at=p.offered_at,
+                deadline=p.deadline,
+            )
+        return SessionView(
+            t=g.t,
+            round=self.round,
+            rounds=self.config.rounds,
+            condition=self.condition,
+            window_s=self.window_s,
+            paused=self.paused,
+            over=self.finished,
+            points=g.points,
+            positions=pos,
+            energies={n: float(e) for n, e in zip(g.names, g.energies, strict=True)},
+            alive=frozenset(n for n, e in zip(g.names, g.energies, strict=True) if e > 0),
+            animals=self.web.animals,
+            proposal=proposal,
+            robot_action=None if self._running is None else self._running.action.key,
+            robot_busy_until=-1.0 if self._running is None else self._running.ends_at,
+            child_gaze=self.child.gaze,
+            last_child_touch=self._last_child_touch,
+            recent=tuple(self._recent),
+        )
+
+    # ================================================================================ rounds
+    def _start_round(self, index: int) -> None:
+        self.round = index
+        self._tick_in_round = 0
+        self.game.reset(seed=self._layout_rng, jitter=self.config.jitter)
+        self.context.reset()
+        self.child.start_round(index)
+        self._last_proposal_t = -np.inf
+        self._last_child_touch = None
+        self._emit("round_start", game=self.game.snapshot())
+
+    def _end_reason(self) -> str:
+        if len(self.game.dead) >= self.game.rules.deaths_to_end:
+            return "deaths"
+        return "time_limit"
+
+    def _end_round(self, reason: str) -> None:
+        if self._pending is not None:
+            self._emit("response", proposal=self._pending.id, response="withdrawn", reason="round_end",
+                       latency=self.t - self._pending.offered_at)
+            self._pending = None
+        if self._running is not None:
+            self._emit("robot_interrupted", action=self._running.action.key, reason="round_end")
+            self._running = None
+        self._queued = None
+        self._emit("round_end", reason=reason, points=self.game.points, game=self.game.snapshot())
+        if self.round >= self.config.rounds:
+            self._emit("knowledge_test", phase="post", score=self.child.knowledge())
+            self._emit("session_end", game=self.game.snapshot(), memory_instances=len(self.learner))
+            self.finished = True
+        else:
+            self._start_round(self.round + 1)
+
+    # ================================================================================ world
+    def _emit(self, type_: str, **fields: Any) -> dict[str, Any]:
+        return self.log.append(type_, round=self.round, t=self.game.t, **fields)
+
+    def _game_events(self, events: list[GameEvent]) -> None:
+        for ev in events:
+            self.context.observe(ev)
+            if ev.kind == "round_end":
+                continue
+            if ev.kind in ("eat", "failed_interaction", "death"):
+                self._outcomes.append((ev.kind, ev.items))
+            if ev.kind == "touch" and ev.data.get("by") == "child":
+                self._last_child_touch = (ev.items[0], ev.t)
+            self._emit("game", kind=ev.kind, items=list(ev.items), **ev.data)
+
+    def _child_turn(self) -> None:
+        g = self.game
+        perception = ChildPerception(
+            t=g.t,
+            dt=self.config.tick_s,
+            positions={n: (float(x), float(y)) for n, (x, y) in zip(g.names, g.positions, strict=True)},
+            energies={n: float(e) for n, e in zip(g.names, g.energies, strict=True)},
+            alive=frozenset(n for n, e in zip(g.names, g.energies, strict=True) if e > 0),
+            robot=tuple(self._deeds),
+            outcomes=tuple(self._outcomes),
+            robot_busy=self._running is not None and self._running.action.is_move,
+        )
+        self._deeds.clear()
+        self._outcomes.clear()
+        move = self.child.act(perception)
+        if move is None:
+            return
+        if not g.is_alive(move.animal) or not g.is_animal[g.item(move.animal)]:
+            self._emit("error", source="child", message=f"child tried to move {move.animal!r}, which cannot move")
+            return
+        self._state = None
+        self._emit("child_move", animal=move.animal, x=move.x, y=move.y, target=move.target)
+        self._game_events(g.child_move(move.animal, move.x, move.y))
+
+    # ================================================================================ commands
+    def _apply_commands(self) -> None:
+        commands: list[Command] = []
+        while True:
+            try:
+                commands.append(self.commands.get_nowait())
+            except queue.Empty:
+                break
+        if self.supervisors:
+            view = self.view()
+            for sup in self.supervisors:
+                commands.extend(sup.poll(view))
+        for cmd in commands:
+            try:
+                self._apply(cmd)
+            except (KeyError, ValueError, TypeError) as e:
+                self._emit("error", source="supervisor", command=_describe(cmd), message=str(e).strip("'\""))
+
+    def _apply(self, cmd: Command) -> None:
+        if isinstance(cmd, Control):
+            self._control(cmd)
+        elif self.paused:
+            raise ValueError("the session is paused; resume it first")
+        elif isinstance(cmd, Respond):
+            self._respond(cmd)
+        elif isinstance(cmd, Select):
+            self._select(cmd)
+        elif isinstance(cmd, Selecting):
+            if cmd.active != self._selecting:
+                self._selecting = cmd.active
+                self._emit("selecting", active=cmd.active)
+        else:
+            raise TypeError(f"not a command: {cmd!r}")
+
+    def _control(self, cmd: Control) -> None:
+        name, value = cmd.name, cmd.value
+        if name == "pause":
+            self.paused = True
+        elif name == "resume":
+            self.paused = False
+        elif name == "next_round":
+            self._emit("control", name=name, value=value)
+            self._end_round("next_round")
+            return
+        elif name == "condition":
+            if value not in CONDITIONS:
+                raise ValueError(f"unknown condition {value!r}; allowed: {', '.join(CONDITIONS)}")
+            self.condition = value
+            if value != "supervised" and self._pending is not None:
+                self._withdraw("condition")
+        elif name == "window":
+            if value is not None and (not isinstance(value, int | float) or value <= 0):
+                raise ValueError(f"window must be a positive number of seconds or None (never), got {value!r}")
+            self.window_s = None if value is None else float(value)
+        elif name == "child_speed":
+            if not isinstance(value, int | float) or value <= 0:
+                raise ValueError(f"child speed must be a positive number, got {value!r}")
+            if hasattr(self.child, "speed"):
+                self.child.speed = float(value)
+        elif name == "save_memory":
+            self.learner.save(Path(value))
+        elif name == "load_memory":
+            loaded = PartialStateLearner.load(Path(value))
+            if loaded.n_features != self.learner.n_features or loaded.n_actions != self.learner.n_actions:
+                raise ValueError(f"{value}: memory is for {loaded.n_features} features / {loaded.n_actions} actions")
+            self.learner = loaded
+        elif name == "reset_memory":
+            self.learner = PartialStateLearner(
+                self.learner.n_features, self.learner.n_actions, **self._fresh_learner
+            )
+        else:
+            raise ValueError(f"unknown control {name!r}")
+        self._emit("control", name=name, value=value if not isinstance(value, Path) else str(value))
+
+    def _respond(self, cmd: Respond) -> None:
+        p = self._pending
+        if p is None or p.id != cmd.proposal:
+            current = "none" if p is None else str(p.id)
+            raise ValueError(f"proposal {cmd.proposal} is not on screen (current: {current})")
+        if cmd.response not in ("cancel", "skip", "do_it", "remove"):
+            raise ValueError(f"unknown response {cmd.response!r}; allowed: cancel, skip, do_it, remove")
+        self._pending = None
+        self._emit("response", proposal=p.id, response=cmd.response, latency=round(self.t - p.offered_at, 9))
+        if cmd.response == "cancel":
+            self._reward(p.action, p.state, p.mask, -1.0, source="cancel", proposal=p.id)
+        elif cmd.response == "skip":
+            self._reward(self.catalogue.wait, p.state, p.mask, 1.0, source="skip", proposal=p.id)
+        elif cmd.response == "do_it":
+            self._reward(p.action, p.state, p.mask, 1.0, source="do_it", proposal=p.id)
+            self._execute(p.action, source="proposal", proposal=p.id)
+        else:
+            removed = self.learner.remove_closest(p.action.id, p.state)
+            self._emit("memory_remove", proposal=p.id, action=p.action.key, instance=removed)
+
+    def _select(self, cmd: Select) -> None:
+        self._selecting = False
+        action = self.catalogue.get(cmd.action)
+        items = tuple(self.features.check_items(cmd.items))
+        dead = [i for i in action.items if i in self.web.animals and not self.game.is_alive(i)]
+        if dead:
+            raise ValueError(f"{action.key} involves {', '.join(dead)}, which is dead")
+        if self.condition == "passive":
+            raise ValueError("the robot is passive in this condition; switch to supervised to command it")
+        state = self.state()
+        mask = self.features.mask_for(items, action.action_type)
+        if self._pending is not None:
+            p = self._pending
+            how = "corrected" if p.action.id == action.id else "superseded"
+            self._pending = None
+            self._emit("response", proposal=p.id, response=how, latency=round(self.t - p.offered_at, 9))
+        self._reward(action, state, mask, 1.0, source="teacher", highlights=list(items))
+        if self._running is not None:
+            self._queued = (action, items)
+            self._emit("queued", action=action.key, until=self._running.ends_at)
+        else:
+            self._execute(action, source="teacher")
+
+    def _withdraw(self, reason: str) -> None:
+        p = self._pending
+        if p is not None:
+            self._pending = None
+            self._emit("response", proposal=p.id, response="withdrawn", reason=reason,
+                       latency=round(self.t - p.offered_at, 9))
+
+    # ================================================================================ learning
+    def _reward(
+        self,
+        action: RobotAction,
+        state: np.ndarray,
+        mask: np.ndarray,
+        reward: float,
+        *,
+        source: str,
+        proposal: int | None = None,
+        highlights: list[str] | None = None,
+    ) -> None:
+        instance = self.learner.add(action.id, state, mask, reward)
+        fields: dict[str, Any] = {
+            "action": action.key,
+            "reward": reward,
+            "source": source,
+            "mask": np.flatnonzero(mask).tolist(),
+            "instance": instance,
+            "threshold": self.learner.threshold,
+        }
+        if proposal is not None:
+            fields["proposal"] = proposal
+        else:
+            fields["state"] = state.tolist()
+        if highlights is not None:
+            fields["highlights"] = highlights
+        self._emit("reward", **fields)
+
+    def _dead_animals(self) -> list[str]:
+        return [a for a in self.web.animals if not self.game.is_alive(a)]
+
+    def _maybe_propose(self) -> None:
+        if self.condition == "passive" or self._running is not None or self._selecting:
+            return
+        if self._pending is not None or self._queued is not None:
+            return
+        if self.t - self._last_proposal_t < self.config.proposal_gap_s - 1e-9:
+            return
+        state = self.state()
+        dead = set(self._dead_animals())
+        for _ in range(MAX_DEAD_REJECTIONS):
+            proposal = self.learner.propose(state)
+            if proposal is None:
+                return
+            action = self.catalogue[proposal.action]
+            if not dead.intersection(action.items):
+                break
+            learn = self.condition == "supervised"
+            if learn:
+                self._reward(action, state, proposal.mask, -1.0, source="dead_animal")
+            self._emit("rejected", action=action.key, reason="dead animal", learned=learn)
+            if not learn:
+                return
+        else:
+            return
+        self._last_proposal_t = self.t
+        if action.kind == "wait":
+            self._emit("robot_waits", similarity=proposal.similarity)
+            return
+        destination = self._destination(action)
+        highlights = tuple(self.features.items_of(proposal.mask))
+        pid = self._next_proposal_id
+        self._next_proposal_id += 1
+        supervised = self.condition == "supervised"
+        deadline = None
+        if supervised and self.window_s is not None:
+            deadline = round(self.t + self.window_s, 9)
+        self._emit(
+            "proposal",
+            id=pid,
+            action=action.key,
+            sentence=action.sentence,
+            similarity=proposal.similarity,
+            expected_reward=proposal.expected_reward,
+            reward=proposal.reward,
+            threshold=proposal.threshold,
+            highlights=list(highlights),
+            mask=np.flatnonzero(proposal.mask).tolist(),
+            state=state.tolist(),
+            deadline=deadline,
+            destination=None if destination is None else list(destination),
+            supervised=supervised,
+        )
+        if not supervised:
+            self._execute(action, source="autonomous", proposal=pid)
+            return
+        self._pending = _Pending(
+            pid, action, state.copy(), proposal.mask.copy(), proposal.similarity,
+            proposal.expected_reward, self.t, deadline, destination, highlights,
+        )
+
+    def _check_deadline(self) -> None:
+        p = self._pending
+        if p is None or p.deadline is None or self.t < p.deadline - 1e-9:
+            return
+        self._pending = None
+        self._emit("response", proposal=p.id, response="none", latency=round(self.t - p.offered_at, 9))
+        self._reward(p.action, p.state, p.mask, 1.0, source="no_reaction", proposal=p.id)
+        self._execute(p.action, source="proposal", proposal=p.id)
+
+    # ================================================================================ robot
+    def _destination(self, action: RobotAction) -> tuple[float, float] | None:
+        if not action.is_move:
+            return None
+        g = self.game
+        positions = {n: (float(x), float(y)) for n, (x, y) in zip(g.names, g.positions, strict=True)}
+        return self.catalogue.destination(action, positions)
+
+    def _execute(self, action: RobotAction, *, source: str, proposal: int | None = None) -> None:
+        dead = set(self._dead_animals()).intersection(action.items)
+        if dead:
+            self._emit("rejected", action=action.key, reason="dead animal", source=source)
+            return
+        destination = self._destination(action)
+        utterance = self._speech.say(action) if action.kind != "wait" else ""
+        self._emit(
+            "execute",
+            action=action.key,
+            source=source,
+            proposal=proposal,
+            utterance=utterance,
+            duration=action.duration_s,
+            destination=None if destination is None else list(destination),
+        )
+        self.context.robot_acted(action.action_type, self.t)
+        self._state = None
+        self._deeds.append(RobotDeed(action.kind, action.subject, action.target, self.t))
+        self._running = _Running(action, source, round(self.t + action.duration_s, 9), destination)
+        if action.duration_s <= 0:
+            self._finish_robot_action()
+
+    def _finish_robot_action(self) -> None:
+        r = self._running
+        if r is None or self.t < r.ends_at - 1e-9:
+            return
+        self._running = None
+        if r.action.is_move and r.destination is not None and r.action.subject is not None:
+            if self.game.is_alive(r.action.subject):
+                self._state = None
+                self._game_events(self.game.robot_move(r.action.subject, *r.destination))
+            else:
+                self._emit("robot_failed", action=r.action.key, reason=f"{r.action.subject} died")
+                return
+        self._emit("robot_done", action=r.action.key)
+
+    def _start_queued(self) -> None:
+        if self._queued is None or self._running is not None:
+            return
+        action, _ = self._queued
+        self._queued = None
+        self._execute(action, source="teacher")
+
+
+def _describe(cmd: object) -> str:
+    return type(cmd).__name__ + repr(getattr(cmd, "__dict__", {}))

@@ -1,0 +1,115 @@
+"""The one supervisor interface: what a supervisor sees, and the commands it can send.
+
+The tablet GUI, the headless bot and a remote client over the websocket all implement
+:class:`Supervisor`. None of them touches the game or the learner: they read :class:`SessionView`
+snapshots and the event stream, and return commands that the session applies on its own thread.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal, Protocol
+
+Response = Literal["cancel", "skip", "do_it", "remove"]
+Condition = Literal["passive", "supervised", "autonomous"]
+RESPONSES: tuple[str, ...] = ("cancel", "skip", "do_it", "remove")
+CONDITIONS: tuple[str, ...] = ("passive", "supervised", "autonomous")
+
+
+# ------------------------------------------------------------------------------------ commands
+@dataclass(frozen=True)
+class Respond:
+    """React to the proposal on screen: cancel (-1), skip / "not now" (+1 for wait), do it (+1, at
+    once) or remove (delete the closest instance)."""
+
+    proposal: int
+    response: Response
+
+
+@dataclass(frozen=True)
+class Select:
+    """Make the robot do ``action`` (a catalogue key) because of ``items`` (+1 on their mask)."""
+
+    action: str
+    items: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Selecting:
+    """The supervisor started (or stopped) composing an action: no proposal meanwhile."""
+
+    active: bool
+
+
+@dataclass(frozen=True)
+class Control:
+    """Session controls: pause, resume, next_round, condition, window, child_speed,
+    save_memory, load_memory, reset_memory."""
+
+    name: Literal[
+        "pause", "resume", "next_round", "condition", "window", "child_speed",
+        "save_memory", "load_memory", "reset_memory",
+    ]
+    value: Any = None
+
+
+Command = Respond | Select | Selecting | Control
+
+
+# ------------------------------------------------------------------------------------ views
+@dataclass(frozen=True)
+class ProposalView:
+    """The proposal as a supervisor sees it."""
+
+    id: int
+    action: str
+    """Catalogue key, e.g. ``move_close:eagle:mouse``."""
+    sentence: str
+    subject: str | None
+    target: str | None
+    destination: tuple[float, float] | None
+    """Where a move would put its animal."""
+    highlights: tuple[str, ...]
+    """The items of the partial state it rests on."""
+    similarity: float
+    expected_reward: float
+    offered_at: float
+    deadline: float | None
+    """Round time at which it executes by itself (None: never)."""
+
+
+@dataclass(frozen=True)
+class SessionView:
+    """A read-only snapshot of the session, made once per tick."""
+
+    t: float
+    round: int
+    rounds: int
+    condition: str
+    window_s: float | None
+    paused: bool
+    over: bool
+    points: float
+    positions: Mapping[str, tuple[float, float]]
+    energies: Mapping[str, float]
+    alive: frozenset[str]
+    animals: tuple[str, ...]
+    proposal: ProposalView | None
+    robot_action: str | None
+    """Key of the action the robot is performing, if any."""
+    robot_busy_until: float
+    child_gaze: str
+    last_child_touch: tuple[str, float] | None
+    recent: Sequence[Mapping[str, Any]] = field(default_factory=tuple)
+    """The newest events (at most 50, newest last)."""
+
+
+class Supervisor(Protocol):
+    """Anything that supervises the robot."""
+
+    def observe(self, event: Mapping[str, Any]) -> None:
+        """Every logged event, in order, as it is written."""
+
+    def poll(self, view: SessionView) -> Sequence[Command]:
+        """Called once per tick: the commands that are ready now."""

@@ -1,0 +1,187 @@
+"""Finding, loading and checking scenarios and child profiles.
+
+Everything that can go wrong with a file a researcher wrote is turned into one :class:`ScenarioError`
+whose message names the file, the field and what is allowed, before anything is run or written.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ValidationError
+
+from sandtray.foodweb import STUDY_EATS, FoodWeb, ItemSpec, study_food_web
+from sandtray.game import GameRules
+from scenarios.children import ScriptedChild
+from scenarios.schema import ChildParams, Scenario
+
+SHIPPED_DIR = Path(__file__).parent / "shipped"
+PROFILES_DIR = Path(__file__).parent / "profiles"
+DEFAULT_SCENARIO = "default"
+
+
+class ScenarioError(ValueError):
+    """A scenario or profile that cannot be used, with a message meant for the person who wrote it."""
+
+
+def shipped_scenarios() -> dict[str, Path]:
+    return {p.stem: p for p in sorted(SHIPPED_DIR.glob("*.toml"))}
+
+
+def shipped_profiles() -> dict[str, Path]:
+    return {p.stem: p for p in sorted(PROFILES_DIR.glob("*.toml"))}
+
+
+def resolve(name_or_path: str | Path) -> Path:
+    """A shipped scenario's name, or a path to a file anywhere."""
+    text = str(name_or_path)
+    shipped = shipped_scenarios()
+    if text in shipped:
+        return shipped[text]
+    path = Path(text).expanduser()
+    if path.suffix == ".toml" or path.exists() or "/" in text:
+        if not path.is_file():
+            raise ScenarioError(f"{path}: no such scenario file")
+        return path
+    raise ScenarioError(f"unknown scenario {text!r}; shipped scenarios: {', '.join(shipped)} (or give a path to a .toml file)")
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    try:
+        with path.open("rb") as f:
+            return tomllib.load(f)
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(f"{path}: not valid TOML: {e}") from None
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot read: {e.strerror}") from None
+
+
+def _model_at(model: type[BaseModel], loc: tuple[Any, ...]) -> type[BaseModel] | None:
+    """The pydantic model that owns the field at ``loc`` (to list its allowed keys)."""
+    current: Any = model
+    for part in loc[:-1]:
+        if not (isinstance(current, type) and issubclass(current, BaseModel)):
+            return None
+        field = current.model_fields.get(str(part))
+        if field is None:
+            return None
+        current = field.annotation
+        for arg in getattr(current, "__args__", ()) or ():
+            if isinstance(arg, type) and issubclass(arg, BaseModel):
+                current = arg
+    return current if isinstance(current, type) and issubclass(current, BaseModel) else None
+
+
+def explain(path: Path, error: ValidationError, model: type[BaseModel]) -> str:
+    lines = []
+    for err in error.errors():
+        loc = tuple(err["loc"])
+        field = ".".join(str(p) for p in loc) or "(top level)"
+        if err["type"] == "extra_forbidden":
+            owner = _model_at(model, loc)
+            allowed = ", ".join(owner.model_fields) if owner else "see docs/scenarios.md"
+            lines.append(f"{path}: {field}: unknown key; allowed keys here: {allowed}")
+        else:
+            lines.append(f"{path}: {field}: {err['msg']} (got {err.get('input')!r})")
+    return "\n".join(lines)
+
+
+def load_scenario(name_or_path: str | Path) -> tuple[Scenario, Path]:
+    """The validated scenario and the file it came from; also checks its web and child profile."""
+    path = resolve(name_or_path)
+    data = _read_toml(path)
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as e:
+        raise ScenarioError(explain(path, e, Scenario)) from None
+    try:
+        build_web(scenario)
+    except ValueError as e:
+        raise ScenarioError(f"{path}: game: {e}") from None
+    child_params(scenario, path)
+    return scenario, path
+
+
+def load_profile(name: str) -> ChildParams:
+    profiles = shipped_profiles()
+    if name not in profiles:
+        raise ScenarioError(f"unknown child profile {name!r}; shipped profiles: {', '.join(profiles)}")
+    path = profiles[name]
+    try:
+        return ChildParams.model_validate(_read_toml(path))
+    except ValidationError as e:
+        raise ScenarioError(explain(path, e, ChildParams)) from None
+
+
+def child_params(scenario: Scenario, path: Path | None = None) -> ChildParams:
+    where = path or Path(f"<{scenario.name}>")
+    try:
+        base = load_profile(scenario.child.profile)
+    except ScenarioError as e:
+        raise ScenarioError(f"{where}: child.profile: {e}") from None
+    merged = {**base.model_dump(), **scenario.child.overrides}
+    try:
+        return ChildParams.model_validate(merged)
+    except ValidationError as e:
+        msg = explain(where, e, ChildParams).replace(f"{where}: ", f"{where}: child.overrides.")
+        raise ScenarioError(msg) from None
+
+
+def make_child(scenario: Scenario) -> ScriptedChild:
+    return ScriptedChild(child_params(scenario), profile=scenario.child.profile, speed=scenario.child.speed)
+
+
+def build_web(scenario: Scenario) -> FoodWeb:
+    """The food web a scenario describes: the study's, a subset of it, or one with new items."""
+    study = study_food_web()
+    cfg = scenario.game
+    items: list[ItemSpec] = list(study.items)
+    if cfg.items is not None:
+        unknown = [n for n in cfg.items if n not in study.names]
+        if unknown:
+            raise ValueError(f"items: unknown item(s) {unknown}; the study's items: {', '.join(study.names)}")
+        items = [study.spec(n) for n in cfg.items]
+    for extra in cfg.custom_items:
+        species = extra.species or (extra.name.split("-")[0] if extra.kind == "plant" else extra.name)
+        items.append(ItemSpec(extra.name, extra.kind, species, extra.home, extra.radius))
+    names = [i.name for i in items]
+    for name, home in cfg.layout.items():
+        if name not in names:
+            raise ValueError(f"layout: unknown item {name!r}; items of this game: {', '.join(names)}")
+    items = [ItemSpec(i.name, i.kind, i.species, cfg.layout.get(i.name, i.home), i.radius) for i in items]
+    animals = {i.name for i in items if i.kind == "animal"}
+    species = {i.species for i in items}
+    if cfg.eats is None:
+        eats = {a: frozenset(f & species) for a, f in STUDY_EATS.items() if a in animals}
+    else:
+        eats = {a: frozenset(f) for a, f in cfg.eats.items()}
+    web = FoodWeb(items=tuple(items), eats=eats)
+    if not web.animals:
+        raise ValueError("items: a game needs at least one animal")
+    return web
+
+
+def game_rules(scenario: Scenario) -> GameRules:
+    r = scenario.game.rules
+    return GameRules(
+        animal_energy=r.animal_energy,
+        decay_per_s=r.decay_per_s,
+        eat_gain=r.eat_gain,
+        eaten_loss=r.eaten_loss,
+        plant_energy=r.plant_energy,
+        deaths_to_end=r.deaths_to_end,
+        max_duration_s=scenario.rounds.max_duration_s,
+    )
+
+
+def describe_shipped() -> list[tuple[str, str, str]]:
+    """(kind, name, one line) for every shipped scenario and child profile."""
+    rows = []
+    for name, path in shipped_scenarios().items():
+        scenario, _ = load_scenario(path)
+        rows.append(("scenario", name, scenario.description))
+    for name in shipped_profiles():
+        rows.append(("child", name, load_profile(name).description))
+    return rows

@@ -1,0 +1,148 @@
+"""The scenario file format: pydantic models that validate a TOML file before anything runs.
+
+Every model forbids unknown keys, so a typo is an error that names the field instead of a setting that
+silently does nothing.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Unit = Annotated[float, Field(ge=0.0, le=1.0)]
+Positive = Annotated[float, Field(gt=0.0)]
+NonNegative = Annotated[float, Field(ge=0.0)]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ChildParams(Strict):
+    """How a scripted child behaves. Every effect of the robot on the child is one of these numbers."""
+
+    description: str = ""
+    knowledge_prior: Unit = 0.35
+    """Probability, per food-web link, that the child knows it at the start."""
+    misconception: Unit = 0.05
+    """Probability, per wrong pair, that the child believes it is a link."""
+    act_rate_per_s: Positive = 0.25
+    """Moves per second when fully engaged and looking at the screen."""
+    engagement: Unit = 0.8
+    """Engagement at the start; the move rate is scaled by it. Drifts back to this value."""
+    engagement_recovery_per_s: NonNegative = 0.01
+    guess_rate: Unit = 0.5
+    """When it recalls no food for the chosen animal: probability of guessing an item anyway."""
+    impulsivity: Unit = 0.05
+    """Probability that a move goes to a random item whatever the child knows."""
+    hunger_focus: NonNegative = 2.0
+    """How strongly the child picks hungry animals (0: uniformly)."""
+    learn_from_feed: Unit = 0.35
+    """A correct feed moves the link's knowledge this far towards certain."""
+    learn_from_demo: Unit = 0.25
+    """A robot move of an animal to/close to its food, seen by the child, teaches the link this much."""
+    hint_follow: Unit = 0.6
+    """Probability that the next move follows a robot hint (a move or a draw attention)."""
+    hint_window_s: Positive = 8.0
+    encourage_boost: Unit = 0.15
+    """Engagement gained from an encouragement."""
+    congratulate_boost: Unit = 0.05
+    reminder_effect: Unit = 0.5
+    """A rule reminder multiplies impulsivity and guessing by (1 - this) for ``reminder_window_s``."""
+    reminder_window_s: Positive = 20.0
+    chatty_limit: Annotated[int, Field(ge=0)] = 3
+    """Robot utterances tolerated within ``chatty_window_s``; each one beyond lowers engagement."""
+    chatty_window_s: Positive = 20.0
+    chatty_penalty: Unit = 0.1
+    distraction_per_s: Unit = 0.0
+    """Probability per second that the child's attention drifts away from the game."""
+    return_per_s: Unit = 0.2
+    """Probability per second that a distracted child comes back on its own."""
+    attention_return: Unit = 0.9
+    """Probability that a robot's draw attention brings a distracted child back at once."""
+
+
+class ItemOverride(Strict):
+    name: str
+    kind: Literal["animal", "plant"]
+    species: str | None = None
+    home: tuple[Unit, Annotated[float, Field(ge=0.0, le=0.5625)]]
+    radius: Annotated[float, Field(gt=0.0, le=0.2)] = 0.035
+
+
+class RulesConfig(Strict):
+    animal_energy: Unit = 1.0
+    decay_per_s: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0075
+    eat_gain: Unit = 0.3
+    eaten_loss: Unit = 0.25
+    plant_energy: Unit = 0.25
+    deaths_to_end: Annotated[int, Field(ge=1)] = 3
+
+
+class GameConfig(Strict):
+    """The board. Leave out ``items`` and ``eats`` for the study's full food web."""
+
+    items: list[str] | None = None
+    """A subset of the study's items by name (e.g. a small tutorial web)."""
+    custom_items: list[ItemOverride] = Field(default_factory=list)
+    """Items that are not in the study (new animals or plants), with their positions."""
+    eats: dict[str, list[str]] | None = None
+    """Who eats whom (animal -> species). Default: the study's links among the items present."""
+    layout: dict[str, tuple[Unit, Annotated[float, Field(ge=0.0, le=0.5625)]]] = Field(default_factory=dict)
+    """Home positions to override, by item name."""
+    jitter: Annotated[float, Field(ge=0.0, le=0.1)] = 0.02
+    """Random offset of the animals' start positions at each round (board units)."""
+    rules: RulesConfig = Field(default_factory=RulesConfig)
+
+
+class RoundsConfig(Strict):
+    count: Annotated[int, Field(ge=1, le=100)] = 4
+    max_duration_s: Annotated[float, Field(gt=0.0)] | None = 300.0
+    """A round also ends at this time limit (the study's rounds took 1.5-2.5 min)."""
+
+
+class ChildConfig(Strict):
+    profile: str = "typical"
+    """A shipped child profile (see ``sandtray scenarios``) whose numbers ``overrides`` can change."""
+    overrides: dict[str, float | int] = Field(default_factory=dict)
+    speed: Positive = 1.0
+    """Multiplies the child's move rate (the GUI's "speed of the scripted child")."""
+
+
+class SupervisorConfig(Strict):
+    profile: Literal["expert", "noisy", "lazy"] = "expert"
+    """The headless supervisor bot used by ``sandtray simulate``."""
+    window_s: Annotated[float, Field(gt=0.0, le=60.0)] | Literal["never"] = 2.0
+    """Seconds a proposal waits for a reaction before it executes; "never" disables auto-execution."""
+
+
+class LearnerConfig(Strict):
+    threshold: Unit = 0.8
+    adapt_threshold: bool = True
+    replace_identical: bool = True
+    proposal_gap_s: NonNegative = 2.0
+    """No proposal within this many seconds of the previous one (the study's filter)."""
+
+
+class Scenario(Strict):
+    """A whole simulated study setting, as one TOML file."""
+
+    name: str
+    description: str = ""
+    seed: Annotated[int, Field(ge=0)] = 0
+    condition: Literal["passive", "supervised", "autonomous"] = "supervised"
+    tick_s: Annotated[float, Field(gt=0.0, le=1.0)] = 0.1
+    """The session's time step: the state is computed and the child may act every tick."""
+    game: GameConfig = Field(default_factory=GameConfig)
+    rounds: RoundsConfig = Field(default_factory=RoundsConfig)
+    child: ChildConfig = Field(default_factory=ChildConfig)
+    supervisor: SupervisorConfig = Field(default_factory=SupervisorConfig)
+    learner: LearnerConfig = Field(default_factory=LearnerConfig)
+
+    @model_validator(mode="after")
+    def _tick_divides_a_second(self) -> Scenario:
+        per_s = 1.0 / self.tick_s
+        if abs(per_s - round(per_s)) > 1e-9:
+            raise ValueError(f"tick_s must divide one second evenly (e.g. 0.1, 0.25, 0.5), got {self.tick_s}")
+        return self

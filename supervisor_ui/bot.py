@@ -1,0 +1,280 @@
+"""A headless supervisor: a rule-based teacher that uses the same interface as the tablet.
+
+The expert's rules, in order (the first that applies is what it wants the robot to do now):
+
+1. **A failed interaction** in the last ``react_window_s`` that was not yet answered: *remind rules*,
+   highlighting the two items involved.
+2. **A correct feed** in the last ``react_window_s`` not yet praised: *congratulate*, highlighting the
+   eater and what it ate.
+3. **A hungry animal** (energy below ``hungry_below``) that the child has not touched for
+   ``neglect_s`` and the robot has not helped for ``help_cooldown_s``: *move it close to* its nearest
+   living food, highlighting the animal and that food.
+4. **The child idle** for ``idle_s``: *encourage* (no items: the generic dimensions carry it).
+5. Otherwise: *wait*.
+
+Judging a proposal: it is **right** when it is what the rules want now or an equally good variant
+(any hint of a hungry animal towards one of its foods, a congratulation after a fresh feed, ...). A
+right proposal is left to run, or confirmed with *Do it* (``p_do_it``). A sensible action at the wrong
+moment (a hint for an animal that is not hungry yet) gets *Not now*; anything else is *cancelled*,
+after which the bot commands what it wants itself. Without a proposal, the bot commands the rules'
+action when one applies.
+
+Noise: with ``1 - attention`` it misses a proposal (no reaction, so it runs); with ``1 - consistency``
+its judgement of a proposal flips. Reaction times are log-normal, by default like the real teacher's
+(refusals at a median of 1.1 s, 10-90% within about 0.8-1.5 s).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from sandtray.foodweb import FoodWeb
+from sandtray.supervision import Command, ProposalView, Respond, Select, Selecting, SessionView
+
+
+@dataclass(frozen=True)
+class BotProfile:
+    """The numbers of a supervisor bot."""
+
+    name: str
+    refuse_median_s: float = 1.11
+    """Median reaction time of a cancel or not-now (the real teacher: 1.11 s)."""
+    accept_median_s: float = 1.16
+    """Median time to press Do it."""
+    select_median_s: float = 2.0
+    """Median time to compose an action of its own."""
+    reaction_sigma: float = 0.25
+    """Log-normal spread of reaction times (0.25 gives 10-90% of about 0.8-1.5 s around 1.1 s)."""
+    attention: float = 1.0
+    """Probability of reacting to a proposal in time."""
+    consistency: float = 1.0
+    """Probability that its judgement of a proposal is right."""
+    p_do_it: float = 0.3
+    """Probability of confirming a right proposal with Do it instead of letting it run."""
+    initiative: float = 1.0
+    """Probability of commanding the rules' action when it sees the need (checked once per need)."""
+    patience_s: float = 2.5
+    """Seconds the robot must have been idle with nothing proposed before the bot acts itself: time for
+    the robot to show what it would do."""
+    hungry_below: float = 0.5
+    neglect_s: float = 15.0
+    help_cooldown_s: float = 20.0
+    idle_s: float = 12.0
+    encourage_cooldown_s: float = 20.0
+    react_window_s: float = 4.0
+
+
+PROFILES: dict[str, BotProfile] = {
+    "expert": BotProfile("expert"),
+    "noisy": BotProfile("noisy", attention=0.8, consistency=0.85, reaction_sigma=0.4, initiative=0.7),
+    "lazy": BotProfile("lazy", attention=0.6, consistency=0.95, initiative=0.3, p_do_it=0.0),
+}
+
+
+@dataclass(frozen=True)
+class Wish:
+    action: str
+    items: tuple[str, ...]
+
+
+class SupervisorBot:
+    """The rule-based teacher (see the module docstring). All randomness comes from ``rng``."""
+
+    def __init__(self, web: FoodWeb, profile: BotProfile, rng: np.random.Generator) -> None:
+        self.web = web
+        self.profile = profile
+        self.rng = rng
+        self._scheduled: list[tuple[float, int, Command]] = []
+        self._handled_proposal = 0
+        self._round = 0
+        self._reset_round()
+
+    def _reset_round(self) -> None:
+        self._last_feed: tuple[float, tuple[str, str]] | None = None
+        self._last_fail: tuple[float, tuple[str, str]] | None = None
+        self._last_said: dict[str, float] = {}
+        self._helped: dict[str, float] = {}
+        self._child_touch: dict[str, float] = {}
+        self._child_last = 0.0
+        self._robot_idle_since = 0.0
+        self._last_offer = -math.inf
+        self._scheduled.clear()
+        self._declined: set[tuple[str, float]] = set()
+
+    # ----------------------------------------------------------------------------- Supervisor
+    def observe(self, event: Mapping[str, Any]) -> None:
+        kind, t = event["type"], float(event.get("t", 0.0))
+        if kind == "round_start":
+            self._round = int(event["round"])
+            self._reset_round()
+        elif kind == "game":
+            items = tuple(event["items"])
+            if event["kind"] == "eat":
+                self._last_feed = (t, (items[0], items[1]))
+            elif event["kind"] == "failed_interaction":
+                self._last_fail = (t, (items[0], items[1]))
+            elif event["kind"] == "touch" and event.get("by") == "child":
+                self._child_touch[items[0]] = t
+                self._child_last = t
+        elif kind == "proposal":
+            self._last_offer = t
+        elif kind in ("robot_done", "robot_failed", "robot_interrupted"):
+            self._robot_idle_since = t
+        elif kind == "execute":
+            action = str(event["action"])
+            head = action.split(":")[0]
+            self._last_said[head] = t
+            parts = action.split(":")
+            if head in ("move_to", "move_close", "draw_attention") and len(parts) > 1:
+                self._helped[parts[1]] = t
+
+    def poll(self, view: SessionView) -> Sequence[Command]:
+        out: list[Command] = []
+        p = view.proposal
+        if p is not None and p.id > self._handled_proposal:
+            self._handled_proposal = p.id
+            self._judge(view, p)
+        due = [c for c in self._scheduled if c[0] <= view.t + 1e-9]
+        self._scheduled = [c for c in self._scheduled if c[0] > view.t + 1e-9]
+        for _, _, cmd in sorted(due, key=lambda c: (c[0], c[1])):
+            if isinstance(cmd, Respond) and (view.proposal is None or view.proposal.id != cmd.proposal):
+                continue
+            out.append(cmd)
+        if not self._scheduled and view.proposal is None and view.condition == "supervised":
+            self._maybe_take_initiative(view)
+        return out
+
+    # ----------------------------------------------------------------------------- rules
+    def wish(self, view: SessionView) -> Wish | None:
+        """What the rules want the robot to do now (None: wait)."""
+        pr, t = self.profile, view.t
+        if self._fresh(self._last_fail, t) and not self._said_since("remind_rules", self._last_fail):
+            assert self._last_fail is not None
+            return Wish("remind_rules", self._last_fail[1])
+        if self._fresh(self._last_feed, t) and not self._said_since("congratulate", self._last_feed):
+            assert self._last_feed is not None
+            return Wish("congratulate", self._last_feed[1])
+        hungry = self._neglected_hungry(view)
+        if hungry:
+            animal = hungry[0]
+            food = self._nearest_food(view, animal)
+            if food is not None:
+                return Wish(f"move_close:{animal}:{food}", (animal, food))
+        if t - self._child_last >= pr.idle_s and t - self._last_said.get("encourage", -math.inf) >= pr.encourage_cooldown_s:
+            return Wish("encourage", ())
+        return None
+
+    def is_right(self, view: SessionView, action: str) -> bool | None:
+        """True: right now. None: sensible but not now. False: wrong."""
+        pr, t = self.profile, view.t
+        parts = action.split(":")
+        head = parts[0]
+        if head == "remind_rules":
+            return self._fresh(self._last_fail, t) and not self._said_since("remind_rules", self._last_fail)
+        if head == "congratulate":
+            return self._fresh(self._last_feed, t) and not self._said_since("congratulate", self._last_feed)
+        if head == "encourage":
+            if t - self._child_last >= pr.idle_s * 0.75:
+                return True
+            return None
+        if head in ("move_to", "move_close", "draw_attention"):
+            animal = parts[1]
+            if animal not in view.animals or animal not in view.alive:
+                return False
+            if head != "draw_attention":
+                target = parts[2]
+                if target not in view.alive or not self.web.can_eat(animal, target):
+                    return False
+            hungry = view.energies[animal] < pr.hungry_below + 0.1
+            recently_helped = t - self._helped.get(animal, -math.inf) < pr.help_cooldown_s / 2
+            return True if hungry and not recently_helped else None
+        if head == "move_away":
+            animal, target = parts[1], parts[2]
+            threatened = target in view.animals and self.web.can_eat(target, animal)
+            return None if threatened else False
+        return False
+
+    # ----------------------------------------------------------------------------- internals
+    def _fresh(self, last: tuple[float, Any] | None, t: float) -> bool:
+        return last is not None and t - last[0] <= self.profile.react_window_s
+
+    def _said_since(self, head: str, last: tuple[float, Any] | None) -> bool:
+        return last is not None and self._last_said.get(head, -math.inf) >= last[0]
+
+    def _neglected_hungry(self, view: SessionView) -> list[str]:
+        pr, t = self.profile, view.t
+        out = [
+            a
+            for a in view.animals
+            if a in view.alive
+            and view.energies[a] < pr.hungry_below
+            and t - self._child_touch.get(a, -math.inf) >= pr.neglect_s
+            and t - self._helped.get(a, -math.inf) >= pr.help_cooldown_s
+            and self._nearest_food(view, a) is not None
+        ]
+        return sorted(out, key=lambda a: view.energies[a])
+
+    def _nearest_food(self, view: SessionView, animal: str) -> str | None:
+        foods = [f for f in self.web.foods_of(animal) if f in view.alive]
+        if not foods:
+            return None
+        ax, ay = view.positions[animal]
+        return min(foods, key=lambda f: math.dist((ax, ay), view.positions[f]))
+
+    def _delay(self, median: float) -> float:
+        return float(median * math.exp(self.profile.reaction_sigma * self.rng.standard_normal()))
+
+    def _schedule(self, at: float, cmd: Command) -> None:
+        self._scheduled.append((round(at, 9), len(self._scheduled), cmd))
+
+    def _judge(self, view: SessionView, p: ProposalView) -> None:
+        pr = self.profile
+        if self.rng.random() >= pr.attention:
+            return  # missed it: it will run by itself
+        verdict = self.is_right(view, p.action)
+        if self.rng.random() >= pr.consistency:
+            verdict = False if verdict else True
+        if verdict:
+            if self.rng.random() < pr.p_do_it:
+                self._schedule(view.t + self._delay(pr.accept_median_s), Respond(p.id, "do_it"))
+            return
+        at = view.t + min(self._delay(pr.refuse_median_s), (p.deadline - view.t - 0.1) if p.deadline else math.inf)
+        self._schedule(at, Respond(p.id, "skip" if verdict is None else "cancel"))
+
+    def _maybe_take_initiative(self, view: SessionView) -> None:
+        if view.robot_action is not None:
+            return
+        quiet_since = max(self._robot_idle_since, self._last_offer)
+        if view.t - quiet_since < self.profile.patience_s:
+            return
+        wish = self.wish(view)
+        if wish is None:
+            return
+        need = (wish.action, self._need_stamp(wish))
+        if need in self._declined:
+            return
+        if self.rng.random() >= self.profile.initiative:
+            self._declined.add(need)
+            return
+        start = view.t
+        self._schedule(start, Selecting(True))
+        self._schedule(start + self._delay(self.profile.select_median_s), Select(wish.action, wish.items))
+
+    def _need_stamp(self, wish: Wish) -> float:
+        head = wish.action.split(":")[0]
+        if head == "remind_rules" and self._last_fail is not None:
+            return self._last_fail[0]
+        if head == "congratulate" and self._last_feed is not None:
+            return self._last_feed[0]
+        return -1.0
+
+
+def make_bot(web: FoodWeb, profile: str, rng: np.random.Generator) -> SupervisorBot:
+    if profile not in PROFILES:
+        raise ValueError(f"unknown supervisor profile {profile!r}; allowed: {', '.join(PROFILES)}")
+    return SupervisorBot(web, PROFILES[profile], rng)
