@@ -62,6 +62,8 @@ class SessionConfig:
     """Seconds a proposal waits before executing by itself; None: never."""
     proposal_gap_s: float = 2.0
     jitter: float = 0.02
+    require_supervisor: bool = True
+    """Safety interlock: the robot's own actions run only while some supervisor is attending."""
 
 
 @dataclass
@@ -150,6 +152,7 @@ class Session:
         self._outcomes: list[tuple[str, tuple[str, ...]]] = []
         self._last_child_touch: tuple[str, float] | None = None
         self._recent: deque[dict[str, Any]] = deque(maxlen=50)
+        self._watched = True
         for sup in self.supervisors:
             self.log.subscribe(sup.observe)
         self.log.subscribe(self._recent.append)
@@ -218,6 +221,7 @@ class Session:
         self._apply_commands()
         if self.finished or self.paused:
             return not self.finished
+        self._check_watch()
         self._check_deadline()
         self._start_queued()
         self._maybe_propose()
@@ -460,11 +464,11 @@ class Session:
         else:
             self._execute(action, source="teacher")
 
-    def _withdraw(self, reason: str) -> None:
+    def _withdraw(self, reason: str, *, response: str = "withdrawn") -> None:
         p = self._pending
         if p is not None:
             self._pending = None
-            self._emit("response", proposal=p.id, response="withdrawn", reason=reason,
+            self._emit("response", proposal=p.id, response=response, reason=reason,
                        latency=round(self.t - p.offered_at, 9))
 
     # ================================================================================ learning
@@ -499,8 +503,26 @@ class Session:
     def _dead_animals(self) -> list[str]:
         return [a for a in self.web.animals if not self.game.is_alive(a)]
 
+    def attended(self) -> bool:
+        """Whether a supervisor is watching (always, with the interlock off)."""
+        if not self.config.require_supervisor:
+            return True
+        return any(getattr(sup, "attending", True) for sup in self.supervisors)
+
+    def _check_watch(self) -> None:
+        watched = self.attended()
+        if watched == self._watched:
+            return
+        self._watched = watched
+        if watched:
+            self._emit("supervision_resumed")
+        else:
+            self._emit("supervision_lost", reason="no supervisor attending: the robot holds")
+
     def _maybe_propose(self) -> None:
         if self.condition == "passive" or self._running is not None or self._selecting:
+            return
+        if not self._watched:
             return
         if self._pending is not None or self._queued is not None:
             return
@@ -562,6 +584,9 @@ class Session:
     def _check_deadline(self) -> None:
         p = self._pending
         if p is None or p.deadline is None or self.t < p.deadline - 1e-9:
+            return
+        if not self._watched:
+            self._withdraw("no supervisor attending: the robot holds", response="withheld")
             return
         self._pending = None
         self._emit("response", proposal=p.id, response="none", latency=round(self.t - p.offered_at, 9))

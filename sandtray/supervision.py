@@ -108,6 +108,11 @@ class SessionView:
 class Supervisor(Protocol):
     """Anything that supervises the robot."""
 
+    @property
+    def attending(self) -> bool:
+        """Whether a person (or bot) is watching right now: the safety interlock lets the robot's own
+        actions run only while some supervisor attends. An in-process bot always does."""
+
     def observe(self, event: Mapping[str, Any]) -> None:
         """Every logged event, in order, as it is written."""
 

@@ -2,10 +2,9 @@
 
 The expert's rules, in order (the first that applies is what it wants the robot to do now):
 
-1. **A failed interaction** in the last ``react_window_s`` that was not yet answered: *remind rules*,
-   highlighting the two items involved.
-2. **A correct feed** in the last ``react_window_s`` not yet praised: *congratulate*, highlighting the
-   eater and what it ate.
+1. **A failed interaction** in the last ``react_window_s`` that was not yet answered: *remind rules*.
+2. **A correct feed** in the last ``react_window_s`` not yet praised: *congratulate*.
+   Both highlight no item: what they rest on is the event itself, which every mask holds.
 3. **A hungry animal** (energy below ``hungry_below``) that the child has not touched for
    ``neglect_s`` and the robot has not helped for ``help_cooldown_s``: *move it close to* its nearest
    living food, highlighting the animal and that food.
@@ -85,6 +84,8 @@ class Wish:
 class SupervisorBot:
     """The rule-based teacher (see the module docstring). All randomness comes from ``rng``."""
 
+    attending = True
+
     def __init__(self, web: FoodWeb, profile: BotProfile, rng: np.random.Generator) -> None:
         self.web = web
         self.profile = profile
@@ -155,10 +156,10 @@ class SupervisorBot:
         pr, t = self.profile, view.t
         if self._fresh(self._last_fail, t) and not self._said_since("remind_rules", self._last_fail):
             assert self._last_fail is not None
-            return Wish("remind_rules", self._last_fail[1])
+            return Wish("remind_rules", ())
         if self._fresh(self._last_feed, t) and not self._said_since("congratulate", self._last_feed):
             assert self._last_feed is not None
-            return Wish("congratulate", self._last_feed[1])
+            return Wish("congratulate", ())
         hungry = self._neglected_hungry(view)
         if hungry:
             animal = hungry[0]

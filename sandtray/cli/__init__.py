@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 import time
@@ -21,6 +22,11 @@ from scenarios.catalog import DEFAULT_SCENARIO, ScenarioError, describe_shipped,
 
 console = Console(highlight=False, width=None if sys.stdout.isatty() else 160)
 err_console = Console(stderr=True, highlight=False)
+
+
+#: Subcommands that live in modules of their own (each has ``register(subparsers)``, which adds its
+#: parser with ``set_defaults(func=...)``).
+EXTRA_COMMANDS: list[str] = []
 
 
 class CliError(Exception):
@@ -62,25 +68,25 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("replay", help="recompute a session's summary and final state from its log")
     rep.add_argument("dir", type=Path, help="a folder written by simulate/supervise")
+
+    sim.set_defaults(func=cmd_simulate)
+    rep.set_defaults(func=cmd_replay)
+    sub.choices["scenarios"].set_defaults(func=lambda _args: cmd_scenarios())
+    for module in EXTRA_COMMANDS:
+        importlib.import_module(f"sandtray.cli.{module}").register(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        if args.command == "simulate":
-            return cmd_simulate(args)
-        if args.command == "scenarios":
-            return cmd_scenarios()
-        if args.command == "replay":
-            return cmd_replay(args)
+        return int(args.func(args))
     except (CliError, ScenarioError) as e:
         err_console.print(f"[bold red]error:[/] {e}", markup=True, soft_wrap=True)
         return 2
     except KeyboardInterrupt:
         err_console.print("interrupted")
         return 130
-    return 1
 
 
 # ------------------------------------------------------------------------------------------ simulate
