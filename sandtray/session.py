@@ -378,6 +378,12 @@ class Session:
             if cmd.active != self._selecting:
                 self._selecting = cmd.active
                 self._emit("selecting", active=cmd.active)
+            p = self._pending
+            if cmd.active and cmd.hold_proposal and p is not None and p.deadline is not None:
+                # The supervisor is correcting the proposal on screen: it must not run under their
+                # fingers. It now waits for an explicit response or their own action.
+                p.deadline = None
+                self._emit("countdown_stopped", proposal=p.id, reason="supervisor composing")
         else:
             raise TypeError(f"not a command: {cmd!r}")
 

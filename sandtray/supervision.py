@@ -40,6 +40,9 @@ class Selecting:
     """The supervisor started (or stopped) composing an action: no proposal meanwhile."""
 
     active: bool
+    hold_proposal: bool = False
+    """Also stop the countdown of the proposal on screen (it then waits for an explicit response or
+    the supervisor's own action): a person correcting a proposal must not see it run meanwhile."""
 
 
 @dataclass(frozen=True)
