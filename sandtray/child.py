@@ -43,7 +43,8 @@ class ChildPerception:
     outcomes: Sequence[tuple[str, tuple[str, ...]]]
     """Game events since the previous perception: ``("eat", (eater, eaten))``,
     ``("failed_interaction", (a, b))``, ``("death", (animal,))``."""
-    robot_busy: bool
+    robot_holding: str | None
+    """The animal the robot is moving right now (the child cannot grab it meanwhile)."""
 
 
 @dataclass(frozen=True)

@@ -333,7 +333,9 @@ class Session:
             alive=frozenset(n for n, e in zip(g.names, g.energies, strict=True) if e > 0),
             robot=tuple(self._deeds),
             outcomes=tuple(self._outcomes),
-            robot_busy=self._running is not None and self._running.action.is_move,
+            robot_holding=self._running.action.subject
+            if self._running is not None and self._running.action.is_move
+            else None,
         )
         self._deeds.clear()
         self._outcomes.clear()

@@ -57,7 +57,31 @@ class Control:
     value: Any = None
 
 
-Command = Respond | Select | Selecting | Control
+@dataclass(frozen=True)
+class ChildTouch:
+    """A real child dragged ``animal`` to (x, y) on a touchscreen running the game.
+
+    Not a supervisor's command, but it travels the same queue so the session stays the one writer;
+    the session resolves the contact at the drop exactly as for the child model's moves."""
+
+    animal: str
+    x: float
+    y: float
+
+
+@dataclass(frozen=True)
+class RobotReport:
+    """A robot bridge reports how the action it was asked to perform ended.
+
+    ``execution`` is the ``seq`` of that action's ``execute`` event: a late report for an action that
+    already timed out matches nothing and is refused, so reports can never pile up."""
+
+    execution: int
+    ok: bool
+    reason: str = ""
+
+
+Command = Respond | Select | Selecting | Control | ChildTouch | RobotReport
 
 
 # ------------------------------------------------------------------------------------ views
@@ -121,3 +145,15 @@ class Supervisor(Protocol):
 
     def poll(self, view: SessionView) -> Sequence[Command]:
         """Called once per tick: the commands that are ready now."""
+
+
+class RobotLink(Protocol):
+    """A robot that performs the session's actions outside the process (a bridge to a real robot).
+
+    While it is connected, an executed action ends when the robot reports it (:class:`RobotReport`),
+    not when its nominal duration is over; a robot that stops answering makes the action fail after
+    ``SessionConfig.robot_timeout_s``."""
+
+    @property
+    def connected(self) -> bool:
+        """Whether a robot is there to perform the next action."""

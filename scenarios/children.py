@@ -13,8 +13,8 @@ How it behaves, and how the robot's actions change it (each effect is a paramete
   link's knowledge grows by ``learn_from_demo``.
 * **Speech.** Encouragement adds ``encourage_boost`` engagement (large for a shy child); congratulation
   ``congratulate_boost``; a rule reminder damps impulsivity and guessing by ``reminder_effect`` for
-  ``reminder_window_s``. More than ``chatty_limit`` utterances within ``chatty_window_s`` cost
-  ``chatty_penalty`` engagement each: a chatty robot bores.
+  ``reminder_window_s``. More than ``chatty_limit`` of these (congratulations, encouragements,
+  reminders) within ``chatty_window_s`` cost ``chatty_penalty`` engagement each: a chatty robot bores.
 * **Attention.** With ``distraction_per_s`` the child looks away (no moves), coming back with
   ``return_per_s``, or at once with ``attention_return`` when the robot draws attention.
 * **Learning.** A correct feed teaches its link (``learn_from_feed``); a failed interaction removes the
@@ -34,7 +34,8 @@ from sandtray.foodweb import FoodWeb
 from scenarios.schema import ChildParams
 
 _HINT_KINDS = ("draw_attention", "move_to", "move_close")
-_SPEECH_KINDS = ("congratulate", "encourage", "remind_rules", "draw_attention", "move_to", "move_close", "move_away")
+#: What counts towards a chatty robot: talk that is not about the game's items.
+_CHAT_KINDS = ("congratulate", "encourage", "remind_rules")
 
 
 class ScriptedChild:
@@ -103,7 +104,7 @@ class ScriptedChild:
         elif rng.random() < 1 - (1 - p.distraction_per_s) ** dt:
             self._distracted = True
         self._gaze = "away" if self._distracted else ("robot" if t < self._gaze_robot_until else "screen")
-        if self._distracted or perception.robot_busy:
+        if self._distracted:
             return None
 
         rate = p.act_rate_per_s * self.engagement * self.speed
@@ -116,9 +117,9 @@ class ScriptedChild:
         p = self.params
         if kind == "wait":
             return
-        if kind in _SPEECH_KINDS:
+        self._gaze_robot_until = t + 1.5
+        if kind in _CHAT_KINDS:
             self._utterances.append(t)
-            self._gaze_robot_until = t + 1.5
             if len(self._utterances) > p.chatty_limit:
                 self.engagement = max(self.engagement - p.chatty_penalty, 0.05)
         if kind == "encourage":
@@ -147,14 +148,14 @@ class ScriptedChild:
 
     def _choose_move(self, perception: ChildPerception) -> ChildMove | None:
         p, rng, t = self.params, self.rng, perception.t
-        living = [a for a in self.animals if a in perception.alive]
+        living = [a for a in self.animals if a in perception.alive and a != perception.robot_holding]
         if not living:
             return None
         damp = (1 - p.reminder_effect) if t < self._reminded_until else 1.0
         hint = self._hint if self._hint is not None and t <= self._hint[2] else None
         animal: str | None = None
         target: str | None = None
-        if hint is not None and hint[0] in perception.alive and rng.random() < p.hint_follow:
+        if hint is not None and hint[0] in living and rng.random() < p.hint_follow:
             animal, target = hint[0], hint[1]
             self._hint = None
         if animal is None:

@@ -53,7 +53,7 @@ class ChildParams(Strict):
     reminder_window_s: Positive = 20.0
     chatty_limit: Annotated[int, Field(ge=0)] = 3
     """Robot utterances tolerated within ``chatty_window_s``; each one beyond lowers engagement."""
-    chatty_window_s: Positive = 20.0
+    chatty_window_s: Positive = 30.0
     chatty_penalty: Unit = 0.1
     distraction_per_s: Unit = 0.0
     """Probability per second that the child's attention drifts away from the game."""

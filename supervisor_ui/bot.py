@@ -2,12 +2,15 @@
 
 The expert's rules, in order (the first that applies is what it wants the robot to do now):
 
-1. **A failed interaction** in the last ``react_window_s`` that was not yet answered: *remind rules*.
-2. **A correct feed** in the last ``react_window_s`` not yet praised: *congratulate*.
+1. **A failed interaction** in the last ``react_window_s`` that was not yet answered: *remind rules*
+   (at most once in ``praise_cooldown_s``).
+2. **A correct feed** in the last ``react_window_s`` not yet praised: *congratulate* (at most once in
+   ``praise_cooldown_s``).
    Both highlight no item: what they rest on is the event itself, which every mask holds.
 3. **A hungry animal** (energy below ``hungry_below``) that the child has not touched for
-   ``neglect_s`` and the robot has not helped for ``help_cooldown_s``: *move it close to* its nearest
-   living food, highlighting the animal and that food.
+   ``neglect_s`` and the robot has not helped for ``help_cooldown_s``: *move it close to* the nearest
+   living food it has not eaten yet this round (a link to show; else its nearest food), highlighting
+   the animal and that food.
 4. **The child idle** for ``idle_s``: *encourage* (no items: the generic dimensions carry it).
 5. Otherwise: *wait*.
 
@@ -60,11 +63,13 @@ class BotProfile:
     patience_s: float = 2.5
     """Seconds the robot must have been idle with nothing proposed before the bot acts itself: time for
     the robot to show what it would do."""
-    hungry_below: float = 0.5
-    neglect_s: float = 15.0
-    help_cooldown_s: float = 20.0
+    hungry_below: float = 0.6
+    neglect_s: float = 10.0
+    help_cooldown_s: float = 15.0
     idle_s: float = 12.0
     encourage_cooldown_s: float = 20.0
+    praise_cooldown_s: float = 15.0
+    """At most one congratulation (and one rule reminder) in this many seconds: a chatty robot bores."""
     react_window_s: float = 4.0
 
 
@@ -106,6 +111,7 @@ class SupervisorBot:
         self._last_offer = -math.inf
         self._scheduled.clear()
         self._declined: set[tuple[str, float]] = set()
+        self._eaten: set[tuple[str, str]] = set()
 
     # ----------------------------------------------------------------------------- Supervisor
     def observe(self, event: Mapping[str, Any]) -> None:
@@ -117,6 +123,7 @@ class SupervisorBot:
             items = tuple(event["items"])
             if event["kind"] == "eat":
                 self._last_feed = (t, (items[0], items[1]))
+                self._eaten.add((items[0], self.web.spec(items[1]).species))
             elif event["kind"] == "failed_interaction":
                 self._last_fail = (t, (items[0], items[1]))
             elif event["kind"] == "touch" and event.get("by") == "child":
@@ -154,16 +161,14 @@ class SupervisorBot:
     def wish(self, view: SessionView) -> Wish | None:
         """What the rules want the robot to do now (None: wait)."""
         pr, t = self.profile, view.t
-        if self._fresh(self._last_fail, t) and not self._said_since("remind_rules", self._last_fail):
-            assert self._last_fail is not None
+        if self._due("remind_rules", self._last_fail, t):
             return Wish("remind_rules", ())
-        if self._fresh(self._last_feed, t) and not self._said_since("congratulate", self._last_feed):
-            assert self._last_feed is not None
+        if self._due("congratulate", self._last_feed, t):
             return Wish("congratulate", ())
         hungry = self._neglected_hungry(view)
         if hungry:
             animal = hungry[0]
-            food = self._nearest_food(view, animal)
+            food = self._teaching_food(view, animal)
             if food is not None:
                 return Wish(f"move_close:{animal}:{food}", (animal, food))
         if t - self._child_last >= pr.idle_s and t - self._last_said.get("encourage", -math.inf) >= pr.encourage_cooldown_s:
@@ -176,9 +181,9 @@ class SupervisorBot:
         parts = action.split(":")
         head = parts[0]
         if head == "remind_rules":
-            return self._fresh(self._last_fail, t) and not self._said_since("remind_rules", self._last_fail)
+            return self._due("remind_rules", self._last_fail, t)
         if head == "congratulate":
-            return self._fresh(self._last_feed, t) and not self._said_since("congratulate", self._last_feed)
+            return self._due("congratulate", self._last_feed, t)
         if head == "encourage":
             if t - self._child_last >= pr.idle_s * 0.75:
                 return True
@@ -201,6 +206,11 @@ class SupervisorBot:
         return False
 
     # ----------------------------------------------------------------------------- internals
+    def _due(self, head: str, last: tuple[float, Any] | None, t: float) -> bool:
+        """A fresh event not yet answered, and the same words not said too recently."""
+        recently = t - self._last_said.get(head, -math.inf) < self.profile.praise_cooldown_s
+        return self._fresh(last, t) and not self._said_since(head, last) and not recently
+
     def _fresh(self, last: tuple[float, Any] | None, t: float) -> bool:
         return last is not None and t - last[0] <= self.profile.react_window_s
 
@@ -219,6 +229,18 @@ class SupervisorBot:
             and self._nearest_food(view, a) is not None
         ]
         return sorted(out, key=lambda a: view.energies[a])
+
+    def _teaching_food(self, view: SessionView, animal: str) -> str | None:
+        """The nearest living food of a species this animal has not eaten yet this round (a new link
+        to show the child), else the nearest living food."""
+        fresh = [f for f in self.web.foods_of(animal) if f in view.alive and (animal, self.web.spec(f).species) not in self._eaten]
+        return self._nearest(view, animal, fresh) or self._nearest_food(view, animal)
+
+    def _nearest(self, view: SessionView, animal: str, foods: list[str]) -> str | None:
+        if not foods:
+            return None
+        ax, ay = view.positions[animal]
+        return min(foods, key=lambda f: math.dist((ax, ay), view.positions[f]))
 
     def _nearest_food(self, view: SessionView, animal: str) -> str | None:
         foods = [f for f in self.web.foods_of(animal) if f in view.alive]
