@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import queue
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -39,10 +39,13 @@ from sandtray.foodweb import FoodWeb
 from sandtray.game import GameEvent, GameRules, SandtrayGame
 from sandtray.supervision import (
     CONDITIONS,
+    ChildTouch,
     Command,
     Control,
     ProposalView,
     Respond,
+    RobotLink,
+    RobotReport,
     Select,
     Selecting,
     SessionView,
@@ -64,6 +67,8 @@ class SessionConfig:
     jitter: float = 0.02
     require_supervisor: bool = True
     """Safety interlock: the robot's own actions run only while some supervisor is attending."""
+    robot_timeout_s: float = 5.0
+    """With a robot link: seconds beyond an action's duration before an unreported action fails."""
 
 
 @dataclass
@@ -86,6 +91,8 @@ class _Running:
     source: str
     ends_at: float
     destination: tuple[float, float] | None
+    execution: int | None = None
+    """``seq`` of the execute event when a linked robot performs it (its report ends the action)."""
 
 
 class Session:
@@ -106,7 +113,9 @@ class Session:
     ) -> None:
         self.config = config or SessionConfig()
         if self.config.condition not in CONDITIONS:
-            raise ValueError(f"unknown condition {self.config.condition!r}; allowed: {', '.join(CONDITIONS)}")
+            raise ValueError(
+                f"unknown condition {self.config.condition!r}; allowed: {', '.join(CONDITIONS)}"
+            )
         self.web = web
         self.game = SandtrayGame(web, rules=rules)
         self.features = FeatureSpace(web)
@@ -153,6 +162,8 @@ class Session:
         self._last_child_touch: tuple[str, float] | None = None
         self._recent: deque[dict[str, Any]] = deque(maxlen=50)
         self._watched = True
+        self.robot_link: RobotLink | None = None
+        """A robot outside the process that performs the actions (None: the nominal durations)."""
         for sup in self.supervisors:
             self.log.subscribe(sup.observe)
         self.log.subscribe(self._recent.append)
@@ -293,8 +304,13 @@ class Session:
 
     def _end_round(self, reason: str) -> None:
         if self._pending is not None:
-            self._emit("response", proposal=self._pending.id, response="withdrawn", reason="round_end",
-                       latency=self.t - self._pending.offered_at)
+            self._emit(
+                "response",
+                proposal=self._pending.id,
+                response="withdrawn",
+                reason="round_end",
+                latency=self.t - self._pending.offered_at,
+            )
             self._pending = None
         if self._running is not None:
             self._emit("robot_interrupted", action=self._running.action.key, reason="round_end")
@@ -328,7 +344,9 @@ class Session:
         perception = ChildPerception(
             t=g.t,
             dt=self.config.tick_s,
-            positions={n: (float(x), float(y)) for n, (x, y) in zip(g.names, g.positions, strict=True)},
+            positions={
+                n: (float(x), float(y)) for n, (x, y) in zip(g.names, g.positions, strict=True)
+            },
             energies={n: float(e) for n, e in zip(g.names, g.energies, strict=True)},
             alive=frozenset(n for n, e in zip(g.names, g.energies, strict=True) if e > 0),
             robot=tuple(self._deeds),
@@ -343,7 +361,11 @@ class Session:
         if move is None:
             return
         if not g.is_alive(move.animal) or not g.is_animal[g.item(move.animal)]:
-            self._emit("error", source="child", message=f"child tried to move {move.animal!r}, which cannot move")
+            self._emit(
+                "error",
+                source="child",
+                message=f"child tried to move {move.animal!r}, which cannot move",
+            )
             return
         self._state = None
         self._emit("child_move", animal=move.animal, x=move.x, y=move.y, target=move.target)
@@ -365,17 +387,26 @@ class Session:
             try:
                 self._apply(cmd)
             except (KeyError, ValueError, TypeError) as e:
-                self._emit("error", source="supervisor", command=_describe(cmd), message=str(e).strip("'\""))
+                self._emit(
+                    "error",
+                    source="supervisor",
+                    command=_describe(cmd),
+                    message=str(e).strip("'\""),
+                )
 
     def _apply(self, cmd: Command) -> None:
         if isinstance(cmd, Control):
             self._control(cmd)
+        elif isinstance(cmd, RobotReport):
+            self._robot_report(cmd)
         elif self.paused:
             raise ValueError("the session is paused; resume it first")
         elif isinstance(cmd, Respond):
             self._respond(cmd)
         elif isinstance(cmd, Select):
             self._select(cmd)
+        elif isinstance(cmd, ChildTouch):
+            self._child_touch(cmd)
         elif isinstance(cmd, Selecting):
             if cmd.active != self._selecting:
                 self._selecting = cmd.active
@@ -407,7 +438,9 @@ class Session:
                 self._withdraw("condition")
         elif name == "window":
             if value is not None and (not isinstance(value, int | float) or value <= 0):
-                raise ValueError(f"window must be a positive number of seconds or None (never), got {value!r}")
+                raise ValueError(
+                    f"window must be a positive number of seconds or None (never), got {value!r}"
+                )
             self.window_s = None if value is None else float(value)
         elif name == "child_speed":
             if not isinstance(value, int | float) or value <= 0:
@@ -418,8 +451,13 @@ class Session:
             self.learner.save(Path(value))
         elif name == "load_memory":
             loaded = PartialStateLearner.load(Path(value))
-            if loaded.n_features != self.learner.n_features or loaded.n_actions != self.learner.n_actions:
-                raise ValueError(f"{value}: memory is for {loaded.n_features} features / {loaded.n_actions} actions")
+            if (
+                loaded.n_features != self.learner.n_features
+                or loaded.n_actions != self.learner.n_actions
+            ):
+                raise ValueError(
+                    f"{value}: memory is for {loaded.n_features} features / {loaded.n_actions} actions"
+                )
             self.learner = loaded
         elif name == "reset_memory":
             self.learner = PartialStateLearner(
@@ -435,9 +473,16 @@ class Session:
             current = "none" if p is None else str(p.id)
             raise ValueError(f"proposal {cmd.proposal} is not on screen (current: {current})")
         if cmd.response not in ("cancel", "skip", "do_it", "remove"):
-            raise ValueError(f"unknown response {cmd.response!r}; allowed: cancel, skip, do_it, remove")
+            raise ValueError(
+                f"unknown response {cmd.response!r}; allowed: cancel, skip, do_it, remove"
+            )
         self._pending = None
-        self._emit("response", proposal=p.id, response=cmd.response, latency=round(self.t - p.offered_at, 9))
+        self._emit(
+            "response",
+            proposal=p.id,
+            response=cmd.response,
+            latency=round(self.t - p.offered_at, 9),
+        )
         if cmd.response == "cancel":
             self._reward(p.action, p.state, p.mask, -1.0, source="cancel", proposal=p.id)
         elif cmd.response == "skip":
@@ -457,14 +502,18 @@ class Session:
         if dead:
             raise ValueError(f"{action.key} involves {', '.join(dead)}, which is dead")
         if self.condition == "passive":
-            raise ValueError("the robot is passive in this condition; switch to supervised to command it")
+            raise ValueError(
+                "the robot is passive in this condition; switch to supervised to command it"
+            )
         state = self.state()
         mask = self.features.mask_for(items, action.action_type)
         if self._pending is not None:
             p = self._pending
             how = "corrected" if p.action.id == action.id else "superseded"
             self._pending = None
-            self._emit("response", proposal=p.id, response=how, latency=round(self.t - p.offered_at, 9))
+            self._emit(
+                "response", proposal=p.id, response=how, latency=round(self.t - p.offered_at, 9)
+            )
         self._reward(action, state, mask, 1.0, source="teacher", highlights=list(items))
         if self._running is not None:
             self._queued = (action, items)
@@ -476,8 +525,13 @@ class Session:
         p = self._pending
         if p is not None:
             self._pending = None
-            self._emit("response", proposal=p.id, response=response, reason=reason,
-                       latency=round(self.t - p.offered_at, 9))
+            self._emit(
+                "response",
+                proposal=p.id,
+                response=response,
+                reason=reason,
+                latency=round(self.t - p.offered_at, 9),
+            )
 
     # ================================================================================ learning
     def _reward(
@@ -585,8 +639,16 @@ class Session:
             self._execute(action, source="autonomous", proposal=pid)
             return
         self._pending = _Pending(
-            pid, action, state.copy(), proposal.mask.copy(), proposal.similarity,
-            proposal.expected_reward, self.t, deadline, destination, highlights,
+            pid,
+            action,
+            state.copy(),
+            proposal.mask.copy(),
+            proposal.similarity,
+            proposal.expected_reward,
+            self.t,
+            deadline,
+            destination,
+            highlights,
         )
 
     def _check_deadline(self) -> None:
@@ -597,7 +659,9 @@ class Session:
             self._withdraw("no supervisor attending: the robot holds", response="withheld")
             return
         self._pending = None
-        self._emit("response", proposal=p.id, response="none", latency=round(self.t - p.offered_at, 9))
+        self._emit(
+            "response", proposal=p.id, response="none", latency=round(self.t - p.offered_at, 9)
+        )
         self._reward(p.action, p.state, p.mask, 1.0, source="no_reaction", proposal=p.id)
         self._execute(p.action, source="proposal", proposal=p.id)
 
@@ -606,7 +670,9 @@ class Session:
         if not action.is_move:
             return None
         g = self.game
-        positions = {n: (float(x), float(y)) for n, (x, y) in zip(g.names, g.positions, strict=True)}
+        positions = {
+            n: (float(x), float(y)) for n, (x, y) in zip(g.names, g.positions, strict=True)
+        }
         return self.catalogue.destination(action, positions)
 
     def _execute(self, action: RobotAction, *, source: str, proposal: int | None = None) -> None:
@@ -616,7 +682,7 @@ class Session:
             return
         destination = self._destination(action)
         utterance = self._speech.say(action) if action.kind != "wait" else ""
-        self._emit(
+        event = self._emit(
             "execute",
             action=action.key,
             source=source,
@@ -629,14 +695,44 @@ class Session:
         self._state = None
         self._deeds.append(RobotDeed(action.kind, action.subject, action.target, self.t))
         self._running = _Running(action, source, round(self.t + action.duration_s, 9), destination)
+        link = self.robot_link
+        if link is not None and link.connected and action.duration_s > 0:
+            self._running.execution = int(event["seq"])
+            limit = action.duration_s + self.config.robot_timeout_s
+            self._running.ends_at = round(self.t + limit, 9)
         if action.duration_s <= 0:
             self._finish_robot_action()
 
     def _finish_robot_action(self) -> None:
         r = self._running
-        if r is None or self.t < r.ends_at - 1e-9:
+        if r is None:
+            return
+        if r.execution is not None:
+            link = self.robot_link
+            if link is None or not link.connected:
+                self._running = None
+                self._emit(
+                    "robot_failed",
+                    action=r.action.key,
+                    execution=r.execution,
+                    reason="robot disconnected",
+                )
+            elif self.t >= r.ends_at - 1e-9:
+                self._running = None
+                timeout = self.config.robot_timeout_s
+                self._emit(
+                    "robot_failed",
+                    action=r.action.key,
+                    execution=r.execution,
+                    reason=f"timeout: the robot did not report within {timeout:g} s",
+                )
+            return
+        if self.t < r.ends_at - 1e-9:
             return
         self._running = None
+        self._complete_robot_action(r)
+
+    def _complete_robot_action(self, r: _Running) -> None:
         if r.action.is_move and r.destination is not None and r.action.subject is not None:
             if self.game.is_alive(r.action.subject):
                 self._state = None
@@ -652,6 +748,111 @@ class Session:
         action, _ = self._queued
         self._queued = None
         self._execute(action, source="teacher")
+
+    # ================================================================================ outside world
+    def _robot_report(self, cmd: RobotReport) -> None:
+        r = self._running
+        if r is None or r.execution is None or r.execution != cmd.execution:
+            current = "none" if r is None or r.execution is None else str(r.execution)
+            raise ValueError(f"execution {cmd.execution} is not in progress (current: {current})")
+        self._running = None
+        if cmd.ok:
+            self._complete_robot_action(r)
+        else:
+            self._emit(
+                "robot_failed",
+                action=r.action.key,
+                execution=r.execution,
+                reason=f"robot: {cmd.reason or 'failed'}",
+            )
+
+    def _child_touch(self, cmd: ChildTouch) -> None:
+        g = self.game
+        if g.over:
+            raise ValueError("the round is over")
+        if cmd.animal not in self.web.animals:
+            animals = ", ".join(self.web.animals)
+            raise ValueError(f"{cmd.animal!r} is not an animal; animals: {animals}")
+        if not g.is_alive(cmd.animal):
+            raise ValueError(f"{cmd.animal} is dead and cannot move")
+        r = self._running
+        if r is not None and r.action.is_move and r.action.subject == cmd.animal:
+            raise ValueError(f"the robot is moving the {cmd.animal}")
+        self._state = None
+        self._emit(
+            "child_move", animal=cmd.animal, x=cmd.x, y=cmd.y, target=None, source="touchscreen"
+        )
+        self._game_events(g.child_move(cmd.animal, cmd.x, cmd.y))
+        if g.over:
+            self._end_round(self._end_reason())
+
+    # ================================================================================ resume
+    def restore(
+        self,
+        *,
+        round_index: int,
+        game: Mapping[str, Any],
+        context: Mapping[str, Any] | None = None,
+        next_proposal_id: int = 1,
+        last_proposal_t: float = -np.inf,
+        condition: str | None = None,
+        window_s: float | str | None = "keep",
+        paused: bool = False,
+        withdrawn_proposal: int | None = None,
+        interrupted_action: str | None = None,
+        entropy: int = 0,
+        info: Mapping[str, Any] | None = None,
+    ) -> None:
+        """Continue an interrupted session instead of :meth:`start` (see :mod:`sandtray.resume`).
+
+        The caller rebuilt all of this from the log; the session takes the round up where the log
+        ends, logs a ``resumed`` event, and settles what the crash left open: a proposal that was on
+        screen is withdrawn and an action in progress is interrupted, so every proposal still has
+        exactly one response. ``entropy`` (the log position) gives the child, layout and speech
+        fresh seeded streams, so a resumed run is reproducible from its log too.
+        """
+        if self.started:
+            raise RuntimeError("restore() replaces start(); this session has already started")
+        self.started = True
+        streams = np.random.SeedSequence([self.seed, entropy]).spawn(3)
+        self._child_rng = np.random.default_rng(streams[0])
+        self._layout_rng = np.random.default_rng(streams[1])
+        self._speech = UtterancePool(np.random.default_rng(streams[2]))
+        if condition is not None:
+            if condition not in CONDITIONS:
+                allowed = ", ".join(CONDITIONS)
+                raise ValueError(f"unknown condition {condition!r}; allowed: {allowed}")
+            self.condition = condition
+        if window_s != "keep":
+            self.window_s = None if window_s is None else float(window_s)
+        self.child.begin(self.web, self._child_rng)
+        self.child.start_round(round_index)
+        self.round = round_index
+        self.game.restore(dict(game))
+        self.context.reset()
+        if context is not None:
+            self.context.restore(dict(context))
+        self._next_proposal_id = next_proposal_id
+        self._last_proposal_t = last_proposal_t
+        self.paused = paused
+        self._emit(
+            "resumed",
+            memory_instances=len(self.learner),
+            threshold=self.learner.threshold,
+            **dict(info or {}),
+        )
+        if withdrawn_proposal is not None:
+            self._emit(
+                "response",
+                proposal=withdrawn_proposal,
+                response="withdrawn",
+                reason="resumed",
+                latency=None,
+            )
+        if interrupted_action is not None:
+            self._emit("robot_interrupted", action=interrupted_action, reason="resumed")
+        if self.game.over:
+            self._end_round(self._end_reason())
 
 
 def _describe(cmd: object) -> str:
