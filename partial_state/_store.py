@@ -1,0 +1,191 @@
+"""Row storage for the partial-state learner.
+
+The learner's hot path is one matrix-vector product over every stored instance, so instances
+live in a single contiguous, preallocated block that BLAS can stream through without gathers:
+
+    rows[:, :n]  the masked values s' (0 outside the mask)
+    rows[:, n:]  the mask itself, as 0/1 in the same float dtype
+
+Keeping the mask as floats costs memory (BLAS has no boolean or bit-packed kernels), but it is
+what lets ``rows @ [-2s, s*s]`` produce ``sum_mask(s'^2 - 2 s' s + s^2) - sum_mask(s'^2)`` for all
+instances in a single memory-bound pass. Per-row scalars sit in parallel 1-D arrays.
+
+Everything here is bookkeeping that keeps the learner's arithmetic free of Python loops over
+instances: stable ids survive swap-with-last removal, a recency stamp orders instances for the
+tie-break, per-action row lists make "closest instance of one action" independent of the other
+actions, and a hash map finds an identical partial state without a scan.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+GROWTH = 1.5
+"""Capacity multiplier when the block is full: amortised O(1) inserts with at most 50% slack
+(doubling would allow up to 100% slack, which the memory budget cannot afford)."""
+
+
+class InstanceStore:
+    """Contiguous, growable arrays of instances with O(1) insert, replace and remove."""
+
+    def __init__(self, n_features: int, n_actions: int, capacity: int, dtype: np.dtype[Any]):
+        self.n_features = n_features
+        self.n_actions = n_actions
+        self.dtype = dtype
+        self.size = 0
+        cap = max(int(capacity), 1)
+        n = n_features
+        self.rows = np.empty((cap, 2 * n), dtype=dtype)
+        # D = 1 - (sum s'^2 + rows @ [-2s, s*s]) / n' = base - (rows @ [-2s, s*s]) * inv_n:
+        # the query-independent part is folded into ``base`` (float64) once, at insert.
+        self.base = np.empty(cap, dtype=np.float64)
+        self.inv_n = np.empty(cap, dtype=np.float64)  # 1 / n'
+        self.action = np.empty(cap, dtype=np.intp)
+        self.reward = np.empty(cap, dtype=np.float64)
+        self.ident = np.empty(cap, dtype=np.int64)
+        self.stamp = np.empty(cap, dtype=np.int64)  # larger = more recent
+        self.slot = np.empty(cap, dtype=np.intp)  # position of the row in its action's list
+        self.row_of_id: dict[int, int] = {}
+        self.id_of_key: dict[bytes, int] = {}
+        self.action_rows: list[np.ndarray] = [np.empty(0, dtype=np.intp)] * n_actions
+        self.action_count = np.zeros(n_actions, dtype=np.intp)
+        self.next_id = 0
+        self.next_stamp = 0
+
+    # -- sizes ---------------------------------------------------------------------------------
+
+    @property
+    def capacity(self) -> int:
+        return int(self.rows.shape[0])
+
+    def _row_arrays(self) -> tuple[np.ndarray, ...]:
+        return (
+            self.rows,
+            self.base,
+            self.inv_n,
+            self.action,
+            self.reward,
+            self.ident,
+            self.stamp,
+            self.slot,
+        )
+
+    def allocated_nbytes(self) -> int:
+        """Bytes held by the row arrays, including unused capacity."""
+        per_action = sum(a.nbytes for a in self.action_rows) + self.action_count.nbytes
+        return sum(a.nbytes for a in self._row_arrays()) + per_action
+
+    def used_nbytes(self) -> int:
+        """Bytes of the row arrays that hold live instances (excludes spare capacity)."""
+        per_row = sum(a.itemsize * (a.shape[1] if a.ndim == 2 else 1) for a in self._row_arrays())
+        # each live row also occupies one entry in its action's row list
+        return self.size * (per_row + np.dtype(np.intp).itemsize)
+
+    def _grow(self, need: int) -> None:
+        cap = self.capacity
+        if need <= cap:
+            return
+        new_cap = max(need, int(cap * GROWTH) + 1)
+        for name in ("rows", "base", "inv_n", "action", "reward", "ident", "stamp", "slot"):
+            old = getattr(self, name)
+            new = np.empty((new_cap, *old.shape[1:]), dtype=old.dtype)
+            new[: self.size] = old[: self.size]
+            setattr(self, name, new)
+
+    # -- keys ----------------------------------------------------------------------------------
+
+    def key(self, action: int, mask: np.ndarray, masked_values: np.ndarray) -> bytes:
+        """Identity of a partial state: action, mask bits and the masked values' stored bytes."""
+        return (
+            int(action).to_bytes(8, "little", signed=True)
+            + np.packbits(mask).tobytes()
+            + masked_values.tobytes()
+        )
+
+    def key_of_row(self, row: int) -> bytes:
+        n = self.n_features
+        mask = self.rows[row, n:] != 0
+        return self.key(int(self.action[row]), mask, self.rows[row, :n][mask])
+
+    # -- mutation ------------------------------------------------------------------------------
+
+    def append(
+        self,
+        action: int,
+        mask: np.ndarray,
+        masked_values: np.ndarray,
+        reward: float,
+        *,
+        ident: int | None = None,
+        stamp: int | None = None,
+    ) -> int:
+        """Store a new instance and return its id (``ident``/``stamp`` are used when reloading)."""
+        n = self.n_features
+        self._grow(self.size + 1)
+        r = self.size
+        row = self.rows[r]
+        row[:n] = 0
+        row[:n][mask] = masked_values
+        row[n:] = mask
+        vals64 = masked_values.astype(np.float64)
+        inv_n = 1.0 / float(np.count_nonzero(mask))
+        self.base[r] = 1.0 - float(vals64 @ vals64) * inv_n
+        self.inv_n[r] = inv_n
+        self.action[r] = action
+        self.reward[r] = reward
+        if ident is None:
+            ident = self.next_id
+        self.next_id = max(self.next_id, ident + 1)
+        self.ident[r] = ident
+        self.stamp[r] = self.take_stamp() if stamp is None else stamp
+        self.next_stamp = max(self.next_stamp, int(self.stamp[r]) + 1)
+        self.row_of_id[ident] = r
+        self._link(action, r)
+        self.size += 1
+        return ident
+
+    def take_stamp(self) -> int:
+        stamp = self.next_stamp
+        self.next_stamp += 1
+        return stamp
+
+    def _link(self, action: int, row: int) -> None:
+        rows = self.action_rows[action]
+        count = int(self.action_count[action])
+        if count == rows.shape[0]:
+            grown = np.empty(max(4, int(count * GROWTH) + 1), dtype=np.intp)
+            grown[:count] = rows[:count]
+            self.action_rows[action] = rows = grown
+        rows[count] = row
+        self.slot[row] = count
+        self.action_count[action] = count + 1
+
+    def _unlink(self, action: int, row: int) -> None:
+        rows = self.action_rows[action]
+        last = int(self.action_count[action]) - 1
+        k = int(self.slot[row])
+        moved = int(rows[last])
+        rows[k] = moved
+        self.slot[moved] = k
+        self.action_count[action] = last
+
+    def delete_row(self, row: int) -> int:
+        """Remove a row by moving the last row into its place; returns the removed id."""
+        ident = int(self.ident[row])
+        self.id_of_key.pop(self.key_of_row(row), None)
+        self._unlink(int(self.action[row]), row)
+        del self.row_of_id[ident]
+        last = self.size - 1
+        if row != last:
+            for arr in self._row_arrays():
+                arr[row] = arr[last]
+            # the moved row keeps its slot but its action's list must point at the new row
+            self.action_rows[int(self.action[row])][int(self.slot[row])] = row
+            self.row_of_id[int(self.ident[row])] = row
+        self.size = last
+        return ident
+
+    def rows_of_action(self, action: int) -> np.ndarray:
+        return self.action_rows[action][: int(self.action_count[action])]

@@ -1,0 +1,592 @@
+"""Instance-based action selection over partial states (Algorithm 1, Senft et al.).
+
+A supervisor rates an action in a state and highlights the features that mattered; the learner
+keeps the triple (action a, partial state s' = state restricted to the highlighted mask,
+reward r). For a new state s, Algorithm 1 reads:
+
+    for each action a:
+        for each instance p = (s', r) of a:
+            D(p) = 1 - sum_{i in mask(p)} (s'(i) - s(i))^2 / n'(p)
+        p_hat = argmax_p D(p)
+        r_hat(a) = D(p_hat) * r(p_hat)
+    pi(s) = argmax_a r_hat(a)
+
+and the study proposes pi(s) only when r_hat beats an adaptive threshold t.
+
+Both loops are replaced by array operations. Expanding the square over the mask,
+
+    sum_mask (s' - s)^2 = sum_mask s'^2  -  2 s'.s  +  m.(s*s)
+
+where s' is stored densely with zeros outside the mask and m is the mask as 0/1. The first term
+is precomputed per instance; the other two are one matrix-vector product of the stored block
+[s' | m] with the vector [-2s, s*s]. That pass is memory-bound, which is the point: it reads
+every stored byte once and nothing else. The product is done in the storage dtype and loses
+digits to cancellation, so it only shortlists, per action, the instances that can still be the
+closest given a rigorous error bound; those few are then recomputed directly in float64, and
+the final argmax, ties and rewards all come from the direct values. This keeps results
+deterministic (bit for bit across save/load) and makes an exact match score exactly 1.
+
+Deterministic tie-breaks:
+- between instances of one action with equal similarity, the most recently added (or most
+  recently replaced) instance wins - the supervisor's latest word is the one that counts;
+- between actions with equal expected reward, the lowest action id wins.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from partial_state._store import InstanceStore
+
+FORMAT = "partial-state-learner/1"
+_EXACT_CHUNK = 4096  # rows per block in the direct float64 recomputation (bounds temporaries)
+_PRUNE_MIN = 64  # below this many candidates, pruning costs more than it saves
+
+
+class _ArrayFieldsEq:
+    """Field-wise equality that treats numpy arrays by value (dataclass ``==`` cannot)."""
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        return all(
+            np.array_equal(getattr(self, f.name), getattr(other, f.name))
+            for f in fields(self)  # type: ignore[arg-type]
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Proposal(_ArrayFieldsEq):
+    """An action the learner would take, with the evidence a supervisor needs to judge it."""
+
+    action: int
+    expected_reward: float  # r_hat = similarity * reward
+    similarity: float  # D of the closest instance of the action
+    reward: float  # r of that instance
+    mask: np.ndarray  # bool (n_features,): the features that instance was rated on (a copy)
+    instance: int  # stable id of that instance
+    threshold: float  # the threshold in force when proposed
+
+
+@dataclass(frozen=True)
+class ActionValues:
+    """Algorithm 1's per-action quantities, so callers can inspect more than the winner.
+
+    Actions without instances, or excluded by ``allowed``, have ``expected_reward = -inf``,
+    ``similarity = reward = nan`` and ``instance = -1``.
+    """
+
+    expected_reward: np.ndarray  # float64 (n_actions,)
+    similarity: np.ndarray  # float64 (n_actions,)
+    reward: np.ndarray  # float64 (n_actions,)
+    instance: np.ndarray  # int64 (n_actions,)
+
+
+@dataclass(frozen=True, eq=False)
+class Instance(_ArrayFieldsEq):
+    """One stored (action, partial state, reward) triple."""
+
+    id: int
+    action: int
+    mask: np.ndarray  # bool (n_features,)
+    values: np.ndarray  # float64 (n_features,), nan outside the mask
+    reward: float
+
+
+class PartialStateLearner:
+    """Algorithm 1 over partial states, with the study's adaptive proposal threshold."""
+
+    def __init__(
+        self,
+        n_features: int,
+        n_actions: int,
+        *,
+        threshold: float = 0.8,
+        adapt_threshold: bool = True,
+        replace_identical: bool = True,
+        capacity: int = 1024,
+        dtype: type[np.floating[Any]] | np.dtype[Any] = np.float32,
+    ) -> None:
+        if int(n_features) < 1:
+            raise ValueError(f"n_features must be >= 1, got {n_features}")
+        if int(n_actions) < 1:
+            raise ValueError(f"n_actions must be >= 1, got {n_actions}")
+        dt = np.dtype(dtype)
+        if dt not in (np.dtype(np.float32), np.dtype(np.float64)):
+            raise ValueError(f"dtype must be float32 or float64, got {dt}")
+        if int(capacity) < 1:
+            raise ValueError(f"capacity must be >= 1, got {capacity}")
+        self._threshold = _finite(threshold, "threshold")
+        self._adapt = bool(adapt_threshold)
+        self._replace = bool(replace_identical)
+        self._store = InstanceStore(int(n_features), int(n_actions), int(capacity), dt)
+        # Worst-case error of the storage-dtype product on D, for any instance: the product sums
+        # 2n terms whose magnitudes add up to at most 3n' (|2 s' s| <= 2, m s^2 <= 1), and s*s is
+        # itself rounded once. Dividing by n' leaves a bound independent of the instance; the
+        # factor 2 is a safety margin over the classical gamma_k bound.
+        eps = float(np.finfo(dt).eps)  # = 2u
+        self._tol = 2.0 * (3.0 * (2 * int(n_features) + 2) * eps + eps)
+
+    # -- properties ----------------------------------------------------------------------------
+
+    @property
+    def n_features(self) -> int:
+        return self._store.n_features
+
+    @property
+    def n_actions(self) -> int:
+        return self._store.n_actions
+
+    @property
+    def threshold(self) -> float:
+        """Expected reward a proposal must strictly exceed."""
+        return self._threshold
+
+    @threshold.setter
+    def threshold(self, value: float) -> None:
+        self._threshold = _finite(value, "threshold")
+
+    @property
+    def adapt_threshold(self) -> bool:
+        """Whether ratings move the threshold (freeze it e.g. to replay a recorded session)."""
+        return self._adapt
+
+    @adapt_threshold.setter
+    def adapt_threshold(self, value: bool) -> None:
+        self._adapt = bool(value)
+
+    @property
+    def replace_identical(self) -> bool:
+        return self._replace
+
+    @property
+    def dtype(self) -> np.dtype[Any]:
+        return self._store.dtype
+
+    @property
+    def capacity(self) -> int:
+        """Rows allocated; grows by 1.5x when full."""
+        return self._store.capacity
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes allocated by the instance arrays (including spare capacity)."""
+        return self._store.allocated_nbytes()
+
+    @property
+    def used_nbytes(self) -> int:
+        """Bytes of the instance arrays occupied by live instances."""
+        return self._store.used_nbytes()
+
+    def __len__(self) -> int:
+        return self._store.size
+
+    def instance_ids(self) -> np.ndarray:
+        """Ids of all stored instances, in storage order (a copy)."""
+        return self._store.ident[: self._store.size].copy()
+
+    # -- learning ------------------------------------------------------------------------------
+
+    def add(self, action: int, state: np.ndarray, mask: np.ndarray, reward: float) -> int:
+        """Record that ``action`` earned ``reward`` in the partial state ``state[mask]``.
+
+        The whole state is passed (not just s') so the threshold can be adapted against how
+        similar this situation was to what the learner already knew for the action: a reward
+        on an unfamiliar situation (D < t) means the learner was too shy and t drops by
+        (t - D)/10; a penalty on a familiar one (D > t) means it was too bold and t rises by
+        (D - t)/5. An identical partial state for the same action replaces the old rating, so
+        the memory follows the supervisor's changing policy instead of averaging over it.
+        Returns the instance id (the replaced instance keeps its id).
+        """
+        st = self._store
+        a = self._check_action(action)
+        s = self._check_state(state, "state")
+        m = self._check_mask(mask)
+        r = _finite(reward, "reward")
+
+        if self._adapt and st.action_count[a] > 0:
+            _, d_closest = self._closest_of_action(a, s)
+            t = self._threshold
+            if r > 0 and d_closest < t:
+                self._threshold = t - (t - d_closest) / 10.0
+            elif r < 0 and d_closest > t:
+                self._threshold = t + (d_closest - t) / 5.0
+
+        values = s[m].astype(st.dtype) + st.dtype.type(0)  # +0 folds -0.0 into 0.0 for the key
+        if self._replace:
+            key = st.key(a, m, values)
+            existing = st.id_of_key.get(key)
+            if existing is not None:
+                row = st.row_of_id[existing]
+                st.reward[row] = r
+                st.stamp[row] = st.take_stamp()
+                return existing
+            ident = st.append(a, m, values, r)
+            st.id_of_key[key] = ident
+            return ident
+        return st.append(a, m, values, r)
+
+    def remove(self, instance: int) -> None:
+        """Forget one instance (e.g. a rating the supervisor retracted)."""
+        row = self._row(instance)
+        self._store.delete_row(row)
+
+    def remove_closest(self, action: int, state: np.ndarray) -> int | None:
+        """Forget the instance that currently drives ``action`` in ``state``; returns its id."""
+        a = self._check_action(action)
+        s = self._check_state(state, "state")
+        if self._store.action_count[a] == 0:
+            return None
+        row, _ = self._closest_of_action(a, s)
+        return self._store.delete_row(row)
+
+    def instance(self, instance_id: int) -> Instance:
+        """The stored triple behind an id (e.g. to show a supervisor why an action came up)."""
+        st = self._store
+        row = self._row(instance_id)
+        n = st.n_features
+        mask = st.rows[row, n:] != 0
+        values = np.full(n, np.nan)
+        values[mask] = st.rows[row, :n][mask]
+        return Instance(
+            id=int(instance_id),
+            action=int(st.action[row]),
+            mask=mask,
+            values=values,
+            reward=float(st.reward[row]),
+        )
+
+    # -- acting --------------------------------------------------------------------------------
+
+    def evaluate(self, state: np.ndarray, allowed: np.ndarray | None = None) -> ActionValues:
+        """Per-action closest instance and expected reward in ``state``."""
+        s = self._check_state(state, "state")
+        ok = self._check_allowed(allowed)
+        return self._evaluate(s, ok)
+
+    def best(self, state: np.ndarray, allowed: np.ndarray | None = None) -> Proposal | None:
+        """The argmax of Algorithm 1 regardless of the threshold.
+
+        Useful when the question is "what would the learner do" rather than "would it dare":
+        supervisor interfaces and autonomous runs both need it.
+        """
+        s = self._check_state(state, "state")
+        ok = self._check_allowed(allowed)
+        st = self._store
+        if not st.size:
+            return None
+        rows, sim = self._closest(s, None, allowed=ok, contenders_only=True)
+        if not rows.shape[0]:
+            return None
+        r_hat = sim * st.reward[rows]
+        i = int(np.argmax(r_hat))  # winners are ordered by action: first max = lowest id
+        row = int(rows[i])
+        n = st.n_features
+        return Proposal(
+            action=int(st.action[row]),
+            expected_reward=float(r_hat[i]),
+            similarity=float(sim[i]),
+            reward=float(st.reward[row]),
+            mask=st.rows[row, n:] != 0,
+            instance=int(st.ident[row]),
+            threshold=self._threshold,
+        )
+
+    def propose(self, state: np.ndarray, allowed: np.ndarray | None = None) -> Proposal | None:
+        """The action to suggest to the supervisor, or None if nothing is convincing enough."""
+        p = self.best(state, allowed)
+        if p is None or not p.expected_reward > self._threshold:
+            return None
+        return p
+
+    # -- persistence ---------------------------------------------------------------------------
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe snapshot (the study kept its memory as JSON between sessions)."""
+        st = self._store
+        n = st.n_features
+        k = st.size
+        masks = st.rows[:k, n:] != 0
+        instances = [
+            {
+                "id": int(st.ident[i]),
+                "action": int(st.action[i]),
+                "stamp": int(st.stamp[i]),
+                "mask": np.flatnonzero(masks[i]).tolist(),
+                "values": st.rows[i, :n][masks[i]].astype(np.float64).tolist(),
+                "reward": float(st.reward[i]),
+            }
+            for i in range(k)
+        ]
+        return {**self._meta(), "instances": instances}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> PartialStateLearner:
+        learner = cls._from_meta(data)
+        n = learner.n_features
+        for inst in data["instances"]:
+            mask = np.zeros(n, dtype=bool)
+            mask[np.asarray(inst["mask"], dtype=np.intp)] = True
+            values = np.asarray(inst["values"], dtype=np.float64)
+            learner._restore(int(inst["action"]), mask, values, float(inst["reward"]),
+                             int(inst["id"]), int(inst["stamp"]))  # fmt: skip
+        return learner
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write an ``.npz`` snapshot atomically, so a crash never leaves half a memory."""
+        st = self._store
+        n = st.n_features
+        k = st.size
+        arrays = {
+            "meta": np.array(json.dumps(self._meta())),
+            "values": st.rows[:k, :n],
+            "mask": st.rows[:k, n:] != 0,
+            "action": st.action[:k],
+            "reward": st.reward[:k],
+            "ident": st.ident[:k],
+            "stamp": st.stamp[:k],
+        }
+        target = Path(path)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez(f, **arrays)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, target)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> PartialStateLearner:
+        with np.load(Path(path), allow_pickle=False) as z:
+            learner = cls._from_meta(json.loads(str(z["meta"])))
+            values, masks = z["values"], z["mask"]
+            action, reward, ident, stamp = z["action"], z["reward"], z["ident"], z["stamp"]
+        for i in range(values.shape[0]):
+            m = masks[i]
+            learner._restore(int(action[i]), m, values[i][m], float(reward[i]),
+                             int(ident[i]), int(stamp[i]))  # fmt: skip
+        return learner
+
+    def _meta(self) -> dict[str, Any]:
+        st = self._store
+        return {
+            "format": FORMAT,
+            "n_features": st.n_features,
+            "n_actions": st.n_actions,
+            "threshold": self._threshold,
+            "adapt_threshold": self._adapt,
+            "replace_identical": self._replace,
+            "capacity": st.capacity,
+            "dtype": st.dtype.name,
+            "next_id": st.next_id,
+            "next_stamp": st.next_stamp,
+        }
+
+    @classmethod
+    def _from_meta(cls, meta: dict[str, Any]) -> PartialStateLearner:
+        if meta.get("format") != FORMAT:
+            raise ValueError(f"not a {FORMAT} snapshot (format={meta.get('format')!r})")
+        learner = cls(
+            int(meta["n_features"]),
+            int(meta["n_actions"]),
+            threshold=float(meta["threshold"]),
+            adapt_threshold=bool(meta["adapt_threshold"]),
+            replace_identical=bool(meta["replace_identical"]),
+            capacity=int(meta["capacity"]),
+            dtype=np.dtype(meta["dtype"]),
+        )
+        learner._store.next_id = int(meta["next_id"])
+        learner._store.next_stamp = int(meta["next_stamp"])
+        return learner
+
+    def _restore(
+        self,
+        action: int,
+        mask: np.ndarray,
+        masked_values: np.ndarray,
+        reward: float,
+        ident: int,
+        stamp: int,
+    ) -> None:
+        st = self._store
+        values = np.asarray(masked_values).astype(st.dtype)
+        st.append(action, mask, values, reward, ident=ident, stamp=stamp)
+        if self._replace:
+            st.id_of_key[st.key(action, mask, values)] = ident
+
+    # -- the vectorised Algorithm 1 ------------------------------------------------------------
+
+    def _query(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The state rounded to the storage dtype (so identical partial states give distance
+        exactly 0) and the vector [-2s, s*s] that turns the stored block into distances."""
+        n = self.n_features
+        x = np.empty(2 * n, dtype=self._store.dtype)
+        s_dt = x[n:]
+        s_dt[:] = s
+        np.multiply(s_dt, -2, out=x[:n])
+        s64 = s_dt.astype(np.float64)
+        s_dt *= s_dt
+        return s64, x
+
+    def _exact_similarity(self, rows: np.ndarray, s64: np.ndarray) -> np.ndarray:
+        """D computed term by term in float64, for the short list of rows that matter."""
+        st = self._store
+        n = st.n_features
+        out = np.empty(rows.shape[0], dtype=np.float64)
+        for start in range(0, rows.shape[0], _EXACT_CHUNK):
+            idx = rows[start : start + _EXACT_CHUNK]
+            block = st.rows[idx]
+            diff = block[:, :n] - s64  # float64
+            diff *= block[:, n:]
+            d = np.einsum("ij,ij->i", diff, diff)
+            d *= st.inv_n[idx]
+            out[start : start + _EXACT_CHUNK] = np.subtract(1.0, d, out=d)
+        return out
+
+    def _closest(
+        self,
+        s: np.ndarray,
+        rows: np.ndarray | None,
+        *,
+        allowed: np.ndarray | None = None,
+        contenders_only: bool = False,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Per action, the row of its most similar instance and that similarity.
+
+        ``rows=None`` means all instances. Returns (winner rows, their D), one per action that
+        has an instance in ``rows`` (and is ``allowed``), ordered by action. With
+        ``contenders_only`` the actions that provably cannot have the largest expected reward
+        are dropped before the exact step, which is all ``best``/``propose`` need.
+        """
+        st = self._store
+        s64, x = self._query(s)
+        k = st.size
+        if rows is None:
+            block, base, inv_n, act = st.rows[:k], st.base[:k], st.inv_n[:k], st.action[:k]
+        else:
+            block, base, inv_n, act = st.rows[rows], st.base[rows], st.inv_n[rows], st.action[rows]
+
+        # 1. fast, slightly inexact D for every instance: one memory-bound pass
+        approx = block @ x  # -2 s'.s + m.(s*s), storage dtype
+        approx = np.subtract(base, approx * inv_n)  # float64
+
+        # 2. per action, keep every instance that may still be the true closest one
+        top = np.full(st.n_actions, -np.inf)
+        np.maximum.at(top, act, approx)
+        if allowed is not None:
+            top[~allowed] = np.inf  # nothing passes: excluded actions drop out here
+        top -= 2.0 * self._tol
+        local = np.flatnonzero(approx >= top[act])
+        cand = local if rows is None else rows[local]
+        cand_act = st.action[cand]
+
+        if contenders_only and cand.shape[0] > _PRUNE_MIN:
+            # r_hat(a) lies within tol*|r| of approx*r for whichever candidate is the true
+            # closest, so an action whose best case is below another's worst case cannot win.
+            r = st.reward[cand]
+            est = approx[local] * r
+            slack = self._tol * np.abs(r)
+            worst = np.full(st.n_actions, np.inf)
+            np.minimum.at(worst, cand_act, est - slack)
+            bar = worst[cand_act].max()  # the best worst case over actions
+            best_case = np.full(st.n_actions, -np.inf)
+            np.maximum.at(best_case, cand_act, est + slack)
+            keep = best_case[cand_act] >= bar
+            cand, cand_act = cand[keep], cand_act[keep]
+
+        # 3. exact D for the short list; argmax per action, most recent on ties
+        exact = self._exact_similarity(cand, s64)
+        order = np.lexsort((st.stamp[cand], exact, cand_act))
+        sorted_act = cand_act[order]
+        last = np.ones(order.shape[0], dtype=bool)
+        last[:-1] = sorted_act[1:] != sorted_act[:-1]
+        win = order[last]
+        return cand[win], exact[win]
+
+    def _closest_of_action(self, action: int, s: np.ndarray) -> tuple[int, float]:
+        rows, sim = self._closest(s, self._store.rows_of_action(action))
+        return int(rows[0]), float(sim[0])
+
+    def _evaluate(self, s: np.ndarray, allowed: np.ndarray | None) -> ActionValues:
+        st = self._store
+        na = st.n_actions
+        r_hat = np.full(na, -np.inf)
+        sim = np.full(na, np.nan)
+        rew = np.full(na, np.nan)
+        inst = np.full(na, -1, dtype=np.int64)
+        if st.size:
+            rows, d = self._closest(s, None, allowed=allowed)
+            act = st.action[rows]
+            sim[act] = d
+            rew[act] = st.reward[rows]
+            r_hat[act] = d * st.reward[rows]
+            inst[act] = st.ident[rows]
+        return ActionValues(expected_reward=r_hat, similarity=sim, reward=rew, instance=inst)
+
+    # -- validation ----------------------------------------------------------------------------
+
+    def _row(self, instance_id: int) -> int:
+        try:
+            return self._store.row_of_id[int(instance_id)]
+        except KeyError:
+            raise KeyError(f"no instance with id {instance_id}") from None
+
+    def _check_action(self, action: int) -> int:
+        if isinstance(action, bool) or not isinstance(action, int | np.integer):
+            raise TypeError(f"action must be an int in [0, {self.n_actions}), got {action!r}")
+        a = int(action)
+        if not 0 <= a < self.n_actions:
+            raise ValueError(f"action must be in [0, {self.n_actions}), got {a}")
+        return a
+
+    def _check_state(self, state: np.ndarray, name: str) -> np.ndarray:
+        s = np.asarray(state, dtype=np.float64)
+        if s.shape != (self.n_features,):
+            raise ValueError(f"{name} must have shape ({self.n_features},), got {s.shape}")
+        lo, hi = s.min(), s.max()
+        if not (lo >= 0.0 and hi <= 1.0):  # also false for nan
+            if not np.all(np.isfinite(s)):
+                raise ValueError(f"{name} values must be finite and in [0, 1]")
+            raise ValueError(f"{name} values must be in [0, 1], got range [{lo:g}, {hi:g}]")
+        return s
+
+    def _check_mask(self, mask: np.ndarray) -> np.ndarray:
+        m = np.asarray(mask)
+        if m.shape != (self.n_features,):
+            raise ValueError(f"mask must have shape ({self.n_features},), got {m.shape}")
+        if m.dtype != np.bool_:
+            raise ValueError(f"mask must be a boolean array, got dtype {m.dtype}")
+        if not m.any():
+            raise ValueError("mask must select at least one feature (an empty mask has no D)")
+        return m.copy()
+
+    def _check_allowed(self, allowed: np.ndarray | None) -> np.ndarray | None:
+        if allowed is None:
+            return None
+        ok = np.asarray(allowed)
+        if ok.shape != (self.n_actions,) or ok.dtype != np.bool_:
+            raise ValueError(
+                f"allowed must be a boolean array of shape ({self.n_actions},), "
+                f"got {ok.dtype} {ok.shape}"
+            )
+        return ok
+
+
+def _finite(value: float, name: str) -> float:
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return v
