@@ -17,7 +17,14 @@ import numpy as np
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
 
 ActionKind = Literal[
-    "draw_attention", "move_to", "move_close", "move_away", "congratulate", "encourage", "remind_rules", "wait"
+    "draw_attention",
+    "move_to",
+    "move_close",
+    "move_away",
+    "congratulate",
+    "encourage",
+    "remind_rules",
+    "wait",
 ]
 MOVE_KINDS: tuple[str, ...] = ("move_to", "move_close", "move_away")
 SPEECH_KINDS: tuple[str, ...] = ("congratulate", "encourage", "remind_rules")
@@ -62,7 +69,11 @@ _UTTERANCES: dict[str, tuple[str, ...]] = {
         "Careful: give each animal something it can eat.",
         "Think about what this animal eats before you move it.",
     ),
-    "draw_attention": ("Look at the {subject}!", "Have you seen the {subject}?", "What about the {subject}?"),
+    "draw_attention": (
+        "Look at the {subject}!",
+        "Have you seen the {subject}?",
+        "What about the {subject}?",
+    ),
     "move_to": (
         "I think the {subject} could eat the {target}.",
         "The {subject} might like the {target}.",
@@ -141,7 +152,9 @@ class ActionCatalogue:
     def __init__(self, web: FoodWeb, *, durations: dict[str, float] | None = None) -> None:
         self.web = web
         dur = {**DEFAULT_DURATIONS_S, **(durations or {})}
-        specs: list[tuple[str, str | None, str | None]] = [("draw_attention", n, None) for n in web.names]
+        specs: list[tuple[str, str | None, str | None]] = [
+            ("draw_attention", n, None) for n in web.names
+        ]
         for kind in MOVE_KINDS:
             specs += [(kind, a, t) for a in web.animals for t in web.names if t != a]
         specs += [(k, None, None) for k in (*SPEECH_KINDS, "wait")]
@@ -184,7 +197,7 @@ class ActionCatalogue:
         cols = [self.web.names.index(i) for i in items]
         if not cols:
             return np.zeros(len(self.actions), dtype=bool)
-        return self._involves[:, cols].any(axis=1)
+        return np.asarray(self._involves[:, cols].any(axis=1), dtype=bool)
 
     def destination(
         self, action: RobotAction, positions: dict[str, tuple[float, float]]
@@ -199,7 +212,11 @@ class ActionCatalogue:
         if norm < 1e-9:
             dx, dy, norm = 1.0, 0.0, 1.0
         reach = self.web.spec(action.subject).radius + self.web.spec(action.target).radius
-        dist = {"move_to": reach + GAP_TO, "move_close": reach + GAP_CLOSE, "move_away": DISTANCE_AWAY}[action.kind]
+        dist = {
+            "move_to": reach + GAP_TO,
+            "move_close": reach + GAP_CLOSE,
+            "move_away": DISTANCE_AWAY,
+        }[action.kind]
         x = min(max(tx + dx / norm * dist, 0.0), BOARD_WIDTH)
         y = min(max(ty + dy / norm * dist, 0.0), BOARD_HEIGHT)
         return x, y
@@ -215,7 +232,9 @@ class UtterancePool:
 
     def say(self, action: RobotAction) -> str:
         pool = _UTTERANCES[action.kind]
-        recent = self._recent.setdefault(action.kind, deque(maxlen=min(self._memory, len(pool) - 1)))
+        recent = self._recent.setdefault(
+            action.kind, deque(maxlen=min(self._memory, len(pool) - 1))
+        )
         choices = [i for i in range(len(pool)) if i not in recent]
         k = choices[int(self._rng.integers(len(choices)))]
         if recent.maxlen:

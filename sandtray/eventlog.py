@@ -24,7 +24,11 @@ class EventLog:
     """Append-only, ordered, numbered events; optionally mirrored to ``path`` as JSON Lines."""
 
     def __init__(
-        self, path: Path | None = None, *, fsync_every_s: float | None = None, keep: int | None = None
+        self,
+        path: Path | None = None,
+        *,
+        fsync_every_s: float | None = None,
+        keep: int | None = None,
     ) -> None:
         self.path = path
         self._file = path.open("a", encoding="utf-8") if path is not None else None
@@ -90,5 +94,7 @@ def read_events(path: Path) -> Iterator[dict[str, Any]]:
             except json.JSONDecodeError as e:
                 raise ValueError(f"{path}:{n}: not a JSON line ({e.msg})") from None
             if event.get("v") != SCHEMA_VERSION:
-                raise ValueError(f"{path}:{n}: schema version {event.get('v')!r}, expected {SCHEMA_VERSION}")
+                raise ValueError(
+                    f"{path}:{n}: schema version {event.get('v')!r}, expected {SCHEMA_VERSION}"
+                )
             yield event

@@ -8,8 +8,9 @@ where a dimension lives in the vector.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 from itertools import combinations
 
 import numpy as np
@@ -87,11 +88,17 @@ class FeatureSpace:
             for it in f.items:
                 self._membership[d, self._item_ids[it]] = True
         self._n_items = self._membership.sum(axis=1)
-        self._always = np.array([f.group in ("since_child_action", "since_robot_action", "event") for f in feats])
+        self._always = np.array(
+            [f.group in ("since_child_action", "since_robot_action", "event") for f in feats]
+        )
 
         # index arrays for fast vector assembly (only used inside this module)
         self._pairs = np.array(
-            [(web.names.index(f.items[0]), web.names.index(f.items[1])) for f in feats if f.group == "distance"]
+            [
+                (web.names.index(f.items[0]), web.names.index(f.items[1]))
+                for f in feats
+                if f.group == "distance"
+            ]
         )
         self._slices = {g: self._group_slice(g) for g in {f.group for f in feats}}
 
@@ -114,9 +121,7 @@ class FeatureSpace:
         items = list(items)
         unknown = [i for i in items if i not in self._item_ids]
         if unknown:
-            raise ValueError(
-                f"unknown item(s) {unknown}; allowed: {', '.join(self.highlightable)}"
-            )
+            raise ValueError(f"unknown item(s) {unknown}; allowed: {', '.join(self.highlightable)}")
         return items
 
     def mask_for(self, items: Iterable[str], action_type: str | None = None) -> np.ndarray:
@@ -214,7 +219,7 @@ class FeatureContext:
             self.action_type[ACTION_TYPES.index(action_type)] = t
 
     def to_dict(self) -> dict[str, object]:
-        def enc(a: Sequence[float]) -> list[float | None]:
+        def enc(a: Iterable[float]) -> list[float | None]:
             return [None if math.isnan(x) else float(x) for x in a]
 
         return {
@@ -227,14 +232,14 @@ class FeatureContext:
             "events": [float(x) for x in self.events],
         }
 
-    def restore(self, d: dict[str, object]) -> None:
-        def dec(a: object) -> np.ndarray:
-            return np.array([math.nan if x is None else x for x in a], dtype=float)  # type: ignore[union-attr]
+    def restore(self, d: dict[str, Any]) -> None:
+        def dec(a: Iterable[float | None]) -> np.ndarray:
+            return np.array([math.nan if x is None else x for x in a], dtype=float)
 
         self.robot_touch = dec(d["robot_touch"])
         self.child_touch = dec(d["child_touch"])
         self.action_type = dec(d["action_type"])
-        self.child_action = math.nan if d["child_action"] is None else float(d["child_action"])  # type: ignore[arg-type]
-        self.robot_action = math.nan if d["robot_action"] is None else float(d["robot_action"])  # type: ignore[arg-type]
+        self.child_action = math.nan if d["child_action"] is None else float(d["child_action"])
+        self.robot_action = math.nan if d["robot_action"] is None else float(d["robot_action"])
         self.gaze = str(d["gaze"])
         self.events = np.array(d["events"], dtype=float)

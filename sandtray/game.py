@@ -118,7 +118,11 @@ class SandtrayGame:
         return float(self.energies[self.item(name)])
 
     def living_animals(self) -> list[str]:
-        return [n for n, a, e in zip(self.names, self.is_animal, self.energies, strict=True) if a and e > 0]
+        return [
+            n
+            for n, a, e in zip(self.names, self.is_animal, self.energies, strict=True)
+            if a and e > 0
+        ]
 
     # ----------------------------------------------------------------------------------- round
     def reset(self, *, seed: int | np.random.Generator | None = None, jitter: float = 0.0) -> None:
@@ -186,7 +190,10 @@ class SandtrayGame:
             "points": self.points,
             "dead": list(self.dead),
             "over": self.over,
-            "positions": {n: [float(x), float(y)] for n, (x, y) in zip(self.names, self.positions, strict=True)},
+            "positions": {
+                n: [float(x), float(y)]
+                for n, (x, y) in zip(self.names, self.positions, strict=True)
+            },
             "energies": {n: float(e) for n, e in zip(self.names, self.energies, strict=True)},
         }
 
@@ -203,7 +210,9 @@ class SandtrayGame:
     def _movable(self, animal: str) -> int:
         i = self.item(animal)
         if not self.is_animal[i]:
-            raise ValueError(f"{animal!r} is a plant; only animals move: {', '.join(self.web.animals)}")
+            raise ValueError(
+                f"{animal!r} is a plant; only animals move: {', '.join(self.web.animals)}"
+            )
         if self.energies[i] <= 0:
             raise ValueError(f"{animal!r} is dead and cannot move")
         if self.over:

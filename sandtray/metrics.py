@@ -43,7 +43,16 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
         kind = ev["type"]
         if kind == "session_start":
             session = {
-                k: ev.get(k) for k in ("scenario", "scenario_file", "seed", "condition", "version", "child", "supervisor")
+                k: ev.get(k)
+                for k in (
+                    "scenario",
+                    "scenario_file",
+                    "seed",
+                    "condition",
+                    "version",
+                    "child",
+                    "supervisor",
+                )
             }
             species = {n: n.split("-")[0] for n in ev["items"]}
             continue
@@ -92,8 +101,20 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
     for r in sorted(rounds):
         rs = rounds[r]
         minutes = rs["duration_s"] / 60.0
-        out = {"round": r}
-        out.update({k: rs[k] for k in ("proposals", "accepted", "cancelled", "skipped", "removed", "teacher_selected")})
+        out: dict[str, Any] = {"round": r}
+        out.update(
+            {
+                k: rs[k]
+                for k in (
+                    "proposals",
+                    "accepted",
+                    "cancelled",
+                    "skipped",
+                    "removed",
+                    "teacher_selected",
+                )
+            }
+        )
         out["acceptance_ratio"] = rs["accepted"] / rs["proposals"] if rs["proposals"] else None
         out["autonomy"] = rs["_own"] / rs["_executed"] if rs["_executed"] else None
         out["interventions_per_min"] = rs["_interventions"] / minutes if minutes > 0 else None

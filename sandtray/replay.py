@@ -39,7 +39,9 @@ class ReplayResult:
         if self.summary_matches is None:
             lines.append("no summary.json to compare with")
         else:
-            lines.append("summary.json: " + ("identical" if self.summary_matches else "DIFFERS from the log"))
+            lines.append(
+                "summary.json: " + ("identical" if self.summary_matches else "DIFFERS from the log")
+            )
         lines += [f"mismatch: {m}" for m in self.mismatches]
         lines.append("OK" if self.ok else "FAILED")
         return "\n".join(lines)
@@ -49,7 +51,8 @@ def game_from_start(event: dict[str, Any]) -> SandtrayGame:
     if "web" not in event or "rules" not in event:
         raise ReplayError("session_start holds no food web; this log cannot be replayed")
     items = tuple(
-        ItemSpec(i["name"], i["kind"], i["species"], tuple(i["home"]), i["radius"]) for i in event["web"]["items"]
+        ItemSpec(i["name"], i["kind"], i["species"], tuple(i["home"]), i["radius"])
+        for i in event["web"]["items"]
     )
     web = FoodWeb(items=items, eats={a: frozenset(f) for a, f in event["web"]["eats"].items()})
     return SandtrayGame(web, rules=GameRules(**event["rules"]))
@@ -92,7 +95,9 @@ def replay(folder: Path) -> ReplayResult:
             advance(ev["t"])
             result.checked_states += kind == "round_end"
             if not _same(game.snapshot(), ev["game"]):
-                result.mismatches.append(f"round {ev['round']}: replayed state differs from the logged {kind}")
+                result.mismatches.append(
+                    f"round {ev['round']}: replayed state differs from the logged {kind}"
+                )
             if kind == "session_end":
                 result.final = game.snapshot()
     summary_path = folder / "summary.json"

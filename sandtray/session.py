@@ -127,11 +127,7 @@ class Session:
             )
         self.learner = learner
         # what "reset memory" starts again from
-        self._fresh_learner = {
-            "threshold": learner.threshold,
-            "adapt_threshold": learner.adapt_threshold,
-            "replace_identical": learner.replace_identical,
-        }
+        self._fresh_threshold = learner.threshold
         self.child = child
         self.supervisors = list(supervisors)
         self.log = log or EventLog()
@@ -461,7 +457,11 @@ class Session:
             self.learner = loaded
         elif name == "reset_memory":
             self.learner = PartialStateLearner(
-                self.learner.n_features, self.learner.n_actions, **self._fresh_learner
+                self.learner.n_features,
+                self.learner.n_actions,
+                threshold=self._fresh_threshold,
+                adapt_threshold=self.learner.adapt_threshold,
+                replace_identical=self.learner.replace_identical,
             )
         else:
             raise ValueError(f"unknown control {name!r}")

@@ -51,8 +51,15 @@ class Control:
     save_memory, load_memory, reset_memory."""
 
     name: Literal[
-        "pause", "resume", "next_round", "condition", "window", "child_speed",
-        "save_memory", "load_memory", "reset_memory",
+        "pause",
+        "resume",
+        "next_round",
+        "condition",
+        "window",
+        "child_speed",
+        "save_memory",
+        "load_memory",
+        "reset_memory",
     ]
     value: Any = None
 

@@ -45,7 +45,9 @@ def resolve(name_or_path: str | Path) -> Path:
         if not path.is_file():
             raise ScenarioError(f"{path}: no such scenario file")
         return path
-    raise ScenarioError(f"unknown scenario {text!r}; shipped scenarios: {', '.join(shipped)} (or give a path to a .toml file)")
+    raise ScenarioError(
+        f"unknown scenario {text!r}; shipped scenarios: {', '.join(shipped)} (or give a path to a .toml file)"
+    )
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
@@ -74,17 +76,37 @@ def _model_at(model: type[BaseModel], loc: tuple[Any, ...]) -> type[BaseModel] |
     return current if isinstance(current, type) and issubclass(current, BaseModel) else None
 
 
-def explain(path: Path, error: ValidationError, model: type[BaseModel]) -> str:
-    lines = []
+def _field_loc(loc: tuple[Any, ...]) -> tuple[Any, ...]:
+    """The location without pydantic's union-member tags (``constrained-float``, ``literal[...]``)."""
+    out = []
+    for part in loc:
+        if isinstance(part, str) and not part.isidentifier():
+            break
+        out.append(part)
+    return tuple(out)
+
+
+def explain(path: Path | str, error: ValidationError, model: type[BaseModel]) -> str:
+    """One line per bad field: the file, the field, what is wrong and what is allowed."""
+    grouped: dict[tuple[Any, ...], list[str]] = {}
+    inputs: dict[tuple[Any, ...], Any] = {}
     for err in error.errors():
-        loc = tuple(err["loc"])
-        field = ".".join(str(p) for p in loc) or "(top level)"
+        loc = _field_loc(tuple(err["loc"]))
         if err["type"] == "extra_forbidden":
             owner = _model_at(model, loc)
             allowed = ", ".join(owner.model_fields) if owner else "see docs/scenarios.md"
-            lines.append(f"{path}: {field}: unknown key; allowed keys here: {allowed}")
-        else:
-            lines.append(f"{path}: {field}: {err['msg']} (got {err.get('input')!r})")
+            grouped.setdefault(loc, []).append(f"unknown key; allowed keys here: {allowed}")
+            continue
+        msg = err["msg"]
+        grouped.setdefault(loc, [])
+        if msg not in grouped[loc]:
+            grouped[loc].append(msg if not grouped[loc] else msg[0].lower() + msg[1:])
+        inputs[loc] = err.get("input")
+    lines = []
+    for loc, msgs in grouped.items():
+        field = ".".join(str(p) for p in loc) or "(top level)"
+        got = f" (got {inputs[loc]!r})" if loc in inputs else ""
+        lines.append(f"{path}: {field}: {' or '.join(msgs)}{got}")
     return "\n".join(lines)
 
 
@@ -107,7 +129,9 @@ def load_scenario(name_or_path: str | Path) -> tuple[Scenario, Path]:
 def load_profile(name: str) -> ChildParams:
     profiles = shipped_profiles()
     if name not in profiles:
-        raise ScenarioError(f"unknown child profile {name!r}; shipped profiles: {', '.join(profiles)}")
+        raise ScenarioError(
+            f"unknown child profile {name!r}; shipped profiles: {', '.join(profiles)}"
+        )
     path = profiles[name]
     try:
         return ChildParams.model_validate(_read_toml(path))
@@ -130,7 +154,9 @@ def child_params(scenario: Scenario, path: Path | None = None) -> ChildParams:
 
 
 def make_child(scenario: Scenario) -> ScriptedChild:
-    return ScriptedChild(child_params(scenario), profile=scenario.child.profile, speed=scenario.child.speed)
+    return ScriptedChild(
+        child_params(scenario), profile=scenario.child.profile, speed=scenario.child.speed
+    )
 
 
 def build_web(scenario: Scenario) -> FoodWeb:
@@ -141,20 +167,28 @@ def build_web(scenario: Scenario) -> FoodWeb:
     if cfg.items is not None:
         unknown = [n for n in cfg.items if n not in study.names]
         if unknown:
-            raise ValueError(f"items: unknown item(s) {unknown}; the study's items: {', '.join(study.names)}")
+            raise ValueError(
+                f"items: unknown item(s) {unknown}; the study's items: {', '.join(study.names)}"
+            )
         items = [study.spec(n) for n in cfg.items]
     for extra in cfg.custom_items:
-        species = extra.species or (extra.name.split("-")[0] if extra.kind == "plant" else extra.name)
+        species = extra.species or (
+            extra.name.split("-")[0] if extra.kind == "plant" else extra.name
+        )
         items.append(ItemSpec(extra.name, extra.kind, species, extra.home, extra.radius))
     names = [i.name for i in items]
-    for name, home in cfg.layout.items():
+    for name in cfg.layout:
         if name not in names:
-            raise ValueError(f"layout: unknown item {name!r}; items of this game: {', '.join(names)}")
-    items = [ItemSpec(i.name, i.kind, i.species, cfg.layout.get(i.name, i.home), i.radius) for i in items]
+            raise ValueError(
+                f"layout: unknown item {name!r}; items of this game: {', '.join(names)}"
+            )
+    items = [
+        ItemSpec(i.name, i.kind, i.species, cfg.layout.get(i.name, i.home), i.radius) for i in items
+    ]
     animals = {i.name for i in items if i.kind == "animal"}
-    species = {i.species for i in items}
+    present = {i.species for i in items}
     if cfg.eats is None:
-        eats = {a: frozenset(f & species) for a, f in STUDY_EATS.items() if a in animals}
+        eats = {a: frozenset(f & present) for a, f in STUDY_EATS.items() if a in animals}
     else:
         eats = {a: frozenset(f) for a, f in cfg.eats.items()}
     web = FoodWeb(items=tuple(items), eats=eats)

@@ -63,7 +63,9 @@ class ScriptedChild:
         known = rng.random(self.is_link.shape) < p.knowledge_prior
         believes_wrong = rng.random(self.is_link.shape) < p.misconception
         # belief[a, s]: probability the child recalls "a eats s" when thinking of feeding a
-        self.belief = np.where(self.is_link, np.where(known, 0.9, 0.1), np.where(believes_wrong, 0.6, 0.0))
+        self.belief = np.where(
+            self.is_link, np.where(known, 0.9, 0.1), np.where(believes_wrong, 0.6, 0.0)
+        )
         self.engagement = p.engagement
         self._hint: tuple[str, str | None, float] | None = None
         self._reminded_until = -math.inf
@@ -95,7 +97,9 @@ class ScriptedChild:
             self._react_to_robot(deed.kind, deed.subject, deed.target, t)
         while self._utterances and self._utterances[0] < t - p.chatty_window_s:
             self._utterances.popleft()
-        self.engagement += (p.engagement - self.engagement) * min(p.engagement_recovery_per_s * dt, 1.0)
+        self.engagement += (p.engagement - self.engagement) * min(
+            p.engagement_recovery_per_s * dt, 1.0
+        )
 
         # attention
         if self._distracted:
@@ -103,7 +107,9 @@ class ScriptedChild:
                 self._distracted = False
         elif rng.random() < 1 - (1 - p.distraction_per_s) ** dt:
             self._distracted = True
-        self._gaze = "away" if self._distracted else ("robot" if t < self._gaze_robot_until else "screen")
+        self._gaze = (
+            "away" if self._distracted else ("robot" if t < self._gaze_robot_until else "screen")
+        )
         if self._distracted:
             return None
 
@@ -129,7 +135,11 @@ class ScriptedChild:
         elif kind == "remind_rules":
             self._reminded_until = t + p.reminder_window_s
         elif kind in _HINT_KINDS and subject in self._an:
-            if kind == "draw_attention" and self._distracted and self.rng.random() < p.attention_return:
+            if (
+                kind == "draw_attention"
+                and self._distracted
+                and self.rng.random() < p.attention_return
+            ):
                 self._distracted = False
             self._hint = (subject, target, t + p.hint_window_s)
             attending = not self._distracted
@@ -148,7 +158,9 @@ class ScriptedChild:
 
     def _choose_move(self, perception: ChildPerception) -> ChildMove | None:
         p, rng, t = self.params, self.rng, perception.t
-        living = [a for a in self.animals if a in perception.alive and a != perception.robot_holding]
+        living = [
+            a for a in self.animals if a in perception.alive and a != perception.robot_holding
+        ]
         if not living:
             return None
         damp = (1 - p.reminder_effect) if t < self._reminded_until else 1.0
@@ -180,7 +192,9 @@ class ScriptedChild:
     ) -> str | None:
         a = self._an[animal]
         recalled = [
-            n for n in others if n in perception.alive and self.rng.random() < self.belief[a, self._sp[n]]
+            n
+            for n in others
+            if n in perception.alive and self.rng.random() < self.belief[a, self._sp[n]]
         ]
         if recalled:
             ax, ay = perception.positions[animal]

@@ -89,7 +89,9 @@ class GameConfig(Strict):
     """Items that are not in the study (new animals or plants), with their positions."""
     eats: dict[str, list[str]] | None = None
     """Who eats whom (animal -> species). Default: the study's links among the items present."""
-    layout: dict[str, tuple[Unit, Annotated[float, Field(ge=0.0, le=0.5625)]]] = Field(default_factory=dict)
+    layout: dict[str, tuple[Unit, Annotated[float, Field(ge=0.0, le=0.5625)]]] = Field(
+        default_factory=dict
+    )
     """Home positions to override, by item name."""
     jitter: Annotated[float, Field(ge=0.0, le=0.1)] = 0.02
     """Random offset of the animals' start positions at each round (board units)."""
@@ -144,5 +146,7 @@ class Scenario(Strict):
     def _tick_divides_a_second(self) -> Scenario:
         per_s = 1.0 / self.tick_s
         if abs(per_s - round(per_s)) > 1e-9:
-            raise ValueError(f"tick_s must divide one second evenly (e.g. 0.1, 0.25, 0.5), got {self.tick_s}")
+            raise ValueError(
+                f"tick_s must divide one second evenly (e.g. 0.1, 0.25, 0.5), got {self.tick_s}"
+            )
         return self

@@ -75,7 +75,9 @@ class BotProfile:
 
 PROFILES: dict[str, BotProfile] = {
     "expert": BotProfile("expert"),
-    "noisy": BotProfile("noisy", attention=0.8, consistency=0.85, reaction_sigma=0.4, initiative=0.7),
+    "noisy": BotProfile(
+        "noisy", attention=0.8, consistency=0.85, reaction_sigma=0.4, initiative=0.7
+    ),
     "lazy": BotProfile("lazy", attention=0.6, consistency=0.95, initiative=0.3, p_do_it=0.0),
 }
 
@@ -150,7 +152,9 @@ class SupervisorBot:
         due = [c for c in self._scheduled if c[0] <= view.t + 1e-9]
         self._scheduled = [c for c in self._scheduled if c[0] > view.t + 1e-9]
         for _, _, cmd in sorted(due, key=lambda c: (c[0], c[1])):
-            if isinstance(cmd, Respond) and (view.proposal is None or view.proposal.id != cmd.proposal):
+            if isinstance(cmd, Respond) and (
+                view.proposal is None or view.proposal.id != cmd.proposal
+            ):
                 continue
             out.append(cmd)
         if not self._scheduled and view.proposal is None and view.condition == "supervised":
@@ -171,7 +175,10 @@ class SupervisorBot:
             food = self._teaching_food(view, animal)
             if food is not None:
                 return Wish(f"move_close:{animal}:{food}", (animal, food))
-        if t - self._child_last >= pr.idle_s and t - self._last_said.get("encourage", -math.inf) >= pr.encourage_cooldown_s:
+        if (
+            t - self._child_last >= pr.idle_s
+            and t - self._last_said.get("encourage", -math.inf) >= pr.encourage_cooldown_s
+        ):
             return Wish("encourage", ())
         return None
 
@@ -233,7 +240,11 @@ class SupervisorBot:
     def _teaching_food(self, view: SessionView, animal: str) -> str | None:
         """The nearest living food of a species this animal has not eaten yet this round (a new link
         to show the child), else the nearest living food."""
-        fresh = [f for f in self.web.foods_of(animal) if f in view.alive and (animal, self.web.spec(f).species) not in self._eaten]
+        fresh = [
+            f
+            for f in self.web.foods_of(animal)
+            if f in view.alive and (animal, self.web.spec(f).species) not in self._eaten
+        ]
         return self._nearest(view, animal, fresh) or self._nearest_food(view, animal)
 
     def _nearest(self, view: SessionView, animal: str, foods: list[str]) -> str | None:
@@ -261,12 +272,14 @@ class SupervisorBot:
             return  # missed it: it will run by itself
         verdict = self.is_right(view, p.action)
         if self.rng.random() >= pr.consistency:
-            verdict = False if verdict else True
+            verdict = not verdict
         if verdict:
             if self.rng.random() < pr.p_do_it:
                 self._schedule(view.t + self._delay(pr.accept_median_s), Respond(p.id, "do_it"))
             return
-        at = view.t + min(self._delay(pr.refuse_median_s), (p.deadline - view.t - 0.1) if p.deadline else math.inf)
+        at = view.t + min(
+            self._delay(pr.refuse_median_s), (p.deadline - view.t - 0.1) if p.deadline else math.inf
+        )
         self._schedule(at, Respond(p.id, "skip" if verdict is None else "cancel"))
 
     def _maybe_take_initiative(self, view: SessionView) -> None:
@@ -286,7 +299,9 @@ class SupervisorBot:
             return
         start = view.t
         self._schedule(start, Selecting(True))
-        self._schedule(start + self._delay(self.profile.select_median_s), Select(wish.action, wish.items))
+        self._schedule(
+            start + self._delay(self.profile.select_median_s), Select(wish.action, wish.items)
+        )
 
     def _need_stamp(self, wish: Wish) -> float:
         head = wish.action.split(":")[0]

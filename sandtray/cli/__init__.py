@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from pydantic import ValidationError
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
@@ -18,7 +19,14 @@ from rich.table import Table
 from sandtray.eventlog import EventLog
 from sandtray.metrics import summarise
 from sandtray.supervision import CONDITIONS
-from scenarios.catalog import DEFAULT_SCENARIO, ScenarioError, describe_shipped, load_scenario
+from scenarios.catalog import (
+    DEFAULT_SCENARIO,
+    ScenarioError,
+    describe_shipped,
+    explain,
+    load_scenario,
+)
+from scenarios.schema import Scenario
 
 console = Console(highlight=False, width=None if sys.stdout.isatty() else 160)
 err_console = Console(stderr=True, highlight=False)
@@ -39,7 +47,9 @@ def _window(text: str) -> float | str:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"window must be seconds (e.g. 2.0) or 'never', got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"window must be seconds (e.g. 2.0) or 'never', got {text!r}"
+        ) from None
     if value <= 0:
         raise argparse.ArgumentTypeError(f"window must be positive or 'never', got {text!r}")
     return value
@@ -53,20 +63,30 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     sim = sub.add_parser("simulate", help="run a whole session headless, in virtual time")
-    sim.add_argument("--scenario", default=DEFAULT_SCENARIO, help="a shipped scenario's name or a .toml path")
+    sim.add_argument(
+        "--scenario", default=DEFAULT_SCENARIO, help="a shipped scenario's name or a .toml path"
+    )
     sim.add_argument("--condition", choices=CONDITIONS, help="override the scenario's condition")
     sim.add_argument("--rounds", type=int, help="override the number of rounds")
     sim.add_argument("--seed", type=int, help="override the scenario's seed")
-    sim.add_argument("--supervisor", help="override the supervisor bot profile (expert, noisy, lazy)")
+    sim.add_argument(
+        "--supervisor", help="override the supervisor bot profile (expert, noisy, lazy)"
+    )
     sim.add_argument("--window", type=_window, help="supervisor window in seconds, or 'never'")
-    sim.add_argument("--out", type=Path, help="output folder (default: runs/SCENARIO-CONDITION-sSEED-TIME)")
-    sim.add_argument("--memory", type=Path, help="learner memory: loaded if it exists, saved at the end")
+    sim.add_argument(
+        "--out", type=Path, help="output folder (default: runs/SCENARIO-CONDITION-sSEED-TIME)"
+    )
+    sim.add_argument(
+        "--memory", type=Path, help="learner memory: loaded if it exists, saved at the end"
+    )
     sim.add_argument("--force", action="store_true", help="overwrite an existing log in --out")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
 
     sub.add_parser("scenarios", help="list the shipped scenarios and child profiles")
 
-    rep = sub.add_parser("replay", help="recompute a session's summary and final state from its log")
+    rep = sub.add_parser(
+        "replay", help="recompute a session's summary and final state from its log"
+    )
     rep.add_argument("dir", type=Path, help="a folder written by simulate/supervise")
 
     sim.set_defaults(func=cmd_simulate)
@@ -96,11 +116,22 @@ def _prepare_out(out: Path | None, name: str, condition: str, seed: int, force: 
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {out}: exists and is not a folder")
     if (out / "events.jsonl").exists() and not force:
-        raise CliError(f"--out {out}: already holds a session log (events.jsonl); choose another folder or --force")
+        raise CliError(
+            f"--out {out}: already holds a session log (events.jsonl); choose another folder or --force"
+        )
     out.mkdir(parents=True, exist_ok=True)
     for stale in ("events.jsonl", "summary.json"):
         (out / stale).unlink(missing_ok=True)
     return out
+
+
+_OPTION_OF_FIELD = {
+    "rounds.count": "--rounds",
+    "seed": "--seed",
+    "condition": "--condition",
+    "supervisor.profile": "--supervisor",
+    "supervisor.window_s": "--window",
+}
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -109,15 +140,18 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     scenario, path = load_scenario(args.scenario)
     try:
         scenario = with_overrides(
-            scenario, condition=args.condition, rounds=args.rounds, seed=args.seed,
-            supervisor=args.supervisor, window_s=args.window,
+            scenario,
+            condition=args.condition,
+            rounds=args.rounds,
+            seed=args.seed,
+            supervisor=args.supervisor,
+            window_s=args.window,
         )
-    except Exception as e:  # pydantic.ValidationError: the override broke a rule of the file format
-        raise CliError(f"bad option: {e}") from None
-    from supervisor_ui.bot import PROFILES
-
-    if scenario.supervisor.profile not in PROFILES:
-        raise CliError(f"unknown supervisor profile {scenario.supervisor.profile!r}; allowed: {', '.join(PROFILES)}")
+    except ValidationError as e:  # an override broke a rule of the file format
+        message = explain("command line", e, Scenario)
+        for field, option in _OPTION_OF_FIELD.items():
+            message = message.replace(f"command line: {field}:", f"option {option}:")
+        raise CliError(message) from None
     if args.memory is not None and args.memory.exists():
         try:
             from partial_state import PartialStateLearner
@@ -158,13 +192,18 @@ def _run_with_progress(session: Any, *, quiet: bool) -> None:
         session.run()
         return
     with Progress(
-        TextColumn("[bold]round {task.fields[round]}/{task.total}"), BarColumn(), TimeElapsedColumn(),
-        console=console, transient=True,
+        TextColumn("[bold]round {task.fields[round]}/{task.total}"),
+        BarColumn(),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
     ) as progress:
         task = progress.add_task("session", total=session.config.rounds, round=1)
 
         def on_tick(s: Any) -> None:
-            progress.update(task, completed=s.round - 1 if not s.finished else s.round, round=s.round)
+            progress.update(
+                task, completed=s.round - 1 if not s.finished else s.round, round=s.round
+            )
 
         session.run(on_tick=on_tick)
 
@@ -176,7 +215,9 @@ def _fmt(value: Any, spec: str = "") -> str:
 
 
 def print_summary(summary: dict[str, Any]) -> None:
-    table = Table(title=f"{summary.get('scenario')} | {summary.get('condition')} | seed {summary.get('seed')}")
+    table = Table(
+        title=f"{summary.get('scenario')} | {summary.get('condition')} | seed {summary.get('seed')}"
+    )
     cols = [
         ("round", "round", "d"), ("proposals", "prop.", "d"), ("accepted", "acc.", "d"),
         ("cancelled", "canc.", "d"), ("skipped", "skip", "d"), ("teacher_selected", "teacher", "d"),

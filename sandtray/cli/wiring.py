@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 
 from partial_state import PartialStateLearner
+from sandtray.actions import ActionCatalogue
 from sandtray.eventlog import EventLog
 from sandtray.features import FeatureSpace
-from sandtray.actions import ActionCatalogue
 from sandtray.session import Session, SessionConfig
 from sandtray.supervision import Supervisor
 from scenarios.catalog import build_web, game_rules, make_child

@@ -91,7 +91,9 @@ def make_session() -> Callable[..., Session]:
     def make(
         *,
         supervisor: Any = None,
-        teach: Sequence[tuple[str, Sequence[str], float]] = (("move_close:eagle:snake", ("eagle", "snake"), 1.0),),
+        teach: Sequence[tuple[str, Sequence[str], float]] = (
+            ("move_close:eagle:snake", ("eagle", "snake"), 1.0),
+        ),
         condition: str = "supervised",
         window_s: float | None = 2.0,
         rules: GameRules | None = None,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -81,7 +83,11 @@ def test_the_catalogue_is_the_studys_without_self_moves() -> None:
     }  # fmt: skip
     assert len(CAT) == 625 == len({a.key for a in CAT.actions})
     a = CAT.get("move_close:eagle:mouse")
-    assert CAT[a.id] is a and a.sentence == "Move the eagle close to the mouse" and a.items == ("eagle", "mouse")
+    assert (
+        CAT[a.id] is a
+        and a.sentence == "Move the eagle close to the mouse"
+        and a.items == ("eagle", "mouse")
+    )
     assert a.duration_s > 0 and CAT.get("congratulate").duration_s > 0
     with pytest.raises(KeyError, match="unknown action 'fly_away:eagle'"):
         CAT.get("fly_away:eagle")
@@ -92,7 +98,10 @@ def test_move_destinations_are_to_close_and_away() -> None:
     game.reset()
     pos = {n: game.position(n) for n in WEB.names}
     reach = WEB.spec("eagle").radius + WEB.spec("mouse").radius
-    dist = {k: np.hypot(*np.subtract(CAT.destination(CAT.get(f"{k}:eagle:mouse"), pos), pos["mouse"])) for k in ("move_to", "move_close", "move_away")}
+    dist = {
+        k: np.hypot(*np.subtract(CAT.destination(CAT.get(f"{k}:eagle:mouse"), pos), pos["mouse"]))
+        for k in ("move_to", "move_close", "move_away")
+    }
     assert reach < dist["move_to"] < dist["move_close"] < dist["move_away"]
     with pytest.raises(ValueError, match="not a move"):
         CAT.destination(CAT.get("encourage"), pos)
@@ -110,7 +119,7 @@ def test_utterances_vary_without_recent_repeats_and_are_seeded() -> None:
     act = CAT.get("congratulate")
     said = [a.say(act) for _ in range(30)]
     assert said == [b.say(act) for _ in range(30)]
-    assert all(x != y for x, y in zip(said, said[1:]))
+    assert all(x != y for x, y in itertools.pairwise(said))
     assert all(said[i] not in said[i + 1 : i + 3] for i in range(len(said) - 3))
     assert len(set(said)) >= 3
     assert "eagle" in a.say(CAT.get("draw_attention:eagle"))

@@ -30,7 +30,9 @@ def test_the_study_web_has_10_animals_11_plants_25_links() -> None:
     assert sum(len(v) for v in STUDY_EATS.values()) == 25
 
 
-@pytest.mark.parametrize(("eater", "species"), [(e, s) for e, foods in STUDY_EATS.items() for s in sorted(foods)])
+@pytest.mark.parametrize(
+    ("eater", "species"), [(e, s) for e, foods in STUDY_EATS.items() for s in sorted(foods)]
+)
 def test_every_food_web_link_feeds(eater: str, species: str) -> None:
     game = fresh()
     food = next(i.name for i in WEB.items if i.species == species)

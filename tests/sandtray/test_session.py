@@ -21,7 +21,10 @@ def test_the_proposal_shows_its_partial_state(make_session) -> None:
     session.tick()
     view = session.view()
     assert view.proposal is not None
-    assert view.proposal.action == TAUGHT and view.proposal.sentence == "Move the eagle close to the snake"
+    assert (
+        view.proposal.action == TAUGHT
+        and view.proposal.sentence == "Move the eagle close to the snake"
+    )
     assert view.proposal.highlights == ("eagle", "snake")
     assert view.proposal.deadline == view.proposal.offered_at + 2.0
     assert 0.5 < view.proposal.similarity <= 1.0
@@ -37,7 +40,11 @@ def test_no_reaction_executes_after_the_window_with_plus_one(make_session) -> No
     assert execute["action"] == TAUGHT and execute["source"] == "proposal"
     assert execute["t"] == proposal["t"] + 2.0
     (reward,) = [e for e in events(session, "reward") if e.get("proposal") == proposal["id"]]
-    assert reward["reward"] == 1.0 and reward["source"] == "no_reaction" and reward["mask"] == TAUGHT_MASK
+    assert (
+        reward["reward"] == 1.0
+        and reward["source"] == "no_reaction"
+        and reward["mask"] == TAUGHT_MASK
+    )
     assert reward["action"] == TAUGHT
 
 
@@ -70,7 +77,9 @@ def test_do_it_executes_at_once_with_plus_one(make_session) -> None:
     run_for(session, 1.0)
     first = events(session, "proposal")[0]
     (execute,) = events(session, "execute")
-    assert execute["proposal"] == first["id"] and execute["t"] == pytest.approx(first["t"] + 0.5 + 0.1)
+    assert execute["proposal"] == first["id"] and execute["t"] == pytest.approx(
+        first["t"] + 0.5 + 0.1
+    )
     (reward,) = events(session, "reward")
     assert (reward["reward"], reward["source"]) == (1.0, "do_it")
 
@@ -92,9 +101,14 @@ def test_select_executes_the_supervisors_action_with_the_highlighted_mask(make_s
     assert (execute["action"], execute["source"]) == ("draw_attention:frog", "teacher")
     (reward,) = events(session, "reward")
     assert reward["reward"] == 1.0 and reward["highlights"] == ["frog", "gaze"]
-    assert reward["mask"] == np.flatnonzero(FEATURES.mask_for(["frog", "gaze"], "attention")).tolist()
+    assert (
+        reward["mask"] == np.flatnonzero(FEATURES.mask_for(["frog", "gaze"], "attention")).tolist()
+    )
     assert len(reward["state"]) == 210
-    assert session.learner.propose(np.array(reward["state"])).action == CATALOGUE.get("draw_attention:frog").id
+    assert (
+        session.learner.propose(np.array(reward["state"])).action
+        == CATALOGUE.get("draw_attention:frog").id
+    )
 
 
 def test_select_during_a_proposal_supersedes_it(make_session) -> None:
@@ -108,7 +122,9 @@ def test_select_during_a_proposal_supersedes_it(make_session) -> None:
 
 def test_proposals_are_at_least_two_seconds_apart(make_session) -> None:
     # a threshold no expected reward is below: the learner proposes whatever it knows, as often as allowed
-    session = make_session(supervisor=respond_with("cancel", delay=0.1), threshold=-2.0, adapt_threshold=False)
+    session = make_session(
+        supervisor=respond_with("cancel", delay=0.1), threshold=-2.0, adapt_threshold=False
+    )
     run_for(session, 20.0)
     times = [e["t"] for e in events(session, "proposal")]
     assert len(times) >= 5
