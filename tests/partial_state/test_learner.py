@@ -479,3 +479,67 @@ def test_matches_loop_transcription(scenario: tuple, dtype: type) -> None:
             assert proposal is not None and proposal.action == best.action
         elif top < learner.threshold - 1e-5:
             assert proposal is None
+
+
+# ---------------------------------------------------------------------------------------------
+# The fast path's shortcuts (shortlisting by an error bound, pruning hopeless actions) must not
+# change the answer
+
+
+def test_many_actions_agree_with_loop_transcription() -> None:
+    # enough actions that best()/propose() prune actions before the exact step
+    rng = np.random.default_rng(11)
+    n, n_actions = 8, 300
+    learner = PartialStateLearner(n, n_actions, adapt_threshold=False, threshold=-2.0)
+    ref = LoopLearner(n_actions, adapt=False)
+    for _ in range(1500):
+        a = int(rng.integers(n_actions))
+        s = rng.random(n, dtype=np.float32).astype(np.float64)
+        m = rng.random(n) < 0.4
+        m[rng.integers(n)] = True
+        r = float(rng.choice([-1.0, 1.0, 0.3]))
+        learner.add(a, s, m, r)
+        ref.add(a, s.tolist(), m.tolist(), r)
+    for _ in range(200):
+        s = rng.random(n, dtype=np.float32).astype(np.float64)
+        expected = np.array(ref.expected_rewards(s.tolist()))
+        p = learner.best(s)
+        assert p is not None
+        assert p.action == int(np.argmax(expected))
+        assert p.expected_reward == pytest.approx(expected.max(), abs=1e-12)
+        np.testing.assert_allclose(learner.evaluate(s).expected_reward, expected, atol=1e-12)
+
+
+def test_exact_ties_are_resolved_on_exact_values() -> None:
+    # Instances that all match the state exactly tie at D = 1; the storage-dtype product sees
+    # them as slightly different, so only the exact recomputation can honour "most recent wins".
+    rng = np.random.default_rng(12)
+    n = 200
+    for _ in range(30):
+        learner = PartialStateLearner(n, 2, adapt_threshold=False, threshold=-2.0)
+        s = rng.random(n)
+        last = -1
+        for _ in range(6):
+            m = rng.random(n) < 0.5
+            last = learner.add(0, s, m, float(rng.choice([-1.0, 1.0])))
+        p = learner.best(s)
+        assert p is not None
+        assert p.similarity == 1.0
+        assert p.instance == last
+
+
+def test_pruning_keeps_an_actions_penalty_that_is_only_marginally_closer() -> None:
+    # Action 0: a reward and a penalty at almost the same distance, the penalty closer. Pruning
+    # must judge the action as a whole: dropping the penalty alone would make it look best.
+    n_fill = 80  # enough candidates to switch pruning on
+    learner = PartialStateLearner(1, 1 + n_fill, adapt_threshold=False, threshold=-2.0)
+    one = mask_of(1, 0)
+    learner.add(0, np.array([0.5 + 4e-6]), one, 1.0)
+    learner.add(0, np.array([0.5 + 2e-6]), one, -1.0)
+    for a in range(1, 1 + n_fill):
+        learner.add(a, np.array([0.0]), one, 0.6)  # r_hat = 0.75 * 0.6 = 0.45 at s = 0.5
+    p = learner.best(np.array([0.5]))
+    assert p is not None
+    assert p.action == 1
+    assert p.expected_reward == pytest.approx(0.45)
+    assert learner.evaluate(np.array([0.5])).reward[0] == -1.0
