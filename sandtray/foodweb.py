@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal
 
 ItemKind = Literal["animal", "plant"]
@@ -64,15 +65,15 @@ class FoodWeb:
                     f"food web: {eater!r} eats unknown species {unknown}; known: {sorted(species)}"
                 )
 
-    @property
+    @cached_property
     def names(self) -> tuple[str, ...]:
         return tuple(i.name for i in self.items)
 
-    @property
+    @cached_property
     def animals(self) -> tuple[str, ...]:
         return tuple(i.name for i in self.items if i.kind == "animal")
 
-    @property
+    @cached_property
     def plants(self) -> tuple[str, ...]:
         return tuple(i.name for i in self.items if i.kind == "plant")
 

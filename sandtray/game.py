@@ -94,6 +94,8 @@ class SandtrayGame:
         self.dead: list[str] = []
         self.over = False
         self._next_point_s = 1
+        self.version = 0
+        """Bumped by every change of the board, so views of it can be cached until it changes."""
 
     # ----------------------------------------------------------------------------------- state
     @property
@@ -136,12 +138,14 @@ class SandtrayGame:
         self.dead = []
         self.over = False
         self._next_point_s = 1
+        self.version += 1
 
     def step(self, dt: float) -> list[GameEvent]:
         """Advance the round by ``dt`` seconds: decay, deaths, points, end of round."""
         if self.over:
             return []
         events: list[GameEvent] = []
+        self.version += 1
         self.t = round(self.t + dt, 9)
         living = self.is_animal & (self.energies > 0)
         self.energies = np.where(
@@ -161,6 +165,7 @@ class SandtrayGame:
     def child_move(self, animal: str, x: float, y: float) -> list[GameEvent]:
         """The child drags ``animal`` to (x, y); a contact at the drop is an eating or a failure."""
         i = self._movable(animal)
+        self.version += 1
         self.positions[i] = self._clip(np.array([x, y]))
         px, py = self.positions[i]
         events = [
@@ -175,6 +180,7 @@ class SandtrayGame:
     def robot_move(self, animal: str, x: float, y: float) -> list[GameEvent]:
         """The robot moves ``animal`` to (x, y). It never feeds: contacts are not resolved."""
         i = self._movable(animal)
+        self.version += 1
         self.positions[i] = self._clip(np.array([x, y]))
         px, py = self.positions[i]
         return [
@@ -205,6 +211,7 @@ class SandtrayGame:
         self.positions = np.array([snap["positions"][n] for n in self.names], dtype=float)
         self.energies = np.array([snap["energies"][n] for n in self.names], dtype=float)
         self._next_point_s = math.floor(self.t + 1e-9) + 1
+        self.version += 1
 
     # ----------------------------------------------------------------------------------- internals
     def _movable(self, animal: str) -> int:

@@ -71,6 +71,16 @@ class SessionConfig:
     """With a robot link: seconds beyond an action's duration before an unreported action fails."""
 
 
+@dataclass(frozen=True)
+class Board:
+    """The board as plain Python values at one version of the game."""
+
+    version: int
+    positions: dict[str, tuple[float, float]]
+    energies: dict[str, float]
+    alive: frozenset[str]
+
+
 @dataclass
 class _Pending:
     id: int
@@ -157,6 +167,7 @@ class Session:
         self._outcomes: list[tuple[str, tuple[str, ...]]] = []
         self._last_child_touch: tuple[str, float] | None = None
         self._recent: deque[dict[str, Any]] = deque(maxlen=50)
+        self._board: Board | None = None
         self._watched = True
         self.robot_link: RobotLink | None = None
         """A robot outside the process that performs the actions (None: the nominal durations)."""
@@ -242,9 +253,24 @@ class Session:
             self._state = self.features.vector(self.game, self.context)
         return self._state
 
+    def board(self) -> Board:
+        """Positions, energies and the living items as plain Python, rebuilt only when the board
+        changed (the child and every supervisor read it each tick)."""
+        g = self.game
+        if self._board is None or self._board.version != g.version:
+            pos = g.positions.tolist()
+            energies = g.energies.tolist()
+            self._board = Board(
+                version=g.version,
+                positions={n: (p[0], p[1]) for n, p in zip(g.names, pos, strict=True)},
+                energies=dict(zip(g.names, energies, strict=True)),
+                alive=frozenset(n for n, e in zip(g.names, energies, strict=True) if e > 0),
+            )
+        return self._board
+
     def view(self) -> SessionView:
         g = self.game
-        pos = {n: (float(x), float(y)) for n, (x, y) in zip(g.names, g.positions, strict=True)}
+        board = self.board()
         p = self._pending
         proposal = None
         if p is not None:
@@ -270,9 +296,9 @@ class Session:
             paused=self.paused,
             over=self.finished,
             points=g.points,
-            positions=pos,
-            energies={n: float(e) for n, e in zip(g.names, g.energies, strict=True)},
-            alive=frozenset(n for n, e in zip(g.names, g.energies, strict=True) if e > 0),
+            positions=board.positions,
+            energies=board.energies,
+            alive=board.alive,
             animals=self.web.animals,
             proposal=proposal,
             robot_action=None if self._running is None else self._running.action.key,
@@ -337,14 +363,13 @@ class Session:
 
     def _child_turn(self) -> None:
         g = self.game
+        board = self.board()
         perception = ChildPerception(
             t=g.t,
             dt=self.config.tick_s,
-            positions={
-                n: (float(x), float(y)) for n, (x, y) in zip(g.names, g.positions, strict=True)
-            },
-            energies={n: float(e) for n, e in zip(g.names, g.energies, strict=True)},
-            alive=frozenset(n for n, e in zip(g.names, g.energies, strict=True) if e > 0),
+            positions=board.positions,
+            energies=board.energies,
+            alive=board.alive,
             robot=tuple(self._deeds),
             outcomes=tuple(self._outcomes),
             robot_holding=self._running.action.subject

@@ -16,7 +16,7 @@ from sandtray.eventlog import EventLog
 from sandtray.features import FeatureSpace
 from sandtray.session import Session, SessionConfig
 from sandtray.supervision import Supervisor
-from scenarios.catalog import build_web, game_rules, make_child
+from scenarios.catalog import SHIPPED_DIR, build_web, game_rules, make_child
 from scenarios.schema import Scenario
 from supervisor_ui.bot import make_bot
 
@@ -89,6 +89,16 @@ def web_record(scenario: Scenario) -> dict[str, Any]:
     }
 
 
+def _file_label(path: Path | None) -> str | None:
+    """How the log names the scenario file: shipped ones by name, so that logs do not depend on
+    where the package is installed."""
+    if path is None:
+        return None
+    if path.resolve().parent == SHIPPED_DIR.resolve():
+        return f"shipped:{path.name}"
+    return str(path)
+
+
 def build_session(
     scenario: Scenario,
     *,
@@ -115,7 +125,7 @@ def build_session(
         supervisors = [make_bot(web, scenario.supervisor.profile, np.random.default_rng(bot_seed))]
     meta = {
         "scenario": scenario.name,
-        "scenario_file": None if scenario_file is None else str(scenario_file),
+        "scenario_file": _file_label(scenario_file),
         "version": package_version(),
         "child": scenario.child.profile,
         "supervisor": scenario.supervisor.profile,
