@@ -1,0 +1,128 @@
+"""How fast a simulated study runs: one 4-round session, a batch on every core, and where the time goes.
+
+    python benchmarks/bench_simulation.py            # 100-session batch
+    python benchmarks/bench_simulation.py --quick    # 20-session batch
+
+Writes its section of BENCHMARKS.md (``<!-- simulation:begin/end -->``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import os
+import pstats
+import statistics
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from report import machine, write_section  # noqa: E402
+from rich.console import Console  # noqa: E402
+from rich.progress import track  # noqa: E402
+
+from sandtray.cli.wiring import build_session, with_overrides  # noqa: E402
+from sandtray.metrics import summarise  # noqa: E402
+from scenarios.catalog import load_scenario  # noqa: E402
+
+console = Console()
+
+
+def one_session(seed: int) -> tuple[float, float]:
+    """(wall seconds, simulated seconds) of a 4-round supervised session of the default scenario."""
+    scenario, _ = load_scenario("default")
+    session = build_session(with_overrides(scenario, seed=seed))
+    start = time.perf_counter()
+    session.run()
+    wall = time.perf_counter() - start
+    simulated = sum(r["duration_s"] for r in summarise(session.log.events)["rounds"])
+    return wall, simulated
+
+
+def batch(seeds: list[int], workers: int) -> float:
+    start = time.perf_counter()
+    if workers == 1:
+        for seed in seeds:
+            one_session(seed)
+    else:
+        with ProcessPoolExecutor(workers) as pool:
+            list(pool.map(one_session, seeds, chunksize=max(1, len(seeds) // (4 * workers))))
+    return time.perf_counter() - start
+
+
+def profile_top(n: int = 12) -> list[tuple[str, float]]:
+    scenario, _ = load_scenario("default")
+    session = build_session(scenario)
+    prof = cProfile.Profile()
+    prof.enable()
+    session.run()
+    prof.disable()
+    stats = pstats.Stats(prof, stream=io.StringIO())
+    total = stats.total_tt  # type: ignore[attr-defined]
+    rows = []
+    for (file, _line, func), (_cc, _nc, tt, _ct, _callers) in stats.stats.items():  # type: ignore[attr-defined]
+        where = f"{Path(file).parent.name}/{Path(file).name}:{func}" if file != "~" else func
+        rows.append((where, tt / total))
+    rows.sort(key=lambda r: -r[1])
+    return rows[:n]
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="a 20-session batch instead of 100")
+    parser.add_argument("--no-write", action="store_true", help="print only; leave BENCHMARKS.md alone")
+    args = parser.parse_args(argv)
+    n_batch = 20 if args.quick else 100
+    workers = os.cpu_count() or 1
+
+    singles = [one_session(seed) for seed in track(range(1, 8), description="single sessions")]
+    walls = sorted(w for w, _ in singles)
+    median_wall = statistics.median(walls)
+    median_sim = statistics.median(s for _, s in singles)
+    console.print(f"one session: median {median_wall:.3f} s for {median_sim:.0f} s of play")
+
+    seeds = list(range(1000, 1000 + n_batch))
+    console.print(f"batch of {n_batch}: serial ...")
+    serial = batch(seeds, 1)
+    console.print(f"batch of {n_batch}: {workers} processes ...")
+    parallel = batch(seeds, workers)
+    speedup = serial / parallel
+    top = profile_top()
+
+    m = machine()
+    lines = [
+        "## Simulation",
+        "",
+        f"- Command: `python benchmarks/bench_simulation.py{' --quick' if args.quick else ''}`",
+        f"- Date: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}",
+        *[f"- {k}: {v}" for k, v in m.items()],
+        f"- Load average at the end: {', '.join(f'{x:.2f}' for x in os.getloadavg())}",
+        "",
+        "| what | figure | target |",
+        "|---|---|---|",
+        f"| one 4-round supervised session of `default` (median of 7 seeds) | {median_wall:.2f} s "
+        f"for {median_sim:.0f} s of play | under 2 s |",
+        f"| speed against real time | {median_sim / median_wall:.0f}x | at least 500x |",
+        f"| batch of {n_batch} sessions, 1 process | {serial:.1f} s | |",
+        f"| batch of {n_batch} sessions, {workers} processes | {parallel:.1f} s | |",
+        f"| parallel speed-up on {workers} cores | {speedup:.2f}x | near-linear ({workers}x) |",
+        "",
+        "Where the time of one session goes (cProfile, share of own time per function):",
+        "",
+        "| function | share |",
+        "|---|---|",
+        *[f"| `{where}` | {share:.1%} |" for where, share in top],
+    ]
+    body = "\n".join(lines)
+    console.print(body)
+    if not args.no_write:
+        write_section("simulation", body)
+        console.print("BENCHMARKS.md updated")
+
+
+if __name__ == "__main__":
+    main()
