@@ -9,7 +9,7 @@ import csv
 import json
 import os
 import statistics
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
@@ -42,7 +42,7 @@ def _seeds(text: str) -> list[int]:
     return seeds
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "study",
         help="simulate a whole study: supervised, then autonomous and passive, per seed",
@@ -108,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
     with Progress(*columns, console=console) as progress, ProcessPoolExecutor(args.workers) as pool:
         task = progress.add_task("sessions", total=3 * len(args.seeds))
 
-        def submit(seed: int, condition: str):  # type: ignore[no-untyped-def]
+        def submit(seed: int, condition: str) -> Future[dict[str, Any]]:
             return pool.submit(_session, args.scenario, seed, condition, args.rounds, str(out))
 
         teaching = {submit(seed, "supervised"): seed for seed in args.seeds}
