@@ -1,0 +1,196 @@
+"""``sandtray supervise``: a real-time session supervised from the tablet in a browser.
+
+:func:`start_supervised` builds and starts everything (session, tablet, runner) and returns it as one
+:class:`Supervised`; :func:`run` is the command around it (arguments, output folder, the wait, the
+summary). Other front ends that should run next to the tablet start from :func:`start_supervised`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ipaddress
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from sandtray.cli import CliError, _prepare_out, _window, console, err_console, print_summary
+from sandtray.eventlog import EventLog
+from sandtray.metrics import summarise
+from sandtray.realtime import RealtimeRunner
+from sandtray.session import Session
+from sandtray.supervision import Control
+from scenarios.catalog import DEFAULT_SCENARIO, load_scenario
+from scenarios.schema import Scenario
+
+if TYPE_CHECKING:
+    from supervisor_ui.gui import TabletApp
+
+LOOPBACK_NAMES = ("localhost",)
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = subparsers.add_parser(
+        "supervise",
+        help="run a real-time session supervised from a tablet in the browser",
+        description="Run a real-time session with the scripted child of the scenario, supervised from the "
+        "tablet GUI. Open the printed URL in a browser.",
+    )
+    p.add_argument(
+        "--scenario", default=DEFAULT_SCENARIO, help="a shipped scenario's name or a .toml path"
+    )
+    p.add_argument(
+        "--host", default="127.0.0.1", help="address to serve on (default: this machine only)"
+    )
+    p.add_argument(
+        "--port", type=int, default=8080, help="port to serve on (default 8080; 0: any free port)"
+    )
+    p.add_argument(
+        "--lan",
+        action="store_true",
+        help="allow a --host other than this machine (no authentication!)",
+    )
+    p.add_argument("--out", type=Path, help="output folder (default: runs/SCENARIO-supervise-TIME)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing log in --out")
+    p.add_argument(
+        "--memory", type=Path, help="learner memory: loaded if it exists, saved at the end"
+    )
+    p.add_argument("--window", type=_window, help="supervisor window in seconds, or 'never'")
+    p.add_argument(
+        "--speed", type=float, default=1.0, help="game seconds per wall second (default 1)"
+    )
+    p.add_argument(
+        "--no-wait",
+        action="store_true",
+        help="start the round at once instead of on the tablet's Start",
+    )
+    p.set_defaults(func=run)
+
+
+def is_loopback(host: str) -> bool:
+    if host.lower() in LOOPBACK_NAMES:
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+@dataclass
+class Supervised:
+    """A running supervised session: the session, its log, the tablet and the runner pacing it."""
+
+    session: Session
+    log: EventLog
+    tablet: TabletApp
+    runner: RealtimeRunner
+
+    @property
+    def url(self) -> str:
+        return self.tablet.url
+
+    def stop(self) -> None:
+        """Stop the runner, then the tablet, then close the log (in that order, so no event is lost)."""
+        self.runner.stop()
+        self.tablet.stop()
+        self.log.close()
+
+
+def start_supervised(
+    scenario: Scenario,
+    *,
+    scenario_file: Path | None = None,
+    log: EventLog,
+    memory: Path | None = None,
+    memory_path: Path | None = None,
+    host: str = "127.0.0.1",
+    port: int = 8080,
+    speed: float = 1.0,
+    wait_for_start: bool = True,
+) -> Supervised:
+    """Build the session with the tablet as its supervisor and start the tablet and the runner.
+
+    With ``wait_for_start`` the session opens paused at the very start of round 1, so the child does
+    not play before the supervisor presses Start on the tablet.
+    """
+    from sandtray.cli.wiring import build_session
+    from supervisor_ui.gui import GuiSupervisor, TabletApp
+
+    supervisor = GuiSupervisor()
+    session = build_session(
+        scenario, scenario_file=scenario_file, log=log, memory=memory, supervisors=[supervisor]
+    )
+    tablet = TabletApp(
+        session.web,
+        supervisor=supervisor,
+        host=host,
+        port=port,
+        speed=speed,
+        memory_path=memory_path or memory,
+    )
+    if wait_for_start:
+        session.submit(Control("pause"))
+    runner = RealtimeRunner(session, speed=speed)
+    tablet.start()
+    runner.start()
+    return Supervised(session=session, log=log, tablet=tablet, runner=runner)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sandtray.cli.wiring import with_overrides
+
+    if not is_loopback(args.host) and not args.lan:
+        raise CliError(
+            f"--host {args.host} would let anyone on the network use the tablet: viser's GUI has no "
+            "authentication. Add --lan if this network is trusted."
+        )
+    if args.speed <= 0:
+        raise CliError(f"--speed must be positive, got {args.speed}")
+    scenario, path = load_scenario(args.scenario)
+    try:
+        scenario = with_overrides(scenario, window_s=args.window)
+    except Exception as e:  # pydantic.ValidationError
+        raise CliError(f"bad option: {e}") from None
+    out = args.out or Path("runs") / f"{scenario.name}-supervise-{time.strftime('%Y%m%d-%H%M%S')}"
+    out = _prepare_out(out, scenario.name, "supervise", scenario.seed, args.force)
+    log = EventLog(out / "events.jsonl", fsync_every_s=1.0)
+    if not is_loopback(args.host):
+        err_console.print(
+            "[bold yellow]warning:[/] serving on the network: anyone who can reach "
+            f"{args.host}:{args.port} can supervise the robot (no authentication).",
+            markup=True,
+        )
+    try:
+        running = start_supervised(
+            scenario, scenario_file=path, log=log, memory=args.memory,
+            memory_path=args.memory or out / "memory.json", host=args.host, port=args.port, speed=args.speed,
+            wait_for_start=not args.no_wait,
+        )  # fmt: skip
+    except (ValueError, OSError) as e:
+        log.close()
+        raise CliError(str(e)) from None
+    console.print(
+        f"[bold]Tablet:[/] open {running.url} (Ctrl-C to stop). Log: {out / 'events.jsonl'}",
+        markup=True,
+    )
+    if not args.no_wait:
+        console.print("The round starts when you press Start on the tablet.")
+    try:
+        while not running.runner.wait(0.5):
+            pass
+        time.sleep(1.0)  # let the browsers show the end of the session
+    except KeyboardInterrupt:
+        err_console.print("stopping...")
+    finally:
+        running.stop()
+    summary = summarise(log.events)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if args.memory is not None:
+        running.session.learner.save(args.memory)
+    if summary["rounds"]:
+        print_summary(summary)
+    if running.runner.error is not None:
+        raise CliError(f"the session stopped on an error: {running.runner.error!r}")
+    console.print(f"Log: {out / 'events.jsonl'}; summary: {out / 'summary.json'}")
+    return 0

@@ -1,0 +1,560 @@
+"""The Sandtray board as viser scene nodes, seen from straight above.
+
+Every item is a small tree (``/items/<name>``: a frame moved as one, with its body, name, energy bar
+and rings as children), so an item that moves costs one position update. Every node is created once
+and then only shown, hidden, moved or recoloured, and only when that changes (:class:`Pusher`): the
+render loop may run at 25 Hz while sending almost nothing when nothing happens.
+
+Board coordinates are the game's (x in [0, 1], y in [0, 0.5625], y up); the board lies in the world's
+x-y plane at z = 0 and the scene's up direction is +y, so a camera on +z looking down -z sees it the
+right way up with no orbit singularity.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import trimesh
+import viser
+
+from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
+
+RGB = tuple[int, int, int]
+
+#: Where the child's gaze icon sits (above the board's top edge, tappable as a feature).
+GAZE_POSITION = (BOARD_WIDTH - 0.06, BOARD_HEIGHT + 0.05)
+#: The part of the world the camera must show (board plus the gaze icon and a margin).
+VIEW_MIN = (-0.02, -0.03)
+VIEW_MAX = (BOARD_WIDTH + 0.02, BOARD_HEIGHT + 0.085)
+#: Seconds the child's last touch stays marked.
+TOUCH_SHOWN_S = 1.5
+
+ANIMAL_COLOURS: dict[str, RGB] = {
+    "eagle": (150, 95, 45),
+    "wolf": (110, 115, 130),
+    "mouse": (205, 160, 150),
+    "snake": (60, 150, 70),
+    "bird": (65, 125, 225),
+    "frog": (135, 200, 55),
+    "dragonfly": (30, 175, 185),
+    "fly": (60, 60, 70),
+    "butterfly": (185, 95, 215),
+    "grasshopper": (185, 190, 35),
+}
+PLANT_COLOURS: dict[str, RGB] = {
+    "flower": (240, 110, 175),
+    "apple": (215, 40, 40),
+    "wheat": (225, 180, 60),
+}
+DEAD: RGB = (175, 175, 175)
+BOARD_COLOUR: RGB = (238, 226, 196)
+PROPOSAL_RING: RGB = (255, 140, 0)
+FEATURE_RING: RGB = (30, 100, 235)
+SUBJECT_RING: RGB = (10, 40, 150)
+TOUCH_RING: RGB = (0, 200, 230)
+ENERGY_BG: RGB = (70, 70, 70)
+
+_Z_RING, _Z_BODY, _Z_BAR, _Z_GHOST, _Z_HAND = 0.002, 0.004, 0.008, 0.010, 0.014
+
+
+def _colour_of(name: str, species: str, kind: str) -> RGB:
+    if kind == "animal" and name in ANIMAL_COLOURS:
+        return ANIMAL_COLOURS[name]
+    if species in PLANT_COLOURS:
+        return PLANT_COLOURS[species]
+    h = sum(ord(c) for c in name) * 47 % 360  # a stable colour for items of custom webs
+    r, g, b = (int(200 * max(0.0, math.cos(math.radians(h - off)))) + 40 for off in (0, 120, 240))
+    return r, g, b
+
+
+def energy_colour(e: float) -> RGB:
+    if e > 0.5:
+        return (40, 180, 70)
+    if e > 0.25:
+        return (240, 170, 0)
+    return (220, 40, 40)
+
+
+# ------------------------------------------------------------------------------ geometry
+def _concat(meshes: list[trimesh.Trimesh]) -> trimesh.Trimesh:
+    out = trimesh.util.concatenate(meshes)
+    assert isinstance(out, trimesh.Trimesh)
+    return out
+
+
+def _disc(radius: float, height: float = 0.002) -> trimesh.Trimesh:
+    return trimesh.creation.cylinder(radius=radius, height=height, sections=48)
+
+
+def _ring(r_in: float, r_out: float, height: float = 0.001) -> trimesh.Trimesh:
+    return trimesh.creation.annulus(r_min=r_in, r_max=r_out, height=height, sections=64)
+
+
+def _ellipse(rx: float, ry: float, angle: float, offset: tuple[float, float]) -> trimesh.Trimesh:
+    m = _disc(1.0)
+    m.apply_scale((rx, ry, 1.0))
+    m.apply_transform(trimesh.transformations.rotation_matrix(angle, (0, 0, 1)))
+    m.apply_translation((offset[0], offset[1], 0.0))
+    return m
+
+
+def _plant_parts(species: str, r: float) -> list[tuple[trimesh.Trimesh, RGB]]:
+    """A simple recognisable shape per plant species: petals, an apple with a leaf, ears of wheat."""
+    colour = PLANT_COLOURS.get(species, (120, 180, 90))
+    if species == "flower":
+        petals = [_ellipse(r * 0.42, r * 0.42, 0, (r * 0.55 * math.cos(a), r * 0.55 * math.sin(a)))
+                  for a in np.linspace(0, 2 * math.pi, 6)[:-1]]  # fmt: skip
+        return [
+            (_concat(petals), colour),
+            (_disc(r * 0.35, 0.003), (250, 210, 40)),
+        ]
+    if species == "apple":
+        return [
+            (_disc(r * 0.9), colour),
+            (_ellipse(r * 0.45, r * 0.2, 0.6, (r * 0.35, r * 0.95)), (60, 150, 40)),
+        ]
+    if species == "wheat":
+        ears = [
+            _ellipse(r * 0.22, r * 0.75, a, (r * 0.6 * math.sin(-a), 0.0))
+            for a in (-0.45, 0.0, 0.45)
+        ]
+        return [(_concat(ears), colour)]
+    return [(_disc(r * 0.9), colour)]
+
+
+def _hand() -> trimesh.Trimesh:
+    palm = _ellipse(0.018, 0.02, 0.0, (0.0, 0.0))
+    fingers = [_ellipse(0.0055, 0.014, 0.0, (dx, 0.026)) for dx in (-0.0125, -0.004, 0.0045, 0.013)]
+    thumb = _ellipse(0.0055, 0.012, 0.9, (-0.021, 0.006))
+    return _concat([palm, *fingers, thumb])
+
+
+def _arrow_head(length: float, width: float) -> trimesh.Trimesh:
+    v = np.array([[0.0, 0.0, 0.0], [-length, width / 2, 0.0], [-length, -width / 2, 0.0]])
+    return trimesh.Trimesh(vertices=v, faces=np.array([[0, 1, 2]]), process=False)
+
+
+# ------------------------------------------------------------------------------ pushing changes
+class Pusher:
+    """Sets a handle's property only when its value changed, so idle frames send nothing."""
+
+    def __init__(self) -> None:
+        self._last: dict[tuple[int, str], Any] = {}
+        self.sent = 0
+        """Property updates actually sent (for benchmarks)."""
+
+    def set(self, handle: Any, attr: str, value: Any) -> bool:
+        key = (id(handle), attr)
+        if key in self._last and _same(self._last[key], value):
+            return False
+        setattr(handle, attr, value)
+        self._last[key] = value
+        self.sent += 1
+        return True
+
+    def forget(self, handle: Any) -> None:
+        for key in [k for k in self._last if k[0] == id(handle)]:
+            del self._last[key]
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, tuple | list) and isinstance(b, tuple | list):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, float) or isinstance(b, float):
+        try:
+            return abs(float(a) - float(b)) < 1e-4
+        except (TypeError, ValueError):
+            return False
+    return bool(a == b)
+
+
+# ------------------------------------------------------------------------------ the board
+@dataclass(frozen=True)
+class BoardState:
+    """Everything the board draws in one frame."""
+
+    positions: Mapping[str, tuple[float, float]]
+    energies: Mapping[str, float]
+    alive: frozenset[str]
+    proposal_items: frozenset[str]
+    """Rings: the proposal's partial state."""
+    proposal_move: tuple[str, tuple[float, float]] | None
+    """(animal, destination) of a proposed move: arrow and ghost."""
+    subject: str | None
+    """The animal the supervisor chose (dark ring)."""
+    features: frozenset[str]
+    """The items the supervisor marked (blue rings)."""
+    touched: str | None
+    """The item the child touched last, while it is shown."""
+    robot_moving: str | None
+    """The item in the robot's hand."""
+    gaze: str
+    drag: tuple[str, tuple[float, float]] | None = None
+    """(animal, pointer position) while the supervisor drags an animal."""
+
+
+@dataclass
+class _Item:
+    name: str
+    kind: str
+    radius: float
+    colour: RGB
+    frame: viser.FrameHandle
+    parts: list[tuple[viser.MeshHandle, RGB]]
+    label: viser.LabelHandle
+    proposal_ring: viser.MeshHandle
+    feature_ring: viser.MeshHandle
+    subject_ring: viser.MeshHandle
+    bar_bg: viser.MeshHandle | None = None
+    bar: viser.MeshHandle | None = None
+
+
+ItemTap = Callable[[str, int], None]
+BoardTap = Callable[[float, float, int], None]
+DragCallback = Callable[[str, str, tuple[float, float], int], None]
+
+
+class Board:
+    """The scene: the board, its items and the supervision overlays. Shared by every browser."""
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        web: FoodWeb,
+        *,
+        on_item_tap: ItemTap,
+        on_board_tap: BoardTap,
+        on_drag: DragCallback,
+    ) -> None:
+        self.server = server
+        self.web = web
+        self.push = Pusher()
+        scene = server.scene
+        scene.set_up_direction("+y")
+        # Flat, even light from everywhere: a board game seen from above should show its true colours.
+        scene.configure_default_lights(enabled=False, cast_shadow=False)
+        scene.configure_environment_map(None)
+        scene.add_light_ambient("/light", intensity=3.0)
+        self._on_item_tap = on_item_tap
+        self._on_board_tap = on_board_tap
+        self._on_drag = on_drag
+
+        plane = trimesh.creation.box(extents=(BOARD_WIDTH, BOARD_HEIGHT, 0.002))
+        self.plane = scene.add_mesh_simple(
+            "/board", plane.vertices, plane.faces, color=BOARD_COLOUR,
+            position=(BOARD_WIDTH / 2, BOARD_HEIGHT / 2, -0.001), cast_shadow=False, receive_shadow=False,
+        )  # fmt: skip
+        self.plane.on_click(self._board_clicked)
+
+        self.items: dict[str, _Item] = {}
+        for spec in web.items:
+            self.items[spec.name] = self._add_item(
+                spec.name, spec.kind, spec.species, spec.radius, spec.home
+            )
+
+        gz = GAZE_POSITION
+        self.gaze_frame = scene.add_frame("/gaze", show_axes=False, position=(gz[0], gz[1], 0.0))
+        eye = _ellipse(0.04, 0.022, 0.0, (0.0, 0.0))
+        self.gaze_eye = scene.add_mesh_simple(
+            "/gaze/eye", eye.vertices, eye.faces, color=(250, 250, 250), position=(0, 0, _Z_BODY)
+        )
+        pupil = _disc(0.011, 0.003)
+        self.gaze_pupil = scene.add_mesh_simple(
+            "/gaze/pupil", pupil.vertices, pupil.faces, color=(30, 30, 60), position=(0, 0, _Z_BAR)
+        )
+        self.gaze_ring = self._ring_node("/gaze/feature", 0.046, 0.054, FEATURE_RING)
+        self.gaze_label = scene.add_label(
+            "/gaze/label", "gaze: screen", position=(-0.045, 0, _Z_BAR), anchor="center-right",
+            font_screen_scale=0.7,
+        )  # fmt: skip
+        self.gaze_eye.on_click(lambda ev: self._on_item_tap("gaze", ev.client_id))
+
+        ghost_r = 0.04
+        g = _disc(ghost_r)
+        self.ghost = scene.add_mesh_simple(
+            "/proposal/ghost", g.vertices, g.faces, color=PROPOSAL_RING, opacity=0.45,
+            position=(0, 0, _Z_GHOST), visible=False, cast_shadow=False,
+        )  # fmt: skip
+        self.ghost_label = scene.add_label(
+            "/proposal/ghost/label",
+            "?",
+            position=(0, 0, 0.001),
+            anchor="center-center",
+            font_screen_scale=0.8,
+        )
+        self._arrow: viser.LineSegmentsHandle | None = None
+        self._arrow_head: viser.MeshHandle | None = None
+        self._arrow_key: tuple[float, ...] | None = None
+        self.drag_ghost = scene.add_mesh_simple(
+            "/teach/drag", g.vertices, g.faces, color=FEATURE_RING, opacity=0.4,
+            position=(0, 0, _Z_GHOST), visible=False, cast_shadow=False,
+        )  # fmt: skip
+        self.touch_ring = self._ring_node("/child/touch", 0.056, 0.066, TOUCH_RING, visible=False)
+        self.touch_label = scene.add_label(
+            "/child/touch/label",
+            "child",
+            position=(0.0, 0.07, 0.0),
+            anchor="bottom-center",
+            font_screen_scale=0.6,
+        )
+        h = _hand()
+        self.hand = scene.add_mesh_simple(
+            "/robot/hand", h.vertices, h.faces, color=(250, 250, 255), opacity=0.92,
+            position=(0, 0, _Z_HAND), visible=False, cast_shadow=False,
+        )  # fmt: skip
+        self.hand_label = scene.add_label(
+            "/robot/hand/label",
+            "robot",
+            position=(0.0, -0.028, 0.0),
+            anchor="top-center",
+            font_screen_scale=0.6,
+        )
+
+    # ------------------------------------------------------------------------ building
+    def _ring_node(
+        self, name: str, r_in: float, r_out: float, colour: RGB, *, visible: bool = False
+    ) -> viser.MeshHandle:
+        m = _ring(r_in, r_out)
+        return self.server.scene.add_mesh_simple(
+            name, m.vertices, m.faces, color=colour, position=(0, 0, _Z_RING), visible=visible,
+            cast_shadow=False, receive_shadow=False,
+        )  # fmt: skip
+
+    def _add_item(
+        self, name: str, kind: str, species: str, r: float, home: tuple[float, float]
+    ) -> _Item:
+        scene = self.server.scene
+        colour = _colour_of(name, species, kind)
+        frame = scene.add_frame(f"/items/{name}", show_axes=False, position=(home[0], home[1], 0.0))
+        parts: list[tuple[viser.MeshHandle, RGB]] = []
+        if kind == "animal":
+            outline = _disc(r, 0.0015)
+            out = scene.add_mesh_simple(
+                f"/items/{name}/outline", outline.vertices, outline.faces, color=(255, 255, 255),
+                position=(0, 0, _Z_BODY - 0.001),
+            )  # fmt: skip
+            body = _disc(r * 0.86)
+            mesh = scene.add_mesh_simple(
+                f"/items/{name}/body",
+                body.vertices,
+                body.faces,
+                color=colour,
+                position=(0, 0, _Z_BODY),
+            )
+            parts = [(mesh, colour)]
+            clickable = [out, mesh]
+        else:
+            clickable = []
+            for k, (m, c) in enumerate(_plant_parts(species, r)):
+                h = scene.add_mesh_simple(
+                    f"/items/{name}/part{k}",
+                    m.vertices,
+                    m.faces,
+                    color=c,
+                    position=(0, 0, _Z_BODY + 0.0005 * k),
+                )
+                parts.append((h, c))
+                clickable.append(h)
+        label_text = name if kind == "animal" else name.split("-")[0]
+        label = scene.add_label(
+            f"/items/{name}/label", label_text, position=(0, -r - 0.004, _Z_BAR), anchor="top-center",
+            font_screen_scale=0.85 if kind == "animal" else 0.65,
+        )  # fmt: skip
+        item = _Item(
+            name, kind, r, colour, frame, parts, label,
+            proposal_ring=self._ring_node(f"/items/{name}/proposal", r + 0.006, r + 0.013, PROPOSAL_RING),
+            feature_ring=self._ring_node(f"/items/{name}/feature", r + 0.015, r + 0.021, FEATURE_RING),
+            subject_ring=self._ring_node(f"/items/{name}/subject", r + 0.015, r + 0.027, SUBJECT_RING),
+        )  # fmt: skip
+        if kind == "animal":
+            bg = trimesh.creation.box(extents=(1.0, 1.0, 0.001))
+            item.bar_bg = scene.add_mesh_simple(
+                f"/items/{name}/energy_bg", bg.vertices, bg.faces, color=ENERGY_BG,
+                position=(0, r + 0.009, _Z_BAR), scale=(2 * r, 0.008, 1.0), cast_shadow=False,
+            )  # fmt: skip
+            item.bar = scene.add_mesh_simple(
+                f"/items/{name}/energy", bg.vertices, bg.faces, color=energy_colour(1.0),
+                position=(0, r + 0.009, _Z_BAR + 0.001), scale=(2 * r, 0.006, 1.0), cast_shadow=False,
+            )  # fmt: skip
+        for h in clickable:
+            h.on_click(self._item_clicked(name))
+            if kind == "animal":
+                h.on_drag(self._item_dragged(name))
+        return item
+
+    # ------------------------------------------------------------------------ input
+    def _item_clicked(self, name: str) -> Callable[[viser.SceneNodePointerEvent[Any]], None]:
+        def cb(ev: viser.SceneNodePointerEvent[Any]) -> None:
+            self._on_item_tap(name, ev.client_id)
+
+        return cb
+
+    def _item_dragged(self, name: str) -> Callable[[viser.SceneNodeDragEvent[Any]], None]:
+        def cb(ev: viser.SceneNodeDragEvent[Any]) -> None:
+            self._on_drag(
+                name, ev.phase, (float(ev.end_position[0]), float(ev.end_position[1])), ev.client_id
+            )
+
+        return cb
+
+    def _board_clicked(self, ev: viser.SceneNodePointerEvent[Any]) -> None:
+        hit = board_point(ev.ray_origin, ev.ray_direction)
+        if hit is not None:
+            self._on_board_tap(hit[0], hit[1], ev.client_id)
+
+    # ------------------------------------------------------------------------ drawing
+    def update(self, s: BoardState) -> None:
+        """Bring the scene up to date with ``s``, sending only what changed."""
+        p = self.push
+        for name, it in self.items.items():
+            pos = s.positions.get(name)
+            if pos is not None:
+                p.set(it.frame, "position", (round(pos[0], 4), round(pos[1], 4), 0.0))
+            alive = name in s.alive
+            for handle, colour in it.parts:
+                p.set(handle, "color", colour if alive else DEAD)
+            if it.kind == "animal":
+                p.set(it.label, "text", name if alive else f"{name} (dead)")
+            if it.bar is not None and it.bar_bg is not None:
+                e = max(0.0, min(1.0, s.energies.get(name, 0.0)))
+                w = 2 * it.radius
+                e_shown = round(e, 2)
+                p.set(it.bar, "visible", alive and e_shown > 0)
+                p.set(it.bar_bg, "visible", alive)
+                p.set(it.bar, "scale", (max(w * e_shown, 1e-4), 0.006, 1.0))
+                p.set(
+                    it.bar,
+                    "position",
+                    (round(-w / 2 + w * e_shown / 2, 4), it.radius + 0.009, _Z_BAR + 0.001),
+                )
+                p.set(it.bar, "color", energy_colour(e_shown))
+            p.set(it.proposal_ring, "visible", name in s.proposal_items)
+            p.set(it.subject_ring, "visible", name == s.subject)
+            p.set(it.feature_ring, "visible", name in s.features and name != s.subject)
+        p.set(self.gaze_ring, "visible", "gaze" in s.features)
+        p.set(self.gaze_label, "text", f"child looks at: {s.gaze}")
+        dx, dy = {"robot": (-0.016, 0.0), "away": (0.0, 0.009), "screen": (0.0, -0.009)}.get(
+            s.gaze, (0.0, 0.0)
+        )
+        p.set(self.gaze_pupil, "position", (dx, dy, _Z_BAR))
+        self._update_proposal(s)
+        self._update_marks(s)
+
+    def _update_proposal(self, s: BoardState) -> None:
+        p = self.push
+        move = s.proposal_move
+        if move is None or move[0] not in s.positions:
+            p.set(self.ghost, "visible", False)
+            self._set_arrow(None)
+            return
+        animal, dest = move
+        it = self.items.get(animal)
+        p.set(self.ghost, "position", (round(dest[0], 4), round(dest[1], 4), _Z_GHOST))
+        p.set(self.ghost, "color", it.colour if it is not None else PROPOSAL_RING)
+        p.set(self.ghost, "scale", (it.radius / 0.04) if it is not None else 1.0)
+        p.set(self.ghost_label, "text", animal)
+        p.set(self.ghost, "visible", True)
+        self._set_arrow((s.positions[animal], dest))
+
+    def _set_arrow(self, seg: tuple[tuple[float, float], tuple[float, float]] | None) -> None:
+        key = None if seg is None else tuple(round(v, 3) for pt in seg for v in pt)
+        if key == self._arrow_key:
+            return
+        self._arrow_key = key
+        scene = self.server.scene
+        if seg is None:
+            for h in (self._arrow, self._arrow_head):
+                if h is not None:
+                    h.visible = False
+            return
+        (x0, y0), (x1, y1) = seg
+        length = math.hypot(x1 - x0, y1 - y0)
+        if length < 1e-6:
+            return
+        ux, uy = (x1 - x0) / length, (y1 - y0) / length
+        # start outside the animal, stop at the ghost's edge
+        start = (x0 + ux * 0.045, y0 + uy * 0.045)
+        end = (x1 - ux * 0.045, y1 - uy * 0.045)
+        pts = np.array(
+            [[[start[0], start[1], _Z_GHOST], [end[0], end[1], _Z_GHOST]]], dtype=np.float32
+        )
+        self._arrow = scene.add_line_segments(
+            "/proposal/arrow", pts, colors=PROPOSAL_RING, thickness=5.0, thickness_units="screen"
+        )
+        head = _arrow_head(0.03, 0.026)
+        angle = math.atan2(uy, ux)
+        head.apply_transform(trimesh.transformations.rotation_matrix(angle, (0, 0, 1)))
+        self._arrow_head = scene.add_mesh_simple(
+            "/proposal/arrow_head", head.vertices, head.faces, color=PROPOSAL_RING,
+            position=(end[0] + ux * 0.012, end[1] + uy * 0.012, _Z_GHOST), side="double", cast_shadow=False,
+        )  # fmt: skip
+
+    def _update_marks(self, s: BoardState) -> None:
+        p = self.push
+        if s.touched is not None and s.touched in s.positions:
+            x, y = s.positions[s.touched]
+            p.set(self.touch_ring, "position", (round(x, 4), round(y, 4), _Z_RING))
+            p.set(self.touch_ring, "visible", True)
+        else:
+            p.set(self.touch_ring, "visible", False)
+        if s.robot_moving is not None and s.robot_moving in s.positions:
+            x, y = s.positions[s.robot_moving]
+            p.set(self.hand, "position", (round(x + 0.03, 4), round(y - 0.02, 4), _Z_HAND))
+            p.set(self.hand, "visible", True)
+        else:
+            p.set(self.hand, "visible", False)
+        if s.drag is not None:
+            animal, (x, y) = s.drag
+            it = self.items.get(animal)
+            p.set(self.drag_ghost, "position", (round(x, 4), round(y, 4), _Z_GHOST))
+            p.set(self.drag_ghost, "scale", (it.radius / 0.04) if it is not None else 1.0)
+            p.set(self.drag_ghost, "visible", True)
+        else:
+            p.set(self.drag_ghost, "visible", False)
+
+
+# ------------------------------------------------------------------------------ geometry helpers
+def board_point(
+    origin: tuple[float, float, float], direction: tuple[float, float, float]
+) -> tuple[float, float] | None:
+    """Where a click ray meets the board plane (z = 0), or None if it runs parallel to it."""
+    oz, dz = origin[2], direction[2]
+    if abs(dz) < 1e-9:
+        return None
+    t = -oz / dz
+    return origin[0] + t * direction[0], origin[1] + t * direction[1]
+
+
+def nearest_item(
+    point: tuple[float, float],
+    positions: Mapping[str, tuple[float, float]],
+    radii: Mapping[str, float],
+    *,
+    slack: float = 0.02,
+    exclude: str | None = None,
+) -> str | None:
+    """The item under ``point`` (within its radius plus ``slack``), the closest if several."""
+    best, best_d = None, math.inf
+    for name, (x, y) in positions.items():
+        if name == exclude:
+            continue
+        d = math.hypot(point[0] - x, point[1] - y)
+        if d <= radii.get(name, 0.035) + slack and d < best_d:
+            best, best_d = name, d
+    return best
+
+
+def camera_pose(
+    aspect: float, fov: float
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """(position, look_at) of a camera straight above the board that shows :data:`VIEW_MIN`..
+    :data:`VIEW_MAX` in a canvas of this aspect ratio with this vertical field of view."""
+    cx, cy = (VIEW_MIN[0] + VIEW_MAX[0]) / 2, (VIEW_MIN[1] + VIEW_MAX[1]) / 2
+    w, h = VIEW_MAX[0] - VIEW_MIN[0], VIEW_MAX[1] - VIEW_MIN[1]
+    half_v = math.tan(fov / 2)
+    dist = max(h / 2 / half_v, w / 2 / (half_v * max(aspect, 1e-3)))
+    return (cx, cy, dist), (cx, cy, 0.0)

@@ -1,0 +1,553 @@
+"""The tablet's logic without the tablet: taps and presses in, supervisor commands out.
+
+Nothing here imports viser. The GUI's callbacks call these methods and put what they return into the
+supervisor's queue, so everything a person can do on the tablet is testable in-process, and the rules
+of the tablet (what a tap means, who may act, when a response is a double tap) live in one place.
+
+Three pieces:
+
+* :class:`ProposalTracker` follows the proposal on screen from the event stream (the ``proposal``
+  event carries everything to draw it, so the tablet shows a proposal the moment it is made instead of
+  one tick later with the next snapshot).
+* :class:`TabletControls` turns responses, board taps, drags and teaching buttons into commands.
+* :class:`Roles` decides which browser acts: one acting supervisor, every other browser observes.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from sandtray.supervision import (
+    CONDITIONS,
+    Command,
+    Control,
+    Respond,
+    Response,
+    Select,
+    Selecting,
+)
+
+MoveKind = Literal["move_close", "move_to", "move_away"]
+MOVE_KINDS: tuple[MoveKind, ...] = ("move_close", "move_to", "move_away")
+#: Teaching buttons that need no item.
+PLAIN_ACTIONS: tuple[str, ...] = ("congratulate", "encourage", "remind_rules", "wait")
+#: A composition nobody touches for this long is abandoned, so a forgotten tap cannot block the
+#: robot's proposals for the rest of the round.
+COMPOSE_TIMEOUT_S = 20.0
+#: Supervisor window choices offered on the tablet (seconds; None: never auto-execute).
+WINDOW_CHOICES: tuple[float | None, ...] = (1.0, 1.5, 2.0, 3.0, 5.0, None)
+
+Role = Literal["supervisor", "observer"]
+
+
+# ============================================================================ the proposal on screen
+@dataclass(frozen=True)
+class ShownProposal:
+    """What the tablet draws for a proposal (from its ``proposal`` event)."""
+
+    id: int
+    action: str
+    sentence: str
+    subject: str | None
+    target: str | None
+    destination: tuple[float, float] | None
+    highlights: tuple[str, ...]
+    similarity: float
+    expected_reward: float
+    offered_at: float
+    """Round time at which it was offered."""
+    deadline: float | None
+    """Round time at which it runs by itself; None: never (window 'never', or the countdown was
+    stopped because the supervisor is correcting it)."""
+
+    @property
+    def is_move(self) -> bool:
+        return self.action.split(":")[0] in MOVE_KINDS
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How the last proposal or teacher action ended, for the tablet's feedback line."""
+
+    text: str
+    tone: Literal["ok", "wait", "bad", "info"]
+    proposal: int | None
+    at: float
+    """Round time of the event."""
+
+
+def _split(action: str) -> tuple[str | None, str | None]:
+    parts = action.split(":")
+    return (parts[1] if len(parts) > 1 else None, parts[2] if len(parts) > 2 else None)
+
+
+_RESPONSE_TEXT: dict[str, tuple[str, Literal["ok", "wait", "bad", "info"]]] = {
+    "cancel": ("Cancelled: the robot learns not to (-1)", "bad"),
+    "skip": ("Not now: the robot learns to wait here (+1 wait)", "wait"),
+    "do_it": ("Doing it now (+1)", "ok"),
+    "none": ("No reaction: executing (+1)", "ok"),
+    "remove": ("Removed the memory behind it", "bad"),
+    "corrected": ("Corrected by the supervisor", "info"),
+    "superseded": ("Replaced by the supervisor's action", "info"),
+    "withdrawn": ("Withdrawn", "info"),
+    "withheld": ("Held: no supervisor attending", "info"),
+}
+
+
+class ProposalTracker:
+    """The proposal on screen and the latest outcome, followed from the event stream.
+
+    Fed on the session thread (``observe``) and read on the render thread; the two fields are replaced
+    whole, never mutated, so a reader always sees a consistent proposal.
+    """
+
+    def __init__(self) -> None:
+        self.current: ShownProposal | None = None
+        self.outcome: Outcome | None = None
+
+    def observe(self, ev: Mapping[str, Any]) -> bool:
+        """Update from one event; True if what the tablet shows changed."""
+        kind = ev.get("type")
+        t = float(ev.get("t", 0.0))
+        if kind == "proposal":
+            if not ev.get("supervised", True):
+                subject, _ = _split(str(ev["action"]))
+                self.outcome = Outcome(
+                    f"Robot (autonomous): {ev['sentence']}", "info", int(ev["id"]), t
+                )
+                return True
+            subject, target = _split(str(ev["action"]))
+            dest = ev.get("destination")
+            self.current = ShownProposal(
+                id=int(ev["id"]),
+                action=str(ev["action"]),
+                sentence=str(ev["sentence"]),
+                subject=subject,
+                target=target,
+                destination=None if dest is None else (float(dest[0]), float(dest[1])),
+                highlights=tuple(ev.get("highlights", ())),
+                similarity=float(ev.get("similarity", 0.0)),
+                expected_reward=float(ev.get("expected_reward", 0.0)),
+                offered_at=t,
+                deadline=None if ev.get("deadline") is None else float(ev["deadline"]),
+            )
+            return True
+        if kind == "countdown_stopped":
+            cur = self.current
+            if cur is not None and cur.id == ev.get("proposal"):
+                self.current = _replace_deadline(cur, None)
+                return True
+            return False
+        if kind == "response":
+            pid = ev.get("proposal")
+            cur = self.current
+            if cur is not None and cur.id == pid:
+                self.current = None
+            text, tone = _RESPONSE_TEXT.get(
+                str(ev.get("response")), (str(ev.get("response")), "info")
+            )
+            if cur is not None and cur.id == pid and ev.get("response") in ("none", "do_it"):
+                text = f"{text}: {cur.sentence}"
+            self.outcome = Outcome(text, tone, None if pid is None else int(pid), t)
+            return True
+        if kind == "execute" and ev.get("source") == "teacher":
+            self.outcome = Outcome(f"Your action: {_sentence_of(str(ev['action']))}", "ok", None, t)
+            return True
+        if kind == "rejected":
+            self.outcome = Outcome(
+                f"Rejected {ev.get('action')}: {ev.get('reason')}", "bad", None, t
+            )
+            return True
+        if kind in ("round_start", "session_end"):
+            self.current = None
+            self.outcome = None
+            return True
+        return False
+
+
+def _replace_deadline(p: ShownProposal, deadline: float | None) -> ShownProposal:
+    return ShownProposal(
+        p.id, p.action, p.sentence, p.subject, p.target, p.destination, p.highlights,
+        p.similarity, p.expected_reward, p.offered_at, deadline,
+    )  # fmt: skip
+
+
+def _sentence_of(action: str) -> str:
+    head, *rest = action.split(":")
+    words = {
+        "move_close": "move {0} close to {1}", "move_to": "move {0} to {1}",
+        "move_away": "move {0} away from {1}", "draw_attention": "draw attention to {0}",
+        "congratulate": "congratulate", "encourage": "encourage", "remind_rules": "remind the rules",
+        "wait": "wait",
+    }  # fmt: skip
+    try:
+        return words[head].format(*rest)
+    except (KeyError, IndexError):
+        return action
+
+
+# ============================================================================ taps -> commands
+@dataclass
+class Composition:
+    """What the supervisor is putting together on the board."""
+
+    subject: str | None = None
+    """The animal tapped first (the one to move, or the item to draw attention to)."""
+    features: set[str] = field(default_factory=set)
+    """Items marked as what the action depends on (rings on the board)."""
+    armed: str | None = None
+    """``"draw_attention"`` pressed before an item was chosen: the next item tap completes it."""
+    correcting: int | None = None
+    """The proposal on screen when composing began: its features were pre-selected."""
+    touched_at: float = 0.0
+    """Wall time of the last input (for :data:`COMPOSE_TIMEOUT_S`)."""
+
+
+@dataclass(frozen=True)
+class Feedback:
+    """A line of help for the supervisor after an input that did not (yet) make a command."""
+
+    text: str
+    tone: Literal["info", "bad"] = "info"
+
+
+class TabletControls:
+    """Turns the acting supervisor's inputs into :mod:`sandtray.supervision` commands.
+
+    The rules:
+
+    * **Responses** go to the proposal on screen; only the first response to a proposal counts (a
+      double tap, or a key and a tap together, must not send two).
+    * **Tap an animal, then a target item**: move the animal (close to / to / away from, chosen by
+      :attr:`move_kind`, default close) because of both items plus any marked features. Tapping the
+      chosen animal again deselects it. Tapping the empty board clears everything.
+    * **Drag an animal onto an item**: the same move in one gesture.
+    * **Mark features** (:attr:`mark_features` on): taps toggle items as features instead of choosing
+      animals and targets. The child's gaze icon always toggles the gaze feature.
+    * **Correcting**: when composing starts while a proposal is on screen, its features are
+      pre-selected and its countdown is stopped (the robot waits for the supervisor).
+    * **Teaching buttons**: draw attention (to the chosen item; without one, the next tapped item),
+      congratulate, encourage, remind rules, wait (with the marked features).
+
+    Every method returns the commands to queue (possibly none) and leaves :attr:`feedback` saying what
+    happened or what to do next.
+    """
+
+    def __init__(
+        self,
+        *,
+        animals: Iterable[str],
+        items: Iterable[str],
+        gaze: str = "gaze",
+        compose_timeout_s: float = COMPOSE_TIMEOUT_S,
+    ) -> None:
+        self.animals = frozenset(animals)
+        self.items = frozenset(items) | {gaze}
+        self.gaze = gaze
+        self.compose_timeout_s = compose_timeout_s
+        self.move_kind: MoveKind = "move_close"
+        self.mark_features = False
+        self.composition: Composition | None = None
+        self.feedback: Feedback | None = None
+        self._responded: set[int] = set()
+        self._lock = threading.RLock()
+
+    # ------------------------------------------------------------------------ responses
+    def respond(self, response: Response, proposal: ShownProposal | None) -> list[Command]:
+        """Cancel / Not now / Do it / Remove for the proposal on screen."""
+        with self._lock:
+            if proposal is None:
+                self.feedback = Feedback("No proposal on screen", "bad")
+                return []
+            if proposal.id in self._responded:
+                return []
+            self._responded.add(proposal.id)
+            out: list[Command] = [Respond(proposal.id, response)]
+            if self.composition is not None:
+                out = [*self._abandon(), *out]
+            self.feedback = None
+            return out
+
+    # ------------------------------------------------------------------------ the board
+    def tap_item(
+        self, name: str, *, proposal: ShownProposal | None, alive: frozenset[str], now: float
+    ) -> list[Command]:
+        """A tap on an item (or the gaze icon)."""
+        with self._lock:
+            if name not in self.items:
+                self.feedback = Feedback(f"Unknown item {name!r}", "bad")
+                return []
+            out = self._expire(now)
+            if name == self.gaze or self.mark_features:
+                return out + self._toggle_feature(name, proposal, now)
+            comp = self.composition
+            if comp is not None and comp.armed == "draw_attention":
+                return out + self._send(f"draw_attention:{name}", {name}, alive)
+            if comp is None or comp.subject is None:
+                if name not in self.animals:
+                    out += self._start(proposal, now)
+                    return out + self._toggle_feature(name, proposal, now)
+                if name not in alive:
+                    self.feedback = Feedback(f"The {name} is dead: it cannot move", "bad")
+                    return out
+                out += self._start(proposal, now)
+                assert self.composition is not None
+                self.composition.subject = name
+                self.composition.features.add(name)
+                self.feedback = Feedback(
+                    f"{name}: now tap the item to move it {_kind_words(self.move_kind)}, or a teaching button"
+                )
+                return out
+            if name == comp.subject:
+                comp.subject = None
+                comp.features.discard(name)
+                comp.touched_at = now
+                if not comp.features and comp.correcting is None:
+                    return out + self._abandon()
+                self.feedback = Feedback("Deselected")
+                return out
+            return out + self._send(
+                f"{self.move_kind}:{comp.subject}:{name}", {comp.subject, name}, alive
+            )
+
+    def drop(
+        self,
+        animal: str,
+        target: str | None,
+        *,
+        proposal: ShownProposal | None,
+        alive: frozenset[str],
+        now: float,
+    ) -> list[Command]:
+        """An animal dragged and released over ``target`` (None: over no item)."""
+        with self._lock:
+            out = self._expire(now)
+            if animal not in self.animals or animal not in alive:
+                self.feedback = Feedback(f"The {animal} cannot move", "bad")
+                return out
+            if target is None or target == animal:
+                self.feedback = Feedback("Drop the animal onto an item to move it there", "bad")
+                return out + (self._abandon() if self.composition is not None else [])
+            if self.composition is None:
+                out += self._start(proposal, now)
+            return out + self._send(f"{self.move_kind}:{animal}:{target}", {animal, target}, alive)
+
+    def drag_started(
+        self, animal: str, *, proposal: ShownProposal | None, now: float
+    ) -> list[Command]:
+        """A drag began: hold proposals while the supervisor moves the animal."""
+        with self._lock:
+            out = self._expire(now)
+            if self.composition is None:
+                out += self._start(proposal, now)
+            return out
+
+    def tap_board(self, now: float) -> list[Command]:
+        """A tap on the empty board: clear the composition."""
+        with self._lock:
+            out = self._expire(now)
+            if self.composition is not None:
+                out += self._abandon()
+                self.feedback = Feedback("Cleared")
+            return out
+
+    # ------------------------------------------------------------------------ teaching buttons
+    def press(
+        self, action: str, *, proposal: ShownProposal | None, alive: frozenset[str], now: float
+    ) -> list[Command]:
+        """A teaching button: ``draw_attention`` or one of :data:`PLAIN_ACTIONS`."""
+        with self._lock:
+            out = self._expire(now)
+            comp = self.composition
+            if action == "draw_attention":
+                if comp is not None and comp.subject is not None:
+                    return out + self._send(f"draw_attention:{comp.subject}", {comp.subject}, alive)
+                out += self._start(proposal, now) if comp is None else []
+                assert self.composition is not None
+                self.composition.armed = "draw_attention"
+                self.composition.touched_at = now
+                self.feedback = Feedback("Tap the item to draw attention to")
+                return out
+            if action not in PLAIN_ACTIONS:
+                self.feedback = Feedback(f"Unknown action {action!r}", "bad")
+                return out
+            return out + self._send(action, set(), alive)
+
+    def clear(self) -> list[Command]:
+        """The Clear button (or Esc with no proposal on screen)."""
+        with self._lock:
+            if self.composition is None:
+                return []
+            self.feedback = Feedback("Cleared")
+            return self._abandon()
+
+    def set_move_kind(self, kind: MoveKind) -> None:
+        with self._lock:
+            if kind not in MOVE_KINDS:
+                raise ValueError(f"unknown move {kind!r}; allowed: {', '.join(MOVE_KINDS)}")
+            self.move_kind = kind
+
+    def set_mark_features(self, on: bool) -> None:
+        with self._lock:
+            self.mark_features = on
+
+    def expire(self, now: float) -> list[Command]:
+        """Abandon a composition left untouched for :attr:`compose_timeout_s` (called periodically)."""
+        with self._lock:
+            return self._expire(now)
+
+    def snapshot(self) -> tuple[str | None, frozenset[str], str | None]:
+        """(subject, marked features, armed) for drawing, taken under the lock."""
+        with self._lock:
+            c = self.composition
+            if c is None:
+                return None, frozenset(), None
+            return c.subject, frozenset(c.features), c.armed
+
+    # ------------------------------------------------------------------------ internals
+    def _start(self, proposal: ShownProposal | None, now: float) -> list[Command]:
+        if self.composition is not None:
+            self.composition.touched_at = now
+            return []
+        comp = Composition(touched_at=now)
+        if proposal is not None:
+            comp.correcting = proposal.id
+            comp.features = set(proposal.highlights) & self.items
+        self.composition = comp
+        return [Selecting(True, hold_proposal=proposal is not None)]
+
+    def _toggle_feature(
+        self, name: str, proposal: ShownProposal | None, now: float
+    ) -> list[Command]:
+        out = self._start(proposal, now)
+        assert self.composition is not None
+        comp = self.composition
+        comp.touched_at = now
+        if name in comp.features:
+            comp.features.discard(name)
+            self.feedback = Feedback(f"{name}: no longer a feature")
+        else:
+            comp.features.add(name)
+            self.feedback = Feedback(f"{name}: marked as a feature")
+        return out
+
+    def _send(self, action: str, items: set[str], alive: frozenset[str]) -> list[Command]:
+        comp = self.composition
+        dead = sorted(i for i in items if i in self.animals and i not in alive)
+        if dead:
+            self.feedback = Feedback(f"The {', '.join(dead)} is dead", "bad")
+            return []
+        features = set(items) | (comp.features if comp is not None else set())
+        self.composition = None
+        if comp is not None and comp.correcting is not None:
+            self._responded.add(comp.correcting)
+        self.feedback = Feedback(f"Sent: {_sentence_of(action)}")
+        return [Select(action, tuple(sorted(features)))]
+
+    def _abandon(self) -> list[Command]:
+        self.composition = None
+        return [Selecting(False)]
+
+    def _expire(self, now: float) -> list[Command]:
+        c = self.composition
+        if c is not None and now - c.touched_at > self.compose_timeout_s:
+            self.feedback = Feedback("Selection timed out and was cleared")
+            return self._abandon()
+        return []
+
+
+def _kind_words(kind: str) -> str:
+    return {"move_close": "close to it", "move_to": "onto it", "move_away": "away from it"}[kind]
+
+
+# ============================================================================ session controls
+def window_label(value: float | None) -> str:
+    return "never" if value is None else f"{value:g} s"
+
+
+def parse_window(label: str) -> float | None:
+    """``"2 s"`` -> 2.0, ``"never"`` -> None; a ValueError names the allowed choices."""
+    text = label.strip().lower()
+    if text == "never":
+        return None
+    try:
+        value = float(text.removesuffix("s").strip())
+    except ValueError:
+        raise ValueError(f"window must be seconds or 'never', got {label!r}") from None
+    if value <= 0:
+        raise ValueError(f"window must be positive, got {label!r}")
+    return value
+
+
+def control(name: str, value: Any = None) -> Control:
+    """A session control from a tablet widget, validated here so a bad value never reaches the
+    session (the session would answer with an error event; the tablet says it at once instead)."""
+    if name == "window":
+        return Control("window", parse_window(value) if isinstance(value, str) else value)
+    if name == "condition" and value not in CONDITIONS:
+        raise ValueError(f"unknown condition {value!r}; allowed: {', '.join(CONDITIONS)}")
+    if name == "child_speed" and (not isinstance(value, int | float) or value <= 0):
+        raise ValueError(f"child speed must be positive, got {value!r}")
+    if name in ("save_memory", "load_memory") and not str(value or "").strip():
+        raise ValueError("give a memory file path first")
+    allowed = (
+        "pause", "resume", "next_round", "condition", "window", "child_speed",
+        "save_memory", "load_memory", "reset_memory",
+    )  # fmt: skip
+    if name not in allowed:
+        raise ValueError(f"unknown control {name!r}; allowed: {', '.join(allowed)}")
+    return Control(name, value)  # type: ignore[arg-type]
+
+
+# ============================================================================ who may act
+class Roles:
+    """One acting supervisor; every other browser observes until it takes over.
+
+    A browser that connects while nobody acts becomes the supervisor (so a tablet that lost its Wi-Fi
+    and reconnects picks up where it left off, even if an observer is watching). When the supervisor
+    disconnects, nobody acts, the safety interlock holds the robot, and the next browser to connect
+    or an observer pressing *Take over* acts.
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._clients: list[int] = []
+        self.acting: int | None = None
+
+    def connect(self, client: int) -> Role:
+        with self._lock:
+            if client not in self._clients:
+                self._clients.append(client)
+            if self.acting is None:
+                self.acting = client
+            return "supervisor" if self.acting == client else "observer"
+
+    def disconnect(self, client: int) -> None:
+        with self._lock:
+            if client in self._clients:
+                self._clients.remove(client)
+            if self.acting == client:
+                self.acting = None
+
+    def take_over(self, client: int) -> None:
+        with self._lock:
+            if client in self._clients:
+                self.acting = client
+
+    def role(self, client: int) -> Role:
+        return "supervisor" if self.acting == client else "observer"
+
+    def may_act(self, client: int | None) -> bool:
+        return client is not None and self.acting == client
+
+    @property
+    def attending(self) -> bool:
+        return self.acting is not None
+
+    @property
+    def clients(self) -> Sequence[int]:
+        with self._lock:
+            return tuple(self._clients)

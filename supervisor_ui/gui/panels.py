@@ -1,0 +1,247 @@
+"""What the tablet's panels say: plain functions from snapshots and events to HTML strings.
+
+Kept apart from viser so the wording and the countdown maths are testable in-process. The countdown
+is a CSS animation that the browser runs by itself from the remaining time, so a smooth bar costs one
+message per proposal instead of one per frame.
+"""
+
+from __future__ import annotations
+
+import html
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from sandtray.supervision import SessionView
+from supervisor_ui.gui.controls import Outcome, Role, ShownProposal, window_label
+
+#: How long the outcome of a response stays in the bubble (game seconds).
+OUTCOME_SHOWN_S = 3.0
+
+TONE_COLOURS = {"ok": "#2f9e44", "wait": "#f08c00", "bad": "#e03131", "info": "#495057"}
+
+CSS = """
+.st-role{padding:6px 10px;border-radius:8px;font-weight:700;font-size:15px;margin:0 6px 6px}
+.st-role.sup{background:#d3f9d8;color:#1b5e20}.st-role.obs{background:#e7f5ff;color:#1864ab}
+.st-role.none{background:#fff3bf;color:#7a4f00}
+.st-status{display:flex;flex-wrap:wrap;gap:4px 12px;font-size:14px;margin:0 8px 6px;color:#343a40}
+.st-status b{font-size:16px}.st-paused{background:#e03131;color:#fff;border-radius:6px;padding:0 6px}
+.st-bubble{border:3px solid #ff8c00;border-radius:14px;padding:10px 12px;margin:0 6px 8px;background:#fffaf0;
+  min-height:118px;box-sizing:border-box}
+.st-bubble.idle{border-color:#ced4da;background:#f8f9fa;color:#868e96}
+.st-sentence{font-size:24px;line-height:1.2;font-weight:800;color:#212529}
+.st-bubble.idle .st-sentence{font-size:18px;font-weight:600;color:#868e96}
+.st-meta{font-size:13px;color:#495057;margin-top:4px}
+.st-bar{height:14px;background:#e9ecef;border-radius:7px;margin-top:8px;overflow:hidden}
+.st-fill{height:100%;background:#ff8c00;border-radius:7px}
+.st-when{font-size:13px;color:#495057;margin-top:3px}
+.st-outcome{margin-top:8px;padding:6px 8px;border-radius:8px;color:#fff;font-weight:700;font-size:15px}
+.st-hint{font-size:14px;margin:0 8px 6px;color:#343a40}.st-hint.bad{color:#c92a2a;font-weight:700}
+.st-log{font-family:ui-monospace,monospace;font-size:12px;line-height:1.35;margin:0 8px;max-height:430px;
+  overflow-y:auto}
+.st-log div{border-bottom:1px solid #f1f3f5;padding:1px 0}
+"""
+
+
+def big_button_css(
+    *,
+    big: Sequence[str] = (),
+    row: Sequence[str] = (),
+    touch: Sequence[str] = (),
+    grid: Sequence[str] = (),
+    dark_text: Sequence[str] = (),
+) -> str:
+    """CSS that enlarges viser's buttons by their element ids, puts the response buttons (``row``, one
+    folder) side by side and the teaching buttons (``grid``, one folder) two to a row.
+
+    viser has no size option for buttons; each button element carries its id, and the panel accepts
+    raw HTML, so a ``<style>`` block is the least intrusive way to make touch targets large.
+    """
+
+    def sel_of(ids: Sequence[str], prefix: str = "") -> str:
+        # attribute selectors: viser's ids are UUIDs, which may start with a digit (invalid after '#')
+        return ",".join(f'{prefix}[id="{i}"]' for i in ids)
+
+    rules = [CSS]
+    if big:
+        sel = sel_of(big)
+        rules.append(
+            f"{sel}{{height:66px!important;font-size:21px!important;font-weight:800!important}}"
+        )
+    if touch:
+        sel = sel_of(touch)
+        rules.append(f"{sel}{{height:44px!important;font-size:15px!important}}")
+    if dark_text:
+        rules.append(sel_of(dark_text) + "{color:#1a1a1a!important}")
+    if row:
+        first = row[0]
+        rules.append(
+            f'div:has(> div > [id="{first}"]){{display:flex!important;flex-direction:row;gap:0}}'
+        )
+        rules.append(",".join(f'div:has(> [id="{b}"])' for b in row) + "{flex:1 1 0;min-width:0}")
+    if grid:
+        rules.append(
+            f'div:has(> div > [id="{grid[0]}"]){{display:flex!important;flex-flow:row wrap}}'
+        )
+        rules.append(
+            ",".join(f'div:has(> [id="{b}"])' for b in grid) + "{flex:1 1 45%;min-width:0}"
+        )
+    return "<style>" + "\n".join(rules) + "</style>"
+
+
+def role_html(role: Role, acting_exists: bool) -> str:
+    if role == "supervisor":
+        return '<div class="st-role sup">You are the supervisor: your taps teach the robot</div>'
+    if not acting_exists:
+        return (
+            '<div class="st-role none">Nobody supervises: the robot holds. Press Take over.</div>'
+        )
+    return '<div class="st-role obs">Observing: another browser supervises. Take over to act.</div>'
+
+
+def status_html(view: SessionView | None, *, started: bool) -> str:
+    if view is None:
+        return '<div class="st-status">Waiting for the session...</div>'
+    alive = sum(1 for a in view.animals if a in view.alive)
+    minutes, seconds = divmod(int(view.t), 60)
+    state = ""
+    if view.over:
+        state = '<span class="st-paused">SESSION OVER</span>'
+    elif view.paused:
+        state = f'<span class="st-paused">{"PAUSED" if started else "PRESS START"}</span>'
+    return (
+        '<div class="st-status">'
+        f"<span>Round <b>{view.round}/{view.rounds}</b></span>"
+        f"<span>Time <b>{minutes}:{seconds:02d}</b></span>"
+        f"<span>Points <b>{view.points:.0f}</b></span>"
+        f"<span>Alive <b>{alive}/{len(view.animals)}</b></span>"
+        f"<span>{html.escape(view.condition)} · window {window_label(view.window_s)}</span>"
+        f"{state}</div>"
+    )
+
+
+def bubble_html(
+    proposal: ShownProposal | None,
+    outcome: Outcome | None,
+    *,
+    t: float,
+    paused: bool,
+    speed: float,
+    condition: str = "supervised",
+) -> str:
+    """The proposal bubble: the sentence, its confidence, the countdown, and the last outcome."""
+    out_html = ""
+    if (
+        outcome is not None
+        and t - outcome.at <= OUTCOME_SHOWN_S
+        and (proposal is None or outcome.proposal == proposal.id)
+    ):
+        colour = TONE_COLOURS[outcome.tone]
+        out_html = (
+            f'<div class="st-outcome" style="background:{colour}">{html.escape(outcome.text)}</div>'
+        )
+    if proposal is None:
+        idle = {
+            "supervised": "No proposal. Tap an animal to teach.",
+            "autonomous": "Autonomous: the robot acts by itself.",
+            "passive": "Passive: the robot does nothing.",
+        }.get(condition, "No proposal.")
+        return f'<div class="st-bubble idle" data-pid="0"><div class="st-sentence">{idle}</div>{out_html}</div>'
+    meta = f"similarity {proposal.similarity:.2f} · expected reward {proposal.expected_reward:+.2f}"
+    if proposal.highlights:
+        meta += " · because of: " + ", ".join(proposal.highlights)
+    bar = countdown_html(proposal, t=t, paused=paused, speed=speed)
+    return (
+        f'<div class="st-bubble" data-pid="{proposal.id}">'
+        f'<div class="st-sentence">{html.escape(proposal.sentence)}</div>'
+        f'<div class="st-meta">{html.escape(meta)}</div>{bar}{out_html}</div>'
+    )
+
+
+def countdown_html(proposal: ShownProposal, *, t: float, paused: bool, speed: float) -> str:
+    """A bar that empties by itself (CSS) until the proposal's deadline; static while paused."""
+    if proposal.deadline is None:
+        return '<div class="st-when">Waits for you (no countdown)</div>'
+    window = max(proposal.deadline - proposal.offered_at, 1e-6)
+    remaining = max(0.0, proposal.deadline - t)
+    frac = min(1.0, remaining / window)
+    pct = round(100 * frac, 1)
+    if paused or remaining <= 0:
+        fill = f'<div class="st-fill" style="width:{pct}%"></div>'
+        when = "Paused" if paused else "Executing..."
+    else:
+        name = f"stcd{proposal.id}x{int(remaining * 1000)}"
+        secs = remaining / max(speed, 1e-6)
+        fill = (
+            f"<style>@keyframes {name}{{from{{width:{pct}%}}to{{width:0%}}}}</style>"
+            f'<div class="st-fill" style="width:{pct}%;animation:{name} {secs:.3f}s linear forwards"></div>'
+        )
+        when = f"Runs by itself in {remaining:.1f} s unless you react"
+    return f'<div class="st-bar">{fill}</div><div class="st-when">{when}</div>'
+
+
+def hint_html(text: str | None, tone: str = "info") -> str:
+    default = (
+        "Tap an animal, then the item to move it to. Or drag it onto the item. "
+        "Tick <i>Taps mark features</i> to choose what the action depends on."
+    )
+    body = html.escape(text) if text else default
+    return f'<div class="st-hint{" bad" if tone == "bad" else ""}">{body}</div>'
+
+
+# ------------------------------------------------------------------------------ the event log
+def describe_event(ev: Mapping[str, Any]) -> str | None:
+    """One line for the tablet's log, or None for events not worth a line."""
+    kind = ev.get("type")
+    if kind == "proposal":
+        tag = "robot proposes" if ev.get("supervised", True) else "robot (autonomous)"
+        return f"{tag}: {ev.get('sentence')} (sim {float(ev.get('similarity', 0)):.2f})"
+    if kind == "response":
+        return f"response to #{ev.get('proposal')}: {ev.get('response')}"
+    if kind == "reward":
+        r = float(ev.get("reward", 0))
+        items = ev.get("highlights")
+        why = f" because of {', '.join(items)}" if items else ""
+        return f"reward {r:+g} for {ev.get('action')} ({ev.get('source')}){why}"
+    if kind == "execute":
+        said = f' "{ev["utterance"]}"' if ev.get("utterance") else ""
+        return f"robot does {ev.get('action')} ({ev.get('source')}){said}"
+    if kind == "game":
+        k, items = ev.get("kind"), ev.get("items", [])
+        if k == "eat":
+            return f"{items[0]} eats {items[1]}"
+        if k == "failed_interaction":
+            return f"{items[0]} and {items[1]}: yuck!"
+        if k == "death":
+            return f"{items[0]} died"
+        return None
+    if kind == "child_move":
+        return f"child moves the {ev.get('animal')}"
+    if kind == "round_start":
+        return "round starts"
+    if kind == "round_end":
+        return f"round ends ({ev.get('reason')}), {float(ev.get('points', 0)):.0f} points"
+    if kind == "control":
+        return f"control {ev.get('name')}" + (
+            f" = {ev.get('value')}" if ev.get("value") is not None else ""
+        )
+    if kind == "error":
+        return f"ERROR: {ev.get('message')}"
+    if kind in (
+        "supervision_lost",
+        "supervision_resumed",
+        "countdown_stopped",
+        "queued",
+        "rejected",
+        "memory_remove",
+    ):
+        rest = {k: v for k, v in ev.items() if k not in ("v", "seq", "type", "round", "t")}
+        return f"{kind.replace('_', ' ')} {rest if rest else ''}".strip()
+    if kind == "session_end":
+        return "session over"
+    return None
+
+
+def log_html(lines: Sequence[str]) -> str:
+    """The log, newest first (``lines`` are oldest first)."""
+    body = "".join(f"<div>{html.escape(line)}</div>" for line in reversed(lines))
+    return f'<div class="st-log">{body or "<div>No events yet</div>"}</div>'

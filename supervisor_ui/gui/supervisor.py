@@ -1,0 +1,97 @@
+"""The tablet as a :class:`~sandtray.supervision.Supervisor`: a queue in, snapshots and events out.
+
+The session thread calls :meth:`GuiSupervisor.observe` and :meth:`GuiSupervisor.poll`; both only store
+or hand over references and return at once, so the game loop never waits for a browser, a socket or
+the render thread. GUI callbacks (viser's threads) only :meth:`submit`. The render thread reads
+:attr:`view`, :meth:`drain_events` and the :class:`~supervisor_ui.gui.controls.ProposalTracker`.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections import deque
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from sandtray.supervision import Command, SessionView
+from supervisor_ui.gui.controls import ProposalTracker, Roles
+
+#: Events that change what the tablet must show at once: they wake the render thread.
+URGENT_EVENTS = frozenset(
+    {"proposal", "response", "execute", "countdown_stopped", "round_start", "session_end"}
+)
+
+
+class GuiSupervisor:
+    """The supervisor that the tablet's browsers share.
+
+    ``attending`` is the safety interlock: true while an acting browser is connected (see
+    :class:`~supervisor_ui.gui.controls.Roles`), so with every browser closed the robot holds.
+    """
+
+    def __init__(self, roles: Roles | None = None) -> None:
+        self.roles = roles or Roles()
+        self.tracker = ProposalTracker()
+        self.view: SessionView | None = None
+        """The newest snapshot (replaced whole each tick)."""
+        self.view_at = 0.0
+        """Wall time (``time.monotonic``) at which :attr:`view` arrived."""
+        self.wake = threading.Event()
+        """Set when something urgent happened, so the render thread draws now instead of next frame."""
+        self._commands: queue.SimpleQueue[tuple[Command, float]] = queue.SimpleQueue()
+        self._events: deque[dict[str, Any]] = deque(maxlen=5000)
+        self.delivered: deque[tuple[Command, float, float]] = deque(maxlen=2000)
+        """(command, submitted, handed to the session) in ``time.perf_counter`` seconds: tap latency."""
+        self.poll_seconds: deque[float] = deque(maxlen=5000)
+        """How long each :meth:`poll` took (it must never block the game loop)."""
+        self.seen_at: dict[int, float] = {}
+        """Proposal id -> ``time.time()`` when its event reached the tablet (for latency figures)."""
+
+    # ------------------------------------------------------------------------- Supervisor
+    @property
+    def attending(self) -> bool:
+        return self.roles.attending
+
+    def observe(self, event: Mapping[str, Any]) -> None:
+        ev = dict(event)
+        if ev.get("type") == "proposal":
+            self.seen_at[int(ev["id"])] = time.time()
+            if len(self.seen_at) > 1000:
+                self.seen_at.pop(next(iter(self.seen_at)))
+        changed = self.tracker.observe(ev)
+        self._events.append(ev)
+        if changed or ev.get("type") in URGENT_EVENTS:
+            self.wake.set()
+
+    def poll(self, view: SessionView) -> Sequence[Command]:
+        t0 = time.perf_counter()
+        self.view = view
+        self.view_at = time.monotonic()
+        out: list[Command] = []
+        while True:
+            try:
+                cmd, submitted = self._commands.get_nowait()
+            except queue.Empty:
+                break
+            out.append(cmd)
+            self.delivered.append((cmd, submitted, t0))
+        self.poll_seconds.append(time.perf_counter() - t0)
+        return out
+
+    # ------------------------------------------------------------------------- for the GUI
+    def submit(self, commands: Sequence[Command] | Command) -> None:
+        """Queue commands for the next tick (thread-safe; what every GUI callback ends with)."""
+        now = time.perf_counter()
+        for cmd in commands if isinstance(commands, Sequence) else (commands,):
+            self._commands.put((cmd, now))
+
+    def drain_events(self) -> list[dict[str, Any]]:
+        """The events observed since the last call (render thread only)."""
+        out: list[dict[str, Any]] = []
+        while True:
+            try:
+                out.append(self._events.popleft())
+            except IndexError:
+                return out
