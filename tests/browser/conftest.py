@@ -1,0 +1,237 @@
+"""End-to-end fixtures: the real tablet server and a real session, driven from headless Chromium.
+
+One Chromium for the whole run (it costs about a core); a fresh context per test. Sessions here use a
+child that never moves, so items stay where a test taps, and a learner taught one instance for the
+starting board, so the robot proposes at once. Waits are on conditions with timeouts, never fixed
+sleeps (the page renders in software, so the first click can take seconds).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import threading
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from partial_state import PartialStateLearner
+from sandtray.actions import ActionCatalogue
+from sandtray.child import ChildMove, ChildPerception
+from sandtray.eventlog import EventLog
+from sandtray.features import FeatureSpace
+from sandtray.foodweb import FoodWeb, study_food_web
+from sandtray.game import GameRules
+from sandtray.realtime import RealtimeRunner
+from sandtray.session import Session, SessionConfig
+from supervisor_ui.gui import GuiSupervisor, TabletApp
+
+CHROMIUM = Path("/usr/bin/chromium")
+ARTIFACTS = Path(__file__).resolve().parents[2] / "artifacts"
+CHROMIUM_ARGS = [
+    "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+    "--disable-component-update", "--disable-sync", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+]  # fmt: skip
+TABLET = {"viewport": {"width": 1180, "height": 820}, "has_touch": True, "is_mobile": False}
+DESKTOP = {"viewport": {"width": 1280, "height": 800}}
+TIMEOUT_S = 15.0
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        if "tests/browser" in str(item.fspath).replace("\\", "/"):
+            item.add_marker(pytest.mark.browser)
+
+
+class StillChild:
+    """Never moves, so what a test taps stays where it was."""
+
+    profile = "still"
+    gaze = "screen"
+    speed = 1.0
+
+    def begin(self, web: FoodWeb, rng: np.random.Generator) -> None:
+        pass
+
+    def start_round(self, index: int) -> None:
+        pass
+
+    def act(self, perception: ChildPerception) -> ChildMove | None:
+        return None
+
+    def knowledge(self) -> float:
+        return 0.5
+
+
+def wait_until(
+    predicate: Callable[[], Any], timeout: float = TIMEOUT_S, what: str = "condition"
+) -> Any:
+    """Poll ``predicate`` until it returns something truthy (then return it) or fail after ``timeout``."""
+    deadline = time.monotonic() + timeout
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what}")
+        threading.Event().wait(0.02)
+
+
+@dataclass
+class Tablet:
+    """A running tablet: session, log, GUI supervisor, server and runner."""
+
+    session: Session
+    log: EventLog
+    supervisor: GuiSupervisor
+    app: TabletApp
+    runner: RealtimeRunner
+    pages: list[Any] = field(default_factory=list)
+    errors: list[str] = field(default_factory=list)
+
+    @property
+    def url(self) -> str:
+        return f"http://127.0.0.1:{self.app.port}"
+
+    def events(self, type_: str, **match: Any) -> list[dict[str, Any]]:
+        return [
+            e
+            for e in list(self.log.events)
+            if e["type"] == type_ and all(e.get(k) == v for k, v in match.items())
+        ]
+
+    def open(self, browser: Any, *, context: dict[str, Any] | None = None) -> Any:
+        """A new page on the tablet, loaded, connected and with its panel drawn."""
+        before = set(self.app.server.get_clients())
+        ctx = browser.new_context(**(context or TABLET))
+        page = ctx.new_page()
+        page.on("pageerror", lambda e: self.errors.append(str(e)))
+        page.goto(self.url)
+        page.get_by_role("button", name="Cancel").wait_for(timeout=TIMEOUT_S * 1000)
+        wait_until(
+            lambda: set(self.app.server.get_clients()) - before, what="the browser to connect"
+        )
+        self.pages.append(page)
+        return page
+
+    def client_of(self, page: Any) -> int:
+        return sorted(self.app.server.get_clients())[self.pages.index(page)]
+
+    def screen_point(self, page: Any, world: tuple[float, float]) -> tuple[float, float]:
+        """Pixel position of a board point in ``page``, from that browser's own camera."""
+        client = self.app.server.get_clients()[self.client_of(page)]
+        cam = client.camera
+        box = page.evaluate(
+            "() => { const c = [...document.querySelectorAll('canvas')].find(c => c.width > 0 && c.height > 0);"
+            " const r = c.getBoundingClientRect(); return [r.left, r.top, r.width, r.height]; }"
+        )
+        left, top, width, height = box
+        px, py, pz = (float(v) for v in cam.position)
+        depth = pz - 0.0
+        half = math.tan(cam.fov / 2)
+        ndc_x = (world[0] - px) / (depth * half * (width / height))
+        ndc_y = (world[1] - py) / (depth * half)
+        return left + (ndc_x + 1) / 2 * width, top + (1 - ndc_y) / 2 * height
+
+    def item_point(self, page: Any, item: str) -> tuple[float, float]:
+        view = wait_until(lambda: self.supervisor.view, what="a session view")
+        return self.screen_point(page, view.positions[item])
+
+    def shot(self, page: Any, name: str) -> Path:
+        ARTIFACTS.mkdir(exist_ok=True)
+        path = ARTIFACTS / f"{name}.png"
+        page.screenshot(path=str(path))
+        return path
+
+
+def taught_learner(
+    web: FoodWeb,
+    session_factory: Callable[[PartialStateLearner], Session],
+    action: str,
+    items: tuple[str, ...],
+) -> Session:
+    """A session whose learner knows one instance: ``action`` on the starting board, because of ``items``."""
+    features, catalogue = FeatureSpace(web), ActionCatalogue(web)
+    learner = PartialStateLearner(len(features), len(catalogue), threshold=0.8)
+    session = session_factory(learner)
+    session.start()
+    act = catalogue.get(action)
+    learner.add(act.id, session.state(), features.mask_for(items, act.action_type), 1.0)
+    return session
+
+
+@pytest.fixture(scope="session")
+def browser() -> Iterator[Any]:
+    if not CHROMIUM.exists():
+        pytest.skip(
+            f"{CHROMIUM} is not installed (apt-get install chromium); browser tests need it"
+        )
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=str(CHROMIUM), headless=True, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def make_tablet(tmp_path: Path, request: pytest.FixtureRequest) -> Iterator[Callable[..., Tablet]]:
+    """Start a tablet: ``make_tablet(window_s=..., teach=(action, items) or None)``."""
+    made: list[Tablet] = []
+
+    def make(
+        *,
+        window_s: float | None = 2.0,
+        teach: tuple[str, tuple[str, ...]] | None = ("move_close:eagle:mouse", ("eagle", "mouse")),
+        proposal_gap_s: float = 2.0,
+    ) -> Tablet:
+        web = study_food_web()
+        log = EventLog(tmp_path / f"events-{len(made)}.jsonl")
+        sup = GuiSupervisor()
+        config = SessionConfig(rounds=1, window_s=window_s, proposal_gap_s=proposal_gap_s)
+
+        def factory(learner: PartialStateLearner) -> Session:
+            return Session(web=web, rules=GameRules(max_duration_s=600), child=StillChild(), learner=learner,
+                           supervisors=[sup], config=config, seed=3, log=log)  # fmt: skip
+
+        if teach is not None:
+            session = taught_learner(web, factory, *teach)
+        else:
+            features, catalogue = FeatureSpace(web), ActionCatalogue(web)
+            session = factory(PartialStateLearner(len(features), len(catalogue)))
+        app = TabletApp(
+            web, supervisor=sup, host="127.0.0.1", port=0, memory_path=tmp_path / "memory.json"
+        )
+        runner = RealtimeRunner(session)
+        app.start()
+        runner.start()
+        tablet = Tablet(session, log, sup, app, runner)
+        made.append(tablet)
+        return tablet
+
+    yield make
+    failed = getattr(request.node, "rep_call", None) is not None and request.node.rep_call.failed
+    for t in made:
+        if failed:
+            for k, page in enumerate(t.pages):
+                with contextlib.suppress(Exception):
+                    t.shot(page, f"FAILED-{request.node.name}-{k}")
+        for page in t.pages:
+            with contextlib.suppress(Exception):
+                page.context.close()
+        t.runner.stop()
+        t.app.stop()
+        t.log.close()
+
+
+@pytest.hookimpl(hookwrapper=True, tryfirst=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[Any]) -> Iterator[None]:
+    outcome = yield
+    rep = outcome.get_result()  # type: ignore[attr-defined]
+    if rep.when == "call":
+        item.rep_call = rep  # type: ignore[attr-defined]
