@@ -1,0 +1,330 @@
+"""The tablet's logic without a browser: taps and presses become the right supervisor commands, and the
+GUI supervisor hands them to a real session on its thread."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from partial_state import PartialStateLearner
+from sandtray.actions import ActionCatalogue
+from sandtray.features import FeatureSpace
+from sandtray.foodweb import study_food_web
+from sandtray.game import GameRules
+from sandtray.session import Session, SessionConfig
+from sandtray.supervision import Control, Respond, Select, Selecting
+from supervisor_ui.gui.board import board_point, camera_pose, nearest_item
+from supervisor_ui.gui.controls import (
+    ProposalTracker,
+    Roles,
+    ShownProposal,
+    TabletControls,
+    control,
+    parse_window,
+)
+from supervisor_ui.gui.panels import bubble_html, countdown_html, describe_event, log_html
+from supervisor_ui.gui.supervisor import GuiSupervisor
+
+WEB = study_food_web()
+ALIVE = frozenset(WEB.names)
+
+
+def proposal(
+    pid: int = 7, *, highlights: tuple[str, ...] = ("eagle", "mouse"), deadline: float | None = 12.0
+) -> ShownProposal:
+    return ShownProposal(
+        id=pid, action="move_close:eagle:mouse", sentence="Move the eagle close to the mouse", subject="eagle",
+        target="mouse", destination=(0.6, 0.4), highlights=highlights, similarity=0.9, expected_reward=0.8,
+        offered_at=10.0, deadline=deadline,
+    )  # fmt: skip
+
+
+@pytest.fixture
+def controls() -> TabletControls:
+    return TabletControls(animals=WEB.animals, items=WEB.names)
+
+
+# ------------------------------------------------------------------------------ responses
+@pytest.mark.parametrize("response", ["cancel", "skip", "do_it", "remove"])
+def test_a_response_goes_to_the_proposal_on_screen(controls: TabletControls, response: str) -> None:
+    assert controls.respond(response, proposal()) == [Respond(7, response)]  # type: ignore[arg-type]
+
+
+def test_only_the_first_response_to_a_proposal_counts(controls: TabletControls) -> None:
+    assert controls.respond("do_it", proposal()) == [Respond(7, "do_it")]
+    assert controls.respond("cancel", proposal()) == []  # a double tap, or key and tap together
+    assert controls.respond("skip", proposal(8)) == [Respond(8, "skip")]
+
+
+def test_no_proposal_no_command(controls: TabletControls) -> None:
+    assert controls.respond("cancel", None) == []
+    assert controls.feedback is not None and controls.feedback.tone == "bad"
+
+
+def test_a_response_ends_a_composition(controls: TabletControls) -> None:
+    controls.tap_item("eagle", proposal=None, alive=ALIVE, now=0.0)
+    assert controls.respond("cancel", proposal()) == [Selecting(False), Respond(7, "cancel")]
+    assert controls.composition is None
+
+
+# ------------------------------------------------------------------------------ teaching on the board
+def test_tap_animal_then_target_moves_it_close_by_default(controls: TabletControls) -> None:
+    assert controls.tap_item("frog", proposal=None, alive=ALIVE, now=0.0) == [Selecting(True)]
+    assert controls.tap_item("fly", proposal=None, alive=ALIVE, now=1.0) == [
+        Select("move_close:frog:fly", ("fly", "frog"))
+    ]
+    assert controls.composition is None
+
+
+@pytest.mark.parametrize("kind", ["move_to", "move_away"])
+def test_the_move_kind_is_chosen_on_the_tablet(controls: TabletControls, kind: str) -> None:
+    controls.set_move_kind(kind)  # type: ignore[arg-type]
+    controls.tap_item("mouse", proposal=None, alive=ALIVE, now=0.0)
+    assert controls.tap_item("snake", proposal=None, alive=ALIVE, now=0.5) == [
+        Select(f"{kind}:mouse:snake", ("mouse", "snake"))
+    ]
+
+
+def test_marked_features_join_the_move(controls: TabletControls) -> None:
+    controls.set_mark_features(True)
+    assert controls.tap_item("wolf", proposal=None, alive=ALIVE, now=0.0) == [Selecting(True)]
+    assert controls.tap_item("gaze", proposal=None, alive=ALIVE, now=0.1) == []
+    controls.set_mark_features(False)
+    controls.tap_item("eagle", proposal=None, alive=ALIVE, now=0.2)
+    assert controls.tap_item("snake", proposal=None, alive=ALIVE, now=0.3) == [
+        Select("move_close:eagle:snake", ("eagle", "gaze", "snake", "wolf"))
+    ]
+
+
+def test_marking_a_feature_twice_unmarks_it(controls: TabletControls) -> None:
+    controls.set_mark_features(True)
+    controls.tap_item("wolf", proposal=None, alive=ALIVE, now=0.0)
+    controls.tap_item("wolf", proposal=None, alive=ALIVE, now=0.1)
+    assert controls.snapshot()[1] == frozenset()
+
+
+def test_correcting_preselects_the_robots_features_and_stops_its_countdown(
+    controls: TabletControls,
+) -> None:
+    p = proposal(highlights=("eagle", "mouse", "gaze"))
+    assert controls.tap_item("frog", proposal=p, alive=ALIVE, now=0.0) == [
+        Selecting(True, hold_proposal=True)
+    ]
+    out = controls.tap_item("fly", proposal=p, alive=ALIVE, now=0.5)
+    assert out == [Select("move_close:frog:fly", ("eagle", "fly", "frog", "gaze", "mouse"))]
+    assert controls.respond("do_it", p) == []  # the correction answered the proposal
+
+
+def test_tapping_the_chosen_animal_again_deselects_it(controls: TabletControls) -> None:
+    controls.tap_item("frog", proposal=None, alive=ALIVE, now=0.0)
+    assert controls.tap_item("frog", proposal=None, alive=ALIVE, now=0.1) == [Selecting(False)]
+    assert controls.composition is None
+
+
+def test_a_dead_animal_cannot_be_moved(controls: TabletControls) -> None:
+    alive = ALIVE - {"frog"}
+    assert controls.tap_item("frog", proposal=None, alive=alive, now=0.0) == []
+    assert controls.feedback is not None and "dead" in controls.feedback.text
+    controls.tap_item("eagle", proposal=None, alive=alive, now=0.0)
+    assert controls.tap_item("frog", proposal=None, alive=alive, now=0.1) == []
+
+
+def test_drag_onto_an_item_moves_the_animal(controls: TabletControls) -> None:
+    assert controls.drag_started("bird", proposal=None, now=0.0) == [Selecting(True)]
+    assert controls.drop("bird", "wheat-1", proposal=None, alive=ALIVE, now=0.4) == [
+        Select("move_close:bird:wheat-1", ("bird", "wheat-1"))
+    ]
+
+
+def test_a_drop_on_nothing_abandons(controls: TabletControls) -> None:
+    controls.drag_started("bird", proposal=None, now=0.0)
+    assert controls.drop("bird", None, proposal=None, alive=ALIVE, now=0.4) == [Selecting(False)]
+
+
+def test_tapping_the_empty_board_clears(controls: TabletControls) -> None:
+    controls.tap_item("eagle", proposal=None, alive=ALIVE, now=0.0)
+    assert controls.tap_board(0.5) == [Selecting(False)]
+    assert controls.tap_board(0.6) == []
+
+
+def test_a_forgotten_selection_expires(controls: TabletControls) -> None:
+    controls.tap_item("eagle", proposal=None, alive=ALIVE, now=0.0)
+    assert controls.expire(5.0) == []
+    assert controls.expire(controls.compose_timeout_s + 1) == [Selecting(False)]
+
+
+# ------------------------------------------------------------------------------ teaching buttons
+def test_draw_attention_to_the_chosen_item(controls: TabletControls) -> None:
+    controls.tap_item("frog", proposal=None, alive=ALIVE, now=0.0)
+    assert controls.press("draw_attention", proposal=None, alive=ALIVE, now=0.1) == [
+        Select("draw_attention:frog", ("frog",))
+    ]
+
+
+def test_draw_attention_first_then_the_item(controls: TabletControls) -> None:
+    assert controls.press("draw_attention", proposal=None, alive=ALIVE, now=0.0) == [
+        Selecting(True)
+    ]
+    assert controls.tap_item("apple-2", proposal=None, alive=ALIVE, now=0.1) == [
+        Select("draw_attention:apple-2", ("apple-2",))
+    ]
+
+
+@pytest.mark.parametrize("action", ["congratulate", "encourage", "remind_rules", "wait"])
+def test_plain_actions_send_at_once(controls: TabletControls, action: str) -> None:
+    assert controls.press(action, proposal=None, alive=ALIVE, now=0.0) == [Select(action, ())]
+
+
+def test_plain_actions_carry_the_marked_features(controls: TabletControls) -> None:
+    controls.set_mark_features(True)
+    controls.tap_item("gaze", proposal=None, alive=ALIVE, now=0.0)
+    assert controls.press("encourage", proposal=None, alive=ALIVE, now=0.1) == [
+        Select("encourage", ("gaze",))
+    ]
+
+
+# ------------------------------------------------------------------------------ session controls
+def test_session_controls_are_validated_on_the_tablet() -> None:
+    assert control("window", "never") == Control("window", None)
+    assert control("window", "1.5 s") == Control("window", 1.5)
+    assert parse_window("3") == 3.0
+    assert control("pause") == Control("pause")
+    assert control("condition", "autonomous") == Control("condition", "autonomous")
+    with pytest.raises(ValueError, match="allowed"):
+        control("condition", "chaotic")
+    with pytest.raises(ValueError, match="positive"):
+        control("child_speed", 0)
+    with pytest.raises(ValueError, match="memory file"):
+        control("save_memory", "  ")
+    with pytest.raises(ValueError, match="window"):
+        control("window", "soon")
+
+
+# ------------------------------------------------------------------------------ roles
+def test_one_acting_supervisor_the_others_observe_until_they_take_over() -> None:
+    roles = Roles()
+    assert not roles.attending
+    assert roles.connect(1) == "supervisor"
+    assert roles.connect(2) == "observer"
+    assert roles.attending and roles.may_act(1) and not roles.may_act(2)
+    roles.take_over(2)
+    assert roles.role(1) == "observer" and roles.role(2) == "supervisor"
+    roles.disconnect(2)
+    assert not roles.attending  # nobody acts: the robot holds
+    assert roles.role(1) == "observer"
+    assert roles.connect(3) == "supervisor"  # e.g. the tablet reconnecting after a Wi-Fi drop
+
+
+# ------------------------------------------------------------------------------ the proposal on screen
+def test_the_tracker_follows_a_proposal_from_the_event_stream() -> None:
+    tr = ProposalTracker()
+    tr.observe(
+        {
+            "type": "proposal",
+            "id": 3,
+            "t": 4.0,
+            "action": "move_to:frog:fly",
+            "sentence": "Move the frog to the fly",
+            "highlights": ["frog", "fly"],
+            "similarity": 0.9,
+            "expected_reward": 0.9,
+            "deadline": 6.0,
+            "destination": [0.3, 0.2],
+            "supervised": True,
+        }  # fmt: skip
+    )
+    cur = tr.current
+    assert cur is not None and cur.subject == "frog" and cur.target == "fly" and cur.deadline == 6.0
+    tr.observe({"type": "countdown_stopped", "proposal": 3, "t": 4.5})
+    assert tr.current is not None and tr.current.deadline is None
+    tr.observe({"type": "response", "proposal": 3, "response": "cancel", "t": 5.0})
+    assert tr.current is None
+    assert tr.outcome is not None and tr.outcome.tone == "bad" and "-1" in tr.outcome.text
+
+
+def test_the_countdown_empties_over_the_remaining_window() -> None:
+    p = proposal(deadline=12.0)  # offered at 10.0: a 2 s window
+    html = countdown_html(p, t=11.0, paused=False, speed=1.0)
+    assert "width:50.0%" in html and "1.000s linear" in html
+    assert "animation" not in countdown_html(p, t=11.0, paused=True, speed=1.0)
+    assert "no countdown" in countdown_html(
+        proposal(deadline=None), t=11.0, paused=False, speed=1.0
+    )
+    assert "0.500s linear" in countdown_html(p, t=11.0, paused=False, speed=2.0)
+
+
+def test_the_bubble_and_log_say_what_happened() -> None:
+    assert "Move the eagle close to the mouse" in bubble_html(
+        proposal(), None, t=10.0, paused=False, speed=1.0
+    )
+    assert 'data-pid="0"' in bubble_html(None, None, t=0.0, paused=False, speed=1.0)
+    assert (
+        describe_event({"type": "game", "kind": "eat", "items": ["frog", "fly"]}) == "frog eats fly"
+    )
+    assert (
+        describe_event({"type": "reward", "reward": -1.0, "action": "wait", "source": "cancel"})
+        is not None
+    )
+    assert describe_event({"type": "state"}) is None
+    html = log_html(["first", "second"])
+    assert html.index("second") < html.index("first")  # newest first
+
+
+# ------------------------------------------------------------------------------ board geometry
+def test_the_camera_shows_the_whole_board_and_taps_map_back() -> None:
+    pos, look = camera_pose(760 / 820, 0.35)
+    assert pos[:2] == look[:2] and pos[2] > 0
+    hit = board_point((0.5, 0.3, 2.0), (0.0, 0.0, -1.0))
+    assert hit == (0.5, 0.3)
+    assert board_point((0, 0, 1), (1, 0, 0)) is None
+    positions = {"eagle": (0.3, 0.4), "mouse": (0.34, 0.4)}
+    radii = {"eagle": 0.04, "mouse": 0.04}
+    assert nearest_item((0.31, 0.4), positions, radii) == "eagle"
+    assert nearest_item((0.9, 0.1), positions, radii) is None
+    assert nearest_item((0.31, 0.4), positions, radii, exclude="eagle") == "mouse"
+
+
+# ------------------------------------------------------------------------------ against a real session
+def test_the_gui_supervisor_drives_a_real_session_on_its_thread() -> None:
+    features, catalogue = FeatureSpace(WEB), ActionCatalogue(WEB)
+    learner = PartialStateLearner(len(features), len(catalogue))
+    sup = GuiSupervisor()
+    assert not sup.attending
+    sup.roles.connect(1)
+
+    class Still:
+        profile, gaze = "still", "screen"
+
+        def begin(self, web: object, rng: np.random.Generator) -> None: ...
+        def start_round(self, index: int) -> None: ...
+        def act(self, perception: object) -> None:
+            return None
+
+        def knowledge(self) -> float:
+            return 0.5
+
+    session = Session(web=WEB, rules=GameRules(), child=Still(), learner=learner, supervisors=[sup],  # type: ignore[arg-type]
+                      config=SessionConfig(rounds=1), seed=1)  # fmt: skip
+    session.start()
+    act = catalogue.get("move_close:eagle:mouse")
+    learner.add(act.id, session.state(), features.mask_for(["eagle", "mouse"], "move"), 1.0)
+    session.tick()
+    shown = sup.tracker.current
+    assert (
+        shown is not None and shown.action == act.key
+    )  # shown from the event, before the next poll
+    controls = TabletControls(animals=WEB.animals, items=WEB.names)
+    sup.submit(controls.tap_item("frog", proposal=shown, alive=ALIVE, now=0.0))
+    session.tick()
+    stopped = [e for e in session.log.events if e["type"] == "countdown_stopped"]
+    assert stopped and stopped[0]["proposal"] == shown.id
+    for _ in range(40):  # far past the 2 s window: the correction holds the proposal
+        session.tick()
+    assert not [e for e in session.log.events if e["type"] == "execute"]
+    sup.submit(controls.tap_item("dragonfly", proposal=sup.tracker.current, alive=ALIVE, now=1.0))
+    session.tick()
+    reward = [e for e in session.log.events if e["type"] == "reward"][-1]
+    assert reward["source"] == "teacher" and reward["action"] == "move_close:frog:dragonfly"
+    assert {"frog", "dragonfly", "eagle", "mouse"} <= set(reward["highlights"])
+    assert [e["response"] for e in session.log.events if e["type"] == "response"] == ["superseded"]
+    assert max(sup.poll_seconds) < 0.01
