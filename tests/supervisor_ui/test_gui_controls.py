@@ -231,7 +231,7 @@ def test_the_tracker_follows_a_proposal_from_the_event_stream() -> None:
             "deadline": 6.0,
             "destination": [0.3, 0.2],
             "supervised": True,
-        }  # fmt: skip
+        }
     )
     cur = tr.current
     assert cur is not None and cur.subject == "frog" and cur.target == "fly" and cur.deadline == 6.0
