@@ -825,6 +825,7 @@ class Session:
         paused: bool = False,
         withdrawn_proposal: int | None = None,
         interrupted_action: str | None = None,
+        round_over: bool = False,
         entropy: int = 0,
         info: Mapping[str, Any] | None = None,
     ) -> None:
@@ -833,7 +834,8 @@ class Session:
         The caller rebuilt all of this from the log; the session takes the round up where the log
         ends, logs a ``resumed`` event, and settles what the crash left open: a proposal that was on
         screen is withdrawn and an action in progress is interrupted, so every proposal still has
-        exactly one response. ``entropy`` (the log position) gives the child, layout and speech
+        exactly one response. ``round_over``: the log ends with that round's ``round_end``, so the
+        next round starts now. ``entropy`` (the log position) gives the child, layout and speech
         fresh seeded streams, so a resumed run is reproducible from its log too.
         """
         if self.started:
@@ -876,7 +878,14 @@ class Session:
             )
         if interrupted_action is not None:
             self._emit("robot_interrupted", action=interrupted_action, reason="resumed")
-        if self.game.over:
+        if round_over:
+            if self.round >= self.config.rounds:
+                self._emit("knowledge_test", phase="post", score=self.child.knowledge())
+                self._emit("session_end", game=self.game.snapshot(), memory_instances=len(self.learner))
+                self.finished = True
+            else:
+                self._start_round(self.round + 1)
+        elif self.game.over:
             self._end_round(self._end_reason())
 
 
