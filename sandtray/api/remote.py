@@ -1,0 +1,264 @@
+"""The session's side of the websocket API: one :class:`~sandtray.supervision.Supervisor` (and
+:class:`~sandtray.supervision.RobotLink`) that stands for every remote client.
+
+The session polls this object once per tick on its own thread, exactly as it polls the tablet GUI or
+the in-process bot; the websocket server runs on another thread with its own event loop. This class
+is the only place where the two meet, so everything it shares is behind one lock (``_cv``) and every
+call into the loop goes through ``call_soon_threadsafe`` (ordered: events and views reach clients in
+the order the session made them).
+
+* ``observe`` forwards every logged event to the server, in log order.
+* ``poll`` hands the session the commands that remote clients sent since the previous tick (already
+  checked by the server), tells the server which of the previous tick's commands the session
+  accepted, and publishes the tick's view. In lockstep it sends the view as a ``tick`` and *blocks*
+  until every lockstep client has answered: the session then sees exactly what an in-process bot
+  would, so a fixed seed gives the same run.
+* ``attending`` is the safety interlock's input: some supervisor sent a message within
+  ``heartbeat_s`` of wall time and did not say it looks away (lockstep clients attend while
+  connected: their answers are the heartbeat).
+* ``connected`` tells the session whether a robot client performs the actions.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import threading
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from sandtray.supervision import Command, SessionView
+
+
+class HubSink(Protocol):
+    """What the hub calls on the server's loop thread."""
+
+    def on_event(self, event: dict[str, Any]) -> None: ...
+
+    def on_view(self, tick: int, seq: int, view: SessionView, lockstep: bool) -> None: ...
+
+    def reply(self, client: int, message: dict[str, Any]) -> None: ...
+
+
+@dataclass
+class Submitted:
+    """A command from a client, waiting for (or applied in) a tick."""
+
+    client: int
+    msg_id: Any
+    command: Command
+    description: str
+    failed: bool = False
+
+
+@dataclass
+class _SupervisorState:
+    heard: float
+    attending: bool
+    lockstep: bool
+
+
+def describe(cmd: object) -> str:
+    """How the session names a command in its ``error`` events (to match them to their sender)."""
+    return type(cmd).__name__ + repr(getattr(cmd, "__dict__", {}))
+
+
+class RemoteHub:
+    """Every remote client, as one supervisor and one robot link of the session."""
+
+    def __init__(self, *, heartbeat_s: float = 2.0, lockstep: bool = False) -> None:
+        self.heartbeat_s = heartbeat_s
+        self.lockstep = lockstep
+        self._cv = threading.Condition()
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._sink: HubSink | None = None
+        self._early: list[tuple[Callable[..., None], tuple[Any, ...]]] = []
+        self._commands: list[Submitted] = []
+        self._inflight: list[Submitted] = []
+        self._supervisors: dict[int, _SupervisorState] = {}
+        self._robot: int | None = None
+        self._tick = 0
+        self._next_seq = 0
+        self._closed = False
+        # lockstep: the tick the session waits for, who still has to answer (None: nobody got it
+        # yet), and the commands of the answers
+        self._lock_tick = 0
+        self._waiting: set[int] | None = None
+        self._lock_commands: list[Submitted] = []
+
+    # ================================================================ wiring (any thread)
+    def attach(self, loop: asyncio.AbstractEventLoop, sink: HubSink) -> None:
+        """Connect the server's loop; what happened before is delivered now, in order."""
+        with self._cv:
+            self._loop, self._sink = loop, sink
+            early, self._early = self._early, []
+        for fn, args in early:
+            loop.call_soon_threadsafe(fn, *args)
+
+    def close(self) -> None:
+        """Stop waiting for anyone: a blocked lockstep tick returns at once, later polls too."""
+        with self._cv:
+            self._closed = True
+            self._loop = None
+            self._cv.notify_all()
+
+    def _post(self, name: str, *args: Any) -> None:
+        with self._cv:
+            loop, sink = self._loop, self._sink
+            if loop is None or sink is None:
+                if not self._closed and name != "reply":
+                    self._early.append((lambda *a, _n=name: getattr(self._sink, _n)(*a), args))
+                return
+        with contextlib.suppress(RuntimeError):  # the loop has been closed meanwhile
+            loop.call_soon_threadsafe(getattr(sink, name), *args)
+
+    # ================================================================ Supervisor (session thread)
+    def observe(self, event: Mapping[str, Any]) -> None:
+        self._next_seq = int(event["seq"]) + 1
+        if event["type"] == "error" and event.get("source") == "supervisor":
+            self._blame(event)
+        self._post("on_event", event)
+
+    def poll(self, view: SessionView) -> Sequence[Command]:
+        with self._cv:
+            self._settle()
+            batch, self._commands = self._commands, []
+            self._tick += 1
+            tick = self._tick
+            lockstep = self.lockstep and not self._closed
+            if lockstep:
+                self._lock_tick, self._waiting, self._lock_commands = tick, None, []
+        self._post("on_view", tick, self._next_seq, view, lockstep)
+        if lockstep:
+            with self._cv:
+                self._cv.wait_for(lambda: self._closed or self._waiting == set())
+                batch += self._lock_commands
+                self._lock_commands = []
+        with self._cv:
+            self._inflight = batch
+        return [s.command for s in batch]
+
+    @property
+    def attending(self) -> bool:
+        now = time.monotonic()
+        with self._cv:
+            return any(
+                s.attending and (s.lockstep or now - s.heard <= self.heartbeat_s)
+                for s in self._supervisors.values()
+            )
+
+    # ================================================================ RobotLink (session thread)
+    @property
+    def connected(self) -> bool:
+        return self._robot is not None
+
+    # ================================================================ results of commands
+    def _settle(self) -> None:
+        """The previous tick's commands that drew no error: the session applied them."""
+        for s in self._inflight:
+            if not s.failed:
+                self._post(
+                    "reply", s.client, {"v": 1, "type": "result", "re": s.msg_id, "ok": True}
+                )
+        self._inflight = []
+
+    def _blame(self, event: Mapping[str, Any]) -> None:
+        """An ``error`` event the session logged for a command: tell the client who sent it."""
+        with self._cv:
+            for s in self._inflight:
+                if not s.failed and s.description == event.get("command"):
+                    s.failed = True
+                    message = {
+                        "v": 1,
+                        "type": "error",
+                        "code": "refused",
+                        "message": str(event.get("message", "")),
+                        "re": s.msg_id,
+                    }
+                    self._post("reply", s.client, message)
+                    return
+
+    # ================================================================ server side (loop thread)
+    def submit(self, client: int, msg_id: Any, command: Command) -> None:
+        """A checked command for the next tick."""
+        with self._cv:
+            self._commands.append(Submitted(client, msg_id, command, describe(command)))
+
+    def heard(self, client: int, *, attending: bool | None = None, lockstep: bool = False) -> None:
+        """A supervisor sent something (its heartbeat)."""
+        now = time.monotonic()
+        with self._cv:
+            s = self._supervisors.get(client)
+            if s is None:
+                self._supervisors[client] = _SupervisorState(
+                    now, True if attending is None else attending, lockstep
+                )
+            else:
+                s.heard = now
+                if attending is not None:
+                    s.attending = attending
+
+    def set_robot(self, client: int | None) -> None:
+        with self._cv:
+            self._robot = client
+
+    @property
+    def robot(self) -> int | None:
+        return self._robot
+
+    def forget(self, client: int) -> None:
+        """A client went away: it no longer attends, and a lockstep tick no longer waits for it."""
+        with self._cv:
+            self._supervisors.pop(client, None)
+            if self._robot == client:
+                self._robot = None
+            if self._waiting is not None and client in self._waiting:
+                self._waiting.discard(client)
+                self._cv.notify_all()
+            self._commands = [s for s in self._commands if s.client != client]
+
+    def lockstep_clients(self) -> list[int]:
+        with self._cv:
+            return [c for c, s in self._supervisors.items() if s.lockstep]
+
+    def dispatched(self, tick: int, clients: set[int]) -> None:
+        """The server sent lockstep ``tick`` to ``clients``; the session waits for all of them."""
+        with self._cv:
+            if tick == self._lock_tick:
+                self._waiting = set(clients)
+                self._cv.notify_all()
+
+    def waiting_for(self, tick: int) -> set[int] | None:
+        with self._cv:
+            if tick != self._lock_tick or self._waiting is None:
+                return None
+            return set(self._waiting)
+
+    def acked(self, client: int, tick: int, commands: Sequence[tuple[Any, Command]]) -> bool:
+        """A lockstep client answered ``tick``; False if that tick is not waiting for it."""
+        with self._cv:
+            if tick != self._lock_tick or self._waiting is None or client not in self._waiting:
+                return False
+            self._lock_commands += [Submitted(client, mid, c, describe(c)) for mid, c in commands]
+            self._waiting.discard(client)
+            self._cv.notify_all()
+            return True
+
+    @property
+    def lock_tick(self) -> int:
+        return self._lock_tick
+
+    def wait_for_lockstep_client(self, timeout: float | None = None) -> bool:
+        """Block until a lockstep supervisor is connected (a lockstep session starts only then)."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        with self._cv:
+            while not self._closed:
+                if any(s.lockstep for s in self._supervisors.values()):
+                    return True
+                left = None if deadline is None else deadline - time.monotonic()
+                if left is not None and left <= 0:
+                    return False
+                self._cv.wait(0.05 if left is None else min(left, 0.05))
+            return False

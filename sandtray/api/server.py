@@ -1,0 +1,799 @@
+"""The websocket server: remote supervisors, observers, a child's touchscreen and a robot bridge.
+
+It runs on a thread of its own with its own asyncio loop, so a slow or hostile client can never hold
+up the session: the session only ever talks to :class:`~sandtray.api.remote.RemoteHub`, and the
+server only reads the session's immutable parts (food web, action catalogue, feature names) to check
+commands before they are queued. What it checks at the door (so that bad input never reaches the
+session or its log): JSON and the message models, the role's permissions, unknown actions and items,
+moves of dead animals, responses to a proposal that is not on screen, rates. Everything else the
+session itself refuses, and the sender hears about it as an ``error`` with code ``refused``.
+
+Per connection: a bounded outbound queue (a client that stops reading is closed with 4009 instead of
+making the server hoard messages), a token bucket for incoming messages (over the rate: dropped and
+answered, far over it for long: closed with 4008), ``max_size`` on frames (1009). Bound to anything
+but loopback, a token is required in the URL (``?token=...``) or an ``Authorization: Bearer``
+header; browsers' ``Origin`` must be loopback or explicitly allowed in any case, so a web page the
+supervisor happens to open cannot drive the robot.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import hmac
+import ipaddress
+import logging
+import math
+import secrets
+import threading
+import time
+from collections import deque
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from http import HTTPStatus
+from typing import Any
+from urllib.parse import parse_qs, urlsplit
+
+from websockets.asyncio.server import Server, ServerConnection, serve
+from websockets.datastructures import Headers
+from websockets.exceptions import ConnectionClosed
+from websockets.http11 import Request, Response
+
+from sandtray.api import protocol as P
+from sandtray.api.remote import RemoteHub
+from sandtray.session import Session
+from sandtray.supervision import (
+    CONDITIONS,
+    ChildTouch,
+    Command,
+    Control,
+    Respond,
+    RobotReport,
+    Select,
+    Selecting,
+    SessionView,
+)
+
+logger = logging.getLogger("sandtray.api")
+
+#: Event types a robot client receives (it needs its orders, not the whole game).
+ROBOT_EVENTS = frozenset(
+    {
+        "session_start",
+        "round_start",
+        "round_end",
+        "session_end",
+        "robot_done",
+        "robot_failed",
+        "robot_interrupted",
+        "supervision_lost",
+        "supervision_resumed",
+        "resumed",
+    }
+)
+
+
+@dataclass(frozen=True)
+class ApiConfig:
+    """How the API listens and what it tolerates."""
+
+    host: str = "127.0.0.1"
+    port: int = 8765
+    """0: any free port (tests)."""
+    token: str | None = None
+    """Required from clients when set; generated when binding a non-loopback address."""
+    allowed_origins: tuple[str, ...] = ()
+    """Browser origins allowed besides loopback ones (e.g. ``http://tablet.local:8080``)."""
+    max_size: int = 64 * 1024
+    rate_per_s: float = 50.0
+    burst: int = 100
+    flood_limit: int = 500
+    """Dropped messages (over the rate) within ``flood_window_s`` that close the connection."""
+    flood_window_s: float = 10.0
+    heartbeat_s: float = 2.0
+    hello_timeout_s: float = 5.0
+    view_hz: float = 10.0
+    """Views per second of wall time sent to every client (lockstep ticks come on top)."""
+    outbound_limit: int = 20_000
+    lockstep: bool = False
+    lockstep_timeout_s: float = 30.0
+    recent_limit: int = 200
+    buffer: int = 5000
+    """Events kept for clients that connect (catch-up after their snapshot)."""
+
+
+def is_loopback(host: str) -> bool:
+    if host in ("localhost", ""):
+        return host == "localhost"
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False
+
+
+def _origin_is_loopback(origin: str) -> bool:
+    try:
+        host = urlsplit(origin).hostname
+    except ValueError:
+        return False
+    return host is not None and (host == "localhost" or is_loopback(host))
+
+
+@dataclass
+class _Client:
+    id: int
+    role: str
+    name: str
+    lockstep: bool
+    ws: ServerConnection
+    queue: deque[str] = field(default_factory=deque)
+    wake: asyncio.Event = field(default_factory=asyncio.Event)
+    tokens: float = 0.0
+    refilled: float = 0.0
+    dropped: deque[float] = field(default_factory=deque)
+    dropped_unreported: int = 0
+    last_rate_error: float = -math.inf
+    closing: bool = False
+    sent: int = 0
+    received: int = 0
+    in_flight: int | None = None
+    """Robot: the execution it was asked to perform and has not reported."""
+
+
+class ApiServer:
+    """Serves one session over websockets on a background thread (``start``/``stop``)."""
+
+    def __init__(
+        self,
+        session: Session,
+        hub: RemoteHub,
+        config: ApiConfig | None = None,
+        *,
+        session_start: Mapping[str, Any] | None = None,
+        preload: list[dict[str, Any]] | None = None,
+    ) -> None:
+        self.config = config or ApiConfig()
+        if not is_loopback(self.config.host) and not self.config.token:
+            self.config = _replace(self.config, token=secrets.token_urlsafe(18))
+        self.session = session
+        self.hub = hub
+        # immutable parts of the session: safe to read from the loop thread
+        self.web = session.web
+        self.catalogue = session.catalogue
+        self.highlightable = tuple(session.features.highlightable)
+        self.animals = tuple(session.web.animals)
+        self._clients: dict[int, _Client] = {}
+        self._next_client = 1
+        self._buffer: deque[tuple[int, str, dict[str, Any]]] = deque(maxlen=self.config.buffer)
+        self._round_events: deque[dict[str, Any]] = deque(maxlen=self.config.recent_limit)
+        self._session_start: Mapping[str, Any] | None = session_start
+        self._last_view: tuple[int, int, dict[str, Any]] | None = None
+        self._undelivered: tuple[int, dict[str, Any]] | None = None
+        self._last_view_sent = -math.inf
+        self._tick_sent: tuple[int, float] | None = None
+        # what the door knows, from the events it forwarded
+        self._on_screen: int | None = None
+        self._dead: set[str] = set()
+        self._condition = session.condition
+        self._finished = False
+        for ev in preload or ():
+            self._track(ev)
+            self._round_events.append(ev)
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._server: Server | None = None
+        self._thread: threading.Thread | None = None
+        self._ready = threading.Event()
+        self._stopped: asyncio.Event | None = None
+        self.port: int = self.config.port
+        self.error: BaseException | None = None
+        self.stats: dict[str, int] = {"connections": 0, "refused_handshakes": 0, "errors_sent": 0}
+
+    # ================================================================ lifecycle
+    @property
+    def url(self) -> str:
+        host = self.config.host
+        if ":" in host:
+            host = f"[{host}]"
+        url = f"ws://{host}:{self.port}/"
+        if self.config.token:
+            url += f"?token={self.config.token}"
+        return url
+
+    def start(self, timeout: float = 10.0) -> None:
+        """Start listening (returns once the port is bound; raises if it cannot be)."""
+        self._thread = threading.Thread(target=self._run, name="sandtray-api", daemon=True)
+        self._thread.start()
+        if not self._ready.wait(timeout):
+            raise RuntimeError("the API server did not start in time")
+        if self.error is not None:
+            raise self.error
+
+    def stop(
+        self,
+        *,
+        code: int = P.CLOSE_GOING_AWAY,
+        reason: str = "server shutting down",
+        drain_s: float = 2.0,
+    ) -> None:
+        """Send what is queued (up to ``drain_s``), close every client with ``code``, stop."""
+        self.hub.close()
+        loop = self._loop
+        if loop is None or self._thread is None:
+            return
+        fut = asyncio.run_coroutine_threadsafe(self._shutdown(code, reason, drain_s), loop)
+        with contextlib.suppress(Exception):
+            fut.result(drain_s + 10)
+        self._thread.join(10)
+
+    def _run(self) -> None:
+        try:
+            asyncio.run(self._main())
+        except BaseException as e:  # reported to start() or kept for the caller
+            self.error = e
+            self._ready.set()
+
+    async def _main(self) -> None:
+        self._loop = asyncio.get_running_loop()
+        self._stopped = asyncio.Event()
+        cfg = self.config
+        self._server = await serve(
+            self._handler,
+            cfg.host,
+            cfg.port,
+            max_size=cfg.max_size,
+            process_request=self._check_request,
+            ping_interval=10,
+            ping_timeout=20,
+            logger=logging.getLogger("sandtray.api.websockets"),
+        )
+        self.port = self._server.sockets[0].getsockname()[1] if cfg.port == 0 else cfg.port
+        self.hub.attach(self._loop, self)
+        watchdog = asyncio.create_task(self._watchdog())
+        self._ready.set()
+        await self._stopped.wait()
+        watchdog.cancel()
+        self._server.close()
+        await self._server.wait_closed()
+
+    async def _shutdown(self, code: int, reason: str, drain_s: float) -> None:
+        end = time.monotonic() + drain_s
+        while time.monotonic() < end and any(c.queue for c in self._clients.values()):
+            await asyncio.sleep(0.02)
+        await asyncio.gather(
+            *(self._close(c, code, reason) for c in list(self._clients.values())),
+            return_exceptions=True,
+        )
+        assert self._stopped is not None
+        self._stopped.set()
+
+    # ================================================================ handshake: token and Origin
+    def _check_request(self, connection: ServerConnection, request: Request) -> Response | None:
+        """Refuse before the websocket opens: wrong token (401), foreign browser origin (403)."""
+        cfg = self.config
+        if cfg.token:
+            given = _token_of(request.path, request.headers)
+            if given is None or not hmac.compare_digest(given.encode(), cfg.token.encode()):
+                self.stats["refused_handshakes"] += 1
+                logger.warning("refused a connection without the right token")
+                return connection.respond(
+                    HTTPStatus.UNAUTHORIZED, "a token is required: ws://HOST:PORT/?token=...\n"
+                )
+        origin = request.headers.get("Origin")
+        if (
+            origin is not None
+            and origin not in cfg.allowed_origins
+            and not _origin_is_loopback(origin)
+        ):
+            self.stats["refused_handshakes"] += 1
+            logger.warning("refused a connection from origin %r", origin)
+            return connection.respond(
+                HTTPStatus.FORBIDDEN, f"origin {origin} is not allowed (see --allow-origin)\n"
+            )
+        return None
+
+    # ================================================================ connections
+    async def _handler(self, ws: ServerConnection) -> None:
+        client: _Client | None = None
+        writer: asyncio.Task[None] | None = None
+        try:
+            try:
+                first = await asyncio.wait_for(ws.recv(), self.config.hello_timeout_s)
+            except TimeoutError:
+                await ws.close(
+                    P.CLOSE_HELLO_TIMEOUT, f"no hello within {self.config.hello_timeout_s:g} s"
+                )
+                return
+            try:
+                hello = P.parse_client(first)
+            except P.ProtocolError as e:
+                await ws.send(P.dumps(e.to_message()))
+                await ws.close(P.CLOSE_BAD_HELLO, _reason(f"bad hello: {e.message}"))
+                return
+            if not isinstance(hello, P.Hello):
+                err = P.ProtocolError(
+                    "hello_first",
+                    f"the first message must be a hello, not {hello.type}",
+                    allowed=["hello"],
+                    re=hello.id,
+                )
+                await ws.send(P.dumps(err.to_message()))
+                await ws.close(P.CLOSE_BAD_HELLO, "the first message must be a hello")
+                return
+            if hello.role == "robot" and self.hub.robot is not None:
+                await ws.close(P.CLOSE_ROLE_UNAVAILABLE, "a robot is already connected")
+                return
+            lockstep = bool(hello.lockstep and hello.role == "supervisor" and self.config.lockstep)
+            client = _Client(
+                self._next_client,
+                hello.role,
+                hello.name,
+                lockstep,
+                ws,
+                tokens=float(self.config.burst),
+                refilled=time.monotonic(),
+            )
+            self._next_client += 1
+            self.stats["connections"] += 1
+            writer = asyncio.create_task(self._writer(client))
+            self._register(client, hello)
+            logger.info(
+                "client %d connected: %s %r%s",
+                client.id,
+                client.role,
+                client.name,
+                " (lockstep)" if lockstep else "",
+            )
+            async for frame in ws:
+                if client.closing:
+                    break
+                client.received += 1
+                self._on_frame(client, frame)
+        except ConnectionClosed:
+            pass
+        finally:
+            if client is not None:
+                self._unregister(client)
+            if writer is not None:
+                writer.cancel()
+                with contextlib.suppress(asyncio.CancelledError, Exception):
+                    await writer
+
+    def _register(self, client: _Client, hello: P.Hello) -> None:
+        self._clients[client.id] = client
+        if client.role == "supervisor":
+            self.hub.heard(client.id, attending=True, lockstep=client.lockstep)
+        elif client.role == "robot":
+            self.hub.set_robot(client.id)
+        view = self._last_view
+        first_buffered = self._buffer[0][0] if self._buffer else self.hub._next_seq
+        seq = view[1] if view is not None else first_buffered
+        seq = max(seq, first_buffered) if self._buffer else seq
+        recent = [e for e in self._round_events if e["seq"] < seq]
+        if client.role == "robot":
+            recent = []
+        cfg = self.config
+        snapshot = {
+            "v": 1,
+            "type": "snapshot",
+            "client": client.id,
+            "role": client.role,
+            "lockstep": client.lockstep,
+            "seq": seq,
+            "session": self._session_start,
+            "view": None if view is None else view[2],
+            "recent": recent,
+            "limits": {
+                "max_size": cfg.max_size,
+                "rate_per_s": cfg.rate_per_s,
+                "burst": cfg.burst,
+                "heartbeat_s": cfg.heartbeat_s,
+            },
+        }
+        self._send(client, P.dumps(snapshot))
+        for s, text, ev in self._buffer:
+            if s >= seq and self._wants(client, ev):
+                self._send(client, text)
+        if hello.id is not None:
+            self._send(client, P.dumps({"v": 1, "type": "result", "re": hello.id, "ok": True}))
+        if client.lockstep:
+            self._deliver_pending_tick(client)
+
+    def _unregister(self, client: _Client) -> None:
+        if self._clients.pop(client.id, None) is None:
+            return
+        self.hub.forget(client.id)
+        logger.info("client %d disconnected (%s)", client.id, client.role)
+
+    async def _writer(self, client: _Client) -> None:
+        """Sends the client's queue in order; the only task that writes to this connection."""
+        try:
+            while True:
+                while client.queue:
+                    await client.ws.send(client.queue.popleft())
+                    client.sent += 1
+                client.wake.clear()
+                if client.closing:
+                    return
+                await client.wake.wait()
+        except ConnectionClosed:
+            pass
+
+    def _send(self, client: _Client, text: str) -> None:
+        if client.closing:
+            return
+        if len(client.queue) >= self.config.outbound_limit:
+            logger.warning("client %d does not read its messages; closing it", client.id)
+            self._spawn_close(
+                client, P.CLOSE_TOO_SLOW, f"too slow: {len(client.queue)} messages waiting"
+            )
+            return
+        client.queue.append(text)
+        client.wake.set()
+
+    def _spawn_close(self, client: _Client, code: int, reason: str) -> None:
+        if client.closing:
+            return
+        asyncio.get_running_loop().create_task(self._close(client, code, reason))
+
+    async def _close(self, client: _Client, code: int, reason: str) -> None:
+        client.closing = True
+        client.wake.set()
+        if code == P.CLOSE_TOO_SLOW:
+            client.queue.clear()
+        with contextlib.suppress(Exception):
+            await client.ws.close(code, _reason(reason))
+
+    def _error(self, client: _Client, err: P.ProtocolError) -> None:
+        self.stats["errors_sent"] += 1
+        self._send(client, P.dumps(err.to_message()))
+
+    # ================================================================ from the session (via hub)
+    def on_event(self, event: dict[str, Any]) -> None:
+        text = P.dumps({"v": 1, "type": "event", "event": event})
+        seq = int(event["seq"])
+        self._buffer.append((seq, text, event))
+        self._track(event)
+        if event["type"] == "round_start":
+            self._round_events.clear()
+        self._round_events.append(event)
+        for client in list(self._clients.values()):
+            if self._wants(client, event):
+                self._send(client, text)
+        if event["type"] == "execute":
+            self._perform(event)
+        if event["type"] == "session_end":
+            self._finished = True
+
+    def on_view(self, tick: int, seq: int, view: SessionView, lockstep: bool) -> None:
+        wire = P.view_to_wire(view)
+        self._last_view = (tick, seq, wire)
+        self._dead = {a for a in self.animals if a not in view.alive}
+        now = time.monotonic()
+        if lockstep:
+            text = P.dumps({"v": 1, "type": "tick", "tick": tick, "view": wire})
+            targets = [c for c in self._clients.values() if c.lockstep and not c.closing]
+            if targets:
+                self._undelivered = None
+                for c in targets:
+                    self._send(c, text)
+                self.hub.dispatched(tick, {c.id for c in targets})
+                self._watch_lockstep(tick)
+            else:
+                self._undelivered = (tick, wire)
+        if now - self._last_view_sent >= 1.0 / self.config.view_hz:
+            self._last_view_sent = now
+            text = P.dumps({"v": 1, "type": "view", "tick": tick, "view": wire})
+            for c in list(self._clients.values()):
+                if c.role != "robot" and not c.lockstep:
+                    self._send(c, text)
+
+    def reply(self, client_id: int, message: dict[str, Any]) -> None:
+        client = self._clients.get(client_id)
+        if client is not None:
+            if message.get("type") == "error":
+                self.stats["errors_sent"] += 1
+            self._send(client, P.dumps(message))
+
+    def _wants(self, client: _Client, event: Mapping[str, Any]) -> bool:
+        return client.role != "robot" or event["type"] in ROBOT_EVENTS
+
+    def _track(self, event: Mapping[str, Any]) -> None:
+        """Keep what the door checks against up to date (loop thread, in log order)."""
+        kind = event["type"]
+        if kind == "session_start":
+            self._session_start = event
+            self._condition = str(event.get("condition", self._condition))
+        elif kind == "round_start":
+            self._dead = set(event.get("game", {}).get("dead", []))
+            self._on_screen = None
+        elif kind == "game" and event.get("kind") == "death":
+            self._dead.update(event.get("items", []))
+        elif kind == "proposal" and event.get("supervised"):
+            self._on_screen = int(event["id"])
+        elif kind == "response" and event.get("proposal") == self._on_screen:
+            self._on_screen = None
+        elif kind == "control" and event.get("name") == "condition":
+            self._condition = str(event.get("value"))
+        elif kind in ("robot_done", "robot_failed", "robot_interrupted"):
+            robot = self._clients.get(self.hub.robot or -1)
+            if robot is not None:
+                robot.in_flight = None
+
+    # ================================================================ robot
+    def _perform(self, event: Mapping[str, Any]) -> None:
+        robot_id = self.hub.robot
+        robot = self._clients.get(robot_id) if robot_id is not None else None
+        action = self.catalogue.get(str(event["action"]))
+        if robot is None or action.duration_s <= 0 or action.kind == "wait":
+            return
+        robot.in_flight = int(event["seq"])
+        dest = event.get("destination")
+        self._send(
+            robot,
+            P.dumps(
+                {
+                    "v": 1,
+                    "type": "perform",
+                    "execution": int(event["seq"]),
+                    "action": action.key,
+                    "kind": action.kind,
+                    "subject": action.subject,
+                    "target": action.target,
+                    "destination": dest,
+                    "utterance": event.get("utterance", ""),
+                    "duration": action.duration_s,
+                    "timeout_s": action.duration_s + self.session.config.robot_timeout_s,
+                }
+            ),
+        )
+
+    # ================================================================ lockstep
+    def _deliver_pending_tick(self, client: _Client) -> None:
+        if self._undelivered is None:
+            return
+        tick, wire = self._undelivered
+        self._undelivered = None
+        self._send(client, P.dumps({"v": 1, "type": "tick", "tick": tick, "view": wire}))
+        self.hub.dispatched(tick, {client.id})
+        self._watch_lockstep(tick)
+
+    def _watch_lockstep(self, tick: int) -> None:
+        self._tick_sent = (tick, time.monotonic())
+
+    async def _watchdog(self) -> None:
+        """Closes lockstep clients that leave a tick unanswered for ``lockstep_timeout_s``."""
+        timeout = self.config.lockstep_timeout_s
+        while True:
+            await asyncio.sleep(min(0.5, timeout / 4))
+            if self._tick_sent is None:
+                continue
+            tick, sent_at = self._tick_sent
+            if time.monotonic() - sent_at < timeout:
+                continue
+            for cid in self.hub.waiting_for(tick) or ():
+                c = self._clients.get(cid)
+                if c is not None:
+                    self._spawn_close(
+                        c, P.CLOSE_LOCKSTEP_TIMEOUT, f"no ack for tick {tick} in {timeout:g} s"
+                    )
+                self.hub.forget(cid)
+
+    # ================================================================ from clients
+    def _on_frame(self, client: _Client, frame: str | bytes) -> None:
+        try:
+            msg = P.parse_client(frame)
+        except P.ProtocolError as e:
+            if self._admit(client, None):
+                self._error(client, e)
+            return
+        if not self._admit(client, msg):
+            return
+        try:
+            self._handle(client, msg)
+        except P.ProtocolError as e:
+            if e.re is None:
+                e.re = msg.id
+            self._error(client, e)
+
+    def _admit(self, client: _Client, msg: Any) -> bool:
+        """The token bucket: False (and maybe an error, or a close) when over the rate."""
+        cfg = self.config
+        now = time.monotonic()
+        if isinstance(msg, P.Ack) and client.lockstep:
+            return True  # paced by the server's own ticks
+        client.tokens = min(
+            float(cfg.burst), client.tokens + (now - client.refilled) * cfg.rate_per_s
+        )
+        client.refilled = now
+        if client.tokens >= 1.0:
+            client.tokens -= 1.0
+            return True
+        client.dropped.append(now)
+        client.dropped_unreported += 1
+        while client.dropped and client.dropped[0] < now - cfg.flood_window_s:
+            client.dropped.popleft()
+        if len(client.dropped) > cfg.flood_limit:
+            logger.warning("client %d floods; closing it", client.id)
+            self._spawn_close(client, P.CLOSE_FLOOD, f"flood: over {cfg.rate_per_s:g} messages/s")
+            return False
+        if now - client.last_rate_error >= 1.0:
+            client.last_rate_error = now
+            n, client.dropped_unreported = client.dropped_unreported, 0
+            self._error(
+                client,
+                P.ProtocolError(
+                    "rate_limited",
+                    f"rate limit: at most {cfg.rate_per_s:g} messages/s (burst "
+                    f"{cfg.burst}); {n} message(s) dropped",
+                    re=getattr(msg, "id", None),
+                ),
+            )
+        return False
+
+    def _handle(self, client: _Client, msg: Any) -> None:
+        kind = msg.type
+        if kind == "hello":
+            raise P.ProtocolError(
+                "duplicate_hello", f"this connection already said hello (as {client.role})"
+            )
+        allowed = P.ROLE_MESSAGES[client.role]
+        if kind not in allowed:
+            raise P.ProtocolError(
+                "not_allowed", f"a {client.role} may not send {kind!r}", allowed=list(allowed)
+            )
+        if client.role == "supervisor":
+            self.hub.heard(client.id, attending=msg.attending if kind == "heartbeat" else None)
+        if kind == "heartbeat":
+            return
+        if kind == "ack":
+            self._ack(client, msg)
+            return
+        if kind == "robot_report":
+            if client.in_flight is None or msg.execution != client.in_flight:
+                current = "none" if client.in_flight is None else str(client.in_flight)
+                raise P.ProtocolError(
+                    "not_in_progress",
+                    f"execution {msg.execution} is not in progress (current: {current})",
+                )
+            client.in_flight = None
+            self.hub.submit(client.id, msg.id, RobotReport(msg.execution, msg.ok, msg.reason))
+            return
+        self.hub.submit(client.id, msg.id, self.command(msg))
+
+    def _ack(self, client: _Client, msg: P.Ack) -> None:
+        if not client.lockstep:
+            raise P.ProtocolError(
+                "lockstep",
+                "this connection is not in lockstep: send commands as messages of their own",
+            )
+        good: list[tuple[Any, Command]] = []
+        for i, sub in enumerate(msg.commands):
+            try:
+                good.append((sub.id, self.command(sub, stale_checks=False)))
+            except P.ProtocolError as e:
+                e.message = f"ack {msg.tick}, command {i}: {e.message}"
+                e.re = sub.id if sub.id is not None else msg.id
+                self._error(client, e)
+        if not self.hub.acked(client.id, msg.tick, good):
+            raise P.ProtocolError(
+                "no_tick",
+                f"tick {msg.tick} is not waiting for this client (current: {self.hub.lock_tick})",
+            )
+
+    def command(self, msg: Any, *, stale_checks: bool = True) -> Command:
+        """A checked session command for a valid message, or a :class:`ProtocolError` naming what
+        the session would refuse (so that hostile input never reaches the session's log).
+
+        ``stale_checks=False`` (the commands of a lockstep ack) leaves the checks against the moving
+        state (dead animals, the proposal on screen, the condition) to the session, exactly as for
+        an in-process supervisor: that is what makes a lockstep run identical to an in-process one,
+        including the error events the session logs when a supervisor acts on a stale view.
+        """
+        if isinstance(msg, P.RespondMsg):
+            if stale_checks and self._on_screen != msg.proposal:
+                current = "none" if self._on_screen is None else str(self._on_screen)
+                raise P.ProtocolError(
+                    "not_on_screen",
+                    f"proposal {msg.proposal} is not on screen (current: {current})",
+                )
+            return Respond(msg.proposal, msg.response)
+        if isinstance(msg, P.SelectMsg):
+            try:
+                action = self.catalogue.get(msg.action)
+            except KeyError as e:
+                raise P.ProtocolError("unknown_action", str(e).strip("'\"")) from None
+            unknown = [i for i in msg.items if i not in self.highlightable]
+            if unknown:
+                raise P.ProtocolError(
+                    "unknown_item",
+                    f"unknown item(s) {', '.join(unknown)}",
+                    allowed=list(self.highlightable),
+                )
+            dead = [i for i in action.items if i in self._dead]
+            if stale_checks and dead:
+                raise P.ProtocolError(
+                    "dead_animal", f"{action.key} involves {', '.join(dead)}, which is dead"
+                )
+            if stale_checks and self._condition == "passive":
+                raise P.ProtocolError(
+                    "refused",
+                    "the robot is passive in this condition; switch to supervised to command it",
+                )
+            return Select(action.key, tuple(msg.items))
+        if isinstance(msg, P.SelectingMsg):
+            return Selecting(msg.active, hold_proposal=msg.hold_proposal)
+        if isinstance(msg, P.ControlMsg):
+            return self._control(msg)
+        if isinstance(msg, P.ChildMoveMsg):
+            if msg.animal not in self.animals:
+                raise P.ProtocolError(
+                    "not_an_animal", f"{msg.animal!r} is not an animal", allowed=list(self.animals)
+                )
+            if msg.animal in self._dead:
+                raise P.ProtocolError("dead_animal", f"the {msg.animal} is dead and cannot move")
+            return ChildTouch(msg.animal, msg.x, msg.y)
+        raise P.ProtocolError("not_allowed", f"{msg.type} is not a command")
+
+    def _control(self, msg: P.ControlMsg) -> Control:
+        name, value = msg.name, msg.value
+        if name == "condition":
+            if value not in CONDITIONS:
+                raise P.ProtocolError(
+                    "invalid_message",
+                    f"control condition: unknown condition {value!r}",
+                    allowed=list(CONDITIONS),
+                )
+        elif name == "window":
+            ok = value is None or (
+                isinstance(value, float | int) and math.isfinite(value) and value > 0
+            )
+            if not ok:
+                raise P.ProtocolError(
+                    "invalid_message",
+                    "control window: value must be a positive "
+                    f"number of seconds or null (never), got {value!r}",
+                )
+        elif name == "child_speed":
+            if not (isinstance(value, float | int) and math.isfinite(value) and 0 < value <= 100):
+                raise P.ProtocolError(
+                    "invalid_message",
+                    f"control child_speed: value must be a number in (0, 100], got {value!r}",
+                )
+        elif value is not None:
+            raise P.ProtocolError(
+                "invalid_message", f"control {name}: takes no value, got {value!r}"
+            )
+        return Control(name, value)
+
+    # ================================================================ for tests and benchmarks
+    def client_stats(self) -> list[dict[str, Any]]:
+        return [
+            {
+                "id": c.id,
+                "role": c.role,
+                "queued": len(c.queue),
+                "sent": c.sent,
+                "received": c.received,
+            }
+            for c in self._clients.values()
+        ]
+
+
+def _token_of(path: str, headers: Headers) -> str | None:
+    auth = headers.get("Authorization")
+    if auth is not None and auth.startswith("Bearer "):
+        return auth[len("Bearer ") :].strip()
+    values = parse_qs(urlsplit(path).query).get("token")
+    return values[0] if values else None
+
+
+def _reason(text: str) -> str:
+    """A close reason within the 123 bytes a close frame allows."""
+    data = text.encode()
+    return text if len(data) <= 123 else data[:120].decode(errors="ignore") + "..."
+
+
+def _replace(cfg: ApiConfig, **changes: Any) -> ApiConfig:
+    import dataclasses
+
+    return dataclasses.replace(cfg, **changes)

@@ -1,0 +1,167 @@
+"""The API as a front end of any session: the command-line options and one call to start it.
+
+``sandtray serve`` (no GUI) and ``sandtray supervise`` (the tablet GUI) share these, so both expose
+the same API with the same options::
+
+    add_api_arguments(parser)            # --api-port, --host, --token, --allow-origin, ...
+    handle = start_api(session, args)    # before session.start()
+    ...
+    handle.stop()
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import logging
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from sandtray.api.remote import RemoteHub
+from sandtray.api.server import ApiConfig, ApiServer, is_loopback
+from sandtray.foodweb import FoodWeb
+from sandtray.session import Session
+
+logger = logging.getLogger("sandtray.api")
+
+
+def add_api_arguments(parser: argparse.ArgumentParser, *, host: bool = True) -> None:
+    """The API's options (``host=False`` when the command has its own ``--host``)."""
+    g = parser.add_argument_group("websocket API (docs/protocol.md)")
+    g.add_argument(
+        "--api-port",
+        type=int,
+        default=8765,
+        help="port of the websocket API (default 8765; 0: any free port; -1: no API)",
+    )
+    if host:
+        g.add_argument(
+            "--host",
+            default="127.0.0.1",
+            help="address to listen on (default: this machine only; "
+            "any other address requires a token)",
+        )
+    g.add_argument("--api-host", help="address of the API if it differs from --host")
+    g.add_argument(
+        "--token", help="token clients must give (default: generated when not on loopback)"
+    )
+    g.add_argument(
+        "--allow-origin",
+        action="append",
+        default=[],
+        metavar="ORIGIN",
+        help="a browser origin allowed to connect besides loopback ones (repeatable)",
+    )
+    g.add_argument(
+        "--heartbeat-s",
+        type=float,
+        default=2.0,
+        help="a supervisor silent this long counts as absent (default 2)",
+    )
+    g.add_argument(
+        "--no-interlock",
+        action="store_true",
+        help="let the robot act on its own with no supervisor attending (unsafe; for demos)",
+    )
+    g.add_argument(
+        "--robot-timeout",
+        type=float,
+        default=5.0,
+        help="seconds beyond an action's duration before a "
+        "robot client that did not report fails it (default 5)",
+    )
+    g.add_argument(
+        "--rate", type=float, default=50.0, help="messages per second per client (default 50)"
+    )
+
+
+def api_config(args: argparse.Namespace, *, lockstep: bool = False) -> ApiConfig:
+    host = str(getattr(args, "api_host", None) or getattr(args, "host", "127.0.0.1"))
+    return ApiConfig(
+        host=host,
+        port=args.api_port,
+        token=args.token,
+        allowed_origins=tuple(args.allow_origin),
+        heartbeat_s=args.heartbeat_s,
+        rate_per_s=args.rate,
+        burst=max(10, int(args.rate * 2)),
+        lockstep=lockstep,
+    )
+
+
+@dataclass
+class ApiHandle:
+    """A running API: the session's remote hub and the server (stop it after the session)."""
+
+    hub: RemoteHub
+    server: ApiServer
+
+    @property
+    def url(self) -> str:
+        return self.server.url
+
+    def stop(self, *, code: int = 1000, reason: str = "session over") -> None:
+        self.server.stop(code=code, reason=reason)
+
+
+def attach_hub(session: Session, hub: RemoteHub) -> None:
+    """Make ``hub`` one of the session's supervisors and its robot link (before it starts)."""
+    if hub not in session.supervisors:
+        session.supervisors.append(hub)
+        session.log.subscribe(hub.observe)
+    session.robot_link = hub
+
+
+def configure_session(session: Session, args: argparse.Namespace) -> None:
+    """Apply the interlock and robot options to the session's configuration."""
+    session.config = dataclasses.replace(
+        session.config,
+        require_supervisor=not args.no_interlock,
+        robot_timeout_s=args.robot_timeout,
+    )
+
+
+def start_api(
+    session: Session,
+    args: argparse.Namespace,
+    *,
+    hub: RemoteHub | None = None,
+    lockstep: bool = False,
+    session_start: Mapping[str, Any] | None = None,
+    preload: list[dict[str, Any]] | None = None,
+) -> ApiHandle | None:
+    """Start the API for ``session`` (None when ``--api-port -1``). Call it before the session starts
+    so that clients see every event from the first."""
+    if args.api_port < 0:
+        return None
+    config = api_config(args, lockstep=lockstep)
+    if hub is None:
+        hub = RemoteHub(heartbeat_s=config.heartbeat_s, lockstep=lockstep)
+    attach_hub(session, hub)
+    configure_session(session, args)
+    server = ApiServer(session, hub, config, session_start=session_start, preload=preload)
+    server.start()
+    if not is_loopback(config.host):
+        logger.warning("the API listens on %s: clients need the token in the URL", config.host)
+    return ApiHandle(hub, server)
+
+
+class TouchscreenChild:
+    """The child model when a real child plays on a touchscreen client: it never moves anything
+    itself (the touchscreen's ``child_move`` messages do), looks at the screen, and took no test."""
+
+    profile = "touchscreen"
+    gaze = "screen"
+
+    def begin(self, web: FoodWeb, rng: Any) -> None:
+        pass
+
+    def start_round(self, index: int) -> None:
+        pass
+
+    def act(self, perception: Any) -> None:
+        return None
+
+    def knowledge(self) -> Any:
+        return None  # no test taken: logged as null, and summaries show "-"

@@ -1,0 +1,234 @@
+"""``sandtray serve``: a session with no GUI, supervised (and watched, and played) over the API.
+
+Real time by default (``--speed`` to run faster); with ``--lockstep`` the session instead waits for a
+lockstep supervisor's answer at every tick, so ``sandtray bot`` in another process reproduces
+``sandtray simulate`` exactly. ``--resume DIR`` continues a session that was killed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import shutil
+import signal
+import sys
+import time
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+from sandtray.api.remote import RemoteHub
+from sandtray.api.service import TouchscreenChild, add_api_arguments, start_api
+from sandtray.cli import CliError, _prepare_out, _window, console, print_summary
+from sandtray.eventlog import EventLog, read_events
+from sandtray.metrics import summarise
+from sandtray.realtime import RealtimeRunner
+from sandtray.resume import (
+    CHECKPOINTS,
+    Checkpointer,
+    ResumeError,
+    Syncer,
+    resume_kwargs,
+    resume_session,
+)
+from sandtray.session import Session
+from sandtray.supervision import CONDITIONS
+from scenarios.catalog import DEFAULT_SCENARIO, load_scenario
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = subparsers.add_parser(
+        "serve",
+        help="run a session without a GUI, supervised over the websocket API",
+        description="Run a session whose supervisors, observers, child touchscreen and robot connect over the "
+        "websocket API (docs/protocol.md). Try: sandtray bot --url ws://127.0.0.1:8765/",
+    )
+    p.add_argument(
+        "--scenario", default=DEFAULT_SCENARIO, help="a shipped scenario's name or a .toml path"
+    )
+    p.add_argument("--out", type=Path, help="output folder (default: runs/SCENARIO-serve-TIME)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing log in --out")
+    p.add_argument(
+        "--resume", type=Path, metavar="DIR", help="continue the interrupted session logged in DIR"
+    )
+    p.add_argument(
+        "--lockstep",
+        action="store_true",
+        help="tick only when every lockstep supervisor answered "
+        "(deterministic; waits for one to connect before starting)",
+    )
+    p.add_argument(
+        "--speed", type=float, default=1.0, help="game seconds per wall second (default 1)"
+    )
+    p.add_argument("--seed", type=int, help="override the scenario's seed")
+    p.add_argument("--rounds", type=int, help="override the number of rounds")
+    p.add_argument("--condition", choices=CONDITIONS, help="override the scenario's condition")
+    p.add_argument("--window", type=_window, help="supervisor window in seconds, or 'never'")
+    p.add_argument(
+        "--memory", type=Path, help="learner memory: loaded if it exists, saved at the end"
+    )
+    p.add_argument(
+        "--child",
+        choices=("scripted", "touchscreen"),
+        default="scripted",
+        help="who plays: the scenario's scripted child, or a real child on a touchscreen client",
+    )
+    p.add_argument(
+        "--fsync-ms",
+        type=float,
+        default=100.0,
+        help="fsync the log at least this often (default "
+        "100 ms: at most the last 100 ms are lost in a power cut)",
+    )
+    p.add_argument(
+        "--wait-timeout", type=float, help="lockstep: give up if no supervisor connects in time (s)"
+    )
+    p.add_argument("--quiet", action="store_true", help="no connection log on stderr")
+    add_api_arguments(p)
+    p.set_defaults(func=run)
+
+
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    raise KeyboardInterrupt
+
+
+def run(args: argparse.Namespace) -> int:
+    logging.basicConfig(
+        level=logging.WARNING if args.quiet else logging.INFO,
+        stream=sys.stderr,
+        format="%(asctime)s %(name)s: %(message)s",
+    )
+    if args.speed <= 0:
+        raise CliError(f"--speed must be positive, got {args.speed}")
+    if args.api_port < 0:
+        raise CliError("serve needs the API (--api-port >= 0): it has no other supervisor")
+    signal.signal(signal.SIGTERM, _terminate)
+    fsync_s = args.fsync_ms / 1000.0
+    hub = RemoteHub(heartbeat_s=args.heartbeat_s, lockstep=args.lockstep)
+    resumed = None
+    if args.resume is not None:
+        out: Path = args.resume
+        try:
+            resumed = resume_session(out, supervisors=[hub], fsync_every_s=fsync_s, restore=False)
+        except (ResumeError, FileNotFoundError) as e:
+            raise CliError(f"--resume {out}: {e}") from None
+        session, log = resumed.session, resumed.log
+        session_start: dict[str, Any] | None = resumed.point.start
+        preload = resumed.point.round_events
+    else:
+        session, log, out = _fresh(args, hub, fsync_s)
+        session_start, preload = None, None
+    if args.child == "touchscreen":
+        session.child = TouchscreenChild()
+    try:
+        handle = start_api(
+            session,
+            args,
+            hub=hub,
+            lockstep=args.lockstep,
+            session_start=session_start,
+            preload=preload,
+        )
+    except OSError as e:
+        log.close()
+        raise CliError(f"cannot listen on port {args.api_port}: {e.strerror}") from None
+    assert handle is not None
+    syncer = Syncer(log.path or out / "events.jsonl", every_s=fsync_s).start()
+    checkpoint = Checkpointer(out)
+    log.subscribe(checkpoint.observe)
+    checkpoint(session, force=True)  # the memory the session starts from
+    console.print(f"API: [bold]{handle.url}[/]  (log: {out / 'events.jsonl'})")
+    console.print(
+        f"supervise it with: sandtray bot --url '{handle.url}'"
+        + (" (lockstep)" if args.lockstep else "")
+    )
+    if resumed is not None:
+        session.restore(**resume_kwargs(resumed))
+        m = resumed.memory
+        console.print(
+            f"resumed round {resumed.point.round} at t={resumed.point.game['t']:.1f} s: memory "
+            f"{len(session.learner)} instances ({m.replayed} events re-applied after "
+            f"{m.checkpoint or 'a fresh memory'}, {m.mismatches} mismatches)"
+        )
+    interrupted = False
+    try:
+        if args.lockstep:
+            _run_lockstep(session, hub, checkpoint, args.wait_timeout)
+        else:
+            _run_realtime(session, args.speed, checkpoint)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if session.started:
+            checkpoint(session, force=True)
+        syncer.stop()
+        handle.stop(
+            code=1000 if session.finished else 1001,
+            reason="session over" if session.finished else "server shutting down",
+        )
+        log.close()
+    if args.memory is not None and session.started:
+        session.learner.save(args.memory)
+    if not session.finished:
+        console.print(f"stopped before the end; continue with: sandtray serve --resume {out}")
+        return 130 if interrupted else 1
+    events = list(read_events(out / "events.jsonl"))
+    summary = summarise(events)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    print_summary(summary)
+    return 0
+
+
+def _fresh(
+    args: argparse.Namespace, hub: RemoteHub, fsync_s: float
+) -> tuple[Session, EventLog, Path]:
+    from sandtray.cli.wiring import build_session, with_overrides
+
+    scenario, path = load_scenario(args.scenario)
+    try:
+        scenario = with_overrides(
+            scenario,
+            condition=args.condition,
+            rounds=args.rounds,
+            seed=args.seed,
+            window_s=args.window,
+        )
+    except Exception as e:
+        raise CliError(f"bad option: {e}") from None
+    out = args.out or Path("runs") / f"{scenario.name}-serve-{time.strftime('%Y%m%d-%H%M%S')}"
+    out = _prepare_out(out, scenario.name, scenario.condition, scenario.seed, args.force)
+    shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)
+    log = EventLog(out / "events.jsonl", fsync_every_s=fsync_s)
+    try:
+        session = build_session(
+            scenario, scenario_file=path, log=log, memory=args.memory, supervisors=[hub]
+        )
+    except ValueError as e:
+        log.close()
+        raise CliError(str(e)) from None
+    return session, log, out
+
+
+def _run_lockstep(
+    session: Session, hub: RemoteHub, checkpoint: Checkpointer, timeout: float | None
+) -> None:
+    if not session.started:
+        console.print("waiting for a lockstep supervisor (sandtray bot --url ...) ...")
+        if not hub.wait_for_lockstep_client(timeout):
+            raise CliError("no lockstep supervisor connected in time")
+        session.start()
+    while session.tick():
+        checkpoint(session)
+
+
+def _run_realtime(session: Session, speed: float, checkpoint: Checkpointer) -> None:
+    runner = RealtimeRunner(session, speed=speed, on_tick=checkpoint)
+    runner.start()
+    try:
+        while not runner.wait(0.2):
+            pass
+    finally:
+        runner.stop()
+    if runner.error is not None:
+        raise runner.error
