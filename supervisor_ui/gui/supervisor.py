@@ -43,7 +43,8 @@ class GuiSupervisor:
         self._commands: queue.SimpleQueue[tuple[Command, float]] = queue.SimpleQueue()
         self._events: deque[dict[str, Any]] = deque(maxlen=5000)
         self.delivered: deque[tuple[Command, float, float]] = deque(maxlen=2000)
-        """(command, submitted, handed to the session) in ``time.perf_counter`` seconds: tap latency."""
+        """(command, submitted, handed to the session) as ``time.time()``: tap-to-session latency, comparable
+        with a browser's ``Date.now()`` on the same machine."""
         self.poll_seconds: deque[float] = deque(maxlen=5000)
         """How long each :meth:`poll` took (it must never block the game loop)."""
         self.seen_at: dict[int, float] = {}
@@ -67,6 +68,7 @@ class GuiSupervisor:
 
     def poll(self, view: SessionView) -> Sequence[Command]:
         t0 = time.perf_counter()
+        now = time.time()
         self.view = view
         self.view_at = time.monotonic()
         out: list[Command] = []
@@ -76,14 +78,14 @@ class GuiSupervisor:
             except queue.Empty:
                 break
             out.append(cmd)
-            self.delivered.append((cmd, submitted, t0))
+            self.delivered.append((cmd, submitted, now))
         self.poll_seconds.append(time.perf_counter() - t0)
         return out
 
     # ------------------------------------------------------------------------- for the GUI
     def submit(self, commands: Sequence[Command] | Command) -> None:
         """Queue commands for the next tick (thread-safe; what every GUI callback ends with)."""
-        now = time.perf_counter()
+        now = time.time()
         for cmd in commands if isinstance(commands, Sequence) else (commands,):
             self._commands.put((cmd, now))
 
