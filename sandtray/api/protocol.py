@@ -560,6 +560,11 @@ def parse_client(text: str | bytes) -> Any:
         raise ProtocolError("invalid_message", f"{kind}: {explain(e)}", re=mid) from None
 
 
+def check_server(message: dict[str, Any]) -> Any:
+    """Validate a message the server sent (as a client receives it: JSON); for tests and clients."""
+    return SERVER_ADAPTER.validate_json(json.dumps(message))
+
+
 def dumps(message: dict[str, Any] | BaseModel) -> str:
     """One message as compact JSON (no NaN: the protocol is strict JSON)."""
     if isinstance(message, BaseModel):

@@ -186,6 +186,11 @@ class RemoteHub:
         with self._cv:
             self._commands.append(Submitted(client, msg_id, command, describe(command)))
 
+    def pending(self) -> int:
+        """Commands waiting for the next tick (tests wait on it instead of sleeping)."""
+        with self._cv:
+            return len(self._commands)
+
     def heard(self, client: int, *, attending: bool | None = None, lockstep: bool = False) -> None:
         """A supervisor sent something (its heartbeat)."""
         now = time.monotonic()

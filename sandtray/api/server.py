@@ -345,7 +345,7 @@ class ApiServer:
             )
             async for frame in ws:
                 if client.closing:
-                    break
+                    continue  # read on until the close handshake ends the loop
                 client.received += 1
                 self._on_frame(client, frame)
         except ConnectionClosed:
@@ -433,13 +433,14 @@ class ApiServer:
     def _spawn_close(self, client: _Client, code: int, reason: str) -> None:
         if client.closing:
             return
+        client.closing = True  # nothing more is queued for it from now on
+        if code == P.CLOSE_TOO_SLOW:
+            client.queue.clear()
         asyncio.get_running_loop().create_task(self._close(client, code, reason))
 
     async def _close(self, client: _Client, code: int, reason: str) -> None:
         client.closing = True
         client.wake.set()
-        if code == P.CLOSE_TOO_SLOW:
-            client.queue.clear()
         with contextlib.suppress(Exception):
             await client.ws.close(code, _reason(reason))
 
@@ -774,6 +775,7 @@ class ApiServer:
                 "queued": len(c.queue),
                 "sent": c.sent,
                 "received": c.received,
+                "closing": c.closing,
             }
             for c in self._clients.values()
         ]
