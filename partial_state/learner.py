@@ -445,16 +445,16 @@ class PartialStateLearner:
         """D computed term by term in float64, for the short list of rows that matter."""
         st = self._store
         n = st.n_features
-        out = np.empty(rows.shape[0], dtype=np.float64)
-        for start in range(0, rows.shape[0], _EXACT_CHUNK):
+        parts = []
+        for start in range(0, max(rows.shape[0], 1), _EXACT_CHUNK):
             idx = rows[start : start + _EXACT_CHUNK]
             block = st.rows[idx]
             diff = block[:, :n] - s64  # float64
             diff *= block[:, n:]
             d = np.einsum("ij,ij->i", diff, diff)
             d *= st.inv_n[idx]
-            out[start : start + _EXACT_CHUNK] = np.subtract(1.0, d, out=d)
-        return out
+            parts.append(np.subtract(1.0, d, out=d))
+        return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
     def _closest(
         self,
@@ -499,12 +499,14 @@ class PartialStateLearner:
             r = st.reward[cand]
             est = approx[local] * r
             slack = self._tol * np.abs(r)
-            worst = np.full(st.n_actions, np.inf)
-            np.minimum.at(worst, cand_act, est - slack)
-            bar = worst[cand_act].max()  # the best worst case over actions
-            best_case = np.full(st.n_actions, -np.inf)
-            np.maximum.at(best_case, cand_act, est + slack)
-            keep = best_case[cand_act] >= bar
+            lo, hi = est - slack, est + slack
+            # the action holding the best single worst case: its own worst case (over all of
+            # its candidates) bounds the winning expected reward from below
+            leader = cand_act[int(np.argmax(lo))]
+            bar = lo[cand_act == leader].min()
+            alive = np.zeros(st.n_actions, dtype=bool)
+            alive[cand_act[hi >= bar]] = True
+            keep = alive[cand_act]
             cand, cand_act = cand[keep], cand_act[keep]
 
         # 3. exact D for the short list; argmax per action, most recent on ties
