@@ -30,6 +30,8 @@ from sandtray.game import GameRules
 from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session, SessionConfig
 from supervisor_ui.gui import GuiSupervisor, TabletApp
+from supervisor_ui.gui.app import FOV
+from supervisor_ui.gui.board import camera_pose
 
 CHROMIUM = Path("/usr/bin/chromium")
 ARTIFACTS = Path(__file__).resolve().parents[2] / "artifacts"
@@ -113,11 +115,33 @@ class Tablet:
         page.on("pageerror", lambda e: self.errors.append(str(e)))
         page.goto(self.url)
         page.get_by_role("button", name="Cancel").wait_for(timeout=TIMEOUT_S * 1000)
-        wait_until(
+        new = wait_until(
             lambda: set(self.app.server.get_clients()) - before, what="the browser to connect"
         )
+        client = self.app.server.get_clients()[min(new)]
+        wait_until(lambda: self._camera_fixed(client), what="the fixed top-down camera")
         self.pages.append(page)
         return page
+
+    @staticmethod
+    def _camera_fixed(client: Any) -> bool:
+        try:
+            cam = client.camera
+            pos, _ = camera_pose(cam.aspect, FOV)
+            return bool(np.allclose(cam.position, pos, atol=1e-3))
+        except (AssertionError, ZeroDivisionError):
+            return False
+
+    def tap_item(self, page: Any, item: str, done: Callable[[], Any], what: str) -> Any:
+        """Tap ``item`` until ``done()`` holds: the first taps on a page rendering in software may be
+        lost while it is still busy (a person would tap again too)."""
+        for _ in range(3):
+            page.touchscreen.tap(*self.item_point(page, item))
+            try:
+                return wait_until(done, timeout=6.0, what=what)
+            except AssertionError:
+                continue
+        raise AssertionError(f"tapping {item} three times never led to {what}")
 
     def client_of(self, page: Any) -> int:
         return sorted(self.app.server.get_clients())[self.pages.index(page)]

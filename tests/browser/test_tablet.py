@@ -81,11 +81,11 @@ def test_countdown_left_alone_executes(make_tablet: Any, browser: Any) -> None:
 def test_touch_tap_animal_then_target_commands_a_move(make_tablet: Any, browser: Any) -> None:
     t = make_tablet(teach=None)
     page = t.open(browser)  # tablet context: 1180x820, touch
-    page.touchscreen.tap(*t.item_point(page, "frog"))
-    wait_until(lambda: t.events("selecting", active=True), what="composing to start")
+    t.tap_item(page, "frog", lambda: t.events("selecting", active=True), "composing to start")
     page.get_by_text("now tap the item").wait_for(timeout=TIMEOUT_S * 1000)
-    page.touchscreen.tap(*t.item_point(page, "dragonfly"))
-    reward = wait_until(lambda: t.events("reward", source="teacher"), what="the teacher's move")[0]
+    reward = t.tap_item(
+        page, "dragonfly", lambda: t.events("reward", source="teacher"), "the teacher's move"
+    )[0]
     assert reward["action"] == "move_close:frog:dragonfly"
     assert {"frog", "dragonfly"} <= set(reward["highlights"])
     mask = [False] * len(t.session.features)
