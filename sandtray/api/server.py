@@ -136,6 +136,8 @@ class _Client:
     closing: bool = False
     sent: int = 0
     received: int = 0
+    max_queued: int = 0
+    """The longest the outbound queue has been (bounded by ``outbound_limit``)."""
     in_flight: int | None = None
     """Robot: the execution it was asked to perform and has not reported."""
 
@@ -428,6 +430,7 @@ class ApiServer:
             )
             return
         client.queue.append(text)
+        client.max_queued = max(client.max_queued, len(client.queue))
         client.wake.set()
 
     def _spawn_close(self, client: _Client, code: int, reason: str) -> None:
@@ -776,6 +779,7 @@ class ApiServer:
                 "sent": c.sent,
                 "received": c.received,
                 "closing": c.closing,
+                "max_queued": c.max_queued,
             }
             for c in self._clients.values()
         ]

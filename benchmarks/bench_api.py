@@ -1,0 +1,300 @@
+"""The websocket API under load: supervisors and observers plus a supervising bot, in real time.
+
+Runs the default scenario on the wall clock (``--speed`` x real time) with ``--supervisors`` +
+``--observers`` websocket clients (each on its own thread, supervisors sending heartbeats) and the
+expert bot supervising over the wire. Measures the server-to-client latency of every event (from the
+moment the session hands it to the API to the moment a client has it), and checks that no client
+missed, repeated or reordered a message. ``python benchmarks/bench_api.py`` writes the figures into
+BENCHMARKS.md between ``<!-- api:begin -->`` and ``<!-- api:end -->``.
+
+``tests/api/test_api_load.py`` runs the same harness (:func:`run_load`) for 60 s of game time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import threading
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from websockets.exceptions import ConnectionClosed
+from websockets.sync.client import connect
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from sandtray.api.remote import RemoteHub
+from sandtray.api.server import ApiConfig, ApiServer
+from sandtray.cli.wiring import build_session
+from sandtray.eventlog import EventLog
+from sandtray.realtime import RealtimeRunner
+from scenarios.catalog import load_scenario
+from supervisor_ui.remote_bot import RemoteBot
+
+
+class TimedHub(RemoteHub):
+    """Notes when the session hands each event to the API (the start of its trip to the clients)."""
+
+    def __init__(self, **kw: Any) -> None:
+        super().__init__(**kw)
+        self.handed: dict[int, float] = {}
+
+    def observe(self, event: Mapping[str, Any]) -> None:
+        self.handed[int(event["seq"])] = time.perf_counter()
+        super().observe(event)
+
+
+@dataclass
+class Recorder:
+    """One client's view of the run."""
+
+    name: str
+    role: str
+    first_seq: int | None = None
+    seqs: list[int] = field(default_factory=list)
+    received_at: list[float] = field(default_factory=list)
+    view_ticks: list[int] = field(default_factory=list)
+    messages: int = 0
+    errors: int = 0
+
+    def note(self, msg: dict[str, Any]) -> None:
+        now = time.perf_counter()
+        self.messages += 1
+        kind = msg["type"]
+        if kind == "snapshot":
+            self.first_seq = int(msg["seq"])
+        elif kind == "event":
+            self.seqs.append(int(msg["event"]["seq"]))
+            self.received_at.append(now)
+        elif kind in ("view", "tick"):
+            self.view_ticks.append(int(msg["tick"]))
+        elif kind == "error":
+            self.errors += 1
+
+    def problems(self, last_seq: int) -> list[str]:
+        """Missing, repeated or reordered messages (empty: all good)."""
+        out = []
+        start = self.first_seq if self.first_seq is not None else 0
+        if self.seqs != list(range(start, last_seq + 1)):
+            out.append(f"{self.name}: events {start}..{last_seq} expected, got {len(self.seqs)} "
+                       f"(first {self.seqs[:1]}, last {self.seqs[-1:]})")  # fmt: skip
+        if any(b <= a for a, b in zip(self.view_ticks, self.view_ticks[1:], strict=False)):
+            out.append(f"{self.name}: views out of order")
+        return out
+
+
+def _client(url: str, rec: Recorder, done: Any) -> None:
+    with connect(url, max_size=None, open_timeout=10) as ws:
+        ws.send(json.dumps({"v": 1, "type": "hello", "role": rec.role, "name": rec.name}))
+        beat = 0.0
+        while True:
+            if rec.role == "supervisor" and time.monotonic() - beat >= 0.5:
+                ws.send('{"v":1,"type":"heartbeat"}')
+                beat = time.monotonic()
+            try:
+                rec.note(json.loads(ws.recv(timeout=0.1)))
+            except TimeoutError:
+                if done.is_set():
+                    return
+            except ConnectionClosed:
+                return
+
+
+@dataclass
+class LoadResult:
+    speed: float
+    game_s: float
+    wall_s: float
+    clients: int
+    events: int
+    messages: int
+    latencies_s: np.ndarray
+    problems: list[str]
+    max_queued: int
+    rss_growth_mib: float
+    bot_commands: int
+    bot_gaps: int
+
+    def percentile(self, q: float) -> float:
+        return float(np.percentile(self.latencies_s, q)) if self.latencies_s.size else float("nan")
+
+
+def _rss_mib() -> float:
+    try:
+        pages = int(Path("/proc/self/statm").read_text().split()[1])
+    except (OSError, ValueError, IndexError):
+        return 0.0
+    import os
+
+    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def _start_clients(
+    url: str, supervisors: int, observers: int, done: Any
+) -> tuple[list[Recorder], RemoteBot, list[threading.Thread]]:
+    recs = [Recorder(f"supervisor-{i}", "supervisor") for i in range(supervisors)]
+    recs += [Recorder(f"observer-{i}", "observer") for i in range(observers)]
+    threads = [threading.Thread(target=_client, args=(url, r, done), daemon=True) for r in recs]
+    bot_rec = Recorder("bot", "supervisor")
+    bot = RemoteBot(url, lockstep=False, log=None, on_message=bot_rec.note)
+    recs.append(bot_rec)
+    threads.append(threading.Thread(target=bot.run, daemon=True))
+    for t in threads:
+        t.start()
+    return recs, bot, threads
+
+
+def _clients_process(url: str, supervisors: int, observers: int, done: Any, results: Any) -> None:
+    """The clients in a process of their own (the benchmark: no GIL shared with the server)."""
+    recs, bot, threads = _start_clients(url, supervisors, observers, done)
+    done.wait()
+    results.put(([r.__dict__ for r in recs], bot.run_info.commands, bot.run_info.gaps))
+    for t in threads:
+        t.join(2)
+
+
+def run_load(
+    *,
+    speed: float = 10.0,
+    game_s: float = 60.0,
+    supervisors: int = 3,
+    observers: int = 5,
+    separate_process: bool = False,
+) -> LoadResult:
+    """``supervisors + observers`` clients and a free-running expert bot on the default scenario.
+
+    ``separate_process``: the clients run in a child process (latency of the server alone; the two
+    processes share the machine's monotonic clock)."""
+    scenario, path = load_scenario("default")
+    hub = TimedHub()
+    session = build_session(scenario, scenario_file=path, log=EventLog(), supervisors=[hub])
+    session.robot_link = hub
+    server = ApiServer(session, hub, ApiConfig(port=0))
+    server.start()
+    rss0 = _rss_mib()
+    if separate_process:
+        import multiprocessing as mp
+
+        ctx = mp.get_context("spawn")
+        done: Any = ctx.Event()
+        results: Any = ctx.Queue()
+        proc = ctx.Process(
+            target=_clients_process, args=(server.url, supervisors, observers, done, results)
+        )
+        proc.start()
+    else:
+        done = threading.Event()
+        recs, bot, threads = _start_clients(server.url, supervisors, observers, done)
+    n_clients = supervisors + observers + 1
+    deadline = time.monotonic() + 30
+    while len(server.client_stats()) < n_clients and time.monotonic() < deadline:
+        time.sleep(0.01)  # everyone connected before the first event
+    runner = RealtimeRunner(session, speed=speed)
+    started = time.perf_counter()
+    runner.start()
+    while session.round == 0 or (session.round == 1 and session.t < game_s):
+        time.sleep(0.01)
+    runner.stop()
+    wall = time.perf_counter() - started
+    last = session.log.seq - 1
+    time.sleep(1.0)  # what is in flight arrives
+    max_queued = max((c["max_queued"] for c in server.client_stats()), default=0)
+    rss1 = _rss_mib()
+    done.set()
+    if separate_process:
+        raw, bot_commands, bot_gaps = results.get(timeout=30)
+        proc.join(10)
+        recs = []
+        for d in raw:
+            r = Recorder(d["name"], d["role"])
+            r.__dict__.update(d)
+            recs.append(r)
+    else:
+        for t in threads:
+            t.join(5)
+        bot_commands, bot_gaps = bot.run_info.commands, bot.run_info.gaps
+    server.stop(code=1000, reason="benchmark over", drain_s=0.5)
+    lat = [
+        r.received_at[i] - hub.handed[s]
+        for r in recs
+        for i, s in enumerate(r.seqs)
+        if s in hub.handed
+    ]
+    return LoadResult(
+        speed=speed,
+        game_s=session.t,
+        wall_s=wall,
+        clients=len(recs),
+        events=last + 1,
+        messages=sum(r.messages for r in recs),
+        latencies_s=np.array(lat),
+        problems=[p for r in recs for p in r.problems(last)],
+        max_queued=max_queued,
+        rss_growth_mib=rss1 - rss0,
+        bot_commands=bot_commands,
+        bot_gaps=bot_gaps,
+    )
+
+
+def main() -> None:
+    from report import machine, write_section
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--speed", type=float, default=10.0)
+    ap.add_argument("--game-s", type=float, default=100.0, help="seconds of game time (round 1)")
+    ap.add_argument("--supervisors", type=int, default=3)
+    ap.add_argument("--observers", type=int, default=5)
+    ap.add_argument("--no-write", action="store_true", help="print only; leave BENCHMARKS.md alone")
+    args = ap.parse_args()
+    load = (
+        " / ".join(Path("/proc/loadavg").read_text().split()[:3])
+        if Path("/proc/loadavg").exists()
+        else "?"
+    )
+    r = run_load(
+        speed=args.speed,
+        game_s=args.game_s,
+        supervisors=args.supervisors,
+        observers=args.observers,
+        separate_process=True,
+    )
+    ms = 1000.0
+    rows = [
+        ("clients", f"{args.supervisors} supervisors + {args.observers} observers + 1 bot (expert, over the wire)"),
+        ("game time", f"{r.game_s:.1f} s at {r.speed:g}x real time ({r.wall_s:.1f} s wall)"),
+        ("events", f"{r.events} logged, {r.latencies_s.size} deliveries, {r.messages} messages received in all"),
+        ("server-to-client latency", f"p50 {r.percentile(50) * ms:.2f} ms, p90 {r.percentile(90) * ms:.2f} ms, "
+                                     f"**p99 {r.percentile(99) * ms:.2f} ms**, max {r.latencies_s.max() * ms:.2f} ms"),
+        ("lost / repeated / reordered", "none" if not r.problems and not r.bot_gaps else "; ".join(r.problems)),
+        ("longest outbound queue", f"{r.max_queued} messages (limit 20,000)"),
+        ("process memory growth", f"{r.rss_growth_mib:.1f} MiB"),
+    ]  # fmt: skip
+    m = machine()
+    body = "\n".join([
+        "## Websocket API",
+        "",
+        "The default scenario paced to the wall clock, every event fanned out to every client. Latency: from",
+        "the session handing an event to the API (its own thread) to a client's `recv` returning it; the",
+        "clients run in a second process on the same machine (same monotonic clock).",
+        "",
+        f"- Command: `python benchmarks/bench_api.py --speed {args.speed:g} --game-s {args.game_s:g}`",
+        f"- Date: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}",
+        f"- CPU: {m['CPU']}; Python {m['Python']}; load average before the run: {load}",
+        "",
+        "| | |",
+        "|---|---|",
+        *[f"| {k} | {v} |" for k, v in rows],
+    ])  # fmt: skip
+    print(body)
+    if not args.no_write:
+        write_section("api", body)
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    main()
