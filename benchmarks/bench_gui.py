@@ -18,6 +18,7 @@ print). Needs /usr/bin/chromium and playwright (never ``playwright install``).
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import threading
@@ -93,6 +94,7 @@ def _wait(pred: Any, timeout: float = 20.0) -> Any:
 def run(n_proposals: int) -> dict[str, Any]:
     from playwright.sync_api import sync_playwright
 
+    load = os.getloadavg()
     web = study_food_web()
     features, catalogue = FeatureSpace(web), ActionCatalogue(web)
     learner = PartialStateLearner(len(features), len(catalogue), adapt_threshold=False)
@@ -165,7 +167,7 @@ def run(n_proposals: int) -> dict[str, Any]:
         out = {
             "visible": visible, "in_dom": in_dom, "taps": taps, "idle_cpu": idle, "idle_sent": idle_sent,
             "poll": list(sup.poll_seconds), "tick_intervals": busy_ticks.tolist(),
-            "frame": list(app.frame_seconds), "tick_s": session.config.tick_s,
+            "frame": list(app.frame_seconds), "tick_s": session.config.tick_s, "load": load,
         }  # fmt: skip
     finally:
         runner.stop()
@@ -190,6 +192,9 @@ def report(r: dict[str, Any], took: float) -> str:
         return "**met**" if ok else "**not met**"
 
     env = "\n".join(f"- {k}: {v}" for k, v in machine().items())
+    env += "\n- Load average at the start (1/5/15 min): " + " / ".join(
+        f"{x:.1f}" for x in r["load"]
+    )
     rows = [
         ("proposal made -> in the page (bubble in the DOM)", dom, "ms", ".1f"),
         ("proposal made -> next frame painted (software WebGL)", vis, "ms", ".1f"),
