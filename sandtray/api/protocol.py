@@ -584,7 +584,7 @@ def json_schema() -> dict[str, Any]:
     defs.update(tops)
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "$id": "https://sparc-sandtray/protocol/v1",
+        "$id": "urn:sparc-sandtray:protocol:v1",
         "title": f"sparc-sandtray websocket protocol, version {PROTOCOL_VERSION}",
         "description": "Every message is a JSON object in one text frame. Clients send a "
         "ClientMessage, the server sends a ServerMessage. See docs/protocol.md.",
