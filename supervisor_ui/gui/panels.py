@@ -71,7 +71,9 @@ def big_button_css(
         sel = sel_of(touch)
         rules.append(f"{sel}{{height:44px!important;font-size:15px!important}}")
     if dark_text:
-        rules.append(sel_of(dark_text) + "{color:#1a1a1a!important}")
+        # only while enabled: a disabled button must look disabled (greyed by viser), like the others
+        dark = ",".join(f'[id="{i}"]:not(:disabled)' for i in dark_text)
+        rules.append(dark + "{color:#1a1a1a!important}")
     if row:
         first = row[0]
         rules.append(
