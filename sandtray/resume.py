@@ -143,6 +143,30 @@ class Checkpointer:
         return path
 
 
+class Durability:
+    """The fsync policy and the memory checkpoints of one session folder, as one ``on_tick``.
+
+    Create it before the session starts (or is restored): it checkpoints the memory the session
+    starts from at once. Call it after every tick (it is a ``RealtimeRunner`` ``on_tick``), and
+    ``stop`` it once the session stopped.
+    """
+
+    def __init__(self, folder: Path, session: Session, *, fsync_every_s: float = 0.1,
+                 checkpoint_every_s: float = 1.0) -> None:  # fmt: skip
+        self.syncer = Syncer(folder / "events.jsonl", fsync_every_s).start()
+        self.checkpoint = Checkpointer(folder, every_s=checkpoint_every_s)
+        session.log.subscribe(self.checkpoint.observe)
+        self.checkpoint(session, force=True)
+
+    def __call__(self, session: Session) -> None:
+        self.checkpoint(session)
+
+    def stop(self, session: Session) -> None:
+        if session.started:
+            self.checkpoint(session, force=True)
+        self.syncer.stop()
+
+
 # ============================================================================================ reading
 def read_log(path: Path, *, repair: bool = True) -> tuple[list[dict[str, Any]], int]:
     """The events of a log, and how many bytes of a torn end were cut off (with ``repair``).

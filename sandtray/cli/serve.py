@@ -26,9 +26,8 @@ from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
 from sandtray.resume import (
     CHECKPOINTS,
-    Checkpointer,
+    Durability,
     ResumeError,
-    Syncer,
     resume_kwargs,
     resume_session,
 )
@@ -134,10 +133,7 @@ def run(args: argparse.Namespace) -> int:
         log.close()
         raise CliError(f"cannot listen on port {args.api_port}: {e.strerror}") from None
     assert handle is not None
-    syncer = Syncer(log.path or out / "events.jsonl", every_s=fsync_s).start()
-    checkpoint = Checkpointer(out)
-    log.subscribe(checkpoint.observe)
-    checkpoint(session, force=True)  # the memory the session starts from
+    durability = Durability(out, session, fsync_every_s=fsync_s)  # checkpoints the starting memory
     console.print(f"API: [bold]{handle.url}[/]  (log: {out / 'events.jsonl'})")
     console.print(
         f"supervise it with: sandtray bot --url '{handle.url}'"
@@ -154,15 +150,13 @@ def run(args: argparse.Namespace) -> int:
     interrupted = False
     try:
         if args.lockstep:
-            _run_lockstep(session, hub, checkpoint, args.wait_timeout)
+            _run_lockstep(session, hub, durability, args.wait_timeout)
         else:
-            _run_realtime(session, args.speed, checkpoint)
+            _run_realtime(session, args.speed, durability)
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        if session.started:
-            checkpoint(session, force=True)
-        syncer.stop()
+        durability.stop(session)
         handle.stop(
             code=1000 if session.finished else 1001,
             reason="session over" if session.finished else "server shutting down",
@@ -211,7 +205,7 @@ def _fresh(
 
 
 def _run_lockstep(
-    session: Session, hub: RemoteHub, checkpoint: Checkpointer, timeout: float | None
+    session: Session, hub: RemoteHub, on_tick: Durability, timeout: float | None
 ) -> None:
     if not session.started:
         console.print("waiting for a lockstep supervisor (sandtray bot --url ...) ...")
@@ -219,11 +213,11 @@ def _run_lockstep(
             raise CliError("no lockstep supervisor connected in time")
         session.start()
     while session.tick():
-        checkpoint(session)
+        on_tick(session)
 
 
-def _run_realtime(session: Session, speed: float, checkpoint: Checkpointer) -> None:
-    runner = RealtimeRunner(session, speed=speed, on_tick=checkpoint)
+def _run_realtime(session: Session, speed: float, on_tick: Durability) -> None:
+    runner = RealtimeRunner(session, speed=speed, on_tick=on_tick)
     runner.start()
     try:
         while not runner.wait(0.2):
