@@ -15,10 +15,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from sandtray.api.service import ApiHandle, add_api_arguments, start_api
 from sandtray.cli import CliError, _prepare_out, _window, console, err_console, print_summary
-from sandtray.eventlog import EventLog
+from sandtray.eventlog import EventLog, read_events
 from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
+from sandtray.resume import Durability, resume_kwargs, resume_session
 from sandtray.session import Session
 from sandtray.supervision import Control
 from scenarios.catalog import DEFAULT_SCENARIO, load_scenario
@@ -65,6 +67,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         action="store_true",
         help="start the round at once instead of on the tablet's Start",
     )
+    p.add_argument(
+        "--resume", type=Path, metavar="DIR", help="continue the interrupted session in DIR"
+    )
+    add_api_arguments(p, host=False)
     p.set_defaults(func=run)
 
 
@@ -85,6 +91,8 @@ class Supervised:
     log: EventLog
     tablet: TabletApp
     runner: RealtimeRunner
+    api: ApiHandle | None = None
+    durability: Durability | None = None
 
     @property
     def url(self) -> str:
@@ -93,6 +101,10 @@ class Supervised:
     def stop(self) -> None:
         """Stop the runner, then the tablet, then close the log (in that order, so no event is lost)."""
         self.runner.stop()
+        if self.durability is not None:
+            self.durability.stop(self.session)
+        if self.api is not None:
+            self.api.stop(code=1000 if self.session.finished else 1001)
         self.tablet.stop()
         self.log.close()
 
@@ -108,6 +120,8 @@ def start_supervised(
     port: int = 8080,
     speed: float = 1.0,
     wait_for_start: bool = True,
+    api_args: argparse.Namespace | None = None,
+    resume: Path | None = None,
 ) -> Supervised:
     """Build the session with the tablet as its supervisor and start the tablet and the runner.
 
@@ -118,9 +132,24 @@ def start_supervised(
     from supervisor_ui.gui import GuiSupervisor, TabletApp
 
     supervisor = GuiSupervisor()
-    session = build_session(
-        scenario, scenario_file=scenario_file, log=log, memory=memory, supervisors=[supervisor]
+    resumed = (
+        None if resume is None else resume_session(resume, supervisors=[supervisor], restore=False)
     )
+    if resumed is not None:
+        session, log = resumed.session, resumed.log
+    else:
+        session = build_session(
+            scenario, scenario_file=scenario_file, log=log, memory=memory, supervisors=[supervisor]
+        )
+    api = None
+    if api_args is not None:
+        start, preload = (
+            (None, None) if resumed is None else (resumed.point.start, resumed.point.round_events)
+        )
+        api = start_api(session, api_args, session_start=start, preload=preload)
+    durability = None if log.path is None else Durability(log.path.parent, session)
+    if resumed is not None:
+        session.restore(**resume_kwargs(resumed))
     tablet = TabletApp(
         session.web,
         supervisor=supervisor,
@@ -131,10 +160,12 @@ def start_supervised(
     )
     if wait_for_start:
         session.submit(Control("pause"))
-    runner = RealtimeRunner(session, speed=speed)
+    runner = RealtimeRunner(session, speed=speed, on_tick=durability)
     tablet.start()
     runner.start()
-    return Supervised(session=session, log=log, tablet=tablet, runner=runner)
+    return Supervised(
+        session=session, log=log, tablet=tablet, runner=runner, api=api, durability=durability
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -152,9 +183,14 @@ def run(args: argparse.Namespace) -> int:
         scenario = with_overrides(scenario, window_s=args.window)
     except Exception as e:  # pydantic.ValidationError
         raise CliError(f"bad option: {e}") from None
-    out = args.out or Path("runs") / f"{scenario.name}-supervise-{time.strftime('%Y%m%d-%H%M%S')}"
-    out = _prepare_out(out, scenario.name, "supervise", scenario.seed, args.force)
-    log = EventLog(out / "events.jsonl", fsync_every_s=1.0)
+    if args.resume is not None:
+        out, log = args.resume, EventLog()  # the resumed session brings its own, continued log
+    else:
+        out = (
+            args.out or Path("runs") / f"{scenario.name}-supervise-{time.strftime('%Y%m%d-%H%M%S')}"
+        )
+        out = _prepare_out(out, scenario.name, "supervise", scenario.seed, args.force)
+        log = EventLog(out / "events.jsonl", fsync_every_s=0.1)
     if not is_loopback(args.host):
         err_console.print(
             "[bold yellow]warning:[/] serving on the network: anyone who can reach "
@@ -165,15 +201,17 @@ def run(args: argparse.Namespace) -> int:
         running = start_supervised(
             scenario, scenario_file=path, log=log, memory=args.memory,
             memory_path=args.memory or out / "memory.json", host=args.host, port=args.port, speed=args.speed,
-            wait_for_start=not args.no_wait,
+            wait_for_start=not args.no_wait, api_args=args, resume=args.resume,
         )  # fmt: skip
-    except (ValueError, OSError) as e:
+    except (ValueError, OSError) as e:  # a ResumeError is a ValueError
         log.close()
         raise CliError(str(e)) from None
     console.print(
         f"[bold]Tablet:[/] open {running.url} (Ctrl-C to stop). Log: {out / 'events.jsonl'}",
         markup=True,
     )
+    if running.api is not None:
+        console.print(f"[bold]API:[/] {running.api.url} (docs/protocol.md)", markup=True)
     if not args.no_wait:
         console.print("The round starts when you press Start on the tablet.")
     try:
@@ -184,7 +222,7 @@ def run(args: argparse.Namespace) -> int:
         err_console.print("stopping...")
     finally:
         running.stop()
-    summary = summarise(log.events)
+    summary = summarise(read_events(out / "events.jsonl"))
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if args.memory is not None:
         running.session.learner.save(args.memory)
