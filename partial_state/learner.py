@@ -29,7 +29,9 @@ deterministic (bit for bit across save/load) and makes an exact match score exac
 Deterministic tie-breaks:
 - between instances of one action with equal similarity, the most recently added (or most
   recently replaced) instance wins - the supervisor's latest word is the one that counts;
-- between actions with equal expected reward, the lowest action id wins.
+- between actions with equal expected reward, the one whose closest instance is the most recent
+  wins, for the same reason: when a supervisor says "not now" (+1 for *wait*) in a situation where
+  the proposed action was once accepted, the later word must decide the next proposal.
 """
 
 from __future__ import annotations
@@ -289,7 +291,8 @@ class PartialStateLearner:
         if not rows.shape[0]:
             return None
         r_hat = sim * st.reward[rows]
-        i = int(np.argmax(r_hat))  # winners are ordered by action: first max = lowest id
+        tied = np.flatnonzero(r_hat == r_hat.max())
+        i = int(tied[np.argmax(st.stamp[rows[tied]])])  # among equals, the most recent word
         row = int(rows[i])
         n = st.n_features
         return Proposal(

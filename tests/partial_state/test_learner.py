@@ -158,13 +158,15 @@ def test_allowed_picks_best_among_allowed() -> None:
     assert p is not None and p.action == 1
 
 
-def test_ties_between_actions_go_to_lowest_id() -> None:
+def test_ties_between_actions_go_to_the_most_recent_instance() -> None:
     learner = PartialStateLearner(2, 3, adapt_threshold=False, threshold=0.0)
     s = np.array([0.25, 0.75])
-    for a in (2, 1):
+    for a in (1, 2):
         learner.add(a, s, mask_of(2, 0, 1), 1.0)
     p = learner.propose(s)
-    assert p is not None and p.action == 1
+    assert p is not None and p.action == 2
+    learner.add(1, s, mask_of(2, 0, 1), 1.0)  # rated again: now the latest word
+    assert learner.propose(s).action == 1  # type: ignore[union-attr]
 
 
 def test_ties_within_an_action_go_to_most_recent() -> None:
@@ -540,6 +542,6 @@ def test_pruning_keeps_an_actions_penalty_that_is_only_marginally_closer() -> No
         learner.add(a, np.array([0.0]), one, 0.6)  # r_hat = 0.75 * 0.6 = 0.45 at s = 0.5
     p = learner.best(np.array([0.5]))
     assert p is not None
-    assert p.action == 1
+    assert p.action == n_fill  # the fillers tie; the most recently rated one wins
     assert p.expected_reward == pytest.approx(0.45)
     assert learner.evaluate(np.array([0.5])).reward[0] == -1.0
