@@ -82,6 +82,10 @@ class RemoteHub:
         self._tick = 0
         self._next_seq = 0
         self._closed = False
+        self.view_interval_s = 0.0
+        """Views reach the server at most this often (lockstep ticks always): the loop never gets
+        more work than it can send, however fast the session ticks."""
+        self._last_view_post = -1e18
         # lockstep: the tick the session waits for, who still has to answer (None: nobody got it
         # yet), and the commands of the answers
         self._lock_tick = 0
@@ -130,7 +134,10 @@ class RemoteHub:
             lockstep = self.lockstep and not self._closed
             if lockstep:
                 self._lock_tick, self._waiting, self._lock_commands = tick, None, []
-        self._post("on_view", tick, self._next_seq, view, lockstep)
+        now = time.monotonic()
+        if lockstep or now - self._last_view_post >= self.view_interval_s:
+            self._last_view_post = now
+            self._post("on_view", tick, self._next_seq, view, lockstep)
         if lockstep:
             with self._cv:
                 self._cv.wait_for(lambda: self._closed or self._waiting == set())

@@ -159,6 +159,7 @@ class ApiServer:
             self.config = _replace(self.config, token=secrets.token_urlsafe(18))
         self.session = session
         self.hub = hub
+        hub.view_interval_s = 1.0 / self.config.view_hz
         # immutable parts of the session: safe to read from the loop thread
         self.web = session.web
         self.catalogue = session.catalogue

@@ -268,8 +268,7 @@ def test_a_thousand_bad_messages_are_answered_and_change_nothing() -> None:
                 twin.tick()
             sent["ticks"] += n
 
-        tick(1)
-        wait_for(lambda: DEAD in s.server._dead)
+        wait_for(lambda: tick(1) or DEAD in s.server._dead)  # the next view tells the door
 
         @settings(
             max_examples=1100, deadline=None, suppress_health_check=list(HealthCheck), database=None

@@ -265,8 +265,7 @@ def test_touchscreen_moves_and_refusals(served: Served) -> None:
     ev = child.event("child_move")
     assert (ev["animal"], ev["source"]) == ("mouse", "touchscreen")
     served.session.game.energies[served.session.game.item("frog")] = 0.0  # the frog is dead
-    served.tick()
-    wait_for(lambda: "frog" in served.server._dead)
+    wait_for(lambda: served.tick() or "frog" in served.server._dead)  # the next view tells the door
     child.send({"v": 1, "type": "child_move", "animal": "frog", "x": 0.5, "y": 0.3})
     err = child.expect("error")
     assert err["code"] == "dead_animal" and "frog" in err["message"]
@@ -324,13 +323,13 @@ def test_a_client_that_does_not_read_is_closed_not_hoarded() -> None:
     with serving(taught_session(max_duration_s=1000), outbound_limit=50, view_hz=1e6) as s:
         s.session.start()
         slow = s.client("observer")
-        for _ in range(6000):
+        for i in range(20_000):  # until the socket buffers are full and the queue overflows
             s.tick()
             stats = s.server.client_stats()
             assert all(c["queued"] <= 50 for c in stats)
-            if all(c["closing"] for c in stats):
+            if i % 500 == 0 and all(c["closing"] for c in stats):
                 break
-        assert all(c["closing"] for c in s.server.client_stats())  # dropped; the session went on
+        wait_for(lambda: all(c["closing"] for c in s.server.client_stats()), 10)  # dropped
         s.tick(10)
         assert slow.closed(20)[0] == P.CLOSE_TOO_SLOW
 
