@@ -21,13 +21,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from report import machine, write_section  # noqa: E402
-from rich.console import Console  # noqa: E402
-from rich.progress import track  # noqa: E402
+from report import machine, write_section
+from rich.console import Console
+from rich.progress import track
 
-from sandtray.cli.wiring import build_session, with_overrides  # noqa: E402
-from sandtray.metrics import summarise  # noqa: E402
-from scenarios.catalog import load_scenario  # noqa: E402
+from sandtray.cli.wiring import build_session, with_overrides
+from sandtray.metrics import summarise
+from scenarios.catalog import load_scenario
 
 console = Console()
 
@@ -74,7 +74,9 @@ def profile_top(n: int = 12) -> list[tuple[str, float]]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="a 20-session batch instead of 100")
-    parser.add_argument("--no-write", action="store_true", help="print only; leave BENCHMARKS.md alone")
+    parser.add_argument(
+        "--no-write", action="store_true", help="print only; leave BENCHMARKS.md alone"
+    )
     args = parser.parse_args(argv)
     n_batch = 20 if args.quick else 100
     workers = os.cpu_count() or 1

@@ -29,13 +29,15 @@ class EventLog:
         *,
         fsync_every_s: float | None = None,
         keep: int | None = None,
+        start_seq: int = 0,
     ) -> None:
+        """``start_seq`` numbers on from an existing log (a resumed session appends to its file)."""
         self.path = path
         self._file = path.open("a", encoding="utf-8") if path is not None else None
         self._listeners: list[Listener] = []
         self._events: list[dict[str, Any]] = []
         self._keep = keep
-        self._seq = 0
+        self._seq = start_seq
         self._lock = threading.Lock()
         self._fsync_every_s = fsync_every_s
         self._last_sync = 0.0

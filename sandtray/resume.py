@@ -48,14 +48,6 @@ class ResumeError(ValueError):
 
 
 # ============================================================================================ durability
-class ContinuedLog(EventLog):
-    """An :class:`EventLog` that appends to an existing file, numbering on from ``start_seq``."""
-
-    def __init__(self, path: Path, *, start_seq: int, fsync_every_s: float | None = None) -> None:
-        super().__init__(path, fsync_every_s=fsync_every_s)
-        self._seq = start_seq
-
-
 class Syncer:
     """fsyncs a file every ``every_s`` while it grows, on a thread of its own.
 
@@ -455,9 +447,7 @@ def resume_session(
         scenario = Scenario.model_validate(point.start["settings"])
     except Exception as e:
         raise ResumeError(f"{folder}: the logged settings are not a valid scenario: {e}") from None
-    log = ContinuedLog(
-        folder / "events.jsonl", start_seq=point.next_seq, fsync_every_s=fsync_every_s
-    )
+    log = EventLog(folder / "events.jsonl", start_seq=point.next_seq, fsync_every_s=fsync_every_s)
     scenario_file = point.start.get("scenario_file")
     session = build_session(
         scenario,

@@ -881,7 +881,9 @@ class Session:
         if round_over:
             if self.round >= self.config.rounds:
                 self._emit("knowledge_test", phase="post", score=self.child.knowledge())
-                self._emit("session_end", game=self.game.snapshot(), memory_instances=len(self.learner))
+                self._emit(
+                    "session_end", game=self.game.snapshot(), memory_instances=len(self.learner)
+                )
                 self.finished = True
             else:
                 self._start_round(self.round + 1)
