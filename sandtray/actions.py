@@ -124,17 +124,30 @@ class RobotAction:
     @property
     def sentence(self) -> str:
         """What the supervisor reads on the tablet."""
-        s, t = _label(self.subject), _label(self.target)
-        return {
-            "draw_attention": f"Draw attention to the {s}",
-            "move_to": f"Move the {s} to the {t}",
-            "move_close": f"Move the {s} close to the {t}",
-            "move_away": f"Move the {s} away from the {t}",
-            "congratulate": "Congratulate the child",
-            "encourage": "Encourage the child",
-            "remind_rules": "Remind the rules",
-            "wait": "Wait",
-        }[self.kind]
+        return sentence_of(self.key)
+
+
+_SENTENCES: dict[str, str] = {
+    "draw_attention": "Draw attention to the {s}",
+    "move_to": "Move the {s} to the {t}",
+    "move_close": "Move the {s} close to the {t}",
+    "move_away": "Move the {s} away from the {t}",
+    "congratulate": "Congratulate the child",
+    "encourage": "Encourage the child",
+    "remind_rules": "Remind the rules",
+    "wait": "Wait",
+}
+
+
+def sentence_of(key: str) -> str:
+    """The sentence of an action key (``move_close:eagle:mouse`` -> "Move the eagle close to the
+    mouse"), without a catalogue: user interfaces only hold keys. An unknown key is returned as is."""
+    kind, *items = key.split(":")
+    template = _SENTENCES.get(kind)
+    if template is None or len(items) != template.count("{"):
+        return key
+    s, t = (_label(i) for i in [*items, None, None][:2])
+    return template.format(s=s, t=t)
 
 
 def _label(name: str | None) -> str:

@@ -110,7 +110,30 @@ class ProposalView:
     expected_reward: float
     offered_at: float
     deadline: float | None
-    """Round time at which it executes by itself (None: never)."""
+    """Round time at which it executes by itself (None: never, or its countdown was stopped)."""
+
+    @property
+    def is_move(self) -> bool:
+        return self.action.split(":")[0] in ("move_to", "move_close", "move_away")
+
+    @classmethod
+    def from_event(cls, event: Mapping[str, Any]) -> ProposalView:
+        """The proposal as its ``proposal`` event describes it (clients that follow the log)."""
+        parts = str(event["action"]).split(":")
+        dest = event.get("destination")
+        return cls(
+            id=int(event["id"]),
+            action=str(event["action"]),
+            sentence=str(event["sentence"]),
+            subject=parts[1] if len(parts) > 1 else None,
+            target=parts[2] if len(parts) > 2 else None,
+            destination=None if dest is None else (float(dest[0]), float(dest[1])),
+            highlights=tuple(event.get("highlights", ())),
+            similarity=float(event.get("similarity", 0.0)),
+            expected_reward=float(event.get("expected_reward", 0.0)),
+            offered_at=float(event["t"]),
+            deadline=None if event.get("deadline") is None else float(event["deadline"]),
+        )
 
 
 @dataclass(frozen=True)

@@ -15,15 +15,18 @@ Three pieces:
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from sandtray.actions import sentence_of
 from sandtray.supervision import (
     CONDITIONS,
     Command,
     Control,
+    ProposalView,
     Respond,
     Response,
     Select,
@@ -45,30 +48,6 @@ Role = Literal["supervisor", "observer"]
 
 # ============================================================================ the proposal on screen
 @dataclass(frozen=True)
-class ShownProposal:
-    """What the tablet draws for a proposal (from its ``proposal`` event)."""
-
-    id: int
-    action: str
-    sentence: str
-    subject: str | None
-    target: str | None
-    destination: tuple[float, float] | None
-    highlights: tuple[str, ...]
-    similarity: float
-    expected_reward: float
-    offered_at: float
-    """Round time at which it was offered."""
-    deadline: float | None
-    """Round time at which it runs by itself; None: never (window 'never', or the countdown was
-    stopped because the supervisor is correcting it)."""
-
-    @property
-    def is_move(self) -> bool:
-        return self.action.split(":")[0] in MOVE_KINDS
-
-
-@dataclass(frozen=True)
 class Outcome:
     """How the last proposal or teacher action ended, for the tablet's feedback line."""
 
@@ -77,11 +56,6 @@ class Outcome:
     proposal: int | None
     at: float
     """Round time of the event."""
-
-
-def _split(action: str) -> tuple[str | None, str | None]:
-    parts = action.split(":")
-    return (parts[1] if len(parts) > 1 else None, parts[2] if len(parts) > 2 else None)
 
 
 _RESPONSE_TEXT: dict[str, tuple[str, Literal["ok", "wait", "bad", "info"]]] = {
@@ -105,7 +79,7 @@ class ProposalTracker:
     """
 
     def __init__(self) -> None:
-        self.current: ShownProposal | None = None
+        self.current: ProposalView | None = None
         self.outcome: Outcome | None = None
 
     def observe(self, ev: Mapping[str, Any]) -> bool:
@@ -114,31 +88,16 @@ class ProposalTracker:
         t = float(ev.get("t", 0.0))
         if kind == "proposal":
             if not ev.get("supervised", True):
-                subject, _ = _split(str(ev["action"]))
                 self.outcome = Outcome(
                     f"Robot (autonomous): {ev['sentence']}", "info", int(ev["id"]), t
                 )
                 return True
-            subject, target = _split(str(ev["action"]))
-            dest = ev.get("destination")
-            self.current = ShownProposal(
-                id=int(ev["id"]),
-                action=str(ev["action"]),
-                sentence=str(ev["sentence"]),
-                subject=subject,
-                target=target,
-                destination=None if dest is None else (float(dest[0]), float(dest[1])),
-                highlights=tuple(ev.get("highlights", ())),
-                similarity=float(ev.get("similarity", 0.0)),
-                expected_reward=float(ev.get("expected_reward", 0.0)),
-                offered_at=t,
-                deadline=None if ev.get("deadline") is None else float(ev["deadline"]),
-            )
+            self.current = ProposalView.from_event(ev)
             return True
         if kind == "countdown_stopped":
             cur = self.current
             if cur is not None and cur.id == ev.get("proposal"):
-                self.current = _replace_deadline(cur, None)
+                self.current = dataclasses.replace(cur, deadline=None)
                 return True
             return False
         if kind == "response":
@@ -154,7 +113,7 @@ class ProposalTracker:
             self.outcome = Outcome(text, tone, None if pid is None else int(pid), t)
             return True
         if kind == "execute" and ev.get("source") == "teacher":
-            self.outcome = Outcome(f"Your action: {_sentence_of(str(ev['action']))}", "ok", None, t)
+            self.outcome = Outcome(f"Your action: {sentence_of(str(ev['action']))}", "ok", None, t)
             return True
         if kind == "rejected":
             self.outcome = Outcome(
@@ -166,27 +125,6 @@ class ProposalTracker:
             self.outcome = None
             return True
         return False
-
-
-def _replace_deadline(p: ShownProposal, deadline: float | None) -> ShownProposal:
-    return ShownProposal(
-        p.id, p.action, p.sentence, p.subject, p.target, p.destination, p.highlights,
-        p.similarity, p.expected_reward, p.offered_at, deadline,
-    )  # fmt: skip
-
-
-def _sentence_of(action: str) -> str:
-    head, *rest = action.split(":")
-    words = {
-        "move_close": "move {0} close to {1}", "move_to": "move {0} to {1}",
-        "move_away": "move {0} away from {1}", "draw_attention": "draw attention to {0}",
-        "congratulate": "congratulate", "encourage": "encourage", "remind_rules": "remind the rules",
-        "wait": "wait",
-    }  # fmt: skip
-    try:
-        return words[head].format(*rest)
-    except (KeyError, IndexError):
-        return action
 
 
 # ============================================================================ taps -> commands
@@ -256,7 +194,7 @@ class TabletControls:
         self._lock = threading.RLock()
 
     # ------------------------------------------------------------------------ responses
-    def respond(self, response: Response, proposal: ShownProposal | None) -> list[Command]:
+    def respond(self, response: Response, proposal: ProposalView | None) -> list[Command]:
         """Cancel / Not now / Do it / Remove for the proposal on screen."""
         with self._lock:
             if proposal is None:
@@ -273,7 +211,7 @@ class TabletControls:
 
     # ------------------------------------------------------------------------ the board
     def tap_item(
-        self, name: str, *, proposal: ShownProposal | None, alive: frozenset[str], now: float
+        self, name: str, *, proposal: ProposalView | None, alive: frozenset[str], now: float
     ) -> list[Command]:
         """A tap on an item (or the gaze icon)."""
         with self._lock:
@@ -318,7 +256,7 @@ class TabletControls:
         animal: str,
         target: str | None,
         *,
-        proposal: ShownProposal | None,
+        proposal: ProposalView | None,
         alive: frozenset[str],
         now: float,
     ) -> list[Command]:
@@ -336,7 +274,7 @@ class TabletControls:
             return out + self._send(f"{self.move_kind}:{animal}:{target}", {animal, target}, alive)
 
     def drag_started(
-        self, animal: str, *, proposal: ShownProposal | None, now: float
+        self, animal: str, *, proposal: ProposalView | None, now: float
     ) -> list[Command]:
         """A drag began: hold proposals while the supervisor moves the animal."""
         with self._lock:
@@ -356,7 +294,7 @@ class TabletControls:
 
     # ------------------------------------------------------------------------ teaching buttons
     def press(
-        self, action: str, *, proposal: ShownProposal | None, alive: frozenset[str], now: float
+        self, action: str, *, proposal: ProposalView | None, alive: frozenset[str], now: float
     ) -> list[Command]:
         """A teaching button: ``draw_attention`` or one of :data:`PLAIN_ACTIONS`."""
         with self._lock:
@@ -408,7 +346,7 @@ class TabletControls:
             return c.subject, frozenset(c.features), c.armed
 
     # ------------------------------------------------------------------------ internals
-    def _start(self, proposal: ShownProposal | None, now: float) -> list[Command]:
+    def _start(self, proposal: ProposalView | None, now: float) -> list[Command]:
         if self.composition is not None:
             self.composition.touched_at = now
             return []
@@ -420,7 +358,7 @@ class TabletControls:
         return [Selecting(True, hold_proposal=proposal is not None)]
 
     def _toggle_feature(
-        self, name: str, proposal: ShownProposal | None, now: float
+        self, name: str, proposal: ProposalView | None, now: float
     ) -> list[Command]:
         out = self._start(proposal, now)
         assert self.composition is not None
@@ -444,7 +382,7 @@ class TabletControls:
         self.composition = None
         if comp is not None and comp.correcting is not None:
             self._responded.add(comp.correcting)
-        self.feedback = Feedback(f"Sent: {_sentence_of(action)}")
+        self.feedback = Feedback(f"Sent: {sentence_of(action)}")
         return [Select(action, tuple(sorted(features)))]
 
     def _abandon(self) -> list[Command]:

@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from sandtray.supervision import SessionView
-from supervisor_ui.gui.controls import Outcome, Role, ShownProposal, window_label
+from supervisor_ui.gui.controls import Outcome, ProposalView, Role, window_label
 
 #: How long the outcome of a response stays in the bubble (game seconds).
 OUTCOME_SHOWN_S = 3.0
@@ -122,7 +122,7 @@ def status_html(view: SessionView | None, *, started: bool) -> str:
 
 
 def bubble_html(
-    proposal: ShownProposal | None,
+    proposal: ProposalView | None,
     outcome: Outcome | None,
     *,
     t: float,
@@ -159,7 +159,7 @@ def bubble_html(
     )
 
 
-def countdown_html(proposal: ShownProposal, *, t: float, paused: bool, speed: float) -> str:
+def countdown_html(proposal: ProposalView, *, t: float, paused: bool, speed: float) -> str:
     """A bar that empties by itself (CSS) until the proposal's deadline; static while paused."""
     if proposal.deadline is None:
         return '<div class="st-when">Waits for you (no countdown)</div>'

@@ -19,35 +19,16 @@ from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
-from sandtray.child import ChildMove, ChildPerception
 from sandtray.eventlog import EventLog
 from sandtray.features import FeatureContext, FeatureSpace
-from sandtray.foodweb import FoodWeb, study_food_web
+from sandtray.foodweb import study_food_web
 from sandtray.game import GameRules, SandtrayGame
 from sandtray.session import Session, SessionConfig
+from tests.doubles import StillChild
 
 WEB = study_food_web()
 FEATURES = FeatureSpace(WEB)
 CATALOGUE = ActionCatalogue(WEB)
-
-
-class StillChild:
-    """Never moves: what happens is the session's and the clients' doing."""
-
-    profile = "still"
-    gaze = "screen"
-
-    def begin(self, web: FoodWeb, rng: np.random.Generator) -> None:
-        pass
-
-    def start_round(self, index: int) -> None:
-        pass
-
-    def act(self, perception: ChildPerception) -> ChildMove | None:
-        return None
-
-    def knowledge(self) -> float:
-        return 0.5
 
 
 def initial_state(seed: int = 0) -> np.ndarray:

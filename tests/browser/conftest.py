@@ -22,7 +22,6 @@ import pytest
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
-from sandtray.child import ChildMove, ChildPerception
 from sandtray.eventlog import EventLog
 from sandtray.features import FeatureSpace
 from sandtray.foodweb import FoodWeb, study_food_web
@@ -32,6 +31,7 @@ from sandtray.session import Session, SessionConfig
 from supervisor_ui.gui import GuiSupervisor, TabletApp
 from supervisor_ui.gui.app import FOV
 from supervisor_ui.gui.board import camera_pose
+from tests.doubles import StillChild
 
 CHROMIUM = Path("/usr/bin/chromium")
 ARTIFACTS = Path(__file__).resolve().parents[2] / "artifacts"
@@ -48,26 +48,6 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         if "tests/browser" in str(item.fspath).replace("\\", "/"):
             item.add_marker(pytest.mark.browser)
-
-
-class StillChild:
-    """Never moves, so what a test taps stays where it was."""
-
-    profile = "still"
-    gaze = "screen"
-    speed = 1.0
-
-    def begin(self, web: FoodWeb, rng: np.random.Generator) -> None:
-        pass
-
-    def start_round(self, index: int) -> None:
-        pass
-
-    def act(self, perception: ChildPerception) -> ChildMove | None:
-        return None
-
-    def knowledge(self) -> float:
-        return 0.5
 
 
 def wait_until(

@@ -11,31 +11,12 @@ import pytest
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
-from sandtray.child import ChildMove, ChildPerception
 from sandtray.features import FeatureContext, FeatureSpace
-from sandtray.foodweb import FoodWeb, study_food_web
+from sandtray.foodweb import study_food_web
 from sandtray.game import GameRules, SandtrayGame
 from sandtray.session import Session, SessionConfig
 from sandtray.supervision import Command, SessionView
-
-
-class StillChild:
-    """Never moves: the session's own behaviour is all there is to see."""
-
-    profile = "still"
-    gaze = "screen"
-
-    def begin(self, web: FoodWeb, rng: np.random.Generator) -> None:
-        pass
-
-    def start_round(self, index: int) -> None:
-        pass
-
-    def act(self, perception: ChildPerception) -> ChildMove | None:
-        return None
-
-    def knowledge(self) -> float:
-        return 0.5
+from tests.doubles import StillChild
 
 
 class ScriptedSupervisor:

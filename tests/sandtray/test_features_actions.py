@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from sandtray.actions import ActionCatalogue, UtterancePool
+from sandtray.actions import ActionCatalogue, UtterancePool, sentence_of
 from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import study_food_web
 from sandtray.game import SandtrayGame
@@ -91,6 +91,13 @@ def test_the_catalogue_is_the_studys_without_self_moves() -> None:
     assert a.duration_s > 0 and CAT.get("congratulate").duration_s > 0
     with pytest.raises(KeyError, match="unknown action 'fly_away:eagle'"):
         CAT.get("fly_away:eagle")
+
+
+def test_a_key_reads_as_its_sentence_without_a_catalogue() -> None:
+    assert all(sentence_of(a.key) == a.sentence for a in CAT.actions)
+    assert sentence_of("move_to:apple-1:frog") == "Move the apple 1 to the frog"
+    assert sentence_of("fly_away:eagle") == "fly_away:eagle"
+    assert sentence_of("move_close:eagle") == "move_close:eagle"
 
 
 def test_move_destinations_are_to_close_and_away() -> None:

@@ -12,12 +12,11 @@ from sandtray.features import FeatureSpace
 from sandtray.foodweb import study_food_web
 from sandtray.game import GameRules
 from sandtray.session import Session, SessionConfig
-from sandtray.supervision import Control, Respond, Select, Selecting
+from sandtray.supervision import Control, ProposalView, Respond, Select, Selecting
 from supervisor_ui.gui.board import board_point, camera_pose, nearest_item
 from supervisor_ui.gui.controls import (
     ProposalTracker,
     Roles,
-    ShownProposal,
     TabletControls,
     control,
     parse_window,
@@ -31,8 +30,8 @@ ALIVE = frozenset(WEB.names)
 
 def proposal(
     pid: int = 7, *, highlights: tuple[str, ...] = ("eagle", "mouse"), deadline: float | None = 12.0
-) -> ShownProposal:
-    return ShownProposal(
+) -> ProposalView:
+    return ProposalView(
         id=pid, action="move_close:eagle:mouse", sentence="Move the eagle close to the mouse", subject="eagle",
         target="mouse", destination=(0.6, 0.4), highlights=highlights, similarity=0.9, expected_reward=0.8,
         offered_at=10.0, deadline=deadline,
