@@ -13,8 +13,6 @@ from __future__ import annotations
 import argparse
 import datetime as dt
 import os
-import platform
-import re
 import sys
 import time
 from dataclasses import dataclass
@@ -29,10 +27,10 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from reference_learner import ReferenceLearner  # noqa: E402
+from report import machine, write_section  # noqa: E402
 
 from partial_state import PartialStateLearner  # noqa: E402
 
-BEGIN, END = "<!-- learner:begin -->", "<!-- learner:end -->"
 MASK_MIN, MASK_MAX = 5, 20
 
 
@@ -259,30 +257,6 @@ def cells(r: Row) -> list[str]:
     ]
 
 
-def machine() -> dict[str, str]:
-    cpu = platform.processor() or "unknown"
-    try:
-        text = Path("/proc/cpuinfo").read_text()
-        found = re.search(r"^model name\s*:\s*(.+)$", text, re.M)
-        if found:
-            cpu = found.group(1).strip()
-    except OSError:
-        pass
-    try:
-        blas = np.show_config(mode="dicts")["Build Dependencies"]["blas"]  # type: ignore[index]
-        blas_s = f"{blas.get('name', '?')} {blas.get('version', '')}".strip()
-    except Exception:
-        blas_s = "unknown"
-    return {
-        "CPU": f"{cpu}, {os.cpu_count()} logical cores",
-        "Python": platform.python_version(),
-        "numpy": np.__version__,
-        "BLAS": blas_s,
-        "OS": platform.platform(),
-        "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE", "(unset)"),
-    }
-
-
 def verdicts(rows: list[Row]) -> list[str]:
     by_n = {r.n: r for r in rows}
     out = []
@@ -315,7 +289,6 @@ def render(
     info_load: tuple[float, float],
 ) -> str:
     lines = [
-        BEGIN,
         "## Learner",
         "",
         "`partial_state.PartialStateLearner` against `benchmarks/reference_learner.py`",
@@ -368,21 +341,8 @@ def render(
         "  as float32 next to the values and both are streamed in one matrix-vector product",
         "  (4 + 4 B per feature instead of 4 + 1). Bit-packed or index-list masks fit in budget,",
         "  but their gathers cost 2-4x the whole product in numpy and break the latency target.",
-        END,
     ]
     return "\n".join(lines) + "\n"
-
-
-def write_section(path: Path, section: str) -> None:
-    text = path.read_text() if path.exists() else "# Benchmarks\n\n"
-    if BEGIN in text and END in text:
-        start, stop = text.index(BEGIN), text.index(END) + len(END)
-        text = text[:start] + section.rstrip("\n") + text[stop:]
-    else:
-        text = text.rstrip("\n") + "\n\n" + section
-    tmp = path.with_suffix(".md.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -426,7 +386,7 @@ def main(argv: list[str] | None = None) -> None:
     for v in verdicts(rows):
         console.print(v)
     if not args.no_write:
-        write_section(args.output, render(rows, command, info, elapsed, load))
+        write_section("learner", render(rows, command, info, elapsed, load), args.output)
         console.print(f"wrote {args.output}")
 
 

@@ -134,24 +134,33 @@ _OPTION_OF_FIELD = {
 }
 
 
-def cmd_simulate(args: argparse.Namespace) -> int:
-    from sandtray.cli.wiring import build_session, with_overrides
+def scenario_from_args(args: argparse.Namespace) -> tuple[Scenario, Path]:
+    """The ``--scenario``, with whichever of --condition, --rounds, --seed, --supervisor and
+    --window the command has; a bad override is named by its option, like a bad file by its field."""
+    from sandtray.cli.wiring import with_overrides
 
     scenario, path = load_scenario(args.scenario)
     try:
         scenario = with_overrides(
             scenario,
-            condition=args.condition,
-            rounds=args.rounds,
-            seed=args.seed,
-            supervisor=args.supervisor,
-            window_s=args.window,
+            condition=getattr(args, "condition", None),
+            rounds=getattr(args, "rounds", None),
+            seed=getattr(args, "seed", None),
+            supervisor=getattr(args, "supervisor", None),
+            window_s=getattr(args, "window", None),
         )
     except ValidationError as e:  # an override broke a rule of the file format
         message = explain("command line", e, Scenario)
         for field, option in _OPTION_OF_FIELD.items():
             message = message.replace(f"command line: {field}:", f"option {option}:")
         raise CliError(message) from None
+    return scenario, path
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from sandtray.cli.wiring import build_session
+
+    scenario, path = scenario_from_args(args)
     if args.memory is not None and args.memory.exists():
         try:
             from partial_state import PartialStateLearner

@@ -20,7 +20,7 @@ from typing import Any
 
 from sandtray.api.remote import RemoteHub
 from sandtray.api.service import TouchscreenChild, add_api_arguments, start_api
-from sandtray.cli import CliError, _prepare_out, _window, console, print_summary
+from sandtray.cli import CliError, _prepare_out, _window, console, print_summary, scenario_from_args
 from sandtray.eventlog import EventLog, read_events
 from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
@@ -33,7 +33,7 @@ from sandtray.resume import (
 )
 from sandtray.session import Session
 from sandtray.supervision import CONDITIONS
-from scenarios.catalog import DEFAULT_SCENARIO, load_scenario
+from scenarios.catalog import DEFAULT_SCENARIO
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -177,19 +177,9 @@ def run(args: argparse.Namespace) -> int:
 def _fresh(
     args: argparse.Namespace, hub: RemoteHub, fsync_s: float
 ) -> tuple[Session, EventLog, Path]:
-    from sandtray.cli.wiring import build_session, with_overrides
+    from sandtray.cli.wiring import build_session
 
-    scenario, path = load_scenario(args.scenario)
-    try:
-        scenario = with_overrides(
-            scenario,
-            condition=args.condition,
-            rounds=args.rounds,
-            seed=args.seed,
-            window_s=args.window,
-        )
-    except Exception as e:
-        raise CliError(f"bad option: {e}") from None
+    scenario, path = scenario_from_args(args)
     out = args.out or Path("runs") / f"{scenario.name}-serve-{time.strftime('%Y%m%d-%H%M%S')}"
     out = _prepare_out(out, scenario.name, scenario.condition, scenario.seed, args.force)
     shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)

@@ -16,14 +16,22 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sandtray.api.service import ApiHandle, add_api_arguments, start_api
-from sandtray.cli import CliError, _prepare_out, _window, console, err_console, print_summary
+from sandtray.cli import (
+    CliError,
+    _prepare_out,
+    _window,
+    console,
+    err_console,
+    print_summary,
+    scenario_from_args,
+)
 from sandtray.eventlog import EventLog, read_events
 from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
 from sandtray.resume import Durability, resume_kwargs, resume_session
 from sandtray.session import Session
 from sandtray.supervision import Control
-from scenarios.catalog import DEFAULT_SCENARIO, load_scenario
+from scenarios.catalog import DEFAULT_SCENARIO
 from scenarios.schema import Scenario
 
 if TYPE_CHECKING:
@@ -169,8 +177,6 @@ def start_supervised(
 
 
 def run(args: argparse.Namespace) -> int:
-    from sandtray.cli.wiring import with_overrides
-
     if not is_loopback(args.host) and not args.lan:
         raise CliError(
             f"--host {args.host} would let anyone on the network use the tablet: viser's GUI has no "
@@ -178,11 +184,7 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.speed <= 0:
         raise CliError(f"--speed must be positive, got {args.speed}")
-    scenario, path = load_scenario(args.scenario)
-    try:
-        scenario = with_overrides(scenario, window_s=args.window)
-    except Exception as e:  # pydantic.ValidationError
-        raise CliError(f"bad option: {e}") from None
+    scenario, path = scenario_from_args(args)
     if args.resume is not None:
         out, log = args.resume, EventLog()  # the resumed session brings its own, continued log
     else:
