@@ -87,11 +87,11 @@ def _concat(meshes: list[trimesh.Trimesh]) -> trimesh.Trimesh:
 
 
 def _disc(radius: float, height: float = 0.002) -> trimesh.Trimesh:
-    return trimesh.creation.cylinder(radius=radius, height=height, sections=48)
+    return trimesh.creation.cylinder(radius=radius, height=height, sections=24)
 
 
 def _ring(r_in: float, r_out: float, height: float = 0.001) -> trimesh.Trimesh:
-    return trimesh.creation.annulus(r_min=r_in, r_max=r_out, height=height, sections=64)
+    return trimesh.creation.annulus(r_min=r_in, r_max=r_out, height=height, sections=32)
 
 
 def _ellipse(rx: float, ry: float, angle: float, offset: tuple[float, float]) -> trimesh.Trimesh:
