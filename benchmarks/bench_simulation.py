@@ -54,7 +54,8 @@ def batch(seeds: list[int], workers: int) -> float:
     return time.perf_counter() - start
 
 
-def profile_top(n: int = 12) -> list[tuple[str, float]]:
+def profile_top(n: int = 12) -> tuple[list[tuple[str, float]], list[tuple[str, float]]]:
+    """(the functions, the modules) with the largest share of a session's own time."""
     scenario, _ = load_scenario("default")
     session = build_session(scenario)
     prof = cProfile.Profile()
@@ -64,11 +65,15 @@ def profile_top(n: int = 12) -> list[tuple[str, float]]:
     stats = pstats.Stats(prof, stream=io.StringIO())
     total = stats.total_tt  # type: ignore[attr-defined]
     rows = []
+    modules: dict[str, float] = {}
     for (file, _line, func), (_cc, _nc, tt, _ct, _callers) in stats.stats.items():  # type: ignore[attr-defined]
-        where = f"{Path(file).parent.name}/{Path(file).name}:{func}" if file != "~" else func
-        rows.append((where, tt / total))
+        module = f"{Path(file).parent.name}/{Path(file).name}" if file != "~" else "builtins"
+        if "site-packages" in file or "lib/python" in file:
+            module = "numpy and the standard library"
+        rows.append((f"{module}:{func}" if file != "~" else func, tt / total))
+        modules[module] = modules.get(module, 0.0) + tt / total
     rows.sort(key=lambda r: -r[1])
-    return rows[:n]
+    return rows[:n], sorted(modules.items(), key=lambda kv: -kv[1])[:n]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -93,7 +98,7 @@ def main(argv: list[str] | None = None) -> None:
     console.print(f"batch of {n_batch}: {workers} processes ...")
     parallel = batch(seeds, workers)
     speedup = serial / parallel
-    top = profile_top()
+    top, modules = profile_top()
 
     m = machine()
     lines = [
@@ -113,7 +118,14 @@ def main(argv: list[str] | None = None) -> None:
         f"| batch of {n_batch} sessions, {workers} processes | {parallel:.1f} s | |",
         f"| parallel speed-up on {workers} cores | {speedup:.2f}x | near-linear ({workers}x) |",
         "",
-        "Where the time of one session goes (cProfile, share of own time per function):",
+        "Where the time of one session goes (cProfile, share of own time), by module and by function.",
+        "A session is about 5,000 ticks of 0.1 s; no single piece dominates: the per-tick Python of the",
+        "game, the session, the child and the bot. The learner is called only when a proposal is allowed",
+        "(at most every 2 s) or a reward arrives.",
+        "",
+        "| module | share |",
+        "|---|---|",
+        *[f"| `{where}` | {share:.1%} |" for where, share in modules],
         "",
         "| function | share |",
         "|---|---|",
