@@ -10,32 +10,17 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
 import pytest
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import ClientConnection, connect
 
 from partial_state import PartialStateLearner
-from sandtray.actions import ActionCatalogue
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
 from sandtray.eventlog import EventLog
-from sandtray.features import FeatureContext, FeatureSpace
-from sandtray.foodweb import study_food_web
-from sandtray.game import GameRules, SandtrayGame
+from sandtray.game import GameRules
 from sandtray.session import Session, SessionConfig
-from tests.doubles import StillChild
-
-WEB = study_food_web()
-FEATURES = FeatureSpace(WEB)
-CATALOGUE = ActionCatalogue(WEB)
-
-
-def initial_state(seed: int = 0) -> np.ndarray:
-    game = SandtrayGame(WEB)
-    streams = np.random.SeedSequence(seed).spawn(3)
-    game.reset(seed=np.random.default_rng(streams[1]), jitter=0.02)
-    return FEATURES.vector(game, FeatureContext(WEB))
+from tests.doubles import CATALOGUE, FEATURES, WEB, StillChild, initial_state
 
 
 def taught_session(

@@ -6,17 +6,13 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-import numpy as np
 import pytest
 
 from partial_state import PartialStateLearner
-from sandtray.actions import ActionCatalogue
-from sandtray.features import FeatureContext, FeatureSpace
-from sandtray.foodweb import study_food_web
-from sandtray.game import GameRules, SandtrayGame
+from sandtray.game import GameRules
 from sandtray.session import Session, SessionConfig
 from sandtray.supervision import Command, SessionView
-from tests.doubles import StillChild
+from tests.doubles import CATALOGUE, FEATURES, WEB, StillChild, initial_state
 
 
 class ScriptedSupervisor:
@@ -52,19 +48,6 @@ class ScriptedSupervisor:
         ready = [c for when, c in self._due if when <= view.t + 1e-9]
         self._due = [(w, c) for w, c in self._due if w > view.t + 1e-9]
         return out + ready
-
-
-WEB = study_food_web()
-FEATURES = FeatureSpace(WEB)
-CATALOGUE = ActionCatalogue(WEB)
-
-
-def initial_state(seed: int = 0) -> np.ndarray:
-    """The state a fresh round starts in (what a session with this seed sees at t=0)."""
-    game = SandtrayGame(WEB)
-    streams = np.random.SeedSequence(seed).spawn(3)
-    game.reset(seed=np.random.default_rng(streams[1]), jitter=0.02)
-    return FEATURES.vector(game, FeatureContext(WEB))
 
 
 @pytest.fixture
