@@ -373,10 +373,19 @@ class PartialStateLearner:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> PartialStateLearner:
-        with np.load(Path(path), allow_pickle=False) as z:
-            learner = cls._from_meta(json.loads(str(z["meta"])))
-            values, masks = z["values"], z["mask"]
-            action, reward, ident, stamp = z["action"], z["reward"], z["ident"], z["stamp"]
+        """A memory written by :meth:`save`; anything else is a ValueError that says so."""
+        try:
+            with np.load(Path(path), allow_pickle=False) as z:
+                meta = json.loads(str(z["meta"]))
+                values, masks = z["values"], z["mask"]
+                action, reward, ident, stamp = z["action"], z["reward"], z["ident"], z["stamp"]
+        except FileNotFoundError:
+            raise
+        except (OSError, ValueError, KeyError, EOFError):
+            raise ValueError(
+                f"{path}: not a learner memory (an .npz written by PartialStateLearner.save)"
+            ) from None
+        learner = cls._from_meta(meta)
         for i in range(values.shape[0]):
             m = masks[i]
             learner._restore(int(action[i]), m, values[i][m], float(reward[i]),

@@ -136,7 +136,9 @@ _OPTION_OF_FIELD = {
 
 def scenario_from_args(args: argparse.Namespace) -> tuple[Scenario, Path]:
     """The ``--scenario``, with whichever of --condition, --rounds, --seed, --supervisor and
-    --window the command has; a bad override is named by its option, like a bad file by its field."""
+    --window the command has; a bad override is named by its option, like a bad file by its field.
+    A ``--memory`` that exists must be a learner memory. All of it is checked before anything is
+    written."""
     from sandtray.cli.wiring import with_overrides
 
     scenario, path = load_scenario(args.scenario)
@@ -154,6 +156,14 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Scenario, Path]:
         for field, option in _OPTION_OF_FIELD.items():
             message = message.replace(f"command line: {field}:", f"option {option}:")
         raise CliError(message) from None
+    memory = getattr(args, "memory", None)
+    if memory is not None and Path(memory).exists():
+        from sandtray.cli.wiring import load_or_new_learner, sizes
+
+        try:
+            load_or_new_learner(scenario, Path(memory), *sizes(scenario))
+        except ValueError as e:
+            raise CliError(f"--memory: {e}") from None
     return scenario, path
 
 
@@ -161,13 +171,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from sandtray.cli.wiring import build_session
 
     scenario, path = scenario_from_args(args)
-    if args.memory is not None and args.memory.exists():
-        try:
-            from partial_state import PartialStateLearner
-
-            PartialStateLearner.load(args.memory)
-        except Exception as e:
-            raise CliError(f"--memory {args.memory}: cannot load: {e}") from None
     out = _prepare_out(args.out, scenario.name, scenario.condition, scenario.seed, args.force)
     log = EventLog(out / "events.jsonl")
     try:

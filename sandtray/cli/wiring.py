@@ -63,6 +63,12 @@ def new_learner(scenario: Scenario, n_features: int, n_actions: int) -> PartialS
     )
 
 
+def sizes(scenario: Scenario) -> tuple[int, int]:
+    """(state dimensions, actions) of the scenario's food web: what a memory must have been made for."""
+    web = build_web(scenario)
+    return len(FeatureSpace(web)), len(ActionCatalogue(web))
+
+
 def load_or_new_learner(
     scenario: Scenario, memory: Path | None, n_features: int, n_actions: int
 ) -> PartialStateLearner:
@@ -109,8 +115,7 @@ def build_session(
 ) -> Session:
     """A ready session; the scenario's supervisor bot supervises unless ``supervisors`` is given."""
     web = build_web(scenario)
-    n_features, n_actions = len(FeatureSpace(web)), len(ActionCatalogue(web))
-    learner = load_or_new_learner(scenario, memory, n_features, n_actions)
+    learner = load_or_new_learner(scenario, memory, *sizes(scenario))
     window = scenario.supervisor.window_s
     config = SessionConfig(
         rounds=scenario.rounds.count,

@@ -179,3 +179,36 @@ def test_the_console_script_lists_scenarios() -> None:
     assert done.returncode == 0
     for name in ("default", "tutorial", "shy", "impulsive", "distractible", "confident", "typical"):
         assert name in done.stdout
+
+
+def test_a_bad_memory_is_named_before_anything_is_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    junk = tmp_path / "junk.npz"
+    junk.write_text("not a memory")
+    out = tmp_path / "out"
+    assert main(["simulate", "--memory", str(junk), "--out", str(out), "--quiet"]) == 2
+    assert "junk.npz: not a learner memory" in capsys.readouterr().err and not out.exists()
+    small = tmp_path / "tutorial.npz"
+    args = ["--rounds", "1", "--quiet"]
+    assert (
+        main(
+            [
+                "simulate",
+                "--scenario",
+                "tutorial",
+                "--memory",
+                str(small),
+                "--out",
+                str(tmp_path / "t"),
+                *args,
+            ]
+        )
+        == 0
+    )
+    assert main(["simulate", "--memory", str(small), "--out", str(out), *args]) == 2
+    assert (
+        "memory is for 47 features and 83 actions; scenario 'default' has 210 and 625"
+        in capsys.readouterr().err
+    )
+    assert not out.exists()
