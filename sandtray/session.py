@@ -1,6 +1,6 @@
 """The SPARC session: the game, a child, the learner and its supervisors, one tick at a time.
 
-The session is the one writer (DESIGN.md): only it touches the game and the learner. Supervisors send
+The session is the one writer: only it touches the game and the learner. Supervisors send
 commands (:mod:`sandtray.supervision`) and read snapshots and the event log. Time is virtual: each
 :meth:`Session.tick` advances it by ``tick_s``; a headless run ticks as fast as it can, the GUI runner
 paces ticks to the wall clock.
