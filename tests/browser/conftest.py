@@ -147,10 +147,23 @@ class Tablet:
         return self.screen_point(page, view.positions[item])
 
     def shot(self, page: Any, name: str) -> Path:
+        """A screenshot as a person with a GPU would see it: without the browser's notice that
+        WebGL runs in software, which only this test machine shows."""
         ARTIFACTS.mkdir(exist_ok=True)
         path = ARTIFACTS / f"{name}.png"
+        page.evaluate(HIDE_SOFTWARE_NOTICE_JS)
         page.screenshot(path=str(path))
         return path
+
+
+HIDE_SOFTWARE_NOTICE_JS = """() => {
+  for (const el of document.querySelectorAll('div')) {
+    const text = el.textContent;
+    if (text.startsWith('Software WebGL rendering detected') && text.length < 400 && el.querySelector('button')) {
+      el.style.visibility = 'hidden';
+    }
+  }
+}"""
 
 
 def taught_learner(
