@@ -55,6 +55,26 @@ def _window(text: str) -> float | str:
     return value
 
 
+def add_session_options(
+    p: argparse.ArgumentParser, *, out_default: str, realtime: bool = False
+) -> None:
+    """The options every session-running command shares: what to run, where the log goes, the
+    memory, the supervisor window (and, in real time, the pace)."""
+    p.add_argument(
+        "--scenario", default=DEFAULT_SCENARIO, help="a shipped scenario's name or a .toml path"
+    )
+    p.add_argument("--out", type=Path, help=f"output folder (default: runs/{out_default})")
+    p.add_argument("--force", action="store_true", help="overwrite an existing log in --out")
+    p.add_argument(
+        "--memory", type=Path, help="learner memory: loaded if it exists, saved at the end"
+    )
+    p.add_argument("--window", type=_window, help="supervisor window in seconds, or 'never'")
+    if realtime:
+        p.add_argument(
+            "--speed", type=float, default=1.0, help="game seconds per wall second (default 1)"
+        )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="sandtray",
@@ -63,23 +83,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     sim = sub.add_parser("simulate", help="run a whole session headless, in virtual time")
-    sim.add_argument(
-        "--scenario", default=DEFAULT_SCENARIO, help="a shipped scenario's name or a .toml path"
-    )
+    add_session_options(sim, out_default="SCENARIO-CONDITION-sSEED-TIME")
     sim.add_argument("--condition", choices=CONDITIONS, help="override the scenario's condition")
     sim.add_argument("--rounds", type=int, help="override the number of rounds")
     sim.add_argument("--seed", type=int, help="override the scenario's seed")
     sim.add_argument(
         "--supervisor", help="override the supervisor bot profile (expert, noisy, lazy)"
     )
-    sim.add_argument("--window", type=_window, help="supervisor window in seconds, or 'never'")
-    sim.add_argument(
-        "--out", type=Path, help="output folder (default: runs/SCENARIO-CONDITION-sSEED-TIME)"
-    )
-    sim.add_argument(
-        "--memory", type=Path, help="learner memory: loaded if it exists, saved at the end"
-    )
-    sim.add_argument("--force", action="store_true", help="overwrite an existing log in --out")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
 
     sub.add_parser("scenarios", help="list the shipped scenarios and child profiles")

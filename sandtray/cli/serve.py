@@ -20,7 +20,14 @@ from typing import Any
 
 from sandtray.api.remote import RemoteHub
 from sandtray.api.service import TouchscreenChild, add_api_arguments, start_api
-from sandtray.cli import CliError, _prepare_out, _window, console, print_summary, scenario_from_args
+from sandtray.cli import (
+    CliError,
+    _prepare_out,
+    add_session_options,
+    console,
+    print_summary,
+    scenario_from_args,
+)
 from sandtray.eventlog import EventLog, read_events
 from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
@@ -33,7 +40,6 @@ from sandtray.resume import (
 )
 from sandtray.session import Session
 from sandtray.supervision import CONDITIONS
-from scenarios.catalog import DEFAULT_SCENARIO
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -43,11 +49,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         description="Run a session whose supervisors, observers, child touchscreen and robot connect over the "
         "websocket API (docs/protocol.md). Try: sandtray bot --url ws://127.0.0.1:8765/",
     )
-    p.add_argument(
-        "--scenario", default=DEFAULT_SCENARIO, help="a shipped scenario's name or a .toml path"
-    )
-    p.add_argument("--out", type=Path, help="output folder (default: runs/SCENARIO-serve-TIME)")
-    p.add_argument("--force", action="store_true", help="overwrite an existing log in --out")
+    add_session_options(p, out_default="SCENARIO-serve-TIME", realtime=True)
     p.add_argument(
         "--resume", type=Path, metavar="DIR", help="continue the interrupted session logged in DIR"
     )
@@ -57,16 +59,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help="tick only when every lockstep supervisor answered "
         "(deterministic; waits for one to connect before starting)",
     )
-    p.add_argument(
-        "--speed", type=float, default=1.0, help="game seconds per wall second (default 1)"
-    )
     p.add_argument("--seed", type=int, help="override the scenario's seed")
     p.add_argument("--rounds", type=int, help="override the number of rounds")
     p.add_argument("--condition", choices=CONDITIONS, help="override the scenario's condition")
-    p.add_argument("--window", type=_window, help="supervisor window in seconds, or 'never'")
-    p.add_argument(
-        "--memory", type=Path, help="learner memory: loaded if it exists, saved at the end"
-    )
     p.add_argument(
         "--child",
         choices=("scripted", "touchscreen"),

@@ -19,7 +19,7 @@ from sandtray.api.service import ApiHandle, add_api_arguments, start_api
 from sandtray.cli import (
     CliError,
     _prepare_out,
-    _window,
+    add_session_options,
     console,
     err_console,
     print_summary,
@@ -31,7 +31,6 @@ from sandtray.realtime import RealtimeRunner
 from sandtray.resume import Durability, resume_kwargs, resume_session
 from sandtray.session import Session
 from sandtray.supervision import Control
-from scenarios.catalog import DEFAULT_SCENARIO
 from scenarios.schema import Scenario
 
 if TYPE_CHECKING:
@@ -47,9 +46,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         description="Run a real-time session with the scripted child of the scenario, supervised from the "
         "tablet GUI. Open the printed URL in a browser.",
     )
-    p.add_argument(
-        "--scenario", default=DEFAULT_SCENARIO, help="a shipped scenario's name or a .toml path"
-    )
+    add_session_options(p, out_default="SCENARIO-supervise-TIME", realtime=True)
     p.add_argument(
         "--host", default="127.0.0.1", help="address to serve on (default: this machine only)"
     )
@@ -60,15 +57,6 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "--lan",
         action="store_true",
         help="allow a --host other than this machine (no authentication!)",
-    )
-    p.add_argument("--out", type=Path, help="output folder (default: runs/SCENARIO-supervise-TIME)")
-    p.add_argument("--force", action="store_true", help="overwrite an existing log in --out")
-    p.add_argument(
-        "--memory", type=Path, help="learner memory: loaded if it exists, saved at the end"
-    )
-    p.add_argument("--window", type=_window, help="supervisor window in seconds, or 'never'")
-    p.add_argument(
-        "--speed", type=float, default=1.0, help="game seconds per wall second (default 1)"
     )
     p.add_argument(
         "--no-wait",
