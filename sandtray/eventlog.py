@@ -7,6 +7,7 @@ bounds that further for sessions with real people.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import threading
@@ -18,6 +19,14 @@ from typing import Any
 SCHEMA_VERSION = 1
 
 Listener = Callable[[dict[str, Any]], None]
+
+
+class LogWriteError(OSError):
+    """The log file could not be written (a full disk, a read-only or vanished file system).
+
+    The file is cut back to its last complete line, so it stays a valid log of everything before the
+    failed event; nothing is appended after it. The message is meant for the person running it.
+    """
 
 
 class EventLog:
@@ -33,7 +42,13 @@ class EventLog:
     ) -> None:
         """``start_seq`` numbers on from an existing log (a resumed session appends to its file)."""
         self.path = path
-        self._file = path.open("a", encoding="utf-8") if path is not None else None
+        self._fd: int | None = None
+        self._good = 0
+        """Bytes of the file that hold complete lines (what a failed write is cut back to)."""
+        if path is not None:
+            self._fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_CLOEXEC, 0o644)
+            self._good = os.lseek(self._fd, 0, os.SEEK_END)
+        self.failure: LogWriteError | None = None
         self._listeners: list[Listener] = []
         self._events: list[dict[str, Any]] = []
         self._keep = keep
@@ -55,17 +70,15 @@ class EventLog:
             self._listeners.remove(listener)
 
     def append(self, type_: str, **fields: Any) -> dict[str, Any]:
+        """Log one event; a :class:`LogWriteError` if it cannot be written (then and from then on)."""
         with self._lock:
+            if self.failure is not None:
+                raise self.failure
             event = {"v": SCHEMA_VERSION, "seq": self._seq, "type": type_, **fields}
+            if self._fd is not None:
+                line = json.dumps(event, separators=(",", ":"), allow_nan=False) + "\n"
+                self._write(line.encode("utf-8"))
             self._seq += 1
-            if self._file is not None:
-                self._file.write(json.dumps(event, separators=(",", ":"), allow_nan=False) + "\n")
-                self._file.flush()
-                if self._fsync_every_s is not None:
-                    now = time.monotonic()
-                    if now - self._last_sync >= self._fsync_every_s:
-                        os.fsync(self._file.fileno())
-                        self._last_sync = now
             self._events.append(event)
             if self._keep is not None and len(self._events) > self._keep:
                 del self._events[: len(self._events) - self._keep]
@@ -73,16 +86,39 @@ class EventLog:
             listener(event)
         return event
 
+    def _write(self, data: bytes) -> None:
+        assert self._fd is not None
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[os.write(self._fd, view) :]
+            if self._fsync_every_s is not None:
+                now = time.monotonic()
+                if now - self._last_sync >= self._fsync_every_s:
+                    os.fsync(self._fd)
+                    self._last_sync = now
+        except OSError as e:
+            # a torn line would make the log unreadable: cut back to the last whole one
+            with contextlib.suppress(OSError):
+                os.ftruncate(self._fd, self._good)
+            self.failure = LogWriteError(
+                f"{self.path}: cannot write the log ({e.strerror or e}); it is kept, valid, "
+                f"up to event {self._seq - 1}",
+            )
+            raise self.failure from None
+        self._good += len(data)
+
     @property
     def events(self) -> list[dict[str, Any]]:
         return self._events
 
     def close(self) -> None:
-        if self._file is not None:
-            self._file.flush()
-            os.fsync(self._file.fileno())
-            self._file.close()
-            self._file = None
+        if self._fd is not None:
+            # what could not be made durable has been reported by append already
+            with contextlib.suppress(OSError):
+                os.fsync(self._fd)
+            os.close(self._fd)
+            self._fd = None
 
 
 def read_events(path: Path) -> Iterator[dict[str, Any]]:

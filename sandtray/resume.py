@@ -35,6 +35,7 @@ from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
 from sandtray.eventlog import SCHEMA_VERSION, EventLog
 from sandtray.features import FeatureContext
+from sandtray.folderlock import FolderBusy, FolderLock
 from sandtray.game import GameEvent
 from sandtray.replay import game_from_start
 from sandtray.session import Session
@@ -425,6 +426,8 @@ class Resumed:
     log: EventLog
     point: ResumePoint
     memory: MemoryRebuild
+    lock: FolderLock
+    """Held on the folder until the caller releases it, once it stopped writing there."""
 
 
 def resume_session(
@@ -442,23 +445,37 @@ def resume_session(
     from sandtray.cli.wiring import build_session, new_learner
     from scenarios.schema import Scenario
 
-    point = resume_point(folder)
+    if not folder.is_dir():
+        raise ResumeError(f"{folder}: no such folder")
     try:
-        scenario = Scenario.model_validate(point.start["settings"])
-    except Exception as e:
-        raise ResumeError(f"{folder}: the logged settings are not a valid scenario: {e}") from None
-    log = EventLog(folder / "events.jsonl", start_seq=point.next_seq, fsync_every_s=fsync_every_s)
-    scenario_file = point.start.get("scenario_file")
-    session = build_session(
-        scenario,
-        scenario_file=None if scenario_file is None else Path(scenario_file),
-        log=log,
-        supervisors=list(supervisors),
-    )
-    fresh = new_learner(scenario, session.learner.n_features, session.learner.n_actions)
-    memory = rebuild_memory(folder, point.events, fresh=fresh, catalogue=session.catalogue)
+        lock = FolderLock(folder)  # before the log is read: repairing it is writing it
+    except FolderBusy as e:
+        raise ResumeError(str(e)) from None
+    try:
+        point = resume_point(folder)
+        try:
+            scenario = Scenario.model_validate(point.start["settings"])
+        except Exception as e:
+            raise ResumeError(
+                f"{folder}: the logged settings are not a valid scenario: {e}"
+            ) from None
+        log = EventLog(
+            folder / "events.jsonl", start_seq=point.next_seq, fsync_every_s=fsync_every_s
+        )
+        scenario_file = point.start.get("scenario_file")
+        session = build_session(
+            scenario,
+            scenario_file=None if scenario_file is None else Path(scenario_file),
+            log=log,
+            supervisors=list(supervisors),
+        )
+        fresh = new_learner(scenario, session.learner.n_features, session.learner.n_actions)
+        memory = rebuild_memory(folder, point.events, fresh=fresh, catalogue=session.catalogue)
+    except BaseException:
+        lock.release()
+        raise
     session.learner = memory.learner
-    resumed = Resumed(session, log, point, memory)
+    resumed = Resumed(session, log, point, memory, lock)
     if restore:
         session.restore(**resume_kwargs(resumed))
     return resumed

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -16,7 +17,8 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from sandtray.eventlog import EventLog
+from sandtray.eventlog import EventLog, LogWriteError
+from sandtray.folderlock import FolderBusy, FolderLock
 from sandtray.metrics import summarise
 from sandtray.supervision import CONDITIONS
 from scenarios.catalog import (
@@ -120,19 +122,28 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 # ------------------------------------------------------------------------------------------ simulate
-def _prepare_out(out: Path | None, name: str, condition: str, seed: int, force: bool) -> Path:
+def _prepare_out(
+    out: Path | None, name: str, condition: str, seed: int, force: bool
+) -> tuple[Path, FolderLock]:
+    """The output folder, created and locked for this process (see :mod:`sandtray.folderlock`),
+    with any old log and summary removed (only with ``force`` if a log is there). The caller
+    releases the lock once everything it writes into the folder is written."""
     if out is None:
         out = Path("runs") / f"{name}-{condition}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {out}: exists and is not a folder")
+    try:
+        lock = FolderLock(out)
+    except FolderBusy as e:
+        raise CliError(f"--out {e}") from None
     if (out / "events.jsonl").exists() and not force:
+        lock.release()
         raise CliError(
             f"--out {out}: already holds a session log (events.jsonl); choose another folder or --force"
         )
-    out.mkdir(parents=True, exist_ok=True)
     for stale in ("events.jsonl", "summary.json"):
         (out / stale).unlink(missing_ok=True)
-    return out
+    return out, lock
 
 
 _OPTION_OF_FIELD = {
@@ -142,6 +153,17 @@ _OPTION_OF_FIELD = {
     "supervisor.profile": "--supervisor",
     "supervisor.window_s": "--window",
 }
+
+
+def check_memory_path(memory: Path) -> None:
+    """A ``--memory`` that can be saved at the end: refused now rather than after the session."""
+    folder = memory.parent
+    if memory.is_dir():
+        raise CliError(f"--memory {memory}: is a folder; give a file name (e.g. memory.npz)")
+    if not folder.is_dir():
+        raise CliError(f"--memory {memory}: the folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise CliError(f"--memory {memory}: cannot write to the folder {folder}")
 
 
 def scenario_from_args(args: argparse.Namespace) -> tuple[Scenario, Path]:
@@ -167,6 +189,8 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Scenario, Path]:
             message = message.replace(f"command line: {field}:", f"option {option}:")
         raise CliError(message) from None
     memory = getattr(args, "memory", None)
+    if memory is not None:
+        check_memory_path(Path(memory))
     if memory is not None and Path(memory).exists():
         from sandtray.cli.wiring import load_or_new_learner, sizes
 
@@ -177,28 +201,79 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Scenario, Path]:
     return scenario, path
 
 
+def open_log(path: Path, **kwargs: Any) -> EventLog:
+    """The session's log file, opened for appending; a CliError if it cannot be."""
+    try:
+        return EventLog(path, **kwargs)
+    except OSError as e:
+        raise CliError(f"{path}: cannot write the log: {e.strerror or e}") from None
+
+
+def write_failure(e: OSError) -> str:
+    """An OSError from writing a session's files, as one phrase."""
+    if isinstance(e, LogWriteError) or e.filename is None:
+        return str(e)
+    return f"cannot write {e.filename}: {e.strerror or e}"
+
+
+def discard_if_empty(log: EventLog) -> None:
+    """Remove a log file nothing was written to, so a failed start leaves no empty log behind."""
+    if log.path is not None and log.seq == 0:
+        log.path.unlink(missing_ok=True)
+
+
+def save_results(
+    out: Path, summary: dict[str, Any] | None, learner: Any, memory: Path | None
+) -> list[str]:
+    """Write ``summary.json`` (unless None) and the memory; what could not be written, one phrase
+    each (the memory is saved atomically, so a failed save leaves the previous file intact)."""
+    problems = []
+    if summary is not None:
+        try:
+            (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        except OSError as e:
+            (out / "summary.json").unlink(missing_ok=True)
+            problems.append(f"summary.json not written ({e.strerror or e})")
+    if memory is not None:
+        try:
+            learner.save(memory)
+        except OSError as e:
+            problems.append(
+                f"memory {memory} not saved ({e.strerror or e}; the old file is intact)"
+            )
+    return problems
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     from sandtray.cli.wiring import build_session
 
     scenario, path = scenario_from_args(args)
-    out = _prepare_out(args.out, scenario.name, scenario.condition, scenario.seed, args.force)
-    log = EventLog(out / "events.jsonl")
-    try:
-        session = build_session(scenario, scenario_file=path, log=log, memory=args.memory)
-    except ValueError as e:
-        log.close()
-        (out / "events.jsonl").unlink(missing_ok=True)
-        raise CliError(str(e)) from None
-    started = time.perf_counter()
-    try:
-        _run_with_progress(session, quiet=args.quiet)
-    finally:
-        log.close()
-    elapsed = time.perf_counter() - started
-    summary = summarise(log.events)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    if args.memory is not None:
-        session.learner.save(args.memory)
+    out, lock = _prepare_out(args.out, scenario.name, scenario.condition, scenario.seed, args.force)
+    with lock:
+        log = open_log(out / "events.jsonl")
+        try:
+            session = build_session(scenario, scenario_file=path, log=log, memory=args.memory)
+        except ValueError as e:
+            log.close()
+            (out / "events.jsonl").unlink(missing_ok=True)
+            raise CliError(str(e)) from None
+        started = time.perf_counter()
+        failure: LogWriteError | None = None
+        try:
+            _run_with_progress(session, quiet=args.quiet)
+        except LogWriteError as e:  # a full disk, a file system gone read-only, ...
+            failure = e
+        finally:
+            log.close()
+            discard_if_empty(log)
+        elapsed = time.perf_counter() - started
+        if failure is not None and log.seq == 0:
+            raise CliError(str(failure))
+        summary = summarise(log.events)
+        problems = save_results(out, summary, session.learner, args.memory)
+    if failure is not None:
+        kept = "; ".join(problems) or "summary.json and the memory hold the rounds played"
+        raise CliError(f"{failure}; the session stopped in round {session.round}; {kept}")
     print_summary(summary)
     simulated = sum(r["duration_s"] for r in summary["rounds"])
     console.print(
@@ -206,6 +281,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         f"({simulated / max(elapsed, 1e-9):.0f}x real time). Log: {out / 'events.jsonl'}"
         + (f"; memory: {args.memory} ({len(session.learner)} instances)" if args.memory else "")
     )
+    if problems:
+        raise CliError("; ".join(problems))
     return 0
 
 

@@ -8,7 +8,6 @@ lockstep supervisor's answer at every tick, so ``sandtray bot`` in another proce
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import shutil
 import signal
@@ -24,11 +23,17 @@ from sandtray.cli import (
     CliError,
     _prepare_out,
     add_session_options,
+    check_memory_path,
     console,
+    discard_if_empty,
+    open_log,
     print_summary,
+    save_results,
     scenario_from_args,
+    write_failure,
 )
 from sandtray.eventlog import EventLog, read_events
+from sandtray.folderlock import FolderLock
 from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
 from sandtray.resume import (
@@ -97,6 +102,8 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"--speed must be positive, got {args.speed}")
     if args.api_port < 0:
         raise CliError("serve needs the API (--api-port >= 0): it has no other supervisor")
+    if args.memory is not None:
+        check_memory_path(args.memory)
     signal.signal(signal.SIGTERM, _terminate)
     fsync_s = args.fsync_ms / 1000.0
     hub = RemoteHub(heartbeat_s=args.heartbeat_s, lockstep=args.lockstep)
@@ -105,13 +112,13 @@ def run(args: argparse.Namespace) -> int:
         out: Path = args.resume
         try:
             resumed = resume_session(out, supervisors=[hub], fsync_every_s=fsync_s, restore=False)
-        except (ResumeError, FileNotFoundError) as e:
+        except (ResumeError, OSError) as e:
             raise CliError(f"--resume {out}: {e}") from None
-        session, log = resumed.session, resumed.log
+        session, log, lock = resumed.session, resumed.log, resumed.lock
         session_start: dict[str, Any] | None = resumed.point.start
         preload = resumed.point.round_events
     else:
-        session, log, out = _fresh(args, hub, fsync_s)
+        session, log, out, lock = _fresh(args, hub, fsync_s)
         session_start, preload = None, None
     if args.child == "touchscreen":
         session.child = TouchscreenChild()
@@ -126,16 +133,25 @@ def run(args: argparse.Namespace) -> int:
         )
     except OSError as e:
         log.close()
+        discard_if_empty(log)
+        lock.release()
         raise CliError(f"cannot listen on port {args.api_port}: {e.strerror}") from None
     assert handle is not None
-    durability = Durability(out, session, fsync_every_s=fsync_s)  # checkpoints the starting memory
+    try:
+        durability = Durability(out, session, fsync_every_s=fsync_s)  # checkpoints the memory
+        if resumed is not None:
+            session.restore(**resume_kwargs(resumed))
+    except OSError as e:
+        handle.stop(code=1001, reason="server shutting down")
+        log.close()
+        lock.release()
+        raise CliError(f"--out {out}: cannot start: {write_failure(e)}") from None
     console.print(f"API: [bold]{handle.url}[/]  (log: {out / 'events.jsonl'})")
     console.print(
         f"supervise it with: sandtray bot --url '{handle.url}'"
         + (" (lockstep)" if args.lockstep else "")
     )
     if resumed is not None:
-        session.restore(**resume_kwargs(resumed))
         m = resumed.memory
         console.print(
             f"resumed round {resumed.point.round} at t={resumed.point.game['t']:.1f} s: memory "
@@ -143,50 +159,75 @@ def run(args: argparse.Namespace) -> int:
             f"{m.checkpoint or 'a fresh memory'}, {m.mismatches} mismatches)"
         )
     interrupted = False
-    try:
-        if args.lockstep:
-            _run_lockstep(session, hub, durability, args.wait_timeout)
-        else:
-            _run_realtime(session, args.speed, durability)
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        durability.stop(session)
-        handle.stop(
-            code=1000 if session.finished else 1001,
-            reason="session over" if session.finished else "server shutting down",
+    failure: OSError | None = None
+    with lock:
+        try:
+            if args.lockstep:
+                _run_lockstep(session, hub, durability, args.wait_timeout)
+            else:
+                _run_realtime(session, args.speed, durability)
+        except KeyboardInterrupt:
+            interrupted = True
+        except OSError as e:  # a full disk, a file system gone read-only, ...
+            failure = e
+        finally:
+            try:
+                durability.stop(session)
+            except OSError as e:
+                console.print(
+                    f"the last memory checkpoint could not be written: {write_failure(e)}"
+                )
+            handle.stop(
+                code=1000 if session.finished else 1001,
+                reason="session over" if session.finished else "server shutting down",
+            )
+            log.close()
+            discard_if_empty(log)
+        summary = None
+        if session.finished:
+            summary = summarise(list(read_events(out / "events.jsonl")))
+        problems = save_results(
+            out, summary, session.learner, args.memory if session.started else None
         )
-        log.close()
-    if args.memory is not None and session.started:
-        session.learner.save(args.memory)
+    if failure is not None:
+        kept = "; ".join(problems) or "the memory checkpoints hold the rounds played"
+        raise CliError(
+            f"{write_failure(failure)}; the session stopped in round {session.round}; {kept}; free some space, "
+            f"then continue with: sandtray serve --resume {out}"
+        )
     if not session.finished:
         console.print(f"stopped before the end; continue with: sandtray serve --resume {out}")
         return 130 if interrupted else 1
-    events = list(read_events(out / "events.jsonl"))
-    summary = summarise(events)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    assert summary is not None
     print_summary(summary)
+    if problems:
+        raise CliError("; ".join(problems))
     return 0
 
 
 def _fresh(
     args: argparse.Namespace, hub: RemoteHub, fsync_s: float
-) -> tuple[Session, EventLog, Path]:
+) -> tuple[Session, EventLog, Path, FolderLock]:
     from sandtray.cli.wiring import build_session
 
     scenario, path = scenario_from_args(args)
     out = args.out or Path("runs") / f"{scenario.name}-serve-{time.strftime('%Y%m%d-%H%M%S')}"
-    out = _prepare_out(out, scenario.name, scenario.condition, scenario.seed, args.force)
-    shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)
-    log = EventLog(out / "events.jsonl", fsync_every_s=fsync_s)
+    out, lock = _prepare_out(out, scenario.name, scenario.condition, scenario.seed, args.force)
     try:
-        session = build_session(
-            scenario, scenario_file=path, log=log, memory=args.memory, supervisors=[hub]
-        )
-    except ValueError as e:
-        log.close()
-        raise CliError(str(e)) from None
-    return session, log, out
+        shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)
+        log = open_log(out / "events.jsonl", fsync_every_s=fsync_s)
+        try:
+            session = build_session(
+                scenario, scenario_file=path, log=log, memory=args.memory, supervisors=[hub]
+            )
+        except ValueError as e:
+            log.close()
+            discard_if_empty(log)
+            raise CliError(str(e)) from None
+    except BaseException:
+        lock.release()
+        raise
+    return session, log, out, lock
 
 
 def _run_lockstep(

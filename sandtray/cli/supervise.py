@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import ipaddress
-import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,11 +20,16 @@ from sandtray.cli import (
     _prepare_out,
     add_session_options,
     console,
+    discard_if_empty,
     err_console,
+    open_log,
     print_summary,
+    save_results,
     scenario_from_args,
+    write_failure,
 )
 from sandtray.eventlog import EventLog, read_events
+from sandtray.folderlock import FolderLock
 from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
 from sandtray.resume import Durability, resume_kwargs, resume_session
@@ -89,6 +93,8 @@ class Supervised:
     runner: RealtimeRunner
     api: ApiHandle | None = None
     durability: Durability | None = None
+    lock: FolderLock | None = None
+    """The resumed folder's lock (see :mod:`sandtray.folderlock`); the caller releases it."""
 
     @property
     def url(self) -> str:
@@ -137,31 +143,40 @@ def start_supervised(
         session = build_session(
             scenario, scenario_file=scenario_file, log=log, memory=memory, supervisors=[supervisor]
         )
-    api = None
-    if api_args is not None:
-        start, preload = (
-            (None, None) if resumed is None else (resumed.point.start, resumed.point.round_events)
+    try:
+        api = None
+        if api_args is not None:
+            start, preload = (
+                (None, None)
+                if resumed is None
+                else (resumed.point.start, resumed.point.round_events)
+            )
+            api = start_api(session, api_args, session_start=start, preload=preload)
+        durability = None if log.path is None else Durability(log.path.parent, session)
+        if resumed is not None:
+            session.restore(**resume_kwargs(resumed))
+        tablet = TabletApp(
+            session.web,
+            supervisor=supervisor,
+            host=host,
+            port=port,
+            speed=speed,
+            memory_path=memory_path or memory,
         )
-        api = start_api(session, api_args, session_start=start, preload=preload)
-    durability = None if log.path is None else Durability(log.path.parent, session)
-    if resumed is not None:
-        session.restore(**resume_kwargs(resumed))
-    tablet = TabletApp(
-        session.web,
-        supervisor=supervisor,
-        host=host,
-        port=port,
-        speed=speed,
-        memory_path=memory_path or memory,
-    )
+    except BaseException:
+        if resumed is not None:
+            resumed.log.close()
+            resumed.lock.release()
+        raise
     if wait_for_start:
         session.submit(Control("pause"))
     runner = RealtimeRunner(session, speed=speed, on_tick=durability)
     tablet.start()
     runner.start()
     return Supervised(
-        session=session, log=log, tablet=tablet, runner=runner, api=api, durability=durability
-    )
+        session=session, log=log, tablet=tablet, runner=runner, api=api, durability=durability,
+        lock=None if resumed is None else resumed.lock,
+    )  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
@@ -173,14 +188,19 @@ def run(args: argparse.Namespace) -> int:
     if args.speed <= 0:
         raise CliError(f"--speed must be positive, got {args.speed}")
     scenario, path = scenario_from_args(args)
+    lock: FolderLock | None = None
     if args.resume is not None:
         out, log = args.resume, EventLog()  # the resumed session brings its own, continued log
     else:
         out = (
             args.out or Path("runs") / f"{scenario.name}-supervise-{time.strftime('%Y%m%d-%H%M%S')}"
         )
-        out = _prepare_out(out, scenario.name, "supervise", scenario.seed, args.force)
-        log = EventLog(out / "events.jsonl", fsync_every_s=0.1)
+        out, lock = _prepare_out(out, scenario.name, "supervise", scenario.seed, args.force)
+        try:
+            log = open_log(out / "events.jsonl", fsync_every_s=0.1)
+        except CliError:
+            lock.release()
+            raise
     if not is_loopback(args.host):
         err_console.print(
             "[bold yellow]warning:[/] serving on the network: anyone who can reach "
@@ -195,30 +215,43 @@ def run(args: argparse.Namespace) -> int:
         )  # fmt: skip
     except (ValueError, OSError) as e:  # a ResumeError is a ValueError
         log.close()
-        raise CliError(str(e)) from None
-    console.print(
-        f"[bold]Tablet:[/] open {running.url} (Ctrl-C to stop). Log: {out / 'events.jsonl'}",
-        markup=True,
-    )
-    if running.api is not None:
-        console.print(f"[bold]API:[/] {running.api.url} (docs/protocol.md)", markup=True)
-    if not args.no_wait:
-        console.print("The round starts when you press Start on the tablet.")
-    try:
-        while not running.runner.wait(0.5):
-            pass
-        time.sleep(1.0)  # let the browsers show the end of the session
-    except KeyboardInterrupt:
-        err_console.print("stopping...")
-    finally:
-        running.stop()
-    summary = summarise(read_events(out / "events.jsonl"))
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    if args.memory is not None:
-        running.session.learner.save(args.memory)
+        discard_if_empty(log)
+        if lock is not None:
+            lock.release()
+        raise CliError(write_failure(e) if isinstance(e, OSError) else str(e)) from None
+    lock = lock or running.lock
+    assert lock is not None
+    with lock:
+        console.print(
+            f"[bold]Tablet:[/] open {running.url} (Ctrl-C to stop). Log: {out / 'events.jsonl'}",
+            markup=True,
+        )
+        if running.api is not None:
+            console.print(f"[bold]API:[/] {running.api.url} (docs/protocol.md)", markup=True)
+        if not args.no_wait:
+            console.print("The round starts when you press Start on the tablet.")
+        try:
+            while not running.runner.wait(0.5):
+                pass
+            time.sleep(1.0)  # let the browsers show the end of the session
+        except KeyboardInterrupt:
+            err_console.print("stopping...")
+        finally:
+            try:
+                running.stop()
+            except OSError as e:
+                err_console.print(f"the last memory checkpoint could not be written: {e}")
+        summary = summarise(read_events(out / "events.jsonl"))
+        problems = save_results(out, summary, running.session.learner, args.memory)
     if summary["rounds"]:
         print_summary(summary)
-    if running.runner.error is not None:
-        raise CliError(f"the session stopped on an error: {running.runner.error!r}")
+    error = running.runner.error
+    if isinstance(error, OSError):
+        kept = "; ".join(problems) or "summary.json and the memory hold the rounds played"
+        raise CliError(f"{write_failure(error)}; the session stopped; {kept}")
+    if error is not None:
+        raise CliError(f"the session stopped on an error: {error!r}")
+    if problems:
+        raise CliError("; ".join(problems))
     console.print(f"Log: {out / 'events.jsonl'}; summary: {out / 'summary.json'}")
     return 0
