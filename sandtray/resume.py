@@ -6,12 +6,17 @@ fsyncs the log every ``every_s`` (100 ms by default), which bounds what a power 
 last 100 ms. The learner's memory is the log's too: every reward event carries its action, reward,
 mask and (directly or through its proposal) the state, so the memory can be rebuilt from the log
 alone. :class:`Checkpointer` saves the memory atomically at most once a second
-(``memory/memory-<seq>.npz`` = the memory after every event before ``seq``), so a resume only has
-to re-apply the rewards logged since the newest checkpoint.
+(``memory/memory-<seq>-<digest>.npz`` = the memory after every event before ``seq``, ``digest`` a
+hash of event ``seq - 1``), so a resume only has to re-apply the rewards logged since the newest
+checkpoint. The log is the single source of truth: a checkpoint past the log's end (a power cut
+took the end of the log) or whose event is not the log's (the log then went on differently) is
+deleted, never used; the checkpoint used must hold the threshold and the instances the log rated
+before it, and every rating re-applied must give the instance id and threshold the log recorded,
+or the resume is refused with the line where they part.
 
 **Resuming** (:func:`resume_session`): read the log (a torn last line from a crash mid-write is cut
 off), rebuild the learner (newest usable checkpoint + the reward, remove and reset events after it;
-each re-added instance must get the id and threshold the log recorded), replay the current round's
+see above), replay the current round's
 game and feature context to the last logged moment, and continue the same log with a ``resumed``
 event. What the crash left open is settled in the log: a proposal on screen is withdrawn, an action
 in progress is interrupted. Ticks after the last logged event are not in the log, so the round
@@ -20,8 +25,11 @@ continues from the last logged moment (at most one tick of game time earlier tha
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import os
+import re
 import threading
 import time
 from collections.abc import Sequence
@@ -42,6 +50,22 @@ from sandtray.session import Session
 from sandtray.supervision import Supervisor
 
 CHECKPOINTS = "memory"
+_CHECKPOINT = re.compile(r"memory-(\d{9})-([0-9a-f]{16}|start)\.npz")
+
+
+def event_digest(event: dict[str, Any] | None) -> str:
+    """What ties a checkpoint to one log: a hash of the line of the last event before it."""
+    if event is None:
+        return "start"
+    line = json.dumps(event, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(line.encode("utf-8")).hexdigest()[:16]
+
+
+def checkpoint_name(seq: int, last: dict[str, Any] | None) -> str:
+    """``memory-<seq>-<digest of event seq-1>.npz``: the memory after every event before ``seq``
+    of the log whose event ``seq - 1`` is ``last``. A checkpoint whose event is not the log's (a
+    log cut short by a power cut, then continued) belongs to another history and is never used."""
+    return f"memory-{seq:09d}-{event_digest(last)}.npz"
 
 
 class ResumeError(ValueError):
@@ -126,7 +150,9 @@ class Checkpointer:
             self.save(session)
 
     def save(self, session: Session) -> Path:
-        path = self.dir / f"memory-{session.log.seq:09d}.npz"
+        events = session.log.events
+        last = events[-1] if events else None
+        path = self.dir / checkpoint_name(session.log.seq, last)
         session.learner.save(path)
         self._dirty = False
         self._last = time.monotonic()
@@ -367,17 +393,22 @@ def rebuild_memory(
     n = fresh.n_features
     learner: PartialStateLearner | None = None
     base, used = 0, None
-    ckpts = sorted((folder / CHECKPOINTS).glob("memory-*.npz"), reverse=True)
-    for path in ckpts:
-        try:
-            seq = int(path.stem.split("-")[1])
-        except (IndexError, ValueError):
-            continue
-        if seq > len(events):  # newer than the durable log: its rewards are not all logged
+    for path in sorted((folder / CHECKPOINTS).glob("memory-*.npz"), reverse=True):
+        found = _CHECKPOINT.fullmatch(path.name)
+        if found is None:
+            continue  # not a checkpoint this version wrote: it cannot be tied to the log
+        seq, digest = int(found.group(1)), found.group(2)
+        if seq > len(events) or digest != event_digest(events[seq - 1] if seq else None):
+            # past the log's end, or from a history the log no longer has (a power cut took the
+            # end of the log, which then went on differently): the log is the truth, drop it
+            path.unlink(missing_ok=True)
             continue
         try:
             learner = PartialStateLearner.load(path)
-        except Exception:
+        except (OSError, ValueError):
+            continue
+        if learner.n_features != n or learner.n_actions != fresh.n_actions:
+            learner = None
             continue
         base, used = seq, path.name
         break
@@ -389,34 +420,104 @@ def rebuild_memory(
                 f"no checkpoint of it is left in {folder / CHECKPOINTS}"
             )
         learner = PartialStateLearner.from_dict(fresh.to_dict())
+    _check_against_log(folder, used, learner, events[:base])
     states = {e["id"]: e["state"] for e in events if e["type"] == "proposal"}
-    replayed = mismatches = 0
+    replayed = 0
     for ev in events[base:]:
         kind = ev["type"]
-        if kind == "reward":
-            state = ev["state"] if "state" in ev else states[ev["proposal"]]
-            mask = np.zeros(n, dtype=bool)
-            mask[np.asarray(ev["mask"], dtype=np.intp)] = True
-            action = catalogue.get(ev["action"]).id
-            inst = learner.add(action, np.asarray(state, dtype=float), mask, float(ev["reward"]))
-            mismatches += inst != ev.get("instance") or learner.threshold != ev.get("threshold")
-            replayed += 1
-        elif kind == "memory_remove":
-            if ev.get("instance") is not None:
-                learner.remove(int(ev["instance"]))
-            replayed += 1
-        elif kind == "control" and ev.get("name") == "reset_memory":
-            learner = PartialStateLearner.from_dict(fresh.to_dict())
-            replayed += 1
-        elif kind == "control" and ev.get("name") == "load_memory":
-            try:
-                learner = PartialStateLearner.load(Path(str(ev["value"])))
-            except Exception as e:
-                raise ResumeError(
-                    f"the session loaded memory {ev['value']} and it cannot be read: {e}"
-                ) from None
-            replayed += 1
-    return MemoryRebuild(learner, used, replayed, int(mismatches))
+        where = f"{folder / 'events.jsonl'}:{int(ev['seq']) + 1}"
+        try:
+            if kind == "reward":
+                state = ev["state"] if "state" in ev else states[ev["proposal"]]
+                mask = np.zeros(n, dtype=bool)
+                mask[np.asarray(ev["mask"], dtype=np.intp)] = True
+                action = catalogue.get(ev["action"]).id
+                reward = float(ev["reward"])
+                inst = learner.add(action, np.asarray(state, dtype=float), mask, reward)
+                if inst != ev.get("instance") or learner.threshold != ev.get("threshold"):
+                    raise ResumeError(
+                        f"{where}: the rebuilt memory disagrees with the log (instance {inst}, "
+                        f"threshold {learner.threshold!r}; the log says {ev.get('instance')}, "
+                        f"{ev.get('threshold')!r}), starting from {used or 'a fresh memory'}"
+                    )
+                replayed += 1
+            elif kind == "memory_remove":
+                if ev.get("instance") is not None:
+                    learner.remove(int(ev["instance"]))
+                replayed += 1
+            elif kind == "resumed":
+                _check_count(where, learner, ev, used)
+            elif kind == "control" and ev.get("name") == "reset_memory":
+                learner = PartialStateLearner.from_dict(fresh.to_dict())
+                replayed += 1
+            elif kind == "control" and ev.get("name") == "load_memory":
+                try:
+                    learner = PartialStateLearner.load(Path(str(ev["value"])))
+                except (OSError, ValueError) as e:
+                    raise ResumeError(
+                        f"the session loaded memory {ev['value']} and it cannot be read: {e}"
+                    ) from None
+                replayed += 1
+        except ResumeError:
+            raise
+        except (KeyError, TypeError, ValueError, IndexError) as e:
+            raise ResumeError(f"{where}: a {kind} event the memory cannot take: {e}") from None
+    return MemoryRebuild(learner, used, replayed, 0)
+
+
+def _check_count(
+    where: str, learner: PartialStateLearner, ev: dict[str, Any], used: str | None
+) -> None:
+    """A ``resumed`` event records the memory the session went on with: the rebuild must match."""
+    count, threshold = ev.get("memory_instances"), ev.get("threshold")
+    if count is not None and count != len(learner):
+        raise ResumeError(
+            f"{where}: the log continued with a memory of {count} instances; rebuilt from "
+            f"{used or 'a fresh memory'}: {len(learner)}"
+        )
+    if threshold is not None and threshold != learner.threshold:
+        raise ResumeError(
+            f"{where}: the log continued with threshold {threshold!r}; rebuilt from "
+            f"{used or 'a fresh memory'}: {learner.threshold!r}"
+        )
+
+
+def _replaces_memory(ev: dict[str, Any]) -> bool:
+    return ev["type"] == "control" and ev.get("name") in ("reset_memory", "load_memory")
+
+
+def _check_against_log(
+    folder: Path, used: str | None, learner: PartialStateLearner, before: list[dict[str, Any]]
+) -> None:
+    """A checkpoint must hold what the log says the memory held at its point: the threshold of the
+    last rating or resume, and every instance rated since then that was not removed again."""
+    if used is None:
+        return
+    marks = [e for e in before if e["type"] in ("reward", "resumed") or _replaces_memory(e)]
+    if not marks:
+        return
+    last = marks[-1]
+    where = f"{folder / CHECKPOINTS / used}"
+    if last["type"] != "control" and last.get("threshold") != learner.threshold:
+        raise ResumeError(
+            f"{where}: threshold {learner.threshold!r}, the log says {last.get('threshold')!r}"
+        )
+    ids = set(learner.instance_ids().tolist())
+    for ev in reversed(marks):
+        if ev["type"] != "reward":
+            break
+        if (
+            ev["type"] == "reward"
+            and ev.get("instance") not in ids
+            and not any(
+                e["type"] == "memory_remove" and e.get("instance") == ev.get("instance")
+                for e in before[int(ev["seq"]) :]
+            )
+        ):
+            raise ResumeError(
+                f"{where}: has no instance {ev.get('instance')}, which the log rated at "
+                f"line {int(ev['seq']) + 1}"
+            )
 
 
 # ============================================================================================ resuming

@@ -93,9 +93,11 @@ def test_a_second_writer_is_refused_while_the_first_is_alive(
 
 
 def test_the_lock_is_exclusive_within_a_process_too(tmp_path: Path) -> None:
-    with FolderLock(tmp_path / "dir"):
-        with pytest.raises(FolderBusy, match=f"process {os.getpid()} is writing"):
-            FolderLock(tmp_path / "dir")
+    with (
+        FolderLock(tmp_path / "dir"),
+        pytest.raises(FolderBusy, match=f"process {os.getpid()} is writing"),
+    ):
+        FolderLock(tmp_path / "dir")
     FolderLock(tmp_path / "dir").release()  # released on exit
 
 

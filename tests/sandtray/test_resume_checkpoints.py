@@ -1,0 +1,135 @@
+"""The log is the single source of truth for the memory: a power cut that takes the end of the log
+while a newer memory checkpoint survives must not bring back instances the log does not hold."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from partial_state import PartialStateLearner
+from sandtray.actions import ActionCatalogue
+from sandtray.cli.wiring import build_session, new_learner
+from sandtray.eventlog import EventLog, read_events
+from sandtray.features import FeatureSpace
+from sandtray.folderlock import FolderLock
+from sandtray.foodweb import study_food_web
+from sandtray.resume import (
+    CHECKPOINTS,
+    Durability,
+    ResumeError,
+    rebuild_memory,
+    resume_session,
+)
+from scenarios.catalog import load_scenario
+
+
+def interrupted_session(folder: Path, rewards: int) -> None:
+    """A supervised session checkpointing after every memory change, stopped (as if killed)
+    mid-round once ``rewards`` ratings are logged."""
+    scenario, path = load_scenario("default")
+    folder.mkdir()
+    log = EventLog(folder / "events.jsonl")
+    session = build_session(scenario, scenario_file=path, log=log)
+    durability = Durability(folder, session, checkpoint_every_s=0.0)
+    session.start()
+    while sum(e["type"] == "reward" for e in log.events) < rewards:
+        assert session.tick()
+        durability(session)
+    durability.syncer.stop()
+    log.close()
+
+
+def from_scratch(events: list[dict[str, Any]]) -> PartialStateLearner:
+    """The memory the log alone implies (no checkpoint at all)."""
+    scenario, _ = load_scenario("default")
+    catalogue = ActionCatalogue(study_food_web())
+    fresh = new_learner(scenario, len(FeatureSpace(study_food_web())), len(catalogue))
+    return rebuild_memory(Path("/nonexistent"), events, fresh=fresh, catalogue=catalogue).learner
+
+
+def cut_before_last_reward(folder: Path) -> list[dict[str, Any]]:
+    """A power cut: the log loses its end, from the last reward on (the checkpoint after it stays)."""
+    log = folder / "events.jsonl"
+    lines = log.read_bytes().splitlines(keepends=True)
+    events = list(read_events(log))
+    last = max(i for i, e in enumerate(events) if e["type"] == "reward")
+    log.write_bytes(b"".join(lines[:last]))
+    return events[:last]
+
+
+def test_a_checkpoint_newer_than_a_cut_log_is_dropped(tmp_path: Path) -> None:
+    folder = tmp_path / "s"
+    interrupted_session(folder, rewards=6)
+    kept = cut_before_last_reward(folder)
+    newest = sorted((folder / CHECKPOINTS).glob("memory-*.npz"))[-1]
+    stale = PartialStateLearner.load(newest)
+    expected = from_scratch(kept)
+    assert len(stale) == len(expected) + 1  # the checkpoint knows one rating the log lost
+
+    resumed = resume_session(folder)
+    try:
+        assert len(resumed.session.learner) == len(expected)
+        assert resumed.session.learner.threshold == expected.threshold
+        assert not newest.exists()  # dropped: a later resume can never pick it up
+    finally:
+        resumed.log.close()
+        resumed.lock.release()
+    event = next(e for e in read_events(folder / "events.jsonl") if e["type"] == "resumed")
+    assert event["memory_instances"] == len(expected)
+
+
+def test_a_checkpoint_from_a_lost_history_is_never_used(tmp_path: Path) -> None:
+    """The power cut took the end of the log, the session went on past the old checkpoint's seq:
+    the checkpoint's seq now lies inside the log, but its event is not the log's."""
+    folder = tmp_path / "s"
+    interrupted_session(folder, rewards=6)
+    saved = tmp_path / "saved"
+    shutil.copytree(folder / CHECKPOINTS, saved)
+    kept = cut_before_last_reward(folder)
+    stale_seq = int(sorted(saved.glob("memory-*.npz"))[-1].name.split("-")[1])
+    assert stale_seq > len(kept)
+    resumed = resume_session(folder)  # drops the stale checkpoint and goes on
+    session = resumed.session
+    try:
+        while session.log.seq <= stale_seq + 10:
+            assert session.tick()
+    finally:
+        resumed.log.close()
+        resumed.lock.release()
+    shutil.rmtree(folder / CHECKPOINTS)
+    shutil.copytree(saved, folder / CHECKPOINTS)  # only the other history's checkpoints are left
+    events = list(read_events(folder / "events.jsonl"))
+    again = resume_session(folder)
+    try:
+        expected = from_scratch(events)
+        assert again.memory.checkpoint is not None  # an early checkpoint still lies on the path
+        stale = sorted(saved.glob("memory-*.npz"))[-1].name
+        assert stale_seq <= len(events) and again.memory.checkpoint != stale
+        assert not (folder / CHECKPOINTS / stale).exists()
+        assert len(again.session.learner) == len(expected)
+        assert again.session.learner.threshold == expected.threshold
+    finally:
+        again.log.close()
+        again.lock.release()
+
+
+def test_a_memory_that_disagrees_with_the_log_is_refused_in_one_line(tmp_path: Path) -> None:
+    folder = tmp_path / "s"
+    interrupted_session(folder, rewards=4)
+    for ckpt in (folder / CHECKPOINTS).glob("memory-*.npz"):
+        ckpt.unlink()
+    log = folder / "events.jsonl"
+    text = log.read_text()
+    lines = text.splitlines(keepends=True)
+    n = next(i for i, line in enumerate(lines) if '"type":"reward"' in line)
+    lines[n] = lines[n].replace('"instance":0', '"instance":7')
+    log.write_text("".join(lines))
+    with pytest.raises(ResumeError) as err:
+        resume_session(folder)
+    message = str(err.value)
+    assert "\n" not in message and f"events.jsonl:{n + 1}:" in message
+    assert "disagrees with the log" in message
+    FolderLock(folder).release()  # the refused resume let go of the folder
