@@ -45,7 +45,7 @@ from sandtray.eventlog import SCHEMA_VERSION, EventLog
 from sandtray.features import FeatureContext
 from sandtray.folderlock import FolderBusy, FolderLock
 from sandtray.game import GameEvent
-from sandtray.replay import game_from_start
+from sandtray.replay import MAX_ROUND_S, game_from_start, log_tick
 from sandtray.session import Session
 from sandtray.supervision import Supervisor
 
@@ -278,7 +278,16 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
     web = game.web
     catalogue = ActionCatalogue(web)
     context = FeatureContext(web)
-    dt = float(start["tick_s"])
+    try:
+        dt = log_tick(start)
+    except ValueError as e:
+        raise ResumeError(f"{folder}: {e}") from None
+    beyond = next((e for e in events if not _plausible_time(e.get("t"))), None)
+    if beyond is not None:
+        raise ResumeError(
+            f"{folder / 'events.jsonl'}:{beyond['seq'] + 1}: t must be a finite number of seconds "
+            f"up to {MAX_ROUND_S:g}, got {beyond.get('t')!r}"
+        )
 
     def observe(evs: Sequence[GameEvent]) -> None:
         for ev in evs:
@@ -367,6 +376,15 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
         dropped_queued=queued,
         truncated_bytes=torn,
         round_events=round_events,
+    )
+
+
+def _plausible_time(t: Any) -> bool:
+    return (
+        isinstance(t, int | float)
+        and not isinstance(t, bool)
+        and math.isfinite(t)
+        and t <= MAX_ROUND_S + 1
     )
 
 

@@ -356,7 +356,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
         result = replay(args.dir)
     except ReplayError as e:
         raise CliError(str(e)) from None
-    print_summary(result.summary)
+    if result.summary is not None:
+        print_summary(result.summary)
     console.print(result.report())
     return 0 if result.ok else 1
 
