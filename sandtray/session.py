@@ -37,6 +37,7 @@ from sandtray.eventlog import EventLog
 from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import FoodWeb
 from sandtray.game import GameEvent, GameRules, SandtrayGame
+from sandtray.modes import SPARC_2019, LearnerMode
 from sandtray.supervision import (
     CONDITIONS,
     ChildTouch,
@@ -69,6 +70,8 @@ class SessionConfig:
     """Safety interlock: the robot's own actions run only while some supervisor is attending."""
     robot_timeout_s: float = 5.0
     """With a robot link: seconds beyond an action's duration before an unreported action fails."""
+    mode: LearnerMode = SPARC_2019
+    """The learner mode: here, how the mask of a supervisor's command is built."""
 
 
 @dataclass(frozen=True)
@@ -531,7 +534,10 @@ class Session:
                 "the robot is passive in this condition; switch to supervised to command it"
             )
         state = self.state()
-        mask = self.features.mask_for(items, action.action_type)
+        if self.config.mode.mask_rule == "all":
+            mask = np.ones(len(self.features), dtype=bool)
+        else:
+            mask = self.features.mask_for(items, action.action_type)
         if self._pending is not None:
             p = self._pending
             how = "corrected" if p.action.id == action.id else "superseded"

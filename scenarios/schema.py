@@ -6,9 +6,12 @@ silently does nothing.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from sandtray.modes import DEFAULT_MODE, LearnerMode, learner_mode
 
 Unit = Annotated[float, Field(ge=0.0, le=1.0)]
 Positive = Annotated[float, Field(gt=0.0)]
@@ -120,11 +123,36 @@ class SupervisorConfig(Strict):
 
 
 class LearnerConfig(Strict):
-    threshold: Unit = 0.8
-    adapt_threshold: bool = True
-    replace_identical: bool = True
+    mode: str = DEFAULT_MODE
+    """A learner mode by name (``sandtray.modes``): the study's ``sparc-2019`` or another."""
+    threshold: Unit | None = None
+    """The mode's starting threshold unless given."""
+    adapt_threshold: bool | None = None
+    """The mode's threshold adaptation unless given."""
+    replace_identical: bool | None = None
+    """The mode's rule for identical partial states unless given."""
     proposal_gap_s: NonNegative = 2.0
     """No proposal within this many seconds of the previous one (the study's filter)."""
+
+    @field_validator("mode")
+    @classmethod
+    def _known_mode(cls, name: str) -> str:
+        learner_mode(name)
+        return name
+
+    def resolved(self) -> LearnerMode:
+        """The named mode with this table's explicit settings applied."""
+        mode = learner_mode(self.mode)
+        return dataclasses.replace(
+            mode,
+            threshold=mode.threshold if self.threshold is None else self.threshold,
+            adapt_threshold=(
+                mode.adapt_threshold if self.adapt_threshold is None else self.adapt_threshold
+            ),
+            replace_identical=(
+                mode.replace_identical if self.replace_identical is None else self.replace_identical
+            ),
+        )
 
 
 class Scenario(Strict):

@@ -18,6 +18,7 @@ from rich.table import Table
 
 from sandtray.eventlog import EventLog
 from sandtray.metrics import summarise
+from sandtray.modes import LEARNER_MODES
 from sandtray.supervision import CONDITIONS
 from scenarios.catalog import (
     DEFAULT_SCENARIO,
@@ -69,6 +70,10 @@ def add_session_options(
         "--memory", type=Path, help="learner memory: loaded if it exists, saved at the end"
     )
     p.add_argument("--window", type=_window, help="supervisor window in seconds, or 'never'")
+    p.add_argument(
+        "--learner-mode",
+        help=f"a learner mode by name (default: the scenario's; known: {', '.join(LEARNER_MODES)})",
+    )
     if realtime:
         p.add_argument(
             "--speed", type=float, default=1.0, help="game seconds per wall second (default 1)"
@@ -141,6 +146,7 @@ _OPTION_OF_FIELD = {
     "condition": "--condition",
     "supervisor.profile": "--supervisor",
     "supervisor.window_s": "--window",
+    "learner.mode": "--learner-mode",
 }
 
 
@@ -160,6 +166,7 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Scenario, Path]:
             seed=getattr(args, "seed", None),
             supervisor=getattr(args, "supervisor", None),
             window_s=getattr(args, "window", None),
+            learner_mode=getattr(args, "learner_mode", None),
         )
     except ValidationError as e:  # an override broke a rule of the file format
         message = explain("command line", e, Scenario)

@@ -36,6 +36,7 @@ def with_overrides(
     seed: int | None = None,
     supervisor: str | None = None,
     window_s: float | str | None = None,
+    learner_mode: str | None = None,
 ) -> Scenario:
     """The scenario with command-line overrides applied (validated like the file itself)."""
     data = scenario.model_dump()
@@ -49,17 +50,19 @@ def with_overrides(
         data["supervisor"]["profile"] = supervisor
     if window_s is not None:
         data["supervisor"]["window_s"] = window_s
+    if learner_mode is not None:
+        data["learner"]["mode"] = learner_mode
     return Scenario.model_validate(data)
 
 
 def new_learner(scenario: Scenario, n_features: int, n_actions: int) -> PartialStateLearner:
-    cfg = scenario.learner
+    mode = scenario.learner.resolved()
     return PartialStateLearner(
         n_features,
         n_actions,
-        threshold=cfg.threshold,
-        adapt_threshold=cfg.adapt_threshold,
-        replace_identical=cfg.replace_identical,
+        threshold=mode.threshold,
+        adapt_threshold=mode.adapt_threshold,
+        replace_identical=mode.replace_identical,
     )
 
 
@@ -124,6 +127,7 @@ def build_session(
         window_s=None if window == "never" else float(window),
         proposal_gap_s=scenario.learner.proposal_gap_s,
         jitter=scenario.game.jitter,
+        mode=scenario.learner.resolved(),
     )
     if supervisors is None:
         bot_seed = np.random.SeedSequence([scenario.seed, 1])

@@ -1,0 +1,61 @@
+"""Learner modes: named, documented configurations of the learner and of how the session feeds it.
+
+A mode is chosen by name (the scenario's ``[learner] mode``, ``--learner-mode`` on the command line, a
+study file's ``modes``), so that a study can run the study's own configuration beside an improved one
+in the same game, session and teacher, and report both side by side. A mode is a configuration, never
+a copy of the learner: every mode runs the same :class:`partial_state.PartialStateLearner`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+#: How the mask of a supervisor's command is built. ``items``: the study's rule (every dimension all
+#: of whose items the supervisor highlighted, plus the generic ones and the "time since this action
+#: type" one); ``all``: every dimension (a full-state learner, the baseline partial states are
+#: measured against).
+MaskRule = Literal["items", "all"]
+
+
+@dataclass(frozen=True)
+class LearnerMode:
+    """One named configuration of the learner."""
+
+    name: str
+    """How studies, scenarios and the command line call it."""
+    description: str
+    """One sentence for tables and ``--help``."""
+    threshold: float = 0.8
+    """The threshold a fresh memory starts with: propose only when the best expected reward beats it."""
+    adapt_threshold: bool = True
+    """The study's adaptation: lowered by (t - D)/10 on a positive reward for an instance with D < t,
+    raised by (D - t)/5 on a negative one with D > t."""
+    replace_identical: bool = True
+    """A new instance with the same partial state for the same action replaces the old one."""
+    mask_rule: MaskRule = "items"
+
+
+SPARC_2019 = LearnerMode(
+    name="sparc-2019",
+    description="the 2019 study's configuration: item masks, threshold 0.8 with its adaptation",
+)
+FULL_STATE = LearnerMode(
+    name="full-state",
+    description="the same instance learner with every state dimension on (no partial states)",
+    mask_rule="all",
+)
+
+#: Every mode by name; the first is the default.
+LEARNER_MODES: dict[str, LearnerMode] = {m.name: m for m in (SPARC_2019, FULL_STATE)}
+DEFAULT_MODE: str = SPARC_2019.name
+
+
+def learner_mode(name: str) -> LearnerMode:
+    """The mode called ``name``, or a ValueError that lists the known ones."""
+    try:
+        return LEARNER_MODES[name]
+    except KeyError:
+        raise ValueError(
+            f"unknown learner mode {name!r}; allowed: {', '.join(LEARNER_MODES)}"
+        ) from None
