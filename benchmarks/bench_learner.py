@@ -26,10 +26,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from reference_learner import ReferenceLearner  # noqa: E402
 from report import machine, write_section  # noqa: E402
 
-from partial_state import PartialStateLearner  # noqa: E402
+from partial_state import PartialStateLearner, ReferenceLearner  # noqa: E402
 
 MASK_MIN, MASK_MAX = 5, 20
 
@@ -291,7 +290,7 @@ def render(
     lines = [
         "## Learner",
         "",
-        "`partial_state.PartialStateLearner` against `benchmarks/reference_learner.py`",
+        "`partial_state.PartialStateLearner` against `partial_state/reference.py`",
         "(Algorithm 1 as published implementations write it: a Python loop over the actions,",
         "one `numpy.ma` array per action, inserts by `vstack`), in the same run.",
         "",

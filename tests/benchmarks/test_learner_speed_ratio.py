@@ -1,7 +1,8 @@
 """Regression guard: the learner must stay far ahead of the reference Algorithm 1.
 
-Not a timed test: it asserts a ratio measured in the same process, so a slow or busy CI machine
-slows both sides alike. The full figures live in BENCHMARKS.md (benchmarks/bench_learner.py).
+It asserts a ratio measured in the same process, so a slow machine slows both sides alike; still a
+timing check, so it is marked ``slow`` and runs with ``pytest -m slow``, not in the default suite. The
+full figures live in BENCHMARKS.md (benchmarks/bench_learner.py).
 """
 
 from __future__ import annotations
@@ -11,13 +12,13 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 
 from bench_learner import make_data
-from reference_learner import ReferenceLearner
 
-from partial_state import PartialStateLearner
+from partial_state import PartialStateLearner, ReferenceLearner
 
 N_INSTANCES, N_FEATURES, N_ACTIONS = 2_000, 210, 625
 MIN_RATIO = 20.0
@@ -33,6 +34,7 @@ def _median_time(fn, states: np.ndarray, reps: int) -> float:  # type: ignore[no
     return float(np.median(times))
 
 
+@pytest.mark.slow
 def test_learner_is_at_least_20x_faster_than_reference() -> None:
     rng = np.random.default_rng(2024)
     actions, states, masks, rewards = make_data(rng, N_INSTANCES, N_FEATURES, N_ACTIONS)

@@ -10,59 +10,13 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from partial_state import PartialStateLearner
+from partial_state import PartialStateLearner, ReferenceLearner
 
 
 def mask_of(n: int, *on: int) -> np.ndarray:
     m = np.zeros(n, dtype=bool)
     m[list(on)] = True
     return m
-
-
-# ---------------------------------------------------------------------------------------------
-# A direct transcription of Algorithm 1: Python loops over actions and instances, float64.
-
-
-class LoopLearner:
-    def __init__(self, n_actions: int, threshold: float = 0.8, adapt: bool = True) -> None:
-        self.n_actions = n_actions
-        self.threshold = threshold
-        self.adapt = adapt
-        self.instances: list[list[tuple[dict[int, float], float]]] = [[] for _ in range(n_actions)]
-
-    @staticmethod
-    def similarity(partial: dict[int, float], state: list[float]) -> float:
-        total = 0.0
-        for i, v in partial.items():
-            total += (v - state[i]) ** 2
-        return 1.0 - total / len(partial)
-
-    def closest(self, action: int, state: list[float]) -> tuple[float, float] | None:
-        best: tuple[float, float] | None = None
-        for partial, reward in self.instances[action]:  # oldest first; later wins ties
-            d = self.similarity(partial, state)
-            if best is None or d >= best[0]:
-                best = (d, reward)
-        return best
-
-    def add(self, action: int, state: list[float], mask: list[bool], reward: float) -> None:
-        found = self.closest(action, state)
-        if self.adapt and found is not None:
-            d, t = found[0], self.threshold
-            if reward > 0 and d < t:
-                self.threshold = t - (t - d) / 10
-            elif reward < 0 and d > t:
-                self.threshold = t + (d - t) / 5
-        partial = {i: state[i] for i in range(len(state)) if mask[i]}
-        kept = [(p, r) for p, r in self.instances[action] if p != partial]
-        self.instances[action] = [*kept, (partial, reward)]
-
-    def expected_rewards(self, state: list[float]) -> list[float]:
-        out = []
-        for a in range(self.n_actions):
-            found = self.closest(a, state)
-            out.append(-math.inf if found is None else found[0] * found[1])
-        return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -359,7 +313,7 @@ def test_save_load_round_trip_is_exact(tmp_path: Path, fmt: str) -> None:
 def test_capacity_growth_keeps_everything(tmp_path: Path) -> None:
     rng = np.random.default_rng(5)
     learner = PartialStateLearner(6, 4, capacity=1, adapt_threshold=False, threshold=-2.0)
-    ref = LoopLearner(4, adapt=False)
+    ref = ReferenceLearner(6, 4, adapt_threshold=False)
     states = rng.integers(0, 5, size=(3000, 6)) / 4  # coarse grid: many identical partial states
     masks = rng.random((3000, 6)) < 0.4
     masks[:, 0] = True
@@ -367,12 +321,12 @@ def test_capacity_growth_keeps_everything(tmp_path: Path) -> None:
     rewards = rng.choice([-1.0, 0.5, 1.0], size=3000)
     for s, m, a, r in zip(states, masks, actions, rewards, strict=True):
         learner.add(int(a), s, m, float(r))
-        ref.add(int(a), s.tolist(), m.tolist(), float(r))
-    assert len(learner) == sum(len(c) for c in ref.instances)
+        ref.add(int(a), s, m, float(r))
+    assert len(learner) == len(ref)
     assert learner.capacity >= len(learner) > 100
     assert learner.used_nbytes <= learner.nbytes <= 1.6 * learner.used_nbytes
     for s in rng.random((100, 6)):
-        expected = ref.expected_rewards(s.tolist())
+        expected = ref.expected_rewards(s)
         np.testing.assert_allclose(learner.evaluate(s).expected_reward, expected, atol=1e-6)
 
 
@@ -415,7 +369,7 @@ def test_clear_errors() -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-# Property: the vectorised learner agrees with the loop transcription
+# Property: the vectorised learner agrees with the reference
 
 
 unit = st.floats(0.0, 1.0, width=32)
@@ -453,15 +407,15 @@ def test_matches_loop_transcription(scenario: tuple, dtype: type) -> None:
     learner = PartialStateLearner(
         n, n_actions, threshold=threshold, adapt_threshold=adapt, capacity=2, dtype=dtype
     )
-    ref = LoopLearner(n_actions, threshold=threshold, adapt=adapt)
+    ref = ReferenceLearner(n, n_actions, threshold=threshold, adapt_threshold=adapt)
     for a, s, m, r in adds:
         learner.add(a, np.array(s), np.array(m), r)
-        ref.add(a, s, m, r)
+        ref.add(a, np.array(s), np.array(m), r)
         assert learner.threshold == pytest.approx(ref.threshold, abs=1e-5)
-    assert len(learner) == sum(len(c) for c in ref.instances)
+    assert len(learner) == len(ref)
 
     for s in queries:
-        expected = ref.expected_rewards(s)
+        expected = ref.expected_rewards(np.array(s)).tolist()
         values = learner.evaluate(np.array(s))
         np.testing.assert_allclose(values.expected_reward, expected, atol=1e-5)
         best = learner.best(np.array(s))
@@ -493,7 +447,7 @@ def test_many_actions_agree_with_loop_transcription() -> None:
     rng = np.random.default_rng(11)
     n, n_actions = 8, 300
     learner = PartialStateLearner(n, n_actions, adapt_threshold=False, threshold=-2.0)
-    ref = LoopLearner(n_actions, adapt=False)
+    ref = ReferenceLearner(n, n_actions, adapt_threshold=False)
     for _ in range(1500):
         a = int(rng.integers(n_actions))
         s = rng.random(n, dtype=np.float32).astype(np.float64)
@@ -501,10 +455,10 @@ def test_many_actions_agree_with_loop_transcription() -> None:
         m[rng.integers(n)] = True
         r = float(rng.choice([-1.0, 1.0, 0.3]))
         learner.add(a, s, m, r)
-        ref.add(a, s.tolist(), m.tolist(), r)
+        ref.add(a, s, m, r)
     for _ in range(200):
         s = rng.random(n, dtype=np.float32).astype(np.float64)
-        expected = np.array(ref.expected_rewards(s.tolist()))
+        expected = ref.expected_rewards(s)
         p = learner.best(s)
         assert p is not None
         assert p.action == int(np.argmax(expected))

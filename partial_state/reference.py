@@ -1,9 +1,22 @@
-"""Baseline: Algorithm 1 written the way published implementations do it.
+"""Algorithm 1 of the core paper, written straightforwardly: the version to read next to the paper.
 
-One ``numpy.ma`` masked array of instances per action (masked = dimension not in the partial
+One ``numpy.ma`` masked array of instances per action (masked = a dimension outside the partial
 state), grown by ``vstack`` (copying the action's whole array on every insert, as the original
-study's code did), a scan for an identical partial state, and a Python loop over the actions
-when selecting. It is kept only as the yardstick for ``bench_learner.py`` and the CI guard.
+study's code did), a scan for an identical partial state, and a Python loop over the actions when
+selecting. :class:`partial_state.PartialStateLearner` gives the same answers (the tests check it on
+random streams) and is what the platform runs; this one is the specification it is checked
+against, and the yardstick of ``benchmarks/bench_learner.py``.
+
+Algorithm 1, line by line:
+
+* similarity of an instance (s', a, r) to the state s over the n' dimensions s' defines:
+  ``D = 1 - sum_i (s'(i) - s(i))^2 / n'`` (:meth:`ReferenceLearner.similarities`);
+* for each action its most similar instance (the most recent wins a tie), expected reward ``D * r``
+  (:meth:`ReferenceLearner.expected_rewards`);
+* propose the argmax if it beats the threshold t (:meth:`ReferenceLearner.propose`);
+* the study's threshold rule, applied with the closest instance of the rated action before the new
+  one is stored: on a positive reward with D < t, t -= (t - D)/10; on a negative one with D > t,
+  t += (D - t)/5 (:meth:`ReferenceLearner.add`).
 """
 
 from __future__ import annotations
@@ -12,6 +25,8 @@ import numpy as np
 
 
 class ReferenceLearner:
+    """Instances per action, in insertion order; see the module docstring for the algorithm."""
+
     def __init__(
         self,
         n_features: int,
