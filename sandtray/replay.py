@@ -16,10 +16,7 @@ from sandtray.eventlog import SCHEMA_VERSION
 from sandtray.foodweb import FoodWeb, ItemSpec
 from sandtray.game import GameRules, SandtrayGame
 from sandtray.metrics import summarise
-
-#: The longest round a log may claim (game seconds): what a replay or resume will step through.
-#: The scenario format bounds ``rounds.max_duration_s`` by the same number.
-MAX_ROUND_S = 3600.0
+from scenarios.schema import MAX_ROUND_S, MIN_TICK_S
 
 
 class ReplayError(ValueError):
@@ -88,8 +85,10 @@ def game_from_start(event: dict[str, Any]) -> SandtrayGame:
 def log_tick(event: dict[str, Any]) -> float:
     """The ``tick_s`` of a ``session_start`` event, checked: what a replay steps the game by."""
     tick = event.get("tick_s")
-    if isinstance(tick, bool) or not isinstance(tick, int | float) or not 1e-3 <= tick <= 1.0:
-        raise ReplayError(f"session_start: tick_s must be a number in [0.001, 1], got {tick!r}")
+    if isinstance(tick, bool) or not isinstance(tick, int | float) or not MIN_TICK_S <= tick <= 1:
+        raise ReplayError(
+            f"session_start: tick_s must be a number in [{MIN_TICK_S:g}, 1], got {tick!r}"
+        )
     return float(tick)
 
 

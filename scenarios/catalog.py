@@ -50,14 +50,32 @@ def resolve(name_or_path: str | Path) -> Path:
     )
 
 
+MAX_FILE_BYTES = 1_000_000
+"""A scenario or profile is a few kilobytes; anything past this is not one."""
+
+
 def _read_toml(path: Path) -> dict[str, Any]:
     try:
         with path.open("rb") as f:
-            return tomllib.load(f)
+            data = f.read(MAX_FILE_BYTES + 1)
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot read: {e.strerror or e}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ScenarioError(f"{path}: larger than {MAX_FILE_BYTES:,} bytes; not a scenario file")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(
+            f"{path}: not UTF-8 text (byte {e.start}); TOML files are UTF-8, without a BOM"
+        ) from None
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{path}: not valid TOML: {e}") from None
-    except OSError as e:
-        raise ScenarioError(f"{path}: cannot read: {e.strerror}") from None
+    except RecursionError:
+        raise ScenarioError(f"{path}: not valid TOML: nested too deeply") from None
 
 
 def _model_at(model: type[BaseModel], loc: tuple[Any, ...]) -> type[BaseModel] | None:
@@ -97,15 +115,19 @@ def explain(path: Path | str, error: ValidationError, model: type[BaseModel]) ->
             allowed = ", ".join(owner.model_fields) if owner else "see docs/scenarios.md"
             grouped.setdefault(loc, []).append(f"unknown key; allowed keys here: {allowed}")
             continue
-        msg = err["msg"]
+        msg = err["msg"].removeprefix("Value error, ")
         grouped.setdefault(loc, [])
         if msg not in grouped[loc]:
             grouped[loc].append(msg if not grouped[loc] else msg[0].lower() + msg[1:])
-        inputs[loc] = err.get("input")
+        if loc:  # a rule across fields names its fields itself; the whole file is no "input"
+            inputs[loc] = err.get("input")
     lines = []
     for loc, msgs in grouped.items():
         field = ".".join(str(p) for p in loc) or "(top level)"
-        got = f" (got {inputs[loc]!r})" if loc in inputs else ""
+        shown = repr(inputs[loc]) if loc in inputs else ""
+        if len(shown) > 60:
+            shown = shown[:57] + "..."
+        got = f" (got {shown})" if loc in inputs else ""
         lines.append(f"{path}: {field}: {' or '.join(msgs)}{got}")
     return "\n".join(lines)
 

@@ -1,25 +1,77 @@
 """The scenario file format: pydantic models that validate a TOML file before anything runs.
 
 Every model forbids unknown keys, so a typo is an error that names the field instead of a setting that
-silently does nothing.
+silently does nothing. Types are strict (``seed = true``, ``tick_s = "0.5"``, ``count = 1.0`` and
+``adapt_threshold = "yes"`` are errors, not guesses; an integer is a valid float), numbers are finite,
+every range is one that means something in a game of minutes, and every run is bounded: a round
+ends by ``rounds.max_duration_s`` at the latest and a whole session within ``MAX_SESSION_S``.
+Item and species names are what action keys are made of, so they cannot hold ``:``.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from typing import Annotated, Literal
+import math
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    field_validator,
+    model_validator,
+)
 
+from sandtray.actions import MOVE_KINDS, SPEECH_KINDS
+from sandtray.features import GAZE
 from sandtray.modes import DEFAULT_MODE, LearnerMode, learner_mode
 
+MIN_TICK_S = 0.01
+"""The shortest time step (100 ticks per game second)."""
+MAX_ROUND_S = 3600.0
+"""The longest a round may last (game seconds): the bound on ``rounds.max_duration_s``, and what a
+replay or a resume will step a logged round through at most."""
+MAX_SESSION_S = 24 * 3600.0
+"""The longest a whole session may last: ``rounds.count`` x ``rounds.max_duration_s``."""
+LARGE = 1e4
+"""Upper bound of rates, factors and windows: beyond it a number means nothing in a game of minutes."""
+RESERVED_NAMES = frozenset({GAZE, "draw_attention", *MOVE_KINDS, *SPEECH_KINDS, "wait"})
+"""Names an item cannot have: the gaze pseudo-item of masks, and the action kinds of action keys."""
+MAX_NAME = 40
+
+
+def _item_name(name: str) -> str:
+    ok = 0 < len(name) <= MAX_NAME and name[0].isalnum() and name.isascii()
+    if not ok or not all(c.isalnum() or c in "-_" for c in name):
+        raise ValueError(
+            f"a name is 1-{MAX_NAME} ASCII letters, digits, '-' or '_', starting with a letter or "
+            f"digit (':' separates the items of an action key)"
+        )
+    if name in RESERVED_NAMES:
+        raise ValueError(
+            f"{name!r} is reserved; reserved names: {', '.join(sorted(RESERVED_NAMES))}"
+        )
+    return name
+
+
+def _number(value: Any) -> int | float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValueError("must be a finite number")
+    return value
+
+
 Unit = Annotated[float, Field(ge=0.0, le=1.0)]
-Positive = Annotated[float, Field(gt=0.0)]
-NonNegative = Annotated[float, Field(ge=0.0)]
+Positive = Annotated[float, Field(gt=0.0, le=LARGE)]
+NonNegative = Annotated[float, Field(ge=0.0, le=LARGE)]
+ItemName = Annotated[str, AfterValidator(_item_name)]
+"""An item or species name: it becomes part of action keys (``move_close:eagle:mouse``)."""
+Position = Annotated[tuple[Unit, Annotated[float, Field(ge=0.0, le=0.5625)]], Field(strict=False)]
+"""A point on the board (x in [0, 1], y in [0, 0.5625]); a TOML array of two numbers."""
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 class ChildParams(Strict):
@@ -67,10 +119,10 @@ class ChildParams(Strict):
 
 
 class ItemOverride(Strict):
-    name: str
+    name: ItemName
     kind: Literal["animal", "plant"]
-    species: str | None = None
-    home: tuple[Unit, Annotated[float, Field(ge=0.0, le=0.5625)]]
+    species: ItemName | None = None
+    home: Position
     radius: Annotated[float, Field(gt=0.0, le=0.2)] = 0.035
 
 
@@ -80,21 +132,19 @@ class RulesConfig(Strict):
     eat_gain: Unit = 0.3
     eaten_loss: Unit = 0.25
     plant_energy: Unit = 0.25
-    deaths_to_end: Annotated[int, Field(ge=1)] = 3
+    deaths_to_end: Annotated[int, Field(ge=1, le=1000)] = 3
 
 
 class GameConfig(Strict):
     """The board. Leave out ``items`` and ``eats`` for the study's full food web."""
 
-    items: list[str] | None = None
+    items: Annotated[list[ItemName], Field(max_length=100)] | None = None
     """A subset of the study's items by name (e.g. a small tutorial web)."""
-    custom_items: list[ItemOverride] = Field(default_factory=list)
+    custom_items: Annotated[list[ItemOverride], Field(max_length=40)] = Field(default_factory=list)
     """Items that are not in the study (new animals or plants), with their positions."""
-    eats: dict[str, list[str]] | None = None
+    eats: dict[ItemName, list[ItemName]] | None = None
     """Who eats whom (animal -> species). Default: the study's links among the items present."""
-    layout: dict[str, tuple[Unit, Annotated[float, Field(ge=0.0, le=0.5625)]]] = Field(
-        default_factory=dict
-    )
+    layout: dict[ItemName, Position] = Field(default_factory=dict)
     """Home positions to override, by item name."""
     jitter: Annotated[float, Field(ge=0.0, le=0.1)] = 0.02
     """Random offset of the animals' start positions at each round (board units)."""
@@ -103,14 +153,15 @@ class GameConfig(Strict):
 
 class RoundsConfig(Strict):
     count: Annotated[int, Field(ge=1, le=100)] = 4
-    max_duration_s: Annotated[float, Field(gt=0.0)] | None = 300.0
+    max_duration_s: Annotated[float, Field(gt=0.0, le=MAX_ROUND_S)] = 300.0
     """A round also ends at this time limit (the study's rounds took 1.5-2.5 min)."""
 
 
 class ChildConfig(Strict):
     profile: str = "typical"
     """A shipped child profile (see ``sandtray scenarios``) whose numbers ``overrides`` can change."""
-    overrides: dict[str, float | int] = Field(default_factory=dict)
+    overrides: dict[str, Annotated[Any, AfterValidator(_number)]] = Field(default_factory=dict)
+    """Numbers of the profile to change, by name (checked against the profile's own rules)."""
     speed: Positive = 1.0
     """Multiplies the child's move rate (the GUI's "speed of the scripted child")."""
 
@@ -158,11 +209,12 @@ class LearnerConfig(Strict):
 class Scenario(Strict):
     """A whole simulated study setting, as one TOML file."""
 
-    name: str
-    description: str = ""
-    seed: Annotated[int, Field(ge=0)] = 0
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")]
+    """Also part of output folder names: letters, digits, '.', '-', '_' (at most 64)."""
+    description: Annotated[str, Field(max_length=1000)] = ""
+    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
     condition: Literal["passive", "supervised", "autonomous"] = "supervised"
-    tick_s: Annotated[float, Field(gt=0.0, le=1.0)] = 0.1
+    tick_s: Annotated[float, Field(ge=MIN_TICK_S, le=1.0)] = 0.1
     """The session's time step: the state is computed and the child may act every tick."""
     game: GameConfig = Field(default_factory=GameConfig)
     rounds: RoundsConfig = Field(default_factory=RoundsConfig)
@@ -176,5 +228,15 @@ class Scenario(Strict):
         if abs(per_s - round(per_s)) > 1e-9:
             raise ValueError(
                 f"tick_s must divide one second evenly (e.g. 0.1, 0.25, 0.5), got {self.tick_s}"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _bounded(self) -> Scenario:
+        longest = self.rounds.count * self.rounds.max_duration_s
+        if longest > MAX_SESSION_S:
+            raise ValueError(
+                f"rounds: {self.rounds.count} rounds of up to {self.rounds.max_duration_s:g} s could "
+                f"last {longest / 3600:g} h; a session lasts at most {MAX_SESSION_S / 3600:g} h"
             )
         return self

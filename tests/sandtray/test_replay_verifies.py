@@ -136,7 +136,7 @@ def test_a_zero_tick_is_one_line_not_an_endless_loop(finished: Path, tmp_path: P
     folder = tampered(finished, tmp_path, lambda ls: _set_start(ls, tick_s=0))
     done = _cli_replay(folder)
     assert done.returncode == 1 and "Traceback" not in done.stderr + done.stdout
-    assert "mismatch: line 1: session_start: tick_s must be a number in [0.001, 1], got 0" in (
+    assert "mismatch: line 1: session_start: tick_s must be a number in [0.01, 1], got 0" in (
         done.stdout
     )
     assert done.stdout.rstrip().endswith("FAILED")
