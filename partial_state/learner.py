@@ -39,16 +39,15 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from partial_state._snapshot import FORMAT, SnapshotError, read_snapshot, write_snapshot
 from partial_state._store import InstanceStore
 
-FORMAT = "partial-state-learner/1"
 _EXACT_CHUNK = 4096  # rows per block in the direct float64 recomputation (bounds temporaries)
 _PRUNE_MIN = 64  # below this many candidates, pruning costs more than it saves
 
@@ -359,37 +358,27 @@ class PartialStateLearner:
             "ident": st.ident[:k],
             "stamp": st.stamp[:k],
         }
-        target = Path(path)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez(f, **arrays)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        write_snapshot(Path(path), arrays)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> PartialStateLearner:
-        """A memory written by :meth:`save`; anything else is a ValueError that says so."""
+        """A memory written by :meth:`save`, checked in full before use (``partial_state._snapshot``);
+        anything else is a one-line ValueError that names the file and the problem."""
+        meta, a = read_snapshot(Path(path))
         try:
-            with np.load(Path(path), allow_pickle=False) as z:
-                meta = json.loads(str(z["meta"]))
-                values, masks = z["values"], z["mask"]
-                action, reward, ident, stamp = z["action"], z["reward"], z["ident"], z["stamp"]
-        except FileNotFoundError:
-            raise
-        except (OSError, ValueError, KeyError, EOFError):
-            raise ValueError(
-                f"{path}: not a learner memory (an .npz written by PartialStateLearner.save)"
-            ) from None
-        learner = cls._from_meta(meta)
+            learner = cls._from_meta(meta)
+        except MemoryError:
+            raise SnapshotError(f"{path}: not enough memory for its capacity") from None
+        values, masks = a["values"], a["mask"]
         for i in range(values.shape[0]):
             m = masks[i]
-            learner._restore(int(action[i]), m, values[i][m], float(reward[i]),
-                             int(ident[i]), int(stamp[i]))  # fmt: skip
+            learner._restore(int(a["action"][i]), m, values[i][m], float(a["reward"][i]),
+                             int(a["ident"][i]), int(a["stamp"][i]))  # fmt: skip
+        if learner._replace and len(learner._store.id_of_key) != len(learner):
+            raise SnapshotError(
+                f"{path}: not a usable learner memory: two instances of one action hold the same "
+                "partial state (with replace_identical, the later rating replaces the earlier)"
+            )
         return learner
 
     def _meta(self) -> dict[str, Any]:
