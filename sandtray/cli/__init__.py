@@ -279,6 +279,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         summary = summarise(log.events)
         problems = save_results(out, summary, session.learner, args.memory)
     if failure is not None:
+        if summary["rounds"]:
+            print_summary(summary)  # shown even where summary.json could not be written
         kept = "; ".join(problems) or "summary.json and the memory hold the rounds played"
         raise CliError(f"{failure}; the session stopped in round {session.round}; {kept}")
     print_summary(summary)
