@@ -472,9 +472,15 @@ class Session:
             if hasattr(self.child, "speed"):
                 self.child.speed = float(value)
         elif name == "save_memory":
-            self.learner.save(Path(value))
+            try:
+                self.learner.save(Path(value))
+            except OSError as e:  # a bad path is the command's error, not the session's
+                raise ValueError(f"{value}: cannot save the memory: {e.strerror or e}") from None
         elif name == "load_memory":
-            loaded = PartialStateLearner.load(Path(value))
+            try:
+                loaded = PartialStateLearner.load(Path(value))
+            except OSError as e:
+                raise ValueError(f"{value}: cannot load the memory: {e.strerror or e}") from None
             if (
                 loaded.n_features != self.learner.n_features
                 or loaded.n_actions != self.learner.n_actions

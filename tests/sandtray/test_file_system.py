@@ -151,3 +151,27 @@ def test_a_memory_in_a_missing_folder_is_refused_before_the_session(
     assert "does not exist" in _one_error_line(capsys.readouterr().err) and not out.exists()
     assert main(["simulate", "--memory", str(tmp_path), "--out", str(out), "--quiet"]) == 2
     assert "is a folder" in _one_error_line(capsys.readouterr().err) and not out.exists()
+
+
+def test_a_memory_command_the_file_system_refuses_is_an_error_event(tmp_path: Path) -> None:
+    """The tablet's Save/Load memory with a bad path: the session logs an error and plays on."""
+    from sandtray.cli.wiring import build_session
+    from sandtray.supervision import Control
+    from scenarios.catalog import load_scenario
+
+    scenario, path = load_scenario("tutorial")
+    session = build_session(scenario, scenario_file=path)
+    session.start()
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"PK\x03\x04 not really")
+    for name, value in (
+        ("save_memory", str(tmp_path / "no" / "such" / "m.npz")),
+        ("load_memory", str(tmp_path / "missing.npz")),
+        ("load_memory", str(junk)),
+    ):
+        session.submit(Control(name, value))
+        assert session.tick()
+        error = [e for e in session.log.events if e["type"] == "error"][-1]
+        assert value in error["message"] and "\n" not in error["message"]
+    for _ in range(20):
+        assert session.tick()
