@@ -92,6 +92,12 @@ def log_tick(event: dict[str, Any]) -> float:
     return float(tick)
 
 
+def _one_line(e: BaseException) -> str:
+    """An exception raised by tampered input, as a short phrase on one line."""
+    text = " ".join(f"{type(e).__name__}: {e}".split())
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
 def _same(a: Any, b: Any) -> bool:
     return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
 
@@ -175,7 +181,7 @@ def _check_memory(events: list[dict[str, Any]], game: SandtrayGame) -> str | Non
     except ResumeError as e:
         return str(e).replace(f"{Path('/nonexistent') / 'events.jsonl'}:", "line ")
     except Exception as e:  # a tampered session_start: name it, never a traceback
-        return f"line 1: the logged settings cannot rebuild the memory ({type(e).__name__}: {e})"
+        return f"line 1: the logged settings cannot rebuild the memory ({_one_line(e)})"
     end = events[-1]
     if end.get("memory_instances") != len(rebuilt.learner):
         return (
@@ -204,7 +210,7 @@ def replay(folder: Path) -> ReplayResult:
     try:
         result.summary = summarise(events)
     except Exception as e:  # the log is untrusted input: a tampered field is a finding
-        result.mismatches.append(f"the summary cannot be computed from the log ({e!r})")
+        result.mismatches.append(f"the summary cannot be computed from the log ({_one_line(e)})")
 
     def advance(t: float) -> None:
         while game.t < t - 1e-9 and not game.over:
@@ -233,7 +239,7 @@ def replay(folder: Path) -> ReplayResult:
                     result.final = game.snapshot()
         except Exception as e:  # a tampered event: name its line, never a traceback
             result.mismatches.append(
-                f"line {ev['seq'] + 1}: a {kind} event the game cannot take ({type(e).__name__}: {e})"
+                f"line {ev['seq'] + 1}: a {kind} event the game cannot take ({_one_line(e)})"
             )
             return result
     if not faults and start.get("memory_instances") in (0, None):

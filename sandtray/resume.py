@@ -308,52 +308,62 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
     running: str | None = None
     queued: str | None = None
     round_events: list[dict[str, Any]] = []
-    for ev in events[1:]:
-        kind = ev["type"]
-        if kind == "round_start":
-            rnd, round_over = int(ev["round"]), False
-            game.restore(ev["game"])
-            context.reset()
-            last_prop_t, pending, running, queued = -math.inf, None, None, None
-            round_events = []
-        round_events.append(ev)
-        if kind == "round_end":
-            round_over = True
-            game.restore(ev["game"])
-        elif kind == "child_move":
-            advance(ev["t"])
-            observe(game.child_move(ev["animal"], ev["x"], ev["y"]))
-        elif kind == "game" and ev["kind"] == "move" and ev.get("by") == "robot":
-            advance(ev["t"])
-            observe(game.robot_move(ev["items"][0], ev["x"], ev["y"]))
-        elif kind == "execute":
-            advance(ev["t"])
-            action = catalogue.get(ev["action"])
-            context.robot_acted(action.action_type, float(ev["t"]))
-            running, queued = ev["action"], None
-        elif kind in ("robot_done", "robot_failed", "robot_interrupted"):
-            running = None
-        elif kind == "queued":
-            queued = ev["action"]
-        elif kind == "proposal":
-            next_pid = max(next_pid, int(ev["id"]) + 1)
-            last_prop_t = float(ev["t"])
-            if ev.get("supervised"):
-                pending = int(ev["id"])
-        elif kind == "robot_waits":
-            last_prop_t = float(ev["t"])
-        elif kind == "response" and ev.get("proposal") == pending:
-            pending = None
-        elif kind == "control":
-            name, value = ev.get("name"), ev.get("value")
-            if name == "condition":
-                condition = str(value)
-            elif name == "window":
-                window_s = None if value is None else float(value)
-            elif name == "pause":
-                paused = True
-            elif name == "resume":
-                paused = False
+    ev: dict[str, Any] = start
+    try:
+        for ev in events[1:]:
+            kind = ev["type"]
+            if kind == "round_start":
+                rnd, round_over = int(ev["round"]), False
+                game.restore(ev["game"])
+                context.reset()
+                last_prop_t, pending, running, queued = -math.inf, None, None, None
+                round_events = []
+            round_events.append(ev)
+            if kind == "round_end":
+                round_over = True
+                game.restore(ev["game"])
+            elif kind == "child_move":
+                advance(ev["t"])
+                observe(game.child_move(ev["animal"], ev["x"], ev["y"]))
+            elif kind == "game" and ev["kind"] == "move" and ev.get("by") == "robot":
+                advance(ev["t"])
+                observe(game.robot_move(ev["items"][0], ev["x"], ev["y"]))
+            elif kind == "execute":
+                advance(ev["t"])
+                action = catalogue.get(ev["action"])
+                context.robot_acted(action.action_type, float(ev["t"]))
+                running, queued = ev["action"], None
+            elif kind in ("robot_done", "robot_failed", "robot_interrupted"):
+                running = None
+            elif kind == "queued":
+                queued = ev["action"]
+            elif kind == "proposal":
+                next_pid = max(next_pid, int(ev["id"]) + 1)
+                last_prop_t = float(ev["t"])
+                if ev.get("supervised"):
+                    pending = int(ev["id"])
+            elif kind == "robot_waits":
+                last_prop_t = float(ev["t"])
+            elif kind == "response" and ev.get("proposal") == pending:
+                pending = None
+            elif kind == "control":
+                name, value = ev.get("name"), ev.get("value")
+                if name == "condition":
+                    condition = str(value)
+                elif name == "window":
+                    window_s = None if value is None else float(value)
+                elif name == "pause":
+                    paused = True
+                elif name == "resume":
+                    paused = False
+    except ResumeError:
+        raise
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
+        line = int(ev.get("seq", 0)) + 1 if isinstance(ev.get("seq"), int) else "?"
+        raise ResumeError(
+            f"{folder / 'events.jsonl'}:{line}: a {ev.get('type')} event the game cannot take ({e})"
+        ) from None
+
     if not round_over and events[-1]["type"] != "round_start":
         advance(float(events[-1].get("t", game.t)))
     if rnd == 0:
@@ -561,7 +571,10 @@ def resume_session(
     With ``restore=False`` the caller runs ``session.restore(**resume_kwargs(...))`` itself, once its
     listeners (an API server, a GUI) are attached and should see the ``resumed`` event.
     """
+    from pydantic import ValidationError
+
     from sandtray.cli.wiring import build_session, new_learner
+    from scenarios.catalog import explain
     from scenarios.schema import Scenario
 
     if not folder.is_dir():
@@ -573,10 +586,11 @@ def resume_session(
     try:
         point = resume_point(folder)
         try:
-            scenario = Scenario.model_validate(point.start["settings"])
-        except Exception as e:
+            scenario = Scenario.model_validate(point.start.get("settings"))
+        except ValidationError as e:
+            why = "; ".join(explain("settings", e, Scenario).splitlines())
             raise ResumeError(
-                f"{folder}: the logged settings are not a valid scenario: {e}"
+                f"{folder}: the logged settings are not a valid scenario: {why}"
             ) from None
         log = EventLog(
             folder / "events.jsonl", start_seq=point.next_seq, fsync_every_s=fsync_every_s

@@ -133,3 +133,32 @@ def test_a_memory_that_disagrees_with_the_log_is_refused_in_one_line(tmp_path: P
     assert "\n" not in message and f"events.jsonl:{n + 1}:" in message
     assert "disagrees with the log" in message
     FolderLock(folder).release()  # the refused resume let go of the folder
+
+
+JUNK: list[Any] = [None, "x", -1, 10**30, 1e308, [], {}, [0, 1], {"a": 1}, True, ""]
+
+
+def test_a_crafted_log_is_refused_in_one_line_never_a_traceback(tmp_path: Path) -> None:
+    import json
+    import random
+
+    folder = tmp_path / "s"
+    interrupted_session(folder, rewards=8)
+    log = folder / "events.jsonl"
+    lines = log.read_text().splitlines(keepends=True)
+    rng = random.Random(4)
+    for n in [0, 0, *rng.sample(range(1, len(lines)), min(60, len(lines) - 1))]:
+        ev = json.loads(lines[n])
+        key = rng.choice(sorted(set(ev) - {"v", "seq"}))
+        if isinstance(ev[key], dict) and ev[key] and rng.random() < 0.7:
+            ev[key][rng.choice(sorted(ev[key]))] = rng.choice(JUNK)
+        else:
+            ev[key] = rng.choice(JUNK)
+        log.write_text("".join(lines[:n]) + json.dumps(ev) + "\n" + "".join(lines[n + 1 :]))
+        try:
+            resumed = resume_session(folder, restore=False)
+        except ResumeError as e:
+            assert "\n" not in str(e)
+            continue
+        resumed.log.close()
+        resumed.lock.release()
