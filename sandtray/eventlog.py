@@ -39,9 +39,13 @@ class EventLog:
         fsync_every_s: float | None = None,
         keep: int | None = None,
         start_seq: int = 0,
+        last: dict[str, Any] | None = None,
     ) -> None:
-        """``start_seq`` numbers on from an existing log (a resumed session appends to its file)."""
+        """``start_seq`` numbers on from an existing log (a resumed session appends to its file),
+        whose last event is ``last``."""
         self.path = path
+        self.last = last
+        """The last event of the log (None: none yet), including one logged before a resume."""
         self._fd: int | None = None
         self._good = 0
         """Bytes of the file that hold complete lines (what a failed write is cut back to)."""
@@ -79,6 +83,7 @@ class EventLog:
                 line = json.dumps(event, separators=(",", ":"), allow_nan=False) + "\n"
                 self._write(line.encode("utf-8"))
             self._seq += 1
+            self.last = event
             self._events.append(event)
             if self._keep is not None and len(self._events) > self._keep:
                 del self._events[: len(self._events) - self._keep]

@@ -150,9 +150,7 @@ class Checkpointer:
             self.save(session)
 
     def save(self, session: Session) -> Path:
-        events = session.log.events
-        last = events[-1] if events else None
-        path = self.dir / checkpoint_name(session.log.seq, last)
+        path = self.dir / checkpoint_name(session.log.seq, session.log.last)
         session.learner.save(path)
         self._dirty = False
         self._last = time.monotonic()
@@ -593,7 +591,10 @@ def resume_session(
                 f"{folder}: the logged settings are not a valid scenario: {why}"
             ) from None
         log = EventLog(
-            folder / "events.jsonl", start_seq=point.next_seq, fsync_every_s=fsync_every_s
+            folder / "events.jsonl",
+            start_seq=point.next_seq,
+            last=point.events[-1],
+            fsync_every_s=fsync_every_s,
         )
         scenario_file = point.start.get("scenario_file")
         session = build_session(

@@ -21,6 +21,7 @@ from sandtray.resume import (
     Durability,
     ResumeError,
     rebuild_memory,
+    resume_kwargs,
     resume_session,
 )
 from scenarios.catalog import load_scenario
@@ -162,3 +163,31 @@ def test_a_crafted_log_is_refused_in_one_line_never_a_traceback(tmp_path: Path) 
             continue
         resumed.log.close()
         resumed.lock.release()
+
+
+def test_a_checkpoint_made_after_a_resume_serves_the_next_resume(tmp_path: Path) -> None:
+    folder = tmp_path / "s"
+    interrupted_session(folder, rewards=6)
+    first = len(list(read_events(folder / "events.jsonl")))
+    resumed = resume_session(folder, restore=False)
+    for old in (folder / CHECKPOINTS).glob("memory-*.npz"):
+        old.unlink()  # as if pruned: only what the resumed run writes is left
+    durability = Durability(folder, resumed.session, checkpoint_every_s=0.0)
+    resumed.session.restore(**resume_kwargs(resumed))
+    try:
+        for _ in range(50):
+            assert resumed.session.tick()
+            durability(resumed.session)
+        durability.syncer.stop()  # killed: only the checkpoint made as the resume began is new
+    finally:
+        resumed.log.close()
+        resumed.lock.release()
+    events = list(read_events(folder / "events.jsonl"))
+    again = resume_session(folder, restore=False)
+    try:
+        assert again.memory.checkpoint is not None
+        assert int(again.memory.checkpoint.split("-")[1]) == first  # made as the resume began
+        assert len(again.session.learner) == len(from_scratch(events))
+    finally:
+        again.log.close()
+        again.lock.release()
