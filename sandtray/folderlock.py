@@ -11,6 +11,7 @@ the error message.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import fcntl
 import os
@@ -31,6 +32,7 @@ class FolderLock:
         self.folder = folder
         self._fd: int | None = None
         path = folder / LOCK_NAME
+        self._created = not folder.exists()
         try:
             folder.mkdir(parents=True, exist_ok=True)
             fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
@@ -59,9 +61,17 @@ class FolderLock:
         return self._fd is not None
 
     def release(self) -> None:
-        if self._fd is not None:
-            os.close(self._fd)  # closing the descriptor drops the flock
-            self._fd = None
+        """Let go of the folder. A folder this lock created and nothing else was written to (the
+        command failed before it began) is removed again, so a failed start leaves nothing."""
+        if self._fd is None:
+            return
+        if self._created:
+            with contextlib.suppress(OSError):
+                if [p.name for p in self.folder.iterdir()] == [LOCK_NAME]:
+                    (self.folder / LOCK_NAME).unlink()
+                    self.folder.rmdir()
+        os.close(self._fd)  # closing the descriptor drops the flock
+        self._fd = None
 
     def __enter__(self) -> FolderLock:
         return self

@@ -109,3 +109,17 @@ def test_an_out_below_a_file_is_one_line(tmp_path: Path) -> None:
     done = sandtray("simulate", "--out", str(tmp_path / "file" / "sub"), "--quiet")
     assert done.returncode == 2
     assert "cannot write here: Not a directory" in _one_line(done.stderr)
+
+
+def test_a_failed_start_leaves_no_folder_behind(tmp_path: Path) -> None:
+    """serve on a port that is taken: the output folder it created is removed again."""
+    import socket
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        out = tmp_path / "never"
+        done = sandtray("serve", "--api-port", str(port), "--out", str(out), "--quiet")
+        assert done.returncode == 2 and "cannot listen on port" in _one_line(done.stderr)
+        assert not out.exists()
