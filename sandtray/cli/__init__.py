@@ -102,7 +102,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("scenarios", help="list the shipped scenarios and child profiles")
 
     rep = sub.add_parser(
-        "replay", help="recompute a session's summary and final state from its log"
+        "replay",
+        help="verify a session folder: replay its log, rebuild the memory, check the summary",
     )
     rep.add_argument("dir", type=Path, help="a folder written by simulate/supervise")
 
