@@ -75,6 +75,8 @@ class RealtimeRunner:
                     next_at = time.monotonic()
                 elif delay > 0:
                     self._stop.wait(delay)
+        except OSError as e:  # a full disk or the like: the caller reports it in one line
+            self.error = e
         except BaseException as e:  # surfaced to the caller instead of dying silently in a thread
             self.error = e
             raise

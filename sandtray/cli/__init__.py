@@ -219,8 +219,10 @@ def open_log(path: Path, **kwargs: Any) -> EventLog:
 
 def write_failure(e: OSError) -> str:
     """An OSError from writing a session's files, as one phrase."""
-    if isinstance(e, LogWriteError) or e.filename is None:
+    if isinstance(e, LogWriteError):
         return str(e)
+    if e.filename is None:
+        return e.strerror or str(e)
     return f"cannot write {e.filename}: {e.strerror or e}"
 
 

@@ -74,12 +74,10 @@ def _check_stopped_run(out: Path, memory: Path, err: str) -> None:
     assert len(learner) >= len(rewards) > 0
 
 
-def test_a_full_disk_mid_run(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
-) -> None:
-    out, memory = tmp_path / "out", tmp_path / "memory.npz"
+def _fill_log_after(monkeypatch: pytest.MonkeyPatch, budget_bytes: int) -> None:
+    """Writes to any ``events.jsonl`` fail with ENOSPC once ``budget_bytes`` are written."""
     real_write = os.write
-    budget = {"left": 200_000}
+    budget = {"left": budget_bytes}
 
     def write(fd: int, data: bytes | memoryview) -> int:
         try:
@@ -95,6 +93,13 @@ def test_a_full_disk_mid_run(
         return real_write(fd, part)
 
     monkeypatch.setattr(os, "write", write)
+
+
+def test_a_full_disk_mid_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out, memory = tmp_path / "out", tmp_path / "memory.npz"
+    _fill_log_after(monkeypatch, 200_000)
     assert main(["simulate", "--out", str(out), "--memory", str(memory), "--quiet"]) == 2
     _check_stopped_run(out, memory, capsys.readouterr().err)
     summary = json.loads((out / "summary.json").read_text())
@@ -175,3 +180,25 @@ def test_a_memory_command_the_file_system_refuses_is_an_error_event(tmp_path: Pa
         assert value in error["message"] and "\n" not in error["message"]
     for _ in range(20):
         assert session.tick()
+
+
+def test_a_full_disk_under_a_served_session(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The session thread of ``serve`` hits the full disk: one line that says how to go on, no
+    traceback from the thread, the log valid, the memory saved."""
+    import threading
+
+    out, memory = tmp_path / "out", tmp_path / "memory.npz"
+    crashes: list[object] = []
+    monkeypatch.setattr(threading, "excepthook", crashes.append)
+    _fill_log_after(monkeypatch, 30_000)
+    args = ["serve", "--api-port", "0", "--quiet", "--speed", "1000", "--out", str(out)]
+    assert main([*args, "--memory", str(memory)]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert "cannot write the log (No space left on device)" in line
+    assert f"continue with: sandtray serve --resume {out}" in line
+    assert not crashes
+    events, faults = read_checked(out / "events.jsonl")
+    assert len(events) > 10 and "ends before session_end" in faults[0]
+    assert len(PartialStateLearner.load(memory)) == 0  # nobody supervised: nothing was taught
