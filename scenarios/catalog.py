@@ -123,12 +123,12 @@ def explain(path: Path | str, error: ValidationError, model: type[BaseModel]) ->
             inputs[loc] = err.get("input")
     lines = []
     for loc, msgs in grouped.items():
-        field = ".".join(str(p) for p in loc) or "(top level)"
+        field = "".join(f"{p}: " for p in [".".join(str(p) for p in loc)] if p)
         shown = repr(inputs[loc]) if loc in inputs else ""
         if len(shown) > 60:
             shown = shown[:57] + "..."
         got = f" (got {shown})" if loc in inputs else ""
-        lines.append(f"{path}: {field}: {' or '.join(msgs)}{got}")
+        lines.append(f"{path}: {field}{' or '.join(msgs)}{got}")
     return "\n".join(lines)
 
 
