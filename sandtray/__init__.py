@@ -1,0 +1,92 @@
+"""sparc-sandtray: the food-web Sandtray, a partial-state learner and SPARC supervision.
+
+What a researcher scripts against, in one place (as ``examples/`` shows)::
+
+    import sandtray
+
+    scenario, path = sandtray.load_scenario("default")
+    session = sandtray.build_session(scenario, log=sandtray.EventLog("runs/a/events.jsonl"))
+    session.run()
+    print(sandtray.summarise(session.log.events)["rounds"])
+
+The world (:class:`SandtrayGame`, :class:`FoodWeb`), what the learner sees (:class:`FeatureSpace`)
+and what the robot can do (:class:`ActionCatalogue`); the session and its configuration; the one
+supervisor interface (:class:`Supervisor`, the views it reads and the commands it sends); the child
+interface (:class:`ChildModel`); the log and its metrics; the learner modes. ``load_scenario`` and
+``build_session`` bring scenarios, bots and the session together; they are imported on first use,
+because scenario files build on this package.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from sandtray.actions import ActionCatalogue, RobotAction
+from sandtray.child import ChildModel, ChildMove, ChildPerception, RobotDeed
+from sandtray.eventlog import EventLog, read_events
+from sandtray.features import FeatureSpace
+from sandtray.foodweb import FoodWeb
+from sandtray.game import GameRules, SandtrayGame
+from sandtray.metrics import summarise
+from sandtray.modes import LEARNER_MODES, LearnerMode, learner_mode
+from sandtray.session import Session, SessionConfig
+from sandtray.supervision import (
+    ChildTouch,
+    Command,
+    Control,
+    ProposalView,
+    Respond,
+    Select,
+    Selecting,
+    SessionView,
+    Supervisor,
+)
+
+if TYPE_CHECKING:
+    from sandtray.cli.wiring import build_session
+    from scenarios.catalog import load_scenario
+
+__all__ = [
+    "LEARNER_MODES",
+    "ActionCatalogue",
+    "ChildModel",
+    "ChildMove",
+    "ChildPerception",
+    "ChildTouch",
+    "Command",
+    "Control",
+    "EventLog",
+    "FeatureSpace",
+    "FoodWeb",
+    "GameRules",
+    "LearnerMode",
+    "ProposalView",
+    "Respond",
+    "RobotAction",
+    "RobotDeed",
+    "SandtrayGame",
+    "Select",
+    "Selecting",
+    "Session",
+    "SessionConfig",
+    "SessionView",
+    "Supervisor",
+    "build_session",
+    "learner_mode",
+    "load_scenario",
+    "read_events",
+    "summarise",
+]
+
+
+def __getattr__(name: str) -> Any:
+    """``build_session`` and ``load_scenario``, imported when first asked for."""
+    if name == "build_session":
+        from sandtray.cli.wiring import build_session
+
+        return build_session
+    if name == "load_scenario":
+        from scenarios.catalog import load_scenario
+
+        return load_scenario
+    raise AttributeError(f"module 'sandtray' has no attribute {name!r}")

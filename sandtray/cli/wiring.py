@@ -12,6 +12,7 @@ import numpy as np
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
+from sandtray.child import ChildModel
 from sandtray.eventlog import EventLog
 from sandtray.features import FeatureSpace
 from sandtray.session import Session, SessionConfig
@@ -115,8 +116,10 @@ def build_session(
     log: EventLog | None = None,
     memory: Path | None = None,
     supervisors: Sequence[Supervisor] | None = None,
+    child: ChildModel | None = None,
 ) -> Session:
-    """A ready session; the scenario's supervisor bot supervises unless ``supervisors`` is given."""
+    """A ready session; the scenario's supervisor bot supervises unless ``supervisors`` is given,
+    and the scenario's scripted child plays unless ``child`` (a researcher's own model) is."""
     web = build_web(scenario)
     learner = load_or_new_learner(scenario, memory, *sizes(scenario))
     window = scenario.supervisor.window_s
@@ -132,11 +135,12 @@ def build_session(
     if supervisors is None:
         bot_seed = np.random.SeedSequence([scenario.seed, 1])
         supervisors = [make_bot(web, scenario.supervisor.profile, np.random.default_rng(bot_seed))]
+    player = make_child(scenario) if child is None else child
     meta = {
         "scenario": scenario.name,
         "scenario_file": _file_label(scenario_file),
         "version": package_version(),
-        "child": scenario.child.profile,
+        "child": player.profile,
         "supervisor": scenario.supervisor.profile,
         "settings": scenario.model_dump(mode="json"),
         **web_record(scenario),
@@ -144,7 +148,7 @@ def build_session(
     return Session(
         web=web,
         rules=game_rules(scenario),
-        child=make_child(scenario),
+        child=player,
         learner=learner,
         supervisors=supervisors,
         config=config,
