@@ -28,6 +28,16 @@ ActionKind = Literal[
 ]
 MOVE_KINDS: tuple[str, ...] = ("move_to", "move_close", "move_away")
 SPEECH_KINDS: tuple[str, ...] = ("congratulate", "encourage", "remind_rules")
+HINT_KINDS: tuple[str, ...] = ("move_to", "move_close", "move_away", "draw_attention")
+#: The families a teacher judges differently, and the evaluation reports acceptance by.
+FAMILY_OF_KIND: dict[str, str] = {
+    **dict.fromkeys(HINT_KINDS, "hints"),
+    "congratulate": "praise",
+    "encourage": "encouragement",
+    "remind_rules": "rules",
+    "wait": "wait",
+}
+FAMILIES: tuple[str, ...] = ("hints", "praise", "encouragement", "rules", "wait")
 
 #: Which "time since the last action of this type" dimension each kind updates (wait: none).
 ACTION_TYPE_OF: dict[str, str | None] = {

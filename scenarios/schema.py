@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
+
+from supervisor_ui.bot import check_profile
 
 Unit = Annotated[float, Field(ge=0.0, le=1.0)]
 Positive = Annotated[float, Field(gt=0.0)]
@@ -113,8 +115,9 @@ class ChildConfig(Strict):
 
 
 class SupervisorConfig(Strict):
-    profile: Literal["expert", "noisy", "lazy"] = "expert"
-    """The headless supervisor bot used by ``sandtray simulate``."""
+    profile: Annotated[str, AfterValidator(check_profile)] = "expert"
+    """The headless supervisor bot used by ``sandtray simulate``: one of
+    :data:`supervisor_ui.bot.PROFILES` (expert, noisy, lazy, hinter, strict, slow)."""
     window_s: Annotated[float, Field(gt=0.0, le=60.0)] | Literal["never"] = 2.0
     """Seconds a proposal waits for a reaction before it executes; "never" disables auto-execution."""
 

@@ -29,7 +29,7 @@ its judgement of a proposal flips. Reaction times are log-normal, by default lik
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -37,6 +37,8 @@ import numpy as np
 
 from sandtray.foodweb import FoodWeb
 from sandtray.supervision import Command, ProposalView, Respond, Select, Selecting, SessionView
+from supervisor_ui.teachers import TEACHERS
+from supervisor_ui.verdicts import Teacher, Verdict
 
 
 @dataclass(frozen=True)
@@ -73,7 +75,8 @@ class BotProfile:
     react_window_s: float = 4.0
 
 
-PROFILES: dict[str, BotProfile] = {
+#: The numbers of the rule-based teachers of this module.
+RULE_PROFILES: dict[str, BotProfile] = {
     "expert": BotProfile("expert"),
     "noisy": BotProfile(
         "noisy", attention=0.8, consistency=0.85, reaction_sigma=0.4, initiative=0.7
@@ -99,6 +102,7 @@ class SupervisorBot:
         self.rng = rng
         self._scheduled: list[tuple[float, int, Command]] = []
         self._handled_proposal = 0
+        self.verdicts: dict[int, Verdict] = {}
         self._round = 0
         self._reset_round()
 
@@ -268,9 +272,11 @@ class SupervisorBot:
 
     def _judge(self, view: SessionView, p: ProposalView) -> None:
         pr = self.profile
+        verdict = self.is_right(view, p.action)
+        reason = {True: "right now", None: "not now", False: "wrong"}[verdict]
+        self.verdicts[p.id] = Verdict(p.id, p.action, self._round, view.t, verdict is True, reason)
         if self.rng.random() >= pr.attention:
             return  # missed it: it will run by itself
-        verdict = self.is_right(view, p.action)
         if self.rng.random() >= pr.consistency:
             verdict = not verdict
         if verdict:
@@ -312,7 +318,27 @@ class SupervisorBot:
         return -1.0
 
 
-def make_bot(web: FoodWeb, profile: str, rng: np.random.Generator) -> SupervisorBot:
+BotFactory = Callable[[FoodWeb, np.random.Generator], Teacher]
+
+
+def _rule_bot(profile: BotProfile) -> BotFactory:
+    return lambda web, rng: SupervisorBot(web, profile, rng)
+
+
+#: Every supervisor bot by profile name: the one list the scenario files (``supervisor.profile``),
+#: ``sandtray simulate --supervisor``, ``sandtray bot`` and ``sandtray evaluate`` take names from.
+PROFILES: dict[str, BotFactory] = {
+    **{name: _rule_bot(p) for name, p in RULE_PROFILES.items()},
+    **TEACHERS,
+}
+
+
+def check_profile(profile: str) -> str:
+    """The profile name, or a ValueError naming the allowed ones."""
     if profile not in PROFILES:
         raise ValueError(f"unknown supervisor profile {profile!r}; allowed: {', '.join(PROFILES)}")
-    return SupervisorBot(web, PROFILES[profile], rng)
+    return profile
+
+
+def make_bot(web: FoodWeb, profile: str, rng: np.random.Generator) -> Teacher:
+    return PROFILES[check_profile(profile)](web, rng)

@@ -25,7 +25,8 @@ from websockets.sync.connection import Connection
 from sandtray.api.protocol import view_from_wire
 from sandtray.replay import game_from_start
 from sandtray.supervision import Command, Control, Respond, Select, Selecting
-from supervisor_ui.bot import PROFILES, SupervisorBot, make_bot
+from supervisor_ui.bot import PROFILES, make_bot
+from supervisor_ui.verdicts import Teacher
 
 
 def command_message(cmd: Command) -> dict[str, Any]:
@@ -92,7 +93,7 @@ class RemoteBot:
         self.heartbeat_s = heartbeat_s
         self._log = log
         self._on_message = on_message
-        self.bot: SupervisorBot | None = None
+        self.bot: Teacher | None = None
         self.run_info = BotRun()
         self._next_seq: int | None = None
 

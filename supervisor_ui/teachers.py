@@ -1,0 +1,607 @@
+"""Teacher bots written from the game's goals, each with its own judgement and timing.
+
+They are the held-out check of what the robot learns: none of them shares the expert bot's rules
+(:mod:`supervisor_ui.bot`) or looks at how the learner works. What they all want, as a teacher would:
+the child feeds hungry animals with their real food, stays engaged, and the robot does not talk too
+much or hint what the child is already doing. Where they differ:
+
+* :class:`Hinter` helps early: it wants a hint as soon as an animal gets peckish, and gives hints
+  itself when the robot does not; it praises rarely (only a link the child had not found before).
+* :class:`Strict` lets nothing run that is not clearly useful right now and *cancels* the rest: a
+  hint for an animal that is already beside its food, not hungry, or being moved by the child, a
+  target that is dead or not its food, any utterance too soon after the robot's last one.
+* :class:`Slow` judges reasonably but reacts like a person who is also watching the child: reaction
+  times drawn around the real teacher's (refusals: median 1.11 s, 10-90% 0.80-1.54 s; *Do it*: median
+  1.16 s), some proposals missed altogether and some refusals delayed by a lapse, so that they arrive
+  after the 2 s window, when the action has already run.
+
+Every bot records a :class:`~supervisor_ui.verdicts.Verdict` on each proposal when it appears (its
+judgement, before its attention decides whether it reacts in time), so that the unwanted actions
+that were executed can be counted. All randomness comes from the generator given to the bot.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from sandtray.actions import HINT_KINDS
+from sandtray.foodweb import FoodWeb
+from sandtray.supervision import Command, ProposalView, Respond, Select, Selecting, SessionView
+from supervisor_ui.verdicts import Verdict
+
+#: Gap (board units, between the contact circles) under which an animal counts as beside an item.
+#: The robot's "move close" leaves 0.07; the child feeds an animal by dropping it in contact.
+BESIDE_GAP = 0.1
+
+
+@dataclass(frozen=True)
+class Timing:
+    """How fast and how reliably a teacher reacts."""
+
+    refuse_median_s: float
+    accept_median_s: float
+    """Median time to press *Do it* on a proposal it wants."""
+    select_median_s: float
+    """Median time to compose an action of its own."""
+    sigma: float
+    """Log-normal spread of every reaction time."""
+    p_do_it: float
+    """Probability of confirming a wanted proposal with *Do it* rather than letting it run."""
+    attention: float = 1.0
+    """Probability of noticing a proposal at all (unnoticed: no reaction, it runs)."""
+    lapse: float = 0.0
+    """Probability that a reaction is held up (the teacher was looking at the child)."""
+    lapse_mean_s: float = 0.0
+    """Mean of the exponential delay a lapse adds."""
+    patience_s: float = 2.0
+    """Seconds of the robot being quiet before the teacher acts itself."""
+    initiative: float = 1.0
+    """Probability of acting on a need it sees (decided once per need)."""
+
+
+@dataclass(frozen=True)
+class Judgement:
+    wanted: bool
+    reason: str
+    refusal: str = "cancel"
+    """How it says no: ``"cancel"`` (wrong) or ``"skip"`` (not now)."""
+
+
+def yes(reason: str) -> Judgement:
+    return Judgement(True, reason)
+
+
+def not_now(reason: str) -> Judgement:
+    return Judgement(False, reason, "skip")
+
+
+def wrong(reason: str) -> Judgement:
+    return Judgement(False, reason, "cancel")
+
+
+@dataclass(frozen=True)
+class Need:
+    """An action a teacher wants done and will command itself if the robot does not offer it."""
+
+    action: str
+    items: tuple[str, ...]
+    stamp: float = -1.0
+    """What makes it the same need again (the time of the event it answers; -1: none)."""
+
+
+class Classroom:
+    """What a teacher keeps in mind during a round, from the event stream alone."""
+
+    def __init__(self, web: FoodWeb) -> None:
+        self.web = web
+        self.reset()
+
+    def reset(self) -> None:
+        self.feeds: list[tuple[float, str, str, bool]] = []
+        """(t, eater, eaten species, whether this link was new this round)."""
+        self.fails: list[float] = []
+        self.eaten: set[tuple[str, str]] = set()
+        self.child_touch: dict[str, float] = {}
+        self.child_last = 0.0
+        self.said: dict[str, float] = {}
+        """Last time the robot performed each kind of action."""
+        self.spoke = -math.inf
+        """Last time the robot said anything (every action but *wait* speaks)."""
+        self.hinted: dict[str, float] = {}
+        """Last time the robot hinted about each animal."""
+        self.robot_idle_since = 0.0
+        self.last_offer = -math.inf
+
+    def observe(self, event: Mapping[str, Any]) -> None:
+        kind, t = event["type"], float(event.get("t", 0.0))
+        if kind == "game":
+            items = list(event["items"])
+            if event["kind"] == "eat":
+                pair = (items[0], self.web.spec(items[1]).species)
+                self.feeds.append((t, pair[0], pair[1], pair not in self.eaten))
+                self.eaten.add(pair)
+            elif event["kind"] == "failed_interaction":
+                self.fails.append(t)
+            elif event["kind"] == "touch" and event.get("by") == "child":
+                self.child_touch[items[0]] = t
+                self.child_last = t
+        elif kind == "proposal":
+            self.last_offer = t
+        elif kind in ("robot_done", "robot_failed", "robot_interrupted"):
+            self.robot_idle_since = t
+        elif kind == "execute" and event["action"] != "wait":
+            head, *items = str(event["action"]).split(":")
+            self.said[head] = t
+            self.spoke = t
+            if head in HINT_KINDS and items:
+                self.hinted[items[0]] = t
+
+    # ------------------------------------------------------------------- facts a judgement uses
+    def last_feed(self) -> tuple[float, str, str, bool] | None:
+        return self.feeds[-1] if self.feeds else None
+
+    def last_fail(self) -> float | None:
+        return self.fails[-1] if self.fails else None
+
+    def since(self, t: float | None, now: float) -> float:
+        return math.inf if t is None else now - t
+
+    def said_since(self, head: str, t: float) -> bool:
+        return self.said.get(head, -math.inf) >= t
+
+    def child_on(self, animal: str, now: float, within_s: float) -> bool:
+        """The child moved this animal in the last ``within_s``: hinting it says what it is doing."""
+        return now - self.child_touch.get(animal, -math.inf) < within_s
+
+    def hint_stamp(self, animal: str) -> float:
+        """A need to help this animal is new again once the robot has hinted about it."""
+        return self.hinted.get(animal, -1.0)
+
+    def gap(self, view: SessionView, a: str, b: str) -> float:
+        reach = self.web.spec(a).radius + self.web.spec(b).radius
+        return math.dist(view.positions[a], view.positions[b]) - reach
+
+    def foods_alive(self, view: SessionView, animal: str) -> list[str]:
+        return [f for f in self.web.foods_of(animal) if f in view.alive]
+
+    def food_to_show(self, view: SessionView, animal: str) -> str | None:
+        """The nearest living food of a kind this animal has not eaten this round, else the nearest
+        living food (not one it is already beside)."""
+        foods = [
+            f for f in self.foods_alive(view, animal) if self.gap(view, animal, f) >= BESIDE_GAP
+        ]
+        fresh = [f for f in foods if (animal, self.web.spec(f).species) not in self.eaten]
+        pool = fresh or foods
+        if not pool:
+            return None
+        return min(pool, key=lambda f: self.gap(view, animal, f))
+
+
+class TeacherBot:
+    """What every teacher bot does the same way: notice, judge each proposal once, react after a
+    human delay, and command what it wants when the robot stays quiet. Subclasses give the
+    judgement (:meth:`judge`), the needs (:meth:`need`) and the :class:`Timing`."""
+
+    attending = True
+    timing: Timing
+
+    def __init__(self, web: FoodWeb, rng: np.random.Generator) -> None:
+        self.web = web
+        self.rng = rng
+        self.room = Classroom(web)
+        self.verdicts: dict[int, Verdict] = {}
+        self._round = 0
+        self._seen = 0
+        self._scheduled: list[tuple[float, int, Command]] = []
+        self._composing = False
+        self._stop_composing = False
+        self._declined: set[tuple[str, float]] = set()
+
+    # ----------------------------------------------------------------------------- Supervisor
+    def observe(self, event: Mapping[str, Any]) -> None:
+        if event["type"] == "round_start":
+            self._round = int(event["round"])
+            self.room.reset()
+            self._scheduled.clear()
+            self._declined.clear()
+            # a teacher who was composing when the round ended gives up that action
+            self._stop_composing = self._composing
+        self.room.observe(event)
+
+    def poll(self, view: SessionView) -> Sequence[Command]:
+        out: list[Command] = []
+        if self._stop_composing:
+            self._stop_composing = self._composing = False
+            out.append(Selecting(False))
+        if view.condition != "supervised":
+            return out
+        p = view.proposal
+        if p is not None and p.id > self._seen:
+            self._seen = p.id
+            self._react(view, p)
+        due = sorted((c for c in self._scheduled if c[0] <= view.t + 1e-9), key=lambda c: c[:2])
+        self._scheduled = [c for c in self._scheduled if c[0] > view.t + 1e-9]
+        for _, _, cmd in due:
+            if isinstance(cmd, Respond) and (
+                view.proposal is None or view.proposal.id != cmd.proposal
+            ):
+                continue  # too late: the proposal already ran or was withdrawn
+            if isinstance(cmd, Select):
+                self._composing = False
+                if any(
+                    i in view.animals and i not in view.alive for i in cmd.action.split(":")[1:]
+                ):
+                    out.append(Selecting(False))  # the animal died meanwhile
+                    continue
+            out.append(cmd)
+        if not self._scheduled and view.proposal is None:
+            self._take_initiative(view)
+        return out
+
+    # ----------------------------------------------------------------------------- to write
+    def judge(self, view: SessionView, p: ProposalView) -> Judgement:
+        """This teacher's judgement of a proposal, now."""
+        raise NotImplementedError
+
+    def need(self, view: SessionView) -> Need | None:
+        """What this teacher would command now if the robot offered nothing (None: let it be)."""
+        raise NotImplementedError
+
+    # ----------------------------------------------------------------------------- internals
+    def _delay(self, median: float) -> float:
+        tm = self.timing
+        d = median * math.exp(tm.sigma * self.rng.standard_normal())
+        if tm.lapse > 0 and self.rng.random() < tm.lapse:
+            d += self.rng.exponential(tm.lapse_mean_s)
+        return float(d)
+
+    def _schedule(self, at: float, cmd: Command) -> None:
+        self._scheduled.append((round(at, 9), len(self._scheduled), cmd))
+
+    def _react(self, view: SessionView, p: ProposalView) -> None:
+        j = self.judge(view, p)
+        self.verdicts[p.id] = Verdict(p.id, p.action, view.round, view.t, j.wanted, j.reason)
+        tm = self.timing
+        if self.rng.random() >= tm.attention:
+            return  # never noticed it: it runs by itself
+        if j.wanted:
+            if self.rng.random() < tm.p_do_it:
+                self._schedule(view.t + self._delay(tm.accept_median_s), Respond(p.id, "do_it"))
+            return
+        self._schedule(
+            view.t + self._delay(tm.refuse_median_s),
+            Respond(p.id, "skip" if j.refusal == "skip" else "cancel"),
+        )
+
+    def _take_initiative(self, view: SessionView) -> None:
+        if view.robot_action is not None or self._composing:
+            return
+        quiet_since = max(self.room.robot_idle_since, self.room.last_offer)
+        if view.t - quiet_since < self.timing.patience_s:
+            return
+        need = self.need(view)
+        if need is None:
+            return
+        key = (need.action, need.stamp)
+        if key in self._declined:
+            return
+        self._declined.add(key)
+        if self.rng.random() >= self.timing.initiative:
+            return
+        self._composing = True
+        self._schedule(view.t, Selecting(True))
+        self._schedule(
+            view.t + self._delay(self.timing.select_median_s), Select(need.action, need.items)
+        )
+
+
+def _parts(action: str) -> tuple[str, str | None, str | None]:
+    head, *items = action.split(":")
+    return head, (items[0] if items else None), (items[1] if len(items) > 1 else None)
+
+
+class Hinter(TeacherBot):
+    """Hints early, praises rarely.
+
+    A hint is welcome as soon as an animal drops below ``peckish`` energy, towards a living item it
+    really eats and is not already beside, unless the child is moving that animal or the robot just
+    hinted about it. Praise only for a link the child found for the first time this round. When the
+    robot stays quiet it brings the hungriest neglected animal close to a food it has not tried yet
+    (or, when that food is near already, draws attention to the animal).
+    """
+
+    timing = Timing(
+        refuse_median_s=0.9,
+        accept_median_s=0.95,
+        select_median_s=1.5,
+        sigma=0.2,
+        p_do_it=0.5,
+        attention=0.97,
+        patience_s=1.5,
+    )
+    peckish = 0.8
+    """Energy under which a hint about an animal is welcome."""
+    help_below = 0.7
+    """Energy under which it gives a hint itself."""
+
+    def judge(self, view: SessionView, p: ProposalView) -> Judgement:
+        room, t = self.room, view.t
+        head, subject, target = _parts(p.action)
+        if head in ("move_to", "move_close", "draw_attention"):
+            assert subject is not None
+            if subject not in view.alive:
+                return wrong("dead")
+            if subject not in view.animals:
+                return wrong("a plant cannot be fed") if head == "draw_attention" else wrong("?")
+            if target is not None:
+                if target not in view.alive:
+                    return wrong("target dead")
+                if not self.web.can_eat(subject, target):
+                    return wrong("not its food")
+                if room.gap(view, subject, target) < BESIDE_GAP:
+                    return not_now("already beside its food")
+            if room.child_on(subject, t, 3.0):
+                return not_now("the child is on it")
+            if view.energies[subject] >= self.peckish:
+                return not_now("not hungry yet")
+            if t - room.hinted.get(subject, -math.inf) < 6.0:
+                return not_now("just hinted")
+            return yes("a hungry animal")
+        if head == "move_away":
+            assert subject is not None and target is not None
+            threatened = target in view.animals and self.web.can_eat(target, subject)
+            if threatened and room.gap(view, subject, target) < BESIDE_GAP:
+                return yes("saved from a predator")
+            return wrong("a pointless move")
+        if head == "congratulate":
+            feed = room.last_feed()
+            if feed is None or t - feed[0] > 3.0 or room.said_since("congratulate", feed[0]):
+                return not_now("nothing to praise")
+            if not feed[3]:
+                return not_now("praises a new link only")
+            if room.since(room.said.get("congratulate"), t) < 30.0:
+                return not_now("praised recently")
+            return yes("a new link")
+        if head == "encourage":
+            if t - room.child_last >= 8.0 and room.since(room.said.get("encourage"), t) >= 15.0:
+                return yes("the child is idle")
+            return not_now("the child is playing")
+        if head == "remind_rules":
+            fail = room.last_fail()
+            if fail is None or t - fail > 4.0 or room.said_since("remind_rules", fail):
+                return not_now("no mistake to answer")
+            if room.since(room.said.get("remind_rules"), t) < 20.0:
+                return not_now("reminded recently")
+            return yes("a fresh mistake")
+        return wrong("unexpected")
+
+    def need(self, view: SessionView) -> Need | None:
+        room, t = self.room, view.t
+        candidates = sorted(
+            (
+                a
+                for a in view.animals
+                if a in view.alive
+                and view.energies[a] < self.help_below
+                and not room.child_on(a, t, 6.0)
+                and t - room.hinted.get(a, -math.inf) >= 10.0
+            ),
+            key=lambda a: view.energies[a],
+        )
+        for animal in candidates:
+            food = room.food_to_show(view, animal)
+            if food is None:
+                continue
+            if room.gap(view, animal, food) > 0.15:
+                return Need(f"move_close:{animal}:{food}", (animal, food), room.hint_stamp(animal))
+            return Need(f"draw_attention:{animal}", (animal,), room.hint_stamp(animal))
+        if t - room.child_last >= 12.0 and room.since(room.said.get("encourage"), t) >= 20.0:
+            return Need("encourage", (), stamp=room.child_last)
+        return None
+
+
+class Strict(TeacherBot):
+    """Cancels anything not clearly useful right now.
+
+    Nothing may be said within ``quiet_s`` of the robot's last utterance. A move to food is useful
+    only for an animal under ``hungry_below`` that is not already beside that food, not being moved
+    by the child, and not hinted in the last 20 s, towards a living item it eats; attention only to an
+    animal in real trouble that the child has not touched for a while; praise only right after a
+    feed; a reminder only right after a mistake, once in 30 s; encouragement only to a child idle for
+    15 s. Everything else is cancelled, never merely skipped. It commands little itself: food for an
+    animal close to dying, and the rules after a mistake the robot let pass.
+    """
+
+    timing = Timing(
+        refuse_median_s=1.0,
+        accept_median_s=1.2,
+        select_median_s=2.0,
+        sigma=0.3,
+        p_do_it=0.1,
+        patience_s=2.0,
+    )
+    quiet_s = 5.0
+    hungry_below = 0.5
+    dying_below = 0.3
+
+    def judge(self, view: SessionView, p: ProposalView) -> Judgement:
+        room, t = self.room, view.t
+        head, subject, target = _parts(p.action)
+        if t - room.spoke < self.quiet_s:
+            return wrong("too soon after the last utterance")
+        if head in ("move_to", "move_close"):
+            assert subject is not None and target is not None
+            if subject not in view.alive or target not in view.alive:
+                return wrong("dead")
+            if not self.web.can_eat(subject, target):
+                return wrong("not its food")
+            if view.energies[subject] >= self.hungry_below:
+                return wrong("not hungry")
+            if room.gap(view, subject, target) < BESIDE_GAP:
+                return wrong("already beside its food")
+            if room.child_on(subject, t, 5.0):
+                return wrong("the child is on it")
+            if t - room.hinted.get(subject, -math.inf) < 20.0:
+                return wrong("hinted already")
+            return yes("a hungry animal, far from its food")
+        if head == "draw_attention":
+            assert subject is not None
+            if subject not in view.alive or subject not in view.animals:
+                return wrong("not a living animal")
+            if view.energies[subject] >= 0.4:
+                return wrong("not in trouble")
+            if room.child_on(subject, t, 10.0):
+                return wrong("the child has seen it")
+            if t - room.hinted.get(subject, -math.inf) < 20.0:
+                return wrong("hinted already")
+            return yes("an animal in trouble")
+        if head == "move_away":
+            assert subject is not None and target is not None
+            threatened = target in view.alive and self.web.can_eat(target, subject)
+            if subject in view.alive and threatened and room.gap(view, subject, target) < 0.08:
+                return yes("saved from a predator")
+            return wrong("a pointless move")
+        if head == "congratulate":
+            feed = room.last_feed()
+            if feed is not None and t - feed[0] <= 2.5 and not room.said_since(head, feed[0]):
+                return yes("a fresh feed")
+            return wrong("nothing to praise")
+        if head == "remind_rules":
+            fail = room.last_fail()
+            fresh = fail is not None and t - fail <= 3.0 and not room.said_since(head, fail)
+            if fresh and room.since(room.said.get(head), t) >= 30.0:
+                return yes("a fresh mistake")
+            return wrong("no fresh mistake")
+        if head == "encourage":
+            if t - room.child_last >= 15.0:
+                return yes("the child is idle")
+            return wrong("the child is playing")
+        return wrong("unexpected")
+
+    def need(self, view: SessionView) -> Need | None:
+        room, t = self.room, view.t
+        fail = room.last_fail()
+        if (
+            fail is not None
+            and len(room.fails) >= 2
+            and t - fail <= 6.0
+            and not room.said_since("remind_rules", fail)
+            and room.since(room.said.get("remind_rules"), t) >= 30.0
+        ):
+            return Need("remind_rules", (), stamp=fail)
+        dying = sorted(
+            (
+                a
+                for a in view.animals
+                if a in view.alive
+                and view.energies[a] < self.dying_below
+                and not room.child_on(a, t, 8.0)
+                and t - room.hinted.get(a, -math.inf) >= 20.0
+            ),
+            key=lambda a: view.energies[a],
+        )
+        for animal in dying:
+            foods = [
+                f for f in room.foods_alive(view, animal) if room.gap(view, animal, f) >= BESIDE_GAP
+            ]
+            if foods:
+                food = min(foods, key=lambda f: room.gap(view, animal, f))
+                return Need(f"move_to:{animal}:{food}", (animal, food), room.hint_stamp(animal))
+        return None
+
+
+class Slow(TeacherBot):
+    """Judges reasonably, reacts like a busy person.
+
+    Its judgement: a move towards a living item the animal eats is good once the animal is under 0.6
+    energy and not already beside it (wrong food or a dead item: cancel; too early: not now);
+    attention to a hungry animal the child is not handling; praise within 5 s of any feed, at most
+    every 10 s; a reminder within 5 s of a mistake; encouragement after 10 s without a move. Moving
+    animals away is never wanted. Its timing is the real teacher's, with lapses: it misses 15% of
+    proposals, and one reaction in five is held up by an exponential delay (mean 1.2 s), so that
+    about a tenth of its refusals arrive after the 2 s window.
+    """
+
+    timing = Timing(
+        refuse_median_s=1.11,
+        accept_median_s=1.16,
+        select_median_s=3.0,
+        sigma=0.255,
+        p_do_it=0.2,
+        attention=0.85,
+        lapse=0.2,
+        lapse_mean_s=1.2,
+        patience_s=3.0,
+        initiative=0.6,
+    )
+
+    def judge(self, view: SessionView, p: ProposalView) -> Judgement:
+        room, t = self.room, view.t
+        head, subject, target = _parts(p.action)
+        if head in ("move_to", "move_close"):
+            assert subject is not None and target is not None
+            if subject not in view.alive or target not in view.alive:
+                return wrong("dead")
+            if not self.web.can_eat(subject, target):
+                return wrong("not its food")
+            if room.gap(view, subject, target) < BESIDE_GAP:
+                return not_now("already beside its food")
+            if view.energies[subject] >= 0.6:
+                return not_now("not hungry yet")
+            return yes("a hungry animal")
+        if head == "draw_attention":
+            assert subject is not None
+            if subject not in view.alive or subject not in view.animals:
+                return wrong("not a living animal")
+            if view.energies[subject] >= 0.5 or room.child_on(subject, t, 5.0):
+                return not_now("not needed")
+            return yes("a hungry animal")
+        if head == "move_away":
+            return wrong("a pointless move")
+        if head == "congratulate":
+            feed = room.last_feed()
+            if feed is not None and t - feed[0] <= 5.0:
+                if room.since(room.said.get(head), t) >= 10.0:
+                    return yes("a feed")
+                return not_now("praised recently")
+            return not_now("nothing to praise")
+        if head == "remind_rules":
+            fail = room.last_fail()
+            if fail is not None and t - fail <= 5.0 and not room.said_since(head, fail):
+                return yes("a mistake")
+            return not_now("no mistake")
+        if head == "encourage":
+            if t - room.child_last >= 10.0:
+                return yes("the child is idle")
+            return not_now("the child is playing")
+        return wrong("unexpected")
+
+    def need(self, view: SessionView) -> Need | None:
+        room, t = self.room, view.t
+        hungry = sorted(
+            (
+                a
+                for a in view.animals
+                if a in view.alive
+                and view.energies[a] < 0.45
+                and not room.child_on(a, t, 10.0)
+                and t - room.hinted.get(a, -math.inf) >= 20.0
+            ),
+            key=lambda a: view.energies[a],
+        )
+        for animal in hungry:
+            food = room.food_to_show(view, animal)
+            if food is not None:
+                return Need(f"move_close:{animal}:{food}", (animal, food), room.hint_stamp(animal))
+        if t - room.child_last >= 20.0:
+            return Need("encourage", (), stamp=room.child_last)
+        return None
+
+
+#: The teacher bots of this module by profile name (registered in :data:`supervisor_ui.bot.PROFILES`).
+TEACHERS: dict[str, type[TeacherBot]] = {"hinter": Hinter, "strict": Strict, "slow": Slow}
