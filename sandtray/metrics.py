@@ -7,6 +7,8 @@ from typing import Any
 
 #: Supervisor responses that count as an intervention (a reaction of the teacher).
 INTERVENTIONS = ("cancel", "skip", "do_it", "remove")
+#: Responses after which a proposal ran: nobody reacted in the window, or *Do it*.
+ACCEPTED = ("none", "do_it")
 ROUND_FIELDS = (
     "proposals", "accepted", "cancelled", "skipped", "removed", "teacher_selected", "acceptance_ratio",
     "autonomy", "interventions_per_min", "unique_eatings", "failed_interactions", "deaths", "points",
@@ -67,7 +69,7 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
             rs["proposals"] += 1
         elif kind == "response":
             resp = ev["response"]
-            if resp in ("none", "do_it"):
+            if resp in ACCEPTED:
                 rs["accepted"] += 1
             elif resp == "cancel":
                 rs["cancelled"] += 1

@@ -1,0 +1,201 @@
+"""``sandtray evaluate``: learner modes against every teacher bot and child profile, round by round,
+with the issue's targets checked per teacher and overall (see :mod:`sandtray.evaluation`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from sandtray.cli import CliError, console
+from sandtray.cli.study import _seeds
+from sandtray.evaluation import DEFAULT_CHILDREN, TARGETS, aggregate, check_targets, plan, run_job
+from sandtray.teaching_report import TableRows, all_tables, markdown
+from scenarios.catalog import DEFAULT_SCENARIO, load_scenario, shipped_profiles
+
+DEFAULT_SEEDS = "1-25"
+
+
+def _names(text: str) -> list[str]:
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError(f"expected comma-separated names, got {text!r}")
+    return names
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "evaluate",
+        help="learner modes against every teacher bot and child, per round, with the targets",
+        description=__doc__,
+    )
+    p.add_argument("--scenario", default=DEFAULT_SCENARIO, help="a shipped name or a .toml path")
+    p.add_argument(
+        "--modes", type=_names, help="learner modes, e.g. sparc-2019,full-state (default: all)"
+    )
+    p.add_argument("--teachers", type=_names, help="teacher bot profiles (default: all)")
+    p.add_argument(
+        "--children",
+        type=_names,
+        default=list(DEFAULT_CHILDREN),
+        help=f"child profiles (default: {','.join(DEFAULT_CHILDREN)})",
+    )
+    p.add_argument(
+        "--seeds", default=DEFAULT_SEEDS, help=f"e.g. 1-25 or 1,4,9 (default {DEFAULT_SEEDS})"
+    )
+    p.add_argument("--rounds", type=int, help="override the number of rounds per session")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes")
+    p.add_argument(
+        "--write", type=Path, help="write the tables as Markdown (e.g. docs/teaching.md)"
+    )
+    p.add_argument("--json", type=Path, help="write every figure and target as JSON")
+    p.add_argument("--logs", type=Path, help="keep every session's event log and verdicts here")
+    p.set_defaults(func=run)
+
+
+def _check(kind: str, names: list[str], allowed: list[str]) -> None:
+    unknown = [n for n in names if n not in allowed]
+    if unknown:
+        raise CliError(
+            f"option --{kind}: unknown {', '.join(map(repr, unknown))}; allowed: {', '.join(allowed)}"
+        )
+
+
+def run(args: argparse.Namespace) -> int:
+    from sandtray.modes import LEARNER_MODES
+    from supervisor_ui.bot import PROFILES
+
+    load_scenario(args.scenario)  # fail before anything runs
+    modes = args.modes or list(LEARNER_MODES)
+    teachers = args.teachers or list(PROFILES)
+    _check("modes", modes, list(LEARNER_MODES))
+    _check("teachers", teachers, list(PROFILES))
+    _check("children", args.children, list(shipped_profiles()))
+    try:
+        seeds = _seeds(args.seeds)
+    except argparse.ArgumentTypeError as e:
+        raise CliError(f"option --seeds: {e}") from None
+    if args.rounds is not None and args.rounds < 1:
+        raise CliError(f"option --rounds: must be at least 1 (got {args.rounds})")
+    if args.workers < 1:
+        raise CliError(f"option --workers: must be at least 1 (got {args.workers})")
+    jobs = plan(modes, teachers, args.children, seeds)
+    logs = None if args.logs is None else str(args.logs)
+    started = time.perf_counter()
+    results: list[dict[str, Any]] = []
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, console=console) as progress, ProcessPoolExecutor(args.workers) as pool:
+        task = progress.add_task("sessions", total=len(jobs))
+        futures = [pool.submit(run_job, job, args.scenario, args.rounds, logs) for job in jobs]
+        for done in as_completed(futures):
+            results.append(done.result())
+            progress.advance(task)
+    elapsed = time.perf_counter() - started
+    cells = aggregate(results)["cells"]
+    targets = check_targets(cells)
+    tables = all_tables(cells, targets, modes, teachers, args.children)
+    for table in tables:
+        console.print(_rich(table))
+    verdicts = _verdict_lines(targets, modes)
+    for line in verdicts:
+        console.print(line)
+    command = _command(args, modes, teachers)
+    console.print(f"{len(jobs)} runs ({len(seeds)} seeds) in {elapsed:.0f} s. Command: {command}")
+    if args.json is not None:
+        data = {
+            "command": command,
+            "modes": modes,
+            "teachers": teachers,
+            "children": args.children,
+            "seeds": seeds,
+            "cells": {"/".join(k): v for k, v in sorted(cells.items())},
+            "targets": targets,
+        }
+        args.json.write_text(json.dumps(data, indent=1) + "\n")
+    if args.write is not None:
+        args.write.parent.mkdir(parents=True, exist_ok=True)
+        args.write.write_text(_page(command, len(seeds), verdicts, tables))
+        console.print(f"Written: {args.write}")
+    return 0
+
+
+def _rich(t: TableRows) -> Table:
+    table = Table(title=t.title)
+    for i, col in enumerate(t.header):
+        table.add_column(
+            col.replace(" r", "\nr", 1) if i else col, justify="left" if i == 0 else "right"
+        )
+    for row in t.rows:
+        table.add_row(*row)
+    return table
+
+
+def _verdict_lines(targets: dict[str, Any], modes: list[str]) -> list[str]:
+    """One line per mode and target: holds for every teacher, or the teachers it fails for."""
+    lines = []
+    for mode in modes:
+        for t in TARGETS:
+            entry = targets[mode][t.name]
+            failing = [name for name, ok in entry["teachers"].items() if not ok]
+            status = (
+                "holds for every teacher" if entry["overall"] else f"fails for {', '.join(failing)}"
+            )
+            lines.append(f"{mode}: {t.text}: {status}")
+    return lines
+
+
+def _command(args: argparse.Namespace, modes: list[str], teachers: list[str]) -> str:
+    parts = ["sandtray evaluate"]
+    if args.scenario != DEFAULT_SCENARIO:
+        parts += ["--scenario", args.scenario]
+    parts += ["--modes", ",".join(modes), "--teachers", ",".join(teachers)]
+    parts += ["--children", ",".join(args.children), "--seeds", args.seeds]
+    if args.rounds is not None:
+        parts += ["--rounds", str(args.rounds)]
+    if args.write is not None:
+        parts += ["--write", str(args.write)]
+    return " ".join(parts)
+
+
+def _page(command: str, n_seeds: int, verdicts: list[str], tables: list[TableRows]) -> str:
+    date = time.strftime("%Y-%m-%d", time.gmtime())
+    head = f"""# Teaching: learner modes against teachers they were not tuned to
+
+Generated on {date} by
+
+    {command}
+
+For every learner mode, teacher bot and child profile, {n_seeds} seeds: a supervised session teaches a
+memory (4 rounds), then the same kind of child meets the robot alone on that memory (autonomous) and
+a passive robot, both on the study's test seed. The teachers: `expert`, `noisy` and `lazy` (the
+project's rule-based bot, `supervisor_ui/bot.py`) and `hinter`, `strict` and `slow`
+(`supervisor_ui/teachers.py`), written from the game's goals and never tuned to the learner.
+
+- **acceptance**: proposals that ran (nobody reacted in the 2 s window, or *Do it*) over proposals
+  offered, pooled over seeds; per family: hints (move to / close / away, draw attention), praise,
+  encouragement, rules. The robot's *wait* is never offered on screen: its row is the share of the
+  robot's waits the teacher let stand (no command of its own within the proposal gap).
+- **unwanted executed**: proposals the teacher judged unwanted (its verdict, recorded when the
+  proposal appeared) that ran anyway, because its "no" was missed or came after the window.
+- **alone / passive**: the autonomous robot on the taught memory, and a passive robot, with the same
+  child. Utterances: every executed action but *wait* speaks.
+
+## Targets (issue 9)
+
+A target counts only when it holds for every teacher (and, for a teacher, for every child).
+
+"""
+    body = "\n".join(f"- {line}" for line in verdicts)
+    return head + body + "\n\n## Tables\n\n" + markdown(tables)

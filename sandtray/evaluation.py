@@ -1,0 +1,367 @@
+"""Teaching evaluation: learner modes against every teacher bot and several children, round by round.
+
+For each learner mode, teacher bot, child profile and seed, a supervised session teaches a memory
+(the teacher keeps a verdict on every proposal); the same kind of child then meets the robot acting
+alone on that memory, and a passive robot (both on the study's test seed, so they meet the same
+child). Every figure is computed from the sessions' event logs plus the teacher's verdicts:
+
+* **acceptance** overall and per action family: proposals that ran (no reaction or *Do it*) over
+  proposals offered, pooled over seeds. The *wait* family is never offered on screen: there it is the
+  share of the robot's waits the teacher let stand (no command of its own within the proposal gap);
+* **interventions per minute** (:func:`sandtray.metrics.summarise`);
+* **unwanted actions executed**: proposals the teacher judged unwanted that ran anyway (its "no" was
+  missed or came after the window);
+* **the robot alone**: unique eatings (alone, passive, supervised) and robot utterances per minute
+  (alone and supervised).
+
+The issue's targets are then checked for every (mode, teacher, child) cell: a target holds for a
+teacher when it holds for every child, and overall when it holds for every teacher.
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from sandtray.actions import FAMILIES, FAMILY_OF_KIND
+from sandtray.eventlog import EventLog
+from sandtray.metrics import ACCEPTED, summarise
+from scenarios.catalog import load_scenario
+from scenarios.schema import Scenario
+
+#: Seeds of the test sessions are offset, so the child met alone is not the one that taught (as in
+#: ``sandtray study``).
+TEST_SEED_OFFSET = 10_000
+DEFAULT_CHILDREN: tuple[str, ...] = ("typical", "shy", "impulsive")
+#: The issue's number of seeds for the targets.
+TARGET_SEEDS = 25
+
+
+@dataclass(frozen=True)
+class Job:
+    """One unit of work: a supervised session and the robot alone on its memory (``taught``), or a
+    passive robot with the child of a test seed (``passive``)."""
+
+    kind: str
+    child: str
+    seed: int
+    mode: str = ""
+    teacher: str = ""
+
+    @property
+    def name(self) -> str:
+        if self.kind == "passive":
+            return f"passive-{self.child}-s{self.seed}"
+        return f"{self.mode}-{self.teacher}-{self.child}-s{self.seed}"
+
+
+def plan(
+    modes: Sequence[str], teachers: Sequence[str], children: Sequence[str], seeds: Sequence[int]
+) -> list[Job]:
+    jobs = [
+        Job("taught", child, seed, mode, teacher)
+        for mode in modes
+        for teacher in teachers
+        for child in children
+        for seed in seeds
+    ]
+    return jobs + [Job("passive", child, seed) for child in children for seed in seeds]
+
+
+# ------------------------------------------------------------------------------ one session's figures
+def round_figures(
+    events: Sequence[Mapping[str, Any]],
+    verdicts: Mapping[int, Mapping[str, Any]] | None = None,
+    *,
+    gap_s: float = 2.0,
+) -> list[dict[str, Any]]:
+    """Per round of one session: the counts the evaluation pools (see the module docstring)."""
+    summary = summarise(events)
+    per: dict[int, dict[str, Any]] = {}
+    for r in summary["rounds"]:
+        per[r["round"]] = {
+            "round": r["round"],
+            "minutes": r["duration_s"] / 60.0,
+            "proposals": r["proposals"],
+            "accepted": r["accepted"],
+            "interventions_per_min": r["interventions_per_min"],
+            "teacher_selected": r["teacher_selected"],
+            "unique_eatings": r["unique_eatings"],
+            "utterances": 0,
+            "unwanted_executed": 0,
+            "unwanted_proposed": 0,
+            "waits": 0,
+            "waits_overruled": 0,
+            **{f"{f}_proposals": 0 for f in FAMILIES},
+            **{f"{f}_accepted": 0 for f in FAMILIES},
+        }
+    family_of: dict[int, str] = {}
+    waits: list[tuple[int, float]] = []
+    for ev in events:
+        r = per.get(ev.get("round", 0))
+        if r is None:
+            continue
+        kind = ev["type"]
+        if kind == "proposal":
+            fam = FAMILY_OF_KIND[str(ev["action"]).split(":")[0]]
+            family_of[int(ev["id"])] = fam
+            r[f"{fam}_proposals"] += 1
+            verdict = (verdicts or {}).get(int(ev["id"]))
+            if verdict is not None and not verdict["wanted"]:
+                r["unwanted_proposed"] += 1
+        elif kind == "response" and ev["response"] in ACCEPTED:
+            pid = int(ev["proposal"])
+            r[f"{family_of[pid]}_accepted"] += 1
+            verdict = (verdicts or {}).get(pid)
+            if verdict is not None and not verdict["wanted"]:
+                r["unwanted_executed"] += 1
+        elif kind == "execute" and ev["action"] != "wait":
+            r["utterances"] += 1
+        elif kind == "robot_waits":
+            r["waits"] += 1
+            waits.append((ev["round"], float(ev["t"])))
+        elif kind == "reward" and ev["source"] == "teacher":
+            overruled = [w for w in waits if w[0] == ev["round"] and 0 <= ev["t"] - w[1] <= gap_s]
+            for w in overruled:
+                waits.remove(w)
+                r["waits_overruled"] += 1
+    for r in per.values():
+        r["wait_proposals"] = r["waits"]
+        r["wait_accepted"] = r["waits"] - r["waits_overruled"]
+        r["utterances_per_min"] = r["utterances"] / r["minutes"] if r["minutes"] > 0 else None
+    return [per[k] for k in sorted(per)]
+
+
+# ------------------------------------------------------------------------------ running
+def _scenario(base: Scenario, **fields: Any) -> Scenario:
+    from sandtray.cli.wiring import with_overrides
+
+    child = fields.pop("child")
+    scenario = with_overrides(base, **fields)
+    data = scenario.model_dump()
+    data["child"]["profile"] = child
+    return Scenario.model_validate(data)
+
+
+def run_job(job: Job, scenario_ref: str, rounds: int | None, logs: str | None) -> dict[str, Any]:
+    """Run one job (in a worker process); returns its per-round figures."""
+    from sandtray.cli.wiring import build_session
+
+    base, path = load_scenario(scenario_ref)
+    out = None if logs is None else Path(logs) / job.name
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+
+    def session_log(condition: str) -> EventLog:
+        return EventLog(None if out is None else out / f"{condition}.jsonl")
+
+    result: dict[str, Any] = {"job": job.__dict__}
+    if job.kind == "passive":
+        scenario = _scenario(
+            base,
+            seed=job.seed + TEST_SEED_OFFSET,
+            condition="passive",
+            rounds=rounds,
+            child=job.child,
+        )
+        log = session_log("passive")
+        try:
+            build_session(scenario, scenario_file=path, log=log).run()
+        finally:
+            log.close()
+        result["passive"] = round_figures(log.events)
+        return result
+    common = {"rounds": rounds, "child": job.child, "supervisor": job.teacher}
+    taught = _scenario(base, seed=job.seed, condition="supervised", learner_mode=job.mode, **common)
+    log = session_log("supervised")
+    try:
+        session = build_session(taught, scenario_file=path, log=log)
+        session.run()
+    finally:
+        log.close()
+    teacher = session.supervisors[0]
+    verdicts = {pid: v.to_dict() for pid, v in getattr(teacher, "verdicts", {}).items()}
+    gap = taught.learner.proposal_gap_s
+    result["supervised"] = round_figures(log.events, verdicts, gap_s=gap)
+    if out is not None:
+        import json
+
+        (out / "verdicts.json").write_text(json.dumps(verdicts, indent=1) + "\n")
+    alone = _scenario(
+        base,
+        seed=job.seed + TEST_SEED_OFFSET,
+        condition="autonomous",
+        learner_mode=job.mode,
+        **common,
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        memory = Path(tmp) / "memory.npz"
+        session.learner.save(memory)
+        log = session_log("autonomous")
+        try:
+            build_session(alone, scenario_file=path, log=log, memory=memory).run()
+        finally:
+            log.close()
+    result["alone"] = round_figures(log.events, gap_s=gap)
+    return result
+
+
+# ------------------------------------------------------------------------------ aggregating
+def _mean(values: Iterable[float | None]) -> float | None:
+    present = [v for v in values if v is not None]
+    return statistics.fmean(present) if present else None
+
+
+def _ratio(num: float, den: float) -> float | None:
+    return num / den if den else None
+
+
+def aggregate(results: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """Per (mode, teacher, child) the per-round figures, pooled or averaged over seeds."""
+    results = sorted(results, key=lambda r: Job(**r["job"]).name)
+    passive: dict[str, list[list[dict[str, Any]]]] = {}
+    taught: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
+    for r in results:
+        job = Job(**r["job"])
+        if job.kind == "passive":
+            passive.setdefault(job.child, []).append(r["passive"])
+        else:
+            taught.setdefault((job.mode, job.teacher, job.child), []).append(r)
+    cells: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
+    for key, runs in taught.items():
+        n_rounds = max(len(run["supervised"]) for run in runs)
+        rounds = []
+        for i in range(n_rounds):
+            sup = [run["supervised"][i] for run in runs if len(run["supervised"]) > i]
+            alone = [run["alone"][i] for run in runs if len(run["alone"]) > i]
+            pas = [p[i] for p in passive.get(key[2], []) if len(p) > i]
+            row: dict[str, Any] = {
+                "round": i + 1,
+                "seeds": len(sup),
+                "acceptance": _ratio(
+                    sum(s["accepted"] for s in sup), sum(s["proposals"] for s in sup)
+                ),
+                **{
+                    f: _ratio(
+                        sum(s[f"{f}_accepted"] for s in sup), sum(s[f"{f}_proposals"] for s in sup)
+                    )
+                    for f in FAMILIES
+                },
+                "proposals": _mean(s["proposals"] for s in sup),
+                "hints_proposed": _mean(s["hints_proposals"] for s in sup),
+                "teacher_selected": _mean(s["teacher_selected"] for s in sup),
+                "interventions_per_min": _mean(s["interventions_per_min"] for s in sup),
+                "unwanted_executed": _mean(s["unwanted_executed"] for s in sup),
+                "eat_supervised": _mean(s["unique_eatings"] for s in sup),
+                "eat_alone": _mean(s["unique_eatings"] for s in alone),
+                "eat_passive": _mean(s["unique_eatings"] for s in pas),
+                "utter_supervised": _mean(s["utterances_per_min"] for s in sup),
+                "utter_alone": _mean(s["utterances_per_min"] for s in alone),
+            }
+            rounds.append(row)
+        cells[key] = rounds
+    return {"cells": cells}
+
+
+# ------------------------------------------------------------------------------ targets
+@dataclass(frozen=True)
+class Target:
+    name: str
+    text: str
+    check: Callable[[Sequence[Mapping[str, Any]]], tuple[float | None, bool]]
+    """From a cell's rounds: the figure the target rests on (its worst case) and whether it holds."""
+    spec: str = ".2f"
+
+
+def _last(rounds: Sequence[Mapping[str, Any]], key: str) -> float | None:
+    return rounds[-1][key] if rounds else None
+
+
+def _holds(value: float | None, ok: Callable[[float], bool]) -> tuple[float | None, bool]:
+    return value, value is not None and ok(value)
+
+
+def _worst(values: Iterable[float | None], *, low: bool) -> float | None:
+    vals = list(values)
+    if not vals or any(v is None for v in vals):
+        return None
+    present = [v for v in vals if v is not None]
+    return min(present) if low else max(present)
+
+
+def _interventions_ratio(rounds: Sequence[Mapping[str, Any]]) -> tuple[float | None, bool]:
+    first, last = rounds[0]["interventions_per_min"], rounds[-1]["interventions_per_min"]
+    if first is None or last is None or first <= 0 or len(rounds) < 2:
+        return None, False
+    return _holds(last / first, lambda v: v <= 0.5)
+
+
+def _diff(rounds: Sequence[Mapping[str, Any]], a: str, b: str, *, low: bool) -> float | None:
+    return _worst((None if r[a] is None or r[b] is None else r[a] - r[b] for r in rounds), low=low)
+
+
+TARGETS: tuple[Target, ...] = (
+    Target(
+        "acceptance",
+        "acceptance in the last round >= 0.8",
+        lambda rs: _holds(_last(rs, "acceptance"), lambda v: v >= 0.8),
+    ),
+    Target(
+        "hints",
+        "hints accepted in the last round >= 0.6",
+        lambda rs: _holds(_last(rs, "hints"), lambda v: v >= 0.6),
+    ),
+    Target(
+        "workload",
+        "interventions/min, last round / round 1 <= 0.5",
+        _interventions_ratio,
+    ),
+    Target(
+        "unwanted",
+        "unwanted actions executed per round <= 0.2 (worst round)",
+        lambda rs: _holds(
+            _worst((r["unwanted_executed"] for r in rs), low=False), lambda v: v <= 0.2
+        ),
+    ),
+    Target(
+        "alone>=passive",
+        "unique eatings, alone - passive >= 0 (worst round)",
+        lambda rs: _holds(_diff(rs, "eat_alone", "eat_passive", low=True), lambda v: v >= 0),
+        "+.2f",
+    ),
+    Target(
+        "alone~supervised",
+        "unique eatings, alone - supervised >= -0.5 (worst round)",
+        lambda rs: _holds(_diff(rs, "eat_alone", "eat_supervised", low=True), lambda v: v >= -0.5),
+        "+.2f",
+    ),
+    Target(
+        "quiet alone",
+        "utterances/min, alone - supervised <= 0 (worst round)",
+        lambda rs: _holds(
+            _diff(rs, "utter_alone", "utter_supervised", low=False), lambda v: v <= 0
+        ),
+        "+.2f",
+    ),
+)
+
+
+def check_targets(
+    cells: Mapping[tuple[str, str, str], Sequence[Mapping[str, Any]]],
+) -> dict[str, Any]:
+    """Per mode and target: per (teacher, child) the figure and whether it holds; per teacher whether
+    it holds for every child; overall whether it holds for every teacher."""
+    out: dict[str, Any] = {}
+    for mode, teacher, child in sorted(cells):
+        per_mode = out.setdefault(mode, {})
+        for target in TARGETS:
+            value, ok = target.check(cells[(mode, teacher, child)])
+            entry = per_mode.setdefault(target.name, {"cells": {}, "teachers": {}, "overall": True})
+            entry["cells"][f"{teacher}/{child}"] = {"value": value, "holds": ok}
+            entry["teachers"][teacher] = entry["teachers"].get(teacher, True) and ok
+            entry["overall"] = entry["overall"] and ok
+    return out

@@ -1,0 +1,136 @@
+"""The teaching evaluation's tables (:mod:`sandtray.evaluation`), as plain rows: the command line
+prints them with rich, ``--write`` renders them as the Markdown of ``docs/teaching.md``."""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from sandtray.evaluation import TARGETS
+
+#: The rows of a round table: (figure, label, format).
+ROUND_ROWS: tuple[tuple[str, str, str], ...] = (
+    ("acceptance", "acceptance", ".2f"),
+    ("hints", "· hints", ".2f"),
+    ("praise", "· praise", ".2f"),
+    ("encouragement", "· encouragement", ".2f"),
+    ("rules", "· rules", ".2f"),
+    ("wait", "· wait (let stand)", ".2f"),
+    ("proposals", "proposals", ".1f"),
+    ("hints_proposed", "· hints proposed", ".1f"),
+    ("teacher_selected", "teacher's own actions", ".1f"),
+    ("interventions_per_min", "interventions/min", ".1f"),
+    ("unwanted_executed", "unwanted executed", ".2f"),
+    ("eat_supervised", "unique eatings: supervised", ".1f"),
+    ("eat_alone", "· alone", ".1f"),
+    ("eat_passive", "· passive", ".1f"),
+    ("utter_supervised", "utterances/min: supervised", ".1f"),
+    ("utter_alone", "· alone", ".1f"),
+)
+
+
+@dataclass(frozen=True)
+class TableRows:
+    title: str
+    header: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+
+
+def _fmt(value: float | None, spec: str) -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def _mean_cell(cells: Sequence[Sequence[Mapping[str, Any]]]) -> list[dict[str, Any]]:
+    """The mean of several cells' rounds, figure by figure (missing figures left out)."""
+    n = min(len(c) for c in cells)
+    out = []
+    for i in range(n):
+        row: dict[str, Any] = {"round": i + 1}
+        for key, _, _ in ROUND_ROWS:
+            vals = [c[i][key] for c in cells if c[i][key] is not None]
+            row[key] = statistics.fmean(vals) if vals else None
+        out.append(row)
+    return out
+
+
+def round_table(
+    title: str, by_mode: Mapping[str, Sequence[Mapping[str, Any]]], modes: Sequence[str]
+) -> TableRows:
+    """Rows: the figures; columns: each mode's rounds, side by side."""
+    n = max(len(by_mode[m]) for m in modes)
+    header = ("", *(f"{m} r{i}" for m in modes for i in range(1, n + 1)))
+    rows = []
+    for key, label, spec in ROUND_ROWS:
+        cells = []
+        for m in modes:
+            rounds = by_mode[m]
+            cells += [_fmt(rounds[i][key] if i < len(rounds) else None, spec) for i in range(n)]
+        rows.append((label, *cells))
+    return TableRows(title, header, tuple(rows))
+
+
+def targets_table(mode: str, targets: Mapping[str, Any], teachers: Sequence[str]) -> TableRows:
+    """Rows: each teacher (its worst child) and all of them; columns: the targets."""
+    header = ("teacher", *(t.name for t in TARGETS))
+    rows = []
+    for teacher in (*teachers, "every teacher"):
+        cells = []
+        for t in TARGETS:
+            entry = targets[mode][t.name]
+            picked = [
+                c
+                for name, c in entry["cells"].items()
+                if teacher == "every teacher" or name.split("/")[0] == teacher
+            ]
+            values = [c["value"] for c in picked]
+            holds = all(c["holds"] for c in picked)
+            worst = _worst_value(t.name, values)
+            cells.append(f"{_fmt(worst, t.spec)} {'yes' if holds else 'NO'}")
+        rows.append((teacher, *cells))
+    return TableRows(
+        f"targets, {mode} (worst child; yes = holds for every child)", header, tuple(rows)
+    )
+
+
+_HIGH_IS_GOOD = {"acceptance", "hints", "alone>=passive", "alone~supervised"}
+
+
+def _worst_value(target: str, values: Sequence[float | None]) -> float | None:
+    if any(v is None for v in values) or not values:
+        return None
+    present = [v for v in values if v is not None]
+    return min(present) if target in _HIGH_IS_GOOD else max(present)
+
+
+def all_tables(
+    cells: Mapping[tuple[str, str, str], Sequence[Mapping[str, Any]]],
+    targets: Mapping[str, Any],
+    modes: Sequence[str],
+    teachers: Sequence[str],
+    children: Sequence[str],
+) -> list[TableRows]:
+    """The overview (mean over every teacher and child), the targets per mode, then one round table
+    per teacher and child."""
+    overview = {
+        m: _mean_cell([cells[(m, t, c)] for t in teachers for c in children]) for m in modes
+    }
+    out = [round_table("every teacher and child (mean of the cells)", overview, modes)]
+    out += [targets_table(m, targets, teachers) for m in modes]
+    for t in teachers:
+        for c in children:
+            out.append(
+                round_table(f"teacher {t}, child {c}", {m: cells[(m, t, c)] for m in modes}, modes)
+            )
+    return out
+
+
+def markdown(tables: Sequence[TableRows]) -> str:
+    parts = []
+    for table in tables:
+        lines = [f"### {table.title}", "", "| " + " | ".join(table.header) + " |"]
+        lines.append("|" + "|".join(["---", *["---:"] * (len(table.header) - 1)]) + "|")
+        lines += ["| " + " | ".join(row) + " |" for row in table.rows]
+        parts.append("\n".join(lines))
+    return "\n\n".join(parts) + "\n"

@@ -1,0 +1,107 @@
+"""`sandtray evaluate`, smoke-sized: the table has its structure, and its figures are the logs'."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from sandtray.cli import main
+from sandtray.evaluation import TARGETS, Job, run_job
+from sandtray.eventlog import read_events
+from sandtray.modes import LEARNER_MODES
+
+TEACHERS = ("expert", "slow")
+CHILDREN = ("typical", "impulsive")
+
+
+@pytest.fixture(scope="module")
+def evaluated(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
+    tmp = tmp_path_factory.mktemp("evaluate")
+    argv = ["evaluate", "--seeds", "1", "--rounds", "1", "--teachers", ",".join(TEACHERS)]
+    argv += ["--children", ",".join(CHILDREN), "--workers", "2"]
+    argv += ["--json", str(tmp / "e.json"), "--logs", str(tmp / "logs")]
+    argv += ["--write", str(tmp / "teaching.md")]
+    assert main(argv) == 0
+    return tmp, json.loads((tmp / "e.json").read_text())
+
+
+def test_every_mode_teacher_and_child_has_its_rounds_and_targets(evaluated) -> None:
+    tmp, data = evaluated
+    modes = list(LEARNER_MODES)
+    assert data["modes"] == modes
+    assert set(data["cells"]) == {f"{m}/{t}/{c}" for m in modes for t in TEACHERS for c in CHILDREN}
+    for rounds in data["cells"].values():
+        assert [r["round"] for r in rounds] == [1]
+        assert {"acceptance", "hints", "praise", "wait", "unwanted_executed", "eat_alone"} <= set(
+            rounds[0]
+        )
+    for mode in modes:
+        assert set(data["targets"][mode]) == {t.name for t in TARGETS}
+        workload = data["targets"][mode]["workload"]
+        assert set(workload["teachers"]) == set(TEACHERS)
+        assert workload["overall"] is False  # one round: no fall to measure, so it cannot hold
+    page = (tmp / "teaching.md").read_text()
+    assert "sandtray evaluate --modes " in page and "--seeds 1 --rounds 1" in page
+    assert f"| | {modes[0]} r1 | {modes[1]} r1 |" in page.replace("|  |", "| |")
+
+
+def _events(path: Path) -> list[dict[str, Any]]:
+    return list(read_events(path))
+
+
+def test_the_figures_are_the_logs_figures(evaluated) -> None:
+    tmp, data = evaluated
+    for key, (row,) in data["cells"].items():
+        mode, teacher, child = key.split("/")
+        folder = tmp / "logs" / f"{mode}-{teacher}-{child}-s1"
+        sup = _events(folder / "supervised.jsonl")
+        offered = {e["id"]: e["action"] for e in sup if e["type"] == "proposal"}
+        ran = [
+            e["proposal"]
+            for e in sup
+            if e["type"] == "response" and e["response"] in ("none", "do_it")
+        ]
+        acceptance = len(ran) / len(offered) if offered else None
+        assert row["acceptance"] == acceptance
+        hints = [
+            p
+            for p, a in offered.items()
+            if a.split(":")[0] in ("move_close", "move_to", "move_away", "draw_attention")
+        ]
+        if hints:
+            assert row["hints"] == len([p for p in ran if p in hints]) / len(hints)
+        verdicts = json.loads((folder / "verdicts.json").read_text())
+        assert set(verdicts) <= {str(p) for p in offered}
+        unwanted = [p for p in ran if not verdicts[str(p)]["wanted"]]
+        assert row["unwanted_executed"] == len(unwanted)
+        alone = _events(folder / "autonomous.jsonl")
+        eaten = {
+            (e["items"][0], e["items"][1].split("-")[0])
+            for e in alone
+            if e["type"] == "game" and e["kind"] == "eat"
+        }
+        assert row["eat_alone"] == len(eaten)
+        minutes = next(e["t"] for e in alone if e["type"] == "round_end") / 60
+        spoken = [e for e in alone if e["type"] == "execute" and e["action"] != "wait"]
+        assert row["utter_alone"] == pytest.approx(len(spoken) / minutes)
+        passive = _events(tmp / "logs" / f"passive-{child}-s1" / "passive.jsonl")
+        assert not any(e["type"] in ("proposal", "execute") for e in passive)
+        assert (
+            alone[0]["seed"] == passive[0]["seed"]
+        )  # the robot alone meets the passive robot's child
+
+
+def test_a_run_is_the_same_for_the_same_seed() -> None:
+    job = Job("taught", "shy", 4, next(iter(LEARNER_MODES)), "hinter")
+    assert run_job(job, "default", 1, None) == run_job(job, "default", 1, None)
+
+
+def test_bad_names_are_refused_with_the_allowed_ones(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["evaluate", "--teachers", "expert,nobody", "--seeds", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "option --teachers: unknown 'nobody'; allowed: expert, noisy, lazy, hinter" in err
+    assert main(["evaluate", "--modes", "fast", "--seeds", "1"]) == 2
+    assert "option --modes: unknown 'fast'; allowed: sparc-2019" in capsys.readouterr().err

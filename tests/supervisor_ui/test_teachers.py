@@ -1,0 +1,267 @@
+"""The teacher bots' rules, on crafted views: each judges as its docstring says, keeps a verdict on
+every proposal it saw, and reacts with its own timing."""
+
+from __future__ import annotations
+
+import statistics
+from typing import Any
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from sandtray.supervision import ProposalView, Respond, Select, Selecting, SessionView
+from scenarios.schema import SupervisorConfig
+from supervisor_ui.bot import PROFILES, SupervisorBot, make_bot
+from supervisor_ui.teachers import BESIDE_GAP, Hinter, Slow, Strict, TeacherBot
+from tests.doubles import WEB
+
+HOME = {i.name: i.home for i in WEB.items}
+
+
+def proposal(pid: int, action: str, t: float, window: float = 2.0) -> ProposalView:
+    parts = action.split(":")
+    return ProposalView(
+        id=pid,
+        action=action,
+        sentence=action,
+        subject=parts[1] if len(parts) > 1 else None,
+        target=parts[2] if len(parts) > 2 else None,
+        destination=None,
+        highlights=tuple(parts[1:]),
+        similarity=0.9,
+        expected_reward=0.9,
+        offered_at=t,
+        deadline=t + window,
+    )
+
+
+def view(
+    t: float,
+    *,
+    energy: dict[str, float] | None = None,
+    at: dict[str, tuple[float, float]] | None = None,
+    dead: tuple[str, ...] = (),
+    p: ProposalView | None = None,
+    robot_action: str | None = None,
+) -> SessionView:
+    energies = {n: (0.25 if n not in WEB.animals else 1.0) for n in WEB.names}
+    energies.update(energy or {})
+    for name in dead:
+        energies[name] = 0.0
+    return SessionView(
+        t=t,
+        round=1,
+        rounds=4,
+        condition="supervised",
+        window_s=2.0,
+        paused=False,
+        over=False,
+        points=0.0,
+        positions={**HOME, **(at or {})},
+        energies=energies,
+        alive=frozenset(n for n, e in energies.items() if e > 0),
+        animals=WEB.animals,
+        proposal=p,
+        robot_action=robot_action,
+        robot_busy_until=-1.0,
+        child_gaze="screen",
+        last_child_touch=None,
+    )
+
+
+def ev(type_: str, t: float, **fields: Any) -> dict[str, Any]:
+    return {"type": type_, "t": t, "round": 1, **fields}
+
+
+def fresh(cls: type[TeacherBot], seed: int = 0) -> TeacherBot:
+    bot = cls(WEB, np.random.default_rng(seed))
+    bot.observe(ev("round_start", 0.0))
+    return bot
+
+
+#: The frog far from the fly (its food); beside it; the mouse is not the frog's food.
+FAR = {"frog": HOME["frog"]}
+BESIDE = {"frog": (HOME["fly"][0] - 0.08 - BESIDE_GAP / 2, HOME["fly"][1])}
+
+
+def judge(bot: TeacherBot, action: str, t: float = 30.0, **kw: Any) -> tuple[bool, str, str]:
+    p = proposal(1, action, t)
+    j = bot.judge(view(t, p=p, **kw), p)
+    return j.wanted, j.refusal, j.reason
+
+
+# ----------------------------------------------------------------------------- hinter
+def test_the_hinter_wants_an_early_hint_towards_real_food() -> None:
+    bot = fresh(Hinter)
+    assert judge(bot, "move_close:frog:fly", energy={"frog": 0.75}, at=FAR)[0]
+    assert judge(bot, "draw_attention:frog", energy={"frog": 0.75})[0]
+    # not hungry yet: not now, not wrong
+    assert judge(bot, "move_close:frog:fly", energy={"frog": 0.9}, at=FAR)[:2] == (False, "skip")
+
+
+def test_the_hinter_refuses_a_hint_that_is_useless_now() -> None:
+    bot = fresh(Hinter)
+    hungry = {"frog": 0.6}
+    assert judge(bot, "move_close:frog:fly", energy=hungry, at=BESIDE) == (
+        False,
+        "skip",
+        "already beside its food",
+    )
+    assert judge(bot, "move_close:frog:mouse", energy=hungry)[:2] == (False, "cancel")
+    assert judge(bot, "move_to:frog:fly", energy=hungry, dead=("fly",))[:2] == (False, "cancel")
+    assert judge(bot, "draw_attention:frog", dead=("frog",))[:2] == (False, "cancel")
+    # the child is moving the frog: hinting it says what the child already does
+    bot.observe(ev("game", 29.0, kind="touch", items=["frog"], by="child"))
+    assert judge(bot, "move_close:frog:fly", energy=hungry, at=FAR)[2] == "the child is on it"
+
+
+def test_the_hinter_praises_only_a_new_link_and_rarely() -> None:
+    bot = fresh(Hinter)
+    bot.observe(ev("game", 10.0, kind="eat", items=["frog", "fly"]))
+    assert judge(bot, "congratulate", t=11.0)[0]
+    bot.observe(ev("execute", 11.0, action="congratulate"))
+    bot.observe(ev("game", 50.0, kind="eat", items=["frog", "fly"]))  # the same link again
+    assert judge(bot, "congratulate", t=51.0) == (False, "skip", "praises a new link only")
+    bot.observe(ev("game", 20.0, kind="eat", items=["mouse", "wheat-1"]))
+    assert judge(bot, "congratulate", t=21.0)[2] == "praised recently"
+
+
+def _commanded(bot: TeacherBot) -> list[Any]:
+    commands: list[Any] = []
+    t = 0.0
+    while t < 10.0 and not any(isinstance(c, Select) for c in commands):
+        t = round(t + 0.1, 9)
+        commands += bot.poll(view(t, energy={"frog": 0.6}, at=FAR))
+    return commands
+
+
+def test_the_hinter_commands_a_hint_itself_when_the_robot_is_quiet() -> None:
+    # the frog's nearest food it is not already beside (the dragonfly is beside it)
+    commands = _commanded(fresh(Hinter))
+    assert isinstance(commands[0], Selecting) and commands[0].active
+    assert commands[-1] == Select("move_close:frog:grasshopper", ("frog", "grasshopper"))
+    # once the child fed it a grasshopper, it shows a link not found yet this round
+    bot = fresh(Hinter)
+    bot.observe(ev("game", 0.0, kind="eat", items=["frog", "grasshopper"]))
+    assert _commanded(bot)[-1] == Select("move_close:frog:fly", ("frog", "fly"))
+
+
+# ----------------------------------------------------------------------------- strict
+def test_the_strict_teacher_cancels_speech_too_soon_after_speech() -> None:
+    bot = fresh(Strict)
+    bot.observe(ev("game", 29.0, kind="eat", items=["frog", "fly"]))
+    bot.observe(ev("execute", 27.0, action="encourage"))
+    assert judge(bot, "congratulate", t=30.0) == (
+        False,
+        "cancel",
+        "too soon after the last utterance",
+    )
+    bot2 = fresh(Strict)
+    bot2.observe(ev("game", 29.0, kind="eat", items=["frog", "fly"]))
+    assert judge(bot2, "congratulate", t=30.0)[0]
+    assert not judge(bot2, "congratulate", t=33.0)[0]  # no longer fresh
+
+
+def test_the_strict_teacher_wants_only_a_clearly_useful_hint_and_cancels_the_rest() -> None:
+    bot = fresh(Strict)
+    assert judge(bot, "move_to:frog:fly", energy={"frog": 0.4}, at=FAR)[0]
+    for kw, reason in (
+        ({"energy": {"frog": 0.6}, "at": FAR}, "not hungry"),
+        ({"energy": {"frog": 0.4}, "at": BESIDE}, "already beside its food"),
+        ({"energy": {"frog": 0.4}, "dead": ("fly",)}, "dead"),
+    ):
+        assert judge(bot, "move_to:frog:fly", **kw) == (False, "cancel", reason)
+    assert judge(bot, "move_to:frog:mouse", energy={"frog": 0.4}) == (
+        False,
+        "cancel",
+        "not its food",
+    )
+    assert judge(bot, "encourage")[0]  # nobody moved for 30 s
+    bot.observe(ev("game", 20.0, kind="touch", items=["mouse"], by="child"))
+    assert judge(bot, "encourage") == (False, "cancel", "the child is playing")
+    bot.observe(ev("execute", 31.0, action="move_to:frog:fly"))
+    assert (
+        judge(bot, "move_to:frog:fly", t=40.0, energy={"frog": 0.4}, at=FAR)[2] == "hinted already"
+    )
+
+
+# ----------------------------------------------------------------------------- slow
+def _answers(bot: TeacherBot, action: str, n: int, **kw: Any) -> list[float | None]:
+    """Offer ``n`` proposals of ``action`` one after the other (each on screen for its 2 s window);
+    the latency of the bot's response to each, None when nothing came within the window."""
+    out: list[float | None] = []
+    t = 0.0
+    for pid in range(1, n + 1):
+        p = proposal(pid, action, t)
+        answer = None
+        while t < p.offered_at + 2.0 - 1e-9:
+            t = round(t + 0.05, 9)
+            cmds = bot.poll(view(t, p=p, **kw))
+            if any(isinstance(c, Respond) and c.proposal == pid for c in cmds):
+                answer = t - p.offered_at
+                break
+        out.append(answer)
+        t = round(t + 2.0, 9)
+        bot.poll(view(t, **kw))  # the proposal is gone: a late refusal is dropped
+    return out
+
+
+def test_the_slow_teacher_reacts_like_the_real_teacher_with_lapses() -> None:
+    bot = fresh(Slow, seed=3)
+    latencies = _answers(bot, "move_away:frog:fly", 300)
+    in_time = [x for x in latencies if x is not None]
+    late = latencies.count(None) / len(latencies)
+    # misses 15% and a lapse pushes some refusals past the window: the action runs
+    assert 0.15 <= late <= 0.4
+    assert 1.0 <= statistics.median(in_time) <= 1.3
+    assert len(bot.verdicts) == 300 and not any(v.wanted for v in bot.verdicts.values())
+
+
+def test_the_slow_teacher_judges_by_its_own_thresholds() -> None:
+    bot = fresh(Slow)
+    assert judge(bot, "move_close:frog:fly", energy={"frog": 0.55}, at=FAR)[0]
+    assert judge(bot, "move_close:frog:fly", energy={"frog": 0.65}, at=FAR)[:2] == (False, "skip")
+    assert judge(bot, "move_close:frog:mouse", energy={"frog": 0.55})[:2] == (False, "cancel")
+    bot.observe(ev("game", 27.0, kind="eat", items=["frog", "fly"]))
+    assert judge(bot, "congratulate", t=30.0)[0]
+
+
+# ----------------------------------------------------------------------------- all bots
+def test_every_bot_keeps_a_verdict_even_on_a_proposal_it_missed() -> None:
+    lazy = make_bot(WEB, "lazy", np.random.default_rng(0))
+    assert isinstance(lazy, SupervisorBot)
+    lazy.observe(ev("round_start", 0.0))
+    for pid in range(1, 41):
+        p = proposal(pid, "move_close:frog:mouse", float(pid))
+        lazy.poll(view(float(pid), p=p))
+    assert sorted(lazy.verdicts) == list(range(1, 41))
+    assert not any(v.wanted for v in lazy.verdicts.values())
+    # the lazy bot misses some of them; its verdict is kept all the same
+    assert len(lazy._scheduled) < 40
+
+
+def test_a_teacher_stops_composing_when_the_round_ends() -> None:
+    bot = fresh(Hinter)
+    t = 0.0
+    while not bot._composing:
+        t = round(t + 0.1, 9)
+        bot.poll(view(t, energy={"frog": 0.6}, at=FAR))
+    bot.observe({"type": "round_start", "t": 0.0, "round": 2})
+    assert bot.poll(view(0.1, energy={"frog": 0.6}, at=FAR))[0] == Selecting(False)
+
+
+@pytest.mark.parametrize("name", sorted(PROFILES))
+def test_every_profile_is_a_bot_the_scenario_file_accepts(name: str) -> None:
+    bot = make_bot(WEB, name, np.random.default_rng(0))
+    assert bot.attending and bot.verdicts == {}
+    assert SupervisorConfig(profile=name).profile == name
+
+
+def test_an_unknown_profile_is_refused_with_the_known_ones() -> None:
+    with pytest.raises(
+        ValidationError, match="unknown supervisor profile 'nobody'; allowed: expert"
+    ):
+        SupervisorConfig(profile="nobody")
+    with pytest.raises(ValueError, match="hinter, strict, slow"):
+        make_bot(WEB, "nobody", np.random.default_rng(0))
