@@ -337,7 +337,7 @@ class Hinter(TeacherBot):
             if subject not in view.alive:
                 return wrong("dead")
             if subject not in view.animals:
-                return wrong("a plant cannot be fed") if head == "draw_attention" else wrong("?")
+                return wrong("not an animal")
             if target is not None:
                 if target not in view.alive:
                     return wrong("target dead")

@@ -93,7 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--rounds", type=int, help="override the number of rounds")
     sim.add_argument("--seed", type=int, help="override the scenario's seed")
     sim.add_argument(
-        "--supervisor", help="override the supervisor bot profile (expert, noisy, lazy)"
+        "--supervisor",
+        help="override the supervisor bot profile (expert, noisy, lazy, hinter, strict, slow)",
     )
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
 

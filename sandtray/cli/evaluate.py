@@ -126,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
         args.json.write_text(json.dumps(data, indent=1) + "\n")
     if args.write is not None:
         args.write.parent.mkdir(parents=True, exist_ok=True)
-        args.write.write_text(_page(command, len(seeds), verdicts, tables))
+        args.write.write_text(_page(command, len(seeds), args.rounds, verdicts, tables))
         console.print(f"Written: {args.write}")
     return 0
 
@@ -169,7 +169,9 @@ def _command(args: argparse.Namespace, modes: list[str], teachers: list[str]) ->
     return " ".join(parts)
 
 
-def _page(command: str, n_seeds: int, verdicts: list[str], tables: list[TableRows]) -> str:
+def _page(
+    command: str, n_seeds: int, rounds: int | None, verdicts: list[str], tables: list[TableRows]
+) -> str:
     date = time.strftime("%Y-%m-%d", time.gmtime())
     head = f"""# Teaching: learner modes against teachers they were not tuned to
 
@@ -177,11 +179,12 @@ Generated on {date} by
 
     {command}
 
-For every learner mode, teacher bot and child profile, {n_seeds} seeds: a supervised session teaches a
-memory (4 rounds), then the same kind of child meets the robot alone on that memory (autonomous) and
-a passive robot, both on the study's test seed. The teachers: `expert`, `noisy` and `lazy` (the
-project's rule-based bot, `supervisor_ui/bot.py`) and `hinter`, `strict` and `slow`
-(`supervisor_ui/teachers.py`), written from the game's goals and never tuned to the learner.
+For every learner mode, teacher bot and child profile, {n_seeds} seeds: a supervised session
+({rounds or "the scenario's"} rounds) teaches a memory, then the same kind of child meets the robot
+alone on that memory (autonomous) and a passive robot, both on the study's test seed. The
+teachers: `expert`, `noisy` and `lazy` (the project's rule-based bot, `supervisor_ui/bot.py`) and
+`hinter`, `strict` and `slow` (`supervisor_ui/teachers.py`), written from the game's goals and
+never tuned to the learner.
 
 - **acceptance**: proposals that ran (nobody reacted in the 2 s window, or *Do it*) over proposals
   offered, pooled over seeds; per family: hints (move to / close / away, draw attention), praise,
