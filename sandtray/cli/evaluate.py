@@ -4,6 +4,7 @@ with the issue's targets checked per teacher and overall (see :mod:`sandtray.eva
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import os
 import time
@@ -56,6 +57,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--write", type=Path, help="write the tables as Markdown (e.g. docs/teaching.md)"
     )
     p.add_argument("--json", type=Path, help="write every figure and target as JSON")
+    p.add_argument(
+        "--csv", type=Path, help="write the per-round figures as CSV, one row per cell and round"
+    )
     p.add_argument("--logs", type=Path, help="keep every session's event log and verdicts here")
     p.set_defaults(func=run)
 
@@ -124,11 +128,23 @@ def run(args: argparse.Namespace) -> int:
             "targets": targets,
         }
         args.json.write_text(json.dumps(data, indent=1) + "\n")
+    if args.csv is not None:
+        _write_csv(args.csv, cells)
     if args.write is not None:
         args.write.parent.mkdir(parents=True, exist_ok=True)
         args.write.write_text(_page(command, len(seeds), args.rounds, verdicts, tables))
         console.print(f"Written: {args.write}")
     return 0
+
+
+def _write_csv(path: Path, cells: dict[tuple[str, str, str], list[dict[str, Any]]]) -> None:
+    fields = list(next(iter(cells.values()))[0])
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["mode", "teacher", "child", *fields])
+        for key, rounds in sorted(cells.items()):
+            for r in rounds:
+                writer.writerow([*key, *("" if r[k] is None else r[k] for k in fields)])
 
 
 def _rich(t: TableRows) -> Table:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 from pathlib import Path
 from typing import Any
@@ -9,7 +10,7 @@ from typing import Any
 import pytest
 
 from sandtray.cli import main
-from sandtray.evaluation import TARGETS, Job, run_job
+from sandtray.evaluation import TARGETS, Job, round_figures, run_job
 from sandtray.eventlog import read_events
 from sandtray.modes import LEARNER_MODES
 
@@ -24,6 +25,7 @@ def evaluated(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str,
     argv += ["--children", ",".join(CHILDREN), "--workers", "2"]
     argv += ["--json", str(tmp / "e.json"), "--logs", str(tmp / "logs")]
     argv += ["--write", str(tmp / "teaching.md")]
+    argv += ["--csv", str(tmp / "e.csv")]
     assert main(argv) == 0
     return tmp, json.loads((tmp / "e.json").read_text())
 
@@ -46,6 +48,30 @@ def test_every_mode_teacher_and_child_has_its_rounds_and_targets(evaluated) -> N
     page = (tmp / "teaching.md").read_text()
     assert "sandtray evaluate --modes " in page and "--seeds 1 --rounds 1" in page
     assert f"| | {modes[0]} r1 | {modes[1]} r1 |" in page.replace("|  |", "| |")
+
+
+def test_the_csv_holds_a_row_per_cell_and_round(evaluated) -> None:
+    tmp, data = evaluated
+    rows = list(csv.DictReader((tmp / "e.csv").open()))
+    assert len(rows) == len(data["cells"])
+    by_key = {f"{r['mode']}/{r['teacher']}/{r['child']}": r for r in rows}
+    for key, (row,) in data["cells"].items():
+        assert float(by_key[key]["eat_passive"]) == row["eat_passive"]
+
+
+def test_a_wait_counts_as_overruled_when_the_teacher_commands_within_the_gap() -> None:
+    events = [
+        {"type": "session_start", "items": ["frog", "fly"]},
+        {"type": "round_start", "round": 1, "t": 0.0},
+        {"type": "robot_waits", "round": 1, "t": 2.0},
+        {"type": "robot_waits", "round": 1, "t": 4.0},
+        {"type": "reward", "round": 1, "t": 5.5, "source": "teacher", "action": "encourage"},
+        {"type": "robot_waits", "round": 1, "t": 10.0},
+        {"type": "reward", "round": 1, "t": 30.0, "source": "teacher", "action": "encourage"},
+        {"type": "round_end", "round": 1, "t": 60.0, "points": 0.0},
+    ]
+    (r,) = round_figures(events, gap_s=2.0)
+    assert (r["wait_proposals"], r["wait_accepted"], r["teacher_selected"]) == (3, 2, 2)
 
 
 def _events(path: Path) -> list[dict[str, Any]]:
