@@ -185,6 +185,32 @@ def _command(args: argparse.Namespace, modes: list[str], teachers: list[str]) ->
     return " ".join(parts)
 
 
+def _teachers() -> str:
+    """One line per teacher bot, from its own description (so the page cannot drift from the code)."""
+    from supervisor_ui.bot import PROFILES, RULE_PROFILES
+    from supervisor_ui.teachers import TEACHERS
+
+    lines = []
+    for name in PROFILES:
+        if name in RULE_PROFILES:
+            p = RULE_PROFILES[name]
+            lines.append(
+                f"- `{name}`: the rule-based bot of `supervisor_ui/bot.py` (attention {p.attention:g}, "
+                f"consistency {p.consistency:g}, initiative {p.initiative:g}; refusals in time)."
+            )
+        elif name in TEACHERS:
+            cls = TEACHERS[name]
+            summary = " ".join(" ".join((cls.__doc__ or "").split("\n\n")[:2]).split())
+            tm = cls.timing
+            lines.append(
+                f"- `{name}`: {summary} Refuses after a median {tm.refuse_median_s:g} s, misses "
+                f"{1 - tm.attention:.0%} of proposals, lapses on {tm.lapse:.0%} of its reactions."
+            )
+        else:
+            lines.append(f"- `{name}`.")
+    return "\n".join(lines)
+
+
 def _page(
     command: str, n_seeds: int, rounds: int | None, verdicts: list[str], tables: list[TableRows]
 ) -> str:
@@ -210,6 +236,10 @@ never tuned to the learner.
   proposal appeared) that ran anyway, because its "no" was missed or came after the window.
 - **alone / passive**: the autonomous robot on the taught memory, and a passive robot, with the same
   child. Utterances: every executed action but *wait* speaks.
+
+## The teachers
+
+{_teachers()}
 
 ## Targets (issue 9)
 
