@@ -308,7 +308,7 @@ def _parts(action: str) -> tuple[str, str | None, str | None]:
 class Hinter(TeacherBot):
     """Hints early, praises rarely.
 
-    A hint is welcome as soon as an animal drops below ``peckish`` energy, towards a living item it
+    A hint is welcome as soon as an animal drops below 0.8 energy (``peckish``), towards a living item it
     really eats and is not already beside, unless the child is moving that animal or the robot just
     hinted about it. Praise only for a link the child found for the first time this round. When the
     robot stays quiet it brings the hungriest neglected animal close to a food it has not tried yet
@@ -408,8 +408,8 @@ class Hinter(TeacherBot):
 class Strict(TeacherBot):
     """Cancels anything not clearly useful right now.
 
-    Nothing may be said within ``quiet_s`` of the robot's last utterance. A move to food is useful
-    only for an animal under ``hungry_below`` that is not already beside that food, not being moved
+    Nothing may be said within 5 s (``quiet_s``) of the robot's last utterance. A move to food is useful
+    only for an animal under 0.5 energy (``hungry_below``) that is not already beside that food, not being moved
     by the child, and not hinted in the last 20 s, towards a living item it eats; attention only to an
     animal in real trouble that the child has not touched for a while; praise only right after a
     feed; a reminder only right after a mistake, once in 30 s; encouragement only to a child idle for
