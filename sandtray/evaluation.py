@@ -270,19 +270,37 @@ def aggregate(results: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 # ------------------------------------------------------------------------------ targets
 @dataclass(frozen=True)
 class Target:
+    """One of the issue's targets: a figure of a cell's rounds (its worst case) against a limit."""
+
     name: str
     text: str
-    check: Callable[[Sequence[Mapping[str, Any]]], tuple[float | None, bool]]
-    """From a cell's rounds: the figure the target rests on (its worst case) and whether it holds."""
+    figure: Callable[[Sequence[Mapping[str, Any]]], float | None]
+    limit: float
+    higher_is_better: bool
     spec: str = ".2f"
 
+    def check(self, rounds: Sequence[Mapping[str, Any]]) -> tuple[float | None, bool]:
+        """The figure, and whether it meets the limit (a missing figure never does)."""
+        value = self.figure(rounds)
+        if value is None:
+            return None, False
+        return value, self._meets(value)
 
-def _last(rounds: Sequence[Mapping[str, Any]], key: str) -> float | None:
-    return rounds[-1][key] if rounds else None
+    def better(self, value: float | None, than: float | None) -> bool:
+        """Whether ``value`` improves on ``than``: strictly better, or as good where both meet the
+        limit (no unwanted action under either mode is not a regression)."""
+        if value is None or than is None:
+            return False
+        if value == than:
+            return self._meets(value)
+        return value > than if self.higher_is_better else value < than
+
+    def _meets(self, value: float) -> bool:
+        return value >= self.limit if self.higher_is_better else value <= self.limit
 
 
-def _holds(value: float | None, ok: Callable[[float], bool]) -> tuple[float | None, bool]:
-    return value, value is not None and ok(value)
+def _last(key: str) -> Callable[[Sequence[Mapping[str, Any]]], float | None]:
+    return lambda rounds: rounds[-1][key] if rounds else None
 
 
 def _worst(values: Iterable[float | None], *, low: bool) -> float | None:
@@ -293,58 +311,58 @@ def _worst(values: Iterable[float | None], *, low: bool) -> float | None:
     return min(present) if low else max(present)
 
 
-def _interventions_ratio(rounds: Sequence[Mapping[str, Any]]) -> tuple[float | None, bool]:
+def _interventions_ratio(rounds: Sequence[Mapping[str, Any]]) -> float | None:
     first, last = rounds[0]["interventions_per_min"], rounds[-1]["interventions_per_min"]
     if first is None or last is None or first <= 0 or len(rounds) < 2:
-        return None, False
-    return _holds(last / first, lambda v: v <= 0.5)
+        return None
+    return float(last / first)
 
 
-def _diff(rounds: Sequence[Mapping[str, Any]], a: str, b: str, *, low: bool) -> float | None:
-    return _worst((None if r[a] is None or r[b] is None else r[a] - r[b] for r in rounds), low=low)
+def _diff(a: str, b: str, *, low: bool) -> Callable[[Sequence[Mapping[str, Any]]], float | None]:
+    return lambda rounds: _worst(
+        (None if r[a] is None or r[b] is None else r[a] - r[b] for r in rounds), low=low
+    )
 
 
 TARGETS: tuple[Target, ...] = (
-    Target(
-        "acceptance",
-        "acceptance in the last round >= 0.8",
-        lambda rs: _holds(_last(rs, "acceptance"), lambda v: v >= 0.8),
-    ),
-    Target(
-        "hints",
-        "hints accepted in the last round >= 0.6",
-        lambda rs: _holds(_last(rs, "hints"), lambda v: v >= 0.6),
-    ),
+    Target("acceptance", "acceptance in the last round >= 0.8", _last("acceptance"), 0.8, True),
+    Target("hints", "hints accepted in the last round >= 0.6", _last("hints"), 0.6, True),
     Target(
         "workload",
         "interventions/min, last round / round 1 <= 0.5",
         _interventions_ratio,
+        0.5,
+        False,
     ),
     Target(
         "unwanted",
         "unwanted actions executed per round <= 0.2 (worst round)",
-        lambda rs: _holds(
-            _worst((r["unwanted_executed"] for r in rs), low=False), lambda v: v <= 0.2
-        ),
+        lambda rs: _worst((r["unwanted_executed"] for r in rs), low=False),
+        0.2,
+        False,
     ),
     Target(
         "alone>=passive",
         "unique eatings, alone - passive >= 0 (worst round)",
-        lambda rs: _holds(_diff(rs, "eat_alone", "eat_passive", low=True), lambda v: v >= 0),
+        _diff("eat_alone", "eat_passive", low=True),
+        0.0,
+        True,
         "+.2f",
     ),
     Target(
         "alone~supervised",
         "unique eatings, alone - supervised >= -0.5 (worst round)",
-        lambda rs: _holds(_diff(rs, "eat_alone", "eat_supervised", low=True), lambda v: v >= -0.5),
+        _diff("eat_alone", "eat_supervised", low=True),
+        -0.5,
+        True,
         "+.2f",
     ),
     Target(
         "quiet alone",
         "utterances/min, alone - supervised <= 0 (worst round)",
-        lambda rs: _holds(
-            _diff(rs, "utter_alone", "utter_supervised", low=False), lambda v: v <= 0
-        ),
+        _diff("utter_alone", "utter_supervised", low=False),
+        0.0,
+        False,
         "+.2f",
     ),
 )
@@ -364,4 +382,35 @@ def check_targets(
             entry["cells"][f"{teacher}/{child}"] = {"value": value, "holds": ok}
             entry["teachers"][teacher] = entry["teachers"].get(teacher, True) and ok
             entry["overall"] = entry["overall"] and ok
+    return out
+
+
+def improvements(targets: Mapping[str, Any], baseline: str) -> dict[str, Any]:
+    """Per other mode and target: per teacher its figure (the mean over the children) beside the
+    baseline's and whether it is better; overall whether it is better for every teacher."""
+    out: dict[str, Any] = {}
+    if baseline not in targets:
+        return out
+    for mode in targets:
+        if mode == baseline:
+            continue
+        for t in TARGETS:
+            mine, base = targets[mode][t.name]["cells"], targets[baseline][t.name]["cells"]
+            per_teacher: dict[str, Any] = {}
+            for teacher in targets[mode][t.name]["teachers"]:
+
+                def mean(cells: Mapping[str, Any], teacher: str = teacher) -> float | None:
+                    vals = [c["value"] for k, c in cells.items() if k.split("/")[0] == teacher]
+                    return None if any(v is None for v in vals) else statistics.fmean(vals)
+
+                value, than = mean(mine), mean(base)
+                per_teacher[teacher] = {
+                    "value": value,
+                    "baseline": than,
+                    "better": t.better(value, than),
+                }
+            out.setdefault(mode, {})[t.name] = {
+                "teachers": per_teacher,
+                "overall": all(v["better"] for v in per_teacher.values()),
+            }
     return out

@@ -8,7 +8,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from sandtray.evaluation import TARGETS
+from sandtray.evaluation import TARGETS, Target
 
 #: The rows of a round table: (figure, label, format).
 ROUND_ROWS: tuple[tuple[str, str, str], ...] = (
@@ -86,7 +86,7 @@ def targets_table(mode: str, targets: Mapping[str, Any], teachers: Sequence[str]
             ]
             values = [c["value"] for c in picked]
             holds = all(c["holds"] for c in picked)
-            worst = _worst_value(t.name, values)
+            worst = _worst_value(t, values)
             cells.append(f"{_fmt(worst, t.spec)} {'yes' if holds else 'NO'}")
         rows.append((teacher, *cells))
     return TableRows(
@@ -94,14 +94,11 @@ def targets_table(mode: str, targets: Mapping[str, Any], teachers: Sequence[str]
     )
 
 
-_HIGH_IS_GOOD = {"acceptance", "hints", "alone>=passive", "alone~supervised"}
-
-
-def _worst_value(target: str, values: Sequence[float | None]) -> float | None:
+def _worst_value(target: Target, values: Sequence[float | None]) -> float | None:
     if any(v is None for v in values) or not values:
         return None
     present = [v for v in values if v is not None]
-    return min(present) if target in _HIGH_IS_GOOD else max(present)
+    return min(present) if target.higher_is_better else max(present)
 
 
 def all_tables(

@@ -17,7 +17,15 @@ from rich.table import Table
 
 from sandtray.cli import CliError, console
 from sandtray.cli.study import _seeds
-from sandtray.evaluation import DEFAULT_CHILDREN, TARGETS, aggregate, check_targets, plan, run_job
+from sandtray.evaluation import (
+    DEFAULT_CHILDREN,
+    TARGETS,
+    aggregate,
+    check_targets,
+    improvements,
+    plan,
+    run_job,
+)
 from sandtray.teaching_report import TableRows, all_tables, markdown
 from scenarios.catalog import DEFAULT_SCENARIO, load_scenario, shipped_profiles
 
@@ -112,7 +120,11 @@ def run(args: argparse.Namespace) -> int:
     tables = all_tables(cells, targets, modes, teachers, args.children)
     for table in tables:
         console.print(_rich(table))
-    verdicts = _verdict_lines(targets, modes)
+    from sandtray.modes import DEFAULT_MODE
+
+    baseline = DEFAULT_MODE if DEFAULT_MODE in modes else modes[0]
+    better = improvements(targets, baseline)
+    verdicts = _verdict_lines(targets, modes) + _improvement_lines(better, baseline)
     for line in verdicts:
         console.print(line)
     command = _command(args, modes, teachers)
@@ -126,13 +138,15 @@ def run(args: argparse.Namespace) -> int:
             "seeds": seeds,
             "cells": {"/".join(k): v for k, v in sorted(cells.items())},
             "targets": targets,
+            "baseline": baseline,
+            "improvements": better,
         }
         args.json.write_text(json.dumps(data, indent=1) + "\n")
     if args.csv is not None:
         _write_csv(args.csv, cells)
     if args.write is not None:
         args.write.parent.mkdir(parents=True, exist_ok=True)
-        args.write.write_text(_page(command, len(seeds), args.rounds, verdicts, tables))
+        args.write.write_text(_page(command, len(seeds), args.rounds, baseline, verdicts, tables))
         console.print(f"Written: {args.write}")
     return 0
 
@@ -170,6 +184,29 @@ def _verdict_lines(targets: dict[str, Any], modes: list[str]) -> list[str]:
             )
             lines.append(f"{mode}: {t.text}: {status}")
     return lines
+
+
+def _improvement_lines(better: dict[str, Any], baseline: str) -> list[str]:
+    """One line per other mode and target: better than the baseline for every teacher, or where not."""
+    lines = []
+    for mode, per_target in better.items():
+        for t in TARGETS:
+            entry = per_target[t.name]
+            if entry["overall"]:
+                status = "better for every teacher"
+            else:
+                worse = [
+                    f"{teacher} ({_num(v['value'], t.spec)} vs {_num(v['baseline'], t.spec)})"
+                    for teacher, v in entry["teachers"].items()
+                    if not v["better"]
+                ]
+                status = f"not better for {', '.join(worse)}"
+            lines.append(f"{mode} against {baseline}, {t.name}: {status}")
+    return lines
+
+
+def _num(value: float | None, spec: str) -> str:
+    return "-" if value is None else format(value, spec)
 
 
 def _command(args: argparse.Namespace, modes: list[str], teachers: list[str]) -> str:
@@ -212,7 +249,12 @@ def _teachers() -> str:
 
 
 def _page(
-    command: str, n_seeds: int, rounds: int | None, verdicts: list[str], tables: list[TableRows]
+    command: str,
+    n_seeds: int,
+    rounds: int | None,
+    baseline: str,
+    verdicts: list[str],
+    tables: list[TableRows],
 ) -> str:
     date = time.strftime("%Y-%m-%d", time.gmtime())
     head = f"""# Teaching: learner modes against teachers they were not tuned to
@@ -243,7 +285,9 @@ never tuned to the learner.
 
 ## Targets (issue 9)
 
-A target counts only when it holds for every teacher (and, for a teacher, for every child).
+A target counts only when it holds for every teacher (and, for a teacher, for every child); a mode
+improves on `{baseline}` only where it is better for every teacher (figures: the mean over the
+children of each cell's figure).
 
 """
     body = "\n".join(f"- {line}" for line in verdicts)

@@ -45,6 +45,9 @@ def test_every_mode_teacher_and_child_has_its_rounds_and_targets(evaluated) -> N
         workload = data["targets"][mode]["workload"]
         assert set(workload["teachers"]) == set(TEACHERS)
         assert workload["overall"] is False  # one round: no fall to measure, so it cannot hold
+    for mode in modes[1:]:  # each against the study's configuration, teacher by teacher
+        assert set(data["improvements"][mode]) == {t.name for t in TARGETS}
+        assert set(data["improvements"][mode]["hints"]["teachers"]) == set(TEACHERS)
     page = (tmp / "teaching.md").read_text()
     assert "sandtray evaluate --modes " in page and "--seeds 1 --rounds 1" in page
     assert f"| | {modes[0]} r1 | {modes[1]} r1 |" in page.replace("|  |", "| |")
