@@ -10,7 +10,7 @@ from typing import Any
 import pytest
 
 from sandtray.cli import main
-from sandtray.evaluation import TARGETS, Job, round_figures, run_job
+from sandtray.evaluation import TARGETS, Job, check_targets, improvements, round_figures, run_job
 from sandtray.eventlog import read_events
 from sandtray.modes import LEARNER_MODES
 
@@ -134,3 +134,35 @@ def test_bad_names_are_refused_with_the_allowed_ones(capsys: pytest.CaptureFixtu
     assert "option --teachers: unknown 'nobody'; allowed: expert, noisy, lazy, hinter" in err
     assert main(["evaluate", "--modes", "fast", "--seeds", "1"]) == 2
     assert "option --modes: unknown 'fast'; allowed: sparc-2019" in capsys.readouterr().err
+
+
+def _rounds(**last: float) -> list[dict[str, Any]]:
+    base = {
+        "acceptance": 0.5, "hints": 0.5, "interventions_per_min": 10.0, "unwanted_executed": 0.0,
+        "eat_alone": 10.0, "eat_passive": 9.0, "eat_supervised": 10.0,
+        "utter_alone": 3.0, "utter_supervised": 4.0,
+    }  # fmt: skip
+    return [dict(base), {**base, **last}]
+
+
+def test_a_target_holds_for_a_teacher_only_when_it_holds_for_every_child() -> None:
+    cells = {
+        ("a", "t1", "typical"): _rounds(acceptance=0.9, interventions_per_min=4.0),
+        ("a", "t1", "shy"): _rounds(acceptance=0.7, interventions_per_min=5.0),
+        ("a", "t2", "typical"): _rounds(acceptance=0.85, unwanted_executed=0.5),
+        ("b", "t1", "typical"): _rounds(acceptance=0.95),
+        ("b", "t1", "shy"): _rounds(acceptance=0.95),
+        ("b", "t2", "typical"): _rounds(acceptance=0.8),
+    }
+    targets = check_targets(cells)
+    acc = targets["a"]["acceptance"]
+    assert acc["teachers"] == {"t1": False, "t2": True} and acc["overall"] is False
+    assert targets["a"]["workload"]["teachers"] == {"t1": True, "t2": False}
+    assert targets["a"]["unwanted"]["cells"]["t2/typical"] == {"value": 0.5, "holds": False}
+    assert targets["b"]["acceptance"]["overall"] is True
+    better = improvements(targets, "a")
+    # t1: 0.95 against the mean 0.8 of its children; t2: 0.8 against 0.85
+    assert better["b"]["acceptance"]["teachers"]["t1"]["better"] is True
+    assert better["b"]["acceptance"]["overall"] is False
+    # the same figure where both meet the limit is no regression
+    assert better["b"]["quiet alone"]["overall"] is True
