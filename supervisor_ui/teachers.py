@@ -195,20 +195,19 @@ class TeacherBot:
         self.rng = rng
         self.room = Classroom(web)
         self.verdicts: dict[int, Verdict] = {}
-        self._round = 0
         self._seen = 0
         self._scheduled: list[tuple[float, int, Command]] = []
         self._composing = False
         self._stop_composing = False
-        self._declined: set[tuple[str, float]] = set()
+        self._decided: set[tuple[str, float]] = set()
+        """Needs it already decided on (acted or let pass), so each need is weighed once."""
 
     # ----------------------------------------------------------------------------- Supervisor
     def observe(self, event: Mapping[str, Any]) -> None:
         if event["type"] == "round_start":
-            self._round = int(event["round"])
             self.room.reset()
             self._scheduled.clear()
-            self._declined.clear()
+            self._decided.clear()
             # a teacher who was composing when the round ended gives up that action
             self._stop_composing = self._composing
         self.room.observe(event)
@@ -288,9 +287,9 @@ class TeacherBot:
         if need is None:
             return
         key = (need.action, need.stamp)
-        if key in self._declined:
+        if key in self._decided:
             return
-        self._declined.add(key)
+        self._decided.add(key)
         if self.rng.random() >= self.timing.initiative:
             return
         self._composing = True
