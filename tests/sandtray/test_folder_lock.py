@@ -65,6 +65,9 @@ def test_a_second_writer_is_refused_while_the_first_is_alive(
 ) -> None:
     proc, out = live_server
     log = out / "events.jsonl"
+    deadline = time.monotonic() + 30
+    while not (log.exists() and log.stat().st_size) and time.monotonic() < deadline:
+        time.sleep(0.05)  # the URL is printed as the session starts; its first line follows
     before = log.read_bytes()
     assert before  # the server logged its start
     pid = str(proc.pid)
