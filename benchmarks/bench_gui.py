@@ -43,6 +43,7 @@ from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session, SessionConfig
 from sandtray.supervision import Control, Respond
 from supervisor_ui.gui import GuiSupervisor, TabletApp
+from supervisor_ui.gui.seat import SEAT_LABEL
 
 CHROMIUM = "/usr/bin/chromium"
 ARGS = [
@@ -122,6 +123,8 @@ def run(n_proposals: int) -> dict[str, Any]:
             page = browser.new_page(viewport={"width": 1180, "height": 820})
             page.goto(f"http://127.0.0.1:{app.port}")
             page.get_by_role("button", name="Cancel").wait_for(timeout=30000)
+            page.get_by_role("button", name=SEAT_LABEL).click(timeout=30000)
+            _wait(lambda: sup.attending)
             page.evaluate(WATCH_JS)
             cancel = page.get_by_role("button", name="Cancel")
             visible: list[float] = []

@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import hmac
-import ipaddress
 import logging
 import math
 import secrets
@@ -32,14 +30,19 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from http import HTTPStatus
 from typing import Any
-from urllib.parse import parse_qs, urlsplit
 
 from websockets.asyncio.server import Server, ServerConnection, serve
-from websockets.datastructures import Headers
 from websockets.exceptions import ConnectionClosed
 from websockets.http11 import Request, Response
 
 from sandtray.api import protocol as P
+from sandtray.api.access import (
+    check_token,
+    is_loopback,
+    origin_is_loopback,
+    token_matches,
+    token_of,
+)
 from sandtray.api.remote import RemoteHub
 from sandtray.session import Session
 from sandtray.supervision import (
@@ -102,23 +105,6 @@ class ApiConfig:
     """Events kept for clients that connect (catch-up after their snapshot)."""
 
 
-def is_loopback(host: str) -> bool:
-    if host in ("localhost", ""):
-        return host == "localhost"
-    try:
-        return ipaddress.ip_address(host.strip("[]")).is_loopback
-    except ValueError:
-        return False
-
-
-def _origin_is_loopback(origin: str) -> bool:
-    try:
-        host = urlsplit(origin).hostname
-    except ValueError:
-        return False
-    return host is not None and (host == "localhost" or is_loopback(host))
-
-
 @dataclass
 class _Client:
     id: int
@@ -155,6 +141,7 @@ class ApiServer:
         preload: list[dict[str, Any]] | None = None,
     ) -> None:
         self.config = config or ApiConfig()
+        check_token(self.config.token)
         if not is_loopback(self.config.host) and not self.config.token:
             self.config = _replace(self.config, token=secrets.token_urlsafe(18))
         self.session = session
@@ -273,19 +260,17 @@ class ApiServer:
     def _check_request(self, connection: ServerConnection, request: Request) -> Response | None:
         """Refuse before the websocket opens: wrong token (401), foreign browser origin (403)."""
         cfg = self.config
-        if cfg.token:
-            given = _token_of(request.path, request.headers)
-            if given is None or not hmac.compare_digest(given.encode(), cfg.token.encode()):
-                self.stats["refused_handshakes"] += 1
-                logger.warning("refused a connection without the right token")
-                return connection.respond(
-                    HTTPStatus.UNAUTHORIZED, "a token is required: ws://HOST:PORT/?token=...\n"
-                )
+        if cfg.token and not token_matches(token_of(request.path, request.headers), cfg.token):
+            self.stats["refused_handshakes"] += 1
+            logger.warning("refused a connection without the right token")
+            return connection.respond(
+                HTTPStatus.UNAUTHORIZED, "a token is required: ws://HOST:PORT/?token=...\n"
+            )
         origin = request.headers.get("Origin")
         if (
             origin is not None
             and origin not in cfg.allowed_origins
-            and not _origin_is_loopback(origin)
+            and not origin_is_loopback(origin)
         ):
             self.stats["refused_handshakes"] += 1
             logger.warning("refused a connection from origin %r", origin)
@@ -784,14 +769,6 @@ class ApiServer:
             }
             for c in self._clients.values()
         ]
-
-
-def _token_of(path: str, headers: Headers) -> str | None:
-    auth = headers.get("Authorization")
-    if auth is not None and auth.startswith("Bearer "):
-        return auth[len("Bearer ") :].strip()
-    values = parse_qs(urlsplit(path).query).get("token")
-    return values[0] if values else None
 
 
 def _reason(text: str) -> str:

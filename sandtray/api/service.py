@@ -18,8 +18,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from sandtray.api.access import MIN_TOKEN_LENGTH, check_token, is_loopback
 from sandtray.api.remote import RemoteHub
-from sandtray.api.server import ApiConfig, ApiServer, is_loopback
+from sandtray.api.server import ApiConfig, ApiServer
 from sandtray.foodweb import FoodWeb
 from sandtray.session import Session
 
@@ -44,7 +45,10 @@ def add_api_arguments(parser: argparse.ArgumentParser, *, host: bool = True) -> 
         )
     g.add_argument("--api-host", help="address of the API if it differs from --host")
     g.add_argument(
-        "--token", help="token clients must give (default: generated when not on loopback)"
+        "--token",
+        type=token_argument,
+        help=f"token clients must give, at least {MIN_TOKEN_LENGTH} characters "
+        "(default: generated when not on loopback)",
     )
     g.add_argument(
         "--allow-origin",
@@ -74,6 +78,14 @@ def add_api_arguments(parser: argparse.ArgumentParser, *, host: bool = True) -> 
     g.add_argument(
         "--rate", type=float, default=50.0, help="messages per second per client (default 50)"
     )
+
+
+def token_argument(text: str) -> str:
+    """``--token``: refused in one line when too short to protect anything."""
+    try:
+        return str(check_token(text))
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e).removeprefix("--token ")) from None
 
 
 def api_config(args: argparse.Namespace, *, lockstep: bool = False) -> ApiConfig:

@@ -8,13 +8,13 @@ summary). Other front ends that should run next to the tablet start from :func:`
 from __future__ import annotations
 
 import argparse
-import ipaddress
 import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from sandtray.api.access import is_loopback
 from sandtray.api.service import ApiHandle, add_api_arguments, start_api
 from sandtray.cli import (
     CliError,
@@ -36,8 +36,6 @@ from scenarios.schema import Scenario
 if TYPE_CHECKING:
     from supervisor_ui.gui import TabletApp
 
-LOOPBACK_NAMES = ("localhost",)
-
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser(
@@ -56,7 +54,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument(
         "--lan",
         action="store_true",
-        help="allow a --host other than this machine (no authentication!)",
+        help="allow a --host other than this machine (the tablet's URL then carries a token)",
     )
     p.add_argument(
         "--no-wait",
@@ -68,15 +66,6 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     add_api_arguments(p, host=False)
     p.set_defaults(func=run)
-
-
-def is_loopback(host: str) -> bool:
-    if host.lower() in LOOPBACK_NAMES:
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return False
 
 
 @dataclass
@@ -118,6 +107,7 @@ def start_supervised(
     wait_for_start: bool = True,
     api_args: argparse.Namespace | None = None,
     resume: Path | None = None,
+    token: str | None = None,
 ) -> Supervised:
     """Build the session with the tablet as its supervisor and start the tablet and the runner.
 
@@ -153,6 +143,7 @@ def start_supervised(
         port=port,
         speed=speed,
         memory_path=memory_path or memory,
+        token=token,
     )
     if wait_for_start:
         session.submit(Control("pause"))
@@ -167,8 +158,8 @@ def start_supervised(
 def run(args: argparse.Namespace) -> int:
     if not is_loopback(args.host) and not args.lan:
         raise CliError(
-            f"--host {args.host} would let anyone on the network use the tablet: viser's GUI has no "
-            "authentication. Add --lan if this network is trusted."
+            f"--host {args.host} serves the tablet to the network (anyone with its URL and token "
+            "can supervise, unencrypted). Add --lan if this network is trusted."
         )
     if args.speed <= 0:
         raise CliError(f"--speed must be positive, got {args.speed}")
@@ -183,15 +174,15 @@ def run(args: argparse.Namespace) -> int:
         log = EventLog(out / "events.jsonl", fsync_every_s=0.1)
     if not is_loopback(args.host):
         err_console.print(
-            "[bold yellow]warning:[/] serving on the network: anyone who can reach "
-            f"{args.host}:{args.port} can supervise the robot (no authentication).",
+            "[bold yellow]warning:[/] serving on the network: anyone who has the tablet's URL "
+            "(it carries the token) can supervise the robot; the traffic is not encrypted.",
             markup=True,
         )
     try:
         running = start_supervised(
             scenario, scenario_file=path, log=log, memory=args.memory,
             memory_path=args.memory or out / "memory.json", host=args.host, port=args.port, speed=args.speed,
-            wait_for_start=not args.no_wait, api_args=args, resume=args.resume,
+            wait_for_start=not args.no_wait, api_args=args, resume=args.resume, token=args.token,
         )  # fmt: skip
     except (ValueError, OSError) as e:  # a ResumeError is a ValueError
         log.close()

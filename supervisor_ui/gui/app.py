@@ -20,6 +20,7 @@ what it may do); the board is shared, so all browsers see the same thing.
 from __future__ import annotations
 
 import math
+import secrets
 import threading
 import time
 import traceback
@@ -34,6 +35,7 @@ import viser
 import viser.uplot
 from viser._messages import HotkeyKey
 
+from sandtray.api.access import check_token, is_loopback
 from sandtray.foodweb import FoodWeb
 from sandtray.supervision import CONDITIONS, Command, Response, SessionView
 from supervisor_ui.gui import panels
@@ -47,6 +49,8 @@ from supervisor_ui.gui.controls import (
     control,
     window_label,
 )
+from supervisor_ui.gui.door import Door, guarded
+from supervisor_ui.gui.seat import add_seat_button
 from supervisor_ui.gui.supervisor import GuiSupervisor
 
 FPS = 25.0
@@ -94,8 +98,7 @@ class ClientPanel:
         self.push = Pusher()
         gui = client.gui
         self.role = gui.add_html("")
-        self.take_over = gui.add_button("Take over", color="blue", visible=False)
-        self.take_over.on_click(lambda ev: self.app.take_over(self.id))
+        self.take_over = add_seat_button(gui, lambda: self.app.take_over(self.id))
         self.status = gui.add_html("")
         self.bubble = gui.add_html("")
         with gui.add_folder("Your answer", expand_by_default=True):
@@ -292,6 +295,7 @@ class TabletApp:
         speed: float = 1.0,
         memory_path: Path | None = None,
         fps: float = FPS,
+        token: str | None = None,
     ) -> None:
         self.web = web
         self.supervisor = supervisor or GuiSupervisor()
@@ -300,7 +304,13 @@ class TabletApp:
         self.fps = fps
         self.controls = TabletControls(animals=web.animals, items=web.names)
         self.radii = {i.name: i.radius for i in web.items}
-        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        if token is None and not is_loopback(host):
+            token = secrets.token_urlsafe(18)
+        self.door = Door(host, check_token(token))
+        """Token, Host and Origin checks on every request to the tablet's port."""
+        self.server = guarded(
+            self.door, lambda: viser.ViserServer(host=host, port=port, verbose=False)
+        )
         self.server.gui.configure_theme(
             show_logo=False, show_share_button=False, brand_color=(255, 140, 0)
         )
@@ -351,7 +361,7 @@ class TabletApp:
     def url(self) -> str:
         host = self.server.get_host()
         shown = "localhost" if host in ("127.0.0.1", "::1", "localhost") else host
-        return f"http://{shown}:{self.port}"
+        return self.door.url(f"http://{shown}:{self.port}")
 
     def start(self) -> None:
         if self._thread is None:

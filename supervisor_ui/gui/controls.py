@@ -442,12 +442,12 @@ def control(name: str, value: Any = None) -> Control:
 
 # ============================================================================ who may act
 class Roles:
-    """One acting supervisor; every other browser observes until it takes over.
+    """One acting supervisor (the seat); every other browser observes.
 
-    A browser that connects while nobody acts becomes the supervisor (so a tablet that lost its Wi-Fi
-    and reconnects picks up where it left off, even if an observer is watching). When the supervisor
-    disconnects, nobody acts, the safety interlock holds the robot, and the next browser to connect
-    or an observer pressing *Take over* acts.
+    Connecting never seats a browser: a browser is seated only by :meth:`take_over`, the press of
+    the seat button in its rendered page (:mod:`supervisor_ui.gui.seat`). When the supervisor
+    disconnects, nobody acts and the safety interlock holds the robot until someone presses it
+    again (a tablet that lost its Wi-Fi and reconnects, too).
     """
 
     def __init__(self) -> None:
@@ -459,8 +459,6 @@ class Roles:
         with self._lock:
             if client not in self._clients:
                 self._clients.append(client)
-            if self.acting is None:
-                self.acting = client
             return "supervisor" if self.acting == client else "observer"
 
     def disconnect(self, client: int) -> None:

@@ -95,9 +95,10 @@ def role_html(role: Role, acting_exists: bool) -> str:
         return '<div class="st-role sup">You are the supervisor: your taps teach the robot</div>'
     if not acting_exists:
         return (
-            '<div class="st-role none">Nobody supervises: the robot holds. Press Take over.</div>'
+            '<div class="st-role none">Nobody supervises: the robot holds. Press "Take the '
+            'supervisor seat" when you are watching.</div>'
         )
-    return '<div class="st-role obs">Observing: another browser supervises. Take over to act.</div>'
+    return '<div class="st-role obs">Observing: another browser supervises. Take the seat to act.</div>'
 
 
 def status_html(view: SessionView | None, *, started: bool) -> str:

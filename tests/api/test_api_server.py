@@ -336,7 +336,7 @@ def test_a_client_that_does_not_read_is_closed_not_hoarded() -> None:
 
 # ---------------------------------------------------------------------------------------- security
 def test_token_and_origin_are_checked() -> None:
-    with serving(token="s3cret") as s:
+    with serving(token="s3cret-0123456789") as s:
         s.session.start()
         base = s.url.split("?")[0]
         with pytest.raises(InvalidStatus) as e:
@@ -345,7 +345,9 @@ def test_token_and_origin_are_checked() -> None:
         with pytest.raises(InvalidStatus):
             connect(base + "?token=wrong", open_timeout=5)
         s.client()  # the URL carries the token
-        connect(base, additional_headers={"Authorization": "Bearer s3cret"}, open_timeout=5).close()
+        connect(
+            base, additional_headers={"Authorization": "Bearer s3cret-0123456789"}, open_timeout=5
+        ).close()
         with pytest.raises(InvalidStatus) as e:
             connect(s.url, origin="http://evil.example", open_timeout=5)  # type: ignore[arg-type]
         assert e.value.response.status_code == 403
@@ -363,3 +365,16 @@ def test_any_other_address_than_loopback_gets_a_token() -> None:
     server = ApiServer(taught_session(supervisors=[hub]), hub, ApiConfig(host="0.0.0.0", port=0))
     assert server.config.token and len(server.config.token) >= 20
     assert server.url.endswith(f"?token={server.config.token}")
+    with pytest.raises(ValueError, match="too short"):
+        ApiServer(taught_session(), hub, ApiConfig(port=0, token="s3cret"))
+
+
+def test_a_too_short_token_is_refused_in_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    from sandtray.cli import main
+
+    for command in (["serve", "--api-port", "0"], ["supervise", "--port", "0"]):
+        with pytest.raises(SystemExit) as e:
+            main([*command, "--token", "short"])
+        assert e.value.code == 2
+        err = capsys.readouterr().err.strip().splitlines()[-1]
+        assert "--token" in err and "at least 16" in err and "Traceback" not in err

@@ -31,6 +31,7 @@ from sandtray.session import Session, SessionConfig
 from supervisor_ui.gui import GuiSupervisor, TabletApp
 from supervisor_ui.gui.app import FOV
 from supervisor_ui.gui.board import camera_pose
+from supervisor_ui.gui.seat import SEAT_LABEL
 from tests.doubles import StillChild
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -87,8 +88,13 @@ class Tablet:
             if e["type"] == type_ and all(e.get(k) == v for k, v in match.items())
         ]
 
-    def open(self, browser: Any, *, context: dict[str, Any] | None = None) -> Any:
-        """A new page on the tablet, loaded, connected and with its panel drawn."""
+    def open(
+        self, browser: Any, *, context: dict[str, Any] | None = None, seat: bool = True
+    ) -> Any:
+        """A new page on the tablet, loaded, connected and with its panel drawn.
+
+        ``seat``: if nobody supervises yet, press the page's seat button and wait until this page
+        is the supervisor (connecting alone never seats a page)."""
         before = set(self.app.server.get_clients())
         ctx = browser.new_context(**(context or TABLET))
         page = ctx.new_page()
@@ -101,7 +107,14 @@ class Tablet:
         client = self.app.server.get_clients()[min(new)]
         wait_until(lambda: self._camera_fixed(client), what="the fixed top-down camera")
         self.pages.append(page)
+        if seat and self.supervisor.roles.acting is None:
+            self.take_seat(page, min(new))
         return page
+
+    def take_seat(self, page: Any, client: int) -> None:
+        """Press the seat button in ``page`` (the way a person takes the supervisor seat)."""
+        page.get_by_role("button", name=SEAT_LABEL).click(timeout=TIMEOUT_S * 1000)
+        wait_until(lambda: self.supervisor.roles.acting == client, what="the page to take the seat")
 
     @staticmethod
     def _camera_fixed(client: Any) -> bool:

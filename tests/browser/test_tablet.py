@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from supervisor_ui.gui.seat import SEAT_LABEL
 from tests.browser.conftest import DESKTOP, TIMEOUT_S, Tablet, wait_until
 
 
@@ -120,7 +121,7 @@ def test_second_browser_sees_the_same_board_and_observes(make_tablet: Any, brows
                 and abs(got[1] - view.positions[item][1]) < 1e-3
             )
     t.shot(second, "observer")
-    second.get_by_role("button", name="Take over").click(timeout=TIMEOUT_S * 1000)
+    second.get_by_role("button", name=SEAT_LABEL).click(timeout=TIMEOUT_S * 1000)
     second.get_by_text("You are the supervisor").wait_for(timeout=TIMEOUT_S * 1000)
     first.get_by_text("Observing").first.wait_for(timeout=TIMEOUT_S * 1000)
     second.keyboard.press("n")  # desktop shortcut: Not now

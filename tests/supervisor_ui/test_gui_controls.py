@@ -203,7 +203,9 @@ def test_session_controls_are_validated_on_the_tablet() -> None:
 def test_one_acting_supervisor_the_others_observe_until_they_take_over() -> None:
     roles = Roles()
     assert not roles.attending
-    assert roles.connect(1) == "supervisor"
+    assert roles.connect(1) == "observer"  # connecting never seats a browser
+    assert not roles.attending and not roles.may_act(1)
+    roles.take_over(1)  # the press of the seat button
     assert roles.connect(2) == "observer"
     assert roles.attending and roles.may_act(1) and not roles.may_act(2)
     roles.take_over(2)
@@ -211,7 +213,9 @@ def test_one_acting_supervisor_the_others_observe_until_they_take_over() -> None
     roles.disconnect(2)
     assert not roles.attending  # nobody acts: the robot holds
     assert roles.role(1) == "observer"
-    assert roles.connect(3) == "supervisor"  # e.g. the tablet reconnecting after a Wi-Fi drop
+    assert roles.connect(3) == "observer"  # a tablet reconnecting after a Wi-Fi drop presses again
+    roles.take_over(4)  # not connected: nothing
+    assert not roles.attending
 
 
 # ------------------------------------------------------------------------------ the proposal on screen
@@ -290,6 +294,7 @@ def test_the_gui_supervisor_drives_a_real_session_on_its_thread() -> None:
     sup = GuiSupervisor()
     assert not sup.attending
     sup.roles.connect(1)
+    sup.roles.take_over(1)
 
     class Still:
         profile, gaze = "still", "screen"
