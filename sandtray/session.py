@@ -32,6 +32,7 @@ import numpy as np
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue, RobotAction, UtterancePool
+from sandtray.attendance import EVIDENCE_S, Attendance
 from sandtray.child import ChildModel, ChildPerception, RobotDeed
 from sandtray.eventlog import EventLog
 from sandtray.features import FeatureContext, FeatureSpace
@@ -169,6 +170,7 @@ class Session:
         self._recent: deque[dict[str, Any]] = deque(maxlen=50)
         self._board: Board | None = None
         self._watched = True
+        self._attendance = Attendance()
         self.robot_link: RobotLink | None = None
         """A robot outside the process that performs the actions (None: the nominal durations)."""
         for sup in self.supervisors:
@@ -597,12 +599,22 @@ class Session:
         return any(getattr(sup, "attending", True) for sup in self.supervisors)
 
     def _check_watch(self) -> None:
-        watched = self.attended()
+        """Someone watches: a supervisor attends and a sign of life is recent in game time (see
+        :mod:`sandtray.attendance`), so a fast clock cannot outrun a silent supervisor."""
+        attending = self._attendance.observe(self.supervisors, self.t)
+        fresh = attending and self._attendance.fresh(self.t)
+        watched = fresh or not self.config.require_supervisor
         if watched == self._watched:
             return
         self._watched = watched
         if watched:
             self._emit("supervision_resumed")
+        elif attending:
+            self._emit(
+                "supervision_lost",
+                reason=f"no sign of life from a supervisor for {EVIDENCE_S:g} s of game time: "
+                "the robot holds",
+            )
         else:
             self._emit("supervision_lost", reason="no supervisor attending: the robot holds")
 
@@ -682,6 +694,12 @@ class Session:
             return
         if not self._watched:
             self._withdraw("no supervisor attending: the robot holds", response="withheld")
+            return
+        if self.config.require_supervisor and not self._attendance.covers(p.offered_at, self.t):
+            self._withdraw(
+                "no supervisor gave a sign of life since the proposal was shown: the robot holds",
+                response="withheld",
+            )
             return
         self._pending = None
         self._emit(

@@ -15,7 +15,8 @@ the order the session made them).
   would, so a fixed seed gives the same run.
 * ``attending`` is the safety interlock's input: some supervisor sent a message within
   ``heartbeat_s`` of wall time and did not say it looks away (lockstep clients attend while
-  connected: their answers are the heartbeat).
+  connected: their answers are the heartbeat); ``signs_of_life`` counts those messages, so the
+  session can also judge them in game time (:mod:`sandtray.attendance`).
 * ``connected`` tells the session whether a robot client performs the actions.
 """
 
@@ -79,6 +80,7 @@ class RemoteHub:
         self._inflight: list[Submitted] = []
         self._supervisors: dict[int, _SupervisorState] = {}
         self._robot: int | None = None
+        self._signs = 0
         self._tick = 0
         self._next_seq = 0
         self._closed = False
@@ -156,6 +158,13 @@ class RemoteHub:
                 for s in self._supervisors.values()
             )
 
+    @property
+    def signs_of_life(self) -> int:
+        """How many messages attending supervisors sent: the session sees a sign of life, in game
+        time, at the tick this grows (:mod:`sandtray.attendance`)."""
+        with self._cv:
+            return self._signs
+
     # ================================================================ RobotLink (session thread)
     @property
     def connected(self) -> bool:
@@ -211,6 +220,8 @@ class RemoteHub:
                 s.heard = now
                 if attending is not None:
                     s.attending = attending
+            if self._supervisors[client].attending:
+                self._signs += 1
 
     def set_robot(self, client: int | None) -> None:
         with self._cv:

@@ -181,8 +181,13 @@ def test_a_silent_supervisor_stops_attending_after_the_heartbeat() -> None:
 
 # ---------------------------------------------------------------------------------------- robot
 def _do_it(s: Served, sup) -> dict:
-    tick_until(s, lambda: bool(events_of(s, "proposal")))
-    prop = sup.event("proposal")
+    """The next proposal, answered "do it" (after a heartbeat: a supervisor silent for
+    several seconds of game time does not count as watching, and gets no proposals)."""
+    before, signs = len(events_of(s, "proposal")), s.hub.signs_of_life
+    sup.send({"v": 1, "type": "heartbeat"})
+    wait_for(lambda: s.hub.signs_of_life > signs)
+    tick_until(s, lambda: len(events_of(s, "proposal")) > before)
+    prop = sup.event("proposal", lambda e: e["id"] == events_of(s, "proposal")[-1]["id"])
     sup.send({"v": 1, "type": "respond", "proposal": prop["id"], "response": "do_it"})
     s.wait_pending()
     s.tick()

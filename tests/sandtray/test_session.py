@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from sandtray.attendance import EVIDENCE_S
 from sandtray.supervision import Control, Respond, Select, Selecting
 from tests.sandtray.conftest import CATALOGUE, FEATURES, ScriptedSupervisor, events, run_for
 
@@ -177,6 +178,55 @@ def test_the_interlock_holds_the_robot_without_a_supervisor(make_session) -> Non
     sup.attending = True
     run_for(session, 3.0)
     assert events(session, "supervision_resumed") and len(events(session, "proposal")) == 2
+
+
+class Beating(ScriptedSupervisor):
+    """Attends by the wall clock (like a remote supervisor within its heartbeat), with a counter of
+    its signs of life that the test moves by hand."""
+
+    signs_of_life = 0
+
+
+def test_a_countdown_runs_only_on_a_sign_of_life_after_the_proposal_was_shown(make_session) -> None:
+    sup = Beating()
+    session = make_session(supervisor=sup)
+    sup.signs_of_life = 1
+    session.tick()  # the sign of life and the proposal come at the same tick
+    (first,) = events(session, "proposal")
+    run_for(session, 2.5)  # past the deadline; attending all along, but silent since it was shown
+    (resp,) = events(session, "response")
+    assert resp["proposal"] == first["id"] and resp["response"] == "withheld"
+    assert "sign of life" in resp["reason"] and not events(session, "execute")
+    sup.signs_of_life += 1  # a heartbeat: the next proposal can run, if another one follows it
+    run_for(session, 1.0)
+    second = events(session, "proposal")[-1]
+    assert second["id"] != first["id"]
+    run_for(session, 1.0)
+    sup.signs_of_life += 1
+    run_for(session, 1.5)
+    (execute,) = events(session, "execute")
+    assert execute["proposal"] == second["id"] and execute["source"] == "proposal"
+
+
+def test_silent_for_seconds_of_game_time_nobody_watches_whatever_the_wall_clock_says(
+    make_session,
+) -> None:
+    for condition in ("supervised", "autonomous"):
+        sup = Beating()
+        session = make_session(supervisor=sup, condition=condition)
+        sup.signs_of_life = 1
+        run_for(session, 20.0)  # attending (wall clock) but no new sign of life for 20 s
+        lost = events(session, "supervision_lost")
+        assert lost and "game time" in lost[0]["reason"]
+        assert lost[0]["t"] <= 3.2
+        own = [e for e in events(session, "execute") if e["source"] != "teacher"]
+        if condition == "supervised":
+            assert own == []
+        else:  # the robot acts on its own only within EVIDENCE_S of the sign of life (at 0.1 s)
+            assert own and all(e["t"] <= 0.1 + EVIDENCE_S + 1e-6 for e in own)
+        sup.signs_of_life += 1
+        run_for(session, 0.2)
+        assert events(session, "supervision_resumed")
 
 
 def test_autonomous_executes_its_own_proposals_and_learns_nothing(make_session) -> None:
