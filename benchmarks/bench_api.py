@@ -241,6 +241,214 @@ def run_load(
     )
 
 
+# ====================================================================================== flood
+#: The slow-parse attack: a valid heartbeat of about 60 KB with 10,000 duplicate keys (about 5 ms
+#: to parse with json.loads).
+SLOW_HEARTBEAT = '{"v":1,"type":"heartbeat",' + '"a":1,' * 10_000 + '"b":1}'
+
+
+@dataclass
+class FloodResult:
+    attackers: int
+    attack_rate: float
+    baseline_s: float
+    attack_s: float
+    views_per_s_before: float
+    views_per_s_during: float
+    attending_samples: int
+    absent_samples: int
+    """Samples (every 20 ms) of the interlock's input during the attack in which the heartbeating
+    supervisor counted as absent."""
+    supervision_lost: int
+    """``supervision_lost`` events logged during the attack."""
+    attack_frames_sent: int
+    attack_frames_read: int
+    """Attack frames the server read (it reads an over-budget connection more slowly)."""
+    attack_mb_sent: float
+    refused_too_large: int
+    heartbeat_gap_max_s: float
+    """The longest the hub went without hearing the honest supervisor during the attack."""
+
+
+def _attacker(url: str, rate: float, done: Any, counts: dict[str, int]) -> None:
+    """An observer that sends SLOW_HEARTBEAT ``rate`` times a second; reconnects if closed."""
+    period = 1.0 / rate
+    while not done.is_set():
+        try:
+            with connect(url, max_size=None, open_timeout=10, close_timeout=1) as ws:
+                ws.send(json.dumps({"v": 1, "type": "hello", "role": "observer", "name": "flood"}))
+                next_at = time.monotonic()
+                while not done.is_set():
+                    ws.send(SLOW_HEARTBEAT)
+                    counts["sent"] += 1
+                    next_at += period
+                    done.wait(max(0.0, next_at - time.monotonic()))
+        except (ConnectionClosed, OSError, TimeoutError):
+            counts["reconnects"] += 1
+            done.wait(0.1)
+
+
+def _honest(url: str, done: Any, views: list[float]) -> None:
+    """A supervisor that heartbeats every 0.5 s and notes when each view arrives."""
+    with connect(url, max_size=None, open_timeout=10) as ws:
+        ws.send(json.dumps({"v": 1, "type": "hello", "role": "supervisor", "name": "honest"}))
+        beat = 0.0
+        while not done.is_set():
+            if time.monotonic() - beat >= 0.5:
+                ws.send('{"v":1,"type":"heartbeat"}')
+                beat = time.monotonic()
+            try:
+                msg = json.loads(ws.recv(timeout=0.05))
+            except TimeoutError:
+                continue
+            except ConnectionClosed:
+                return
+            if msg["type"] == "view":
+                views.append(time.monotonic())
+
+
+def _flood_process(url: str, attackers: int, rate: float, start: Any, done: Any, out: Any) -> None:
+    counts = [{"sent": 0, "reconnects": 0} for _ in range(attackers)]
+    start.wait()
+    threads = [
+        threading.Thread(target=_attacker, args=(url, rate, done, c), daemon=True) for c in counts
+    ]
+    for t in threads:
+        t.start()
+    done.wait()
+    for t in threads:
+        t.join(3)
+    out.put([dict(c) for c in counts])
+
+
+def run_flood(
+    *,
+    attackers: int = 4,
+    rate: float = 45.0,
+    baseline_s: float = 4.0,
+    attack_s: float = 8.0,
+    separate_process: bool = False,
+) -> FloodResult:
+    """A heartbeating supervisor, then ``attackers`` observers sending SLOW_HEARTBEAT at ``rate``/s
+    each, against a real server and session in real time (loopback only, stops by itself)."""
+    import multiprocessing as mp
+
+    scenario, path = load_scenario("default")
+    hub = TimedHub()
+    session = build_session(scenario, scenario_file=path, log=EventLog(), supervisors=[hub])
+    session.robot_link = hub
+    server = ApiServer(session, hub, ApiConfig(port=0))
+    server.start()
+    done = threading.Event()
+    views: list[float] = []
+    honest = threading.Thread(target=_honest, args=(server.url, done, views), daemon=True)
+    honest.start()
+    runner = RealtimeRunner(session)
+    runner.start()
+    ctx = mp.get_context("spawn")
+    attack_done: Any = ctx.Event() if separate_process else threading.Event()
+    attack_start: Any = ctx.Event() if separate_process else threading.Event()
+    out: Any = ctx.Queue() if separate_process else None
+    counts = [{"sent": 0, "reconnects": 0} for _ in range(attackers)]
+    if separate_process:
+        proc = ctx.Process(
+            target=_flood_process,
+            args=(server.url, attackers, rate, attack_start, attack_done, out),
+        )
+        proc.start()
+    else:
+        threads = [
+            threading.Thread(target=_attacker, args=(server.url, rate, attack_done, c), daemon=True)
+            for c in counts
+        ]
+    time.sleep(baseline_s)
+    t_attack = time.monotonic()
+    seq_attack = session.log.seq
+    if separate_process:
+        attack_start.set()
+    else:
+        for t in threads:
+            t.start()
+    samples = absent = 0
+    gap = 0.0
+    while time.monotonic() - t_attack < attack_s:
+        samples += 1
+        absent += not hub.attending
+        with hub._cv:
+            heard = [s.heard for s in hub._supervisors.values()]
+        if heard:
+            gap = max(gap, time.monotonic() - max(heard))
+        time.sleep(0.02)
+    t_end = time.monotonic()
+    lost = sum(1 for e in list(session.log.events)[seq_attack:] if e["type"] == "supervision_lost")
+    attack_read = sum(c["received"] for c in server.client_stats() if c["role"] == "observer")
+    attack_done.set()
+    runner.stop()
+    done.set()
+    honest.join(5)
+    refused = server.stats["errors_sent"]
+    server.stop(code=1000, reason="benchmark over", drain_s=0.2)  # unblocks the attackers' sends
+    if separate_process:
+        counts = out.get(timeout=30)
+        proc.join(10)
+    else:
+        for t in threads:
+            t.join(5)
+    before = [v for v in views if t_attack - baseline_s + 1.0 <= v < t_attack]
+    during = [v for v in views if t_attack <= v < t_end]
+    sent = sum(c["sent"] for c in counts)
+    return FloodResult(
+        attackers=attackers,
+        attack_rate=rate,
+        baseline_s=baseline_s,
+        attack_s=attack_s,
+        views_per_s_before=len(before) / (baseline_s - 1.0),
+        views_per_s_during=len(during) / (t_end - t_attack),
+        attending_samples=samples,
+        absent_samples=absent,
+        supervision_lost=lost,
+        attack_frames_sent=sent,
+        attack_frames_read=attack_read,
+        attack_mb_sent=sent * len(SLOW_HEARTBEAT) / 1e6,
+        refused_too_large=refused,
+        heartbeat_gap_max_s=gap,
+    )
+
+
+def flood_section(r: FloodResult) -> str:
+    from report import machine
+
+    m = machine()
+    rows = [
+        ("attack", f"{r.attackers} observers, each sending a 60 KB heartbeat with 10,000 duplicate keys "
+                   f"{r.attack_rate:g} times a second, for {r.attack_s:g} s (a second process)"),
+        ("attack frames", f"{r.attack_frames_sent} sent ({r.attack_mb_sent:.1f} MB); the server read "
+                          f"{r.attack_frames_read} (over-budget connections are read more slowly) and "
+                          "parsed none (over the observer's 512 bytes)"),
+        ("views per second to the supervisor", f"{r.views_per_s_before:.1f} before, "
+                                               f"**{r.views_per_s_during:.1f} during the attack**"),
+        ("heartbeating supervisor counted absent", f"**{r.absent_samples} of {r.attending_samples}** "
+                                                   "samples (every 20 ms); "
+                                                   f"{r.supervision_lost} `supervision_lost` events"),
+        ("longest time without hearing the supervisor", f"{r.heartbeat_gap_max_s:.2f} s "
+                                                        "(it heartbeats every 0.5 s; absent after 2 s)"),
+    ]  # fmt: skip
+    return "\n".join([
+        "### Under a slow-parse flood",
+        "",
+        "A supervisor heartbeating every 0.5 s while observers flood the server with expensive",
+        "messages (before the limits on bytes and sizes before parsing: views fell from 6/s to",
+        "1.8/s and the supervisor was dropped 5 times).",
+        "",
+        f"- Command: `python benchmarks/bench_api.py --flood` ({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())})",
+        f"- CPU: {m['CPU']}; Python {m['Python']}",
+        "",
+        "| | |",
+        "|---|---|",
+        *[f"| {k} | {v} |" for k, v in rows],
+    ])  # fmt: skip
+
+
 def main() -> None:
     from report import machine, write_section
 
@@ -250,7 +458,14 @@ def main() -> None:
     ap.add_argument("--supervisors", type=int, default=3)
     ap.add_argument("--observers", type=int, default=5)
     ap.add_argument("--no-write", action="store_true", help="print only; leave BENCHMARKS.md alone")
+    ap.add_argument("--flood", action="store_true", help="the slow-parse flood scenario instead")
     args = ap.parse_args()
+    if args.flood:
+        body = flood_section(run_flood(separate_process=True))
+        print(body)
+        if not args.no_write:
+            write_section("api-flood", body)
+        return
     load = (
         " / ".join(Path("/proc/loadavg").read_text().split()[:3])
         if Path("/proc/loadavg").exists()

@@ -193,6 +193,25 @@ ROLE_MESSAGES: dict[str, tuple[str, ...]] = {
     "robot": ("heartbeat", "robot_report"),
 }
 
+#: The largest frame (bytes of JSON) of each message type; a bigger one is refused with
+#: ``too_large``. Far above what any valid message needs, far below what makes parsing expensive.
+MAX_BYTES: dict[str, int] = {
+    "hello": 1024,
+    "heartbeat": 512,
+    "respond": 512,
+    "select": 4096,
+    "selecting": 512,
+    "control": 1024,
+    "child_move": 512,
+    "robot_report": 1024,
+    "ack": 16384,
+}
+
+#: The largest frame each role may send at all: checked on the raw frame, before it is parsed.
+ROLE_MAX_BYTES: dict[str, int] = {
+    role: max(MAX_BYTES[t] for t in types) for role, types in ROLE_MESSAGES.items()
+}
+
 
 # ====================================================================================== server -> client
 class ProposalModel(BaseModel):
@@ -245,13 +264,17 @@ class Limits(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     max_size: int
-    """Largest message in bytes; a bigger one closes the connection with 1009."""
+    """Largest frame in bytes on any connection; a bigger one closes the connection with 1009."""
     rate_per_s: float
     """Sustained messages per second (acks of a lockstep tick do not count)."""
     burst: int
     """Messages allowed at once above the rate."""
     heartbeat_s: float
     """A supervisor whose last message is older than this counts as absent."""
+    max_bytes: dict[str, int]
+    """Largest message per type this client may send, in bytes (bigger: ``too_large``, unparsed)."""
+    bytes_per_s: float
+    """Sustained bytes per second this client may send; above it, the server reads it more slowly."""
 
 
 class Snapshot(_Message):
@@ -341,6 +364,7 @@ ErrorCode = Literal[
     "not_in_progress",
     "no_tick",
     "rate_limited",
+    "too_large",
     "refused",
 ]
 
@@ -459,7 +483,8 @@ CLOSE_CODES: dict[int, str] = {
     4001: "hello timeout: no hello within 5 s of connecting",
     4002: "role unavailable: a robot is already connected (one robot at a time)",
     4008: "flood: far over the message rate for too long",
-    4009: "too slow: the client does not read its messages (outbound queue full)",
+    4009: "too slow: the client does not read its messages (outbound queue full, a send or a "
+    "ping unanswered for long)",
     4010: "lockstep timeout: no ack for a tick in time",
 }
 CLOSE_NORMAL, CLOSE_GOING_AWAY, CLOSE_TOO_BIG, CLOSE_INTERNAL = 1000, 1001, 1009, 1011

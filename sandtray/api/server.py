@@ -88,6 +88,13 @@ class ApiConfig:
     allowed_origins: tuple[str, ...] = ()
     """Browser origins allowed besides loopback ones (e.g. ``http://tablet.local:8080``)."""
     max_size: int = 64 * 1024
+    """Largest frame on any connection (websockets closes it with 1009); per role and type the
+    limits are far smaller (:data:`~sandtray.api.protocol.MAX_BYTES`), checked before parsing."""
+    supervisor_bytes_per_s: float = 64 * 1024
+    """Bytes per second a supervisor may send (bursts of two seconds' worth); above it the server
+    reads that connection more slowly, so its traffic costs nobody else anything."""
+    client_bytes_per_s: float = 8 * 1024
+    """The same for observers, children and robots (they send little)."""
     rate_per_s: float = 50.0
     burst: int = 100
     flood_limit: int = 500
@@ -99,7 +106,12 @@ class ApiConfig:
     """Views per second of wall time sent to every client (lockstep ticks come on top)."""
     outbound_limit: int = 20_000
     lockstep: bool = False
-    lockstep_timeout_s: float = 30.0
+    lockstep_timeout_s: float = 5.0
+    """A lockstep client that leaves a tick unanswered this long is closed (4010): the session waits
+    for it, so this bounds how long one client can hold everyone up."""
+    ping_interval_s: float = 10.0
+    ping_timeout_s: float = 20.0
+    """A client that does not answer a ping within this time does not read: closed with 4009."""
     recent_limit: int = 200
     buffer: int = 5000
     """Events kept for clients that connect (catch-up after their snapshot)."""
@@ -116,6 +128,8 @@ class _Client:
     wake: asyncio.Event = field(default_factory=asyncio.Event)
     tokens: float = 0.0
     refilled: float = 0.0
+    byte_tokens: float = 0.0
+    byte_refilled: float = 0.0
     dropped: deque[float] = field(default_factory=deque)
     dropped_unreported: int = 0
     last_rate_error: float = -math.inf
@@ -232,8 +246,8 @@ class ApiServer:
             cfg.port,
             max_size=cfg.max_size,
             process_request=self._check_request,
-            ping_interval=10,
-            ping_timeout=20,
+            ping_interval=None,  # our own keepalive: a client that does not read gets 4009
+            ping_timeout=None,
             logger=logging.getLogger("sandtray.api.websockets"),
         )
         self.port = self._server.sockets[0].getsockname()[1] if cfg.port == 0 else cfg.port
@@ -283,6 +297,7 @@ class ApiServer:
     async def _handler(self, ws: ServerConnection) -> None:
         client: _Client | None = None
         writer: asyncio.Task[None] | None = None
+        keepalive: asyncio.Task[None] | None = None
         try:
             try:
                 first = await asyncio.wait_for(ws.recv(), self.config.hello_timeout_s)
@@ -292,6 +307,10 @@ class ApiServer:
                 )
                 return
             try:
+                if _frame_bytes(first) > P.MAX_BYTES["hello"]:
+                    raise P.ProtocolError(
+                        "too_large", f"a hello is at most {P.MAX_BYTES['hello']} bytes"
+                    )
                 hello = P.parse_client(first)
             except P.ProtocolError as e:
                 await ws.send(P.dumps(e.to_message()))
@@ -320,9 +339,12 @@ class ApiServer:
                 tokens=float(self.config.burst),
                 refilled=time.monotonic(),
             )
+            client.byte_tokens = 2 * self._bytes_per_s(client)
+            client.byte_refilled = client.refilled
             self._next_client += 1
             self.stats["connections"] += 1
             writer = asyncio.create_task(self._writer(client))
+            keepalive = asyncio.create_task(self._keepalive(client))
             self._register(client, hello)
             logger.info(
                 "client %d connected: %s %r%s",
@@ -335,16 +357,19 @@ class ApiServer:
                 if client.closing:
                     continue  # read on until the close handshake ends the loop
                 client.received += 1
-                self._on_frame(client, frame)
+                pause = self._on_frame(client, frame)
+                if pause > 0:  # over its byte budget: read this connection more slowly
+                    await asyncio.sleep(pause)
         except ConnectionClosed:
             pass
         finally:
             if client is not None:
                 self._unregister(client)
-            if writer is not None:
-                writer.cancel()
-                with contextlib.suppress(asyncio.CancelledError, Exception):
-                    await writer
+            for task in (writer, keepalive):
+                if task is not None:
+                    task.cancel()
+                    with contextlib.suppress(asyncio.CancelledError, Exception):
+                        await task
 
     def _register(self, client: _Client, hello: P.Hello) -> None:
         self._clients[client.id] = client
@@ -375,6 +400,8 @@ class ApiServer:
                 "rate_per_s": cfg.rate_per_s,
                 "burst": cfg.burst,
                 "heartbeat_s": cfg.heartbeat_s,
+                "max_bytes": {t: P.MAX_BYTES[t] for t in P.ROLE_MESSAGES[client.role]},
+                "bytes_per_s": self._bytes_per_s(client),
             },
         }
         self._send(client, P.dumps(snapshot))
@@ -403,6 +430,29 @@ class ApiServer:
                 if client.closing:
                     return
                 await client.wake.wait()
+        except ConnectionClosed:
+            pass
+
+    async def _keepalive(self, client: _Client) -> None:
+        """Pings the client; one that does not answer in ``ping_timeout_s`` does not read (4009).
+
+        websockets' own keepalive would close it with 1011 (an internal error) instead."""
+        cfg = self.config
+        try:
+            while not client.closing:
+                await asyncio.sleep(cfg.ping_interval_s)
+                try:
+                    async with asyncio.timeout(cfg.ping_timeout_s):
+                        await (await client.ws.ping())
+                except TimeoutError:
+                    logger.warning("client %d does not answer pings; closing it", client.id)
+                    self._spawn_close(
+                        client,
+                        P.CLOSE_TOO_SLOW,
+                        f"too slow: no answer to a ping within {cfg.ping_timeout_s:g} s "
+                        "(the client does not read)",
+                    )
+                    return
         except ConnectionClosed:
             pass
 
@@ -465,6 +515,7 @@ class ApiServer:
             if targets:
                 self._undelivered = None
                 for c in targets:
+                    self._credit_tick(c)
                     self._send(c, text)
                 self.hub.dispatched(tick, {c.id for c in targets})
                 self._watch_lockstep(tick)
@@ -543,6 +594,7 @@ class ApiServer:
             return
         tick, wire = self._undelivered
         self._undelivered = None
+        self._credit_tick(client)
         self._send(client, P.dumps({"v": 1, "type": "tick", "tick": tick, "view": wire}))
         self.hub.dispatched(tick, {client.id})
         self._watch_lockstep(tick)
@@ -569,31 +621,75 @@ class ApiServer:
                 self.hub.forget(cid)
 
     # ================================================================ from clients
-    def _on_frame(self, client: _Client, frame: str | bytes) -> None:
+    def _on_frame(self, client: _Client, frame: str | bytes) -> float:
+        """One frame: its bytes and its place in the message budget are counted, and its size
+        checked against the role's limit, before it is parsed (parsing is what costs). Returns how
+        long to wait before reading this connection again (its byte budget)."""
+        size = _frame_bytes(frame)
+        pause = self._spend_bytes(client, size)
+        if not self._admit(client):
+            return pause
+        cap = P.ROLE_MAX_BYTES[client.role]
+        if size > cap:
+            self._error(
+                client,
+                P.ProtocolError(
+                    "too_large",
+                    f"a {client.role} sends messages of at most {cap} bytes; this one had {size} "
+                    "(not read)",
+                ),
+            )
+            return pause
         try:
             msg = P.parse_client(frame)
         except P.ProtocolError as e:
-            if self._admit(client, None):
-                self._error(client, e)
-            return
-        if not self._admit(client, msg):
-            return
+            self._error(client, e)
+            return pause
+        limit = P.MAX_BYTES[msg.type]
+        if size > limit:
+            self._error(
+                client,
+                P.ProtocolError(
+                    "too_large",
+                    f"a {msg.type} is at most {limit} bytes; this one had {size}",
+                    re=msg.id,
+                ),
+            )
+            return pause
         try:
             self._handle(client, msg)
         except P.ProtocolError as e:
             if e.re is None:
                 e.re = msg.id
             self._error(client, e)
+        return pause
 
-    def _admit(self, client: _Client, msg: Any) -> bool:
-        """The token bucket: False (and maybe an error, or a close) when over the rate."""
+    def _bytes_per_s(self, client: _Client) -> float:
+        cfg = self.config
+        return cfg.supervisor_bytes_per_s if client.role == "supervisor" else cfg.client_bytes_per_s
+
+    def _spend_bytes(self, client: _Client, size: int) -> float:
+        """The byte budget (a bucket of two seconds' worth): seconds until it is back at zero."""
+        rate = self._bytes_per_s(client)
+        now = time.monotonic()
+        refill = min(2 * rate, client.byte_tokens + (now - client.byte_refilled) * rate)
+        client.byte_tokens = max(client.byte_tokens, refill) - size
+        client.byte_refilled = now
+        return 0.0 if client.byte_tokens >= 0 else -client.byte_tokens / rate
+
+    def _credit_tick(self, client: _Client) -> None:
+        """A lockstep tick sent to ``client``: its ack is paced by the server, not by the budgets."""
+        client.tokens = min(float(self.config.burst) + 4, client.tokens + 1)
+        cap = 2 * self._bytes_per_s(client) + 4 * P.MAX_BYTES["heartbeat"]
+        client.byte_tokens = min(cap, client.byte_tokens + P.MAX_BYTES["heartbeat"])
+
+    def _admit(self, client: _Client) -> bool:
+        """The message budget (a token bucket), before parsing: False (and maybe an error, or a
+        close) when over the rate."""
         cfg = self.config
         now = time.monotonic()
-        if isinstance(msg, P.Ack) and client.lockstep:
-            return True  # paced by the server's own ticks
-        client.tokens = min(
-            float(cfg.burst), client.tokens + (now - client.refilled) * cfg.rate_per_s
-        )
+        refill = min(float(cfg.burst), client.tokens + (now - client.refilled) * cfg.rate_per_s)
+        client.tokens = max(client.tokens, refill)
         client.refilled = now
         if client.tokens >= 1.0:
             client.tokens -= 1.0
@@ -615,7 +711,6 @@ class ApiServer:
                     "rate_limited",
                     f"rate limit: at most {cfg.rate_per_s:g} messages/s (burst "
                     f"{cfg.burst}); {n} message(s) dropped",
-                    re=getattr(msg, "id", None),
                 ),
             )
         return False
@@ -769,6 +864,13 @@ class ApiServer:
             }
             for c in self._clients.values()
         ]
+
+
+def _frame_bytes(frame: str | bytes) -> int:
+    """A frame's size in bytes (text frames arrive decoded; JSON is nearly always ASCII)."""
+    if isinstance(frame, str):
+        return len(frame) if frame.isascii() else len(frame.encode())
+    return len(frame)
 
 
 def _reason(text: str) -> str:

@@ -293,11 +293,19 @@ def test_a_thousand_bad_messages_are_answered_and_change_nothing() -> None:
                 assert err["allowed"] == list(P.CLIENT_TYPES)
             P.check_server(err)
             if sent["n"] % 25 == 0:
-                honest.send({"v": 1, "type": "heartbeat"})
+                beat()
                 tick(12)
+
+        def beat() -> None:
+            """The honest supervisor's heartbeat, counted before the session ticks on (the
+            interlock wants a sign of life within a few seconds of game time)."""
+            signs = s.hub.signs_of_life
+            honest.send({"v": 1, "type": "heartbeat"})
+            wait_for(lambda: s.hub.signs_of_life > signs)
 
         send_one()
         assert sent["n"] >= 1000
+        beat()
         tick(20)
         # every connection still works
         for role, c in clients.items():
