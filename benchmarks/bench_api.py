@@ -268,6 +268,9 @@ class FloodResult:
     refused_too_large: int
     heartbeat_gap_max_s: float
     """The longest the hub went without hearing the honest supervisor during the attack."""
+    reconnects: int = 0
+    rss_growth_mib: float = 0.0
+    load: str = "?"
 
 
 def _attacker(url: str, rate: float, done: Any, counts: dict[str, int]) -> None:
@@ -361,7 +364,13 @@ def run_flood(
             threading.Thread(target=_attacker, args=(server.url, rate, attack_done, c), daemon=True)
             for c in counts
         ]
+    load = (
+        " / ".join(Path("/proc/loadavg").read_text().split()[:3])
+        if Path("/proc/loadavg").exists()
+        else "?"
+    )
     time.sleep(baseline_s)
+    rss0 = _rss_mib()
     t_attack = time.monotonic()
     seq_attack = session.log.seq
     if separate_process:
@@ -380,6 +389,7 @@ def run_flood(
             gap = max(gap, time.monotonic() - max(heard))
         time.sleep(0.02)
     t_end = time.monotonic()
+    rss1 = _rss_mib()
     lost = sum(1 for e in list(session.log.events)[seq_attack:] if e["type"] == "supervision_lost")
     attack_read = sum(c["received"] for c in server.client_stats() if c["role"] == "observer")
     attack_done.set()
@@ -412,6 +422,9 @@ def run_flood(
         attack_mb_sent=sent * len(SLOW_HEARTBEAT) / 1e6,
         refused_too_large=refused,
         heartbeat_gap_max_s=gap,
+        reconnects=sum(c["reconnects"] for c in counts),
+        rss_growth_mib=rss1 - rss0,
+        load=load,
     )
 
 
@@ -423,8 +436,8 @@ def flood_section(r: FloodResult) -> str:
         ("attack", f"{r.attackers} observers, each sending a 60 KB heartbeat with 10,000 duplicate keys "
                    f"{r.attack_rate:g} times a second, for {r.attack_s:g} s (a second process)"),
         ("attack frames", f"{r.attack_frames_sent} sent ({r.attack_mb_sent:.1f} MB); the server read "
-                          f"{r.attack_frames_read} (over-budget connections are read more slowly) and "
-                          "parsed none (over the observer's 512 bytes)"),
+                          f"{r.attack_frames_read} (an observer's budget is 8 KiB/s; the rest waited in "
+                          "the sockets' buffers) and parsed none (over the observer's 512 bytes)"),
         ("views per second to the supervisor", f"{r.views_per_s_before:.1f} before, "
                                                f"**{r.views_per_s_during:.1f} during the attack**"),
         ("heartbeating supervisor counted absent", f"**{r.absent_samples} of {r.attending_samples}** "
@@ -432,6 +445,7 @@ def flood_section(r: FloodResult) -> str:
                                                    f"{r.supervision_lost} `supervision_lost` events"),
         ("longest time without hearing the supervisor", f"{r.heartbeat_gap_max_s:.2f} s "
                                                         "(it heartbeats every 0.5 s; absent after 2 s)"),
+        ("server memory growth during the attack", f"{r.rss_growth_mib:.1f} MiB"),
     ]  # fmt: skip
     return "\n".join([
         "### Under a slow-parse flood",
@@ -441,7 +455,7 @@ def flood_section(r: FloodResult) -> str:
         "1.8/s and the supervisor was dropped 5 times).",
         "",
         f"- Command: `python benchmarks/bench_api.py --flood` ({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())})",
-        f"- CPU: {m['CPU']}; Python {m['Python']}",
+        f"- CPU: {m['CPU']}; Python {m['Python']}; load average before the run: {r.load}",
         "",
         "| | |",
         "|---|---|",
