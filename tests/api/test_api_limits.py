@@ -6,6 +6,7 @@ from __future__ import annotations
 import asyncio
 import json
 import threading
+from concurrent.futures import ThreadPoolExecutor
 
 from websockets.asyncio.client import connect as aconnect
 from websockets.exceptions import ConnectionClosed
@@ -67,7 +68,8 @@ def test_a_client_that_never_reads_is_closed_with_4009() -> None:
                 except ConnectionClosed as e:
                     return None if e.rcvd is None else e.rcvd.code
 
-        assert asyncio.run(never_reads()) == P.CLOSE_TOO_SLOW
+        with ThreadPoolExecutor(1) as pool:  # a loop of its own, whatever this thread holds
+            assert pool.submit(asyncio.run, never_reads()).result(30) == P.CLOSE_TOO_SLOW
         s.client().send({"v": 1, "type": "heartbeat"})  # the others are served as ever
 
 

@@ -7,7 +7,7 @@ robot never runs a proposal of its own.
 
 from __future__ import annotations
 
-import asyncio
+import socket
 import threading
 import time
 import urllib.error
@@ -18,8 +18,8 @@ from typing import Any
 
 import pytest
 import viser
-from websockets.asyncio.client import connect
 from websockets.exceptions import InvalidStatus
+from websockets.sync.client import connect
 
 from partial_state import PartialStateLearner
 from sandtray.eventlog import EventLog
@@ -64,21 +64,22 @@ def tablet(tmp_path: Path) -> Iterator[tuple[TabletApp, Session, RealtimeRunner]
     log.close()
 
 
-async def _attempt(port: int, path: str, headers: dict[str, str], name: str = "127.0.0.1") -> Any:
+def _attempt(port: int, path: str, headers: dict[str, str], name: str = "127.0.0.1") -> Any:
     """Open the tablet's websocket like viser's client would (as ``ws://name:port``, connected to
-    127.0.0.1); the HTTP status if refused."""
+    127.0.0.1); the HTTP status if refused. (The synchronous client: Playwright's sync API may hold
+    an event loop in this thread.)"""
+    sock = socket.create_connection(("127.0.0.1", port), timeout=10)
     try:
-        async with connect(
-            f"ws://{name}:{port}{path}", host="127.0.0.1", port=port,
-            subprotocols=[SUBPROTOCOL],  # type: ignore[list-item]
-            additional_headers=headers, origin=None, open_timeout=5,
+        with connect(
+            f"ws://{name}:{port}{path}", sock=sock, subprotocols=[SUBPROTOCOL],  # type: ignore[list-item]
+            additional_headers=headers, origin=None, open_timeout=10,
         ):  # fmt: skip
-            await asyncio.sleep(
-                0.5
-            )  # stay connected a moment: long enough to be seated, if it could
+            time.sleep(0.5)  # stay connected a moment: long enough to be seated, if it could
             return "open"
     except InvalidStatus as e:
         return e.response.status_code
+    finally:
+        sock.close()
 
 
 def _own_executions(session: Session) -> list[dict[str, Any]]:
@@ -103,10 +104,7 @@ def test_foreign_origin_no_origin_and_no_token_get_no_socket_no_seat_and_the_rob
         "a wrong token": ("/?token=" + "x" * 24, {"Origin": own}),
         "a wrong cookie": ("/", {"Origin": own, "Cookie": f"{COOKIE}={'x' * 24}"}),
     }
-    results = {
-        name: asyncio.run(_attempt(port, path, headers))
-        for name, (path, headers) in attacks.items()
-    }
+    results = {name: _attempt(port, path, headers) for name, (path, headers) in attacks.items()}
     assert results == {
         "a web page elsewhere": 403,
         "a page on another local port": 403,
@@ -116,10 +114,8 @@ def test_foreign_origin_no_origin_and_no_token_get_no_socket_no_seat_and_the_rob
         "a wrong cookie": 401,
     }
     # the tablet's own origin with the token gets a websocket, but connecting is not pressing
-    assert asyncio.run(_attempt(port, f"/?token={TOKEN}", {"Origin": own})) == "open"
-    assert (
-        asyncio.run(_attempt(port, "/", {"Origin": own, "Cookie": f"{COOKIE}={TOKEN}"})) == "open"
-    )
+    assert _attempt(port, f"/?token={TOKEN}", {"Origin": own}) == "open"
+    assert _attempt(port, "/", {"Origin": own, "Cookie": f"{COOKIE}={TOKEN}"}) == "open"
     # several windows (0.5 s of game time each, at 4x) with nobody seated: the robot holds
     t0 = session.t
     deadline = time.monotonic() + 10
@@ -160,9 +156,9 @@ def test_on_loopback_without_token_a_rebound_host_name_is_refused(tmp_path: Path
         port = app.port
         assert app.url == f"http://localhost:{port}"  # no token on loopback
         rebound = {"Origin": f"http://evil.example:{port}"}
-        assert asyncio.run(_attempt(port, "/", rebound, name="evil.example")) == 403
+        assert _attempt(port, "/", rebound, name="evil.example") == 403
         twice = {"Origin": f"http://localhost:{port}", "Host": "evil.example"}
-        assert asyncio.run(_attempt(port, "/", twice, name="localhost")) == 400
+        assert _attempt(port, "/", twice, name="localhost") == 400
         request = urllib.request.Request(
             f"http://127.0.0.1:{port}/", headers={"Host": "evil.example"}
         )
@@ -170,7 +166,7 @@ def test_on_loopback_without_token_a_rebound_host_name_is_refused(tmp_path: Path
             urllib.request.urlopen(request, timeout=5)
         assert refused.value.code == 403
         own = {"Origin": f"http://localhost:{port}"}
-        assert asyncio.run(_attempt(port, "/", own, name="localhost")) == "open"
+        assert _attempt(port, "/", own, name="localhost") == "open"
     finally:
         app.stop()
 
@@ -191,7 +187,7 @@ def test_the_door_is_in_front_of_viser_or_the_tablet_does_not_start() -> None:
     door = Door("127.0.0.1", TOKEN)
     server = guarded(door, lambda: viser.ViserServer(host="127.0.0.1", port=0, verbose=False))
     try:
-        status = asyncio.run(_attempt(server.get_port(), "/", {"Origin": "http://evil.example"}))
+        status = _attempt(server.get_port(), "/", {"Origin": "http://evil.example"})
         assert status == 401 and door.refused, "viser's requests do not pass through the door"
     finally:
         server.stop()
