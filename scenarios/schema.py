@@ -26,6 +26,7 @@ from pydantic import (
 from sandtray.actions import MOVE_KINDS, SPEECH_KINDS
 from sandtray.features import GAZE
 from sandtray.modes import DEFAULT_MODE, LearnerMode, learner_mode
+from supervisor_ui.bot import check_profile
 
 MIN_TICK_S = 0.01
 """The shortest time step (100 ticks per game second)."""
@@ -167,8 +168,9 @@ class ChildConfig(Strict):
 
 
 class SupervisorConfig(Strict):
-    profile: Literal["expert", "noisy", "lazy"] = "expert"
-    """The headless supervisor bot used by ``sandtray simulate``."""
+    profile: Annotated[str, AfterValidator(check_profile)] = "expert"
+    """The headless supervisor bot used by ``sandtray simulate``: one of
+    :data:`supervisor_ui.bot.PROFILES` (expert, noisy, lazy, hinter, strict, slow)."""
     window_s: Annotated[float, Field(gt=0.0, le=60.0)] | Literal["never"] = 2.0
     """Seconds a proposal waits for a reaction before it executes; "never" disables auto-execution."""
 

@@ -37,7 +37,7 @@ err_console = Console(stderr=True, highlight=False)
 
 #: Subcommands that live in modules of their own (each has ``register(subparsers)``, which adds its
 #: parser with ``set_defaults(func=...)``).
-EXTRA_COMMANDS: list[str] = ["supervise", "study", "serve", "bot"]
+EXTRA_COMMANDS: list[str] = ["supervise", "study", "serve", "bot", "evaluate"]
 
 
 class CliError(Exception):
@@ -95,7 +95,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--rounds", type=int, help="override the number of rounds")
     sim.add_argument("--seed", type=int, help="override the scenario's seed")
     sim.add_argument(
-        "--supervisor", help="override the supervisor bot profile (expert, noisy, lazy)"
+        "--supervisor",
+        help="override the supervisor bot profile (expert, noisy, lazy, hinter, strict, slow)",
     )
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
 
