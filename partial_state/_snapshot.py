@@ -95,7 +95,7 @@ def read_snapshot(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
         archive = zipfile.ZipFile(path)
     except FileNotFoundError:
         raise
-    except (zipfile.BadZipFile, OSError, ValueError, EOFError):
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError, NotImplementedError):
         raise SnapshotError(
             f"{where}: not a learner memory (an .npz written by PartialStateLearner.save; "
             "this is not a zip archive, or a truncated one)"
@@ -111,6 +111,16 @@ def read_snapshot(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
             raise bad(
                 f"its entries declare {declared:,} bytes in a file of {size:,} (a memory is stored "
                 "uncompressed; this looks like a zip bomb)"
+            )
+        odd = [
+            i.filename
+            for i in infos.values()
+            if i.compress_type != zipfile.ZIP_STORED or i.flag_bits & 0x61  # encrypted, patched
+        ]
+        if odd:
+            raise bad(
+                f"{', '.join(sorted(odd))}: compressed, encrypted or patched; a memory is stored "
+                "plainly, as PartialStateLearner.save writes it"
             )
         arrays = {name: _read_array(archive, infos[f"{name}.npy"], bad) for name in ARRAYS}
     meta = _check_meta(arrays.pop("meta"), bad)
@@ -140,7 +150,16 @@ def _read_array(archive: zipfile.ZipFile, info: zipfile.ZipInfo, bad: Any) -> np
             return np.lib.format.read_array(f, allow_pickle=False)
     except SnapshotError:
         raise
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError, TypeError) as e:
+    except (
+        ValueError,
+        OSError,
+        EOFError,
+        zipfile.BadZipFile,
+        KeyError,
+        TypeError,
+        NotImplementedError,
+        RuntimeError,
+    ) as e:  # zipfile raises the last two for entries it cannot decode (a damaged version field)
         raise bad(f"{name}: cannot be read ({e})") from None
 
 

@@ -15,7 +15,7 @@ from typing import Any
 import hypothesis.strategies as st
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 
 from partial_state import PartialStateLearner
 from sandtray.cli import main
@@ -221,6 +221,9 @@ def test_saving_keeps_the_file_permissions(tmp_path: Path) -> None:
 @given(
     flips=st.lists(st.tuples(st.integers(min_value=0), st.integers(1, 255)), min_size=1, max_size=4)
 )
+@example(
+    flips=[(3240, 64)]
+)  # a central directory's "version needed" byte: zipfile's NotImplementedError
 def test_damaged_bytes_give_a_memory_or_one_line(
     tmp_path: Path, flips: list[tuple[int, int]]
 ) -> None:
