@@ -14,7 +14,7 @@ child). Every figure is computed from the sessions' event logs plus the teacher'
 * **the robot alone**: unique eatings (alone, passive, supervised) and robot utterances per minute
   (alone and supervised).
 
-The issue's targets are then checked for every (mode, teacher, child) cell: a target holds for a
+The teaching targets (issue 9) are then checked for every (mode, teacher, child) cell: a target holds for a
 teacher when it holds for every child, and overall when it holds for every teacher.
 """
 
@@ -136,6 +136,57 @@ def round_figures(
     return [per[k] for k in sorted(per)]
 
 
+def reaction_latencies(events: Iterable[Mapping[str, Any]]) -> dict[str, list[float]]:
+    """The teacher's reaction times in one session: refusals (cancel, skip) and *Do it*, seconds
+    after the proposal appeared (to set beside the real teacher's)."""
+    out: dict[str, list[float]] = {"refuse": [], "do_it": []}
+    for ev in events:
+        if ev["type"] == "response" and ev.get("latency") is not None:
+            if ev["response"] in ("cancel", "skip"):
+                out["refuse"].append(float(ev["latency"]))
+            elif ev["response"] == "do_it":
+                out["do_it"].append(float(ev["latency"]))
+    return out
+
+
+def _quantile(values: Sequence[float], q: float) -> float | None:
+    if not values:
+        return None
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
+
+
+def teacher_figures(results: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Per teacher, over every mode, child and seed: how fast it reacted, how much it judged
+    unwanted, and how much of that ran anyway."""
+    out: dict[str, dict[str, Any]] = {}
+    for r in sorted(results, key=lambda r: Job(**r["job"]).name):
+        job = Job(**r["job"])
+        if job.kind != "taught":
+            continue
+        acc = out.setdefault(
+            job.teacher, {"refuse": [], "do_it": [], "proposals": 0, "unwanted": 0, "ran": 0}
+        )
+        acc["refuse"] += r["latencies"]["refuse"]
+        acc["do_it"] += r["latencies"]["do_it"]
+        for rnd in r["supervised"]:
+            acc["proposals"] += rnd["proposals"]
+            acc["unwanted"] += rnd["unwanted_proposed"]
+            acc["ran"] += rnd["unwanted_executed"]
+    return {
+        teacher: {
+            "refusals": len(a["refuse"]),
+            "refuse_median_s": _quantile(a["refuse"], 0.5),
+            "refuse_p10_s": _quantile(a["refuse"], 0.1),
+            "refuse_p90_s": _quantile(a["refuse"], 0.9),
+            "do_it_median_s": _quantile(a["do_it"], 0.5),
+            "judged_unwanted": _ratio(a["unwanted"], a["proposals"]),
+            "unwanted_that_ran": _ratio(a["ran"], a["unwanted"]),
+        }
+        for teacher, a in out.items()
+    }
+
+
 # ------------------------------------------------------------------------------ running
 def _scenario(base: Scenario, **fields: Any) -> Scenario:
     from sandtray.cli.wiring import with_overrides
@@ -187,6 +238,7 @@ def run_job(job: Job, scenario_ref: str, rounds: int | None, logs: str | None) -
     verdicts = {pid: v.to_dict() for pid, v in getattr(teacher, "verdicts", {}).items()}
     gap = taught.learner.proposal_gap_s
     result["supervised"] = round_figures(log.events, verdicts, gap_s=gap)
+    result["latencies"] = reaction_latencies(log.events)
     if out is not None:
         import json
 

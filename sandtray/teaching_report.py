@@ -101,12 +101,38 @@ def _worst_value(target: Target, values: Sequence[float | None]) -> float | None
     return min(present) if target.higher_is_better else max(present)
 
 
+def teachers_table(figures: Mapping[str, Mapping[str, Any]], teachers: Sequence[str]) -> TableRows:
+    """How each teacher reacted, as measured in the logs (the real teacher: refusals a median 1.11 s
+    after the proposal, 10-90% 0.80-1.54 s; Do it a median 1.16 s)."""
+    header = ("teacher", "refusals", "refusal median s", "10-90% s", "Do it median s",
+              "judged unwanted", "of which ran")  # fmt: skip
+    rows = []
+    for t in teachers:
+        f = figures.get(t)
+        if f is None:
+            continue
+        spread = f"{_fmt(f['refuse_p10_s'], '.2f')}-{_fmt(f['refuse_p90_s'], '.2f')}"
+        rows.append(
+            (
+                t,
+                str(f["refusals"]),
+                _fmt(f["refuse_median_s"], ".2f"),
+                spread,
+                _fmt(f["do_it_median_s"], ".2f"),
+                _fmt(f["judged_unwanted"], ".2f"),
+                _fmt(f["unwanted_that_ran"], ".2f"),
+            )
+        )
+    return TableRows("the teachers, as measured (every mode, child and seed)", header, tuple(rows))
+
+
 def all_tables(
     cells: Mapping[tuple[str, str, str], Sequence[Mapping[str, Any]]],
     targets: Mapping[str, Any],
     modes: Sequence[str],
     teachers: Sequence[str],
     children: Sequence[str],
+    teacher_figs: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> list[TableRows]:
     """The overview (mean over every teacher and child), the targets per mode, then one round table
     per teacher and child."""
@@ -115,6 +141,8 @@ def all_tables(
     }
     out = [round_table("every teacher and child (mean of the cells)", overview, modes)]
     out += [targets_table(m, targets, teachers) for m in modes]
+    if teacher_figs:
+        out.append(teachers_table(teacher_figs, teachers))
     for t in teachers:
         for c in children:
             out.append(

@@ -1,5 +1,5 @@
 """``sandtray evaluate``: learner modes against every teacher bot and child profile, round by round,
-with the issue's targets checked per teacher and overall (see :mod:`sandtray.evaluation`)."""
+with the teaching targets checked per teacher and overall (see :mod:`sandtray.evaluation`)."""
 
 from __future__ import annotations
 
@@ -25,6 +25,7 @@ from sandtray.evaluation import (
     improvements,
     plan,
     run_job,
+    teacher_figures,
 )
 from sandtray.teaching_report import TableRows, all_tables, markdown
 from scenarios.catalog import DEFAULT_SCENARIO, load_scenario, shipped_profiles
@@ -117,7 +118,8 @@ def run(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - started
     cells = aggregate(results)["cells"]
     targets = check_targets(cells)
-    tables = all_tables(cells, targets, modes, teachers, args.children)
+    measured = teacher_figures(results)
+    tables = all_tables(cells, targets, modes, teachers, args.children, measured)
     for table in tables:
         console.print(_rich(table))
     from sandtray.modes import DEFAULT_MODE
@@ -138,6 +140,7 @@ def run(args: argparse.Namespace) -> int:
             "seeds": seeds,
             "cells": {"/".join(k): v for k, v in sorted(cells.items())},
             "targets": targets,
+            "teachers_measured": measured,
             "baseline": baseline,
             "improvements": better,
         }

@@ -53,6 +53,21 @@ def test_every_mode_teacher_and_child_has_its_rounds_and_targets(evaluated) -> N
     assert f"| | {modes[0]} r1 | {modes[1]} r1 |" in page.replace("|  |", "| |")
 
 
+def test_the_teachers_reaction_times_are_the_logs(evaluated) -> None:
+    tmp, data = evaluated
+    for teacher in TEACHERS:
+        refusals = [
+            e["latency"]
+            for folder in (tmp / "logs").glob(f"*-{teacher}-*-s1")
+            for e in _events(folder / "supervised.jsonl")
+            if e["type"] == "response" and e["response"] in ("cancel", "skip")
+        ]
+        measured = data["teachers_measured"][teacher]
+        assert measured["refusals"] == len(refusals)
+        if refusals:
+            assert min(refusals) <= measured["refuse_median_s"] <= max(refusals)
+
+
 def test_the_csv_holds_a_row_per_cell_and_round(evaluated) -> None:
     tmp, data = evaluated
     rows = list(csv.DictReader((tmp / "e.csv").open()))
