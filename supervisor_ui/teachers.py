@@ -268,14 +268,14 @@ class TeacherBot:
         tm = self.timing
         if self.rng.random() >= tm.attention:
             return  # never noticed it: it runs by itself
+        # reaction times count from the proposal's appearance, as the real teacher's were measured
         if j.wanted:
             if self.rng.random() < tm.p_do_it:
-                self._schedule(view.t + self._delay(tm.accept_median_s), Respond(p.id, "do_it"))
+                at = p.offered_at + self._delay(tm.accept_median_s)
+                self._schedule(max(at, view.t), Respond(p.id, "do_it"))
             return
-        self._schedule(
-            view.t + self._delay(tm.refuse_median_s),
-            Respond(p.id, "skip" if j.refusal == "skip" else "cancel"),
-        )
+        at = p.offered_at + self._delay(tm.refuse_median_s)
+        self._schedule(max(at, view.t), Respond(p.id, "skip" if j.refusal == "skip" else "cancel"))
 
     def _take_initiative(self, view: SessionView) -> None:
         if view.robot_action is not None or self._composing:
