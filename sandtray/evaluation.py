@@ -130,8 +130,9 @@ def round_figures(
                 waits.remove(w)
                 r["waits_overruled"] += 1
     for r in per.values():
-        r["wait_proposals"] = r["waits"]
-        r["wait_accepted"] = r["waits"] - r["waits_overruled"]
+        # the robot's own waits join any wait offered on screen
+        r["wait_proposals"] += r["waits"]
+        r["wait_accepted"] += r["waits"] - r["waits_overruled"]
         r["utterances_per_min"] = r["utterances"] / r["minutes"] if r["minutes"] > 0 else None
     return [per[k] for k in sorted(per)]
 

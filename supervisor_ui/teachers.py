@@ -263,7 +263,11 @@ class TeacherBot:
         self._scheduled.append((round(at, 9), len(self._scheduled), cmd))
 
     def _react(self, view: SessionView, p: ProposalView) -> None:
-        j = self.judge(view, p)
+        if p.action == "wait":  # a wait shown on screen: right when there is nothing to do
+            need = self.need(view)
+            j = yes("nothing to do") if need is None else not_now(f"wants {need.action}")
+        else:
+            j = self.judge(view, p)
         self.verdicts[p.id] = Verdict(p.id, p.action, view.round, view.t, j.wanted, j.reason)
         tm = self.timing
         if self.rng.random() >= tm.attention:

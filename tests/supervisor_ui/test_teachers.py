@@ -265,3 +265,16 @@ def test_an_unknown_profile_is_refused_with_the_known_ones() -> None:
         SupervisorConfig(profile="nobody")
     with pytest.raises(ValueError, match="hinter, strict, slow"):
         make_bot(WEB, "nobody", np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("cls", [Hinter, Strict, Slow])
+def test_a_wait_on_screen_is_right_only_when_the_teacher_has_nothing_to_do(
+    cls: type[TeacherBot],
+) -> None:
+    calm = fresh(cls)
+    calm.observe(ev("game", 29.0, kind="touch", items=["mouse"], by="child"))
+    calm.poll(view(30.0, p=proposal(1, "wait", 30.0)))
+    assert calm.verdicts[1].wanted
+    dying = fresh(cls)
+    dying.poll(view(30.0, energy={"frog": 0.2}, at=FAR, p=proposal(1, "wait", 30.0)))
+    assert not dying.verdicts[1].wanted
