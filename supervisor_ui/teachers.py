@@ -14,6 +14,9 @@ much or hint what the child is already doing. Where they differ:
   times drawn around the real teacher's (refusals: median 1.11 s, 10-90% 0.80-1.54 s; *Do it*: median
   1.16 s), some proposals missed altogether and some refusals delayed by a lapse, so that they arrive
   after the 2 s window, when the action has already run.
+* :class:`Patient` waits until the child has had a go: no hint while the child is playing unless an
+  animal is about to die, praise only when the robot has been quiet, reminders only after repeated
+  mistakes.
 
 Every bot records a :class:`~supervisor_ui.verdicts.Verdict` on each proposal when it appears (its
 judgement, before its attention decides whether it reacts in time), so that the unwanted actions
@@ -606,5 +609,97 @@ class Slow(TeacherBot):
         return None
 
 
+class Patient(TeacherBot):
+    """Waits until the child has had a go.
+
+    The real teacher's wish: "wait until the child moves first". While the child is playing (it
+    moved an animal in the last 6 s) a hint is *not now*, unless the animal is about to die (under
+    0.3 energy); a hint is welcome for a hungry animal (under 0.6) once the child has paused, towards
+    a living item it eats and is not already beside. It praises a feed within 3 s unless the robot
+    spoke in the last 8 s, reminds the rules only after two mistakes within 20 s, and encourages a
+    child idle for 12 s. It says no mostly with *Not now*, keeping *Cancel* for the wrong food or a
+    dead item. Its own actions come late: attention to the hungriest animal once the child has been
+    idle for 8 s, encouragement after 15 s.
+    """
+
+    timing = Timing(
+        refuse_median_s=1.3,
+        accept_median_s=1.3,
+        select_median_s=2.5,
+        sigma=0.25,
+        p_do_it=0.1,
+        attention=0.95,
+        patience_s=3.5,
+    )
+    playing_s = 6.0
+
+    def judge(self, view: SessionView, p: ProposalView) -> Judgement:
+        room, t = self.room, view.t
+        head, subject, target = _parts(p.action)
+        idle = t - room.child_last
+        if head in ("move_to", "move_close", "draw_attention"):
+            assert subject is not None
+            if subject not in view.alive or subject not in view.animals:
+                return wrong("not a living animal")
+            if target is not None:
+                if target not in view.alive:
+                    return wrong("target dead")
+                if not self.web.can_eat(subject, target):
+                    return wrong("not its food")
+                if room.gap(view, subject, target) < BESIDE_GAP:
+                    return not_now("already beside its food")
+            energy = view.energies[subject]
+            if energy < 0.3:
+                return yes("about to die")
+            if idle < self.playing_s:
+                return not_now("the child is playing")
+            if energy >= 0.6:
+                return not_now("not hungry")
+            return yes("the child paused, the animal is hungry")
+        if head == "move_away":
+            return wrong("a pointless move")
+        if head == "congratulate":
+            feed = room.last_feed()
+            if feed is None or t - feed[0] > 3.0 or room.said_since(head, feed[0]):
+                return not_now("nothing to praise")
+            if t - room.spoke < 8.0:
+                return not_now("the robot just spoke")
+            return yes("a feed")
+        if head == "remind_rules":
+            recent = [f for f in room.fails if t - f <= 20.0]
+            if len(recent) >= 2 and not room.said_since(head, recent[0]):
+                return yes("repeated mistakes")
+            return not_now("let the child find out")
+        if head == "encourage":
+            return yes("the child is idle") if idle >= 12.0 else not_now("the child is playing")
+        return wrong("unexpected")
+
+    def need(self, view: SessionView) -> Need | None:
+        room, t = self.room, view.t
+        idle = t - room.child_last
+        if idle < 8.0:
+            return None
+        hungry = sorted(
+            (
+                a
+                for a in view.animals
+                if a in view.alive
+                and view.energies[a] < 0.6
+                and t - room.hinted.get(a, -math.inf) >= 15.0
+            ),
+            key=lambda a: view.energies[a],
+        )
+        if hungry:
+            return Need(f"draw_attention:{hungry[0]}", (hungry[0],), room.hint_stamp(hungry[0]))
+        if idle >= 15.0:
+            return Need("encourage", (), stamp=room.child_last)
+        return None
+
+
 #: The teacher bots of this module by profile name (registered in :data:`supervisor_ui.bot.PROFILES`).
-TEACHERS: dict[str, type[TeacherBot]] = {"hinter": Hinter, "strict": Strict, "slow": Slow}
+TEACHERS: dict[str, type[TeacherBot]] = {
+    "hinter": Hinter,
+    "strict": Strict,
+    "slow": Slow,
+    "patient": Patient,
+}

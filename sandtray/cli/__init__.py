@@ -96,7 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--seed", type=int, help="override the scenario's seed")
     sim.add_argument(
         "--supervisor",
-        help="override the supervisor bot profile (expert, noisy, lazy, hinter, strict, slow)",
+        help="override the supervisor bot profile (expert, noisy, lazy, hinter, strict, slow, patient)",
     )
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
 

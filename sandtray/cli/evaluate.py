@@ -270,8 +270,8 @@ For every learner mode, teacher bot and child profile, {n_seeds} seeds: a superv
 ({rounds or "the scenario's"} rounds) teaches a memory, then the same kind of child meets the robot
 alone on that memory (autonomous) and a passive robot, both on the study's test seed. The
 teachers: `expert`, `noisy` and `lazy` (the project's rule-based bot, `supervisor_ui/bot.py`) and
-`hinter`, `strict` and `slow` (`supervisor_ui/teachers.py`), written from the game's goals and
-never tuned to the learner.
+`hinter`, `strict`, `slow` and `patient` (`supervisor_ui/teachers.py`), written from the game's
+goals and never tuned to the learner.
 
 - **acceptance**: proposals that ran (nobody reacted in the 2 s window, or *Do it*) over proposals
   offered, pooled over seeds; per family: hints (move to / close / away, draw attention), praise,

@@ -13,7 +13,7 @@ from pydantic import ValidationError
 from sandtray.supervision import ProposalView, Respond, Select, Selecting, SessionView
 from scenarios.schema import SupervisorConfig
 from supervisor_ui.bot import PROFILES, SupervisorBot, make_bot
-from supervisor_ui.teachers import BESIDE_GAP, Hinter, Slow, Strict, TeacherBot
+from supervisor_ui.teachers import BESIDE_GAP, Hinter, Patient, Slow, Strict, TeacherBot
 from tests.doubles import WEB
 
 HOME = {i.name: i.home for i in WEB.items}
@@ -263,11 +263,11 @@ def test_an_unknown_profile_is_refused_with_the_known_ones() -> None:
         ValidationError, match="unknown supervisor profile 'nobody'; allowed: expert"
     ):
         SupervisorConfig(profile="nobody")
-    with pytest.raises(ValueError, match="hinter, strict, slow"):
+    with pytest.raises(ValueError, match="hinter, strict, slow, patient"):
         make_bot(WEB, "nobody", np.random.default_rng(0))
 
 
-@pytest.mark.parametrize("cls", [Hinter, Strict, Slow])
+@pytest.mark.parametrize("cls", [Hinter, Strict, Slow, Patient])
 def test_a_wait_on_screen_is_right_only_when_the_teacher_has_nothing_to_do(
     cls: type[TeacherBot],
 ) -> None:
@@ -278,3 +278,30 @@ def test_a_wait_on_screen_is_right_only_when_the_teacher_has_nothing_to_do(
     dying = fresh(cls)
     dying.poll(view(30.0, energy={"frog": 0.2}, at=FAR, p=proposal(1, "wait", 30.0)))
     assert not dying.verdicts[1].wanted
+
+
+# ----------------------------------------------------------------------------- patient
+def test_the_patient_teacher_waits_until_the_child_has_had_a_go() -> None:
+    bot = fresh(Patient)
+    bot.observe(ev("game", 27.0, kind="touch", items=["mouse"], by="child"))
+    hungry = {"frog": 0.5}
+    assert judge(bot, "move_close:frog:fly", energy=hungry, at=FAR) == (
+        False,
+        "skip",
+        "the child is playing",
+    )
+    assert judge(bot, "move_close:frog:fly", energy={"frog": 0.2}, at=FAR)[0]  # about to die
+    assert judge(bot, "move_close:frog:fly", t=40.0, energy=hungry, at=FAR)[0]  # the child paused
+    assert judge(bot, "move_close:frog:mouse", t=40.0, energy=hungry)[:2] == (False, "cancel")
+
+
+def test_the_patient_teacher_reminds_the_rules_only_after_repeated_mistakes() -> None:
+    bot = fresh(Patient)
+    bot.observe(ev("game", 20.0, kind="failed_interaction", items=["frog", "wolf"]))
+    assert not judge(bot, "remind_rules", t=21.0)[0]
+    bot.observe(ev("game", 25.0, kind="failed_interaction", items=["frog", "eagle"]))
+    assert judge(bot, "remind_rules", t=26.0)[0]
+    # praise waits for the robot to have been quiet
+    bot.observe(ev("execute", 26.0, action="remind_rules"))
+    bot.observe(ev("game", 30.0, kind="eat", items=["frog", "fly"]))
+    assert judge(bot, "congratulate", t=31.0)[2] == "the robot just spoke"
