@@ -20,6 +20,7 @@ teacher when it holds for every child, and overall when it holds for every teach
 
 from __future__ import annotations
 
+import json
 import statistics
 import tempfile
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -241,8 +242,6 @@ def run_job(job: Job, scenario_ref: str, rounds: int | None, logs: str | None) -
     result["supervised"] = round_figures(log.events, verdicts, gap_s=gap)
     result["latencies"] = reaction_latencies(log.events)
     if out is not None:
-        import json
-
         (out / "verdicts.json").write_text(json.dumps(verdicts, indent=1) + "\n")
     alone = _scenario(
         base,
