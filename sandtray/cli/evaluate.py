@@ -70,6 +70,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--csv", type=Path, help="write the per-round figures as CSV, one row per cell and round"
     )
     p.add_argument("--logs", type=Path, help="keep every session's event log and verdicts here")
+    p.add_argument(
+        "--brief",
+        action="store_true",
+        help="print only the overview, the targets and the teachers (--write still has every table)",
+    )
     p.set_defaults(func=run)
 
 
@@ -120,7 +125,8 @@ def run(args: argparse.Namespace) -> int:
     targets = check_targets(cells)
     measured = teacher_figures(results)
     tables = all_tables(cells, targets, modes, teachers, args.children, measured)
-    for table in tables:
+    shown = tables[: 2 + len(modes)] if args.brief else tables
+    for table in shown:
         console.print(_rich(table))
     from sandtray.modes import DEFAULT_MODE
 

@@ -181,3 +181,11 @@ def test_a_target_holds_for_a_teacher_only_when_it_holds_for_every_child() -> No
     assert better["b"]["acceptance"]["overall"] is False
     # the same figure where both meet the limit is no regression
     assert better["b"]["quiet alone"]["overall"] is True
+
+
+def test_brief_prints_the_summary_tables_only(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["evaluate", "--seeds", "2", "--rounds", "1", "--teachers", "hinter", "--brief"]
+    assert main([*argv, "--children", "shy", "--modes", "sparc-2019", "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "targets, sparc-2019" in out and "the teachers, as measured" in out
+    assert "teacher hinter, child shy" not in out
