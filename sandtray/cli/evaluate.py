@@ -1,5 +1,5 @@
 """``sandtray evaluate``: learner modes against every teacher bot and child profile, round by round,
-with the issue's targets checked per teacher and overall (see :mod:`sandtray.evaluation`)."""
+with the teaching targets checked per teacher and overall (see :mod:`sandtray.evaluation`)."""
 
 from __future__ import annotations
 
@@ -25,6 +25,7 @@ from sandtray.evaluation import (
     improvements,
     plan,
     run_job,
+    teacher_figures,
 )
 from sandtray.teaching_report import TableRows, all_tables, markdown
 from scenarios.catalog import DEFAULT_SCENARIO, load_scenario, shipped_profiles
@@ -69,6 +70,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--csv", type=Path, help="write the per-round figures as CSV, one row per cell and round"
     )
     p.add_argument("--logs", type=Path, help="keep every session's event log and verdicts here")
+    p.add_argument(
+        "--brief",
+        action="store_true",
+        help="print only the overview, the targets and the teachers (--write still has every table)",
+    )
     p.set_defaults(func=run)
 
 
@@ -117,8 +123,10 @@ def run(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - started
     cells = aggregate(results)["cells"]
     targets = check_targets(cells)
-    tables = all_tables(cells, targets, modes, teachers, args.children)
-    for table in tables:
+    measured = teacher_figures(results)
+    tables = all_tables(cells, targets, modes, teachers, args.children, measured)
+    shown = tables[: 2 + len(modes)] if args.brief else tables
+    for table in shown:
         console.print(_rich(table))
     from sandtray.modes import DEFAULT_MODE
 
@@ -138,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
             "seeds": seeds,
             "cells": {"/".join(k): v for k, v in sorted(cells.items())},
             "targets": targets,
+            "teachers_measured": measured,
             "baseline": baseline,
             "improvements": better,
         }
@@ -267,8 +276,8 @@ For every learner mode, teacher bot and child profile, {n_seeds} seeds: a superv
 ({rounds or "the scenario's"} rounds) teaches a memory, then the same kind of child meets the robot
 alone on that memory (autonomous) and a passive robot, both on the study's test seed. The
 teachers: `expert`, `noisy` and `lazy` (the project's rule-based bot, `supervisor_ui/bot.py`) and
-`hinter`, `strict` and `slow` (`supervisor_ui/teachers.py`), written from the game's goals and
-never tuned to the learner.
+`hinter`, `strict`, `slow` and `patient` (`supervisor_ui/teachers.py`), written from the game's
+goals and never tuned to the learner.
 
 - **acceptance**: proposals that ran (nobody reacted in the 2 s window, or *Do it*) over proposals
   offered, pooled over seeds; per family: hints (move to / close / away, draw attention), praise,
