@@ -1,0 +1,54 @@
+"""A kitchen session's figures, computed from its event log alone (the log is the truth).
+
+The measures of seed 000 (4.5.1): performance (0-6 steps reached in the test run), teaching time,
+failures reached while teaching, and inputs (IRL: every reward or guidance; SPARC: every command,
+including taps that came too late or asked for nothing: the teacher gave them)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+
+def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "method": None, "teacher": None, "seed": None, "performance": None,
+        "teaching_time_s": None, "teaching_end": None, "failures": 0, "successes": 0,
+        "episodes": 0, "inputs": 0, "commands": 0, "guidance": 0, "rewards": 0,
+        "refused_inputs": 0, "late_inputs": 0, "proposals": 0, "proposals_accepted": 0,
+        "test_outcome": None, "test_steps": None,
+    }  # fmt: skip
+    teaching = True
+    for ev in events:
+        kind = ev["type"]
+        if kind == "kitchen_start":
+            out.update(method=ev["method"], teacher=ev["teacher"], seed=ev["seed"])
+            out["episodes"] = 1
+        elif kind == "episode_start" and teaching:
+            out["episodes"] += 1
+        elif kind == "episode_end" and teaching:
+            out["failures" if ev["outcome"] == "failure" else "successes"] += 1
+        elif kind == "input" and teaching and ev.get("counted"):
+            out["inputs"] += 1
+            key = {"command": "commands", "guidance": "guidance", "reward": "rewards"}[ev["kind"]]
+            out[key] += 1
+            if ev["result"] != "accepted":
+                out["refused_inputs"] += 1
+                if str(ev.get("reason", "")).startswith("too late"):
+                    out["late_inputs"] += 1
+        elif kind == "window" and ev.get("proposal") is not None:
+            out["proposals"] += 1
+        elif kind == "execute" and ev["source"] == "proposed":
+            out["proposals_accepted"] += 1
+        elif kind == "teaching_end":
+            teaching = False
+            out["teaching_time_s"] = float(ev["t"])
+            out["teaching_end"] = ev["reason"]
+        elif kind == "test_end":
+            out.update(
+                performance=int(ev["performance"]), test_outcome=ev["outcome"] or ev["reason"],
+                test_steps=int(ev["steps"]),
+            )  # fmt: skip
+    t = out["teaching_time_s"]
+    out["teaching_time_min"] = None if t is None else round(t / 60.0, 3)
+    return out

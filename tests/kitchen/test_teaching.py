@@ -1,0 +1,262 @@
+"""The two ways of teaching on one learner: each reward rule, the update, guidance, undo, the test
+phase, and the interlock that keeps Sophie still while nobody watches."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pytest
+
+from kitchen.learner import ALPHA, GAMMA, QLearner
+from kitchen.session import (
+    Input,
+    KitchenConfig,
+    KitchenSession,
+    KitchenView,
+    Ready,
+    Reward,
+    StopTest,
+    Tap,
+)
+from kitchen.teachers import teacher
+from kitchen.world import INITIAL_STATE, STEP_REWARD, available, transition
+from sandtray.eventlog import EventLog
+
+
+class Scripted:
+    """A teacher that does what ``plan(view)`` returns, once per window (or every tick)."""
+
+    def __init__(self, plan: Callable[[KitchenView], Sequence[Input]] | None = None) -> None:
+        self.plan = plan or (lambda v: ())
+        self.attending = True
+        self.events: list[dict[str, Any]] = []
+        self._seen: set[int] = set()
+
+    def observe(self, event: Mapping[str, Any]) -> None:
+        self.events.append(dict(event))
+
+    def poll(self, view: KitchenView) -> Sequence[Input]:
+        w = view.window
+        if w is None or w.id in self._seen:
+            return ()
+        self._seen.add(w.id)
+        return self.plan(view)
+
+
+def session(method: str, plan: Callable[[KitchenView], Sequence[Input]] | None = None,
+            **config: Any) -> tuple[KitchenSession, Scripted]:  # fmt: skip
+    t = Scripted(plan)
+    return KitchenSession(t, config=KitchenConfig(method=method, **config), seed=1), t  # type: ignore[arg-type]
+
+
+def run_until(s: KitchenSession, done: Callable[[], bool], limit: int = 10_000) -> None:
+    for _ in range(limit):
+        if done() or not s.tick():
+            return
+    raise AssertionError("never happened")
+
+
+def of(s: KitchenSession, type_: str, **match: Any) -> list[dict[str, Any]]:
+    return [e for e in s.log.events if e["type"] == type_ and all(e.get(k) == v for k, v in match.items())]  # fmt: skip
+
+
+def test_algorithm_1_update_takes_the_max_over_the_same_state() -> None:
+    q = QLearner(available)  # type: ignore[arg-type]
+    s = INITIAL_STATE
+    q.q[(s, "move_right")] = 0.8
+    q.q[(transition(s, "pick_up:bowl"), "move_right")] = 5.0  # the next state's values play no part
+    old, new = q.update(s, "pick_up:bowl", 0.5)
+    assert old == 0.0
+    assert new == pytest.approx(0.0 + ALPHA * (0.5 + GAMMA * 0.8 - 0.0))
+    assert q.best(s) == ("move_right",)
+    assert set(QLearner(available).best(s)) == set(available(s))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="alpha"):
+        QLearner(available, alpha=0.0)  # type: ignore[arg-type]
+
+
+def test_sparc_a_proposal_left_alone_runs_after_the_window_and_earns_a_quarter() -> None:
+    s, _ = session("sparc")
+    run_until(s, lambda: bool(of(s, "execute")))
+    w, ex, up = of(s, "window")[0], of(s, "execute")[0], of(s, "update")[0]
+    assert ex["source"] == "proposed" and ex["action"] == w["proposal"]
+    assert w["gaze"] == [ex["target"]]  # the robot looked at what it then did
+    assert ex["t"] == pytest.approx(w["t"] + 2.0)
+    assert up["teacher"] == 0.25 and up["reward"] == pytest.approx(0.25 + STEP_REWARD)
+    assert up["q_after"] == pytest.approx(ALPHA * (0.25 + STEP_REWARD))
+
+
+def test_sparc_a_command_runs_at_once_earns_a_half_and_the_proposal_nothing() -> None:
+    def plan(v: KitchenView) -> list[Input]:
+        assert v.window is not None and v.window.proposal is not None
+        return [Tap("table", v.window.id)] if v.window.id == 1 else []
+
+    s, _ = session("sparc", plan)
+    run_until(s, lambda: bool(of(s, "execute")))
+    w, ex = of(s, "window")[0], of(s, "execute")[0]
+    assert ex["source"] == "commanded" and ex["action"] == "move_right"
+    assert ex["t"] < w["t"] + 0.5
+    ups = of(s, "update")
+    assert [(u["action"], u["teacher"]) for u in ups] == [("move_right", 0.5)]
+    assert s.learner.value(INITIAL_STATE, "move_right") == pytest.approx(
+        ALPHA * (0.5 + STEP_REWARD)
+    )
+
+
+def test_sparc_refuses_late_taps_taps_that_ask_nothing_and_rewards() -> None:
+    s, _ = session("sparc", lambda v: [Tap("oven", 99), Tap("flour", None), Reward(1.0)])
+    run_until(s, lambda: len(of(s, "input")) >= 3)
+    results = [(e["kind"], e["result"], e.get("reason", "")[:8]) for e in of(s, "input")]
+    assert results[0] == ("command", "refused", "too late")
+    assert results[1][:2] == ("command", "accepted")  # pick up the flour
+    assert results[2][:2] == ("reward", "refused")
+    s2, _ = session("sparc", lambda v: [Tap("sugar")])
+    run_until(s2, lambda: bool(of(s2, "input")))
+    assert "unknown target 'sugar'" in of(s2, "input")[0]["reason"]
+
+
+def test_irl_reward_is_added_to_the_environment_s_and_updates_the_last_action() -> None:
+    def plan(v: KitchenView) -> list[Input]:
+        assert v.window is not None
+        return [Reward(0.7, v.window.id)] if v.window.rewardable else []
+
+    s, _ = session("irl", plan, undo=False)
+    run_until(s, lambda: bool(of(s, "update")))
+    ex, up = of(s, "execute")[0], of(s, "update")[0]
+    assert ex["source"] == "greedy" and up["action"] == ex["action"]
+    assert up["teacher"] == 0.7 and up["reward"] == pytest.approx(0.7 + STEP_REWARD)
+
+
+@pytest.mark.parametrize("bad", [1.5, -2.0, float("nan")])
+def test_irl_rewards_outside_minus_one_one_are_refused(bad: float) -> None:
+    s, _ = session("irl", lambda v: [Reward(bad)] if v.window and v.window.rewardable else [])
+    run_until(s, lambda: bool(of(s, "input")))
+    ev = of(s, "input")[0]
+    assert ev["result"] == "refused" and "[-1, 1]" in ev["reason"]
+    run_until(s, lambda: bool(of(s, "update")))
+    assert of(s, "update")[0]["teacher"] is None
+
+
+def test_irl_guidance_does_the_candidate_action_on_an_object_at_the_robot() -> None:
+    s, _ = session("irl", lambda v: [Tap("bowl")] if v.window and v.window.id == 1 else [])
+    run_until(s, lambda: bool(of(s, "execute")))
+    ex = of(s, "execute")[0]
+    assert (ex["source"], ex["action"]) == ("guided", "pick_up:bowl")
+    # the guided action is rewarded by the next window's slider, not by the guidance itself
+    assert of(s, "update") == []
+
+
+def test_irl_guidance_elsewhere_or_at_a_location_has_no_effect() -> None:
+    s, _ = session(
+        "irl", lambda v: [Tap("table"), Tap("oven")] if v.window and v.window.id == 1 else []
+    )
+    run_until(s, lambda: bool(of(s, "execute")))
+    assert [e["result"] for e in of(s, "input")] == ["refused", "refused"]
+    assert of(s, "execute")[0]["source"] == "greedy"
+
+
+def test_irl_shows_uncertainty_by_looking_at_equally_valued_actions() -> None:
+    s, _ = session("irl")
+    run_until(s, lambda: bool(of(s, "window")))
+    # untaught: every action ties, so Sophie looks at all their targets
+    assert set(of(s, "window")[0]["gaze"]) == {"table", *("flour", "eggs", "spoon", "bowl", "tray")}
+    s.learner.q[(INITIAL_STATE, "pick_up:bowl")] = 1.0
+    s.env.reset()
+    s2, _ = session("irl")
+    s2.learner.q[(INITIAL_STATE, "pick_up:bowl")] = 1.0
+    run_until(s2, lambda: bool(of(s2, "window")))
+    assert of(s2, "window")[0]["gaze"] == []  # one best action: no doubt to show
+
+
+def test_irl_undoes_the_last_action_after_a_negative_reward() -> None:
+    def plan(v: KitchenView) -> list[Input]:
+        assert v.window is not None
+        if v.window.id == 1:
+            return [Tap("bowl", 1)]
+        if v.window.rewardable == "pick_up:bowl":
+            return [Reward(-1.0, v.window.id)]
+        return []
+
+    s, _ = session("irl", plan)
+    run_until(s, lambda: len(of(s, "execute")) >= 2)
+    first, second = of(s, "execute")[:2]
+    assert first["action"] == "pick_up:bowl" and (second["source"], second["action"]) == (
+        "undo",
+        "drop",
+    )
+    assert s.learner.value(INITIAL_STATE, "pick_up:bowl") < 0
+
+
+def test_ready_starts_a_test_that_acts_alone_without_learning_until_an_absorbing_state() -> None:
+    plan_steps = iter(["bowl", "table", "table", "shelf", "flour"])
+
+    def plan(v: KitchenView) -> list[Input]:
+        target = next(plan_steps, None)
+        return [Tap(target)] if target else [Ready()]
+
+    s, _ = session("sparc", plan, test_max_steps=30)
+    run_until(s, lambda: bool(of(s, "test_start")))
+    q_before = dict(s.learner.q)
+    s.teacher.plan = lambda v: [Tap("bowl")]  # type: ignore[attr-defined]
+    s.run()
+    assert s.learner.q == q_before  # no learning in the test
+    tests = [e for e in of(s, "execute") if e["source"] == "test"]
+    assert tests[0]["before"] == INITIAL_STATE.key()  # the test starts from the initial state
+    assert [e["action"] for e in tests[:2]] == ["pick_up:bowl", "move_right"]
+    end = of(s, "test_end")[0]
+    assert end["performance"] >= 1 and end["steps"] == len(tests)
+    assert of(s, "session_end") and s.finished
+    assert not any(
+        e["type"] == "update" and e["t"] > of(s, "test_start")[0]["t"] for e in s.log.events
+    )
+
+
+def test_inputs_are_disabled_in_the_test_and_stop_ends_it() -> None:
+    s, _ = session("sparc", lambda v: [Ready()])
+    run_until(s, lambda: bool(of(s, "test_start")))
+    s._handle(Tap("bowl"))
+    s._handle(StopTest())
+    assert of(s, "input")[-2]["result"] == "refused" and "disabled" in of(s, "input")[-2]["reason"]
+    assert of(s, "test_end")[0]["reason"] == "stopped" and s.finished
+
+
+def test_nothing_moves_and_no_time_passes_while_nobody_watches() -> None:
+    s, t = session("sparc")
+    t.attending = False
+    for _ in range(200):
+        s.tick()
+    assert s.t == 0.0 and of(s, "execute") == [] and of(s, "supervision_lost")
+    t.attending = True
+    run_until(s, lambda: bool(of(s, "execute")))
+    assert of(s, "supervision_resumed")
+
+
+def test_the_time_limit_ends_teaching() -> None:
+    s, _ = session("irl", time_limit_s=30.0)
+    run_until(s, lambda: bool(of(s, "teaching_end")))
+    end = of(s, "teaching_end")[0]
+    assert end["reason"] == "time_limit" and 30.0 <= end["t"] <= 33.0
+
+
+@pytest.mark.parametrize("method", ["sparc", "irl"])
+def test_same_seed_same_log_byte_for_byte(method: str, tmp_path: Any) -> None:
+    def once(path: Any) -> bytes:
+        log = EventLog(path)
+        KitchenSession(teacher("non-expert", 4), config=KitchenConfig(method=method, time_limit_s=120),  # type: ignore[arg-type]
+                       seed=4, log=log, teacher_name="non-expert").run()  # fmt: skip
+        log.close()
+        return bytes(path.read_bytes())
+
+    a, b = once(tmp_path / "a.jsonl"), once(tmp_path / "b.jsonl")
+    assert a == b and len(a) > 1000
+    assert all(json.loads(line)["v"] == 1 for line in a.splitlines())
+
+
+def test_bad_config_is_named() -> None:
+    with pytest.raises(ValueError, match="method must be one of sparc, irl"):
+        KitchenConfig(method="tamer")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="window_s must be positive"):
+        KitchenConfig(window_s=0)
+    assert np.isfinite(KitchenConfig().window_s)
