@@ -185,9 +185,11 @@ class SimulatedTeacher:
         return plan
 
 
-def teacher(name: str, seed: int) -> SimulatedTeacher:
-    """The simulated teacher ``name`` with its own generator (apart from the robot's)."""
-    if name not in PROFILES:
+def teacher(name: str | TeacherProfile, seed: int) -> SimulatedTeacher:
+    """A simulated teacher (a profile or a name of :data:`PROFILES`) for session ``seed``, with a
+    generator of its own, apart from the robot's."""
+    if isinstance(name, str) and name not in PROFILES:
         raise ValueError(f"unknown teacher {name!r}; allowed: {', '.join(PROFILES)}")
+    profile = PROFILES[name] if isinstance(name, str) else name
     rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
-    return SimulatedTeacher(PROFILES[name], rng)
+    return SimulatedTeacher(profile, rng)

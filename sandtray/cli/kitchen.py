@@ -1,0 +1,129 @@
+"""``sandtray kitchen``: Sophie's Kitchen, the seeds' second world.
+
+* ``sandtray kitchen compare --out DIR`` simulates the papers' comparison (both methods, both kinds
+  of teacher, across seeds) and writes a tidy CSV, a report and a plot;
+* ``sandtray kitchen serve --method sparc|irl`` lets a person teach Sophie in the browser.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any
+
+from sandtray.cli import CliError, console
+
+STUDY_FILE = Path("studies/kitchen.toml")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "kitchen", help="Sophie's Kitchen: teach with SPARC or Interactive RL", description=__doc__
+    )
+    kitchen = p.add_subparsers(dest="kitchen_command", required=True, metavar="ACTION")
+
+    c = kitchen.add_parser("compare", help="simulate SPARC vs Interactive RL across seeds")
+    c.add_argument(
+        "--study",
+        type=Path,
+        help=f"a study file (default: {STUDY_FILE} if it exists, else built-in)",
+    )
+    c.add_argument("--seeds", help="override the study's seeds, e.g. 1-20 or 1,4,9")
+    c.add_argument("--methods", help="override the methods, e.g. sparc,irl")
+    c.add_argument("--teachers", help="override the teachers, e.g. expert,non-expert")
+    c.add_argument("--out", type=Path, required=True, help="output folder (must be new or empty)")
+    c.add_argument("--force", action="store_true", help="write into a folder that is not empty")
+    c.set_defaults(func=cmd_compare)
+
+    s = kitchen.add_parser("serve", help="a person teaches Sophie in the browser")
+    s.add_argument("--method", choices=("sparc", "irl"), required=True, help="how to teach")
+    s.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1)")
+    s.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 picks a free one)")
+    s.add_argument("--seed", type=int, default=0, help="the robot's tie-breaking seed")
+    s.add_argument(
+        "--out", type=Path, help="folder for the event log (default: runs/kitchen-METHOD-TIME)"
+    )
+    s.add_argument(
+        "--window", type=float, default=2.0, help="SPARC's window in seconds (default 2)"
+    )
+    s.set_defaults(func=cmd_serve)
+
+
+def _study(args: argparse.Namespace) -> Any:
+    from kitchen.compare import KitchenStudy, load_study
+
+    try:
+        if args.study is not None:
+            study = load_study(args.study)
+        elif STUDY_FILE.exists():
+            study = load_study(STUDY_FILE)
+        else:
+            study = KitchenStudy()
+        changes: dict[str, Any] = {}
+        if args.seeds is not None:
+            changes["seeds"] = args.seeds
+        if args.methods is not None:
+            changes["methods"] = [m.strip() for m in args.methods.split(",") if m.strip()]
+        if args.teachers is not None:
+            wanted = [t.strip() for t in args.teachers.split(",") if t.strip()]
+            changes["teachers"] = {t: study.teachers.get(t, {}) for t in wanted}
+        if changes:
+            data = study.model_dump()
+            data.update(changes)
+            study = KitchenStudy.model_validate(data)
+    except ValueError as e:  # pydantic's ValidationError is a ValueError
+        first = getattr(e, "errors", None)
+        if callable(first):
+            err = first()[0]
+            option = {"seeds": "--seeds", "methods": "--methods", "teachers": "--teachers"}
+            where = option.get(str(err["loc"][0]), str(err["loc"][0])) if err["loc"] else ""
+            raise CliError(f"{where}: {err['msg'].removeprefix('Value error, ')}") from None
+        raise CliError(str(e)) from None
+    return study
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from rich.table import Table
+
+    from kitchen.compare import comparison_table, run_study, summary_rows
+
+    study = _study(args)
+    out: Path = args.out
+    if out.exists() and not out.is_dir():
+        raise CliError(f"--out {out}: exists and is not a folder")
+    if out.exists() and any(out.iterdir()) and not args.force:
+        raise CliError(f"--out {out}: not empty; choose a new folder or --force")
+    n = len(study.methods) * len(study.teachers) * len(study.seed_list())
+    started = time.perf_counter()
+    done = [0]
+
+    def progress(row: dict[str, Any]) -> None:
+        done[0] += 1
+        if console.is_terminal:
+            console.print(
+                f"[{done[0]}/{n}] {row['method']} {row['teacher']} seed {row['seed']}: "
+                f"performance {row['performance']}, {row['teaching_time_min']:.1f} min",
+                highlight=False,
+            )
+
+    rows = run_study(study, out, on_done=progress)
+    summary = summary_rows(rows)
+    for teacher in study.teachers:
+        if set(study.methods) != {"sparc", "irl"}:
+            break
+        table = Table(title=f"{teacher}: published vs simulated (IRL vs SPARC)")
+        for h in ("measure", "published", "direction", "simulated", "direction", "same", "z", "r"):
+            table.add_column(h)
+        for r in comparison_table(summary, teacher):
+            table.add_row(*r)
+        console.print(table)
+    console.print(
+        f"{len(rows)} sessions in {time.perf_counter() - started:.1f} s. "
+        f"Report: {out / 'report.md'}; table: {out / 'runs.csv'}"
+    )
+    return 0
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    raise CliError("serve: not available yet")
