@@ -100,6 +100,10 @@ class WindowView:
     rewardable: str | None
     """IRL: the action the slider rewards in this window."""
 
+    @property
+    def offered_at(self) -> float:
+        return self.opened_at
+
 
 @dataclass(frozen=True)
 class KitchenView:

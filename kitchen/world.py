@@ -235,6 +235,22 @@ def guidance_for(s: KitchenState, target: str) -> str | None:
     return action_for(s, target)
 
 
+def sentence(s: KitchenState, action: str) -> str:
+    """What an action does, in words, in state ``s`` (for the page and the log)."""
+    if action in ("move_left", "move_right"):
+        return f"go to the {target_of(s, action)}"
+    if action.startswith("pick_up:"):
+        return f"pick up the {action.split(':', 1)[1]}"
+    if action == "drop":
+        where = "into the oven" if s.robot == "oven" else f"on the {s.robot}"
+        return f"put the {s.held} {where}"
+    if action == "use:tray":
+        return "pour the bowl into the tray"
+    if s.held == "spoon":
+        return "mix the bowl with the spoon"
+    return f"pour the {s.held} into the bowl"
+
+
 UNDO: dict[str, str] = {"move_left": "move_right", "move_right": "move_left"}
 
 

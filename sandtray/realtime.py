@@ -9,23 +9,37 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
-
-from sandtray.session import Session
+from typing import Any, Generic, Protocol, TypeVar
 
 #: If the loop falls this far behind the wall clock (a stall), it stops trying to catch up.
 MAX_LAG_S = 0.5
 
 
-class RealtimeRunner:
+class Ticking(Protocol):
+    """What the runner paces: any world's session (the Sandtray's, Sophie's Kitchen's)."""
+
+    @property
+    def config(self) -> Any:
+        """Has ``tick_s``, the virtual seconds of one tick."""
+
+    def start(self) -> None: ...
+
+    def tick(self) -> bool: ...
+
+
+S = TypeVar("S", bound=Ticking)
+
+
+class RealtimeRunner(Generic[S]):
     """Ticks ``session`` every ``tick_s / speed`` seconds of wall time until it ends or is stopped."""
 
     def __init__(
         self,
-        session: Session,
+        session: S,
         *,
         speed: float = 1.0,
-        on_tick: Callable[[Session], None] | None = None,
-        on_end: Callable[[Session], None] | None = None,
+        on_tick: Callable[[S], None] | None = None,
+        on_end: Callable[[S], None] | None = None,
     ) -> None:
         if speed <= 0:
             raise ValueError(f"speed must be positive, got {speed}")

@@ -126,4 +126,59 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
-    raise CliError("serve: not available yet")
+    import json
+    import threading
+
+    from kitchen.metrics import summarise
+    from kitchen.session import KitchenConfig, KitchenSession
+    from sandtray.eventlog import EventLog
+    from sandtray.realtime import RealtimeRunner
+    from supervisor_ui.kitchen import BrowserTeacher, KitchenApp
+
+    try:
+        config = KitchenConfig(method=args.method, window_s=args.window)
+    except ValueError as e:
+        raise CliError(f"--window: {e}") from None
+    out: Path = args.out or Path("runs") / f"kitchen-{args.method}-{time.strftime('%Y%m%d-%H%M%S')}"
+    if out.exists() and not out.is_dir():
+        raise CliError(f"--out {out}: exists and is not a folder")
+    if (out / "events.jsonl").exists():
+        raise CliError(
+            f"--out {out}: already holds a session log (events.jsonl); choose another folder"
+        )
+    out.mkdir(parents=True, exist_ok=True)
+    log = EventLog(out / "events.jsonl", fsync_every_s=0.5)
+    teacher = BrowserTeacher()
+    session = KitchenSession(teacher, config=config, seed=args.seed, log=log)
+    try:
+        app = KitchenApp(
+            teacher, method=args.method, action_s=config.action_s, host=args.host, port=args.port
+        )
+    except OSError as e:
+        log.close()
+        raise CliError(f"cannot serve on {args.host}:{args.port} ({e.strerror or e})") from None
+    ended = threading.Event()
+    runner = RealtimeRunner(session, on_end=lambda s: ended.set())
+    app.start()
+    runner.start()
+    console.print(
+        f"Sophie's Kitchen ({args.method}) at [bold]{app.url}[/]: teach her, then press "
+        f"'Sophie is ready'. Ctrl-C to stop. Log: {out / 'events.jsonl'}"
+    )
+    try:
+        ended.wait()
+        summary = summarise(log.events)
+        console.print(
+            f"Test over: performance {summary['performance']}/6 after "
+            f"{summary['teaching_time_min']} min of teaching, {summary['failures']} failures, "
+            f"{summary['inputs']} inputs. The page stays open; Ctrl-C to stop."
+        )
+        threading.Event().wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        runner.stop()
+        app.stop()
+        (out / "summary.json").write_text(json.dumps(summarise(log.events), indent=2) + "\n")
+        log.close()
+    return 0

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import html
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, Protocol
 
 from sandtray.supervision import SessionView
 from supervisor_ui.gui.controls import Outcome, ProposalView, Role, window_label
@@ -159,7 +159,18 @@ def bubble_html(
     )
 
 
-def countdown_html(proposal: ProposalView, *, t: float, paused: bool, speed: float) -> str:
+class Countdown(Protocol):
+    """Anything with a countdown: a Sandtray proposal, a kitchen window."""
+
+    @property
+    def id(self) -> int: ...
+    @property
+    def offered_at(self) -> float: ...
+    @property
+    def deadline(self) -> float | None: ...
+
+
+def countdown_html(proposal: Countdown, *, t: float, paused: bool, speed: float) -> str:
     """A bar that empties by itself (CSS) until the proposal's deadline; static while paused."""
     if proposal.deadline is None:
         return '<div class="st-when">Waits for you (no countdown)</div>'

@@ -1,0 +1,313 @@
+"""The kitchen page: a viser server where a person teaches Sophie with SPARC or Interactive RL.
+
+The same threads as the Sandtray tablet (``supervisor_ui.gui.app``): the session thread only calls
+:class:`BrowserTeacher` (which stores and hands over references), viser's callbacks only queue
+inputs, and a render thread draws what changed. One browser teaches at a time (the tablet's
+:class:`~supervisor_ui.gui.controls.Roles`); with no teacher connected, Sophie stands still.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+import traceback
+from collections import deque
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import viser
+
+from kitchen.session import Input, KitchenView, Ready, Reward, StopTest, Tap
+from supervisor_ui.gui import panels as tablet_panels
+from supervisor_ui.gui.board import Pusher
+from supervisor_ui.gui.controls import Roles
+from supervisor_ui.kitchen import panels
+from supervisor_ui.kitchen.scene import DOUBT, INTENT, LOC_X, KitchenScene, SceneState
+
+FPS = 20.0
+CAMERA_POSITION = (0.0, -3.7, 2.6)
+CAMERA_LOOK_AT = (0.0, -0.2, 0.75)
+#: Events after which the page draws at once instead of at the next frame.
+URGENT = frozenset({"window", "execute", "input", "episode_start", "teaching_end", "test_end"})
+FEEDBACK_S = 4.0
+
+
+class BrowserTeacher:
+    """The :class:`~kitchen.session.Teacher` behind the page's browsers."""
+
+    def __init__(self, roles: Roles | None = None) -> None:
+        self.roles = roles or Roles()
+        self.view: KitchenView | None = None
+        self.wake = threading.Event()
+        self._inputs: queue.SimpleQueue[Input] = queue.SimpleQueue()
+        self._events: deque[dict[str, Any]] = deque(maxlen=5000)
+
+    @property
+    def attending(self) -> bool:
+        return self.roles.attending
+
+    def observe(self, event: Mapping[str, Any]) -> None:
+        self._events.append(dict(event))
+        if event.get("type") in URGENT:
+            self.wake.set()
+
+    def poll(self, view: KitchenView) -> Sequence[Input]:
+        self.view = view
+        out: list[Input] = []
+        while True:
+            try:
+                out.append(self._inputs.get_nowait())
+            except queue.Empty:
+                return out
+
+    def submit(self, inp: Input) -> None:
+        self._inputs.put(inp)
+        self.wake.set()
+
+    def drain_events(self) -> list[dict[str, Any]]:
+        out: list[dict[str, Any]] = []
+        while self._events:
+            out.append(self._events.popleft())
+        return out
+
+
+def _uuid(handle: Any) -> str | None:
+    return getattr(getattr(handle, "_impl", None), "uuid", None)
+
+
+@dataclass(frozen=True)
+class Frame:
+    view: KitchenView | None
+    status: str
+    bubble: str
+    log: str
+
+
+class KitchenPanel:
+    """One browser's panel."""
+
+    def __init__(self, app: KitchenApp, client: viser.ClientHandle) -> None:
+        self.app = app
+        self.client = client
+        self.id = client.client_id
+        self.push = Pusher()
+        gui = client.gui
+        self.role = gui.add_html("")
+        self.take_over = gui.add_button("Take over", color="blue", visible=False)
+        self.take_over.on_click(lambda ev: app.take_over(self.id))
+        self.status = gui.add_html("")
+        self.bubble = gui.add_html("")
+        self.slider: viser.GuiSliderHandle[float] | None = None
+        self.give: viser.GuiButtonHandle | None = None
+        if app.method == "irl":
+            self.slider = gui.add_slider(
+                "Reward", min=-1.0, max=1.0, step=0.1, initial_value=0.0,
+                marks=((-1.0, "-1"), (0.0, "0"), (1.0, "+1")),
+            )  # fmt: skip
+            self.give = gui.add_button("Give reward", color="teal", hint="Reward her last action")
+            slider = self.slider
+            self.give.on_click(lambda ev: app.reward(self.id, float(slider.value)))
+        self.ready = gui.add_button(
+            "Sophie is ready", color="green", hint="End teaching, start the test"
+        )
+        self.ready.on_click(lambda ev: app.ready(self.id))
+        self.stop = gui.add_button("Stop the test", color="red", visible=False)
+        self.stop.on_click(lambda ev: app.stop_test(self.id))
+        self.hint = gui.add_html("")
+        with gui.add_folder("Log", expand_by_default=False):
+            self.log = gui.add_html("")
+        big = [u for u in (_uuid(self.ready), _uuid(self.stop), _uuid(self.give)) if u]
+        gui.add_html(
+            tablet_panels.big_button_css(big=big, touch=[u for u in [_uuid(self.take_over)] if u])
+        )
+        self.feedback: tuple[str, str, float] | None = None
+
+    def update(self, f: Frame) -> None:
+        p = self.push
+        app = self.app
+        roles = app.teacher.roles
+        acting = roles.may_act(self.id)
+        p.set(self.role, "content", tablet_panels.role_html(roles.role(self.id), roles.attending))
+        p.set(self.take_over, "visible", not acting)
+        p.set(self.status, "content", f.status)
+        p.set(self.bubble, "content", f.bubble)
+        phase = f.view.phase if f.view is not None else "teaching"
+        p.set(self.ready, "visible", phase == "teaching")
+        p.set(self.ready, "disabled", not acting or phase != "teaching")
+        p.set(self.stop, "visible", phase == "testing")
+        p.set(self.stop, "disabled", not acting)
+        rewardable = f.view is not None and f.view.window is not None and f.view.window.rewardable
+        if self.give is not None and self.slider is not None:
+            p.set(self.give, "disabled", not (acting and rewardable))
+            p.set(self.slider, "disabled", not acting or phase != "teaching")
+        fb = self.feedback
+        if fb is not None and time.monotonic() - fb[2] > FEEDBACK_S:
+            self.feedback = fb = None
+        if fb is not None:
+            hint = tablet_panels.hint_html(fb[0], fb[1])
+        elif acting:
+            hint = f'<div class="st-hint">{panels.HINTS[app.method]}</div>'
+        else:
+            hint = tablet_panels.hint_html("Observing: another browser teaches. Take over to act.")
+        p.set(self.hint, "content", hint)
+        p.set(self.log, "content", f.log)
+
+
+class KitchenApp:
+    """The viser server of the kitchen page, its scene, its panels and its render thread."""
+
+    def __init__(
+        self,
+        teacher: BrowserTeacher,
+        *,
+        method: str,
+        action_s: float = 0.5,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        fps: float = FPS,
+    ) -> None:
+        self.teacher = teacher
+        self.method = method
+        self.action_s = action_s
+        self.fps = fps
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.server.gui.configure_theme(
+            show_logo=False, show_share_button=False, brand_color=(255, 140, 0)
+        )
+        self.server.gui.set_panel_label(f"Sophie's Kitchen: {panels.METHOD_NAMES[method]}")
+        self.server.gui.main_panel.dock_right()
+        self.server.gui.main_panel.set_width(420)
+        self.server.initial_camera.position = CAMERA_POSITION
+        self.server.initial_camera.look_at = CAMERA_LOOK_AT
+        self.server.initial_camera.up = (0.0, 0.0, 1.0)
+        self.scene = KitchenScene(self.server, on_tap=self.tap)
+        self._panels: dict[int, KitchenPanel] = {}
+        self._lock = threading.Lock()
+        self._log: deque[str] = deque(maxlen=60)
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.server.on_client_connect(self._connected)
+        self.server.on_client_disconnect(self._disconnected)
+
+    # ------------------------------------------------------------------------ lifecycle
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        host = self.server.get_host()
+        shown = "localhost" if host in ("127.0.0.1", "::1", "localhost") else host
+        return f"http://{shown}:{self.port}"
+
+    def start(self) -> None:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._loop, name="kitchen-render", daemon=True)
+            self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self.teacher.wake.set()
+        if self._thread is not None:
+            self._thread.join(2.0)
+        self.server.stop()
+
+    def _connected(self, client: viser.ClientHandle) -> None:
+        self.teacher.roles.connect(client.client_id)
+        panel = KitchenPanel(self, client)
+        with self._lock:
+            self._panels[client.client_id] = panel
+        self.teacher.wake.set()
+
+    def _disconnected(self, client: viser.ClientHandle) -> None:
+        self.teacher.roles.disconnect(client.client_id)
+        with self._lock:
+            self._panels.pop(client.client_id, None)
+        self.teacher.wake.set()
+
+    def panel(self, client: int) -> KitchenPanel | None:
+        with self._lock:
+            return self._panels.get(client)
+
+    # ------------------------------------------------------------------------ inputs
+    def _window_id(self) -> int | None:
+        v = self.teacher.view
+        return v.window.id if v is not None and v.window is not None else -1
+
+    def take_over(self, client: int) -> None:
+        self.teacher.roles.take_over(client)
+        self.teacher.wake.set()
+
+    def tap(self, target: str, client: int) -> None:
+        """A tap on an object or counter: bound to the window this browser shows."""
+        if self.teacher.roles.may_act(client):
+            self.teacher.submit(Tap(target, self._window_id()))
+
+    def reward(self, client: int, value: float) -> None:
+        if self.teacher.roles.may_act(client):
+            self.teacher.submit(Reward(value, self._window_id()))
+
+    def ready(self, client: int) -> None:
+        if self.teacher.roles.may_act(client):
+            self.teacher.submit(Ready())
+
+    def stop_test(self, client: int) -> None:
+        if self.teacher.roles.may_act(client):
+            self.teacher.submit(StopTest())
+
+    # ------------------------------------------------------------------------ rendering
+    def _loop(self) -> None:
+        period = 1.0 / self.fps
+        failures = 0
+        while not self._stop.is_set():
+            self.teacher.wake.wait(period)
+            self.teacher.wake.clear()
+            if self._stop.is_set():
+                break
+            try:
+                self.render()
+                failures = 0
+            except Exception:  # a drawing bug must not kill the page; say it once per burst
+                failures += 1
+                if failures == 1:
+                    traceback.print_exc()
+
+    def _robot_x(self, v: KitchenView) -> float:
+        x = LOC_X[v.state.robot]
+        if v.last is not None and v.t < v.busy_until and v.last[2] == v.state:
+            before, after = v.last[0], v.last[2]
+            a = 1.0 - max(0.0, min(1.0, (v.busy_until - v.t) / self.action_s))
+            x = LOC_X[before.robot] + a * (LOC_X[after.robot] - LOC_X[before.robot])
+        return x
+
+    def render(self) -> None:
+        """Draw one frame (render thread; also callable from tests)."""
+        acting = self.teacher.roles.acting
+        for ev in self.teacher.drain_events():
+            line = panels.describe_event(ev)
+            if line is not None:
+                self._log.append(f"{float(ev.get('t', 0.0)):7.1f}s  {line}")
+            if ev.get("type") == "input" and ev.get("result") == "refused" and acting is not None:
+                panel = self.panel(acting)
+                if panel is not None:
+                    panel.feedback = (f"Not done: {ev.get('reason')}", "bad", time.monotonic())
+        v = self.teacher.view
+        if v is not None:
+            gaze = v.window.gaze if v.window is not None and v.phase == "teaching" else ()
+            colour = INTENT if v.method == "sparc" else DOUBT
+            self.scene.update(SceneState(v.state, self._robot_x(v), gaze, colour))
+        frame = Frame(
+            view=v,
+            status=panels.status_html(v),
+            bubble=panels.bubble_html(v, paused=not self.teacher.attending),
+            log=tablet_panels.log_html(list(self._log)),
+        )
+        with self._lock:
+            current = list(self._panels.values())
+        for panel in current:
+            try:
+                panel.update(frame)
+            except Exception:  # a browser that left mid-frame
+                continue
