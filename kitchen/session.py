@@ -552,3 +552,6 @@ class KitchenSession:
         )  # fmt: skip
         self.phase = "done"
         self._emit("session_end")
+        # the teacher sees the final view once; anything it sends now is refused, as in the test
+        for inp in self.teacher.poll(self.view()):
+            self._refuse(type(inp).__name__.lower(), "the session is over", counted=False)

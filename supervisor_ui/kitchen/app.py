@@ -17,6 +17,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 import viser
 
 from kitchen.session import Input, KitchenView, Ready, Reward, StopTest, Tap
@@ -219,7 +220,25 @@ class KitchenApp:
         panel = KitchenPanel(self, client)
         with self._lock:
             self._panels[client.client_id] = panel
+
+        @client.camera.on_update
+        def _(cam: viser.CameraHandle) -> None:
+            self._fix_camera(cam)
+
         self.teacher.wake.set()
+
+    @staticmethod
+    def _fix_camera(cam: viser.CameraHandle) -> None:
+        """One fixed view of the kitchen: a drag or a key meant for the panel must not turn the
+        kitchen away from the person (or move what a tap lands on)."""
+        if not np.allclose(cam.up_direction, (0.0, 0.0, 1.0)):
+            cam.up_direction = (0.0, 0.0, 1.0)
+        if not (
+            np.allclose(cam.position, CAMERA_POSITION, atol=1e-3)
+            and np.allclose(cam.look_at, CAMERA_LOOK_AT, atol=1e-3)
+        ):
+            cam.look_at = CAMERA_LOOK_AT
+            cam.position = CAMERA_POSITION
 
     def _disconnected(self, client: viser.ClientHandle) -> None:
         self.teacher.roles.disconnect(client.client_id)

@@ -1,0 +1,213 @@
+"""The kitchen page end to end: a real viser server, a real session, headless Chromium.
+
+A tap on an object commands (SPARC) or guides (IRL); the countdown runs out and the proposal runs;
+the slider rewards; *Sophie is ready* starts the test."""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import threading
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from kitchen.session import KitchenConfig, KitchenSession
+from sandtray.eventlog import EventLog
+from sandtray.realtime import RealtimeRunner
+from supervisor_ui.kitchen import BrowserTeacher, KitchenApp
+from tests.browser.conftest import (
+    ARTIFACTS,
+    DESKTOP,
+    HIDE_SOFTWARE_NOTICE_JS,
+    TIMEOUT_S,
+    wait_until,
+)
+
+
+@dataclass
+class Page:
+    session: KitchenSession
+    log: EventLog
+    teacher: BrowserTeacher
+    app: KitchenApp
+    runner: RealtimeRunner[KitchenSession]
+    page: Any = None
+    errors: list[str] = field(default_factory=list)
+
+    def events(self, type_: str, **match: Any) -> list[dict[str, Any]]:
+        return [e for e in list(self.log.events) if e["type"] == type_
+                and all(e.get(k) == v for k, v in match.items())]  # fmt: skip
+
+    def screen_point(self, world: tuple[float, float, float]) -> tuple[float, float]:
+        """Pixel position of a world point, from this browser's own (perspective) camera."""
+        client = next(iter(self.app.server.get_clients().values()))
+        cam = client.camera
+        left, top, width, height = self.page.evaluate(
+            "() => { const c = [...document.querySelectorAll('canvas')].find(c => c.width > 0 && c.height > 0);"
+            " const r = c.getBoundingClientRect(); return [r.left, r.top, r.width, r.height]; }"
+        )
+        pos, look, up = (
+            np.asarray(v, float) for v in (cam.position, cam.look_at, cam.up_direction)
+        )
+        fwd = (look - pos) / np.linalg.norm(look - pos)
+        right = np.cross(fwd, up)
+        right /= np.linalg.norm(right)
+        true_up = np.cross(right, fwd)
+        d = np.asarray(world, float) - pos
+        depth = float(d @ fwd)
+        half = math.tan(cam.fov / 2)
+        ndc_x = float(d @ right) / (depth * half * (width / height))
+        ndc_y = float(d @ true_up) / (depth * half)
+        return left + (ndc_x + 1) / 2 * width, top + (1 - ndc_y) / 2 * height
+
+    def tap(self, target: str, done: Callable[[], Any], what: str) -> Any:
+        """Tap ``target`` until ``done()`` holds (the first taps on a page rendering in software
+        may be lost while it is busy, as a person would tap again)."""
+        for _ in range(3):
+            v = wait_until(lambda: self.teacher.view, what="a view")
+            point = self.app.scene.target_point(v.state, target, self.app._robot_x(v))
+            self.page.mouse.click(*self.screen_point(point))
+            try:
+                return wait_until(done, timeout=6.0, what=what)
+            except AssertionError:
+                continue
+        raise AssertionError(f"tapping {target} three times never led to {what}")
+
+    def shot(self, name: str) -> Path:
+        ARTIFACTS.mkdir(exist_ok=True)
+        path = ARTIFACTS / f"{name}.png"
+        self.page.evaluate(HIDE_SOFTWARE_NOTICE_JS)
+        self.page.screenshot(path=str(path))
+        return path
+
+
+@pytest.fixture
+def kitchen_page(
+    tmp_path: Path, browser: Any, request: pytest.FixtureRequest
+) -> Iterator[Callable[..., Page]]:
+    made: list[Page] = []
+
+    def make(method: str, *, window_s: float = 30.0) -> Page:
+        log = EventLog(tmp_path / f"{method}-{len(made)}.jsonl")
+        teacher = BrowserTeacher()
+        session = KitchenSession(teacher, config=KitchenConfig(method=method, window_s=window_s),  # type: ignore[arg-type]
+                                 seed=1, log=log)  # fmt: skip
+        app = KitchenApp(teacher, method=method, host="127.0.0.1", port=0)
+        runner = RealtimeRunner(session)
+        app.start()
+        runner.start()
+        p = Page(session, log, teacher, app, runner)
+        made.append(p)
+        ctx = browser.new_context(**DESKTOP)
+        p.page = ctx.new_page()
+        p.page.on("pageerror", lambda e: p.errors.append(str(e)))
+        p.page.goto(f"http://127.0.0.1:{app.port}")
+        p.page.get_by_role("button", name="Sophie is ready").wait_for(timeout=TIMEOUT_S * 1000)
+        wait_until(lambda: app.server.get_clients(), what="the browser to connect")
+        wait_until(lambda: p.events("window"), what="the first window")
+        return p
+
+    yield make
+    failed = getattr(request.node, "rep_call", None) is not None and request.node.rep_call.failed
+    for p in made:
+        if failed:
+            with contextlib.suppress(Exception):
+                p.shot(f"FAILED-{request.node.name}")
+        with contextlib.suppress(Exception):
+            p.page.context.close()
+        p.runner.stop()
+        p.app.stop()
+        p.log.close()
+
+
+def test_sparc_the_countdown_runs_and_the_proposal_runs_by_itself(kitchen_page: Any) -> None:
+    k = kitchen_page("sparc", window_s=4.0)
+    w = k.events("window")[0]
+    bubble = k.page.locator(f'.st-bubble[data-wid="{w["id"]}"]')
+    bubble.wait_for(timeout=TIMEOUT_S * 1000)
+    assert "Sophie will" in bubble.inner_text()
+    fill = k.page.locator(".st-bubble .st-fill").first
+    assert "animation" in (fill.get_attribute("style") or "")  # the bar empties by itself
+    ex = wait_until(lambda: k.events("execute"), what="the proposal to run")[0]
+    assert ex["source"] == "proposed" and ex["action"] == w["proposal"]
+    assert ex["t"] == pytest.approx(w["t"] + 4.0, abs=0.15)
+    assert k.errors == []
+
+
+def test_sparc_a_tap_on_an_object_commands_it(kitchen_page: Any) -> None:
+    k = kitchen_page("sparc")
+    ex = k.tap("bowl", lambda: k.events("execute"), "the command to run")[0]
+    assert (ex["source"], ex["action"]) == ("commanded", "pick_up:bowl")
+    up = wait_until(lambda: k.events("update"), what="the update")[0]
+    assert up["teacher"] == 0.5
+    inp = k.events("input", kind="command")[0]
+    assert inp["target"] == "bowl" and inp["result"] == "accepted"
+    # a tap on a counter commands a move: the table is to the right
+    k.tap("table", lambda: len(k.events("execute")) >= 2, "the move")
+    assert k.events("execute")[1]["action"] == "move_right"
+    wait_until(
+        lambda: k.events("window", episode=1)[-1]["state"].startswith("table"),
+        what="a new proposal",
+    )
+    k.page.wait_for_timeout(600)
+    k.shot("kitchen-sparc")
+    assert k.errors == []
+
+
+def test_irl_a_tap_guides_and_the_slider_rewards(kitchen_page: Any) -> None:
+    k = kitchen_page("irl")
+    ex = k.tap("bowl", lambda: k.events("execute"), "the guided action")[0]
+    assert (ex["source"], ex["action"]) == ("guided", "pick_up:bowl")
+    wait_until(
+        lambda: any(w["rewardable"] == "pick_up:bowl" for w in k.events("window")),
+        what="the reward window",
+    )
+    give = k.page.get_by_role("button", name="Give reward")
+    wait_until(lambda: give.is_enabled(), what="Give reward to be enabled")
+    thumb = k.page.get_by_role("slider").first
+    thumb.focus()
+    for _ in range(8):  # eight steps of 0.1 to the right
+        thumb.press("ArrowRight")
+    give.click()
+    rew = wait_until(lambda: k.events("input", kind="reward"), what="the reward")[0]
+    assert rew["result"] == "accepted" and rew["value"] == pytest.approx(0.8)
+    assert rew["action"] == "pick_up:bowl"
+    k.page.wait_for_timeout(400)
+    k.shot("kitchen-irl")
+    # guidance ends the window: the rewarded action is learned with the slider's value
+    k.tap("bowl", lambda: len(k.events("execute")) >= 2, "the second guidance")
+    up = k.events("update")[0]
+    assert up["action"] == "pick_up:bowl" and up["teacher"] == pytest.approx(0.8)
+    assert k.events("execute")[1]["action"] == "drop"
+    assert k.errors == []
+
+
+def test_sophie_is_ready_starts_the_test_and_inputs_stop_counting(kitchen_page: Any) -> None:
+    k = kitchen_page("sparc")
+    k.page.get_by_role("button", name="Sophie is ready").click()
+    wait_until(lambda: k.events("test_start"), what="the test to start")
+    assert k.events("teaching_end")[0]["reason"] == "ready"
+    stop = k.page.get_by_role("button", name="Stop the test")
+    stop.wait_for(timeout=TIMEOUT_S * 1000)
+    stop.click()
+    end = wait_until(lambda: k.events("test_end"), what="the test to end")[0]
+    assert end["reason"] in ("stopped", "step_limit", "failure", "success")
+    k.page.locator(".st-sentence", has_text="Test over").wait_for(timeout=TIMEOUT_S * 1000)
+    assert not k.page.get_by_role("button", name="Sophie is ready").is_visible()
+    assert k.errors == []
+
+
+def test_closing_the_page_freezes_sophie(kitchen_page: Any) -> None:
+    k = kitchen_page("sparc", window_s=3.0)
+    before = len(k.events("supervision_lost"))  # one already: the session started before the page
+    k.page.context.close()
+    wait_until(lambda: len(k.events("supervision_lost")) > before, what="supervision to be lost")
+    t = k.session.t
+    executed = len(k.events("execute"))
+    threading.Event().wait(4.0)  # longer than the window: the proposal would have run
+    assert k.session.t == t and len(k.events("execute")) == executed
