@@ -208,6 +208,70 @@ def run_study(
     return rows
 
 
+#: Griffith et al. (2013)'s grid, as seed 004 reports it: the sensitivity of the comparison to the
+#: non-expert's likelihood and consistency.
+SENSITIVITY_GRID: tuple[tuple[float, float], ...] = tuple(
+    (likelihood, consistency) for likelihood in (0.5, 1.0) for consistency in (0.55, 0.8, 1.0)
+)
+
+
+def run_sensitivity(
+    study: KitchenStudy,
+    out: Path,
+    *,
+    teacher_name: str = "non-expert",
+    on_done: Callable[[dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """The comparison again for each (likelihood, consistency) of :data:`SENSITIVITY_GRID`, the
+    other parameters as in ``study``; ``sensitivity.csv`` and a section of its own
+    (``sensitivity.md``). Logs are not kept (the rows are computed from them in memory)."""
+    base = study.profiles()[teacher_name]
+    rows: list[dict[str, Any]] = []
+    for likelihood, consistency in SENSITIVITY_GRID:
+        profile = replace(base, likelihood=likelihood, consistency=consistency)
+        for method in study.methods:
+            for seed in study.seed_list():
+                row = run_one(method, profile, seed, study.config(method), EventLog(keep=None))
+                row.update(likelihood=likelihood, consistency=consistency)
+                rows.append(row)
+                if on_done is not None:
+                    on_done(row)
+    cols = ("likelihood", "consistency", *COLUMNS)
+    with (out / "sensitivity.csv").open("w", newline="", encoding="utf-8") as f:
+        w = csv.DictWriter(f, fieldnames=cols, lineterminator="\n")
+        w.writeheader()
+        w.writerows({c: r.get(c) for c in cols} for r in rows)
+    (out / "sensitivity.md").write_text(sensitivity_markdown(rows, teacher_name), encoding="utf-8")
+    return rows
+
+
+def sensitivity_markdown(rows: Sequence[dict[str, Any]], teacher_name: str) -> str:
+    header = ["L", "C", *(f"{label.split(' (')[0]} IRL vs SPARC" for _, label, _ in MEASURES),
+              "directions as published"]  # fmt: skip
+    table = []
+    for likelihood, consistency in SENSITIVITY_GRID:
+        cell = [
+            r for r in rows if r["likelihood"] == likelihood and r["consistency"] == consistency
+        ]
+        cells, same = [], 0
+        for col, _, lower in MEASURES:
+            irl = _median(r[col] for r in cell if r["method"] == "irl")
+            sparc = _median(r[col] for r in cell if r["method"] == "sparc")
+            cells.append(f"{_fmt(irl)} vs {_fmt(sparc)}")
+            same += _direction(irl, sparc, lower) == "SPARC better"
+        table.append([f"{likelihood:g}", f"{consistency:g}", *cells, f"{same} of {len(MEASURES)}"])
+    return "\n".join([
+        f"## Sensitivity: the {teacher_name}'s likelihood L and consistency C",
+        "",
+        "Medians, IRL vs SPARC, over the same seeds, for Griffith et al.'s values of L and C (seed "
+        "004); every other parameter as in the study. Published (seed 001, Table 1): SPARC better "
+        "on all four.",
+        "",
+        _md_table(header, table),
+        "",
+    ])  # fmt: skip
+
+
 # ------------------------------------------------------------------------------ statistics
 def rank_sum(a: Sequence[float], b: Sequence[float]) -> tuple[float, float]:
     """Wilcoxon rank-sum z (normal approximation, tie-corrected; positive when ``a`` ranks higher)

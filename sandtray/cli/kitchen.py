@@ -34,6 +34,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--teachers", help="override the teachers, e.g. expert,non-expert")
     c.add_argument("--out", type=Path, required=True, help="output folder (must be new or empty)")
     c.add_argument("--force", action="store_true", help="write into a folder that is not empty")
+    c.add_argument(
+        "--sensitivity",
+        action="store_true",
+        help="also rerun the non-experts over Griffith et al.'s likelihood x consistency grid",
+    )
     c.set_defaults(func=cmd_compare)
 
     s = kitchen.add_parser("serve", help="a person teaches Sophie in the browser")
@@ -108,6 +113,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
             )
 
     rows = run_study(study, out, on_done=progress)
+    if args.sensitivity and "non-expert" in study.teachers:
+        from kitchen.compare import run_sensitivity
+
+        run_sensitivity(study, out)
+        with (out / "report.md").open("a", encoding="utf-8") as f:
+            f.write("\n" + (out / "sensitivity.md").read_text(encoding="utf-8"))
+        console.print((out / "sensitivity.md").read_text(encoding="utf-8"), markup=False)
     summary = summary_rows(rows)
     for teacher in study.teachers:
         if set(study.methods) != {"sparc", "irl"}:

@@ -152,3 +152,16 @@ def test_compare_names_bad_options(tmp_path: Path, capsys: pytest.CaptureFixture
     assert main(["kitchen", "compare", "--teachers", "novice", "--out", str(tmp_path / "x")]) == 2
     assert "--teachers: teachers must be some of expert, non-expert" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_the_sensitivity_grid_reruns_the_non_experts_over_griffith_s_values(tmp_path: Path) -> None:
+    from kitchen.compare import SENSITIVITY_GRID, SessionOverrides, run_sensitivity
+
+    study = KitchenStudy(seeds="1", session=SessionOverrides(time_limit_min=1.0))
+    rows = run_sensitivity(study, tmp_path)
+    assert len(rows) == len(SENSITIVITY_GRID) * 2 == 12
+    assert {(r["likelihood"], r["consistency"]) for r in rows} == set(SENSITIVITY_GRID)
+    assert all(r["teaching_time_min"] <= 1.1 for r in rows)
+    text = (tmp_path / "sensitivity.md").read_text()
+    assert text.count("\n| 0.5 |") == 3 and text.count("\n| 1 |") == 3
+    assert len(list(csv.DictReader((tmp_path / "sensitivity.csv").open()))) == 12
