@@ -32,11 +32,13 @@ import numpy as np
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue, RobotAction, UtterancePool
+from sandtray.attendance import EVIDENCE_S, Attendance
 from sandtray.child import ChildModel, ChildPerception, RobotDeed
 from sandtray.eventlog import EventLog
 from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import FoodWeb
 from sandtray.game import GameEvent, GameRules, SandtrayGame
+from sandtray.modes import SPARC_2019, LearnerMode
 from sandtray.supervision import (
     CONDITIONS,
     ChildTouch,
@@ -69,6 +71,8 @@ class SessionConfig:
     """Safety interlock: the robot's own actions run only while some supervisor is attending."""
     robot_timeout_s: float = 5.0
     """With a robot link: seconds beyond an action's duration before an unreported action fails."""
+    mode: LearnerMode = SPARC_2019
+    """The learner mode: here, how the mask of a supervisor's command is built."""
 
 
 @dataclass(frozen=True)
@@ -169,6 +173,7 @@ class Session:
         self._recent: deque[dict[str, Any]] = deque(maxlen=50)
         self._board: Board | None = None
         self._watched = True
+        self._attendance = Attendance()
         self.robot_link: RobotLink | None = None
         """A robot outside the process that performs the actions (None: the nominal durations)."""
         for sup in self.supervisors:
@@ -469,9 +474,15 @@ class Session:
             if hasattr(self.child, "speed"):
                 self.child.speed = float(value)
         elif name == "save_memory":
-            self.learner.save(Path(value))
+            try:
+                self.learner.save(Path(value))
+            except OSError as e:  # a bad path is the command's error, not the session's
+                raise ValueError(f"{value}: cannot save the memory: {e.strerror or e}") from None
         elif name == "load_memory":
-            loaded = PartialStateLearner.load(Path(value))
+            try:
+                loaded = PartialStateLearner.load(Path(value))
+            except OSError as e:
+                raise ValueError(f"{value}: cannot load the memory: {e.strerror or e}") from None
             if (
                 loaded.n_features != self.learner.n_features
                 or loaded.n_actions != self.learner.n_actions
@@ -531,7 +542,10 @@ class Session:
                 "the robot is passive in this condition; switch to supervised to command it"
             )
         state = self.state()
-        mask = self.features.mask_for(items, action.action_type)
+        if self.config.mode.mask_rule == "all":
+            mask = np.ones(len(self.features), dtype=bool)
+        else:
+            mask = self.features.mask_for(items, action.action_type)
         if self._pending is not None:
             p = self._pending
             how = "corrected" if p.action.id == action.id else "superseded"
@@ -597,12 +611,22 @@ class Session:
         return any(getattr(sup, "attending", True) for sup in self.supervisors)
 
     def _check_watch(self) -> None:
-        watched = self.attended()
+        """Someone watches: a supervisor attends and a sign of life is recent in game time (see
+        :mod:`sandtray.attendance`), so a fast clock cannot outrun a silent supervisor."""
+        attending = self._attendance.observe(self.supervisors, self.t)
+        fresh = attending and self._attendance.fresh(self.t)
+        watched = fresh or not self.config.require_supervisor
         if watched == self._watched:
             return
         self._watched = watched
         if watched:
             self._emit("supervision_resumed")
+        elif attending:
+            self._emit(
+                "supervision_lost",
+                reason=f"no sign of life from a supervisor for {EVIDENCE_S:g} s of game time: "
+                "the robot holds",
+            )
         else:
             self._emit("supervision_lost", reason="no supervisor attending: the robot holds")
 
@@ -682,6 +706,12 @@ class Session:
             return
         if not self._watched:
             self._withdraw("no supervisor attending: the robot holds", response="withheld")
+            return
+        if self.config.require_supervisor and not self._attendance.covers(p.offered_at, self.t):
+            self._withdraw(
+                "no supervisor gave a sign of life since the proposal was shown: the robot holds",
+                response="withheld",
+            )
             return
         self._pending = None
         self._emit(

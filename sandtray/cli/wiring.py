@@ -12,6 +12,7 @@ import numpy as np
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
+from sandtray.child import ChildModel
 from sandtray.eventlog import EventLog
 from sandtray.features import FeatureSpace
 from sandtray.session import Session, SessionConfig
@@ -36,6 +37,7 @@ def with_overrides(
     seed: int | None = None,
     supervisor: str | None = None,
     window_s: float | str | None = None,
+    learner_mode: str | None = None,
 ) -> Scenario:
     """The scenario with command-line overrides applied (validated like the file itself)."""
     data = scenario.model_dump()
@@ -49,17 +51,19 @@ def with_overrides(
         data["supervisor"]["profile"] = supervisor
     if window_s is not None:
         data["supervisor"]["window_s"] = window_s
+    if learner_mode is not None:
+        data["learner"]["mode"] = learner_mode
     return Scenario.model_validate(data)
 
 
 def new_learner(scenario: Scenario, n_features: int, n_actions: int) -> PartialStateLearner:
-    cfg = scenario.learner
+    mode = scenario.learner.resolved()
     return PartialStateLearner(
         n_features,
         n_actions,
-        threshold=cfg.threshold,
-        adapt_threshold=cfg.adapt_threshold,
-        replace_identical=cfg.replace_identical,
+        threshold=mode.threshold,
+        adapt_threshold=mode.adapt_threshold,
+        replace_identical=mode.replace_identical,
     )
 
 
@@ -112,8 +116,10 @@ def build_session(
     log: EventLog | None = None,
     memory: Path | None = None,
     supervisors: Sequence[Supervisor] | None = None,
+    child: ChildModel | None = None,
 ) -> Session:
-    """A ready session; the scenario's supervisor bot supervises unless ``supervisors`` is given."""
+    """A ready session; the scenario's supervisor bot supervises unless ``supervisors`` is given,
+    and the scenario's scripted child plays unless ``child`` (a researcher's own model) is."""
     web = build_web(scenario)
     learner = load_or_new_learner(scenario, memory, *sizes(scenario))
     window = scenario.supervisor.window_s
@@ -124,15 +130,17 @@ def build_session(
         window_s=None if window == "never" else float(window),
         proposal_gap_s=scenario.learner.proposal_gap_s,
         jitter=scenario.game.jitter,
+        mode=scenario.learner.resolved(),
     )
     if supervisors is None:
         bot_seed = np.random.SeedSequence([scenario.seed, 1])
         supervisors = [make_bot(web, scenario.supervisor.profile, np.random.default_rng(bot_seed))]
+    player = make_child(scenario) if child is None else child
     meta = {
         "scenario": scenario.name,
         "scenario_file": _file_label(scenario_file),
         "version": package_version(),
-        "child": scenario.child.profile,
+        "child": player.profile,
         "supervisor": scenario.supervisor.profile,
         "settings": scenario.model_dump(mode="json"),
         **web_record(scenario),
@@ -140,7 +148,7 @@ def build_session(
     return Session(
         web=web,
         rules=game_rules(scenario),
-        child=make_child(scenario),
+        child=player,
         learner=learner,
         supervisors=supervisors,
         config=config,
