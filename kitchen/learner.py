@@ -15,8 +15,11 @@ equally valued, which is what Interactive RL's gaze shows.
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Sequence
+from typing import Generic, TypeVar
 
 import numpy as np
+
+StateT = TypeVar("StateT", bound=Hashable)
 
 ALPHA = 0.3
 GAMMA = 0.75
@@ -25,12 +28,13 @@ INITIAL_Q = 0.0
 TIE_TOLERANCE = 1e-9
 
 
-class QLearner:
-    """A Q-table over (state, action) with Algorithm 1's update and greedy selection."""
+class QLearner(Generic[StateT]):
+    """A Q-table over (state, action) with Algorithm 1's update and greedy selection; any world
+    whose states are hashable."""
 
     def __init__(
         self,
-        actions: Callable[[Hashable], Sequence[str]],
+        actions: Callable[[StateT], Sequence[str]],
         *,
         alpha: float = ALPHA,
         gamma: float = GAMMA,
@@ -43,15 +47,15 @@ class QLearner:
         self.alpha = alpha
         self.gamma = gamma
         self.initial = initial
-        self.q: dict[tuple[Hashable, str], float] = {}
+        self.q: dict[tuple[StateT, str], float] = {}
 
-    def value(self, state: Hashable, action: str) -> float:
+    def value(self, state: StateT, action: str) -> float:
         return self.q.get((state, action), self.initial)
 
-    def values(self, state: Hashable) -> dict[str, float]:
+    def values(self, state: StateT) -> dict[str, float]:
         return {a: self.value(state, a) for a in self.actions(state)}
 
-    def best(self, state: Hashable) -> tuple[str, ...]:
+    def best(self, state: StateT) -> tuple[str, ...]:
         """The equally valued best actions of ``state`` (catalogue order; empty if none)."""
         vals = self.values(state)
         if not vals:
@@ -59,14 +63,14 @@ class QLearner:
         top = max(vals.values())
         return tuple(a for a, v in vals.items() if top - v <= TIE_TOLERANCE)
 
-    def choose(self, state: Hashable, rng: np.random.Generator) -> str | None:
+    def choose(self, state: StateT, rng: np.random.Generator) -> str | None:
         """Greedy selection; a tie is broken at random (seeded), which is the only exploration."""
         best = self.best(state)
         if not best:
             return None
         return best[int(rng.integers(len(best)))] if len(best) > 1 else best[0]
 
-    def update(self, state: Hashable, action: str, reward: float) -> tuple[float, float]:
+    def update(self, state: StateT, action: str, reward: float) -> tuple[float, float]:
         """Algorithm 1's update; returns (old, new) value of ``(state, action)``."""
         old = self.value(state, action)
         top = max(self.values(state).values(), default=old)

@@ -29,7 +29,7 @@ while the teacher is not attending, so the robot never acts with nobody watching
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Any, Literal, Protocol
 
 import numpy as np
@@ -189,7 +189,6 @@ class _Counts:
     inputs: int = 0
     test_steps: int = 0
     test_best: int = 0
-    extra: dict[str, int] = field(default_factory=dict)
 
 
 class KitchenSession:
@@ -204,7 +203,7 @@ class KitchenSession:
         seed: int = 0,
         log: EventLog | None = None,
         teacher_name: str = "person",
-        learner: QLearner | None = None,
+        learner: QLearner[KitchenState] | None = None,
     ) -> None:
         self.config = config or KitchenConfig()
         self.teacher = teacher
@@ -213,9 +212,7 @@ class KitchenSession:
         self.teacher_name = teacher_name
         self.rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
         self.learner = learner or QLearner(
-            available,  # type: ignore[arg-type]
-            alpha=self.config.alpha,
-            gamma=self.config.gamma,
+            available, alpha=self.config.alpha, gamma=self.config.gamma
         )
         self.env = Kitchen()
         self.env.reset(seed=seed)

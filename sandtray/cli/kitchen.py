@@ -145,6 +145,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from kitchen.session import KitchenConfig, KitchenSession
     from sandtray.eventlog import EventLog
     from sandtray.realtime import RealtimeRunner
+    from supervisor_ui.gui.seat import SEAT_LABEL
     from supervisor_ui.kitchen import BrowserTeacher, KitchenApp
 
     try:
@@ -174,8 +175,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
     app.start()
     runner.start()
     console.print(
-        f"Sophie's Kitchen ({args.method}) at [bold]{app.url}[/]: teach her, then press "
-        f"'Sophie is ready'. Ctrl-C to stop. Log: {out / 'events.jsonl'}"
+        f"Sophie's Kitchen ({args.method}) at [bold]{app.url}[/]: press '{SEAT_LABEL}', teach "
+        f"her, then press 'Sophie is ready'. Ctrl-C to stop. Log: {out / 'events.jsonl'}"
     )
     try:
         ended.wait()

@@ -17,13 +17,14 @@ import viser
 SEAT_LABEL = "Take the supervisor seat"
 
 
-def add_seat_button(gui: Any, on_press: Callable[[], None]) -> viser.GuiButtonHandle:
-    """The seat button on one browser's panel (shown while that browser is not the supervisor)."""
-    button = gui.add_button(
-        SEAT_LABEL,
-        color="blue",
-        visible=False,
-        hint="Press when you are watching the child and the robot: the robot may then act",
-    )
+def add_seat_button(
+    gui: Any,
+    on_press: Callable[[], None],
+    *,
+    hint: str = "Press when you are watching the child and the robot: the robot may then act",
+) -> viser.GuiButtonHandle:
+    """The seat button on one browser's panel (shown while that browser is not the supervisor);
+    ``hint`` says what the seat lets happen in this world."""
+    button = gui.add_button(SEAT_LABEL, color="blue", visible=False, hint=hint)
     button.on_click(lambda ev: on_press())
     return button

@@ -2,8 +2,9 @@
 
 The same threads as the Sandtray tablet (``supervisor_ui.gui.app``): the session thread only calls
 :class:`BrowserTeacher` (which stores and hands over references), viser's callbacks only queue
-inputs, and a render thread draws what changed. One browser teaches at a time (the tablet's
-:class:`~supervisor_ui.gui.controls.Roles`); with no teacher connected, Sophie stands still.
+inputs, and a render thread draws what changed. One browser teaches at a time, the one that pressed
+the seat button (the tablet's :class:`~supervisor_ui.gui.controls.Roles` and
+:mod:`~supervisor_ui.gui.seat`); with nobody in the seat, Sophie stands still.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import traceback
 from collections import deque
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import viser
@@ -24,6 +25,7 @@ from kitchen.session import Input, KitchenView, Ready, Reward, StopTest, Tap
 from supervisor_ui.gui import panels as tablet_panels
 from supervisor_ui.gui.board import Pusher
 from supervisor_ui.gui.controls import Roles
+from supervisor_ui.gui.seat import add_seat_button
 from supervisor_ui.kitchen import panels
 from supervisor_ui.kitchen.scene import DOUBT, INTENT, LOC_X, KitchenScene, SceneState
 
@@ -96,8 +98,11 @@ class KitchenPanel:
         self.push = Pusher()
         gui = client.gui
         self.role = gui.add_html("")
-        self.take_over = gui.add_button("Take over", color="blue", visible=False)
-        self.take_over.on_click(lambda ev: app.take_over(self.id))
+        self.take_over = add_seat_button(
+            gui,
+            lambda: app.take_over(self.id),
+            hint="Press when you are watching Sophie: she may then act, and your taps teach her",
+        )
         self.status = gui.add_html("")
         self.bubble = gui.add_html("")
         self.slider: viser.GuiSliderHandle[float] | None = None
@@ -151,7 +156,9 @@ class KitchenPanel:
         elif acting:
             hint = f'<div class="st-hint">{panels.HINTS[app.method]}</div>'
         else:
-            hint = tablet_panels.hint_html("Observing: another browser teaches. Take over to act.")
+            hint = tablet_panels.hint_html(
+                "Observing. Press the seat button when you are watching Sophie to teach her."
+            )
         p.set(self.hint, "content", hint)
         p.set(self.log, "content", f.log)
 
@@ -304,7 +311,15 @@ class KitchenApp:
     def render(self) -> None:
         """Draw one frame (render thread; also callable from tests)."""
         acting = self.teacher.roles.acting
+        notices: list[tuple[str, str, Literal["green", "red"]]] = []
         for ev in self.teacher.drain_events():
+            if ev.get("type") == "episode_end":
+                if ev.get("outcome") == "success":
+                    notices.append(("The cake is baked!", "The kitchen restarts.", "green"))
+                else:
+                    notices.append(
+                        (f"Failure: {ev.get('failure')}", "The kitchen restarts.", "red")
+                    )
             line = panels.describe_event(ev)
             if line is not None:
                 self._log.append(f"{float(ev.get('t', 0.0)):7.1f}s  {line}")
@@ -328,5 +343,7 @@ class KitchenApp:
         for panel in current:
             try:
                 panel.update(frame)
+                for title, body, tone in notices:
+                    panel.client.add_notification(title, body, color=tone, auto_close_seconds=4.0)
             except Exception:  # a browser that left mid-frame
                 continue

@@ -19,6 +19,7 @@ import pytest
 from kitchen.session import KitchenConfig, KitchenSession
 from sandtray.eventlog import EventLog
 from sandtray.realtime import RealtimeRunner
+from supervisor_ui.gui.seat import SEAT_LABEL
 from supervisor_ui.kitchen import BrowserTeacher, KitchenApp
 from tests.browser.conftest import (
     ARTIFACTS,
@@ -108,7 +109,13 @@ def kitchen_page(
         p.page.on("pageerror", lambda e: p.errors.append(str(e)))
         p.page.goto(f"http://127.0.0.1:{app.port}")
         p.page.get_by_role("button", name="Sophie is ready").wait_for(timeout=TIMEOUT_S * 1000)
-        wait_until(lambda: app.server.get_clients(), what="the browser to connect")
+        client = wait_until(lambda: list(app.server.get_clients()), what="the browser to connect")[
+            0
+        ]
+        # connecting never seats a page: nothing happens until the person takes the seat
+        assert teacher.roles.acting is None and session.t == 0.0 and not p.events("window")
+        p.page.get_by_role("button", name=SEAT_LABEL).click(timeout=TIMEOUT_S * 1000)
+        wait_until(lambda: teacher.roles.acting == client, what="the page to take the seat")
         wait_until(lambda: p.events("window"), what="the first window")
         return p
 

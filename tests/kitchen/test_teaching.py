@@ -64,7 +64,7 @@ def of(s: KitchenSession, type_: str, **match: Any) -> list[dict[str, Any]]:
 
 
 def test_algorithm_1_update_takes_the_max_over_the_same_state() -> None:
-    q = QLearner(available)  # type: ignore[arg-type]
+    q = QLearner(available)
     s = INITIAL_STATE
     q.q[(s, "move_right")] = 0.8
     q.q[(transition(s, "pick_up:bowl"), "move_right")] = 5.0  # the next state's values play no part
@@ -72,9 +72,9 @@ def test_algorithm_1_update_takes_the_max_over_the_same_state() -> None:
     assert old == 0.0
     assert new == pytest.approx(0.0 + ALPHA * (0.5 + GAMMA * 0.8 - 0.0))
     assert q.best(s) == ("move_right",)
-    assert set(QLearner(available).best(s)) == set(available(s))  # type: ignore[arg-type]
+    assert set(QLearner(available).best(s)) == set(available(s))
     with pytest.raises(ValueError, match="alpha"):
-        QLearner(available, alpha=0.0)  # type: ignore[arg-type]
+        QLearner(available, alpha=0.0)
 
 
 def test_sparc_a_proposal_left_alone_runs_after_the_window_and_earns_a_quarter() -> None:
