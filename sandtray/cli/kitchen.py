@@ -139,6 +139,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_serve(args: argparse.Namespace) -> int:
     import json
+    import signal
     import threading
 
     from kitchen.metrics import summarise
@@ -172,6 +173,11 @@ def cmd_serve(args: argparse.Namespace) -> int:
         raise CliError(f"cannot serve on {args.host}:{args.port} ({e.strerror or e})") from None
     ended = threading.Event()
     runner = RealtimeRunner(session, on_end=lambda s: ended.set())
+
+    def _terminate(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt  # a service manager's stop ends the session as Ctrl-C does
+
+    signal.signal(signal.SIGTERM, _terminate)
     app.start()
     runner.start()
     console.print(
