@@ -10,7 +10,7 @@ INTERVENTIONS = ("cancel", "skip", "do_it", "remove")
 ROUND_FIELDS = (
     "proposals", "accepted", "cancelled", "skipped", "removed", "teacher_selected", "acceptance_ratio",
     "autonomy", "interventions_per_min", "unique_eatings", "failed_interactions", "deaths", "points",
-    "duration_s",
+    "duration_s", "eatings", "interventions",
 )  # fmt: skip
 
 
@@ -27,6 +27,7 @@ def _empty_round(index: int) -> dict[str, Any]:
         "_own": 0,
         "_interventions": 0,
         "_eatings": set(),
+        "eatings": 0,
         "failed_interactions": 0,
         "deaths": 0,
         "points": 0.0,
@@ -90,6 +91,7 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
             if ev["kind"] == "eat":
                 eater, eaten = ev["items"]
                 rs["_eatings"].add((eater, species.get(eaten, eaten)))
+                rs["eatings"] += 1
             elif ev["kind"] == "failed_interaction":
                 rs["failed_interactions"] += 1
             elif ev["kind"] == "death":
@@ -118,7 +120,10 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
         out["acceptance_ratio"] = rs["accepted"] / rs["proposals"] if rs["proposals"] else None
         out["autonomy"] = rs["_own"] / rs["_executed"] if rs["_executed"] else None
         out["interventions_per_min"] = rs["_interventions"] / minutes if minutes > 0 else None
+        out["interventions"] = rs["_interventions"]
         out["unique_eatings"] = len(rs["_eatings"])
-        out.update({k: rs[k] for k in ("failed_interactions", "deaths", "points", "duration_s")})
+        out.update(
+            {k: rs[k] for k in ("failed_interactions", "deaths", "points", "duration_s", "eatings")}
+        )
         out_rounds.append(out)
     return {**session, "rounds": out_rounds}

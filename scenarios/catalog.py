@@ -15,6 +15,7 @@ from pydantic import BaseModel, ValidationError
 from sandtray.foodweb import STUDY_EATS, FoodWeb, ItemSpec, study_food_web
 from sandtray.game import GameRules
 from scenarios.children import ScriptedChild
+from scenarios.population import Population, shipped_populations
 from scenarios.schema import ChildParams, Scenario
 
 SHIPPED_DIR = Path(__file__).parent / "shipped"
@@ -130,7 +131,8 @@ def load_profile(name: str) -> ChildParams:
     profiles = shipped_profiles()
     if name not in profiles:
         raise ScenarioError(
-            f"unknown child profile {name!r}; shipped profiles: {', '.join(profiles)}"
+            f"unknown child profile {name!r}; shipped profiles: {', '.join(profiles)}; "
+            f"populations: {', '.join(shipped_populations())}"
         )
     path = profiles[name]
     try:
@@ -139,10 +141,36 @@ def load_profile(name: str) -> ChildParams:
         raise ScenarioError(explain(path, e, ChildParams)) from None
 
 
+def load_population(name_or_path: str | Path) -> Population:
+    """A shipped population by name (``study-2019``) or a population file anywhere."""
+    shipped = shipped_populations()
+    path = shipped.get(str(name_or_path)) or Path(name_or_path)
+    if not path.is_file():
+        raise ScenarioError(
+            f"unknown child population {str(name_or_path)!r}; shipped populations: "
+            f"{', '.join(shipped)} (or give a path to a .toml file)"
+        )
+    try:
+        population = Population.model_validate(_read_toml(path))
+    except ValidationError as e:
+        raise ScenarioError(explain(path, e, Population)) from None
+    try:
+        load_profile(population.base)
+    except ScenarioError as e:
+        raise ScenarioError(f"{path}: base: {e}") from None
+    return population
+
+
 def child_params(scenario: Scenario, path: Path | None = None) -> ChildParams:
+    """The child's numbers: its profile's, or for a population the child the scenario's seed draws,
+    with the scenario's overrides on top."""
     where = path or Path(f"<{scenario.name}>")
     try:
-        base = load_profile(scenario.child.profile)
+        if scenario.child.profile in shipped_populations():
+            population = load_population(scenario.child.profile)
+            base = population.child(load_profile(population.base), scenario.seed)
+        else:
+            base = load_profile(scenario.child.profile)
     except ScenarioError as e:
         raise ScenarioError(f"{where}: child.profile: {e}") from None
     merged = {**base.model_dump(), **scenario.child.overrides}
@@ -218,4 +246,6 @@ def describe_shipped() -> list[tuple[str, str, str]]:
         rows.append(("scenario", name, scenario.description))
     for name in shipped_profiles():
         rows.append(("child", name, load_profile(name).description))
+    for name in shipped_populations():
+        rows.append(("population", name, load_population(name).description))
     return rows

@@ -35,7 +35,7 @@ err_console = Console(stderr=True, highlight=False)
 
 #: Subcommands that live in modules of their own (each has ``register(subparsers)``, which adds its
 #: parser with ``set_defaults(func=...)``).
-EXTRA_COMMANDS: list[str] = ["supervise", "study", "serve", "bot"]
+EXTRA_COMMANDS: list[str] = ["supervise", "study", "serve", "bot", "calibrate"]
 
 
 class CliError(Exception):

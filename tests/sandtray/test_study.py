@@ -1,70 +1,171 @@
-"""`sandtray study`: the three conditions per seed, in parallel, each with its own log."""
+"""`sandtray study STUDY`: study files, the carried and per-child designs, resuming, the table and the
+report. The shipped smoke study is what CI runs."""
 
 from __future__ import annotations
 
 import csv
 import json
+import shutil
 from pathlib import Path
 
 import pytest
 
 from sandtray.cli import main
 from sandtray.eventlog import read_events
+from sandtray.study.design import load_study
+from sandtray.study.runner import LocalBackend, prepare, run_study
+from sandtray.study.table import COLUMNS
+from scenarios.catalog import ScenarioError
+
+SMOKE = Path(__file__).resolve().parents[2] / "studies" / "smoke.toml"
 
 
-def test_a_study_runs_every_condition_per_seed(tmp_path: Path) -> None:
-    out = tmp_path / "study"
-    assert (
-        main(["study", "--seeds", "3,4", "--rounds", "1", "--workers", "2", "--out", str(out)]) == 0
+def _start_and_end(folder: Path) -> tuple[int, int]:
+    events = list(read_events(folder / "events.jsonl"))
+    return events[0]["memory_instances"], events[-1]["memory_instances"]
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("smoke") / "run"
+    assert main(["study", str(SMOKE), "--out", str(out), "--workers", "2"]) == 0
+    return out
+
+
+def test_the_smoke_study_writes_the_table_and_the_report(smoke: Path) -> None:
+    study = load_study(SMOKE)
+    rows = list(csv.DictReader((smoke / "results.csv").open()))
+    assert tuple(rows[0]) == COLUMNS
+    # one row per round per session; rounds = 1 in the smoke study
+    assert len(rows) == len(study.sessions())
+    assert {r["condition"] for r in rows} == {"passive", "supervised", "autonomous"}
+    assert {r["mode"] for r in rows if r["condition"] != "passive"} == {"sparc-2019", "full-state"}
+    assert {r["child"] for r in rows} == {"1", "2"} and {r["seed"] for r in rows} == {"1", "2"}
+    report = json.loads((smoke / "report.json").read_text())
+    assert [c["kind"] for c in report["checks"]] == ["beats-passive", "fewer-inputs"]
+    assert all(c["holds"] in (True, False) and c["detail"] for c in report["checks"])
+    per_child = report["per_child"]["expert/sparc-2019"]
+    assert [p["child"] for p in per_child] == [1, 2]
+    html = (smoke / "report.html").read_text()
+    assert "The papers' directions" in html and "Child outcomes per condition" in html
+
+
+def test_a_carried_robot_is_taught_across_the_children_in_turn(smoke: Path) -> None:
+    chain = smoke / "sessions" / "s1" / "expert" / "sparc-2019"
+    starts, ends = zip(
+        *(_start_and_end(chain / "supervised" / f"child-{k:02d}") for k in (1, 2)), strict=True
     )
-    for seed in (3, 4):
-        for condition in ("supervised", "autonomous", "passive"):
-            summary = json.loads((out / f"seed-{seed}" / condition / "summary.json").read_text())
-            assert summary["condition"] == condition and len(summary["rounds"]) == 1
-        assert (out / f"seed-{seed}" / "memory.npz").exists()
-        start = next(read_events(out / f"seed-{seed}" / "autonomous" / "events.jsonl"))
-        assert start["memory_instances"] > 0  # the robot alone acts on what it was taught
-    rows = list(csv.DictReader((out / "results.csv").open()))
-    assert len(rows) == 6 and {r["condition"] for r in rows} == {
-        "supervised",
-        "autonomous",
-        "passive",
-    }
-    study = json.loads((out / "study.json").read_text())
-    assert study["supervised"]["sessions"] == 2 and study["passive"]["rounds"][0]["proposals"] == 0
+    assert starts[0] == 0
+    assert starts[1] == ends[0] and ends[1] > ends[0] > 0
+    for k in (1, 2):  # every autonomous child meets the final memory
+        assert _start_and_end(chain / "autonomous" / f"child-{k:02d}")[0] == ends[-1]
 
 
-def test_a_study_session_is_the_same_as_simulate(tmp_path: Path) -> None:
-    assert (
-        main(
-            [
-                "study",
-                "--seeds",
-                "5",
-                "--rounds",
-                "1",
-                "--workers",
-                "1",
-                "--out",
-                str(tmp_path / "s"),
-            ]
-        )
-        == 0
-    )
-    assert (
-        main(
-            ["simulate", "--seed", "5", "--rounds", "1", "--out", str(tmp_path / "one"), "--quiet"]
-        )
-        == 0
-    )
-    study = (tmp_path / "s" / "seed-5" / "supervised" / "events.jsonl").read_bytes()
-    assert study == (tmp_path / "one" / "events.jsonl").read_bytes()
+def test_per_child_memory_starts_fresh_for_every_child(tmp_path: Path) -> None:
+    text = SMOKE.read_text().replace('memory = "carried"', 'memory = "per-child"')
+    path = tmp_path / "per-child.toml"
+    path.write_text(text.replace("seeds = [1, 2]", "seeds = [1]").replace('"full-state"]', "]"))
+    study = load_study(path)
+    assert all(s.memory_from is None for s in study.sessions() if s.condition == "supervised")
+    out = tmp_path / "out"
+    prepare(study, out)
+    backend = LocalBackend(2)
+    try:
+        run_study(study, out, backend)
+    finally:
+        backend.close()
+    chain = out / "sessions" / "s1" / "expert" / "sparc-2019"
+    for k in (1, 2):
+        start, end = _start_and_end(chain / "supervised" / f"child-{k:02d}")
+        assert start == 0 and end > 0
+        assert _start_and_end(chain / "autonomous" / f"child-{k:02d}")[0] == end
 
 
-def test_a_study_wants_a_folder_of_its_own(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+def test_a_stopped_study_continues_where_it_was(smoke: Path, tmp_path: Path) -> None:
+    study = load_study(SMOKE)
+    out = tmp_path / "resumed"
+    prepare(study, out)
+    backend = LocalBackend(1)
+    seen: list[str] = []
+
+    def stop_after_five(spec, ran) -> None:  # type: ignore[no-untyped-def]
+        seen.append(spec.id)
+        if len(seen) == 5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(study, out, backend, on_done=stop_after_five)
+    backend.close()
+    complete = sorted(p.parent for p in (out / "sessions").rglob("summary.json"))
+    assert len(complete) == 5
+    # a chain half done continues from its last complete child's memory
+    assert main(["study", str(SMOKE), "--out", str(out), "--workers", "2"]) == 0
+    for name in ("results.csv",):
+        assert (out / name).read_bytes() == (smoke / name).read_bytes()
+    for events in (smoke / "sessions").rglob("events.jsonl"):
+        twin = out / events.relative_to(smoke)
+        assert twin.read_bytes() == events.read_bytes(), events
+
+
+def test_a_complete_study_is_not_run_again(smoke: Path, tmp_path: Path) -> None:
+    out = tmp_path / "again"
+    shutil.copytree(smoke, out)
+    backend = LocalBackend(1)
+    try:
+        assert run_study(load_study(SMOKE), out, backend) == 0
+    finally:
+        backend.close()
+
+
+def test_a_study_session_is_the_same_as_simulate(smoke: Path, tmp_path: Path) -> None:
+    # child 2 of seed 1 teaches with session seed 100002; its robot starts from child 1's memory
+    memory = smoke / "sessions" / "s1" / "expert" / "sparc-2019" / "supervised" / "child-01"
+    shutil.copy(memory / "memory.npz", tmp_path / "memory.npz")
+    argv = ["simulate", "--seed", "100002", "--rounds", "1", "--quiet"]
+    argv += ["--memory", str(tmp_path / "memory.npz"), "--out", str(tmp_path / "one")]
+    assert main(argv) == 0
+    study = smoke / "sessions" / "s1" / "expert" / "sparc-2019" / "supervised" / "child-02"
+    assert (study / "events.jsonl").read_bytes() == (tmp_path / "one" / "events.jsonl").read_bytes()
+
+
+def test_a_folder_of_another_study_is_refused(
+    smoke: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    (tmp_path / "keep.txt").write_text("mine")
-    assert main(["study", "--seeds", "1", "--out", str(tmp_path)]) == 2
+    out = tmp_path / "other"
+    shutil.copytree(smoke, out)
+    assert main(["study", str(SMOKE), "--out", str(out), "--seeds", "3"]) == 2
+    assert "holds another study" in capsys.readouterr().err
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "keep.txt").write_text("mine")
+    assert main(["study", str(SMOKE), "--out", str(tmp_path / "mine")]) == 2
     assert "not empty" in capsys.readouterr().err
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt"]
+    assert sorted(p.name for p in (tmp_path / "mine").iterdir()) == ["keep.txt"]
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (("memory = ", "memroy = "), "memroy: unknown key; allowed keys here: name, description"),
+        (
+            ('"full-state"]', '"fast"]'),
+            "modes: Value error, unknown learner mode 'fast'; allowed: ",
+        ),
+        (('teachers = ["expert"]', 'teachers = ["guru"]'), "teachers: Input should be 'expert'"),
+        (('population = "typical"', 'population = "kids"'), "unknown child profile 'kids'"),
+        (
+            ('conditions = ["passive", "supervised", ', 'conditions = ["passive", '),
+            "autonomous needs supervised",
+        ),
+        (('memory = "carried"', 'memory = "shared"'), "memory: Input should be 'per-child' or"),
+    ],
+)
+def test_a_bad_study_file_is_one_line_naming_the_field(
+    tmp_path: Path, edit: tuple[str, str], message: str
+) -> None:
+    path = tmp_path / "bad.toml"
+    text = SMOKE.read_text()
+    assert edit[0] in text
+    path.write_text(text.replace(edit[0], edit[1], 1))
+    with pytest.raises(ScenarioError) as e:
+        load_study(path)
+    assert message in str(e.value) and "\n" not in str(e.value) and str(path) in str(e.value)

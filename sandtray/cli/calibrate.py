@@ -1,0 +1,111 @@
+"""``sandtray calibrate``: fit the scripted children to the real passive children (see
+:mod:`sandtray.calibration`) and write the population file. The same ``--seed`` and budget give the same
+file, number for number."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from rich.table import Table
+
+from sandtray import calibration as cal
+from sandtray.cli import CliError, console
+from scenarios.population import POPULATIONS_DIR
+from scenarios.tomlout import dumps
+
+DEFAULT_OUT = POPULATIONS_DIR / "study-2019.toml"
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "calibrate",
+        help="fit the child population to the real passive children (writes study-2019.toml)",
+        description=__doc__,
+    )
+    p.add_argument("--seed", type=int, default=1, help="the fit's seed (default 1)")
+    p.add_argument("--children", type=_positive, default=20, help="children per evaluation")
+    p.add_argument("--generations", type=_positive, default=12, help="CMA-ES generations")
+    p.add_argument(
+        "--population-size", type=_positive, default=8, help="CMA-ES candidates per generation"
+    )
+    p.add_argument(
+        "--check-children", type=_positive, default=60, help="held-out children for the check"
+    )
+    p.add_argument(
+        "--out", type=Path, default=DEFAULT_OUT, help=f"the population file (default {DEFAULT_OUT})"
+    )
+    p.add_argument("--workers", type=_positive, default=os.cpu_count() or 1)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.seed < 0:
+        raise CliError(f"option --seed: must be non-negative (got {args.seed})")
+    if args.out.exists() and not args.out.is_file():
+        raise CliError(f"--out {args.out}: exists and is not a file")
+
+    def progress(generation: int, best: float) -> None:
+        console.print(f"generation {generation}/{args.generations}: best loss {best:.3f}")
+
+    try:
+        population = cal.calibrate(
+            seed=args.seed,
+            children=args.children,
+            generations=args.generations,
+            population_size=args.population_size,
+            check_children=args.check_children,
+            workers=args.workers,
+            on_generation=progress,
+        )
+    except RuntimeError as e:
+        raise CliError(str(e)) from None
+    header = (
+        "A child population fitted to the 2019 study's passive children.\n"
+        f"Written by: sandtray calibrate --seed {args.seed} --children {args.children} "
+        f"--generations {args.generations} --population-size {args.population_size} "
+        f"--check-children {args.check_children}"
+    )
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(dumps(population.model_dump(exclude_none=True), header=header))
+    print_fit(population.fit)
+    console.print(f"Population written to {args.out}")
+    return 0
+
+
+def print_fit(fit: dict) -> None:
+    table = Table(title=f"fit (loss {fit['loss']:.3f}; held-out children {fit['check_loss']:.3f})")
+    for col in ("figure", "real", "fit children", "held-out children"):
+        table.add_column(col, justify="right")
+    for name, real, sim, chk in rows(fit):
+        table.add_row(name, real, sim, chk)
+    console.print(table)
+
+
+def rows(fit: dict) -> list[tuple[str, str, str, str]]:
+    """The fit's figures as text rows (for the terminal and the study report)."""
+
+    def ms(v: object) -> str:
+        if isinstance(v, (list, tuple)):
+            return f"{v[0]:.2f} ({v[1]:.2f})"
+        return f"{float(v):.2f}"  # type: ignore[arg-type]
+
+    out = []
+    real, sim, chk = fit["real"], fit["simulated"], fit["checked"]
+    for key in ("unique_eatings", "duration_min"):
+        for i in range(len(real[key])):
+            out.append((f"{key} r{i + 1}", ms(real[key][i]), ms(sim[key][i]), ms(chk[key][i])))
+    for key in ("failed_interactions", "eatings", "normalised_gain"):
+        out.append((key, ms(real[key]), ms(sim[key]), ms(chk[key])))
+    return out

@@ -1,0 +1,287 @@
+"""The study's figures, computed from the tidy table alone (:mod:`sandtray.study.table`).
+
+Definitions the report relies on:
+
+* **Teacher inputs**: every reaction of the teacher, a refusal (cancel, not now, remove), a *Do it* or
+  an action of its own (the event log's interventions).
+* **Inputs to reach an acceptance**: along one robot's teaching, round after round (a carried chain:
+  child 1's rounds, then child 2's, ...; per-child: each child's own), the teacher inputs spent up to
+  and including the first round in which at least ``MIN_PROPOSALS`` proposals were made and the share
+  accepted reached the target. A robot that never reaches it is *censored*: it needed more than all
+  the inputs it got, and counts as infinitely many in a median.
+* **Confidence intervals**: 95%, Student's t over the seeds' means (each seed is a whole replication);
+  with a single seed, over the children instead (and the report says so).
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+from collections import defaultdict
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
+
+#: A round's acceptance counts only with at least this many proposals (one accepted of one is not 100%).
+MIN_PROPOSALS = 5
+#: The real study (STUDY-FACTS.md): round 1 per condition, and the teacher's load per child.
+REAL_ROUND1 = {
+    "passive": {"unique_eatings": 7.7, "points": 767.8, "duration_min": 1.6},
+    "supervised": {"unique_eatings": 10.1, "points": 870.8, "duration_min": 1.91},
+    "autonomous": {"unique_eatings": 10.2, "points": 840.6, "duration_min": 1.83},
+}
+REAL_TEACHER_PER_CHILD = {"accepted": 17.2, "refused": 41.7, "teacher_selected": 25.8}
+REAL_GAIN = {"passive": (0.12, 0.14), "supervised": (0.11, 0.12), "autonomous": (0.14, 0.12)}
+
+Row = dict[str, Any]
+
+# two-sided 95% Student t quantiles by degrees of freedom
+_T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262,
+        10: 2.228, 12: 2.179, 15: 2.131, 20: 2.086, 25: 2.060, 30: 2.042, 40: 2.021, 60: 2.000,
+        120: 1.980}  # fmt: skip
+
+
+def t95(df: int) -> float:
+    if df < 1:
+        return math.nan
+    keys = sorted(_T95)
+    for k in keys:
+        if df <= k:
+            return _T95[k]
+    return 1.96
+
+
+def mean_ci(values: Sequence[float]) -> tuple[float, float, float, int]:
+    """(mean, low, high, n) of a 95% t interval; nan bounds with a single value."""
+    vals = [v for v in values if v is not None and not math.isnan(v)]
+    if not vals:
+        return (math.nan, math.nan, math.nan, 0)
+    m = statistics.fmean(vals)
+    if len(vals) < 2:
+        return (m, math.nan, math.nan, 1)
+    half = t95(len(vals) - 1) * statistics.stdev(vals) / math.sqrt(len(vals))
+    return (m, m - half, m + half, len(vals))
+
+
+def _group(rows: Iterable[Row], key: Callable[[Row], Any]) -> dict[Any, list[Row]]:
+    out: dict[Any, list[Row]] = defaultdict(list)
+    for r in rows:
+        out[key(r)].append(r)
+    return dict(out)
+
+
+def arms(rows: Sequence[Row]) -> list[tuple[str, str]]:
+    """(teacher, mode) pairs of the supervised condition, in the table's order."""
+    seen: list[tuple[str, str]] = []
+    for r in rows:
+        if r["condition"] == "supervised" and (r["teacher"], r["mode"]) not in seen:
+            seen.append((r["teacher"], r["mode"]))
+    return seen
+
+
+def _ratio(num: float, den: float) -> float:
+    return num / den if den else math.nan
+
+
+def per_round(rows: Sequence[Row], teacher: str, mode: str) -> list[dict[str, float]]:
+    """Supervised: acceptance (pooled over children) and interventions/min by round index."""
+    sel = [
+        r
+        for r in rows
+        if r["condition"] == "supervised" and (r["teacher"], r["mode"]) == (teacher, mode)
+    ]
+    out = []
+    for rnd, rs in sorted(_group(sel, lambda r: r["round"]).items()):
+        minutes = sum(r["duration_s"] for r in rs) / 60.0
+        out.append(
+            {
+                "round": rnd,
+                "acceptance": _ratio(
+                    sum(r["accepted"] for r in rs), sum(r["proposals"] for r in rs)
+                ),
+                "interventions_per_min": _ratio(sum(r["interventions"] for r in rs), minutes),
+            }
+        )
+    return out
+
+
+def per_child(rows: Sequence[Row], teacher: str, mode: str) -> list[dict[str, float]]:
+    """Supervised, by child index: acceptance, interventions/min and the teacher's load per child
+    (accepted, refused, chosen: summed over the child's rounds, averaged over seeds)."""
+    sel = [
+        r
+        for r in rows
+        if r["condition"] == "supervised" and (r["teacher"], r["mode"]) == (teacher, mode)
+    ]
+    out = []
+    for child, rs in sorted(_group(sel, lambda r: r["child"]).items()):
+        seeds = len({r["seed"] for r in rs})
+        minutes = sum(r["duration_s"] for r in rs) / 60.0
+        out.append(
+            {
+                "child": child,
+                "acceptance": _ratio(
+                    sum(r["accepted"] for r in rs), sum(r["proposals"] for r in rs)
+                ),
+                "interventions_per_min": _ratio(sum(r["interventions"] for r in rs), minutes),
+                "accepted": sum(r["accepted"] for r in rs) / seeds,
+                "refused": sum(r["refused"] for r in rs) / seeds,
+                "teacher_selected": sum(r["teacher_selected"] for r in rs) / seeds,
+            }
+        )
+    return out
+
+
+def inputs_to_reach(
+    rows: Sequence[Row], teacher: str, mode: str, target: float
+) -> list[dict[str, Any]]:
+    """Per robot taught (see the module docstring): the inputs it needed, or None if censored."""
+    sel = [
+        r
+        for r in rows
+        if r["condition"] == "supervised" and (r["teacher"], r["mode"]) == (teacher, mode)
+    ]
+    carried = bool(sel) and sel[0]["memory"] == "carried"
+    robots = _group(
+        sel, (lambda r: (r["seed"],)) if carried else (lambda r: (r["seed"], r["child"]))
+    )
+    out = []
+    for robot, rs in sorted(robots.items()):
+        spent, reached = 0, None
+        for r in sorted(rs, key=lambda r: (r["child"], r["round"])):
+            spent += r["interventions"]
+            if r["proposals"] >= MIN_PROPOSALS and r["accepted"] / r["proposals"] >= target:
+                reached = spent
+                break
+        out.append({"robot": robot, "inputs": reached, "spent": spent})
+    return out
+
+
+def median_inputs(robots: Sequence[dict[str, Any]]) -> float:
+    vals = sorted(math.inf if r["inputs"] is None else float(r["inputs"]) for r in robots)
+    return statistics.median(vals) if vals else math.nan
+
+
+def outcomes(rows: Sequence[Row], figure: str, *, round_: int | None = None) -> dict[str, Any]:
+    """A child outcome per condition (and teacher/mode arm): mean with its 95% CI over seeds (over
+    children with one seed). ``round_`` None: the mean over rounds of each child."""
+    out: dict[str, Any] = {}
+    for (cond, teacher, mode), rs in _group(
+        rows, lambda r: (r["condition"], r["teacher"], r["mode"])
+    ).items():
+        if round_ is not None:
+            rs = [r for r in rs if r["round"] == round_]
+        per_child_value: dict[tuple[int, int], list[float]] = defaultdict(list)
+        for r in rs:
+            v = r[figure]
+            if v is not None:
+                per_child_value[(r["seed"], r["child"])].append(float(v))
+        children = {k: statistics.fmean(v) for k, v in per_child_value.items() if v}
+        seeds = sorted({k[0] for k in children})
+        if len(seeds) > 1:
+            over = "seeds"
+            values = [statistics.fmean(v for k, v in children.items() if k[0] == s) for s in seeds]
+        else:
+            over = "children"
+            values = list(children.values())
+        label = cond if cond == "passive" else f"{cond} ({teacher}, {mode})"
+        m, lo, hi, n = mean_ci(values)
+        out[label] = {"condition": cond, "teacher": teacher, "mode": mode, "mean": m,
+                      "low": lo, "high": hi, "n": n, "over": over}  # fmt: skip
+    return out
+
+
+def passive_figures(rows: Sequence[Row]) -> dict[str, Any]:
+    """The study's own passive children in the calibration's shape (a check on fresh children)."""
+    from sandtray.calibration import figures
+
+    sel = [r for r in rows if r["condition"] == "passive"]
+    records = []
+    for _, rs in sorted(_group(sel, lambda r: (r["seed"], r["child"])).items()):
+        rs = sorted(rs, key=lambda r: r["round"])
+        records.append(
+            {
+                "rounds": [
+                    {
+                        "unique_eatings": r["unique_eatings"],
+                        "duration_min": r["duration_s"] / 60.0,
+                        "failed_interactions": r["failed_interactions"],
+                        "eatings": r["eatings"],
+                    }
+                    for r in rs
+                ],
+                "pre": rs[0]["knowledge_pre"],
+                "post": rs[0]["knowledge_post"],
+            }
+        )
+    if len(records) < 2 or any(len(r["rounds"]) < 4 for r in records):
+        return {}
+    return figures(records)
+
+
+# ================================================================================ checks
+def check(spec: Any, rows: Sequence[Row], modes: Sequence[str]) -> dict[str, Any]:
+    """Whether a paper's direction holds in this study, with the numbers it rests on."""
+    from sandtray.study.design import BASELINES
+
+    result: dict[str, Any] = {"claim": spec.claim, "source": spec.source, "kind": spec.kind}
+    if spec.kind == "beats-passive":
+        table = outcomes(rows, spec.figure, round_=spec.round)
+        passive = table.get("passive")
+        others = [v for v in table.values() if v["condition"] in spec.conditions]
+        if passive is None or not others:
+            return {
+                **result,
+                "holds": None,
+                "detail": "the study has no passive or no such condition",
+            }
+        lines, holds = [], True
+        for o in others:
+            better = o["mean"] > passive["mean"]
+            holds = holds and better
+            lines.append(
+                f"{o['condition']} ({o['teacher']}, {o['mode']}) {o['mean']:.2f} "
+                f"{'>' if better else '<='} passive {passive['mean']:.2f}"
+            )
+        return {
+            **result,
+            "holds": holds,
+            "detail": f"{spec.figure}, round {spec.round}: " + "; ".join(lines),
+        }
+    # fewer-inputs
+    if spec.mode == "improved":
+        candidates = [m for m in modes if m not in BASELINES]
+        if not candidates:
+            return {**result, "holds": None, "detail": "no mode other than the baselines in this study "
+                    "(its modes: " + ", ".join(modes) + ")"}  # fmt: skip
+    else:
+        candidates = [spec.mode]
+    if spec.than not in modes or any(c not in modes for c in candidates):
+        return {
+            **result,
+            "holds": None,
+            "detail": f"the study does not run {spec.than} and {', '.join(candidates)}",
+        }
+    lines, holds = [], True
+    teachers = sorted({r["teacher"] for r in rows if r["condition"] == "supervised"})
+    for teacher in teachers:
+        base = inputs_to_reach(rows, teacher, spec.than, spec.acceptance)
+        b = median_inputs(base)
+        for mode in candidates:
+            robots = inputs_to_reach(rows, teacher, mode, spec.acceptance)
+            m = median_inputs(robots)
+            better = m < b
+            holds = holds and better
+            lines.append(
+                f"{teacher}: {mode} {_fmt_inputs(m)} (reached by {_reached(robots)}) vs {spec.than} "
+                f"{_fmt_inputs(b)} (reached by {_reached(base)})"
+            )
+    detail = f"median teacher inputs to reach {spec.acceptance:.0%} acceptance: " + "; ".join(lines)
+    return {**result, "holds": holds, "detail": detail}
+
+
+def _fmt_inputs(v: float) -> str:
+    return "never" if math.isinf(v) else f"{v:.0f}"
+
+
+def _reached(robots: Sequence[dict[str, Any]]) -> str:
+    return f"{sum(r['inputs'] is not None for r in robots)}/{len(robots)} robots"

@@ -1,0 +1,357 @@
+"""The study's report: ``report.html`` with PNG plots beside it (viewable offline), and
+``report.json`` with every figure it shows. Plots need matplotlib (the ``[plots]`` extra); without it
+the report has the same tables and says the plots are missing."""
+
+from __future__ import annotations
+
+import html
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from sandtray.study import analysis as an
+from sandtray.study.design import Study
+
+Row = dict[str, Any]
+PLOTS = "plots"
+
+
+def _f(v: Any, spec: str = ".2f") -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    if isinstance(v, float) and math.isinf(v):
+        return "never"
+    return format(v, spec)
+
+
+def _table(head: Sequence[str], body: Sequence[Sequence[Any]]) -> str:
+    h = "".join(f"<th>{html.escape(str(c))}</th>" for c in head)
+    b = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in body
+    )
+    return f"<table><thead><tr>{h}</tr></thead><tbody>{b}</tbody></table>"
+
+
+def _ci(o: dict[str, Any]) -> str:
+    if math.isnan(o["low"]):
+        return _f(o["mean"])
+    return f"{o['mean']:.2f} [{o['low']:.2f}, {o['high']:.2f}]"
+
+
+def compute(study: Study, rows: Sequence[Row], fit: dict[str, Any] | None) -> dict[str, Any]:
+    """Every figure of the report, as plain data (``report.json``)."""
+    modes = study.file.mode_names()
+    arms = an.arms(rows)
+    target = 0.8
+    for c in study.file.checks:
+        if c.kind == "fewer-inputs":
+            target = c.acceptance
+            break
+    return {
+        "study": study.file.name,
+        "description": study.file.description,
+        "sessions": len({r["session"] for r in rows}),
+        "seeds": study.file.seeds,
+        "children": study.file.children.model_dump(),
+        "memory": study.file.memory,
+        "modes": modes,
+        "per_round": {f"{t}/{m}": an.per_round(rows, t, m) for t, m in arms},
+        "per_child": {f"{t}/{m}": an.per_child(rows, t, m) for t, m in arms},
+        "inputs_to_reach": {
+            "target": target,
+            **{
+                f"{t}/{m}": {
+                    "median": an.median_inputs(robots := an.inputs_to_reach(rows, t, m, target)),
+                    "robots": robots,
+                }
+                for t, m in arms
+            },
+        },
+        "outcomes": {
+            "unique_eatings_round1": an.outcomes(rows, "unique_eatings", round_=1),
+            "unique_eatings": an.outcomes(rows, "unique_eatings"),
+            "points": an.outcomes(rows, "points"),
+            "normalised_gain": an.outcomes(rows, "normalised_gain"),
+        },
+        "round1": {
+            "unique_eatings": an.outcomes(rows, "unique_eatings", round_=1),
+            "points": an.outcomes(rows, "points", round_=1),
+            "duration_s": an.outcomes(rows, "duration_s", round_=1),
+        },
+        "passive_vs_real": an.passive_figures(rows),
+        "fit": fit or {},
+        "checks": [an.check(c, rows, modes) for c in study.file.checks],
+    }
+
+
+def _json_safe(v: Any) -> Any:
+    if isinstance(v, float) and (math.isnan(v) or math.isinf(v)):
+        return None
+    if isinstance(v, dict):
+        return {str(k): _json_safe(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_json_safe(x) for x in v]
+    return v
+
+
+def write(out: Path, study: Study, rows: Sequence[Row], fit: dict[str, Any] | None) -> list[str]:
+    """report.json, report.html and the plots; returns the names written."""
+    data = compute(study, rows, fit)
+    (out / "report.json").write_text(json.dumps(_json_safe(data), indent=2) + "\n")
+    plots = _plots(out, data)
+    (out / "report.html").write_text(_html(data, plots))
+    return ["report.html", "report.json", *(f"{PLOTS}/{p}" for p in plots)]
+
+
+# ================================================================================ plots
+def _plots(out: Path, data: dict[str, Any]) -> list[str]:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return []
+    folder = out / PLOTS
+    folder.mkdir(exist_ok=True)
+    made = []
+
+    def save(fig: Any, name: str) -> None:
+        fig.tight_layout()
+        fig.savefig(folder / name, dpi=100)
+        plt.close(fig)
+        made.append(name)
+
+    if data["per_round"]:
+        fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+        for arm, pts in data["per_round"].items():
+            x = [p["round"] for p in pts]
+            axes[0].plot(x, [p["acceptance"] for p in pts], marker="o", label=arm)
+            axes[1].plot(x, [p["interventions_per_min"] for p in pts], marker="o", label=arm)
+        axes[0].axhline(0.292, color="grey", ls="--", lw=1, label="real teacher (29.2%)")
+        axes[1].axhline(10, color="grey", ls="--", lw=1, label="real teacher (~10/min)")
+        axes[0].set(title="acceptance over rounds", xlabel="round", ylim=(0, 1))
+        axes[1].set(title="interventions per minute over rounds", xlabel="round", ylim=(0, None))
+        for ax in axes:
+            ax.legend(fontsize=7)
+        save(fig, "rounds.png")
+        fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+        for arm, pts in data["per_child"].items():
+            x = [p["child"] for p in pts]
+            axes[0].plot(x, [p["acceptance"] for p in pts], marker=".", label=arm)
+            axes[1].plot(x, [p["interventions_per_min"] for p in pts], marker=".", label=arm)
+        axes[0].axhline(0.292, color="grey", ls="--", lw=1, label="real teacher (29.2%)")
+        axes[0].set(
+            title=f"acceptance over children ({data['memory']} memory)", xlabel="child", ylim=(0, 1)
+        )
+        axes[1].set(title="interventions per minute over children", xlabel="child", ylim=(0, None))
+        for ax in axes:
+            ax.legend(fontsize=7)
+        save(fig, "children.png")
+        arms = list(data["per_child"])
+        fig, axes = plt.subplots(1, len(arms), figsize=(5.5 * len(arms), 3.8), squeeze=False)
+        for ax, arm in zip(axes[0], arms, strict=True):
+            pts = data["per_child"][arm]
+            x = [p["child"] for p in pts]
+            for key, color in (("accepted", "C2"), ("refused", "C3"), ("teacher_selected", "C0")):
+                ax.plot(x, [p[key] for p in pts], marker=".", color=color, label=key)
+                ax.axhline(an.REAL_TEACHER_PER_CHILD[key], color=color, ls="--", lw=1)
+            ax.set(title=f"teacher's load per child: {arm}", xlabel="child", ylim=(0, None))
+            ax.legend(fontsize=7, title="dashed: the real teacher", title_fontsize=7)
+        save(fig, "load.png")
+    outcomes = data["outcomes"]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    for ax, (key, title) in zip(
+        axes,
+        (("unique_eatings_round1", "unique eatings, round 1"), ("points", "points per round"),
+         ("normalised_gain", "normalised learning gain")),
+        strict=True,
+    ):  # fmt: skip
+        items = list(outcomes[key].items())
+        means = [v["mean"] for _, v in items]
+        errs = [
+            [0 if math.isnan(v["low"]) else v["mean"] - v["low"] for _, v in items],
+            [0 if math.isnan(v["high"]) else v["high"] - v["mean"] for _, v in items],
+        ]
+        ax.bar(range(len(items)), means, yerr=errs, capsize=4, color="C0")
+        real = {"unique_eatings_round1": "unique_eatings", "points": None, "normalised_gain": None}[
+            key
+        ]
+        for i, (_, v) in enumerate(items):
+            if real is not None:
+                ax.plot(i, an.REAL_ROUND1[v["condition"]][real], "k_", ms=24, mew=2)
+            elif key == "normalised_gain":
+                ax.plot(i, an.REAL_GAIN[v["condition"]][0], "k_", ms=24, mew=2)
+        ax.set_xticks(range(len(items)), [k.replace(" (", "\n(") for k, _ in items], fontsize=7)
+        ax.set_title(title + " (black: real study)" if key != "points" else title)
+    save(fig, "outcomes.png")
+    fit = data["fit"]
+    if fit.get("real"):
+        fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+        passive = data["passive_vs_real"]
+        for ax, key, title in (
+            (axes[0], "unique_eatings", "unique eatings per round"),
+            (axes[1], "duration_min", "round duration (min)"),
+        ):
+            x = [1, 2, 3, 4]
+            for label, src, dx, color in (
+                ("real passive children", fit["real"][key], -0.15, "k"),
+                ("calibration's children", fit["simulated"][key], -0.05, "C1"),
+                ("held-out children", fit["checked"][key], 0.05, "C2"),
+                ("this study's passive children", passive.get(key), 0.15, "C0"),
+            ):
+                if not src:
+                    continue
+                ax.errorbar([i + dx for i in x], [m for m, _ in src], yerr=[s for _, s in src],
+                            fmt="o", capsize=3, color=color, label=label)  # fmt: skip
+            ax.set(title=f"calibration: {title}", xlabel="round", xticks=x)
+            ax.legend(fontsize=7)
+        save(fig, "calibration.png")
+    return made
+
+
+# ================================================================================ html
+_CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
+table{border-collapse:collapse;margin:.5em 0 1.5em}td,th{border:1px solid #ccc;padding:3px 8px;
+text-align:right}th{background:#f2f2f2}img{max-width:100%}.yes{color:#060}.no{color:#a00}"""
+
+
+def _html(data: dict[str, Any], plots: Sequence[str]) -> str:
+    parts = [
+        f"<h1>Study: {html.escape(data['study'])}</h1>",
+        f"<p>{html.escape(data['description'])}</p>",
+    ]
+    ch = data["children"]
+    parts.append(
+        f"<p>{data['sessions']} sessions; seeds {data['seeds']}; {ch['count']} children per condition "
+        f"from <b>{html.escape(ch['population'])}</b>; memory <b>{data['memory']}</b>; modes "
+        f"{', '.join(data['modes'])}.</p>"
+    )
+    if not plots:
+        parts.append(
+            '<p><i>No plots: matplotlib is not installed (pip install -e ".[plots]").</i></p>'
+        )
+
+    def img(name: str) -> None:
+        if name in plots:
+            parts.append(f'<p><img src="{PLOTS}/{name}" alt="{name}"></p>')
+
+    if data["checks"]:
+        parts.append("<h2>The papers' directions, in simulation</h2>")
+        body: list[tuple[Any, ...]] = []
+        for c in data["checks"]:
+            verdict = {True: "holds", False: "does not hold", None: "cannot be checked"}[c["holds"]]
+            body.append((c["claim"], c["source"], verdict, c["detail"]))
+        parts.append(_table(("direction", "source", "in simulation", "numbers"), body))
+    parts.append("<h2>Child outcomes per condition (95% CI)</h2>")
+    out = data["outcomes"]
+    labels = list(out["unique_eatings"])
+    body2: list[tuple[Any, ...]] = [
+        (lab, _ci(out["unique_eatings_round1"][lab]), _ci(out["unique_eatings"][lab]),
+         _ci(out["points"][lab]), _ci(out["normalised_gain"][lab]), out["points"][lab]["over"])
+        for lab in labels
+    ]  # fmt: skip
+    head = (
+        "condition",
+        "unique eatings r1",
+        "unique eatings",
+        "points",
+        "normalised gain",
+        "CI over",
+    )
+    parts.append(_table(head, body2))
+    img("outcomes.png")
+    parts.append("<h2>Predictions next to the real round 1</h2>")
+    r1 = data["round1"]
+    body = []
+    for lab in labels:
+        cond = r1["unique_eatings"][lab]["condition"]
+        real = an.REAL_ROUND1[cond]
+        body.append((lab, _f(r1["unique_eatings"][lab]["mean"]), _f(real["unique_eatings"]),
+                     _f(r1["points"][lab]["mean"], ".1f"), _f(real["points"], ".1f"),
+                     _f(r1["duration_s"][lab]["mean"] / 60), _f(real["duration_min"])))  # fmt: skip
+    parts.append(
+        _table(("condition", "unique eatings", "real", "points", "real", "minutes", "real"), body)
+    )
+    parts.append(
+        "<p>Only the passive condition was calibrated; the supervised and autonomous figures are "
+        "predictions. Points are the game's own sum of energies per second.</p>"
+    )
+    if data["per_round"]:
+        parts.append("<h2>The teacher and the robot over rounds and over children</h2>")
+        img("rounds.png")
+        img("children.png")
+        img("load.png")
+        body = []
+        for arm, pts in data["per_child"].items():
+            n = len(pts)
+            for key in ("accepted", "refused", "teacher_selected"):
+                first = sum(p[key] for p in pts[: max(n // 5, 1)]) / max(n // 5, 1)
+                last = sum(p[key] for p in pts[-max(n // 5, 1) :]) / max(n // 5, 1)
+                body.append(
+                    (
+                        arm,
+                        key,
+                        _f(first, ".1f"),
+                        _f(last, ".1f"),
+                        _f(an.REAL_TEACHER_PER_CHILD[key], ".1f"),
+                    )
+                )
+        parts.append(
+            "<p>Per child (summed over its rounds): the first and the last fifth of the children.</p>"
+        )
+        parts.append(
+            _table(
+                ("teacher/mode", "per child", "first children", "last children", "real teacher"),
+                body,
+            )
+        )
+        itr = data["inputs_to_reach"]
+        body = [
+            (arm, _f(v["median"], ".0f"), f"{sum(r['inputs'] is not None for r in v['robots'])}/{len(v['robots'])}")
+            for arm, v in itr.items() if arm != "target"
+        ]  # fmt: skip
+        parts.append(f"<h3>Teacher inputs to reach {itr['target']:.0%} acceptance</h3>")
+        parts.append(_table(("teacher/mode", "median inputs", "robots that reached it"), body))
+        parts.append(
+            "<p>Unwanted actions executed: not measured (the teacher bots do not yet mark a proposal "
+            "as unwanted in the log).</p>"
+        )
+    fit = data["fit"]
+    if fit.get("real"):
+        parts.append("<h2>The calibration against the real passive children</h2>")
+        parts.append(
+            f"<p>Fitted by <code>sandtray calibrate --seed {fit['seed']}</code> "
+            f"({html.escape(fit['optimiser'])}, {fit['children']} children per evaluation, "
+            f"{fit['generations']} generations): loss {fit['loss']:.2f} on the fit's children, "
+            f"{fit['check_loss']:.2f} on {fit['check_children']} held-out children.</p>"
+        )
+        from sandtray.cli.calibrate import rows as fit_rows
+
+        passive = data["passive_vs_real"]
+        body = []
+        for (fname, freal, sim, chk), (fkey, idx) in zip(
+            fit_rows(fit), _fit_keys(fit), strict=True
+        ):
+            mine = "-"
+            if passive:
+                v = passive[fkey] if idx is None else passive[fkey][idx]
+                mine = f"{v[0]:.2f} ({v[1]:.2f})" if isinstance(v, (list, tuple)) else f"{v:.2f}"
+            body.append((fname, freal, sim, chk, mine))
+        parts.append(
+            _table(("figure", "real", "fit children", "held-out", "this study's passive"), body)
+        )
+        img("calibration.png")
+    title = html.escape(data["study"])
+    head_html = f"<meta charset='utf-8'><title>{title}</title><style>{_CSS}</style>"
+    return f"<!doctype html><html><head>{head_html}</head><body>{''.join(parts)}</body></html>\n"
+
+
+def _fit_keys(fit: dict[str, Any]) -> list[tuple[str, int | None]]:
+    keys: list[tuple[str, int | None]] = []
+    for key in ("unique_eatings", "duration_min"):
+        keys += [(key, i) for i in range(len(fit["real"][key]))]
+    keys += [("failed_interactions", None), ("eatings", None), ("normalised_gain", None)]
+    return keys
