@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
-from scenarios.catalog import load_profile, load_scenario
+from scenarios.catalog import load_scenario
 from scenarios.population import ParamDistribution, Population
 from scenarios.schema import Scenario
 
@@ -63,6 +63,19 @@ FITTED: tuple[Fitted, ...] = (
     Fitted("hunger_focus", 0.0, 4.0, False),
     Fitted("learn_from_feed", 0.0, 1.0, True),
 )
+#: Where the search starts: a guess from the real figures, not a fit. Real children made about 42
+#: contacts in a 1.6-minute round (0.4 a second), most of them wrong (23.5 failed, 18.5 eatings), so
+#: they act fast and impulsively; their rounds end by predation, so they do not favour hungry animals
+#: much; and they learn little (12% of what they did not know).
+START = {
+    "knowledge_prior": 0.4,
+    "misconception": 0.1,
+    "act_rate_per_s": 0.6,
+    "guess_rate": 0.8,
+    "impulsivity": 0.3,
+    "hunger_focus": 0.5,
+    "learn_from_feed": 0.08,
+}
 BASE_PROFILE = "typical"
 BASE_SCENARIO = "default"
 #: Seeds of the fit's children and of the check's: disjoint for every fit seed.
@@ -87,12 +100,10 @@ def check_seeds(seed: int, n: int) -> list[int]:
 
 # ================================================================================ the population
 def initial_vector() -> list[float]:
-    """The start of the search: the base profile's numbers, a modest spread."""
-    base = load_profile(BASE_PROFILE)
+    """The start of the search: :data:`START`, with a modest spread."""
     x: list[float] = []
     for f in FITTED:
-        value = float(getattr(base, f.name))
-        x.append(_logit((value - f.low) / (f.high - f.low)))
+        x.append(_logit((START[f.name] - f.low) / (f.high - f.low)))
         if f.spread:
             x.append(0.5)
     return x

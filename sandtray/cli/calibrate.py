@@ -35,8 +35,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         description=__doc__,
     )
     p.add_argument("--seed", type=int, default=1, help="the fit's seed (default 1)")
-    p.add_argument("--children", type=_positive, default=20, help="children per evaluation")
-    p.add_argument("--generations", type=_positive, default=12, help="CMA-ES generations")
+    p.add_argument("--children", type=_positive, default=16, help="children per evaluation")
+    p.add_argument("--generations", type=_positive, default=10, help="CMA-ES generations")
     p.add_argument(
         "--population-size", type=_positive, default=8, help="CMA-ES candidates per generation"
     )

@@ -19,6 +19,7 @@ from rich.progress import (
 )
 
 from sandtray.cli import CliError, console
+from sandtray.study import analysis as an
 from sandtray.study import report, table
 from sandtray.study.design import SessionSpec, Study, load_study
 from sandtray.study.runner import (
@@ -87,9 +88,11 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"option --workers: must be at least 1 (got {args.workers})")
     study = load_study(args.study, seeds=args.seeds, rounds=args.rounds)
     out: Path = args.out or Path("runs") / study.file.name
+    backend = _backend(args)
     try:
         prepare(study, out)
     except StudyError as e:
+        backend.close()
         raise CliError(str(e)) from None
     plan = study.sessions()
     columns = (
@@ -99,7 +102,6 @@ def run(args: argparse.Namespace) -> int:
         TimeElapsedColumn(),
         TimeRemainingColumn(),
     )
-    backend = _backend(args)
     try:
         with Progress(*columns, console=console) as progress:
             task = progress.add_task(f"{study.file.name}: sessions", total=len(plan))
@@ -144,5 +146,5 @@ def _print_checks(out: Path) -> None:
 
     data = json.loads((out / "report.json").read_text())
     for c in data["checks"]:
-        verdict = {True: "holds", False: "does not hold", None: "cannot be checked"}[c["holds"]]
+        verdict = an.VERDICTS[c["holds"]]
         console.print(f"- {c['claim']}: [bold]{verdict}[/] ({c['detail']})", markup=True)

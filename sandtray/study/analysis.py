@@ -33,6 +33,8 @@ REAL_TEACHER_PER_CHILD = {"accepted": 17.2, "refused": 41.7, "teacher_selected":
 REAL_GAIN = {"passive": (0.12, 0.14), "supervised": (0.11, 0.12), "autonomous": (0.14, 0.12)}
 
 Row = dict[str, Any]
+#: How the report words a check's outcome (None: the study cannot tell, e.g. it lacks the modes).
+VERDICTS = {True: "holds", False: "does not hold", None: "not shown"}
 
 # two-sided 95% Student t quantiles by degrees of freedom
 _T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262,
@@ -261,7 +263,7 @@ def check(spec: Any, rows: Sequence[Row], modes: Sequence[str]) -> dict[str, Any
             "holds": None,
             "detail": f"the study does not run {spec.than} and {', '.join(candidates)}",
         }
-    lines, holds = [], True
+    lines, holds, decided = [], True, False
     teachers = sorted({r["teacher"] for r in rows if r["condition"] == "supervised"})
     for teacher in teachers:
         base = inputs_to_reach(rows, teacher, spec.than, spec.acceptance)
@@ -269,13 +271,16 @@ def check(spec: Any, rows: Sequence[Row], modes: Sequence[str]) -> dict[str, Any
         for mode in candidates:
             robots = inputs_to_reach(rows, teacher, mode, spec.acceptance)
             m = median_inputs(robots)
-            better = m < b
-            holds = holds and better
+            decided = decided or not (math.isinf(m) and math.isinf(b))
+            holds = holds and m < b
             lines.append(
                 f"{teacher}: {mode} {_fmt_inputs(m)} (reached by {_reached(robots)}) vs {spec.than} "
                 f"{_fmt_inputs(b)} (reached by {_reached(base)})"
             )
     detail = f"median teacher inputs to reach {spec.acceptance:.0%} acceptance: " + "; ".join(lines)
+    if not decided:
+        detail += " (no robot of either mode reached it: the study cannot tell them apart)"
+        return {**result, "holds": None, "detail": detail}
     return {**result, "holds": holds, "detail": detail}
 
 

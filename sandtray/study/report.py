@@ -242,7 +242,7 @@ def _html(data: dict[str, Any], plots: Sequence[str]) -> str:
         parts.append("<h2>The papers' directions, in simulation</h2>")
         body: list[tuple[Any, ...]] = []
         for c in data["checks"]:
-            verdict = {True: "holds", False: "does not hold", None: "cannot be checked"}[c["holds"]]
+            verdict = an.VERDICTS[c["holds"]]
             body.append((c["claim"], c["source"], verdict, c["detail"]))
         parts.append(_table(("direction", "source", "in simulation", "numbers"), body))
     parts.append("<h2>Child outcomes per condition (95% CI)</h2>")

@@ -43,7 +43,10 @@ def test_the_smoke_study_writes_the_table_and_the_report(smoke: Path) -> None:
     assert {r["child"] for r in rows} == {"1", "2"} and {r["seed"] for r in rows} == {"1", "2"}
     report = json.loads((smoke / "report.json").read_text())
     assert [c["kind"] for c in report["checks"]] == ["beats-passive", "fewer-inputs"]
-    assert all(c["holds"] in (True, False) and c["detail"] for c in report["checks"])
+    assert (
+        report["checks"][0]["holds"] in (True, False) and "round 1" in report["checks"][0]["detail"]
+    )
+    assert "median teacher inputs to reach 80% acceptance" in report["checks"][1]["detail"]
     per_child = report["per_child"]["expert/sparc-2019"]
     assert [p["child"] for p in per_child] == [1, 2]
     html = (smoke / "report.html").read_text()
@@ -121,11 +124,20 @@ def test_a_study_session_is_the_same_as_simulate(smoke: Path, tmp_path: Path) ->
     # child 2 of seed 1 teaches with session seed 100002; its robot starts from child 1's memory
     memory = smoke / "sessions" / "s1" / "expert" / "sparc-2019" / "supervised" / "child-01"
     shutil.copy(memory / "memory.npz", tmp_path / "memory.npz")
-    argv = ["simulate", "--seed", "100002", "--rounds", "1", "--quiet"]
+    scenario = tmp_path / "default.toml"
+    text = (
+        Path(__file__).resolve().parents[2] / "scenarios" / "shipped" / "default.toml"
+    ).read_text()
+    scenario.write_text(text.replace('profile = "typical"', 'profile = "study-2019"'))
+    argv = ["simulate", "--scenario", str(scenario), "--seed", "100002", "--rounds", "1", "--quiet"]
     argv += ["--memory", str(tmp_path / "memory.npz"), "--out", str(tmp_path / "one")]
     assert main(argv) == 0
     study = smoke / "sessions" / "s1" / "expert" / "sparc-2019" / "supervised" / "child-02"
-    assert (study / "events.jsonl").read_bytes() == (tmp_path / "one" / "events.jsonl").read_bytes()
+    ours = list(read_events(study / "events.jsonl"))
+    theirs = list(read_events(tmp_path / "one" / "events.jsonl"))
+    assert ours[0].pop("scenario_file") == "shipped:default.toml"
+    assert theirs[0].pop("scenario_file") == str(scenario)
+    assert ours == theirs
 
 
 def test_a_folder_of_another_study_is_refused(
@@ -151,7 +163,7 @@ def test_a_folder_of_another_study_is_refused(
             "modes: Value error, unknown learner mode 'fast'; allowed: ",
         ),
         (('teachers = ["expert"]', 'teachers = ["guru"]'), "teachers: Input should be 'expert'"),
-        (('population = "typical"', 'population = "kids"'), "unknown child profile 'kids'"),
+        (('population = "study-2019"', 'population = "kids"'), "unknown child profile 'kids'"),
         (
             ('conditions = ["passive", "supervised", ', 'conditions = ["passive", '),
             "autonomous needs supervised",
@@ -169,3 +181,26 @@ def test_a_bad_study_file_is_one_line_naming_the_field(
     with pytest.raises(ScenarioError) as e:
         load_study(path)
     assert message in str(e.value) and "\n" not in str(e.value) and str(path) in str(e.value)
+
+
+def test_the_same_study_runs_on_a_local_ray_instance(smoke: Path, tmp_path: Path) -> None:
+    pytest.importorskip("ray", reason="Ray is the optional [cluster] extra")
+    out = tmp_path / "ray"
+    assert main(["study", str(SMOKE), "--out", str(out), "--ray", "local"]) == 0
+    assert (out / "results.csv").read_bytes() == (smoke / "results.csv").read_bytes()
+    for events in (smoke / "sessions").rglob("events.jsonl"):
+        assert (out / events.relative_to(smoke)).read_bytes() == events.read_bytes()
+
+
+def test_ray_missing_or_unreachable_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["study", str(SMOKE), "--out", str(tmp_path / "x"), "--ray"]
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        assert main([*argv, "auto"]) == 2
+        assert 'Ray is not installed (pip install -e ".[cluster]")' in capsys.readouterr().err
+        return
+    assert main([*argv, "ray://127.0.0.1:1"]) == 2
+    assert "option --ray ray://127.0.0.1:1: cannot connect" in capsys.readouterr().err
