@@ -118,7 +118,12 @@ def _plots(out: Path, data: dict[str, Any]) -> list[str]:
     folder.mkdir(exist_ok=True)
     made = []
 
+    from matplotlib.ticker import MaxNLocator
+
     def save(fig: Any, name: str) -> None:
+        for ax in fig.axes:
+            if ax.get_xlabel() in ("round", "child"):
+                ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         fig.tight_layout()
         fig.savefig(folder / name, dpi=100)
         plt.close(fig)
@@ -184,7 +189,9 @@ def _plots(out: Path, data: dict[str, Any]) -> list[str]:
                 ax.plot(i, an.REAL_ROUND1[v["condition"]][real], "k_", ms=24, mew=2)
             elif key == "normalised_gain":
                 ax.plot(i, an.REAL_GAIN[v["condition"]][0], "k_", ms=24, mew=2)
-        ax.set_xticks(range(len(items)), [k.replace(" (", "\n(") for k, _ in items], fontsize=7)
+        ax.set_xticks(
+            range(len(items)), [k.replace(" (", "\n(") for k, _ in items], fontsize=7, rotation=30
+        )
         ax.set_title(title + " (black: real study)" if key != "points" else title)
     save(fig, "outcomes.png")
     fit = data["fit"]

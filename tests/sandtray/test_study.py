@@ -4,6 +4,7 @@ report. The shipped smoke study is what CI runs."""
 from __future__ import annotations
 
 import csv
+import importlib.util
 import json
 import shutil
 from pathlib import Path
@@ -49,6 +50,13 @@ def test_the_smoke_study_writes_the_table_and_the_report(smoke: Path) -> None:
     assert "median teacher inputs to reach 80% acceptance" in report["checks"][1]["detail"]
     per_child = report["per_child"]["expert/sparc-2019"]
     assert [p["child"] for p in per_child] == [1, 2]
+    if importlib.util.find_spec("pyarrow") is not None:  # the [study] extra: the same table
+        import pyarrow.parquet as pq
+
+        parquet = pq.read_table(smoke / "results.parquet")
+        assert parquet.column_names == list(COLUMNS) and parquet.num_rows == len(rows)
+    else:
+        assert not (smoke / "results.parquet").exists()
     html = (smoke / "report.html").read_text()
     assert "The papers' directions" in html and "Child outcomes per condition" in html
 
