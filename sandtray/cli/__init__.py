@@ -37,7 +37,15 @@ err_console = Console(stderr=True, highlight=False)
 
 #: Subcommands that live in modules of their own (each has ``register(subparsers)``, which adds its
 #: parser with ``set_defaults(func=...)``).
-EXTRA_COMMANDS: list[str] = ["supervise", "study", "serve", "bot", "evaluate", "kitchen"]
+EXTRA_COMMANDS: list[str] = [
+    "supervise",
+    "study",
+    "calibrate",
+    "serve",
+    "bot",
+    "evaluate",
+    "kitchen",
+]
 
 
 class CliError(Exception):
