@@ -27,8 +27,9 @@ URGENT_EVENTS = frozenset(
 class GuiSupervisor:
     """The supervisor that the tablet's browsers share.
 
-    ``attending`` is the safety interlock: true while an acting browser is connected (see
-    :class:`~supervisor_ui.gui.controls.Roles`), so with every browser closed the robot holds.
+    ``attending`` is the safety interlock: true while a browser sits in the supervisor seat and is
+    connected (see :class:`~supervisor_ui.gui.controls.Roles` and :mod:`supervisor_ui.gui.seat`):
+    a browser that only connects never counts, and with the seated one gone the robot holds.
     """
 
     def __init__(self, roles: Roles | None = None) -> None:

@@ -86,6 +86,7 @@ def cases(draw: st.DrawFn) -> Case:
         "junk", "not_object", "version", "unknown_type", "wrong_type", "extra_field", "missing_field",
         "unknown_action", "unknown_item", "dead_select", "dead_move", "not_an_animal", "not_on_screen",
         "control", "role", "duplicate_hello", "binary", "ack", "robot_report", "off_board", "oversized",
+        "too_large",
     ]))  # fmt: skip
     if kind == "junk":
         return Case(
@@ -226,6 +227,18 @@ def cases(draw: st.DrawFn) -> Case:
         return Case(
             "child", msg(type="child_move", animal="mouse", x=x, y=0.2), "invalid_message", ("x",)
         )
+    if kind == "too_large":  # valid JSON padded with whitespace: too big for its type or its role
+        role = draw(st.sampled_from(["supervisor", "observer", "child", "robot"]))
+        cap = P.ROLE_MAX_BYTES[role]
+        if role == "supervisor" and draw(st.booleans()):
+            body = msg(type="heartbeat")
+            size = draw(st.integers(P.MAX_BYTES["heartbeat"] + 1, cap))
+            names: tuple[str, ...] = ("heartbeat is at most 512",)
+        else:
+            body = msg(type="heartbeat", **({"k" * 20: 1} if draw(st.booleans()) else {}))
+            size = draw(st.integers(cap + 1, 20_000))
+            names = (role, str(cap), "not read")
+        return Case(role, body[:-1] + " " * max(0, size - len(body)) + "}", "too_large", names)
     pad = "x" * draw(st.integers(70_000, 90_000))
     return Case("throwaway", msg(type="heartbeat", pad=pad), P.CLOSE_TOO_BIG)
 
@@ -250,7 +263,12 @@ def test_a_thousand_bad_messages_are_answered_and_change_nothing() -> None:
     twin = taught_session(supervisors=[Quiet()], max_duration_s=5000)
     twin.robot_link = Robot()
     with serving(
-        taught_session(max_duration_s=5000), rate_per_s=1e6, burst=10**6, flood_limit=10**9
+        taught_session(max_duration_s=5000),
+        rate_per_s=1e6,
+        burst=10**6,
+        flood_limit=10**9,
+        supervisor_bytes_per_s=1e9,
+        client_bytes_per_s=1e9,
     ) as s:
         honest = s.client("supervisor", name="honest")
         clients = {
