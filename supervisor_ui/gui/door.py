@@ -42,8 +42,20 @@ from sandtray.api.access import host_header_is_loopback, token_matches, token_of
 
 logger = logging.getLogger("sandtray.tablet")
 
-#: The cookie that carries the token from the page to its websocket.
+#: The cookie that carries the token from the page to its websocket (one per port: cookies do not
+#: tell ports apart, and two tablets on one machine have two tokens).
 COOKIE = "sandtray_tablet"
+
+
+def cookie_name(host_header: str) -> str:
+    """The token cookie's name for the tablet reached as ``host_header`` (``COOKIE`` + its port)."""
+    try:
+        port = urlsplit(f"//{host_header}").port
+    except ValueError:
+        port = None
+    return f"{COOKIE}_{port or 80}"
+
+
 #: Keepalive of the GUI's websocket: a browser that stops answering pings (its network died) is
 #: disconnected after about ``PING_INTERVAL_S + PING_TIMEOUT_S`` and loses the seat (viser: 20 + 20 s).
 PING_INTERVAL_S = 2.0
@@ -74,7 +86,7 @@ class Door:
             return HTTPStatus.BAD_REQUEST, "a request has one Host header and at most one Origin"
         host_header = hosts[0]
         if self.token is not None:
-            given = token_of(request.path, headers, cookie=COOKIE)
+            given = token_of(request.path, headers, cookie=cookie_name(host_header))
             if not token_matches(given, self.token):
                 return (
                     HTTPStatus.UNAUTHORIZED,
@@ -113,8 +125,9 @@ class Door:
                 return connection.respond(status, text + "\n")
             response = inner(connection, request) if inner is not None else None
             if isinstance(response, Response) and self._token_in_query(request.path):
+                name = cookie_name(request.headers.get("Host", ""))
                 response.headers["Set-Cookie"] = (
-                    f"{COOKIE}={self.token}; Path=/; HttpOnly; SameSite=Strict"
+                    f"{name}={self.token}; Path=/; HttpOnly; SameSite=Strict"
                 )
             return response
 

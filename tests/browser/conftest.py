@@ -79,7 +79,8 @@ class Tablet:
 
     @property
     def url(self) -> str:
-        return f"http://127.0.0.1:{self.app.port}"
+        """The URL the tablet prints (with its token, if it has one)."""
+        return self.app.url.replace("//localhost:", "//127.0.0.1:")
 
     def events(self, type_: str, **match: Any) -> list[dict[str, Any]]:
         return [
@@ -219,6 +220,7 @@ def make_tablet(tmp_path: Path, request: pytest.FixtureRequest) -> Iterator[Call
         window_s: float | None = 2.0,
         teach: tuple[str, tuple[str, ...]] | None = ("move_close:eagle:mouse", ("eagle", "mouse")),
         proposal_gap_s: float = 2.0,
+        token: str | None = None,
     ) -> Tablet:
         web = study_food_web()
         log = EventLog(tmp_path / f"events-{len(made)}.jsonl")
@@ -235,8 +237,9 @@ def make_tablet(tmp_path: Path, request: pytest.FixtureRequest) -> Iterator[Call
             features, catalogue = FeatureSpace(web), ActionCatalogue(web)
             session = factory(PartialStateLearner(len(features), len(catalogue)))
         app = TabletApp(
-            web, supervisor=sup, host="127.0.0.1", port=0, memory_path=tmp_path / "memory.json"
-        )
+            web, supervisor=sup, host="127.0.0.1", port=0, memory_path=tmp_path / "memory.json",
+            token=token,
+        )  # fmt: skip
         runner = RealtimeRunner(session)
         app.start()
         runner.start()

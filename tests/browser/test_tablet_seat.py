@@ -37,3 +37,18 @@ def test_a_page_that_only_connects_gets_no_seat_and_pressing_gives_it(
         what="the proposal to run by itself once a supervisor is seated",
     )
     assert t.errors == []
+
+
+def test_with_a_token_the_printed_url_opens_the_tablet_and_a_bare_one_does_not(
+    make_tablet: Any, browser: Any
+) -> None:
+    t = make_tablet(token="a-token-of-24-characters")
+    assert "?token=a-token-of-24-characters" in t.url
+    page = t.open(browser)  # the printed URL: the page, then its websocket through the cookie
+    page.get_by_text("You are the supervisor").wait_for(timeout=TIMEOUT_S * 1000)
+    bare = browser.new_context().new_page()
+    response = bare.goto(f"http://127.0.0.1:{t.app.port}/")
+    assert response is not None and response.status == 401
+    assert "token is required" in bare.content()
+    bare.context.close()
+    assert t.errors == []

@@ -27,7 +27,7 @@ from sandtray.game import GameRules
 from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session, SessionConfig
 from supervisor_ui.gui import GuiSupervisor, TabletApp
-from supervisor_ui.gui.door import COOKIE, Door, DoorNotInstalled, guarded
+from supervisor_ui.gui.door import Door, DoorNotInstalled, cookie_name, guarded
 from tests.doubles import CATALOGUE, FEATURES, WEB, StillChild
 
 TOKEN = "t" * 24
@@ -96,13 +96,14 @@ def test_foreign_origin_no_origin_and_no_token_get_no_socket_no_seat_and_the_rob
     app, session, _ = tablet
     port = app.port
     own = f"http://127.0.0.1:{port}"
+    cookie = cookie_name(f"127.0.0.1:{port}")
     attacks = {
         "a web page elsewhere": (f"/?token={TOKEN}", {"Origin": "http://evil.example"}),
         "a page on another local port": (f"/?token={TOKEN}", {"Origin": "http://127.0.0.1:1"}),
         "no Origin (a script)": (f"/?token={TOKEN}", {}),
         "no token": ("/", {"Origin": own}),
         "a wrong token": ("/?token=" + "x" * 24, {"Origin": own}),
-        "a wrong cookie": ("/", {"Origin": own, "Cookie": f"{COOKIE}={'x' * 24}"}),
+        "a wrong cookie": ("/", {"Origin": own, "Cookie": f"{cookie}={'x' * 24}"}),
     }
     results = {name: _attempt(port, path, headers) for name, (path, headers) in attacks.items()}
     assert results == {
@@ -115,7 +116,7 @@ def test_foreign_origin_no_origin_and_no_token_get_no_socket_no_seat_and_the_rob
     }
     # the tablet's own origin with the token gets a websocket, but connecting is not pressing
     assert _attempt(port, f"/?token={TOKEN}", {"Origin": own}) == "open"
-    assert _attempt(port, "/", {"Origin": own, "Cookie": f"{COOKIE}={TOKEN}"}) == "open"
+    assert _attempt(port, "/", {"Origin": own, "Cookie": f"{cookie}={TOKEN}"}) == "open"
     # several windows (0.5 s of game time each, at 4x) with nobody seated: the robot holds
     t0 = session.t
     deadline = time.monotonic() + 10
@@ -146,7 +147,7 @@ def test_the_page_needs_the_token_and_gets_it_as_a_cookie(
     with urllib.request.urlopen(f"{base}?token={TOKEN}", timeout=5) as page:
         assert page.status == 200
         cookie = page.headers["Set-Cookie"]
-    assert cookie.startswith(f"{COOKIE}={TOKEN};") and "HttpOnly" in cookie
+    assert cookie.startswith(f"sandtray_tablet_{app.port}={TOKEN};") and "HttpOnly" in cookie
     assert "SameSite=Strict" in cookie
 
 
