@@ -12,9 +12,10 @@ evidence that someone watches, and:
   proposals, no autonomous actions), whatever the wall clock says.
 
 A supervisor that exposes ``signs_of_life`` (a counter that grows with every message from an
-attending person, e.g. :class:`~sandtray.api.remote.RemoteHub`) gives a sign of life at the tick
-its counter changes. One without it (an in-process bot, the tablet whose seated browser is
-connected) is present continuously: every tick at which it attends is a sign of life. A lockstep
+attending person, e.g. :class:`~sandtray.api.remote.RemoteHub`, or of pongs from the tablet's
+seated page, :mod:`supervisor_ui.gui.pulse`) gives a sign of life at the tick its counter changes.
+One without it (an in-process bot) is present continuously: every tick at which it attends is a
+sign of life. A lockstep
 client answers every tick, so a lockstep run sees the same evidence as an in-process bot.
 """
 

@@ -50,6 +50,7 @@ from supervisor_ui.gui.controls import (
     window_label,
 )
 from supervisor_ui.gui.door import Door, guarded
+from supervisor_ui.gui.pulse import Pulse
 from supervisor_ui.gui.seat import add_seat_button
 from supervisor_ui.gui.supervisor import GuiSupervisor
 
@@ -311,6 +312,9 @@ class TabletApp:
         self.server = guarded(
             self.door, lambda: viser.ViserServer(host=host, port=port, verbose=False)
         )
+        self.pulse = Pulse(lambda: self.supervisor.roles.acting)
+        self.pulse.attach(self.server)
+        self.supervisor.pulse = self.pulse
         self.server.gui.configure_theme(
             show_logo=False, show_share_button=False, brand_color=(255, 140, 0)
         )
@@ -373,6 +377,7 @@ class TabletApp:
         self.supervisor.wake.set()
         if self._thread is not None:
             self._thread.join(2.0)
+        self.pulse.stop()
         self.server.stop()
 
     # ------------------------------------------------------------------------ browsers

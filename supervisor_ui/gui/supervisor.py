@@ -17,6 +17,7 @@ from typing import Any
 
 from sandtray.supervision import Command, SessionView
 from supervisor_ui.gui.controls import ProposalTracker, Roles
+from supervisor_ui.gui.pulse import Pulse
 
 #: Events that change what the tablet must show at once: they wake the render thread.
 URGENT_EVENTS = frozenset(
@@ -34,6 +35,8 @@ class GuiSupervisor:
 
     def __init__(self, roles: Roles | None = None) -> None:
         self.roles = roles or Roles()
+        self.pulse: Pulse | None = None
+        """The seated page's pings (set by the tablet): its pongs are the signs of life."""
         self.tracker = ProposalTracker()
         self.view: SessionView | None = None
         """The newest snapshot (replaced whole each tick)."""
@@ -55,6 +58,12 @@ class GuiSupervisor:
     @property
     def attending(self) -> bool:
         return self.roles.attending
+
+    @property
+    def signs_of_life(self) -> int | None:
+        """Pongs of the seated page (:mod:`supervisor_ui.gui.pulse`); None without a tablet server
+        (then a seated client counts as present at every tick)."""
+        return None if self.pulse is None else self.pulse.beats
 
     def observe(self, event: Mapping[str, Any]) -> None:
         ev = dict(event)

@@ -39,6 +39,36 @@ def test_a_page_that_only_connects_gets_no_seat_and_pressing_gives_it(
     assert t.errors == []
 
 
+def test_a_seated_page_that_stops_answering_pings_lets_nothing_of_the_robot_run(
+    make_tablet: Any, browser: Any
+) -> None:
+    t = make_tablet(window_s=1.0, proposal_gap_s=0.5)
+    page = t.open(browser)
+    client = t.client_of(page)
+    pulse = t.app.pulse
+    connection = pulse.connection_of(client)
+    assert connection is not None, "the door and viser no longer agree on the page's websocket"
+    beats = pulse.beats
+    wait_until(lambda: pulse.beats >= beats + 3, what="the seated page to answer pings")
+    wait_until(lambda: t.events("execute", source="proposal"), what="the robot to act, watched")
+    # the page's network goes silent: the server reads nothing more from it (no pongs)
+    loop = pulse._loop
+    assert loop is not None
+    loop.call_soon_threadsafe(connection.transport.pause_reading)
+    silent_at = t.session.t
+    lost = wait_until(
+        lambda: [e for e in t.events("supervision_lost") if e["t"] > silent_at],
+        what="the interlock to notice the silence",
+    )[0]
+    assert "sign of life" in lost["reason"]
+    assert lost["t"] - silent_at <= 3.0 + 0.6
+    shown = {e["id"]: e["t"] for e in t.events("proposal")}
+    assert not [
+        e for e in t.events("execute", source="proposal") if shown[e["proposal"]] > silent_at
+    ]
+    loop.call_soon_threadsafe(connection.transport.resume_reading)
+
+
 def test_with_a_token_the_printed_url_opens_the_tablet_and_a_bare_one_does_not(
     make_tablet: Any, browser: Any
 ) -> None:

@@ -126,7 +126,10 @@ def test_foreign_origin_no_origin_and_no_token_get_no_socket_no_seat_and_the_rob
     assert app.supervisor.roles.acting is None and not app.supervisor.attending
     assert _own_executions(session) == []
     assert any(e["type"] == "supervision_lost" for e in session.log.events)
-    # the same session does run the robot's proposals once someone is seated (the test can fail)
+    # the same session does run the robot's proposals once someone is seated (the test can fail);
+    # without a page, that someone has no pulse: they count as present at every tick (the pulse
+    # of a real page is in tests/browser/test_tablet_seat.py)
+    app.supervisor.pulse = None
     app.supervisor.roles.connect(1000)
     app.supervisor.roles.take_over(1000)
     deadline = time.monotonic() + 10
