@@ -18,7 +18,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from sandtray.api.access import MIN_TOKEN_LENGTH, check_token, is_loopback
+from sandtray.api.access import MIN_TOKEN_LENGTH, is_loopback
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
 from sandtray.foodweb import FoodWeb
@@ -46,7 +46,6 @@ def add_api_arguments(parser: argparse.ArgumentParser, *, host: bool = True) -> 
     g.add_argument("--api-host", help="address of the API if it differs from --host")
     g.add_argument(
         "--token",
-        type=token_argument,
         help=f"token clients must give, at least {MIN_TOKEN_LENGTH} characters "
         "(default: generated when not on loopback)",
     )
@@ -78,14 +77,6 @@ def add_api_arguments(parser: argparse.ArgumentParser, *, host: bool = True) -> 
     g.add_argument(
         "--rate", type=float, default=50.0, help="messages per second per client (default 50)"
     )
-
-
-def token_argument(text: str) -> str:
-    """``--token``: refused in one line when too short to protect anything."""
-    try:
-        return str(check_token(text))
-    except ValueError as e:
-        raise argparse.ArgumentTypeError(str(e).removeprefix("--token ")) from None
 
 
 def api_config(args: argparse.Namespace, *, lockstep: bool = False) -> ApiConfig:

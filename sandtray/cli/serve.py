@@ -18,6 +18,7 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
+from sandtray.api.access import check_token
 from sandtray.api.remote import RemoteHub
 from sandtray.api.service import TouchscreenChild, add_api_arguments, start_api
 from sandtray.cli import (
@@ -95,6 +96,10 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.speed <= 0:
         raise CliError(f"--speed must be positive, got {args.speed}")
+    try:
+        check_token(args.token)
+    except ValueError as e:
+        raise CliError(str(e)) from None
     if args.api_port < 0:
         raise CliError("serve needs the API (--api-port >= 0): it has no other supervisor")
     signal.signal(signal.SIGTERM, _terminate)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sandtray.api.access import is_loopback
+from sandtray.api.access import check_token, is_loopback
 from sandtray.api.service import ApiHandle, add_api_arguments, start_api
 from sandtray.cli import (
     CliError,
@@ -163,6 +163,10 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.speed <= 0:
         raise CliError(f"--speed must be positive, got {args.speed}")
+    try:
+        check_token(args.token)
+    except ValueError as e:
+        raise CliError(str(e)) from None
     scenario, path = scenario_from_args(args)
     if args.resume is not None:
         out, log = args.resume, EventLog()  # the resumed session brings its own, continued log

@@ -378,8 +378,6 @@ def test_a_too_short_token_is_refused_in_one_line(capsys: pytest.CaptureFixture[
     from sandtray.cli import main
 
     for command in (["serve", "--api-port", "0"], ["supervise", "--port", "0"]):
-        with pytest.raises(SystemExit) as e:
-            main([*command, "--token", "short"])
-        assert e.value.code == 2
-        err = capsys.readouterr().err.strip().splitlines()[-1]
-        assert "--token" in err and "at least 16" in err and "Traceback" not in err
+        assert main([*command, "--token", "short"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "--token" in err[0] and "at least 16" in err[0]
