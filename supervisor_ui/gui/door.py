@@ -39,11 +39,24 @@ import websockets.asyncio.server as ws_server
 from websockets.http11 import Request, Response
 
 from sandtray.api.access import host_header_is_loopback, token_matches, token_of
+from supervisor_ui.gui.pulse import note_connection
 
 logger = logging.getLogger("sandtray.tablet")
 
-#: The cookie that carries the token from the page to its websocket.
+#: The cookie that carries the token from the page to its websocket (one per port: cookies do not
+#: tell ports apart, and two tablets on one machine have two tokens).
 COOKIE = "sandtray_tablet"
+
+
+def cookie_name(host_header: str) -> str:
+    """The token cookie's name for the tablet reached as ``host_header`` (``COOKIE`` + its port)."""
+    try:
+        port = urlsplit(f"//{host_header}").port
+    except ValueError:
+        port = None
+    return f"{COOKIE}_{port or 80}"
+
+
 #: Keepalive of the GUI's websocket: a browser that stops answering pings (its network died) is
 #: disconnected after about ``PING_INTERVAL_S + PING_TIMEOUT_S`` and loses the seat (viser: 20 + 20 s).
 PING_INTERVAL_S = 2.0
@@ -74,7 +87,7 @@ class Door:
             return HTTPStatus.BAD_REQUEST, "a request has one Host header and at most one Origin"
         host_header = hosts[0]
         if self.token is not None:
-            given = token_of(request.path, headers, cookie=COOKIE)
+            given = token_of(request.path, headers, cookie=cookie_name(host_header))
             if not token_matches(given, self.token):
                 return (
                     HTTPStatus.UNAUTHORIZED,
@@ -111,10 +124,13 @@ class Door:
                 del self.refused[:-100]
                 logger.warning("tablet: refused a request: %s", text)
                 return connection.respond(status, text + "\n")
+            if request.headers.get("Upgrade", "").lower() == "websocket":
+                note_connection(connection)  # for the seated page's pulse
             response = inner(connection, request) if inner is not None else None
             if isinstance(response, Response) and self._token_in_query(request.path):
+                name = cookie_name(request.headers.get("Host", ""))
                 response.headers["Set-Cookie"] = (
-                    f"{COOKIE}={self.token}; Path=/; HttpOnly; SameSite=Strict"
+                    f"{name}={self.token}; Path=/; HttpOnly; SameSite=Strict"
                 )
             return response
 
