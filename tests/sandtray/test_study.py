@@ -168,7 +168,7 @@ def test_a_folder_of_another_study_is_refused(
         (("memory = ", "memroy = "), "memroy: unknown key; allowed keys here: name, description"),
         (
             ('"full-state"]', '"fast"]'),
-            "modes: Value error, unknown learner mode 'fast'; allowed: ",
+            "modes: unknown learner mode 'fast'; allowed: ",
         ),
         (('teachers = ["expert"]', 'teachers = ["guru"]'), "teachers: Input should be 'expert'"),
         (('population = "study-2019"', 'population = "kids"'), "unknown child profile 'kids'"),
