@@ -170,7 +170,10 @@ def test_a_folder_of_another_study_is_refused(
             ('"full-state"]', '"fast"]'),
             "modes: unknown learner mode 'fast'; allowed: ",
         ),
-        (('teachers = ["expert"]', 'teachers = ["guru"]'), "teachers: Input should be 'expert'"),
+        (
+            ('teachers = ["expert"]', 'teachers = ["guru"]'),
+            "teachers: unknown supervisor profile 'guru'; allowed: expert",
+        ),
         (('population = "study-2019"', 'population = "kids"'), "unknown child profile 'kids'"),
         (
             ('conditions = ["passive", "supervised", ', 'conditions = ["passive", '),
