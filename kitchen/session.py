@@ -60,7 +60,7 @@ class Tap:
     target: str
     window: int | None = None
     """The window the teacher saw when tapping; a tap meant for a closed window is refused as late
-    (None: whatever window is open)."""
+    (None: whatever window is open; 0: no window was on screen, refused as such)."""
 
 
 @dataclass(frozen=True)
@@ -327,6 +327,10 @@ class KitchenSession:
             self._refuse(kind, "teaching is over: inputs are disabled", counted=False, **what)
             return
         w = self.window
+        if inp.window == 0:
+            why = "Sophie was busy: tap again when she shows what she will do next"
+            self._refuse(kind, why, counted=True, **what)
+            return
         if w is None or (inp.window is not None and inp.window != w.id):
             self._refuse(kind, "too late: that window has closed", counted=True, **what)
             return

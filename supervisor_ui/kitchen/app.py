@@ -194,6 +194,7 @@ class KitchenApp:
         self._panels: dict[int, KitchenPanel] = {}
         self._lock = threading.Lock()
         self._log: deque[str] = deque(maxlen=60)
+        self._shown_window = 0
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.server.on_client_connect(self._connected)
@@ -258,9 +259,10 @@ class KitchenApp:
             return self._panels.get(client)
 
     # ------------------------------------------------------------------------ inputs
-    def _window_id(self) -> int | None:
-        v = self.teacher.view
-        return v.window.id if v is not None and v.window is not None else -1
+    def _window_id(self) -> int:
+        """The window the page last drew (0: none): a tap or reward is bound to what the person
+        saw, so it can never apply to a proposal that reached the session but not the screen."""
+        return self._shown_window
 
     def take_over(self, client: int) -> None:
         self.teacher.roles.take_over(client)
@@ -328,6 +330,7 @@ class KitchenApp:
                 if panel is not None:
                     panel.feedback = (f"Not done: {ev.get('reason')}", "bad", time.monotonic())
         v = self.teacher.view
+        self._shown_window = v.window.id if v is not None and v.window is not None else 0
         if v is not None:
             gaze = v.window.gaze if v.window is not None and v.phase == "teaching" else ()
             colour = INTENT if v.method == "sparc" else DOUBT

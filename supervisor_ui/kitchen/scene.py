@@ -19,7 +19,7 @@ import numpy as np
 import trimesh
 import viser
 
-from kitchen.world import LOCATIONS, OBJECTS, KitchenState
+from kitchen.world import INITIAL_STATE, LOCATIONS, OBJECTS, KitchenState
 from supervisor_ui.gui.board import Pusher, _concat
 
 RGB = tuple[int, int, int]
@@ -27,6 +27,8 @@ LOC_X: dict[str, float] = {"shelf": -1.6, "table": 0.0, "oven": 1.6}
 TOP = 0.9
 """Height of the counter tops."""
 ROBOT_Y = -0.9
+ROBOT_DX = -0.45
+"""Sophie stands at the front left of the counter she is at, so she does not hide its top."""
 SLOT: dict[str, float] = {o: -0.48 + 0.24 * i for i, o in enumerate(OBJECTS)}
 """Each object's place along a counter, the same on every counter (so nothing overlaps)."""
 HAND = (0.3, 0.3, 1.02)
@@ -160,6 +162,7 @@ class SceneState:
 
     state: KitchenState
     robot_x: float
+    """The x of the location Sophie is at (or between, while she moves)."""
     gaze: tuple[str, ...]
     gaze_colour: RGB
 
@@ -193,7 +196,9 @@ class KitchenScene:
             )
         self.objects: dict[str, viser.FrameHandle] = {}
         for i, name in enumerate(OBJECTS):
-            frame = scene.add_frame(f"/objects/{name}", show_axes=False, position=(0, 0, TOP))
+            # where the initial state has it, so a browser never shows it anywhere else first
+            at = self.object_position(INITIAL_STATE, name, LOC_X[INITIAL_STATE.robot])
+            frame = scene.add_frame(f"/objects/{name}", show_axes=False, position=at)
             for k, (m, c) in enumerate(object_parts(name)):
                 h = scene.add_mesh_simple(f"/objects/{name}/part{k}", m.vertices, m.faces, color=c)
                 self._clickable(h, name)
@@ -217,7 +222,10 @@ class KitchenScene:
             position=(0, 0, 0.022 * big), visible=False,
         )  # fmt: skip
         self._clickable(self.tray_batter, "tray")
-        self.robot = scene.add_frame("/robot", show_axes=False, position=(0, ROBOT_Y, 0))
+        self.robot = scene.add_frame(
+            "/robot", show_axes=False,
+            position=(LOC_X[INITIAL_STATE.robot] + ROBOT_DX, ROBOT_Y, 0),
+        )  # fmt: skip
         for k, (m, c) in enumerate(robot_parts()):
             scene.add_mesh_simple(f"/robot/part{k}", m.vertices, m.faces, color=c)
         head = _sphere(0.16, HEAD)
@@ -247,7 +255,7 @@ class KitchenScene:
     ) -> tuple[float, float, float]:
         where = s.where(name)
         if where == "held":
-            return (robot_x + HAND[0], ROBOT_Y + HAND[1], HAND[2])
+            return (robot_x + ROBOT_DX + HAND[0], ROBOT_Y + HAND[1], HAND[2])
         return (LOC_X[where] + SLOT[name], 0.0, TOP)
 
     def target_point(
@@ -263,7 +271,7 @@ class KitchenScene:
     def update(self, f: SceneState) -> None:
         p = self.push
         s = f.state
-        p.set(self.robot, "position", (f.robot_x, ROBOT_Y, 0.0))
+        p.set(self.robot, "position", (f.robot_x + ROBOT_DX, ROBOT_Y, 0.0))
         for name, frame in self.objects.items():
             p.set(frame, "position", self.object_position(s, name, f.robot_x))
         p.set(self.bowl_contents, "visible", s.bowl != "empty")
@@ -290,7 +298,7 @@ class KitchenScene:
             self._lines = None
         if not f.gaze:
             return
-        head = np.array((f.robot_x + HEAD[0], ROBOT_Y + HEAD[1] + 0.1, HEAD[2]))
+        head = np.array((f.robot_x + ROBOT_DX + HEAD[0], ROBOT_Y + HEAD[1] + 0.1, HEAD[2]))
         points = np.array(
             [[head, np.array(self.target_point(f.state, t, f.robot_x))] for t in f.gaze]
         )

@@ -70,7 +70,14 @@ class Page:
         """Tap ``target`` until ``done()`` holds (the first taps on a page rendering in software
         may be lost while it is busy, as a person would tap again)."""
         for _ in range(3):
-            v = wait_until(lambda: self.teacher.view, what="a view")
+            # a person taps once Sophie shows a window, and what the page shows of it
+            v = wait_until(
+                lambda: (w := self.teacher.view) is not None and w.window is not None and w,
+                what="a window on screen",
+            )
+            self.page.locator(f'.st-bubble[data-wid="{v.window.id}"]').wait_for(
+                timeout=TIMEOUT_S * 1000
+            )
             point = self.app.scene.target_point(v.state, target, self.app._robot_x(v))
             self.page.mouse.click(*self.screen_point(point))
             try:
@@ -82,6 +89,8 @@ class Page:
     def shot(self, name: str) -> Path:
         ARTIFACTS.mkdir(exist_ok=True)
         path = ARTIFACTS / f"{name}.png"
+        self.page.mouse.move(2, 2)  # no hover highlight on what was tapped last
+        self.page.wait_for_timeout(300)
         self.page.evaluate(HIDE_SOFTWARE_NOTICE_JS)
         self.page.screenshot(path=str(path))
         return path
@@ -153,7 +162,7 @@ def test_sparc_a_tap_on_an_object_commands_it(kitchen_page: Any) -> None:
     up = wait_until(lambda: k.events("update"), what="the update")[0]
     assert up["teacher"] == 0.5
     inp = k.events("input", kind="command")[0]
-    assert inp["target"] == "bowl" and inp["result"] == "accepted"
+    assert inp["target"] == "bowl" and inp["result"] == "accepted", k.events("input")
     # a tap on a counter commands a move: the table is to the right
     k.tap("table", lambda: len(k.events("execute")) >= 2, "the move")
     assert k.events("execute")[1]["action"] == "move_right"

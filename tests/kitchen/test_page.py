@@ -61,7 +61,9 @@ def test_only_the_teaching_browser_teaches_and_nobody_means_sophie_holds() -> No
         t.roles.take_over(7)  # the seat button, pressed in page 7
         assert t.attending
         s = KitchenSession(t, config=KitchenConfig(method="irl"), seed=1)
-        s.tick()  # the view the page knows
+        s.tick()
+        s.tick()  # the page's teacher now has a view with the first window
+        app.render()  # ... and the page has drawn it
         app.tap("bowl", 8)
         app.reward(8, 1.0)
         assert t.poll(s.view()) == []

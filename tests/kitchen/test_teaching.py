@@ -260,3 +260,11 @@ def test_bad_config_is_named() -> None:
     with pytest.raises(ValueError, match="window_s must be positive"):
         KitchenConfig(window_s=0)
     assert np.isfinite(KitchenConfig().window_s)
+
+
+def test_a_tap_when_no_window_was_on_screen_is_refused_as_such() -> None:
+    s, _ = session("sparc", lambda v: [Tap("bowl", 0)])
+    run_until(s, lambda: bool(of(s, "input")))
+    ev = of(s, "input")[0]
+    assert ev["result"] == "refused" and ev["reason"].startswith("Sophie was busy")
+    assert of(s, "execute") == [] or of(s, "execute")[0]["source"] == "proposed"
