@@ -71,10 +71,12 @@ class Page:
         may be lost while it is busy, as a person would tap again)."""
         for _ in range(3):
             # a person taps once Sophie shows a window, and what the page shows of it
-            v = wait_until(
-                lambda: (w := self.teacher.view) is not None and w.window is not None and w,
-                what="a window on screen",
-            )
+            def open_window() -> Any:
+                v = self.teacher.view
+                closed = {e["id"] for e in self.events("window_close")}
+                return v is not None and v.window is not None and v.window.id not in closed and v
+
+            v = wait_until(open_window, what="an open window on screen")
             self.page.locator(f'.st-bubble[data-wid="{v.window.id}"]').wait_for(
                 timeout=TIMEOUT_S * 1000
             )
@@ -166,6 +168,7 @@ def test_sparc_a_tap_on_an_object_commands_it(kitchen_page: Any) -> None:
     # a tap on a counter commands a move: the table is to the right
     k.tap("table", lambda: len(k.events("execute")) >= 2, "the move")
     assert k.events("execute")[1]["action"] == "move_right"
+    assert [e["result"] for e in k.events("input")] == ["accepted", "accepted"]
     wait_until(
         lambda: k.events("window", episode=1)[-1]["state"].startswith("table"),
         what="a new proposal",
