@@ -19,6 +19,7 @@ from sandtray.cli import CliError, console
 from sandtray.cli.study import _seeds
 from sandtray.evaluation import (
     DEFAULT_CHILDREN,
+    TARGET_SEEDS,
     TARGETS,
     aggregate,
     check_targets,
@@ -266,12 +267,18 @@ def _page(
     tables: list[TableRows],
 ) -> str:
     date = time.strftime("%Y-%m-%d", time.gmtime())
+    few = (
+        f"\n{n_seeds} seeds, fewer than the {TARGET_SEEDS} the targets are stated for: the figures "
+        "are indicative.\n"
+        if n_seeds < TARGET_SEEDS
+        else ""
+    )
     head = f"""# Teaching: learner modes against teachers they were not tuned to
 
 Generated on {date} by
 
     {command}
-
+{few}
 For every learner mode, teacher bot and child profile, {n_seeds} seeds: a supervised session
 ({rounds or "the scenario's"} rounds) teaches a memory, then the same kind of child meets the robot
 alone on that memory (autonomous) and a passive robot, both on the study's test seed. The

@@ -50,6 +50,7 @@ def test_every_mode_teacher_and_child_has_its_rounds_and_targets(evaluated) -> N
         assert set(data["improvements"][mode]["hints"]["teachers"]) == set(TEACHERS)
     page = (tmp / "teaching.md").read_text()
     assert "sandtray evaluate --modes " in page and "--seeds 1 --rounds 1" in page
+    assert "1 seeds, fewer than the 25 the targets are stated for" in page
     assert f"| | {modes[0]} r1 | {modes[1]} r1 |" in page.replace("|  |", "| |")
 
 
