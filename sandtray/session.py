@@ -46,6 +46,7 @@ from sandtray.supervision import (
     Respond,
     RobotLink,
     RobotReport,
+    Seen,
     Select,
     Selecting,
     SessionView,
@@ -93,6 +94,8 @@ class _Pending:
     deadline: float | None
     destination: tuple[float, float] | None
     highlights: tuple[str, ...]
+    awaits_sight: bool = False
+    """The countdown starts when the supervisor's page shows the proposal (:class:`Seen`)."""
 
 
 @dataclass
@@ -286,6 +289,7 @@ class Session:
                 expected_reward=p.expected_reward,
                 offered_at=p.offered_at,
                 deadline=p.deadline,
+                awaits_sight=p.awaits_sight,
             )
         return SessionView(
             t=g.t,
@@ -428,15 +432,23 @@ class Session:
             self._select(cmd)
         elif isinstance(cmd, ChildTouch):
             self._child_touch(cmd)
+        elif isinstance(cmd, Seen):
+            self._seen(cmd)
         elif isinstance(cmd, Selecting):
             if cmd.active != self._selecting:
                 self._selecting = cmd.active
                 self._emit("selecting", active=cmd.active)
             p = self._pending
-            if cmd.active and cmd.hold_proposal and p is not None and p.deadline is not None:
+            if (
+                cmd.active
+                and cmd.hold_proposal
+                and p is not None
+                and (p.deadline is not None or p.awaits_sight)
+            ):
                 # The supervisor is correcting the proposal on screen: it must not run under their
                 # fingers. It now waits for an explicit response or their own action.
                 p.deadline = None
+                p.awaits_sight = False
                 self._emit("countdown_stopped", proposal=p.id, reason="supervisor composing")
         else:
             raise TypeError(f"not a command: {cmd!r}")
@@ -518,6 +530,20 @@ class Session:
         else:
             removed = self.learner.remove_closest(p.action.id, p.state)
             self._emit("memory_remove", proposal=p.id, action=p.action.key, instance=removed)
+
+    def _seen(self, cmd: Seen) -> None:
+        """The supervisor's page shows the proposal: a full window from now (never a shorter one)."""
+        p = self._pending
+        if p is None or p.id != cmd.proposal or self.window_s is None:
+            return  # gone already (its answer says so), or no countdown at all
+        if not p.awaits_sight and p.deadline is None:
+            return  # the supervisor stopped its countdown: it waits for them
+        deadline = round(self.t + self.window_s, 9)
+        if p.deadline is not None and deadline <= p.deadline + 1e-9:
+            return
+        p.deadline = deadline
+        p.awaits_sight = False
+        self._emit("countdown_started", proposal=p.id, deadline=deadline)
 
     def _select(self, cmd: Select) -> None:
         self._selecting = False
@@ -642,8 +668,15 @@ class Session:
         self._next_proposal_id += 1
         supervised = self.condition == "supervised"
         deadline = None
-        if supervised and self.window_s is not None:
+        # a supervisor whose page may lag starts the countdown when it shows the proposal (Seen)
+        awaits_sight = (
+            supervised
+            and self.window_s is not None
+            and any(getattr(sup, "confirms_sight", False) for sup in self.supervisors)
+        )
+        if supervised and self.window_s is not None and not awaits_sight:
             deadline = round(self.t + self.window_s, 9)
+        sight = {"awaits_sight": True} if awaits_sight else {}
         self._emit(
             "proposal",
             id=pid,
@@ -659,6 +692,7 @@ class Session:
             deadline=deadline,
             destination=None if destination is None else list(destination),
             supervised=supervised,
+            **sight,
         )
         if not supervised:
             self._execute(action, source="autonomous", proposal=pid)
@@ -674,6 +708,7 @@ class Session:
             deadline,
             destination,
             highlights,
+            awaits_sight,
         )
 
     def _check_deadline(self) -> None:

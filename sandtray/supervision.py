@@ -88,7 +88,18 @@ class RobotReport:
     reason: str = ""
 
 
-Command = Respond | Select | Selecting | Control | ChildTouch | RobotReport
+@dataclass(frozen=True)
+class Seen:
+    """The proposal is on the acting supervisor's screen now: their full window starts now.
+
+    A supervisor whose page can lag (the tablet) says ``confirms_sight``; the session then starts a
+    proposal's countdown only on this command, and a repeated one (after a reconnect or a take-over)
+    gives the supervisor a full window again. A stale one (the proposal is gone) does nothing."""
+
+    proposal: int
+
+
+Command = Respond | Select | Selecting | Control | ChildTouch | RobotReport | Seen
 
 
 # ------------------------------------------------------------------------------------ views
@@ -111,6 +122,10 @@ class ProposalView:
     offered_at: float
     deadline: float | None
     """Round time at which it executes by itself (None: never, or its countdown was stopped)."""
+    awaits_sight: bool = False
+    """Its countdown starts when the supervisor's page shows it (:class:`Seen`)."""
+    window_start: float | None = None
+    """Round time its countdown (re)started (None: ``offered_at``)."""
 
     @property
     def is_move(self) -> bool:
@@ -133,6 +148,7 @@ class ProposalView:
             expected_reward=float(event.get("expected_reward", 0.0)),
             offered_at=float(event["t"]),
             deadline=None if event.get("deadline") is None else float(event["deadline"]),
+            awaits_sight=bool(event.get("awaits_sight", False)),
         )
 
 

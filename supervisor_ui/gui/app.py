@@ -19,12 +19,15 @@ what it may do); the board is shared, so all browsers see the same thing.
 
 from __future__ import annotations
 
+import itertools
 import math
+import re
 import threading
 import time
 import traceback
 from collections import deque
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,7 +38,7 @@ import viser.uplot
 from viser._messages import HotkeyKey
 
 from sandtray.foodweb import FoodWeb
-from sandtray.supervision import CONDITIONS, Command, Response, SessionView
+from sandtray.supervision import CONDITIONS, Command, Response, Seen, SessionView
 from supervisor_ui.gui import panels
 from supervisor_ui.gui.board import Board, BoardState, Pusher, camera_pose, nearest_item
 from supervisor_ui.gui.controls import (
@@ -43,8 +46,10 @@ from supervisor_ui.gui.controls import (
     PLAIN_ACTIONS,
     WINDOW_CHOICES,
     MoveKind,
+    Outcome,
     TabletControls,
     control,
+    too_late,
     window_label,
 )
 from supervisor_ui.gui.supervisor import GuiSupervisor
@@ -54,6 +59,9 @@ FPS = 25.0
 FOV = math.radians(20.0)
 #: Seconds of game time between two points of the live plots.
 PLOT_EVERY_S = 5.0
+#: How long a page may take to confirm it shows a frame before it is asked again.
+SIGHT_TIMEOUT_S = 5.0
+_NOT_ON_SCREEN = re.compile(r"^proposal (\d+) is not on screen")
 MOVE_LABELS: dict[MoveKind, str] = {
     "move_close": "close to",
     "move_to": "to (touching)",
@@ -73,6 +81,7 @@ class Frame:
     status: str
     bubble: str
     has_proposal: bool
+    proposal_id: int | None
     hint: str
     log: str
     started: bool
@@ -98,21 +107,14 @@ class ClientPanel:
         self.take_over.on_click(lambda ev: self.app.take_over(self.id))
         self.status = gui.add_html("")
         self.bubble = gui.add_html("")
-        with gui.add_folder("Your answer", expand_by_default=True):
-            self.cancel = gui.add_button(
-                "Cancel", color="red", disabled=True, hint="Wrong, don't do it (-1). Esc"
-            )
-            self.skip = gui.add_button(
-                "Not now", color="yellow", disabled=True, hint="Fine, but wait (+1 wait). N"
-            )
-            self.do_it = gui.add_button(
-                "Do it", color="green", disabled=True, hint="Execute now (+1). Space"
-            )
-        self.remove = gui.add_button("Remove this memory...", color="gray", disabled=True)
-        self.cancel.on_click(lambda ev: self.app.respond(self.id, "cancel"))
-        self.skip.on_click(lambda ev: self.app.respond(self.id, "skip"))
-        self.do_it.on_click(lambda ev: self.app.respond(self.id, "do_it"))
-        self.remove.on_click(lambda ev: self.app.confirm_remove(self.id))
+        self.answer_folder = gui.add_folder("Your answer", expand_by_default=True)
+        self._answer_order = self.answer_folder.order
+        self.answers_pid: int | None = None
+        """The proposal the answer buttons were made for (None: no proposal, disabled buttons)."""
+        self.sighted_pid: int | None = None
+        """The proposal this page confirmed it shows (keys answer this one, never a newer one)."""
+        self._sight_asked: tuple[int | None, bool] | None = None
+        self.cancel, self.skip, self.do_it, self.remove = self._make_answers(None)
 
         tabs = gui.add_tab_group()
         with tabs.add_tab("Teach"):
@@ -184,28 +186,7 @@ class ClientPanel:
             *self.teach.values(), self.clear, self.start, self.next_round, self.condition, self.window,
             self.child_speed, self.save, self.load, self.reset, self.move_kind, self.mark,
         ]  # fmt: skip
-        ids = {
-            k: _uuid(b)
-            for k, b in (("cancel", self.cancel), ("skip", self.skip), ("do_it", self.do_it))
-        }
-        touch = [
-            u
-            for u in (
-                _uuid(b) for b in (*self.teach.values(), self.clear, self.take_over, self.start)
-            )
-            if u
-        ]
-        big = [u for u in ids.values() if u]
-        grid = [u for u in (_uuid(b) for b in (*self.teach.values(), self.clear)) if u]
-        self.style = gui.add_html(
-            panels.big_button_css(
-                big=big,
-                row=big if len(big) == 3 else [],
-                touch=touch,
-                grid=grid,
-                dark_text=[ids["skip"]] if ids["skip"] else [],
-            )
-        )
+        self.style = gui.add_html(self._css())
         hotkeys: tuple[tuple[str, HotkeyKey, str], ...] = (
             ("Do it", "space", "do_it"),
             ("Cancel", "escape", "cancel"),
@@ -219,12 +200,87 @@ class ClientPanel:
             )
             cmd.on_trigger(self._hotkey(response))
 
+    # ------------------------------------------------------------------------ answer buttons
+    def _make_answers(self, pid: int | None) -> tuple[viser.GuiButtonHandle, ...]:
+        """Answer buttons made for proposal ``pid``: a press on them answers that proposal and no
+        other. A new proposal gets new buttons, so a press meant for one that just ran (the click
+        was on its way) can never land on the next one: the session sees the id the page showed."""
+        gui = self.client.gui
+        off = pid is None
+        o = self._answer_order
+        with self.answer_folder:
+            cancel = gui.add_button(
+                "Cancel",
+                color="red",
+                disabled=off,
+                hint="Wrong, don't do it (-1). Esc",
+                order=o + 0.1,
+            )
+            skip = gui.add_button(
+                "Not now",
+                color="yellow",
+                disabled=off,
+                hint="Fine, but wait (+1 wait). N",
+                order=o + 0.2,
+            )
+            do_it = gui.add_button(
+                "Do it", color="green", disabled=off, hint="Execute now (+1). Space", order=o + 0.3
+            )
+        remove = gui.add_button("Remove this memory...", color="gray", disabled=off, order=o + 0.5)
+        cancel.on_click(lambda ev: self.app.respond(self.id, "cancel", pressed=pid))
+        skip.on_click(lambda ev: self.app.respond(self.id, "skip", pressed=pid))
+        do_it.on_click(lambda ev: self.app.respond(self.id, "do_it", pressed=pid))
+        remove.on_click(lambda ev: self.app.confirm_remove(self.id, pressed=pid))
+        self.answers_pid = pid
+        return cancel, skip, do_it, remove
+
+    def _renew_answers(self, pid: int | None) -> None:
+        old = (self.cancel, self.skip, self.do_it, self.remove)
+        self.cancel, self.skip, self.do_it, self.remove = self._make_answers(pid)
+        for b in old:
+            self.push.forget(b)
+            b.remove()
+        self.push.set(self.style, "content", self._css())
+
+    def _css(self) -> str:
+        ids = {
+            k: _uuid(b)
+            for k, b in (("cancel", self.cancel), ("skip", self.skip), ("do_it", self.do_it))
+        }
+        touch = [
+            u
+            for u in (
+                _uuid(b)
+                for b in (*self.teach.values(), self.clear, self.take_over, self.start, self.remove)
+            )
+            if u
+        ]
+        big = [u for u in ids.values() if u]
+        grid = [u for u in (_uuid(b) for b in (*self.teach.values(), self.clear)) if u]
+        return panels.big_button_css(
+            big=big,
+            row=big if len(big) == 3 else [],
+            touch=touch,
+            grid=grid,
+            dark_text=[ids["skip"]] if ids["skip"] else [],
+        )
+
+    def _ask_sight(self, pid: int | None, acting: bool) -> None:
+        """After this frame's messages, ask the page to answer: once it has, it shows them (the
+        messages are handled in order), so the proposal could be seen and the panel is live."""
+        key = (pid, acting)
+        if self._sight_asked == key:
+            return
+        self._sight_asked = key
+        if acting:
+            self.app.ask_sight(self, pid)
+
     # ------------------------------------------------------------------------ callbacks
     def _press(self, action: str) -> Callable[[Any], None]:
         return lambda ev: self.app.press(self.id, action)
 
     def _hotkey(self, response: str) -> Callable[[Any], None]:
-        return lambda ev: self.app.hotkey(self.id, response)
+        return lambda ev: self.app.hotkey(self.id, response, pressed=self.sighted_pid)
 
     def _move_kind_changed(self, ev: Any) -> None:
         if ev.client_id is not None:
@@ -251,6 +307,8 @@ class ClientPanel:
         p.set(self.take_over, "visible", not acting)
         p.set(self.status, "content", f.status)
         p.set(self.bubble, "content", f.bubble)
+        if f.proposal_id != self.answers_pid:
+            self._renew_answers(f.proposal_id)
         for b in (self.cancel, self.skip, self.do_it, self.remove):
             p.set(b, "disabled", not (acting and f.has_proposal))
         for w in self.acting_widgets:
@@ -271,6 +329,7 @@ class ClientPanel:
             p.set(self.condition, "value", v.condition)
             if v.window_s in WINDOW_CHOICES:
                 p.set(self.window, "value", window_label(v.window_s))
+        self._ask_sight(f.proposal_id, acting)
 
     def update_plots(
         self, data: tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -299,6 +358,14 @@ class TabletApp:
         self.memory_path = memory_path or Path("memory.json")
         self.fps = fps
         self.controls = TabletControls(animals=web.animals, items=web.names)
+        # the interlock holds until the acting page confirms it shows the session, and proposals
+        # count down only once it shows them (see ask_sight)
+        self._ready_client: int | None = None
+        self._sight_seq = itertools.count(1)
+        self._sight_last: dict[int, int] = {}
+        self._sight_pool = ThreadPoolExecutor(max_workers=4, thread_name_prefix="tablet-sight")
+        self.supervisor.ready = self._acting_page_ready
+        self.supervisor.confirms_sight = True
         self.radii = {i.name: i.radius for i in web.items}
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.server.gui.configure_theme(
@@ -363,6 +430,7 @@ class TabletApp:
         self.supervisor.wake.set()
         if self._thread is not None:
             self._thread.join(2.0)
+        self._sight_pool.shutdown(wait=False, cancel_futures=True)
         self.server.stop()
 
     # ------------------------------------------------------------------------ browsers
@@ -410,6 +478,34 @@ class TabletApp:
         self.supervisor.roles.take_over(client)
         self.supervisor.wake.set()
 
+    # ------------------------------------------------------------------------ what the page shows
+    def _acting_page_ready(self) -> bool:
+        acting = self.supervisor.roles.acting
+        return acting is not None and acting == self._ready_client
+
+    def ask_sight(self, panel: ClientPanel, pid: int | None) -> None:
+        """Ask ``panel``'s page to answer once it has handled this frame (render thread)."""
+        self._sight_pool.submit(self._sight, panel, pid, next(self._sight_seq))
+
+    def _sight(self, panel: ClientPanel, pid: int | None, seq: int) -> None:
+        """The round trip: viser handles a page's messages in order, so when the page answers a
+        read of its storage, it has drawn everything sent before (the panel, the proposal)."""
+        try:
+            panel.client.local_storage.get_item("sandtray-sight", timeout=SIGHT_TIMEOUT_S)
+        except (RuntimeError, TimeoutError):
+            panel._sight_asked = None  # gone, or too slow: ask again next frame
+            return
+        if seq < self._sight_last.get(panel.id, 0) or not self.supervisor.roles.may_act(panel.id):
+            return
+        self._sight_last[panel.id] = seq
+        panel.sighted_pid = pid
+        current = self.supervisor.tracker.current
+        if pid is not None and current is not None and current.id == pid:
+            # queued before the page counts as ready: both reach the session in one poll
+            self.supervisor.submit(Seen(pid))
+        self._ready_client = panel.id
+        self.supervisor.wake.set()
+
     # ------------------------------------------------------------------------ inputs -> commands
     def _submit(self, commands: list[Command]) -> None:
         if commands:
@@ -420,19 +516,41 @@ class TabletApp:
         v = self.supervisor.view
         return v.alive if v is not None else frozenset(self.web.names)
 
-    def respond(self, client: int, response: Response) -> None:
-        if self.supervisor.roles.may_act(client):
-            self._submit(self.controls.respond(response, self.supervisor.tracker.current))
+    def respond(self, client: int, response: Response, *, pressed: int | None) -> None:
+        """An answer button of proposal ``pressed`` (None: the disabled set, no proposal)."""
+        if not self.supervisor.roles.may_act(client) or pressed is None:
+            return
+        tracker = self.supervisor.tracker
+        current = tracker.current
+        out = self.controls.respond(
+            response, current, pressed=pressed, ended=tracker.ended.get(pressed)
+        )
+        if current is None or current.id != pressed:
+            self._say_too_late(pressed)
+        self._submit(out)
 
-    def hotkey(self, client: int, response: str) -> None:
-        """Space / Esc / N. Esc with no proposal on screen clears the selection instead."""
+    def _say_too_late(self, pid: int) -> None:
+        """Tell the supervisor, in the bubble, that their press came after proposal ``pid`` ended."""
+        tracker = self.supervisor.tracker
+        current = tracker.current
+        v = self.supervisor.view
+        tracker.outcome = Outcome(
+            too_late(tracker.ended.get(pid)),
+            "bad",
+            None if current is None else current.id,
+            v.t if v is not None else 0.0,
+        )
+
+    def hotkey(self, client: int, response: str, *, pressed: int | None) -> None:
+        """Space / Esc / N, for the proposal this page confirmed it shows. Esc with no proposal on
+        screen clears the selection instead."""
         if not self.supervisor.roles.may_act(client):
             return
-        if self.supervisor.tracker.current is None:
+        if self.supervisor.tracker.current is None and pressed is None:
             if response == "cancel":
                 self._submit(self.controls.clear())
             return
-        self._submit(self.controls.respond(response, self.supervisor.tracker.current))  # type: ignore[arg-type]
+        self.respond(client, response, pressed=pressed)  # type: ignore[arg-type]
 
     def tap_item(self, name: str, client: int) -> None:
         if self.supervisor.roles.may_act(client):
@@ -513,7 +631,14 @@ class TabletApp:
 
     # ------------------------------------------------------------------------ confirmations
     def _confirm(
-        self, client: int, title: str, text: str, yes: str, on_yes: Callable[[], None]
+        self,
+        client: int,
+        title: str,
+        text: str,
+        yes: str,
+        on_yes: Callable[[], None],
+        *,
+        on_keep: Callable[[], None] | None = None,
     ) -> None:
         with self._panels_lock:
             panel = self._panels.get(client)
@@ -530,17 +655,28 @@ class TabletApp:
             modal.close()
             on_yes()
 
-        keep.on_click(lambda ev: modal.close())
+        @keep.on_click
+        def _(ev: Any) -> None:
+            modal.close()
+            if on_keep is not None:
+                on_keep()
 
-    def confirm_remove(self, client: int) -> None:
-        p = self.supervisor.tracker.current
-        if p is None:
+    def confirm_remove(self, client: int, *, pressed: int | None) -> None:
+        """Ask before removing; the proposal's countdown stops while the dialog is open."""
+        if not self.supervisor.roles.may_act(client) or pressed is None:
             return
+        p = self.supervisor.tracker.current
+        if p is None or p.id != pressed:
+            self._say_too_late(pressed)
+            self.supervisor.wake.set()
+            return
+        self._submit(self.controls.hold(p, time.monotonic()))
         self._confirm(
             client, "Remove this memory?",
             f"Delete the robot's memory closest to **{p.sentence}** here, so it stops proposing it "
             "in situations like this one. This cannot be undone.",
-            "Remove it", lambda: self._submit(self.controls.respond("remove", p)),
+            "Remove it", lambda: self.respond(client, "remove", pressed=pressed),
+            on_keep=lambda: self.clear(client),
         )  # fmt: skip
 
     def confirm_next_round(self, client: int) -> None:
@@ -598,6 +734,7 @@ class TabletApp:
                 condition=v.condition if v is not None else "supervised",
             ),
             has_proposal=proposal is not None,
+            proposal_id=None if proposal is None else proposal.id,
             hint=panels.hint_html(fb.text if fb else None, fb.tone if fb else "info"),
             log=panels.log_html(list(self._log)),
             started=self._started,
@@ -691,7 +828,11 @@ class TabletApp:
                     t, float(ev.get("duration", 0.0)),
                 )  # fmt: skip
         elif kind == "error" and ev.get("source") == "supervisor":
-            self._errors.append((self.supervisor.roles.acting, str(ev.get("message"))))
+            late = _NOT_ON_SCREEN.match(str(ev.get("message")))
+            if late is not None:  # a press that crossed the proposal's end: say so in the bubble
+                self._say_too_late(int(late.group(1)))
+            else:
+                self._errors.append((self.supervisor.roles.acting, str(ev.get("message"))))
         elif kind == "control" and ev.get("name") == "resume":
             self._started = True
         while st >= self._next_plot_t:

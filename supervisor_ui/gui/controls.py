@@ -71,16 +71,28 @@ _RESPONSE_TEXT: dict[str, tuple[str, Literal["ok", "wait", "bad", "info"]]] = {
 }
 
 
+def too_late(ended: str | None) -> str:
+    """What the tablet says when a press arrives for a proposal that is no longer on screen."""
+    how = {
+        "none": "it already ran", "do_it": "it already ran", "cancel": "it was already cancelled",
+        "skip": "it was already answered (not now)", "remove": "its memory was already removed",
+        "withheld": "it was held (nobody was supervising)",
+    }.get(ended or "", "it was withdrawn")  # fmt: skip
+    return f"Too late: {how}. Nothing else was answered."
+
+
 class ProposalTracker:
     """The proposal on screen and the latest outcome, followed from the event stream.
 
     Fed on the session thread (``observe``) and read on the render thread; the two fields are replaced
-    whole, never mutated, so a reader always sees a consistent proposal.
+    whole, never mutated, so a reader always sees a consistent proposal. :attr:`ended` remembers how
+    recent proposals ended, so a late press can be told what happened to the one it was meant for.
     """
 
     def __init__(self) -> None:
         self.current: ProposalView | None = None
         self.outcome: Outcome | None = None
+        self.ended: dict[int, str] = {}
 
     def observe(self, ev: Mapping[str, Any]) -> bool:
         """Update from one event; True if what the tablet shows changed."""
@@ -94,14 +106,24 @@ class ProposalTracker:
                 return True
             self.current = ProposalView.from_event(ev)
             return True
-        if kind == "countdown_stopped":
+        if kind in ("countdown_stopped", "countdown_started"):
             cur = self.current
             if cur is not None and cur.id == ev.get("proposal"):
-                self.current = dataclasses.replace(cur, deadline=None)
+                deadline = ev.get("deadline")
+                self.current = dataclasses.replace(
+                    cur,
+                    deadline=None if deadline is None else float(deadline),
+                    awaits_sight=False,
+                    window_start=t if deadline is not None else cur.window_start,
+                )
                 return True
             return False
         if kind == "response":
             pid = ev.get("proposal")
+            if pid is not None:
+                self.ended[int(pid)] = str(ev.get("response"))
+                if len(self.ended) > 200:
+                    self.ended.pop(next(iter(self.ended)))
             cur = self.current
             if cur is not None and cur.id == pid:
                 self.current = None
@@ -194,9 +216,23 @@ class TabletControls:
         self._lock = threading.RLock()
 
     # ------------------------------------------------------------------------ responses
-    def respond(self, response: Response, proposal: ProposalView | None) -> list[Command]:
-        """Cancel / Not now / Do it / Remove for the proposal on screen."""
+    def respond(
+        self,
+        response: Response,
+        proposal: ProposalView | None,
+        *,
+        pressed: int | None = None,
+        ended: str | None = None,
+    ) -> list[Command]:
+        """Cancel / Not now / Do it / Remove for the proposal on screen.
+
+        ``pressed``: the id of the proposal the supervisor's page showed when they pressed. If that
+        is not the proposal on screen any more, nothing is answered (a late *Do it* must never land on
+        the next proposal) and :attr:`feedback` says what became of it (``ended``: its response)."""
         with self._lock:
+            if pressed is not None and (proposal is None or proposal.id != pressed):
+                self.feedback = Feedback(too_late(ended), "bad")
+                return []
             if proposal is None:
                 self.feedback = Feedback("No proposal on screen", "bad")
                 return []
@@ -224,32 +260,41 @@ class TabletControls:
             comp = self.composition
             if comp is not None and comp.armed == "draw_attention":
                 return out + self._send(f"draw_attention:{name}", {name}, alive)
-            if comp is None or comp.subject is None:
+            if comp is None or comp.subject is None or comp.subject not in self.animals:
                 if name not in self.animals:
+                    # a plant: only something to draw attention to (it is marked as a feature only
+                    # with "Taps mark features" on, so a mis-tap never joins the next action)
+                    if comp is not None and comp.subject == name:
+                        return out + self._deselect(comp, now)
                     out += self._start(proposal, now)
-                    return out + self._toggle_feature(name, proposal, now)
+                    assert self.composition is not None
+                    self.composition.subject = name
+                    self.feedback = Feedback(f"{name}: press Draw attention, or tap an animal")
+                    return out
                 if name not in alive:
                     self.feedback = Feedback(f"The {name} is dead: it cannot move", "bad")
                     return out
                 out += self._start(proposal, now)
                 assert self.composition is not None
                 self.composition.subject = name
-                self.composition.features.add(name)
                 self.feedback = Feedback(
                     f"{name}: now tap the item to move it {_kind_words(self.move_kind)}, or a teaching button"
                 )
                 return out
             if name == comp.subject:
-                comp.subject = None
-                comp.features.discard(name)
-                comp.touched_at = now
-                if not comp.features and comp.correcting is None:
-                    return out + self._abandon()
-                self.feedback = Feedback("Deselected")
-                return out
+                return out + self._deselect(comp, now)
             return out + self._send(
                 f"{self.move_kind}:{comp.subject}:{name}", {comp.subject, name}, alive
             )
+
+    def _deselect(self, comp: Composition, now: float) -> list[Command]:
+        """The chosen item tapped again: unchoose it (and stop composing if nothing is left)."""
+        comp.subject = None
+        comp.touched_at = now
+        if not comp.features and comp.correcting is None:
+            return self._abandon()
+        self.feedback = Feedback("Deselected")
+        return []
 
     def drop(
         self,
@@ -314,6 +359,11 @@ class TabletControls:
                 return out
             return out + self._send(action, set(), alive)
 
+    def hold(self, proposal: ProposalView, now: float) -> list[Command]:
+        """Stop the proposal's countdown while the supervisor decides (a confirmation dialog)."""
+        with self._lock:
+            return self._start(proposal, now)
+
     def clear(self) -> list[Command]:
         """The Clear button (or Esc with no proposal on screen)."""
         with self._lock:
@@ -352,8 +402,9 @@ class TabletControls:
             return []
         comp = Composition(touched_at=now)
         if proposal is not None:
+            # its countdown stops, but its items are not pre-marked: a command carries only the
+            # items the supervisor marked themselves
             comp.correcting = proposal.id
-            comp.features = set(proposal.highlights) & self.items
         self.composition = comp
         return [Selecting(True, hold_proposal=proposal is not None)]
 

@@ -12,7 +12,7 @@ import queue
 import threading
 import time
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from sandtray.supervision import Command, SessionView
@@ -28,7 +28,11 @@ class GuiSupervisor:
     """The supervisor that the tablet's browsers share.
 
     ``attending`` is the safety interlock: true while an acting browser is connected (see
-    :class:`~supervisor_ui.gui.controls.Roles`), so with every browser closed the robot holds.
+    :class:`~supervisor_ui.gui.controls.Roles`) and :attr:`ready` (its page has drawn the panel), so
+    with every browser closed the robot holds. It changes only in :meth:`poll`, together with the
+    commands handed over, so a page that comes back and the :class:`~sandtray.supervision.Seen` of the
+    proposal it shows reach the session in the same tick: nothing runs by itself before the
+    supervisor has had a full window.
     """
 
     def __init__(self, roles: Roles | None = None) -> None:
@@ -49,11 +53,16 @@ class GuiSupervisor:
         """How long each :meth:`poll` took (it must never block the game loop)."""
         self.seen_at: dict[int, float] = {}
         """Proposal id -> ``time.time()`` when its event reached the tablet (for latency figures)."""
+        self.ready: Callable[[], bool] = lambda: True
+        """Whether the acting browser's page shows the session (the tablet app sets it)."""
+        self.confirms_sight = False
+        """True once a tablet app drives this supervisor: proposals wait for its Seen to count down."""
+        self._attending = False
 
     # ------------------------------------------------------------------------- Supervisor
     @property
     def attending(self) -> bool:
-        return self.roles.attending
+        return self._attending
 
     def observe(self, event: Mapping[str, Any]) -> None:
         ev = dict(event)
@@ -71,6 +80,7 @@ class GuiSupervisor:
         now = time.time()
         self.view = view
         self.view_at = time.monotonic()
+        self._attending = self.roles.attending and self.ready()
         out: list[Command] = []
         while True:
             try:

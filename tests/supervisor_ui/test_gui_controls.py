@@ -55,6 +55,17 @@ def test_only_the_first_response_to_a_proposal_counts(controls: TabletControls) 
     assert controls.respond("skip", proposal(8)) == [Respond(8, "skip")]
 
 
+def test_a_late_press_answers_nothing_else(controls: TabletControls) -> None:
+    # Do it pressed on #7, which ran by itself meanwhile; #8 is on screen now
+    assert controls.respond("do_it", proposal(8), pressed=7, ended="none") == []
+    assert controls.feedback is not None and controls.feedback.text.startswith(
+        "Too late: it already ran"
+    )
+    assert controls.respond("cancel", None, pressed=7, ended="withheld") == []
+    assert controls.feedback is not None and "held" in controls.feedback.text
+    assert controls.respond("cancel", proposal(8), pressed=8) == [Respond(8, "cancel")]
+
+
 def test_no_proposal_no_command(controls: TabletControls) -> None:
     assert controls.respond("cancel", None) == []
     assert controls.feedback is not None and controls.feedback.tone == "bad"
@@ -102,16 +113,43 @@ def test_marking_a_feature_twice_unmarks_it(controls: TabletControls) -> None:
     assert controls.snapshot()[1] == frozenset()
 
 
-def test_correcting_preselects_the_robots_features_and_stops_its_countdown(
+def test_correcting_stops_the_countdown_and_carries_only_what_the_supervisor_marked(
     controls: TabletControls,
 ) -> None:
     p = proposal(highlights=("eagle", "mouse", "gaze"))
     assert controls.tap_item("frog", proposal=p, alive=ALIVE, now=0.0) == [
         Selecting(True, hold_proposal=True)
     ]
+    assert controls.snapshot()[1] == frozenset()  # the proposal's items are not marked for you
     out = controls.tap_item("fly", proposal=p, alive=ALIVE, now=0.5)
-    assert out == [Select("move_close:frog:fly", ("eagle", "fly", "frog", "gaze", "mouse"))]
+    assert out == [Select("move_close:frog:fly", ("fly", "frog"))]
     assert controls.respond("do_it", p) == []  # the correction answered the proposal
+
+
+def test_a_tap_on_a_plant_is_never_a_feature_of_the_next_action(controls: TabletControls) -> None:
+    controls.tap_item("flower-1", proposal=None, alive=ALIVE, now=0.0)  # a mis-tap, marking off
+    assert controls.snapshot()[1] == frozenset()
+    assert controls.press("congratulate", proposal=None, alive=ALIVE, now=0.2) == [
+        Select("congratulate", ())
+    ]
+    controls.tap_item("flower-1", proposal=None, alive=ALIVE, now=0.3)  # or attention to it
+    assert controls.press("draw_attention", proposal=None, alive=ALIVE, now=0.4) == [
+        Select("draw_attention:flower-1", ("flower-1",))
+    ]
+
+
+def test_marks_are_cleared_by_each_action(controls: TabletControls) -> None:
+    controls.set_mark_features(True)
+    controls.tap_item("wolf", proposal=None, alive=ALIVE, now=0.0)
+    assert controls.press("encourage", proposal=None, alive=ALIVE, now=0.1) == [
+        Select("encourage", ("wolf",))
+    ]
+    assert controls.press("congratulate", proposal=None, alive=ALIVE, now=0.2) == [
+        Select("congratulate", ())
+    ]
+    controls.tap_item("wolf", proposal=proposal(), alive=ALIVE, now=0.3)
+    controls.respond("cancel", proposal(), pressed=7)
+    assert controls.snapshot()[1] == frozenset()  # an answer ends the marking too
 
 
 def test_tapping_the_chosen_animal_again_deselects_it(controls: TabletControls) -> None:
@@ -283,6 +321,23 @@ def test_the_camera_shows_the_whole_board_and_taps_map_back() -> None:
     assert nearest_item((0.31, 0.4), positions, radii, exclude="eagle") == "mouse"
 
 
+def test_the_interlock_holds_until_the_acting_page_shows_the_session() -> None:
+    from sandtray.supervision import Seen
+
+    sup = GuiSupervisor()
+    ready = {"yes": False}
+    sup.ready = lambda: ready["yes"]
+    sup.roles.connect(1)
+    assert not sup.attending  # it changes only when the session polls
+    view = None
+    sup.poll(view)  # type: ignore[arg-type]
+    assert not sup.attending  # connected, but the page has not drawn the panel yet
+    sup.submit(Seen(3))
+    ready["yes"] = True
+    assert not sup.attending
+    assert list(sup.poll(view)) == [Seen(3)] and sup.attending  # together, in one poll  # type: ignore[arg-type]
+
+
 # ------------------------------------------------------------------------------ against a real session
 def test_the_gui_supervisor_drives_a_real_session_on_its_thread() -> None:
     features, catalogue = FeatureSpace(WEB), ActionCatalogue(WEB)
@@ -324,6 +379,6 @@ def test_the_gui_supervisor_drives_a_real_session_on_its_thread() -> None:
     session.tick()
     reward = [e for e in session.log.events if e["type"] == "reward"][-1]
     assert reward["source"] == "teacher" and reward["action"] == "move_close:frog:dragonfly"
-    assert {"frog", "dragonfly", "eagle", "mouse"} <= set(reward["highlights"])
+    assert set(reward["highlights"]) == {"frog", "dragonfly"}  # nothing of the proposal's
     assert [e["response"] for e in session.log.events if e["type"] == "response"] == ["superseded"]
     assert max(sup.poll_seconds) < 0.01

@@ -1,0 +1,77 @@
+"""Every answer is the answer to what the supervisor saw, and the supervisor always gets the full
+window: a real server, a real session, headless Chromium."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from tests.browser.conftest import TIMEOUT_S, Tablet, wait_until
+
+
+def _shown(t: Tablet, page: Any, index: int = 0) -> dict[str, Any]:
+    """The ``index``-th proposal, once its bubble is on the page and its countdown runs."""
+    ev = wait_until(lambda: t.events("proposal")[index:], what="a proposal")[0]
+    page.locator(f'.st-bubble[data-pid="{ev["id"]}"]').wait_for(timeout=TIMEOUT_S * 1000)
+    return ev
+
+
+def test_a_late_press_answers_nothing_else_and_says_so(make_tablet: Any, browser: Any) -> None:
+    t = make_tablet(window_s=1.5)
+    page = t.open(browser)
+    first = _shown(t, page)
+    wait_until(lambda: t.events("countdown_started", proposal=first["id"]), what="its countdown")
+    panel = t.app._panels[t.client_of(page)]
+    panel.update = lambda frame, app: None  # the page lags: it still shows the first proposal
+    wait_until(lambda: t.events("response", proposal=first["id"], response="none"),
+               what="the first proposal to run by itself")  # fmt: skip
+    second = wait_until(lambda: t.events("proposal")[1:], what="a second proposal")[0]
+    assert not t.events("countdown_started", proposal=second["id"])  # not on the page yet
+    page.get_by_role("button", name="Do it").click(timeout=TIMEOUT_S * 1000)  # meant for the first
+    wait_until(lambda: (o := t.supervisor.tracker.outcome) is not None and "Too late" in o.text,
+               what="the press to be refused")  # fmt: skip
+    del panel.update  # the page catches up
+    page.locator(".st-outcome", has_text="Too late: it already ran").wait_for(timeout=TIMEOUT_S * 1000)
+    page.locator(f'.st-bubble[data-pid="{second["id"]}"]').wait_for(timeout=TIMEOUT_S * 1000)
+    assert not t.events("response", proposal=second["id"])
+    assert not t.events("reward", proposal=second["id"])
+    assert not t.events("error")
+    t.shot(page, "tablet-too-late")
+    assert t.errors == []
+
+
+def test_after_a_reconnect_nothing_runs_before_a_full_window(
+    make_tablet: Any, browser: Any
+) -> None:
+    window = 5.0
+    t = make_tablet(window_s=window)
+    page = t.open(browser)
+    first = _shown(t, page)
+    wait_until(lambda: t.events("countdown_started", proposal=first["id"]), what="its countdown")
+    page.context.close()  # every page closes: nobody supervises
+    t.pages.clear()
+    wait_until(lambda: t.events("supervision_lost"), what="the robot to hold")
+    t.open(browser)  # the tablet comes back before the first deadline
+    resumed = wait_until(lambda: t.events("supervision_resumed"), what="supervision to resume")[0]
+    answer = wait_until(lambda: t.events("response", proposal=first["id"]),
+                        timeout=window + TIMEOUT_S, what="the proposal to end")[0]  # fmt: skip
+    if answer["response"] == "none":  # it ran by itself: a full window after the page came back
+        run = t.events("execute", proposal=first["id"])[0]
+        assert run["t"] >= resumed["t"] + window - 0.11
+        again = t.events("countdown_started", proposal=first["id"])
+        assert len(again) == 2 and again[1]["t"] >= resumed["t"] - 1e-9
+    else:  # its window ended while nobody watched: held, never executed
+        assert answer["response"] == "withheld" and not t.events("execute")
+    assert t.errors == []
+
+
+def test_a_proposal_counts_down_only_once_the_page_shows_it(make_tablet: Any, browser: Any) -> None:
+    t = make_tablet(window_s=1.0)
+    page = t.open(browser)
+    first = wait_until(lambda: t.events("proposal"), what="a proposal")[0]
+    assert first["deadline"] is None and first["awaits_sight"]
+    started = wait_until(lambda: t.events("countdown_started", proposal=first["id"]),
+                         what="the page to show it")[0]  # fmt: skip
+    page.locator(f'.st-bubble[data-pid="{first["id"]}"]').wait_for(timeout=TIMEOUT_S * 1000)
+    run = wait_until(lambda: t.events("execute", proposal=first["id"]), what="it to run")[0]
+    assert run["t"] >= started["t"] + 1.0 - 1e-9
+    assert t.errors == []

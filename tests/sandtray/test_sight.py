@@ -1,0 +1,70 @@
+"""A supervisor whose page can lag gets the full window, counted from when their page shows the
+proposal (:class:`~sandtray.supervision.Seen`), never a shorter one."""
+
+from __future__ import annotations
+
+from sandtray.supervision import Seen, Selecting
+from tests.sandtray.conftest import ScriptedSupervisor, events, run_for
+
+
+class SightedSupervisor(ScriptedSupervisor):
+    """A scripted supervisor that, like the tablet, confirms when a proposal is on its screen."""
+
+    confirms_sight = True
+
+
+def test_a_proposal_waits_until_the_page_shows_it(make_session) -> None:
+    sup = SightedSupervisor()
+    session = make_session(supervisor=sup)
+    run_for(session, 10.0)  # the page never shows it: it never runs by itself
+    (proposal,) = events(session, "proposal")
+    assert proposal["deadline"] is None and proposal["awaits_sight"] is True
+    assert session.view().proposal is not None and session.view().proposal.awaits_sight
+    assert not events(session, "execute")
+    sup.at[session.t] = [Seen(proposal["id"])]
+    shown_at = session.t
+    run_for(session, 1.9)
+    assert not events(session, "execute")  # the full 2 s window from when it was seen
+    (started,) = events(session, "countdown_started")
+    assert started["deadline"] == round(shown_at + 0.1 + 2.0, 9)
+    run_for(session, 0.5)
+    (run,) = events(session, "execute")
+    assert run["proposal"] == proposal["id"] and run["t"] == started["deadline"]
+
+
+def test_seen_again_after_a_reconnect_gives_a_full_window_again(make_session) -> None:
+    sup = SightedSupervisor(at={0.0: []})
+    session = make_session(supervisor=sup)
+    session.tick()
+    pid = events(session, "proposal")[0]["id"]
+    sup.at[session.t] = [Seen(pid)]
+    run_for(session, 1.5)  # 0.5 s left
+    sup.at[session.t] = [Seen(pid)]  # the page came back: a full window from now
+    again = session.t
+    run_for(session, 1.8)
+    assert not events(session, "execute")
+    first, second = events(session, "countdown_started")
+    assert second["deadline"] == round(again + 0.1 + 2.0, 9) > first["deadline"]
+    run_for(session, 0.5)
+    assert events(session, "execute")[0]["proposal"] == pid
+
+
+def test_a_stale_or_held_seen_changes_nothing(make_session) -> None:
+    sup = SightedSupervisor()
+    session = make_session(supervisor=sup)
+    session.tick()
+    pid = events(session, "proposal")[0]["id"]
+    sup.at[session.t] = [Seen(pid + 5), Selecting(True, hold_proposal=True)]
+    run_for(session, 0.3)
+    assert events(session, "countdown_stopped")
+    sup.at[session.t] = [Seen(pid)]  # the supervisor is correcting it: it keeps waiting for them
+    run_for(session, 5.0)
+    assert not events(session, "countdown_started") and not events(session, "execute")
+    assert not events(session, "error")
+
+
+def test_without_sight_the_countdown_starts_with_the_proposal(make_session) -> None:
+    session = make_session(supervisor=ScriptedSupervisor())
+    session.tick()
+    (proposal,) = events(session, "proposal")
+    assert proposal["deadline"] == proposal["t"] + 2.0 and "awaits_sight" not in proposal
