@@ -102,7 +102,7 @@ class Checkpointer:
     the last checkpoint and at least ``every_s`` of wall time passed, keeps the ``keep`` newest.
     """
 
-    CHANGES = frozenset({"reward", "memory_remove", "control"})
+    CHANGES = frozenset({"reward", "memory_remove", "undo", "control"})
 
     def __init__(self, folder: Path, *, every_s: float = 1.0, keep: int = 2) -> None:
         self.dir = folder / CHECKPOINTS
@@ -400,7 +400,7 @@ def rebuild_memory(
             inst = learner.add(action, np.asarray(state, dtype=float), mask, float(ev["reward"]))
             mismatches += inst != ev.get("instance") or learner.threshold != ev.get("threshold")
             replayed += 1
-        elif kind == "memory_remove":
+        elif kind in ("memory_remove", "undo"):  # a removed memory, a command taken back
             if ev.get("instance") is not None:
                 learner.remove(int(ev["instance"]))
             replayed += 1

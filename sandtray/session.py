@@ -39,6 +39,7 @@ from sandtray.foodweb import FoodWeb
 from sandtray.game import GameEvent, GameRules, SandtrayGame
 from sandtray.supervision import (
     CONDITIONS,
+    UNDO_WINDOW_S,
     ChildTouch,
     Command,
     Control,
@@ -51,6 +52,7 @@ from sandtray.supervision import (
     Selecting,
     SessionView,
     Supervisor,
+    Undo,
 )
 
 #: How many attempts a tick makes to find a proposal that involves no dead animal.
@@ -172,6 +174,8 @@ class Session:
         self._recent: deque[dict[str, Any]] = deque(maxlen=50)
         self._board: Board | None = None
         self._watched = True
+        self._undoable: tuple[int, float, RobotAction, int] | None = None
+        """(round, time, action, instance) of the supervisor's last command, while it can be undone."""
         self.robot_link: RobotLink | None = None
         """A robot outside the process that performs the actions (None: the nominal durations)."""
         for sup in self.supervisors:
@@ -434,6 +438,8 @@ class Session:
             self._child_touch(cmd)
         elif isinstance(cmd, Seen):
             self._seen(cmd)
+        elif isinstance(cmd, Undo):
+            self._undo(cmd)
         elif isinstance(cmd, Selecting):
             if cmd.active != self._selecting:
                 self._selecting = cmd.active
@@ -531,6 +537,31 @@ class Session:
             removed = self.learner.remove_closest(p.action.id, p.state)
             self._emit("memory_remove", proposal=p.id, action=p.action.key, instance=removed)
 
+    def _undo(self, cmd: Undo) -> None:
+        """Take back the last command: stop the robot doing it, forget what it taught, log it."""
+        u = self._undoable
+        if u is None or u[0] != self.round or u[2].key != cmd.action:
+            raise ValueError(f"{cmd.action} is not the last command; only that one can be undone")
+        _, at, action, instance = u
+        if self.t - at > UNDO_WINDOW_S + 1e-9:
+            raise ValueError(f"{cmd.action} was sent more than {UNDO_WINDOW_S:g} s ago")
+        self._undoable = None
+        stopped = False
+        r = self._running
+        if r is not None and r.source == "teacher" and r.action.key == action.key:
+            self._running = None
+            self._emit("robot_interrupted", action=action.key, reason="undo")
+            stopped = True
+        if self._queued is not None and self._queued[0].key == action.key:
+            self._queued = None
+            stopped = True
+        try:
+            self.learner.remove(instance)
+        except (KeyError, ValueError):
+            instance = -1  # already gone (a memory reset or removal in between)
+        self._emit("undo", action=action.key, instance=None if instance < 0 else instance,
+                   stopped=stopped)  # fmt: skip
+
     def _seen(self, cmd: Seen) -> None:
         """The supervisor's page shows the proposal: a full window from now (never a shorter one)."""
         p = self._pending
@@ -565,7 +596,8 @@ class Session:
             self._emit(
                 "response", proposal=p.id, response=how, latency=round(self.t - p.offered_at, 9)
             )
-        self._reward(action, state, mask, 1.0, source="teacher", highlights=list(items))
+        instance = self._reward(action, state, mask, 1.0, source="teacher", highlights=list(items))
+        self._undoable = (self.round, self.t, action, instance)
         if self._running is not None:
             self._queued = (action, items)
             self._emit("queued", action=action.key, until=self._running.ends_at)
@@ -595,7 +627,7 @@ class Session:
         source: str,
         proposal: int | None = None,
         highlights: list[str] | None = None,
-    ) -> None:
+    ) -> int:
         instance = self.learner.add(action.id, state, mask, reward)
         fields: dict[str, Any] = {
             "action": action.key,
@@ -612,6 +644,7 @@ class Session:
         if highlights is not None:
             fields["highlights"] = highlights
         self._emit("reward", **fields)
+        return instance
 
     def _dead_animals(self) -> list[str]:
         return [a for a in self.web.animals if not self.game.is_alive(a)]

@@ -99,7 +99,20 @@ class Seen:
     proposal: int
 
 
-Command = Respond | Select | Selecting | Control | ChildTouch | RobotReport | Seen
+#: How long (game seconds) the supervisor's last command can be taken back with :class:`Undo`.
+UNDO_WINDOW_S = 5.0
+
+
+@dataclass(frozen=True)
+class Undo:
+    """Take back the supervisor's last :class:`Select`, within :data:`UNDO_WINDOW_S`: the robot stops
+    (or never starts) it, the rating it taught is forgotten, and the log records the undo."""
+
+    action: str
+    """The catalogue key of the command being taken back (an undo for anything else is refused)."""
+
+
+Command = Respond | Select | Selecting | Control | ChildTouch | RobotReport | Seen | Undo
 
 
 # ------------------------------------------------------------------------------------ views

@@ -37,12 +37,30 @@ import viser
 import viser.uplot
 from viser._messages import HotkeyKey
 
+from sandtray.actions import sentence_of
 from sandtray.foodweb import FoodWeb
-from sandtray.supervision import CONDITIONS, Command, Response, Seen, SessionView
+from sandtray.supervision import (
+    CONDITIONS,
+    UNDO_WINDOW_S,
+    Command,
+    Response,
+    Seen,
+    Select,
+    SessionView,
+    Undo,
+)
 from supervisor_ui.gui import panels
-from supervisor_ui.gui.board import Board, BoardState, Pusher, camera_pose, nearest_item
+from supervisor_ui.gui.board import (
+    Board,
+    BoardState,
+    Pusher,
+    camera_pose,
+    items_under,
+    nearest_item,
+)
 from supervisor_ui.gui.controls import (
     MOVE_KINDS,
+    Feedback,
     PLAIN_ACTIONS,
     WINDOW_CHOICES,
     MoveKind,
@@ -83,6 +101,8 @@ class Frame:
     has_proposal: bool
     proposal_id: int | None
     hint: str
+    undo: str | None
+    """The sentence of the command that can still be undone."""
     log: str
     started: bool
 
@@ -107,6 +127,10 @@ class ClientPanel:
         self.take_over.on_click(lambda ev: self.app.take_over(self.id))
         self.status = gui.add_html("")
         self.bubble = gui.add_html("")
+        self.undo = gui.add_button(
+            "Undo", color="gray", visible=False, icon=viser.Icon.ARROW_BACK_UP
+        )
+        self.undo.on_click(lambda ev: self.app.undo(self.id))
         self.answer_folder = gui.add_folder("Your answer", expand_by_default=True)
         self._answer_order = self.answer_folder.order
         self.answers_pid: int | None = None
@@ -251,7 +275,14 @@ class ClientPanel:
             u
             for u in (
                 _uuid(b)
-                for b in (*self.teach.values(), self.clear, self.take_over, self.start, self.remove)
+                for b in (
+                    *self.teach.values(),
+                    self.clear,
+                    self.take_over,
+                    self.start,
+                    self.remove,
+                    self.undo,
+                )
             )
             if u
         ]
@@ -307,6 +338,9 @@ class ClientPanel:
         p.set(self.take_over, "visible", not acting)
         p.set(self.status, "content", f.status)
         p.set(self.bubble, "content", f.bubble)
+        p.set(self.undo, "visible", acting and f.undo is not None)
+        if f.undo is not None:
+            p.set(self.undo, "label", f"Undo: {f.undo}")
         if f.proposal_id != self.answers_pid:
             self._renew_answers(f.proposal_id)
         for b in (self.cancel, self.skip, self.do_it, self.remove):
@@ -401,6 +435,8 @@ class TabletApp:
         ) = None
         self._drag: tuple[str, tuple[float, float]] | None = None
         self._started = False
+        self._undo: tuple[str, float] | None = None
+        """(action, until) of the supervisor's last command while it can be undone (monotonic)."""
         self._errors: deque[tuple[int | None, str]] = deque()
         self.frames = 0
         self.frame_seconds: deque[float] = deque(maxlen=2000)
@@ -510,6 +546,21 @@ class TabletApp:
     def _submit(self, commands: list[Command]) -> None:
         if commands:
             self.supervisor.submit(commands)
+            for cmd in commands:
+                if isinstance(cmd, Select):  # the supervisor's own command: undoable for a while
+                    self._undo = (
+                        cmd.action,
+                        time.monotonic() + UNDO_WINDOW_S / max(self.speed, 1e-6),
+                    )
+        self.supervisor.wake.set()
+
+    def undo(self, client: int) -> None:
+        """The Undo button: take back the command just sent (the session checks it is still young)."""
+        u = self._undo
+        if not self.supervisor.roles.may_act(client) or u is None:
+            return
+        self._undo = None
+        self.supervisor.submit(Undo(u[0]))
         self.supervisor.wake.set()
 
     def _alive(self) -> frozenset[str]:
@@ -552,7 +603,18 @@ class TabletApp:
             return
         self.respond(client, response, pressed=pressed)  # type: ignore[arg-type]
 
-    def tap_item(self, name: str, client: int) -> None:
+    def tap_item(self, name: str, client: int, at: tuple[float, float] | None = None) -> None:
+        """A tap on an item; in a cluster (several items under the tap) the supervisor picks."""
+        if not self.supervisor.roles.may_act(client):
+            return
+        v = self.supervisor.view
+        under = items_under(at, v.positions, self.radii) if at is not None and v is not None else []
+        if len(under) > 1:
+            self._pick(client, "Which one did you tap?", under, lambda n: self._tapped(n, client))
+            return
+        self._tapped(name, client)
+
+    def _tapped(self, name: str, client: int) -> None:
         if self.supervisor.roles.may_act(client):
             self._submit(self.controls.tap_item(
                 name, proposal=self.supervisor.tracker.current, alive=self._alive(), now=time.monotonic()
@@ -565,9 +627,43 @@ class TabletApp:
         v = self.supervisor.view
         item = nearest_item((x, y), v.positions, self.radii) if v is not None else None
         if item is not None:
-            self.tap_item(item, client)
+            self.tap_item(item, client, (x, y))
         else:
             self._submit(self.controls.tap_board(time.monotonic()))
+
+    def _pick(
+        self, client: int, title: str, names: list[str], on_pick: Callable[[str], None]
+    ) -> None:
+        """Ask which of the items under a tap was meant (a cluster). The proposal on screen, if any,
+        waits meanwhile: a question must not let it run under the supervisor's fingers."""
+        with self._panels_lock:
+            panel = self._panels.get(client)
+        if panel is None:
+            return
+        p = self.supervisor.tracker.current
+        if p is not None:
+            self._submit(self.controls.hold(p, time.monotonic()))
+        gui = panel.client.gui
+        with gui.add_modal(title) as modal:
+            buttons = []
+            for name in names:
+                b = gui.add_button(panels.item_label(name, self.web), color="indigo")
+                buttons.append(b)
+
+                def chosen(ev: Any, name: str = name) -> None:
+                    modal.close()
+                    on_pick(name)
+
+                b.on_click(chosen)
+            none = gui.add_button("None of these", color="gray")
+            gui.add_html(
+                panels.big_button_css(touch=[u for u in map(_uuid, [*buttons, none]) if u])
+            )
+
+        @none.on_click
+        def _(ev: Any) -> None:
+            modal.close()
+            self.clear(client)
 
     def drag(self, animal: str, phase: str, at: tuple[float, float], client: int) -> None:
         if not self.supervisor.roles.may_act(client):
@@ -583,14 +679,25 @@ class TabletApp:
         else:
             self._drag = None
             v = self.supervisor.view
-            target = (
-                nearest_item(at, v.positions, self.radii, slack=0.03, exclude=animal)
+            under = (
+                items_under(at, v.positions, self.radii, slack=0.03, exclude=animal)
                 if v is not None
-                else None
+                else []
             )
-            self._submit(
-                self.controls.drop(animal, target, proposal=proposal, alive=self._alive(), now=now)
-            )
+            if len(under) > 1:
+                self._pick(
+                    client, f"Move the {animal} to which one?", under,
+                    lambda n: self._dropped(animal, n, client),
+                )  # fmt: skip
+                return
+            self._dropped(animal, under[0] if under else None, client)
+
+    def _dropped(self, animal: str, target: str | None, client: int) -> None:
+        if self.supervisor.roles.may_act(client):
+            self._submit(self.controls.drop(
+                animal, target, proposal=self.supervisor.tracker.current, alive=self._alive(),
+                now=time.monotonic(),
+            ))  # fmt: skip
 
     def press(self, client: int, action: str) -> None:
         if self.supervisor.roles.may_act(client):
@@ -736,6 +843,7 @@ class TabletApp:
             has_proposal=proposal is not None,
             proposal_id=None if proposal is None else proposal.id,
             hint=panels.hint_html(fb.text if fb else None, fb.tone if fb else "info"),
+            undo=self._undoable(),
             log=panels.log_html(list(self._log)),
             started=self._started,
         )
@@ -759,6 +867,13 @@ class TabletApp:
                         )
             except Exception:  # a browser that left mid-frame
                 continue
+
+    def _undoable(self) -> str | None:
+        u = self._undo
+        if u is None or time.monotonic() > u[1]:
+            self._undo = None
+            return None
+        return sentence_of(u[0])
 
     def _submit_expired(self) -> None:
         expired = self.controls.expire(time.monotonic())
@@ -833,6 +948,12 @@ class TabletApp:
                 self._say_too_late(int(late.group(1)))
             else:
                 self._errors.append((self.supervisor.roles.acting, str(ev.get("message"))))
+        elif kind == "undo":
+            self.controls.feedback = Feedback(
+                f"Undone: {sentence_of(str(ev.get('action')))}. The robot forgets it."
+            )
+        elif kind == "round_end":
+            self._undo = None
         elif kind == "control" and ev.get("name") == "resume":
             self._started = True
         while st >= self._next_plot_t:

@@ -255,7 +255,8 @@ class _Item:
     bar: viser.MeshHandle | None = None
 
 
-ItemTap = Callable[[str, int], None]
+ItemTap = Callable[[str, int, "tuple[float, float] | None"], None]
+"""(item, client, where on the board the tap landed, if known)."""
 BoardTap = Callable[[float, float, int], None]
 DragCallback = Callable[[str, str, tuple[float, float], int], None]
 
@@ -313,7 +314,7 @@ class Board:
             "/gaze/label", "gaze: screen", position=(-0.045, 0, _Z_BAR), anchor="center-right",
             font_screen_scale=0.7,
         )  # fmt: skip
-        self.gaze_eye.on_click(lambda ev: self._on_item_tap("gaze", ev.client_id))
+        self.gaze_eye.on_click(lambda ev: self._on_item_tap("gaze", ev.client_id, None))
 
         ghost_r = 0.04
         g = _disc(ghost_r)
@@ -439,7 +440,7 @@ class Board:
     # ------------------------------------------------------------------------ input
     def _item_clicked(self, name: str) -> Callable[[viser.SceneNodePointerEvent[Any]], None]:
         def cb(ev: viser.SceneNodePointerEvent[Any]) -> None:
-            self._on_item_tap(name, ev.client_id)
+            self._on_item_tap(name, ev.client_id, board_point(ev.ray_origin, ev.ray_direction))
 
         return cb
 
@@ -596,6 +597,26 @@ def nearest_item(
         if d <= radii.get(name, 0.035) + slack and d < best_d:
             best, best_d = name, d
     return best
+
+
+def items_under(
+    point: tuple[float, float],
+    positions: Mapping[str, tuple[float, float]],
+    radii: Mapping[str, float],
+    *,
+    slack: float = 0.004,
+    exclude: str | None = None,
+) -> list[str]:
+    """Every item whose disc (plus ``slack``) covers ``point``, closest first: more than one means
+    the tap is ambiguous (a cluster) and the supervisor is asked which one they meant."""
+    hits = []
+    for name, (x, y) in positions.items():
+        if name == exclude:
+            continue
+        d = math.hypot(point[0] - x, point[1] - y)
+        if d <= radii.get(name, 0.035) + slack:
+            hits.append((d, name))
+    return [name for _, name in sorted(hits)]
 
 
 def camera_pose(

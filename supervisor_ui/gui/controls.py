@@ -134,6 +134,11 @@ class ProposalTracker:
                 text = f"{text}: {cur.sentence}"
             self.outcome = Outcome(text, tone, None if pid is None else int(pid), t)
             return True
+        if kind == "undo":
+            self.outcome = Outcome(
+                f"Undone: {sentence_of(str(ev['action']))} (the robot forgets it)", "info", None, t
+            )
+            return True
         if kind == "execute" and ev.get("source") == "teacher":
             self.outcome = Outcome(f"Your action: {sentence_of(str(ev['action']))}", "ok", None, t)
             return True

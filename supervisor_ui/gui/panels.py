@@ -11,6 +11,7 @@ import html
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from sandtray.foodweb import FoodWeb
 from sandtray.supervision import SessionView
 from supervisor_ui.gui.controls import Outcome, ProposalView, Role, window_label
 
@@ -88,6 +89,16 @@ def big_button_css(
             ",".join(f'div:has(> [id="{b}"])' for b in grid) + "{flex:1 1 45%;min-width:0}"
         )
     return "<style>" + "\n".join(rules) + "</style>"
+
+
+def item_label(name: str, web: FoodWeb) -> str:
+    """How an item is named in a picker: its name, and what it is if that is not obvious."""
+    if name == "gaze":
+        return "the child's gaze"
+    spec = next((i for i in web.items if i.name == name), None)
+    if spec is None or spec.kind == "animal":
+        return name
+    return f"{name} ({spec.species})" if spec.species not in name else name
 
 
 def role_html(role: Role, acting_exists: bool) -> str:
@@ -238,6 +249,8 @@ def describe_event(ev: Mapping[str, Any]) -> str | None:
     ):
         rest = {k: v for k, v in ev.items() if k not in ("v", "seq", "type", "round", "t")}
         return f"{kind.replace('_', ' ')} {rest if rest else ''}".strip()
+    if kind == "undo":
+        return f"undone: {ev.get('action')}" + (" (robot stopped)" if ev.get("stopped") else "")
     if kind == "session_end":
         return "session over"
     return None

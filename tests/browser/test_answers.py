@@ -30,7 +30,9 @@ def test_a_late_press_answers_nothing_else_and_says_so(make_tablet: Any, browser
     wait_until(lambda: (o := t.supervisor.tracker.outcome) is not None and "Too late" in o.text,
                what="the press to be refused")  # fmt: skip
     del panel.update  # the page catches up
-    page.locator(".st-outcome", has_text="Too late: it already ran").wait_for(timeout=TIMEOUT_S * 1000)
+    page.locator(".st-outcome", has_text="Too late: it already ran").wait_for(
+        timeout=TIMEOUT_S * 1000
+    )
     page.locator(f'.st-bubble[data-pid="{second["id"]}"]').wait_for(timeout=TIMEOUT_S * 1000)
     assert not t.events("response", proposal=second["id"])
     assert not t.events("reward", proposal=second["id"])

@@ -68,3 +68,38 @@ def test_without_sight_the_countdown_starts_with_the_proposal(make_session) -> N
     session.tick()
     (proposal,) = events(session, "proposal")
     assert proposal["deadline"] == proposal["t"] + 2.0 and "awaits_sight" not in proposal
+
+
+# ------------------------------------------------------------------------------ undo
+def test_undo_stops_the_robot_forgets_the_rating_and_is_logged(make_session) -> None:
+    from sandtray.supervision import Select, Undo
+
+    sup = ScriptedSupervisor(at={0.0: [Select("move_close:frog:fly", ("frog", "fly"))]})
+    session = make_session(supervisor=sup)
+    before = len(session.learner)
+    run_for(session, 0.5)
+    (reward,) = [e for e in events(session, "reward") if e["source"] == "teacher"]
+    assert len(session.learner) == before + 1 and session.view().robot_action is not None
+    sup.at[session.t] = [Undo("move_close:frog:fly")]
+    run_for(session, 0.2)
+    (undo,) = events(session, "undo")
+    assert undo["instance"] == reward["instance"] and undo["stopped"] is True
+    assert events(session, "robot_interrupted")[-1]["reason"] == "undo"
+    assert len(session.learner) == before and session.view().robot_action is None
+    assert not events(session, "robot_done")
+    sup.at[session.t] = [Undo("move_close:frog:fly")]  # only once
+    run_for(session, 0.2)
+    assert "not the last command" in events(session, "error")[-1]["message"]
+
+
+def test_undo_is_refused_after_its_window(make_session) -> None:
+    from sandtray.supervision import UNDO_WINDOW_S, Select, Undo
+
+    sup = ScriptedSupervisor(at={0.0: [Select("congratulate", ())]})
+    session = make_session(supervisor=sup)
+    run_for(session, UNDO_WINDOW_S + 0.5)
+    n = len(session.learner)
+    sup.at[session.t] = [Undo("congratulate")]
+    run_for(session, 0.2)
+    assert not events(session, "undo") and len(session.learner) == n
+    assert "more than" in events(session, "error")[-1]["message"]

@@ -1,0 +1,87 @@
+"""Teaching without accidents, in headless Chromium: the Remove dialog holds the countdown, a command
+carries only the items the supervisor marked, a tap in a cluster asks which item, a command can be
+undone."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sandtray.supervision import ChildTouch
+from tests.browser.conftest import TIMEOUT_S, Tablet, wait_until
+
+MS = TIMEOUT_S * 1000
+
+
+def _shown(t: Tablet, page: Any) -> dict[str, Any]:
+    ev = wait_until(lambda: t.events("proposal"), what="a proposal")[0]
+    page.locator(f'.st-bubble[data-pid="{ev["id"]}"]').wait_for(timeout=MS)
+    return ev
+
+
+def test_the_remove_dialog_holds_the_countdown(make_tablet: Any, browser: Any) -> None:
+    t = make_tablet(window_s=4.0)
+    page = t.open(browser)
+    ev = _shown(t, page)
+    started = wait_until(lambda: t.events("countdown_started", proposal=ev["id"]), what="it")[0]
+    page.get_by_role("button", name="Remove this memory...").click(timeout=MS)
+    page.get_by_role("button", name="Keep").wait_for(timeout=MS)
+    stopped = wait_until(lambda: t.events("countdown_stopped", proposal=ev["id"]),
+                         what="the countdown to stop")[0]  # fmt: skip
+    assert stopped["t"] < started["deadline"]
+    wait_until(lambda: t.session.t > started["deadline"] + 1.0, what="its deadline to pass")
+    assert not t.events("execute") and not t.events("response", proposal=ev["id"])
+    page.get_by_role("button", name="Keep").click(timeout=MS)
+    page.get_by_role("button", name="Cancel").click(timeout=MS)  # it still waits for an answer
+    answer = wait_until(lambda: t.events("response", proposal=ev["id"]), what="the answer")[0]
+    assert answer["response"] == "cancel" and not t.events("memory_remove")
+    assert t.errors == []
+
+
+def test_a_correction_carries_only_the_marked_items_and_can_be_undone(
+    make_tablet: Any, browser: Any
+) -> None:
+    t = make_tablet(window_s=None)  # "Move the eagle close to the mouse" stays on screen
+    page = t.open(browser)
+    _shown(t, page)
+    t.tap_item(page, "frog", lambda: t.events("selecting", active=True), "composing to start")
+    reward = t.tap_item(
+        page, "fly", lambda: t.events("reward", source="teacher"), "the teacher's move"
+    )[0]
+    assert reward["action"] == "move_close:frog:fly"
+    assert sorted(reward["highlights"]) == ["fly", "frog"]  # nothing of the eagle's proposal
+    undo = page.get_by_role("button", name="Undo: Move the frog close to the fly")
+    undo.click(timeout=MS)
+    done = wait_until(lambda: t.events("undo"), what="the undo")[0]
+    assert done["instance"] == reward["instance"] and done["action"] == "move_close:frog:fly"
+    assert t.events("robot_interrupted", reason="undo")
+    page.locator(".st-hint", has_text="Undone: Move the frog close to the fly").wait_for(timeout=MS)
+    assert t.errors == []
+
+
+def test_a_tap_in_a_cluster_asks_which_item(make_tablet: Any, browser: Any) -> None:
+    t = make_tablet(teach=None)
+    page = t.open(browser)
+    view = wait_until(lambda: t.supervisor.view, what="a view")
+    wx, wy = view.positions["wheat-1"]
+    t.session.submit(ChildTouch("wolf", wx + 0.03, wy))  # the child leaves the wolf on the wheat
+    wait_until(lambda: abs(t.supervisor.view.positions["wolf"][0] - (wx + 0.03)) < 1e-6,
+               what="the wolf on the wheat")  # fmt: skip
+    page.locator(".st-bubble").first.wait_for(timeout=MS)
+    between = t.screen_point(page, (wx + 0.015, wy))
+    for _ in range(3):
+        page.touchscreen.tap(*between)
+        try:
+            page.get_by_text("Which one did you tap?").wait_for(timeout=6000)
+            break
+        except Exception:
+            continue
+    for name in ("wolf", "wheat-1", "None of these"):
+        box = page.get_by_role("button", name=name, exact=True).bounding_box()
+        assert box is not None and box["height"] >= 44
+    page.get_by_role("button", name="wheat-1", exact=True).click(timeout=MS)
+    page.get_by_text("wheat-1: press Draw attention").wait_for(timeout=MS)
+    page.get_by_role("button", name="Draw attention").click(timeout=MS)
+    run = wait_until(lambda: t.events("execute", source="teacher"), what="the command")[0]
+    assert run["action"] == "draw_attention:wheat-1"
+    t.shot(page, "tablet-cluster")
+    assert t.errors == []
