@@ -59,6 +59,11 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
         if kind == "knowledge_test":
             session[f"knowledge_{ev['phase']}"] = ev["score"]
             continue
+        if kind == "questionnaire":  # the supervisor's workload ratings (e.g. NASA-TLX)
+            session.setdefault("questionnaires", []).append(
+                {k: ev.get(k) for k in ("name", "phase", "round", "answers", "score")}
+            )
+            continue
         r = ev.get("round", 0)
         if r <= 0:
             continue

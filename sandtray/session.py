@@ -40,6 +40,7 @@ from sandtray.game import GameEvent, GameRules, SandtrayGame
 from sandtray.supervision import (
     CONDITIONS,
     UNDO_WINDOW_S,
+    Answers,
     ChildTouch,
     Command,
     Control,
@@ -190,6 +191,20 @@ class Session:
     def submit(self, command: Command) -> None:
         """Thread-safe: queue a command for the next tick (GUI callbacks and sockets use this)."""
         self.commands.put(command)
+
+    def answer(self, answers: Answers) -> None:
+        """Log a questionnaire: queued while the session runs; once it is over nobody ticks any
+        more, so the caller (the tablet, after ``session_end``) is then the log's only writer."""
+        if self.finished:
+            self._answers(answers)
+        else:
+            self.submit(answers)
+
+    def _answers(self, cmd: Answers) -> None:
+        self._emit(
+            "questionnaire", name=cmd.name, phase=cmd.phase, answers=dict(cmd.answers),
+            score=cmd.score,
+        )  # fmt: skip
 
     def start(self) -> None:
         """Log the session's start and the pre-test, and start round 1."""
@@ -426,6 +441,8 @@ class Session:
     def _apply(self, cmd: Command) -> None:
         if isinstance(cmd, Control):
             self._control(cmd)
+        elif isinstance(cmd, Answers):
+            self._answers(cmd)
         elif isinstance(cmd, RobotReport):
             self._robot_report(cmd)
         elif self.paused:

@@ -112,7 +112,22 @@ class Undo:
     """The catalogue key of the command being taken back (an undo for anything else is refused)."""
 
 
-Command = Respond | Select | Selecting | Control | ChildTouch | RobotReport | Seen | Undo
+@dataclass(frozen=True)
+class Answers:
+    """The supervisor answered a questionnaire (e.g. the NASA-TLX, :mod:`sandtray.questionnaire`).
+
+    The session logs it as a ``questionnaire`` event, while paused too; after the session's end,
+    :meth:`sandtray.session.Session.answer` logs it directly."""
+
+    name: str
+    phase: str
+    """When it was asked, e.g. ``"session_end"`` or ``"round_2"``."""
+    answers: Mapping[str, int]
+    score: float | None = None
+    """The questionnaire's score (the raw TLX for the NASA-TLX)."""
+
+
+Command = Respond | Select | Selecting | Control | ChildTouch | RobotReport | Seen | Undo | Answers
 
 
 # ------------------------------------------------------------------------------------ views

@@ -117,6 +117,8 @@ class SupervisorConfig(Strict):
     """The headless supervisor bot used by ``sandtray simulate``."""
     window_s: Annotated[float, Field(gt=0.0, le=60.0)] | Literal["never"] = 2.0
     """Seconds a proposal waits for a reaction before it executes; "never" disables auto-execution."""
+    questionnaire_after_round: bool = False
+    """The tablet asks the NASA-TLX after each round too (it always asks at the session's end)."""
 
 
 class LearnerConfig(Strict):

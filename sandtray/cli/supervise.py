@@ -153,6 +153,8 @@ def start_supervised(
         port=port,
         speed=speed,
         memory_path=memory_path or memory,
+        on_answers=session.answer,
+        tlx_after_round=scenario.supervisor.questionnaire_after_round,
     )
     if wait_for_start:
         session.submit(Control("pause"))
@@ -207,7 +209,12 @@ def run(args: argparse.Namespace) -> int:
     try:
         while not running.runner.wait(0.5):
             pass
-        time.sleep(1.0)  # let the browsers show the end of the session
+        if running.session.finished:
+            console.print(
+                "Session over: the tablet shows the summary and the questionnaire; "
+                "press Close the session there (or Ctrl-C)."
+            )
+            running.tablet.wait_closed()
     except KeyboardInterrupt:
         err_console.print("stopping...")
     finally:

@@ -26,7 +26,7 @@ import threading
 import time
 import traceback
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,6 +42,7 @@ from sandtray.foodweb import FoodWeb
 from sandtray.supervision import (
     CONDITIONS,
     UNDO_WINDOW_S,
+    Answers,
     Command,
     Response,
     Seen,
@@ -60,9 +61,9 @@ from supervisor_ui.gui.board import (
 )
 from supervisor_ui.gui.controls import (
     MOVE_KINDS,
-    Feedback,
     PLAIN_ACTIONS,
     WINDOW_CHOICES,
+    Feedback,
     MoveKind,
     Outcome,
     TabletControls,
@@ -70,6 +71,7 @@ from supervisor_ui.gui.controls import (
     too_late,
     window_label,
 )
+from supervisor_ui.gui.ending import Ending
 from supervisor_ui.gui.supervisor import GuiSupervisor
 
 FPS = 25.0
@@ -334,7 +336,11 @@ class ClientPanel:
         p = self.push
         role = app.supervisor.roles.role(self.id)
         acting = role == "supervisor"
-        p.set(self.role, "content", panels.role_html(role, app.supervisor.roles.attending))
+        p.set(
+            self.role,
+            "content",
+            panels.role_html(role, app.supervisor.roles.attending, over=app.ending.over),
+        )
         p.set(self.take_over, "visible", not acting)
         p.set(self.status, "content", f.status)
         p.set(self.bubble, "content", f.bubble)
@@ -385,7 +391,12 @@ class TabletApp:
         speed: float = 1.0,
         memory_path: Path | None = None,
         fps: float = FPS,
+        on_answers: Callable[[Answers], None] | None = None,
+        tlx_after_round: bool = False,
     ) -> None:
+        """``on_answers``: where questionnaire answers go (e.g. ``Session.answer``, which also logs
+        them after the session's end; default: the supervisor's command queue).
+        ``tlx_after_round``: ask the NASA-TLX after every round, not only at the session's end."""
         self.web = web
         self.supervisor = supervisor or GuiSupervisor()
         self.speed = speed
@@ -435,6 +446,9 @@ class TabletApp:
         ) = None
         self._drag: tuple[str, tuple[float, float]] | None = None
         self._started = False
+        self.ending = Ending(
+            submit=self._submit_all, on_answers=on_answers, tlx_after_round=tlx_after_round
+        )
         self._undo: tuple[str, float] | None = None
         """(action, until) of the supervisor's last command while it can be undone (monotonic)."""
         self._errors: deque[tuple[int | None, str]] = deque()
@@ -553,6 +567,26 @@ class TabletApp:
                         time.monotonic() + UNDO_WINDOW_S / max(self.speed, 1e-6),
                     )
         self.supervisor.wake.set()
+
+    def _submit_all(self, commands: Sequence[Command]) -> None:
+        self._submit(list(commands))
+
+    @property
+    def closed(self) -> threading.Event:
+        """Set when the supervisor closes the finished session on the tablet."""
+        return self.ending.closed
+
+    def wait_closed(self, *, idle_s: float = 10.0) -> None:
+        """After the session's end: wait until the supervisor closes it on the tablet (summary,
+        questionnaire), or until no browser has been connected for ``idle_s``."""
+        alone_since: float | None = None
+        while not self.closed.wait(0.25):
+            if self.server.get_clients():
+                alone_since = None
+            elif alone_since is None:
+                alone_since = time.monotonic()
+            elif time.monotonic() - alone_since > idle_s:
+                return
 
     def undo(self, client: int) -> None:
         """The Undo button: take back the command just sent (the session checks it is still young)."""
@@ -825,7 +859,7 @@ class TabletApp:
             self._absorb(ev)
         self._submit_expired()
         sup = self.supervisor
-        v = sup.view
+        v = self.ending.final_view(sup.view)
         proposal = sup.tracker.current
         outcome = sup.tracker.outcome
         fb = self.controls.feedback
@@ -853,6 +887,7 @@ class TabletApp:
             current = list(self._panels.values())
         plots = self._plot_data() if self._plots_dirty else None
         self._plots_dirty = False
+        self.ending.render(current, sup.roles.acting, plots or self._plot_data())
         errors = list(self._errors)
         self._errors.clear()
         for panel in current:
@@ -914,6 +949,8 @@ class TabletApp:
         """Fold one event into the log, the plots and the robot's motion."""
         kind = ev.get("type")
         t = float(ev.get("t", 0.0))
+        v0 = self.supervisor.view
+        self.ending.absorb(ev, rounds=v0.rounds if v0 is not None else None)
         line = panels.describe_event(ev)
         if line is not None:
             self._log.append(f"R{ev.get('round', 0)} {t:6.1f}s  {line}")

@@ -101,7 +101,9 @@ def item_label(name: str, web: FoodWeb) -> str:
     return f"{name} ({spec.species})" if spec.species not in name else name
 
 
-def role_html(role: Role, acting_exists: bool) -> str:
+def role_html(role: Role, acting_exists: bool, *, over: bool = False) -> str:
+    if over:
+        return '<div class="st-role none">Session over: the robot does nothing more.</div>'
     if role == "supervisor":
         return '<div class="st-role sup">You are the supervisor: your taps teach the robot</div>'
     if not acting_exists:

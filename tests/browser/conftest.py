@@ -206,14 +206,17 @@ def make_tablet(tmp_path: Path, request: pytest.FixtureRequest) -> Iterator[Call
         window_s: float | None = 2.0,
         teach: tuple[str, tuple[str, ...]] | None = ("move_close:eagle:mouse", ("eagle", "mouse")),
         proposal_gap_s: float = 2.0,
+        rounds: int = 1,
+        max_duration_s: float = 600,
+        tlx_after_round: bool = False,
     ) -> Tablet:
         web = study_food_web()
         log = EventLog(tmp_path / f"events-{len(made)}.jsonl")
         sup = GuiSupervisor()
-        config = SessionConfig(rounds=1, window_s=window_s, proposal_gap_s=proposal_gap_s)
+        config = SessionConfig(rounds=rounds, window_s=window_s, proposal_gap_s=proposal_gap_s)
 
         def factory(learner: PartialStateLearner) -> Session:
-            return Session(web=web, rules=GameRules(max_duration_s=600), child=StillChild(), learner=learner,
+            return Session(web=web, rules=GameRules(max_duration_s=max_duration_s), child=StillChild(), learner=learner,
                            supervisors=[sup], config=config, seed=3, log=log)  # fmt: skip
 
         if teach is not None:
@@ -222,8 +225,9 @@ def make_tablet(tmp_path: Path, request: pytest.FixtureRequest) -> Iterator[Call
             features, catalogue = FeatureSpace(web), ActionCatalogue(web)
             session = factory(PartialStateLearner(len(features), len(catalogue)))
         app = TabletApp(
-            web, supervisor=sup, host="127.0.0.1", port=0, memory_path=tmp_path / "memory.json"
-        )
+            web, supervisor=sup, host="127.0.0.1", port=0, memory_path=tmp_path / "memory.json",
+            on_answers=session.answer, tlx_after_round=tlx_after_round,
+        )  # fmt: skip
         runner = RealtimeRunner(session)
         app.start()
         runner.start()

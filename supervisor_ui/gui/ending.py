@@ -1,0 +1,235 @@
+"""The end of a session (and of each round) on the tablet: the questionnaire, the summary, Close.
+
+At ``session_end`` the acting supervisor is asked the NASA-TLX (world-agnostic form:
+:mod:`supervisor_ui.gui.questionnaire`), every browser gets the summary screen (the per-round table
+computed from the log by :func:`sandtray.metrics.summarise`, and the plots), and the server stays up
+until the supervisor presses *Close the session* (:attr:`Ending.closed`), so the page never greys out
+under them still saying "You are the supervisor". With ``tlx_after_round`` the questionnaire is also
+asked after every round but the last, with the session paused meanwhile.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import html
+import threading
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import viser
+import viser.uplot
+
+from sandtray.metrics import summarise
+from sandtray.questionnaire import NAME, TlxAnswers
+from sandtray.supervision import Answers, Command, Control, SessionView
+from supervisor_ui.gui.questionnaire import TlxForm, add_tlx_form
+
+if TYPE_CHECKING:
+    from supervisor_ui.gui.app import ClientPanel
+
+PlotData = tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+TABLE_CSS = """<style>
+.mantine-Modal-inner .mantine-Modal-content{flex:0 0 min(760px,96vw)!important}
+.st-sum{font-size:13px;margin:0 0 8px;color:#212529;overflow-x:auto}
+.st-sum table{border-collapse:collapse;width:100%}
+.st-sum th,.st-sum td{border-bottom:1px solid #dee2e6;padding:4px 3px;text-align:right}
+.st-sum th{font-weight:700;vertical-align:bottom}
+.st-sum th:first-child,.st-sum td:first-child{text-align:left}
+.st-sum .tlx{margin-top:6px;font-weight:700}
+</style>"""
+
+COLUMNS: tuple[tuple[str, str], ...] = (
+    ("round", "Round"), ("points", "Points"), ("proposals", "Proposals"), ("accepted", "Accepted"),
+    ("cancelled", "Cancelled"), ("skipped", "Not now"), ("teacher_selected", "Your commands"),
+    ("deaths", "Deaths"), ("duration_s", "Time"),
+)  # fmt: skip
+
+
+def _cell(key: str, value: Any) -> str:
+    if value is None:
+        return "-"
+    if key == "duration_s":
+        m, s = divmod(round(float(value)), 60)
+        return f"{m}:{s:02d}"
+    if isinstance(value, float):
+        return f"{value:.0f}" if key == "points" else f"{value:.2f}"
+    return html.escape(str(value))
+
+
+def summary_html(summary: Mapping[str, Any]) -> str:
+    """The per-round table of a session summary, and the questionnaires answered so far."""
+    rows = summary.get("rounds", [])
+    head = "".join(f"<th>{html.escape(title)}</th>" for _, title in COLUMNS)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{_cell(k, r.get(k))}</td>" for k, _ in COLUMNS) + "</tr>"
+        for r in rows
+    )
+    note = ""
+    if any(r.get("interrupted") for r in rows):
+        note = "<div>A round marked interrupted stopped before its end.</div>"
+    tlx = "".join(
+        f'<div class="tlx">Workload (raw NASA-TLX, {html.escape(str(q["phase"]))}): '
+        f"{float(q['score']):.1f} / 100</div>"
+        for q in summary.get("questionnaires", [])
+        if q.get("name") == NAME and q.get("score") is not None
+    )
+    return f'{TABLE_CSS}<div class="st-sum"><table><tr>{head}</tr>{body}</table>{note}{tlx}</div>'
+
+
+class Ending:
+    """Follows the events for round and session ends and runs the tablet's end of session."""
+
+    def __init__(
+        self,
+        *,
+        submit: Callable[[Sequence[Command]], None],
+        on_answers: Callable[[Answers], None] | None,
+        tlx_after_round: bool = False,
+    ) -> None:
+        self._submit = submit
+        self._on_answers = on_answers
+        self.tlx_after_round = tlx_after_round
+        self.events: list[dict[str, Any]] = []
+        self.over = False
+        """The session ended (``session_end`` seen)."""
+        self.closed = threading.Event()
+        """Set when the supervisor closes the session on the tablet: the server may stop."""
+        self.answered: dict[str, TlxAnswers] = {}
+        self._form: tuple[str, TlxForm] | None = None
+        self._asked: list[str] = []
+        """Phases whose questionnaire is due (oldest first)."""
+        self._paused_for: str | None = None
+        self._lock = threading.Lock()
+        self._shown: dict[int, tuple[tuple[int, bool], list[Any]]] = {}
+        """Panel id -> ((version, acting) shown, the summary's GUI handles)."""
+        self.version = 0
+
+    # ------------------------------------------------------------------------ events
+    def absorb(self, ev: Mapping[str, Any], *, rounds: int | None) -> None:
+        self.events.append(dict(ev))
+        kind = ev.get("type")
+        if kind == "round_end" and self.tlx_after_round:
+            r = int(ev.get("round", 0))
+            if rounds is None or r < rounds:
+                self._asked.append(f"round_{r}")
+                self._paused_for = f"round_{r}"
+                self._submit([Control("pause")])
+        elif kind == "session_end":
+            self.over = True
+            self._asked.append("session_end")
+            self.version += 1
+        elif kind == "questionnaire" and self.over:
+            self.version += 1
+
+    def final_view(self, view: SessionView | None) -> SessionView | None:
+        """After the end, the session stops ticking, so its last snapshot is from before the end:
+        the status shows the final board of the ``session_end`` event instead (never stale)."""
+        if not self.over or view is None:
+            return view
+        end = next((e for e in reversed(self.events) if e["type"] == "session_end"), None)
+        game = (end or {}).get("game")
+        if not game:
+            return dataclasses.replace(view, over=True)
+        energies = {str(k): float(e) for k, e in game["energies"].items()}
+        return dataclasses.replace(
+            view, over=True, paused=False, t=float(game["t"]), points=float(game["points"]),
+            energies=energies, alive=frozenset(k for k, e in energies.items() if e > 0),
+            positions={str(k): (float(p[0]), float(p[1])) for k, p in game["positions"].items()},
+            proposal=None,
+        )  # fmt: skip
+
+    # ------------------------------------------------------------------------ drawing
+    def render(self, panels: Sequence[ClientPanel], acting: int | None, plots: PlotData) -> None:
+        """Draw the summary; then (on top of it) open the questionnaire for the acting browser
+        when one is due."""
+        if self.over:
+            for panel in panels:
+                shown = self._shown.get(panel.id)
+                key = (self.version, panel.id == acting)
+                if shown is not None and shown[0] == key:
+                    continue
+                if shown is not None:
+                    for h in shown[1]:
+                        h.close()
+                self._shown[panel.id] = (key, self._draw(panel, panel.id == acting, plots))
+        with self._lock:
+            if self._form is None and self._asked and acting is not None:
+                target = next((p for p in panels if p.id == acting), None)
+                if target is not None:
+                    phase = self._asked[0]
+                    form = add_tlx_form(target.client.gui, on_submit=self._answer_of(phase))
+                    self._form = (phase, form)
+
+    def _draw(self, panel: ClientPanel, acting: bool, plots: PlotData) -> list[Any]:
+        gui = panel.client.gui
+        modal = gui.add_modal("Session over")
+        with modal:
+            gui.add_html(summary_html(summarise(self.events)))
+            gui.add_uplot(
+                plots[0],
+                (viser.uplot.Series(label="minutes"), viser.uplot.Series(label="accepted", stroke="#2f9e44", width=2)),
+                title="Acceptance (last 10 proposals)", aspect=2.4,
+                scales={"y": viser.uplot.Scale(auto=False, range=(0.0, 1.0))},
+            )  # fmt: skip
+            gui.add_uplot(
+                plots[1],
+                (viser.uplot.Series(label="minutes"), viser.uplot.Series(label="per min", stroke="#e8590c", width=2)),
+                title="Interventions per minute (last 60 s)", aspect=2.4,
+            )  # fmt: skip
+            if acting:
+                if "session_end" not in self.answered:
+                    ask = gui.add_button("Workload questionnaire", color="blue")
+                    ask.on_click(lambda ev: self._ask_again())
+                close = gui.add_button("Close the session", color="red")
+                close.on_click(lambda ev: self.close())
+                big = [
+                    u
+                    for u in (
+                        getattr(getattr(b, "_impl", None), "uuid", None)
+                        for b in [close, *([ask] if "session_end" not in self.answered else [])]
+                    )
+                    if u
+                ]
+                gui.add_html(
+                    "<style>"
+                    + ",".join(f'[id="{u}"]' for u in big)
+                    + "{height:48px!important;font-size:17px!important}</style>"
+                )
+            else:
+                gui.add_html("<div>The supervisor closes the session.</div>")
+        return [modal]
+
+    def _ask_again(self) -> None:
+        with self._lock:
+            if "session_end" not in self.answered and "session_end" not in self._asked:
+                self._asked.append("session_end")
+            if self._form is not None:
+                self._form[1].close()
+                self._form = None
+
+    def close(self) -> None:
+        with self._lock:
+            if self._form is not None:
+                self._form[1].close()
+                self._form = None
+        self.closed.set()
+
+    def _answer_of(self, phase: str) -> Callable[[TlxAnswers], None]:
+        return lambda answers: self._answered(phase, answers)
+
+    def _answered(self, phase: str, answers: TlxAnswers) -> None:
+        with self._lock:
+            self.answered[phase] = answers
+            self._form = None
+            if phase in self._asked:
+                self._asked.remove(phase)
+        cmd = Answers(NAME, phase, answers.ratings, answers.raw_tlx)
+        if self._on_answers is not None:
+            self._on_answers(cmd)
+        else:
+            self._submit([cmd])
+        if self._paused_for == phase:
+            self._paused_for = None
+            self._submit([Control("resume")])

@@ -1,0 +1,54 @@
+"""The session's end on the tablet: the NASA-TLX is asked and saved, the summary stays on screen,
+and the server stays up until the supervisor closes the session."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from tests.browser.conftest import TIMEOUT_S, wait_until
+
+MS = TIMEOUT_S * 1000
+
+
+def test_the_questionnaire_is_saved_and_the_summary_stays_until_closed(
+    make_tablet: Any, browser: Any
+) -> None:
+    t = make_tablet(teach=None, max_duration_s=4.0)
+    page = t.open(browser)
+    wait_until(lambda: t.events("session_end"), what="the session to end")
+    page.get_by_text("Rate every scale: 6 of 6 left").wait_for(timeout=MS)
+    submit = page.get_by_role("button", name="Submit")
+    assert submit.is_disabled()  # an untouched slider is not an answer
+    sliders = page.locator(".mantine-Modal-body .mantine-Slider-root")
+    wanted = [0.8, 0.2, 0.45, 0.1, 0.65, 0.3]
+    for i, frac in enumerate(wanted):
+        box = sliders.nth(i).bounding_box()
+        assert box is not None and box["height"] >= 44
+        page.touchscreen.tap(box["x"] + frac * box["width"], box["y"] + box["height"] / 2)
+    page.get_by_text("All six rated").wait_for(timeout=MS)
+    t.shot(page, "tablet-tlx")
+    submit.click(timeout=MS)
+    saved = wait_until(lambda: t.events("questionnaire"), what="the answers in the log")[0]
+    assert saved["name"] == "nasa_tlx" and saved["phase"] == "session_end"
+    ratings = saved["answers"]
+    assert set(ratings) == {
+        "mental",
+        "physical",
+        "temporal",
+        "performance",
+        "effort",
+        "frustration",
+    }
+    assert ratings["mental"] > ratings["performance"] and ratings["effort"] > ratings["physical"]
+    assert saved["score"] == sum(ratings.values()) / 6
+    page.get_by_text("Workload (raw NASA-TLX, session_end)").wait_for(timeout=MS)
+    assert page.locator(".st-sum table tr").count() == 2  # the header and round 1
+    assert not t.app.closed.is_set()  # the server stays up under the summary
+    points = t.events("round_end")[0]["points"]
+    status = page.locator(".st-status").first.inner_text()
+    assert f"Points {points:.0f}" in status and "SESSION OVER" in status  # never stale
+    assert page.get_by_text("Session over: the robot does nothing more").is_visible()
+    t.shot(page, "tablet-summary")
+    page.get_by_role("button", name="Close the session").click(timeout=MS)
+    wait_until(t.app.closed.is_set, what="the session to be closed")
+    assert t.errors == []
