@@ -72,6 +72,7 @@ from supervisor_ui.gui.controls import (
     window_label,
 )
 from supervisor_ui.gui.ending import Ending
+from supervisor_ui.gui.layout import DESKTOP_PANEL_PX, Layout, board_band, layout_for
 from supervisor_ui.gui.supervisor import GuiSupervisor
 
 FPS = 25.0
@@ -123,18 +124,23 @@ class ClientPanel:
         self.client = client
         self.id = client.client_id
         self.push = Pusher()
+        self.layout = Layout("desktop", DESKTOP_PANEL_PX)
+        """This browser's layout (every browser starts with the server's docked panel)."""
         gui = client.gui
         self.role = gui.add_html("")
         self.take_over = gui.add_button("Take over", color="blue", visible=False)
         self.take_over.on_click(lambda ev: self.app.take_over(self.id))
         self.status = gui.add_html("")
-        self.bubble = gui.add_html("")
-        self.undo = gui.add_button(
-            "Undo", color="gray", visible=False, icon=viser.Icon.ARROW_BACK_UP
-        )
+        # the proposal card: the bubble, its answers, Undo and Remove in one folder that stays on
+        # screen while the rest of the panel scrolls (sticky, see panels.big_button_css)
+        self.answer_folder = gui.add_folder("The robot's proposal", expand_by_default=True)
+        self._answer_order = o = self.answer_folder.order
+        with self.answer_folder:
+            self.bubble = gui.add_html("", order=o + 0.01)
+            self.undo = gui.add_button(
+                "Undo", color="gray", visible=False, icon=viser.Icon.ARROW_BACK_UP, order=o + 0.02
+            )
         self.undo.on_click(lambda ev: self.app.undo(self.id))
-        self.answer_folder = gui.add_folder("Your answer", expand_by_default=True)
-        self._answer_order = self.answer_folder.order
         self.answers_pid: int | None = None
         """The proposal the answer buttons were made for (None: no proposal, disabled buttons)."""
         self.sighted_pid: int | None = None
@@ -252,7 +258,9 @@ class ClientPanel:
             do_it = gui.add_button(
                 "Do it", color="green", disabled=off, hint="Execute now (+1). Space", order=o + 0.3
             )
-        remove = gui.add_button("Remove this memory...", color="gray", disabled=off, order=o + 0.5)
+            remove = gui.add_button(
+                "Remove this memory...", color="gray", disabled=off, order=o + 0.5
+            )
         cancel.on_click(lambda ev: self.app.respond(self.id, "cancel", pressed=pid))
         skip.on_click(lambda ev: self.app.respond(self.id, "skip", pressed=pid))
         do_it.on_click(lambda ev: self.app.respond(self.id, "do_it", pressed=pid))
@@ -293,6 +301,7 @@ class ClientPanel:
         return panels.big_button_css(
             big=big,
             row=big if len(big) == 3 else [],
+            card=ids["cancel"],
             touch=touch,
             grid=grid,
             dark_text=[ids["skip"]] if ids["skip"] else [],
@@ -418,7 +427,7 @@ class TabletApp:
         )
         self.server.gui.set_panel_label("Sandtray supervisor")
         self.server.gui.main_panel.dock_right()
-        self.server.gui.main_panel.set_width(440)
+        self.server.gui.main_panel.set_width(DESKTOP_PANEL_PX)
         pos, look = camera_pose(1.0, FOV)
         self.server.initial_camera.fov = FOV
         self.server.initial_camera.position = pos
@@ -502,13 +511,43 @@ class TabletApp:
             self._panels.pop(client.client_id, None)
         self.supervisor.wake.set()
 
+    def camera_for(self, cam: viser.CameraHandle) -> tuple[tuple[float, float, float], ...]:
+        """(position, look_at) of this browser's fixed camera, for its layout."""
+        with self._panels_lock:
+            panel = self._panels.get(cam.client.client_id)
+        band = board_band(panel.layout if panel is not None else None, cam.image_height)
+        return camera_pose(cam.aspect, FOV, band)
+
+    def _fit_layout(self, cam: viser.CameraHandle) -> None:
+        """Give this browser the layout of its viewport (see :mod:`supervisor_ui.gui.layout`)."""
+        with self._panels_lock:
+            panel = self._panels.get(cam.client.client_id)
+        w, h = cam.image_width, cam.image_height
+        if panel is None or w <= 0 or h <= 0:
+            return
+        cur = panel.layout
+        wanted = layout_for(w + (cur.panel_width if cur.docked else 0.0), h)
+        if wanted == cur:
+            return
+        panel.layout = wanted
+        main = panel.client.gui.main_panel
+        if wanted.panel_top is None:
+            main.dock_right()
+            main.set_width(wanted.panel_width)
+        else:
+            main.float(
+                x=0, y=wanted.panel_top, width=wanted.panel_width, height=h - wanted.panel_top
+            )
+
     def _fix_camera(self, cam: viser.CameraHandle) -> None:
         """Keep every browser's camera straight above the board: no orbit, no zoom, no pan."""
         try:
-            aspect = cam.aspect
+            if not cam.aspect > 0:
+                return
         except (AssertionError, ZeroDivisionError):
             return
-        pos, look = camera_pose(aspect, FOV)
+        self._fit_layout(cam)
+        pos, look = self.camera_for(cam)
         dist = pos[2]
         if not np.allclose(cam.up_direction, (0.0, 1.0, 0.0)):
             cam.up_direction = (0.0, 1.0, 0.0)

@@ -620,12 +620,18 @@ def items_under(
 
 
 def camera_pose(
-    aspect: float, fov: float
+    aspect: float, fov: float, band: float = 1.0
 ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     """(position, look_at) of a camera straight above the board that shows :data:`VIEW_MIN`..
-    :data:`VIEW_MAX` in a canvas of this aspect ratio with this vertical field of view."""
+    :data:`VIEW_MAX` in a canvas of this aspect ratio with this vertical field of view.
+
+    ``band``: the view fills only the top ``band`` of the canvas height (a portrait tablet, whose
+    panel floats over the rest), as large as that band allows."""
     cx, cy = (VIEW_MIN[0] + VIEW_MAX[0]) / 2, (VIEW_MIN[1] + VIEW_MAX[1]) / 2
     w, h = VIEW_MAX[0] - VIEW_MIN[0], VIEW_MAX[1] - VIEW_MIN[1]
     half_v = math.tan(fov / 2)
-    dist = max(h / 2 / half_v, w / 2 / (half_v * max(aspect, 1e-3)))
-    return (cx, cy, dist), (cx, cy, 0.0)
+    band = min(1.0, max(band, 1e-3))
+    dist = max(h / 2 / half_v / band, w / 2 / (half_v * max(aspect, 1e-3)))
+    # the band's centre is (1 - band) of the half-height above the canvas centre
+    y = cy - (1.0 - band) * dist * half_v
+    return (cx, y, dist), (cx, y, 0.0)

@@ -43,6 +43,25 @@ CSS = """
 """
 
 
+#: Every touch target at least 44 px (viser's defaults are 24-30 px), and the collapse wrapper of
+#: the panel clips instead of hiding overflow (``overflow: hidden`` would break the sticky card).
+TOUCH_CSS = """
+.mantine-Button-root{min-height:44px!important}
+[role="tab"]{min-height:44px!important;font-size:15px!important}
+.mantine-Input-input{min-height:44px!important;height:44px!important;font-size:15px!important}
+.mantine-Checkbox-input{width:44px!important;height:44px!important}
+.mantine-Checkbox-body{align-items:center!important}
+.mantine-Checkbox-root{padding:0 0 8px!important}
+.mantine-Slider-root{min-height:44px!important}
+.mantine-Slider-thumb{width:26px!important;height:26px!important}
+.mantine-ActionIcon-root{min-width:44px!important;min-height:44px!important}
+.mantine-Combobox-option,.mantine-Select-option{min-height:44px!important;font-size:15px!important;
+  display:flex!important;align-items:center!important}
+.mantine-ScrollArea-content div[style*="grid-template-rows"] > div[style*="overflow: hidden"]{
+  overflow:clip!important}
+"""
+
+
 def big_button_css(
     *,
     big: Sequence[str] = (),
@@ -50,6 +69,7 @@ def big_button_css(
     touch: Sequence[str] = (),
     grid: Sequence[str] = (),
     dark_text: Sequence[str] = (),
+    card: str | None = None,
 ) -> str:
     """CSS that enlarges viser's buttons by their element ids, puts the response buttons (``row``, one
     folder) side by side and the teaching buttons (``grid``, one folder) two to a row.
@@ -62,11 +82,19 @@ def big_button_css(
         # attribute selectors: viser's ids are UUIDs, which may start with a digit (invalid after '#')
         return ",".join(f'{prefix}[id="{i}"]' for i in ids)
 
-    rules = [CSS]
+    rules = [CSS, TOUCH_CSS]
+    if card:
+        # the folder holding the answer buttons is the proposal card: it sticks to the top of the
+        # panel, so its sentence and buttons are never scrolled away while they are live
+        rules.append(
+            f'.mantine-Paper-root:has([id="{card}"]){{position:sticky;top:0;z-index:30;'
+            "background:var(--mantine-color-body);box-shadow:0 3px 6px rgba(0,0,0,.12)}"
+        )
     if big:
         sel = sel_of(big)
         rules.append(
-            f"{sel}{{height:66px!important;font-size:21px!important;font-weight:800!important}}"
+            f"{sel}{{height:66px!important;font-size:20px!important;font-weight:800!important;"
+            "padding:0 4px!important}"
         )
     if touch:
         sel = sel_of(touch)
@@ -78,15 +106,18 @@ def big_button_css(
     if row:
         first = row[0]
         rules.append(
-            f'div:has(> div > [id="{first}"]){{display:flex!important;flex-direction:row;gap:0}}'
+            f'div:has(> div > [id="{first}"]){{display:flex!important;flex-flow:row wrap;gap:0}}'
+            f'div:has(> div > [id="{first}"]) > *{{flex:1 1 100%;min-width:0}}'
         )
-        rules.append(",".join(f'div:has(> [id="{b}"])' for b in row) + "{flex:1 1 0;min-width:0}")
+        rules.append(
+            ",".join(f'div:has(> [id="{b}"])' for b in row) + "{flex:1 1 0!important;min-width:0}"
+        )
     if grid:
         rules.append(
             f'div:has(> div > [id="{grid[0]}"]){{display:flex!important;flex-flow:row wrap}}'
         )
         rules.append(
-            ",".join(f'div:has(> [id="{b}"])' for b in grid) + "{flex:1 1 45%;min-width:0}"
+            ",".join(f'div:has(> [id="{b}"])' for b in grid) + "{flex:1 1 40%;min-width:0}"
         )
     return "<style>" + "\n".join(rules) + "</style>"
 

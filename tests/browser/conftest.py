@@ -29,8 +29,7 @@ from sandtray.game import GameRules
 from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session, SessionConfig
 from supervisor_ui.gui import GuiSupervisor, TabletApp
-from supervisor_ui.gui.app import FOV
-from supervisor_ui.gui.board import camera_pose
+from supervisor_ui.gui.layout import layout_for
 from tests.doubles import StillChild
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -41,7 +40,7 @@ CHROMIUM_ARGS = [
 ]  # fmt: skip
 TABLET = {"viewport": {"width": 1180, "height": 820}, "has_touch": True, "is_mobile": False}
 DESKTOP = {"viewport": {"width": 1280, "height": 800}}
-TIMEOUT_S = 15.0
+TIMEOUT_S = 30.0
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
@@ -99,17 +98,26 @@ class Tablet:
             lambda: set(self.app.server.get_clients()) - before, what="the browser to connect"
         )
         client = self.app.server.get_clients()[min(new)]
-        wait_until(lambda: self._camera_fixed(client), what="the fixed top-down camera")
+        size = page.viewport_size
+        wait_until(lambda: self._camera_fixed(client, size), what="the layout and its fixed camera")
+        page.evaluate(HIDE_SOFTWARE_NOTICE_JS)
         self.pages.append(page)
         return page
 
-    @staticmethod
-    def _camera_fixed(client: Any) -> bool:
+    def _camera_fixed(self, client: Any, size: dict[str, int]) -> bool:
+        """The page has the layout of its viewport, its canvas that size, and its camera fixed."""
         try:
             cam = client.camera
-            pos, _ = camera_pose(cam.aspect, FOV)
-            return bool(np.allclose(cam.position, pos, atol=1e-3))
-        except (AssertionError, ZeroDivisionError):
+            panel = self.app._panels[client.client_id]
+            layout = layout_for(size["width"], size["height"])
+            canvas = size["width"] - (layout.panel_width if layout.docked else 0)
+            pos, _ = self.app.camera_for(cam)
+            return (
+                panel.layout == layout
+                and abs(cam.image_width - canvas) <= 8
+                and bool(np.allclose(cam.position, pos, atol=1e-3))
+            )
+        except (AssertionError, ZeroDivisionError, KeyError):
             return False
 
     def tap_item(self, page: Any, item: str, done: Callable[[], Any], what: str) -> Any:

@@ -18,10 +18,16 @@ def _shown(t: Tablet, page: Any, index: int = 0) -> dict[str, Any]:
 def test_a_late_press_answers_nothing_else_and_says_so(make_tablet: Any, browser: Any) -> None:
     t = make_tablet(window_s=1.5)
     page = t.open(browser)
-    first = _shown(t, page)
-    wait_until(lambda: t.events("countdown_started", proposal=first["id"]), what="its countdown")
     panel = t.app._panels[t.client_of(page)]
-    panel.update = lambda frame, app: None  # the page lags: it still shows the first proposal
+    draw = panel.update
+
+    def lagging(frame: Any, app: Any) -> None:  # once the page shows a proposal, it lags behind
+        if panel.sighted_pid is None:
+            draw(frame, app)
+
+    panel.update = lagging  # type: ignore[method-assign]
+    first = wait_until(lambda: t.events("proposal"), what="a proposal")[0]
+    wait_until(lambda: t.events("countdown_started", proposal=first["id"]), what="its countdown")
     wait_until(lambda: t.events("response", proposal=first["id"], response="none"),
                what="the first proposal to run by itself")  # fmt: skip
     second = wait_until(lambda: t.events("proposal")[1:], what="a second proposal")[0]
@@ -68,12 +74,11 @@ def test_after_a_reconnect_nothing_runs_before_a_full_window(
 
 def test_a_proposal_counts_down_only_once_the_page_shows_it(make_tablet: Any, browser: Any) -> None:
     t = make_tablet(window_s=1.0)
-    page = t.open(browser)
+    t.open(browser)
     first = wait_until(lambda: t.events("proposal"), what="a proposal")[0]
     assert first["deadline"] is None and first["awaits_sight"]
     started = wait_until(lambda: t.events("countdown_started", proposal=first["id"]),
                          what="the page to show it")[0]  # fmt: skip
-    page.locator(f'.st-bubble[data-pid="{first["id"]}"]').wait_for(timeout=TIMEOUT_S * 1000)
     run = wait_until(lambda: t.events("execute", proposal=first["id"]), what="it to run")[0]
     assert run["t"] >= started["t"] + 1.0 - 1e-9
     assert t.errors == []

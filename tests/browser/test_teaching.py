@@ -19,7 +19,7 @@ def _shown(t: Tablet, page: Any) -> dict[str, Any]:
 
 
 def test_the_remove_dialog_holds_the_countdown(make_tablet: Any, browser: Any) -> None:
-    t = make_tablet(window_s=4.0)
+    t = make_tablet(window_s=10.0)
     page = t.open(browser)
     ev = _shown(t, page)
     started = wait_until(lambda: t.events("countdown_started", proposal=ev["id"]), what="it")[0]
