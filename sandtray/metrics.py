@@ -102,6 +102,11 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
         elif kind == "round_end":
             rs["points"] = ev["points"]
             rs["duration_s"] = ev["t"]
+            rs.pop("interrupted", None)  # resumed and ended after all
+        elif kind == "round_interrupted":  # stopped mid-round: its points and time so far
+            rs["points"] = ev["points"]
+            rs["duration_s"] = ev["t"]
+            rs["interrupted"] = True
     out_rounds = []
     for r in sorted(rounds):
         rs = rounds[r]
@@ -125,5 +130,7 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
         out["interventions_per_min"] = rs["_interventions"] / minutes if minutes > 0 else None
         out["unique_eatings"] = len(rs["_eatings"])
         out.update({k: rs[k] for k in ("failed_interactions", "deaths", "points", "duration_s")})
+        if rs.get("interrupted"):
+            out["interrupted"] = True
         out_rounds.append(out)
     return {**session, "rounds": out_rounds}

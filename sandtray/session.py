@@ -192,6 +192,15 @@ class Session:
         """Thread-safe: queue a command for the next tick (GUI callbacks and sockets use this)."""
         self.commands.put(command)
 
+    def interrupt(self) -> None:
+        """Record that the session stops in the middle of a round (Ctrl-C): a ``round_interrupted``
+        event with the round's real points and time, so its summary is not zero. Call it once the
+        session no longer ticks. A resumed session goes on with the round (its ``round_end`` comes
+        later); a finished one records nothing."""
+        if not self.started or self.finished or self.round <= 0 or self.game.over:
+            return
+        self._emit("round_interrupted", points=self.game.points, game=self.game.snapshot())
+
     def answer(self, answers: Answers) -> None:
         """Log a questionnaire: queued while the session runs; once it is over nobody ticks any
         more, so the caller (the tablet, after ``session_end``) is then the log's only writer."""

@@ -181,8 +181,9 @@ def _fresh(
     log = EventLog(out / "events.jsonl", fsync_every_s=fsync_s)
     try:
         session = build_session(
-            scenario, scenario_file=path, log=log, memory=args.memory, supervisors=[hub]
-        )
+            scenario, scenario_file=path, log=log, memory=args.memory, supervisors=[hub],
+            supervised_by="remote:api",
+        )  # fmt: skip
     except ValueError as e:
         log.close()
         raise CliError(str(e)) from None

@@ -66,6 +66,11 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument(
         "--resume", type=Path, metavar="DIR", help="continue the interrupted session in DIR"
     )
+    p.add_argument(
+        "--name",
+        default="supervisor",
+        help="who supervises, recorded in the log as tablet:NAME (default: supervisor)",
+    )
     add_api_arguments(p, host=False)
     p.set_defaults(func=run)
 
@@ -95,8 +100,10 @@ class Supervised:
         return self.tablet.url
 
     def stop(self) -> None:
-        """Stop the runner, then the tablet, then close the log (in that order, so no event is lost)."""
+        """Stop the runner, then the tablet, then close the log (in that order, so no event is lost).
+        A round still running (Ctrl-C) is recorded as interrupted, with its real points and time."""
         self.runner.stop()
+        self.session.interrupt()
         if self.durability is not None:
             self.durability.stop(self.session)
         if self.api is not None:
@@ -118,6 +125,7 @@ def start_supervised(
     wait_for_start: bool = True,
     api_args: argparse.Namespace | None = None,
     resume: Path | None = None,
+    name: str = "supervisor",
 ) -> Supervised:
     """Build the session with the tablet as its supervisor and start the tablet and the runner.
 
@@ -135,8 +143,9 @@ def start_supervised(
         session, log = resumed.session, resumed.log
     else:
         session = build_session(
-            scenario, scenario_file=scenario_file, log=log, memory=memory, supervisors=[supervisor]
-        )
+            scenario, scenario_file=scenario_file, log=log, memory=memory, supervisors=[supervisor],
+            supervised_by=f"tablet:{name}",
+        )  # fmt: skip
     api = None
     if api_args is not None:
         start, preload = (
@@ -193,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
         running = start_supervised(
             scenario, scenario_file=path, log=log, memory=args.memory,
             memory_path=args.memory or out / "memory.json", host=args.host, port=args.port, speed=args.speed,
-            wait_for_start=not args.no_wait, api_args=args, resume=args.resume,
+            wait_for_start=not args.no_wait, api_args=args, resume=args.resume, name=args.name,
         )  # fmt: skip
     except (ValueError, OSError) as e:  # a ResumeError is a ValueError
         log.close()

@@ -112,8 +112,12 @@ def build_session(
     log: EventLog | None = None,
     memory: Path | None = None,
     supervisors: Sequence[Supervisor] | None = None,
+    supervised_by: str | None = None,
 ) -> Session:
-    """A ready session; the scenario's supervisor bot supervises unless ``supervisors`` is given."""
+    """A ready session; the scenario's supervisor bot supervises unless ``supervisors`` is given.
+
+    ``supervised_by``: who supervises, as the log's meta records it (``tablet:NAME``,
+    ``remote:NAME``); default ``bot:PROFILE``, the scenario's bot."""
     web = build_web(scenario)
     learner = load_or_new_learner(scenario, memory, *sizes(scenario))
     window = scenario.supervisor.window_s
@@ -133,7 +137,7 @@ def build_session(
         "scenario_file": _file_label(scenario_file),
         "version": package_version(),
         "child": scenario.child.profile,
-        "supervisor": scenario.supervisor.profile,
+        "supervisor": supervised_by or f"bot:{scenario.supervisor.profile}",
         "settings": scenario.model_dump(mode="json"),
         **web_record(scenario),
     }

@@ -82,6 +82,8 @@ FOV = math.radians(20.0)
 PLOT_EVERY_S = 5.0
 #: How long a page may take to confirm it shows a frame before it is asked again.
 SIGHT_TIMEOUT_S = 5.0
+#: How long a round's start or end stays in the banner under the status (wall seconds).
+COURSE_SHOWN_S = 8.0
 _NOT_ON_SCREEN = re.compile(r"^proposal (\d+) is not on screen")
 MOVE_LABELS: dict[MoveKind, str] = {
     "move_close": "close to",
@@ -461,6 +463,8 @@ class TabletApp:
         self._undo: tuple[str, float] | None = None
         """(action, until) of the supervisor's last command while it can be undone (monotonic)."""
         self._errors: deque[tuple[int | None, str]] = deque()
+        self._course: deque[tuple[str, str, panels.NoticeColour, float]] = deque(maxlen=2)
+        """(title, text, colour, until) of the banners telling the session's course (monotonic)."""
         self.frames = 0
         self.frame_seconds: deque[float] = deque(maxlen=2000)
         self._stop = threading.Event()
@@ -904,7 +908,7 @@ class TabletApp:
         fb = self.controls.feedback
         frame = Frame(
             view=v,
-            status=panels.status_html(v, started=self._started),
+            status=panels.status_html(v, started=self._started) + self._course_html(),
             bubble=panels.bubble_html(
                 proposal,
                 outcome,
@@ -912,6 +916,7 @@ class TabletApp:
                 paused=v.paused if v is not None else False,
                 speed=self.speed,
                 condition=v.condition if v is not None else "supervised",
+                attending=sup.attending,
             ),
             has_proposal=proposal is not None,
             proposal_id=None if proposal is None else proposal.id,
@@ -941,6 +946,14 @@ class TabletApp:
                         )
             except Exception:  # a browser that left mid-frame
                 continue
+
+    def _course_html(self) -> str:
+        now = time.monotonic()
+        return "".join(
+            panels.course_html(title, text, colour)
+            for title, text, colour, until in list(self._course)
+            if now <= until or (self.ending.over and title == "Session over")
+        )
 
     def _undoable(self) -> str | None:
         u = self._undo
@@ -993,6 +1006,9 @@ class TabletApp:
         line = panels.describe_event(ev)
         if line is not None:
             self._log.append(f"R{ev.get('round', 0)} {t:6.1f}s  {line}")
+        notice = panels.course_notice(ev, v0.rounds if v0 is not None else None)
+        if notice is not None:
+            self._course.append((*notice, time.monotonic() + COURSE_SHOWN_S))
         if kind == "round_start":
             self._round_offset += self._last_round_t
             self._last_round_t = 0.0

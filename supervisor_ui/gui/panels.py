@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import html
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, Literal
 
 from sandtray.foodweb import FoodWeb
 from sandtray.supervision import SessionView
@@ -36,6 +36,7 @@ CSS = """
 .st-fill{height:100%;background:#ff8c00;border-radius:7px}
 .st-when{font-size:13px;color:#495057;margin-top:3px}
 .st-outcome{margin-top:8px;padding:6px 8px;border-radius:8px;color:#fff;font-weight:700;font-size:15px}
+.st-course{color:#fff;border-radius:8px;padding:6px 10px;margin:0 6px 6px;font-size:15px}
 .st-hint{font-size:14px;margin:0 8px 6px;color:#343a40}.st-hint.bad{color:#c92a2a;font-weight:700}
 .st-log{font-family:ui-monospace,monospace;font-size:12px;line-height:1.35;margin:0 8px;max-height:430px;
   overflow-y:auto}
@@ -173,6 +174,7 @@ def bubble_html(
     paused: bool,
     speed: float,
     condition: str = "supervised",
+    attending: bool = True,
 ) -> str:
     """The proposal bubble: the sentence, its confidence, the countdown, and the last outcome."""
     out_html = ""
@@ -195,7 +197,7 @@ def bubble_html(
     meta = f"similarity {proposal.similarity:.2f} · expected reward {proposal.expected_reward:+.2f}"
     if proposal.highlights:
         meta += " · because of: " + ", ".join(proposal.highlights)
-    bar = countdown_html(proposal, t=t, paused=paused, speed=speed)
+    bar = countdown_html(proposal, t=t, paused=paused, speed=speed, attending=attending)
     return (
         f'<div class="st-bubble" data-pid="{proposal.id}">'
         f'<div class="st-sentence">{html.escape(proposal.sentence)}</div>'
@@ -203,11 +205,26 @@ def bubble_html(
     )
 
 
-def countdown_html(proposal: ProposalView, *, t: float, paused: bool, speed: float) -> str:
-    """A bar that empties by itself (CSS) until the proposal's deadline; static while paused."""
+def countdown_html(
+    proposal: ProposalView, *, t: float, paused: bool, speed: float, attending: bool = True
+) -> str:
+    """A bar that empties by itself (CSS) until the proposal's deadline; static while paused.
+
+    Without a supervisor attending there is no countdown to show: the robot holds, and a proposal
+    whose window ends then is withheld, never executed."""
+    if not attending:
+        return (
+            '<div class="st-when"><b>Withheld: nobody supervises, so it will not run by itself.'
+            "</b></div>"
+        )
+    if proposal.awaits_sight:
+        return (
+            '<div class="st-bar"></div><div class="st-when">Starts when it is on your screen</div>'
+        )
     if proposal.deadline is None:
         return '<div class="st-when">Waits for you (no countdown)</div>'
-    window = max(proposal.deadline - proposal.offered_at, 1e-6)
+    start = proposal.window_start if proposal.window_start is not None else proposal.offered_at
+    window = max(proposal.deadline - start, 1e-6)
     remaining = max(0.0, proposal.deadline - t)
     frac = min(1.0, remaining / window)
     pct = round(100 * frac, 1)
@@ -232,6 +249,39 @@ def hint_html(text: str | None, tone: str = "info") -> str:
     )
     body = html.escape(text) if text else default
     return f'<div class="st-hint{" bad" if tone == "bad" else ""}">{body}</div>'
+
+
+NoticeColour = Literal["blue", "orange", "green"]
+
+
+def course_notice(
+    ev: Mapping[str, Any], rounds: int | None
+) -> tuple[str, str, NoticeColour] | None:
+    """(title, text, colour) of the notification that tells the session's course, if ``ev`` is a
+    round's start or end or the session's end."""
+    kind = ev.get("type")
+    r = ev.get("round", 0)
+    of = f" of {rounds}" if rounds else ""
+    if kind == "round_start":
+        return (f"Round {r}{of} starts", "A new board: the child plays again.", "blue")
+    if kind == "round_end":
+        why = {"deaths": "too many animals died", "time_limit": "time is up",
+               "next_round": "ended from the tablet"}.get(str(ev.get("reason")), str(ev.get("reason")))  # fmt: skip
+        return (f"Round {r} over", f"{float(ev.get('points', 0)):.0f} points ({why}).", "orange")
+    if kind == "session_end":
+        return ("Session over", "The summary stays on screen until you close the session.", "green")
+    return None
+
+
+COURSE_COLOURS: dict[str, str] = {"blue": "#1864ab", "orange": "#d9480f", "green": "#2b8a3e"}
+
+
+def course_html(title: str, text: str, colour: NoticeColour) -> str:
+    """The banner under the status: a round starts or ends, the session is over."""
+    return (
+        f'<div class="st-course" style="background:{COURSE_COLOURS[colour]}">'
+        f"<b>{html.escape(title)}</b> {html.escape(text)}</div>"
+    )
 
 
 # ------------------------------------------------------------------------------ the event log
@@ -264,6 +314,8 @@ def describe_event(ev: Mapping[str, Any]) -> str | None:
         return f"child moves the {ev.get('animal')}"
     if kind == "round_start":
         return "round starts"
+    if kind == "round_interrupted":
+        return f"round interrupted, {float(ev.get('points', 0)):.0f} points"
     if kind == "round_end":
         return f"round ends ({ev.get('reason')}), {float(ev.get('points', 0)):.0f} points"
     if kind == "control":

@@ -52,3 +52,23 @@ def test_the_questionnaire_is_saved_and_the_summary_stays_until_closed(
     page.get_by_role("button", name="Close the session").click(timeout=MS)
     wait_until(t.app.closed.is_set, what="the session to be closed")
     assert t.errors == []
+
+
+def test_rounds_are_told_and_a_withheld_proposal_says_so(make_tablet: Any, browser: Any) -> None:
+    from sandtray.supervision import Control
+    from tests.browser.conftest import DESKTOP
+
+    t = make_tablet(window_s=20.0, rounds=2)
+    first = t.open(browser)
+    second = t.open(browser, context=DESKTOP)  # an observer
+    ev = wait_until(lambda: t.events("proposal"), what="a proposal")[0]
+    second.locator(f'.st-bubble[data-pid="{ev["id"]}"]').wait_for(timeout=MS)
+    first.context.close()  # the supervisor's tablet goes: nobody supervises
+    t.pages.remove(first)
+    second.get_by_text("Withheld: nobody supervises").wait_for(timeout=MS)
+    assert "Runs by itself" not in second.locator(".st-bubble").first.inner_text()
+    t.session.submit(Control("next_round"))
+    second.locator(".st-course", has_text="Round 1 over").wait_for(timeout=MS)
+    second.locator(".st-course", has_text="Round 2 of 2 starts").wait_for(timeout=MS)
+    assert not t.events("execute")  # nothing ran with nobody watching
+    assert t.errors == []

@@ -103,3 +103,28 @@ def test_undo_is_refused_after_its_window(make_session) -> None:
     run_for(session, 0.2)
     assert not events(session, "undo") and len(session.learner) == n
     assert "more than" in events(session, "error")[-1]["message"]
+
+
+# ------------------------------------------------------------------------------ the log's story
+def test_an_interrupted_round_keeps_its_points_and_time(make_session) -> None:
+    from sandtray.metrics import summarise
+
+    session = make_session(supervisor=ScriptedSupervisor())
+    run_for(session, 3.0)
+    points = session.game.points
+    session.interrupt()  # Ctrl-C: the runner stopped, the round did not end
+    (ev,) = events(session, "round_interrupted")
+    assert ev["points"] == points and ev["t"] == session.t
+    (rnd,) = summarise(session.log.events)["rounds"]
+    assert rnd["points"] == points and rnd["duration_s"] == session.t and rnd["interrupted"]
+
+
+def test_the_log_says_who_supervised() -> None:
+    from sandtray.cli.wiring import build_session
+    from scenarios.schema import Scenario
+
+    scenario = Scenario(name="who")
+    for by, meta in ((None, "bot:expert"), ("tablet:ana", "tablet:ana")):
+        session = build_session(scenario, supervised_by=by)
+        session.start()
+        assert session.log.events[0]["supervisor"] == meta

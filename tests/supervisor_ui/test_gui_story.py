@@ -1,0 +1,45 @@
+"""What the tablet tells about the session's course, in-process: rounds, the end, a withheld proposal."""
+
+from __future__ import annotations
+
+from sandtray.supervision import ProposalView
+from supervisor_ui.gui.panels import countdown_html, course_notice
+
+
+def _proposal(**kw: object) -> ProposalView:
+    fields = dict(
+        id=3, action="congratulate", sentence="Congratulate the child", subject=None, target=None,
+        destination=None, highlights=(), similarity=0.9, expected_reward=0.5, offered_at=10.0,
+        deadline=12.0,
+    )  # fmt: skip
+    fields.update(kw)
+    return ProposalView(**fields)  # type: ignore[arg-type]
+
+
+def test_a_withheld_proposal_says_so_and_counts_nothing_down() -> None:
+    html = countdown_html(_proposal(), t=11.8, paused=False, speed=1.0, attending=False)
+    assert "Withheld" in html and "animation" not in html and "Runs by itself" not in html
+    assert "Runs by itself in 0.2 s" in countdown_html(_proposal(), t=11.8, paused=False, speed=1.0)
+
+
+def test_the_bar_counts_the_full_window_from_when_it_started() -> None:
+    p = _proposal(deadline=14.0, window_start=12.0)  # seen 2 s after it was offered
+    assert "width:100.0%" in countdown_html(p, t=12.0, paused=False, speed=1.0)
+    waiting = countdown_html(
+        _proposal(deadline=None, awaits_sight=True), t=10.0, paused=False, speed=1.0
+    )
+    assert "Starts when it is on your screen" in waiting
+
+
+def test_rounds_and_the_end_are_told() -> None:
+    assert course_notice({"type": "round_start", "round": 2}, 4) == (
+        "Round 2 of 4 starts",
+        "A new board: the child plays again.",
+        "blue",
+    )
+    title, text, _ = course_notice(
+        {"type": "round_end", "round": 1, "reason": "time_limit", "points": 57.0}, 4
+    ) or ("", "", "")
+    assert title == "Round 1 over" and text == "57 points (time is up)."
+    assert course_notice({"type": "session_end", "round": 4}, 4) is not None
+    assert course_notice({"type": "proposal"}, 4) is None
