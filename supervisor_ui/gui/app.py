@@ -73,6 +73,7 @@ from supervisor_ui.gui.controls import (
 )
 from supervisor_ui.gui.ending import Ending
 from supervisor_ui.gui.layout import DESKTOP_PANEL_PX, Layout, board_band, layout_for
+from supervisor_ui.gui.plots import add_plots
 from supervisor_ui.gui.supervisor import GuiSupervisor
 
 FPS = 25.0
@@ -204,18 +205,7 @@ class ClientPanel:
         with tabs.add_tab("Log"):
             self.log = gui.add_html("")
         with tabs.add_tab("Plots"):
-            empty = (np.zeros(1), np.zeros(1))
-            self.acceptance = gui.add_uplot(
-                empty,
-                (viser.uplot.Series(label="minutes"), viser.uplot.Series(label="accepted", stroke="#2f9e44", width=2)),
-                title="Acceptance (last 10 proposals)", aspect=2.0,
-                scales={"y": viser.uplot.Scale(auto=False, range=(0.0, 1.0))},
-            )  # fmt: skip
-            self.interventions = gui.add_uplot(
-                empty,
-                (viser.uplot.Series(label="minutes"), viser.uplot.Series(label="per min", stroke="#e8590c", width=2)),
-                title="Interventions per minute (last 60 s)", aspect=2.0,
-            )  # fmt: skip
+            self.acceptance, self.interventions = add_plots(gui)
         self.acting_widgets: list[Any] = [
             *self.teach.values(), self.clear, self.start, self.next_round, self.condition, self.window,
             self.child_speed, self.save, self.load, self.reset, self.move_kind, self.mark,
@@ -902,6 +892,8 @@ class TabletApp:
             self._absorb(ev)
         self._submit_expired()
         sup = self.supervisor
+        if sup.view is not None and not self.ending.over:
+            self._advance_plots(self._round_offset + sup.view.t)
         v = self.ending.final_view(sup.view)
         proposal = sup.tracker.current
         outcome = sup.tracker.outcome
@@ -1048,6 +1040,10 @@ class TabletApp:
             self._undo = None
         elif kind == "control" and ev.get("name") == "resume":
             self._started = True
+        self._advance_plots(st)
+
+    def _advance_plots(self, st: float) -> None:
+        """Sample the plots up to session time ``st`` (also when no event comes: a quiet board)."""
         while st >= self._next_plot_t:
             self._sample_plots(self._next_plot_t)
             self._next_plot_t += PLOT_EVERY_S

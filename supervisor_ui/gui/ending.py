@@ -16,19 +16,15 @@ import threading
 from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-import viser
-import viser.uplot
-
 from sandtray.metrics import summarise
 from sandtray.questionnaire import NAME, TlxAnswers
 from sandtray.supervision import Answers, Command, Control, SessionView
+from supervisor_ui.gui.plots import PlotData, add_plots
 from supervisor_ui.gui.questionnaire import TlxForm, add_tlx_form
 
 if TYPE_CHECKING:
     from supervisor_ui.gui.app import ClientPanel
 
-PlotData = tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 TABLE_CSS = """<style>
 .mantine-Modal-inner .mantine-Modal-content{flex:0 0 min(760px,96vw)!important}
@@ -167,17 +163,7 @@ class Ending:
         modal = gui.add_modal("Session over")
         with modal:
             gui.add_html(summary_html(summarise(self.events)))
-            gui.add_uplot(
-                plots[0],
-                (viser.uplot.Series(label="minutes"), viser.uplot.Series(label="accepted", stroke="#2f9e44", width=2)),
-                title="Acceptance (last 10 proposals)", aspect=2.4,
-                scales={"y": viser.uplot.Scale(auto=False, range=(0.0, 1.0))},
-            )  # fmt: skip
-            gui.add_uplot(
-                plots[1],
-                (viser.uplot.Series(label="minutes"), viser.uplot.Series(label="per min", stroke="#e8590c", width=2)),
-                title="Interventions per minute (last 60 s)", aspect=2.4,
-            )  # fmt: skip
+            add_plots(gui, plots)
             if acting:
                 if "session_end" not in self.answered:
                     ask = gui.add_button("Workload questionnaire", color="blue")

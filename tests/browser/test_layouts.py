@@ -72,3 +72,23 @@ def test_every_layout(make_tablet: Any, browser: Any, name: str) -> None:
         page.wait_for_timeout(200)
         _card_on_screen(page, height)
     assert t.errors == []
+
+
+def test_both_plots_on_a_768_px_screen_in_session_minutes(make_tablet: Any, browser: Any) -> None:
+    t: Tablet = make_tablet(window_s=None)
+    page = t.open(browser, context=VIEWPORTS["landscape"])
+    wait_until(lambda: t.session.t > 11.0 and len(t.app._plot_points) >= 2, what="two plot points")
+    page.get_by_role("tab", name="Plots").click(timeout=MS)
+    page.locator(".uplot").nth(1).wait_for(timeout=MS)
+    page.evaluate(SCROLL_DOWN_JS)
+    page.wait_for_timeout(300)
+    for k in range(2):
+        box = page.locator(".uplot").nth(k).bounding_box()
+        assert box is not None and box["y"] >= 0 and box["y"] + box["height"] <= 768, k
+    _card_on_screen(page, 768)
+    panel = t.app._panels[t.client_of(page)]
+    for plot in (panel.acceptance, panel.interventions):
+        assert plot.scales is not None and plot.scales["x"]["time"] is False  # minutes, not dates
+        assert plot.axes is not None and plot.axes[0]["label"] == "session minutes"
+    t.shot(page, "tablet-plots")
+    assert t.errors == []
