@@ -7,6 +7,7 @@ robot moves on the logged time step must land on exactly the logged state at eve
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -62,20 +63,13 @@ def _same(a: Any, b: Any) -> bool:
     return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
 
 
-def replay(folder: Path) -> ReplayResult:
-    path = folder / "events.jsonl"
-    if not path.is_file():
-        raise ReplayError(f"{folder}: no events.jsonl here")
-    try:
-        events = list(read_events(path))
-    except ValueError as e:
-        raise ReplayError(str(e)) from None
-    if not events or events[0]["type"] != "session_start":
-        raise ReplayError(f"{path}: does not start with a session_start event")
+def replay_game(events: list[dict[str, Any]]) -> Iterator[tuple[dict[str, Any], SandtrayGame]]:
+    """The game as it was after each event of a log (one game, advanced in place): the logged
+    round layouts, child moves and robot moves on the logged time step. ``events[0]`` is the
+    ``session_start``."""
     start = events[0]
     game = game_from_start(start)
     dt = float(start["tick_s"])
-    result = ReplayResult(summary=summarise(events), summary_matches=None)
 
     def advance(t: float) -> None:
         while game.t < t - 1e-9 and not game.over:
@@ -93,6 +87,29 @@ def replay(folder: Path) -> ReplayResult:
             game.robot_move(ev["items"][0], ev["x"], ev["y"])
         elif kind in ("round_end", "session_end"):
             advance(ev["t"])
+        yield ev, game
+
+
+def read_log(folder: Path) -> list[dict[str, Any]]:
+    """The events of ``folder/events.jsonl``, or a ReplayError saying why there are none."""
+    path = folder / "events.jsonl"
+    if not path.is_file():
+        raise ReplayError(f"{folder}: no events.jsonl here")
+    try:
+        events = list(read_events(path))
+    except ValueError as e:
+        raise ReplayError(str(e)) from None
+    if not events or events[0]["type"] != "session_start":
+        raise ReplayError(f"{path}: does not start with a session_start event")
+    return events
+
+
+def replay(folder: Path) -> ReplayResult:
+    events = read_log(folder)
+    result = ReplayResult(summary=summarise(events), summary_matches=None)
+    for ev, game in replay_game(events):
+        kind = ev["type"]
+        if kind in ("round_end", "session_end"):
             result.checked_states += kind == "round_end"
             if not _same(game.snapshot(), ev["game"]):
                 result.mismatches.append(

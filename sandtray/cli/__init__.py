@@ -98,6 +98,10 @@ def build_parser() -> argparse.ArgumentParser:
         "replay", help="recompute a session's summary and final state from its log"
     )
     rep.add_argument("dir", type=Path, help="a folder written by simulate/supervise")
+    rep.add_argument(
+        "--gui", action="store_true", help="show it on the tablet's board, with a timeline"
+    )
+    rep.add_argument("--port", type=int, default=8080, help="port of --gui (0: any free port)")
 
     sim.set_defaults(func=cmd_simulate)
     rep.set_defaults(func=cmd_replay)
@@ -275,6 +279,8 @@ def cmd_scenarios() -> int:
 def cmd_replay(args: argparse.Namespace) -> int:
     from sandtray.replay import ReplayError, replay
 
+    if getattr(args, "gui", False):
+        return _replay_gui(args)
     try:
         result = replay(args.dir)
     except ReplayError as e:
@@ -282,6 +288,26 @@ def cmd_replay(args: argparse.Namespace) -> int:
     print_summary(result.summary)
     console.print(result.report())
     return 0 if result.ok else 1
+
+
+def _replay_gui(args: argparse.Namespace) -> int:
+    from sandtray.replay import ReplayError
+    from supervisor_ui.gui.replay import ReplayApp
+
+    try:
+        app = ReplayApp(args.dir, port=args.port)
+    except ReplayError as e:
+        raise CliError(str(e)) from None
+    app.start()
+    console.print(f"[bold]Replay:[/] open {app.url} (Ctrl-C to stop)", markup=True)
+    try:
+        while True:
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        app.stop()
+    return 0
 
 
 if __name__ == "__main__":

@@ -1,0 +1,236 @@
+"""``sandtray replay DIR --gui``: a logged session on the tablet's board, with a timeline.
+
+Everything comes from the log: the board after each event is the game replayed from the logged
+layouts and moves (:func:`sandtray.replay.replay_game`), the proposal on screen and how it ended
+come from the same :class:`~supervisor_ui.gui.controls.ProposalTracker` the live tablet uses, and the
+panel uses the live tablet's HTML (:mod:`supervisor_ui.gui.panels`). The timeline is session time
+(the rounds one after the other); *Play* runs it at 1x to 8x, a drag on the slider or *Go to
+proposal* jumps. Nothing is sent to any session: a replay only shows.
+"""
+
+from __future__ import annotations
+
+import bisect
+import threading
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import viser
+
+from sandtray.foodweb import FoodWeb, ItemSpec
+from sandtray.replay import read_log, replay_game
+from sandtray.supervision import ProposalView
+from supervisor_ui.gui import panels
+from supervisor_ui.gui.board import Board, BoardState, Pusher, camera_pose
+from supervisor_ui.gui.controls import ProposalTracker
+
+SPEEDS: tuple[str, ...] = ("1x", "2x", "4x", "8x")
+FOV = 0.349
+
+
+@dataclass(frozen=True)
+class Moment:
+    """The session right after one event."""
+
+    index: int
+    st: float
+    """Session time: the rounds' times added up."""
+    round: int
+    t: float
+    points: float
+    positions: Mapping[str, tuple[float, float]]
+    energies: Mapping[str, float]
+
+
+def moments(events: list[dict[str, Any]]) -> list[Moment]:
+    """One :class:`Moment` per event after the ``session_start``, in order."""
+    out: list[Moment] = []
+    offset, last_t = 0.0, 0.0
+    for k, (ev, game) in enumerate(replay_game(events), start=1):
+        if ev["type"] == "round_start":
+            offset += last_t
+            last_t = 0.0
+        t = float(ev.get("t", 0.0))
+        last_t = max(last_t, t)
+        pos = game.positions.tolist()
+        out.append(
+            Moment(
+                k, offset + t, int(ev.get("round", 0)), t, float(game.points),
+                {n: (p[0], p[1]) for n, p in zip(game.names, pos, strict=True)},
+                dict(zip(game.names, game.energies.tolist(), strict=True)),
+            )
+        )  # fmt: skip
+    return out
+
+
+def web_of(start: Mapping[str, Any]) -> FoodWeb:
+    items = tuple(
+        ItemSpec(i["name"], i["kind"], i["species"], tuple(i["home"]), i["radius"])
+        for i in start["web"]["items"]
+    )
+    return FoodWeb(items=items, eats={a: frozenset(f) for a, f in start["web"]["eats"].items()})
+
+
+class ReplayApp:
+    """A viser server showing one logged session, its timeline and controls (for every browser)."""
+
+    def __init__(self, folder: Path, *, host: str = "127.0.0.1", port: int = 8080) -> None:
+        self.events = read_log(folder)
+        self.start_event = self.events[0]
+        self.web = web_of(self.start_event)
+        self.moments = moments(self.events)
+        self._times = [m.st for m in self.moments]
+        self.duration = self._times[-1] if self._times else 0.0
+        self.proposals = [
+            (k, int(ev["id"])) for k, ev in enumerate(self.events) if ev["type"] == "proposal"
+        ]
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.server.gui.configure_theme(show_logo=False, show_share_button=False)
+        self.server.gui.set_panel_label(f"Replay: {folder.name}")
+        self.server.gui.main_panel.dock_right()
+        self.server.gui.main_panel.set_width(420)
+        self.board = Board(
+            self.server, self.web, on_item_tap=lambda *a: None, on_board_tap=lambda *a: None,
+            on_drag=lambda *a: None,
+        )  # fmt: skip
+        gui = self.server.gui
+        self.status = gui.add_html("")
+        self.bubble = gui.add_html("")
+        self.time = gui.add_slider(
+            "Time (s)", min=0.0, max=max(self.duration, 0.1), step=0.1, initial_value=0.0
+        )
+        self.play = gui.add_button("Play", color="green")
+        self.speed = gui.add_dropdown("Speed", SPEEDS, initial_value="1x")
+        self.goto = gui.add_number("Go to proposal", initial_value=1, min=1, step=1)
+        self.go = gui.add_button("Show that proposal", color="indigo")
+        self.log = gui.add_html("")
+        gui.add_html("<style>" + panels.TOUCH_CSS + panels.CSS + "</style>")
+        self.time.on_update(lambda ev: self._scrubbed(ev))
+        self.play.on_click(lambda ev: self.toggle())
+        self.go.on_click(self._go)
+        self.push = Pusher()
+        self.playing = False
+        self.at = 0.0
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, name="replay", daemon=True)
+        self.server.on_client_connect(self._connected)
+
+    # ------------------------------------------------------------------------ lifecycle
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        return f"http://localhost:{self.port}"
+
+    def start(self) -> None:
+        self.seek(0.0)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(2.0)
+        self.server.stop()
+
+    def _connected(self, client: viser.ClientHandle) -> None:
+        @client.camera.on_update
+        def _(cam: viser.CameraHandle) -> None:
+            try:
+                pos, look = camera_pose(cam.aspect, FOV)
+            except (AssertionError, ZeroDivisionError):
+                return
+            if abs(cam.fov - FOV) > 1e-4:
+                cam.fov = FOV
+            if abs(cam.position[2] - pos[2]) > 1e-4 or abs(cam.position[1] - pos[1]) > 1e-4:
+                cam.up_direction = (0.0, 1.0, 0.0)
+                cam.look_at = look
+                cam.position = pos
+
+    # ------------------------------------------------------------------------ the timeline
+    def _scrubbed(self, ev: Any) -> None:
+        if ev.client_id is not None:  # a person dragged it (not the player moving it)
+            self.seek(float(self.time.value))
+
+    def toggle(self) -> None:
+        self.playing = not self.playing
+        self.play.label = "Pause" if self.playing else "Play"
+        self.play.color = "orange" if self.playing else "green"
+
+    def _go(self, ev: Any) -> None:
+        self.show_proposal(int(self.goto.value))
+
+    def show_proposal(self, number: int) -> Moment | None:
+        """Jump to where proposal ``number`` (its id) is on screen."""
+        at = next((k for k, pid in self.proposals if pid == number), None)
+        if at is None:
+            ids = [pid for _, pid in self.proposals]
+            self.bubble.content = panels.hint_html(
+                f"No proposal {number} in this log (proposals: {ids[0]}-{ids[-1]})"
+                if ids else "This log holds no proposal", "bad",
+            )  # fmt: skip
+            return None
+        m = self.moments[at - 1]
+        self.seek(m.st, index=at)
+        return m
+
+    def seek(self, st: float, *, index: int | None = None) -> None:
+        """Show the session at session time ``st`` (after event ``index``, if given)."""
+        with self._lock:
+            self.at = st
+            k = index if index is not None else bisect.bisect_right(self._times, st + 1e-9)
+            k = max(1, min(k, len(self.moments)))
+            self._draw(self.moments[k - 1])
+            self.push.set(self.time, "value", round(st, 1))
+
+    def _loop(self) -> None:
+        last = time.monotonic()
+        while not self._stop.wait(0.1):
+            now = time.monotonic()
+            if self.playing:
+                rate = float(str(self.speed.value).rstrip("x"))
+                nxt = min(self.duration, self.at + (now - last) * rate)
+                self.seek(nxt)
+                if nxt >= self.duration:
+                    self.toggle()
+            last = now
+
+    # ------------------------------------------------------------------------ drawing
+    def _draw(self, m: Moment) -> None:
+        tracker = ProposalTracker()
+        lines: list[str] = []
+        for ev in self.events[1 : m.index + 1]:
+            tracker.observe(ev)
+            line = panels.describe_event(ev)
+            if line is not None:
+                lines.append(f"R{ev.get('round', 0)} {float(ev.get('t', 0.0)):6.1f}s  {line}")
+        p: ProposalView | None = tracker.current
+        alive = frozenset(n for n, e in m.energies.items() if e > 0)
+        move = None
+        if p is not None and p.is_move and p.subject and p.destination:
+            move = (p.subject, p.destination)
+        self.board.update(
+            BoardState(
+                positions=m.positions, energies=m.energies, alive=alive,
+                proposal_items=frozenset(p.highlights) if p is not None else frozenset(),
+                proposal_move=move, subject=None, features=frozenset(), touched=None,
+                robot_moving=None, gaze="screen",
+            )
+        )  # fmt: skip
+        minutes, seconds = divmod(int(m.st), 60)
+        self.push.set(self.status, "content", (
+            f'<div class="st-status"><span>Replay <b>{minutes}:{seconds:02d}</b></span>'
+            f"<span>Round <b>{m.round}</b></span><span>Points <b>{m.points:.0f}</b></span>"
+            f"<span>Alive <b>{sum(1 for a in self.web.animals if a in alive)}/"
+            f"{len(self.web.animals)}</b></span></div>"
+        ))  # fmt: skip
+        bubble = panels.bubble_html(
+            p, tracker.outcome, t=m.t, paused=not self.playing,
+            speed=float(str(self.speed.value).rstrip("x")),
+        )  # fmt: skip
+        self.push.set(self.bubble, "content", bubble)
+        self.push.set(self.log, "content", panels.log_html(lines[-50:]))

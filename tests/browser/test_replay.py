@@ -1,0 +1,60 @@
+"""``sandtray replay DIR --gui``: a logged session on the board, scrubbed to a given proposal and
+played, in headless Chromium."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from sandtray.cli.wiring import build_session
+from sandtray.eventlog import EventLog
+from scenarios.schema import RoundsConfig, Scenario
+from supervisor_ui.gui.replay import ReplayApp
+from tests.browser.conftest import ARTIFACTS, HIDE_SOFTWARE_NOTICE_JS, TIMEOUT_S, wait_until
+
+MS = TIMEOUT_S * 1000
+
+
+def _logged_session(folder: Path) -> list[dict[str, Any]]:
+    scenario = Scenario(name="replayed", seed=4, rounds=RoundsConfig(count=2, max_duration_s=40.0))
+    log = EventLog(folder / "events.jsonl")
+    session = build_session(scenario, log=log)  # the expert bot supervises
+    session.run()
+    log.close()
+    return list(log.events)
+
+
+def test_replay_scrubs_to_a_proposal_and_plays(tmp_path: Path, browser: Any) -> None:
+    events = _logged_session(tmp_path)
+    proposals = [e for e in events if e["type"] == "proposal"]
+    assert len(proposals) >= 3
+    target = proposals[2]
+    app = ReplayApp(tmp_path, port=0)
+    app.start()
+    ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+    try:
+        page = ctx.new_page()
+        errors: list[str] = []
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto(app.url)
+        page.get_by_role("button", name="Show that proposal").wait_for(timeout=MS)
+        field = page.get_by_label("Go to proposal")
+        field.fill(str(target["id"]))
+        field.press("Enter")
+        page.get_by_role("button", name="Show that proposal").click(timeout=MS)
+        page.locator(f'.st-bubble[data-pid="{target["id"]}"]').wait_for(timeout=MS)
+        assert target["sentence"] in page.locator(".st-bubble").first.inner_text()
+        board = app.board
+        for item in target["highlights"]:  # its "because of" rings
+            assert board.items[item].proposal_ring.visible
+        at = app.at
+        page.get_by_role("button", name="Play").click(timeout=MS)
+        wait_until(lambda: app.at > at + 2.0, what="the replay to play")
+        page.get_by_role("button", name="Pause").click(timeout=MS)
+        ARTIFACTS.mkdir(exist_ok=True)
+        page.evaluate(HIDE_SOFTWARE_NOTICE_JS)
+        page.screenshot(path=str(ARTIFACTS / "replay.png"))
+        assert errors == []
+    finally:
+        ctx.close()
+        app.stop()
