@@ -215,7 +215,12 @@ class ActionCatalogue:
     def destination(
         self, action: RobotAction, positions: dict[str, tuple[float, float]]
     ) -> tuple[float, float]:
-        """Where a move puts its animal, given where the items are now. Deterministic."""
+        """Where a move puts its animal, given where the items are now. Deterministic.
+
+        On the side of the target the animal comes from, at the kind's distance; if another item
+        is there, the spot turns around the target (30 degrees at a time, nearest side first) to
+        the first free one, so the animal is never put onto a third item (the ghost on the tablet
+        shows free space). With no free spot at all, the first one."""
         if not action.is_move or action.subject is None or action.target is None:
             raise ValueError(f"{action.key} is not a move")
         sx, sy = positions[action.subject]
@@ -224,15 +229,30 @@ class ActionCatalogue:
         norm = math.hypot(dx, dy)
         if norm < 1e-9:
             dx, dy, norm = 1.0, 0.0, 1.0
-        reach = self.web.spec(action.subject).radius + self.web.spec(action.target).radius
+        r = self.web.spec(action.subject).radius
+        reach = r + self.web.spec(action.target).radius
         dist = {
             "move_to": reach + GAP_TO,
             "move_close": reach + GAP_CLOSE,
             "move_away": DISTANCE_AWAY,
         }[action.kind]
-        x = min(max(tx + dx / norm * dist, 0.0), BOARD_WIDTH)
-        y = min(max(ty + dy / norm * dist, 0.0), BOARD_HEIGHT)
-        return x, y
+        others = [
+            (p, self.web.spec(n).radius)
+            for n, p in positions.items()
+            if n not in (action.subject, action.target)
+        ]
+        base = math.atan2(dy, dx)
+        first: tuple[float, float] | None = None
+        for step in (0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6):
+            a = base + math.radians(30 * step)
+            ux, uy = (dx / norm, dy / norm) if step == 0 else (math.cos(a), math.sin(a))
+            x = min(max(tx + ux * dist, 0.0), BOARD_WIDTH)
+            y = min(max(ty + uy * dist, 0.0), BOARD_HEIGHT)
+            first = first or (x, y)
+            if all(math.hypot(x - ox, y - oy) >= r + orad for (ox, oy), orad in others):
+                return x, y
+        assert first is not None
+        return first
 
 
 class UtterancePool:

@@ -413,7 +413,7 @@ class Board:
         label_text = name if kind == "animal" else name.split("-")[0]
         label = scene.add_label(
             f"/items/{name}/label", label_text, position=(0, -r - 0.004, _Z_BAR), anchor="top-center",
-            font_screen_scale=0.85 if kind == "animal" else 0.65,
+            font_screen_scale=0.95 if kind == "animal" else 0.75,
         )  # fmt: skip
         item = _Item(
             name, kind, r, colour, frame, parts, label,
@@ -461,10 +461,14 @@ class Board:
     def update(self, s: BoardState) -> None:
         """Bring the scene up to date with ``s``, sending only what changed."""
         p = self.push
+        above = label_above(s.positions, {n: it.radius for n, it in self.items.items()})
         for name, it in self.items.items():
             pos = s.positions.get(name)
             if pos is not None:
                 p.set(it.frame, "position", (round(pos[0], 4), round(pos[1], 4), 0.0))
+            up = name in above  # in a cluster: the label above the disc, the energy bar below
+            p.set(it.label, "position", (0.0, (it.radius + 0.004) * (1 if up else -1), _Z_BAR))
+            p.set(it.label, "anchor", "bottom-center" if up else "top-center")
             alive = name in s.alive
             for handle, colour in it.parts:
                 p.set(handle, "color", colour if alive else DEAD)
@@ -476,11 +480,11 @@ class Board:
                 e_shown = round(e, 2)
                 p.set(it.bar, "visible", alive and e_shown > 0)
                 p.set(it.bar_bg, "visible", alive)
+                bar_y = (it.radius + 0.009) * (-1 if up else 1)
+                p.set(it.bar_bg, "position", (0.0, bar_y, _Z_BAR))
                 p.set(it.bar, "scale", (max(w * e_shown, 1e-4), 0.006, 1.0))
                 p.set(
-                    it.bar,
-                    "position",
-                    (round(-w / 2 + w * e_shown / 2, 4), it.radius + 0.009, _Z_BAR + 0.001),
+                    it.bar, "position", (round(-w / 2 + w * e_shown / 2, 4), bar_y, _Z_BAR + 0.001)
                 )
                 p.set(it.bar, "color", energy_colour(e_shown))
             p.set(it.proposal_ring, "visible", name in s.proposal_items)
@@ -597,6 +601,32 @@ def nearest_item(
         if d <= radii.get(name, 0.035) + slack and d < best_d:
             best, best_d = name, d
     return best
+
+
+#: The board area a label takes under its item (half width, height), in board units.
+LABEL_HALF_W, LABEL_H = 0.045, 0.03
+
+
+def label_above(
+    positions: Mapping[str, tuple[float, float]], radii: Mapping[str, float]
+) -> set[str]:
+    """The items whose label goes above their disc: those with another item where the label would
+    be (just below them), when the space above is free. In a cluster the names then stay legible
+    instead of printing over each other ("mofrog")."""
+
+    def blocked(name: str, below: bool) -> bool:
+        x, y = positions[name]
+        r = radii.get(name, 0.035)
+        top, bottom = (y - r, y - r - LABEL_H) if below else (y + r + LABEL_H, y + r)
+        for other, (ox, oy) in positions.items():
+            if other == name:
+                continue
+            orad = radii.get(other, 0.035)
+            if abs(ox - x) < LABEL_HALF_W + orad and bottom - orad < oy < top + orad:
+                return True
+        return False
+
+    return {n for n in positions if n in radii and blocked(n, True) and not blocked(n, False)}
 
 
 def items_under(

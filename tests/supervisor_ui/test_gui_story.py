@@ -43,3 +43,13 @@ def test_rounds_and_the_end_are_told() -> None:
     assert title == "Round 1 over" and text == "57 points (time is up)."
     assert course_notice({"type": "session_end", "round": 4}, 4) is not None
     assert course_notice({"type": "proposal"}, 4) is None
+
+
+def test_in_a_cluster_labels_move_above_where_an_item_is_below() -> None:
+    from supervisor_ui.gui.board import label_above
+
+    radii = {"frog": 0.035, "fly": 0.03, "wolf": 0.035}
+    # the fly sits just under the frog: the frog's name goes above it, the fly's stays below
+    positions = {"frog": (0.5, 0.30), "fly": (0.51, 0.24), "wolf": (0.9, 0.1)}
+    assert label_above(positions, radii) == {"frog"}
+    assert label_above({"frog": (0.5, 0.3), "wolf": (0.9, 0.1)}, radii) == set()
