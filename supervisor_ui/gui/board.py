@@ -22,6 +22,8 @@ import trimesh
 import viser
 
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
+from supervisor_ui.gui.pictures import BACKGROUND as PICTURE_BACKGROUND
+from supervisor_ui.gui.pictures import animal_picture
 
 RGB = tuple[int, int, int]
 
@@ -124,48 +126,6 @@ def _plant_parts(species: str, r: float) -> list[tuple[trimesh.Trimesh, RGB]]:
         ]
         return [(_concat(ears), colour)]
     return [(_disc(r * 0.9), colour)]
-
-
-def _animal_mark(name: str, r: float) -> trimesh.Trimesh | None:
-    """A one-colour emblem drawn on an animal's disc so it reads at a glance, not only by its colour
-    and label: wings, ears, eyes, legs. None for animals of custom webs."""
-    e = _ellipse
-    pi = math.pi
-    marks: dict[str, list[trimesh.Trimesh]] = {
-        "eagle": [e(r * 0.55, r * 0.14, 0.35, (-r * 0.32, r * 0.08)),
-                  e(r * 0.55, r * 0.14, -0.35, (r * 0.32, r * 0.08)),
-                  e(r * 0.12, r * 0.22, 0.0, (0.0, -r * 0.25))],
-        "wolf": [e(r * 0.14, r * 0.3, 0.45, (-r * 0.38, r * 0.5)),
-                 e(r * 0.14, r * 0.3, -0.45, (r * 0.38, r * 0.5)),
-                 e(r * 0.2, r * 0.3, 0.0, (0.0, -r * 0.2))],
-        "mouse": [e(r * 0.26, r * 0.26, 0.0, (-r * 0.42, r * 0.5)),
-                  e(r * 0.26, r * 0.26, 0.0, (r * 0.42, r * 0.5)),
-                  e(r * 0.45, r * 0.06, 0.5, (r * 0.2, -r * 0.55))],
-        "snake": [e(r * 0.16, r * 0.16, 0.0, (r * 0.6 * math.sin(a), r * (0.65 - 0.3 * k)))
-                  for k, a in enumerate((0.0, 1.6, 3.2, 4.8, 6.4))],
-        "bird": [e(r * 0.5, r * 0.2, 0.5, (-r * 0.1, r * 0.05)),
-                 e(r * 0.18, r * 0.1, 0.0, (r * 0.55, r * 0.3))],
-        "frog": [e(r * 0.2, r * 0.2, 0.0, (-r * 0.32, r * 0.45)),
-                 e(r * 0.2, r * 0.2, 0.0, (r * 0.32, r * 0.45)),
-                 e(r * 0.45, r * 0.08, 0.0, (0.0, -r * 0.25))],
-        "dragonfly": [e(r * 0.08, r * 0.7, 0.0, (0.0, 0.0)),
-                      *[e(r * 0.5, r * 0.1, a, (0.0, r * 0.2)) for a in (0.3, -0.3)],
-                      *[e(r * 0.45, r * 0.09, a, (0.0, -r * 0.05)) for a in (0.25, -0.25)]],
-        "fly": [e(r * 0.3, r * 0.18, 0.6, (-r * 0.28, r * 0.25)),
-                e(r * 0.3, r * 0.18, -0.6, (r * 0.28, r * 0.25))],
-        "butterfly": [e(r * 0.32, r * 0.36, 0.3, (-r * 0.35, r * 0.22)),
-                      e(r * 0.32, r * 0.36, -0.3, (r * 0.35, r * 0.22)),
-                      e(r * 0.22, r * 0.24, -0.3, (-r * 0.28, -r * 0.35)),
-                      e(r * 0.22, r * 0.24, 0.3, (r * 0.28, -r * 0.35))],
-        "grasshopper": [e(r * 0.55, r * 0.07, 0.5, (-r * 0.15, r * 0.05)),
-                        e(r * 0.55, r * 0.07, -0.5 + pi, (r * 0.15, r * 0.05)),
-                        e(r * 0.1, r * 0.5, 0.0, (0.0, -r * 0.1))],
-    }  # fmt: skip
-    parts = marks.get(name)
-    return None if parts is None else _concat(parts)
-
-
-MARK_COLOUR: RGB = (250, 245, 235)
 
 
 def _hand() -> trimesh.Trimesh:
@@ -375,29 +335,28 @@ class Board:
         frame = scene.add_frame(f"/items/{name}", show_axes=False, position=(home[0], home[1], 0.0))
         parts: list[tuple[viser.MeshHandle, RGB]] = []
         if kind == "animal":
+            picture = animal_picture(name, r * 0.86)
             outline = _disc(r, 0.0015)
             out = scene.add_mesh_simple(
-                f"/items/{name}/outline", outline.vertices, outline.faces, color=(255, 255, 255),
+                f"/items/{name}/outline", outline.vertices, outline.faces,
+                color=colour if picture is not None else (255, 255, 255),
                 position=(0, 0, _Z_BODY - 0.001),
             )  # fmt: skip
             body = _disc(r * 0.86)
+            fill = PICTURE_BACKGROUND if picture is not None else colour
             mesh = scene.add_mesh_simple(
-                f"/items/{name}/body",
-                body.vertices,
-                body.faces,
-                color=colour,
+                f"/items/{name}/body", body.vertices, body.faces, color=fill,
                 position=(0, 0, _Z_BODY),
-            )
-            parts = [(mesh, colour)]
+            )  # fmt: skip
+            parts = [(out, colour if picture is not None else (255, 255, 255)), (mesh, fill)]
             clickable = [out, mesh]
-            emblem = _animal_mark(name, r * 0.86)
-            if emblem is not None:
-                mark = scene.add_mesh_simple(
-                    f"/items/{name}/mark", emblem.vertices, emblem.faces, color=MARK_COLOUR,
-                    position=(0, 0, _Z_BODY + 0.0008),
+            for k, (m, c) in enumerate(picture or []):
+                h = scene.add_mesh_simple(
+                    f"/items/{name}/picture{k}", m.vertices, m.faces, color=c,
+                    position=(0, 0, _Z_BODY + 0.0008 + 0.0004 * k), side="double",
                 )  # fmt: skip
-                parts.append((mark, MARK_COLOUR))
-                clickable.append(mark)
+                parts.append((h, c))
+                clickable.append(h)
         else:
             clickable = []
             for k, (m, c) in enumerate(_plant_parts(species, r)):

@@ -21,9 +21,13 @@ def test_a_late_press_answers_nothing_else_and_says_so(make_tablet: Any, browser
     panel = t.app._panels[t.client_of(page)]
     draw = panel.update
 
+    frozen: list[bool] = []
+
     def lagging(frame: Any, app: Any) -> None:  # once the page shows a proposal, it lags behind
-        if panel.sighted_pid is None:
+        if not frozen:
             draw(frame, app)
+            if panel.answers_pid is not None:
+                frozen.append(True)
 
     panel.update = lagging  # type: ignore[method-assign]
     first = wait_until(lambda: t.events("proposal"), what="a proposal")[0]
