@@ -18,6 +18,7 @@ print). Needs /usr/bin/chromium and playwright (never ``playwright install``).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
 import sys
@@ -58,7 +59,17 @@ WATCH_JS = """() => {
       requestAnimationFrame(() => { window.__seen[pid] = Date.now(); });
     }
   });
-  new MutationObserver(look).observe(document.body, {subtree: true, childList: true, attributes: true});
+  window.__outcomes = []; window.__hints = []; let lastOutcome = null, lastHint = null;
+  const changes = () => {
+    const b = document.querySelector('.st-bubble[data-pid]');
+    const pid = b ? b.getAttribute('data-pid') : null;
+    if (pid !== null && pid !== lastOutcome) { lastOutcome = pid; window.__outcomes.push([Date.now(), pid]); }
+    const h = document.querySelector('.st-hint');
+    const text = h ? h.textContent : null;
+    if (text !== null && text !== lastHint) { lastHint = text; window.__hints.push([Date.now(), text]); }
+  };
+  new MutationObserver(() => { look(); changes(); }).observe(
+    document.body, {subtree: true, childList: true, attributes: true, characterData: true});
   document.addEventListener('pointerdown', () => window.__taps.push(Date.now()), true);
 }"""
 
@@ -89,6 +100,47 @@ def _wait(pred: Any, timeout: float = 20.0) -> Any:
             return v
         threading.Event().wait(0.005)
     raise TimeoutError("benchmark condition not reached")
+
+
+def _screen_point(page: Any, app: Any, world: tuple[float, float]) -> tuple[float, float]:
+    """Pixel position of a board point, from the browser's own fixed camera."""
+    cam = next(iter(app.server.get_clients().values())).camera
+    left, top, width, height = page.evaluate(
+        "() => { const c = [...document.querySelectorAll('canvas')].find(c => c.width > 0);"
+        " const r = c.getBoundingClientRect(); return [r.left, r.top, r.width, r.height]; }"
+    )
+    px, py, pz = (float(v) for v in cam.position)
+    half = math.tan(cam.fov / 2)
+    ndc_x = (world[0] - px) / (pz * half * (width / height))
+    ndc_y = (world[1] - py) / (pz * half)
+    return left + (ndc_x + 1) / 2 * width, top + (1 - ndc_y) / 2 * height
+
+
+def _board_taps(page: Any, app: Any, sup: Any, n: int) -> list[float]:
+    """Tap an animal on the board, then Clear: pointerdown -> the hint line changes in the page."""
+    out: list[float] = []
+    clear = page.get_by_role("button", name="Clear selection")
+    for k in range(n):
+        view = sup.view
+        x, y = _screen_point(page, app, view.positions["frog"])
+        presses = (lambda x=x, y=y: page.mouse.click(x, y), lambda: clear.click())
+        for press in presses:
+            n_hints = page.evaluate("() => window.__hints.length")
+            n_taps = page.evaluate("() => window.__taps.length")
+            press()
+            tapped = _wait(
+                lambda n=n_taps: page.evaluate(
+                    f"() => window.__taps.length > {n} && window.__taps[{n}]"
+                )
+            )
+            changed = _wait(
+                lambda n=n_hints: page.evaluate(
+                    f"() => window.__hints.length > {n} && window.__hints[{n}][0]"
+                )
+            )
+            if k > 0:  # the first pays for warming up
+                out.append((changed - tapped) / 1000.0)
+    return out
 
 
 def run(n_proposals: int) -> dict[str, Any]:
@@ -127,6 +179,7 @@ def run(n_proposals: int) -> dict[str, Any]:
             visible: list[float] = []
             in_dom: list[float] = []
             taps: list[float] = []
+            seen_taps: list[float] = []
             tick_from = len(ticks)
             for k in range(n_proposals):
                 pid = _wait(lambda: sup.tracker.current.id if sup.tracker.current else None)
@@ -140,6 +193,7 @@ def run(n_proposals: int) -> dict[str, Any]:
                     page.evaluate(f"() => window.__dom['{pid}']") / 1000.0 - sup.seen_at[pid]
                 )
                 n_taps = page.evaluate("() => window.__taps.length")
+                n_out = page.evaluate("() => window.__outcomes.length")
                 box = cancel.bounding_box()
                 assert box is not None
                 _wait(lambda: cancel.is_enabled())
@@ -152,9 +206,17 @@ def run(n_proposals: int) -> dict[str, Any]:
                 got = _wait(
                     lambda pid=pid: [d for d in sup.delivered if d[0] == Respond(pid, "cancel")]
                 )
+                changed = _wait(  # the card no longer shows the cancelled proposal
+                    lambda n=n_out, pid=pid: page.evaluate(
+                        f"() => {{ const c = window.__outcomes.slice({n}).find(o => o[1] !== '{pid}');"
+                        " return c ? c[0] : 0; }"
+                    )
+                )
                 if k > 0:  # the first click pays for warming up the page
                     taps.append(got[0][2] - tapped / 1000.0)
+                    seen_taps.append((changed - tapped) / 1000.0)
             busy_ticks = np.diff(np.array(ticks[tick_from:]))
+            board_taps = _board_taps(page, app, sup, 10)
             # idle: one browser connected, the session paused, nothing to draw
             sup.submit(Control("pause"))
             _wait(lambda: sup.view is not None and sup.view.paused)
@@ -166,6 +228,7 @@ def run(n_proposals: int) -> dict[str, Any]:
             browser.close()
         out = {
             "visible": visible, "in_dom": in_dom, "taps": taps, "idle_cpu": idle, "idle_sent": idle_sent,
+            "seen_taps": seen_taps, "board_taps": board_taps,
             "poll": list(sup.poll_seconds), "tick_intervals": busy_ticks.tolist(),
             "frame": list(app.frame_seconds), "tick_s": session.config.tick_s, "load": load,
         }  # fmt: skip
@@ -179,6 +242,8 @@ def report(r: dict[str, Any], took: float) -> str:
     vis = [x * 1000 for x in r["visible"]]
     dom = [x * 1000 for x in r["in_dom"]]
     taps = [x * 1000 for x in r["taps"]]
+    seen_taps = [x * 1000 for x in r["seen_taps"]]
+    board_taps = [x * 1000 for x in r["board_taps"]]
     poll = [x * 1e6 for x in r["poll"]]
     late = [(x - r["tick_s"]) * 1000 for x in r["tick_intervals"]]
     frame = [x * 1000 for x in r["frame"]]
@@ -199,6 +264,13 @@ def report(r: dict[str, Any], took: float) -> str:
         ("proposal made -> in the page (bubble in the DOM)", dom, "ms", ".1f"),
         ("proposal made -> next frame painted (software WebGL)", vis, "ms", ".1f"),
         ("tap on Cancel -> command reaches the session", taps, "ms", ".1f"),
+        ("tap on Cancel -> the card no longer shows that proposal", seen_taps, "ms", ".1f"),
+        (
+            "tap on the board (an animal, then Clear) -> the hint changes in the page",
+            board_taps,
+            "ms",
+            ".1f",
+        ),
         ("`poll` (on the session thread)", poll, "µs", ".0f"),
         ("tick lateness vs the 100 ms schedule, browser connected and tapped", late, "ms", ".1f"),
         ("render frame (all panels and the board)", frame, "ms", ".2f"),
