@@ -5,6 +5,9 @@ from __future__ import annotations
 
 from typing import Any
 
+import pytest
+
+from supervisor_ui.gui.app import ClientPanel
 from tests.browser.conftest import TIMEOUT_S, Tablet, wait_until
 
 
@@ -15,21 +18,22 @@ def _shown(t: Tablet, page: Any, index: int = 0) -> dict[str, Any]:
     return ev
 
 
-def test_a_late_press_answers_nothing_else_and_says_so(make_tablet: Any, browser: Any) -> None:
-    t = make_tablet(window_s=1.5)
-    page = t.open(browser)
-    panel = t.app._panels[t.client_of(page)]
-    draw = panel.update
-
+def test_a_late_press_answers_nothing_else_and_says_so(
+    make_tablet: Any, browser: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    draw = ClientPanel.update
     frozen: list[bool] = []
 
-    def lagging(frame: Any, app: Any) -> None:  # once the page shows a proposal, it lags behind
+    def lagging(panel: ClientPanel, frame: Any, app: Any) -> None:
+        """Once the page shows a proposal, it lags behind (installed before the page opens)."""
         if not frozen:
-            draw(frame, app)
+            draw(panel, frame, app)
             if panel.answers_pid is not None:
                 frozen.append(True)
 
-    panel.update = lagging  # type: ignore[method-assign]
+    monkeypatch.setattr(ClientPanel, "update", lagging)
+    t = make_tablet(window_s=1.5)
+    page = t.open(browser)
     first = wait_until(lambda: t.events("proposal"), what="a proposal")[0]
     wait_until(lambda: t.events("countdown_started", proposal=first["id"]), what="its countdown")
     wait_until(lambda: t.events("response", proposal=first["id"], response="none"),
@@ -39,7 +43,7 @@ def test_a_late_press_answers_nothing_else_and_says_so(make_tablet: Any, browser
     page.get_by_role("button", name="Do it").click(timeout=TIMEOUT_S * 1000)  # meant for the first
     wait_until(lambda: (o := t.supervisor.tracker.outcome) is not None and "Too late" in o.text,
                what="the press to be refused")  # fmt: skip
-    del panel.update  # the page catches up
+    monkeypatch.setattr(ClientPanel, "update", draw)  # the page catches up
     page.locator(".st-outcome", has_text="Too late: it already ran").wait_for(
         timeout=TIMEOUT_S * 1000
     )
