@@ -53,3 +53,19 @@ def test_in_a_cluster_labels_move_above_where_an_item_is_below() -> None:
     positions = {"frog": (0.5, 0.30), "fly": (0.51, 0.24), "wolf": (0.9, 0.1)}
     assert label_above(positions, radii) == {"frog"}
     assert label_above({"frog": (0.5, 0.3), "wolf": (0.9, 0.1)}, radii) == set()
+
+
+def test_a_questionnaire_after_a_round_pauses_the_session_until_it_is_answered() -> None:
+    from sandtray.questionnaire import TlxAnswers
+    from sandtray.supervision import Answers, Control
+    from supervisor_ui.gui.ending import Ending
+
+    sent: list[object] = []
+    ending = Ending(submit=sent.extend, on_answers=None, tlx_after_round=True)
+    ending.absorb({"type": "round_end", "round": 1, "points": 10.0, "t": 60.0}, rounds=2)
+    assert sent == [Control("pause")]
+    ending.absorb({"type": "round_end", "round": 2, "points": 10.0, "t": 60.0}, rounds=2)
+    assert sent == [Control("pause")]  # the last round: asked at the session's end instead
+    ratings = dict(mental=10, physical=0, temporal=20, performance=30, effort=40, frustration=50)
+    ending._answered("round_1", TlxAnswers(**ratings))
+    assert sent[1:] == [Answers("nasa_tlx", "round_1", ratings, 25.0), Control("resume")]
