@@ -104,6 +104,15 @@ class WindowView:
     def offered_at(self) -> float:
         return self.opened_at
 
+    @property
+    def awaits_sight(self) -> bool:
+        """A kitchen window counts down from when it opens."""
+        return False
+
+    @property
+    def window_start(self) -> float:
+        return self.opened_at
+
 
 @dataclass(frozen=True)
 class KitchenView:

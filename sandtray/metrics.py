@@ -62,6 +62,11 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
         if kind == "knowledge_test":
             session[f"knowledge_{ev['phase']}"] = ev["score"]
             continue
+        if kind == "questionnaire":  # the supervisor's workload ratings (e.g. NASA-TLX)
+            session.setdefault("questionnaires", []).append(
+                {k: ev.get(k) for k in ("name", "phase", "round", "answers", "score")}
+            )
+            continue
         r = ev.get("round", 0)
         if r <= 0:
             continue
@@ -101,6 +106,11 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
         elif kind == "round_end":
             rs["points"] = ev["points"]
             rs["duration_s"] = ev["t"]
+            rs.pop("interrupted", None)  # resumed and ended after all
+        elif kind == "round_interrupted":  # stopped mid-round: its points and time so far
+            rs["points"] = ev["points"]
+            rs["duration_s"] = ev["t"]
+            rs["interrupted"] = True
     out_rounds = []
     for r in sorted(rounds):
         rs = rounds[r]
@@ -127,5 +137,7 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
         out.update(
             {k: rs[k] for k in ("failed_interactions", "deaths", "points", "duration_s", "eatings")}
         )
+        if rs.get("interrupted"):
+            out["interrupted"] = True
         out_rounds.append(out)
     return {**session, "rounds": out_rounds}

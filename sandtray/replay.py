@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -191,26 +192,13 @@ def _check_memory(events: list[dict[str, Any]], game: SandtrayGame) -> str | Non
     return None
 
 
-def replay(folder: Path) -> ReplayResult:
-    """Check a session folder: the log's structure, the game, the memory and summary.json."""
-    path = folder / "events.jsonl"
-    if not path.is_file():
-        raise ReplayError(f"{folder}: no events.jsonl here")
-    events, faults = read_checked(path)
-    if not events or events[0].get("type") != "session_start":
-        raise ReplayError(f"{path}: does not start with a session_start event")
-    result = ReplayResult(summary=None, summary_matches=None, mismatches=list(faults))
+def replay_game(events: list[dict[str, Any]]) -> Iterator[tuple[dict[str, Any], SandtrayGame]]:
+    """The game as it was after each event of a log (one game, advanced in place): the logged
+    round layouts, child moves and robot moves on the logged time step. ``events[0]`` is the
+    ``session_start``. An event the game cannot take is a ReplayError naming its line."""
     start = events[0]
-    try:
-        game = game_from_start(start)
-        dt = log_tick(start)
-    except ReplayError as e:
-        result.mismatches.append(f"line 1: {e}")
-        return result
-    try:
-        result.summary = summarise(events)
-    except Exception as e:  # the log is untrusted input: a tampered field is a finding
-        result.mismatches.append(f"the summary cannot be computed from the log ({_one_line(e)})")
+    game = game_from_start(start)
+    dt = log_tick(start)
 
     def advance(t: float) -> None:
         while game.t < t - 1e-9 and not game.over:
@@ -229,6 +217,49 @@ def replay(folder: Path) -> ReplayResult:
                 game.robot_move(ev["items"][0], ev["x"], ev["y"])
             elif kind in ("round_end", "session_end"):
                 advance(ev["t"])
+        except Exception as e:  # a tampered event: name its line, never a traceback
+            raise ReplayError(
+                f"line {ev['seq'] + 1}: a {kind} event the game cannot take ({_one_line(e)})"
+            ) from None
+        yield ev, game
+
+
+def read_log(folder: Path) -> list[dict[str, Any]]:
+    """The events of ``folder/events.jsonl`` up to its first structural fault (what the tablet's
+    replay shows), or a ReplayError saying why there are none."""
+    path = folder / "events.jsonl"
+    if not path.is_file():
+        raise ReplayError(f"{folder}: no events.jsonl here")
+    events, _ = read_checked(path)
+    if not events or events[0].get("type") != "session_start":
+        raise ReplayError(f"{path}: does not start with a session_start event")
+    return events
+
+
+def replay(folder: Path) -> ReplayResult:
+    """Check a session folder: the log's structure, the game, the memory and summary.json."""
+    path = folder / "events.jsonl"
+    if not path.is_file():
+        raise ReplayError(f"{folder}: no events.jsonl here")
+    events, faults = read_checked(path)
+    if not events or events[0].get("type") != "session_start":
+        raise ReplayError(f"{path}: does not start with a session_start event")
+    result = ReplayResult(summary=None, summary_matches=None, mismatches=list(faults))
+    start = events[0]
+    try:
+        board = game_from_start(start)
+        log_tick(start)
+    except ReplayError as e:
+        result.mismatches.append(f"line 1: {e}")
+        return result
+    try:
+        result.summary = summarise(events)
+    except Exception as e:  # the log is untrusted input: a tampered field is a finding
+        result.mismatches.append(f"the summary cannot be computed from the log ({_one_line(e)})")
+    try:
+        for ev, game in replay_game(events):
+            kind = ev["type"]
+            if kind in ("round_end", "session_end"):
                 result.checked_states += kind == "round_end"
                 if not _same(game.snapshot(), ev["game"]):
                     result.mismatches.append(
@@ -237,13 +268,11 @@ def replay(folder: Path) -> ReplayResult:
                     )
                 if kind == "session_end":
                     result.final = game.snapshot()
-        except Exception as e:  # a tampered event: name its line, never a traceback
-            result.mismatches.append(
-                f"line {ev['seq'] + 1}: a {kind} event the game cannot take ({_one_line(e)})"
-            )
-            return result
+    except ReplayError as e:
+        result.mismatches.append(str(e))
+        return result
     if not faults and start.get("memory_instances") in (0, None):
-        problem = _check_memory(events, game)
+        problem = _check_memory(events, board)
         if problem is None:
             result.memory_checked = True
         else:

@@ -41,6 +41,8 @@ from sandtray.game import GameEvent, GameRules, SandtrayGame
 from sandtray.modes import SPARC_2019, LearnerMode
 from sandtray.supervision import (
     CONDITIONS,
+    UNDO_WINDOW_S,
+    Answers,
     ChildTouch,
     Command,
     Control,
@@ -48,10 +50,12 @@ from sandtray.supervision import (
     Respond,
     RobotLink,
     RobotReport,
+    Seen,
     Select,
     Selecting,
     SessionView,
     Supervisor,
+    Undo,
 )
 
 #: How many attempts a tick makes to find a proposal that involves no dead animal.
@@ -97,6 +101,8 @@ class _Pending:
     deadline: float | None
     destination: tuple[float, float] | None
     highlights: tuple[str, ...]
+    awaits_sight: bool = False
+    """The countdown starts when the supervisor's page shows the proposal (:class:`Seen`)."""
 
 
 @dataclass
@@ -174,6 +180,8 @@ class Session:
         self._board: Board | None = None
         self._watched = True
         self._attendance = Attendance()
+        self._undoable: tuple[int, float, RobotAction, int] | None = None
+        """(round, time, action, instance) of the supervisor's last command, while it can be undone."""
         self.robot_link: RobotLink | None = None
         """A robot outside the process that performs the actions (None: the nominal durations)."""
         for sup in self.supervisors:
@@ -188,6 +196,29 @@ class Session:
     def submit(self, command: Command) -> None:
         """Thread-safe: queue a command for the next tick (GUI callbacks and sockets use this)."""
         self.commands.put(command)
+
+    def interrupt(self) -> None:
+        """Record that the session stops in the middle of a round (Ctrl-C): a ``round_interrupted``
+        event with the round's real points and time, so its summary is not zero. Call it once the
+        session no longer ticks. A resumed session goes on with the round (its ``round_end`` comes
+        later); a finished one records nothing."""
+        if not self.started or self.finished or self.round <= 0 or self.game.over:
+            return
+        self._emit("round_interrupted", points=self.game.points, game=self.game.snapshot())
+
+    def answer(self, answers: Answers) -> None:
+        """Log a questionnaire: queued while the session runs; once it is over nobody ticks any
+        more, so the caller (the tablet, after ``session_end``) is then the log's only writer."""
+        if self.finished:
+            self._answers(answers)
+        else:
+            self.submit(answers)
+
+    def _answers(self, cmd: Answers) -> None:
+        self._emit(
+            "questionnaire", name=cmd.name, phase=cmd.phase, answers=dict(cmd.answers),
+            score=cmd.score,
+        )  # fmt: skip
 
     def start(self) -> None:
         """Log the session's start and the pre-test, and start round 1."""
@@ -291,6 +322,7 @@ class Session:
                 expected_reward=p.expected_reward,
                 offered_at=p.offered_at,
                 deadline=p.deadline,
+                awaits_sight=p.awaits_sight,
             )
         return SessionView(
             t=g.t,
@@ -423,6 +455,8 @@ class Session:
     def _apply(self, cmd: Command) -> None:
         if isinstance(cmd, Control):
             self._control(cmd)
+        elif isinstance(cmd, Answers):
+            self._answers(cmd)
         elif isinstance(cmd, RobotReport):
             self._robot_report(cmd)
         elif self.paused:
@@ -433,15 +467,25 @@ class Session:
             self._select(cmd)
         elif isinstance(cmd, ChildTouch):
             self._child_touch(cmd)
+        elif isinstance(cmd, Seen):
+            self._seen(cmd)
+        elif isinstance(cmd, Undo):
+            self._undo(cmd)
         elif isinstance(cmd, Selecting):
             if cmd.active != self._selecting:
                 self._selecting = cmd.active
                 self._emit("selecting", active=cmd.active)
             p = self._pending
-            if cmd.active and cmd.hold_proposal and p is not None and p.deadline is not None:
+            if (
+                cmd.active
+                and cmd.hold_proposal
+                and p is not None
+                and (p.deadline is not None or p.awaits_sight)
+            ):
                 # The supervisor is correcting the proposal on screen: it must not run under their
                 # fingers. It now waits for an explicit response or their own action.
                 p.deadline = None
+                p.awaits_sight = False
                 self._emit("countdown_stopped", proposal=p.id, reason="supervisor composing")
         else:
             raise TypeError(f"not a command: {cmd!r}")
@@ -530,6 +574,45 @@ class Session:
             removed = self.learner.remove_closest(p.action.id, p.state)
             self._emit("memory_remove", proposal=p.id, action=p.action.key, instance=removed)
 
+    def _undo(self, cmd: Undo) -> None:
+        """Take back the last command: stop the robot doing it, forget what it taught, log it."""
+        u = self._undoable
+        if u is None or u[0] != self.round or u[2].key != cmd.action:
+            raise ValueError(f"{cmd.action} is not the last command; only that one can be undone")
+        _, at, action, instance = u
+        if self.t - at > UNDO_WINDOW_S + 1e-9:
+            raise ValueError(f"{cmd.action} was sent more than {UNDO_WINDOW_S:g} s ago")
+        self._undoable = None
+        stopped = False
+        r = self._running
+        if r is not None and r.source == "teacher" and r.action.key == action.key:
+            self._running = None
+            self._emit("robot_interrupted", action=action.key, reason="undo")
+            stopped = True
+        if self._queued is not None and self._queued[0].key == action.key:
+            self._queued = None
+            stopped = True
+        try:
+            self.learner.remove(instance)
+        except (KeyError, ValueError):
+            instance = -1  # already gone (a memory reset or removal in between)
+        self._emit("undo", action=action.key, instance=None if instance < 0 else instance,
+                   stopped=stopped)  # fmt: skip
+
+    def _seen(self, cmd: Seen) -> None:
+        """The supervisor's page shows the proposal: a full window from now (never a shorter one)."""
+        p = self._pending
+        if p is None or p.id != cmd.proposal or self.window_s is None:
+            return  # gone already (its answer says so), or no countdown at all
+        if not p.awaits_sight and p.deadline is None:
+            return  # the supervisor stopped its countdown: it waits for them
+        deadline = round(self.t + self.window_s, 9)
+        if p.deadline is not None and deadline <= p.deadline + 1e-9:
+            return
+        p.deadline = deadline
+        p.awaits_sight = False
+        self._emit("countdown_started", proposal=p.id, deadline=deadline)
+
     def _select(self, cmd: Select) -> None:
         self._selecting = False
         action = self.catalogue.get(cmd.action)
@@ -553,7 +636,8 @@ class Session:
             self._emit(
                 "response", proposal=p.id, response=how, latency=round(self.t - p.offered_at, 9)
             )
-        self._reward(action, state, mask, 1.0, source="teacher", highlights=list(items))
+        instance = self._reward(action, state, mask, 1.0, source="teacher", highlights=list(items))
+        self._undoable = (self.round, self.t, action, instance)
         if self._running is not None:
             self._queued = (action, items)
             self._emit("queued", action=action.key, until=self._running.ends_at)
@@ -583,7 +667,7 @@ class Session:
         source: str,
         proposal: int | None = None,
         highlights: list[str] | None = None,
-    ) -> None:
+    ) -> int:
         instance = self.learner.add(action.id, state, mask, reward)
         fields: dict[str, Any] = {
             "action": action.key,
@@ -600,6 +684,7 @@ class Session:
         if highlights is not None:
             fields["highlights"] = highlights
         self._emit("reward", **fields)
+        return instance
 
     def _dead_animals(self) -> list[str]:
         return [a for a in self.web.animals if not self.game.is_alive(a)]
@@ -666,8 +751,15 @@ class Session:
         self._next_proposal_id += 1
         supervised = self.condition == "supervised"
         deadline = None
-        if supervised and self.window_s is not None:
+        # a supervisor whose page may lag starts the countdown when it shows the proposal (Seen)
+        awaits_sight = (
+            supervised
+            and self.window_s is not None
+            and any(getattr(sup, "confirms_sight", False) for sup in self.supervisors)
+        )
+        if supervised and self.window_s is not None and not awaits_sight:
             deadline = round(self.t + self.window_s, 9)
+        sight = {"awaits_sight": True} if awaits_sight else {}
         self._emit(
             "proposal",
             id=pid,
@@ -683,6 +775,7 @@ class Session:
             deadline=deadline,
             destination=None if destination is None else list(destination),
             supervised=supervised,
+            **sight,
         )
         if not supervised:
             self._execute(action, source="autonomous", proposal=pid)
@@ -698,6 +791,7 @@ class Session:
             deadline,
             destination,
             highlights,
+            awaits_sight,
         )
 
     def _check_deadline(self) -> None:

@@ -223,8 +223,9 @@ def _fresh(
         log = open_log(out / "events.jsonl", fsync_every_s=fsync_s)
         try:
             session = build_session(
-                scenario, scenario_file=path, log=log, memory=args.memory, supervisors=[hub]
-            )
+                scenario, scenario_file=path, log=log, memory=args.memory, supervisors=[hub],
+                supervised_by="remote:api",
+            )  # fmt: skip
         except ValueError as e:
             log.close()
             discard_if_empty(log)

@@ -68,6 +68,11 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument(
         "--resume", type=Path, metavar="DIR", help="continue the interrupted session in DIR"
     )
+    p.add_argument(
+        "--name",
+        default="supervisor",
+        help="who supervises, recorded in the log as tablet:NAME (default: supervisor)",
+    )
     add_api_arguments(p, host=False)
     p.set_defaults(func=run)
 
@@ -90,8 +95,10 @@ class Supervised:
         return self.tablet.url
 
     def stop(self) -> None:
-        """Stop the runner, then the tablet, then close the log (in that order, so no event is lost)."""
+        """Stop the runner, then the tablet, then close the log (in that order, so no event is lost).
+        A round still running (Ctrl-C) is recorded as interrupted, with its real points and time."""
         self.runner.stop()
+        self.session.interrupt()
         if self.durability is not None:
             self.durability.stop(self.session)
         if self.api is not None:
@@ -114,6 +121,7 @@ def start_supervised(
     api_args: argparse.Namespace | None = None,
     resume: Path | None = None,
     token: str | None = None,
+    name: str = "supervisor",
 ) -> Supervised:
     """Build the session with the tablet as its supervisor and start the tablet and the runner.
 
@@ -131,8 +139,9 @@ def start_supervised(
         session, log = resumed.session, resumed.log
     else:
         session = build_session(
-            scenario, scenario_file=scenario_file, log=log, memory=memory, supervisors=[supervisor]
-        )
+            scenario, scenario_file=scenario_file, log=log, memory=memory, supervisors=[supervisor],
+            supervised_by=f"tablet:{name}",
+        )  # fmt: skip
     try:
         api = None
         if api_args is not None:
@@ -153,6 +162,8 @@ def start_supervised(
             speed=speed,
             memory_path=memory_path or memory,
             token=token,
+            on_answers=session.answer,
+            tlx_after_round=scenario.supervisor.questionnaire_after_round,
         )
     except BaseException:
         if resumed is not None:
@@ -207,6 +218,7 @@ def run(args: argparse.Namespace) -> int:
             scenario, scenario_file=path, log=log, memory=args.memory,
             memory_path=args.memory or out / "memory.json", host=args.host, port=args.port, speed=args.speed,
             wait_for_start=not args.no_wait, api_args=args, resume=args.resume, token=args.token,
+            name=args.name,
         )  # fmt: skip
     except (ValueError, OSError) as e:  # a ResumeError is a ValueError
         log.close()
@@ -228,7 +240,12 @@ def run(args: argparse.Namespace) -> int:
         try:
             while not running.runner.wait(0.5):
                 pass
-            time.sleep(1.0)  # let the browsers show the end of the session
+            if running.session.finished:
+                console.print(
+                    "Session over: the tablet shows the summary and the questionnaire; "
+                    "press Close the session there (or Ctrl-C)."
+                )
+                running.tablet.wait_closed()
         except KeyboardInterrupt:
             err_console.print("stopping...")
         finally:

@@ -19,13 +19,16 @@ what it may do); the board is shared, so all browsers see the same thing.
 
 from __future__ import annotations
 
+import itertools
 import math
+import re
 import secrets
 import threading
 import time
 import traceback
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,21 +38,45 @@ import viser
 import viser.uplot
 from viser._messages import HotkeyKey
 
+from sandtray.actions import sentence_of
 from sandtray.api.access import check_token, is_loopback
 from sandtray.foodweb import FoodWeb
-from sandtray.supervision import CONDITIONS, Command, Response, SessionView
+from sandtray.supervision import (
+    CONDITIONS,
+    UNDO_WINDOW_S,
+    Answers,
+    Command,
+    Response,
+    Seen,
+    Select,
+    SessionView,
+    Undo,
+)
 from supervisor_ui.gui import panels
-from supervisor_ui.gui.board import Board, BoardState, Pusher, camera_pose, nearest_item
+from supervisor_ui.gui.board import (
+    Board,
+    BoardState,
+    Pusher,
+    camera_pose,
+    items_under,
+    nearest_item,
+)
 from supervisor_ui.gui.controls import (
     MOVE_KINDS,
     PLAIN_ACTIONS,
     WINDOW_CHOICES,
+    Feedback,
     MoveKind,
+    Outcome,
     TabletControls,
     control,
+    too_late,
     window_label,
 )
 from supervisor_ui.gui.door import Door, guarded
+from supervisor_ui.gui.ending import Ending
+from supervisor_ui.gui.layout import DESKTOP_PANEL_PX, Layout, board_band, layout_for
+from supervisor_ui.gui.plots import add_plots
 from supervisor_ui.gui.pulse import Pulse
 from supervisor_ui.gui.seat import add_seat_button
 from supervisor_ui.gui.supervisor import GuiSupervisor
@@ -59,6 +86,11 @@ FPS = 25.0
 FOV = math.radians(20.0)
 #: Seconds of game time between two points of the live plots.
 PLOT_EVERY_S = 5.0
+#: How long a page may take to confirm it shows a frame before it is asked again.
+SIGHT_TIMEOUT_S = 5.0
+#: How long a round's start or end stays in the banner under the status (wall seconds).
+COURSE_SHOWN_S = 8.0
+_NOT_ON_SCREEN = re.compile(r"^proposal (\d+) is not on screen")
 MOVE_LABELS: dict[MoveKind, str] = {
     "move_close": "close to",
     "move_to": "to (touching)",
@@ -78,7 +110,10 @@ class Frame:
     status: str
     bubble: str
     has_proposal: bool
+    proposal_id: int | None
     hint: str
+    undo: str | None
+    """The sentence of the command that can still be undone."""
     log: str
     started: bool
 
@@ -97,26 +132,28 @@ class ClientPanel:
         self.client = client
         self.id = client.client_id
         self.push = Pusher()
+        self.layout = Layout("desktop", DESKTOP_PANEL_PX)
+        """This browser's layout (every browser starts with the server's docked panel)."""
         gui = client.gui
         self.role = gui.add_html("")
         self.take_over = add_seat_button(gui, lambda: self.app.take_over(self.id))
         self.status = gui.add_html("")
-        self.bubble = gui.add_html("")
-        with gui.add_folder("Your answer", expand_by_default=True):
-            self.cancel = gui.add_button(
-                "Cancel", color="red", disabled=True, hint="Wrong, don't do it (-1). Esc"
+        # the proposal card: the bubble, its answers, Undo and Remove in one folder that stays on
+        # screen while the rest of the panel scrolls (sticky, see panels.big_button_css)
+        self.answer_folder = gui.add_folder("The robot's proposal", expand_by_default=True)
+        self._answer_order = o = self.answer_folder.order
+        with self.answer_folder:
+            self.bubble = gui.add_html("", order=o + 0.01)
+            self.undo = gui.add_button(
+                "Undo", color="gray", visible=False, icon=viser.Icon.ARROW_BACK_UP, order=o + 0.02
             )
-            self.skip = gui.add_button(
-                "Not now", color="yellow", disabled=True, hint="Fine, but wait (+1 wait). N"
-            )
-            self.do_it = gui.add_button(
-                "Do it", color="green", disabled=True, hint="Execute now (+1). Space"
-            )
-        self.remove = gui.add_button("Remove this memory...", color="gray", disabled=True)
-        self.cancel.on_click(lambda ev: self.app.respond(self.id, "cancel"))
-        self.skip.on_click(lambda ev: self.app.respond(self.id, "skip"))
-        self.do_it.on_click(lambda ev: self.app.respond(self.id, "do_it"))
-        self.remove.on_click(lambda ev: self.app.confirm_remove(self.id))
+        self.undo.on_click(lambda ev: self.app.undo(self.id))
+        self.answers_pid: int | None = None
+        """The proposal the answer buttons were made for (None: no proposal, disabled buttons)."""
+        self.sighted_pid: int | None = None
+        """The proposal this page confirmed it shows (keys answer this one, never a newer one)."""
+        self._sight_asked: tuple[int | None, bool] | None = None
+        self.cancel, self.skip, self.do_it, self.remove = self._make_answers(None)
 
         tabs = gui.add_tab_group()
         with tabs.add_tab("Teach"):
@@ -172,44 +209,12 @@ class ClientPanel:
         with tabs.add_tab("Log"):
             self.log = gui.add_html("")
         with tabs.add_tab("Plots"):
-            empty = (np.zeros(1), np.zeros(1))
-            self.acceptance = gui.add_uplot(
-                empty,
-                (viser.uplot.Series(label="minutes"), viser.uplot.Series(label="accepted", stroke="#2f9e44", width=2)),
-                title="Acceptance (last 10 proposals)", aspect=2.0,
-                scales={"y": viser.uplot.Scale(auto=False, range=(0.0, 1.0))},
-            )  # fmt: skip
-            self.interventions = gui.add_uplot(
-                empty,
-                (viser.uplot.Series(label="minutes"), viser.uplot.Series(label="per min", stroke="#e8590c", width=2)),
-                title="Interventions per minute (last 60 s)", aspect=2.0,
-            )  # fmt: skip
+            self.acceptance, self.interventions = add_plots(gui)
         self.acting_widgets: list[Any] = [
             *self.teach.values(), self.clear, self.start, self.next_round, self.condition, self.window,
             self.child_speed, self.save, self.load, self.reset, self.move_kind, self.mark,
         ]  # fmt: skip
-        ids = {
-            k: _uuid(b)
-            for k, b in (("cancel", self.cancel), ("skip", self.skip), ("do_it", self.do_it))
-        }
-        touch = [
-            u
-            for u in (
-                _uuid(b) for b in (*self.teach.values(), self.clear, self.take_over, self.start)
-            )
-            if u
-        ]
-        big = [u for u in ids.values() if u]
-        grid = [u for u in (_uuid(b) for b in (*self.teach.values(), self.clear)) if u]
-        self.style = gui.add_html(
-            panels.big_button_css(
-                big=big,
-                row=big if len(big) == 3 else [],
-                touch=touch,
-                grid=grid,
-                dark_text=[ids["skip"]] if ids["skip"] else [],
-            )
-        )
+        self.style = gui.add_html(self._css())
         hotkeys: tuple[tuple[str, HotkeyKey, str], ...] = (
             ("Do it", "space", "do_it"),
             ("Cancel", "escape", "cancel"),
@@ -223,12 +228,97 @@ class ClientPanel:
             )
             cmd.on_trigger(self._hotkey(response))
 
+    # ------------------------------------------------------------------------ answer buttons
+    def _make_answers(self, pid: int | None) -> tuple[viser.GuiButtonHandle, ...]:
+        """Answer buttons made for proposal ``pid``: a press on them answers that proposal and no
+        other. A new proposal gets new buttons, so a press meant for one that just ran (the click
+        was on its way) can never land on the next one: the session sees the id the page showed."""
+        gui = self.client.gui
+        off = pid is None
+        o = self._answer_order
+        with self.answer_folder:
+            cancel = gui.add_button(
+                "Cancel",
+                color="red",
+                disabled=off,
+                hint="Wrong, don't do it (-1). Esc",
+                order=o + 0.1,
+            )
+            skip = gui.add_button(
+                "Not now",
+                color="yellow",
+                disabled=off,
+                hint="Fine, but wait (+1 wait). N",
+                order=o + 0.2,
+            )
+            do_it = gui.add_button(
+                "Do it", color="green", disabled=off, hint="Execute now (+1). Space", order=o + 0.3
+            )
+            remove = gui.add_button(
+                "Remove this memory...", color="gray", disabled=off, order=o + 0.5
+            )
+        cancel.on_click(lambda ev: self.app.respond(self.id, "cancel", pressed=pid))
+        skip.on_click(lambda ev: self.app.respond(self.id, "skip", pressed=pid))
+        do_it.on_click(lambda ev: self.app.respond(self.id, "do_it", pressed=pid))
+        remove.on_click(lambda ev: self.app.confirm_remove(self.id, pressed=pid))
+        self.answers_pid = pid
+        return cancel, skip, do_it, remove
+
+    def _renew_answers(self, pid: int | None) -> None:
+        old = (self.cancel, self.skip, self.do_it, self.remove)
+        self.cancel, self.skip, self.do_it, self.remove = self._make_answers(pid)
+        for b in old:
+            self.push.forget(b)
+            b.remove()
+        self.push.set(self.style, "content", self._css())
+
+    def _css(self) -> str:
+        ids = {
+            k: _uuid(b)
+            for k, b in (("cancel", self.cancel), ("skip", self.skip), ("do_it", self.do_it))
+        }
+        touch = [
+            u
+            for u in (
+                _uuid(b)
+                for b in (
+                    *self.teach.values(),
+                    self.clear,
+                    self.take_over,
+                    self.start,
+                    self.remove,
+                    self.undo,
+                )
+            )
+            if u
+        ]
+        big = [u for u in ids.values() if u]
+        grid = [u for u in (_uuid(b) for b in (*self.teach.values(), self.clear)) if u]
+        return panels.big_button_css(
+            big=big,
+            row=big if len(big) == 3 else [],
+            card=ids["cancel"],
+            touch=touch,
+            grid=grid,
+            dark_text=[ids["skip"]] if ids["skip"] else [],
+        )
+
+    def _ask_sight(self, pid: int | None, acting: bool) -> None:
+        """After this frame's messages, ask the page to answer: once it has, it shows them (the
+        messages are handled in order), so the proposal could be seen and the panel is live."""
+        key = (pid, acting)
+        if self._sight_asked == key:
+            return
+        self._sight_asked = key
+        if acting:
+            self.app.ask_sight(self, pid)
+
     # ------------------------------------------------------------------------ callbacks
     def _press(self, action: str) -> Callable[[Any], None]:
         return lambda ev: self.app.press(self.id, action)
 
     def _hotkey(self, response: str) -> Callable[[Any], None]:
-        return lambda ev: self.app.hotkey(self.id, response)
+        return lambda ev: self.app.hotkey(self.id, response, pressed=self.sighted_pid)
 
     def _move_kind_changed(self, ev: Any) -> None:
         if ev.client_id is not None:
@@ -251,10 +341,19 @@ class ClientPanel:
         p = self.push
         role = app.supervisor.roles.role(self.id)
         acting = role == "supervisor"
-        p.set(self.role, "content", panels.role_html(role, app.supervisor.roles.attending))
+        p.set(
+            self.role,
+            "content",
+            panels.role_html(role, app.supervisor.roles.attending, over=app.ending.over),
+        )
         p.set(self.take_over, "visible", not acting)
         p.set(self.status, "content", f.status)
         p.set(self.bubble, "content", f.bubble)
+        p.set(self.undo, "visible", acting and f.undo is not None)
+        if f.undo is not None:
+            p.set(self.undo, "label", f"Undo: {f.undo}")
+        if f.proposal_id != self.answers_pid:
+            self._renew_answers(f.proposal_id)
         for b in (self.cancel, self.skip, self.do_it, self.remove):
             p.set(b, "disabled", not (acting and f.has_proposal))
         for w in self.acting_widgets:
@@ -275,6 +374,7 @@ class ClientPanel:
             p.set(self.condition, "value", v.condition)
             if v.window_s in WINDOW_CHOICES:
                 p.set(self.window, "value", window_label(v.window_s))
+        self._ask_sight(f.proposal_id, acting)
 
     def update_plots(
         self, data: tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -297,13 +397,26 @@ class TabletApp:
         memory_path: Path | None = None,
         fps: float = FPS,
         token: str | None = None,
+        on_answers: Callable[[Answers], None] | None = None,
+        tlx_after_round: bool = False,
     ) -> None:
+        """``on_answers``: where questionnaire answers go (e.g. ``Session.answer``, which also logs
+        them after the session's end; default: the supervisor's command queue).
+        ``tlx_after_round``: ask the NASA-TLX after every round, not only at the session's end."""
         self.web = web
         self.supervisor = supervisor or GuiSupervisor()
         self.speed = speed
         self.memory_path = memory_path or Path("memory.json")
         self.fps = fps
         self.controls = TabletControls(animals=web.animals, items=web.names)
+        # the interlock holds until the acting page confirms it shows the session, and proposals
+        # count down only once it shows them (see ask_sight)
+        self._ready_client: int | None = None
+        self._sight_seq = itertools.count(1)
+        self._sight_last: dict[int, int] = {}
+        self._sight_pool = ThreadPoolExecutor(max_workers=4, thread_name_prefix="tablet-sight")
+        self.supervisor.ready = self._acting_page_ready
+        self.supervisor.confirms_sight = True
         self.radii = {i.name: i.radius for i in web.items}
         if token is None and not is_loopback(host):
             token = secrets.token_urlsafe(18)
@@ -320,7 +433,7 @@ class TabletApp:
         )
         self.server.gui.set_panel_label("Sandtray supervisor")
         self.server.gui.main_panel.dock_right()
-        self.server.gui.main_panel.set_width(440)
+        self.server.gui.main_panel.set_width(DESKTOP_PANEL_PX)
         pos, look = camera_pose(1.0, FOV)
         self.server.initial_camera.fov = FOV
         self.server.initial_camera.position = pos
@@ -348,7 +461,14 @@ class TabletApp:
         ) = None
         self._drag: tuple[str, tuple[float, float]] | None = None
         self._started = False
+        self.ending = Ending(
+            submit=self._submit_all, on_answers=on_answers, tlx_after_round=tlx_after_round
+        )
+        self._undo: tuple[str, float] | None = None
+        """(action, until) of the supervisor's last command while it can be undone (monotonic)."""
         self._errors: deque[tuple[int | None, str]] = deque()
+        self._course: deque[tuple[str, str, panels.NoticeColour, float]] = deque(maxlen=2)
+        """(title, text, colour, until) of the banners telling the session's course (monotonic)."""
         self.frames = 0
         self.frame_seconds: deque[float] = deque(maxlen=2000)
         self._stop = threading.Event()
@@ -378,6 +498,7 @@ class TabletApp:
         if self._thread is not None:
             self._thread.join(2.0)
         self.pulse.stop()
+        self._sight_pool.shutdown(wait=False, cancel_futures=True)
         self.server.stop()
 
     # ------------------------------------------------------------------------ browsers
@@ -399,13 +520,43 @@ class TabletApp:
             self._panels.pop(client.client_id, None)
         self.supervisor.wake.set()
 
+    def camera_for(self, cam: viser.CameraHandle) -> tuple[tuple[float, float, float], ...]:
+        """(position, look_at) of this browser's fixed camera, for its layout."""
+        with self._panels_lock:
+            panel = self._panels.get(cam.client.client_id)
+        band = board_band(panel.layout if panel is not None else None, cam.image_height)
+        return camera_pose(cam.aspect, FOV, band)
+
+    def _fit_layout(self, cam: viser.CameraHandle) -> None:
+        """Give this browser the layout of its viewport (see :mod:`supervisor_ui.gui.layout`)."""
+        with self._panels_lock:
+            panel = self._panels.get(cam.client.client_id)
+        w, h = cam.image_width, cam.image_height
+        if panel is None or w <= 0 or h <= 0:
+            return
+        cur = panel.layout
+        wanted = layout_for(w + (cur.panel_width if cur.docked else 0.0), h)
+        if wanted == cur:
+            return
+        panel.layout = wanted
+        main = panel.client.gui.main_panel
+        if wanted.panel_top is None:
+            main.dock_right()
+            main.set_width(wanted.panel_width)
+        else:
+            main.float(
+                x=0, y=wanted.panel_top, width=wanted.panel_width, height=h - wanted.panel_top
+            )
+
     def _fix_camera(self, cam: viser.CameraHandle) -> None:
         """Keep every browser's camera straight above the board: no orbit, no zoom, no pan."""
         try:
-            aspect = cam.aspect
+            if not cam.aspect > 0:
+                return
         except (AssertionError, ZeroDivisionError):
             return
-        pos, look = camera_pose(aspect, FOV)
+        self._fit_layout(cam)
+        pos, look = self.camera_for(cam)
         dist = pos[2]
         if not np.allclose(cam.up_direction, (0.0, 1.0, 0.0)):
             cam.up_direction = (0.0, 1.0, 0.0)
@@ -425,31 +576,127 @@ class TabletApp:
         self.supervisor.roles.take_over(client)
         self.supervisor.wake.set()
 
+    # ------------------------------------------------------------------------ what the page shows
+    def _acting_page_ready(self) -> bool:
+        acting = self.supervisor.roles.acting
+        return acting is not None and acting == self._ready_client
+
+    def ask_sight(self, panel: ClientPanel, pid: int | None) -> None:
+        """Ask ``panel``'s page to answer once it has handled this frame (render thread)."""
+        self._sight_pool.submit(self._sight, panel, pid, next(self._sight_seq))
+
+    def _sight(self, panel: ClientPanel, pid: int | None, seq: int) -> None:
+        """The round trip: viser handles a page's messages in order, so when the page answers a
+        read of its storage, it has drawn everything sent before (the panel, the proposal)."""
+        try:
+            panel.client.local_storage.get_item("sandtray-sight", timeout=SIGHT_TIMEOUT_S)
+        except (RuntimeError, TimeoutError):
+            panel._sight_asked = None  # gone, or too slow: ask again next frame
+            return
+        if seq < self._sight_last.get(panel.id, 0) or not self.supervisor.roles.may_act(panel.id):
+            return
+        self._sight_last[panel.id] = seq
+        panel.sighted_pid = pid
+        current = self.supervisor.tracker.current
+        if pid is not None and current is not None and current.id == pid:
+            # queued before the page counts as ready: both reach the session in one poll
+            self.supervisor.submit(Seen(pid))
+        self._ready_client = panel.id
+        self.supervisor.wake.set()
+
     # ------------------------------------------------------------------------ inputs -> commands
     def _submit(self, commands: list[Command]) -> None:
         if commands:
             self.supervisor.submit(commands)
+            for cmd in commands:
+                if isinstance(cmd, Select):  # the supervisor's own command: undoable for a while
+                    self._undo = (
+                        cmd.action,
+                        time.monotonic() + UNDO_WINDOW_S / max(self.speed, 1e-6),
+                    )
+        self.supervisor.wake.set()
+
+    def _submit_all(self, commands: Sequence[Command]) -> None:
+        self._submit(list(commands))
+
+    @property
+    def closed(self) -> threading.Event:
+        """Set when the supervisor closes the finished session on the tablet."""
+        return self.ending.closed
+
+    def wait_closed(self, *, idle_s: float = 10.0) -> None:
+        """After the session's end: wait until the supervisor closes it on the tablet (summary,
+        questionnaire), or until no browser has been connected for ``idle_s``."""
+        alone_since: float | None = None
+        while not self.closed.wait(0.25):
+            if self.server.get_clients():
+                alone_since = None
+            elif alone_since is None:
+                alone_since = time.monotonic()
+            elif time.monotonic() - alone_since > idle_s:
+                return
+
+    def undo(self, client: int) -> None:
+        """The Undo button: take back the command just sent (the session checks it is still young)."""
+        u = self._undo
+        if not self.supervisor.roles.may_act(client) or u is None:
+            return
+        self._undo = None
+        self.supervisor.submit(Undo(u[0]))
         self.supervisor.wake.set()
 
     def _alive(self) -> frozenset[str]:
         v = self.supervisor.view
         return v.alive if v is not None else frozenset(self.web.names)
 
-    def respond(self, client: int, response: Response) -> None:
-        if self.supervisor.roles.may_act(client):
-            self._submit(self.controls.respond(response, self.supervisor.tracker.current))
+    def respond(self, client: int, response: Response, *, pressed: int | None) -> None:
+        """An answer button of proposal ``pressed`` (None: the disabled set, no proposal)."""
+        if not self.supervisor.roles.may_act(client) or pressed is None:
+            return
+        tracker = self.supervisor.tracker
+        current = tracker.current
+        out = self.controls.respond(
+            response, current, pressed=pressed, ended=tracker.ended.get(pressed)
+        )
+        if current is None or current.id != pressed:
+            self._say_too_late(pressed)
+        self._submit(out)
 
-    def hotkey(self, client: int, response: str) -> None:
-        """Space / Esc / N. Esc with no proposal on screen clears the selection instead."""
+    def _say_too_late(self, pid: int) -> None:
+        """Tell the supervisor, in the bubble, that their press came after proposal ``pid`` ended."""
+        tracker = self.supervisor.tracker
+        current = tracker.current
+        v = self.supervisor.view
+        tracker.outcome = Outcome(
+            too_late(tracker.ended.get(pid)),
+            "bad",
+            None if current is None else current.id,
+            v.t if v is not None else 0.0,
+        )
+
+    def hotkey(self, client: int, response: str, *, pressed: int | None) -> None:
+        """Space / Esc / N, for the proposal this page confirmed it shows. Esc with no proposal on
+        screen clears the selection instead."""
         if not self.supervisor.roles.may_act(client):
             return
-        if self.supervisor.tracker.current is None:
+        if self.supervisor.tracker.current is None and pressed is None:
             if response == "cancel":
                 self._submit(self.controls.clear())
             return
-        self._submit(self.controls.respond(response, self.supervisor.tracker.current))  # type: ignore[arg-type]
+        self.respond(client, response, pressed=pressed)  # type: ignore[arg-type]
 
-    def tap_item(self, name: str, client: int) -> None:
+    def tap_item(self, name: str, client: int, at: tuple[float, float] | None = None) -> None:
+        """A tap on an item; in a cluster (several items under the tap) the supervisor picks."""
+        if not self.supervisor.roles.may_act(client):
+            return
+        v = self.supervisor.view
+        under = items_under(at, v.positions, self.radii) if at is not None and v is not None else []
+        if len(under) > 1:
+            self._pick(client, "Which one did you tap?", under, lambda n: self._tapped(n, client))
+            return
+        self._tapped(name, client)
+
+    def _tapped(self, name: str, client: int) -> None:
         if self.supervisor.roles.may_act(client):
             self._submit(self.controls.tap_item(
                 name, proposal=self.supervisor.tracker.current, alive=self._alive(), now=time.monotonic()
@@ -462,9 +709,43 @@ class TabletApp:
         v = self.supervisor.view
         item = nearest_item((x, y), v.positions, self.radii) if v is not None else None
         if item is not None:
-            self.tap_item(item, client)
+            self.tap_item(item, client, (x, y))
         else:
             self._submit(self.controls.tap_board(time.monotonic()))
+
+    def _pick(
+        self, client: int, title: str, names: list[str], on_pick: Callable[[str], None]
+    ) -> None:
+        """Ask which of the items under a tap was meant (a cluster). The proposal on screen, if any,
+        waits meanwhile: a question must not let it run under the supervisor's fingers."""
+        with self._panels_lock:
+            panel = self._panels.get(client)
+        if panel is None:
+            return
+        p = self.supervisor.tracker.current
+        if p is not None:
+            self._submit(self.controls.hold(p, time.monotonic()))
+        gui = panel.client.gui
+        with gui.add_modal(title) as modal:
+            buttons = []
+            for name in names:
+                b = gui.add_button(panels.item_label(name, self.web), color="indigo")
+                buttons.append(b)
+
+                def chosen(ev: Any, name: str = name) -> None:
+                    modal.close()
+                    on_pick(name)
+
+                b.on_click(chosen)
+            none = gui.add_button("None of these", color="gray")
+            gui.add_html(
+                panels.big_button_css(touch=[u for u in map(_uuid, [*buttons, none]) if u])
+            )
+
+        @none.on_click
+        def _(ev: Any) -> None:
+            modal.close()
+            self.clear(client)
 
     def drag(self, animal: str, phase: str, at: tuple[float, float], client: int) -> None:
         if not self.supervisor.roles.may_act(client):
@@ -480,14 +761,25 @@ class TabletApp:
         else:
             self._drag = None
             v = self.supervisor.view
-            target = (
-                nearest_item(at, v.positions, self.radii, slack=0.03, exclude=animal)
+            under = (
+                items_under(at, v.positions, self.radii, slack=0.03, exclude=animal)
                 if v is not None
-                else None
+                else []
             )
-            self._submit(
-                self.controls.drop(animal, target, proposal=proposal, alive=self._alive(), now=now)
-            )
+            if len(under) > 1:
+                self._pick(
+                    client, f"Move the {animal} to which one?", under,
+                    lambda n: self._dropped(animal, n, client),
+                )  # fmt: skip
+                return
+            self._dropped(animal, under[0] if under else None, client)
+
+    def _dropped(self, animal: str, target: str | None, client: int) -> None:
+        if self.supervisor.roles.may_act(client):
+            self._submit(self.controls.drop(
+                animal, target, proposal=self.supervisor.tracker.current, alive=self._alive(),
+                now=time.monotonic(),
+            ))  # fmt: skip
 
     def press(self, client: int, action: str) -> None:
         if self.supervisor.roles.may_act(client):
@@ -528,7 +820,14 @@ class TabletApp:
 
     # ------------------------------------------------------------------------ confirmations
     def _confirm(
-        self, client: int, title: str, text: str, yes: str, on_yes: Callable[[], None]
+        self,
+        client: int,
+        title: str,
+        text: str,
+        yes: str,
+        on_yes: Callable[[], None],
+        *,
+        on_keep: Callable[[], None] | None = None,
     ) -> None:
         with self._panels_lock:
             panel = self._panels.get(client)
@@ -545,17 +844,28 @@ class TabletApp:
             modal.close()
             on_yes()
 
-        keep.on_click(lambda ev: modal.close())
+        @keep.on_click
+        def _(ev: Any) -> None:
+            modal.close()
+            if on_keep is not None:
+                on_keep()
 
-    def confirm_remove(self, client: int) -> None:
-        p = self.supervisor.tracker.current
-        if p is None:
+    def confirm_remove(self, client: int, *, pressed: int | None) -> None:
+        """Ask before removing; the proposal's countdown stops while the dialog is open."""
+        if not self.supervisor.roles.may_act(client) or pressed is None:
             return
+        p = self.supervisor.tracker.current
+        if p is None or p.id != pressed:
+            self._say_too_late(pressed)
+            self.supervisor.wake.set()
+            return
+        self._submit(self.controls.hold(p, time.monotonic()))
         self._confirm(
             client, "Remove this memory?",
             f"Delete the robot's memory closest to **{p.sentence}** here, so it stops proposing it "
             "in situations like this one. This cannot be undone.",
-            "Remove it", lambda: self._submit(self.controls.respond("remove", p)),
+            "Remove it", lambda: self.respond(client, "remove", pressed=pressed),
+            on_keep=lambda: self.clear(client),
         )  # fmt: skip
 
     def confirm_next_round(self, client: int) -> None:
@@ -597,13 +907,15 @@ class TabletApp:
             self._absorb(ev)
         self._submit_expired()
         sup = self.supervisor
-        v = sup.view
+        if sup.view is not None and not self.ending.over:
+            self._advance_plots(self._round_offset + sup.view.t)
+        v = self.ending.final_view(sup.view)
         proposal = sup.tracker.current
         outcome = sup.tracker.outcome
         fb = self.controls.feedback
         frame = Frame(
             view=v,
-            status=panels.status_html(v, started=self._started),
+            status=panels.status_html(v, started=self._started) + self._course_html(),
             bubble=panels.bubble_html(
                 proposal,
                 outcome,
@@ -611,9 +923,12 @@ class TabletApp:
                 paused=v.paused if v is not None else False,
                 speed=self.speed,
                 condition=v.condition if v is not None else "supervised",
+                attending=sup.attending,
             ),
             has_proposal=proposal is not None,
+            proposal_id=None if proposal is None else proposal.id,
             hint=panels.hint_html(fb.text if fb else None, fb.tone if fb else "info"),
+            undo=self._undoable(),
             log=panels.log_html(list(self._log)),
             started=self._started,
         )
@@ -623,6 +938,7 @@ class TabletApp:
             current = list(self._panels.values())
         plots = self._plot_data() if self._plots_dirty else None
         self._plots_dirty = False
+        self.ending.render(current, sup.roles.acting, plots or self._plot_data())
         errors = list(self._errors)
         self._errors.clear()
         for panel in current:
@@ -637,6 +953,21 @@ class TabletApp:
                         )
             except Exception:  # a browser that left mid-frame
                 continue
+
+    def _course_html(self) -> str:
+        now = time.monotonic()
+        return "".join(
+            panels.course_html(title, text, colour)
+            for title, text, colour, until in list(self._course)
+            if now <= until or (self.ending.over and title == "Session over")
+        )
+
+    def _undoable(self) -> str | None:
+        u = self._undo
+        if u is None or time.monotonic() > u[1]:
+            self._undo = None
+            return None
+        return sentence_of(u[0])
 
     def _submit_expired(self) -> None:
         expired = self.controls.expire(time.monotonic())
@@ -677,9 +1008,14 @@ class TabletApp:
         """Fold one event into the log, the plots and the robot's motion."""
         kind = ev.get("type")
         t = float(ev.get("t", 0.0))
+        v0 = self.supervisor.view
+        self.ending.absorb(ev, rounds=v0.rounds if v0 is not None else None)
         line = panels.describe_event(ev)
         if line is not None:
             self._log.append(f"R{ev.get('round', 0)} {t:6.1f}s  {line}")
+        notice = panels.course_notice(ev, v0.rounds if v0 is not None else None)
+        if notice is not None:
+            self._course.append((*notice, time.monotonic() + COURSE_SHOWN_S))
         if kind == "round_start":
             self._round_offset += self._last_round_t
             self._last_round_t = 0.0
@@ -706,9 +1042,23 @@ class TabletApp:
                     t, float(ev.get("duration", 0.0)),
                 )  # fmt: skip
         elif kind == "error" and ev.get("source") == "supervisor":
-            self._errors.append((self.supervisor.roles.acting, str(ev.get("message"))))
+            late = _NOT_ON_SCREEN.match(str(ev.get("message")))
+            if late is not None:  # a press that crossed the proposal's end: say so in the bubble
+                self._say_too_late(int(late.group(1)))
+            else:
+                self._errors.append((self.supervisor.roles.acting, str(ev.get("message"))))
+        elif kind == "undo":
+            self.controls.feedback = Feedback(
+                f"Undone: {sentence_of(str(ev.get('action')))}. The robot forgets it."
+            )
+        elif kind == "round_end":
+            self._undo = None
         elif kind == "control" and ev.get("name") == "resume":
             self._started = True
+        self._advance_plots(st)
+
+    def _advance_plots(self, st: float) -> None:
+        """Sample the plots up to session time ``st`` (also when no event comes: a quiet board)."""
         while st >= self._next_plot_t:
             self._sample_plots(self._next_plot_t)
             self._next_plot_t += PLOT_EVERY_S

@@ -22,6 +22,8 @@ import trimesh
 import viser
 
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
+from supervisor_ui.gui.pictures import BACKGROUND as PICTURE_BACKGROUND
+from supervisor_ui.gui.pictures import animal_picture
 
 RGB = tuple[int, int, int]
 
@@ -126,48 +128,6 @@ def _plant_parts(species: str, r: float) -> list[tuple[trimesh.Trimesh, RGB]]:
     return [(_disc(r * 0.9), colour)]
 
 
-def _animal_mark(name: str, r: float) -> trimesh.Trimesh | None:
-    """A one-colour emblem drawn on an animal's disc so it reads at a glance, not only by its colour
-    and label: wings, ears, eyes, legs. None for animals of custom webs."""
-    e = _ellipse
-    pi = math.pi
-    marks: dict[str, list[trimesh.Trimesh]] = {
-        "eagle": [e(r * 0.55, r * 0.14, 0.35, (-r * 0.32, r * 0.08)),
-                  e(r * 0.55, r * 0.14, -0.35, (r * 0.32, r * 0.08)),
-                  e(r * 0.12, r * 0.22, 0.0, (0.0, -r * 0.25))],
-        "wolf": [e(r * 0.14, r * 0.3, 0.45, (-r * 0.38, r * 0.5)),
-                 e(r * 0.14, r * 0.3, -0.45, (r * 0.38, r * 0.5)),
-                 e(r * 0.2, r * 0.3, 0.0, (0.0, -r * 0.2))],
-        "mouse": [e(r * 0.26, r * 0.26, 0.0, (-r * 0.42, r * 0.5)),
-                  e(r * 0.26, r * 0.26, 0.0, (r * 0.42, r * 0.5)),
-                  e(r * 0.45, r * 0.06, 0.5, (r * 0.2, -r * 0.55))],
-        "snake": [e(r * 0.16, r * 0.16, 0.0, (r * 0.6 * math.sin(a), r * (0.65 - 0.3 * k)))
-                  for k, a in enumerate((0.0, 1.6, 3.2, 4.8, 6.4))],
-        "bird": [e(r * 0.5, r * 0.2, 0.5, (-r * 0.1, r * 0.05)),
-                 e(r * 0.18, r * 0.1, 0.0, (r * 0.55, r * 0.3))],
-        "frog": [e(r * 0.2, r * 0.2, 0.0, (-r * 0.32, r * 0.45)),
-                 e(r * 0.2, r * 0.2, 0.0, (r * 0.32, r * 0.45)),
-                 e(r * 0.45, r * 0.08, 0.0, (0.0, -r * 0.25))],
-        "dragonfly": [e(r * 0.08, r * 0.7, 0.0, (0.0, 0.0)),
-                      *[e(r * 0.5, r * 0.1, a, (0.0, r * 0.2)) for a in (0.3, -0.3)],
-                      *[e(r * 0.45, r * 0.09, a, (0.0, -r * 0.05)) for a in (0.25, -0.25)]],
-        "fly": [e(r * 0.3, r * 0.18, 0.6, (-r * 0.28, r * 0.25)),
-                e(r * 0.3, r * 0.18, -0.6, (r * 0.28, r * 0.25))],
-        "butterfly": [e(r * 0.32, r * 0.36, 0.3, (-r * 0.35, r * 0.22)),
-                      e(r * 0.32, r * 0.36, -0.3, (r * 0.35, r * 0.22)),
-                      e(r * 0.22, r * 0.24, -0.3, (-r * 0.28, -r * 0.35)),
-                      e(r * 0.22, r * 0.24, 0.3, (r * 0.28, -r * 0.35))],
-        "grasshopper": [e(r * 0.55, r * 0.07, 0.5, (-r * 0.15, r * 0.05)),
-                        e(r * 0.55, r * 0.07, -0.5 + pi, (r * 0.15, r * 0.05)),
-                        e(r * 0.1, r * 0.5, 0.0, (0.0, -r * 0.1))],
-    }  # fmt: skip
-    parts = marks.get(name)
-    return None if parts is None else _concat(parts)
-
-
-MARK_COLOUR: RGB = (250, 245, 235)
-
-
 def _hand() -> trimesh.Trimesh:
     palm = _ellipse(0.018, 0.02, 0.0, (0.0, 0.0))
     fingers = [_ellipse(0.0055, 0.014, 0.0, (dx, 0.026)) for dx in (-0.0125, -0.004, 0.0045, 0.013)]
@@ -255,7 +215,8 @@ class _Item:
     bar: viser.MeshHandle | None = None
 
 
-ItemTap = Callable[[str, int], None]
+ItemTap = Callable[[str, int, "tuple[float, float] | None"], None]
+"""(item, client, where on the board the tap landed, if known)."""
 BoardTap = Callable[[float, float, int], None]
 DragCallback = Callable[[str, str, tuple[float, float], int], None]
 
@@ -313,7 +274,7 @@ class Board:
             "/gaze/label", "gaze: screen", position=(-0.045, 0, _Z_BAR), anchor="center-right",
             font_screen_scale=0.7,
         )  # fmt: skip
-        self.gaze_eye.on_click(lambda ev: self._on_item_tap("gaze", ev.client_id))
+        self.gaze_eye.on_click(lambda ev: self._on_item_tap("gaze", ev.client_id, None))
 
         ghost_r = 0.04
         g = _disc(ghost_r)
@@ -374,29 +335,28 @@ class Board:
         frame = scene.add_frame(f"/items/{name}", show_axes=False, position=(home[0], home[1], 0.0))
         parts: list[tuple[viser.MeshHandle, RGB]] = []
         if kind == "animal":
+            picture = animal_picture(name, r * 0.86)
             outline = _disc(r, 0.0015)
             out = scene.add_mesh_simple(
-                f"/items/{name}/outline", outline.vertices, outline.faces, color=(255, 255, 255),
+                f"/items/{name}/outline", outline.vertices, outline.faces,
+                color=colour if picture is not None else (255, 255, 255),
                 position=(0, 0, _Z_BODY - 0.001),
             )  # fmt: skip
             body = _disc(r * 0.86)
+            fill = PICTURE_BACKGROUND if picture is not None else colour
             mesh = scene.add_mesh_simple(
-                f"/items/{name}/body",
-                body.vertices,
-                body.faces,
-                color=colour,
+                f"/items/{name}/body", body.vertices, body.faces, color=fill,
                 position=(0, 0, _Z_BODY),
-            )
-            parts = [(mesh, colour)]
+            )  # fmt: skip
+            parts = [(out, colour if picture is not None else (255, 255, 255)), (mesh, fill)]
             clickable = [out, mesh]
-            emblem = _animal_mark(name, r * 0.86)
-            if emblem is not None:
-                mark = scene.add_mesh_simple(
-                    f"/items/{name}/mark", emblem.vertices, emblem.faces, color=MARK_COLOUR,
-                    position=(0, 0, _Z_BODY + 0.0008),
+            for k, (m, c) in enumerate(picture or []):
+                h = scene.add_mesh_simple(
+                    f"/items/{name}/picture{k}", m.vertices, m.faces, color=c,
+                    position=(0, 0, _Z_BODY + 0.0008 + 0.0004 * k), side="double",
                 )  # fmt: skip
-                parts.append((mark, MARK_COLOUR))
-                clickable.append(mark)
+                parts.append((h, c))
+                clickable.append(h)
         else:
             clickable = []
             for k, (m, c) in enumerate(_plant_parts(species, r)):
@@ -412,7 +372,7 @@ class Board:
         label_text = name if kind == "animal" else name.split("-")[0]
         label = scene.add_label(
             f"/items/{name}/label", label_text, position=(0, -r - 0.004, _Z_BAR), anchor="top-center",
-            font_screen_scale=0.85 if kind == "animal" else 0.65,
+            font_screen_scale=0.95 if kind == "animal" else 0.75,
         )  # fmt: skip
         item = _Item(
             name, kind, r, colour, frame, parts, label,
@@ -439,7 +399,7 @@ class Board:
     # ------------------------------------------------------------------------ input
     def _item_clicked(self, name: str) -> Callable[[viser.SceneNodePointerEvent[Any]], None]:
         def cb(ev: viser.SceneNodePointerEvent[Any]) -> None:
-            self._on_item_tap(name, ev.client_id)
+            self._on_item_tap(name, ev.client_id, board_point(ev.ray_origin, ev.ray_direction))
 
         return cb
 
@@ -460,10 +420,14 @@ class Board:
     def update(self, s: BoardState) -> None:
         """Bring the scene up to date with ``s``, sending only what changed."""
         p = self.push
+        above = label_above(s.positions, {n: it.radius for n, it in self.items.items()})
         for name, it in self.items.items():
             pos = s.positions.get(name)
             if pos is not None:
                 p.set(it.frame, "position", (round(pos[0], 4), round(pos[1], 4), 0.0))
+            up = name in above  # in a cluster: the label above the disc, the energy bar below
+            p.set(it.label, "position", (0.0, (it.radius + 0.004) * (1 if up else -1), _Z_BAR))
+            p.set(it.label, "anchor", "bottom-center" if up else "top-center")
             alive = name in s.alive
             for handle, colour in it.parts:
                 p.set(handle, "color", colour if alive else DEAD)
@@ -475,11 +439,11 @@ class Board:
                 e_shown = round(e, 2)
                 p.set(it.bar, "visible", alive and e_shown > 0)
                 p.set(it.bar_bg, "visible", alive)
+                bar_y = (it.radius + 0.009) * (-1 if up else 1)
+                p.set(it.bar_bg, "position", (0.0, bar_y, _Z_BAR))
                 p.set(it.bar, "scale", (max(w * e_shown, 1e-4), 0.006, 1.0))
                 p.set(
-                    it.bar,
-                    "position",
-                    (round(-w / 2 + w * e_shown / 2, 4), it.radius + 0.009, _Z_BAR + 0.001),
+                    it.bar, "position", (round(-w / 2 + w * e_shown / 2, 4), bar_y, _Z_BAR + 0.001)
                 )
                 p.set(it.bar, "color", energy_colour(e_shown))
             p.set(it.proposal_ring, "visible", name in s.proposal_items)
@@ -598,13 +562,65 @@ def nearest_item(
     return best
 
 
+#: The board area a label takes under its item (half width, height), in board units.
+LABEL_HALF_W, LABEL_H = 0.045, 0.03
+
+
+def label_above(
+    positions: Mapping[str, tuple[float, float]], radii: Mapping[str, float]
+) -> set[str]:
+    """The items whose label goes above their disc: those with another item where the label would
+    be (just below them), when the space above is free. In a cluster the names then stay legible
+    instead of printing over each other ("mofrog")."""
+
+    def blocked(name: str, below: bool) -> bool:
+        x, y = positions[name]
+        r = radii.get(name, 0.035)
+        top, bottom = (y - r, y - r - LABEL_H) if below else (y + r + LABEL_H, y + r)
+        for other, (ox, oy) in positions.items():
+            if other == name:
+                continue
+            orad = radii.get(other, 0.035)
+            if abs(ox - x) < LABEL_HALF_W + orad and bottom - orad < oy < top + orad:
+                return True
+        return False
+
+    return {n for n in positions if n in radii and blocked(n, True) and not blocked(n, False)}
+
+
+def items_under(
+    point: tuple[float, float],
+    positions: Mapping[str, tuple[float, float]],
+    radii: Mapping[str, float],
+    *,
+    slack: float = 0.004,
+    exclude: str | None = None,
+) -> list[str]:
+    """Every item whose disc (plus ``slack``) covers ``point``, closest first: more than one means
+    the tap is ambiguous (a cluster) and the supervisor is asked which one they meant."""
+    hits = []
+    for name, (x, y) in positions.items():
+        if name == exclude:
+            continue
+        d = math.hypot(point[0] - x, point[1] - y)
+        if d <= radii.get(name, 0.035) + slack:
+            hits.append((d, name))
+    return [name for _, name in sorted(hits)]
+
+
 def camera_pose(
-    aspect: float, fov: float
+    aspect: float, fov: float, band: float = 1.0
 ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     """(position, look_at) of a camera straight above the board that shows :data:`VIEW_MIN`..
-    :data:`VIEW_MAX` in a canvas of this aspect ratio with this vertical field of view."""
+    :data:`VIEW_MAX` in a canvas of this aspect ratio with this vertical field of view.
+
+    ``band``: the view fills only the top ``band`` of the canvas height (a portrait tablet, whose
+    panel floats over the rest), as large as that band allows."""
     cx, cy = (VIEW_MIN[0] + VIEW_MAX[0]) / 2, (VIEW_MIN[1] + VIEW_MAX[1]) / 2
     w, h = VIEW_MAX[0] - VIEW_MIN[0], VIEW_MAX[1] - VIEW_MIN[1]
     half_v = math.tan(fov / 2)
-    dist = max(h / 2 / half_v, w / 2 / (half_v * max(aspect, 1e-3)))
-    return (cx, cy, dist), (cx, cy, 0.0)
+    band = min(1.0, max(band, 1e-3))
+    dist = max(h / 2 / half_v / band, w / 2 / (half_v * max(aspect, 1e-3)))
+    # the band's centre is (1 - band) of the half-height above the canvas centre
+    y = cy - (1.0 - band) * dist * half_v
+    return (cx, y, dist), (cx, y, 0.0)

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import html
 from collections.abc import Mapping, Sequence
-from typing import Any, Protocol
+from typing import Any, Literal, Protocol
 
+from sandtray.foodweb import FoodWeb
 from sandtray.supervision import SessionView
 from supervisor_ui.gui.controls import Outcome, ProposalView, Role, window_label
 
@@ -35,10 +36,30 @@ CSS = """
 .st-fill{height:100%;background:#ff8c00;border-radius:7px}
 .st-when{font-size:13px;color:#495057;margin-top:3px}
 .st-outcome{margin-top:8px;padding:6px 8px;border-radius:8px;color:#fff;font-weight:700;font-size:15px}
+.st-course{color:#fff;border-radius:8px;padding:6px 10px;margin:0 6px 6px;font-size:15px}
 .st-hint{font-size:14px;margin:0 8px 6px;color:#343a40}.st-hint.bad{color:#c92a2a;font-weight:700}
 .st-log{font-family:ui-monospace,monospace;font-size:12px;line-height:1.35;margin:0 8px;max-height:430px;
   overflow-y:auto}
 .st-log div{border-bottom:1px solid #f1f3f5;padding:1px 0}
+"""
+
+
+#: Every touch target at least 44 px (viser's defaults are 24-30 px), and the collapse wrapper of
+#: the panel clips instead of hiding overflow (``overflow: hidden`` would break the sticky card).
+TOUCH_CSS = """
+.mantine-Button-root{min-height:44px!important}
+[role="tab"]{min-height:44px!important;font-size:15px!important}
+.mantine-Input-input{min-height:44px!important;height:44px!important;font-size:15px!important}
+.mantine-Checkbox-input{width:44px!important;height:44px!important}
+.mantine-Checkbox-body{align-items:center!important}
+.mantine-Checkbox-root{padding:0 0 8px!important}
+.mantine-Slider-root{min-height:44px!important}
+.mantine-Slider-thumb{width:26px!important;height:26px!important}
+.mantine-ActionIcon-root{min-width:44px!important;min-height:44px!important}
+.mantine-Combobox-option,.mantine-Select-option{min-height:44px!important;font-size:15px!important;
+  display:flex!important;align-items:center!important}
+.mantine-ScrollArea-content div[style*="grid-template-rows"] > div[style*="overflow: hidden"]{
+  overflow:clip!important}
 """
 
 
@@ -49,6 +70,7 @@ def big_button_css(
     touch: Sequence[str] = (),
     grid: Sequence[str] = (),
     dark_text: Sequence[str] = (),
+    card: str | None = None,
 ) -> str:
     """CSS that enlarges viser's buttons by their element ids, puts the response buttons (``row``, one
     folder) side by side and the teaching buttons (``grid``, one folder) two to a row.
@@ -61,11 +83,19 @@ def big_button_css(
         # attribute selectors: viser's ids are UUIDs, which may start with a digit (invalid after '#')
         return ",".join(f'{prefix}[id="{i}"]' for i in ids)
 
-    rules = [CSS]
+    rules = [CSS, TOUCH_CSS]
+    if card:
+        # the folder holding the answer buttons is the proposal card: it sticks to the top of the
+        # panel, so its sentence and buttons are never scrolled away while they are live
+        rules.append(
+            f'.mantine-Paper-root:has([id="{card}"]){{position:sticky;top:0;z-index:30;'
+            "background:var(--mantine-color-body);box-shadow:0 3px 6px rgba(0,0,0,.12)}"
+        )
     if big:
         sel = sel_of(big)
         rules.append(
-            f"{sel}{{height:66px!important;font-size:21px!important;font-weight:800!important}}"
+            f"{sel}{{height:66px!important;font-size:20px!important;font-weight:800!important;"
+            "padding:0 4px!important}"
         )
     if touch:
         sel = sel_of(touch)
@@ -77,20 +107,35 @@ def big_button_css(
     if row:
         first = row[0]
         rules.append(
-            f'div:has(> div > [id="{first}"]){{display:flex!important;flex-direction:row;gap:0}}'
+            f'div:has(> div > [id="{first}"]){{display:flex!important;flex-flow:row wrap;gap:0}}'
+            f'div:has(> div > [id="{first}"]) > *{{flex:1 1 100%;min-width:0}}'
         )
-        rules.append(",".join(f'div:has(> [id="{b}"])' for b in row) + "{flex:1 1 0;min-width:0}")
+        rules.append(
+            ",".join(f'div:has(> [id="{b}"])' for b in row) + "{flex:1 1 0!important;min-width:0}"
+        )
     if grid:
         rules.append(
             f'div:has(> div > [id="{grid[0]}"]){{display:flex!important;flex-flow:row wrap}}'
         )
         rules.append(
-            ",".join(f'div:has(> [id="{b}"])' for b in grid) + "{flex:1 1 45%;min-width:0}"
+            ",".join(f'div:has(> [id="{b}"])' for b in grid) + "{flex:1 1 40%;min-width:0}"
         )
     return "<style>" + "\n".join(rules) + "</style>"
 
 
-def role_html(role: Role, acting_exists: bool) -> str:
+def item_label(name: str, web: FoodWeb) -> str:
+    """How an item is named in a picker: its name, and what it is if that is not obvious."""
+    if name == "gaze":
+        return "the child's gaze"
+    spec = next((i for i in web.items if i.name == name), None)
+    if spec is None or spec.kind == "animal":
+        return name
+    return f"{name} ({spec.species})" if spec.species not in name else name
+
+
+def role_html(role: Role, acting_exists: bool, *, over: bool = False) -> str:
+    if over:
+        return '<div class="st-role none">Session over: the robot does nothing more.</div>'
     if role == "supervisor":
         return '<div class="st-role sup">You are the supervisor: your taps teach the robot</div>'
     if not acting_exists:
@@ -130,6 +175,7 @@ def bubble_html(
     paused: bool,
     speed: float,
     condition: str = "supervised",
+    attending: bool = True,
 ) -> str:
     """The proposal bubble: the sentence, its confidence, the countdown, and the last outcome."""
     out_html = ""
@@ -152,7 +198,7 @@ def bubble_html(
     meta = f"similarity {proposal.similarity:.2f} · expected reward {proposal.expected_reward:+.2f}"
     if proposal.highlights:
         meta += " · because of: " + ", ".join(proposal.highlights)
-    bar = countdown_html(proposal, t=t, paused=paused, speed=speed)
+    bar = countdown_html(proposal, t=t, paused=paused, speed=speed, attending=attending)
     return (
         f'<div class="st-bubble" data-pid="{proposal.id}">'
         f'<div class="st-sentence">{html.escape(proposal.sentence)}</div>'
@@ -169,13 +215,37 @@ class Countdown(Protocol):
     def offered_at(self) -> float: ...
     @property
     def deadline(self) -> float | None: ...
+    @property
+    def awaits_sight(self) -> bool:
+        """The countdown starts only once the supervisor's page shows it."""
+        ...
+
+    @property
+    def window_start(self) -> float | None:
+        """When the countdown started (None: when it was offered)."""
+        ...
 
 
-def countdown_html(proposal: Countdown, *, t: float, paused: bool, speed: float) -> str:
-    """A bar that empties by itself (CSS) until the proposal's deadline; static while paused."""
+def countdown_html(
+    proposal: Countdown, *, t: float, paused: bool, speed: float, attending: bool = True
+) -> str:
+    """A bar that empties by itself (CSS) until the proposal's deadline; static while paused.
+
+    Without a supervisor attending there is no countdown to show: the robot holds, and a proposal
+    whose window ends then is withheld, never executed."""
+    if not attending:
+        return (
+            '<div class="st-when"><b>Withheld: nobody supervises, so it will not run by itself.'
+            "</b></div>"
+        )
+    if proposal.awaits_sight:
+        return (
+            '<div class="st-bar"></div><div class="st-when">Starts when it is on your screen</div>'
+        )
     if proposal.deadline is None:
         return '<div class="st-when">Waits for you (no countdown)</div>'
-    window = max(proposal.deadline - proposal.offered_at, 1e-6)
+    start = proposal.window_start if proposal.window_start is not None else proposal.offered_at
+    window = max(proposal.deadline - start, 1e-6)
     remaining = max(0.0, proposal.deadline - t)
     frac = min(1.0, remaining / window)
     pct = round(100 * frac, 1)
@@ -200,6 +270,39 @@ def hint_html(text: str | None, tone: str = "info") -> str:
     )
     body = html.escape(text) if text else default
     return f'<div class="st-hint{" bad" if tone == "bad" else ""}">{body}</div>'
+
+
+NoticeColour = Literal["blue", "orange", "green"]
+
+
+def course_notice(
+    ev: Mapping[str, Any], rounds: int | None
+) -> tuple[str, str, NoticeColour] | None:
+    """(title, text, colour) of the notification that tells the session's course, if ``ev`` is a
+    round's start or end or the session's end."""
+    kind = ev.get("type")
+    r = ev.get("round", 0)
+    of = f" of {rounds}" if rounds else ""
+    if kind == "round_start":
+        return (f"Round {r}{of} starts", "A new board: the child plays again.", "blue")
+    if kind == "round_end":
+        why = {"deaths": "too many animals died", "time_limit": "time is up",
+               "next_round": "ended from the tablet"}.get(str(ev.get("reason")), str(ev.get("reason")))  # fmt: skip
+        return (f"Round {r} over", f"{float(ev.get('points', 0)):.0f} points ({why}).", "orange")
+    if kind == "session_end":
+        return ("Session over", "The summary stays on screen until you close the session.", "green")
+    return None
+
+
+COURSE_COLOURS: dict[str, str] = {"blue": "#1864ab", "orange": "#d9480f", "green": "#2b8a3e"}
+
+
+def course_html(title: str, text: str, colour: NoticeColour) -> str:
+    """The banner under the status: a round starts or ends, the session is over."""
+    return (
+        f'<div class="st-course" style="background:{COURSE_COLOURS[colour]}">'
+        f"<b>{html.escape(title)}</b> {html.escape(text)}</div>"
+    )
 
 
 # ------------------------------------------------------------------------------ the event log
@@ -232,6 +335,8 @@ def describe_event(ev: Mapping[str, Any]) -> str | None:
         return f"child moves the {ev.get('animal')}"
     if kind == "round_start":
         return "round starts"
+    if kind == "round_interrupted":
+        return f"round interrupted, {float(ev.get('points', 0)):.0f} points"
     if kind == "round_end":
         return f"round ends ({ev.get('reason')}), {float(ev.get('points', 0)):.0f} points"
     if kind == "control":
@@ -250,6 +355,8 @@ def describe_event(ev: Mapping[str, Any]) -> str | None:
     ):
         rest = {k: v for k, v in ev.items() if k not in ("v", "seq", "type", "round", "t")}
         return f"{kind.replace('_', ' ')} {rest if rest else ''}".strip()
+    if kind == "undo":
+        return f"undone: {ev.get('action')}" + (" (robot stopped)" if ev.get("stopped") else "")
     if kind == "session_end":
         return "session over"
     return None

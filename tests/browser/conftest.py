@@ -29,8 +29,7 @@ from sandtray.game import GameRules
 from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session, SessionConfig
 from supervisor_ui.gui import GuiSupervisor, TabletApp
-from supervisor_ui.gui.app import FOV
-from supervisor_ui.gui.board import camera_pose
+from supervisor_ui.gui.layout import layout_for
 from supervisor_ui.gui.seat import SEAT_LABEL
 from tests.doubles import StillChild
 
@@ -42,7 +41,7 @@ CHROMIUM_ARGS = [
 ]  # fmt: skip
 TABLET = {"viewport": {"width": 1180, "height": 820}, "has_touch": True, "is_mobile": False}
 DESKTOP = {"viewport": {"width": 1280, "height": 800}}
-TIMEOUT_S = 15.0
+TIMEOUT_S = 30.0
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
@@ -106,7 +105,9 @@ class Tablet:
             lambda: set(self.app.server.get_clients()) - before, what="the browser to connect"
         )
         client = self.app.server.get_clients()[min(new)]
-        wait_until(lambda: self._camera_fixed(client), what="the fixed top-down camera")
+        size = page.viewport_size
+        wait_until(lambda: self._camera_fixed(client, size), what="the layout and its fixed camera")
+        page.evaluate(HIDE_SOFTWARE_NOTICE_JS)
         self.pages.append(page)
         if seat and self.supervisor.roles.acting is None:
             self.take_seat(page, min(new))
@@ -117,13 +118,20 @@ class Tablet:
         page.get_by_role("button", name=SEAT_LABEL).click(timeout=TIMEOUT_S * 1000)
         wait_until(lambda: self.supervisor.roles.acting == client, what="the page to take the seat")
 
-    @staticmethod
-    def _camera_fixed(client: Any) -> bool:
+    def _camera_fixed(self, client: Any, size: dict[str, int]) -> bool:
+        """The page has the layout of its viewport, its canvas that size, and its camera fixed."""
         try:
             cam = client.camera
-            pos, _ = camera_pose(cam.aspect, FOV)
-            return bool(np.allclose(cam.position, pos, atol=1e-3))
-        except (AssertionError, ZeroDivisionError):
+            panel = self.app._panels[client.client_id]
+            layout = layout_for(size["width"], size["height"])
+            canvas = size["width"] - (layout.panel_width if layout.docked else 0)
+            pos, _ = self.app.camera_for(cam)
+            return (
+                panel.layout == layout
+                and abs(cam.image_width - canvas) <= 8
+                and bool(np.allclose(cam.position, pos, atol=1e-3))
+            )
+        except (AssertionError, ZeroDivisionError, KeyError):
             return False
 
     def tap_item(self, page: Any, item: str, done: Callable[[], Any], what: str) -> Any:
@@ -221,14 +229,17 @@ def make_tablet(tmp_path: Path, request: pytest.FixtureRequest) -> Iterator[Call
         teach: tuple[str, tuple[str, ...]] | None = ("move_close:eagle:mouse", ("eagle", "mouse")),
         proposal_gap_s: float = 2.0,
         token: str | None = None,
+        rounds: int = 1,
+        max_duration_s: float = 600,
+        tlx_after_round: bool = False,
     ) -> Tablet:
         web = study_food_web()
         log = EventLog(tmp_path / f"events-{len(made)}.jsonl")
         sup = GuiSupervisor()
-        config = SessionConfig(rounds=1, window_s=window_s, proposal_gap_s=proposal_gap_s)
+        config = SessionConfig(rounds=rounds, window_s=window_s, proposal_gap_s=proposal_gap_s)
 
         def factory(learner: PartialStateLearner) -> Session:
-            return Session(web=web, rules=GameRules(max_duration_s=600), child=StillChild(), learner=learner,
+            return Session(web=web, rules=GameRules(max_duration_s=max_duration_s), child=StillChild(), learner=learner,
                            supervisors=[sup], config=config, seed=3, log=log)  # fmt: skip
 
         if teach is not None:
@@ -239,6 +250,7 @@ def make_tablet(tmp_path: Path, request: pytest.FixtureRequest) -> Iterator[Call
         app = TabletApp(
             web, supervisor=sup, host="127.0.0.1", port=0, memory_path=tmp_path / "memory.json",
             token=token,
+            on_answers=session.answer, tlx_after_round=tlx_after_round,
         )  # fmt: skip
         runner = RealtimeRunner(session)
         app.start()
