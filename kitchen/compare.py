@@ -49,6 +49,12 @@ PUBLISHED_EXPERT: dict[str, tuple[str, str]] = {
     "teaching_time_min": ("4.5 (0.67)", "0.60 (0.03)"),
     "failures": ("3.2 (0.84)", "0 (0)"),
 }
+WORKLOAD_NOTE = (
+    "Workload (NASA-TLX, seed 000 5.1.5, the first system used): IRL 12.9 (2.33) vs SPARC 8.95 "
+    "(3.02), apparently on the form's 0-20 scale (64.5 vs 44.8 on the 0-100 scale of the raw TLX "
+    "here). It is asked of a person after the test in the browser (`sandtray kitchen serve`, the "
+    "`questionnaire` event and `tlx` in `summary.json`); simulated teachers have no workload."
+)
 COLUMNS = (
     "method", "teacher", "seed", "performance", "teaching_time_min", "failures", "inputs",
     "commands", "guidance", "rewards", "late_inputs", "refused_inputs", "episodes", "successes",
@@ -441,6 +447,8 @@ def report_markdown(
                            ("expert", "The expert (seed 000, Table 2)")):  # fmt: skip
         if teacher in study.teachers and set(study.methods) == set(METHODS):
             parts += ["", f"## {title}", "", _md_table(header, comparison_table(summary, teacher))]
+            if teacher == "non-expert":
+                parts += ["", WORKLOAD_NOTE]
     parts += ["", "## Every cell", ""]
     cells = []
     for teacher in study.teachers:

@@ -2,7 +2,8 @@
 
 The measures of seed 000 (4.5.1): performance (0-6 steps reached in the test run), teaching time,
 failures reached while teaching, and inputs (IRL: every reward or guidance; SPARC: every command,
-including taps that came too late or asked for nothing: the teacher gave them)."""
+including taps that came too late or asked for nothing: the teacher gave them); and, from a person
+in the browser, the NASA-TLX workload (``tlx``, the raw score 0-100)."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
         "teaching_time_s": None, "teaching_end": None, "failures": 0, "successes": 0,
         "episodes": 0, "inputs": 0, "commands": 0, "guidance": 0, "rewards": 0,
         "refused_inputs": 0, "late_inputs": 0, "proposals": 0, "proposals_accepted": 0,
-        "test_outcome": None, "test_steps": None,
+        "test_outcome": None, "test_steps": None, "tlx": None, "questionnaires": [],
     }  # fmt: skip
     teaching = True
     for ev in events:
@@ -44,6 +45,12 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
             teaching = False
             out["teaching_time_s"] = float(ev["t"])
             out["teaching_end"] = ev["reason"]
+        elif kind == "questionnaire":  # the teacher's workload (NASA-TLX: raw score in "tlx")
+            out["questionnaires"].append(
+                {k: ev.get(k) for k in ("name", "phase", "answers", "score")}
+            )
+            if ev.get("name") == "nasa_tlx":
+                out["tlx"] = ev.get("score")
         elif kind == "test_end":
             out.update(
                 performance=int(ev["performance"]), test_outcome=ev["outcome"] or ev["reason"],

@@ -45,6 +45,7 @@ from kitchen.world import (
     undo_of,
 )
 from sandtray.eventlog import EventLog
+from sandtray.supervision import Answers
 
 Method = Literal["sparc", "irl"]
 METHODS: tuple[str, ...] = ("sparc", "irl")
@@ -552,6 +553,17 @@ class KitchenSession:
         self.counts.test_steps += 1
         self._execute(action, "test", None)
         self.counts.test_best = max(self.counts.test_best, self.env.state.progress)
+
+    def answer(self, answers: Answers) -> None:
+        """Log a questionnaire the teacher answered after the test (e.g. the NASA-TLX of
+        :mod:`sandtray.questionnaire`, in the Sandtray's ``questionnaire`` event). Only once the
+        session is over: nobody ticks it then, so the caller is the log's only writer."""
+        if not self.finished:
+            raise ValueError("the questionnaire comes after the test: the session is not over")
+        self._emit(
+            "questionnaire", name=answers.name, phase=answers.phase, answers=dict(answers.answers),
+            score=answers.score,
+        )  # fmt: skip
 
     def _end_test(self, reason: str) -> None:
         self.performance = self.counts.test_best

@@ -164,10 +164,16 @@ def cmd_serve(args: argparse.Namespace) -> int:
     log = EventLog(out / "events.jsonl", fsync_every_s=0.5)
     teacher = BrowserTeacher()
     session = KitchenSession(teacher, config=config, seed=args.seed, log=log)
+
+    def answered(answers: Any) -> None:
+        session.answer(answers)
+        console.print(f"Workload saved: raw NASA-TLX {answers.score:.1f}. Ctrl-C to stop.")
+
     try:
         app = KitchenApp(
-            teacher, method=args.method, action_s=config.action_s, host=args.host, port=args.port
-        )
+            teacher, method=args.method, action_s=config.action_s, host=args.host, port=args.port,
+            on_answers=answered,
+        )  # fmt: skip
     except OSError as e:
         log.close()
         raise CliError(f"cannot serve on {args.host}:{args.port} ({e.strerror or e})") from None
@@ -190,7 +196,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         console.print(
             f"Test over: performance {summary['performance']}/6 after "
             f"{summary['teaching_time_min']} min of teaching, {summary['failures']} failures, "
-            f"{summary['inputs']} inputs. The page stays open; Ctrl-C to stop."
+            f"{summary['inputs']} inputs. The page asks the NASA-TLX; Ctrl-C to stop."
         )
         threading.Event().wait()
     except KeyboardInterrupt:

@@ -14,7 +14,7 @@ import threading
 import time
 import traceback
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -22,9 +22,13 @@ import numpy as np
 import viser
 
 from kitchen.session import Input, KitchenView, Ready, Reward, StopTest, Tap
+from sandtray.questionnaire import NAME as TLX_NAME
+from sandtray.questionnaire import TlxAnswers
+from sandtray.supervision import Answers
 from supervisor_ui.gui import panels as tablet_panels
 from supervisor_ui.gui.board import Pusher
 from supervisor_ui.gui.controls import Roles
+from supervisor_ui.gui.questionnaire import TlxForm, add_tlx_form
 from supervisor_ui.gui.seat import add_seat_button
 from supervisor_ui.kitchen import panels
 from supervisor_ui.kitchen.scene import DOUBT, INTENT, LOC_X, KitchenScene, SceneState
@@ -121,6 +125,8 @@ class KitchenPanel:
         self.ready.on_click(lambda ev: app.ready(self.id))
         self.stop = gui.add_button("Stop the test", color="red", visible=False)
         self.stop.on_click(lambda ev: app.stop_test(self.id))
+        self.ask = gui.add_button("Workload questionnaire", color="blue", visible=False)
+        self.ask.on_click(lambda ev: app.ask_again(self.id))
         self.hint = gui.add_html("")
         with gui.add_folder("Log", expand_by_default=False):
             self.log = gui.add_html("")
@@ -144,6 +150,7 @@ class KitchenPanel:
         p.set(self.ready, "disabled", not acting or phase != "teaching")
         p.set(self.stop, "visible", phase == "testing")
         p.set(self.stop, "disabled", not acting)
+        p.set(self.ask, "visible", acting and app.tlx_due and app.tlx_form is None)
         rewardable = f.view is not None and f.view.window is not None and f.view.window.rewardable
         if self.give is not None and self.slider is not None:
             p.set(self.give, "disabled", not (acting and rewardable))
@@ -153,6 +160,10 @@ class KitchenPanel:
             self.feedback = fb = None
         if fb is not None:
             hint = tablet_panels.hint_html(fb[0], fb[1])
+        elif app.answered is not None:
+            hint = tablet_panels.hint_html(
+                f"Thank you: your workload is saved (raw NASA-TLX {app.answered.raw_tlx:.1f})."
+            )
         elif acting:
             hint = f'<div class="st-hint">{panels.HINTS[app.method]}</div>'
         else:
@@ -175,8 +186,16 @@ class KitchenApp:
         host: str = "127.0.0.1",
         port: int = 8080,
         fps: float = FPS,
+        on_answers: Callable[[Answers], None] | None = None,
     ) -> None:
+        """``on_answers``: where the NASA-TLX answers go once the test is over (e.g.
+        ``KitchenSession.answer``, which logs them); None asks no questionnaire."""
         self.teacher = teacher
+        self.on_answers = on_answers
+        self.tlx_form: TlxForm | None = None
+        self.answered: TlxAnswers | None = None
+        self._tlx_client: int | None = None
+        self._over = False
         self.method = method
         self.action_s = action_s
         self.fps = fps
@@ -250,6 +269,8 @@ class KitchenApp:
 
     def _disconnected(self, client: viser.ClientHandle) -> None:
         self.teacher.roles.disconnect(client.client_id)
+        if self._tlx_client == client.client_id and self.answered is None:
+            self.tlx_form = None  # asked again of whoever takes the seat next
         with self._lock:
             self._panels.pop(client.client_id, None)
         self.teacher.wake.set()
@@ -285,6 +306,39 @@ class KitchenApp:
         if self.teacher.roles.may_act(client):
             self.teacher.submit(StopTest())
 
+    # ------------------------------------------------------------------------ the questionnaire
+    @property
+    def tlx_due(self) -> bool:
+        """The test is over and the NASA-TLX is asked and not answered yet."""
+        return self._over and self.on_answers is not None and self.answered is None
+
+    def ask_again(self, client: int) -> None:
+        """The person closed the form unanswered and asks for it again."""
+        if self.teacher.roles.may_act(client) and self.tlx_form is not None:
+            self.tlx_form = None
+        self.teacher.wake.set()
+
+    def _open_tlx(self, acting: int | None) -> None:
+        form = self.tlx_form
+        if form is not None and not form.open and form.answers is None:
+            return  # closed unanswered: the panel's button asks again
+        if form is not None or not self.tlx_due or acting is None:
+            return
+        panel = self.panel(acting)
+        if panel is not None:
+            self._tlx_client = acting
+            self.tlx_form = add_tlx_form(
+                panel.client.gui,
+                on_submit=self._answered,
+                intro="Rate teaching Sophie, the task you just did: move each slider to where it fits.",
+            )
+
+    def _answered(self, answers: TlxAnswers) -> None:
+        self.answered = answers
+        if self.on_answers is not None:
+            self.on_answers(Answers(TLX_NAME, "session_end", answers.ratings, answers.raw_tlx))
+        self.teacher.wake.set()
+
     # ------------------------------------------------------------------------ rendering
     def _loop(self) -> None:
         period = 1.0 / self.fps
@@ -315,6 +369,8 @@ class KitchenApp:
         acting = self.teacher.roles.acting
         notices: list[tuple[str, str, Literal["green", "red"]]] = []
         for ev in self.teacher.drain_events():
+            if ev.get("type") == "session_end":
+                self._over = True
             if ev.get("type") == "episode_end":
                 if ev.get("outcome") == "success":
                     notices.append(("The cake is baked!", "The kitchen restarts.", "green"))
@@ -343,6 +399,7 @@ class KitchenApp:
         )
         with self._lock:
             current = list(self._panels.values())
+        self._open_tlx(acting)
         for panel in current:
             try:
                 panel.update(frame)

@@ -109,7 +109,9 @@ def kitchen_page(
         teacher = BrowserTeacher()
         session = KitchenSession(teacher, config=KitchenConfig(method=method, window_s=window_s),  # type: ignore[arg-type]
                                  seed=1, log=log)  # fmt: skip
-        app = KitchenApp(teacher, method=method, host="127.0.0.1", port=0)
+        app = KitchenApp(
+            teacher, method=method, host="127.0.0.1", port=0, on_answers=session.answer
+        )
         runner = RealtimeRunner(session)
         app.start()
         runner.start()
@@ -206,7 +208,7 @@ def test_irl_a_tap_guides_and_the_slider_rewards(kitchen_page: Any) -> None:
     assert k.errors == []
 
 
-def test_sophie_is_ready_starts_the_test_and_inputs_stop_counting(kitchen_page: Any) -> None:
+def test_sophie_is_ready_starts_the_test_then_the_nasa_tlx_is_asked(kitchen_page: Any) -> None:
     k = kitchen_page("sparc")
     k.page.get_by_role("button", name="Sophie is ready").click()
     wait_until(lambda: k.events("test_start"), what="the test to start")
@@ -218,6 +220,26 @@ def test_sophie_is_ready_starts_the_test_and_inputs_stop_counting(kitchen_page: 
     assert end["reason"] in ("stopped", "step_limit", "failure", "success")
     k.page.locator(".st-sentence", has_text="Test over").wait_for(timeout=TIMEOUT_S * 1000)
     assert not k.page.get_by_role("button", name="Sophie is ready").is_visible()
+    # then the NASA-TLX: every slider must be moved before Submit, and the answers are logged
+    k.page.get_by_text("Rate every scale: 6 of 6 left").wait_for(timeout=TIMEOUT_S * 1000)
+    submit = k.page.get_by_role("button", name="Submit")
+    assert submit.is_disabled()
+    thumbs = k.page.locator(".mantine-Modal-body [role=slider]")
+    for i, steps in enumerate([4, -8, 2, -6, 3, -1]):  # keys move a thumb by 5 per press
+        thumbs.nth(i).focus()
+        for _ in range(abs(steps)):
+            thumbs.nth(i).press("ArrowRight" if steps > 0 else "ArrowLeft")
+    k.page.get_by_text("All six rated").wait_for(timeout=TIMEOUT_S * 1000)
+    k.shot("kitchen-tlx")
+    submit.click()
+    saved = wait_until(lambda: k.events("questionnaire"), what="the answers in the log")[0]
+    assert saved["name"] == "nasa_tlx" and saved["phase"] == "session_end"
+    ratings = saved["answers"]
+    assert ratings == {"mental": 70, "physical": 10, "temporal": 60, "performance": 20,
+                       "effort": 65, "frustration": 45}  # fmt: skip
+    assert saved["score"] == pytest.approx(sum(ratings.values()) / 6)
+    assert saved["seq"] > k.events("session_end")[0]["seq"]
+    k.page.get_by_text("Thank you: your workload is saved").wait_for(timeout=TIMEOUT_S * 1000)
     assert k.errors == []
 
 

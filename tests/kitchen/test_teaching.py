@@ -268,3 +268,18 @@ def test_a_tap_when_no_window_was_on_screen_is_refused_as_such() -> None:
     ev = of(s, "input")[0]
     assert ev["result"] == "refused" and ev["reason"].startswith("Sophie was busy")
     assert of(s, "execute") == [] or of(s, "execute")[0]["source"] == "proposed"
+
+
+def test_the_questionnaire_is_logged_only_after_the_test() -> None:
+    from kitchen.metrics import summarise
+    from sandtray.supervision import Answers
+
+    s, _ = session("sparc", lambda v: [Ready()], test_max_steps=3)
+    answers = Answers("nasa_tlx", "session_end", {"mental": 50}, 50.0)
+    with pytest.raises(ValueError, match="after the test"):
+        s.answer(answers)
+    s.run()
+    s.answer(answers)
+    ev = of(s, "questionnaire")[0]
+    assert ev["answers"] == {"mental": 50} and ev["score"] == 50.0
+    assert summarise(s.log.events)["tlx"] == 50.0
