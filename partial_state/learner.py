@@ -80,6 +80,14 @@ class Proposal(_ArrayFieldsEq):
     threshold: float  # the threshold in force when proposed
 
 
+@dataclass(frozen=True, eq=False)
+class Candidate(_ArrayFieldsEq):
+    """The winner of :meth:`PartialStateLearner.best_of`: which candidate, and why."""
+
+    index: int  # row of the candidate in the states given
+    proposal: Proposal
+
+
 @dataclass(frozen=True)
 class ActionValues:
     """Algorithm 1's per-action quantities, so callers can inspect more than the winner.
@@ -116,6 +124,7 @@ class PartialStateLearner:
         threshold: float = 0.8,
         adapt_threshold: bool = True,
         replace_identical: bool = True,
+        threshold_bounds: tuple[float, float] | None = None,
         capacity: int = 1024,
         dtype: type[np.floating[Any]] | np.dtype[Any] = np.float32,
     ) -> None:
@@ -129,6 +138,11 @@ class PartialStateLearner:
         if int(capacity) < 1:
             raise ValueError(f"capacity must be >= 1, got {capacity}")
         self._threshold = _finite(threshold, "threshold")
+        self._bounds = _bounds(threshold_bounds)
+        if self._bounds is not None and not self._bounds[0] <= self._threshold <= self._bounds[1]:
+            raise ValueError(
+                f"threshold {self._threshold:g} lies outside threshold_bounds {self._bounds}"
+            )
         self._adapt = bool(adapt_threshold)
         self._replace = bool(replace_identical)
         self._store = InstanceStore(int(n_features), int(n_actions), int(capacity), dt)
@@ -170,6 +184,11 @@ class PartialStateLearner:
     @property
     def replace_identical(self) -> bool:
         return self._replace
+
+    @property
+    def threshold_bounds(self) -> tuple[float, float] | None:
+        """Where the adaptation keeps the threshold (None: the study's rule, unbounded)."""
+        return self._bounds
 
     @property
     def dtype(self) -> np.dtype[Any]:
@@ -223,6 +242,9 @@ class PartialStateLearner:
                 self._threshold = t - (t - d_closest) / 10.0
             elif r < 0 and d_closest > t:
                 self._threshold = t + (d_closest - t) / 5.0
+            if self._bounds is not None:
+                lo, hi = self._bounds
+                self._threshold = min(max(self._threshold, lo), hi)
 
         values = s[m].astype(st.dtype) + st.dtype.type(0)  # +0 folds -0.0 into 0.0 for the key
         if self._replace:
@@ -311,6 +333,80 @@ class PartialStateLearner:
         if p is None or not p.expected_reward > self._threshold:
             return None
         return p
+
+    def best_of(self, states: np.ndarray, actions: np.ndarray) -> Candidate | None:
+        """Algorithm 1 over candidates that each bring their own state.
+
+        Row ``b`` of ``states`` is the state in which action ``actions[b]`` would be taken: when
+        the state speaks of an action's roles ("the moved animal's energy") rather than of named
+        items, one action id stands for a whole family of bindings, and each binding sees the
+        world from its own point of view. For every candidate, the closest instance of its
+        action gives ``r_hat = D * r``; the candidate with the largest ``r_hat`` wins (among
+        equals: the most recent closest instance, then the first candidate). The threshold is
+        not applied (see :meth:`propose_of`).
+        """
+        s = np.asarray(states, dtype=np.float64)
+        a = np.asarray(actions)
+        if s.ndim != 2 or s.shape[1] != self.n_features:
+            raise ValueError(f"states must have shape (k, {self.n_features}), got {s.shape}")
+        if a.shape != (s.shape[0],) or not np.issubdtype(a.dtype, np.integer):
+            raise ValueError(f"actions must be {s.shape[0]} integers, got {a.dtype} {a.shape}")
+        if s.shape[0] and not (s.min() >= 0.0 and s.max() <= 1.0):
+            raise ValueError("states must be finite and in [0, 1]")
+        if a.shape[0] and not (a.min() >= 0 and a.max() < self.n_actions):
+            raise ValueError(f"actions must be in [0, {self.n_actions})")
+        st = self._store
+        n = st.n_features
+        # rounded to the storage dtype, as in _query, so an identical partial state scores 1
+        s64 = s.astype(st.dtype).astype(np.float64)
+        parts: list[tuple[np.ndarray, ...]] = []  # per action: r_hat, stamp, candidate, row, D
+        for act in np.unique(a):
+            rows = self.rows_of(int(act))
+            if not rows.shape[0]:
+                continue
+            cand = np.flatnonzero(a == act)
+            block = st.rows[rows].astype(np.float64)
+            vals, mask = block[:, :n], block[:, n:]
+            sim = np.empty((cand.shape[0], rows.shape[0]))
+            step = max(1, _EXACT_CHUNK // rows.shape[0])
+            for lo in range(0, cand.shape[0], step):
+                diff = s64[cand[lo : lo + step], None, :] - vals[None, :, :]
+                diff *= mask[None, :, :]
+                d = np.einsum("bkn,bkn->bk", diff, diff)
+                sim[lo : lo + step] = 1.0 - d * st.inv_n[rows][None, :]
+            stamp = st.stamp[rows]
+            # per candidate, the closest instance (the most recent among equals)
+            win = np.lexsort((np.broadcast_to(stamp, sim.shape), sim), axis=1)[:, -1]
+            d_win = sim[np.arange(cand.shape[0]), win]
+            parts.append((d_win * st.reward[rows[win]], stamp[win], cand, rows[win], d_win))
+        if not parts:
+            return None
+        r_hat, stamps, cands, wrows, dws = (np.concatenate(x) for x in zip(*parts, strict=True))
+        i = int(np.lexsort((-cands, stamps, r_hat))[-1])
+        row = int(wrows[i])
+        return Candidate(
+            index=int(cands[i]),
+            proposal=Proposal(
+                action=int(st.action[row]),
+                expected_reward=float(r_hat[i]),
+                similarity=float(dws[i]),
+                reward=float(st.reward[row]),
+                mask=st.rows[row, n:] != 0,
+                instance=int(st.ident[row]),
+                threshold=self._threshold,
+            ),
+        )
+
+    def propose_of(self, states: np.ndarray, actions: np.ndarray) -> Candidate | None:
+        """:meth:`best_of`, if its expected reward beats the threshold."""
+        c = self.best_of(states, actions)
+        if c is None or not c.proposal.expected_reward > self._threshold:
+            return None
+        return c
+
+    def rows_of(self, action: int) -> np.ndarray:
+        """Storage rows of one action's instances (a copy)."""
+        return self._store.rows_of_action(self._check_action(action)).copy()
 
     # -- persistence ---------------------------------------------------------------------------
 
@@ -401,6 +497,7 @@ class PartialStateLearner:
             "threshold": self._threshold,
             "adapt_threshold": self._adapt,
             "replace_identical": self._replace,
+            "threshold_bounds": None if self._bounds is None else list(self._bounds),
             "capacity": st.capacity,
             "dtype": st.dtype.name,
             "next_id": st.next_id,
@@ -417,6 +514,7 @@ class PartialStateLearner:
             threshold=float(meta["threshold"]),
             adapt_threshold=bool(meta["adapt_threshold"]),
             replace_identical=bool(meta["replace_identical"]),
+            threshold_bounds=_bounds(meta.get("threshold_bounds")),
             capacity=int(meta["capacity"]),
             dtype=np.dtype(meta["dtype"]),
         )
@@ -597,6 +695,20 @@ class PartialStateLearner:
                 f"got {ok.dtype} {ok.shape}"
             )
         return ok
+
+
+def _bounds(value: Any) -> tuple[float, float] | None:
+    if value is None:
+        return None
+    try:
+        lo, hi = (_finite(v, "threshold_bounds") for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"threshold_bounds must be two finite numbers (lo, hi), got {value!r}"
+        ) from None
+    if lo > hi:
+        raise ValueError(f"threshold_bounds must have lo <= hi, got {value!r}")
+    return lo, hi
 
 
 def _finite(value: float, name: str) -> float:

@@ -159,18 +159,18 @@ class FeatureSpace:
         s[self._slices["distance"]] = d
         s[self._slices["energy"]] = game.energies
         t = game.t
-        s[self._slices["since_robot_touch"]] = _since(t, context.robot_touch)
-        s[self._slices["since_child_touch"]] = _since(t, context.child_touch)
+        s[self._slices["since_robot_touch"]] = time_since(t, context.robot_touch)
+        s[self._slices["since_child_touch"]] = time_since(t, context.child_touch)
         s[self._slices["progress"]] = min(t / PROGRESS_HORIZON_S, 1.0)
-        s[self._slices["since_action"]] = _since(t, context.action_type)
+        s[self._slices["since_action"]] = time_since(t, context.action_type)
         s[self._slices["gaze"]] = [context.gaze == g for g in GAZE_TARGETS]
-        s[self._slices["since_child_action"]] = _since(t, np.array([context.child_action]))
-        s[self._slices["since_robot_action"]] = _since(t, np.array([context.robot_action]))
+        s[self._slices["since_child_action"]] = time_since(t, np.array([context.child_action]))
+        s[self._slices["since_robot_action"]] = time_since(t, np.array([context.robot_action]))
         s[self._slices["event"]] = context.events
         return np.clip(s, 0.0, 1.0)
 
 
-def _since(now: float, when: np.ndarray) -> np.ndarray:
+def time_since(now: float, when: np.ndarray) -> np.ndarray:
     """Time since each moment, saturating at 1 after the horizon; ``nan`` (never) is 1."""
     with np.errstate(invalid="ignore"):
         v = (now - when) / TIME_HORIZON_S

@@ -16,6 +16,15 @@ from typing import Literal
 #: type" one); ``all``: every dimension (a full-state learner, the baseline partial states are
 #: measured against).
 MaskRule = Literal["items", "all"]
+#: What the learner sees. ``items``: the study's 210 named dimensions, one learner action per
+#: catalogue action; ``roles``: action-relative dimensions (the moved animal, its target, the moment:
+#: :mod:`sandtray.roles`), one learner action per family of actions, candidates limited to bindings
+#: the food web makes sensible.
+StateSpace = Literal["items", "roles"]
+#: What *Not now* teaches. ``wait``: the study's +1 for *wait* on the proposal's partial state;
+#: ``refuse``: -1 for the proposed action there (restraint as firm as an acceptance; *wait* is what
+#: remains when no action is convincing).
+NotNow = Literal["wait", "refuse"]
 
 
 @dataclass(frozen=True)
@@ -34,6 +43,10 @@ class LearnerMode:
     replace_identical: bool = True
     """A new instance with the same partial state for the same action replaces the old one."""
     mask_rule: MaskRule = "items"
+    space: StateSpace = "items"
+    not_now: NotNow = "wait"
+    threshold_bounds: tuple[float, float] | None = None
+    """Where the adaptation may move the threshold (None: the study's unbounded rule)."""
 
 
 SPARC_2019 = LearnerMode(
@@ -46,8 +59,19 @@ FULL_STATE = LearnerMode(
     mask_rule="all",
 )
 
+SPARC_ROLES = LearnerMode(
+    name="sparc-roles",
+    description=(
+        "action-relative role states shared by each family of actions, sensible bindings only, "
+        "Not now as firm as a Cancel, threshold kept within [0.6, 0.9]"
+    ),
+    space="roles",
+    not_now="refuse",
+    threshold_bounds=(0.6, 0.9),
+)
+
 #: Every mode by name; the first is the default.
-LEARNER_MODES: dict[str, LearnerMode] = {m.name: m for m in (SPARC_2019, FULL_STATE)}
+LEARNER_MODES: dict[str, LearnerMode] = {m.name: m for m in (SPARC_2019, FULL_STATE, SPARC_ROLES)}
 DEFAULT_MODE: str = SPARC_2019.name
 
 

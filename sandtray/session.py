@@ -38,6 +38,7 @@ from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import FoodWeb
 from sandtray.game import GameEvent, GameRules, SandtrayGame
 from sandtray.modes import SPARC_2019, LearnerMode
+from sandtray.perspective import Perspective, make_perspective
 from sandtray.supervision import (
     CONDITIONS,
     ChildTouch,
@@ -52,9 +53,6 @@ from sandtray.supervision import (
     SessionView,
     Supervisor,
 )
-
-#: How many attempts a tick makes to find a proposal that involves no dead animal.
-MAX_DEAD_REJECTIONS = 10
 
 
 @dataclass(frozen=True)
@@ -133,10 +131,13 @@ class Session:
         self.game = SandtrayGame(web, rules=rules)
         self.features = FeatureSpace(web)
         self.catalogue = ActionCatalogue(web)
-        if learner.n_features != len(self.features) or learner.n_actions != len(self.catalogue):
+        self.context = FeatureContext(web)
+        self._perspective: tuple[LearnerMode, Perspective] | None = None
+        need = (self.perspective.n_features, self.perspective.n_actions)
+        if (learner.n_features, learner.n_actions) != need:
             raise ValueError(
                 f"learner has {learner.n_features} features and {learner.n_actions} actions; this game "
-                f"needs {len(self.features)} and {len(self.catalogue)}"
+                f"in learner mode {self.config.mode.name} needs {need[0]} and {need[1]}"
             )
         self.learner = learner
         # what "reset memory" starts again from
@@ -150,7 +151,6 @@ class Session:
         self._child_rng = np.random.default_rng(streams[0])
         self._layout_rng = np.random.default_rng(streams[1])
         self._speech = UtterancePool(np.random.default_rng(streams[2]))
-        self.context = FeatureContext(web)
         self.condition = self.config.condition
         self.window_s = self.config.window_s
         self.commands: queue.SimpleQueue[Command] = queue.SimpleQueue()
@@ -177,6 +177,7 @@ class Session:
         for sup in self.supervisors:
             self.log.subscribe(sup.observe)
         self.log.subscribe(self._recent.append)
+        self.log.subscribe(lambda event: self.perspective.observe(event))
 
     # ================================================================================ running
     @property
@@ -249,6 +250,17 @@ class Session:
         return not self.finished
 
     # ================================================================================ views
+    @property
+    def perspective(self) -> Perspective:
+        """What the learner sees, as the learner mode says (:mod:`sandtray.perspective`)."""
+        mode = self.config.mode
+        if self._perspective is None or self._perspective[0] != mode:
+            view = make_perspective(
+                mode, self.features, self.catalogue, world=lambda: (self.game, self.context)
+            )
+            self._perspective = (mode, view)
+        return self._perspective[1]
+
     def state(self) -> np.ndarray:
         """The learner's view of this tick (computed once per tick)."""
         if self._state is None:
@@ -321,6 +333,10 @@ class Session:
         self._last_proposal_t = -np.inf
         self._last_child_touch = None
         self._emit("round_start", game=self.game.snapshot())
+        if self._selecting:
+            # whatever the supervisor was composing belonged to the round that ended
+            self._selecting = False
+            self._emit("selecting", active=False, reason="round_start")
 
     def _end_reason(self) -> str:
         if len(self.game.dead) >= self.game.rules.deaths_to_end:
@@ -482,14 +498,17 @@ class Session:
                 raise ValueError(
                     f"{value}: memory is for {loaded.n_features} features / {loaded.n_actions} actions"
                 )
+            self._withdraw("memory changed")
             self.learner = loaded
         elif name == "reset_memory":
+            self._withdraw("memory changed")
             self.learner = PartialStateLearner(
                 self.learner.n_features,
                 self.learner.n_actions,
                 threshold=self._fresh_threshold,
                 adapt_threshold=self.learner.adapt_threshold,
                 replace_identical=self.learner.replace_identical,
+                threshold_bounds=self.learner.threshold_bounds,
             )
         else:
             raise ValueError(f"unknown control {name!r}")
@@ -504,6 +523,11 @@ class Session:
             raise ValueError(
                 f"unknown response {cmd.response!r}; allowed: cancel, skip, do_it, remove"
             )
+        mask = p.mask
+        if cmd.marked:
+            if cmd.response == "remove":
+                raise ValueError("remove deletes an instance: it takes no marked items or features")
+            mask = self.perspective.marked_mask(p.action, cmd.marked)
         self._pending = None
         self._emit(
             "response",
@@ -511,15 +535,26 @@ class Session:
             response=cmd.response,
             latency=round(self.t - p.offered_at, 9),
         )
+        marked = list(cmd.marked) if cmd.marked else None
         if cmd.response == "cancel":
-            self._reward(p.action, p.state, p.mask, -1.0, source="cancel", proposal=p.id)
+            self._reward(
+                p.action, p.state, mask, -1.0, source="cancel", proposal=p.id, marked=marked
+            )
         elif cmd.response == "skip":
-            self._reward(self.catalogue.wait, p.state, p.mask, 1.0, source="skip", proposal=p.id)
+            if self.config.mode.not_now == "refuse":
+                self._reward(
+                    p.action, p.state, mask, -1.0, source="skip", proposal=p.id, marked=marked
+                )
+            else:
+                wait = self.catalogue.wait
+                self._reward(wait, p.state, mask, 1.0, source="skip", proposal=p.id, marked=marked)
         elif cmd.response == "do_it":
-            self._reward(p.action, p.state, p.mask, 1.0, source="do_it", proposal=p.id)
+            self._reward(p.action, p.state, mask, 1.0, source="do_it", proposal=p.id, marked=marked)
             self._execute(p.action, source="proposal", proposal=p.id)
         else:
-            removed = self.learner.remove_closest(p.action.id, p.state)
+            removed = self.learner.remove_closest(
+                self.perspective.learner_action(p.action), p.state
+            )
             self._emit("memory_remove", proposal=p.id, action=p.action.key, instance=removed)
 
     def _select(self, cmd: Select) -> None:
@@ -533,11 +568,8 @@ class Session:
             raise ValueError(
                 "the robot is passive in this condition; switch to supervised to command it"
             )
-        state = self.state()
-        if self.config.mode.mask_rule == "all":
-            mask = np.ones(len(self.features), dtype=bool)
-        else:
-            mask = self.features.mask_for(items, action.action_type)
+        state = self.perspective.state_of(action, self.state())
+        mask = self.perspective.mask_for(action, items)
         if self._pending is not None:
             p = self._pending
             how = "corrected" if p.action.id == action.id else "superseded"
@@ -575,8 +607,9 @@ class Session:
         source: str,
         proposal: int | None = None,
         highlights: list[str] | None = None,
+        marked: list[str] | None = None,
     ) -> None:
-        instance = self.learner.add(action.id, state, mask, reward)
+        instance = self.learner.add(self.perspective.learner_action(action), state, mask, reward)
         fields: dict[str, Any] = {
             "action": action.key,
             "reward": reward,
@@ -591,6 +624,8 @@ class Session:
             fields["state"] = state.tolist()
         if highlights is not None:
             fields["highlights"] = highlights
+        if marked is not None:
+            fields["marked"] = marked
         self._emit("reward", **fields)
 
     def _dead_animals(self) -> list[str]:
@@ -621,29 +656,18 @@ class Session:
             return
         if self.t - self._last_proposal_t < self.config.proposal_gap_s - 1e-9:
             return
-        state = self.state()
-        dead = set(self._dead_animals())
-        for _ in range(MAX_DEAD_REJECTIONS):
-            proposal = self.learner.propose(state)
-            if proposal is None:
-                return
-            action = self.catalogue[proposal.action]
-            if not dead.intersection(action.items):
-                break
-            learn = self.condition == "supervised"
-            if learn:
-                self._reward(action, state, proposal.mask, -1.0, source="dead_animal")
-            self._emit("rejected", action=action.key, reason="dead animal", learned=learn)
-            if not learn:
-                return
-        else:
+        # Actions involving a dead animal are not candidates: nobody is asked about them, and the
+        # learner is never rewarded for them.
+        choice = self.perspective.choose(self.learner, self.state(), self._dead_animals())
+        if choice is None:
             return
+        action, state, proposal = choice.action, choice.state, choice.proposal
         self._last_proposal_t = self.t
         if action.kind == "wait":
             self._emit("robot_waits", similarity=proposal.similarity)
             return
         destination = self._destination(action)
-        highlights = tuple(self.features.items_of(proposal.mask))
+        highlights = tuple(self.perspective.items_of(action, proposal.mask))
         pid = self._next_proposal_id
         self._next_proposal_id += 1
         supervised = self.condition == "supervised"

@@ -25,6 +25,10 @@ class Respond:
 
     proposal: int
     response: Response
+    marked: tuple[str, ...] = ()
+    """What made the proposal wrong (or right): items or feature names the supervisor marked. The
+    reward then rests on the partial state of what they marked instead of the proposal's own;
+    empty: the proposal's. Not with remove."""
 
 
 @dataclass(frozen=True)

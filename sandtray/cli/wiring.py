@@ -14,6 +14,7 @@ from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
 from sandtray.eventlog import EventLog
 from sandtray.features import FeatureSpace
+from sandtray.perspective import sizes as mode_sizes
 from sandtray.session import Session, SessionConfig
 from sandtray.supervision import Supervisor
 from scenarios.catalog import SHIPPED_DIR, build_web, game_rules, make_child
@@ -63,13 +64,15 @@ def new_learner(scenario: Scenario, n_features: int, n_actions: int) -> PartialS
         threshold=mode.threshold,
         adapt_threshold=mode.adapt_threshold,
         replace_identical=mode.replace_identical,
+        threshold_bounds=mode.threshold_bounds,
     )
 
 
 def sizes(scenario: Scenario) -> tuple[int, int]:
-    """(state dimensions, actions) of the scenario's food web: what a memory must have been made for."""
+    """(state dimensions, learner actions) of the scenario's food web in its learner mode: what a
+    memory must have been made for."""
     web = build_web(scenario)
-    return len(FeatureSpace(web)), len(ActionCatalogue(web))
+    return mode_sizes(scenario.learner.resolved(), FeatureSpace(web), ActionCatalogue(web))
 
 
 def load_or_new_learner(

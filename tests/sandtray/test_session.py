@@ -144,15 +144,15 @@ def test_no_proposal_while_the_robot_acts_or_the_supervisor_selects(make_session
     assert second["t"] >= executed["t"] + 3.0 - 1e-9
 
 
-def test_an_action_involving_a_dead_animal_is_rejected_with_minus_one(make_session) -> None:
+def test_an_action_involving_a_dead_animal_is_never_proposed_nor_rewarded(make_session) -> None:
     session = make_session(supervisor=ScriptedSupervisor())
+    threshold = session.learner.threshold
     session.game.energies[session.game.item("eagle")] = 0.0
-    session.tick()
+    run_for(session, 5.0)
     assert not events(session, "proposal")
-    (rejected,) = events(session, "rejected")
-    assert rejected["action"] == TAUGHT
-    (reward,) = events(session, "reward")
-    assert (reward["reward"], reward["source"]) == (-1.0, "dead_animal")
+    # nobody said anything: no reward, no threshold change, the memory as it was
+    assert not events(session, "reward") and not events(session, "rejected")
+    assert session.learner.threshold == threshold and len(session.learner) == 1
 
 
 def test_never_auto_execute(make_session) -> None:

@@ -1,0 +1,145 @@
+"""What the learner sees and what its actions are: the one seam between the session and a mode.
+
+A learner mode (:mod:`sandtray.modes`) picks a *perspective*. The session asks it for the robot's
+choice now, for the state and mask a supervisor's command is taught on, and for the items a mask
+highlights; it never builds a state or a mask itself. Two perspectives exist:
+
+* :class:`ItemPerspective`, the study's: one state of 210 named dimensions for every action, one
+  learner action per catalogue action, masks from highlighted items (or every dimension);
+* :class:`sandtray.roles.RolePerspective`: each candidate binding sees its own action-relative
+  state, one learner action per family of actions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from partial_state import PartialStateLearner, Proposal
+from sandtray.actions import ActionCatalogue, RobotAction
+from sandtray.features import FeatureSpace
+from sandtray.modes import LearnerMode
+
+
+@dataclass(frozen=True)
+class Choice:
+    """What the robot would do now: the action, the state it was judged in, and why."""
+
+    action: RobotAction
+    state: np.ndarray
+    """In the learner's space: what a reward for this proposal is taught on."""
+    proposal: Proposal
+
+
+class Perspective(Protocol):
+    """How a mode's learner sees the game (see the module docstring)."""
+
+    n_features: int
+    n_actions: int
+    feature_names: tuple[str, ...]
+
+    def learner_action(self, action: RobotAction) -> int:
+        """The learner's id for a catalogue action."""
+
+    def choose(
+        self, learner: PartialStateLearner, state: np.ndarray, dead: Sequence[str]
+    ) -> Choice | None:
+        """The proposal to make now (above the threshold), never involving a dead item."""
+
+    def state_of(self, action: RobotAction, state: np.ndarray) -> np.ndarray:
+        """The learner-space state in which ``action`` is taken now (``state``: the 210 dims)."""
+
+    def mask_for(self, action: RobotAction, items: Sequence[str]) -> np.ndarray:
+        """The partial state of a supervisor's own action because of ``items``."""
+
+    def marked_mask(self, action: RobotAction, marked: Sequence[str]) -> np.ndarray:
+        """The partial state a supervisor marked on a proposal (items or feature names); a
+        ValueError naming the allowed values for anything else."""
+
+    def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
+        """The items to highlight for a proposal of ``action`` resting on ``mask``."""
+
+    def observe(self, event: Mapping[str, Any]) -> None:
+        """Every logged event (the role perspective keeps its context from them)."""
+
+
+class ItemPerspective:
+    """The study's view: 210 named dimensions, one learner action per catalogue action."""
+
+    def __init__(self, features: FeatureSpace, catalogue: ActionCatalogue, mode: LearnerMode):
+        self.features = features
+        self.catalogue = catalogue
+        self.mode = mode
+        self.n_features = len(features)
+        self.n_actions = len(catalogue)
+        self.feature_names = features.names
+
+    def learner_action(self, action: RobotAction) -> int:
+        return action.id
+
+    def choose(
+        self, learner: PartialStateLearner, state: np.ndarray, dead: Sequence[str]
+    ) -> Choice | None:
+        allowed = ~self.catalogue.involving(dead)
+        proposal = learner.propose(state, allowed)
+        if proposal is None:
+            return None
+        return Choice(self.catalogue[proposal.action], state, proposal)
+
+    def state_of(self, action: RobotAction, state: np.ndarray) -> np.ndarray:
+        return state
+
+    def mask_for(self, action: RobotAction, items: Sequence[str]) -> np.ndarray:
+        if self.mode.mask_rule == "all":
+            return np.ones(self.n_features, dtype=bool)
+        return self.features.mask_for(items, action.action_type)
+
+    def marked_mask(self, action: RobotAction, marked: Sequence[str]) -> np.ndarray:
+        names = set(self.features.names)
+        items = [m for m in marked if m not in names]
+        bad = [m for m in items if m not in self.features.highlightable]
+        if bad:
+            raise ValueError(
+                f"cannot mark {bad}; allowed: items ({', '.join(self.features.highlightable)}) "
+                "or feature names (e.g. energy:frog)"
+            )
+        mask = self.features.mask_for(items, action.action_type)
+        for m in marked:
+            if m in names:
+                mask[self.features.index(m)] = True
+        return mask
+
+    def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
+        return self.features.items_of(mask)
+
+    def observe(self, event: Mapping[str, Any]) -> None:
+        return None
+
+
+def sizes(mode: LearnerMode, features: FeatureSpace, catalogue: ActionCatalogue) -> tuple[int, int]:
+    """(state dimensions, learner actions) a memory for this mode and game must have."""
+    if mode.space == "roles":
+        from sandtray.roles import FAMILIES, ROLE_NAMES
+
+        return len(ROLE_NAMES), len(FAMILIES)
+    return len(features), len(catalogue)
+
+
+def make_perspective(
+    mode: LearnerMode,
+    features: FeatureSpace,
+    catalogue: ActionCatalogue,
+    *,
+    world: Callable[[], Any] | None = None,
+) -> Perspective:
+    """The perspective of a mode. ``world`` returns (game, feature context) for the role view."""
+    if mode.space == "roles":
+        from sandtray.roles import RolePerspective
+
+        if world is None:
+            raise ValueError("the role perspective needs the game and its feature context")
+        return RolePerspective(catalogue, world)
+    return ItemPerspective(features, catalogue, mode)

@@ -1,0 +1,551 @@
+"""Action-relative ("role") states: what an action's own subject and target look like right now.
+
+The study's state names items ("the eagle's energy", "the distance eagle-mouse"), so a hint taught
+for the eagle and the mouse says nothing about the frog and the fly, and a partial state made of
+the few always-on generic dimensions matches everything. Here every candidate action sees the world
+from its own point of view: for ``move_close:X:Y`` the state speaks of *the moved animal* (X's
+energy, how hungry it is among the living animals, how long since the child or the robot last
+touched it), *its target* (is Y X's food, is it the nearest one, was it eaten this round) and the
+moment (how long since the robot did this family of action, how much it said in the last 30 s,
+how long since the child moved, fresh events). The learner's actions are *families* (every
+``move_close`` binding is one action), so what a supervisor taught for one pair is offered for
+another pair in the same situation, and a *Not now* for one pair holds the robot back for all of
+them.
+
+The robot knows the game's rules (the food web and the board), so bindings that make no sense
+are never candidates: a move towards something the animal does not eat, away from something that
+does not eat it, a move that would not move the animal, anything involving a dead item. Nobody is
+asked about them and the learner is never rewarded for them.
+
+This module knows the game; the learner (:mod:`partial_state`) does not: it sees vectors in [0, 1],
+masks, family ids and rewards.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from partial_state import PartialStateLearner
+from sandtray.actions import (
+    DISTANCE_AWAY,
+    GAP_CLOSE,
+    ActionCatalogue,
+    RobotAction,
+)
+from sandtray.features import GAZE, TIME_HORIZON_S, FeatureContext, time_since
+from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH
+from sandtray.game import SandtrayGame
+from sandtray.perspective import Choice
+
+#: The learner's actions: one per kind of robot action, whatever it is applied to.
+FAMILIES: tuple[str, ...] = (
+    "draw_attention",
+    "move_to",
+    "move_close",
+    "move_away",
+    "congratulate",
+    "encourage",
+    "remind_rules",
+    "wait",
+)
+#: A family's role dimensions: (name, role). Roles: ``subject`` (the animal the action is about),
+#: ``target`` (what a move is relative to), ``generic`` (the moment), ``gaze`` (the child's gaze).
+ROLE_FEATURES: tuple[tuple[str, str], ...] = (
+    ("subject_energy", "subject"),
+    ("subject_hunger_rank", "subject"),  # 0: the hungriest living animal, 1: the most fed
+    ("subject_since_child_touch", "subject"),
+    ("subject_since_robot_help", "subject"),  # the robot last moved it or drew attention to it
+    ("target_is_food", "target"),
+    ("target_is_predator", "target"),
+    ("target_energy", "target"),
+    ("target_nearest_food", "target"),  # the subject's nearest living food
+    ("target_eaten_this_round", "target"),  # the subject already ate this species this round
+    ("distance", "target"),
+    ("beside", "target"),  # subject and target (nearly) touch
+    ("since_family", "generic"),  # since the robot last did an action of this family
+    ("since_robot_spoke", "generic"),  # since the robot's last action of any kind
+    ("robot_utterances_30s", "generic"),  # robot actions in the last 30 s, / 5
+    ("since_child_action", "generic"),
+    ("event_feeding", "generic"),
+    ("event_death", "generic"),
+    ("event_failed", "generic"),
+    ("feeding_since_family", "generic"),  # an animal ate since the robot last did this family
+    ("failure_since_family", "generic"),  # a failed interaction since then
+    ("gaze_away", "gaze"),
+)
+ROLE_NAMES: tuple[str, ...] = tuple(n for n, _ in ROLE_FEATURES)
+_HINTS = ("move_to", "move_close")
+
+#: What each family's judgement can rest on: the partial state of its instances unless the
+#: supervisor marks something else. Small on purpose: similarity is a mean over the mask, so every
+#: dimension that cannot matter dilutes the ones that do.
+DEFAULT_MASKS: dict[str, tuple[str, ...]] = {
+    "move_to": (
+        "subject_energy",
+        "subject_hunger_rank",
+        "subject_since_child_touch",
+        "subject_since_robot_help",
+        "target_nearest_food",
+        "target_eaten_this_round",
+        "since_family",
+        "robot_utterances_30s",
+    ),
+    "move_away": (
+        "subject_energy",
+        "subject_since_robot_help",
+        "distance",
+        "since_family",
+        "robot_utterances_30s",
+        "event_failed",
+    ),
+    "draw_attention": (
+        "subject_energy",
+        "subject_hunger_rank",
+        "subject_since_child_touch",
+        "subject_since_robot_help",
+        "since_family",
+        "robot_utterances_30s",
+        "gaze_away",
+    ),
+    "congratulate": (
+        "event_feeding",
+        "feeding_since_family",
+        "since_family",
+        "since_robot_spoke",
+        "robot_utterances_30s",
+    ),
+    "remind_rules": (
+        "event_failed",
+        "failure_since_family",
+        "since_family",
+        "since_robot_spoke",
+        "robot_utterances_30s",
+    ),
+    "encourage": (
+        "since_child_action",
+        "since_family",
+        "since_robot_spoke",
+        "robot_utterances_30s",
+        "gaze_away",
+    ),
+    "wait": (
+        "since_child_action",
+        "since_robot_spoke",
+        "robot_utterances_30s",
+        "event_feeding",
+        "event_failed",
+    ),
+}
+DEFAULT_MASKS["move_close"] = DEFAULT_MASKS["move_to"]
+
+#: A move whose animal would end up closer than this to where it is does nothing: not a candidate.
+NO_OP_DISTANCE = 0.03
+#: Subject and target count as beside each other within this gap between their contact circles.
+BESIDE_GAP = GAP_CLOSE + 0.02
+_UTTERANCE_SCALE = 5.0
+_DIAGONAL = math.hypot(BOARD_WIDTH, BOARD_HEIGHT)
+
+
+@dataclass(frozen=True)
+class Candidates:
+    """The bindings the robot may propose now, each with the state its family sees."""
+
+    actions: np.ndarray  # int: catalogue ids
+    families: np.ndarray  # int: learner action ids
+    states: np.ndarray  # (k, n) in [0, 1]
+
+
+class RoleContext:
+    """What role states need beyond the board and :class:`FeatureContext`, kept from the event log
+    alone (so a resumed session rebuilds it by reading the round's events again)."""
+
+    def __init__(self, catalogue: ActionCatalogue) -> None:
+        self._catalogue = catalogue
+        web = catalogue.web
+        self._animal = {a: i for i, a in enumerate(web.animals)}
+        self._species = {i.name: i.species for i in web.items}
+        self.reset()
+
+    def reset(self) -> None:
+        self.family_t = np.full(len(FAMILIES), np.nan)
+        self.help_t = np.full(len(self._animal), np.nan)
+        self.robot_times: deque[float] = deque()
+        self.last_eat = math.nan
+        self.last_fail = math.nan
+        self.eaten: set[tuple[str, str]] = set()
+
+    def observe(self, event: Mapping[str, Any]) -> None:
+        kind = event["type"]
+        t = float(event.get("t", 0.0))
+        if kind in ("round_start", "resumed_round"):
+            self.reset()
+        elif kind == "execute":
+            fam, *items = str(event["action"]).split(":")
+            if fam == "wait":
+                return
+            self.family_t[FAMILIES.index(fam)] = t
+            self.robot_times.append(t)
+            if fam != "move_away" and items and items[0] in self._animal:
+                self.help_t[self._animal[items[0]]] = t
+        elif kind == "game":
+            if event["kind"] == "eat":
+                self.last_eat = t
+                eater, eaten = event["items"][:2]
+                self.eaten.add((eater, self._species.get(eaten, eaten)))
+            elif event["kind"] == "failed_interaction":
+                self.last_fail = t
+
+    def utterances(self, t: float) -> int:
+        while self.robot_times and self.robot_times[0] < t - TIME_HORIZON_S:
+            self.robot_times.popleft()
+        return len(self.robot_times)
+
+
+class RoleSpace:
+    """The role dimensions, the candidate bindings and the masks of one game (see the module doc)."""
+
+    def __init__(self, catalogue: ActionCatalogue) -> None:
+        self.catalogue = catalogue
+        web = catalogue.web
+        self.web = web
+        self.names: tuple[str, ...] = ROLE_NAMES
+        self.roles: tuple[str, ...] = tuple(r for _, r in ROLE_FEATURES)
+        self._index = {n: i for i, n in enumerate(self.names)}
+        self.highlightable: tuple[str, ...] = (*web.names, GAZE)
+        n_items = len(web.names)
+        item = {name: i for i, name in enumerate(web.names)}
+        self.family_of = np.array([FAMILIES.index(a.kind) for a in catalogue.actions])
+        self.subject = np.array([item.get(a.subject or "", -1) for a in catalogue.actions])
+        self.target = np.array([item.get(a.target or "", -1) for a in catalogue.actions])
+        self.is_animal = np.array([i.kind == "animal" for i in web.items])
+        self.radius = np.array([i.radius for i in web.items])
+        species = [i.species for i in web.items]
+        self.eats = np.zeros((n_items, n_items), dtype=bool)  # eats[i, j]: item i eats item j
+        for i, a in enumerate(web.names):
+            if self.is_animal[i]:
+                foods = web.eats.get(a, frozenset())
+                self.eats[i] = [s in foods for s in species]
+        self._species = species
+        # The catalogue ids that can ever be candidates, by the food web alone.
+        kinds = [a.kind for a in catalogue.actions]
+        s_ok = self.subject >= 0
+        t_ok = self.target >= 0
+        s_idx, t_idx = np.maximum(self.subject, 0), np.maximum(self.target, 0)
+        feeds = s_ok & t_ok & self.eats[s_idx, t_idx]
+        threat = s_ok & t_ok & self.eats[t_idx, s_idx]
+        subject_animal = s_ok & self.is_animal[s_idx]
+        static = np.zeros(len(catalogue), dtype=bool)
+        for k, kind in enumerate(kinds):
+            if kind in _HINTS:
+                static[k] = bool(feeds[k])
+            elif kind == "move_away":
+                static[k] = bool(threat[k])
+            elif kind == "draw_attention":
+                static[k] = bool(subject_animal[k])
+            else:
+                static[k] = True
+        self._universe = np.flatnonzero(static)
+        self._u_family = self.family_of[self._universe]
+        self._u_subject = self.subject[self._universe]
+        self._u_target = self.target[self._universe]
+        self._u_kind = np.array([kinds[k] for k in self._universe])
+        self._default = {f: self.mask_of_names(DEFAULT_MASKS[f]) for f in FAMILIES}
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def index(self, name: str) -> int:
+        try:
+            return self._index[name]
+        except KeyError:
+            raise KeyError(
+                f"unknown role feature {name!r}; allowed: {', '.join(self.names)}"
+            ) from None
+
+    def mask_of_names(self, names: Iterable[str]) -> np.ndarray:
+        mask = np.zeros(len(self.names), dtype=bool)
+        for n in names:
+            mask[self.index(n)] = True
+        return mask
+
+    def family(self, action: RobotAction) -> int:
+        return FAMILIES.index(action.kind)
+
+    # ------------------------------------------------------------------------------- masks
+    def default_mask(self, action: RobotAction) -> np.ndarray:
+        return self._default[action.kind].copy()
+
+    def mask_for(self, action: RobotAction, items: Sequence[str]) -> np.ndarray:
+        """The partial state of a supervisor's own action with these highlighted items.
+
+        An action names its own subject and target, so with no item (or none of its own) the
+        family's default mask is meant. Highlighting only some of its roles keeps the moment's
+        dimensions and those roles'; highlighting the gaze adds the child's gaze.
+        """
+        mask = self.default_mask(action)
+        roles = self._roles_named(action, items)
+        if roles - {GAZE}:
+            keep = np.array([r == "generic" or r in roles for r in self.roles])
+            mask &= keep
+        if GAZE in roles:
+            mask[self.index("gaze_away")] = True
+        return mask
+
+    def marked_mask(self, action: RobotAction, marked: Sequence[str]) -> np.ndarray:
+        """The partial state a supervisor points at: its items (the action's subject, target, or the
+        gaze: that role's default dimensions, else all of them) and named role features."""
+        mask = np.zeros(len(self.names), dtype=bool)
+        default = self._default[action.kind]
+        roles = self._roles_named(action, [m for m in marked if m not in self._index])
+        for role in roles:
+            of_role = np.array([r == role for r in self.roles])
+            mask |= (of_role & default) if (of_role & default).any() else of_role
+        for m in marked:
+            if m in self._index:
+                mask[self._index[m]] = True
+        return mask
+
+    def check_marked(self, action: RobotAction, marked: Sequence[str]) -> None:
+        allowed = [*action.items, GAZE, *self.names]
+        bad = [m for m in marked if m not in allowed]
+        if bad:
+            raise ValueError(f"cannot mark {bad} for {action.key}; allowed: {', '.join(allowed)}")
+
+    def _roles_named(self, action: RobotAction, items: Iterable[str]) -> set[str]:
+        roles = set()
+        for it in items:
+            if it == GAZE:
+                roles.add(GAZE)
+            elif it == action.subject:
+                roles.add("subject")
+            elif it == action.target:
+                roles.add("target")
+        return roles
+
+    def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
+        """The items a proposal rests on: its subject, its target and the gaze, as far as the mask
+        mentions their roles."""
+        on = {self.roles[i] for i in np.flatnonzero(mask)}
+        out = []
+        if "subject" in on and action.subject is not None:
+            out.append(action.subject)
+        if "target" in on and action.target is not None:
+            out.append(action.target)
+        if GAZE in on:
+            out.append(GAZE)
+        return out
+
+    def describe(self, mask: np.ndarray) -> list[str]:
+        return [self.names[i] for i in np.flatnonzero(np.asarray(mask, dtype=bool))]
+
+    # ------------------------------------------------------------------------------- states
+    def candidates(
+        self, game: SandtrayGame, context: FeatureContext, roles: RoleContext
+    ) -> Candidates:
+        """Every binding that makes sense now (living items, real foods and predators, a move that
+        moves), with its role state."""
+        pos = game.positions
+        alive = game.energies > 0
+        u = self._universe
+        s, tg = self._u_subject, self._u_target
+        ok = np.ones(u.shape[0], dtype=bool)
+        has_s, has_t = s >= 0, tg >= 0
+        ok[has_s] &= alive[s[has_s]]
+        ok[has_t] &= alive[tg[has_t]]
+        moves = has_s & has_t
+        gap = np.zeros(u.shape[0])
+        dist_centres = np.zeros(u.shape[0])
+        if moves.any():
+            d = np.linalg.norm(pos[s[moves]] - pos[tg[moves]], axis=1)
+            dist_centres[moves] = d
+            gap[moves] = d - self.radius[s[moves]] - self.radius[tg[moves]]
+        kinds = self._u_kind
+        # a move that leaves its animal (about) where it is does nothing
+        reach = np.where(has_s & has_t, self.radius[s] + self.radius[np.maximum(tg, 0)], 0.0)
+        to_close = np.isin(kinds, _HINTS)
+        want = np.where(kinds == "move_to", reach + 0.01, reach + GAP_CLOSE)
+        ok[to_close] &= np.abs(dist_centres[to_close] - want[to_close]) > NO_OP_DISTANCE
+        away = kinds == "move_away"
+        ok[away] &= dist_centres[away] < DISTANCE_AWAY - NO_OP_DISTANCE
+        keep = np.flatnonzero(ok)
+        return Candidates(
+            actions=u[keep],
+            families=self._u_family[keep],
+            states=self._states(game, context, roles, keep, dist_centres, gap),
+        )
+
+    def state_of(
+        self, action: RobotAction, game: SandtrayGame, context: FeatureContext, roles: RoleContext
+    ) -> np.ndarray:
+        """The role state of one binding (what a supervisor's own action is taught on)."""
+        i = action.id
+        s, tg = int(self.subject[i]), int(self.target[i])
+        d = gap = 0.0
+        if s >= 0 and tg >= 0:
+            d = float(np.linalg.norm(game.positions[s] - game.positions[tg]))
+            gap = d - float(self.radius[s] + self.radius[tg])
+        return self._rows(
+            game,
+            context,
+            roles,
+            np.array([self.family_of[i]]),
+            np.array([s]),
+            np.array([tg]),
+            np.array([d]),
+            np.array([gap]),
+        )[0]
+
+    def _states(
+        self,
+        game: SandtrayGame,
+        context: FeatureContext,
+        roles: RoleContext,
+        keep: np.ndarray,
+        dist_centres: np.ndarray,
+        gap: np.ndarray,
+    ) -> np.ndarray:
+        return self._rows(
+            game,
+            context,
+            roles,
+            self._u_family[keep],
+            self._u_subject[keep],
+            self._u_target[keep],
+            dist_centres[keep],
+            gap[keep],
+        )
+
+    def _rows(
+        self,
+        game: SandtrayGame,
+        context: FeatureContext,
+        roles: RoleContext,
+        family: np.ndarray,
+        subject: np.ndarray,
+        target: np.ndarray,
+        dist: np.ndarray,
+        gap: np.ndarray,
+    ) -> np.ndarray:
+        t = game.t
+        k = family.shape[0]
+        out = np.zeros((k, len(self.names)))
+        col = self._index
+        energy = game.energies
+        alive = energy > 0
+        n_animals = int(self.is_animal.sum())
+        animal_of_item = np.cumsum(self.is_animal) - 1  # item index -> animal index (animals only)
+        # hunger rank among the living animals (ties by item order, deterministic)
+        living = np.flatnonzero(self.is_animal & alive)
+        rank = np.ones(len(self.web.names))
+        if living.shape[0] > 1:
+            order = living[np.lexsort((living, energy[living]))]
+            rank[order] = np.arange(order.shape[0]) / (order.shape[0] - 1)
+        elif living.shape[0] == 1:
+            rank[living] = 0.0
+        has_s = subject >= 0
+        s = np.maximum(subject, 0)
+        subj_animal = has_s & self.is_animal[s]
+        a_idx = animal_of_item[s]
+        child_touch = context.child_touch[np.clip(a_idx, 0, n_animals - 1)]
+        help_t = roles.help_t[np.clip(a_idx, 0, n_animals - 1)]
+        out[:, col["subject_energy"]] = np.where(has_s, energy[s], 0.0)
+        out[:, col["subject_hunger_rank"]] = np.where(subj_animal, rank[s], 0.0)
+        out[:, col["subject_since_child_touch"]] = np.where(
+            subj_animal, time_since(t, child_touch), 0
+        )
+        out[:, col["subject_since_robot_help"]] = np.where(subj_animal, time_since(t, help_t), 0.0)
+
+        has_t = has_s & (target >= 0)
+        tg = np.maximum(target, 0)
+        feeds = has_t & self.eats[s, tg]
+        out[:, col["target_is_food"]] = feeds
+        out[:, col["target_is_predator"]] = has_t & self.eats[tg, s]
+        out[:, col["target_energy"]] = np.where(has_t, energy[tg], 0.0)
+        if has_t.any():
+            nearest = np.zeros(k, dtype=bool)
+            eaten = np.zeros(k, dtype=bool)
+            pos = game.positions
+            for i in np.flatnonzero(feeds):
+                foods = np.flatnonzero(self.eats[s[i]] & alive)
+                d = np.linalg.norm(pos[foods] - pos[s[i]], axis=1)
+                nearest[i] = foods[int(np.argmin(d))] == tg[i]
+                eaten[i] = (self.web.names[s[i]], self._species[tg[i]]) in roles.eaten
+            out[:, col["target_nearest_food"]] = nearest
+            out[:, col["target_eaten_this_round"]] = eaten
+        out[:, col["distance"]] = np.where(has_t, dist / _DIAGONAL, 0.0)
+        out[:, col["beside"]] = has_t & (gap < BESIDE_GAP)
+
+        fam_t = roles.family_t[family]
+        out[:, col["since_family"]] = time_since(t, fam_t)
+        last_robot = np.nanmax(roles.family_t) if np.isfinite(roles.family_t).any() else math.nan
+        out[:, col["since_robot_spoke"]] = time_since(t, np.array([last_robot]))[0]
+        out[:, col["robot_utterances_30s"]] = min(roles.utterances(t) / _UTTERANCE_SCALE, 1.0)
+        out[:, col["since_child_action"]] = time_since(t, np.array([context.child_action]))[0]
+        out[:, col["event_feeding"]] = context.events[0]
+        out[:, col["event_death"]] = context.events[1]
+        out[:, col["event_failed"]] = context.events[2]
+        with np.errstate(invalid="ignore"):
+            never = np.isnan(fam_t)
+            out[:, col["feeding_since_family"]] = np.isfinite(roles.last_eat) & (
+                never | (roles.last_eat > fam_t)
+            )
+            out[:, col["failure_since_family"]] = np.isfinite(roles.last_fail) & (
+                never | (roles.last_fail > fam_t)
+            )
+        out[:, col["gaze_away"]] = context.gaze == "away"
+        return np.clip(out, 0.0, 1.0)
+
+
+class RolePerspective:
+    """The learner's view in role modes (see :mod:`sandtray.perspective`): one learner action per
+    family, each candidate binding judged on its own role state."""
+
+    def __init__(
+        self, catalogue: ActionCatalogue, world: Callable[[], tuple[SandtrayGame, FeatureContext]]
+    ):
+        self.catalogue = catalogue
+        self.space = RoleSpace(catalogue)
+        self.context = RoleContext(catalogue)
+        self._world = world
+        self.n_features = len(ROLE_NAMES)
+        self.n_actions = len(FAMILIES)
+        self.feature_names = ROLE_NAMES
+
+    def learner_action(self, action: RobotAction) -> int:
+        return self.space.family(action)
+
+    def choose(
+        self, learner: PartialStateLearner, state: np.ndarray, dead: Sequence[str]
+    ) -> Choice | None:
+        game, context = self._world()
+        c = self.space.candidates(game, context, self.context)
+        if not c.actions.shape[0]:
+            return None
+        win = learner.propose_of(c.states, c.families)
+        if win is None:
+            return None
+        action = self.catalogue[int(c.actions[win.index])]  # living items only: never a dead one
+        return Choice(action, c.states[win.index].copy(), win.proposal)
+
+    def state_of(self, action: RobotAction, state: np.ndarray) -> np.ndarray:
+        game, context = self._world()
+        return self.space.state_of(action, game, context, self.context)
+
+    def mask_for(self, action: RobotAction, items: Sequence[str]) -> np.ndarray:
+        return self.space.mask_for(action, items)
+
+    def marked_mask(self, action: RobotAction, marked: Sequence[str]) -> np.ndarray:
+        self.space.check_marked(action, marked)
+        return self.space.marked_mask(action, marked)
+
+    def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
+        return self.space.items_of(action, mask)
+
+    def observe(self, event: Mapping[str, Any]) -> None:
+        self.context.observe(event)

@@ -1,0 +1,171 @@
+"""Role states: a hint taught for one pair is offered for another pair in the same situation, the
+candidates are only bindings the food web makes sensible, and Not now holds the robot back."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pytest
+
+from partial_state import PartialStateLearner
+from sandtray.cli.wiring import build_session, with_overrides
+from sandtray.eventlog import EventLog
+from sandtray.game import GameRules
+from sandtray.modes import SPARC_ROLES
+from sandtray.roles import FAMILIES, ROLE_NAMES, RoleSpace
+from sandtray.session import Session, SessionConfig
+from sandtray.supervision import Respond, Select
+from scenarios.catalog import load_scenario
+from tests.doubles import CATALOGUE, WEB, StillChild
+from tests.sandtray.conftest import ScriptedSupervisor, events, run_for
+
+SPACE = RoleSpace(CATALOGUE)
+
+
+def role_session(supervisor: Any = None, *, threshold: float = 0.5) -> Session:
+    learner = PartialStateLearner(len(ROLE_NAMES), len(FAMILIES), threshold=threshold)
+    session = Session(
+        web=WEB,
+        rules=GameRules(max_duration_s=60.0),
+        child=StillChild(),
+        learner=learner,
+        supervisors=[supervisor] if supervisor is not None else [],
+        config=SessionConfig(rounds=1, mode=SPARC_ROLES),
+        seed=0,
+    )
+    session.start()
+    return session
+
+
+def set_energy(session: Session, energies: dict[str, float]) -> None:
+    for name, e in energies.items():
+        session.game.energies[session.game.item(name)] = e
+    session._state = None
+
+
+def proposed(session: Session) -> list[str]:
+    return [p["action"] for p in events(session, "proposal")]
+
+
+def keys(actions: Sequence[int]) -> set[str]:
+    return {CATALOGUE[int(a)].key for a in actions}
+
+
+def test_a_hint_taught_for_one_pair_is_proposed_for_another_pair_in_the_same_situation() -> None:
+    sup = ScriptedSupervisor(at={0.5: [Select("move_close:eagle:mouse", ("eagle", "mouse"))]})
+    session = role_session(sup, threshold=0.88)
+    set_energy(session, {"eagle": 0.35})
+    run_for(session, 1.0)
+    (reward,) = events(session, "reward")
+    assert reward["source"] == "teacher" and reward["action"] == "move_close:eagle:mouse"
+    run_for(session, 4.0)  # the move runs (3 s); nothing else is in that situation
+    assert not proposed(session)
+    # now the eagle is fed and the frog is as hungry as the eagle was
+    set_energy(session, {"eagle": 1.0, "frog": 0.35})
+    session.tick()
+    (proposal,) = events(session, "proposal")
+    kind, frog, food = proposal["action"].split(":")
+    assert (kind, frog) == ("move_close", "frog") and WEB.can_eat(frog, food)
+    assert proposal["highlights"] == ["frog", food]
+    (why,) = [r for r in events(session, "reward") if r["source"] == "teacher"]
+    assert session.learner.instance(why["instance"]).action == FAMILIES.index("move_close")
+
+
+def test_candidates_are_sensible_bindings_of_living_items() -> None:
+    session = role_session()
+    set_energy(session, {"mouse": 0.0, "wheat-1": 0.0})
+    c = SPACE.candidates(session.game, session.context, session.perspective.context)  # type: ignore[attr-defined]
+    names = keys(c.actions)
+    assert c.states.shape == (len(names), len(ROLE_NAMES))
+    assert c.states.min() >= 0.0 and c.states.max() <= 1.0
+    assert not [k for k in names if "mouse" in k.split(":") or "wheat-1" in k.split(":")]
+    for key in names:
+        kind, *items = key.split(":")
+        if kind in ("move_to", "move_close"):
+            assert WEB.can_eat(items[0], items[1]), key
+        elif kind == "move_away":
+            assert WEB.can_eat(items[1], items[0]), key
+        elif kind == "draw_attention":
+            assert items[0] in WEB.animals
+    assert {"congratulate", "encourage", "remind_rules", "wait"} <= names
+    assert {"move_to:eagle:snake", "move_close:eagle:frog"} <= names
+
+
+def test_a_move_that_would_not_move_its_animal_is_no_candidate() -> None:
+    session = role_session()
+    g = session.game
+    dest = CATALOGUE.destination(
+        CATALOGUE.get("move_close:eagle:snake"),
+        {n: (float(x), float(y)) for n, (x, y) in zip(g.names, g.positions, strict=True)},
+    )
+    g.positions[g.item("eagle")] = dest  # the eagle is already close to the snake
+    c = SPACE.candidates(g, session.context, session.perspective.context)  # type: ignore[attr-defined]
+    assert "move_close:eagle:snake" not in keys(c.actions)
+    assert "move_to:eagle:snake" in keys(c.actions)
+
+
+def test_not_now_holds_the_robot_back_in_that_situation() -> None:
+    sup = ScriptedSupervisor(
+        plan=lambda view, p: (0.5, Respond(p.id, "skip")),
+        at={0.2: [Select("congratulate")]},
+    )
+    session = role_session(sup, threshold=0.5)
+    run_for(session, 30.0)
+    rewards = events(session, "reward")
+    assert rewards[0]["source"] == "teacher"
+    skips = [r for r in rewards if r["source"] == "skip"]
+    # as firm as a refusal, for the action proposed (the study's rule taught +1 for wait instead)
+    assert skips and all(r["reward"] == -1.0 and r["action"] == "congratulate" for r in skips)
+    # each Not now is a new instance: the robot is held back where it was said, and tries again
+    # only in a situation unlike every refused one
+    assert len({r["instance"] for r in skips}) == len(skips) == len(proposed(session))
+    silent = ScriptedSupervisor(at={0.2: [Select("congratulate")]})  # lets every proposal run
+    unrestrained = role_session(silent, threshold=0.5)
+    run_for(unrestrained, 30.0)
+    assert len(proposed(session)) < len(proposed(unrestrained))
+
+
+def test_a_marked_role_feature_carries_the_refusal() -> None:
+    sup = ScriptedSupervisor(
+        plan=lambda view, p: (0.5, Respond(p.id, "cancel", ("subject_energy",))),
+        at={0.2: [Select("draw_attention:frog", ("frog",))]},
+    )
+    session = role_session(sup)
+    run_for(session, 10.0)
+    cancel = next(r for r in events(session, "reward") if r["source"] == "cancel")
+    assert cancel["mask"] == [ROLE_NAMES.index("subject_energy")]
+    assert cancel["marked"] == ["subject_energy"]
+
+
+def test_marking_an_item_that_is_not_the_proposals_is_refused() -> None:
+    sup = ScriptedSupervisor(
+        plan=lambda view, p: (0.5, Respond(p.id, "cancel", ("apple-1",))),
+        at={0.2: [Select("draw_attention:frog", ("frog",))]},
+    )
+    session = role_session(sup)
+    run_for(session, 6.0)
+    error = events(session, "error")[0]
+    assert "cannot mark ['apple-1'] for draw_attention:" in error["message"]
+    assert "allowed: " in error["message"] and "subject_energy" in error["message"]
+
+
+def test_a_role_mode_session_is_deterministic() -> None:
+    scenario, path = load_scenario("default")
+    scenario = with_overrides(scenario, rounds=1, learner_mode="sparc-roles", seed=3)
+    logs = []
+    for _ in range(2):
+        log = EventLog()
+        build_session(scenario, scenario_file=path, log=log).run()
+        logs.append(log.events)
+    assert logs[0] == logs[1]
+    assert [e for e in logs[0] if e["type"] == "proposal"]
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_every_family_has_a_small_default_mask(family: str) -> None:
+    action = next(a for a in CATALOGUE.actions if a.kind == family)
+    mask = SPACE.default_mask(action)
+    assert 1 <= mask.sum() <= 8
+    assert np.array_equal(SPACE.mask_for(action, ()), mask)
