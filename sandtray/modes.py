@@ -25,6 +25,11 @@ StateSpace = Literal["items", "roles"]
 #: ``refuse``: -1 for the proposed action there (restraint as firm as an acceptance; *wait* is what
 #: remains when no action is convincing).
 NotNow = Literal["wait", "refuse"]
+#: When the robot alone may propose again after one of its own actions. ``immediate``: as soon as the
+#: proposal gap allows (the robot then acts faster than it ever did under supervision, where each
+#: proposal first waited ``window_s`` for an answer); ``supervised``: only ``window_s`` after its
+#: action ended, the rhythm its teacher let it keep.
+AloneRhythm = Literal["immediate", "supervised"]
 
 
 @dataclass(frozen=True)
@@ -47,6 +52,7 @@ class LearnerMode:
     not_now: NotNow = "wait"
     threshold_bounds: tuple[float, float] | None = None
     """Where the adaptation may move the threshold (None: the study's unbounded rule)."""
+    alone_rhythm: AloneRhythm = "immediate"
 
 
 SPARC_2019 = LearnerMode(
@@ -68,6 +74,7 @@ SPARC_ROLES = LearnerMode(
     space="roles",
     not_now="refuse",
     threshold_bounds=(0.6, 0.9),
+    alone_rhythm="supervised",
 )
 
 #: Every mode by name; the first is the default.

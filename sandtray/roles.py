@@ -58,6 +58,7 @@ FAMILIES: tuple[str, ...] = (
 #: ``target`` (what a move is relative to), ``generic`` (the moment), ``gaze`` (the child's gaze).
 ROLE_FEATURES: tuple[tuple[str, str], ...] = (
     ("subject_energy", "subject"),
+    ("subject_hunger", "subject"),  # 0 when fed (energy 0.9 or more), 1 when starving (0.3 or less)
     ("subject_hunger_rank", "subject"),  # 0: the hungriest living animal, 1: the most fed
     ("subject_since_child_touch", "subject"),
     ("subject_since_robot_help", "subject"),  # the robot last moved it or drew attention to it
@@ -87,7 +88,7 @@ _HINTS = ("move_to", "move_close")
 #: dimension that cannot matter dilutes the ones that do.
 DEFAULT_MASKS: dict[str, tuple[str, ...]] = {
     "move_to": (
-        "subject_energy",
+        "subject_hunger",
         "subject_hunger_rank",
         "subject_since_child_touch",
         "subject_since_robot_help",
@@ -105,7 +106,7 @@ DEFAULT_MASKS: dict[str, tuple[str, ...]] = {
         "event_failed",
     ),
     "draw_attention": (
-        "subject_energy",
+        "subject_hunger",
         "subject_hunger_rank",
         "subject_since_child_touch",
         "subject_since_robot_help",
@@ -149,6 +150,10 @@ NO_OP_DISTANCE = 0.03
 #: Subject and target count as beside each other within this gap between their contact circles.
 BESIDE_GAP = GAP_CLOSE + 0.02
 _UTTERANCE_SCALE = 5.0
+#: The energies between which ``subject_hunger`` ramps from 0 to 1: a steeper view of the energy
+#: than the energy itself, so that "fed" and "hungry" are far apart in a mean over the mask.
+HUNGER_FED = 0.9
+HUNGER_STARVING = 0.3
 _DIAGONAL = math.hypot(BOARD_WIDTH, BOARD_HEIGHT)
 
 
@@ -455,6 +460,8 @@ class RoleSpace:
         child_touch = context.child_touch[np.clip(a_idx, 0, n_animals - 1)]
         help_t = roles.help_t[np.clip(a_idx, 0, n_animals - 1)]
         out[:, col["subject_energy"]] = np.where(has_s, energy[s], 0.0)
+        hunger = np.clip((HUNGER_FED - energy[s]) / (HUNGER_FED - HUNGER_STARVING), 0.0, 1.0)
+        out[:, col["subject_hunger"]] = np.where(subj_animal, hunger, 0.0)
         out[:, col["subject_hunger_rank"]] = np.where(subj_animal, rank[s], 0.0)
         out[:, col["subject_since_child_touch"]] = np.where(
             subj_animal, time_since(t, child_touch), 0

@@ -164,6 +164,7 @@ class Session:
         self._queued: tuple[RobotAction, tuple[str, ...]] | None = None
         self._selecting = False
         self._last_proposal_t = -np.inf
+        self._alone_next_t = -np.inf
         self._next_proposal_id = 1
         self._state: np.ndarray | None = None
         self._deeds: list[RobotDeed] = []
@@ -331,6 +332,7 @@ class Session:
         self.context.reset()
         self.child.start_round(index)
         self._last_proposal_t = -np.inf
+        self._alone_next_t = -np.inf
         self._last_child_touch = None
         self._emit("round_start", game=self.game.snapshot())
         if self._selecting:
@@ -656,6 +658,8 @@ class Session:
             return
         if self.t - self._last_proposal_t < self.config.proposal_gap_s - 1e-9:
             return
+        if self.condition == "autonomous" and self.t < self._alone_next_t - 1e-9:
+            return
         # Actions involving a dead animal are not candidates: nobody is asked about them, and the
         # learner is never rewarded for them.
         choice = self.perspective.choose(self.learner, self.state(), self._dead_animals())
@@ -747,6 +751,9 @@ class Session:
             destination=None if destination is None else list(destination),
         )
         self.context.robot_acted(action.action_type, self.t)
+        if source == "autonomous" and self.config.mode.alone_rhythm == "supervised":
+            # alone, keep the rhythm of supervision: an answer window after each action
+            self._alone_next_t = round(self.t + action.duration_s + (self.window_s or 0.0), 9)
         self._state = None
         self._deeds.append(RobotDeed(action.kind, action.subject, action.target, self.t))
         self._running = _Running(action, source, round(self.t + action.duration_s, 9), destination)

@@ -3,6 +3,7 @@ candidates are only bindings the food web makes sensible, and Not now holds the 
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from typing import Any
 
@@ -13,12 +14,13 @@ from partial_state import PartialStateLearner
 from sandtray.cli.wiring import build_session, with_overrides
 from sandtray.eventlog import EventLog
 from sandtray.game import GameRules
-from sandtray.modes import SPARC_ROLES
+from sandtray.modes import SPARC_2019, SPARC_ROLES, LearnerMode
+from sandtray.perspective import sizes
 from sandtray.roles import FAMILIES, ROLE_NAMES, RoleSpace
 from sandtray.session import Session, SessionConfig
 from sandtray.supervision import Respond, Select
 from scenarios.catalog import load_scenario
-from tests.doubles import CATALOGUE, WEB, StillChild
+from tests.doubles import CATALOGUE, FEATURES, WEB, StillChild
 from tests.sandtray.conftest import ScriptedSupervisor, events, run_for
 
 SPACE = RoleSpace(CATALOGUE)
@@ -169,3 +171,29 @@ def test_every_family_has_a_small_default_mask(family: str) -> None:
     mask = SPACE.default_mask(action)
     assert 1 <= mask.sum() <= 8
     assert np.array_equal(SPACE.mask_for(action, ()), mask)
+
+
+@pytest.mark.parametrize(("mode", "gap"), [(SPARC_ROLES, 2.0 + 2.0), (SPARC_2019, 2.0)])
+def test_alone_the_robot_keeps_the_rhythm_its_mode_says(mode: LearnerMode, gap: float) -> None:
+    learner = PartialStateLearner(*sizes(mode, FEATURES, CATALOGUE), threshold=0.5)
+    session = Session(
+        web=WEB,
+        rules=GameRules(max_duration_s=60.0),
+        child=StillChild(),
+        learner=learner,
+        supervisors=[ScriptedSupervisor()],
+        config=SessionConfig(rounds=1, mode=mode, condition="autonomous"),
+        seed=0,
+    )
+    session.start()
+    action = CATALOGUE.get("encourage")  # a 2 s action
+    view = session.perspective
+    state = view.state_of(action, session.state())
+    learner.add(view.learner_action(action), state, view.mask_for(action, ()), 1.0)
+    learner.adapt_threshold = False
+    run_for(session, 12.0)
+    starts = [e["t"] for e in events(session, "execute")]
+    assert len(starts) >= 2
+    # the next action starts no sooner than its duration plus the answer window (roles), or the
+    # proposal gap (the study's configuration, where the robot alone acts as fast as it may)
+    assert min(b - a for a, b in itertools.pairwise(starts)) == pytest.approx(gap)
