@@ -24,7 +24,7 @@ import math
 import os
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from partial_state import PartialStateLearner
-from sandtray.actions import ActionCatalogue
+from sandtray.actions import ActionCatalogue, RobotAction
 from sandtray.eventlog import SCHEMA_VERSION, EventLog
 from sandtray.features import FeatureContext
 from sandtray.game import GameEvent
@@ -361,6 +361,7 @@ def rebuild_memory(
     *,
     fresh: PartialStateLearner,
     catalogue: ActionCatalogue,
+    learner_action: Callable[[RobotAction], int] | None = None,
 ) -> MemoryRebuild:
     """The learner as it was after the last logged event: newest usable checkpoint + the log."""
     n = fresh.n_features
@@ -396,7 +397,8 @@ def rebuild_memory(
             state = ev["state"] if "state" in ev else states[ev["proposal"]]
             mask = np.zeros(n, dtype=bool)
             mask[np.asarray(ev["mask"], dtype=np.intp)] = True
-            action = catalogue.get(ev["action"]).id
+            robot_action = catalogue.get(ev["action"])
+            action = robot_action.id if learner_action is None else learner_action(robot_action)
             inst = learner.add(action, np.asarray(state, dtype=float), mask, float(ev["reward"]))
             mismatches += inst != ev.get("instance") or learner.threshold != ev.get("threshold")
             replayed += 1
@@ -456,7 +458,16 @@ def resume_session(
         supervisors=list(supervisors),
     )
     fresh = new_learner(scenario, session.learner.n_features, session.learner.n_actions)
-    memory = rebuild_memory(folder, point.events, fresh=fresh, catalogue=session.catalogue)
+    view = session.perspective
+    memory = rebuild_memory(
+        folder,
+        point.events,
+        fresh=fresh,
+        catalogue=session.catalogue,
+        learner_action=view.learner_action,
+    )
+    for ev in point.events:  # a role view keeps its context from the log
+        view.observe(ev)
     session.learner = memory.learner
     resumed = Resumed(session, log, point, memory)
     if restore:

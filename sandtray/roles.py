@@ -188,7 +188,7 @@ class RoleContext:
     def observe(self, event: Mapping[str, Any]) -> None:
         kind = event["type"]
         t = float(event.get("t", 0.0))
-        if kind in ("round_start", "resumed_round"):
+        if kind == "round_start":
             self.reset()
         elif kind == "execute":
             fam, *items = str(event["action"]).split(":")

@@ -302,6 +302,7 @@ class Session:
                 expected_reward=p.expected_reward,
                 offered_at=p.offered_at,
                 deadline=p.deadline,
+                features=self._feature_names(p.mask),
             )
         return SessionView(
             t=g.t,
@@ -630,6 +631,10 @@ class Session:
             fields["marked"] = marked
         self._emit("reward", **fields)
 
+    def _feature_names(self, mask: np.ndarray) -> tuple[str, ...]:
+        names = self.perspective.feature_names
+        return tuple(names[i] for i in np.flatnonzero(mask))
+
     def _dead_animals(self) -> list[str]:
         return [a for a in self.web.animals if not self.game.is_alive(a)]
 
@@ -689,6 +694,7 @@ class Session:
             threshold=proposal.threshold,
             highlights=list(highlights),
             mask=np.flatnonzero(proposal.mask).tolist(),
+            features=list(self._feature_names(proposal.mask)),
             state=state.tolist(),
             deadline=deadline,
             destination=None if destination is None else list(destination),

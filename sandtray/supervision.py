@@ -115,6 +115,8 @@ class ProposalView:
     offered_at: float
     deadline: float | None
     """Round time at which it executes by itself (None: never, or its countdown was stopped)."""
+    features: tuple[str, ...] = ()
+    """The names of the dimensions of the partial state it rests on (what a supervisor can mark)."""
 
     @property
     def is_move(self) -> bool:
@@ -137,6 +139,7 @@ class ProposalView:
             expected_reward=float(event.get("expected_reward", 0.0)),
             offered_at=float(event["t"]),
             deadline=None if event.get("deadline") is None else float(event["deadline"]),
+            features=tuple(event.get("features", ())),
         )
 
 

@@ -91,6 +91,10 @@ class RespondMsg(_ClientMessage):
     proposal: Annotated[int, Field(ge=1)]
     """The ``id`` of the proposal event."""
     response: Literal["cancel", "skip", "do_it", "remove"]
+    marked: Annotated[list[ItemName], Field(max_length=32)] = []
+    """What made the proposal wrong (or right): the proposal's items, ``gaze``, or feature names of
+    the session's learner mode (the proposal event's ``features``); the reward then rests on what
+    is marked. Not with ``remove``."""
 
 
 class SelectMsg(_ClientMessage):

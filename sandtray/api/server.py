@@ -164,6 +164,7 @@ class ApiServer:
         self.web = session.web
         self.catalogue = session.catalogue
         self.highlightable = tuple(session.features.highlightable)
+        self.markable = (*self.highlightable, *session.perspective.feature_names)
         self.animals = tuple(session.web.animals)
         self._clients: dict[int, _Client] = {}
         self._next_client = 1
@@ -701,7 +702,18 @@ class ApiServer:
                     "not_on_screen",
                     f"proposal {msg.proposal} is not on screen (current: {current})",
                 )
-            return Respond(msg.proposal, msg.response)
+            unknown = [m for m in msg.marked if m not in self.markable]
+            if unknown:
+                raise P.ProtocolError(
+                    "unknown_item",
+                    f"cannot mark {', '.join(unknown)}: not an item or a feature",
+                    allowed=list(self.markable),
+                )
+            if msg.marked and msg.response == "remove":
+                raise P.ProtocolError(
+                    "invalid_message", "remove deletes an instance: it takes no marked items"
+                )
+            return Respond(msg.proposal, msg.response, tuple(msg.marked))
         if isinstance(msg, P.SelectMsg):
             try:
                 action = self.catalogue.get(msg.action)

@@ -13,6 +13,7 @@ from websockets.sync.client import connect
 from sandtray.api import protocol as P
 from sandtray.api.server import ApiConfig, ApiServer, is_loopback
 from tests.api.conftest import Served, serving, taught_session, wait_for
+from tests.doubles import FEATURES
 
 
 def events_of(served: Served, type_: str) -> list[dict]:
@@ -65,6 +66,26 @@ def test_proposal_carries_its_deadline_and_respond_cancels_it(served: Served) ->
     served.tick()
     assert c.expect("result")["re"] == 7
     assert not events_of(served, "execute")
+
+
+def test_a_cancel_marks_what_made_the_proposal_wrong(served: Served) -> None:
+    c = served.client()
+    tick_until(served, lambda: bool(events_of(served, "proposal")))
+    prop = c.event("proposal")
+    assert "energy:snake" in prop["features"]
+    bad = {"v": 1, "type": "respond", "id": 8, "proposal": prop["id"], "response": "cancel"}
+    c.send({**bad, "marked": ["unicorn"]})
+    err = c.expect("error")
+    assert err["code"] == "unknown_item" and err["re"] == 8 and "unicorn" in err["message"]
+    assert "energy:snake" in err["allowed"] and "snake" in err["allowed"]
+    c.send({**bad, "id": 9, "response": "remove", "marked": ["snake"]})
+    assert c.expect("error")["code"] == "invalid_message"
+    c.send({**bad, "id": 10, "marked": ["energy:snake"]})
+    served.wait_pending()
+    served.tick()
+    reward = c.event("reward")
+    assert (reward["reward"], reward["marked"]) == (-1.0, ["energy:snake"])
+    assert FEATURES.index("energy:snake") in reward["mask"]
 
 
 def test_select_executes_and_bad_selects_are_answered_not_logged(served: Served) -> None:

@@ -197,3 +197,27 @@ def test_alone_the_robot_keeps_the_rhythm_its_mode_says(mode: LearnerMode, gap: 
     # the next action starts no sooner than its duration plus the answer window (roles), or the
     # proposal gap (the study's configuration, where the robot alone acts as fast as it may)
     assert min(b - a for a, b in itertools.pairwise(starts)) == pytest.approx(gap)
+
+
+def test_a_role_mode_session_resumes_with_its_memory_and_context(tmp_path) -> None:
+    from sandtray.resume import resume_session
+
+    scenario, path = load_scenario("default")
+    scenario = with_overrides(scenario, rounds=1, learner_mode="sparc-roles", seed=2)
+    log = EventLog(tmp_path / "events.jsonl")
+    before = build_session(scenario, scenario_file=path, log=log)
+    before.start()
+    while before.t < 60.0:
+        before.tick()
+    log.close()
+    assert [e for e in log.events if e["type"] == "reward"]
+    resumed = resume_session(tmp_path, supervisors=[], fsync_every_s=None)
+    resumed.log.close()
+    assert resumed.memory.mismatches == 0
+    assert resumed.session.learner.to_dict() == before.learner.to_dict()
+    a = before.perspective.context  # type: ignore[attr-defined]
+    b = resumed.session.perspective.context  # type: ignore[attr-defined]
+    assert np.array_equal(a.family_t, b.family_t, equal_nan=True)
+    assert np.array_equal(a.help_t, b.help_t, equal_nan=True)
+    t = before.t
+    assert (a.utterances(t), a.eaten, a.last_eat) == (b.utterances(t), b.eaten, b.last_eat)
