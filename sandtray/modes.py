@@ -77,9 +77,11 @@ SPARC_ROLES = LearnerMode(
     alone_rhythm="supervised",
 )
 
-#: Every mode by name; the first is the default.
+#: Every mode by name.
 LEARNER_MODES: dict[str, LearnerMode] = {m.name: m for m in (SPARC_2019, FULL_STATE, SPARC_ROLES)}
-DEFAULT_MODE: str = SPARC_2019.name
+#: The mode a scenario gets unless it names one: the role mode, which beats the study's configuration
+#: under every supervisor bot and child profile measured (docs/learner.md).
+DEFAULT_MODE: str = SPARC_ROLES.name
 
 
 def learner_mode(name: str) -> LearnerMode:

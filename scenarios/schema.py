@@ -124,7 +124,7 @@ class SupervisorConfig(Strict):
 
 class LearnerConfig(Strict):
     mode: str = DEFAULT_MODE
-    """A learner mode by name (``sandtray.modes``): the study's ``sparc-2019`` or another."""
+    """A learner mode by name (``sandtray.modes``): ``sparc-roles`` (default), the study's ``sparc-2019``, ..."""
     threshold: Unit | None = None
     """The mode's starting threshold unless given."""
     adapt_threshold: bool | None = None

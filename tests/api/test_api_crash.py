@@ -15,12 +15,12 @@ from pathlib import Path
 from typing import Any
 
 from partial_state import PartialStateLearner
-from sandtray.actions import ActionCatalogue
+from sandtray.cli.wiring import build_session, new_learner, sizes
 from sandtray.eventlog import read_events
-from sandtray.foodweb import study_food_web
 from sandtray.metrics import summarise
 from sandtray.replay import replay
 from sandtray.resume import CHECKPOINTS, rebuild_memory
+from scenarios.schema import Scenario
 from supervisor_ui.remote_bot import RemoteBot
 
 CLI = [sys.executable, "-c", "import sys; from sandtray.cli import main; sys.exit(main())"]
@@ -111,11 +111,16 @@ def test_kill_9_mid_round_then_resume(tmp_path: Path) -> None:
     assert replay(out).ok  # the game state after the resume is the one the log implies
 
     # 4. the memory saved at the end is the one the log implies
-    web = study_food_web()
     final = PartialStateLearner.load(sorted((out / CHECKPOINTS).glob("memory-*.npz"))[-1])
-    fresh = PartialStateLearner(final.n_features, final.n_actions, threshold=0.8)
+    scenario = Scenario.model_validate(events[0]["settings"])
+    session = build_session(scenario)  # the logged mode's view of actions
+    fresh = new_learner(scenario, *sizes(scenario))
     rebuilt = rebuild_memory(
-        tmp_path / "no-checkpoints", events, fresh=fresh, catalogue=ActionCatalogue(web)
+        tmp_path / "no-checkpoints",
+        events,
+        fresh=fresh,
+        catalogue=session.catalogue,
+        learner_action=session.perspective.learner_action,
     )
     assert rebuilt.mismatches == 0
     assert len(rebuilt.learner) == len(final) and rebuilt.learner.threshold == final.threshold

@@ -13,6 +13,7 @@ import pytest
 from sandtray.cli import main
 from sandtray.eventlog import SCHEMA_VERSION, read_events
 from sandtray.replay import replay
+from sandtray.roles import ROLE_NAMES
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +57,9 @@ def test_simulate_writes_a_versioned_log_and_a_summary(default_run: Path) -> Non
 def test_the_log_holds_what_each_decision_rested_on(default_run: Path) -> None:
     events = list(read_events(default_run / "events.jsonl"))
     proposal = next(e for e in events if e["type"] == "proposal" and e["action"].startswith("move"))
-    assert len(proposal["state"]) == 210 and len(proposal["mask"]) >= 6
+    n_features = len(ROLE_NAMES)  # the default mode sees role states
+    assert len(proposal["state"]) == n_features and len(proposal["mask"]) >= 5
+    assert len(proposal["features"]) == len(proposal["mask"])
     assert (
         set(proposal["highlights"]) <= set(proposal["action"].split(":")[1:])
         and proposal["highlights"]
@@ -66,7 +69,7 @@ def test_the_log_holds_what_each_decision_rested_on(default_run: Path) -> None:
     )
     assert response["latency"] >= 0
     teacher = next(e for e in events if e["type"] == "reward" and e["source"] == "teacher")
-    assert len(teacher["state"]) == 210 and "highlights" in teacher
+    assert len(teacher["state"]) == n_features and "highlights" in teacher
     execute = next(e for e in events if e["type"] == "execute")
     assert execute["source"] in ("proposal", "teacher") and "utterance" in execute
 
@@ -190,7 +193,8 @@ def test_a_bad_memory_is_named_before_anything_is_written(
     assert main(["simulate", "--memory", str(junk), "--out", str(out), "--quiet"]) == 2
     assert "junk.npz: not a learner memory" in capsys.readouterr().err and not out.exists()
     small = tmp_path / "tutorial.npz"
-    args = ["--rounds", "1", "--quiet"]
+    # the study's memories name items, so one taught on a smaller web does not fit the full game
+    args = ["--rounds", "1", "--quiet", "--learner-mode", "sparc-2019"]
     assert (
         main(
             [

@@ -221,3 +221,11 @@ def test_a_role_mode_session_resumes_with_its_memory_and_context(tmp_path) -> No
     assert np.array_equal(a.help_t, b.help_t, equal_nan=True)
     t = before.t
     assert (a.utterances(t), a.eaten, a.last_eat) == (b.utterances(t), b.eaten, b.last_eat)
+
+
+def test_a_role_memory_fits_any_food_web() -> None:
+    tutorial, _ = load_scenario("tutorial")
+    default, _ = load_scenario("default")
+    from sandtray.cli.wiring import sizes as scenario_sizes
+
+    assert scenario_sizes(tutorial) == scenario_sizes(default) == (len(ROLE_NAMES), len(FAMILIES))
