@@ -15,6 +15,7 @@ from pydantic import BaseModel, ValidationError
 from sandtray.foodweb import STUDY_EATS, FoodWeb, ItemSpec, study_food_web
 from sandtray.game import GameRules
 from scenarios.children import ScriptedChild
+from scenarios.population import Population, shipped_populations
 from scenarios.schema import ChildParams, Scenario
 
 SHIPPED_DIR = Path(__file__).parent / "shipped"
@@ -50,14 +51,32 @@ def resolve(name_or_path: str | Path) -> Path:
     )
 
 
+MAX_FILE_BYTES = 1_000_000
+"""A scenario or profile is a few kilobytes; anything past this is not one."""
+
+
 def _read_toml(path: Path) -> dict[str, Any]:
     try:
         with path.open("rb") as f:
-            return tomllib.load(f)
+            data = f.read(MAX_FILE_BYTES + 1)
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot read: {e.strerror or e}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ScenarioError(f"{path}: larger than {MAX_FILE_BYTES:,} bytes; not a scenario file")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(
+            f"{path}: not UTF-8 text (byte {e.start}); TOML files are UTF-8, without a BOM"
+        ) from None
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{path}: not valid TOML: {e}") from None
-    except OSError as e:
-        raise ScenarioError(f"{path}: cannot read: {e.strerror}") from None
+    except RecursionError:
+        raise ScenarioError(f"{path}: not valid TOML: nested too deeply") from None
 
 
 def _model_at(model: type[BaseModel], loc: tuple[Any, ...]) -> type[BaseModel] | None:
@@ -97,16 +116,20 @@ def explain(path: Path | str, error: ValidationError, model: type[BaseModel]) ->
             allowed = ", ".join(owner.model_fields) if owner else "see docs/scenarios.md"
             grouped.setdefault(loc, []).append(f"unknown key; allowed keys here: {allowed}")
             continue
-        msg = err["msg"]
+        msg = err["msg"].removeprefix("Value error, ")
         grouped.setdefault(loc, [])
         if msg not in grouped[loc]:
             grouped[loc].append(msg if not grouped[loc] else msg[0].lower() + msg[1:])
-        inputs[loc] = err.get("input")
+        if loc:  # a rule across fields names its fields itself; the whole file is no "input"
+            inputs[loc] = err.get("input")
     lines = []
     for loc, msgs in grouped.items():
-        field = ".".join(str(p) for p in loc) or "(top level)"
-        got = f" (got {inputs[loc]!r})" if loc in inputs else ""
-        lines.append(f"{path}: {field}: {' or '.join(msgs)}{got}")
+        field = "".join(f"{p}: " for p in [".".join(str(p) for p in loc)] if p)
+        shown = repr(inputs[loc]) if loc in inputs else ""
+        if len(shown) > 60:
+            shown = shown[:57] + "..."
+        got = f" (got {shown})" if loc in inputs else ""
+        lines.append(f"{path}: {field}{' or '.join(msgs)}{got}")
     return "\n".join(lines)
 
 
@@ -130,7 +153,8 @@ def load_profile(name: str) -> ChildParams:
     profiles = shipped_profiles()
     if name not in profiles:
         raise ScenarioError(
-            f"unknown child profile {name!r}; shipped profiles: {', '.join(profiles)}"
+            f"unknown child profile {name!r}; shipped profiles: {', '.join(profiles)}; "
+            f"populations: {', '.join(shipped_populations())}"
         )
     path = profiles[name]
     try:
@@ -139,10 +163,36 @@ def load_profile(name: str) -> ChildParams:
         raise ScenarioError(explain(path, e, ChildParams)) from None
 
 
+def load_population(name_or_path: str | Path) -> Population:
+    """A shipped population by name (``study-2019``) or a population file anywhere."""
+    shipped = shipped_populations()
+    path = shipped.get(str(name_or_path)) or Path(name_or_path)
+    if not path.is_file():
+        raise ScenarioError(
+            f"unknown child population {str(name_or_path)!r}; shipped populations: "
+            f"{', '.join(shipped)} (or give a path to a .toml file)"
+        )
+    try:
+        population = Population.model_validate(_read_toml(path))
+    except ValidationError as e:
+        raise ScenarioError(explain(path, e, Population)) from None
+    try:
+        load_profile(population.base)
+    except ScenarioError as e:
+        raise ScenarioError(f"{path}: base: {e}") from None
+    return population
+
+
 def child_params(scenario: Scenario, path: Path | None = None) -> ChildParams:
+    """The child's numbers: its profile's, or for a population the child the scenario's seed draws,
+    with the scenario's overrides on top."""
     where = path or Path(f"<{scenario.name}>")
     try:
-        base = load_profile(scenario.child.profile)
+        if scenario.child.profile in shipped_populations():
+            population = load_population(scenario.child.profile)
+            base = population.child(load_profile(population.base), scenario.seed)
+        else:
+            base = load_profile(scenario.child.profile)
     except ScenarioError as e:
         raise ScenarioError(f"{where}: child.profile: {e}") from None
     merged = {**base.model_dump(), **scenario.child.overrides}
@@ -218,4 +268,6 @@ def describe_shipped() -> list[tuple[str, str, str]]:
         rows.append(("scenario", name, scenario.description))
     for name in shipped_profiles():
         rows.append(("child", name, load_profile(name).description))
+    for name in shipped_populations():
+        rows.append(("population", name, load_population(name).description))
     return rows

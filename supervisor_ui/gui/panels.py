@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import html
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, Protocol
 
 from sandtray.supervision import SessionView
 from supervisor_ui.gui.controls import Outcome, ProposalView, Role, window_label
@@ -95,9 +95,10 @@ def role_html(role: Role, acting_exists: bool) -> str:
         return '<div class="st-role sup">You are the supervisor: your taps teach the robot</div>'
     if not acting_exists:
         return (
-            '<div class="st-role none">Nobody supervises: the robot holds. Press Take over.</div>'
+            '<div class="st-role none">Nobody supervises: the robot holds. Press "Take the '
+            'supervisor seat" when you are watching.</div>'
         )
-    return '<div class="st-role obs">Observing: another browser supervises. Take over to act.</div>'
+    return '<div class="st-role obs">Observing: another browser supervises. Take the seat to act.</div>'
 
 
 def status_html(view: SessionView | None, *, started: bool) -> str:
@@ -159,7 +160,18 @@ def bubble_html(
     )
 
 
-def countdown_html(proposal: ProposalView, *, t: float, paused: bool, speed: float) -> str:
+class Countdown(Protocol):
+    """Anything with a countdown: a Sandtray proposal, a kitchen window."""
+
+    @property
+    def id(self) -> int: ...
+    @property
+    def offered_at(self) -> float: ...
+    @property
+    def deadline(self) -> float | None: ...
+
+
+def countdown_html(proposal: Countdown, *, t: float, paused: bool, speed: float) -> str:
     """A bar that empties by itself (CSS) until the proposal's deadline; static while paused."""
     if proposal.deadline is None:
         return '<div class="st-when">Waits for you (no countdown)</div>'
