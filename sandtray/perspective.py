@@ -128,6 +128,15 @@ def sizes(mode: LearnerMode, features: FeatureSpace, catalogue: ActionCatalogue)
     return len(features), len(catalogue)
 
 
+def learner_action_of(mode: LearnerMode) -> Callable[[RobotAction], int]:
+    """How a mode's learner names a catalogue action (what a logged rating is replayed on)."""
+    if mode.space == "roles":
+        from sandtray.roles import FAMILIES
+
+        return lambda action: FAMILIES.index(action.kind)
+    return lambda action: action.id
+
+
 def make_perspective(
     mode: LearnerMode,
     features: FeatureSpace,

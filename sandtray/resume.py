@@ -416,7 +416,12 @@ def rebuild_memory(
     catalogue: ActionCatalogue,
     learner_action: Callable[[RobotAction], int] | None = None,
 ) -> MemoryRebuild:
-    """The learner as it was after the last logged event: newest usable checkpoint + the log."""
+    """The learner as it was after the last logged event: newest usable checkpoint + the log.
+
+    ``learner_action`` names a catalogue action as the learner does; by default, as the learner
+    mode of the log's ``session_start`` does."""
+    if learner_action is None:
+        learner_action = _logged_learner_action(events)
     n = fresh.n_features
     learner: PartialStateLearner | None = None
     base, used = 0, None
@@ -459,7 +464,7 @@ def rebuild_memory(
                 mask = np.zeros(n, dtype=bool)
                 mask[np.asarray(ev["mask"], dtype=np.intp)] = True
                 robot_action = catalogue.get(ev["action"])
-                action = robot_action.id if learner_action is None else learner_action(robot_action)
+                action = learner_action(robot_action)
                 reward = float(ev["reward"])
                 inst = learner.add(action, np.asarray(state, dtype=float), mask, reward)
                 if inst != ev.get("instance") or learner.threshold != ev.get("threshold"):
@@ -491,6 +496,19 @@ def rebuild_memory(
         except (KeyError, TypeError, ValueError, IndexError) as e:
             raise ResumeError(f"{where}: a {kind} event the memory cannot take: {e}") from None
     return MemoryRebuild(learner, used, replayed, 0)
+
+
+def _logged_learner_action(events: list[dict[str, Any]]) -> Callable[[RobotAction], int]:
+    from sandtray.modes import SPARC_2019, learner_mode
+    from sandtray.perspective import learner_action_of
+
+    settings = events[0].get("settings") if events else None
+    name = settings.get("learner", {}).get("mode") if isinstance(settings, dict) else None
+    try:
+        mode = learner_mode(str(name)) if name is not None else SPARC_2019
+    except ValueError as e:
+        raise ResumeError(f"line 1: {e}") from None
+    return learner_action_of(mode)
 
 
 def _check_count(
@@ -615,7 +633,13 @@ def resume_session(
             learner_action=view.learner_action,
         )
         for ev in point.events:  # a role view keeps its context from the log
-            view.observe(ev)
+            try:
+                view.observe(ev)
+            except (KeyError, TypeError, ValueError, IndexError) as e:
+                where = f"{folder / 'events.jsonl'}:{int(ev.get('seq', -1)) + 1}"
+                raise ResumeError(
+                    f"{where}: a {ev.get('type')} event the learner cannot read: {e}"
+                ) from None
     except BaseException:
         lock.release()
         raise

@@ -237,6 +237,9 @@ class RoleSpace:
                 foods = web.eats.get(a, frozenset())
                 self.eats[i] = [s in foods for s in species]
         self._species = species
+        self._item = item
+        self._species_ids = {sp: k for k, sp in enumerate(dict.fromkeys(species))}
+        self._species_of = np.array([self._species_ids[sp] for sp in species])
         # The catalogue ids that can ever be candidates, by the food web alone.
         kinds = [a.kind for a in catalogue.actions]
         s_ok = self.subject >= 0
@@ -475,16 +478,17 @@ class RoleSpace:
         out[:, col["target_is_predator"]] = has_t & self.eats[tg, s]
         out[:, col["target_energy"]] = np.where(has_t, energy[tg], 0.0)
         if has_t.any():
-            nearest = np.zeros(k, dtype=bool)
-            eaten = np.zeros(k, dtype=bool)
             pos = game.positions
-            for i in np.flatnonzero(feeds):
-                foods = np.flatnonzero(self.eats[s[i]] & alive)
-                d = np.linalg.norm(pos[foods] - pos[s[i]], axis=1)
-                nearest[i] = foods[int(np.argmin(d))] == tg[i]
-                eaten[i] = (self.web.names[s[i]], self._species[tg[i]]) in roles.eaten
-            out[:, col["target_nearest_food"]] = nearest
-            out[:, col["target_eaten_this_round"]] = eaten
+            # per animal, its nearest living food (the first among equals, as argmin does)
+            gaps = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=2)
+            gaps = np.where(self.eats & alive[None, :], gaps, np.inf)
+            nearest_of = np.argmin(gaps, axis=1)
+            out[:, col["target_nearest_food"]] = feeds & (nearest_of[s] == tg)
+            ate = np.zeros((len(self.web.names), len(self._species_ids)), dtype=bool)
+            for eater, species in roles.eaten:
+                if eater in self._item and species in self._species_ids:
+                    ate[self._item[eater], self._species_ids[species]] = True
+            out[:, col["target_eaten_this_round"]] = feeds & ate[s, self._species_of[tg]]
         out[:, col["distance"]] = np.where(has_t, dist / _DIAGONAL, 0.0)
         out[:, col["beside"]] = has_t & (gap < BESIDE_GAP)
 

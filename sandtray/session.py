@@ -206,8 +206,8 @@ class Session:
             window_s=self.window_s,
             proposal_gap_s=self.config.proposal_gap_s,
             items=list(self.web.names),
-            n_features=len(self.features),
-            n_actions=len(self.catalogue),
+            n_features=self.perspective.n_features,  # what the learner sees, in its mode
+            n_actions=self.perspective.n_actions,
             memory_instances=len(self.learner),
             **self.meta,
         )

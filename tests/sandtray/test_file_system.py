@@ -45,9 +45,9 @@ def _mount_tmpfs(where: Path, options: str) -> bool:
 
 @pytest.fixture
 def small_disk(tmp_path: Path) -> Iterator[Path]:
-    """A real 256 KiB file system (the default session writes about 600 KB of log)."""
+    """A real 64 KiB file system (the default session writes about 250 KB of log)."""
     where = tmp_path / "small"
-    if not _mount_tmpfs(where, "size=256k"):
+    if not _mount_tmpfs(where, "size=64k"):
         pytest.skip("cannot mount a tmpfs here; test_a_full_disk_mid_run covers the same path")
     yield where
     subprocess.run(["umount", "-l", str(where)], check=False)

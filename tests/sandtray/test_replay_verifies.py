@@ -95,7 +95,7 @@ def test_a_deleted_reward_fails_even_with_the_summary_rewritten(
     ["duplicated", "swapped", "seq gap"],
 )
 def test_a_moved_line_fails_at_its_line(finished: Path, tmp_path: Path, how: str) -> None:
-    k = 500
+    k = 300  # a line in the middle of the log
 
     def edit(lines: list[str]) -> list[str]:
         if how == "duplicated":

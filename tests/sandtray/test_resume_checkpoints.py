@@ -11,9 +11,8 @@ import pytest
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
-from sandtray.cli.wiring import build_session, new_learner
+from sandtray.cli.wiring import build_session, new_learner, sizes
 from sandtray.eventlog import EventLog, read_events
-from sandtray.features import FeatureSpace
 from sandtray.folderlock import FolderLock
 from sandtray.foodweb import study_food_web
 from sandtray.resume import (
@@ -47,7 +46,7 @@ def from_scratch(events: list[dict[str, Any]]) -> PartialStateLearner:
     """The memory the log alone implies (no checkpoint at all)."""
     scenario, _ = load_scenario("default")
     catalogue = ActionCatalogue(study_food_web())
-    fresh = new_learner(scenario, len(FeatureSpace(study_food_web())), len(catalogue))
+    fresh = new_learner(scenario, *sizes(scenario))
     return rebuild_memory(Path("/nonexistent"), events, fresh=fresh, catalogue=catalogue).learner
 
 

@@ -138,6 +138,7 @@ def test_a_study_session_is_the_same_as_simulate(smoke: Path, tmp_path: Path) ->
     ).read_text()
     scenario.write_text(text.replace('profile = "typical"', 'profile = "study-2019"'))
     argv = ["simulate", "--scenario", str(scenario), "--seed", "100002", "--rounds", "1", "--quiet"]
+    argv += ["--learner-mode", "sparc-2019"]  # the cell this session belongs to
     argv += ["--memory", str(tmp_path / "memory.npz"), "--out", str(tmp_path / "one")]
     assert main(argv) == 0
     study = smoke / "sessions" / "s1" / "expert" / "sparc-2019" / "supervised" / "child-02"
