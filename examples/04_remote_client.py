@@ -59,7 +59,7 @@ def local_server() -> Iterator[str]:
 
 
 def supervise(url: str) -> dict[str, int]:
-    counts = {"proposals": 0, "do_it": 0, "skip": 0, "errors": 0}
+    counts = {"proposals": 0, "do_it": 0, "skip": 0, "late": 0, "errors": 0}
     with connect(url) as ws:
         ws.send(json.dumps({"v": 1, "type": "hello", "role": "supervisor", "name": "example"}))
         beat = 0.0
@@ -74,7 +74,9 @@ def supervise(url: str) -> dict[str, int]:
             except ConnectionClosed:
                 return counts
             msg = json.loads(frame)
-            if msg["type"] == "error":
+            if msg["type"] == "error" and msg.get("code") == "not_on_screen":
+                counts["late"] += 1  # it left the screen (e.g. the round ended) before the answer
+            elif msg["type"] == "error":
                 counts["errors"] += 1
                 print("error:", msg.get("code"), msg.get("message"))
             if msg["type"] != "event":
@@ -105,7 +107,7 @@ def main() -> None:
             counts = supervise(url)
     print(
         f"{counts['proposals']} proposals answered: {counts['do_it']} do it, {counts['skip']} not "
-        f"now; {counts['errors']} errors"
+        f"now; {counts['late']} too late; {counts['errors']} errors"
     )
 
 

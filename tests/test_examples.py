@@ -56,7 +56,9 @@ def test_a_supervisor_of_ones_own_teaches_and_refuses() -> None:
 
 def test_a_remote_client_supervises_over_the_websocket() -> None:
     out = run("04_remote_client.py")
-    m = re.search(r"(\d+) proposals answered: (\d+) do it, (\d+) not now; (\d+) errors", out)
+    m = re.search(
+        r"(\d+) proposals answered: (\d+) do it, (\d+) not now; \d+ too late; (\d+) errors", out
+    )
     assert m is not None, out
     proposals, do_it, skip, errors = map(int, m.groups())
     assert proposals > 0 and do_it + skip == proposals and errors == 0
