@@ -360,7 +360,7 @@ class PartialStateLearner:
         s64 = s.astype(st.dtype).astype(np.float64)
         parts: list[tuple[np.ndarray, ...]] = []  # per action: r_hat, stamp, candidate, row, D
         for act in np.unique(a):
-            rows = self.rows_of(int(act))
+            rows = st.rows_of_action(int(act))
             if not rows.shape[0]:
                 continue
             cand = np.flatnonzero(a == act)
@@ -375,7 +375,8 @@ class PartialStateLearner:
                 sim[lo : lo + step] = 1.0 - d * st.inv_n[rows][None, :]
             stamp = st.stamp[rows]
             # per candidate, the closest instance (the most recent among equals)
-            win = np.lexsort((np.broadcast_to(stamp, sim.shape), sim), axis=1)[:, -1]
+            top = sim.max(axis=1, keepdims=True)
+            win = np.argmax(np.where(sim == top, stamp[None, :], -1), axis=1)
             d_win = sim[np.arange(cand.shape[0]), win]
             parts.append((d_win * st.reward[rows[win]], stamp[win], cand, rows[win], d_win))
         if not parts:
