@@ -499,3 +499,34 @@ def test_pruning_keeps_an_actions_penalty_that_is_only_marginally_closer() -> No
     assert p.action == n_fill  # the fillers tie; the most recently rated one wins
     assert p.expected_reward == pytest.approx(0.45)
     assert learner.evaluate(np.array([0.5])).reward[0] == -1.0
+
+
+def test_best_of_is_algorithm_1_per_candidate_state() -> None:
+    """Each candidate judged on its own state: the winner's expected reward is the largest of what
+    the straightforward Algorithm 1 gives each candidate for its action in its state."""
+    rng = np.random.default_rng(7)
+    for trial in range(200):
+        n, n_actions = 5, 3
+        fast = PartialStateLearner(n, n_actions, adapt_threshold=False)
+        ref = ReferenceLearner(n, n_actions, adapt_threshold=False)
+        for _ in range(int(rng.integers(1, 12))):
+            a = int(rng.integers(n_actions))
+            s = rng.integers(0, 9, n) / 8  # exact in float32: ties and exact matches happen
+            m = rng.random(n) < 0.5
+            m[int(rng.integers(n))] = True
+            r = float(rng.choice([-1.0, 1.0]))
+            fast.add(a, s, m, r)
+            ref.add(a, s, m, r)
+        states = rng.integers(0, 9, (8, n)) / 8
+        actions = rng.integers(0, n_actions, 8)
+        expected = np.array(
+            [ref.expected_rewards(states[b])[actions[b]] for b in range(8)], dtype=float
+        )
+        won = fast.best_of(states, actions)
+        if np.all(np.isneginf(expected)):
+            assert won is None, trial
+            continue
+        assert won is not None, trial
+        assert won.proposal.expected_reward == pytest.approx(np.max(expected), abs=1e-12), trial
+        assert expected[won.index] == pytest.approx(won.proposal.expected_reward, abs=1e-12)
+        assert won.proposal.action == actions[won.index]
