@@ -8,11 +8,14 @@ paces ticks to the wall clock.
 One decision step:
 
 * the learner proposes (not while the robot acts, the supervisor composes an action, a proposal is
-  on screen, or within ``proposal_gap_s`` of the previous one); a proposal involving a dead animal is
-  rejected at once with -1;
+  on screen, or within ``proposal_gap_s`` of the previous one); actions involving a dead animal are
+  no candidates (nobody said anything about them, so nothing is learned); what the learner sees is
+  the learner mode's perspective (:mod:`sandtray.perspective`);
 * *supervised*: the proposal is offered for ``window_s``. No reaction: executed, +1 on its partial
   state. Cancel: not executed, -1. Skip ("not now"): not executed, +1 for *wait* on that partial
-  state. Do it: executed at once, +1. Remove: not executed, the closest instance deleted.
+  state (or -1 for the action, as the mode says). Do it: executed at once, +1. Remove: not
+  executed, the closest instance deleted. A response may mark the items or features that made it
+  wrong: the reward then rests on those.
   A selected action is executed with +1 on the mask of the items the supervisor highlighted (a
   proposal on screen is withdrawn);
 * *autonomous*: the robot executes its own proposals; nothing is learned;
