@@ -127,7 +127,7 @@ class Checkpointer:
     the last checkpoint and at least ``every_s`` of wall time passed, keeps the ``keep`` newest.
     """
 
-    CHANGES = frozenset({"reward", "memory_remove", "control"})
+    CHANGES = frozenset({"reward", "memory_remove", "undo", "control"})
 
     def __init__(self, folder: Path, *, every_s: float = 1.0, keep: int = 2) -> None:
         self.dir = folder / CHECKPOINTS
@@ -474,7 +474,7 @@ def rebuild_memory(
                         f"{ev.get('threshold')!r}), starting from {used or 'a fresh memory'}"
                     )
                 replayed += 1
-            elif kind == "memory_remove":
+            elif kind in ("memory_remove", "undo"):  # a removed memory, a command taken back
                 if ev.get("instance") is not None:
                     learner.remove(int(ev["instance"]))
                 replayed += 1
@@ -556,7 +556,7 @@ def _check_against_log(
             ev["type"] == "reward"
             and ev.get("instance") not in ids
             and not any(
-                e["type"] == "memory_remove" and e.get("instance") == ev.get("instance")
+                e["type"] in ("memory_remove", "undo") and e.get("instance") == ev.get("instance")
                 for e in before[int(ev["seq"]) :]
             )
         ):

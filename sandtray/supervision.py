@@ -92,7 +92,46 @@ class RobotReport:
     reason: str = ""
 
 
-Command = Respond | Select | Selecting | Control | ChildTouch | RobotReport
+@dataclass(frozen=True)
+class Seen:
+    """The proposal is on the acting supervisor's screen now: their full window starts now.
+
+    A supervisor whose page can lag (the tablet) says ``confirms_sight``; the session then starts a
+    proposal's countdown only on this command, and a repeated one (after a reconnect or a take-over)
+    gives the supervisor a full window again. A stale one (the proposal is gone) does nothing."""
+
+    proposal: int
+
+
+#: How long (game seconds) the supervisor's last command can be taken back with :class:`Undo`.
+UNDO_WINDOW_S = 5.0
+
+
+@dataclass(frozen=True)
+class Undo:
+    """Take back the supervisor's last :class:`Select`, within :data:`UNDO_WINDOW_S`: the robot stops
+    (or never starts) it, the rating it taught is forgotten, and the log records the undo."""
+
+    action: str
+    """The catalogue key of the command being taken back (an undo for anything else is refused)."""
+
+
+@dataclass(frozen=True)
+class Answers:
+    """The supervisor answered a questionnaire (e.g. the NASA-TLX, :mod:`sandtray.questionnaire`).
+
+    The session logs it as a ``questionnaire`` event, while paused too; after the session's end,
+    :meth:`sandtray.session.Session.answer` logs it directly."""
+
+    name: str
+    phase: str
+    """When it was asked, e.g. ``"session_end"`` or ``"round_2"``."""
+    answers: Mapping[str, int]
+    score: float | None = None
+    """The questionnaire's score (the raw TLX for the NASA-TLX)."""
+
+
+Command = Respond | Select | Selecting | Control | ChildTouch | RobotReport | Seen | Undo | Answers
 
 
 # ------------------------------------------------------------------------------------ views
@@ -117,6 +156,10 @@ class ProposalView:
     """Round time at which it executes by itself (None: never, or its countdown was stopped)."""
     features: tuple[str, ...] = ()
     """The names of the dimensions of the partial state it rests on (what a supervisor can mark)."""
+    awaits_sight: bool = False
+    """Its countdown starts when the supervisor's page shows it (:class:`Seen`)."""
+    window_start: float | None = None
+    """Round time its countdown (re)started (None: ``offered_at``)."""
 
     @property
     def is_move(self) -> bool:
@@ -140,6 +183,7 @@ class ProposalView:
             offered_at=float(event["t"]),
             deadline=None if event.get("deadline") is None else float(event["deadline"]),
             features=tuple(event.get("features", ())),
+            awaits_sight=bool(event.get("awaits_sight", False)),
         )
 
 

@@ -120,9 +120,13 @@ def build_session(
     memory: Path | None = None,
     supervisors: Sequence[Supervisor] | None = None,
     child: ChildModel | None = None,
+    supervised_by: str | None = None,
 ) -> Session:
     """A ready session; the scenario's supervisor bot supervises unless ``supervisors`` is given,
-    and the scenario's scripted child plays unless ``child`` (a researcher's own model) is."""
+    and the scenario's scripted child plays unless ``child`` (a researcher's own model) is.
+
+    ``supervised_by``: who supervises, as the log's meta records it (``tablet:NAME``,
+    ``remote:NAME``); default ``bot:PROFILE``, the scenario's bot."""
     web = build_web(scenario)
     learner = load_or_new_learner(scenario, memory, *sizes(scenario))
     window = scenario.supervisor.window_s
@@ -144,7 +148,7 @@ def build_session(
         "scenario_file": _file_label(scenario_file),
         "version": package_version(),
         "child": player.profile,
-        "supervisor": scenario.supervisor.profile,
+        "supervisor": supervised_by or f"bot:{scenario.supervisor.profile}",
         "settings": scenario.model_dump(mode="json"),
         **web_record(scenario),
     }

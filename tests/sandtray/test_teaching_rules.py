@@ -117,3 +117,19 @@ def test_the_study_mode_keeps_its_not_now(make_session) -> None:
     run_for(session, 1.0)
     (reward,) = events(session, "reward")
     assert (reward["action"], reward["reward"], reward["source"]) == ("wait", 1.0, "skip")
+
+
+def test_an_undo_after_a_memory_change_deletes_nothing_of_the_new_memory(make_session) -> None:
+    from sandtray.supervision import Select, Undo
+
+    session = make_session(supervisor=ScriptedSupervisor(), teach=())
+    session.submit(Select("draw_attention:frog", ("frog",)))
+    session.tick()
+    assert events(session, "reward")
+    session.submit(Control("reset_memory"))
+    session.tick()
+    session.learner.add(0, np.zeros(len(FEATURES)), FEATURES.mask_for(["eagle"]), 1.0)
+    session.submit(Undo("draw_attention:frog"))
+    session.tick()
+    assert len(session.learner) == 1 and not events(session, "undo")
+    assert "not the last command" in events(session, "error")[-1]["message"]
