@@ -32,7 +32,7 @@ import os
 import re
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from partial_state import PartialStateLearner
-from sandtray.actions import ActionCatalogue
+from sandtray.actions import ActionCatalogue, RobotAction
 from sandtray.eventlog import SCHEMA_VERSION, EventLog
 from sandtray.features import FeatureContext
 from sandtray.folderlock import FolderBusy, FolderLock
@@ -414,8 +414,14 @@ def rebuild_memory(
     *,
     fresh: PartialStateLearner,
     catalogue: ActionCatalogue,
+    learner_action: Callable[[RobotAction], int] | None = None,
 ) -> MemoryRebuild:
-    """The learner as it was after the last logged event: newest usable checkpoint + the log."""
+    """The learner as it was after the last logged event: newest usable checkpoint + the log.
+
+    ``learner_action`` names a catalogue action as the learner does; by default, as the learner
+    mode of the log's ``session_start`` does."""
+    if learner_action is None:
+        learner_action = _logged_learner_action(events)
     n = fresh.n_features
     learner: PartialStateLearner | None = None
     base, used = 0, None
@@ -457,7 +463,8 @@ def rebuild_memory(
                 state = ev["state"] if "state" in ev else states[ev["proposal"]]
                 mask = np.zeros(n, dtype=bool)
                 mask[np.asarray(ev["mask"], dtype=np.intp)] = True
-                action = catalogue.get(ev["action"]).id
+                robot_action = catalogue.get(ev["action"])
+                action = learner_action(robot_action)
                 reward = float(ev["reward"])
                 inst = learner.add(action, np.asarray(state, dtype=float), mask, reward)
                 if inst != ev.get("instance") or learner.threshold != ev.get("threshold"):
@@ -489,6 +496,19 @@ def rebuild_memory(
         except (KeyError, TypeError, ValueError, IndexError) as e:
             raise ResumeError(f"{where}: a {kind} event the memory cannot take: {e}") from None
     return MemoryRebuild(learner, used, replayed, 0)
+
+
+def _logged_learner_action(events: list[dict[str, Any]]) -> Callable[[RobotAction], int]:
+    from sandtray.modes import SPARC_2019, learner_mode
+    from sandtray.perspective import learner_action_of
+
+    settings = events[0].get("settings") if events else None
+    name = settings.get("learner", {}).get("mode") if isinstance(settings, dict) else None
+    try:
+        mode = learner_mode(str(name)) if name is not None else SPARC_2019
+    except ValueError as e:
+        raise ResumeError(f"line 1: {e}") from None
+    return learner_action_of(mode)
 
 
 def _check_count(
@@ -604,7 +624,22 @@ def resume_session(
             supervisors=list(supervisors),
         )
         fresh = new_learner(scenario, session.learner.n_features, session.learner.n_actions)
-        memory = rebuild_memory(folder, point.events, fresh=fresh, catalogue=session.catalogue)
+        view = session.perspective
+        memory = rebuild_memory(
+            folder,
+            point.events,
+            fresh=fresh,
+            catalogue=session.catalogue,
+            learner_action=view.learner_action,
+        )
+        for ev in point.events:  # a role view keeps its context from the log
+            try:
+                view.observe(ev)
+            except (KeyError, TypeError, ValueError, IndexError) as e:
+                where = f"{folder / 'events.jsonl'}:{int(ev.get('seq', -1)) + 1}"
+                raise ResumeError(
+                    f"{where}: a {ev.get('type')} event the learner cannot read: {e}"
+                ) from None
     except BaseException:
         lock.release()
         raise

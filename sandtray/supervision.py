@@ -25,6 +25,10 @@ class Respond:
 
     proposal: int
     response: Response
+    marked: tuple[str, ...] = ()
+    """What made the proposal wrong (or right): items or feature names the supervisor marked. The
+    reward then rests on the partial state of what they marked instead of the proposal's own;
+    empty: the proposal's. Not with remove."""
 
 
 @dataclass(frozen=True)
@@ -150,6 +154,8 @@ class ProposalView:
     offered_at: float
     deadline: float | None
     """Round time at which it executes by itself (None: never, or its countdown was stopped)."""
+    features: tuple[str, ...] = ()
+    """The names of the dimensions of the partial state it rests on (what a supervisor can mark)."""
     awaits_sight: bool = False
     """Its countdown starts when the supervisor's page shows it (:class:`Seen`)."""
     window_start: float | None = None
@@ -176,6 +182,7 @@ class ProposalView:
             expected_reward=float(event.get("expected_reward", 0.0)),
             offered_at=float(event["t"]),
             deadline=None if event.get("deadline") is None else float(event["deadline"]),
+            features=tuple(event.get("features", ())),
             awaits_sight=bool(event.get("awaits_sight", False)),
         )
 

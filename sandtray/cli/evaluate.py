@@ -129,9 +129,10 @@ def run(args: argparse.Namespace) -> int:
     shown = tables[: 2 + len(modes)] if args.brief else tables
     for table in shown:
         console.print(_rich(table))
-    from sandtray.modes import DEFAULT_MODE
+    from sandtray.modes import SPARC_2019
 
-    baseline = DEFAULT_MODE if DEFAULT_MODE in modes else modes[0]
+    # the study's configuration is what every other mode must beat
+    baseline = SPARC_2019.name if SPARC_2019.name in modes else modes[0]
     better = improvements(targets, baseline)
     verdicts = _verdict_lines(targets, modes) + _improvement_lines(better, baseline)
     for line in verdicts:
