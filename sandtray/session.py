@@ -38,6 +38,7 @@ from sandtray.actions import ActionCatalogue, RobotAction, UtterancePool
 from sandtray.attendance import EVIDENCE_S, Attendance
 from sandtray.child import ChildModel, ChildPerception, RobotDeed
 from sandtray.eventlog import EventLog
+from sandtray.events import EventType
 from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import FoodWeb
 from sandtray.game import GameEvent, GameRules, SandtrayGame
@@ -406,7 +407,7 @@ class Session:
             self._start_round(self.round + 1)
 
     # ================================================================================ world
-    def _emit(self, type_: str, **fields: Any) -> dict[str, Any]:
+    def _emit(self, type_: EventType, **fields: Any) -> dict[str, Any]:
         return self.log.append(type_, round=self.round, t=self.game.t, **fields)
 
     def _game_events(self, events: list[GameEvent]) -> None:

@@ -44,6 +44,7 @@ from sandtray.api.access import (
     token_of,
 )
 from sandtray.api.remote import RemoteHub
+from sandtray.events import ROBOT_EVENTS
 from sandtray.session import Session
 from sandtray.supervision import (
     CONDITIONS,
@@ -58,22 +59,6 @@ from sandtray.supervision import (
 )
 
 logger = logging.getLogger("sandtray.api")
-
-#: Event types a robot client receives (it needs its orders, not the whole game).
-ROBOT_EVENTS = frozenset(
-    {
-        "session_start",
-        "round_start",
-        "round_end",
-        "session_end",
-        "robot_done",
-        "robot_failed",
-        "robot_interrupted",
-        "supervision_lost",
-        "supervision_resumed",
-        "resumed",
-    }
-)
 
 
 @dataclass(frozen=True)
