@@ -27,7 +27,7 @@ import math
 from collections import deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, get_args
 
 import numpy as np
 
@@ -36,6 +36,7 @@ from sandtray.actions import (
     DISTANCE_AWAY,
     GAP_CLOSE,
     ActionCatalogue,
+    ActionKind,
     RobotAction,
 )
 from sandtray.features import GAZE, TIME_HORIZON_S, FeatureContext, time_since
@@ -44,16 +45,7 @@ from sandtray.game import SandtrayGame
 from sandtray.perspective import Choice
 
 #: The learner's actions: one per kind of robot action, whatever it is applied to.
-FAMILIES: tuple[str, ...] = (
-    "draw_attention",
-    "move_to",
-    "move_close",
-    "move_away",
-    "congratulate",
-    "encourage",
-    "remind_rules",
-    "wait",
-)
+FAMILIES: tuple[str, ...] = get_args(ActionKind)
 #: A family's role dimensions: (name, role). Roles: ``subject`` (the animal the action is about),
 #: ``target`` (what a move is relative to), ``generic`` (the moment), ``gaze`` (the child's gaze).
 ROLE_FEATURES: tuple[tuple[str, str], ...] = (
