@@ -44,6 +44,7 @@ from sandtray.api.access import (
     token_of,
 )
 from sandtray.api.remote import RemoteHub
+from sandtray.events import ROBOT_EVENTS
 from sandtray.session import Session
 from sandtray.supervision import (
     CONDITIONS,
@@ -58,22 +59,6 @@ from sandtray.supervision import (
 )
 
 logger = logging.getLogger("sandtray.api")
-
-#: Event types a robot client receives (it needs its orders, not the whole game).
-ROBOT_EVENTS = frozenset(
-    {
-        "session_start",
-        "round_start",
-        "round_end",
-        "session_end",
-        "robot_done",
-        "robot_failed",
-        "robot_interrupted",
-        "supervision_lost",
-        "supervision_resumed",
-        "resumed",
-    }
-)
 
 
 @dataclass(frozen=True)
@@ -165,6 +150,7 @@ class ApiServer:
         self.web = session.web
         self.catalogue = session.catalogue
         self.highlightable = tuple(session.features.highlightable)
+        self.markable = (*self.highlightable, *session.perspective.feature_names)
         self.animals = tuple(session.web.animals)
         self._clients: dict[int, _Client] = {}
         self._next_client = 1
@@ -781,7 +767,18 @@ class ApiServer:
                     "not_on_screen",
                     f"proposal {msg.proposal} is not on screen (current: {current})",
                 )
-            return Respond(msg.proposal, msg.response)
+            unknown = [m for m in msg.marked if m not in self.markable]
+            if unknown:
+                raise P.ProtocolError(
+                    "unknown_item",
+                    f"cannot mark {', '.join(unknown)}: not an item or a feature",
+                    allowed=list(self.markable),
+                )
+            if msg.marked and msg.response == "remove":
+                raise P.ProtocolError(
+                    "invalid_message", "remove deletes an instance: it takes no marked items"
+                )
+            return Respond(msg.proposal, msg.response, tuple(msg.marked))
         if isinstance(msg, P.SelectMsg):
             try:
                 action = self.catalogue.get(msg.action)
