@@ -51,6 +51,12 @@ Method = Literal["sparc", "irl"]
 METHODS: tuple[str, ...] = ("sparc", "irl")
 Phase = Literal["teaching", "testing", "done"]
 Source = Literal["proposed", "commanded", "guided", "greedy", "undo", "test"]
+KitchenEvent = Literal[
+    "kitchen_start", "window", "window_close", "input", "execute", "update", "episode_end",
+    "episode_start", "teaching_end", "test_start", "test_end", "session_end", "questionnaire",
+    "supervision_lost", "supervision_resumed",
+]  # fmt: skip
+"""Every ``type`` a kitchen session's log can hold (docs/kitchen.md lists them; a test checks)."""
 
 
 # ------------------------------------------------------------------------------------ inputs
@@ -298,7 +304,7 @@ class KitchenSession:
         return self.phase != "done"
 
     # ------------------------------------------------------------------------ events
-    def _emit(self, type_: str, **fields: Any) -> dict[str, Any]:
+    def _emit(self, type_: KitchenEvent, **fields: Any) -> dict[str, Any]:
         ev = self.log.append(type_, t=self.t, **fields)
         self.teacher.observe(ev)
         return ev

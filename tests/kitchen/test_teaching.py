@@ -283,3 +283,22 @@ def test_the_questionnaire_is_logged_only_after_the_test() -> None:
     ev = of(s, "questionnaire")[0]
     assert ev["answers"] == {"mental": 50} and ev["score"] == 50.0
     assert summarise(s.log.events)["tlx"] == 50.0
+
+
+def test_the_event_vocabulary_is_the_docs_and_what_sessions_write() -> None:
+    from pathlib import Path
+    from typing import get_args
+
+    from kitchen.session import KitchenEvent
+
+    vocabulary = set(get_args(KitchenEvent))
+    docs = (Path(__file__).resolve().parents[2] / "docs" / "kitchen.md").read_text()
+    assert all(f"`{t}`" in docs for t in vocabulary)
+    seen: set[str] = set()
+    for method in ("sparc", "irl"):
+        s = KitchenSession(
+            teacher("non-expert", 3), config=KitchenConfig(method=method, time_limit_s=200), seed=3
+        )  # type: ignore[arg-type]
+        s.run()
+        seen |= {e["type"] for e in s.log.events}
+    assert seen <= vocabulary and len(seen) >= 12
