@@ -332,10 +332,15 @@ def test_the_interlock_holds_until_the_acting_page_shows_the_session() -> None:
     ready = {"yes": False}
     sup.ready = lambda: ready["yes"]
     sup.roles.connect(1)
-    assert not sup.attending  # it changes only when the session polls
     view = None
+    ready["yes"] = True
     sup.poll(view)  # type: ignore[arg-type]
-    assert not sup.attending  # connected, but the page has not drawn the panel yet
+    assert not sup.attending  # connected and drawn, but nobody pressed the seat button
+    ready["yes"] = False
+    sup.roles.take_over(1)
+    assert not sup.attending  # it changes only when the session polls
+    sup.poll(view)  # type: ignore[arg-type]
+    assert not sup.attending  # seated, but the page has not drawn the panel yet
     sup.submit(Seen(3))
     ready["yes"] = True
     assert not sup.attending

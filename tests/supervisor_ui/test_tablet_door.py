@@ -127,15 +127,27 @@ def test_foreign_origin_no_origin_and_no_token_get_no_socket_no_seat_and_the_rob
     assert _own_executions(session) == []
     assert any(e["type"] == "supervision_lost" for e in session.log.events)
     # the same session does run the robot's proposals once someone is seated (the test can fail);
-    # without a page, that someone has no pulse: they count as present at every tick (the pulse
-    # of a real page is in tests/browser/test_tablet_seat.py)
-    app.supervisor.pulse = None
-    app.supervisor.roles.connect(1000)
-    app.supervisor.roles.take_over(1000)
+    # without a page, that someone has no pulse: they count as present at every tick, and the test
+    # says what their page would: it shows the session and each proposal (Seen). The pulse, the
+    # panel and the Seen of a real page are in tests/browser/test_tablet_seat.py.
+    from sandtray.supervision import Seen
+
+    sup = app.supervisor
+    sup.pulse = None
+    sup.ready = lambda: sup.roles.acting == 1000
+    sup.roles.connect(1000)
+    sup.roles.take_over(1000)
+    shown: set[int] = set()
     deadline = time.monotonic() + 10
     while not _own_executions(session) and time.monotonic() < deadline:
+        current = sup.tracker.current
+        if current is not None and current.id not in shown:
+            shown.add(current.id)
+            sup.submit(Seen(current.id))
         threading.Event().wait(0.05)
     assert _own_executions(session), "a seated supervisor lets the robot act"
+    started = [e for e in session.log.events if e["type"] == "countdown_started"]
+    assert started and all(e["proposal"] in shown for e in started)  # only a shown one counts down
 
 
 def test_the_page_needs_the_token_and_gets_it_as_a_cookie(
