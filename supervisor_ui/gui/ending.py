@@ -21,6 +21,7 @@ from sandtray.questionnaire import NAME, TlxAnswers
 from sandtray.supervision import Answers, Command, Control, SessionView
 from supervisor_ui.gui.plots import PlotData, add_plots
 from supervisor_ui.gui.questionnaire import TlxForm, add_tlx_form
+from supervisor_ui.gui.seat import add_seat_button
 
 if TYPE_CHECKING:
     from supervisor_ui.gui.app import ClientPanel
@@ -184,7 +185,15 @@ class Ending:
                     + "{height:48px!important;font-size:17px!important}</style>"
                 )
             else:
+                # the summary covers the panel's seat button: a supervisor whose page was not
+                # seated at the end (it reconnected, or was opened late) takes the seat here to
+                # answer and close; the session is over, so the seat lets the robot do nothing
                 gui.add_html("<div>The supervisor closes the session.</div>")
+                seat = add_seat_button(
+                    gui, lambda: panel.app.take_over(panel.id),
+                    hint="Press if you are the supervisor: to answer the questionnaire and close",
+                )  # fmt: skip
+                seat.visible = True
         return [modal]
 
     def _ask_again(self) -> None:

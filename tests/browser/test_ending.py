@@ -13,8 +13,11 @@ MS = TIMEOUT_S * 1000
 def test_the_questionnaire_is_saved_and_the_summary_stays_until_closed(
     make_tablet: Any, browser: Any
 ) -> None:
-    t = make_tablet(teach=None, max_duration_s=4.0)
-    page = t.open(browser)
+    from sandtray.supervision import Control
+
+    t = make_tablet(teach=None)
+    page = t.open(browser)  # seated before the end (a page takes seconds to load here)
+    t.session.submit(Control("next_round"))  # the last round's end is the session's
     wait_until(lambda: t.events("session_end"), what="the session to end")
     page.get_by_text("Rate every scale: 6 of 6 left").wait_for(timeout=MS)
     submit = page.get_by_role("button", name="Submit")
@@ -51,6 +54,28 @@ def test_the_questionnaire_is_saved_and_the_summary_stays_until_closed(
     t.shot(page, "tablet-summary")
     page.get_by_role("button", name="Close the session").click(timeout=MS)
     wait_until(t.app.closed.is_set, what="the session to be closed")
+    assert t.errors == []
+
+
+def test_a_page_not_seated_at_the_end_takes_the_seat_on_the_summary_and_answers(
+    make_tablet: Any, browser: Any
+) -> None:
+    from sandtray.supervision import Control
+    from supervisor_ui.gui.seat import SEAT_LABEL
+
+    t = make_tablet(teach=None)
+    page = t.open(browser, seat=False)  # e.g. the tablet reconnected: it lost its seat
+    t.session.submit(Control("next_round"))
+    wait_until(lambda: t.events("session_end"), what="the session to end")
+    summary = page.locator(".mantine-Modal-body")
+    summary.get_by_text("The supervisor closes the session.").wait_for(timeout=MS)
+    assert t.supervisor.roles.acting is None
+    assert page.get_by_text("Rate every scale").count() == 0  # no seat, no questionnaire
+    summary.get_by_role("button", name=SEAT_LABEL).click(timeout=MS)
+    wait_until(lambda: t.supervisor.roles.acting == t.client_of(page), what="the seat")
+    page.get_by_text("Rate every scale: 6 of 6 left").wait_for(timeout=MS)
+    page.get_by_role("button", name="Close the session").wait_for(timeout=MS)
+    assert not t.events("execute")  # the seat after the end lets the robot do nothing
     assert t.errors == []
 
 
