@@ -7,7 +7,8 @@ to act, after the supervisor went silent. So the session also keeps, in game tim
 evidence that someone watches, and:
 
 * the robot's own proposal runs by itself only if a sign of life arrived *after it was shown* (at a
-  later tick) and at most :data:`EVIDENCE_S` seconds of game time before its deadline;
+  later tick; for a supervisor that confirms sight, after the ``Seen`` that started its countdown)
+  and at most :data:`EVIDENCE_S` seconds of game time before its deadline;
 * with no sign of life for :data:`EVIDENCE_S` seconds of game time, nobody counts as watching (no
   proposals, no autonomous actions), whatever the wall clock says.
 

@@ -104,6 +104,9 @@ class _Pending:
     highlights: tuple[str, ...]
     awaits_sight: bool = False
     """The countdown starts when the supervisor's page shows the proposal (:class:`Seen`)."""
+    shown_at: float | None = None
+    """Game time of the :class:`Seen` that started the countdown: it runs by itself only on a sign
+    of life after that (the page was alive once it showed the proposal, not only before)."""
 
 
 @dataclass
@@ -654,6 +657,7 @@ class Session:
             return
         p.deadline = deadline
         p.awaits_sight = False
+        p.shown_at = self.t
         self._emit("countdown_started", proposal=p.id, deadline=deadline)
 
     def _select(self, cmd: Select) -> None:
@@ -840,7 +844,8 @@ class Session:
         if not self._watched:
             self._withdraw("no supervisor attending: the robot holds", response="withheld")
             return
-        if self.config.require_supervisor and not self._attendance.covers(p.offered_at, self.t):
+        shown = p.offered_at if p.shown_at is None else p.shown_at
+        if self.config.require_supervisor and not self._attendance.covers(shown, self.t):
             self._withdraw(
                 "no supervisor gave a sign of life since the proposal was shown: the robot holds",
                 response="withheld",

@@ -63,6 +63,41 @@ def test_a_stale_or_held_seen_changes_nothing(make_session) -> None:
     assert not events(session, "error")
 
 
+class BeatingSighted(SightedSupervisor):
+    """A sighted supervisor with a counter of signs of life (the tablet's pongs) moved by hand."""
+
+    signs_of_life = 0
+
+
+def test_a_shown_proposal_runs_by_itself_only_on_a_sign_of_life_after_it_was_shown(
+    make_session,
+) -> None:
+    sup = BeatingSighted()
+    session = make_session(supervisor=sup)
+    sup.signs_of_life = 1
+    session.tick()
+    first = events(session, "proposal")[0]["id"]
+    run_for(session, 0.5)
+    sup.signs_of_life += 1  # alive after the proposal, but before the page shows it
+    run_for(session, 0.5)
+    sup.at[session.t] = [Seen(first)]
+    run_for(session, 2.5)  # past the deadline: silent since the page showed it
+    (resp,) = events(session, "response")
+    assert resp["proposal"] == first and resp["response"] == "withheld"
+    assert "sign of life" in resp["reason"] and not events(session, "execute")
+    run_for(session, 0.5)  # a heartbeat brings the next proposal; shown, then another heartbeat
+    sup.signs_of_life += 1
+    run_for(session, 1.5)
+    second = events(session, "proposal")[-1]["id"]
+    assert second != first
+    sup.at[session.t] = [Seen(second)]
+    run_for(session, 1.0)
+    sup.signs_of_life += 1
+    run_for(session, 1.5)
+    (execute,) = events(session, "execute")
+    assert execute["proposal"] == second and execute["source"] == "proposal"
+
+
 def test_without_sight_the_countdown_starts_with_the_proposal(make_session) -> None:
     session = make_session(supervisor=ScriptedSupervisor())
     session.tick()
