@@ -94,7 +94,8 @@ class Ending:
         self.closed = threading.Event()
         """Set when the supervisor closes the session on the tablet: the server may stop."""
         self.answered: dict[str, TlxAnswers] = {}
-        self._form: tuple[str, TlxForm] | None = None
+        self._form: tuple[str, TlxForm, int] | None = None
+        """The open questionnaire: its phase, its form and the browser (panel id) it is open on."""
         self._asked: list[str] = []
         """Phases whose questionnaire is due (oldest first)."""
         self._paused_for: str | None = None
@@ -152,12 +153,16 @@ class Ending:
                         h.close()
                 self._shown[panel.id] = (key, self._draw(panel, panel.id == acting, plots))
         with self._lock:
+            if self._form is not None and acting is not None and self._form[2] != acting:
+                # the seat moved: the questionnaire is the seated supervisor's, not the last one's
+                self._form[1].close()
+                self._form = None
             if self._form is None and self._asked and acting is not None:
                 target = next((p for p in panels if p.id == acting), None)
                 if target is not None:
                     phase = self._asked[0]
                     form = add_tlx_form(target.client.gui, on_submit=self._answer_of(phase))
-                    self._form = (phase, form)
+                    self._form = (phase, form, target.id)
 
     def _draw(self, panel: ClientPanel, acting: bool, plots: PlotData) -> list[Any]:
         gui = panel.client.gui

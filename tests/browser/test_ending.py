@@ -28,7 +28,11 @@ def test_the_questionnaire_is_saved_and_the_summary_stays_until_closed(
         box = sliders.nth(i).bounding_box()
         assert box is not None and box["height"] >= 44
         page.touchscreen.tap(box["x"] + frac * box["width"], box["y"] + box["height"] / 2)
-    page.get_by_text("All six rated").wait_for(timeout=MS)
+        # the next slider once the form counts this one, as a person sees it (the page sends a
+        # slider's new value throttled: a tap on another slider within that time may replace it)
+        left = len(wanted) - 1 - i
+        done = f"Rate every scale: {left} of 6 left" if left else "All six rated"
+        page.get_by_text(done).wait_for(timeout=MS)
     t.shot(page, "tablet-tlx")
     submit.click(timeout=MS)
     saved = wait_until(lambda: t.events("questionnaire"), what="the answers in the log")[0]
@@ -77,6 +81,29 @@ def test_a_page_not_seated_at_the_end_takes_the_seat_on_the_summary_and_answers(
     page.get_by_role("button", name="Close the session").wait_for(timeout=MS)
     assert not t.events("execute")  # the seat after the end lets the robot do nothing
     assert t.errors == []
+
+
+def test_when_the_seat_moves_after_the_end_the_questionnaire_moves_with_it(
+    make_tablet: Any, browser: Any
+) -> None:
+    from sandtray.supervision import Control
+    from supervisor_ui.gui.seat import SEAT_LABEL
+    from tests.browser.conftest import DESKTOP
+
+    t = make_tablet(teach=None)
+    first = t.open(browser)
+    second = t.open(browser, context=DESKTOP)  # an observer
+    t.session.submit(Control("next_round"))
+    first.get_by_text("Rate every scale: 6 of 6 left").wait_for(timeout=MS)
+    summary = second.locator(".mantine-Modal-body")
+    summary.get_by_text("The supervisor closes the session.").wait_for(timeout=MS)
+    assert second.get_by_text("Rate every scale").count() == 0  # only the seated one is asked
+    summary.get_by_role("button", name=SEAT_LABEL).click(timeout=MS)
+    wait_until(lambda: t.supervisor.roles.acting == t.client_of(second), what="the seat")
+    second.get_by_text("Rate every scale: 6 of 6 left").wait_for(timeout=MS)
+    first.get_by_text("Rate every scale").wait_for(state="detached", timeout=MS)
+    first.get_by_text("The supervisor closes the session.").wait_for(timeout=MS)
+    assert not t.events("questionnaire") and t.errors == []
 
 
 def test_rounds_are_told_and_a_withheld_proposal_says_so(make_tablet: Any, browser: Any) -> None:
