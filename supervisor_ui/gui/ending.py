@@ -21,6 +21,7 @@ from sandtray.questionnaire import NAME, TlxAnswers
 from sandtray.supervision import Answers, Command, Control, SessionView
 from supervisor_ui.gui.plots import PlotData, add_plots
 from supervisor_ui.gui.questionnaire import TlxForm, add_tlx_form
+from supervisor_ui.gui.seat import add_seat_button
 
 if TYPE_CHECKING:
     from supervisor_ui.gui.app import ClientPanel
@@ -93,7 +94,8 @@ class Ending:
         self.closed = threading.Event()
         """Set when the supervisor closes the session on the tablet: the server may stop."""
         self.answered: dict[str, TlxAnswers] = {}
-        self._form: tuple[str, TlxForm] | None = None
+        self._form: tuple[str, TlxForm, int] | None = None
+        """The open questionnaire: its phase, its form and the browser (panel id) it is open on."""
         self._asked: list[str] = []
         """Phases whose questionnaire is due (oldest first)."""
         self._paused_for: str | None = None
@@ -151,12 +153,16 @@ class Ending:
                         h.close()
                 self._shown[panel.id] = (key, self._draw(panel, panel.id == acting, plots))
         with self._lock:
+            if self._form is not None and acting is not None and self._form[2] != acting:
+                # the seat moved: the questionnaire is the seated supervisor's, not the last one's
+                self._form[1].close()
+                self._form = None
             if self._form is None and self._asked and acting is not None:
                 target = next((p for p in panels if p.id == acting), None)
                 if target is not None:
                     phase = self._asked[0]
                     form = add_tlx_form(target.client.gui, on_submit=self._answer_of(phase))
-                    self._form = (phase, form)
+                    self._form = (phase, form, target.id)
 
     def _draw(self, panel: ClientPanel, acting: bool, plots: PlotData) -> list[Any]:
         gui = panel.client.gui
@@ -184,7 +190,15 @@ class Ending:
                     + "{height:48px!important;font-size:17px!important}</style>"
                 )
             else:
+                # the summary covers the panel's seat button: a supervisor whose page was not
+                # seated at the end (it reconnected, or was opened late) takes the seat here to
+                # answer and close; the session is over, so the seat lets the robot do nothing
                 gui.add_html("<div>The supervisor closes the session.</div>")
+                seat = add_seat_button(
+                    gui, lambda: panel.app.take_over(panel.id),
+                    hint="Press if you are the supervisor: to answer the questionnaire and close",
+                )  # fmt: skip
+                seat.visible = True
         return [modal]
 
     def _ask_again(self) -> None:

@@ -13,8 +13,11 @@ MS = TIMEOUT_S * 1000
 def test_the_questionnaire_is_saved_and_the_summary_stays_until_closed(
     make_tablet: Any, browser: Any
 ) -> None:
-    t = make_tablet(teach=None, max_duration_s=4.0)
-    page = t.open(browser)
+    from sandtray.supervision import Control
+
+    t = make_tablet(teach=None)
+    page = t.open(browser)  # seated before the end (a page takes seconds to load here)
+    t.session.submit(Control("next_round"))  # the last round's end is the session's
     wait_until(lambda: t.events("session_end"), what="the session to end")
     page.get_by_text("Rate every scale: 6 of 6 left").wait_for(timeout=MS)
     submit = page.get_by_role("button", name="Submit")
@@ -25,7 +28,11 @@ def test_the_questionnaire_is_saved_and_the_summary_stays_until_closed(
         box = sliders.nth(i).bounding_box()
         assert box is not None and box["height"] >= 44
         page.touchscreen.tap(box["x"] + frac * box["width"], box["y"] + box["height"] / 2)
-    page.get_by_text("All six rated").wait_for(timeout=MS)
+        # the next slider once the form counts this one, as a person sees it (the page sends a
+        # slider's new value throttled: a tap on another slider within that time may replace it)
+        left = len(wanted) - 1 - i
+        done = f"Rate every scale: {left} of 6 left" if left else "All six rated"
+        page.get_by_text(done).wait_for(timeout=MS)
     t.shot(page, "tablet-tlx")
     submit.click(timeout=MS)
     saved = wait_until(lambda: t.events("questionnaire"), what="the answers in the log")[0]
@@ -52,6 +59,51 @@ def test_the_questionnaire_is_saved_and_the_summary_stays_until_closed(
     page.get_by_role("button", name="Close the session").click(timeout=MS)
     wait_until(t.app.closed.is_set, what="the session to be closed")
     assert t.errors == []
+
+
+def test_a_page_not_seated_at_the_end_takes_the_seat_on_the_summary_and_answers(
+    make_tablet: Any, browser: Any
+) -> None:
+    from sandtray.supervision import Control
+    from supervisor_ui.gui.seat import SEAT_LABEL
+
+    t = make_tablet(teach=None)
+    page = t.open(browser, seat=False)  # e.g. the tablet reconnected: it lost its seat
+    t.session.submit(Control("next_round"))
+    wait_until(lambda: t.events("session_end"), what="the session to end")
+    summary = page.locator(".mantine-Modal-body")
+    summary.get_by_text("The supervisor closes the session.").wait_for(timeout=MS)
+    assert t.supervisor.roles.acting is None
+    assert page.get_by_text("Rate every scale").count() == 0  # no seat, no questionnaire
+    summary.get_by_role("button", name=SEAT_LABEL).click(timeout=MS)
+    wait_until(lambda: t.supervisor.roles.acting == t.client_of(page), what="the seat")
+    page.get_by_text("Rate every scale: 6 of 6 left").wait_for(timeout=MS)
+    page.get_by_role("button", name="Close the session").wait_for(timeout=MS)
+    assert not t.events("execute")  # the seat after the end lets the robot do nothing
+    assert t.errors == []
+
+
+def test_when_the_seat_moves_after_the_end_the_questionnaire_moves_with_it(
+    make_tablet: Any, browser: Any
+) -> None:
+    from sandtray.supervision import Control
+    from supervisor_ui.gui.seat import SEAT_LABEL
+    from tests.browser.conftest import DESKTOP
+
+    t = make_tablet(teach=None)
+    first = t.open(browser)
+    second = t.open(browser, context=DESKTOP)  # an observer
+    t.session.submit(Control("next_round"))
+    first.get_by_text("Rate every scale: 6 of 6 left").wait_for(timeout=MS)
+    summary = second.locator(".mantine-Modal-body")
+    summary.get_by_text("The supervisor closes the session.").wait_for(timeout=MS)
+    assert second.get_by_text("Rate every scale").count() == 0  # only the seated one is asked
+    summary.get_by_role("button", name=SEAT_LABEL).click(timeout=MS)
+    wait_until(lambda: t.supervisor.roles.acting == t.client_of(second), what="the seat")
+    second.get_by_text("Rate every scale: 6 of 6 left").wait_for(timeout=MS)
+    first.get_by_text("Rate every scale").wait_for(state="detached", timeout=MS)
+    first.get_by_text("The supervisor closes the session.").wait_for(timeout=MS)
+    assert not t.events("questionnaire") and t.errors == []
 
 
 def test_rounds_are_told_and_a_withheld_proposal_says_so(make_tablet: Any, browser: Any) -> None:
