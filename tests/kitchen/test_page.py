@@ -78,3 +78,33 @@ def test_only_the_teaching_browser_teaches_and_nobody_means_sophie_holds() -> No
     finally:
         app.stop()
     assert INITIAL_STATE.progress == 0
+
+
+def test_the_kitchen_page_has_the_tablets_door() -> None:
+    """A foreign web page, or a raw client without an Origin, gets no websocket to the kitchen's
+    page (and so no seat); the page's own origin does."""
+    import viser
+    from websockets.exceptions import InvalidStatus
+    from websockets.sync.client import connect
+
+    app = KitchenApp(BrowserTeacher(), method="sparc", port=0)
+    try:
+        port = app.port
+
+        def attempt(origin: str | None) -> Any:
+            headers = {} if origin is None else {"Origin": origin}
+            try:
+                with connect(
+                    f"ws://127.0.0.1:{port}/", subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
+                    additional_headers=headers, origin=None, open_timeout=10,
+                ):  # fmt: skip
+                    return "open"
+            except InvalidStatus as e:
+                return e.response.status_code
+
+        assert attempt("http://evil.example") == 403
+        assert attempt(None) == 403
+        assert attempt(f"http://127.0.0.1:{port}") == "open"
+        assert app.door.refused and not app.teacher.attending
+    finally:
+        app.stop()
