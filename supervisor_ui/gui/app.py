@@ -22,7 +22,6 @@ from __future__ import annotations
 import itertools
 import math
 import re
-import secrets
 import threading
 import time
 import traceback
@@ -39,7 +38,6 @@ import viser.uplot
 from viser._messages import HotkeyKey
 
 from sandtray.actions import sentence_of
-from sandtray.api.access import check_token, is_loopback
 from sandtray.foodweb import FoodWeb
 from sandtray.supervision import (
     CONDITIONS,
@@ -73,7 +71,7 @@ from supervisor_ui.gui.controls import (
     too_late,
     window_label,
 )
-from supervisor_ui.gui.door import Door, guarded
+from supervisor_ui.gui.door import page_url, served_behind_door
 from supervisor_ui.gui.ending import Ending
 from supervisor_ui.gui.layout import DESKTOP_PANEL_PX, Layout, board_band, layout_for
 from supervisor_ui.gui.plots import add_plots
@@ -418,13 +416,8 @@ class TabletApp:
         self.supervisor.ready = self._acting_page_ready
         self.supervisor.confirms_sight = True
         self.radii = {i.name: i.radius for i in web.items}
-        if token is None and not is_loopback(host):
-            token = secrets.token_urlsafe(18)
-        self.door = Door(host, check_token(token))
-        """Token, Host and Origin checks on every request to the tablet's port."""
-        self.server = guarded(
-            self.door, lambda: viser.ViserServer(host=host, port=port, verbose=False)
-        )
+        # token, Host and Origin checked on every request to this port
+        self.door, self.server = served_behind_door(host, port, token)
         self.pulse = Pulse(lambda: self.supervisor.roles.acting)
         self.pulse.attach(self.server)
         self.supervisor.pulse = self.pulse
@@ -483,9 +476,7 @@ class TabletApp:
 
     @property
     def url(self) -> str:
-        host = self.server.get_host()
-        shown = "localhost" if host in ("127.0.0.1", "::1", "localhost") else host
-        return self.door.url(f"http://{shown}:{self.port}")
+        return page_url(self.door, self.server)
 
     def start(self) -> None:
         if self._thread is None:

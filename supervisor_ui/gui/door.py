@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import secrets
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -35,10 +36,17 @@ from http import HTTPStatus
 from typing import Any, TypeVar
 from urllib.parse import parse_qs, urlsplit
 
+import viser
 import websockets.asyncio.server as ws_server
 from websockets.http11 import Request, Response
 
-from sandtray.api.access import host_header_is_loopback, token_matches, token_of
+from sandtray.api.access import (
+    check_token,
+    host_header_is_loopback,
+    is_loopback,
+    token_matches,
+    token_of,
+)
 from supervisor_ui.gui.pulse import note_connection
 
 logger = logging.getLogger("sandtray.tablet")
@@ -191,3 +199,20 @@ def guarded(door: Door, build: Callable[[], T]) -> T:
             "the tablet cannot check tokens and origins with this viser version, so it does not start"
         )
     return built
+
+
+def served_behind_door(host: str, port: int, token: str | None) -> tuple[Door, viser.ViserServer]:
+    """A viser server on ``host:port`` with a :class:`Door` in front: the tablet's and every other
+    page's way to serve (off loopback a token is made when none is given, so the printed URL is
+    the only way in)."""
+    if token is None and not is_loopback(host):
+        token = secrets.token_urlsafe(18)
+    door = Door(host, check_token(token))
+    return door, guarded(door, lambda: viser.ViserServer(host=host, port=port, verbose=False))
+
+
+def page_url(door: Door, server: viser.ViserServer) -> str:
+    """The URL to print for a page served by ``served_behind_door`` (with its token, if any)."""
+    host = server.get_host()
+    shown = "localhost" if host in ("127.0.0.1", "::1", "localhost") else host
+    return door.url(f"http://{shown}:{server.get_port()}")

@@ -10,7 +10,6 @@ the seat button (the tablet's :class:`~supervisor_ui.gui.controls.Roles` and
 from __future__ import annotations
 
 import queue
-import secrets
 import threading
 import time
 import traceback
@@ -23,14 +22,13 @@ import numpy as np
 import viser
 
 from kitchen.session import Input, KitchenView, Ready, Reward, StopTest, Tap
-from sandtray.api.access import check_token, is_loopback
 from sandtray.questionnaire import NAME as TLX_NAME
 from sandtray.questionnaire import TlxAnswers
 from sandtray.supervision import Answers
 from supervisor_ui.gui import panels as tablet_panels
 from supervisor_ui.gui.board import Pusher
 from supervisor_ui.gui.controls import Roles
-from supervisor_ui.gui.door import Door, guarded
+from supervisor_ui.gui.door import page_url, served_behind_door
 from supervisor_ui.gui.questionnaire import TlxForm, add_tlx_form
 from supervisor_ui.gui.seat import add_seat_button
 from supervisor_ui.kitchen import panels
@@ -203,13 +201,8 @@ class KitchenApp:
         self.method = method
         self.action_s = action_s
         self.fps = fps
-        if token is None and not is_loopback(host):
-            token = secrets.token_urlsafe(18)
-        self.door = Door(host, check_token(token))
-        """Token, Host and Origin checks on every request to the page's port, as the tablet's."""
-        self.server = guarded(
-            self.door, lambda: viser.ViserServer(host=host, port=port, verbose=False)
-        )
+        # token, Host and Origin checked on every request to this port
+        self.door, self.server = served_behind_door(host, port, token)
         self.server.gui.configure_theme(
             show_logo=False, show_share_button=False, brand_color=(255, 140, 0)
         )
@@ -236,9 +229,7 @@ class KitchenApp:
 
     @property
     def url(self) -> str:
-        host = self.server.get_host()
-        shown = "localhost" if host in ("127.0.0.1", "::1", "localhost") else host
-        return self.door.url(f"http://{shown}:{self.port}")
+        return page_url(self.door, self.server)
 
     def start(self) -> None:
         if self._thread is None:
