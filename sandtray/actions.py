@@ -10,25 +10,76 @@ import math
 from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
 
+MoveKind = Literal["move_to", "move_close", "move_away"]
 ActionKind = Literal[
-    "draw_attention",
-    "move_to",
-    "move_close",
-    "move_away",
-    "congratulate",
-    "encourage",
-    "remind_rules",
-    "wait",
+    "draw_attention", MoveKind, "congratulate", "encourage", "remind_rules", "wait"
 ]
-MOVE_KINDS: tuple[str, ...] = ("move_to", "move_close", "move_away")
+MOVE_KINDS: tuple[MoveKind, ...] = get_args(MoveKind)
 SPEECH_KINDS: tuple[str, ...] = ("congratulate", "encourage", "remind_rules")
-HINT_KINDS: tuple[str, ...] = ("move_to", "move_close", "move_away", "draw_attention")
+HINT_KINDS: tuple[str, ...] = (*MOVE_KINDS, "draw_attention")
+ACTION_KINDS: tuple[str, ...] = get_args(ActionKind)
+#: How many items a key of each kind names (``draw_attention:ITEM``, ``move_to:ANIMAL:ITEM``).
+ITEMS_OF_KIND: dict[str, int] = {
+    k: 2 if k in MOVE_KINDS else int(k == "draw_attention") for k in ACTION_KINDS
+}
+#: What action keys look like, for error messages.
+KEY_FORMS = (
+    "'draw_attention:ITEM', 'move_to|move_close|move_away:ANIMAL:ITEM', 'congratulate', "
+    "'encourage', 'remind_rules', 'wait'"
+)
+
+
+@dataclass(frozen=True)
+class ActionKey:
+    """The stable text id of an action (``"move_close:eagle:mouse"``), taken apart.
+
+    The one place that knows how a key is written: everything that reads a key's kind or items
+    (supervisors, the tablet, the evaluation) uses :meth:`parse`, everything that makes one uses
+    :func:`format_action_key` (or ``str()`` of a key)."""
+
+    kind: str
+    subject: str | None = None
+    """The item the action is about (the moved animal, the item to look at)."""
+    target: str | None = None
+    """The item a move is relative to."""
+
+    @classmethod
+    def parse(cls, key: str) -> ActionKey:
+        """A key taken apart, or a one-line ValueError naming the allowed forms."""
+        kind, *items = str(key).split(":")
+        n = ITEMS_OF_KIND.get(kind)
+        if n is None or len(items) != n or not all(items):
+            raise ValueError(f"unknown action {key!r}; actions are {KEY_FORMS}")
+        return cls(kind, *items)
+
+    def __str__(self) -> str:
+        return format_action_key(self.kind, self.subject, self.target)
+
+    @property
+    def items(self) -> tuple[str, ...]:
+        return tuple(i for i in (self.subject, self.target) if i is not None)
+
+    @property
+    def is_move(self) -> bool:
+        return self.kind in MOVE_KINDS
+
+
+def format_action_key(kind: str, subject: str | None = None, target: str | None = None) -> str:
+    """The key of an action: its kind and items joined by ``:`` (``move_close:eagle:mouse``)."""
+    return ":".join(x for x in (kind, subject, target) if x)
+
+
+def parse_action_key(key: str) -> ActionKey:
+    """:meth:`ActionKey.parse`."""
+    return ActionKey.parse(key)
+
+
 #: The families a teacher judges differently, and the evaluation reports acceptance by.
 FAMILY_OF_KIND: dict[str, str] = {
     **dict.fromkeys(HINT_KINDS, "hints"),
@@ -152,12 +203,11 @@ _SENTENCES: dict[str, str] = {
 def sentence_of(key: str) -> str:
     """The sentence of an action key (``move_close:eagle:mouse`` -> "Move the eagle close to the
     mouse"), without a catalogue: user interfaces only hold keys. An unknown key is returned as is."""
-    kind, *items = key.split(":")
-    template = _SENTENCES.get(kind)
-    if template is None or len(items) != template.count("{"):
+    try:
+        k = ActionKey.parse(key)
+    except ValueError:
         return key
-    s, t = (_label(i) for i in [*items, None, None][:2])
-    return template.format(s=s, t=t)
+    return _SENTENCES[k.kind].format(s=_label(k.subject), t=_label(k.target))
 
 
 def _label(name: str | None) -> str:
@@ -182,7 +232,7 @@ class ActionCatalogue:
             specs += [(kind, a, t) for a in web.animals for t in web.names if t != a]
         specs += [(k, None, None) for k in (*SPEECH_KINDS, "wait")]
         self.actions: tuple[RobotAction, ...] = tuple(
-            RobotAction(i, ":".join(x for x in (k, s, t) if x), k, s, t, dur[k])
+            RobotAction(i, format_action_key(k, s, t), k, s, t, dur[k])
             for i, (k, s, t) in enumerate(specs)
         )
         self._by_key = {a.key: a for a in self.actions}
@@ -207,13 +257,12 @@ class ActionCatalogue:
             return self._by_key[key]
         except KeyError:
             raise KeyError(
-                f"unknown action {key!r}; actions are 'draw_attention:ITEM', "
-                "'move_to|move_close|move_away:ANIMAL:ITEM', 'congratulate', 'encourage', "
-                f"'remind_rules', 'wait' with items from: {', '.join(self.web.names)}"
+                f"unknown action {key!r}; actions are {KEY_FORMS} with items from: "
+                f"{', '.join(self.web.names)}"
             ) from None
 
     def find(self, kind: str, subject: str | None = None, target: str | None = None) -> RobotAction:
-        return self.get(":".join(x for x in (kind, subject, target) if x))
+        return self.get(format_action_key(kind, subject, target))
 
     def involving(self, items: Iterable[str]) -> np.ndarray:
         """Bool per action: does it involve any of these items (e.g. the dead animals)."""

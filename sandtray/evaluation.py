@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sandtray.actions import FAMILIES, FAMILY_OF_KIND
+from sandtray.actions import FAMILIES, FAMILY_OF_KIND, ActionKey
 from sandtray.eventlog import EventLog
 from sandtray.metrics import ACCEPTED, summarise
 from scenarios.catalog import load_scenario
@@ -108,7 +108,7 @@ def round_figures(
             continue
         kind = ev["type"]
         if kind == "proposal":
-            fam = FAMILY_OF_KIND[str(ev["action"]).split(":")[0]]
+            fam = FAMILY_OF_KIND[ActionKey.parse(ev["action"]).kind]
             family_of[int(ev["id"])] = fam
             r[f"{fam}_proposals"] += 1
             verdict = (verdicts or {}).get(int(ev["id"]))

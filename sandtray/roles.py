@@ -36,6 +36,7 @@ from sandtray.actions import (
     DISTANCE_AWAY,
     GAP_CLOSE,
     ActionCatalogue,
+    ActionKey,
     ActionKind,
     RobotAction,
 )
@@ -183,7 +184,8 @@ class RoleContext:
         if kind == "round_start":
             self.reset()
         elif kind == "execute":
-            fam, *items = str(event["action"]).split(":")
+            key = ActionKey.parse(event["action"])
+            fam, items = key.kind, key.items
             if fam == "wait":
                 return
             self.family_t[FAMILIES.index(fam)] = t

@@ -11,6 +11,9 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
+from sandtray.actions import ActionKey
+from sandtray.plain import LOCAL, from_json
+
 Response = Literal["cancel", "skip", "do_it", "remove"]
 Condition = Literal["passive", "supervised", "autonomous"]
 RESPONSES: tuple[str, ...] = ("cancel", "skip", "do_it", "remove")
@@ -154,36 +157,25 @@ class ProposalView:
     offered_at: float
     deadline: float | None
     """Round time at which it executes by itself (None: never, or its countdown was stopped)."""
-    features: tuple[str, ...] = ()
+    # The rest stays off the wire's view (a remote client has it from the ``proposal`` event).
+    features: tuple[str, ...] = field(default=(), metadata=LOCAL)
     """The names of the dimensions of the partial state it rests on (what a supervisor can mark)."""
-    awaits_sight: bool = False
+    awaits_sight: bool = field(default=False, metadata=LOCAL)
     """Its countdown starts when the supervisor's page shows it (:class:`Seen`)."""
-    window_start: float | None = None
+    window_start: float | None = field(default=None, metadata=LOCAL)
     """Round time its countdown (re)started (None: ``offered_at``)."""
 
     @property
     def is_move(self) -> bool:
-        return self.action.split(":")[0] in ("move_to", "move_close", "move_away")
+        return ActionKey.parse(self.action).is_move
 
     @classmethod
     def from_event(cls, event: Mapping[str, Any]) -> ProposalView:
-        """The proposal as its ``proposal`` event describes it (clients that follow the log)."""
-        parts = str(event["action"]).split(":")
-        dest = event.get("destination")
-        return cls(
-            id=int(event["id"]),
-            action=str(event["action"]),
-            sentence=str(event["sentence"]),
-            subject=parts[1] if len(parts) > 1 else None,
-            target=parts[2] if len(parts) > 2 else None,
-            destination=None if dest is None else (float(dest[0]), float(dest[1])),
-            highlights=tuple(event.get("highlights", ())),
-            similarity=float(event.get("similarity", 0.0)),
-            expected_reward=float(event.get("expected_reward", 0.0)),
-            offered_at=float(event["t"]),
-            deadline=None if event.get("deadline") is None else float(event["deadline"]),
-            features=tuple(event.get("features", ())),
-            awaits_sight=bool(event.get("awaits_sight", False)),
+        """The proposal as its ``proposal`` event describes it (clients that follow the log): the
+        event names the fields alike, but for ``t`` (when it was offered) and the action's items."""
+        key = ActionKey.parse(event["action"])
+        return from_json(
+            cls, event, subject=key.subject, target=key.target, offered_at=float(event["t"])
         )
 
 
@@ -209,8 +201,8 @@ class SessionView:
     robot_busy_until: float
     child_gaze: str
     last_child_touch: tuple[str, float] | None
-    recent: Sequence[Mapping[str, Any]] = field(default_factory=tuple)
-    """The newest events (at most 50, newest last)."""
+    recent: Sequence[Mapping[str, Any]] = field(default_factory=tuple, metadata=LOCAL)
+    """The newest events (at most 50, newest last; not on the wire: clients have the events)."""
 
 
 class Supervisor(Protocol):

@@ -23,7 +23,7 @@ from pydantic import (
     model_validator,
 )
 
-from sandtray.actions import MOVE_KINDS, SPEECH_KINDS
+from sandtray.actions import ACTION_KINDS
 from sandtray.features import GAZE
 from sandtray.modes import DEFAULT_MODE, LearnerMode, learner_mode
 from supervisor_ui.bot import check_profile
@@ -37,7 +37,7 @@ MAX_SESSION_S = 24 * 3600.0
 """The longest a whole session may last: ``rounds.count`` x ``rounds.max_duration_s``."""
 LARGE = 1e4
 """Upper bound of rates, factors and windows: beyond it a number means nothing in a game of minutes."""
-RESERVED_NAMES = frozenset({GAZE, "draw_attention", *MOVE_KINDS, *SPEECH_KINDS, "wait"})
+RESERVED_NAMES = frozenset({GAZE, *ACTION_KINDS})
 """Names an item cannot have: the gaze pseudo-item of masks, and the action kinds of action keys."""
 MAX_NAME = 40
 

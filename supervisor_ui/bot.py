@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from sandtray.actions import ActionKey, format_action_key
 from sandtray.foodweb import FoodWeb
 from sandtray.supervision import Command, ProposalView, Respond, Select, Selecting, SessionView
 from supervisor_ui.teachers import TEACHERS
@@ -140,12 +141,10 @@ class SupervisorBot:
         elif kind in ("robot_done", "robot_failed", "robot_interrupted"):
             self._robot_idle_since = t
         elif kind == "execute":
-            action = str(event["action"])
-            head = action.split(":")[0]
-            self._last_said[head] = t
-            parts = action.split(":")
-            if head in ("move_to", "move_close", "draw_attention") and len(parts) > 1:
-                self._helped[parts[1]] = t
+            key = ActionKey.parse(event["action"])
+            self._last_said[key.kind] = t
+            if key.kind in ("move_to", "move_close", "draw_attention") and key.subject:
+                self._helped[key.subject] = t
 
     def poll(self, view: SessionView) -> Sequence[Command]:
         out: list[Command] = []
@@ -178,7 +177,7 @@ class SupervisorBot:
             animal = hungry[0]
             food = self._teaching_food(view, animal)
             if food is not None:
-                return Wish(f"move_close:{animal}:{food}", (animal, food))
+                return Wish(format_action_key("move_close", animal, food), (animal, food))
         if (
             t - self._child_last >= pr.idle_s
             and t - self._last_said.get("encourage", -math.inf) >= pr.encourage_cooldown_s
@@ -189,8 +188,8 @@ class SupervisorBot:
     def is_right(self, view: SessionView, action: str) -> bool | None:
         """True: right now. None: sensible but not now. False: wrong."""
         pr, t = self.profile, view.t
-        parts = action.split(":")
-        head = parts[0]
+        key = ActionKey.parse(action)
+        head, animal, target = key.kind, key.subject or "", key.target or ""
         if head == "remind_rules":
             return self._due("remind_rules", self._last_fail, t)
         if head == "congratulate":
@@ -200,18 +199,16 @@ class SupervisorBot:
                 return True
             return None
         if head in ("move_to", "move_close", "draw_attention"):
-            animal = parts[1]
             if animal not in view.animals or animal not in view.alive:
                 return False
-            if head != "draw_attention":
-                target = parts[2]
-                if target not in view.alive or not self.web.can_eat(animal, target):
-                    return False
+            if head != "draw_attention" and (
+                target not in view.alive or not self.web.can_eat(animal, target)
+            ):
+                return False
             hungry = view.energies[animal] < pr.hungry_below + 0.1
             recently_helped = t - self._helped.get(animal, -math.inf) < pr.help_cooldown_s / 2
             return True if hungry and not recently_helped else None
         if head == "move_away":
-            animal, target = parts[1], parts[2]
             threatened = target in view.animals and self.web.can_eat(target, animal)
             return None if threatened else False
         return False
@@ -310,7 +307,7 @@ class SupervisorBot:
         )
 
     def _need_stamp(self, wish: Wish) -> float:
-        head = wish.action.split(":")[0]
+        head = ActionKey.parse(wish.action).kind
         if head == "remind_rules" and self._last_fail is not None:
             return self._last_fail[0]
         if head == "congratulate" and self._last_feed is not None:

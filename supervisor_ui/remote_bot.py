@@ -24,7 +24,7 @@ from websockets.sync.connection import Connection
 
 from sandtray.api.protocol import view_from_wire
 from sandtray.replay import game_from_start
-from sandtray.supervision import Command, Control, Respond, Select, Selecting
+from sandtray.supervision import Command, Control, Respond, Select, Selecting, Undo
 from supervisor_ui.bot import PROFILES, make_bot
 from supervisor_ui.verdicts import Teacher
 
@@ -44,6 +44,8 @@ def command_message(cmd: Command) -> dict[str, Any]:
         }
     if isinstance(cmd, Control):
         return {"v": 1, "type": "control", "name": cmd.name, "value": cmd.value}
+    if isinstance(cmd, Undo):
+        return {"v": 1, "type": "undo", "action": cmd.action}
     raise TypeError(f"not a supervisor command: {cmd!r}")
 
 

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from sandtray.actions import HINT_KINDS
+from sandtray.actions import HINT_KINDS, ActionKey, format_action_key
 from sandtray.foodweb import FoodWeb
 from sandtray.supervision import Command, ProposalView, Respond, Select, Selecting, SessionView
 from supervisor_ui.verdicts import Verdict
@@ -138,11 +138,11 @@ class Classroom:
         elif kind in ("robot_done", "robot_failed", "robot_interrupted"):
             self.robot_idle_since = t
         elif kind == "execute" and event["action"] != "wait":
-            head, *items = str(event["action"]).split(":")
-            self.said[head] = t
+            key = ActionKey.parse(event["action"])
+            self.said[key.kind] = t
             self.spoke = t
-            if head in HINT_KINDS and items:
-                self.hinted[items[0]] = t
+            if key.kind in HINT_KINDS and key.subject:
+                self.hinted[key.subject] = t
 
     # ------------------------------------------------------------------- facts a judgement uses
     def last_feed(self) -> tuple[float, str, str, bool] | None:
@@ -236,7 +236,8 @@ class TeacherBot:
             if isinstance(cmd, Select):
                 self._composing = False
                 if any(
-                    i in view.animals and i not in view.alive for i in cmd.action.split(":")[1:]
+                    i in view.animals and i not in view.alive
+                    for i in ActionKey.parse(cmd.action).items
                 ):
                     out.append(Selecting(False))  # the animal died meanwhile
                     continue
@@ -307,8 +308,8 @@ class TeacherBot:
 
 
 def _parts(action: str) -> tuple[str, str | None, str | None]:
-    head, *items = action.split(":")
-    return head, (items[0] if items else None), (items[1] if len(items) > 1 else None)
+    key = ActionKey.parse(action)
+    return key.kind, key.subject, key.target
 
 
 class Hinter(TeacherBot):
@@ -404,8 +405,14 @@ class Hinter(TeacherBot):
             if food is None:
                 continue
             if room.gap(view, animal, food) > 0.15:
-                return Need(f"move_close:{animal}:{food}", (animal, food), room.hint_stamp(animal))
-            return Need(f"draw_attention:{animal}", (animal,), room.hint_stamp(animal))
+                return Need(
+                    format_action_key("move_close", animal, food),
+                    (animal, food),
+                    room.hint_stamp(animal),
+                )
+            return Need(
+                format_action_key("draw_attention", animal), (animal,), room.hint_stamp(animal)
+            )
         if t - room.child_last >= 12.0 and room.since(room.said.get("encourage"), t) >= 20.0:
             return Need("encourage", (), stamp=room.child_last)
         return None
@@ -517,7 +524,11 @@ class Strict(TeacherBot):
             ]
             if foods:
                 food = min(foods, key=lambda f: room.gap(view, animal, f))
-                return Need(f"move_to:{animal}:{food}", (animal, food), room.hint_stamp(animal))
+                return Need(
+                    format_action_key("move_to", animal, food),
+                    (animal, food),
+                    room.hint_stamp(animal),
+                )
         return None
 
 
@@ -603,7 +614,11 @@ class Slow(TeacherBot):
         for animal in hungry:
             food = room.food_to_show(view, animal)
             if food is not None:
-                return Need(f"move_close:{animal}:{food}", (animal, food), room.hint_stamp(animal))
+                return Need(
+                    format_action_key("move_close", animal, food),
+                    (animal, food),
+                    room.hint_stamp(animal),
+                )
         if t - room.child_last >= 20.0:
             return Need("encourage", (), stamp=room.child_last)
         return None
@@ -690,7 +705,11 @@ class Patient(TeacherBot):
             key=lambda a: view.energies[a],
         )
         if hungry:
-            return Need(f"draw_attention:{hungry[0]}", (hungry[0],), room.hint_stamp(hungry[0]))
+            return Need(
+                format_action_key("draw_attention", hungry[0]),
+                (hungry[0],),
+                room.hint_stamp(hungry[0]),
+            )
         if idle >= 15.0:
             return Need("encourage", (), stamp=room.child_last)
         return None

@@ -14,11 +14,20 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping, Sequence
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    TypeAdapter,
+    ValidationError,
+    create_model,
+    field_validator,
+)
 
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH
+from sandtray.plain import from_json, json_fields, json_type, to_json
 from sandtray.supervision import ProposalView, SessionView
 
 PROTOCOL_VERSION = 1
@@ -108,6 +117,15 @@ class SelectMsg(_ClientMessage):
     """The items the decision rests on (board items or ``gaze``)."""
 
 
+class UndoMsg(_ClientMessage):
+    """Take back your last ``select`` within 5 s of game time: the robot stops (or never starts)
+    it, the rating it taught is forgotten, and the log records an ``undo`` event."""
+
+    type: Literal["undo"] = "undo"
+    action: Annotated[str, Field(min_length=1, max_length=100)]
+    """The action key of that ``select`` (an undo of anything else is refused)."""
+
+
 class SelectingMsg(_ClientMessage):
     """The supervisor started (or stopped) composing an action of their own."""
 
@@ -154,7 +172,9 @@ class RobotReportMsg(_ClientMessage):
     """Why it failed ("arm blocked")."""
 
 
-Command = Annotated[RespondMsg | SelectMsg | SelectingMsg | ControlMsg, Field(discriminator="type")]
+Command = Annotated[
+    RespondMsg | SelectMsg | UndoMsg | SelectingMsg | ControlMsg, Field(discriminator="type")
+]
 
 
 class Ack(_ClientMessage):
@@ -170,6 +190,7 @@ ClientMessage = Annotated[
     | Heartbeat
     | RespondMsg
     | SelectMsg
+    | UndoMsg
     | SelectingMsg
     | ControlMsg
     | ChildMoveMsg
@@ -182,6 +203,7 @@ CLIENT_TYPES: tuple[str, ...] = (
     "heartbeat",
     "respond",
     "select",
+    "undo",
     "selecting",
     "control",
     "child_move",
@@ -191,7 +213,7 @@ CLIENT_TYPES: tuple[str, ...] = (
 
 #: What each role may send after its hello.
 ROLE_MESSAGES: dict[str, tuple[str, ...]] = {
-    "supervisor": ("heartbeat", "respond", "select", "selecting", "control", "ack"),
+    "supervisor": ("heartbeat", "respond", "select", "undo", "selecting", "control", "ack"),
     "observer": ("heartbeat",),
     "child": ("heartbeat", "child_move"),
     "robot": ("heartbeat", "robot_report"),
@@ -204,6 +226,7 @@ MAX_BYTES: dict[str, int] = {
     "heartbeat": 512,
     "respond": 512,
     "select": 4096,
+    "undo": 512,
     "selecting": 512,
     "control": 1024,
     "child_move": 512,
@@ -218,48 +241,30 @@ ROLE_MAX_BYTES: dict[str, int] = {
 
 
 # ====================================================================================== server -> client
-class ProposalModel(BaseModel):
-    """The proposal on screen, as in a view."""
-
-    model_config = ConfigDict(extra="forbid")
-
-    id: int
-    action: str
-    sentence: str
-    subject: str | None
-    target: str | None
-    destination: tuple[float, float] | None
-    highlights: list[str]
-    similarity: float
-    expected_reward: float
-    offered_at: float
-    deadline: float | None
-    """Round time at which it executes by itself (null: never)."""
+def _view_model(cls: type, name: str, doc: str, models: Mapping[type, Any]) -> Any:
+    """A wire model of a view dataclass: its fields (but the local ones) with their JSON types."""
+    fields: dict[str, Any] = {n: (json_type(tp, models), ...) for n, tp in json_fields(cls).items()}
+    return create_model(
+        name, __config__=ConfigDict(extra="forbid"), __doc__=doc, __module__=__name__, **fields
+    )
 
 
-class ViewModel(BaseModel):
-    """The session as it is at one tick (the same fields an in-process supervisor sees)."""
+if TYPE_CHECKING:  # the models are made from the dataclasses below; for the type checker:
 
-    model_config = ConfigDict(extra="forbid")
+    class ProposalModel(BaseModel): ...
 
-    t: float
-    """Round time, seconds."""
-    round: int
-    rounds: int
-    condition: str
-    window_s: float | None
-    paused: bool
-    over: bool
-    points: float
-    positions: dict[str, tuple[float, float]]
-    energies: dict[str, float]
-    alive: list[str]
-    animals: list[str]
-    proposal: ProposalModel | None
-    robot_action: str | None
-    robot_busy_until: float
-    child_gaze: str
-    last_child_touch: tuple[str, float] | None
+    class ViewModel(BaseModel): ...
+
+else:
+    ProposalModel = _view_model(
+        ProposalView, "ProposalModel", "The proposal on screen, as in a view.", {}
+    )
+    ViewModel = _view_model(
+        SessionView,
+        "ViewModel",
+        "The session as it is at one tick (the same fields an in-process supervisor sees).",
+        {ProposalView: ProposalModel},
+    )
 
 
 class Limits(BaseModel):
@@ -398,82 +403,12 @@ SERVER_ADAPTER: TypeAdapter[Any] = TypeAdapter(ServerMessage)
 def view_to_wire(view: SessionView) -> dict[str, Any]:
     """A :class:`SessionView` as the ``view`` of a message (``recent`` stays out: clients have the
     events themselves). Exact: JSON numbers round-trip Python floats."""
-    p = view.proposal
-    return {
-        "t": view.t,
-        "round": view.round,
-        "rounds": view.rounds,
-        "condition": view.condition,
-        "window_s": view.window_s,
-        "paused": view.paused,
-        "over": view.over,
-        "points": view.points,
-        "positions": {n: list(xy) for n, xy in view.positions.items()},
-        "energies": dict(view.energies),
-        "alive": sorted(view.alive),
-        "animals": list(view.animals),
-        "proposal": None
-        if p is None
-        else {
-            "id": p.id,
-            "action": p.action,
-            "sentence": p.sentence,
-            "subject": p.subject,
-            "target": p.target,
-            "destination": None if p.destination is None else list(p.destination),
-            "highlights": list(p.highlights),
-            "similarity": p.similarity,
-            "expected_reward": p.expected_reward,
-            "offered_at": p.offered_at,
-            "deadline": p.deadline,
-        },
-        "robot_action": view.robot_action,
-        "robot_busy_until": view.robot_busy_until,
-        "child_gaze": view.child_gaze,
-        "last_child_touch": None if view.last_child_touch is None else list(view.last_child_touch),
-    }
+    return to_json(view)
 
 
 def view_from_wire(data: dict[str, Any], recent: Sequence[Mapping[str, Any]] = ()) -> SessionView:
     """The inverse of :func:`view_to_wire`: what a remote supervisor hands to its own logic."""
-    p = data["proposal"]
-    proposal = None
-    if p is not None:
-        dest = p["destination"]
-        proposal = ProposalView(
-            id=p["id"],
-            action=p["action"],
-            sentence=p["sentence"],
-            subject=p["subject"],
-            target=p["target"],
-            destination=None if dest is None else (dest[0], dest[1]),
-            highlights=tuple(p["highlights"]),
-            similarity=p["similarity"],
-            expected_reward=p["expected_reward"],
-            offered_at=p["offered_at"],
-            deadline=p["deadline"],
-        )
-    touch = data["last_child_touch"]
-    return SessionView(
-        t=data["t"],
-        round=data["round"],
-        rounds=data["rounds"],
-        condition=data["condition"],
-        window_s=data["window_s"],
-        paused=data["paused"],
-        over=data["over"],
-        points=data["points"],
-        positions={n: (xy[0], xy[1]) for n, xy in data["positions"].items()},
-        energies=dict(data["energies"]),
-        alive=frozenset(data["alive"]),
-        animals=tuple(data["animals"]),
-        proposal=proposal,
-        robot_action=data["robot_action"],
-        robot_busy_until=data["robot_busy_until"],
-        child_gaze=data["child_gaze"],
-        last_child_touch=None if touch is None else (touch[0], touch[1]),
-        recent=tuple(recent),
-    )
+    return from_json(SessionView, data, recent=tuple(recent))
 
 
 # ====================================================================================== close codes

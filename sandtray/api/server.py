@@ -35,6 +35,7 @@ from websockets.asyncio.server import Server, ServerConnection, serve
 from websockets.exceptions import ConnectionClosed
 from websockets.http11 import Request, Response
 
+from sandtray.actions import RobotAction
 from sandtray.api import protocol as P
 from sandtray.api.access import (
     check_token,
@@ -56,6 +57,7 @@ from sandtray.supervision import (
     Select,
     Selecting,
     SessionView,
+    Undo,
 )
 
 logger = logging.getLogger("sandtray.api")
@@ -780,10 +782,7 @@ class ApiServer:
                 )
             return Respond(msg.proposal, msg.response, tuple(msg.marked))
         if isinstance(msg, P.SelectMsg):
-            try:
-                action = self.catalogue.get(msg.action)
-            except KeyError as e:
-                raise P.ProtocolError("unknown_action", str(e).strip("'\"")) from None
+            action = self._action(msg.action)
             unknown = [i for i in msg.items if i not in self.highlightable]
             if unknown:
                 raise P.ProtocolError(
@@ -802,6 +801,8 @@ class ApiServer:
                     "the robot is passive in this condition; switch to supervised to command it",
                 )
             return Select(action.key, tuple(msg.items))
+        if isinstance(msg, P.UndoMsg):
+            return Undo(self._action(msg.action).key)
         if isinstance(msg, P.SelectingMsg):
             return Selecting(msg.active, hold_proposal=msg.hold_proposal)
         if isinstance(msg, P.ControlMsg):
@@ -815,6 +816,12 @@ class ApiServer:
                 raise P.ProtocolError("dead_animal", f"the {msg.animal} is dead and cannot move")
             return ChildTouch(msg.animal, msg.x, msg.y)
         raise P.ProtocolError("not_allowed", f"{msg.type} is not a command")
+
+    def _action(self, key: str) -> RobotAction:
+        try:
+            return self.catalogue.get(key)
+        except KeyError as e:
+            raise P.ProtocolError("unknown_action", str(e).strip("'\"")) from None
 
     def _control(self, msg: P.ControlMsg) -> Control:
         name, value = msg.name, msg.value

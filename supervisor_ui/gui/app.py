@@ -37,7 +37,7 @@ import viser
 import viser.uplot
 from viser._messages import HotkeyKey
 
-from sandtray.actions import sentence_of
+from sandtray.actions import HINT_KINDS, ActionKey, MoveKind, sentence_of
 from sandtray.foodweb import FoodWeb
 from sandtray.supervision import (
     CONDITIONS,
@@ -60,11 +60,10 @@ from supervisor_ui.gui.board import (
     nearest_item,
 )
 from supervisor_ui.gui.controls import (
-    MOVE_KINDS,
+    MOVE_MENU,
     PLAIN_ACTIONS,
     WINDOW_CHOICES,
     Feedback,
-    MoveKind,
     Outcome,
     TabletControls,
     control,
@@ -158,7 +157,7 @@ class ClientPanel:
             self.hint = gui.add_html("")
             self.move_kind = gui.add_dropdown(
                 "Move",
-                tuple(MOVE_LABELS[k] for k in MOVE_KINDS),
+                tuple(MOVE_LABELS[k] for k in MOVE_MENU),
                 initial_value=MOVE_LABELS["move_close"],
             )
             self.move_kind.on_update(self._move_kind_changed)
@@ -1023,8 +1022,9 @@ class TabletApp:
             self._interventions.append(st)
         elif kind == "execute":
             action = str(ev.get("action", ""))
-            head, *rest = action.split(":")
-            if rest and head in ("move_to", "move_close", "move_away", "draw_attention"):
+            key = ActionKey.parse(action)
+            rest = key.items
+            if rest and key.kind in HINT_KINDS:
                 v = self.supervisor.view
                 origin = v.positions.get(rest[0], (0.0, 0.0)) if v is not None else (0.0, 0.0)
                 dest = ev.get("destination")

@@ -21,7 +21,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-from sandtray.actions import sentence_of
+from sandtray.actions import MOVE_KINDS, MoveKind, format_action_key, sentence_of
 from sandtray.supervision import (
     CONDITIONS,
     Command,
@@ -33,8 +33,10 @@ from sandtray.supervision import (
     Selecting,
 )
 
-MoveKind = Literal["move_close", "move_to", "move_away"]
-MOVE_KINDS: tuple[MoveKind, ...] = ("move_close", "move_to", "move_away")
+#: The move a board drag makes until the supervisor picks another.
+DEFAULT_MOVE: MoveKind = "move_close"
+#: The tablet's menu of moves: the default first, then the catalogue's order.
+MOVE_MENU: tuple[MoveKind, ...] = tuple(sorted(MOVE_KINDS, key=lambda k: k != DEFAULT_MOVE))
 #: Teaching buttons that need no item.
 PLAIN_ACTIONS: tuple[str, ...] = ("congratulate", "encourage", "remind_rules", "wait")
 #: A composition nobody touches for this long is abandoned, so a forgotten tap cannot block the
@@ -213,7 +215,7 @@ class TabletControls:
         self.items = frozenset(items) | {gaze}
         self.gaze = gaze
         self.compose_timeout_s = compose_timeout_s
-        self.move_kind: MoveKind = "move_close"
+        self.move_kind: MoveKind = DEFAULT_MOVE
         self.mark_features = False
         self.composition: Composition | None = None
         self.feedback: Feedback | None = None
@@ -264,7 +266,7 @@ class TabletControls:
                 return out + self._toggle_feature(name, proposal, now)
             comp = self.composition
             if comp is not None and comp.armed == "draw_attention":
-                return out + self._send(f"draw_attention:{name}", {name}, alive)
+                return out + self._send(format_action_key("draw_attention", name), {name}, alive)
             if comp is None or comp.subject is None or comp.subject not in self.animals:
                 if name not in self.animals:
                     # a plant: only something to draw attention to (it is marked as a feature only
@@ -289,7 +291,7 @@ class TabletControls:
             if name == comp.subject:
                 return out + self._deselect(comp, now)
             return out + self._send(
-                f"{self.move_kind}:{comp.subject}:{name}", {comp.subject, name}, alive
+                format_action_key(self.move_kind, comp.subject, name), {comp.subject, name}, alive
             )
 
     def _deselect(self, comp: Composition, now: float) -> list[Command]:
@@ -321,7 +323,9 @@ class TabletControls:
                 return out + (self._abandon() if self.composition is not None else [])
             if self.composition is None:
                 out += self._start(proposal, now)
-            return out + self._send(f"{self.move_kind}:{animal}:{target}", {animal, target}, alive)
+            return out + self._send(
+                format_action_key(self.move_kind, animal, target), {animal, target}, alive
+            )
 
     def drag_started(
         self, animal: str, *, proposal: ProposalView | None, now: float
@@ -352,7 +356,9 @@ class TabletControls:
             comp = self.composition
             if action == "draw_attention":
                 if comp is not None and comp.subject is not None:
-                    return out + self._send(f"draw_attention:{comp.subject}", {comp.subject}, alive)
+                    return out + self._send(
+                        format_action_key("draw_attention", comp.subject), {comp.subject}, alive
+                    )
                 out += self._start(proposal, now) if comp is None else []
                 assert self.composition is not None
                 self.composition.armed = "draw_attention"
@@ -380,7 +386,7 @@ class TabletControls:
     def set_move_kind(self, kind: MoveKind) -> None:
         with self._lock:
             if kind not in MOVE_KINDS:
-                raise ValueError(f"unknown move {kind!r}; allowed: {', '.join(MOVE_KINDS)}")
+                raise ValueError(f"unknown move {kind!r}; allowed: {', '.join(MOVE_MENU)}")
             self.move_kind = kind
 
     def set_mark_features(self, on: bool) -> None:

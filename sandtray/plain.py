@@ -1,0 +1,141 @@
+"""Frozen dataclasses as JSON values and back, driven by their field types.
+
+The views a supervisor sees (:class:`~sandtray.supervision.SessionView`,
+:class:`~sandtray.supervision.ProposalView`) are defined once, as dataclasses; the websocket protocol
+and the event stream carry them as JSON. Rather than each writing the fields out again, they go
+through these functions, which read the dataclass's own field types: a tuple or a frozenset travels
+as a list (a frozenset sorted, so the same view always gives the same JSON), a mapping as an object,
+a nested dataclass as an object of its fields. :func:`json_type` gives the JSON-side type of a field,
+from which the protocol builds its models.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from collections.abc import Callable, Mapping, Sequence, Set
+from functools import cache
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+Convert = Callable[[Any], Any]
+
+#: Field metadata of a field that stays in the process: :func:`to_json` and :func:`json_fields`
+#: leave it out (what a client gets another way, e.g. from the events).
+LOCAL: Mapping[str, Any] = types.MappingProxyType({"json": False})
+
+
+def _arms(tp: Any) -> tuple[Any, ...] | None:
+    """The arms of a union (``X | None``), or None if ``tp`` is not one."""
+    if typing.get_origin(tp) in (typing.Union, types.UnionType):
+        return typing.get_args(tp)
+    return None
+
+
+_HINTS: dict[type, dict[str, Any]] = {}
+_JSON_FIELDS: dict[type, dict[str, Any]] = {}
+
+
+def hints(cls: type) -> dict[str, Any]:
+    """The resolved types of a dataclass's fields, in field order (worked out once per class)."""
+    if cls not in _HINTS:
+        resolved = typing.get_type_hints(cls)
+        _HINTS[cls] = {f.name: resolved[f.name] for f in dataclasses.fields(cls)}
+    return _HINTS[cls]
+
+
+def json_fields(cls: type) -> dict[str, Any]:
+    """The resolved types of the fields that travel as JSON (all but the :data:`LOCAL` ones)."""
+    if cls not in _JSON_FIELDS:
+        local = {f.name for f in dataclasses.fields(cls) if f.metadata.get("json") is False}
+        _JSON_FIELDS[cls] = {n: tp for n, tp in hints(cls).items() if n not in local}
+    return _JSON_FIELDS[cls]
+
+
+def json_type(tp: Any, models: Mapping[type, Any]) -> Any:
+    """The type a value of ``tp`` has as JSON: tuples of any length and frozensets become lists,
+    mappings dicts; a dataclass in ``models`` becomes that model."""
+    if tp in models:
+        return models[tp]
+    arms = _arms(tp)
+    if arms is not None:
+        return typing.Union[tuple(json_type(a, models) for a in arms)]  # noqa: UP007
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin is tuple:
+        if len(args) == 2 and args[1] is Ellipsis:
+            return list[json_type(args[0], models)]  # type: ignore[misc]
+        return tuple[tuple(json_type(a, models) for a in args)]  # type: ignore[misc]
+    if origin in (frozenset, set, Set) or origin is Sequence or origin is list:
+        return list[json_type(args[0], models)]  # type: ignore[misc]
+    if origin in (dict, Mapping):
+        return dict[json_type(args[0], models), json_type(args[1], models)]  # type: ignore[misc]
+    return tp
+
+
+@cache
+def _to_json(tp: Any) -> Convert:
+    arms = _arms(tp)
+    if arms is not None:
+        (inner,) = [a for a in arms if a is not type(None)]
+        conv = _to_json(inner)
+        return lambda v: None if v is None else conv(v)
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
+        return to_json
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin is tuple and Ellipsis not in args:
+        each = [_to_json(a) for a in args]
+        return lambda v: [c(x) for c, x in zip(each, v, strict=True)]
+    if origin is tuple or origin is Sequence or origin is list:
+        item = _to_json(args[0]) if args else _same
+        return lambda v: [item(x) for x in v]
+    if origin in (frozenset, set, Set):
+        return lambda v: sorted(v)
+    if origin in (dict, Mapping):
+        value = _to_json(args[1])
+        return lambda v: {k: value(x) for k, x in v.items()}
+    return _same
+
+
+@cache
+def _from_json(tp: Any) -> Convert:
+    arms = _arms(tp)
+    if arms is not None:
+        (inner,) = [a for a in arms if a is not type(None)]
+        conv = _from_json(inner)
+        return lambda v: None if v is None else conv(v)
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
+        return lambda v: from_json(tp, v)
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin is tuple and Ellipsis not in args:
+        each = [_from_json(a) for a in args]
+        return lambda v: tuple(c(x) for c, x in zip(each, v, strict=True))
+    if origin is tuple or origin is Sequence:
+        item = _from_json(args[0]) if args else _same
+        return lambda v: tuple(item(x) for x in v)
+    if origin in (frozenset, set, Set):
+        return frozenset
+    if origin in (dict, Mapping):
+        value = _from_json(args[1])
+        return lambda v: {k: value(x) for k, x in v.items()}
+    return _same
+
+
+def _same(value: Any) -> Any:
+    return value
+
+
+def to_json(obj: Any) -> dict[str, Any]:
+    """A dataclass's fields (but the :data:`LOCAL` ones) as JSON values, in field order."""
+    return {name: _to_json(tp)(getattr(obj, name)) for name, tp in json_fields(type(obj)).items()}
+
+
+def from_json(cls: type[T], data: Mapping[str, Any], **given: Any) -> T:
+    """The inverse of :func:`to_json`: the fields found in ``data`` (a field left out takes its
+    default), and those ``given`` as they are."""
+    values = {
+        name: _from_json(tp)(data[name])
+        for name, tp in hints(cls).items()
+        if name in data and name not in given
+    }
+    return cls(**values, **given)
