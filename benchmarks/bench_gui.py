@@ -161,7 +161,7 @@ def run(n_proposals: int) -> dict[str, Any]:
     s = session.state()
     # one instance per item: "draw attention to it", each cancelled once, so each is proposed once
     for name in web.names:
-        a = catalogue.get(f"draw_attention:{name}")
+        a = catalogue.find("draw_attention", name)
         learner.add(a.id, s, features.mask_for([name], a.action_type), 1.0)
     ticks: list[float] = []
     runner = RealtimeRunner(session, on_tick=lambda _s: ticks.append(time.perf_counter()))

@@ -19,6 +19,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import sandtray
+from sandtray.actions import format_action_key
 from scenarios.catalog import build_web
 
 
@@ -62,7 +63,11 @@ class FoodFirst:
             if foods:
                 self.last_taught = view.t
                 target = min(foods, key=lambda f: _distance(view, hungry, f))
-                return [sandtray.Select(f"move_close:{hungry}:{target}", (hungry, target))]
+                return [
+                    sandtray.Select(
+                        format_action_key("move_close", hungry, target), (hungry, target)
+                    )
+                ]
         return []
 
 

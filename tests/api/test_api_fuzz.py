@@ -18,6 +18,7 @@ import hypothesis.strategies as st
 from hypothesis import HealthCheck, given, settings
 from websockets.exceptions import ConnectionClosed
 
+from sandtray.actions import ActionKey
 from sandtray.api import protocol as P
 from sandtray.supervision import Command, SessionView
 from tests.api.conftest import CATALOGUE, WEB, serving, taught_session, wait_for
@@ -164,7 +165,7 @@ def cases(draw: st.DrawFn) -> Case:
             (item,),
         )
     if kind == "dead_select":
-        key = draw(st.sampled_from([k for k in KEYS if DEAD in k.split(":")[1:2]]))
+        key = draw(st.sampled_from([k for k in KEYS if ActionKey.parse(k).subject == DEAD]))
         return Case(
             "supervisor", msg(type="select", action=key, items=[DEAD]), "dead_animal", (DEAD,)
         )

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from sandtray.actions import ActionKey
 from sandtray.cli import main
 from sandtray.eventlog import SCHEMA_VERSION, read_events
 from sandtray.replay import replay
@@ -61,7 +62,7 @@ def test_the_log_holds_what_each_decision_rested_on(default_run: Path) -> None:
     assert len(proposal["state"]) == n_features and len(proposal["mask"]) >= 5
     assert len(proposal["features"]) == len(proposal["mask"])
     assert (
-        set(proposal["highlights"]) <= set(proposal["action"].split(":")[1:])
+        set(proposal["highlights"]) <= set(ActionKey.parse(proposal["action"]).items)
         and proposal["highlights"]
     )
     response = next(

@@ -9,6 +9,7 @@ from typing import Any
 
 import pytest
 
+from sandtray.actions import HINT_KINDS, ActionKey
 from sandtray.cli import main
 from sandtray.evaluation import TARGETS, Job, check_targets, improvements, round_figures, run_job
 from sandtray.eventlog import read_events
@@ -111,11 +112,7 @@ def test_the_figures_are_the_logs_figures(evaluated) -> None:
         ]
         acceptance = len(ran) / len(offered) if offered else None
         assert row["acceptance"] == acceptance
-        hints = [
-            p
-            for p, a in offered.items()
-            if a.split(":")[0] in ("move_close", "move_to", "move_away", "draw_attention")
-        ]
+        hints = [p for p, a in offered.items() if ActionKey.parse(a).kind in HINT_KINDS]
         if hints:
             assert row["hints"] == len([p for p in ran if p in hints]) / len(hints)
         verdicts = json.loads((folder / "verdicts.json").read_text())

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from partial_state import PartialStateLearner
+from sandtray.actions import ActionKey
 from sandtray.cli.wiring import build_session, with_overrides
 from sandtray.eventlog import EventLog
 from sandtray.game import GameRules
@@ -68,8 +69,9 @@ def test_a_hint_taught_for_one_pair_is_proposed_for_another_pair_in_the_same_sit
     set_energy(session, {"eagle": 1.0, "frog": 0.35})
     session.tick()
     (proposal,) = events(session, "proposal")
-    kind, frog, food = proposal["action"].split(":")
-    assert (kind, frog) == ("move_close", "frog") and WEB.can_eat(frog, food)
+    key = ActionKey.parse(proposal["action"])
+    kind, frog, food = key.kind, key.subject, key.target
+    assert (kind, frog) == ("move_close", "frog") and food and WEB.can_eat("frog", food)
     assert proposal["highlights"] == ["frog", food]
     (why,) = [r for r in events(session, "reward") if r["source"] == "teacher"]
     assert session.learner.instance(why["instance"]).action == FAMILIES.index("move_close")
@@ -82,9 +84,9 @@ def test_candidates_are_sensible_bindings_of_living_items() -> None:
     names = keys(c.actions)
     assert c.states.shape == (len(names), len(ROLE_NAMES))
     assert c.states.min() >= 0.0 and c.states.max() <= 1.0
-    assert not [k for k in names if "mouse" in k.split(":") or "wheat-1" in k.split(":")]
+    assert not [k for k in names if {"mouse", "wheat-1"} & set(ActionKey.parse(k).items)]
     for key in names:
-        kind, *items = key.split(":")
+        kind, items = ActionKey.parse(key).kind, ActionKey.parse(key).items
         if kind in ("move_to", "move_close"):
             assert WEB.can_eat(items[0], items[1]), key
         elif kind == "move_away":

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
+from sandtray.actions import ActionKey
 from sandtray.supervision import ProposalView, Respond, Select, Selecting, SessionView
 from scenarios.schema import SupervisorConfig
 from supervisor_ui.bot import PROFILES, SupervisorBot, make_bot
@@ -20,15 +21,15 @@ HOME = {i.name: i.home for i in WEB.items}
 
 
 def proposal(pid: int, action: str, t: float, window: float = 2.0) -> ProposalView:
-    parts = action.split(":")
+    key = ActionKey.parse(action)
     return ProposalView(
         id=pid,
         action=action,
         sentence=action,
-        subject=parts[1] if len(parts) > 1 else None,
-        target=parts[2] if len(parts) > 2 else None,
+        subject=key.subject,
+        target=key.target,
         destination=None,
-        highlights=tuple(parts[1:]),
+        highlights=key.items,
         similarity=0.9,
         expected_reward=0.9,
         offered_at=t,
