@@ -7,17 +7,85 @@ snapshots and the event stream, and return commands that the session applies on 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal, Protocol
+from typing import Any, Literal, Protocol, get_args
 
 from sandtray.actions import ActionKey
 from sandtray.plain import LOCAL, from_json
 
 Response = Literal["cancel", "skip", "do_it", "remove"]
 Condition = Literal["passive", "supervised", "autonomous"]
-RESPONSES: tuple[str, ...] = ("cancel", "skip", "do_it", "remove")
-CONDITIONS: tuple[str, ...] = ("passive", "supervised", "autonomous")
+RESPONSES: tuple[str, ...] = get_args(Response)
+CONDITIONS: tuple[str, ...] = get_args(Condition)
+ControlName = Literal[
+    "pause",
+    "resume",
+    "next_round",
+    "condition",
+    "window",
+    "child_speed",
+    "save_memory",
+    "load_memory",
+    "reset_memory",
+]
+CONTROL_NAMES: tuple[str, ...] = get_args(ControlName)
+#: The fastest a child model may be made to play (times its own pace).
+MAX_CHILD_SPEED = 100.0
+
+
+class Refusal(ValueError):
+    """A command that cannot be applied, in one line; ``allowed`` lists the allowed values where
+    there is a short list, ``code`` says what kind of refusal it is (the websocket API's error
+    code, e.g. ``not_on_screen``)."""
+
+    def __init__(
+        self, message: str, *, allowed: Sequence[str] | None = None, code: str = "refused"
+    ) -> None:
+        super().__init__(message)
+        self.message = message
+        self.allowed = None if allowed is None else list(allowed)
+        self.code = code
+
+
+def check_condition(value: object) -> Condition:
+    """The one rule for a condition: one of :data:`CONDITIONS`."""
+    if value not in CONDITIONS:
+        raise Refusal(
+            f"unknown condition {value!r}; allowed: {', '.join(CONDITIONS)}", allowed=CONDITIONS
+        )
+    return value  # type: ignore[return-value]
+
+
+def _number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def check_control(name: object, value: object) -> None:
+    """The one rule for each control's value (the session, the API and the tablet all apply it):
+    a :class:`Refusal` naming the problem and the allowed values, or nothing."""
+    if name not in CONTROL_NAMES:
+        raise Refusal(
+            f"unknown control {name!r}; allowed: {', '.join(CONTROL_NAMES)}", allowed=CONTROL_NAMES
+        )
+    if name == "condition":
+        check_condition(value)
+    elif name == "window":
+        if value is not None and not (_number(value) and value > 0):  # type: ignore[operator]
+            raise Refusal(
+                f"window must be a positive number of seconds or None (never), got {value!r}"
+            )
+    elif name == "child_speed":
+        if not (_number(value) and 0 < value <= MAX_CHILD_SPEED):  # type: ignore[operator]
+            raise Refusal(
+                f"child speed must be a positive number up to {MAX_CHILD_SPEED:g}, got {value!r}"
+            )
+    elif name in ("save_memory", "load_memory"):
+        if not isinstance(value, str) or not value.strip():
+            raise Refusal(f"{name} needs a memory file path, got {value!r}")
+    elif value is not None:
+        raise Refusal(f"{name} takes no value, got {value!r}")
 
 
 # ------------------------------------------------------------------------------------ commands
@@ -57,18 +125,12 @@ class Control:
     """Session controls: pause, resume, next_round, condition, window, child_speed,
     save_memory, load_memory, reset_memory."""
 
-    name: Literal[
-        "pause",
-        "resume",
-        "next_round",
-        "condition",
-        "window",
-        "child_speed",
-        "save_memory",
-        "load_memory",
-        "reset_memory",
-    ]
+    name: ControlName
     value: Any = None
+
+    def check(self) -> None:
+        """:func:`check_control`: a :class:`Refusal` if this value is not allowed."""
+        check_control(self.name, self.value)
 
 
 @dataclass(frozen=True)

@@ -48,16 +48,17 @@ from sandtray.api.remote import RemoteHub
 from sandtray.events import ROBOT_EVENTS
 from sandtray.session import Session
 from sandtray.supervision import (
-    CONDITIONS,
     ChildTouch,
     Command,
     Control,
+    Refusal,
     Respond,
     RobotReport,
     Select,
     Selecting,
     SessionView,
     Undo,
+    check_control,
 )
 
 logger = logging.getLogger("sandtray.api")
@@ -824,35 +825,14 @@ class ApiServer:
             raise P.ProtocolError("unknown_action", str(e).strip("'\"")) from None
 
     def _control(self, msg: P.ControlMsg) -> Control:
-        name, value = msg.name, msg.value
-        if name == "condition":
-            if value not in CONDITIONS:
-                raise P.ProtocolError(
-                    "invalid_message",
-                    f"control condition: unknown condition {value!r}",
-                    allowed=list(CONDITIONS),
-                )
-        elif name == "window":
-            ok = value is None or (
-                isinstance(value, float | int) and math.isfinite(value) and value > 0
-            )
-            if not ok:
-                raise P.ProtocolError(
-                    "invalid_message",
-                    "control window: value must be a positive "
-                    f"number of seconds or null (never), got {value!r}",
-                )
-        elif name == "child_speed":
-            if not (isinstance(value, float | int) and math.isfinite(value) and 0 < value <= 100):
-                raise P.ProtocolError(
-                    "invalid_message",
-                    f"control child_speed: value must be a number in (0, 100], got {value!r}",
-                )
-        elif value is not None:
+        """A control whose value follows the control's own rule (:func:`check_control`)."""
+        try:
+            check_control(msg.name, msg.value)
+        except Refusal as e:
             raise P.ProtocolError(
-                "invalid_message", f"control {name}: takes no value, got {value!r}"
-            )
-        return Control(name, value)
+                "invalid_message", f"control {msg.name}: {e.message}", allowed=e.allowed
+            ) from None
+        return Control(msg.name, msg.value)
 
     # ================================================================ for tests and benchmarks
     def client_stats(self) -> list[dict[str, Any]]:

@@ -23,7 +23,6 @@ from typing import Any, Literal
 
 from sandtray.actions import MOVE_KINDS, MoveKind, format_action_key, sentence_of
 from sandtray.supervision import (
-    CONDITIONS,
     Command,
     Control,
     ProposalView,
@@ -31,6 +30,7 @@ from sandtray.supervision import (
     Response,
     Select,
     Selecting,
+    check_control,
 )
 
 #: The move a board drag makes until the supervisor picks another.
@@ -485,20 +485,9 @@ def parse_window(label: str) -> float | None:
 def control(name: str, value: Any = None) -> Control:
     """A session control from a tablet widget, validated here so a bad value never reaches the
     session (the session would answer with an error event; the tablet says it at once instead)."""
-    if name == "window":
-        return Control("window", parse_window(value) if isinstance(value, str) else value)
-    if name == "condition" and value not in CONDITIONS:
-        raise ValueError(f"unknown condition {value!r}; allowed: {', '.join(CONDITIONS)}")
-    if name == "child_speed" and (not isinstance(value, int | float) or value <= 0):
-        raise ValueError(f"child speed must be positive, got {value!r}")
-    if name in ("save_memory", "load_memory") and not str(value or "").strip():
-        raise ValueError("give a memory file path first")
-    allowed = (
-        "pause", "resume", "next_round", "condition", "window", "child_speed",
-        "save_memory", "load_memory", "reset_memory",
-    )  # fmt: skip
-    if name not in allowed:
-        raise ValueError(f"unknown control {name!r}; allowed: {', '.join(allowed)}")
+    if name == "window" and isinstance(value, str):
+        value = parse_window(value)
+    check_control(name, value)  # the command's own rule, the one the session applies
     return Control(name, value)  # type: ignore[arg-type]
 
 
