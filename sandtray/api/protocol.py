@@ -20,10 +20,12 @@ from pydantic import (
     BaseModel,
     ConfigDict,
     Field,
+    SerializerFunctionWrapHandler,
     TypeAdapter,
     ValidationError,
     create_model,
     field_validator,
+    model_serializer,
 )
 
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH
@@ -388,6 +390,14 @@ class ErrorMsg(_Message):
     re: MessageId | None = None
     """The ``id`` of the message this answers, if it had one."""
     allowed: list[str] | None = None
+    """Left out when there is no short list."""
+
+    @model_serializer(mode="wrap")
+    def _no_empty_allowed(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        out: dict[str, Any] = handler(self)
+        if out.get("allowed") is None:
+            out.pop("allowed", None)
+        return out
 
 
 ServerMessage = Annotated[
@@ -436,7 +446,7 @@ class ProtocolError(ValueError):
     """A client message that cannot be accepted, with the error code and a message for the sender."""
 
     def __init__(
-        self, code: str, message: str, *, allowed: list[str] | None = None, re: Any = None
+        self, code: ErrorCode, message: str, *, allowed: list[str] | None = None, re: Any = None
     ) -> None:
         super().__init__(message)
         self.code = code
@@ -444,17 +454,8 @@ class ProtocolError(ValueError):
         self.allowed = allowed
         self.re = re
 
-    def to_message(self) -> dict[str, Any]:
-        out: dict[str, Any] = {
-            "v": PROTOCOL_VERSION,
-            "type": "error",
-            "code": self.code,
-            "message": self.message,
-            "re": self.re,
-        }
-        if self.allowed is not None:
-            out["allowed"] = self.allowed
-        return out
+    def to_message(self) -> ErrorMsg:
+        return ErrorMsg(code=self.code, message=self.message, re=self.re, allowed=self.allowed)
 
 
 def _id_of(data: dict[str, Any]) -> Any:
@@ -524,9 +525,9 @@ def parse_client(text: str | bytes) -> Any:
         raise ProtocolError("invalid_message", f"{kind}: {explain(e)}", re=mid) from None
 
 
-def check_server(message: dict[str, Any]) -> Any:
+def check_server(message: dict[str, Any] | BaseModel) -> Any:
     """Validate a message the server sent (as a client receives it: JSON); for tests and clients."""
-    return SERVER_ADAPTER.validate_json(json.dumps(message))
+    return SERVER_ADAPTER.validate_json(dumps(message))
 
 
 def dumps(message: dict[str, Any] | BaseModel) -> str:

@@ -30,6 +30,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+from sandtray.api.protocol import ErrorMsg, Result
 from sandtray.supervision import Command, SessionView
 
 
@@ -40,7 +41,7 @@ class HubSink(Protocol):
 
     def on_view(self, tick: int, seq: int, view: SessionView, lockstep: bool) -> None: ...
 
-    def reply(self, client: int, message: dict[str, Any]) -> None: ...
+    def reply(self, client: int, message: Result | ErrorMsg) -> None: ...
 
 
 @dataclass
@@ -175,9 +176,7 @@ class RemoteHub:
         """The previous tick's commands that drew no error: the session applied them."""
         for s in self._inflight:
             if not s.failed:
-                self._post(
-                    "reply", s.client, {"v": 1, "type": "result", "re": s.msg_id, "ok": True}
-                )
+                self._post("reply", s.client, Result(re=s.msg_id))
         self._inflight = []
 
     def _blame(self, event: Mapping[str, Any]) -> None:
@@ -186,13 +185,9 @@ class RemoteHub:
             for s in self._inflight:
                 if not s.failed and s.description == event.get("command"):
                     s.failed = True
-                    message = {
-                        "v": 1,
-                        "type": "error",
-                        "code": "refused",
-                        "message": str(event.get("message", "")),
-                        "re": s.msg_id,
-                    }
+                    message = ErrorMsg(
+                        code="refused", message=str(event.get("message", "")), re=s.msg_id
+                    )
                     self._post("reply", s.client, message)
                     return
 

@@ -160,8 +160,8 @@ class ApiServer:
         self._buffer: deque[tuple[int, str, dict[str, Any]]] = deque(maxlen=self.config.buffer)
         self._round_events: deque[dict[str, Any]] = deque(maxlen=self.config.recent_limit)
         self._session_start: Mapping[str, Any] | None = session_start
-        self._last_view: tuple[int, int, dict[str, Any]] | None = None
-        self._undelivered: tuple[int, dict[str, Any]] | None = None
+        self._last_view: tuple[int, int, P.ViewModel] | None = None
+        self._undelivered: tuple[int, P.ViewModel] | None = None
         self._last_view_sent = -math.inf
         self._tick_sent: tuple[int, float] | None = None
         # what the door knows, from the events it forwarded
@@ -374,31 +374,29 @@ class ApiServer:
         if client.role == "robot":
             recent = []
         cfg = self.config
-        snapshot = {
-            "v": 1,
-            "type": "snapshot",
-            "client": client.id,
-            "role": client.role,
-            "lockstep": client.lockstep,
-            "seq": seq,
-            "session": self._session_start,
-            "view": None if view is None else view[2],
-            "recent": recent,
-            "limits": {
-                "max_size": cfg.max_size,
-                "rate_per_s": cfg.rate_per_s,
-                "burst": cfg.burst,
-                "heartbeat_s": cfg.heartbeat_s,
-                "max_bytes": {t: P.MAX_BYTES[t] for t in P.ROLE_MESSAGES[client.role]},
-                "bytes_per_s": self._bytes_per_s(client),
-            },
-        }
+        snapshot = P.Snapshot(
+            client=client.id,
+            role=hello.role,
+            lockstep=client.lockstep,
+            seq=seq,
+            session=None if self._session_start is None else dict(self._session_start),
+            view=None if view is None else view[2],
+            recent=recent,
+            limits=P.Limits(
+                max_size=cfg.max_size,
+                rate_per_s=float(cfg.rate_per_s),
+                burst=cfg.burst,
+                heartbeat_s=float(cfg.heartbeat_s),
+                max_bytes={t: P.MAX_BYTES[t] for t in P.ROLE_MESSAGES[client.role]},
+                bytes_per_s=float(self._bytes_per_s(client)),
+            ),
+        )
         self._send(client, P.dumps(snapshot))
         for s, text, ev in self._buffer:
             if s >= seq and self._wants(client, ev):
                 self._send(client, text)
         if hello.id is not None:
-            self._send(client, P.dumps({"v": 1, "type": "result", "re": hello.id, "ok": True}))
+            self._send(client, P.dumps(P.Result(re=hello.id)))
         if client.lockstep:
             self._deliver_pending_tick(client)
 
@@ -478,7 +476,7 @@ class ApiServer:
 
     # ================================================================ from the session (via hub)
     def on_event(self, event: dict[str, Any]) -> None:
-        text = P.dumps({"v": 1, "type": "event", "event": event})
+        text = P.dumps(P.EventMsg(event=event))
         seq = int(event["seq"])
         self._buffer.append((seq, text, event))
         self._track(event)
@@ -494,12 +492,12 @@ class ApiServer:
             self._finished = True
 
     def on_view(self, tick: int, seq: int, view: SessionView, lockstep: bool) -> None:
-        wire = P.view_to_wire(view)
+        wire = P.ViewModel.model_validate(P.view_to_wire(view))
         self._last_view = (tick, seq, wire)
         self._dead = {a for a in self.animals if a not in view.alive}
         now = time.monotonic()
         if lockstep:
-            text = P.dumps({"v": 1, "type": "tick", "tick": tick, "view": wire})
+            text = P.dumps(P.TickMsg(tick=tick, view=wire))
             targets = [c for c in self._clients.values() if c.lockstep and not c.closing]
             if targets:
                 self._undelivered = None
@@ -512,15 +510,15 @@ class ApiServer:
                 self._undelivered = (tick, wire)
         if now - self._last_view_sent >= 1.0 / self.config.view_hz:
             self._last_view_sent = now
-            text = P.dumps({"v": 1, "type": "view", "tick": tick, "view": wire})
+            text = P.dumps(P.ViewMsg(tick=tick, view=wire))
             for c in list(self._clients.values()):
                 if c.role != "robot" and not c.lockstep:
                     self._send(c, text)
 
-    def reply(self, client_id: int, message: dict[str, Any]) -> None:
+    def reply(self, client_id: int, message: P.Result | P.ErrorMsg) -> None:
         client = self._clients.get(client_id)
         if client is not None:
-            if message.get("type") == "error":
+            if isinstance(message, P.ErrorMsg):
                 self.stats["errors_sent"] += 1
             self._send(client, P.dumps(message))
 
@@ -558,24 +556,18 @@ class ApiServer:
             return
         robot.in_flight = int(event["seq"])
         dest = event.get("destination")
-        self._send(
-            robot,
-            P.dumps(
-                {
-                    "v": 1,
-                    "type": "perform",
-                    "execution": int(event["seq"]),
-                    "action": action.key,
-                    "kind": action.kind,
-                    "subject": action.subject,
-                    "target": action.target,
-                    "destination": dest,
-                    "utterance": event.get("utterance", ""),
-                    "duration": action.duration_s,
-                    "timeout_s": action.duration_s + self.session.config.robot_timeout_s,
-                }
-            ),
+        order = P.Perform(
+            execution=int(event["seq"]),
+            action=action.key,
+            kind=action.kind,
+            subject=action.subject,
+            target=action.target,
+            destination=None if dest is None else (float(dest[0]), float(dest[1])),
+            utterance=str(event.get("utterance", "")),
+            duration=float(action.duration_s),
+            timeout_s=float(action.duration_s + self.session.config.robot_timeout_s),
         )
+        self._send(robot, P.dumps(order))
 
     # ================================================================ lockstep
     def _deliver_pending_tick(self, client: _Client) -> None:
@@ -584,7 +576,7 @@ class ApiServer:
         tick, wire = self._undelivered
         self._undelivered = None
         self._credit_tick(client)
-        self._send(client, P.dumps({"v": 1, "type": "tick", "tick": tick, "view": wire}))
+        self._send(client, P.dumps(P.TickMsg(tick=tick, view=wire)))
         self.hub.dispatched(tick, {client.id})
         self._watch_lockstep(tick)
 
@@ -618,37 +610,24 @@ class ApiServer:
         pause = self._spend_bytes(client, size)
         if not self._admit(client):
             return pause
-        cap = P.ROLE_MAX_BYTES[client.role]
-        if size > cap:
-            self._error(
-                client,
-                P.ProtocolError(
+        msg = None
+        try:
+            cap = P.ROLE_MAX_BYTES[client.role]
+            if size > cap:
+                raise P.ProtocolError(
                     "too_large",
                     f"a {client.role} sends messages of at most {cap} bytes; this one had {size} "
                     "(not read)",
-                ),
-            )
-            return pause
-        try:
+                )
             msg = P.parse_client(frame)
-        except P.ProtocolError as e:
-            self._error(client, e)
-            return pause
-        limit = P.MAX_BYTES[msg.type]
-        if size > limit:
-            self._error(
-                client,
-                P.ProtocolError(
-                    "too_large",
-                    f"a {msg.type} is at most {limit} bytes; this one had {size}",
-                    re=msg.id,
-                ),
-            )
-            return pause
-        try:
+            limit = P.MAX_BYTES[msg.type]
+            if size > limit:
+                raise P.ProtocolError(
+                    "too_large", f"a {msg.type} is at most {limit} bytes; this one had {size}"
+                )
             self._handle(client, msg)
         except P.ProtocolError as e:
-            if e.re is None:
+            if e.re is None and msg is not None:
                 e.re = msg.id
             self._error(client, e)
         return pause
