@@ -71,7 +71,7 @@ def test_after_a_reconnect_nothing_runs_before_a_full_window(
     answer = wait_until(lambda: t.events("response", proposal=first["id"]),
                         timeout=window + TIMEOUT_S, what="the proposal to end")[0]  # fmt: skip
     if answer["response"] == "none":  # it ran by itself: a full window after the page came back
-        run = t.events("execute", proposal=first["id"])[0]
+        run = wait_until(lambda: t.events("execute", proposal=first["id"]), what="it to run")[0]
         assert run["t"] >= resumed["t"] + window - 0.11
         again = t.events("countdown_started", proposal=first["id"])
         assert len(again) == 2 and again[1]["t"] >= resumed["t"] - 1e-9

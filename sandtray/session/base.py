@@ -1,0 +1,325 @@
+"""The session's state and its world: the clock, the learner's perspective, the views supervisors
+read, rounds, the game's and the child's events, and the safety interlock. Every part of the
+session (:mod:`sandtray.session`) builds on this."""
+
+from __future__ import annotations
+
+import queue
+from collections import deque
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from sandtray.attendance import EVIDENCE_S
+from sandtray.child import ChildPerception
+from sandtray.events import EventType
+from sandtray.game import GameEvent
+from sandtray.perspective import Perspective, make_perspective
+from sandtray.supervision import Answers, ChildTouch, ProposalView, SessionView
+
+if TYPE_CHECKING:
+    from partial_state import PartialStateLearner
+    from sandtray.actions import ActionCatalogue, RobotAction, UtterancePool
+    from sandtray.attendance import Attendance
+    from sandtray.child import ChildModel, RobotDeed
+    from sandtray.eventlog import EventLog
+    from sandtray.features import FeatureContext, FeatureSpace
+    from sandtray.foodweb import FoodWeb
+    from sandtray.game import SandtrayGame
+    from sandtray.modes import LearnerMode
+    from sandtray.session.config import SessionConfig
+    from sandtray.session.proposals import _Pending
+    from sandtray.session.robot import _Running
+    from sandtray.supervision import Command, RobotLink, Supervisor
+
+
+@dataclass(frozen=True)
+class BoardValues:
+    """The board as plain Python values at one version of the game."""
+
+    version: int
+    positions: dict[str, tuple[float, float]]
+    energies: dict[str, float]
+    alive: frozenset[str]
+
+
+class SessionBase:
+    """What a :class:`~sandtray.session.Session` holds (set in its ``__init__``) and its world."""
+
+    config: SessionConfig
+    web: FoodWeb
+    game: SandtrayGame
+    features: FeatureSpace
+    catalogue: ActionCatalogue
+    context: FeatureContext
+    _perspective: tuple[LearnerMode, Perspective] | None
+    learner: PartialStateLearner
+    _fresh_threshold: float
+    """The learner's threshold when the session began: what "reset memory" starts again from."""
+    child: ChildModel
+    supervisors: list[Supervisor]
+    log: EventLog
+    meta: dict[str, Any]
+    seed: int
+    _child_rng: np.random.Generator
+    _layout_rng: np.random.Generator
+    _speech: UtterancePool
+    condition: str
+    window_s: float | None
+    commands: queue.SimpleQueue[Command]
+    round: int
+    paused: bool
+    finished: bool
+    started: bool
+    _tick_in_round: int
+    _pending: _Pending | None
+    _running: _Running | None
+    _queued: tuple[RobotAction, tuple[str, ...]] | None
+    _selecting: bool
+    _last_proposal_t: float
+    _alone_next_t: float
+    _next_proposal_id: int
+    _state: np.ndarray | None
+    _deeds: list[RobotDeed]
+    _outcomes: list[tuple[str, tuple[str, ...]]]
+    _last_child_touch: tuple[str, float] | None
+    _recent: deque[dict[str, Any]]
+    _board: BoardValues | None
+    _attending: bool
+    _attendance: Attendance
+    _undoable: tuple[int, float, RobotAction, int] | None
+    """(round, time, action, instance) of the supervisor's last command, while it can be undone."""
+    robot_link: RobotLink | None
+    """A robot outside the process that performs the actions (None: the nominal durations)."""
+
+    # ================================================================================ clock
+    @property
+    def t(self) -> float:
+        return self.game.t
+
+    # ================================================================================ questionnaires
+    def _answers(self, cmd: Answers) -> None:
+        self._emit(
+            "questionnaire", name=cmd.name, phase=cmd.phase, answers=dict(cmd.answers),
+            score=cmd.score,
+        )  # fmt: skip
+
+    # ================================================================================ views
+    @property
+    def perspective(self) -> Perspective:
+        """What the learner sees, as the learner mode says (:mod:`sandtray.perspective`)."""
+        mode = self.config.mode
+        if self._perspective is None or self._perspective[0] != mode:
+            view = make_perspective(
+                mode, self.features, self.catalogue, world=lambda: (self.game, self.context)
+            )
+            self._perspective = (mode, view)
+        return self._perspective[1]
+
+    def state(self) -> np.ndarray:
+        """The learner's view of this tick (computed once per tick)."""
+        if self._state is None:
+            self.context.gaze = self.child.gaze
+            self._state = self.features.vector(self.game, self.context)
+        return self._state
+
+    def board(self) -> BoardValues:
+        """Positions, energies and the living items as plain Python, rebuilt only when the board
+        changed (the child and every supervisor read it each tick)."""
+        g = self.game
+        if self._board is None or self._board.version != g.version:
+            pos = g.positions.tolist()
+            energies = g.energies.tolist()
+            self._board = BoardValues(
+                version=g.version,
+                positions={n: (p[0], p[1]) for n, p in zip(g.names, pos, strict=True)},
+                energies=dict(zip(g.names, energies, strict=True)),
+                alive=frozenset(n for n, e in zip(g.names, energies, strict=True) if e > 0),
+            )
+        return self._board
+
+    def view(self) -> SessionView:
+        g = self.game
+        board = self.board()
+        p = self._pending
+        proposal = None
+        if p is not None:
+            proposal = ProposalView(
+                id=p.id,
+                action=p.action.key,
+                sentence=p.action.sentence,
+                subject=p.action.subject,
+                target=p.action.target,
+                destination=p.destination,
+                highlights=p.highlights,
+                similarity=p.similarity,
+                expected_reward=p.expected_reward,
+                offered_at=p.offered_at,
+                deadline=p.deadline,
+                features=self._feature_names(p.mask),
+                awaits_sight=p.awaits_sight,
+            )
+        return SessionView(
+            t=g.t,
+            round=self.round,
+            rounds=self.config.rounds,
+            condition=self.condition,
+            window_s=self.window_s,
+            paused=self.paused,
+            over=self.finished,
+            points=g.points,
+            positions=board.positions,
+            energies=board.energies,
+            alive=board.alive,
+            animals=self.web.animals,
+            proposal=proposal,
+            robot_action=None if self._running is None else self._running.action.key,
+            robot_busy_until=-1.0 if self._running is None else self._running.ends_at,
+            child_gaze=self.child.gaze,
+            last_child_touch=self._last_child_touch,
+            recent=tuple(self._recent),
+        )
+
+    # ================================================================================ rounds
+    def _start_round(self, index: int) -> None:
+        self.round = index
+        self._tick_in_round = 0
+        self.game.reset(seed=self._layout_rng, jitter=self.config.jitter)
+        self.context.reset()
+        self.child.start_round(index)
+        self._last_proposal_t = -np.inf
+        self._alone_next_t = -np.inf
+        self._last_child_touch = None
+        self._emit("round_start", game=self.game.snapshot())
+        if self._selecting:
+            # whatever the supervisor was composing belonged to the round that ended
+            self._selecting = False
+            self._emit("selecting", active=False, reason="round_start")
+
+    def _end_reason(self) -> str:
+        if len(self.game.dead) >= self.game.rules.deaths_to_end:
+            return "deaths"
+        return "time_limit"
+
+    def _end_round(self, reason: str) -> None:
+        if self._pending is not None:
+            self._emit(
+                "response",
+                proposal=self._pending.id,
+                response="withdrawn",
+                reason="round_end",
+                latency=self.t - self._pending.offered_at,
+            )
+            self._pending = None
+        if self._running is not None:
+            self._emit("robot_interrupted", action=self._running.action.key, reason="round_end")
+            self._running = None
+        self._queued = None
+        self._emit("round_end", reason=reason, points=self.game.points, game=self.game.snapshot())
+        if self.round >= self.config.rounds:
+            self._emit("knowledge_test", phase="post", score=self.child.knowledge())
+            self._emit("session_end", game=self.game.snapshot(), memory_instances=len(self.learner))
+            self.finished = True
+        else:
+            self._start_round(self.round + 1)
+
+    # ================================================================================ world
+    def _emit(self, type_: EventType, **fields: Any) -> dict[str, Any]:
+        return self.log.append(type_, round=self.round, t=self.game.t, **fields)
+
+    def _game_events(self, events: list[GameEvent]) -> None:
+        for ev in events:
+            self.context.observe(ev)
+            if ev.kind == "round_end":
+                continue
+            if ev.kind in ("eat", "failed_interaction", "death"):
+                self._outcomes.append((ev.kind, ev.items))
+            if ev.kind == "touch" and ev.data.get("by") == "child":
+                self._last_child_touch = (ev.items[0], ev.t)
+            self._emit("game", kind=ev.kind, items=list(ev.items), **ev.data)
+
+    def _child_turn(self) -> None:
+        g = self.game
+        board = self.board()
+        perception = ChildPerception(
+            t=g.t,
+            dt=self.config.tick_s,
+            positions=board.positions,
+            energies=board.energies,
+            alive=board.alive,
+            robot=tuple(self._deeds),
+            outcomes=tuple(self._outcomes),
+            robot_holding=self._running.action.subject
+            if self._running is not None and self._running.action.is_move
+            else None,
+        )
+        self._deeds.clear()
+        self._outcomes.clear()
+        move = self.child.act(perception)
+        if move is None:
+            return
+        if not g.is_alive(move.animal) or not g.is_animal[g.item(move.animal)]:
+            self._emit(
+                "error",
+                source="child",
+                message=f"child tried to move {move.animal!r}, which cannot move",
+            )
+            return
+        self._state = None
+        self._emit("child_move", animal=move.animal, x=move.x, y=move.y, target=move.target)
+        self._game_events(g.child_move(move.animal, move.x, move.y))
+
+    def _feature_names(self, mask: np.ndarray) -> tuple[str, ...]:
+        names = self.perspective.feature_names
+        return tuple(names[i] for i in np.flatnonzero(mask))
+
+    def _dead_animals(self) -> list[str]:
+        return [a for a in self.web.animals if not self.game.is_alive(a)]
+
+    @property
+    def attending(self) -> bool:
+        """Whether the safety interlock lets the robot act: a supervisor attends and gave a recent
+        sign of life (always, with the interlock off); updated once a tick."""
+        return self._attending
+
+    def _check_attending(self) -> None:
+        """Someone attends: a supervisor says so and a sign of life is recent in game time (see
+        :mod:`sandtray.attendance`), so a fast clock cannot outrun a silent supervisor."""
+        present = self._attendance.observe(self.supervisors, self.t)
+        fresh = present and self._attendance.fresh(self.t)
+        attending = fresh or not self.config.require_supervisor
+        if attending == self._attending:
+            return
+        self._attending = attending
+        if attending:
+            self._emit("supervision_resumed")
+        elif present:
+            self._emit(
+                "supervision_lost",
+                reason=f"no sign of life from a supervisor for {EVIDENCE_S:g} s of game time: "
+                "the robot holds",
+            )
+        else:
+            self._emit("supervision_lost", reason="no supervisor attending: the robot holds")
+
+    # ================================================================================ the child
+    def _child_touch(self, cmd: ChildTouch) -> None:
+        g = self.game
+        if g.over:
+            raise ValueError("the round is over")
+        if cmd.animal not in self.web.animals:
+            animals = ", ".join(self.web.animals)
+            raise ValueError(f"{cmd.animal!r} is not an animal; animals: {animals}")
+        if not g.is_alive(cmd.animal):
+            raise ValueError(f"{cmd.animal} is dead and cannot move")
+        r = self._running
+        if r is not None and r.action.is_move and r.action.subject == cmd.animal:
+            raise ValueError(f"the robot is moving the {cmd.animal}")
+        self._state = None
+        self._emit(
+            "child_move", animal=cmd.animal, x=cmd.x, y=cmd.y, target=None, source="touchscreen"
+        )
+        self._game_events(g.child_move(cmd.animal, cmd.x, cmd.y))
+        if g.over:
+            self._end_round(self._end_reason())
