@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from partial_state import PartialStateLearner
+
 #: How the mask of a supervisor's command is built. ``items``: the study's rule (every dimension all
 #: of whose items the supervisor highlighted, plus the generic ones and the "time since this action
 #: type" one); ``all``: every dimension (a full-state learner, the baseline partial states are
@@ -53,6 +55,17 @@ class LearnerMode:
     threshold_bounds: tuple[float, float] | None = None
     """Where the adaptation may move the threshold (None: the study's unbounded rule)."""
     alone_rhythm: AloneRhythm = "immediate"
+
+    def fresh_learner(self, n_features: int, n_actions: int) -> PartialStateLearner:
+        """An empty memory as this mode starts one."""
+        return PartialStateLearner(
+            n_features,
+            n_actions,
+            threshold=self.threshold,
+            adapt_threshold=self.adapt_threshold,
+            replace_identical=self.replace_identical,
+            threshold_bounds=self.threshold_bounds,
+        )
 
 
 SPARC_2019 = LearnerMode(

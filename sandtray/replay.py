@@ -7,20 +7,21 @@ robot moves on the logged time step must land on exactly the logged state at eve
 from __future__ import annotations
 
 import json
-import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sandtray.eventlog import SCHEMA_VERSION
+from sandtray.actions import ActionCatalogue
+from sandtray.features import FeatureContext
 from sandtray.foodweb import FoodWeb, ItemSpec
-from sandtray.game import GameRules, SandtrayGame
+from sandtray.game import GameEvent, GameRules, SandtrayGame
+from sandtray.logread import LogError, read_session_log
 from sandtray.metrics import summarise
 from scenarios.schema import MAX_ROUND_S, MIN_TICK_S
 
 
-class ReplayError(ValueError):
+class ReplayError(LogError):
     """The folder holds no usable log."""
 
 
@@ -103,80 +104,16 @@ def _same(a: Any, b: Any) -> bool:
     return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
 
 
-def read_checked(path: Path) -> tuple[list[dict[str, Any]], list[str]]:
-    """The events of a log up to its first structural fault, and that fault (``line N: ...``).
-
-    Structure: every line is a JSON object of this schema version, numbered ``seq`` 0, 1, 2, ...
-    with no gap, repeat or swap, in non-decreasing round and, within a round, non-decreasing time;
-    the first is ``session_start`` and the last ``session_end``.
-    """
-    events: list[dict[str, Any]] = []
-    try:
-        raw_lines = path.read_bytes().split(b"\n")
-    except OSError as e:
-        raise ReplayError(f"{path}: cannot read: {e.strerror}") from None
-    if raw_lines and raw_lines[-1] == b"":
-        raw_lines.pop()
-    elif raw_lines:
-        return events, [f"line {len(raw_lines)}: the last line has no end (a torn write)"]
-    rnd, t = 0, -math.inf
-    for n, raw in enumerate(raw_lines, 1):
-        try:
-            event = json.loads(raw)
-        except (ValueError, RecursionError):
-            return events, [f"line {n}: not a JSON line"]
-        if not isinstance(event, dict):
-            return events, [f"line {n}: not a JSON object"]
-        if event.get("v") != SCHEMA_VERSION:
-            return events, [
-                f"line {n}: schema version {event.get('v')!r}, expected {SCHEMA_VERSION}"
-            ]
-        seq = event.get("seq")
-        if seq != len(events):
-            return events, [
-                f"line {n}: seq {seq!r} where {len(events)} was expected "
-                "(a line is missing, repeated or out of order)"
-            ]
-        kind, ev_round, ev_t = event.get("type"), event.get("round"), event.get("t")
-        if n == 1 and kind != "session_start":
-            return events, ["line 1: the log does not start with a session_start event"]
-        if n > 1 and kind == "session_start":
-            return events, [f"line {n}: a second session_start"]
-        if events and events[-1]["type"] == "session_end":
-            return events, [f"line {n}: an event after session_end"]
-        if not isinstance(ev_round, int) or isinstance(ev_round, bool) or ev_round < rnd:
-            return events, [f"line {n}: round {ev_round!r} after round {rnd} (out of order)"]
-        if not isinstance(ev_t, int | float) or isinstance(ev_t, bool) or not math.isfinite(ev_t):
-            return events, [f"line {n}: t must be a finite number, got {ev_t!r}"]
-        if ev_round > rnd or kind == "round_start":
-            t = -math.inf
-        if ev_t < t - 1e-9 and kind != "resumed":
-            return events, [f"line {n}: t {ev_t} after t {t} in round {rnd} (out of order)"]
-        if ev_t > MAX_ROUND_S + 1.0:
-            return events, [f"line {n}: t {ev_t} is beyond any round ({MAX_ROUND_S:g} s at most)"]
-        rnd, t = ev_round, max(t, float(ev_t))
-        events.append(event)
-    if not events:
-        raise ReplayError(f"{path}: the log is empty")
-    if events[-1]["type"] != "session_end":
-        return events, [
-            f"line {len(events)}: the log ends before session_end (cut short, or still running)"
-        ]
-    return events, []
-
-
 def _check_memory(events: list[dict[str, Any]], game: SandtrayGame) -> str | None:
     """Rebuild the learner from the log and check every rating against it (None: it agrees)."""
-    from sandtray.actions import ActionCatalogue
     from sandtray.resume import ResumeError, rebuild_memory
 
     start = events[0]
     try:
-        from sandtray.cli.wiring import new_learner
         from scenarios.schema import Scenario
 
-        scenario = Scenario.model_validate(start["settings"])
-        fresh = new_learner(scenario, int(start["n_features"]), int(start["n_actions"]))
+        mode = Scenario.model_validate(start["settings"]).learner.resolved()
+        fresh = mode.fresh_learner(int(start["n_features"]), int(start["n_actions"]))
         catalogue = ActionCatalogue(game.web)
         rebuilt = rebuild_memory(Path("/nonexistent"), events, fresh=fresh, catalogue=catalogue)
     except ResumeError as e:
@@ -192,58 +129,77 @@ def _check_memory(events: list[dict[str, Any]], game: SandtrayGame) -> str | Non
     return None
 
 
-def replay_game(events: list[dict[str, Any]]) -> Iterator[tuple[dict[str, Any], SandtrayGame]]:
-    """The game as it was after each event of a log (one game, advanced in place): the logged
-    round layouts, child moves and robot moves on the logged time step. ``events[0]`` is the
-    ``session_start``. An event the game cannot take is a ReplayError naming its line."""
-    start = events[0]
-    game = game_from_start(start)
-    dt = log_tick(start)
+class GameReplay:
+    """The one replay loop: a game advanced through a log's events on the logged time step.
 
-    def advance(t: float) -> None:
+    The logged round layouts, child moves and robot moves, and time passing up to each of them,
+    are all the game needs to land on the logged state again (it is deterministic given its
+    inputs). ``with_context``: the feature context too, as the session kept it (its decay, the
+    game's events and the robot's actions), which a resume needs to continue the round.
+    """
+
+    def __init__(self, start: dict[str, Any], *, with_context: bool = False) -> None:
+        self.game = game_from_start(start)
+        self.dt = log_tick(start)
+        self.context = FeatureContext(self.game.web) if with_context else None
+        self._catalogue = ActionCatalogue(self.game.web) if with_context else None
+
+    def advance(self, t: float) -> None:
+        """Step the game (and context) on the logged time step up to game time ``t``."""
+        game, context = self.game, self.context
         while game.t < t - 1e-9 and not game.over:
-            game.step(dt)
+            if context is not None:
+                context.decay(self.dt)
+            self._observe(game.step(self.dt))
 
+    def apply(self, ev: dict[str, Any]) -> None:
+        """Take one logged event; the others leave the game alone (a KeyError, ValueError, ...
+        for an event the game cannot take)."""
+        kind, game = ev["type"], self.game
+        if kind == "round_start":
+            game.restore(ev["game"])
+            if self.context is not None:
+                self.context.reset()
+        elif kind == "child_move":
+            self.advance(ev["t"])
+            self._observe(game.child_move(ev["animal"], ev["x"], ev["y"]))
+        elif kind == "game" and ev["kind"] == "move" and ev.get("by") == "robot":
+            self.advance(ev["t"])
+            self._observe(game.robot_move(ev["items"][0], ev["x"], ev["y"]))
+        elif kind == "execute" and self.context is not None and self._catalogue is not None:
+            self.advance(ev["t"])
+            action = self._catalogue.get(ev["action"])
+            self.context.robot_acted(action.action_type, float(ev["t"]))
+        elif kind in ("round_end", "session_end"):
+            self.advance(ev["t"])
+
+    def _observe(self, events: Sequence[GameEvent]) -> None:
+        if self.context is not None:
+            for ev in events:
+                self.context.observe(ev)
+
+
+def replay_game(events: list[dict[str, Any]]) -> Iterator[tuple[dict[str, Any], SandtrayGame]]:
+    """The game as it was after each event of a log (one game, advanced in place by
+    :class:`GameReplay`). ``events[0]`` is the ``session_start``. An event the game cannot take
+    is a ReplayError naming its line."""
+    replayed = GameReplay(events[0])
     for ev in events[1:]:
-        kind = ev["type"]
         try:
-            if kind == "round_start":
-                game.restore(ev["game"])
-            elif kind == "child_move":
-                advance(ev["t"])
-                game.child_move(ev["animal"], ev["x"], ev["y"])
-            elif kind == "game" and ev["kind"] == "move" and ev.get("by") == "robot":
-                advance(ev["t"])
-                game.robot_move(ev["items"][0], ev["x"], ev["y"])
-            elif kind in ("round_end", "session_end"):
-                advance(ev["t"])
+            replayed.apply(ev)
         except Exception as e:  # a tampered event: name its line, never a traceback
             raise ReplayError(
-                f"line {ev['seq'] + 1}: a {kind} event the game cannot take ({_one_line(e)})"
+                f"line {ev['seq'] + 1}: a {ev['type']} event the game cannot take ({_one_line(e)})"
             ) from None
-        yield ev, game
-
-
-def read_log(folder: Path) -> list[dict[str, Any]]:
-    """The events of ``folder/events.jsonl`` up to its first structural fault (what the tablet's
-    replay shows), or a ReplayError saying why there are none."""
-    path = folder / "events.jsonl"
-    if not path.is_file():
-        raise ReplayError(f"{folder}: no events.jsonl here")
-    events, _ = read_checked(path)
-    if not events or events[0].get("type") != "session_start":
-        raise ReplayError(f"{path}: does not start with a session_start event")
-    return events
+        yield ev, replayed.game
 
 
 def replay(folder: Path) -> ReplayResult:
     """Check a session folder: the log's structure, the game, the memory and summary.json."""
-    path = folder / "events.jsonl"
-    if not path.is_file():
-        raise ReplayError(f"{folder}: no events.jsonl here")
-    events, faults = read_checked(path)
-    if not events or events[0].get("type") != "session_start":
-        raise ReplayError(f"{path}: does not start with a session_start event")
+    try:
+        events, faults = read_session_log(folder)
+    except LogError as e:
+        raise ReplayError(str(e)) from None
     result = ReplayResult(summary=None, summary_matches=None, mismatches=list(faults))
     start = events[0]
     try:

@@ -392,12 +392,12 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _replay_gui(args: argparse.Namespace) -> int:
-    from sandtray.replay import ReplayError
+    from sandtray.logread import LogError
     from supervisor_ui.gui.replay import ReplayApp
 
     try:
         app = ReplayApp(args.dir, port=args.port)
-    except ReplayError as e:
+    except LogError as e:
         raise CliError(str(e)) from None
     app.start()
     console.print(f"[bold]Replay:[/] open {app.url} (Ctrl-C to stop)", markup=True)

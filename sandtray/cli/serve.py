@@ -33,17 +33,13 @@ from sandtray.cli import (
     scenario_from_args,
     write_failure,
 )
+from sandtray.cli.resuming import resume_session
+from sandtray.durability import CHECKPOINTS, Durability
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
 from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
-from sandtray.resume import (
-    CHECKPOINTS,
-    Durability,
-    ResumeError,
-    resume_kwargs,
-    resume_session,
-)
+from sandtray.resume import ResumeError
 from sandtray.session import Session
 from sandtray.supervision import CONDITIONS
 
@@ -145,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         durability = Durability(out, session, fsync_every_s=fsync_s)  # checkpoints the memory
         if resumed is not None:
-            session.restore(**resume_kwargs(resumed))
+            session.restore(resumed.resumption)
     except OSError as e:
         handle.stop(code=1001, reason="server shutting down")
         log.close()

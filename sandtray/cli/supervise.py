@@ -28,11 +28,12 @@ from sandtray.cli import (
     scenario_from_args,
     write_failure,
 )
+from sandtray.cli.resuming import resume_session
+from sandtray.durability import Durability
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
 from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
-from sandtray.resume import Durability, resume_kwargs, resume_session
 from sandtray.session import Session
 from sandtray.supervision import Control
 from scenarios.schema import Scenario
@@ -153,7 +154,7 @@ def start_supervised(
             api = start_api(session, api_args, session_start=start, preload=preload)
         durability = None if log.path is None else Durability(log.path.parent, session)
         if resumed is not None:
-            session.restore(**resume_kwargs(resumed))
+            session.restore(resumed.resumption)
         tablet = TabletApp(
             session.web,
             supervisor=supervisor,

@@ -58,15 +58,7 @@ def with_overrides(
 
 
 def new_learner(scenario: Scenario, n_features: int, n_actions: int) -> PartialStateLearner:
-    mode = scenario.learner.resolved()
-    return PartialStateLearner(
-        n_features,
-        n_actions,
-        threshold=mode.threshold,
-        adapt_threshold=mode.adapt_threshold,
-        replace_identical=mode.replace_identical,
-        threshold_bounds=mode.threshold_bounds,
-    )
+    return scenario.learner.resolved().fresh_learner(n_features, n_actions)
 
 
 def sizes(scenario: Scenario) -> tuple[int, int]:

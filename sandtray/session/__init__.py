@@ -9,7 +9,7 @@ tick at a time. Its parts, one module each, each building on the one before:
 * :mod:`~sandtray.session.proposals` -- the proposal lifecycle: propose, seen, countdown, respond,
   select, withdraw, reward, undo;
 * :mod:`~sandtray.session.persistence` -- memory files (save, load, reset) and restoring an
-  interrupted session;
+  interrupted session from a :class:`Resumption`;
 * :mod:`~sandtray.session.controls` -- the command queue, dispatching commands, session controls;
 * :mod:`~sandtray.session.core` -- :class:`Session` itself: setting it up, start, run, tick;
 * :mod:`~sandtray.session.config` -- :class:`SessionConfig`.
@@ -21,5 +21,6 @@ and the session stays the one writer of the game and the learner.
 from sandtray.session.base import BoardValues
 from sandtray.session.config import SessionConfig
 from sandtray.session.core import Session
+from sandtray.session.persistence import Resumption
 
-__all__ = ["BoardValues", "Session", "SessionConfig"]
+__all__ = ["BoardValues", "Resumption", "Session", "SessionConfig"]

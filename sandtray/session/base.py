@@ -217,6 +217,10 @@ class SessionBase:
             self._running = None
         self._queued = None
         self._emit("round_end", reason=reason, points=self.game.points, game=self.game.snapshot())
+        self._after_round()
+
+    def _after_round(self) -> None:
+        """Once a round ended: the post-test and the session's end after the last, else the next."""
         if self.round >= self.config.rounds:
             self._emit("knowledge_test", phase="post", score=self.child.knowledge())
             self._emit("session_end", game=self.game.snapshot(), memory_instances=len(self.learner))

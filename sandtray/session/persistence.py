@@ -4,6 +4,7 @@ session up again from what its log says (:meth:`Persistence.restore`, built by t
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +14,34 @@ from partial_state import PartialStateLearner
 from sandtray.actions import UtterancePool
 from sandtray.session.proposals import Proposals
 from sandtray.supervision import CONDITIONS
+
+
+@dataclass(frozen=True)
+class Resumption:
+    """What a resumed session takes up again, as the resume code rebuilt it from the log
+    (:meth:`Persistence.restore`)."""
+
+    round_index: int
+    game: Mapping[str, Any]
+    """The round's game at the last logged moment (a ``SandtrayGame.snapshot``)."""
+    context: Mapping[str, Any] | None
+    """The feature context at that moment (None: a fresh one)."""
+    next_proposal_id: int
+    last_proposal_t: float
+    condition: str
+    window_s: float | None
+    paused: bool
+    withdrawn_proposal: int | None
+    """The proposal the crash left on screen: withdrawn, so it still has exactly one response."""
+    interrupted_action: str | None
+    """The action the crash left in progress: logged as interrupted."""
+    round_over: bool
+    """The log ends with this round's ``round_end``: the next round starts now."""
+    entropy: int
+    """The log position: fresh seeded streams for the child, layout and speech, so a resumed run
+    is reproducible from its log too."""
+    info: Mapping[str, Any] = field(default_factory=dict)
+    """Logged with the ``resumed`` event (where the log was taken up, the memory rebuilt)."""
 
 
 class Persistence(Proposals):
@@ -54,80 +83,54 @@ class Persistence(Proposals):
         )
 
     # ------------------------------------------------------------------ resume
-    def restore(
-        self,
-        *,
-        round_index: int,
-        game: Mapping[str, Any],
-        context: Mapping[str, Any] | None = None,
-        next_proposal_id: int = 1,
-        last_proposal_t: float = -np.inf,
-        condition: str | None = None,
-        window_s: float | str | None = "keep",
-        paused: bool = False,
-        withdrawn_proposal: int | None = None,
-        interrupted_action: str | None = None,
-        round_over: bool = False,
-        entropy: int = 0,
-        info: Mapping[str, Any] | None = None,
-    ) -> None:
+    def restore(self, resumption: Resumption) -> None:
         """Continue an interrupted session instead of :meth:`start` (see :mod:`sandtray.resume`).
 
-        The caller rebuilt all of this from the log; the session takes the round up where the log
-        ends, logs a ``resumed`` event, and settles what the crash left open: a proposal that was on
-        screen is withdrawn and an action in progress is interrupted, so every proposal still has
-        exactly one response. ``round_over``: the log ends with that round's ``round_end``, so the
-        next round starts now. ``entropy`` (the log position) gives the child, layout and speech
-        fresh seeded streams, so a resumed run is reproducible from its log too.
+        The resume code rebuilt ``resumption`` from the log; the session takes the round up where
+        the log ends, logs a ``resumed`` event, and settles what the crash left open: a proposal
+        that was on screen is withdrawn and an action in progress is interrupted, so every proposal
+        still has exactly one response.
         """
+        r = resumption
         if self.started:
             raise RuntimeError("restore() replaces start(); this session has already started")
         self.started = True
-        streams = np.random.SeedSequence([self.seed, entropy]).spawn(3)
+        streams = np.random.SeedSequence([self.seed, r.entropy]).spawn(3)
         self._child_rng = np.random.default_rng(streams[0])
         self._layout_rng = np.random.default_rng(streams[1])
         self._speech = UtterancePool(np.random.default_rng(streams[2]))
-        if condition is not None:
-            if condition not in CONDITIONS:
-                allowed = ", ".join(CONDITIONS)
-                raise ValueError(f"unknown condition {condition!r}; allowed: {allowed}")
-            self.condition = condition
-        if window_s != "keep":
-            self.window_s = None if window_s is None else float(window_s)
+        if r.condition not in CONDITIONS:
+            allowed = ", ".join(CONDITIONS)
+            raise ValueError(f"unknown condition {r.condition!r}; allowed: {allowed}")
+        self.condition = r.condition
+        self.window_s = None if r.window_s is None else float(r.window_s)
         self.child.begin(self.web, self._child_rng)
-        self.child.start_round(round_index)
-        self.round = round_index
-        self.game.restore(dict(game))
+        self.child.start_round(r.round_index)
+        self.round = r.round_index
+        self.game.restore(dict(r.game))
         self.context.reset()
-        if context is not None:
-            self.context.restore(dict(context))
-        self._next_proposal_id = next_proposal_id
-        self._last_proposal_t = last_proposal_t
-        self.paused = paused
+        if r.context is not None:
+            self.context.restore(dict(r.context))
+        self._next_proposal_id = r.next_proposal_id
+        self._last_proposal_t = r.last_proposal_t
+        self.paused = r.paused
         self._emit(
             "resumed",
             memory_instances=len(self.learner),
             threshold=self.learner.threshold,
-            **dict(info or {}),
+            **dict(r.info),
         )
-        if withdrawn_proposal is not None:
+        if r.withdrawn_proposal is not None:
             self._emit(
                 "response",
-                proposal=withdrawn_proposal,
+                proposal=r.withdrawn_proposal,
                 response="withdrawn",
                 reason="resumed",
                 latency=None,
             )
-        if interrupted_action is not None:
-            self._emit("robot_interrupted", action=interrupted_action, reason="resumed")
-        if round_over:
-            if self.round >= self.config.rounds:
-                self._emit("knowledge_test", phase="post", score=self.child.knowledge())
-                self._emit(
-                    "session_end", game=self.game.snapshot(), memory_instances=len(self.learner)
-                )
-                self.finished = True
-            else:
-                self._start_round(self.round + 1)
+        if r.interrupted_action is not None:
+            self._emit("robot_interrupted", action=r.interrupted_action, reason="resumed")
+        if r.round_over:
+            self._after_round()
         elif self.game.over:
             self._end_round(self._end_reason())

@@ -21,7 +21,8 @@ from typing import Any
 import viser
 
 from sandtray.foodweb import FoodWeb, ItemSpec
-from sandtray.replay import read_log, replay_game
+from sandtray.logread import read_session_log
+from sandtray.replay import replay_game
 from sandtray.supervision import ProposalView
 from supervisor_ui.gui import panels
 from supervisor_ui.gui.board import Board, BoardState, Pusher, camera_pose
@@ -78,7 +79,7 @@ class ReplayApp:
     """A viser server showing one logged session, its timeline and controls (for every browser)."""
 
     def __init__(self, folder: Path, *, host: str = "127.0.0.1", port: int = 8080) -> None:
-        self.events = read_log(folder)
+        self.events = read_session_log(folder)[0]
         self.start_event = self.events[0]
         self.web = web_of(self.start_event)
         self.moments = moments(self.events)

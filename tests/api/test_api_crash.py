@@ -16,10 +16,11 @@ from typing import Any
 
 from partial_state import PartialStateLearner
 from sandtray.cli.wiring import build_session, new_learner, sizes
+from sandtray.durability import CHECKPOINTS
 from sandtray.eventlog import read_events
 from sandtray.metrics import summarise
 from sandtray.replay import replay
-from sandtray.resume import CHECKPOINTS, rebuild_memory
+from sandtray.resume import rebuild_memory
 from scenarios.schema import Scenario
 from supervisor_ui.remote_bot import RemoteBot
 

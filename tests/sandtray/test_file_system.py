@@ -23,7 +23,7 @@ import pytest
 
 from partial_state import PartialStateLearner
 from sandtray.cli import main
-from sandtray.replay import read_checked
+from sandtray.logread import read_checked
 
 
 def _one_error_line(err: str) -> str:

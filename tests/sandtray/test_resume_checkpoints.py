@@ -11,18 +11,13 @@ import pytest
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
+from sandtray.cli.resuming import resume_session
 from sandtray.cli.wiring import build_session, new_learner, sizes
+from sandtray.durability import CHECKPOINTS, Durability
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
 from sandtray.foodweb import study_food_web
-from sandtray.resume import (
-    CHECKPOINTS,
-    Durability,
-    ResumeError,
-    rebuild_memory,
-    resume_kwargs,
-    resume_session,
-)
+from sandtray.resume import ResumeError, rebuild_memory
 from scenarios.catalog import load_scenario
 
 
@@ -172,7 +167,7 @@ def test_a_checkpoint_made_after_a_resume_serves_the_next_resume(tmp_path: Path)
     for old in (folder / CHECKPOINTS).glob("memory-*.npz"):
         old.unlink()  # as if pruned: only what the resumed run writes is left
     durability = Durability(folder, resumed.session, checkpoint_every_s=0.0)
-    resumed.session.restore(**resume_kwargs(resumed))
+    resumed.session.restore(resumed.resumption)
     try:
         for _ in range(50):
             assert resumed.session.tick()

@@ -200,7 +200,7 @@ def test_alone_the_robot_keeps_the_rhythm_its_mode_says(mode: LearnerMode, gap: 
 
 
 def test_a_role_mode_session_resumes_with_its_memory_and_context(tmp_path) -> None:
-    from sandtray.resume import resume_session
+    from sandtray.cli.resuming import resume_session
 
     scenario, path = load_scenario("default")
     scenario = with_overrides(scenario, rounds=1, learner_mode="sparc-roles", seed=2)

@@ -1,0 +1,127 @@
+"""Resuming a session from its folder: the wiring that builds the session its log describes.
+
+The core reads the log and rebuilds what the session stood at (:mod:`sandtray.resume`); this
+builds the session from the logged scenario as the CLI builds a new one
+(:func:`sandtray.cli.wiring.build_session`), gives it the rebuilt memory, and restores it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from pydantic import ValidationError
+
+from sandtray.cli.wiring import build_session, new_learner
+from sandtray.eventlog import EventLog
+from sandtray.folderlock import FolderBusy, FolderLock
+from sandtray.resume import MemoryRebuild, ResumeError, ResumePoint, rebuild_memory, resume_point
+from sandtray.session import Resumption, Session
+from sandtray.supervision import Supervisor
+from scenarios.catalog import explain
+from scenarios.schema import Scenario
+
+
+@dataclass
+class Resumed:
+    session: Session
+    log: EventLog
+    point: ResumePoint
+    memory: MemoryRebuild
+    lock: FolderLock
+    """Held on the folder until the caller releases it, once it stopped writing there."""
+
+    @property
+    def resumption(self) -> Resumption:
+        """What :meth:`Session.restore <sandtray.session.Session.restore>` takes up again."""
+        p = self.point
+        return Resumption(
+            round_index=p.round,
+            game=p.game,
+            context=p.context,
+            next_proposal_id=p.next_proposal_id,
+            last_proposal_t=p.last_proposal_t,
+            condition=p.condition,
+            window_s=p.window_s,
+            paused=p.paused,
+            withdrawn_proposal=p.pending_proposal,
+            interrupted_action=p.running_action,
+            round_over=p.round_over,
+            entropy=p.next_seq,
+            info={
+                "from_seq": p.next_seq,
+                "truncated_bytes": p.truncated_bytes,
+                "memory_checkpoint": self.memory.checkpoint,
+                "memory_replayed": self.memory.replayed,
+                "memory_mismatches": self.memory.mismatches,
+                "dropped_queued": p.dropped_queued,
+            },
+        )
+
+
+def resume_session(
+    folder: Path,
+    *,
+    supervisors: Sequence[Supervisor] = (),
+    fsync_every_s: float | None = 0.1,
+    restore: bool = True,
+) -> Resumed:
+    """A session that continues the one logged in ``folder`` (call ``restore`` before ticking).
+
+    With ``restore=False`` the caller runs ``session.restore(resumed.resumption)`` itself, once
+    its listeners (an API server, a GUI) are attached and should see the ``resumed`` event.
+    """
+    if not folder.is_dir():
+        raise ResumeError(f"{folder}: no such folder")
+    try:
+        lock = FolderLock(folder)  # before the log is read: repairing it is writing it
+    except FolderBusy as e:
+        raise ResumeError(str(e)) from None
+    try:
+        point = resume_point(folder)
+        try:
+            scenario = Scenario.model_validate(point.start.get("settings"))
+        except ValidationError as e:
+            why = "; ".join(explain("settings", e, Scenario).splitlines())
+            raise ResumeError(
+                f"{folder}: the logged settings are not a valid scenario: {why}"
+            ) from None
+        log = EventLog(
+            folder / "events.jsonl",
+            start_seq=point.next_seq,
+            last=point.events[-1],
+            fsync_every_s=fsync_every_s,
+        )
+        scenario_file = point.start.get("scenario_file")
+        session = build_session(
+            scenario,
+            scenario_file=None if scenario_file is None else Path(scenario_file),
+            log=log,
+            supervisors=list(supervisors),
+        )
+        fresh = new_learner(scenario, session.learner.n_features, session.learner.n_actions)
+        view = session.perspective
+        memory = rebuild_memory(
+            folder,
+            point.events,
+            fresh=fresh,
+            catalogue=session.catalogue,
+            learner_action=view.learner_action,
+        )
+        for ev in point.events:  # a role view keeps its context from the log
+            try:
+                view.observe(ev)
+            except (KeyError, TypeError, ValueError, IndexError) as e:
+                where = f"{folder / 'events.jsonl'}:{int(ev.get('seq', -1)) + 1}"
+                raise ResumeError(
+                    f"{where}: a {ev.get('type')} event the learner cannot read: {e}"
+                ) from None
+    except BaseException:
+        lock.release()
+        raise
+    session.learner = memory.learner
+    resumed = Resumed(session, log, point, memory, lock)
+    if restore:
+        session.restore(resumed.resumption)
+    return resumed
