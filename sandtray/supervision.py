@@ -33,6 +33,8 @@ ControlName = Literal[
 CONTROL_NAMES: tuple[str, ...] = get_args(ControlName)
 #: The fastest a child model may be made to play (times its own pace).
 MAX_CHILD_SPEED = 100.0
+#: Kinds of refusal, as the websocket API names them in its ``error`` messages.
+RefusalCode = Literal["refused", "not_on_screen", "dead_animal", "not_an_animal", "not_in_progress"]
 
 
 class Refusal(ValueError):
@@ -41,7 +43,11 @@ class Refusal(ValueError):
     code, e.g. ``not_on_screen``)."""
 
     def __init__(
-        self, message: str, *, allowed: Sequence[str] | None = None, code: str = "refused"
+        self,
+        message: str,
+        *,
+        allowed: Sequence[str] | None = None,
+        code: RefusalCode = "refused",
     ) -> None:
         super().__init__(message)
         self.message = message
@@ -90,7 +96,23 @@ def check_control(name: object, value: object) -> None:
 
 # ------------------------------------------------------------------------------------ commands
 @dataclass(frozen=True)
-class Respond:
+class Sent:
+    """What every command carries besides what it says."""
+
+    ref: int | None = field(default=None, kw_only=True, compare=False, repr=False)
+    """The sender's own number for it (the API's command id): a refusal goes back to the sender
+    with the command (:meth:`Supervisor.refused`), so the API knows whose it was. Not part of what
+    the command says: never compared, never logged (:func:`describe`)."""
+
+
+def describe(cmd: object) -> str:
+    """How an ``error`` event names the command it refuses: its type and what it says."""
+    said = {k: v for k, v in getattr(cmd, "__dict__", {}).items() if k != "ref"}
+    return type(cmd).__name__ + repr(said)
+
+
+@dataclass(frozen=True)
+class Respond(Sent):
     """React to the proposal on screen: cancel (-1), skip / "not now" (+1 for wait), do it (+1, at
     once) or remove (delete the closest instance)."""
 
@@ -101,9 +123,19 @@ class Respond:
     reward then rests on the partial state of what they marked instead of the proposal's own;
     empty: the proposal's. Not with remove."""
 
+    def check(self) -> None:
+        """The rule of a response whatever the moment: a known one, and no marks on a removal."""
+        if self.response not in RESPONSES:
+            raise Refusal(
+                f"unknown response {self.response!r}; allowed: {', '.join(RESPONSES)}",
+                allowed=RESPONSES,
+            )
+        if self.marked and self.response == "remove":
+            raise Refusal("remove deletes an instance: it takes no marked items or features")
+
 
 @dataclass(frozen=True)
-class Select:
+class Select(Sent):
     """Make the robot do ``action`` (a catalogue key) because of ``items`` (+1 on their mask)."""
 
     action: str
@@ -111,7 +143,7 @@ class Select:
 
 
 @dataclass(frozen=True)
-class Selecting:
+class Selecting(Sent):
     """The supervisor started (or stopped) composing an action: no proposal meanwhile."""
 
     active: bool
@@ -121,7 +153,7 @@ class Selecting:
 
 
 @dataclass(frozen=True)
-class Control:
+class Control(Sent):
     """Session controls: pause, resume, next_round, condition, window, child_speed,
     save_memory, load_memory, reset_memory."""
 
@@ -134,7 +166,7 @@ class Control:
 
 
 @dataclass(frozen=True)
-class ChildTouch:
+class ChildTouch(Sent):
     """A real child dragged ``animal`` to (x, y) on a touchscreen running the game.
 
     Not a supervisor's command, but it travels the same queue so the session stays the one writer;
@@ -146,7 +178,7 @@ class ChildTouch:
 
 
 @dataclass(frozen=True)
-class RobotReport:
+class RobotReport(Sent):
     """A robot bridge reports how the action it was asked to perform ended.
 
     ``execution`` is the ``seq`` of that action's ``execute`` event: a late report for an action that
@@ -158,7 +190,7 @@ class RobotReport:
 
 
 @dataclass(frozen=True)
-class Seen:
+class Seen(Sent):
     """The proposal is on the acting supervisor's screen now: their full window starts now.
 
     A supervisor whose page can lag (the tablet) says ``confirms_sight``; the session then starts a
@@ -173,7 +205,7 @@ UNDO_WINDOW_S = 5.0
 
 
 @dataclass(frozen=True)
-class Undo:
+class Undo(Sent):
     """Take back the supervisor's last :class:`Select`, within :data:`UNDO_WINDOW_S`: the robot stops
     (or never starts) it, the rating it taught is forgotten, and the log records the undo."""
 
@@ -182,7 +214,7 @@ class Undo:
 
 
 @dataclass(frozen=True)
-class Answers:
+class Answers(Sent):
     """The supervisor answered a questionnaire (e.g. the NASA-TLX, :mod:`sandtray.questionnaire`).
 
     The session logs it as a ``questionnaire`` event, while paused too; after the session's end,
@@ -268,7 +300,11 @@ class SessionView:
 
 
 class Supervisor(Protocol):
-    """Anything that supervises the robot."""
+    """Anything that supervises the robot.
+
+    Optionally also ``refused(command, refusal)``: the session hands back a command from this
+    supervisor's ``poll`` that it refused (the :class:`Refusal` says why), so a supervisor that
+    relays others' commands (the websocket API's hub) tells the one who sent it, by its ``ref``."""
 
     @property
     def attending(self) -> bool:

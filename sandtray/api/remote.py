@@ -9,10 +9,12 @@ the order the session made them).
 
 * ``observe`` forwards every logged event to the server, in log order.
 * ``poll`` hands the session the commands that remote clients sent since the previous tick (already
-  checked by the server), tells the server which of the previous tick's commands the session
-  accepted, and publishes the tick's view. In lockstep it sends the view as a ``tick`` and *blocks*
-  until every lockstep client has answered: the session then sees exactly what an in-process bot
-  would, so a fixed seed gives the same run.
+  checked by the server, each with its command id in ``ref``), tells the server which of the
+  previous tick's commands the session accepted, and publishes the tick's view. In lockstep it
+  sends the view as a ``tick`` and *blocks* until every lockstep client has answered: the session
+  then sees exactly what an in-process bot would, so a fixed seed gives the same run.
+* ``refused`` is the session handing back a command it refused: its id says which client's
+  message it was, and that client alone gets the ``error``.
 * ``attending`` is the safety interlock's input: some supervisor sent a message within
   ``heartbeat_s`` of wall time and did not say it looks away (lockstep clients attend while
   connected: their answers are the heartbeat); ``signs_of_life`` counts those messages, so the
@@ -24,6 +26,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import dataclasses
 import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -31,7 +34,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from sandtray.api.protocol import ErrorMsg, Result
-from sandtray.supervision import Command, SessionView
+from sandtray.supervision import Command, Refusal, SessionView
 
 
 class HubSink(Protocol):
@@ -51,7 +54,7 @@ class Submitted:
     client: int
     msg_id: Any
     command: Command
-    description: str
+    """With its command id (``ref``), unique in this hub."""
     failed: bool = False
 
 
@@ -60,11 +63,6 @@ class _SupervisorState:
     heard: float
     attending: bool
     lockstep: bool
-
-
-def describe(cmd: object) -> str:
-    """How the session names a command in its ``error`` events (to match them to their sender)."""
-    return type(cmd).__name__ + repr(getattr(cmd, "__dict__", {}))
 
 
 class RemoteHub:
@@ -78,6 +76,7 @@ class RemoteHub:
         self._sink: HubSink | None = None
         self._early: list[tuple[Callable[..., None], tuple[Any, ...]]] = []
         self._commands: list[Submitted] = []
+        self._next_ref = 1
         self._inflight: list[Submitted] = []
         self._supervisors: dict[int, _SupervisorState] = {}
         self._robot: int | None = None
@@ -124,8 +123,6 @@ class RemoteHub:
     # ================================================================ Supervisor (session thread)
     def observe(self, event: Mapping[str, Any]) -> None:
         self._next_seq = int(event["seq"]) + 1
-        if event["type"] == "error" and event.get("source") == "supervisor":
-            self._blame(event)
         self._post("on_event", event)
 
     def poll(self, view: SessionView) -> Sequence[Command]:
@@ -179,23 +176,29 @@ class RemoteHub:
                 self._post("reply", s.client, Result(re=s.msg_id))
         self._inflight = []
 
-    def _blame(self, event: Mapping[str, Any]) -> None:
-        """An ``error`` event the session logged for a command: tell the client who sent it."""
+    def refused(self, command: Command, refusal: Refusal) -> None:
+        """The session refused one of the commands of this tick: tell the client who sent it."""
         with self._cv:
             for s in self._inflight:
-                if not s.failed and s.description == event.get("command"):
+                if s.command.ref == command.ref and not s.failed:
                     s.failed = True
                     message = ErrorMsg(
-                        code="refused", message=str(event.get("message", "")), re=s.msg_id
-                    )
+                        code=refusal.code, message=refusal.message, re=s.msg_id,
+                        allowed=refusal.allowed,
+                    )  # fmt: skip
                     self._post("reply", s.client, message)
                     return
+
+    def _sent(self, client: int, msg_id: Any, command: Command) -> Submitted:
+        """A client's command with its command id (under ``_cv``)."""
+        ref, self._next_ref = self._next_ref, self._next_ref + 1
+        return Submitted(client, msg_id, dataclasses.replace(command, ref=ref))
 
     # ================================================================ server side (loop thread)
     def submit(self, client: int, msg_id: Any, command: Command) -> None:
         """A checked command for the next tick."""
         with self._cv:
-            self._commands.append(Submitted(client, msg_id, command, describe(command)))
+            self._commands.append(self._sent(client, msg_id, command))
 
     def pending(self) -> int:
         """Commands waiting for the next tick (tests wait on it instead of sleeping)."""
@@ -259,7 +262,7 @@ class RemoteHub:
         with self._cv:
             if tick != self._lock_tick or self._waiting is None or client not in self._waiting:
                 return False
-            self._lock_commands += [Submitted(client, mid, c, describe(c)) for mid, c in commands]
+            self._lock_commands += [self._sent(client, mid, c) for mid, c in commands]
             self._waiting.discard(client)
             self._cv.notify_all()
             return True

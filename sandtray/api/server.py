@@ -3,10 +3,12 @@
 It runs on a thread of its own with its own asyncio loop, so a slow or hostile client can never hold
 up the session: the session only ever talks to :class:`~sandtray.api.remote.RemoteHub`, and the
 server only reads the session's immutable parts (food web, action catalogue, feature names) to check
-commands before they are queued. What it checks at the door (so that bad input never reaches the
-session or its log): JSON and the message models, the role's permissions, unknown actions and items,
-moves of dead animals, responses to a proposal that is not on screen, rates. Everything else the
-session itself refuses, and the sender hears about it as an ``error`` with code ``refused``.
+commands before they are queued. What it checks at the door (so that malformed input never reaches
+the session or its log): JSON and the message models, the role's permissions, unknown actions, items
+and animals, control values (by the control's own rule), sizes and rates. What depends on the
+moment (a dead animal, the proposal on screen, the condition) the session refuses when it applies
+the command, and only the sender hears about it: an ``error`` whose code says why
+(``not_on_screen``, ``dead_animal``, ``refused``...).
 
 Per connection: a bounded outbound queue (a client that stops reading is closed with 4009 instead of
 making the server hoard messages), a token bucket for incoming messages (over the rate: dropped and
@@ -58,7 +60,6 @@ from sandtray.supervision import (
     Selecting,
     SessionView,
     Undo,
-    check_control,
 )
 
 logger = logging.getLogger("sandtray.api")
@@ -164,13 +165,8 @@ class ApiServer:
         self._undelivered: tuple[int, P.ViewModel] | None = None
         self._last_view_sent = -math.inf
         self._tick_sent: tuple[int, float] | None = None
-        # what the door knows, from the events it forwarded
-        self._on_screen: int | None = None
-        self._dead: set[str] = set()
-        self._condition = session.condition
-        self._finished = False
         for ev in preload or ():
-            self._track(ev)
+            self._forwarded(ev)
             self._round_events.append(ev)
         self._loop: asyncio.AbstractEventLoop | None = None
         self._server: Server | None = None
@@ -479,7 +475,7 @@ class ApiServer:
         text = P.dumps(P.EventMsg(event=event))
         seq = int(event["seq"])
         self._buffer.append((seq, text, event))
-        self._track(event)
+        self._forwarded(event)
         if event["type"] == "round_start":
             self._round_events.clear()
         self._round_events.append(event)
@@ -488,13 +484,10 @@ class ApiServer:
                 self._send(client, text)
         if event["type"] == "execute":
             self._perform(event)
-        if event["type"] == "session_end":
-            self._finished = True
 
     def on_view(self, tick: int, seq: int, view: SessionView, lockstep: bool) -> None:
         wire = P.ViewModel.model_validate(P.view_to_wire(view))
         self._last_view = (tick, seq, wire)
-        self._dead = {a for a in self.animals if a not in view.alive}
         now = time.monotonic()
         if lockstep:
             text = P.dumps(P.TickMsg(tick=tick, view=wire))
@@ -525,23 +518,13 @@ class ApiServer:
     def _wants(self, client: _Client, event: Mapping[str, Any]) -> bool:
         return client.role != "robot" or event["type"] in ROBOT_EVENTS
 
-    def _track(self, event: Mapping[str, Any]) -> None:
-        """Keep what the door checks against up to date (loop thread, in log order)."""
+    def _forwarded(self, event: Mapping[str, Any]) -> None:
+        """What the server itself needs from an event it forwards (loop thread, in log order): the
+        ``session_start`` for snapshots, and the end of the execution it asked the robot for. The
+        session's state stays the session's: it refuses what does not fit it."""
         kind = event["type"]
         if kind == "session_start":
             self._session_start = event
-            self._condition = str(event.get("condition", self._condition))
-        elif kind == "round_start":
-            self._dead = set(event.get("game", {}).get("dead", []))
-            self._on_screen = None
-        elif kind == "game" and event.get("kind") == "death":
-            self._dead.update(event.get("items", []))
-        elif kind == "proposal" and event.get("supervised"):
-            self._on_screen = int(event["id"])
-        elif kind == "response" and event.get("proposal") == self._on_screen:
-            self._on_screen = None
-        elif kind == "control" and event.get("name") == "condition":
-            self._condition = str(event.get("value"))
         elif kind in ("robot_done", "robot_failed", "robot_interrupted"):
             robot = self._clients.get(self.hub.robot or -1)
             if robot is not None:
@@ -722,7 +705,7 @@ class ApiServer:
         good: list[tuple[Any, Command]] = []
         for i, sub in enumerate(msg.commands):
             try:
-                good.append((sub.id, self.command(sub, stale_checks=False)))
+                good.append((sub.id, self.command(sub)))
             except P.ProtocolError as e:
                 e.message = f"ack {msg.tick}, command {i}: {e.message}"
                 e.re = sub.id if sub.id is not None else msg.id
@@ -733,22 +716,16 @@ class ApiServer:
                 f"tick {msg.tick} is not waiting for this client (current: {self.hub.lock_tick})",
             )
 
-    def command(self, msg: Any, *, stale_checks: bool = True) -> Command:
-        """A checked session command for a valid message, or a :class:`ProtocolError` naming what
-        the session would refuse (so that hostile input never reaches the session's log).
+    def command(self, msg: Any) -> Command:
+        """The session command for a valid message, or a :class:`ProtocolError` for what is wrong
+        with it whatever the moment: unknown actions, items or animals, a control's value.
 
-        ``stale_checks=False`` (the commands of a lockstep ack) leaves the checks against the moving
-        state (dead animals, the proposal on screen, the condition) to the session, exactly as for
-        an in-process supervisor: that is what makes a lockstep run identical to an in-process one,
-        including the error events the session logs when a supervisor acts on a stale view.
+        What depends on the moment (a dead animal, the proposal on screen, the condition) the
+        session checks when it applies the command, exactly as for an in-process supervisor: a
+        refusal comes back to this client alone through the command's id (:meth:`RemoteHub.refused`),
+        and a lockstep run stays identical to an in-process one, error events included.
         """
         if isinstance(msg, P.RespondMsg):
-            if stale_checks and self._on_screen != msg.proposal:
-                current = "none" if self._on_screen is None else str(self._on_screen)
-                raise P.ProtocolError(
-                    "not_on_screen",
-                    f"proposal {msg.proposal} is not on screen (current: {current})",
-                )
             unknown = [m for m in msg.marked if m not in self.markable]
             if unknown:
                 raise P.ProtocolError(
@@ -756,11 +733,7 @@ class ApiServer:
                     f"cannot mark {', '.join(unknown)}: not an item or a feature",
                     allowed=list(self.markable),
                 )
-            if msg.marked and msg.response == "remove":
-                raise P.ProtocolError(
-                    "invalid_message", "remove deletes an instance: it takes no marked items"
-                )
-            return Respond(msg.proposal, msg.response, tuple(msg.marked))
+            return _checked(Respond(msg.proposal, msg.response, tuple(msg.marked)))
         if isinstance(msg, P.SelectMsg):
             action = self._action(msg.action)
             unknown = [i for i in msg.items if i not in self.highlightable]
@@ -769,16 +742,6 @@ class ApiServer:
                     "unknown_item",
                     f"unknown item(s) {', '.join(unknown)}",
                     allowed=list(self.highlightable),
-                )
-            dead = [i for i in action.items if i in self._dead]
-            if stale_checks and dead:
-                raise P.ProtocolError(
-                    "dead_animal", f"{action.key} involves {', '.join(dead)}, which is dead"
-                )
-            if stale_checks and self._condition == "passive":
-                raise P.ProtocolError(
-                    "refused",
-                    "the robot is passive in this condition; switch to supervised to command it",
                 )
             return Select(action.key, tuple(msg.items))
         if isinstance(msg, P.UndoMsg):
@@ -792,8 +755,6 @@ class ApiServer:
                 raise P.ProtocolError(
                     "not_an_animal", f"{msg.animal!r} is not an animal", allowed=list(self.animals)
                 )
-            if msg.animal in self._dead:
-                raise P.ProtocolError("dead_animal", f"the {msg.animal} is dead and cannot move")
             return ChildTouch(msg.animal, msg.x, msg.y)
         raise P.ProtocolError("not_allowed", f"{msg.type} is not a command")
 
@@ -805,13 +766,7 @@ class ApiServer:
 
     def _control(self, msg: P.ControlMsg) -> Control:
         """A control whose value follows the control's own rule (:func:`check_control`)."""
-        try:
-            check_control(msg.name, msg.value)
-        except Refusal as e:
-            raise P.ProtocolError(
-                "invalid_message", f"control {msg.name}: {e.message}", allowed=e.allowed
-            ) from None
-        return Control(msg.name, msg.value)
+        return _checked(Control(msg.name, msg.value), f"control {msg.name}: ")
 
     # ================================================================ for tests and benchmarks
     def client_stats(self) -> list[dict[str, Any]]:
@@ -827,6 +782,15 @@ class ApiServer:
             }
             for c in self._clients.values()
         ]
+
+
+def _checked(cmd: Respond | Control, prefix: str = "") -> Any:
+    """A command that follows its own rule (its ``check``), or the rule's refusal as an error."""
+    try:
+        cmd.check()
+    except Refusal as e:
+        raise P.ProtocolError("invalid_message", prefix + e.message, allowed=e.allowed) from None
+    return cmd
 
 
 def _frame_bytes(frame: str | bytes) -> int:

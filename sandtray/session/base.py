@@ -16,7 +16,7 @@ from sandtray.child import ChildPerception
 from sandtray.events import EventType
 from sandtray.game import GameEvent
 from sandtray.perspective import Perspective, make_perspective
-from sandtray.supervision import Answers, ChildTouch, ProposalView, SessionView
+from sandtray.supervision import Answers, ChildTouch, Refusal, SessionView
 
 if TYPE_CHECKING:
     from partial_state import PartialStateLearner
@@ -142,24 +142,7 @@ class SessionBase:
     def view(self) -> SessionView:
         g = self.game
         board = self.board()
-        p = self._pending
-        proposal = None
-        if p is not None:
-            proposal = ProposalView(
-                id=p.id,
-                action=p.action.key,
-                sentence=p.action.sentence,
-                subject=p.action.subject,
-                target=p.action.target,
-                destination=p.destination,
-                highlights=p.highlights,
-                similarity=p.similarity,
-                expected_reward=p.expected_reward,
-                offered_at=p.offered_at,
-                deadline=p.deadline,
-                features=self._feature_names(p.mask),
-                awaits_sight=p.awaits_sight,
-            )
+        proposal = None if self._pending is None else self._pending.shown
         return SessionView(
             t=g.t,
             round=self.round,
@@ -206,10 +189,10 @@ class SessionBase:
         if self._pending is not None:
             self._emit(
                 "response",
-                proposal=self._pending.id,
+                proposal=self._pending.shown.id,
                 response="withdrawn",
                 reason="round_end",
-                latency=self.t - self._pending.offered_at,
+                latency=self.t - self._pending.shown.offered_at,
             )
             self._pending = None
         if self._running is not None:
@@ -314,9 +297,13 @@ class SessionBase:
             raise ValueError("the round is over")
         if cmd.animal not in self.web.animals:
             animals = ", ".join(self.web.animals)
-            raise ValueError(f"{cmd.animal!r} is not an animal; animals: {animals}")
+            raise Refusal(
+                f"{cmd.animal!r} is not an animal; animals: {animals}",
+                allowed=self.web.animals,
+                code="not_an_animal",
+            )
         if not g.is_alive(cmd.animal):
-            raise ValueError(f"{cmd.animal} is dead and cannot move")
+            raise Refusal(f"{cmd.animal} is dead and cannot move", code="dead_animal")
         r = self._running
         if r is not None and r.action.is_move and r.action.subject == cmd.animal:
             raise ValueError(f"the robot is moving the {cmd.animal}")

@@ -11,17 +11,19 @@ from pathlib import Path
 
 from sandtray.session.persistence import Persistence
 from sandtray.supervision import (
-    CONDITIONS,
     Answers,
     ChildTouch,
     Command,
     Control,
+    Refusal,
     Respond,
     RobotReport,
     Seen,
     Select,
     Selecting,
+    Supervisor,
     Undo,
+    describe,
 )
 
 
@@ -35,20 +37,23 @@ class Controls(Persistence):
                 commands.append(self.commands.get_nowait())
             except queue.Empty:
                 break
+        senders: list[Supervisor | None] = [None] * len(commands)
         if self.supervisors:
             view = self.view()
             for sup in self.supervisors:
-                commands.extend(sup.poll(view))
-        for cmd in commands:
+                polled = sup.poll(view)
+                commands.extend(polled)
+                senders += [sup] * len(polled)
+        for cmd, sender in zip(commands, senders, strict=True):
             try:
                 self._apply(cmd)
             except (KeyError, ValueError, TypeError) as e:
-                self._emit(
-                    "error",
-                    source="supervisor",
-                    command=_describe(cmd),
-                    message=str(e).strip("'\""),
-                )
+                message = str(e).strip("'\"")
+                self._emit("error", source="supervisor", command=describe(cmd), message=message)
+                # the sender hears of it with the command itself (its ref says whose it was)
+                refused = getattr(sender, "refused", None)
+                if refused is not None:
+                    refused(cmd, e if isinstance(e, Refusal) else Refusal(message))
 
     def _apply(self, cmd: Command) -> None:
         if isinstance(cmd, Control):
@@ -75,6 +80,7 @@ class Controls(Persistence):
             raise TypeError(f"not a command: {cmd!r}")
 
     def _control(self, cmd: Control) -> None:
+        cmd.check()
         name, value = cmd.name, cmd.value
         if name == "pause":
             self.paused = True
@@ -85,20 +91,12 @@ class Controls(Persistence):
             self._end_round("next_round")
             return
         elif name == "condition":
-            if value not in CONDITIONS:
-                raise ValueError(f"unknown condition {value!r}; allowed: {', '.join(CONDITIONS)}")
             self.condition = value
             if value != "supervised" and self._pending is not None:
                 self._withdraw("condition")
         elif name == "window":
-            if value is not None and (not isinstance(value, int | float) or value <= 0):
-                raise ValueError(
-                    f"window must be a positive number of seconds or None (never), got {value!r}"
-                )
             self.window_s = None if value is None else float(value)
         elif name == "child_speed":
-            if not isinstance(value, int | float) or value <= 0:
-                raise ValueError(f"child speed must be a positive number, got {value!r}")
             if hasattr(self.child, "speed"):
                 self.child.speed = float(value)
         elif name == "save_memory":
@@ -110,7 +108,3 @@ class Controls(Persistence):
         else:
             raise ValueError(f"unknown control {name!r}")
         self._emit("control", name=name, value=value if not isinstance(value, Path) else str(value))
-
-
-def _describe(cmd: object) -> str:
-    return type(cmd).__name__ + repr(getattr(cmd, "__dict__", {}))

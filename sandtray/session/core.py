@@ -41,7 +41,7 @@ from sandtray.foodweb import FoodWeb
 from sandtray.game import GameRules, SandtrayGame
 from sandtray.session.config import SessionConfig
 from sandtray.session.controls import Controls
-from sandtray.supervision import CONDITIONS, Answers, Command, Supervisor
+from sandtray.supervision import Answers, Command, Supervisor, check_condition
 
 
 class Session(Controls):
@@ -64,10 +64,7 @@ class Session(Controls):
         meta: dict[str, Any] | None = None,
     ) -> None:
         self.config = config or SessionConfig()
-        if self.config.condition not in CONDITIONS:
-            raise ValueError(
-                f"unknown condition {self.config.condition!r}; allowed: {', '.join(CONDITIONS)}"
-            )
+        check_condition(self.config.condition)
         self.web = web
         self.game = SandtrayGame(web, rules=rules)
         self.features = FeatureSpace(web)

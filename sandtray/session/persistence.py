@@ -13,7 +13,7 @@ import numpy as np
 from partial_state import PartialStateLearner
 from sandtray.actions import UtterancePool
 from sandtray.session.proposals import Proposals
-from sandtray.supervision import CONDITIONS
+from sandtray.supervision import check_condition
 
 
 @dataclass(frozen=True)
@@ -99,10 +99,7 @@ class Persistence(Proposals):
         self._child_rng = np.random.default_rng(streams[0])
         self._layout_rng = np.random.default_rng(streams[1])
         self._speech = UtterancePool(np.random.default_rng(streams[2]))
-        if r.condition not in CONDITIONS:
-            allowed = ", ".join(CONDITIONS)
-            raise ValueError(f"unknown condition {r.condition!r}; allowed: {allowed}")
-        self.condition = r.condition
+        self.condition = check_condition(r.condition)
         self.window_s = None if r.window_s is None else float(r.window_s)
         self.child.begin(self.web, self._child_rng)
         self.child.start_round(r.round_index)

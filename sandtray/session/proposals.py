@@ -8,6 +8,7 @@ none (the countdown ran out), corrected or superseded (the supervisor commanded 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -15,26 +16,35 @@ import numpy as np
 
 from sandtray.actions import RobotAction
 from sandtray.session.robot import RobotExecution
-from sandtray.supervision import UNDO_WINDOW_S, Respond, Seen, Select, Selecting, Undo
+from sandtray.supervision import (
+    UNDO_WINDOW_S,
+    ProposalView,
+    Refusal,
+    Respond,
+    Seen,
+    Select,
+    Selecting,
+    Undo,
+)
 
 
 @dataclass
 class _Pending:
-    id: int
+    """The proposal on screen. ``shown`` is what supervisors see of it (:class:`ProposalView`, the
+    one definition of a proposal; replaced when its countdown starts or stops); the rest is the
+    session's own: the action, the state and mask the proposal rests on, and its timing."""
+
+    shown: ProposalView
     action: RobotAction
     state: np.ndarray
     mask: np.ndarray
-    similarity: float
-    expected_reward: float
-    offered_at: float
-    deadline: float | None
-    destination: tuple[float, float] | None
-    highlights: tuple[str, ...]
-    awaits_sight: bool = False
-    """The countdown starts when the supervisor's page shows the proposal (:class:`Seen`)."""
     shown_at: float | None = None
     """Game time of the :class:`Seen` that started the countdown: it runs by itself only on a sign
     of life after that (the page was alive once it showed the proposal, not only before)."""
+
+    def countdown(self, deadline: float | None) -> None:
+        """Its countdown (re)started (a deadline) or stopped (None): no longer waiting for sight."""
+        self.shown = dataclasses.replace(self.shown, deadline=deadline, awaits_sight=False)
 
 
 class Proposals(RobotExecution):
@@ -97,28 +107,31 @@ class Proposals(RobotExecution):
         if not supervised:
             self._execute(action, source="autonomous", proposal=pid)
             return
-        self._pending = _Pending(
-            pid,
-            action,
-            state.copy(),
-            proposal.mask.copy(),
-            proposal.similarity,
-            proposal.expected_reward,
-            self.t,
-            deadline,
-            destination,
-            highlights,
-            awaits_sight,
+        shown = ProposalView(
+            id=pid,
+            action=action.key,
+            sentence=action.sentence,
+            subject=action.subject,
+            target=action.target,
+            destination=destination,
+            highlights=highlights,
+            similarity=proposal.similarity,
+            expected_reward=proposal.expected_reward,
+            offered_at=self.t,
+            deadline=deadline,
+            features=self._feature_names(proposal.mask),
+            awaits_sight=awaits_sight,
         )
+        self._pending = _Pending(shown, action, state.copy(), proposal.mask.copy())
 
     def _check_deadline(self) -> None:
         p = self._pending
-        if p is None or p.deadline is None or self.t < p.deadline - 1e-9:
+        if p is None or p.shown.deadline is None or self.t < p.shown.deadline - 1e-9:
             return
         if not self._attending:
             self._withdraw("no supervisor attending: the robot holds", response="withheld")
             return
-        shown = p.offered_at if p.shown_at is None else p.shown_at
+        shown = p.shown.offered_at if p.shown_at is None else p.shown_at
         if self.config.require_supervisor and not self._attendance.covers(shown, self.t):
             self._withdraw(
                 "no supervisor gave a sign of life since the proposal was shown: the robot holds",
@@ -127,53 +140,58 @@ class Proposals(RobotExecution):
             return
         self._pending = None
         self._emit(
-            "response", proposal=p.id, response="none", latency=round(self.t - p.offered_at, 9)
+            "response",
+            proposal=p.shown.id,
+            response="none",
+            latency=round(self.t - p.shown.offered_at, 9),
         )
-        self._reward(p.action, p.state, p.mask, 1.0, source="no_reaction", proposal=p.id)
-        self._execute(p.action, source="proposal", proposal=p.id)
+        self._reward(p.action, p.state, p.mask, 1.0, source="no_reaction", proposal=p.shown.id)
+        self._execute(p.action, source="proposal", proposal=p.shown.id)
 
     def _respond(self, cmd: Respond) -> None:
         p = self._pending
-        if p is None or p.id != cmd.proposal:
-            current = "none" if p is None else str(p.id)
-            raise ValueError(f"proposal {cmd.proposal} is not on screen (current: {current})")
-        if cmd.response not in ("cancel", "skip", "do_it", "remove"):
-            raise ValueError(
-                f"unknown response {cmd.response!r}; allowed: cancel, skip, do_it, remove"
+        if p is None or p.shown.id != cmd.proposal:
+            current = "none" if p is None else str(p.shown.id)
+            raise Refusal(
+                f"proposal {cmd.proposal} is not on screen (current: {current})",
+                code="not_on_screen",
             )
+        cmd.check()
         mask = p.mask
         if cmd.marked:
-            if cmd.response == "remove":
-                raise ValueError("remove deletes an instance: it takes no marked items or features")
             mask = self.perspective.marked_mask(p.action, cmd.marked)
         self._pending = None
         self._emit(
             "response",
-            proposal=p.id,
+            proposal=p.shown.id,
             response=cmd.response,
-            latency=round(self.t - p.offered_at, 9),
+            latency=round(self.t - p.shown.offered_at, 9),
         )
         marked = list(cmd.marked) if cmd.marked else None
         if cmd.response == "cancel":
             self._reward(
-                p.action, p.state, mask, -1.0, source="cancel", proposal=p.id, marked=marked
+                p.action, p.state, mask, -1.0, source="cancel", proposal=p.shown.id, marked=marked
             )
         elif cmd.response == "skip":
             if self.config.mode.not_now == "refuse":
                 self._reward(
-                    p.action, p.state, mask, -1.0, source="skip", proposal=p.id, marked=marked
+                    p.action, p.state, mask, -1.0, source="skip", proposal=p.shown.id, marked=marked
                 )
             else:
                 wait = self.catalogue.wait
-                self._reward(wait, p.state, mask, 1.0, source="skip", proposal=p.id, marked=marked)
+                self._reward(
+                    wait, p.state, mask, 1.0, source="skip", proposal=p.shown.id, marked=marked
+                )
         elif cmd.response == "do_it":
-            self._reward(p.action, p.state, mask, 1.0, source="do_it", proposal=p.id, marked=marked)
-            self._execute(p.action, source="proposal", proposal=p.id)
+            self._reward(
+                p.action, p.state, mask, 1.0, source="do_it", proposal=p.shown.id, marked=marked
+            )
+            self._execute(p.action, source="proposal", proposal=p.shown.id)
         else:
             removed = self.learner.remove_closest(
                 self.perspective.learner_action(p.action), p.state
             )
-            self._emit("memory_remove", proposal=p.id, action=p.action.key, instance=removed)
+            self._emit("memory_remove", proposal=p.shown.id, action=p.action.key, instance=removed)
 
     def _undo(self, cmd: Undo) -> None:
         """Take back the last command: stop the robot doing it, forget what it taught, log it."""
@@ -203,17 +221,16 @@ class Proposals(RobotExecution):
     def _seen(self, cmd: Seen) -> None:
         """The supervisor's page shows the proposal: a full window from now (never a shorter one)."""
         p = self._pending
-        if p is None or p.id != cmd.proposal or self.window_s is None:
+        if p is None or p.shown.id != cmd.proposal or self.window_s is None:
             return  # gone already (its answer says so), or no countdown at all
-        if not p.awaits_sight and p.deadline is None:
+        if not p.shown.awaits_sight and p.shown.deadline is None:
             return  # the supervisor stopped its countdown: it waits for them
         deadline = round(self.t + self.window_s, 9)
-        if p.deadline is not None and deadline <= p.deadline + 1e-9:
+        if p.shown.deadline is not None and deadline <= p.shown.deadline + 1e-9:
             return
-        p.deadline = deadline
-        p.awaits_sight = False
+        p.countdown(deadline)
         p.shown_at = self.t
-        self._emit("countdown_started", proposal=p.id, deadline=deadline)
+        self._emit("countdown_started", proposal=p.shown.id, deadline=deadline)
 
     def _composing(self, cmd: Selecting) -> None:
         """The supervisor starts or stops composing an action of their own."""
@@ -225,13 +242,12 @@ class Proposals(RobotExecution):
             cmd.active
             and cmd.hold_proposal
             and p is not None
-            and (p.deadline is not None or p.awaits_sight)
+            and (p.shown.deadline is not None or p.shown.awaits_sight)
         ):
             # The supervisor is correcting the proposal on screen: it must not run under their
             # fingers. It now waits for an explicit response or their own action.
-            p.deadline = None
-            p.awaits_sight = False
-            self._emit("countdown_stopped", proposal=p.id, reason="supervisor composing")
+            p.countdown(None)
+            self._emit("countdown_stopped", proposal=p.shown.id, reason="supervisor composing")
 
     def _select(self, cmd: Select) -> None:
         self._selecting = False
@@ -239,7 +255,9 @@ class Proposals(RobotExecution):
         items = tuple(self.features.check_items(cmd.items))
         dead = [i for i in action.items if i in self.web.animals and not self.game.is_alive(i)]
         if dead:
-            raise ValueError(f"{action.key} involves {', '.join(dead)}, which is dead")
+            raise Refusal(
+                f"{action.key} involves {', '.join(dead)}, which is dead", code="dead_animal"
+            )
         if self.condition == "passive":
             raise ValueError(
                 "the robot is passive in this condition; switch to supervised to command it"
@@ -251,7 +269,10 @@ class Proposals(RobotExecution):
             how = "corrected" if p.action.id == action.id else "superseded"
             self._pending = None
             self._emit(
-                "response", proposal=p.id, response=how, latency=round(self.t - p.offered_at, 9)
+                "response",
+                proposal=p.shown.id,
+                response=how,
+                latency=round(self.t - p.shown.offered_at, 9),
             )
         instance = self._reward(action, state, mask, 1.0, source="teacher", highlights=list(items))
         self._undoable = (self.round, self.t, action, instance)
@@ -267,10 +288,10 @@ class Proposals(RobotExecution):
             self._pending = None
             self._emit(
                 "response",
-                proposal=p.id,
+                proposal=p.shown.id,
                 response=response,
                 reason=reason,
-                latency=round(self.t - p.offered_at, 9),
+                latency=round(self.t - p.shown.offered_at, 9),
             )
 
     # ================================================================================ learning

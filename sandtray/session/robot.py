@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from sandtray.actions import RobotAction
 from sandtray.child import RobotDeed
 from sandtray.session.base import SessionBase
-from sandtray.supervision import RobotReport
+from sandtray.supervision import Refusal, RobotReport
 
 
 @dataclass
@@ -115,7 +115,10 @@ class RobotExecution(SessionBase):
         r = self._running
         if r is None or r.execution is None or r.execution != cmd.execution:
             current = "none" if r is None or r.execution is None else str(r.execution)
-            raise ValueError(f"execution {cmd.execution} is not in progress (current: {current})")
+            raise Refusal(
+                f"execution {cmd.execution} is not in progress (current: {current})",
+                code="not_in_progress",
+            )
         self._running = None
         if cmd.ok:
             self._complete_robot_action(r)

@@ -4,6 +4,8 @@ For each one the sender must get an ``error`` that names the problem (and its co
 working), or - for an oversized frame - be closed with the documented code. Meanwhile an honest
 supervisor must receive every event exactly once and in order, and the session must not notice: its
 log is compared, event for event, with a twin session that ran the same ticks with no API at all.
+(What is wrong only at the moment - a dead animal, a proposal no longer on screen - is the session's
+to refuse, in its log: tests/api/test_api_refusals.py.)
 """
 
 from __future__ import annotations
@@ -18,7 +20,6 @@ import hypothesis.strategies as st
 from hypothesis import HealthCheck, given, settings
 from websockets.exceptions import ConnectionClosed
 
-from sandtray.actions import ActionKey
 from sandtray.api import protocol as P
 from sandtray.supervision import Command, SessionView
 from tests.api.conftest import CATALOGUE, WEB, serving, taught_session, wait_for
@@ -85,10 +86,9 @@ wrong_int = st.one_of(
 def cases(draw: st.DrawFn) -> Case:
     kind = draw(st.sampled_from([
         "junk", "not_object", "version", "unknown_type", "wrong_type", "extra_field", "missing_field",
-        "unknown_action", "unknown_item", "dead_select", "dead_move", "not_an_animal", "not_on_screen",
-        "control", "role", "duplicate_hello", "binary", "ack", "robot_report", "off_board", "oversized",
-        "too_large",
-    ]))  # fmt: skip
+        "unknown_action", "unknown_item", "not_an_animal", "control", "role", "duplicate_hello",
+        "binary", "ack", "robot_report", "off_board", "oversized", "too_large",
+]))  # fmt: skip
     if kind == "junk":
         return Case(
             draw(st.sampled_from(["supervisor", "observer", "child", "robot"])),
@@ -164,18 +164,6 @@ def cases(draw: st.DrawFn) -> Case:
             "unknown_item",
             (item,),
         )
-    if kind == "dead_select":
-        key = draw(st.sampled_from([k for k in KEYS if ActionKey.parse(k).subject == DEAD]))
-        return Case(
-            "supervisor", msg(type="select", action=key, items=[DEAD]), "dead_animal", (DEAD,)
-        )
-    if kind == "dead_move":
-        return Case(
-            "child",
-            msg(type="child_move", animal=DEAD, x=draw(st.floats(0, 1)), y=0.2),
-            "dead_animal",
-            (DEAD,),
-        )
     if kind == "not_an_animal":
         name = draw(st.sampled_from([i for i in ITEMS if i not in ANIMALS]) | not_an_item)
         return Case(
@@ -183,14 +171,6 @@ def cases(draw: st.DrawFn) -> Case:
             msg(type="child_move", animal=name, x=0.5, y=0.2),
             "not_an_animal",
             (repr(name),),
-        )
-    if kind == "not_on_screen":
-        pid = draw(st.integers(10**6, 2**40))
-        return Case(
-            "supervisor",
-            msg(type="respond", proposal=pid, response="cancel"),
-            "not_on_screen",
-            (str(pid),),
         )
     if kind == "control":
         name, value, names = draw(st.sampled_from([
@@ -287,7 +267,7 @@ def test_a_thousand_bad_messages_are_answered_and_change_nothing() -> None:
                 twin.tick()
             sent["ticks"] += n
 
-        wait_for(lambda: tick(1) or DEAD in s.server._dead)  # the next view tells the door
+        tick(1)
 
         @settings(
             max_examples=1100, deadline=None, suppress_health_check=list(HealthCheck), database=None

@@ -123,7 +123,7 @@ def test_select_executes_and_bad_selects_are_answered_not_logged(served: Served)
     assert c.expect("result")["re"] == "c"
 
 
-def test_a_command_the_session_refuses_is_answered_with_refused(served: Served) -> None:
+def test_a_command_the_session_refuses_is_answered_with_why(served: Served) -> None:
     c = served.client()
     tick_until(served, lambda: bool(events_of(served, "proposal")))
     prop = c.event("proposal")
@@ -132,7 +132,7 @@ def test_a_command_the_session_refuses_is_answered_with_refused(served: Served) 
     served.wait_pending(2)
     served.tick()  # the first takes the proposal off screen; the second is stale by then
     err = c.expect("error")
-    assert err["code"] == "refused" and err["re"] == 2 and "not on screen" in err["message"]
+    assert err["code"] == "not_on_screen" and err["re"] == 2 and "not on screen" in err["message"]
 
 
 def test_roles_limit_what_a_client_may_send(served: Served) -> None:
@@ -291,10 +291,11 @@ def test_touchscreen_moves_and_refusals(served: Served) -> None:
     ev = child.event("child_move")
     assert (ev["animal"], ev["source"]) == ("mouse", "touchscreen")
     served.session.game.energies[served.session.game.item("frog")] = 0.0  # the frog is dead
-    wait_for(lambda: served.tick() or "frog" in served.server._dead)  # the next view tells the door
-    child.send({"v": 1, "type": "child_move", "animal": "frog", "x": 0.5, "y": 0.3})
+    child.send({"v": 1, "type": "child_move", "id": 4, "animal": "frog", "x": 0.5, "y": 0.3})
+    served.wait_pending()
+    served.tick()  # the session refuses it, and the child's screen hears why
     err = child.expect("error")
-    assert err["code"] == "dead_animal" and "frog" in err["message"]
+    assert err["code"] == "dead_animal" and "frog" in err["message"] and err["re"] == 4
 
 
 # ---------------------------------------------------------------------------------------- closing

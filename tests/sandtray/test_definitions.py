@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from typing import get_args
 
 import pytest
 from pydantic import ValidationError
@@ -19,7 +20,15 @@ from sandtray.actions import (
 from sandtray.api import protocol as P
 from sandtray.foodweb import study_food_web
 from sandtray.plain import from_json, json_fields, to_json
-from sandtray.supervision import ProposalView, SessionView
+from sandtray.supervision import (
+    Control,
+    ProposalView,
+    Refusal,
+    RefusalCode,
+    Respond,
+    SessionView,
+    check_control,
+)
 from supervisor_ui.gui.controls import DEFAULT_MOVE, MOVE_MENU
 
 CATALOGUE = ActionCatalogue(study_food_web())
@@ -111,3 +120,45 @@ def test_a_proposal_event_becomes_the_proposal_view() -> None:
     }  # fmt: skip
     assert ProposalView.from_event(event) == _proposal(window_start=None)
     assert to_json(from_json(ProposalView, to_json(_proposal()))) == to_json(_proposal())
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "needle"),
+    [
+        ("condition", "chaotic", "allowed: passive, supervised, autonomous"),
+        ("window", 0, "positive number of seconds or None"),
+        ("window", float("nan"), "positive number of seconds or None"),
+        ("child_speed", 0, "positive number up to 100"),
+        ("child_speed", 101, "positive number up to 100"),
+        ("child_speed", float("inf"), "positive number up to 100"),
+        ("child_speed", True, "positive number up to 100"),
+        ("save_memory", "  ", "memory file path"),
+        ("pause", 3, "takes no value"),
+        ("shutdown", None, "unknown control 'shutdown'; allowed: pause, resume"),
+    ],
+)
+def test_each_control_has_one_rule_with_a_one_line_refusal(
+    name: str, value: object, needle: str
+) -> None:
+    with pytest.raises(Refusal) as e:
+        check_control(name, value)
+    assert needle in e.value.message and "\n" not in e.value.message
+    with pytest.raises(ValueError, match=needle.split(";")[0]):
+        Control(name, value).check()  # type: ignore[arg-type]
+
+
+def test_good_control_values_pass_the_rule() -> None:
+    for name, value in [
+        ("condition", "passive"), ("window", None), ("window", 2), ("child_speed", 100),
+        ("child_speed", 0.25), ("load_memory", "m.npz"), ("reset_memory", None),
+    ]:  # fmt: skip
+        check_control(name, value)
+
+
+def test_a_response_has_its_own_rule_and_refusals_speak_the_apis_codes() -> None:
+    with pytest.raises(Refusal, match="allowed: cancel, skip, do_it, remove"):
+        Respond(1, "maybe").check()  # type: ignore[arg-type]
+    with pytest.raises(Refusal, match="no marked items"):
+        Respond(1, "remove", ("frog",)).check()
+    Respond(1, "cancel", ("frog",)).check()
+    assert set(get_args(RefusalCode)) <= set(get_args(P.ErrorCode))
