@@ -30,27 +30,22 @@ from pydantic import (
 
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH
 from sandtray.plain import from_json, json_fields, json_type, to_json
-from sandtray.supervision import ProposalView, SessionView
+from sandtray.supervision import CONTROL_NAMES, ControlName, ProposalView, SessionView
 
 PROTOCOL_VERSION = 1
 
 Role = Literal["supervisor", "observer", "child", "robot"]
 ROLES: tuple[str, ...] = ("supervisor", "observer", "child", "robot")
 
-#: Controls a remote supervisor may use. ``save_memory`` and ``load_memory`` take a file path on the
-#: server's disk, so they are not offered over the network.
-RemoteControlName = Literal[
-    "pause", "resume", "next_round", "condition", "window", "child_speed", "reset_memory"
-]
-REMOTE_CONTROLS: tuple[str, ...] = (
-    "pause",
-    "resume",
-    "next_round",
-    "condition",
-    "window",
-    "child_speed",
-    "reset_memory",
+#: Controls a remote supervisor may use: all of the session's but ``save_memory`` and
+#: ``load_memory``, which take a file path on the server's disk.
+REMOTE_CONTROLS: tuple[str, ...] = tuple(
+    c for c in CONTROL_NAMES if c not in ("save_memory", "load_memory")
 )
+if TYPE_CHECKING:
+    RemoteControlName = ControlName
+else:
+    RemoteControlName = Literal[REMOTE_CONTROLS]
 
 #: A client's own id for a message, echoed as ``re`` in the server's answer to it.
 MessageId = Annotated[int, Field(ge=0, le=2**53)] | Annotated[str, Field(max_length=64)]

@@ -31,7 +31,7 @@ from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from http import HTTPStatus
-from typing import Any
+from typing import Any, TypeVar
 
 from websockets.asyncio.server import Server, ServerConnection, serve
 from websockets.exceptions import ConnectionClosed
@@ -63,6 +63,7 @@ from sandtray.supervision import (
 )
 
 logger = logging.getLogger("sandtray.api")
+Checked = TypeVar("Checked", Respond, Control)
 
 
 @dataclass(frozen=True)
@@ -784,7 +785,7 @@ class ApiServer:
         ]
 
 
-def _checked(cmd: Respond | Control, prefix: str = "") -> Any:
+def _checked(cmd: Checked, prefix: str = "") -> Checked:
     """A command that follows its own rule (its ``check``), or the rule's refusal as an error."""
     try:
         cmd.check()

@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from sandtray.actions import ActionCatalogue, UtterancePool, sentence_of
+from sandtray.actions import MOVE_KINDS, ActionCatalogue, UtterancePool, sentence_of
 from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import study_food_web
 from sandtray.game import SandtrayGame
@@ -106,8 +106,8 @@ def test_move_destinations_are_to_close_and_away() -> None:
     pos = {n: game.position(n) for n in WEB.names}
     reach = WEB.spec("eagle").radius + WEB.spec("mouse").radius
     dist = {
-        k: np.hypot(*np.subtract(CAT.destination(CAT.get(f"{k}:eagle:mouse"), pos), pos["mouse"]))
-        for k in ("move_to", "move_close", "move_away")
+        k: np.hypot(*np.subtract(CAT.destination(CAT.find(k, "eagle", "mouse"), pos), pos["mouse"]))
+        for k in MOVE_KINDS
     }
     assert reach < dist["move_to"] < dist["move_close"] < dist["move_away"]
     with pytest.raises(ValueError, match="not a move"):
