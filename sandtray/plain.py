@@ -74,49 +74,28 @@ def json_type(tp: Any, models: Mapping[type, Any]) -> Any:
 
 
 @cache
-def _to_json(tp: Any) -> Convert:
+def _converter(tp: Any, to_json_: bool) -> Convert:
+    """How a value of type ``tp`` becomes JSON (``to_json_``) or comes back from it: one walk over
+    the type for both directions, so that they stay each other's inverse."""
     arms = _arms(tp)
     if arms is not None:
         (inner,) = [a for a in arms if a is not type(None)]
-        conv = _to_json(inner)
+        conv = _converter(inner, to_json_)
         return lambda v: None if v is None else conv(v)
     if isinstance(tp, type) and dataclasses.is_dataclass(tp):
-        return to_json
+        return to_json if to_json_ else (lambda v: from_json(tp, v))
     origin, args = typing.get_origin(tp), typing.get_args(tp)
+    seq: Callable[[Any], Any] = list if to_json_ or origin is list else tuple
     if origin is tuple and Ellipsis not in args:
-        each = [_to_json(a) for a in args]
-        return lambda v: [c(x) for c, x in zip(each, v, strict=True)]
-    if origin is tuple or origin is Sequence or origin is list:
-        item = _to_json(args[0]) if args else _same
-        return lambda v: [item(x) for x in v]
+        each = [_converter(a, to_json_) for a in args]
+        return lambda v: seq(c(x) for c, x in zip(each, v, strict=True))
+    if origin in (tuple, list, Sequence):
+        item = _converter(args[0], to_json_) if args else _same
+        return lambda v: seq(item(x) for x in v)
     if origin in (frozenset, set, Set):
-        return lambda v: sorted(v)
+        return sorted if to_json_ else frozenset
     if origin in (dict, Mapping):
-        value = _to_json(args[1])
-        return lambda v: {k: value(x) for k, x in v.items()}
-    return _same
-
-
-@cache
-def _from_json(tp: Any) -> Convert:
-    arms = _arms(tp)
-    if arms is not None:
-        (inner,) = [a for a in arms if a is not type(None)]
-        conv = _from_json(inner)
-        return lambda v: None if v is None else conv(v)
-    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
-        return lambda v: from_json(tp, v)
-    origin, args = typing.get_origin(tp), typing.get_args(tp)
-    if origin is tuple and Ellipsis not in args:
-        each = [_from_json(a) for a in args]
-        return lambda v: tuple(c(x) for c, x in zip(each, v, strict=True))
-    if origin is tuple or origin is Sequence:
-        item = _from_json(args[0]) if args else _same
-        return lambda v: tuple(item(x) for x in v)
-    if origin in (frozenset, set, Set):
-        return frozenset
-    if origin in (dict, Mapping):
-        value = _from_json(args[1])
+        value = _converter(args[1], to_json_)
         return lambda v: {k: value(x) for k, x in v.items()}
     return _same
 
@@ -127,14 +106,17 @@ def _same(value: Any) -> Any:
 
 def to_json(obj: Any) -> dict[str, Any]:
     """A dataclass's fields (but the :data:`LOCAL` ones) as JSON values, in field order."""
-    return {name: _to_json(tp)(getattr(obj, name)) for name, tp in json_fields(type(obj)).items()}
+    return {
+        name: _converter(tp, True)(getattr(obj, name))
+        for name, tp in json_fields(type(obj)).items()
+    }
 
 
 def from_json(cls: type[T], data: Mapping[str, Any], **given: Any) -> T:
     """The inverse of :func:`to_json`: the fields found in ``data`` (a field left out takes its
     default), and those ``given`` as they are."""
     values = {
-        name: _from_json(tp)(data[name])
+        name: _converter(tp, False)(data[name])
         for name, tp in hints(cls).items()
         if name in data and name not in given
     }
