@@ -381,11 +381,11 @@ class ApiServer:
             recent=recent,
             limits=P.Limits(
                 max_size=cfg.max_size,
-                rate_per_s=float(cfg.rate_per_s),
+                rate_per_s=cfg.rate_per_s,
                 burst=cfg.burst,
-                heartbeat_s=float(cfg.heartbeat_s),
+                heartbeat_s=cfg.heartbeat_s,
                 max_bytes={t: P.MAX_BYTES[t] for t in P.ROLE_MESSAGES[client.role]},
-                bytes_per_s=float(self._bytes_per_s(client)),
+                bytes_per_s=self._bytes_per_s(client),
             ),
         )
         self._send(client, P.dumps(snapshot))
