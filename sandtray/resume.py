@@ -26,6 +26,7 @@ from sandtray.actions import ActionCatalogue, RobotAction
 from sandtray.durability import CHECKPOINT_FILE, CHECKPOINTS, event_digest
 from sandtray.logread import LogError, plausible_time, read_log
 from sandtray.replay import GameReplay
+from sandtray.session import Resumption
 from scenarios.schema import MAX_ROUND_S
 
 
@@ -39,19 +40,11 @@ class ResumePoint:
 
     events: list[dict[str, Any]]
     start: dict[str, Any]
-    round: int
-    round_over: bool
-    finished: bool
-    game: dict[str, Any]
-    context: dict[str, Any]
-    next_proposal_id: int
-    last_proposal_t: float
-    condition: str
-    window_s: float | None
-    paused: bool
-    pending_proposal: int | None
-    running_action: str | None
+    resumption: Resumption
+    """What the session takes up again (its ``info`` is left to the caller, who rebuilds the
+    memory)."""
     dropped_queued: str | None
+    """The command that waited behind the action in progress: dropped with it."""
     truncated_bytes: int
     round_events: list[dict[str, Any]] = field(default_factory=list)
 
@@ -144,12 +137,8 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
         replayed.advance(float(events[-1].get("t", game.t)))
     if rnd == 0:
         raise ResumeError(f"{folder}: no round was started yet; start the session again instead")
-    return ResumePoint(
-        events=events,
-        start=start,
-        round=rnd,
-        round_over=round_over,
-        finished=False,
+    resumption = Resumption(
+        round_index=rnd,
         game=game.snapshot(),
         context=context.to_dict(),
         next_proposal_id=next_pid,
@@ -157,8 +146,15 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
         condition=condition,
         window_s=window_s,
         paused=paused,
-        pending_proposal=pending,
-        running_action=running,
+        withdrawn_proposal=pending,
+        interrupted_action=running,
+        round_over=round_over,
+        entropy=len(events),
+    )
+    return ResumePoint(
+        events=events,
+        start=start,
+        resumption=resumption,
         dropped_queued=queued,
         truncated_bytes=torn,
         round_events=round_events,

@@ -8,7 +8,7 @@ builds the session from the logged scenario as the CLI builds a new one
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from pydantic import ValidationError
@@ -36,19 +36,8 @@ class Resumed:
     def resumption(self) -> Resumption:
         """What :meth:`Session.restore <sandtray.session.Session.restore>` takes up again."""
         p = self.point
-        return Resumption(
-            round_index=p.round,
-            game=p.game,
-            context=p.context,
-            next_proposal_id=p.next_proposal_id,
-            last_proposal_t=p.last_proposal_t,
-            condition=p.condition,
-            window_s=p.window_s,
-            paused=p.paused,
-            withdrawn_proposal=p.pending_proposal,
-            interrupted_action=p.running_action,
-            round_over=p.round_over,
-            entropy=p.next_seq,
+        return replace(
+            p.resumption,
             info={
                 "from_seq": p.next_seq,
                 "truncated_bytes": p.truncated_bytes,

@@ -153,9 +153,9 @@ def run(args: argparse.Namespace) -> int:
         + (" (lockstep)" if args.lockstep else "")
     )
     if resumed is not None:
-        m = resumed.memory
+        m, r = resumed.memory, resumed.resumption
         console.print(
-            f"resumed round {resumed.point.round} at t={resumed.point.game['t']:.1f} s: memory "
+            f"resumed round {r.round_index} at t={r.game['t']:.1f} s: memory "
             f"{len(session.learner)} instances ({m.replayed} events re-applied after "
             f"{m.checkpoint or 'a fresh memory'}, {m.mismatches} mismatches)"
         )

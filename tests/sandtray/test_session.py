@@ -168,16 +168,17 @@ def test_the_interlock_holds_the_robot_without_a_supervisor(make_session) -> Non
     sup = ScriptedSupervisor()
     session = make_session(supervisor=sup)
     session.tick()
-    assert session.view().proposal is not None
+    assert session.view().proposal is not None and session.attending
     sup.attending = False
     run_for(session, 10.0)
     assert not events(session, "execute")
-    assert events(session, "supervision_lost")
+    assert events(session, "supervision_lost") and not session.attending
     assert events(session, "response")[0]["response"] == "withheld"
     assert len(events(session, "proposal")) == 1
     sup.attending = True
     run_for(session, 3.0)
     assert events(session, "supervision_resumed") and len(events(session, "proposal")) == 2
+    assert session.attending
 
 
 class Beating(ScriptedSupervisor):
