@@ -30,7 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
-from sandtray.cli.wiring import build_session
+from sandtray.build import build_session
 from sandtray.eventlog import EventLog
 from sandtray.realtime import RealtimeRunner
 from scenarios.catalog import load_scenario

@@ -25,7 +25,7 @@ from report import machine, write_section
 from rich.console import Console
 from rich.progress import track
 
-from sandtray.cli.wiring import build_session, with_overrides
+from sandtray.build import build_session, with_overrides
 from sandtray.metrics import summarise
 from scenarios.catalog import load_scenario
 

@@ -43,7 +43,7 @@ from sandtray.supervision import (
 )
 
 if TYPE_CHECKING:
-    from sandtray.cli.wiring import build_session
+    from sandtray.build import build_session
     from scenarios.catalog import load_scenario
 
 __all__ = [
@@ -82,7 +82,7 @@ __all__ = [
 def __getattr__(name: str) -> Any:
     """``build_session`` and ``load_scenario``, imported when first asked for."""
     if name == "build_session":
-        from sandtray.cli.wiring import build_session
+        from sandtray.build import build_session
 
         return build_session
     if name == "load_scenario":

@@ -159,7 +159,7 @@ def passive_scenario(population: Population, seed: int) -> Scenario:
 
 def child_record(population_json: str, seed: int) -> dict[str, Any]:
     """One simulated passive child: per round (unique eatings, minutes, failures, eatings) and tests."""
-    from sandtray.cli.wiring import build_session
+    from sandtray.build import build_session
     from sandtray.metrics import summarise
 
     population = Population.model_validate_json(population_json)
@@ -324,3 +324,22 @@ def calibrate(
         "distributions fitted by sandtray calibrate"
     )
     return population_of(best_x, description=description, fit=fit)
+
+
+def fit_rows(fit: dict[str, Any]) -> list[tuple[str, str, str, str]]:
+    """The fit's figures as text rows, (figure, real, fit children, held-out children): one table
+    for the terminal (``sandtray calibrate``) and the study report."""
+
+    def ms(v: object) -> str:
+        if isinstance(v, (list, tuple)):
+            return f"{v[0]:.2f} ({v[1]:.2f})"
+        return f"{float(v):.2f}"  # type: ignore[arg-type]
+
+    out = []
+    real, sim, chk = fit["real"], fit["simulated"], fit["checked"]
+    for key in ("unique_eatings", "duration_min"):
+        for i in range(len(real[key])):
+            out.append((f"{key} r{i + 1}", ms(real[key][i]), ms(sim[key][i]), ms(chk[key][i])))
+    for key in ("failed_interactions", "eatings", "normalised_gain"):
+        out.append((key, ms(real[key]), ms(sim[key]), ms(chk[key])))
+    return out

@@ -191,7 +191,7 @@ def teacher_figures(results: Sequence[Mapping[str, Any]]) -> dict[str, dict[str,
 
 # ------------------------------------------------------------------------------ running
 def _scenario(base: Scenario, **fields: Any) -> Scenario:
-    from sandtray.cli.wiring import with_overrides
+    from sandtray.build import with_overrides
 
     child = fields.pop("child")
     scenario = with_overrides(base, **fields)
@@ -202,7 +202,7 @@ def _scenario(base: Scenario, **fields: Any) -> Scenario:
 
 def run_job(job: Job, scenario_ref: str, rounds: int | None, logs: str | None) -> dict[str, Any]:
     """Run one job (in a worker process); returns its per-round figures."""
-    from sandtray.cli.wiring import build_session
+    from sandtray.build import build_session
 
     base, path = load_scenario(scenario_ref)
     out = None if logs is None else Path(logs) / job.name

@@ -10,6 +10,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pydantic import BaseModel, ValidationError
 
 from sandtray.foodweb import STUDY_EATS, FoodWeb, ItemSpec, study_food_web
@@ -17,6 +18,7 @@ from sandtray.game import GameRules
 from scenarios.children import ScriptedChild
 from scenarios.population import Population, shipped_populations
 from scenarios.schema import ChildParams, Scenario
+from supervisor_ui.bot import Teacher, make_bot
 
 SHIPPED_DIR = Path(__file__).parent / "shipped"
 PROFILES_DIR = Path(__file__).parent / "profiles"
@@ -207,6 +209,13 @@ def make_child(scenario: Scenario) -> ScriptedChild:
     return ScriptedChild(
         child_params(scenario), profile=scenario.child.profile, speed=scenario.child.speed
     )
+
+
+def make_supervisor(scenario: Scenario, web: FoodWeb) -> Teacher:
+    """The scenario's supervisor bot, with its own generator from the scenario's seed (so the child's
+    draws and the bot's do not depend on each other)."""
+    rng = np.random.default_rng(np.random.SeedSequence([scenario.seed, 1]))
+    return make_bot(web, scenario.supervisor.profile, rng)
 
 
 def build_web(scenario: Scenario) -> FoodWeb:

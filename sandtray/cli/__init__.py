@@ -193,7 +193,7 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Scenario, Path]:
     --window the command has; a bad override is named by its option, like a bad file by its field.
     A ``--memory`` that exists must be a learner memory. All of it is checked before anything is
     written."""
-    from sandtray.cli.wiring import with_overrides
+    from sandtray.build import with_overrides
 
     scenario, path = load_scenario(args.scenario)
     try:
@@ -215,7 +215,7 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Scenario, Path]:
     if memory is not None:
         check_memory_path(Path(memory))
     if memory is not None and Path(memory).exists():
-        from sandtray.cli.wiring import load_or_new_learner, sizes
+        from sandtray.build import load_or_new_learner, sizes
 
         try:
             load_or_new_learner(scenario, Path(memory), *sizes(scenario))
@@ -270,7 +270,7 @@ def save_results(
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from sandtray.cli.wiring import build_session
+    from sandtray.build import build_session
 
     scenario, path = scenario_from_args(args)
     out, lock = _prepare_out(args.out, scenario.name, scenario.condition, scenario.seed, args.force)

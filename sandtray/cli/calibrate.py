@@ -88,24 +88,6 @@ def print_fit(fit: dict) -> None:
     table = Table(title=f"fit (loss {fit['loss']:.3f}; held-out children {fit['check_loss']:.3f})")
     for col in ("figure", "real", "fit children", "held-out children"):
         table.add_column(col, justify="right")
-    for name, real, sim, chk in rows(fit):
+    for name, real, sim, chk in cal.fit_rows(fit):
         table.add_row(name, real, sim, chk)
     console.print(table)
-
-
-def rows(fit: dict) -> list[tuple[str, str, str, str]]:
-    """The fit's figures as text rows (for the terminal and the study report)."""
-
-    def ms(v: object) -> str:
-        if isinstance(v, (list, tuple)):
-            return f"{v[0]:.2f} ({v[1]:.2f})"
-        return f"{float(v):.2f}"  # type: ignore[arg-type]
-
-    out = []
-    real, sim, chk = fit["real"], fit["simulated"], fit["checked"]
-    for key in ("unique_eatings", "duration_min"):
-        for i in range(len(real[key])):
-            out.append((f"{key} r{i + 1}", ms(real[key][i]), ms(sim[key][i]), ms(chk[key][i])))
-    for key in ("failed_interactions", "eatings", "normalised_gain"):
-        out.append((key, ms(real[key]), ms(sim[key]), ms(chk[key])))
-    return out

@@ -2,7 +2,7 @@
 
 The core reads the log and rebuilds what the session stood at (:mod:`sandtray.resume`); this
 builds the session from the logged scenario as the CLI builds a new one
-(:func:`sandtray.cli.wiring.build_session`), gives it the rebuilt memory, and restores it.
+(:func:`sandtray.build.build_session`), gives it the rebuilt memory, and restores it.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from sandtray.cli.wiring import build_session, new_learner
+from sandtray.build import build_session, new_learner
 from sandtray.eventlog import EventLog
 from sandtray.folderlock import FolderBusy, FolderLock
 from sandtray.resume import MemoryRebuild, ResumeError, ResumePoint, rebuild_memory, resume_point

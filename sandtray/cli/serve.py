@@ -209,7 +209,7 @@ def run(args: argparse.Namespace) -> int:
 def _fresh(
     args: argparse.Namespace, hub: RemoteHub, fsync_s: float
 ) -> tuple[Session, EventLog, Path, FolderLock]:
-    from sandtray.cli.wiring import build_session
+    from sandtray.build import build_session
 
     scenario, path = scenario_from_args(args)
     out = args.out or Path("runs") / f"{scenario.name}-serve-{time.strftime('%Y%m%d-%H%M%S')}"

@@ -129,7 +129,7 @@ def start_supervised(
     With ``wait_for_start`` the session opens paused at the very start of round 1, so the child does
     not play before the supervisor presses Start on the tablet.
     """
-    from sandtray.cli.wiring import build_session
+    from sandtray.build import build_session
     from supervisor_ui.gui import GuiSupervisor, TabletApp
 
     supervisor = GuiSupervisor()

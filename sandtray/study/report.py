@@ -335,7 +335,7 @@ def _html(data: dict[str, Any], plots: Sequence[str]) -> str:
             f"{fit['generations']} generations): loss {fit['loss']:.2f} on the fit's children, "
             f"{fit['check_loss']:.2f} on {fit['check_children']} held-out children.</p>"
         )
-        from sandtray.cli.calibrate import rows as fit_rows
+        from sandtray.calibration import fit_rows
 
         passive = data["passive_vs_real"]
         body = []

@@ -40,7 +40,7 @@ def run_session(
     scenario_json: str, scenario_file: str | None, memory: bytes | None
 ) -> dict[str, Any]:
     """One session, anywhere: returns its log, summary and final memory (supervised only)."""
-    from sandtray.cli.wiring import build_session
+    from sandtray.build import build_session
     from sandtray.eventlog import EventLog
     from sandtray.metrics import summarise
     from scenarios.schema import Scenario

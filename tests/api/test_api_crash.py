@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from partial_state import PartialStateLearner
-from sandtray.cli.wiring import build_session, new_learner, sizes
+from sandtray.build import build_session, new_learner, sizes
 from sandtray.durability import CHECKPOINTS
 from sandtray.eventlog import read_events
 from sandtray.metrics import summarise

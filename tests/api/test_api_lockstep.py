@@ -7,7 +7,7 @@ import threading
 
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
-from sandtray.cli.wiring import build_session
+from sandtray.build import build_session
 from sandtray.eventlog import EventLog
 from sandtray.metrics import summarise
 from scenarios.catalog import load_scenario

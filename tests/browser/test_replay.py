@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from sandtray.cli.wiring import build_session
+from sandtray.build import build_session
 from sandtray.eventlog import EventLog
 from scenarios.schema import RoundsConfig, Scenario
 from supervisor_ui.gui.replay import ReplayApp

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sandtray.cli.wiring import build_session, with_overrides
+from sandtray.build import build_session, with_overrides
 from sandtray.metrics import summarise
 from scenarios.catalog import load_scenario
 

@@ -11,8 +11,8 @@ import pytest
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
+from sandtray.build import build_session, new_learner, sizes
 from sandtray.cli.resuming import resume_session
-from sandtray.cli.wiring import build_session, new_learner, sizes
 from sandtray.durability import CHECKPOINTS, Durability
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock

@@ -12,7 +12,7 @@ import pytest
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionKey
-from sandtray.cli.wiring import build_session, with_overrides
+from sandtray.build import build_session, with_overrides
 from sandtray.eventlog import EventLog
 from sandtray.game import GameRules
 from sandtray.modes import SPARC_2019, SPARC_ROLES, LearnerMode
@@ -228,6 +228,6 @@ def test_a_role_mode_session_resumes_with_its_memory_and_context(tmp_path) -> No
 def test_a_role_memory_fits_any_food_web() -> None:
     tutorial, _ = load_scenario("tutorial")
     default, _ = load_scenario("default")
-    from sandtray.cli.wiring import sizes as scenario_sizes
+    from sandtray.build import sizes as scenario_sizes
 
     assert scenario_sizes(tutorial) == scenario_sizes(default) == (len(ROLE_NAMES), len(FAMILIES))

@@ -155,7 +155,7 @@ def test_an_interrupted_round_keeps_its_points_and_time(make_session) -> None:
 
 
 def test_the_log_says_who_supervised() -> None:
-    from sandtray.cli.wiring import build_session
+    from sandtray.build import build_session
     from scenarios.schema import Scenario
 
     scenario = Scenario(name="who")

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from sandtray import calibration as cal
+from sandtray.build import with_overrides
 from sandtray.cli import main
-from sandtray.cli.wiring import with_overrides
 from scenarios.catalog import ScenarioError, child_params, load_population, load_scenario
 
 

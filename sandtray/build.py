@@ -1,4 +1,9 @@
-"""Building a session from a scenario: the one place where scenarios, supervisors and the session meet."""
+"""Building a session from a scenario: the one place where a scenario's food web, child, supervisor
+and learner meet the session.
+
+A library job, not a command-line one: the command line, the evaluation, the calibration and the
+study runner all build their sessions here, and a researcher's script does too (``sandtray.build_session``).
+"""
 
 from __future__ import annotations
 
@@ -8,8 +13,6 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
 from sandtray.child import ChildModel
@@ -18,9 +21,8 @@ from sandtray.features import FeatureSpace
 from sandtray.perspective import sizes as mode_sizes
 from sandtray.session import Session, SessionConfig
 from sandtray.supervision import Supervisor
-from scenarios.catalog import SHIPPED_DIR, build_web, game_rules, make_child
+from scenarios.catalog import SHIPPED_DIR, build_web, game_rules, make_child, make_supervisor
 from scenarios.schema import Scenario
-from supervisor_ui.bot import make_bot
 
 
 def package_version() -> str:
@@ -40,7 +42,8 @@ def with_overrides(
     window_s: float | str | None = None,
     learner_mode: str | None = None,
 ) -> Scenario:
-    """The scenario with command-line overrides applied (validated like the file itself)."""
+    """The scenario with some settings changed (the command line's options, a study's arms),
+    validated like the file itself."""
     data = scenario.model_dump()
     if condition is not None:
         data["condition"] = condition
@@ -132,8 +135,7 @@ def build_session(
         mode=scenario.learner.resolved(),
     )
     if supervisors is None:
-        bot_seed = np.random.SeedSequence([scenario.seed, 1])
-        supervisors = [make_bot(web, scenario.supervisor.profile, np.random.default_rng(bot_seed))]
+        supervisors = [make_supervisor(scenario, web)]
     player = make_child(scenario) if child is None else child
     meta = {
         "scenario": scenario.name,
