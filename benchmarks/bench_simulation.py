@@ -30,6 +30,7 @@ from sandtray.metrics import summarise
 from scenarios.catalog import load_scenario
 
 console = Console()
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def one_session(seed: int) -> tuple[float, float]:
@@ -54,6 +55,14 @@ def batch(seeds: list[int], workers: int) -> float:
     return time.perf_counter() - start
 
 
+def _where(file: str) -> str:
+    """A profiled file as the tables name it: its path in the checkout (``sandtray/session/core.py``)."""
+    if file == "~":
+        return "builtins"
+    path = Path(file).resolve()
+    return path.relative_to(ROOT).as_posix() if path.is_relative_to(ROOT) else path.name
+
+
 def profile_top(n: int = 12) -> tuple[list[tuple[str, float]], list[tuple[str, float]]]:
     """(the functions, the modules) with the largest share of a session's own time."""
     scenario, _ = load_scenario("default")
@@ -67,7 +76,7 @@ def profile_top(n: int = 12) -> tuple[list[tuple[str, float]], list[tuple[str, f
     rows = []
     modules: dict[str, float] = {}
     for (file, _line, func), (_cc, _nc, tt, _ct, _callers) in stats.stats.items():  # type: ignore[attr-defined]
-        module = f"{Path(file).parent.name}/{Path(file).name}" if file != "~" else "builtins"
+        module = _where(file)
         if "site-packages" in file or "lib/python" in file:
             module = "numpy and the standard library"
         rows.append((f"{module}:{func}" if file != "~" else func, tt / total))
