@@ -9,11 +9,22 @@ from typing import Any
 INTERVENTIONS = ("cancel", "skip", "do_it", "remove")
 #: Responses after which a proposal ran: nobody reacted in the window, or *Do it*.
 ACCEPTED = ("none", "do_it")
+#: Responses that decide a proposal (it ran, or the supervisor stopped it).
+DECISIONS = (*ACCEPTED, "cancel", "skip", "remove")
 ROUND_FIELDS = (
     "proposals", "accepted", "cancelled", "skipped", "removed", "teacher_selected", "acceptance_ratio",
     "autonomy", "interventions_per_min", "unique_eatings", "failed_interactions", "deaths", "points",
     "duration_s", "eatings", "interventions",
 )  # fmt: skip
+
+
+def is_intervention(ev: Mapping[str, Any]) -> bool:
+    """Whether an event is an intervention of the supervisor: a reaction to a proposal, or a
+    command of their own (the live plots and :func:`summarise` count the same thing)."""
+    kind = ev.get("type")
+    if kind == "response":
+        return ev.get("response") in INTERVENTIONS
+    return kind == "reward" and ev.get("source") == "teacher"
 
 
 def _empty_round(index: int) -> dict[str, Any]:
@@ -83,7 +94,7 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
                 rs["skipped"] += 1
             elif resp == "remove":
                 rs["removed"] += 1
-            if resp in INTERVENTIONS:
+            if is_intervention(ev):
                 rs["_interventions"] += 1
         elif kind == "execute" and ev["action"] != "wait":
             rs["_executed"] += 1

@@ -19,28 +19,24 @@ what it may do); the board is shared, so all browsers see the same thing.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import re
 import threading
 import time
-import traceback
 from collections import deque
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Concatenate, ParamSpec, TypeVar
 
 import numpy as np
 import viser
-import viser.uplot
-from viser._messages import HotkeyKey
 
 from sandtray.actions import sentence_of
 from sandtray.foodweb import FoodWeb
 from sandtray.supervision import (
-    CONDITIONS,
     UNDO_WINDOW_S,
     Answers,
     Command,
@@ -54,334 +50,53 @@ from supervisor_ui.gui import panels
 from supervisor_ui.gui.board import (
     Board,
     BoardState,
-    Pusher,
     camera_pose,
     items_under,
-    nearest_item,
 )
+from supervisor_ui.gui.client_panel import ClientPanel, Frame
 from supervisor_ui.gui.controls import (
-    MOVE_KINDS,
-    PLAIN_ACTIONS,
-    WINDOW_CHOICES,
     Feedback,
     MoveKind,
     Outcome,
     TabletControls,
     control,
     too_late,
-    window_label,
 )
-from supervisor_ui.gui.door import page_url, served_behind_door
 from supervisor_ui.gui.ending import Ending
-from supervisor_ui.gui.layout import DESKTOP_PANEL_PX, Layout, board_band, layout_for
-from supervisor_ui.gui.plots import add_plots
+from supervisor_ui.gui.layout import DESKTOP_PANEL_PX, board_band, layout_for
+from supervisor_ui.gui.plot_stats import PlotStats
 from supervisor_ui.gui.pulse import Pulse
-from supervisor_ui.gui.seat import add_seat_button
+from supervisor_ui.gui.served import PanelServer
 from supervisor_ui.gui.supervisor import GuiSupervisor
 
 FPS = 25.0
 #: Vertical field of view of the fixed camera: narrow, so the view is nearly orthographic.
 FOV = math.radians(20.0)
-#: Seconds of game time between two points of the live plots.
-PLOT_EVERY_S = 5.0
 #: How long a page may take to confirm it shows a frame before it is asked again.
 SIGHT_TIMEOUT_S = 5.0
 #: How long a round's start or end stays in the banner under the status (wall seconds).
 COURSE_SHOWN_S = 8.0
 _NOT_ON_SCREEN = re.compile(r"^proposal (\d+) is not on screen")
-MOVE_LABELS: dict[MoveKind, str] = {
-    "move_close": "close to",
-    "move_to": "to (touching)",
-    "move_away": "away from",
-}
-ACTION_LABELS = {
-    "draw_attention": "Draw attention", "congratulate": "Congratulate", "encourage": "Encourage",
-    "remind_rules": "Remind rules", "wait": "Wait",
-}  # fmt: skip
+P = ParamSpec("P")
+R = TypeVar("R")
 
 
-@dataclass(frozen=True)
-class Frame:
-    """What every panel draws this frame (computed once, pushed per browser)."""
+def acting_only(
+    method: Callable[Concatenate[TabletApp, int, P], R],
+) -> Callable[Concatenate[TabletApp, int, P], R | None]:
+    """An input of browser ``client`` (the first argument) that only the supervisor in the seat
+    may give: from any other browser (an observer, one that just lost the seat) it does nothing."""
 
-    view: SessionView | None
-    status: str
-    bubble: str
-    has_proposal: bool
-    proposal_id: int | None
-    hint: str
-    undo: str | None
-    """The sentence of the command that can still be undone."""
-    log: str
-    started: bool
+    @functools.wraps(method)
+    def guarded(app: TabletApp, client: int, /, *args: P.args, **kwargs: P.kwargs) -> R | None:
+        if not app.supervisor.roles.may_act(client):
+            return None
+        return method(app, client, *args, **kwargs)
 
-
-def _uuid(handle: Any) -> str | None:
-    """The DOM id viser gives a GUI element (used only to style it)."""
-    impl = getattr(handle, "_impl", None)
-    return getattr(impl, "uuid", None)
+    return guarded
 
 
-class ClientPanel:
-    """One browser's control panel. Built when it connects, removed when it leaves."""
-
-    def __init__(self, app: TabletApp, client: viser.ClientHandle) -> None:
-        self.app = app
-        self.client = client
-        self.id = client.client_id
-        self.push = Pusher()
-        self.layout = Layout("desktop", DESKTOP_PANEL_PX)
-        """This browser's layout (every browser starts with the server's docked panel)."""
-        gui = client.gui
-        self.role = gui.add_html("")
-        self.take_over = add_seat_button(gui, lambda: self.app.take_over(self.id))
-        self.status = gui.add_html("")
-        # the proposal card: the bubble, its answers, Undo and Remove in one folder that stays on
-        # screen while the rest of the panel scrolls (sticky, see panels.big_button_css)
-        self.answer_folder = gui.add_folder("The robot's proposal", expand_by_default=True)
-        self._answer_order = o = self.answer_folder.order
-        with self.answer_folder:
-            self.bubble = gui.add_html("", order=o + 0.01)
-            self.undo = gui.add_button(
-                "Undo", color="gray", visible=False, icon=viser.Icon.ARROW_BACK_UP, order=o + 0.02
-            )
-        self.undo.on_click(lambda ev: self.app.undo(self.id))
-        self.answers_pid: int | None = None
-        """The proposal the answer buttons were made for (None: no proposal, disabled buttons)."""
-        self.sighted_pid: int | None = None
-        """The proposal this page confirmed it shows (keys answer this one, never a newer one)."""
-        self._sight_asked: tuple[int | None, bool] | None = None
-        self.cancel, self.skip, self.do_it, self.remove = self._make_answers(None)
-
-        tabs = gui.add_tab_group()
-        with tabs.add_tab("Teach"):
-            self.hint = gui.add_html("")
-            self.move_kind = gui.add_dropdown(
-                "Move",
-                tuple(MOVE_LABELS[k] for k in MOVE_KINDS),
-                initial_value=MOVE_LABELS["move_close"],
-            )
-            self.move_kind.on_update(self._move_kind_changed)
-            self.mark = gui.add_checkbox("Taps mark features", False)
-            self.mark.on_update(self._mark_changed)
-            self.teach: dict[str, viser.GuiButtonHandle] = {}
-            with gui.add_folder("Robot, do this", expand_by_default=True):
-                for action in ("draw_attention", *PLAIN_ACTIONS):
-                    b = gui.add_button(
-                        ACTION_LABELS[action], color="indigo" if action != "wait" else "gray"
-                    )
-                    b.on_click(self._press(action))
-                    self.teach[action] = b
-                self.clear = gui.add_button("Clear selection", color="gray")
-            self.clear.on_click(lambda ev: self.app.clear(self.id))
-        with tabs.add_tab("Session"):
-            self.start = gui.add_button("Start", color="green")
-            self.start.on_click(lambda ev: self.app.toggle_pause(self.id))
-            self.next_round = gui.add_button("Next round...", color="orange")
-            self.next_round.on_click(lambda ev: self.app.confirm_next_round(self.id))
-            self.condition = gui.add_dropdown("Condition", CONDITIONS, initial_value="supervised")
-            self.condition.on_update(self._control_from("condition", lambda: self.condition.value))
-            self.window = gui.add_dropdown(
-                "Window",
-                tuple(window_label(w) for w in WINDOW_CHOICES),
-                initial_value=window_label(2.0),
-            )
-            self.window.on_update(self._control_from("window", lambda: self.window.value))
-            self.child_speed = gui.add_slider(
-                "Child speed", min=0.25, max=3.0, step=0.25, initial_value=1.0
-            )
-            self.child_speed.on_update(
-                self._control_from("child_speed", lambda: float(self.child_speed.value))
-            )
-            self.memory = gui.add_text("Memory file", str(app.memory_path))
-            self.save = gui.add_button("Save memory", color="teal")
-            self.save.on_click(
-                lambda ev: self.app.send_control(self.id, "save_memory", self.memory.value)
-            )
-            self.load = gui.add_button("Load memory", color="teal")
-            self.load.on_click(
-                lambda ev: self.app.send_control(self.id, "load_memory", self.memory.value)
-            )
-            self.reset = gui.add_button("Reset memory...", color="gray")
-            self.reset.on_click(lambda ev: self.app.confirm_reset(self.id))
-        with tabs.add_tab("Log"):
-            self.log = gui.add_html("")
-        with tabs.add_tab("Plots"):
-            self.acceptance, self.interventions = add_plots(gui)
-        self.acting_widgets: list[Any] = [
-            *self.teach.values(), self.clear, self.start, self.next_round, self.condition, self.window,
-            self.child_speed, self.save, self.load, self.reset, self.move_kind, self.mark,
-        ]  # fmt: skip
-        self.style = gui.add_html(self._css())
-        hotkeys: tuple[tuple[str, HotkeyKey, str], ...] = (
-            ("Do it", "space", "do_it"),
-            ("Cancel", "escape", "cancel"),
-            ("Not now", "N", "skip"),
-        )
-        for label, hotkey, response in hotkeys:
-            cmd = gui.add_command(
-                f"{label} (proposal)",
-                hotkey=hotkey,
-                description=f"{label} for the proposal on screen",
-            )
-            cmd.on_trigger(self._hotkey(response))
-
-    # ------------------------------------------------------------------------ answer buttons
-    def _make_answers(self, pid: int | None) -> tuple[viser.GuiButtonHandle, ...]:
-        """Answer buttons made for proposal ``pid``: a press on them answers that proposal and no
-        other. A new proposal gets new buttons, so a press meant for one that just ran (the click
-        was on its way) can never land on the next one: the session sees the id the page showed."""
-        gui = self.client.gui
-        off = pid is None
-        o = self._answer_order
-        with self.answer_folder:
-            cancel = gui.add_button(
-                "Cancel",
-                color="red",
-                disabled=off,
-                hint="Wrong, don't do it (-1). Esc",
-                order=o + 0.1,
-            )
-            skip = gui.add_button(
-                "Not now",
-                color="yellow",
-                disabled=off,
-                hint="Fine, but wait (+1 wait). N",
-                order=o + 0.2,
-            )
-            do_it = gui.add_button(
-                "Do it", color="green", disabled=off, hint="Execute now (+1). Space", order=o + 0.3
-            )
-            remove = gui.add_button(
-                "Remove this memory...", color="gray", disabled=off, order=o + 0.5
-            )
-        cancel.on_click(lambda ev: self.app.respond(self.id, "cancel", pressed=pid))
-        skip.on_click(lambda ev: self.app.respond(self.id, "skip", pressed=pid))
-        do_it.on_click(lambda ev: self.app.respond(self.id, "do_it", pressed=pid))
-        remove.on_click(lambda ev: self.app.confirm_remove(self.id, pressed=pid))
-        self.answers_pid = pid
-        return cancel, skip, do_it, remove
-
-    def _renew_answers(self, pid: int | None) -> None:
-        old = (self.cancel, self.skip, self.do_it, self.remove)
-        self.cancel, self.skip, self.do_it, self.remove = self._make_answers(pid)
-        for b in old:
-            self.push.forget(b)
-            b.remove()
-        self.push.set(self.style, "content", self._css())
-
-    def _css(self) -> str:
-        ids = {
-            k: _uuid(b)
-            for k, b in (("cancel", self.cancel), ("skip", self.skip), ("do_it", self.do_it))
-        }
-        touch = [
-            u
-            for u in (
-                _uuid(b)
-                for b in (
-                    *self.teach.values(),
-                    self.clear,
-                    self.take_over,
-                    self.start,
-                    self.remove,
-                    self.undo,
-                )
-            )
-            if u
-        ]
-        big = [u for u in ids.values() if u]
-        grid = [u for u in (_uuid(b) for b in (*self.teach.values(), self.clear)) if u]
-        return panels.big_button_css(
-            big=big,
-            row=big if len(big) == 3 else [],
-            card=ids["cancel"],
-            touch=touch,
-            grid=grid,
-            dark_text=[ids["skip"]] if ids["skip"] else [],
-        )
-
-    def _ask_sight(self, pid: int | None, acting: bool) -> None:
-        """After this frame's messages, ask the page to answer: once it has, it shows them (the
-        messages are handled in order), so the proposal could be seen and the panel is live."""
-        key = (pid, acting)
-        if self._sight_asked == key:
-            return
-        self._sight_asked = key
-        if acting:
-            self.app.ask_sight(self, pid)
-
-    # ------------------------------------------------------------------------ callbacks
-    def _press(self, action: str) -> Callable[[Any], None]:
-        return lambda ev: self.app.press(self.id, action)
-
-    def _hotkey(self, response: str) -> Callable[[Any], None]:
-        return lambda ev: self.app.hotkey(self.id, response, pressed=self.sighted_pid)
-
-    def _move_kind_changed(self, ev: Any) -> None:
-        if ev.client_id is not None:
-            kind: MoveKind = {v: k for k, v in MOVE_LABELS.items()}[self.move_kind.value]
-            self.app.set_move_kind(self.id, kind)
-
-    def _mark_changed(self, ev: Any) -> None:
-        if ev.client_id is not None:
-            self.app.set_mark_features(self.id, bool(self.mark.value))
-
-    def _control_from(self, name: str, value: Callable[[], Any]) -> Callable[[Any], None]:
-        def cb(ev: Any) -> None:
-            if ev.client_id is not None:  # None: the render thread mirroring the session's state
-                self.app.send_control(self.id, name, value())
-
-        return cb
-
-    # ------------------------------------------------------------------------ drawing
-    def update(self, f: Frame, app: TabletApp) -> None:
-        p = self.push
-        role = app.supervisor.roles.role(self.id)
-        acting = role == "supervisor"
-        p.set(
-            self.role,
-            "content",
-            panels.role_html(role, app.supervisor.roles.attending, over=app.ending.over),
-        )
-        p.set(self.take_over, "visible", not acting)
-        p.set(self.status, "content", f.status)
-        p.set(self.bubble, "content", f.bubble)
-        p.set(self.undo, "visible", acting and f.undo is not None)
-        if f.undo is not None:
-            p.set(self.undo, "label", f"Undo: {f.undo}")
-        if f.proposal_id != self.answers_pid:
-            self._renew_answers(f.proposal_id)
-        for b in (self.cancel, self.skip, self.do_it, self.remove):
-            p.set(b, "disabled", not (acting and f.has_proposal))
-        for w in self.acting_widgets:
-            p.set(w, "disabled", not acting)
-        p.set(
-            self.hint,
-            "content",
-            f.hint if acting else panels.hint_html("Observing: the board and log are live."),
-        )
-        p.set(self.log, "content", f.log)
-        p.set(self.mark, "value", app.controls.mark_features)
-        p.set(self.move_kind, "value", MOVE_LABELS[app.controls.move_kind])
-        v = f.view
-        if v is not None:
-            label = "Start" if not f.started else ("Resume" if v.paused else "Pause")
-            p.set(self.start, "label", label)
-            p.set(self.start, "color", "green" if v.paused else "orange")
-            p.set(self.condition, "value", v.condition)
-            if v.window_s in WINDOW_CHOICES:
-                p.set(self.window, "value", window_label(v.window_s))
-        self._ask_sight(f.proposal_id, acting)
-
-    def update_plots(
-        self, data: tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
-    ) -> None:
-        self.acceptance.data = data[0]
-        self.interventions.data = data[1]
-
-
-class TabletApp:
+class TabletApp(PanelServer[ClientPanel]):
     """The viser server of the tablet, its board, its browsers' panels and its render thread."""
 
     def __init__(
@@ -403,9 +118,13 @@ class TabletApp:
         ``tlx_after_round``: ask the NASA-TLX after every round, not only at the session's end."""
         self.web = web
         self.supervisor = supervisor or GuiSupervisor()
+        super().__init__(
+            host=host, port=port, token=token, label="Sandtray supervisor",
+            panel_width=DESKTOP_PANEL_PX, roles=self.supervisor.roles, wake=self.supervisor.wake,
+            fps=fps, thread_name="tablet-render",
+        )  # fmt: skip
         self.speed = speed
         self.memory_path = memory_path or Path("memory.json")
-        self.fps = fps
         self.controls = TabletControls(animals=web.animals, items=web.names)
         # the interlock holds until the acting page confirms it shows the session, and proposals
         # count down only once it shows them (see ask_sight)
@@ -416,17 +135,9 @@ class TabletApp:
         self.supervisor.ready = self._acting_page_ready
         self.supervisor.confirms_sight = True
         self.radii = {i.name: i.radius for i in web.items}
-        # token, Host and Origin checked on every request to this port
-        self.door, self.server = served_behind_door(host, port, token)
         self.pulse = Pulse(lambda: self.supervisor.roles.acting)
         self.pulse.attach(self.server)
         self.supervisor.pulse = self.pulse
-        self.server.gui.configure_theme(
-            show_logo=False, show_share_button=False, brand_color=(255, 140, 0)
-        )
-        self.server.gui.set_panel_label("Sandtray supervisor")
-        self.server.gui.main_panel.dock_right()
-        self.server.gui.main_panel.set_width(DESKTOP_PANEL_PX)
         pos, look = camera_pose(1.0, FOV)
         self.server.initial_camera.fov = FOV
         self.server.initial_camera.position = pos
@@ -439,16 +150,8 @@ class TabletApp:
             on_board_tap=self.tap_board,
             on_drag=self.drag,
         )
-        self._panels: dict[int, ClientPanel] = {}
-        self._panels_lock = threading.Lock()
         self._log: deque[str] = deque(maxlen=50)
-        self._plot_points: list[tuple[float, float, float]] = []
-        self._decisions: deque[tuple[float, bool]] = deque(maxlen=10)
-        self._interventions: deque[float] = deque()
-        self._round_offset = 0.0
-        self._last_round_t = 0.0
-        self._next_plot_t = PLOT_EVERY_S
-        self._plots_dirty = False
+        self.plots = PlotStats()
         self._motion: (
             tuple[str, tuple[float, float], tuple[float, float] | None, float, float] | None
         ) = None
@@ -462,66 +165,25 @@ class TabletApp:
         self._errors: deque[tuple[int | None, str]] = deque()
         self._course: deque[tuple[str, str, panels.NoticeColour, float]] = deque(maxlen=2)
         """(title, text, colour, until) of the banners telling the session's course (monotonic)."""
-        self.frames = 0
-        self.frame_seconds: deque[float] = deque(maxlen=2000)
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self.server.on_client_connect(self._connected)
-        self.server.on_client_disconnect(self._disconnected)
-
-    # ------------------------------------------------------------------------ lifecycle
-    @property
-    def port(self) -> int:
-        return self.server.get_port()
-
-    @property
-    def url(self) -> str:
-        return page_url(self.door, self.server)
-
-    def start(self) -> None:
-        if self._thread is None:
-            self._thread = threading.Thread(target=self._loop, name="tablet-render", daemon=True)
-            self._thread.start()
-
-    def stop(self) -> None:
-        self._stop.set()
-        self.supervisor.wake.set()
-        if self._thread is not None:
-            self._thread.join(2.0)
-        self.pulse.stop()
-        self._sight_pool.shutdown(wait=False, cancel_futures=True)
-        self.server.stop()
+        self.serve_browsers()
 
     # ------------------------------------------------------------------------ browsers
-    def _connected(self, client: viser.ClientHandle) -> None:
-        self.supervisor.roles.connect(client.client_id)
-        panel = ClientPanel(self, client)
-        with self._panels_lock:
-            self._panels[client.client_id] = panel
+    def new_panel(self, client: viser.ClientHandle) -> ClientPanel:
+        return ClientPanel(self, client)
 
-        @client.camera.on_update
-        def _(cam: viser.CameraHandle) -> None:
-            self._fix_camera(cam)
-
-        self.supervisor.wake.set()
-
-    def _disconnected(self, client: viser.ClientHandle) -> None:
-        self.supervisor.roles.disconnect(client.client_id)
-        with self._panels_lock:
-            self._panels.pop(client.client_id, None)
-        self.supervisor.wake.set()
+    def stopping(self) -> None:
+        self.pulse.stop()
+        self._sight_pool.shutdown(wait=False, cancel_futures=True)
 
     def camera_for(self, cam: viser.CameraHandle) -> tuple[tuple[float, float, float], ...]:
         """(position, look_at) of this browser's fixed camera, for its layout."""
-        with self._panels_lock:
-            panel = self._panels.get(cam.client.client_id)
+        panel = self.panel(cam.client.client_id)
         band = board_band(panel.layout if panel is not None else None, cam.image_height)
         return camera_pose(cam.aspect, FOV, band)
 
     def _fit_layout(self, cam: viser.CameraHandle) -> None:
         """Give this browser the layout of its viewport (see :mod:`supervisor_ui.gui.layout`)."""
-        with self._panels_lock:
-            panel = self._panels.get(cam.client.client_id)
+        panel = self.panel(cam.client.client_id)
         w, h = cam.image_width, cam.image_height
         if panel is None or w <= 0 or h <= 0:
             return
@@ -539,7 +201,7 @@ class TabletApp:
                 x=0, y=wanted.panel_top, width=wanted.panel_width, height=h - wanted.panel_top
             )
 
-    def _fix_camera(self, cam: viser.CameraHandle) -> None:
+    def fix_camera(self, cam: viser.CameraHandle) -> None:
         """Keep every browser's camera straight above the board: no orbit, no zoom, no pan."""
         try:
             if not cam.aspect > 0:
@@ -562,10 +224,6 @@ class TabletApp:
             cam.max_orbit_distance = max(dist, cam.min_orbit_distance)
             cam.min_orbit_distance = dist
             cam.max_orbit_distance = dist
-
-    def take_over(self, client: int) -> None:
-        self.supervisor.roles.take_over(client)
-        self.supervisor.wake.set()
 
     # ------------------------------------------------------------------------ what the page shows
     def _acting_page_ready(self) -> bool:
@@ -627,10 +285,11 @@ class TabletApp:
             elif time.monotonic() - alone_since > idle_s:
                 return
 
+    @acting_only
     def undo(self, client: int) -> None:
         """The Undo button: take back the command just sent (the session checks it is still young)."""
         u = self._undo
-        if not self.supervisor.roles.may_act(client) or u is None:
+        if u is None:
             return
         self._undo = None
         self.supervisor.submit(Undo(u[0]))
@@ -640,9 +299,10 @@ class TabletApp:
         v = self.supervisor.view
         return v.alive if v is not None else frozenset(self.web.names)
 
+    @acting_only
     def respond(self, client: int, response: Response, *, pressed: int | None) -> None:
         """An answer button of proposal ``pressed`` (None: the disabled set, no proposal)."""
-        if not self.supervisor.roles.may_act(client) or pressed is None:
+        if pressed is None:
             return
         tracker = self.supervisor.tracker
         current = tracker.current
@@ -665,42 +325,40 @@ class TabletApp:
             v.t if v is not None else 0.0,
         )
 
+    @acting_only
     def hotkey(self, client: int, response: str, *, pressed: int | None) -> None:
         """Space / Esc / N, for the proposal this page confirmed it shows. Esc with no proposal on
         screen clears the selection instead."""
-        if not self.supervisor.roles.may_act(client):
-            return
         if self.supervisor.tracker.current is None and pressed is None:
             if response == "cancel":
                 self._submit(self.controls.clear())
             return
         self.respond(client, response, pressed=pressed)  # type: ignore[arg-type]
 
-    def tap_item(self, name: str, client: int, at: tuple[float, float] | None = None) -> None:
+    @acting_only
+    def tap_item(self, client: int, name: str, at: tuple[float, float] | None = None) -> None:
         """A tap on an item; in a cluster (several items under the tap) the supervisor picks."""
-        if not self.supervisor.roles.may_act(client):
-            return
         v = self.supervisor.view
         under = items_under(at, v.positions, self.radii) if at is not None and v is not None else []
         if len(under) > 1:
-            self._pick(client, "Which one did you tap?", under, lambda n: self._tapped(n, client))
+            self._pick(client, "Which one did you tap?", under, lambda n: self._tapped(client, n))
             return
-        self._tapped(name, client)
+        self._tapped(client, name)
 
-    def _tapped(self, name: str, client: int) -> None:
-        if self.supervisor.roles.may_act(client):
-            self._submit(self.controls.tap_item(
-                name, proposal=self.supervisor.tracker.current, alive=self._alive(), now=time.monotonic()
-            ))  # fmt: skip
+    @acting_only
+    def _tapped(self, client: int, name: str) -> None:
+        self._submit(self.controls.tap_item(
+            name, proposal=self.supervisor.tracker.current, alive=self._alive(), now=time.monotonic()
+        ))  # fmt: skip
 
-    def tap_board(self, x: float, y: float, client: int) -> None:
+    @acting_only
+    def tap_board(self, client: int, x: float, y: float) -> None:
         """A tap on the board plane: on (or right next to) an item counts as a tap on it."""
-        if not self.supervisor.roles.may_act(client):
-            return
         v = self.supervisor.view
-        item = nearest_item((x, y), v.positions, self.radii) if v is not None else None
+        near = items_under((x, y), v.positions, self.radii, slack=0.02) if v is not None else []
+        item = near[0] if near else None
         if item is not None:
-            self.tap_item(item, client, (x, y))
+            self.tap_item(client, item, (x, y))
         else:
             self._submit(self.controls.tap_board(time.monotonic()))
 
@@ -709,8 +367,7 @@ class TabletApp:
     ) -> None:
         """Ask which of the items under a tap was meant (a cluster). The proposal on screen, if any,
         waits meanwhile: a question must not let it run under the supervisor's fingers."""
-        with self._panels_lock:
-            panel = self._panels.get(client)
+        panel = self.panel(client)
         if panel is None:
             return
         p = self.supervisor.tracker.current
@@ -730,7 +387,7 @@ class TabletApp:
                 b.on_click(chosen)
             none = gui.add_button("None of these", color="gray")
             gui.add_html(
-                panels.big_button_css(touch=[u for u in map(_uuid, [*buttons, none]) if u])
+                panels.big_button_css(touch=[u for u in map(panels.uuid_of, [*buttons, none]) if u])
             )
 
         @none.on_click
@@ -738,9 +395,8 @@ class TabletApp:
             modal.close()
             self.clear(client)
 
-    def drag(self, animal: str, phase: str, at: tuple[float, float], client: int) -> None:
-        if not self.supervisor.roles.may_act(client):
-            return
+    @acting_only
+    def drag(self, client: int, animal: str, phase: str, at: tuple[float, float]) -> None:
         now = time.monotonic()
         proposal = self.supervisor.tracker.current
         if phase == "start":
@@ -760,39 +416,38 @@ class TabletApp:
             if len(under) > 1:
                 self._pick(
                     client, f"Move the {animal} to which one?", under,
-                    lambda n: self._dropped(animal, n, client),
+                    lambda n: self._dropped(client, animal, n),
                 )  # fmt: skip
                 return
-            self._dropped(animal, under[0] if under else None, client)
+            self._dropped(client, animal, under[0] if under else None)
 
-    def _dropped(self, animal: str, target: str | None, client: int) -> None:
-        if self.supervisor.roles.may_act(client):
-            self._submit(self.controls.drop(
-                animal, target, proposal=self.supervisor.tracker.current, alive=self._alive(),
-                now=time.monotonic(),
-            ))  # fmt: skip
+    @acting_only
+    def _dropped(self, client: int, animal: str, target: str | None) -> None:
+        self._submit(self.controls.drop(
+            animal, target, proposal=self.supervisor.tracker.current, alive=self._alive(),
+            now=time.monotonic(),
+        ))  # fmt: skip
 
+    @acting_only
     def press(self, client: int, action: str) -> None:
-        if self.supervisor.roles.may_act(client):
-            self._submit(self.controls.press(
-                action, proposal=self.supervisor.tracker.current, alive=self._alive(), now=time.monotonic()
-            ))  # fmt: skip
+        self._submit(self.controls.press(
+            action, proposal=self.supervisor.tracker.current, alive=self._alive(), now=time.monotonic()
+        ))  # fmt: skip
 
+    @acting_only
     def clear(self, client: int) -> None:
-        if self.supervisor.roles.may_act(client):
-            self._submit(self.controls.clear())
+        self._submit(self.controls.clear())
 
+    @acting_only
     def set_move_kind(self, client: int, kind: MoveKind) -> None:
-        if self.supervisor.roles.may_act(client):
-            self.controls.set_move_kind(kind)
+        self.controls.set_move_kind(kind)
 
+    @acting_only
     def set_mark_features(self, client: int, on: bool) -> None:
-        if self.supervisor.roles.may_act(client):
-            self.controls.set_mark_features(on)
+        self.controls.set_mark_features(on)
 
+    @acting_only
     def send_control(self, client: int, name: str, value: Any = None) -> None:
-        if not self.supervisor.roles.may_act(client):
-            return
         try:
             cmd = control(name, value)
         except ValueError as e:
@@ -810,6 +465,7 @@ class TabletApp:
             self.send_control(client, "pause")
 
     # ------------------------------------------------------------------------ confirmations
+    @acting_only
     def _confirm(
         self,
         client: int,
@@ -820,9 +476,8 @@ class TabletApp:
         *,
         on_keep: Callable[[], None] | None = None,
     ) -> None:
-        with self._panels_lock:
-            panel = self._panels.get(client)
-        if panel is None or not self.supervisor.roles.may_act(client):
+        panel = self.panel(client)
+        if panel is None:
             return
         gui = panel.client.gui
         with gui.add_modal(title) as modal:
@@ -841,9 +496,10 @@ class TabletApp:
             if on_keep is not None:
                 on_keep()
 
+    @acting_only
     def confirm_remove(self, client: int, *, pressed: int | None) -> None:
         """Ask before removing; the proposal's countdown stops while the dialog is open."""
-        if not self.supervisor.roles.may_act(client) or pressed is None:
+        if pressed is None:
             return
         p = self.supervisor.tracker.current
         if p is None or p.id != pressed:
@@ -873,33 +529,13 @@ class TabletApp:
         )  # fmt: skip
 
     # ------------------------------------------------------------------------ rendering
-    def _loop(self) -> None:
-        period = 1.0 / self.fps
-        failures = 0
-        while not self._stop.is_set():
-            self.supervisor.wake.wait(period)
-            self.supervisor.wake.clear()
-            if self._stop.is_set():
-                break
-            t0 = time.perf_counter()
-            try:
-                self.render()
-                failures = 0
-            except Exception:  # a drawing bug must not kill the tablet; say it once per burst
-                failures += 1
-                if failures == 1:
-                    traceback.print_exc()
-            self.frame_seconds.append(time.perf_counter() - t0)
-            self.frames += 1
-
     def render(self) -> None:
-        """Draw one frame (render thread; also callable directly from tests)."""
         for ev in self.supervisor.drain_events():
             self._absorb(ev)
         self._submit_expired()
         sup = self.supervisor
         if sup.view is not None and not self.ending.over:
-            self._advance_plots(self._round_offset + sup.view.t)
+            self.plots.advance(self.plots.session_time(sup.view.t))
         v = self.ending.final_view(sup.view)
         proposal = sup.tracker.current
         outcome = sup.tracker.outcome
@@ -925,11 +561,9 @@ class TabletApp:
         )
         if v is not None:
             self.board.update(self._board_state(v, proposal))
-        with self._panels_lock:
-            current = list(self._panels.values())
-        plots = self._plot_data() if self._plots_dirty else None
-        self._plots_dirty = False
-        self.ending.render(current, sup.roles.acting, plots or self._plot_data())
+        current = self.panels()
+        plots = self.plots.data() if self.plots.dirty else None
+        self.ending.render(current, sup.roles.acting, plots or self.plots.data())
         errors = list(self._errors)
         self._errors.clear()
         for panel in current:
@@ -1008,19 +642,7 @@ class TabletApp:
         if notice is not None:
             self._course.append((*notice, time.monotonic() + COURSE_SHOWN_S))
         if kind == "round_start":
-            self._round_offset += self._last_round_t
-            self._last_round_t = 0.0
             self._motion = None
-        self._last_round_t = max(self._last_round_t, t)
-        st = self._round_offset + t
-        if kind == "response":
-            r = ev.get("response")
-            if r in ("none", "do_it", "cancel", "skip", "remove"):
-                self._decisions.append((st, r in ("none", "do_it")))
-            if r in ("cancel", "skip", "do_it", "remove"):
-                self._interventions.append(st)
-        elif kind == "reward" and ev.get("source") == "teacher":
-            self._interventions.append(st)
         elif kind == "execute":
             action = str(ev.get("action", ""))
             head, *rest = action.split(":")
@@ -1046,24 +668,4 @@ class TabletApp:
             self._undo = None
         elif kind == "control" and ev.get("name") == "resume":
             self._started = True
-        self._advance_plots(st)
-
-    def _advance_plots(self, st: float) -> None:
-        """Sample the plots up to session time ``st`` (also when no event comes: a quiet board)."""
-        while st >= self._next_plot_t:
-            self._sample_plots(self._next_plot_t)
-            self._next_plot_t += PLOT_EVERY_S
-
-    def _sample_plots(self, st: float) -> None:
-        while self._interventions and self._interventions[0] < st - 60.0:
-            self._interventions.popleft()
-        per_min = len(self._interventions) / min(1.0, max(st, 1e-9) / 60.0)
-        accepted = [ok for _, ok in self._decisions]
-        ratio = sum(accepted) / len(accepted) if accepted else math.nan
-        self._plot_points.append((st / 60.0, ratio, per_min))
-        self._plots_dirty = True
-
-    def _plot_data(self) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
-        pts = np.array(self._plot_points[-720:], dtype=float).reshape(-1, 3)
-        x = pts[:, 0]
-        return (x, pts[:, 1]), (x, pts[:, 2])
+        self.plots.absorb(ev)

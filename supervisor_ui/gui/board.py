@@ -215,10 +215,12 @@ class _Item:
     bar: viser.MeshHandle | None = None
 
 
-ItemTap = Callable[[str, int, "tuple[float, float] | None"], None]
-"""(item, client, where on the board the tap landed, if known)."""
-BoardTap = Callable[[float, float, int], None]
-DragCallback = Callable[[str, str, tuple[float, float], int], None]
+ItemTap = Callable[[int, str, "tuple[float, float] | None"], None]
+"""(client, item, where on the board the tap landed, if known)."""
+BoardTap = Callable[[int, float, float], None]
+"""(client, x, y)."""
+DragCallback = Callable[[int, str, str, tuple[float, float]], None]
+"""(client, item, phase, where the pointer is)."""
 
 
 class Board:
@@ -274,7 +276,7 @@ class Board:
             "/gaze/label", "gaze: screen", position=(-0.045, 0, _Z_BAR), anchor="center-right",
             font_screen_scale=0.7,
         )  # fmt: skip
-        self.gaze_eye.on_click(lambda ev: self._on_item_tap("gaze", ev.client_id, None))
+        self.gaze_eye.on_click(lambda ev: self._on_item_tap(ev.client_id, "gaze", None))
 
         ghost_r = 0.04
         g = _disc(ghost_r)
@@ -399,14 +401,14 @@ class Board:
     # ------------------------------------------------------------------------ input
     def _item_clicked(self, name: str) -> Callable[[viser.SceneNodePointerEvent[Any]], None]:
         def cb(ev: viser.SceneNodePointerEvent[Any]) -> None:
-            self._on_item_tap(name, ev.client_id, board_point(ev.ray_origin, ev.ray_direction))
+            self._on_item_tap(ev.client_id, name, board_point(ev.ray_origin, ev.ray_direction))
 
         return cb
 
     def _item_dragged(self, name: str) -> Callable[[viser.SceneNodeDragEvent[Any]], None]:
         def cb(ev: viser.SceneNodeDragEvent[Any]) -> None:
             self._on_drag(
-                name, ev.phase, (float(ev.end_position[0]), float(ev.end_position[1])), ev.client_id
+                ev.client_id, name, ev.phase, (float(ev.end_position[0]), float(ev.end_position[1]))
             )
 
         return cb
@@ -414,7 +416,7 @@ class Board:
     def _board_clicked(self, ev: viser.SceneNodePointerEvent[Any]) -> None:
         hit = board_point(ev.ray_origin, ev.ray_direction)
         if hit is not None:
-            self._on_board_tap(hit[0], hit[1], ev.client_id)
+            self._on_board_tap(ev.client_id, hit[0], hit[1])
 
     # ------------------------------------------------------------------------ drawing
     def update(self, s: BoardState) -> None:
@@ -541,25 +543,6 @@ def board_point(
         return None
     t = -oz / dz
     return origin[0] + t * direction[0], origin[1] + t * direction[1]
-
-
-def nearest_item(
-    point: tuple[float, float],
-    positions: Mapping[str, tuple[float, float]],
-    radii: Mapping[str, float],
-    *,
-    slack: float = 0.02,
-    exclude: str | None = None,
-) -> str | None:
-    """The item under ``point`` (within its radius plus ``slack``), the closest if several."""
-    best, best_d = None, math.inf
-    for name, (x, y) in positions.items():
-        if name == exclude:
-            continue
-        d = math.hypot(point[0] - x, point[1] - y)
-        if d <= radii.get(name, 0.035) + slack and d < best_d:
-            best, best_d = name, d
-    return best
 
 
 #: The board area a label takes under its item (half width, height), in board units.

@@ -24,7 +24,7 @@ from supervisor_ui.gui.questionnaire import TlxForm, add_tlx_form
 from supervisor_ui.gui.seat import add_seat_button
 
 if TYPE_CHECKING:
-    from supervisor_ui.gui.app import ClientPanel
+    from supervisor_ui.gui.client_panel import ClientPanel
 
 
 TABLE_CSS = """<style>

@@ -12,7 +12,6 @@ from __future__ import annotations
 import queue
 import threading
 import time
-import traceback
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -28,9 +27,9 @@ from sandtray.supervision import Answers
 from supervisor_ui.gui import panels as tablet_panels
 from supervisor_ui.gui.board import Pusher
 from supervisor_ui.gui.controls import Roles
-from supervisor_ui.gui.door import page_url, served_behind_door
 from supervisor_ui.gui.questionnaire import TlxForm, add_tlx_form
 from supervisor_ui.gui.seat import add_seat_button
+from supervisor_ui.gui.served import PanelServer
 from supervisor_ui.kitchen import panels
 from supervisor_ui.kitchen.scene import DOUBT, INTENT, LOC_X, KitchenScene, SceneState
 
@@ -81,10 +80,6 @@ class BrowserTeacher:
         return out
 
 
-def _uuid(handle: Any) -> str | None:
-    return getattr(getattr(handle, "_impl", None), "uuid", None)
-
-
 @dataclass(frozen=True)
 class Frame:
     view: KitchenView | None
@@ -131,9 +126,11 @@ class KitchenPanel:
         self.hint = gui.add_html("")
         with gui.add_folder("Log", expand_by_default=False):
             self.log = gui.add_html("")
-        big = [u for u in (_uuid(self.ready), _uuid(self.stop), _uuid(self.give)) if u]
+        big = [u for u in map(tablet_panels.uuid_of, (self.ready, self.stop, self.give)) if u]
         gui.add_html(
-            tablet_panels.big_button_css(big=big, touch=[u for u in [_uuid(self.take_over)] if u])
+            tablet_panels.big_button_css(
+                big=big, touch=[u for u in [tablet_panels.uuid_of(self.take_over)] if u]
+            )
         )
         self.feedback: tuple[str, str, float] | None = None
 
@@ -175,7 +172,7 @@ class KitchenPanel:
         p.set(self.log, "content", f.log)
 
 
-class KitchenApp:
+class KitchenApp(PanelServer[KitchenPanel]):
     """The viser server of the kitchen page, its scene, its panels and its render thread."""
 
     def __init__(
@@ -200,63 +197,23 @@ class KitchenApp:
         self._over = False
         self.method = method
         self.action_s = action_s
-        self.fps = fps
-        # token, Host and Origin checked on every request to this port
-        self.door, self.server = served_behind_door(host, port, token)
-        self.server.gui.configure_theme(
-            show_logo=False, show_share_button=False, brand_color=(255, 140, 0)
-        )
-        self.server.gui.set_panel_label(f"Sophie's Kitchen: {panels.METHOD_NAMES[method]}")
-        self.server.gui.main_panel.dock_right()
-        self.server.gui.main_panel.set_width(420)
+        label = f"Sophie's Kitchen: {panels.METHOD_NAMES[method]}"
+        super().__init__(
+            host=host, port=port, token=token, label=label, panel_width=420, roles=teacher.roles,
+            wake=teacher.wake, fps=fps, thread_name="kitchen-render",
+        )  # fmt: skip
         self.server.initial_camera.position = CAMERA_POSITION
         self.server.initial_camera.look_at = CAMERA_LOOK_AT
         self.server.initial_camera.up = (0.0, 0.0, 1.0)
         self.scene = KitchenScene(self.server, on_tap=self.tap)
-        self._panels: dict[int, KitchenPanel] = {}
-        self._lock = threading.Lock()
         self._log: deque[str] = deque(maxlen=60)
         self._shown_window = 0
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self.server.on_client_connect(self._connected)
-        self.server.on_client_disconnect(self._disconnected)
+        self.serve_browsers()
 
-    # ------------------------------------------------------------------------ lifecycle
-    @property
-    def port(self) -> int:
-        return self.server.get_port()
+    def new_panel(self, client: viser.ClientHandle) -> KitchenPanel:
+        return KitchenPanel(self, client)
 
-    @property
-    def url(self) -> str:
-        return page_url(self.door, self.server)
-
-    def start(self) -> None:
-        if self._thread is None:
-            self._thread = threading.Thread(target=self._loop, name="kitchen-render", daemon=True)
-            self._thread.start()
-
-    def stop(self) -> None:
-        self._stop.set()
-        self.teacher.wake.set()
-        if self._thread is not None:
-            self._thread.join(2.0)
-        self.server.stop()
-
-    def _connected(self, client: viser.ClientHandle) -> None:
-        self.teacher.roles.connect(client.client_id)
-        panel = KitchenPanel(self, client)
-        with self._lock:
-            self._panels[client.client_id] = panel
-
-        @client.camera.on_update
-        def _(cam: viser.CameraHandle) -> None:
-            self._fix_camera(cam)
-
-        self.teacher.wake.set()
-
-    @staticmethod
-    def _fix_camera(cam: viser.CameraHandle) -> None:
+    def fix_camera(self, cam: viser.CameraHandle) -> None:
         """One fixed view of the kitchen: a drag or a key meant for the panel must not turn the
         kitchen away from the person (or move what a tap lands on)."""
         if not np.allclose(cam.up_direction, (0.0, 0.0, 1.0)):
@@ -268,27 +225,15 @@ class KitchenApp:
             cam.look_at = CAMERA_LOOK_AT
             cam.position = CAMERA_POSITION
 
-    def _disconnected(self, client: viser.ClientHandle) -> None:
-        self.teacher.roles.disconnect(client.client_id)
-        if self._tlx_client == client.client_id and self.answered is None:
+    def client_left(self, client: int) -> None:
+        if self._tlx_client == client and self.answered is None:
             self.tlx_form = None  # asked again of whoever takes the seat next
-        with self._lock:
-            self._panels.pop(client.client_id, None)
-        self.teacher.wake.set()
-
-    def panel(self, client: int) -> KitchenPanel | None:
-        with self._lock:
-            return self._panels.get(client)
 
     # ------------------------------------------------------------------------ inputs
     def _window_id(self) -> int:
         """The window the page last drew (0: none): a tap or reward is bound to what the person
         saw, so it can never apply to a proposal that reached the session but not the screen."""
         return self._shown_window
-
-    def take_over(self, client: int) -> None:
-        self.teacher.roles.take_over(client)
-        self.teacher.wake.set()
 
     def tap(self, target: str, client: int) -> None:
         """A tap on an object or counter: bound to the window this browser shows."""
@@ -341,22 +286,6 @@ class KitchenApp:
         self.teacher.wake.set()
 
     # ------------------------------------------------------------------------ rendering
-    def _loop(self) -> None:
-        period = 1.0 / self.fps
-        failures = 0
-        while not self._stop.is_set():
-            self.teacher.wake.wait(period)
-            self.teacher.wake.clear()
-            if self._stop.is_set():
-                break
-            try:
-                self.render()
-                failures = 0
-            except Exception:  # a drawing bug must not kill the page; say it once per burst
-                failures += 1
-                if failures == 1:
-                    traceback.print_exc()
-
     def _robot_x(self, v: KitchenView) -> float:
         x = LOC_X[v.state.robot]
         if v.last is not None and v.t < v.busy_until and v.last[2] == v.state:
@@ -366,7 +295,6 @@ class KitchenApp:
         return x
 
     def render(self) -> None:
-        """Draw one frame (render thread; also callable from tests)."""
         acting = self.teacher.roles.acting
         notices: list[tuple[str, str, Literal["green", "red"]]] = []
         for ev in self.teacher.drain_events():
@@ -398,8 +326,7 @@ class KitchenApp:
             bubble=panels.bubble_html(v, paused=not self.teacher.attending),
             log=tablet_panels.log_html(list(self._log)),
         )
-        with self._lock:
-            current = list(self._panels.values())
+        current = self.panels()
         self._open_tlx(acting)
         for panel in current:
             try:

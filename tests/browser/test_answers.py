@@ -7,7 +7,7 @@ from typing import Any
 
 import pytest
 
-from supervisor_ui.gui.app import ClientPanel
+from supervisor_ui.gui.client_panel import ClientPanel
 from tests.browser.conftest import TIMEOUT_S, Tablet, wait_until
 
 

@@ -13,7 +13,7 @@ from sandtray.foodweb import study_food_web
 from sandtray.game import GameRules
 from sandtray.session import Session, SessionConfig
 from sandtray.supervision import Control, ProposalView, Respond, Select, Selecting
-from supervisor_ui.gui.board import board_point, camera_pose, nearest_item
+from supervisor_ui.gui.board import board_point, camera_pose, items_under
 from supervisor_ui.gui.controls import (
     ProposalTracker,
     Roles,
@@ -320,9 +320,9 @@ def test_the_camera_shows_the_whole_board_and_taps_map_back() -> None:
     assert board_point((0, 0, 1), (1, 0, 0)) is None
     positions = {"eagle": (0.3, 0.4), "mouse": (0.34, 0.4)}
     radii = {"eagle": 0.04, "mouse": 0.04}
-    assert nearest_item((0.31, 0.4), positions, radii) == "eagle"
-    assert nearest_item((0.9, 0.1), positions, radii) is None
-    assert nearest_item((0.31, 0.4), positions, radii, exclude="eagle") == "mouse"
+    assert items_under((0.31, 0.4), positions, radii, slack=0.02)[0] == "eagle"
+    assert items_under((0.9, 0.1), positions, radii, slack=0.02) == []
+    assert items_under((0.31, 0.4), positions, radii, slack=0.02, exclude="eagle")[0] == "mouse"
 
 
 def test_the_interlock_holds_until_the_acting_page_shows_the_session() -> None:

@@ -1,0 +1,160 @@
+"""What every supervisor page shares: a viser server behind the door, one panel per browser, a
+render thread.
+
+The Sandtray tablet (:mod:`supervisor_ui.gui.app`) and the kitchen page
+(:mod:`supervisor_ui.kitchen.app`) are both a :class:`PanelServer`: the server is made by
+:func:`~supervisor_ui.gui.door.served_behind_door` (token, Host and Origin checked on every
+request), each browser gets a panel when it connects and its seat in the
+:class:`~supervisor_ui.gui.controls.Roles`, every browser's camera is held by the page, and the
+render thread wakes at ``fps`` or when ``wake`` is set and calls :meth:`PanelServer.render`, so the
+session's thread never waits for a browser.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import traceback
+from collections import deque
+from typing import Generic, TypeVar
+
+import viser
+
+from supervisor_ui.gui.controls import Roles
+from supervisor_ui.gui.door import page_url, served_behind_door
+
+PanelT = TypeVar("PanelT")
+#: The brand colour of every page (the tablet's orange).
+BRAND = (255, 140, 0)
+
+
+class PanelServer(Generic[PanelT]):
+    """A viser page with a docked panel per browser; subclasses make the panel and draw a frame."""
+
+    def __init__(
+        self,
+        *,
+        host: str,
+        port: int,
+        token: str | None,
+        label: str,
+        panel_width: float,
+        roles: Roles,
+        wake: threading.Event,
+        fps: float,
+        thread_name: str,
+    ) -> None:
+        self.fps = fps
+        self._roles = roles
+        self._wake = wake
+        self._thread_name = thread_name
+        # token, Host and Origin checked on every request to this port
+        self.door, self.server = served_behind_door(host, port, token)
+        self.server.gui.configure_theme(show_logo=False, show_share_button=False, brand_color=BRAND)
+        self.server.gui.set_panel_label(label)
+        self.server.gui.main_panel.dock_right()
+        self.server.gui.main_panel.set_width(panel_width)
+        self._panels: dict[int, PanelT] = {}
+        self._panels_lock = threading.Lock()
+        self.frames = 0
+        self.frame_seconds: deque[float] = deque(maxlen=2000)
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def serve_browsers(self) -> None:
+        """Start taking browsers: the last step of a subclass's ``__init__`` (a browser that
+        connects earlier would meet a half-built page)."""
+        self.server.on_client_connect(self._connected)
+        self.server.on_client_disconnect(self._disconnected)
+
+    # ------------------------------------------------------------------------ to override
+    def new_panel(self, client: viser.ClientHandle) -> PanelT:
+        raise NotImplementedError
+
+    def render(self) -> None:
+        """Draw one frame (render thread; also callable directly from tests)."""
+        raise NotImplementedError
+
+    def fix_camera(self, cam: viser.CameraHandle) -> None:
+        """Hold this browser's camera where the page wants it (called on every camera update)."""
+
+    def client_left(self, client: int) -> None:
+        """A browser left (its seat is already released, its panel not yet dropped)."""
+
+    def stopping(self) -> None:
+        """The render thread has stopped; the server is about to."""
+
+    # ------------------------------------------------------------------------ lifecycle
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        return page_url(self.door, self.server)
+
+    def start(self) -> None:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._loop, name=self._thread_name, daemon=True)
+            self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._wake.set()
+        if self._thread is not None:
+            self._thread.join(2.0)
+        self.stopping()
+        self.server.stop()
+
+    def panel(self, client: int) -> PanelT | None:
+        with self._panels_lock:
+            return self._panels.get(client)
+
+    def panels(self) -> list[PanelT]:
+        with self._panels_lock:
+            return list(self._panels.values())
+
+    # ------------------------------------------------------------------------ browsers
+    def take_over(self, client: int) -> None:
+        """The seat button of browser ``client``: it becomes the one that acts."""
+        self._roles.take_over(client)
+        self._wake.set()
+
+    def _connected(self, client: viser.ClientHandle) -> None:
+        self._roles.connect(client.client_id)
+        panel = self.new_panel(client)
+        with self._panels_lock:
+            self._panels[client.client_id] = panel
+
+        @client.camera.on_update
+        def _(cam: viser.CameraHandle) -> None:
+            self.fix_camera(cam)
+
+        self._wake.set()
+
+    def _disconnected(self, client: viser.ClientHandle) -> None:
+        self._roles.disconnect(client.client_id)
+        self.client_left(client.client_id)
+        with self._panels_lock:
+            self._panels.pop(client.client_id, None)
+        self._wake.set()
+
+    # ------------------------------------------------------------------------ rendering
+    def _loop(self) -> None:
+        period = 1.0 / self.fps
+        failures = 0
+        while not self._stop.is_set():
+            self._wake.wait(period)
+            self._wake.clear()
+            if self._stop.is_set():
+                break
+            t0 = time.perf_counter()
+            try:
+                self.render()
+                failures = 0
+            except Exception:  # a drawing bug must not kill the page; say it once per burst
+                failures += 1
+                if failures == 1:
+                    traceback.print_exc()
+            self.frame_seconds.append(time.perf_counter() - t0)
+            self.frames += 1
