@@ -7,6 +7,13 @@ short, e.g. queue the answers for the session).
 
 A rating is only taken from a slider the person moved: *Submit* stays disabled until all six have
 been rated, so an untouched default can never be recorded as an answer.
+
+What is saved is what the person saw and confirmed. viser's page sends every input of a panel
+through one throttled sender (50 ms): a slider's last value can be replaced by the next input's
+before it leaves the page, so the server may hold an older rating than the slider shows. So
+*Submit* does not save: it moves every slider to the rating the server holds, locks them, and asks
+"Save these ratings?" with the six numbers listed. *Save* records exactly those; *Change* unlocks
+the sliders.
 """
 
 from __future__ import annotations
@@ -14,12 +21,15 @@ from __future__ import annotations
 import html
 import threading
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import viser
-from viser._gui_handles import GuiModalHandle
 
 from sandtray.questionnaire import KEYS, SCALES, STEP, TlxAnswers
+
+if TYPE_CHECKING:
+    # viser exports no name for what ``GuiApi.add_modal`` returns; for type hints only
+    from viser._gui_handles import GuiModalHandle
 
 CSS = """<style>
 .tlx-q{font-size:15px;line-height:1.3;margin:10px 8px 0;color:#212529}
@@ -27,6 +37,10 @@ CSS = """<style>
 .tlx-intro{font-size:14px;margin:0 8px 6px;color:#495057}
 .tlx-left{font-size:14px;margin:8px;color:#c92a2a;font-weight:700}
 .tlx-left.done{color:#2f9e44}
+.tlx-review{font-size:15px;margin:8px;padding:8px 10px;border:2px solid #2f9e44;border-radius:8px;
+  background:#ebfbee;color:#212529}
+.tlx-review table{border-collapse:collapse;margin-top:4px}
+.tlx-review td{padding:2px 10px 2px 0}.tlx-review td:last-child{font-weight:700;text-align:right}
 .mantine-Modal-body .mantine-Slider-root{min-height:44px}
 .mantine-Modal-body .mantine-Slider-thumb{width:30px;height:30px}
 .mantine-Modal-body .mantine-Slider-track{height:10px}
@@ -46,6 +60,12 @@ class TlxForm:
         """Set once submitted."""
         self.submit: viser.GuiButtonHandle | None = None
         self.left: viser.GuiHtmlHandle | None = None
+        self.sliders: dict[str, viser.GuiSliderHandle[int]] = {}
+        self.review: viser.GuiHtmlHandle | None = None
+        self.save: viser.GuiButtonHandle | None = None
+        self.change: viser.GuiButtonHandle | None = None
+        self.reviewed: dict[str, int] | None = None
+        """The ratings shown in "Save these ratings?" (None: not reviewing)."""
 
     @property
     def open(self) -> bool:
@@ -57,6 +77,8 @@ class TlxForm:
 
     def _rate(self, key: str, value: Any) -> None:
         with self._lock:
+            if self.reviewed is not None:  # locked under review: a late message changes nothing
+                return
             self.rated[key] = int(value)
             left = [k for k in KEYS if k not in self.rated]
         if self.left is not None:
@@ -65,13 +87,63 @@ class TlxForm:
             self.submit.disabled = bool(left)
 
     def _submitted(self) -> None:
+        """*Submit*: show the ratings the server holds, on the sliders and in a list, to confirm."""
         with self._lock:
-            if self.answers is not None or len(self.rated) < len(KEYS):
+            if self.answers is not None or len(self.rated) < len(KEYS) or self.reviewed:
                 return
-            self.answers = TlxAnswers.from_mapping(self.rated)
+            self.reviewed = dict(self.rated)
+            held = self.reviewed
+        for key, slider in self.sliders.items():
+            slider.disabled = True
+            _show(slider, held[key])
+        if self.review is not None:
+            self.review.content = _review_html(held)
+        self._reviewing(True)
+
+    def _changed(self) -> None:
+        """*Change*: back to the sliders."""
+        with self._lock:
+            if self.answers is not None or self.reviewed is None:
+                return
+            self.reviewed = None
+        for slider in self.sliders.values():
+            slider.disabled = False
+        self._reviewing(False)
+
+    def _saved(self) -> None:
+        """*Save*: record the ratings the person was shown, and close."""
+        with self._lock:
+            if self.answers is not None or self.reviewed is None:
+                return
+            self.answers = TlxAnswers.from_mapping(self.reviewed)
             answers = self.answers
         self._modal.close()
         self._on_submit(answers)
+
+    def _reviewing(self, on: bool) -> None:
+        for handle, visible in ((self.review, on), (self.save, on), (self.change, on),
+                                (self.submit, not on), (self.left, not on)):  # fmt: skip
+            if handle is not None:
+                handle.visible = visible
+
+
+def _show(slider: Any, value: int) -> None:
+    """Move ``slider`` on the page to ``value``, the rating the server holds. viser sends a value
+    only when it differs from the one the server last had (which is this one), so it is sent by
+    way of a neighbouring value; the page gets both, in order, and ends on ``value``."""
+    slider.value = value + STEP if value + STEP <= 100 else value - STEP
+    slider.value = value
+
+
+def _review_html(ratings: dict[str, int]) -> str:
+    rows = "".join(
+        f'<tr data-key="{s.key}"><td>{html.escape(s.title)}</td><td>{ratings[s.key]}</td></tr>'
+        for s in SCALES
+    )
+    return (
+        '<div class="tlx-review"><b>Save these ratings?</b> The sliders show them too; '
+        f"<i>Change</i> to move one.<table>{rows}</table></div>"
+    )
 
 
 def _left_html(left: list[str]) -> str:
@@ -106,14 +178,21 @@ def add_tlx_form(
                 marks=((0, scale.low), (50, ""), (100, scale.high)),
             )  # fmt: skip
             slider.on_update(_rater(form, scale.key, slider))
+            form.sliders[scale.key] = slider
         form.left = gui.add_html(_left_html(list(KEYS)))
+        form.review = gui.add_html("", visible=False)
         form.submit = gui.add_button("Submit", color="green", disabled=True)
         form.submit.on_click(lambda ev: form._submitted())
-        uuid = getattr(getattr(form.submit, "_impl", None), "uuid", None)
-        if uuid:
-            gui.add_html(
-                f'<style>[id="{uuid}"]{{height:52px!important;font-size:18px!important}}</style>'
-            )
+        form.save = gui.add_button("Save", color="green", visible=False)
+        form.save.on_click(lambda ev: form._saved())
+        form.change = gui.add_button("Change", color="gray", visible=False)
+        form.change.on_click(lambda ev: form._changed())
+        buttons = (form.submit, form.save, form.change)
+        uuids = [getattr(getattr(b, "_impl", None), "uuid", None) for b in buttons]
+        css = "".join(
+            f'[id="{u}"]{{height:52px!important;font-size:18px!important}}' for u in uuids if u
+        )
+        gui.add_html(f"<style>{css}</style>")
     return form
 
 

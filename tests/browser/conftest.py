@@ -12,7 +12,7 @@ import contextlib
 import math
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,6 +26,7 @@ from sandtray.eventlog import EventLog
 from sandtray.features import FeatureSpace
 from sandtray.foodweb import FoodWeb, study_food_web
 from sandtray.game import GameRules
+from sandtray.questionnaire import KEYS, SCALES, STEP
 from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session, SessionConfig
 from supervisor_ui.gui import GuiSupervisor, TabletApp
@@ -176,6 +177,90 @@ class Tablet:
         page.evaluate(HIDE_SOFTWARE_NOTICE_JS)
         page.screenshot(path=str(path))
         return path
+
+
+def answer_tlx(page: Any, steps: Sequence[int]) -> dict[str, int]:
+    """Answer the open NASA-TLX as a quick person would and return the ratings they meant.
+
+    Every slider is moved by ``steps[i]`` key presses (5 each), all in one go (faster than a
+    hand, so the page's throttled sender surely drops values: most scales reach the server late
+    or not at all).
+    Then, as the form asks: a scale still listed as unrated is moved away and back; *Submit*
+    shows the ratings the server holds (on the sliders too); any that is not what was meant is
+    set again after *Change*; and *Save* once the list is right."""
+    body = page.locator(".mantine-Modal-body")
+    thumbs = body.locator("[role=slider]")
+    start = _slider_values(thumbs)
+    meant = {
+        key: min(100, max(0, at + STEP * n)) for key, at, n in zip(KEYS, start, steps, strict=True)
+    }
+    page.evaluate(QUICK_KEYS_JS, list(steps))
+    assert _slider_values(thumbs) == list(meant.values())  # the page shows what the person set
+    submit = body.get_by_role("button", name="Submit")
+    for _ in range(8):
+        try:
+            wait_until(submit.is_enabled, timeout=3.0, what="Submit")
+        except AssertionError:  # a scale the server never got: move it away and back
+            left = body.locator(".tlx-left").inner_text()
+            for i, scale in enumerate(SCALES):
+                if scale.title in left:
+                    _press_keys(thumbs.nth(i), 1 if meant[scale.key] < 100 else -1)
+                    _press_keys(thumbs.nth(i), -1 if meant[scale.key] < 100 else 1)
+                    wait_until(
+                        lambda title=scale.title: (
+                            title not in body.locator(".tlx-left").inner_text()
+                        ),
+                        what=f"{scale.title} to count as rated",
+                    )
+            continue
+        submit.click(timeout=TIMEOUT_S * 1000)
+        rows = body.locator(".tlx-review tr")
+        rows.first.wait_for(timeout=TIMEOUT_S * 1000)
+        review = {
+            str(rows.nth(i).get_attribute("data-key")): int(
+                rows.nth(i).locator("td").nth(1).inner_text()
+            )
+            for i in range(rows.count())
+        }
+        assert list(review) == list(KEYS)
+        held = list(review.values())
+        wait_until(
+            lambda held=held: _slider_values(thumbs) == held,
+            what="the sliders to show the ratings the server holds",
+        )
+        wrong = [i for i, key in enumerate(KEYS) if review[key] != meant[key]]
+        if not wrong:
+            body.get_by_role("button", name="Save").click(timeout=TIMEOUT_S * 1000)
+            return meant
+        body.get_by_role("button", name="Change").click(timeout=TIMEOUT_S * 1000)
+        submit.wait_for(timeout=TIMEOUT_S * 1000)  # after the sliders are unlocked
+        for i in wrong:  # one at a time, each passed on before the next
+            _press_keys(thumbs.nth(i), (meant[KEYS[i]] - review[KEYS[i]]) // STEP)
+            page.get_by_text("All six rated").wait_for(timeout=TIMEOUT_S * 1000)
+    raise AssertionError("the questionnaire never listed the ratings that were set")
+
+
+QUICK_KEYS_JS = """async (steps) => {
+  const thumbs = [...document.querySelectorAll('.mantine-Modal-body [role=slider]')];
+  for (const [i, n] of steps.entries()) {
+    thumbs[i].focus();
+    for (let k = 0; k < Math.abs(n); k++) {
+      thumbs[i].dispatchEvent(new KeyboardEvent('keydown',
+        {key: n > 0 ? 'ArrowRight' : 'ArrowLeft', bubbles: true}));
+      await new Promise(r => setTimeout(r, 1));  // the slider draws its new value
+    }
+  }
+}"""
+
+
+def _slider_values(thumbs: Any) -> list[int]:
+    return [int(thumbs.nth(i).get_attribute("aria-valuenow")) for i in range(len(KEYS))]
+
+
+def _press_keys(thumb: Any, steps: int) -> None:
+    thumb.focus()
+    for _ in range(abs(steps)):
+        thumb.press("ArrowRight" if steps > 0 else "ArrowLeft")
 
 
 HIDE_SOFTWARE_NOTICE_JS = """() => {

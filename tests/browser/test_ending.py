@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from tests.browser.conftest import TIMEOUT_S, wait_until
+from tests.browser.conftest import TIMEOUT_S, answer_tlx, wait_until
 
 MS = TIMEOUT_S * 1000
 
@@ -20,33 +20,20 @@ def test_the_questionnaire_is_saved_and_the_summary_stays_until_closed(
     t.session.submit(Control("next_round"))  # the last round's end is the session's
     wait_until(lambda: t.events("session_end"), what="the session to end")
     page.get_by_text("Rate every scale: 6 of 6 left").wait_for(timeout=MS)
-    submit = page.get_by_role("button", name="Submit")
-    assert submit.is_disabled()  # an untouched slider is not an answer
+    assert page.get_by_role("button", name="Submit").is_disabled()  # untouched is no answer
     sliders = page.locator(".mantine-Modal-body .mantine-Slider-root")
-    wanted = [0.8, 0.2, 0.45, 0.1, 0.65, 0.3]
-    for i, frac in enumerate(wanted):
+    for i in range(6):
         box = sliders.nth(i).bounding_box()
-        assert box is not None and box["height"] >= 44
-        page.touchscreen.tap(box["x"] + frac * box["width"], box["y"] + box["height"] / 2)
-        # the next slider once the form counts this one, as a person sees it (the page sends a
-        # slider's new value throttled: a tap on another slider within that time may replace it)
-        left = len(wanted) - 1 - i
-        done = f"Rate every scale: {left} of 6 left" if left else "All six rated"
-        page.get_by_text(done).wait_for(timeout=MS)
+        assert box is not None and box["height"] >= 44  # a touch target
+    page.touchscreen.tap(box["x"] + 0.9 * box["width"], box["y"] + box["height"] / 2)
+    page.get_by_text("Rate every scale: 5 of 6 left").wait_for(timeout=MS)  # a tap rates
     t.shot(page, "tablet-tlx")
-    submit.click(timeout=MS)
+    # six sliders moved quickly: what is saved is what the page showed and the person confirmed
+    meant = answer_tlx(page, [-4, -6, -1, -8, 3, -4])
     saved = wait_until(lambda: t.events("questionnaire"), what="the answers in the log")[0]
     assert saved["name"] == "nasa_tlx" and saved["phase"] == "session_end"
     ratings = saved["answers"]
-    assert set(ratings) == {
-        "mental",
-        "physical",
-        "temporal",
-        "performance",
-        "effort",
-        "frustration",
-    }
-    assert ratings["mental"] > ratings["performance"] and ratings["effort"] > ratings["physical"]
+    assert ratings == meant
     assert saved["score"] == sum(ratings.values()) / 6
     page.get_by_text("Workload (raw NASA-TLX, session_end)").wait_for(timeout=MS)
     assert page.locator(".st-sum table tr").count() == 2  # the header and round 1

@@ -26,6 +26,7 @@ from tests.browser.conftest import (
     DESKTOP,
     HIDE_SOFTWARE_NOTICE_JS,
     TIMEOUT_S,
+    answer_tlx,
     wait_until,
 )
 
@@ -224,19 +225,13 @@ def test_sophie_is_ready_starts_the_test_then_the_nasa_tlx_is_asked(kitchen_page
     k.page.get_by_text("Rate every scale: 6 of 6 left").wait_for(timeout=TIMEOUT_S * 1000)
     submit = k.page.get_by_role("button", name="Submit")
     assert submit.is_disabled()
-    thumbs = k.page.locator(".mantine-Modal-body [role=slider]")
-    for i, steps in enumerate([4, -8, 2, -6, 3, -1]):  # keys move a thumb by 5 per press
-        thumbs.nth(i).focus()
-        for _ in range(abs(steps)):
-            thumbs.nth(i).press("ArrowRight" if steps > 0 else "ArrowLeft")
-    k.page.get_by_text("All six rated").wait_for(timeout=TIMEOUT_S * 1000)
     k.shot("kitchen-tlx")
-    submit.click()
+    meant = answer_tlx(k.page, [4, -8, 2, -6, 3, -1])  # keys move a thumb by 5 per press
     saved = wait_until(lambda: k.events("questionnaire"), what="the answers in the log")[0]
     assert saved["name"] == "nasa_tlx" and saved["phase"] == "session_end"
     ratings = saved["answers"]
-    assert ratings == {"mental": 70, "physical": 10, "temporal": 60, "performance": 20,
-                       "effort": 65, "frustration": 45}  # fmt: skip
+    assert ratings == meant == {"mental": 70, "physical": 10, "temporal": 60, "performance": 20,
+                                "effort": 65, "frustration": 45}  # fmt: skip
     assert saved["score"] == pytest.approx(sum(ratings.values()) / 6)
     assert saved["seq"] > k.events("session_end")[0]["seq"]
     k.page.get_by_text("Thank you: your workload is saved").wait_for(timeout=TIMEOUT_S * 1000)
