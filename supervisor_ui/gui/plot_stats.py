@@ -9,6 +9,7 @@ interventions over the last minute, one point every :data:`PLOT_EVERY_S` of sess
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections import deque
 from collections.abc import Mapping
@@ -78,9 +79,13 @@ class PlotStats:
         self.points.append((st / 60.0, ratio, per_min))
         self.dirty = True
 
-    def data(self) -> PlotData:
-        """The two plots' (x, y) arrays: session minutes against acceptance, and interventions."""
+    def data(self, until: float | None = None) -> PlotData:
+        """The two plots' (x, y) arrays: session minutes against acceptance, and interventions
+        (only the points up to session time ``until``, if given: a replay's moment)."""
         self.dirty = False
-        pts = np.array(self.points[-MAX_POINTS:], dtype=float).reshape(-1, 3)
+        points = self.points
+        if until is not None:
+            points = points[: bisect.bisect_right([p[0] for p in points], until / 60.0 + 1e-12)]
+        pts = np.array(points[-MAX_POINTS:], dtype=float).reshape(-1, 3)
         x = pts[:, 0]
         return (x, pts[:, 1]), (x, pts[:, 2])

@@ -3,7 +3,9 @@
 Everything comes from the log: the board after each event is the game replayed from the logged
 layouts and moves (:func:`sandtray.replay.replay_game`), the proposal on screen and how it ended
 come from the same :class:`~supervisor_ui.gui.controls.ProposalTracker` the live tablet uses, and the
-panel uses the live tablet's HTML (:mod:`supervisor_ui.gui.panels`). The timeline is session time
+panel uses the live tablet's HTML (:mod:`supervisor_ui.gui.panels`), and the plots are the live
+tablet's (:mod:`supervisor_ui.gui.plots`) with the figures folded from the log by the same
+:class:`~supervisor_ui.gui.plot_stats.PlotStats`, cut at the moment shown. The timeline is session time
 (the rounds one after the other); *Play* runs it at 1x to 8x, a drag on the slider or *Go to
 proposal* jumps. Nothing is sent to any session: a replay only shows.
 """
@@ -26,6 +28,8 @@ from sandtray.supervision import ProposalView
 from supervisor_ui.gui import panels
 from supervisor_ui.gui.board import Board, BoardState, Pusher, camera_pose
 from supervisor_ui.gui.controls import ProposalTracker
+from supervisor_ui.gui.plot_stats import PlotStats
+from supervisor_ui.gui.plots import add_plots
 
 SPEEDS: tuple[str, ...] = ("1x", "2x", "4x", "8x")
 FOV = 0.349
@@ -48,17 +52,14 @@ class Moment:
 def moments(events: list[dict[str, Any]]) -> list[Moment]:
     """One :class:`Moment` per event after the ``session_start``, in order."""
     out: list[Moment] = []
-    offset, last_t = 0.0, 0.0
+    clock = PlotStats()  # session time as the live tablet counts it
     for k, (ev, game) in enumerate(replay_game(events), start=1):
-        if ev["type"] == "round_start":
-            offset += last_t
-            last_t = 0.0
+        st = clock.absorb(ev)
         t = float(ev.get("t", 0.0))
-        last_t = max(last_t, t)
         pos = game.positions.tolist()
         out.append(
             Moment(
-                k, offset + t, int(ev.get("round", 0)), t, float(game.points),
+                k, st, int(ev.get("round", 0)), t, float(game.points),
                 {n: (p[0], p[1]) for n, p in zip(game.names, pos, strict=True)},
                 dict(zip(game.names, game.energies.tolist(), strict=True)),
             )
@@ -84,6 +85,12 @@ class ReplayApp:
         self.moments = moments(self.events)
         self._times = [m.st for m in self.moments]
         self.duration = self._times[-1] if self._times else 0.0
+        stats = PlotStats()
+        for ev in self.events:
+            stats.absorb(ev)
+        stats.advance(self.duration)
+        self.plot_stats = stats
+        """The live plots' figures over the whole session (shown up to the moment on screen)."""
         self.proposals = [
             (k, int(ev["id"])) for k, ev in enumerate(self.events) if ev["type"] == "proposal"
         ]
@@ -107,6 +114,10 @@ class ReplayApp:
         self.goto = gui.add_number("Go to proposal", initial_value=1, min=1, step=1)
         self.go = gui.add_button("Show that proposal", color="indigo")
         self.log = gui.add_html("")
+        with gui.add_folder("Plots", expand_by_default=True):
+            self.acceptance, self.interventions = add_plots(gui)
+        self.plotted = 0
+        """How many of the log's plot points the plots show (those up to the moment shown)."""
         gui.add_html("<style>" + panels.TOUCH_CSS + panels.CSS + "</style>")
         self.time.on_update(lambda ev: self._scrubbed(ev))
         self.play.on_click(lambda ev: self.toggle())
@@ -185,6 +196,7 @@ class ReplayApp:
             k = index if index is not None else bisect.bisect_right(self._times, st + 1e-9)
             k = max(1, min(k, len(self.moments)))
             self._draw(self.moments[k - 1])
+            self._plot(st)
             self.push.set(self.time, "value", round(st, 1))
 
     def _loop(self) -> None:
@@ -200,6 +212,12 @@ class ReplayApp:
             last = now
 
     # ------------------------------------------------------------------------ drawing
+    def _plot(self, st: float) -> None:
+        data = self.plot_stats.data(until=st)
+        if len(data[0][0]) != self.plotted:
+            self.plotted = len(data[0][0])
+            self.acceptance.data, self.interventions.data = data
+
     def _draw(self, m: Moment) -> None:
         tracker = ProposalTracker()
         lines: list[str] = []

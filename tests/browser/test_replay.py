@@ -24,7 +24,9 @@ def _logged_session(folder: Path) -> list[dict[str, Any]]:
     return list(log.events)
 
 
-def test_replay_scrubs_to_a_proposal_and_plays(tmp_path: Path, browser: Any) -> None:
+def test_replay_scrubs_to_a_proposal_and_plays_with_the_plots_up_to_then(
+    tmp_path: Path, browser: Any
+) -> None:
     events = _logged_session(tmp_path)
     proposals = [e for e in events if e["type"] == "proposal"]
     assert len(proposals) >= 3
@@ -47,6 +49,26 @@ def test_replay_scrubs_to_a_proposal_and_plays(tmp_path: Path, browser: Any) -> 
         board = app.board
         for item in target["highlights"]:  # its "because of" rings
             assert board.items[item].proposal_ring.visible
+        # the plots up to that moment: as many points as 5 s steps of session time so far
+        minute = app.at / 60.0
+        xs = app.acceptance.data[0]
+        assert len(xs) == int(app.at // 5.0) and len(xs) >= 1 and xs[-1] <= minute + 1e-9
+        assert list(app.interventions.data[0]) == list(xs)
+        assert page.locator(".uplot").count() == 2
+        # scrubbed back to the first proposal: fewer points, and those the same as before
+        first = proposals[0]
+        field.fill(str(first["id"]))
+        field.press("Enter")
+        page.get_by_role("button", name="Show that proposal").click(timeout=MS)
+        page.locator(f'.st-bubble[data-pid="{first["id"]}"]').wait_for(timeout=MS)
+        early = app.acceptance.data[0]
+        assert len(early) == int(app.at // 5.0) < len(xs)
+        assert list(early) == list(xs[: len(early)])
+        # and forward again: the plots follow
+        field.fill(str(target["id"]))
+        field.press("Enter")
+        page.get_by_role("button", name="Show that proposal").click(timeout=MS)
+        wait_until(lambda: len(app.acceptance.data[0]) == len(xs), what="the plots to follow")
         at = app.at
         page.get_by_role("button", name="Play").click(timeout=MS)
         wait_until(lambda: app.at > at + 2.0, what="the replay to play")
