@@ -76,6 +76,8 @@ class Tablet:
     runner: RealtimeRunner
     pages: list[Any] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
+    console_errors: list[str] = field(default_factory=list)
+    """Errors the pages wrote to their console (not page errors: those are in ``errors``)."""
 
     @property
     def url(self) -> str:
@@ -100,6 +102,7 @@ class Tablet:
         ctx = browser.new_context(**(context or TABLET))
         page = ctx.new_page()
         page.on("pageerror", lambda e: self.errors.append(str(e)))
+        page.on("console", lambda m: m.type == "error" and self.console_errors.append(m.text))
         page.goto(self.url)
         page.get_by_role("button", name="Cancel").wait_for(timeout=TIMEOUT_S * 1000)
         new = wait_until(

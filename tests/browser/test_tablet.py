@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import contextlib
 from typing import Any
 
 from supervisor_ui.gui.seat import SEAT_LABEL
 from tests.browser.conftest import DESKTOP, TIMEOUT_S, Tablet, wait_until
+
+#: What viser's page writes to the console for a press on a node with a drag handler: its scene
+#: nodes call ``preventDefault`` in ``pointerdown``, which react-three-fiber listens to passively
+#: (see docs/gui.md). Nothing of the tablet's own; the one console error a tap may cause.
+VISER_DRAG_PRESS = "Unable to preventDefault inside passive event listener invocation."
 
 
 def _bubble(page: Any) -> Any:
@@ -127,4 +133,29 @@ def test_second_browser_sees_the_same_board_and_observes(make_tablet: Any, brows
     second.keyboard.press("n")  # desktop shortcut: Not now
     reward = wait_until(lambda: t.events("reward", proposal=ev["id"]), what="the not-now reward")[0]
     assert reward["source"] == "skip" and reward["action"] == "wait"
+    assert t.errors == []
+
+
+def test_a_tap_writes_no_console_error_but_viser_s_own_on_a_draggable_item(
+    make_tablet: Any, browser: Any
+) -> None:
+    t = make_tablet(teach=None)
+    page = t.open(browser)  # touch
+    # the board plane (tappable, not draggable) and the panel's tabs, then one item
+    page.touchscreen.tap(*t.screen_point(page, (0.5, 0.05)))
+    page.get_by_role("tab", name="Session").tap(timeout=TIMEOUT_S * 1000)
+    page.get_by_role("tab", name="Teach").tap(timeout=TIMEOUT_S * 1000)
+    presses = 0
+    while not t.events("selecting", active=True) and presses < 3:  # a first tap may be lost
+        page.touchscreen.tap(*t.item_point(page, "frog"))
+        presses += 1
+        with contextlib.suppress(AssertionError):
+            wait_until(lambda: t.events("selecting", active=True), timeout=6.0, what="the tap")
+    assert t.events("selecting", active=True)
+    # the messages come in order: by now the board's and the tabs' would have come too
+    wait_until(lambda: len(t.console_errors) >= presses, timeout=5.0, what="console messages")
+    assert t.console_errors == [VISER_DRAG_PRESS] * presses  # the item's, none for the rest
+    page.mouse.click(*t.item_point(page, "frog"))  # the same with a mouse
+    wait_until(lambda: len(t.console_errors) > presses, timeout=5.0, what="the click's message")
+    assert t.console_errors == [VISER_DRAG_PRESS] * (presses + 1)
     assert t.errors == []
