@@ -42,6 +42,12 @@ CHROMIUM_ARGS = [
 ]  # fmt: skip
 TABLET = {"viewport": {"width": 1180, "height": 820}, "has_touch": True, "is_mobile": False}
 DESKTOP = {"viewport": {"width": 1280, "height": 800}}
+#: The three screens issue 10's checks run on: tablets with touch, a desktop with a mouse.
+VIEWPORTS: dict[str, dict[str, Any]] = {
+    "portrait": {"viewport": {"width": 820, "height": 1180}, "has_touch": True},
+    "landscape": {"viewport": {"width": 1024, "height": 768}, "has_touch": True},
+    "desktop": {"viewport": {"width": 1440, "height": 900}},
+}
 TIMEOUT_S = 30.0
 
 
@@ -76,6 +82,8 @@ class Tablet:
     runner: RealtimeRunner
     pages: list[Any] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
+    touch: dict[int, bool] = field(default_factory=dict)
+    """id(page) -> whether that page is on a touch screen (it is tapped) or not (clicked)."""
     console_errors: list[str] = field(default_factory=list)
     """Errors the pages wrote to their console (not page errors: those are in ``errors``)."""
 
@@ -101,6 +109,7 @@ class Tablet:
         before = set(self.app.server.get_clients())
         ctx = browser.new_context(**(context or TABLET))
         page = ctx.new_page()
+        self.touch[id(page)] = bool((context or TABLET).get("has_touch"))
         page.on("pageerror", lambda e: self.errors.append(str(e)))
         page.on("console", lambda m: m.type == "error" and self.console_errors.append(m.text))
         page.goto(self.url)
@@ -138,11 +147,22 @@ class Tablet:
         except (AssertionError, ZeroDivisionError, KeyError):
             return False
 
+    def tap(self, page: Any, x: float, y: float) -> None:
+        """A tap at (x, y) on a touch screen, a click with a mouse."""
+        if self.touch.get(id(page), False):
+            page.touchscreen.tap(x, y)
+        else:
+            page.mouse.click(x, y)
+
+    def press(self, page: Any, locator: Any) -> None:
+        """Press a button (or tab) as the page's person would: a tap or a click."""
+        press(page, locator, touch=self.touch.get(id(page), False))
+
     def tap_item(self, page: Any, item: str, done: Callable[[], Any], what: str) -> Any:
         """Tap ``item`` until ``done()`` holds: the first taps on a page rendering in software may be
         lost while it is still busy (a person would tap again too)."""
         for _ in range(3):
-            page.touchscreen.tap(*self.item_point(page, item))
+            self.tap(page, *self.item_point(page, item))
             try:
                 return wait_until(done, timeout=6.0, what=what)
             except AssertionError:
@@ -180,6 +200,20 @@ class Tablet:
         page.evaluate(HIDE_SOFTWARE_NOTICE_JS)
         page.screenshot(path=str(path))
         return path
+
+
+def press(page: Any, locator: Any, *, touch: bool) -> None:
+    """Press ``locator`` by a tap on a touch screen, a click with a mouse."""
+    if touch:
+        locator.tap(timeout=TIMEOUT_S * 1000)
+    else:
+        locator.click(timeout=TIMEOUT_S * 1000)
+
+
+@pytest.fixture(params=list(VIEWPORTS))
+def screen(request: pytest.FixtureRequest) -> dict[str, Any]:
+    """Each of :data:`VIEWPORTS` in turn (a browser context's options)."""
+    return VIEWPORTS[request.param]
 
 
 def answer_tlx(page: Any, steps: Sequence[int]) -> dict[str, int]:

@@ -19,7 +19,7 @@ def _shown(t: Tablet, page: Any, index: int = 0) -> dict[str, Any]:
 
 
 def test_a_late_press_answers_nothing_else_and_says_so(
-    make_tablet: Any, browser: Any, monkeypatch: pytest.MonkeyPatch
+    make_tablet: Any, browser: Any, monkeypatch: pytest.MonkeyPatch, screen: dict[str, Any]
 ) -> None:
     draw = ClientPanel.update
     frozen: list[bool] = []
@@ -33,14 +33,14 @@ def test_a_late_press_answers_nothing_else_and_says_so(
 
     monkeypatch.setattr(ClientPanel, "update", lagging)
     t = make_tablet(window_s=1.5)
-    page = t.open(browser)
+    page = t.open(browser, context=screen)
     first = wait_until(lambda: t.events("proposal"), what="a proposal")[0]
     wait_until(lambda: t.events("countdown_started", proposal=first["id"]), what="its countdown")
     wait_until(lambda: t.events("response", proposal=first["id"], response="none"),
                what="the first proposal to run by itself")  # fmt: skip
     second = wait_until(lambda: t.events("proposal")[1:], what="a second proposal")[0]
     assert not t.events("countdown_started", proposal=second["id"])  # not on the page yet
-    page.get_by_role("button", name="Do it").click(timeout=TIMEOUT_S * 1000)  # meant for the first
+    t.press(page, page.get_by_role("button", name="Do it"))  # meant for the first
     wait_until(lambda: (o := t.supervisor.tracker.outcome) is not None and "Too late" in o.text,
                what="the press to be refused")  # fmt: skip
     monkeypatch.setattr(ClientPanel, "update", draw)  # the page catches up
@@ -56,17 +56,17 @@ def test_a_late_press_answers_nothing_else_and_says_so(
 
 
 def test_after_a_reconnect_nothing_runs_before_a_full_window(
-    make_tablet: Any, browser: Any
+    make_tablet: Any, browser: Any, screen: dict[str, Any]
 ) -> None:
     window = 5.0
     t = make_tablet(window_s=window)
-    page = t.open(browser)
+    page = t.open(browser, context=screen)
     first = _shown(t, page)
     wait_until(lambda: t.events("countdown_started", proposal=first["id"]), what="its countdown")
     page.context.close()  # every page closes: nobody supervises
     t.pages.clear()
     wait_until(lambda: t.events("supervision_lost"), what="the robot to hold")
-    t.open(browser)  # the tablet comes back before the first deadline
+    t.open(browser, context=screen)  # the tablet comes back before the first deadline
     resumed = wait_until(lambda: t.events("supervision_resumed"), what="supervision to resume")[0]
     answer = wait_until(lambda: t.events("response", proposal=first["id"]),
                         timeout=window + TIMEOUT_S, what="the proposal to end")[0]  # fmt: skip

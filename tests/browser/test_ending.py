@@ -11,12 +11,12 @@ MS = TIMEOUT_S * 1000
 
 
 def test_the_questionnaire_is_saved_and_the_summary_stays_until_closed(
-    make_tablet: Any, browser: Any
+    make_tablet: Any, browser: Any, screen: dict[str, Any]
 ) -> None:
     from sandtray.supervision import Control
 
     t = make_tablet(teach=None)
-    page = t.open(browser)  # seated before the end (a page takes seconds to load here)
+    page = t.open(browser, context=screen)  # seated before the end (a page loads in seconds)
     t.session.submit(Control("next_round"))  # the last round's end is the session's
     wait_until(lambda: t.events("session_end"), what="the session to end")
     page.get_by_text("Rate every scale: 6 of 6 left").wait_for(timeout=MS)
@@ -25,9 +25,14 @@ def test_the_questionnaire_is_saved_and_the_summary_stays_until_closed(
     for i in range(6):
         box = sliders.nth(i).bounding_box()
         assert box is not None and box["height"] >= 44  # a touch target
-    page.touchscreen.tap(box["x"] + 0.9 * box["width"], box["y"] + box["height"] / 2)
-    page.get_by_text("Rate every scale: 5 of 6 left").wait_for(timeout=MS)  # a tap rates
-    t.shot(page, "tablet-tlx")
+    if screen.get("has_touch"):  # a tap on the track rates
+        box = sliders.first.bounding_box()
+        assert box is not None
+        t.tap(page, box["x"] + 0.9 * box["width"], box["y"] + box["height"] / 2)
+    else:  # with a mouse here, the keys (a click on the track does not move it in this browser)
+        page.locator(".mantine-Modal-body [role=slider]").first.press("End")
+    page.get_by_text("Rate every scale: 5 of 6 left").wait_for(timeout=MS)
+    t.shot(page, f"tablet-tlx-{screen['viewport']['width']}")
     # six sliders moved quickly: what is saved is what the page showed and the person confirmed
     meant = answer_tlx(page, [-4, -6, -1, -8, 3, -4])
     saved = wait_until(lambda: t.events("questionnaire"), what="the answers in the log")[0]
@@ -42,8 +47,8 @@ def test_the_questionnaire_is_saved_and_the_summary_stays_until_closed(
     status = page.locator(".st-status").first.inner_text()
     assert f"Points {points:.0f}" in status and "SESSION OVER" in status  # never stale
     assert page.get_by_text("Session over: the robot does nothing more").is_visible()
-    t.shot(page, "tablet-summary")
-    page.get_by_role("button", name="Close the session").click(timeout=MS)
+    t.shot(page, f"tablet-summary-{screen['viewport']['width']}")
+    t.press(page, page.get_by_role("button", name="Close the session"))
     wait_until(t.app.closed.is_set, what="the session to be closed")
     assert t.errors == []
 

@@ -8,14 +8,9 @@ from typing import Any
 
 import pytest
 
-from tests.browser.conftest import TIMEOUT_S, Tablet, wait_until
+from tests.browser.conftest import TIMEOUT_S, VIEWPORTS, Tablet, wait_until
 
 MS = TIMEOUT_S * 1000
-VIEWPORTS = {
-    "portrait": {"viewport": {"width": 820, "height": 1180}, "has_touch": True},
-    "landscape": {"viewport": {"width": 1024, "height": 768}, "has_touch": True},
-    "desktop": {"viewport": {"width": 1440, "height": 900}},
-}
 MIN_PX = 44
 #: Interactive elements of the panel (and of viser's own header).
 TARGETS_JS = """() => [...document.querySelectorAll(

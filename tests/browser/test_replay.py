@@ -10,7 +10,7 @@ from sandtray.cli.wiring import build_session
 from sandtray.eventlog import EventLog
 from scenarios.schema import RoundsConfig, Scenario
 from supervisor_ui.gui.replay import ReplayApp
-from tests.browser.conftest import ARTIFACTS, HIDE_SOFTWARE_NOTICE_JS, TIMEOUT_S, wait_until
+from tests.browser.conftest import ARTIFACTS, HIDE_SOFTWARE_NOTICE_JS, TIMEOUT_S, press, wait_until
 
 MS = TIMEOUT_S * 1000
 
@@ -25,7 +25,7 @@ def _logged_session(folder: Path) -> list[dict[str, Any]]:
 
 
 def test_replay_scrubs_to_a_proposal_and_plays_with_the_plots_up_to_then(
-    tmp_path: Path, browser: Any
+    tmp_path: Path, browser: Any, screen: dict[str, Any]
 ) -> None:
     events = _logged_session(tmp_path)
     proposals = [e for e in events if e["type"] == "proposal"]
@@ -33,7 +33,8 @@ def test_replay_scrubs_to_a_proposal_and_plays_with_the_plots_up_to_then(
     target = proposals[2]
     app = ReplayApp(tmp_path, port=0)
     app.start()
-    ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+    ctx = browser.new_context(**screen)
+    touch = bool(screen.get("has_touch"))
     try:
         page = ctx.new_page()
         errors: list[str] = []
@@ -43,7 +44,7 @@ def test_replay_scrubs_to_a_proposal_and_plays_with_the_plots_up_to_then(
         field = page.get_by_label("Go to proposal")
         field.fill(str(target["id"]))
         field.press("Enter")
-        page.get_by_role("button", name="Show that proposal").click(timeout=MS)
+        press(page, page.get_by_role("button", name="Show that proposal"), touch=touch)
         page.locator(f'.st-bubble[data-pid="{target["id"]}"]').wait_for(timeout=MS)
         assert target["sentence"] in page.locator(".st-bubble").first.inner_text()
         board = app.board
@@ -59,7 +60,7 @@ def test_replay_scrubs_to_a_proposal_and_plays_with_the_plots_up_to_then(
         first = proposals[0]
         field.fill(str(first["id"]))
         field.press("Enter")
-        page.get_by_role("button", name="Show that proposal").click(timeout=MS)
+        press(page, page.get_by_role("button", name="Show that proposal"), touch=touch)
         page.locator(f'.st-bubble[data-pid="{first["id"]}"]').wait_for(timeout=MS)
         early = app.acceptance.data[0]
         assert len(early) == int(app.at // 5.0) < len(xs)
@@ -67,15 +68,15 @@ def test_replay_scrubs_to_a_proposal_and_plays_with_the_plots_up_to_then(
         # and forward again: the plots follow
         field.fill(str(target["id"]))
         field.press("Enter")
-        page.get_by_role("button", name="Show that proposal").click(timeout=MS)
+        press(page, page.get_by_role("button", name="Show that proposal"), touch=touch)
         wait_until(lambda: len(app.acceptance.data[0]) == len(xs), what="the plots to follow")
         at = app.at
-        page.get_by_role("button", name="Play").click(timeout=MS)
+        press(page, page.get_by_role("button", name="Play"), touch=touch)
         wait_until(lambda: app.at > at + 2.0, what="the replay to play")
-        page.get_by_role("button", name="Pause").click(timeout=MS)
+        press(page, page.get_by_role("button", name="Pause"), touch=touch)
         ARTIFACTS.mkdir(exist_ok=True)
         page.evaluate(HIDE_SOFTWARE_NOTICE_JS)
-        page.screenshot(path=str(ARTIFACTS / "replay.png"))
+        page.screenshot(path=str(ARTIFACTS / f"replay-{screen['viewport']['width']}.png"))
         assert errors == []
     finally:
         ctx.close()

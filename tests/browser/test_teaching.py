@@ -58,9 +58,12 @@ def test_a_correction_carries_only_the_marked_items_and_can_be_undone(
     assert t.errors == []
 
 
-def test_a_tap_in_a_cluster_asks_which_item(make_tablet: Any, browser: Any) -> None:
+def test_a_tap_in_a_cluster_asks_which_item(
+    make_tablet: Any, browser: Any, screen: dict[str, Any]
+) -> None:
     t = make_tablet(teach=None)
-    page = t.open(browser)
+    page = t.open(browser, context=screen)
+    height = screen["viewport"]["height"]
     view = wait_until(lambda: t.supervisor.view, what="a view")
     wx, wy = view.positions["wheat-1"]
     t.session.submit(ChildTouch("wolf", wx + 0.03, wy))  # the child leaves the wolf on the wheat
@@ -69,7 +72,7 @@ def test_a_tap_in_a_cluster_asks_which_item(make_tablet: Any, browser: Any) -> N
     page.locator(".st-bubble").first.wait_for(timeout=MS)
     between = t.screen_point(page, (wx + 0.015, wy))
     for _ in range(3):
-        page.touchscreen.tap(*between)
+        t.tap(page, *between)
         try:
             page.get_by_text("Which one did you tap?").wait_for(timeout=6000)
             break
@@ -77,11 +80,12 @@ def test_a_tap_in_a_cluster_asks_which_item(make_tablet: Any, browser: Any) -> N
             continue
     for name in ("wolf", "wheat-1", "None of these"):
         box = page.get_by_role("button", name=name, exact=True).bounding_box()
-        assert box is not None and box["height"] >= 44
-    page.get_by_role("button", name="wheat-1", exact=True).click(timeout=MS)
+        assert box is not None and box["height"] >= 44 and 0 <= box["y"] <= height - 44, name
+    assert not t.events("reward", source="teacher")  # the tap hit nothing yet: it asked
+    t.press(page, page.get_by_role("button", name="wheat-1", exact=True))
     page.get_by_text("wheat-1: press Draw attention").wait_for(timeout=MS)
-    page.get_by_role("button", name="Draw attention").click(timeout=MS)
+    t.press(page, page.get_by_role("button", name="Draw attention"))
     run = wait_until(lambda: t.events("execute", source="teacher"), what="the command")[0]
     assert run["action"] == "draw_attention:wheat-1"
-    t.shot(page, "tablet-cluster")
+    t.shot(page, f"tablet-cluster-{screen['viewport']['width']}")
     assert t.errors == []
