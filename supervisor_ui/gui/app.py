@@ -62,6 +62,7 @@ from supervisor_ui.gui.controls import (
     control,
     too_late,
 )
+from supervisor_ui.gui.dom import uuid_of
 from supervisor_ui.gui.ending import Ending
 from supervisor_ui.gui.layout import DESKTOP_PANEL_PX, board_band, layout_for
 from supervisor_ui.gui.plot_stats import PlotStats
@@ -387,7 +388,7 @@ class TabletApp(PanelServer[ClientPanel]):
                 b.on_click(chosen)
             none = gui.add_button("None of these", color="gray")
             gui.add_html(
-                panels.big_button_css(touch=[u for u in map(panels.uuid_of, [*buttons, none]) if u])
+                panels.big_button_css(touch=[u for u in map(uuid_of, [*buttons, none]) if u])
             )
 
         @none.on_click

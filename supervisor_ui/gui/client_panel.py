@@ -25,6 +25,7 @@ from supervisor_ui.gui.controls import (
     MoveKind,
     window_label,
 )
+from supervisor_ui.gui.dom import uuid_of
 from supervisor_ui.gui.layout import DESKTOP_PANEL_PX, Layout
 from supervisor_ui.gui.plots import PlotData, add_plots
 from supervisor_ui.gui.seat import add_seat_button
@@ -207,13 +208,13 @@ class ClientPanel:
 
     def _css(self) -> str:
         ids = {
-            k: panels.uuid_of(b)
+            k: uuid_of(b)
             for k, b in (("cancel", self.cancel), ("skip", self.skip), ("do_it", self.do_it))
         }
         touch = [
             u
             for u in (
-                panels.uuid_of(b)
+                uuid_of(b)
                 for b in (
                     *self.teach.values(),
                     self.clear,
@@ -226,7 +227,7 @@ class ClientPanel:
             if u
         ]
         big = [u for u in ids.values() if u]
-        grid = [u for u in (panels.uuid_of(b) for b in (*self.teach.values(), self.clear)) if u]
+        grid = [u for u in (uuid_of(b) for b in (*self.teach.values(), self.clear)) if u]
         return panels.big_button_css(
             big=big,
             row=big if len(big) == 3 else [],

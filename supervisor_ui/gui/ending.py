@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 from sandtray.metrics import summarise
 from sandtray.questionnaire import NAME, TlxAnswers
 from sandtray.supervision import Answers, Command, Control, SessionView
+from supervisor_ui.gui.dom import uuid_of
 from supervisor_ui.gui.plots import PlotData, add_plots
 from supervisor_ui.gui.questionnaire import TlxForm, add_tlx_form
 from supervisor_ui.gui.seat import add_seat_button
@@ -179,7 +180,7 @@ class Ending:
                 big = [
                     u
                     for u in (
-                        getattr(getattr(b, "_impl", None), "uuid", None)
+                        uuid_of(b)
                         for b in [close, *([ask] if "session_end" not in self.answered else [])]
                     )
                     if u

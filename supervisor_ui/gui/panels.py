@@ -63,11 +63,6 @@ TOUCH_CSS = """
 """
 
 
-def uuid_of(handle: Any) -> str | None:
-    """The DOM id viser gives a GUI element (used only to style it), or None if it has none."""
-    return getattr(getattr(handle, "_impl", None), "uuid", None)
-
-
 def big_button_css(
     *,
     big: Sequence[str] = (),

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 import viser
 
 from sandtray.questionnaire import KEYS, SCALES, STEP, TlxAnswers
+from supervisor_ui.gui.dom import uuid_of
 
 if TYPE_CHECKING:
     # viser exports no name for what ``GuiApi.add_modal`` returns; for type hints only
@@ -188,7 +189,7 @@ def add_tlx_form(
         form.change = gui.add_button("Change", color="gray", visible=False)
         form.change.on_click(lambda ev: form._changed())
         buttons = (form.submit, form.save, form.change)
-        uuids = [getattr(getattr(b, "_impl", None), "uuid", None) for b in buttons]
+        uuids = [uuid_of(b) for b in buttons]
         css = "".join(
             f'[id="{u}"]{{height:52px!important;font-size:18px!important}}' for u in uuids if u
         )

@@ -27,6 +27,7 @@ from sandtray.supervision import Answers
 from supervisor_ui.gui import panels as tablet_panels
 from supervisor_ui.gui.board import Pusher
 from supervisor_ui.gui.controls import Roles
+from supervisor_ui.gui.dom import uuid_of
 from supervisor_ui.gui.questionnaire import TlxForm, add_tlx_form
 from supervisor_ui.gui.seat import add_seat_button
 from supervisor_ui.gui.served import PanelServer
@@ -126,11 +127,9 @@ class KitchenPanel:
         self.hint = gui.add_html("")
         with gui.add_folder("Log", expand_by_default=False):
             self.log = gui.add_html("")
-        big = [u for u in map(tablet_panels.uuid_of, (self.ready, self.stop, self.give)) if u]
+        big = [u for u in map(uuid_of, (self.ready, self.stop, self.give)) if u]
         gui.add_html(
-            tablet_panels.big_button_css(
-                big=big, touch=[u for u in [tablet_panels.uuid_of(self.take_over)] if u]
-            )
+            tablet_panels.big_button_css(big=big, touch=[u for u in [uuid_of(self.take_over)] if u])
         )
         self.feedback: tuple[str, str, float] | None = None
 
