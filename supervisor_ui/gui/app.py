@@ -6,15 +6,18 @@ Threads, and why:
   which only stores references and returns;
 * **viser's threads** run the callbacks; each turns the input into commands
   (:class:`~supervisor_ui.gui.controls.TabletControls`), queues them and returns;
-* the **render thread** (this module) wakes 25 times a second, or at once when a proposal or response
-  arrives, and pushes to the browsers whatever changed since the last frame.
+* the **render thread** (:class:`~supervisor_ui.gui.served.PanelServer`, :meth:`TabletApp.render`
+  here) wakes 25 times a second, or at once when a proposal or response arrives, and pushes to the
+  browsers whatever changed since the last frame.
 
 So the game loop never waits for a browser and a slow browser never slows the game.
 
 Layout: the board fills the canvas; the control panel docked on the right holds the role, the round
 status, the proposal bubble with its countdown, the three response buttons, and tabs for teaching,
-session controls, the event log and live plots. Every browser gets its own panel (its role decides
-what it may do); the board is shared, so all browsers see the same thing.
+session controls, the event log and live plots. Every browser gets its own panel
+(:mod:`supervisor_ui.gui.client_panel`; its role decides what it may do, and every input passes
+one :func:`acting_only` guard here); the board is shared, so all browsers see the same thing. The
+live plots' figures are :mod:`supervisor_ui.gui.plot_stats`'s.
 """
 
 from __future__ import annotations
