@@ -1,0 +1,107 @@
+"""The tablet's inputs and live-plot figures, in-process: a real ``TabletApp`` (its viser server on
+a free port, no browser), and :class:`PlotStats` against :func:`sandtray.metrics.summarise`."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from sandtray.cli.wiring import build_session
+from sandtray.eventlog import EventLog
+from sandtray.foodweb import study_food_web
+from sandtray.metrics import is_intervention, summarise
+from sandtray.supervision import Command
+from scenarios.schema import RoundsConfig, Scenario
+from supervisor_ui.gui import GuiSupervisor, TabletApp
+from supervisor_ui.gui.plot_stats import PLOT_EVERY_S, PlotStats
+
+
+@pytest.fixture
+def app() -> Iterator[TabletApp]:
+    tablet = TabletApp(study_food_web(), supervisor=GuiSupervisor(), port=0)
+    yield tablet
+    tablet.stop()
+
+
+def _queued(app: TabletApp) -> list[Command]:
+    out: list[Command] = []
+    while not app.supervisor._commands.empty():
+        out.append(app.supervisor._commands.get_nowait()[0])
+    return out
+
+
+def test_every_input_of_a_browser_not_in_the_seat_does_nothing(app: TabletApp) -> None:
+    roles = app.supervisor.roles
+    roles.connect(1)
+    roles.connect(2)
+    roles.take_over(1)
+    observer = 2
+    app.press(observer, "congratulate")
+    app.tap_item(observer, "frog", None)
+    app.tap_board(observer, 0.5, 0.05)
+    app.drag(observer, "frog", "start", (0.2, 0.2))
+    app.clear(observer)
+    app.send_control(observer, "pause")
+    app.respond(observer, "cancel", pressed=1)
+    app.hotkey(observer, "cancel", pressed=None)
+    app.confirm_remove(observer, pressed=1)
+    app.undo(observer)
+    app.set_mark_features(observer, True)
+    assert _queued(app) == [] and app.controls.mark_features is False
+    app.send_control(1, "pause")  # the seated one's does
+    app.set_mark_features(1, True)
+    assert [type(c).__name__ for c in _queued(app)] == ["Control"]
+    assert app.controls.mark_features is True
+
+
+def _logged(tmp_path: Path) -> list[dict[str, Any]]:
+    scenario = Scenario(name="plots", seed=4, rounds=RoundsConfig(count=2, max_duration_s=40.0))
+    log = EventLog(tmp_path / "events.jsonl")
+    build_session(scenario, log=log).run()  # the expert bot supervises
+    log.close()
+    return list(log.events)
+
+
+def test_the_plots_count_what_the_summary_counts(tmp_path: Path) -> None:
+    events = _logged(tmp_path)
+    stats = PlotStats()
+    times = [stats.absorb(ev) for ev in events]
+    assert times == sorted(times)  # session time runs on over the rounds
+    rounds = summarise(events)["rounds"]
+    assert len(rounds) == 2
+    total = sum(r["duration_s"] for r in rounds)
+    assert times[-1] == pytest.approx(total)
+    assert len(stats.points) == int(total // PLOT_EVERY_S)
+    # an intervention is the summary's intervention
+    counted = sum(is_intervention(e) for e in events if e.get("round", 0) > 0)
+    assert counted == sum(r["interventions"] for r in rounds) > 0
+    x, _ = stats.data(until=total / 2)[0]
+    assert len(x) == int(total / 2 // PLOT_EVERY_S) and x[-1] <= total / 2 / 60.0
+
+
+def test_acceptance_is_over_the_last_ten_decided_and_interventions_over_the_last_minute() -> None:
+    def response(t: float, r: str, rnd: int = 1) -> dict[str, Any]:
+        return {"type": "response", "t": t, "round": rnd, "response": r}
+
+    stats = PlotStats()
+    stats.absorb({"type": "round_start", "t": 0.0, "round": 1})
+    for k in range(10):  # ten cancels, then ten that ran
+        stats.absorb(response(0.1 * k, "cancel"))
+    stats.absorb(response(1.5, "withheld"))  # not decided by anyone: not counted
+    for k in range(10):
+        stats.absorb(response(2.0 + 0.1 * k, "none"))
+    stats.absorb({"type": "reward", "t": 3.5, "round": 1, "source": "teacher"})
+    stats.absorb({"type": "reward", "t": 3.6, "round": 1, "source": "cancel"})  # not a command
+    stats.absorb({"type": "round_end", "t": 4.0, "round": 1})
+    stats.absorb({"type": "round_start", "t": 0.0, "round": 2})
+    assert stats.session_time(1.0) == pytest.approx(5.0)  # round 2 starts after round 1's 4 s
+    stats.advance(5.0)
+    minutes, ratio, per_min = stats.points[-1]
+    assert minutes == pytest.approx(5.0 / 60.0)
+    assert ratio == 1.0  # the last ten decided all ran
+    assert per_min == pytest.approx(11 / (5.0 / 60.0))  # ten cancels and a command in 5 s
+    stats.advance(70.0)  # a quiet board: the minute slides past them
+    assert stats.points[-1][2] == 0.0 and stats.points[-1][1] == 1.0
