@@ -151,11 +151,38 @@ class Classroom:
     def last_fail(self) -> float | None:
         return self.fails[-1] if self.fails else None
 
+    def unpraised_feed(self, now: float, within_s: float) -> tuple[float, str, str, bool] | None:
+        """The last feed, if it came in the last ``within_s`` and the robot has not praised since."""
+        feed = self.last_feed()
+        if feed is None or now - feed[0] > within_s or self.said_since("congratulate", feed[0]):
+            return None
+        return feed
+
+    def unanswered_fail(self, now: float, within_s: float) -> float | None:
+        """The last mistake, if it came in the last ``within_s`` and the robot has not reminded the
+        rules since."""
+        fail = self.last_fail()
+        if fail is None or now - fail > within_s or self.said_since("remind_rules", fail):
+            return None
+        return fail
+
     def since(self, t: float | None, now: float) -> float:
         return math.inf if t is None else now - t
 
     def said_since(self, head: str, t: float) -> bool:
         return self.said.get(head, -math.inf) >= t
+
+    def quiet_for(self, head: str, now: float) -> float:
+        """Seconds since the robot last performed this kind of action (inf: not this round)."""
+        return self.since(self.said.get(head), now)
+
+    def since_hint(self, animal: str, now: float) -> float:
+        """Seconds since the robot last hinted about this animal (inf: not this round)."""
+        return self.since(self.hinted.get(animal), now)
+
+    def idle(self, now: float) -> float:
+        """Seconds since the child last moved anything."""
+        return now - self.child_last
 
     def child_on(self, animal: str, now: float, within_s: float) -> bool:
         """The child moved this animal in the last ``within_s``: hinting it says what it is doing."""
@@ -169,20 +196,59 @@ class Classroom:
         reach = self.web.spec(a).radius + self.web.spec(b).radius
         return math.dist(view.positions[a], view.positions[b]) - reach
 
-    def foods_alive(self, view: SessionView, animal: str) -> list[str]:
-        return [f for f in self.web.foods_of(animal) if f in view.alive]
+    def beside(self, view: SessionView, a: str, b: str) -> bool:
+        return self.gap(view, a, b) < BESIDE_GAP
+
+    def needy(
+        self,
+        view: SessionView,
+        below: float,
+        *,
+        unhinted_s: float,
+        untouched_s: float | None = None,
+    ) -> list[str]:
+        """Living animals under ``below`` energy that the robot has not hinted about for
+        ``unhinted_s`` (and, given ``untouched_s``, the child has not moved for that long),
+        hungriest first."""
+        t = view.t
+        return sorted(
+            (
+                a
+                for a in view.animals
+                if a in view.alive
+                and view.energies[a] < below
+                and (untouched_s is None or not self.child_on(a, t, untouched_s))
+                and self.since_hint(a, t) >= unhinted_s
+            ),
+            key=lambda a: view.energies[a],
+        )
+
+    def foods_apart(self, view: SessionView, animal: str) -> list[str]:
+        """This animal's living foods that it is not already beside."""
+        return [
+            f
+            for f in self.web.foods_of(animal)
+            if f in view.alive and not self.beside(view, animal, f)
+        ]
+
+    def nearest(self, view: SessionView, animal: str, foods: list[str]) -> str | None:
+        return min(foods, key=lambda f: self.gap(view, animal, f)) if foods else None
 
     def food_to_show(self, view: SessionView, animal: str) -> str | None:
         """The nearest living food of a kind this animal has not eaten this round, else the nearest
         living food (not one it is already beside)."""
-        foods = [
-            f for f in self.foods_alive(view, animal) if self.gap(view, animal, f) >= BESIDE_GAP
-        ]
+        foods = self.foods_apart(view, animal)
         fresh = [f for f in foods if (animal, self.web.spec(f).species) not in self.eaten]
-        pool = fresh or foods
-        if not pool:
-            return None
-        return min(pool, key=lambda f: self.gap(view, animal, f))
+        return self.nearest(view, animal, fresh or foods)
+
+    def hint_need(self, kind: str, animal: str, food: str | None = None) -> Need:
+        """A hint about ``animal`` (towards ``food``), new again once the robot has hinted about it."""
+        items = (animal,) if food is None else (animal, food)
+        return Need(":".join((kind, *items)), items, self.hint_stamp(animal))
+
+    def encourage_need(self) -> Need:
+        """Encouragement, new again once the child has moved something."""
+        return Need("encourage", (), stamp=self.child_last)
 
 
 class TeacherBot:
@@ -192,6 +258,12 @@ class TeacherBot:
 
     attending = True
     timing: Timing
+    encourage_idle_s: float
+    """Seconds the child has been idle after which encouragement is welcome."""
+    encourage_every_s = 0.0
+    """Encouragement at most once in this many seconds."""
+    only_cancels = False
+    """Says no with *Cancel* only, never with *Not now*."""
 
     def __init__(self, web: FoodWeb, rng: np.random.Generator) -> None:
         self.web = web
@@ -247,8 +319,62 @@ class TeacherBot:
 
     # ----------------------------------------------------------------------------- to write
     def judge(self, view: SessionView, p: ProposalView) -> Judgement:
-        """This teacher's judgement of a proposal, now."""
+        """This teacher's judgement of a proposal, now: by kind of action, each asked of the
+        teacher's own rule below."""
+        head, subject, target = _parts(p.action)
+        if head in ("move_to", "move_close", "draw_attention"):
+            assert subject is not None
+            return self.judge_hint(view, subject, target)
+        if head == "move_away":
+            assert subject is not None and target is not None
+            return self.judge_move_away(view, subject, target)
+        if head == "congratulate":
+            return self.judge_praise(view)
+        if head == "remind_rules":
+            return self.judge_reminder(view)
+        if head == "encourage":
+            return self.judge_encouragement(view)
+        return wrong("unexpected")
+
+    def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
+        """A move of ``subject`` towards ``target``, or attention drawn to it (``target`` None)."""
         raise NotImplementedError
+
+    def judge_move_away(self, view: SessionView, subject: str, target: str) -> Judgement:
+        return wrong("a pointless move")
+
+    def judge_praise(self, view: SessionView) -> Judgement:
+        raise NotImplementedError
+
+    def judge_reminder(self, view: SessionView) -> Judgement:
+        raise NotImplementedError
+
+    def judge_encouragement(self, view: SessionView) -> Judgement:
+        room, t = self.room, view.t
+        if room.idle(t) >= self.encourage_idle_s and (
+            room.quiet_for("encourage", t) >= self.encourage_every_s
+        ):
+            return yes("the child is idle")
+        return (wrong if self.only_cancels else not_now)("the child is playing")
+
+    def food_fault(
+        self,
+        view: SessionView,
+        animal: str,
+        food: str,
+        dead: str = "target dead",
+        beside: bool = True,
+    ) -> Judgement | None:
+        """What is wrong with showing ``animal`` this ``food`` (None: nothing): a dead item or not
+        its food (*Cancel*), and, unless ``beside`` is False, an animal already beside it (*Not
+        now*)."""
+        if food not in view.alive:
+            return wrong(dead)
+        if not self.web.can_eat(animal, food):
+            return wrong("not its food")
+        if beside and self.room.beside(view, animal, food):
+            return not_now("already beside its food")
+        return None
 
     def need(self, view: SessionView) -> Need | None:
         """What this teacher would command now if the robot offered nothing (None: let it be)."""
@@ -334,80 +460,61 @@ class Hinter(TeacherBot):
     """Energy under which a hint about an animal is welcome."""
     help_below = 0.7
     """Energy under which it gives a hint itself."""
+    encourage_idle_s = 8.0
+    encourage_every_s = 15.0
 
-    def judge(self, view: SessionView, p: ProposalView) -> Judgement:
+    def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
-        head, subject, target = _parts(p.action)
-        if head in ("move_to", "move_close", "draw_attention"):
-            assert subject is not None
-            if subject not in view.alive:
-                return wrong("dead")
-            if subject not in view.animals:
-                return wrong("not an animal")
-            if target is not None:
-                if target not in view.alive:
-                    return wrong("target dead")
-                if not self.web.can_eat(subject, target):
-                    return wrong("not its food")
-                if room.gap(view, subject, target) < BESIDE_GAP:
-                    return not_now("already beside its food")
-            if room.child_on(subject, t, 3.0):
-                return not_now("the child is on it")
-            if view.energies[subject] >= self.peckish:
-                return not_now("not hungry yet")
-            if t - room.hinted.get(subject, -math.inf) < 6.0:
-                return not_now("just hinted")
-            return yes("a hungry animal")
-        if head == "move_away":
-            assert subject is not None and target is not None
-            threatened = target in view.animals and self.web.can_eat(target, subject)
-            if threatened and room.gap(view, subject, target) < BESIDE_GAP:
-                return yes("saved from a predator")
-            return wrong("a pointless move")
-        if head == "congratulate":
-            feed = room.last_feed()
-            if feed is None or t - feed[0] > 3.0 or room.said_since("congratulate", feed[0]):
-                return not_now("nothing to praise")
-            if not feed[3]:
-                return not_now("praises a new link only")
-            if room.since(room.said.get("congratulate"), t) < 30.0:
-                return not_now("praised recently")
-            return yes("a new link")
-        if head == "encourage":
-            if t - room.child_last >= 8.0 and room.since(room.said.get("encourage"), t) >= 15.0:
-                return yes("the child is idle")
-            return not_now("the child is playing")
-        if head == "remind_rules":
-            fail = room.last_fail()
-            if fail is None or t - fail > 4.0 or room.said_since("remind_rules", fail):
-                return not_now("no mistake to answer")
-            if room.since(room.said.get("remind_rules"), t) < 20.0:
-                return not_now("reminded recently")
-            return yes("a fresh mistake")
-        return wrong("unexpected")
+        if subject not in view.alive:
+            return wrong("dead")
+        if subject not in view.animals:
+            return wrong("not an animal")
+        if target is not None:
+            fault = self.food_fault(view, subject, target)
+            if fault is not None:
+                return fault
+        if room.child_on(subject, t, 3.0):
+            return not_now("the child is on it")
+        if view.energies[subject] >= self.peckish:
+            return not_now("not hungry yet")
+        if room.since_hint(subject, t) < 6.0:
+            return not_now("just hinted")
+        return yes("a hungry animal")
+
+    def judge_move_away(self, view: SessionView, subject: str, target: str) -> Judgement:
+        threatened = target in view.animals and self.web.can_eat(target, subject)
+        if threatened and self.room.beside(view, subject, target):
+            return yes("saved from a predator")
+        return wrong("a pointless move")
+
+    def judge_praise(self, view: SessionView) -> Judgement:
+        feed = self.room.unpraised_feed(view.t, 3.0)
+        if feed is None:
+            return not_now("nothing to praise")
+        if not feed[3]:
+            return not_now("praises a new link only")
+        if self.room.quiet_for("congratulate", view.t) < 30.0:
+            return not_now("praised recently")
+        return yes("a new link")
+
+    def judge_reminder(self, view: SessionView) -> Judgement:
+        if self.room.unanswered_fail(view.t, 4.0) is None:
+            return not_now("no mistake to answer")
+        if self.room.quiet_for("remind_rules", view.t) < 20.0:
+            return not_now("reminded recently")
+        return yes("a fresh mistake")
 
     def need(self, view: SessionView) -> Need | None:
         room, t = self.room, view.t
-        candidates = sorted(
-            (
-                a
-                for a in view.animals
-                if a in view.alive
-                and view.energies[a] < self.help_below
-                and not room.child_on(a, t, 6.0)
-                and t - room.hinted.get(a, -math.inf) >= 10.0
-            ),
-            key=lambda a: view.energies[a],
-        )
-        for animal in candidates:
+        for animal in room.needy(view, self.help_below, unhinted_s=10.0, untouched_s=6.0):
             food = room.food_to_show(view, animal)
             if food is None:
                 continue
             if room.gap(view, animal, food) > 0.15:
-                return Need(f"move_close:{animal}:{food}", (animal, food), room.hint_stamp(animal))
-            return Need(f"draw_attention:{animal}", (animal,), room.hint_stamp(animal))
-        if t - room.child_last >= 12.0 and room.since(room.said.get("encourage"), t) >= 20.0:
-            return Need("encourage", (), stamp=room.child_last)
+                return room.hint_need("move_close", animal, food)
+            return room.hint_need("draw_attention", animal)
+        if room.idle(t) >= 12.0 and room.quiet_for("encourage", t) >= 20.0:
+            return room.encourage_need()
         return None
 
 
@@ -434,90 +541,67 @@ class Strict(TeacherBot):
     quiet_s = 5.0
     hungry_below = 0.5
     dying_below = 0.3
+    encourage_idle_s = 15.0
+    only_cancels = True
 
     def judge(self, view: SessionView, p: ProposalView) -> Judgement:
-        room, t = self.room, view.t
-        head, subject, target = _parts(p.action)
-        if t - room.spoke < self.quiet_s:
+        if view.t - self.room.spoke < self.quiet_s:
             return wrong("too soon after the last utterance")
-        if head in ("move_to", "move_close"):
-            assert subject is not None and target is not None
-            if subject not in view.alive or target not in view.alive:
-                return wrong("dead")
-            if not self.web.can_eat(subject, target):
-                return wrong("not its food")
-            if view.energies[subject] >= self.hungry_below:
-                return wrong("not hungry")
-            if room.gap(view, subject, target) < BESIDE_GAP:
-                return wrong("already beside its food")
-            if room.child_on(subject, t, 5.0):
-                return wrong("the child is on it")
-            if t - room.hinted.get(subject, -math.inf) < 20.0:
-                return wrong("hinted already")
-            return yes("a hungry animal, far from its food")
-        if head == "draw_attention":
-            assert subject is not None
+        return super().judge(view, p)
+
+    def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
+        room, t = self.room, view.t
+        if target is None:  # draw attention
             if subject not in view.alive or subject not in view.animals:
                 return wrong("not a living animal")
             if view.energies[subject] >= 0.4:
                 return wrong("not in trouble")
             if room.child_on(subject, t, 10.0):
                 return wrong("the child has seen it")
-            if t - room.hinted.get(subject, -math.inf) < 20.0:
-                return wrong("hinted already")
+        else:
+            if subject not in view.alive:
+                return wrong("dead")
+            fault = self.food_fault(view, subject, target, dead="dead", beside=False)
+            if fault is not None:
+                return fault
+            if view.energies[subject] >= self.hungry_below:
+                return wrong("not hungry")
+            if room.beside(view, subject, target):
+                return wrong("already beside its food")
+            if room.child_on(subject, t, 5.0):
+                return wrong("the child is on it")
+        if room.since_hint(subject, t) < 20.0:
+            return wrong("hinted already")
+        if target is None:
             return yes("an animal in trouble")
-        if head == "move_away":
-            assert subject is not None and target is not None
-            threatened = target in view.alive and self.web.can_eat(target, subject)
-            if subject in view.alive and threatened and room.gap(view, subject, target) < 0.08:
-                return yes("saved from a predator")
-            return wrong("a pointless move")
-        if head == "congratulate":
-            feed = room.last_feed()
-            if feed is not None and t - feed[0] <= 2.5 and not room.said_since(head, feed[0]):
-                return yes("a fresh feed")
-            return wrong("nothing to praise")
-        if head == "remind_rules":
-            fail = room.last_fail()
-            fresh = fail is not None and t - fail <= 3.0 and not room.said_since(head, fail)
-            if fresh and room.since(room.said.get(head), t) >= 30.0:
-                return yes("a fresh mistake")
-            return wrong("no fresh mistake")
-        if head == "encourage":
-            if t - room.child_last >= 15.0:
-                return yes("the child is idle")
-            return wrong("the child is playing")
-        return wrong("unexpected")
+        return yes("a hungry animal, far from its food")
+
+    def judge_move_away(self, view: SessionView, subject: str, target: str) -> Judgement:
+        threatened = target in view.alive and self.web.can_eat(target, subject)
+        if subject in view.alive and threatened and self.room.gap(view, subject, target) < 0.08:
+            return yes("saved from a predator")
+        return wrong("a pointless move")
+
+    def judge_praise(self, view: SessionView) -> Judgement:
+        if self.room.unpraised_feed(view.t, 2.5) is not None:
+            return yes("a fresh feed")
+        return wrong("nothing to praise")
+
+    def judge_reminder(self, view: SessionView) -> Judgement:
+        fresh = self.room.unanswered_fail(view.t, 3.0) is not None
+        if fresh and self.room.quiet_for("remind_rules", view.t) >= 30.0:
+            return yes("a fresh mistake")
+        return wrong("no fresh mistake")
 
     def need(self, view: SessionView) -> Need | None:
         room, t = self.room, view.t
-        fail = room.last_fail()
-        if (
-            fail is not None
-            and len(room.fails) >= 2
-            and t - fail <= 6.0
-            and not room.said_since("remind_rules", fail)
-            and room.since(room.said.get("remind_rules"), t) >= 30.0
-        ):
+        fail = room.unanswered_fail(t, 6.0)
+        if fail is not None and len(room.fails) >= 2 and room.quiet_for("remind_rules", t) >= 30.0:
             return Need("remind_rules", (), stamp=fail)
-        dying = sorted(
-            (
-                a
-                for a in view.animals
-                if a in view.alive
-                and view.energies[a] < self.dying_below
-                and not room.child_on(a, t, 8.0)
-                and t - room.hinted.get(a, -math.inf) >= 20.0
-            ),
-            key=lambda a: view.energies[a],
-        )
-        for animal in dying:
-            foods = [
-                f for f in room.foods_alive(view, animal) if room.gap(view, animal, f) >= BESIDE_GAP
-            ]
-            if foods:
-                food = min(foods, key=lambda f: room.gap(view, animal, f))
-                return Need(f"move_to:{animal}:{food}", (animal, food), room.hint_stamp(animal))
+        for animal in room.needy(view, self.dying_below, unhinted_s=20.0, untouched_s=8.0):
+            food = room.nearest(view, animal, room.foods_apart(view, animal))
+            if food is not None:
+                return room.hint_need("move_to", animal, food)
         return None
 
 
@@ -545,67 +629,46 @@ class Slow(TeacherBot):
         patience_s=3.0,
         initiative=0.6,
     )
+    encourage_idle_s = 10.0
 
-    def judge(self, view: SessionView, p: ProposalView) -> Judgement:
+    def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
-        head, subject, target = _parts(p.action)
-        if head in ("move_to", "move_close"):
-            assert subject is not None and target is not None
-            if subject not in view.alive or target not in view.alive:
-                return wrong("dead")
-            if not self.web.can_eat(subject, target):
-                return wrong("not its food")
-            if room.gap(view, subject, target) < BESIDE_GAP:
-                return not_now("already beside its food")
-            if view.energies[subject] >= 0.6:
-                return not_now("not hungry yet")
-            return yes("a hungry animal")
-        if head == "draw_attention":
-            assert subject is not None
+        if target is None:  # draw attention
             if subject not in view.alive or subject not in view.animals:
                 return wrong("not a living animal")
             if view.energies[subject] >= 0.5 or room.child_on(subject, t, 5.0):
                 return not_now("not needed")
             return yes("a hungry animal")
-        if head == "move_away":
-            return wrong("a pointless move")
-        if head == "congratulate":
-            feed = room.last_feed()
-            if feed is not None and t - feed[0] <= 5.0:
-                if room.since(room.said.get(head), t) >= 10.0:
-                    return yes("a feed")
-                return not_now("praised recently")
-            return not_now("nothing to praise")
-        if head == "remind_rules":
-            fail = room.last_fail()
-            if fail is not None and t - fail <= 5.0 and not room.said_since(head, fail):
-                return yes("a mistake")
-            return not_now("no mistake")
-        if head == "encourage":
-            if t - room.child_last >= 10.0:
-                return yes("the child is idle")
-            return not_now("the child is playing")
-        return wrong("unexpected")
+        if subject not in view.alive:
+            return wrong("dead")
+        fault = self.food_fault(view, subject, target, dead="dead")
+        if fault is not None:
+            return fault
+        if view.energies[subject] >= 0.6:
+            return not_now("not hungry yet")
+        return yes("a hungry animal")
+
+    def judge_praise(self, view: SessionView) -> Judgement:
+        feed = self.room.last_feed()  # any feed of the last 5 s, even one already praised
+        if feed is not None and view.t - feed[0] <= 5.0:
+            if self.room.quiet_for("congratulate", view.t) >= 10.0:
+                return yes("a feed")
+            return not_now("praised recently")
+        return not_now("nothing to praise")
+
+    def judge_reminder(self, view: SessionView) -> Judgement:
+        if self.room.unanswered_fail(view.t, 5.0) is not None:
+            return yes("a mistake")
+        return not_now("no mistake")
 
     def need(self, view: SessionView) -> Need | None:
         room, t = self.room, view.t
-        hungry = sorted(
-            (
-                a
-                for a in view.animals
-                if a in view.alive
-                and view.energies[a] < 0.45
-                and not room.child_on(a, t, 10.0)
-                and t - room.hinted.get(a, -math.inf) >= 20.0
-            ),
-            key=lambda a: view.energies[a],
-        )
-        for animal in hungry:
+        for animal in room.needy(view, 0.45, unhinted_s=20.0, untouched_s=10.0):
             food = room.food_to_show(view, animal)
             if food is not None:
-                return Need(f"move_close:{animal}:{food}", (animal, food), room.hint_stamp(animal))
-        if t - room.child_last >= 20.0:
-            return Need("encourage", (), stamp=room.child_last)
+                return room.hint_need("move_close", animal, food)
+        if room.idle(t) >= 20.0:
+            return room.encourage_need()
         return None
 
 
@@ -632,67 +695,48 @@ class Patient(TeacherBot):
         patience_s=3.5,
     )
     playing_s = 6.0
+    encourage_idle_s = 12.0
 
-    def judge(self, view: SessionView, p: ProposalView) -> Judgement:
-        room, t = self.room, view.t
-        head, subject, target = _parts(p.action)
-        idle = t - room.child_last
-        if head in ("move_to", "move_close", "draw_attention"):
-            assert subject is not None
-            if subject not in view.alive or subject not in view.animals:
-                return wrong("not a living animal")
-            if target is not None:
-                if target not in view.alive:
-                    return wrong("target dead")
-                if not self.web.can_eat(subject, target):
-                    return wrong("not its food")
-                if room.gap(view, subject, target) < BESIDE_GAP:
-                    return not_now("already beside its food")
-            energy = view.energies[subject]
-            if energy < 0.3:
-                return yes("about to die")
-            if idle < self.playing_s:
-                return not_now("the child is playing")
-            if energy >= 0.6:
-                return not_now("not hungry")
-            return yes("the child paused, the animal is hungry")
-        if head == "move_away":
-            return wrong("a pointless move")
-        if head == "congratulate":
-            feed = room.last_feed()
-            if feed is None or t - feed[0] > 3.0 or room.said_since(head, feed[0]):
-                return not_now("nothing to praise")
-            if t - room.spoke < 8.0:
-                return not_now("the robot just spoke")
-            return yes("a feed")
-        if head == "remind_rules":
-            recent = [f for f in room.fails if t - f <= 20.0]
-            if len(recent) >= 2 and not room.said_since(head, recent[0]):
-                return yes("repeated mistakes")
-            return not_now("let the child find out")
-        if head == "encourage":
-            return yes("the child is idle") if idle >= 12.0 else not_now("the child is playing")
-        return wrong("unexpected")
+    def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
+        room = self.room
+        if subject not in view.alive or subject not in view.animals:
+            return wrong("not a living animal")
+        if target is not None:
+            fault = self.food_fault(view, subject, target)
+            if fault is not None:
+                return fault
+        energy = view.energies[subject]
+        if energy < 0.3:
+            return yes("about to die")
+        if room.idle(view.t) < self.playing_s:
+            return not_now("the child is playing")
+        if energy >= 0.6:
+            return not_now("not hungry")
+        return yes("the child paused, the animal is hungry")
+
+    def judge_praise(self, view: SessionView) -> Judgement:
+        if self.room.unpraised_feed(view.t, 3.0) is None:
+            return not_now("nothing to praise")
+        if view.t - self.room.spoke < 8.0:
+            return not_now("the robot just spoke")
+        return yes("a feed")
+
+    def judge_reminder(self, view: SessionView) -> Judgement:
+        recent = [f for f in self.room.fails if view.t - f <= 20.0]
+        if len(recent) >= 2 and not self.room.said_since("remind_rules", recent[0]):
+            return yes("repeated mistakes")
+        return not_now("let the child find out")
 
     def need(self, view: SessionView) -> Need | None:
         room, t = self.room, view.t
-        idle = t - room.child_last
+        idle = room.idle(t)
         if idle < 8.0:
             return None
-        hungry = sorted(
-            (
-                a
-                for a in view.animals
-                if a in view.alive
-                and view.energies[a] < 0.6
-                and t - room.hinted.get(a, -math.inf) >= 15.0
-            ),
-            key=lambda a: view.energies[a],
-        )
+        hungry = room.needy(view, 0.6, unhinted_s=15.0)
         if hungry:
-            return Need(f"draw_attention:{hungry[0]}", (hungry[0],), room.hint_stamp(hungry[0]))
+            return room.hint_need("draw_attention", hungry[0])
         if idle >= 15.0:
-            return Need("encourage", (), stamp=room.child_last)
+            return room.encourage_need()
         return None
 
 
