@@ -163,12 +163,12 @@ def run(args: argparse.Namespace) -> int:
             f"{len(session.learner)} instances ({m.replayed} events re-applied after "
             f"{m.checkpoint or 'a fresh memory'}, {m.mismatches} mismatches)"
         )
-    interrupted = False
+    interrupted = lonely = False
     failure: OSError | None = None
     with lock:
         try:
             if args.lockstep:
-                _run_lockstep(session, hub, durability, args.wait_timeout)
+                lonely = not _run_lockstep(session, hub, durability, args.wait_timeout)
             else:
                 _run_realtime(session, args.speed, durability)
         except KeyboardInterrupt:
@@ -200,6 +200,11 @@ def run(args: argparse.Namespace) -> int:
             f"{write_failure(failure)}; the session stopped in round {session.round}; {kept}; free some space, "
             f"then continue with: sandtray serve --resume {out}"
         )
+    if lonely:
+        again = (
+            f"; continue with: sandtray serve --resume {out} --lockstep" if session.started else ""
+        )
+        raise CliError(f"no lockstep supervisor connected within {args.wait_timeout:g} s{again}")
     if not session.finished:
         console.print(f"stopped before the end; continue with: sandtray serve --resume {out}")
         return 130 if interrupted else 1
@@ -238,14 +243,17 @@ def _fresh(
 
 def _run_lockstep(
     session: Session, hub: RemoteHub, on_tick: Durability, timeout: float | None
-) -> None:
+) -> bool:
+    """Wait for a lockstep supervisor (a resumed session too: its next tick waits for one), then
+    play; False when none came within ``timeout`` (nothing was played)."""
+    console.print("waiting for a lockstep supervisor (sandtray bot --url ...) ...")
+    if not hub.wait_for_lockstep_client(timeout):
+        return False
     if not session.started:
-        console.print("waiting for a lockstep supervisor (sandtray bot --url ...) ...")
-        if not hub.wait_for_lockstep_client(timeout):
-            raise CliError("no lockstep supervisor connected in time")
         session.start()
     while session.tick():
         on_tick(session)
+    return True
 
 
 def _run_realtime(session: Session, speed: float, on_tick: Durability) -> None:
