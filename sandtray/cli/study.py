@@ -19,6 +19,7 @@ from rich.progress import (
 )
 
 from sandtray.cli import CliError, console
+from sandtray.folderlock import FolderBusy, FolderLock
 from sandtray.study import analysis as an
 from sandtray.study import report, table
 from sandtray.study.design import SessionSpec, Study, load_study
@@ -26,6 +27,7 @@ from sandtray.study.runner import (
     Backend,
     LocalBackend,
     StudyError,
+    check_out,
     load_summaries,
     prepare,
     run_study,
@@ -88,6 +90,16 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"option --workers: must be at least 1 (got {args.workers})")
     study = load_study(args.study, seeds=args.seeds, rounds=args.rounds)
     out: Path = args.out or Path("runs") / study.file.name
+    try:
+        check_out(study, out)  # a folder it refuses is left as it was, without a lock file
+        lock = FolderLock(out)  # one study writes a folder at a time
+    except (StudyError, FolderBusy) as e:
+        raise CliError(str(e)) from None
+    with lock:
+        return _run_locked(args, study, out)
+
+
+def _run_locked(args: argparse.Namespace, study: Study, out: Path) -> int:
     backend = _backend(args)
     try:
         prepare(study, out)

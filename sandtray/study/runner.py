@@ -25,6 +25,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from pathlib import Path
 from typing import Any, Protocol
 
+from sandtray.folderlock import LOCK_NAME
 from sandtray.study.design import SessionSpec, Study
 
 SESSIONS = "sessions"
@@ -113,27 +114,35 @@ def study_record(study: Study) -> dict[str, Any]:
     }
 
 
-def prepare(study: Study, out: Path) -> None:
-    """A new folder for the study, or the folder of the same study to resume."""
+def check_out(study: Study, out: Path) -> bool:
+    """Whether ``out`` can hold this study: True for a folder of the same study (to resume), False
+    for a new or empty folder; a StudyError for anything else. It writes nothing, so a refused
+    folder stays as it was."""
     if out.exists() and not out.is_dir():
         raise StudyError(f"--out {out}: exists and is not a folder")
-    record = study_record(study)
     marker = out / "study.json"
     if marker.exists():
         try:
             old = json.loads(marker.read_text())
         except (OSError, ValueError):
             raise StudyError(f"--out {out}: study.json is unreadable; give a new folder") from None
-        if old != record:
+        if old != study_record(study):
             raise StudyError(
                 f"--out {out}: holds another study (or the same with other settings); "
                 "give a new folder to run this one"
             )
-        return
-    if out.exists() and any(out.iterdir()):
+        return True
+    if out.exists() and any(p.name != LOCK_NAME for p in out.iterdir()):
         raise StudyError(f"--out {out}: not empty and not a study folder; a study gets its own")
+    return False
+
+
+def prepare(study: Study, out: Path) -> None:
+    """A new folder for the study, or the folder of the same study to resume."""
+    if check_out(study, out):
+        return
     out.mkdir(parents=True, exist_ok=True)
-    _write_atomic(marker, (json.dumps(record, indent=2) + "\n").encode())
+    _write_atomic(out / "study.json", (json.dumps(study_record(study), indent=2) + "\n").encode())
 
 
 def is_complete(out: Path, spec: SessionSpec) -> bool:

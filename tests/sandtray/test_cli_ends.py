@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -13,11 +14,13 @@ from pathlib import Path
 
 from sandtray.cli.wiring import build_session
 from sandtray.eventlog import EventLog, read_events
+from sandtray.folderlock import FolderLock
 from sandtray.resume import Durability, resume_session
 from scenarios.catalog import load_scenario
 
 CLI = [sys.executable, "-c", "import sys; from sandtray.cli import main; sys.exit(main())"]
 ENV = {**os.environ, "COLUMNS": "200"}
+SMOKE = Path(__file__).resolve().parents[2] / "studies" / "smoke.toml"
 
 
 def sandtray(*args: str, timeout: float = 60) -> subprocess.CompletedProcess[str]:
@@ -73,3 +76,29 @@ def test_a_resumed_lockstep_serve_gives_up_when_no_supervisor_comes(tmp_path: Pa
         resumed.log.close()
         resumed.lock.release()
     assert points[0] == points[1]
+
+
+def test_a_second_study_on_the_same_folder_is_refused(tmp_path: Path) -> None:
+    out = tmp_path / "study"
+    first = subprocess.Popen(
+        [*CLI, "study", str(SMOKE), "--out", str(out), "--seeds", "1-40", "--workers", "1"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not (out / "study.json").exists():
+            assert first.poll() is None and time.monotonic() < deadline, "the first study ended"
+            time.sleep(0.05)
+        done = sandtray("study", str(SMOKE), "--out", str(out), "--seeds", "1-40")
+        assert first.poll() is None  # the first was still running when the second was refused
+        assert done.returncode == 2
+        line = one_line(done.stderr)
+        assert f"process {first.pid} is writing" in line and str(out) in line
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.wait(60)
+    with FolderLock(out) as lock:  # the lock went with the first study
+        assert lock.held
