@@ -13,6 +13,8 @@ from pathlib import Path
 from typing import Any
 
 from sandtray.cli import CliError, console
+from sandtray.cli.pages import add_page_arguments, page_port
+from sandtray.cli.stopping import stop_on_sigterm
 
 STUDY_FILE = Path("studies/kitchen.toml")
 
@@ -43,8 +45,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     s = kitchen.add_parser("serve", help="a person teaches Sophie in the browser")
     s.add_argument("--method", choices=("sparc", "irl"), required=True, help="how to teach")
-    s.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1)")
-    s.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 picks a free one)")
+    add_page_arguments(s)
     s.add_argument("--seed", type=int, default=0, help="the robot's tie-breaking seed")
     s.add_argument(
         "--out", type=Path, help="folder for the event log (default: runs/kitchen-METHOD-TIME)"
@@ -139,7 +140,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_serve(args: argparse.Namespace) -> int:
     import json
-    import signal
     import threading
 
     from kitchen.metrics import summarise
@@ -153,6 +153,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         config = KitchenConfig(method=args.method, window_s=args.window)
     except ValueError as e:
         raise CliError(f"--window: {e}") from None
+    port = page_port(args.host, args.port)
     out: Path = args.out or Path("runs") / f"kitchen-{args.method}-{time.strftime('%Y%m%d-%H%M%S')}"
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {out}: exists and is not a folder")
@@ -171,19 +172,15 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
     try:
         app = KitchenApp(
-            teacher, method=args.method, action_s=config.action_s, host=args.host, port=args.port,
+            teacher, method=args.method, action_s=config.action_s, host=args.host, port=port,
             on_answers=answered,
         )  # fmt: skip
     except OSError as e:
         log.close()
-        raise CliError(f"cannot serve on {args.host}:{args.port} ({e.strerror or e})") from None
+        raise CliError(f"cannot serve on {args.host}:{port} ({e.strerror or e})") from None
     ended = threading.Event()
     runner = RealtimeRunner(session, on_end=lambda s: ended.set())
-
-    def _terminate(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt  # a service manager's stop ends the session as Ctrl-C does
-
-    signal.signal(signal.SIGTERM, _terminate)
+    stop_on_sigterm()
     app.start()
     runner.start()
     console.print(

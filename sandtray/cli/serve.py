@@ -10,11 +10,9 @@ from __future__ import annotations
 import argparse
 import logging
 import shutil
-import signal
 import sys
 import time
 from pathlib import Path
-from types import FrameType
 from typing import Any
 
 from sandtray.api.access import check_token
@@ -33,6 +31,7 @@ from sandtray.cli import (
     scenario_from_args,
     write_failure,
 )
+from sandtray.cli.stopping import stop_on_sigterm
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
 from sandtray.metrics import summarise
@@ -89,10 +88,6 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.set_defaults(func=run)
 
 
-def _terminate(signum: int, frame: FrameType | None) -> None:
-    raise KeyboardInterrupt
-
-
 def run(args: argparse.Namespace) -> int:
     logging.basicConfig(
         level=logging.WARNING if args.quiet else logging.INFO,
@@ -109,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
         raise CliError("serve needs the API (--api-port >= 0): it has no other supervisor")
     if args.memory is not None:
         check_memory_path(args.memory)
-    signal.signal(signal.SIGTERM, _terminate)
+    stop_on_sigterm()
     fsync_s = args.fsync_ms / 1000.0
     hub = RemoteHub(heartbeat_s=args.heartbeat_s, lockstep=args.lockstep)
     resumed = None

@@ -28,6 +28,8 @@ from sandtray.cli import (
     scenario_from_args,
     write_failure,
 )
+from sandtray.cli.pages import add_page_arguments, page_port
+from sandtray.cli.stopping import stop_on_sigterm
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
 from sandtray.metrics import summarise
@@ -49,12 +51,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "tablet GUI. Open the printed URL in a browser.",
     )
     add_session_options(p, out_default="SCENARIO-supervise-TIME", realtime=True)
-    p.add_argument(
-        "--host", default="127.0.0.1", help="address to serve on (default: this machine only)"
-    )
-    p.add_argument(
-        "--port", type=int, default=8080, help="port to serve on (default 8080; 0: any free port)"
-    )
+    add_page_arguments(p)
     p.add_argument(
         "--lan",
         action="store_true",
@@ -193,6 +190,8 @@ def run(args: argparse.Namespace) -> int:
         check_token(args.token)
     except ValueError as e:
         raise CliError(str(e)) from None
+    port = page_port(args.host, args.port)
+    stop_on_sigterm()
     scenario, path = scenario_from_args(args)
     lock: FolderLock | None = None
     if args.resume is not None:
@@ -216,7 +215,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         running = start_supervised(
             scenario, scenario_file=path, log=log, memory=args.memory,
-            memory_path=args.memory or out / "memory.json", host=args.host, port=args.port, speed=args.speed,
+            memory_path=args.memory or out / "memory.json", host=args.host, port=port, speed=args.speed,
             wait_for_start=not args.no_wait, api_args=args, resume=args.resume, token=args.token,
             name=args.name,
         )  # fmt: skip

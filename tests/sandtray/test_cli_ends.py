@@ -4,13 +4,18 @@ folder whole (and resumable), in a real process."""
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
+
+import pytest
 
 from sandtray.cli.wiring import build_session
 from sandtray.eventlog import EventLog, read_events
@@ -101,4 +106,64 @@ def test_a_second_study_on_the_same_folder_is_refused(tmp_path: Path) -> None:
         first.send_signal(signal.SIGINT)
         first.wait(60)
     with FolderLock(out) as lock:  # the lock went with the first study
+        assert lock.held
+
+
+@pytest.fixture
+def taken_port() -> Iterator[int]:
+    """A port some other program listens on."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        yield s.getsockname()[1]
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ("supervise", "--api-port", "-1", "--no-wait"),
+        ("kitchen", "serve", "--method", "sparc"),
+    ],
+)
+def test_a_named_port_that_is_taken_is_refused_in_one_line(
+    command: tuple[str, ...], taken_port: int, tmp_path: Path
+) -> None:
+    out = tmp_path / "session"
+    done = sandtray(*command, "--port", str(taken_port), "--out", str(out), timeout=30)
+    assert done.returncode == 2
+    line = one_line(done.stderr)
+    assert f"--port {taken_port}: already in use on 127.0.0.1" in line
+    assert "--port 0" in line  # and says how to get a free one
+    assert not out.exists()  # nothing was started or written
+
+
+def test_supervise_ends_on_sigterm_as_on_ctrl_c(tmp_path: Path) -> None:
+    out = tmp_path / "session"
+    proc = subprocess.Popen(
+        [*CLI, "supervise", "--port", "0", "--api-port", "-1", "--no-wait", "--speed", "4",
+         "--out", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
+    )  # fmt: skip
+    try:
+        assert proc.stdout is not None
+        while "Tablet: open http://" not in proc.stdout.readline():
+            assert proc.poll() is None, "supervise ended before serving the tablet"
+        log = out / "events.jsonl"
+        deadline = time.monotonic() + 30
+        while sum(e["type"] == "game" for e in read_events(log)) < 3:
+            assert time.monotonic() < deadline, "the round did not start"
+            time.sleep(0.1)
+        proc.send_signal(signal.SIGTERM)
+        _, stderr = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10)
+    assert proc.returncode == 0, stderr
+    assert "Traceback" not in stderr
+    events = list(read_events(out / "events.jsonl"))
+    assert events[-1]["type"] == "round_interrupted" and events[-1]["round"] == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["rounds"] and summary["rounds"][0]["interrupted"] is True
+    with FolderLock(out) as lock:  # the folder was let go
         assert lock.held
