@@ -180,6 +180,11 @@ _OPTION_OF_FIELD = {
 def check_memory_path(memory: Path) -> None:
     """A ``--memory`` that can be saved at the end: refused now rather than after the session."""
     folder = memory.parent
+    if memory.suffix.lower() == ".json":  # it would be an .npz all the same, under a JSON name
+        raise CliError(
+            f"--memory {memory}: a learner memory is an .npz file, not JSON; give "
+            f"{memory.with_suffix('.npz')} (a memory.json an older tablet wrote is one: rename it)"
+        )
     if memory.is_dir():
         raise CliError(f"--memory {memory}: is a folder; give a file name (e.g. memory.npz)")
     if not folder.is_dir():

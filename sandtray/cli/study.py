@@ -93,8 +93,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         check_out(study, out)  # a folder it refuses is left as it was, without a lock file
         lock = FolderLock(out)  # one study writes a folder at a time
-    except (StudyError, FolderBusy) as e:
+    except StudyError as e:
         raise CliError(str(e)) from None
+    except FolderBusy as e:
+        raise CliError(f"--out {e}") from None
     with lock:
         return _run_locked(args, study, out)
 

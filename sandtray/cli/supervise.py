@@ -215,7 +215,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         running = start_supervised(
             scenario, scenario_file=path, log=log, memory=args.memory,
-            memory_path=args.memory or out / "memory.json", host=args.host, port=port, speed=args.speed,
+            memory_path=args.memory or out / "memory.npz", host=args.host, port=port, speed=args.speed,
             wait_for_start=not args.no_wait, api_args=args, resume=args.resume, token=args.token,
             name=args.name,
         )  # fmt: skip

@@ -216,3 +216,16 @@ def test_a_bad_memory_is_named_before_anything_is_written(
         in capsys.readouterr().err
     )
     assert not out.exists()
+
+
+def test_a_json_memory_path_is_refused_with_the_npz_name_to_use(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    memory = tmp_path / "taught.json"
+    assert main(["simulate", "--memory", str(memory), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert f"--memory {memory}: a learner memory is an .npz file, not JSON" in err
+    assert str(tmp_path / "taught.npz") in err
+    assert not out.exists() and not memory.exists()  # refused before anything was written
