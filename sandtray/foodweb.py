@@ -17,7 +17,6 @@ ItemKind = Literal["animal", "plant"]
 #: Board size in normalised units: width 1.0, height from the Sandtray's 16:9 screen (600 mm wide).
 BOARD_WIDTH = 1.0
 BOARD_HEIGHT = 0.5625
-BOARD_WIDTH_MM = 600.0
 
 
 @dataclass(frozen=True)

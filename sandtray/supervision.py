@@ -13,7 +13,6 @@ from typing import Any, Literal, Protocol
 
 Response = Literal["cancel", "skip", "do_it", "remove"]
 Condition = Literal["passive", "supervised", "autonomous"]
-RESPONSES: tuple[str, ...] = ("cancel", "skip", "do_it", "remove")
 CONDITIONS: tuple[str, ...] = ("passive", "supervised", "autonomous")
 
 

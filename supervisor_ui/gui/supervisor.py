@@ -44,8 +44,6 @@ class GuiSupervisor:
         self.tracker = ProposalTracker()
         self.view: SessionView | None = None
         """The newest snapshot (replaced whole each tick)."""
-        self.view_at = 0.0
-        """Wall time (``time.monotonic``) at which :attr:`view` arrived."""
         self.wake = threading.Event()
         """Set when something urgent happened, so the render thread draws now instead of next frame."""
         self._commands: queue.SimpleQueue[tuple[Command, float]] = queue.SimpleQueue()
@@ -89,7 +87,6 @@ class GuiSupervisor:
         t0 = time.perf_counter()
         now = time.time()
         self.view = view
-        self.view_at = time.monotonic()
         self._attending = self.roles.attending and self.ready()
         out: list[Command] = []
         while True:
