@@ -11,7 +11,8 @@ from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect
 
 from sandtray.api import protocol as P
-from sandtray.api.server import ApiConfig, ApiServer, is_loopback
+from sandtray.api.access import is_loopback
+from sandtray.api.server import ApiConfig, ApiServer
 from tests.api.conftest import Served, serving, taught_session, wait_for
 from tests.doubles import FEATURES
 
@@ -142,8 +143,16 @@ def test_roles_limit_what_a_client_may_send(served: Served) -> None:
     assert err["code"] == "not_allowed" and err["allowed"] == ["heartbeat"]
     obs.send({"v": 1, "type": "hello", "role": "supervisor"})
     assert obs.expect("error")["code"] == "duplicate_hello"
-    obs.send({"v": 1, "type": "heartbeat"})  # still connected and served
-    served.tick()
+    obs.send({"v": 1, "type": "heartbeat"})  # what an observer may send
+    seq = served.session.log.seq
+    tick_until(served, lambda: served.session.log.seq > seq)
+    # still connected and served: the session's next event reaches it, and the heartbeat drew
+    # no error (the server answers in order, so an error would have come first)
+    assert obs.expect("event", lambda m: m["event"]["seq"] >= seq)["event"]["seq"] >= seq
+    assert [m["code"] for m in obs.seen if m["type"] == "error"] == [
+        "not_allowed",
+        "duplicate_hello",
+    ]
 
 
 def test_controls_over_the_api(served: Served) -> None:

@@ -3,17 +3,19 @@ GUI supervisor hands them to a real session on its thread."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
 from sandtray.features import FeatureSpace
-from sandtray.foodweb import study_food_web
+from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, study_food_web
 from sandtray.game import GameRules
 from sandtray.session import Session, SessionConfig
 from sandtray.supervision import Control, ProposalView, Respond, Select, Selecting
-from supervisor_ui.gui.board import board_point, camera_pose, nearest_item
+from supervisor_ui.gui.board import VIEW_MAX, VIEW_MIN, board_point, camera_pose, nearest_item
 from supervisor_ui.gui.controls import (
     ProposalTracker,
     Roles,
@@ -312,9 +314,29 @@ def test_the_bubble_and_log_say_what_happened() -> None:
 
 
 # ------------------------------------------------------------------------------ board geometry
-def test_the_camera_shows_the_whole_board_and_taps_map_back() -> None:
-    pos, look = camera_pose(760 / 820, 0.35)
-    assert pos[:2] == look[:2] and pos[2] > 0
+@pytest.mark.parametrize(
+    ("aspect", "band"),
+    [(760 / 820, 1.0), (16 / 9, 1.0), (4 / 3, 1.0), (820 / 1180, 0.55), (9 / 16, 0.5), (1.0, 1.0)],
+)
+def test_the_camera_shows_the_whole_board_as_large_as_it_fits(aspect: float, band: float) -> None:
+    fov = math.radians(20.0)
+    pos, look = camera_pose(aspect, fov, band)
+    assert pos[:2] == look[:2] and pos[2] > 0  # straight above the board, looking down
+    half_h = pos[2] * math.tan(fov / 2)  # the canvas's half height on the board
+    half_w = half_h * aspect
+    left, right, top = pos[0] - half_w, pos[0] + half_w, pos[1] + half_h
+    bottom = top - band * 2 * half_h  # the band the board must stay in (the top of the canvas)
+    eps = 1e-9
+    assert left <= VIEW_MIN[0] + eps and VIEW_MAX[0] <= right + eps  # every item and the gaze
+    assert bottom <= VIEW_MIN[1] + eps and VIEW_MAX[1] <= top + eps  # icon are on screen
+    assert VIEW_MAX[0] - VIEW_MIN[0] >= BOARD_WIDTH and VIEW_MAX[1] - VIEW_MIN[1] >= BOARD_HEIGHT
+    # and no smaller than it must be: the view touches the band's sides or its top and bottom
+    fits_width = math.isclose(right - left, VIEW_MAX[0] - VIEW_MIN[0], rel_tol=1e-9)
+    fits_height = math.isclose(top - bottom, VIEW_MAX[1] - VIEW_MIN[1], rel_tol=1e-9)
+    assert fits_width or fits_height
+
+
+def test_taps_map_back_to_the_board_and_its_items() -> None:
     hit = board_point((0.5, 0.3, 2.0), (0.0, 0.0, -1.0))
     assert hit == (0.5, 0.3)
     assert board_point((0, 0, 1), (1, 0, 0)) is None
