@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from sandtray.actions import ActionCatalogue
@@ -9,6 +11,7 @@ from sandtray.child import ChildMove, ChildPerception
 from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import FoodWeb, study_food_web
 from sandtray.game import SandtrayGame
+from sandtray.supervision import ProposalView, SessionView
 
 WEB = study_food_web()
 FEATURES = FeatureSpace(WEB)
@@ -43,3 +46,68 @@ class StillChild:
 
     def knowledge(self) -> float:
         return 0.5
+
+
+# ------------------------------------------------------- what a supervisor sees, crafted
+#: Every item where a round starts it (the study layout, without jitter).
+HOME = {i.name: i.home for i in WEB.items}
+
+
+def proposal_view(pid: int, action: str, t: float, window: float = 2.0) -> ProposalView:
+    """A proposal of ``action`` offered at ``t``, on screen for ``window`` seconds."""
+    parts = action.split(":")
+    return ProposalView(
+        id=pid,
+        action=action,
+        sentence=action,
+        subject=parts[1] if len(parts) > 1 else None,
+        target=parts[2] if len(parts) > 2 else None,
+        destination=None,
+        highlights=tuple(parts[1:]),
+        similarity=0.9,
+        expected_reward=0.9,
+        offered_at=t,
+        deadline=t + window,
+    )
+
+
+def session_view(
+    t: float,
+    *,
+    energy: dict[str, float] | None = None,
+    at: dict[str, tuple[float, float]] | None = None,
+    dead: tuple[str, ...] = (),
+    p: ProposalView | None = None,
+    robot_action: str | None = None,
+) -> SessionView:
+    """What a supervisor sees at ``t`` of round 1: the study board at :data:`HOME` (``at`` moves
+    items), every animal full and every plant at 0.25 unless ``energy`` says otherwise, ``dead``
+    items at 0."""
+    energies = {n: (0.25 if n not in WEB.animals else 1.0) for n in WEB.names}
+    energies.update(energy or {})
+    for name in dead:
+        energies[name] = 0.0
+    return SessionView(
+        t=t,
+        round=1,
+        rounds=4,
+        condition="supervised",
+        window_s=2.0,
+        paused=False,
+        over=False,
+        points=0.0,
+        positions={**HOME, **(at or {})},
+        energies=energies,
+        alive=frozenset(n for n, e in energies.items() if e > 0),
+        animals=WEB.animals,
+        proposal=p,
+        robot_action=robot_action,
+        robot_busy_until=-1.0,
+        child_gaze="screen",
+        last_child_touch=None,
+    )
+
+
+def event(type_: str, t: float, **fields: Any) -> dict[str, Any]:
+    """A logged event of round 1, as a supervisor observes it."""
+    return {"type": type_, "t": t, "round": 1, **fields}

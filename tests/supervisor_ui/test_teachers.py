@@ -10,68 +10,14 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from sandtray.supervision import ProposalView, Respond, Select, Selecting, SessionView
+from sandtray.supervision import Respond, Select, Selecting
 from scenarios.schema import SupervisorConfig
 from supervisor_ui.bot import PROFILES, SupervisorBot, make_bot
 from supervisor_ui.teachers import BESIDE_GAP, Hinter, Patient, Slow, Strict, TeacherBot
-from tests.doubles import WEB
-
-HOME = {i.name: i.home for i in WEB.items}
-
-
-def proposal(pid: int, action: str, t: float, window: float = 2.0) -> ProposalView:
-    parts = action.split(":")
-    return ProposalView(
-        id=pid,
-        action=action,
-        sentence=action,
-        subject=parts[1] if len(parts) > 1 else None,
-        target=parts[2] if len(parts) > 2 else None,
-        destination=None,
-        highlights=tuple(parts[1:]),
-        similarity=0.9,
-        expected_reward=0.9,
-        offered_at=t,
-        deadline=t + window,
-    )
-
-
-def view(
-    t: float,
-    *,
-    energy: dict[str, float] | None = None,
-    at: dict[str, tuple[float, float]] | None = None,
-    dead: tuple[str, ...] = (),
-    p: ProposalView | None = None,
-    robot_action: str | None = None,
-) -> SessionView:
-    energies = {n: (0.25 if n not in WEB.animals else 1.0) for n in WEB.names}
-    energies.update(energy or {})
-    for name in dead:
-        energies[name] = 0.0
-    return SessionView(
-        t=t,
-        round=1,
-        rounds=4,
-        condition="supervised",
-        window_s=2.0,
-        paused=False,
-        over=False,
-        points=0.0,
-        positions={**HOME, **(at or {})},
-        energies=energies,
-        alive=frozenset(n for n, e in energies.items() if e > 0),
-        animals=WEB.animals,
-        proposal=p,
-        robot_action=robot_action,
-        robot_busy_until=-1.0,
-        child_gaze="screen",
-        last_child_touch=None,
-    )
-
-
-def ev(type_: str, t: float, **fields: Any) -> dict[str, Any]:
-    return {"type": type_, "t": t, "round": 1, **fields}
+from tests.doubles import HOME, WEB
+from tests.doubles import event as ev
+from tests.doubles import proposal_view as proposal
+from tests.doubles import session_view as view
 
 
 def fresh(cls: type[TeacherBot], seed: int = 0) -> TeacherBot:
