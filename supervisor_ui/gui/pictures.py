@@ -46,87 +46,66 @@ def _join(meshes: Sequence[trimesh.Trimesh]) -> trimesh.Trimesh:
     return out
 
 
+# The animals are written in units of the disc's radius ``r``: an oval is (rx, ry, x, y, angle), a
+# mirrored pair is one oval on the left and its mirror image on the right.
+def _oval(
+    r: float, rx: float, ry: float, x: float = 0.0, y: float = 0.0, angle: float = 0.0
+) -> trimesh.Trimesh:
+    return ellipse(rx * r, ry * r, angle, (x * r, y * r))
+
+
+def _pair(
+    r: float, rx: float, ry: float, x: float, y: float, angle: float = 0.0
+) -> list[trimesh.Trimesh]:
+    """The oval at (-x, y), turned by ``angle``, and its mirror image at (x, y)."""
+    return [_oval(r, rx, ry, -x, y, angle), _oval(r, rx, ry, x, y, -angle)]
+
+
+def _poly(r: float, *points: tuple[float, float]) -> trimesh.Trimesh:
+    return polygon([(x * r, y * r) for x, y in points])
+
+
+def _part(colour: RGB, *meshes: trimesh.Trimesh | list[trimesh.Trimesh]) -> Part:
+    """One colour's meshes (single ones and pairs), as one part."""
+    flat = [m for item in meshes for m in (item if isinstance(item, list) else [item])]
+    return (flat[0] if len(flat) == 1 else _join(flat), colour)
+
+
 def _eagle(r: float) -> list[Part]:
-    e = ellipse
     brown, white, yellow = (120, 70, 30), (250, 250, 245), (245, 190, 20)
-    wings = [
-        polygon(
-            [(-0.05 * r, 0.1 * r), (-0.9 * r, 0.35 * r), (-0.8 * r, 0.0), (-0.1 * r, -0.15 * r)]
-        ),
-        polygon([(0.05 * r, 0.1 * r), (0.1 * r, -0.15 * r), (0.8 * r, 0.0), (0.9 * r, 0.35 * r)]),
-    ]
     return [
-        (
-            _join(
-                [
-                    *wings,
-                    e(0.2 * r, 0.42 * r, 0.0, (0.0, -0.1 * r)),
-                    polygon([(-0.18 * r, -0.45 * r), (0.18 * r, -0.45 * r), (0.0, -0.75 * r)]),
-                ]
-            ),
+        _part(
             brown,
+            _poly(r, (-0.05, 0.1), (-0.9, 0.35), (-0.8, 0.0), (-0.1, -0.15)),
+            _poly(r, (0.05, 0.1), (0.1, -0.15), (0.8, 0.0), (0.9, 0.35)),
+            _oval(r, 0.2, 0.42, 0.0, -0.1),
+            _poly(r, (-0.18, -0.45), (0.18, -0.45), (0.0, -0.75)),
         ),
-        (e(0.17 * r, 0.17 * r, 0.0, (0.0, 0.42 * r)), white),
-        (polygon([(-0.05 * r, 0.5 * r), (0.05 * r, 0.5 * r), (0.0, 0.72 * r)]), yellow),
+        _part(white, _oval(r, 0.17, 0.17, 0.0, 0.42)),
+        _part(yellow, _poly(r, (-0.05, 0.5), (0.05, 0.5), (0.0, 0.72))),
     ]
 
 
 def _wolf(r: float) -> list[Part]:
     grey, light, dark = (105, 110, 125), (200, 200, 205), (30, 30, 35)
-    head = _join(
-        [
-            ellipse(0.48 * r, 0.42 * r, 0.0, (0.0, 0.05 * r)),
-            polygon([(-0.45 * r, 0.2 * r), (-0.15 * r, 0.4 * r), (-0.38 * r, 0.8 * r)]),
-            polygon([(0.45 * r, 0.2 * r), (0.38 * r, 0.8 * r), (0.15 * r, 0.4 * r)]),
-        ]
-    )
     return [
-        (head, grey),
-        (ellipse(0.22 * r, 0.25 * r, 0.0, (0.0, -0.25 * r)), light),
-        (
-            _join(
-                [
-                    ellipse(0.07 * r, 0.07 * r, 0.0, (-0.18 * r, 0.15 * r)),
-                    ellipse(0.07 * r, 0.07 * r, 0.0, (0.18 * r, 0.15 * r)),
-                    ellipse(0.09 * r, 0.07 * r, 0.0, (0.0, -0.38 * r)),
-                ]
-            ),
-            dark,
+        _part(
+            grey,
+            _oval(r, 0.48, 0.42, 0.0, 0.05),
+            _poly(r, (-0.45, 0.2), (-0.15, 0.4), (-0.38, 0.8)),
+            _poly(r, (0.45, 0.2), (0.38, 0.8), (0.15, 0.4)),
         ),
+        _part(light, _oval(r, 0.22, 0.25, 0.0, -0.25)),
+        _part(dark, _pair(r, 0.07, 0.07, 0.18, 0.15), _oval(r, 0.09, 0.07, 0.0, -0.38)),
     ]
 
 
 def _mouse(r: float) -> list[Part]:
     grey, pink, dark = (150, 140, 140), (240, 170, 180), (30, 30, 35)
     return [
-        (
-            _join(
-                [
-                    ellipse(0.42 * r, 0.32 * r, 0.0, (0.0, -0.1 * r)),
-                    ellipse(0.08 * r, 0.5 * r, 1.2, (0.55 * r, -0.45 * r)),
-                ]
-            ),
-            grey,
-        ),
-        (
-            _join(
-                [
-                    ellipse(0.24 * r, 0.24 * r, 0.0, (-0.35 * r, 0.35 * r)),
-                    ellipse(0.24 * r, 0.24 * r, 0.0, (0.35 * r, 0.35 * r)),
-                ]
-            ),
-            pink,
-        ),
-        (
-            _join(
-                [
-                    ellipse(0.06 * r, 0.06 * r, 0.0, (-0.15 * r, 0.0)),
-                    ellipse(0.06 * r, 0.06 * r, 0.0, (0.15 * r, 0.0)),
-                    ellipse(0.07 * r, 0.06 * r, 0.0, (0.0, -0.2 * r)),
-                ]
-            ),
-            dark,
-        ),
+        _part(grey, _oval(r, 0.42, 0.32, 0.0, -0.1), _oval(r, 0.08, 0.5, 0.55, -0.45, 1.2)),
+        _part(pink, _pair(r, 0.24, 0.24, 0.35, 0.35)),
+        _part(dark, _pair(r, 0.06, 0.06, 0.15, 0.0), _oval(r, 0.07, 0.06, 0.0, -0.2)),
     ]
 
 
@@ -142,74 +121,39 @@ def _snake(r: float) -> list[Part]:
         for k in range(12)
     ]
     return [
-        (_join([*body, ellipse(0.22 * r, 0.17 * r, 0.0, (0.0, 0.6 * r))]), green),
-        (polygon([(-0.03 * r, 0.76 * r), (0.03 * r, 0.76 * r), (0.0, 0.92 * r)]), red),
-        (
-            _join(
-                [
-                    ellipse(0.05 * r, 0.05 * r, 0.0, (-0.09 * r, 0.64 * r)),
-                    ellipse(0.05 * r, 0.05 * r, 0.0, (0.09 * r, 0.64 * r)),
-                ]
-            ),
-            dark,
-        ),
+        _part(green, body, _oval(r, 0.22, 0.17, 0.0, 0.6)),
+        _part(red, _poly(r, (-0.03, 0.76), (0.03, 0.76), (0.0, 0.92))),
+        _part(dark, _pair(r, 0.05, 0.05, 0.09, 0.64)),
     ]
 
 
 def _bird(r: float) -> list[Part]:
     blue, dark_blue, orange, dark = (60, 120, 220), (30, 60, 150), (245, 150, 20), (20, 20, 30)
     return [
-        (
-            _join(
-                [
-                    ellipse(0.45 * r, 0.32 * r, 0.0, (-0.05 * r, -0.05 * r)),
-                    ellipse(0.22 * r, 0.22 * r, 0.0, (0.35 * r, 0.25 * r)),
-                    polygon([(-0.45 * r, 0.0), (-0.85 * r, 0.2 * r), (-0.8 * r, -0.2 * r)]),
-                ]
-            ),
+        _part(
             blue,
+            _oval(r, 0.45, 0.32, -0.05, -0.05),
+            _oval(r, 0.22, 0.22, 0.35, 0.25),
+            _poly(r, (-0.45, 0.0), (-0.85, 0.2), (-0.8, -0.2)),
         ),
-        (ellipse(0.28 * r, 0.14 * r, 0.4, (-0.1 * r, 0.0)), dark_blue),
-        (polygon([(0.52 * r, 0.3 * r), (0.52 * r, 0.18 * r), (0.78 * r, 0.24 * r)]), orange),
-        (ellipse(0.05 * r, 0.05 * r, 0.0, (0.4 * r, 0.3 * r)), dark),
+        _part(dark_blue, _oval(r, 0.28, 0.14, -0.1, 0.0, 0.4)),
+        _part(orange, _poly(r, (0.52, 0.3), (0.52, 0.18), (0.78, 0.24))),
+        _part(dark, _oval(r, 0.05, 0.05, 0.4, 0.3)),
     ]
 
 
 def _frog(r: float) -> list[Part]:
     green, light, dark, white = (90, 170, 40), (170, 220, 100), (20, 40, 10), (250, 250, 245)
     return [
-        (
-            _join(
-                [
-                    ellipse(0.5 * r, 0.38 * r, 0.0, (0.0, -0.1 * r)),
-                    ellipse(0.2 * r, 0.2 * r, 0.0, (-0.3 * r, 0.3 * r)),
-                    ellipse(0.2 * r, 0.2 * r, 0.0, (0.3 * r, 0.3 * r)),
-                    ellipse(0.3 * r, 0.1 * r, 0.5, (-0.5 * r, -0.45 * r)),
-                    ellipse(0.3 * r, 0.1 * r, -0.5, (0.5 * r, -0.45 * r)),
-                ]
-            ),
+        _part(
             green,
+            _oval(r, 0.5, 0.38, 0.0, -0.1),
+            _pair(r, 0.2, 0.2, 0.3, 0.3),
+            _pair(r, 0.3, 0.1, 0.5, -0.45, 0.5),
         ),
-        (ellipse(0.3 * r, 0.2 * r, 0.0, (0.0, -0.2 * r)), light),
-        (
-            _join(
-                [
-                    ellipse(0.11 * r, 0.11 * r, 0.0, (-0.3 * r, 0.32 * r)),
-                    ellipse(0.11 * r, 0.11 * r, 0.0, (0.3 * r, 0.32 * r)),
-                ]
-            ),
-            white,
-        ),
-        (
-            _join(
-                [
-                    ellipse(0.05 * r, 0.05 * r, 0.0, (-0.3 * r, 0.32 * r)),
-                    ellipse(0.05 * r, 0.05 * r, 0.0, (0.3 * r, 0.32 * r)),
-                    ellipse(0.25 * r, 0.03 * r, 0.0, (0.0, 0.05 * r)),
-                ]
-            ),
-            dark,
-        ),
+        _part(light, _oval(r, 0.3, 0.2, 0.0, -0.2)),
+        _part(white, _pair(r, 0.11, 0.11, 0.3, 0.32)),
+        _part(dark, _pair(r, 0.05, 0.05, 0.3, 0.32), _oval(r, 0.25, 0.03, 0.0, 0.05)),
     ]
 
 
@@ -220,118 +164,36 @@ def _dragonfly(r: float) -> list[Part]:
         for sx, a, y in ((-1, -0.2, 0.3), (1, 0.2, 0.3), (-1, 0.2, 0.05), (1, -0.2, 0.05))
     ]
     return [
-        (_join(wings), wing),
-        (
-            _join(
-                [
-                    ellipse(0.07 * r, 0.6 * r, 0.0, (0.0, -0.1 * r)),
-                    ellipse(0.13 * r, 0.12 * r, 0.0, (0.0, 0.52 * r)),
-                ]
-            ),
-            teal,
-        ),
-        (
-            _join(
-                [
-                    ellipse(0.05 * r, 0.05 * r, 0.0, (-0.07 * r, 0.56 * r)),
-                    ellipse(0.05 * r, 0.05 * r, 0.0, (0.07 * r, 0.56 * r)),
-                ]
-            ),
-            dark,
-        ),
+        _part(wing, wings),
+        _part(teal, _oval(r, 0.07, 0.6, 0.0, -0.1), _oval(r, 0.13, 0.12, 0.0, 0.52)),
+        _part(dark, _pair(r, 0.05, 0.05, 0.07, 0.56)),
     ]
 
 
 def _fly(r: float) -> list[Part]:
     black, wing, red = (40, 40, 45), (200, 215, 230), (200, 30, 30)
     return [
-        (
-            _join(
-                [
-                    ellipse(0.32 * r, 0.18 * r, 0.6, (-0.28 * r, 0.25 * r)),
-                    ellipse(0.32 * r, 0.18 * r, -0.6, (0.28 * r, 0.25 * r)),
-                ]
-            ),
-            wing,
-        ),
-        (
-            _join(
-                [
-                    ellipse(0.2 * r, 0.35 * r, 0.0, (0.0, -0.1 * r)),
-                    ellipse(0.16 * r, 0.14 * r, 0.0, (0.0, 0.3 * r)),
-                ]
-            ),
-            black,
-        ),
-        (
-            _join(
-                [
-                    ellipse(0.07 * r, 0.07 * r, 0.0, (-0.1 * r, 0.36 * r)),
-                    ellipse(0.07 * r, 0.07 * r, 0.0, (0.1 * r, 0.36 * r)),
-                ]
-            ),
-            red,
-        ),
+        _part(wing, _pair(r, 0.32, 0.18, 0.28, 0.25, 0.6)),
+        _part(black, _oval(r, 0.2, 0.35, 0.0, -0.1), _oval(r, 0.16, 0.14, 0.0, 0.3)),
+        _part(red, _pair(r, 0.07, 0.07, 0.1, 0.36)),
     ]
 
 
 def _butterfly(r: float) -> list[Part]:
     purple, orange, dark = (170, 80, 200), (250, 160, 40), (40, 20, 40)
     return [
-        (
-            _join(
-                [
-                    ellipse(0.34 * r, 0.38 * r, 0.3, (-0.36 * r, 0.22 * r)),
-                    ellipse(0.34 * r, 0.38 * r, -0.3, (0.36 * r, 0.22 * r)),
-                ]
-            ),
-            purple,
-        ),
-        (
-            _join(
-                [
-                    ellipse(0.24 * r, 0.26 * r, -0.3, (-0.3 * r, -0.36 * r)),
-                    ellipse(0.24 * r, 0.26 * r, 0.3, (0.3 * r, -0.36 * r)),
-                    ellipse(0.1 * r, 0.1 * r, 0.0, (-0.4 * r, 0.3 * r)),
-                    ellipse(0.1 * r, 0.1 * r, 0.0, (0.4 * r, 0.3 * r)),
-                ]
-            ),
-            orange,
-        ),
-        (ellipse(0.06 * r, 0.55 * r, 0.0, (0.0, 0.0)), dark),
+        _part(purple, _pair(r, 0.34, 0.38, 0.36, 0.22, 0.3)),
+        _part(orange, _pair(r, 0.24, 0.26, 0.3, -0.36, -0.3), _pair(r, 0.1, 0.1, 0.4, 0.3)),
+        _part(dark, _oval(r, 0.06, 0.55)),
     ]
 
 
 def _grasshopper(r: float) -> list[Part]:
     green, dark_green, dark = (150, 190, 40), (90, 130, 20), (20, 30, 10)
     return [
-        (
-            _join(
-                [
-                    ellipse(0.55 * r, 0.14 * r, 0.5, (-0.2 * r, 0.05 * r)),
-                    ellipse(0.55 * r, 0.14 * r, -0.5, (0.2 * r, 0.05 * r)),
-                ]
-            ),
-            dark_green,
-        ),
-        (
-            _join(
-                [
-                    ellipse(0.16 * r, 0.6 * r, 0.0, (0.0, -0.1 * r)),
-                    ellipse(0.16 * r, 0.15 * r, 0.0, (0.0, 0.55 * r)),
-                ]
-            ),
-            green,
-        ),
-        (
-            _join(
-                [
-                    ellipse(0.04 * r, 0.3 * r, 0.4, (-0.12 * r, 0.8 * r)),
-                    ellipse(0.04 * r, 0.3 * r, -0.4, (0.12 * r, 0.8 * r)),
-                ]
-            ),
-            dark,
-        ),
+        _part(dark_green, _pair(r, 0.55, 0.14, 0.2, 0.05, 0.5)),
+        _part(green, _oval(r, 0.16, 0.6, 0.0, -0.1), _oval(r, 0.16, 0.15, 0.0, 0.55)),
+        _part(dark, _pair(r, 0.04, 0.3, 0.12, 0.8, 0.4)),
     ]
 
 
