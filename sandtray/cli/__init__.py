@@ -22,7 +22,6 @@ from sandtray.eventlog import EventLog, LogWriteError
 from sandtray.folderlock import FolderBusy, FolderLock
 from sandtray.metrics import summarise
 from sandtray.modes import LEARNER_MODES
-from sandtray.supervision import CONDITIONS
 from scenarios.catalog import (
     DEFAULT_SCENARIO,
     ScenarioError,
@@ -92,6 +91,8 @@ def add_session_options(
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from sandtray.cli.options import add_overrides
+
     parser = argparse.ArgumentParser(
         prog="sandtray",
         description="Teach a social robot in situ: the food-web Sandtray with SPARC supervision.",
@@ -100,9 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="run a whole session headless, in virtual time")
     add_session_options(sim, out_default="SCENARIO-CONDITION-sSEED-TIME")
-    sim.add_argument("--condition", choices=CONDITIONS, help="override the scenario's condition")
-    sim.add_argument("--rounds", type=int, help="override the number of rounds")
-    sim.add_argument("--seed", type=int, help="override the scenario's seed")
+    add_overrides(sim)
     sim.add_argument(
         "--supervisor",
         help="override the supervisor bot profile (expert, noisy, lazy, hinter, strict, slow, patient)",

@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -16,7 +15,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from sandtray.cli import CliError, console
-from sandtray.cli.study import _seeds
+from sandtray.cli.options import add_batch_options, check_batch_options, parse_seeds
 from sandtray.evaluation import (
     DEFAULT_CHILDREN,
     TARGET_SEEDS,
@@ -61,8 +60,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--seeds", default=DEFAULT_SEEDS, help=f"e.g. 1-25 or 1,4,9 (default {DEFAULT_SEEDS})"
     )
-    p.add_argument("--rounds", type=int, help="override the number of rounds per session")
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes")
+    add_batch_options(p)
     p.add_argument(
         "--write", type=Path, help="write the tables as Markdown (e.g. docs/teaching.md)"
     )
@@ -98,13 +96,10 @@ def run(args: argparse.Namespace) -> int:
     _check("teachers", teachers, list(PROFILES))
     _check("children", args.children, list(shipped_profiles()))
     try:
-        seeds = _seeds(args.seeds)
+        seeds = parse_seeds(args.seeds)
     except argparse.ArgumentTypeError as e:
         raise CliError(f"option --seeds: {e}") from None
-    if args.rounds is not None and args.rounds < 1:
-        raise CliError(f"option --rounds: must be at least 1 (got {args.rounds})")
-    if args.workers < 1:
-        raise CliError(f"option --workers: must be at least 1 (got {args.workers})")
+    check_batch_options(args)
     jobs = plan(modes, teachers, args.children, seeds)
     logs = None if args.logs is None else str(args.logs)
     started = time.perf_counter()

@@ -31,6 +31,7 @@ from sandtray.cli import (
     scenario_from_args,
     write_failure,
 )
+from sandtray.cli.options import add_overrides, add_resume
 from sandtray.cli.stopping import stop_on_sigterm
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
@@ -44,7 +45,6 @@ from sandtray.resume import (
     resume_session,
 )
 from sandtray.session import Session
-from sandtray.supervision import CONDITIONS
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -55,18 +55,14 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "websocket API (docs/protocol.md). Try: sandtray bot --url ws://127.0.0.1:8765/",
     )
     add_session_options(p, out_default="SCENARIO-serve-TIME", realtime=True)
-    p.add_argument(
-        "--resume", type=Path, metavar="DIR", help="continue the interrupted session logged in DIR"
-    )
+    add_resume(p)
     p.add_argument(
         "--lockstep",
         action="store_true",
         help="tick only when every lockstep supervisor answered "
         "(deterministic; waits for one to connect before starting)",
     )
-    p.add_argument("--seed", type=int, help="override the scenario's seed")
-    p.add_argument("--rounds", type=int, help="override the number of rounds")
-    p.add_argument("--condition", choices=CONDITIONS, help="override the scenario's condition")
+    add_overrides(p)
     p.add_argument(
         "--child",
         choices=("scripted", "touchscreen"),

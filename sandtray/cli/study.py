@@ -6,7 +6,6 @@ on the same folder continues a study that was stopped: complete sessions are kep
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 
 from rich.progress import (
@@ -19,6 +18,7 @@ from rich.progress import (
 )
 
 from sandtray.cli import CliError, console
+from sandtray.cli.options import add_batch_options, check_batch_options, parse_seeds
 from sandtray.folderlock import FolderBusy, FolderLock
 from sandtray.study import analysis as an
 from sandtray.study import report, table
@@ -36,22 +36,6 @@ from scenarios.catalog import ScenarioError, load_population
 from scenarios.population import shipped_populations
 
 
-def _seeds(text: str) -> list[int]:
-    seeds: list[int] = []
-    try:
-        for part in text.split(","):
-            if "-" in part:
-                lo, hi = (int(x) for x in part.split("-", 1))
-                seeds += range(lo, hi + 1)
-            else:
-                seeds.append(int(part))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"seeds are like 1-10 or 1,4,9; got {text!r}") from None
-    if not seeds or min(seeds) < 0:
-        raise argparse.ArgumentTypeError(f"seeds must be non-negative; got {text!r}")
-    return seeds
-
-
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "study",
@@ -60,9 +44,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("study", help="a study file (studies/NAME.toml) or a shipped study's name")
     p.add_argument("--out", type=Path, help="the study's folder (default: runs/NAME); resumable")
-    p.add_argument("--seeds", type=_seeds, help="override the file's seeds, e.g. 1-25 or 1,2,7")
-    p.add_argument("--rounds", type=int, help="override the number of rounds per session")
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel processes")
+    p.add_argument(
+        "--seeds", type=parse_seeds, help="override the file's seeds, e.g. 1-25 or 1,2,7"
+    )
+    add_batch_options(p)
     p.add_argument(
         "--ray",
         metavar="ADDRESS",
@@ -84,10 +69,7 @@ def _backend(args: argparse.Namespace) -> Backend:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.rounds is not None and args.rounds < 1:
-        raise CliError(f"option --rounds: must be at least 1 (got {args.rounds})")
-    if args.workers < 1:
-        raise CliError(f"option --workers: must be at least 1 (got {args.workers})")
+    check_batch_options(args)
     study = load_study(args.study, seeds=args.seeds, rounds=args.rounds)
     out: Path = args.out or Path("runs") / study.file.name
     try:

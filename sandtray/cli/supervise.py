@@ -28,6 +28,7 @@ from sandtray.cli import (
     scenario_from_args,
     write_failure,
 )
+from sandtray.cli.options import add_resume
 from sandtray.cli.pages import add_page_arguments, page_port
 from sandtray.cli.stopping import stop_on_sigterm
 from sandtray.eventlog import EventLog, read_events
@@ -62,9 +63,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         action="store_true",
         help="start the round at once instead of on the tablet's Start",
     )
-    p.add_argument(
-        "--resume", type=Path, metavar="DIR", help="continue the interrupted session in DIR"
-    )
+    add_resume(p)
     p.add_argument(
         "--name",
         default="supervisor",
