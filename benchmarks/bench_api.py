@@ -33,6 +33,7 @@ from sandtray.api.server import ApiConfig, ApiServer
 from sandtray.cli.wiring import build_session
 from sandtray.eventlog import EventLog
 from sandtray.realtime import RealtimeRunner
+from sandtray.session import Session
 from scenarios.catalog import load_scenario
 from supervisor_ui.remote_bot import RemoteBot
 
@@ -158,6 +159,18 @@ def _clients_process(url: str, supervisors: int, observers: int, done: Any, resu
         t.join(2)
 
 
+def _served_default() -> tuple[TimedHub, Session, ApiServer]:
+    """The default scenario's session, served on a free loopback port with a timing hub as its
+    supervisor and robot link (the server started; the session not yet)."""
+    scenario, path = load_scenario("default")
+    hub = TimedHub()
+    session = build_session(scenario, scenario_file=path, log=EventLog(), supervisors=[hub])
+    session.robot_link = hub
+    server = ApiServer(session, hub, ApiConfig(port=0))
+    server.start()
+    return hub, session, server
+
+
 def run_load(
     *,
     speed: float = 10.0,
@@ -170,12 +183,7 @@ def run_load(
 
     ``separate_process``: the clients run in a child process (latency of the server alone; the two
     processes share the machine's monotonic clock)."""
-    scenario, path = load_scenario("default")
-    hub = TimedHub()
-    session = build_session(scenario, scenario_file=path, log=EventLog(), supervisors=[hub])
-    session.robot_link = hub
-    server = ApiServer(session, hub, ApiConfig(port=0))
-    server.start()
+    hub, session, server = _served_default()
     rss0 = _rss_mib()
     if separate_process:
         import multiprocessing as mp
@@ -336,12 +344,7 @@ def run_flood(
     each, against a real server and session in real time (loopback only, stops by itself)."""
     import multiprocessing as mp
 
-    scenario, path = load_scenario("default")
-    hub = TimedHub()
-    session = build_session(scenario, scenario_file=path, log=EventLog(), supervisors=[hub])
-    session.robot_link = hub
-    server = ApiServer(session, hub, ApiConfig(port=0))
-    server.start()
+    hub, session, server = _served_default()
     done = threading.Event()
     views: list[float] = []
     honest = threading.Thread(target=_honest, args=(server.url, done, views), daemon=True)
