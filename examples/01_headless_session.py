@@ -20,10 +20,8 @@ def main() -> None:
     args = ap.parse_args()
 
     scenario, path = sandtray.load_scenario("default")
-    # A scenario is a validated, frozen model: change it by validating a changed copy.
-    data = scenario.model_dump()
-    data["rounds"]["count"], data["seed"] = args.rounds, args.seed
-    scenario = type(scenario).model_validate(data)
+    # A scenario is a validated, frozen model: a changed copy is validated like the file itself.
+    scenario = sandtray.with_overrides(scenario, rounds=args.rounds, seed=args.seed)
 
     out = Path(tempfile.mkdtemp(prefix="sandtray-example-"))
     log = sandtray.EventLog(out / "events.jsonl")  # the log is the single source of truth

@@ -72,9 +72,7 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=2)
     args = ap.parse_args()
     scenario, path = sandtray.load_scenario("default")
-    data = scenario.model_dump()
-    data["rounds"]["count"] = args.rounds
-    scenario = type(scenario).model_validate(data)
+    scenario = sandtray.with_overrides(scenario, rounds=args.rounds)
 
     session = sandtray.build_session(scenario, scenario_file=path, child=HungriestFirst())
     session.run()

@@ -12,9 +12,10 @@ What a researcher scripts against, in one place (as ``examples/`` shows)::
 The world (:class:`SandtrayGame`, :class:`FoodWeb`), what the learner sees (:class:`FeatureSpace`)
 and what the robot can do (:class:`ActionCatalogue`); the session and its configuration; the one
 supervisor interface (:class:`Supervisor`, the views it reads and the commands it sends); the child
-interface (:class:`ChildModel`); the log and its metrics; the learner modes. ``load_scenario`` and
-``build_session`` bring scenarios, bots and the session together; they are imported on first use,
-because scenario files build on this package.
+interface (:class:`ChildModel`); the log and its metrics; the learner modes. ``load_scenario``,
+``with_overrides`` (a scenario with another seed, number of rounds, ...) and ``build_session`` bring
+scenarios, bots and the session together; they are imported on first use, because scenario files
+build on this package.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ from sandtray.supervision import (
 )
 
 if TYPE_CHECKING:
-    from sandtray.cli.wiring import build_session
+    from sandtray.cli.wiring import build_session, with_overrides
     from scenarios.catalog import load_scenario
 
 __all__ = [
@@ -76,15 +77,20 @@ __all__ = [
     "load_scenario",
     "read_events",
     "summarise",
+    "with_overrides",
 ]
 
 
 def __getattr__(name: str) -> Any:
-    """``build_session`` and ``load_scenario``, imported when first asked for."""
+    """``build_session``, ``with_overrides`` and ``load_scenario``, imported when first asked for."""
     if name == "build_session":
         from sandtray.cli.wiring import build_session
 
         return build_session
+    if name == "with_overrides":
+        from sandtray.cli.wiring import with_overrides
+
+        return with_overrides
     if name == "load_scenario":
         from scenarios.catalog import load_scenario
 
