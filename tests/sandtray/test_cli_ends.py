@@ -5,12 +5,10 @@ folder whole (and resumable), in a real process."""
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import signal
 import socket
 import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -22,21 +20,9 @@ from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
 from sandtray.resume import Durability, resume_session
 from scenarios.catalog import load_scenario
+from tests.processes import CLI, ENV, one_line, sandtray
 
-CLI = [sys.executable, "-c", "import sys; from sandtray.cli import main; sys.exit(main())"]
-ENV = {**os.environ, "COLUMNS": "200"}
 SMOKE = Path(__file__).resolve().parents[2] / "studies" / "smoke.toml"
-
-
-def sandtray(*args: str, timeout: float = 60) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=timeout, env=ENV)
-
-
-def one_line(stderr: str) -> str:
-    lines = [line for line in stderr.splitlines() if line.strip()]
-    assert len(lines) == 1, stderr
-    assert "Traceback" not in stderr
-    return lines[0]
 
 
 def interrupted_session(folder: Path, ticks: int = 300) -> None:

@@ -43,23 +43,24 @@ def _mount_tmpfs(where: Path, options: str) -> bool:
     return done.returncode == 0
 
 
+def _mounted(where: Path, options: str, covered_by: str) -> Iterator[Path]:
+    """A tmpfs mounted at ``where`` for one test (skipped where mounting is not allowed, naming
+    the test that covers the same path without a mount)."""
+    if not _mount_tmpfs(where, options):
+        pytest.skip(f"cannot mount a tmpfs here; {covered_by} covers the same path")
+    yield where
+    subprocess.run(["umount", "-l", str(where)], check=False)
+
+
 @pytest.fixture
 def small_disk(tmp_path: Path) -> Iterator[Path]:
     """A real 64 KiB file system (the default session writes about 250 KB of log)."""
-    where = tmp_path / "small"
-    if not _mount_tmpfs(where, "size=64k"):
-        pytest.skip("cannot mount a tmpfs here; test_a_full_disk_mid_run covers the same path")
-    yield where
-    subprocess.run(["umount", "-l", str(where)], check=False)
+    yield from _mounted(tmp_path / "small", "size=64k", "test_a_full_disk_mid_run")
 
 
 @pytest.fixture
 def read_only(tmp_path: Path) -> Iterator[Path]:
-    where = tmp_path / "ro"
-    if not _mount_tmpfs(where, "ro,size=64k"):
-        pytest.skip("cannot mount a tmpfs here; test_a_read_only_folder_is_refused covers it")
-    yield where
-    subprocess.run(["umount", "-l", str(where)], check=False)
+    yield from _mounted(tmp_path / "ro", "ro,size=64k", "test_a_read_only_folder_is_refused")
 
 
 def _check_stopped_run(out: Path, memory: Path, err: str) -> None:

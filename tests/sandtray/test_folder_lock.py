@@ -7,7 +7,6 @@ import os
 import re
 import signal
 import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -15,13 +14,7 @@ from pathlib import Path
 import pytest
 
 from sandtray.folderlock import FolderBusy, FolderLock
-
-CLI = [sys.executable, "-c", "import sys; from sandtray.cli import main; sys.exit(main())"]
-ENV = {**os.environ, "COLUMNS": "200"}
-
-
-def sandtray(*args: str, timeout: float = 60) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=timeout, env=ENV)
+from tests.processes import CLI, ENV, one_line, sandtray
 
 
 @pytest.fixture
@@ -53,13 +46,6 @@ def live_server(tmp_path: Path) -> tuple[subprocess.Popen[str], Path]:
         proc.wait(10)
 
 
-def _one_line(stderr: str) -> str:
-    lines = [line for line in stderr.splitlines() if line.strip()]
-    assert len(lines) == 1, stderr
-    assert "Traceback" not in stderr
-    return lines[0]
-
-
 def test_a_second_writer_is_refused_while_the_first_is_alive(
     live_server: tuple[subprocess.Popen[str], Path],
 ) -> None:
@@ -74,16 +60,16 @@ def test_a_second_writer_is_refused_while_the_first_is_alive(
     # serve --resume of the live folder: it would repair and append to the same log
     done = sandtray("serve", "--api-port", "0", "--resume", str(out), "--lockstep")
     assert done.returncode == 2
-    line = _one_line(done.stderr)
+    line = one_line(done.stderr)
     assert f"process {pid} is writing this session folder" in line and str(out) in line
     # simulate --force into it: it would delete the live log
     done = sandtray("simulate", "--out", str(out), "--force", "--quiet")
     assert done.returncode == 2
-    assert f"process {pid} is writing this session folder" in _one_line(done.stderr)
+    assert f"process {pid} is writing this session folder" in one_line(done.stderr)
     # supervise --resume: refused before any tablet is served
     done = sandtray("supervise", "--port", "0", "--resume", str(out))
     assert done.returncode == 2
-    assert "is writing this session folder" in _one_line(done.stderr)
+    assert "is writing this session folder" in one_line(done.stderr)
     after = log.read_bytes()
     assert after.startswith(before)  # the live log was neither removed nor rewritten
     assert proc.poll() is None  # and its writer runs on
@@ -104,11 +90,11 @@ def test_the_lock_is_exclusive_within_a_process_too(tmp_path: Path) -> None:
     FolderLock(tmp_path / "dir").release()  # released on exit
 
 
-def test_an_out_below_a_file_is_one_line(tmp_path: Path) -> None:
+def test_an_out_below_a_file_isone_line(tmp_path: Path) -> None:
     (tmp_path / "file").write_text("x")
     done = sandtray("simulate", "--out", str(tmp_path / "file" / "sub"), "--quiet")
     assert done.returncode == 2
-    assert "cannot write here: Not a directory" in _one_line(done.stderr)
+    assert "cannot write here: Not a directory" in one_line(done.stderr)
 
 
 def test_a_failed_start_leaves_no_folder_behind(tmp_path: Path) -> None:
@@ -121,5 +107,5 @@ def test_a_failed_start_leaves_no_folder_behind(tmp_path: Path) -> None:
         port = busy.getsockname()[1]
         out = tmp_path / "never"
         done = sandtray("serve", "--api-port", str(port), "--out", str(out), "--quiet")
-        assert done.returncode == 2 and "cannot listen on port" in _one_line(done.stderr)
+        assert done.returncode == 2 and "cannot listen on port" in one_line(done.stderr)
         assert not out.exists()

@@ -4,11 +4,9 @@ FAILED with the line it starts at; a crafted log never gives a traceback and nev
 from __future__ import annotations
 
 import json
-import os
 import random
 import shutil
 import subprocess
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -18,8 +16,7 @@ import pytest
 from sandtray.cli import main
 from sandtray.metrics import summarise
 from sandtray.replay import ReplayError, replay
-
-CLI = [sys.executable, "-c", "import sys; from sandtray.cli import main; sys.exit(main())"]
+from tests.processes import sandtray
 
 
 @pytest.fixture(scope="module")
@@ -123,13 +120,7 @@ def _set_start(lines: list[str], **fields: Any) -> list[str]:
 
 
 def _cli_replay(folder: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [*CLI, "replay", str(folder)],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        env={**os.environ, "COLUMNS": "200"},
-    )
+    return sandtray("replay", str(folder))
 
 
 def test_a_zero_tick_is_one_line_not_an_endless_loop(finished: Path, tmp_path: Path) -> None:
