@@ -100,17 +100,13 @@ class KitchenStudy(_Strict):
     @field_validator("methods")
     @classmethod
     def _methods(cls, v: list[str]) -> list[str]:
-        bad = [m for m in v if m not in METHODS]
-        if bad or not v:
-            raise ValueError(f"methods must be some of {', '.join(METHODS)}, got {v}")
+        _some_of("methods", list(v), METHODS)
         return v
 
     @field_validator("teachers")
     @classmethod
     def _teachers(cls, v: dict[str, TeacherOverrides]) -> dict[str, TeacherOverrides]:
-        bad = [t for t in v if t not in PROFILES]
-        if bad or not v:
-            raise ValueError(f"teachers must be some of {', '.join(PROFILES)}, got {list(v)}")
+        _some_of("teachers", list(v), PROFILES)
         return v
 
     @field_validator("seeds")
@@ -138,6 +134,13 @@ class KitchenStudy(_Strict):
             time_limit_s=s.time_limit_min * 60.0,
             test_max_steps=s.test_max_steps,
         )
+
+
+def _some_of(field: str, names: list[str], allowed: Iterable[str]) -> None:
+    """At least one name, each of them allowed: else a ValueError naming the allowed ones."""
+    allowed = list(allowed)
+    if not names or any(n not in allowed for n in names):
+        raise ValueError(f"{field} must be some of {', '.join(allowed)}, got {names}")
 
 
 def parse_seeds(text: str) -> list[int]:

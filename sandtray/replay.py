@@ -224,26 +224,27 @@ def replay_game(events: list[dict[str, Any]]) -> Iterator[tuple[dict[str, Any], 
         yield ev, game
 
 
-def read_log(folder: Path) -> list[dict[str, Any]]:
-    """The events of ``folder/events.jsonl`` up to its first structural fault (what the tablet's
-    replay shows), or a ReplayError saying why there are none."""
-    path = folder / "events.jsonl"
-    if not path.is_file():
-        raise ReplayError(f"{folder}: no events.jsonl here")
-    events, _ = read_checked(path)
-    if not events or events[0].get("type") != "session_start":
-        raise ReplayError(f"{path}: does not start with a session_start event")
-    return events
-
-
-def replay(folder: Path) -> ReplayResult:
-    """Check a session folder: the log's structure, the game, the memory and summary.json."""
+def _read_session_log(folder: Path) -> tuple[list[dict[str, Any]], list[str]]:
+    """``folder/events.jsonl`` up to its first structural fault, and the faults (see
+    :func:`read_checked`); a ReplayError if there is no log or it does not start a session."""
     path = folder / "events.jsonl"
     if not path.is_file():
         raise ReplayError(f"{folder}: no events.jsonl here")
     events, faults = read_checked(path)
     if not events or events[0].get("type") != "session_start":
         raise ReplayError(f"{path}: does not start with a session_start event")
+    return events, faults
+
+
+def read_log(folder: Path) -> list[dict[str, Any]]:
+    """The events of ``folder/events.jsonl`` up to its first structural fault (what the tablet's
+    replay shows), or a ReplayError saying why there are none."""
+    return _read_session_log(folder)[0]
+
+
+def replay(folder: Path) -> ReplayResult:
+    """Check a session folder: the log's structure, the game, the memory and summary.json."""
+    events, faults = _read_session_log(folder)
     result = ReplayResult(summary=None, summary_matches=None, mismatches=list(faults))
     start = events[0]
     try:

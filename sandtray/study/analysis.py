@@ -84,47 +84,39 @@ def _ratio(num: float, den: float) -> float:
     return num / den if den else math.nan
 
 
-def per_round(rows: Sequence[Row], teacher: str, mode: str) -> list[dict[str, float]]:
-    """Supervised: acceptance (pooled over children) and interventions/min by round index."""
-    sel = [
+def _supervised(rows: Sequence[Row], teacher: str, mode: str) -> list[Row]:
+    return [
         r
         for r in rows
         if r["condition"] == "supervised" and (r["teacher"], r["mode"]) == (teacher, mode)
     ]
-    out = []
-    for rnd, rs in sorted(_group(sel, lambda r: r["round"]).items()):
-        minutes = sum(r["duration_s"] for r in rs) / 60.0
-        out.append(
-            {
-                "round": rnd,
-                "acceptance": _ratio(
-                    sum(r["accepted"] for r in rs), sum(r["proposals"] for r in rs)
-                ),
-                "interventions_per_min": _ratio(sum(r["interventions"] for r in rs), minutes),
-            }
-        )
-    return out
+
+
+def _rates(rs: Sequence[Row]) -> dict[str, float]:
+    """Acceptance and interventions per minute of these rounds, pooled."""
+    minutes = sum(r["duration_s"] for r in rs) / 60.0
+    return {
+        "acceptance": _ratio(sum(r["accepted"] for r in rs), sum(r["proposals"] for r in rs)),
+        "interventions_per_min": _ratio(sum(r["interventions"] for r in rs), minutes),
+    }
+
+
+def per_round(rows: Sequence[Row], teacher: str, mode: str) -> list[dict[str, float]]:
+    """Supervised: acceptance (pooled over children) and interventions/min by round index."""
+    groups = _group(_supervised(rows, teacher, mode), lambda r: r["round"])
+    return [{"round": rnd, **_rates(rs)} for rnd, rs in sorted(groups.items())]
 
 
 def per_child(rows: Sequence[Row], teacher: str, mode: str) -> list[dict[str, float]]:
     """Supervised, by child index: acceptance, interventions/min and the teacher's load per child
     (accepted, refused, chosen: summed over the child's rounds, averaged over seeds)."""
-    sel = [
-        r
-        for r in rows
-        if r["condition"] == "supervised" and (r["teacher"], r["mode"]) == (teacher, mode)
-    ]
     out = []
-    for child, rs in sorted(_group(sel, lambda r: r["child"]).items()):
+    for child, rs in sorted(_group(_supervised(rows, teacher, mode), lambda r: r["child"]).items()):
         seeds = len({r["seed"] for r in rs})
-        minutes = sum(r["duration_s"] for r in rs) / 60.0
         out.append(
             {
                 "child": child,
-                "acceptance": _ratio(
-                    sum(r["accepted"] for r in rs), sum(r["proposals"] for r in rs)
-                ),
-                "interventions_per_min": _ratio(sum(r["interventions"] for r in rs), minutes),
+                **_rates(rs),
                 "accepted": sum(r["accepted"] for r in rs) / seeds,
                 "refused": sum(r["refused"] for r in rs) / seeds,
                 "teacher_selected": sum(r["teacher_selected"] for r in rs) / seeds,
@@ -137,11 +129,7 @@ def inputs_to_reach(
     rows: Sequence[Row], teacher: str, mode: str, target: float
 ) -> list[dict[str, Any]]:
     """Per robot taught (see the module docstring): the inputs it needed, or None if censored."""
-    sel = [
-        r
-        for r in rows
-        if r["condition"] == "supervised" and (r["teacher"], r["mode"]) == (teacher, mode)
-    ]
+    sel = _supervised(rows, teacher, mode)
     carried = bool(sel) and sel[0]["memory"] == "carried"
     robots = _group(
         sel, (lambda r: (r["seed"],)) if carried else (lambda r: (r["seed"], r["child"]))

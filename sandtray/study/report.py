@@ -129,32 +129,26 @@ def _plots(out: Path, data: dict[str, Any]) -> list[str]:
         plt.close(fig)
         made.append(name)
 
+    def rates(by: str, marker: str, acceptance_title: str, over: str, per_min_line: bool) -> Any:
+        """Acceptance and interventions per minute of every arm, by round or by child."""
+        fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+        for arm, pts in data[f"per_{by}"].items():
+            x = [p[by] for p in pts]
+            axes[0].plot(x, [p["acceptance"] for p in pts], marker=marker, label=arm)
+            axes[1].plot(x, [p["interventions_per_min"] for p in pts], marker=marker, label=arm)
+        axes[0].axhline(0.292, color="grey", ls="--", lw=1, label="real teacher (29.2%)")
+        if per_min_line:  # the real teacher's rate is known per round, not per child
+            axes[1].axhline(10, color="grey", ls="--", lw=1, label="real teacher (~10/min)")
+        axes[0].set(title=acceptance_title, xlabel=by, ylim=(0, 1))
+        axes[1].set(title=f"interventions per minute over {over}", xlabel=by, ylim=(0, None))
+        for ax in axes:
+            ax.legend(fontsize=7)
+        return fig
+
     if data["per_round"]:
-        fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
-        for arm, pts in data["per_round"].items():
-            x = [p["round"] for p in pts]
-            axes[0].plot(x, [p["acceptance"] for p in pts], marker="o", label=arm)
-            axes[1].plot(x, [p["interventions_per_min"] for p in pts], marker="o", label=arm)
-        axes[0].axhline(0.292, color="grey", ls="--", lw=1, label="real teacher (29.2%)")
-        axes[1].axhline(10, color="grey", ls="--", lw=1, label="real teacher (~10/min)")
-        axes[0].set(title="acceptance over rounds", xlabel="round", ylim=(0, 1))
-        axes[1].set(title="interventions per minute over rounds", xlabel="round", ylim=(0, None))
-        for ax in axes:
-            ax.legend(fontsize=7)
-        save(fig, "rounds.png")
-        fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
-        for arm, pts in data["per_child"].items():
-            x = [p["child"] for p in pts]
-            axes[0].plot(x, [p["acceptance"] for p in pts], marker=".", label=arm)
-            axes[1].plot(x, [p["interventions_per_min"] for p in pts], marker=".", label=arm)
-        axes[0].axhline(0.292, color="grey", ls="--", lw=1, label="real teacher (29.2%)")
-        axes[0].set(
-            title=f"acceptance over children ({data['memory']} memory)", xlabel="child", ylim=(0, 1)
-        )
-        axes[1].set(title="interventions per minute over children", xlabel="child", ylim=(0, None))
-        for ax in axes:
-            ax.legend(fontsize=7)
-        save(fig, "children.png")
+        save(rates("round", "o", "acceptance over rounds", "rounds", True), "rounds.png")
+        title = f"acceptance over children ({data['memory']} memory)"
+        save(rates("child", ".", title, "children", False), "children.png")
         arms = list(data["per_child"])
         fig, axes = plt.subplots(1, len(arms), figsize=(5.5 * len(arms), 3.8), squeeze=False)
         for ax, arm in zip(axes[0], arms, strict=True):
