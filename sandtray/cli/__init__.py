@@ -118,7 +118,11 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument(
         "--gui", action="store_true", help="show it on the tablet's board, with a timeline"
     )
-    rep.add_argument("--port", type=int, default=8080, help="port of --gui (0: any free port)")
+    rep.add_argument(
+        "--port",
+        type=int,
+        help="port of --gui (default 8080, or the next free one; 0: any free port)",
+    )
 
     sim.set_defaults(func=cmd_simulate)
     rep.set_defaults(func=cmd_replay)
@@ -396,11 +400,13 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _replay_gui(args: argparse.Namespace) -> int:
+    from sandtray.cli.pages import page_port
     from sandtray.replay import ReplayError
     from supervisor_ui.gui.replay import ReplayApp
 
+    port = page_port("127.0.0.1", args.port)
     try:
-        app = ReplayApp(args.dir, port=args.port)
+        app = ReplayApp(args.dir, port=port)
     except ReplayError as e:
         raise CliError(str(e)) from None
     app.start()

@@ -107,20 +107,25 @@ def taken_port() -> Iterator[int]:
 @pytest.mark.parametrize(
     "command",
     [
-        ("supervise", "--api-port", "-1", "--no-wait"),
-        ("kitchen", "serve", "--method", "sparc"),
+        ("supervise", "--api-port", "-1", "--no-wait", "--out", "{out}"),
+        ("kitchen", "serve", "--method", "sparc", "--out", "{out}"),
+        ("replay", "{log}", "--gui"),
     ],
 )
 def test_a_named_port_that_is_taken_is_refused_in_one_line(
     command: tuple[str, ...], taken_port: int, tmp_path: Path
 ) -> None:
-    out = tmp_path / "session"
-    done = sandtray(*command, "--port", str(taken_port), "--out", str(out), timeout=30)
+    out, log = tmp_path / "session", tmp_path / "logged"
+    interrupted_session(log, ticks=20)
+    before = sorted(p.name for p in log.iterdir())
+    args = [a.format(out=out, log=log) for a in command]
+    done = sandtray(*args, "--port", str(taken_port), timeout=30)
     assert done.returncode == 2
     line = one_line(done.stderr)
     assert f"--port {taken_port}: already in use on 127.0.0.1" in line
     assert "--port 0" in line  # and says how to get a free one
     assert not out.exists()  # nothing was started or written
+    assert sorted(p.name for p in log.iterdir()) == before
 
 
 def test_supervise_ends_on_sigterm_as_on_ctrl_c(tmp_path: Path) -> None:
