@@ -401,13 +401,13 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 def _replay_gui(args: argparse.Namespace) -> int:
     from sandtray.cli.pages import page_port
-    from sandtray.replay import ReplayError
+    from sandtray.logread import LogError
     from supervisor_ui.gui.replay import ReplayApp
 
     port = page_port("127.0.0.1", args.port)
     try:
         app = ReplayApp(args.dir, port=port)
-    except ReplayError as e:
+    except LogError as e:
         raise CliError(str(e)) from None
     app.start()
     console.print(f"[bold]Replay:[/] open {app.url} (Ctrl-C to stop)", markup=True)

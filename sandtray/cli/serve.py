@@ -32,18 +32,14 @@ from sandtray.cli import (
     write_failure,
 )
 from sandtray.cli.options import add_overrides, add_resume
+from sandtray.cli.resuming import resume_session
 from sandtray.cli.stopping import stop_on_sigterm
+from sandtray.durability import CHECKPOINTS, Durability
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
 from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
-from sandtray.resume import (
-    CHECKPOINTS,
-    Durability,
-    ResumeError,
-    resume_kwargs,
-    resume_session,
-)
+from sandtray.resume import ResumeError
 from sandtray.session import Session
 
 
@@ -136,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         durability = Durability(out, session, fsync_every_s=fsync_s)  # checkpoints the memory
         if resumed is not None:
-            session.restore(**resume_kwargs(resumed))
+            session.restore(resumed.resumption)
     except OSError as e:
         handle.stop(code=1001, reason="server shutting down")
         log.close()
@@ -148,9 +144,9 @@ def run(args: argparse.Namespace) -> int:
         + (" (lockstep)" if args.lockstep else "")
     )
     if resumed is not None:
-        m = resumed.memory
+        m, r = resumed.memory, resumed.resumption
         console.print(
-            f"resumed round {resumed.point.round} at t={resumed.point.game['t']:.1f} s: memory "
+            f"resumed round {r.round_index} at t={r.game['t']:.1f} s: memory "
             f"{len(session.learner)} instances ({m.replayed} events re-applied after "
             f"{m.checkpoint or 'a fresh memory'}, {m.mismatches} mismatches)"
         )

@@ -30,12 +30,13 @@ from sandtray.cli import (
 )
 from sandtray.cli.options import add_resume
 from sandtray.cli.pages import add_page_arguments, page_port
+from sandtray.cli.resuming import resume_session
 from sandtray.cli.stopping import stop_on_sigterm
+from sandtray.durability import Durability
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
 from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
-from sandtray.resume import Durability, resume_kwargs, resume_session
 from sandtray.session import Session
 from sandtray.supervision import Control
 from scenarios.schema import Scenario
@@ -149,7 +150,7 @@ def start_supervised(
             api = start_api(session, api_args, session_start=start, preload=preload)
         durability = None if log.path is None else Durability(log.path.parent, session)
         if resumed is not None:
-            session.restore(**resume_kwargs(resumed))
+            session.restore(resumed.resumption)
         tablet = TabletApp(
             session.web,
             supervisor=supervisor,

@@ -15,10 +15,11 @@ from pathlib import Path
 
 import pytest
 
+from sandtray.cli.resuming import resume_session
 from sandtray.cli.wiring import build_session
+from sandtray.durability import Durability
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
-from sandtray.resume import Durability, resume_session
 from scenarios.catalog import load_scenario
 from tests.processes import CLI, ENV, one_line, sandtray
 
@@ -63,7 +64,8 @@ def test_a_resumed_lockstep_serve_gives_up_when_no_supervisor_comes(tmp_path: Pa
     points = []
     for f in (twin, folder):
         resumed = resume_session(f, restore=False)
-        points.append((resumed.point.round, resumed.point.game, len(resumed.session.learner)))
+        r = resumed.resumption
+        points.append((r.round_index, r.game, len(resumed.session.learner)))
         resumed.log.close()
         resumed.lock.release()
     assert points[0] == points[1]
