@@ -22,7 +22,6 @@ from sandtray.eventlog import EventLog, LogWriteError
 from sandtray.folderlock import FolderBusy, FolderLock
 from sandtray.metrics import summarise
 from sandtray.modes import LEARNER_MODES
-from sandtray.supervision import CONDITIONS
 from scenarios.catalog import (
     DEFAULT_SCENARIO,
     ScenarioError,
@@ -92,6 +91,8 @@ def add_session_options(
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from sandtray.cli.options import add_overrides
+
     parser = argparse.ArgumentParser(
         prog="sandtray",
         description="Teach a social robot in situ: the food-web Sandtray with SPARC supervision.",
@@ -100,9 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="run a whole session headless, in virtual time")
     add_session_options(sim, out_default="SCENARIO-CONDITION-sSEED-TIME")
-    sim.add_argument("--condition", choices=CONDITIONS, help="override the scenario's condition")
-    sim.add_argument("--rounds", type=int, help="override the number of rounds")
-    sim.add_argument("--seed", type=int, help="override the scenario's seed")
+    add_overrides(sim)
     sim.add_argument(
         "--supervisor",
         help="override the supervisor bot profile (expert, noisy, lazy, hinter, strict, slow, patient)",
@@ -119,7 +118,11 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument(
         "--gui", action="store_true", help="show it on the tablet's board, with a timeline"
     )
-    rep.add_argument("--port", type=int, default=8080, help="port of --gui (0: any free port)")
+    rep.add_argument(
+        "--port",
+        type=int,
+        help="port of --gui (default 8080, or the next free one; 0: any free port)",
+    )
 
     sim.set_defaults(func=cmd_simulate)
     rep.set_defaults(func=cmd_replay)
@@ -180,6 +183,11 @@ _OPTION_OF_FIELD = {
 def check_memory_path(memory: Path) -> None:
     """A ``--memory`` that can be saved at the end: refused now rather than after the session."""
     folder = memory.parent
+    if memory.suffix.lower() == ".json":  # it would be an .npz all the same, under a JSON name
+        raise CliError(
+            f"--memory {memory}: a learner memory is an .npz file, not JSON; give "
+            f"{memory.with_suffix('.npz')} (a memory.json an older tablet wrote is one: rename it)"
+        )
     if memory.is_dir():
         raise CliError(f"--memory {memory}: is a folder; give a file name (e.g. memory.npz)")
     if not folder.is_dir():
@@ -392,11 +400,13 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _replay_gui(args: argparse.Namespace) -> int:
+    from sandtray.cli.pages import page_port
     from sandtray.logread import LogError
     from supervisor_ui.gui.replay import ReplayApp
 
+    port = page_port("127.0.0.1", args.port)
     try:
-        app = ReplayApp(args.dir, port=args.port)
+        app = ReplayApp(args.dir, port=port)
     except LogError as e:
         raise CliError(str(e)) from None
     app.start()

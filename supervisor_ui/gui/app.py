@@ -51,6 +51,7 @@ from sandtray.supervision import (
 )
 from supervisor_ui.gui import panels
 from supervisor_ui.gui.board import (
+    TOUCH_SHOWN_S,
     Board,
     BoardState,
     camera_pose,
@@ -127,7 +128,7 @@ class TabletApp(PanelServer[ClientPanel]):
             fps=fps, thread_name="tablet-render",
         )  # fmt: skip
         self.speed = speed
-        self.memory_path = memory_path or Path("memory.json")
+        self.memory_path = memory_path or Path("memory.npz")
         self.controls = TabletControls(animals=web.animals, items=web.names)
         # the interlock holds until the acting page confirms it shows the session, and proposals
         # count down only once it shows them (see ask_sight)
@@ -620,7 +621,7 @@ class TabletApp(PanelServer[ClientPanel]):
                     )
         chosen, features, _ = self.controls.snapshot()
         touched = None
-        if v.last_child_touch is not None and v.t - v.last_child_touch[1] <= 1.5:
+        if v.last_child_touch is not None and v.t - v.last_child_touch[1] <= TOUCH_SHOWN_S:
             touched = v.last_child_touch[0]
         move = None
         if proposal is not None and proposal.is_move and proposal.subject and proposal.destination:

@@ -370,7 +370,7 @@ def make_tablet(tmp_path: Path, request: pytest.FixtureRequest) -> Iterator[Call
             features, catalogue = FeatureSpace(web), ActionCatalogue(web)
             session = factory(PartialStateLearner(len(features), len(catalogue)))
         app = TabletApp(
-            web, supervisor=sup, host="127.0.0.1", port=0, memory_path=tmp_path / "memory.json",
+            web, supervisor=sup, host="127.0.0.1", port=0, memory_path=tmp_path / "memory.npz",
             token=token,
             on_answers=session.answer, tlx_after_round=tlx_after_round,
         )  # fmt: skip

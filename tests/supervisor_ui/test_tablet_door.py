@@ -54,7 +54,7 @@ def tablet(tmp_path: Path) -> Iterator[tuple[TabletApp, Session, RealtimeRunner]
     log = EventLog(tmp_path / "events.jsonl")
     session = _session(sup, log)
     app = TabletApp(WEB, supervisor=sup, host="127.0.0.1", port=0, token=TOKEN,
-                    memory_path=tmp_path / "memory.json")  # fmt: skip
+                    memory_path=tmp_path / "memory.npz")  # fmt: skip
     runner = RealtimeRunner(session, speed=4.0)
     app.start()
     runner.start()
