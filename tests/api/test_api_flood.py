@@ -20,7 +20,7 @@ def test_a_slow_parse_flood_neither_unseats_the_supervisor_nor_slows_the_views()
     assert r.views_per_s_before > 3.0
     # Views are not starved. The rate itself (5.7/s before, 5.6/s during) is a benchmark figure in
     # BENCHMARKS.md: on a loaded 2-core machine a 6 s sample swings by a fifth, so the test asks
-    # only for the half that an unbudgeted parse of 60 KB frames would not keep.
+    # only that views keep at least half their rate.
     assert r.views_per_s_during >= 0.5 * r.views_per_s_before
     # the server read only what the observers' byte budget allows, and parsed none of it
     assert r.attack_frames_read <= r.attack_frames_sent
