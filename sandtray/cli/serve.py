@@ -10,11 +10,9 @@ from __future__ import annotations
 import argparse
 import logging
 import shutil
-import signal
 import sys
 import time
 from pathlib import Path
-from types import FrameType
 from typing import Any
 
 from sandtray.api.access import check_token
@@ -33,7 +31,9 @@ from sandtray.cli import (
     scenario_from_args,
     write_failure,
 )
+from sandtray.cli.options import add_overrides, add_resume
 from sandtray.cli.resuming import resume_session
+from sandtray.cli.stopping import stop_on_sigterm
 from sandtray.durability import CHECKPOINTS, Durability
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
@@ -41,7 +41,6 @@ from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
 from sandtray.resume import ResumeError
 from sandtray.session import Session
-from sandtray.supervision import CONDITIONS
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -52,18 +51,14 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "websocket API (docs/protocol.md). Try: sandtray bot --url ws://127.0.0.1:8765/",
     )
     add_session_options(p, out_default="SCENARIO-serve-TIME", realtime=True)
-    p.add_argument(
-        "--resume", type=Path, metavar="DIR", help="continue the interrupted session logged in DIR"
-    )
+    add_resume(p)
     p.add_argument(
         "--lockstep",
         action="store_true",
         help="tick only when every lockstep supervisor answered "
         "(deterministic; waits for one to connect before starting)",
     )
-    p.add_argument("--seed", type=int, help="override the scenario's seed")
-    p.add_argument("--rounds", type=int, help="override the number of rounds")
-    p.add_argument("--condition", choices=CONDITIONS, help="override the scenario's condition")
+    add_overrides(p)
     p.add_argument(
         "--child",
         choices=("scripted", "touchscreen"),
@@ -85,10 +80,6 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.set_defaults(func=run)
 
 
-def _terminate(signum: int, frame: FrameType | None) -> None:
-    raise KeyboardInterrupt
-
-
 def run(args: argparse.Namespace) -> int:
     logging.basicConfig(
         level=logging.WARNING if args.quiet else logging.INFO,
@@ -105,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
         raise CliError("serve needs the API (--api-port >= 0): it has no other supervisor")
     if args.memory is not None:
         check_memory_path(args.memory)
-    signal.signal(signal.SIGTERM, _terminate)
+    stop_on_sigterm()
     fsync_s = args.fsync_ms / 1000.0
     hub = RemoteHub(heartbeat_s=args.heartbeat_s, lockstep=args.lockstep)
     resumed = None
@@ -159,12 +150,12 @@ def run(args: argparse.Namespace) -> int:
             f"{len(session.learner)} instances ({m.replayed} events re-applied after "
             f"{m.checkpoint or 'a fresh memory'}, {m.mismatches} mismatches)"
         )
-    interrupted = False
+    interrupted = lonely = False
     failure: OSError | None = None
     with lock:
         try:
             if args.lockstep:
-                _run_lockstep(session, hub, durability, args.wait_timeout)
+                lonely = not _run_lockstep(session, hub, durability, args.wait_timeout)
             else:
                 _run_realtime(session, args.speed, durability)
         except KeyboardInterrupt:
@@ -196,6 +187,11 @@ def run(args: argparse.Namespace) -> int:
             f"{write_failure(failure)}; the session stopped in round {session.round}; {kept}; free some space, "
             f"then continue with: sandtray serve --resume {out}"
         )
+    if lonely:
+        again = (
+            f"; continue with: sandtray serve --resume {out} --lockstep" if session.started else ""
+        )
+        raise CliError(f"no lockstep supervisor connected within {args.wait_timeout:g} s{again}")
     if not session.finished:
         console.print(f"stopped before the end; continue with: sandtray serve --resume {out}")
         return 130 if interrupted else 1
@@ -234,14 +230,17 @@ def _fresh(
 
 def _run_lockstep(
     session: Session, hub: RemoteHub, on_tick: Durability, timeout: float | None
-) -> None:
+) -> bool:
+    """Wait for a lockstep supervisor (a resumed session too: its next tick waits for one), then
+    play; False when none came within ``timeout`` (nothing was played)."""
+    console.print("waiting for a lockstep supervisor (sandtray bot --url ...) ...")
+    if not hub.wait_for_lockstep_client(timeout):
+        return False
     if not session.started:
-        console.print("waiting for a lockstep supervisor (sandtray bot --url ...) ...")
-        if not hub.wait_for_lockstep_client(timeout):
-            raise CliError("no lockstep supervisor connected in time")
         session.start()
     while session.tick():
         on_tick(session)
+    return True
 
 
 def _run_realtime(session: Session, speed: float, on_tick: Durability) -> None:

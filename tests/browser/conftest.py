@@ -12,7 +12,7 @@ import contextlib
 import math
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,6 +26,7 @@ from sandtray.eventlog import EventLog
 from sandtray.features import FeatureSpace
 from sandtray.foodweb import FoodWeb, study_food_web
 from sandtray.game import GameRules
+from sandtray.questionnaire import KEYS, SCALES, STEP
 from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session, SessionConfig
 from supervisor_ui.gui import GuiSupervisor, TabletApp
@@ -41,6 +42,12 @@ CHROMIUM_ARGS = [
 ]  # fmt: skip
 TABLET = {"viewport": {"width": 1180, "height": 820}, "has_touch": True, "is_mobile": False}
 DESKTOP = {"viewport": {"width": 1280, "height": 800}}
+#: The three screens issue 10's checks run on: tablets with touch, a desktop with a mouse.
+VIEWPORTS: dict[str, dict[str, Any]] = {
+    "portrait": {"viewport": {"width": 820, "height": 1180}, "has_touch": True},
+    "landscape": {"viewport": {"width": 1024, "height": 768}, "has_touch": True},
+    "desktop": {"viewport": {"width": 1440, "height": 900}},
+}
 TIMEOUT_S = 30.0
 
 
@@ -75,6 +82,10 @@ class Tablet:
     runner: RealtimeRunner
     pages: list[Any] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
+    touch: dict[int, bool] = field(default_factory=dict)
+    """id(page) -> whether that page is on a touch screen (it is tapped) or not (clicked)."""
+    console_errors: list[str] = field(default_factory=list)
+    """Errors the pages wrote to their console (not page errors: those are in ``errors``)."""
 
     @property
     def url(self) -> str:
@@ -98,7 +109,9 @@ class Tablet:
         before = set(self.app.server.get_clients())
         ctx = browser.new_context(**(context or TABLET))
         page = ctx.new_page()
+        self.touch[id(page)] = bool((context or TABLET).get("has_touch"))
         page.on("pageerror", lambda e: self.errors.append(str(e)))
+        page.on("console", lambda m: m.type == "error" and self.console_errors.append(m.text))
         page.goto(self.url)
         page.get_by_role("button", name="Cancel").wait_for(timeout=TIMEOUT_S * 1000)
         new = wait_until(
@@ -134,11 +147,22 @@ class Tablet:
         except (AssertionError, ZeroDivisionError, KeyError):
             return False
 
+    def tap(self, page: Any, x: float, y: float) -> None:
+        """A tap at (x, y) on a touch screen, a click with a mouse."""
+        if self.touch.get(id(page), False):
+            page.touchscreen.tap(x, y)
+        else:
+            page.mouse.click(x, y)
+
+    def press(self, page: Any, locator: Any) -> None:
+        """Press a button (or tab) as the page's person would: a tap or a click."""
+        press(page, locator, touch=self.touch.get(id(page), False))
+
     def tap_item(self, page: Any, item: str, done: Callable[[], Any], what: str) -> Any:
         """Tap ``item`` until ``done()`` holds: the first taps on a page rendering in software may be
         lost while it is still busy (a person would tap again too)."""
         for _ in range(3):
-            page.touchscreen.tap(*self.item_point(page, item))
+            self.tap(page, *self.item_point(page, item))
             try:
                 return wait_until(done, timeout=6.0, what=what)
             except AssertionError:
@@ -176,6 +200,104 @@ class Tablet:
         page.evaluate(HIDE_SOFTWARE_NOTICE_JS)
         page.screenshot(path=str(path))
         return path
+
+
+def press(page: Any, locator: Any, *, touch: bool) -> None:
+    """Press ``locator`` by a tap on a touch screen, a click with a mouse."""
+    if touch:
+        locator.tap(timeout=TIMEOUT_S * 1000)
+    else:
+        locator.click(timeout=TIMEOUT_S * 1000)
+
+
+@pytest.fixture(params=list(VIEWPORTS))
+def screen(request: pytest.FixtureRequest) -> dict[str, Any]:
+    """Each of :data:`VIEWPORTS` in turn (a browser context's options)."""
+    return VIEWPORTS[request.param]
+
+
+def answer_tlx(page: Any, steps: Sequence[int]) -> dict[str, int]:
+    """Answer the open NASA-TLX as a quick person would and return the ratings they meant.
+
+    Every slider is moved by ``steps[i]`` key presses (5 each), all in one go (faster than a
+    hand, so the page's throttled sender surely drops values: most scales reach the server late
+    or not at all).
+    Then, as the form asks: a scale still listed as unrated is moved away and back; *Submit*
+    shows the ratings the server holds (on the sliders too); any that is not what was meant is
+    set again after *Change*; and *Save* once the list is right."""
+    body = page.locator(".mantine-Modal-body")
+    thumbs = body.locator("[role=slider]")
+    start = _slider_values(thumbs)
+    meant = {
+        key: min(100, max(0, at + STEP * n)) for key, at, n in zip(KEYS, start, steps, strict=True)
+    }
+    page.evaluate(QUICK_KEYS_JS, list(steps))
+    assert _slider_values(thumbs) == list(meant.values())  # the page shows what the person set
+    submit = body.get_by_role("button", name="Submit")
+    for _ in range(8):
+        try:
+            wait_until(submit.is_enabled, timeout=3.0, what="Submit")
+        except AssertionError:  # a scale the server never got: move it away and back
+            left = body.locator(".tlx-left").inner_text()
+            for i, scale in enumerate(SCALES):
+                if scale.title in left:
+                    _press_keys(thumbs.nth(i), 1 if meant[scale.key] < 100 else -1)
+                    _press_keys(thumbs.nth(i), -1 if meant[scale.key] < 100 else 1)
+                    wait_until(
+                        lambda title=scale.title: (
+                            title not in body.locator(".tlx-left").inner_text()
+                        ),
+                        what=f"{scale.title} to count as rated",
+                    )
+            continue
+        submit.click(timeout=TIMEOUT_S * 1000)
+        rows = body.locator(".tlx-review tr")
+        rows.first.wait_for(timeout=TIMEOUT_S * 1000)
+        review = {
+            str(rows.nth(i).get_attribute("data-key")): int(
+                rows.nth(i).locator("td").nth(1).inner_text()
+            )
+            for i in range(rows.count())
+        }
+        assert list(review) == list(KEYS)
+        held = list(review.values())
+        wait_until(
+            lambda held=held: _slider_values(thumbs) == held,
+            what="the sliders to show the ratings the server holds",
+        )
+        wrong = [i for i, key in enumerate(KEYS) if review[key] != meant[key]]
+        if not wrong:
+            body.get_by_role("button", name="Save").click(timeout=TIMEOUT_S * 1000)
+            return meant
+        body.get_by_role("button", name="Change").click(timeout=TIMEOUT_S * 1000)
+        submit.wait_for(timeout=TIMEOUT_S * 1000)  # after the sliders are unlocked
+        for i in wrong:  # one at a time, each passed on before the next
+            _press_keys(thumbs.nth(i), (meant[KEYS[i]] - review[KEYS[i]]) // STEP)
+            page.get_by_text("All six rated").wait_for(timeout=TIMEOUT_S * 1000)
+    raise AssertionError("the questionnaire never listed the ratings that were set")
+
+
+QUICK_KEYS_JS = """async (steps) => {
+  const thumbs = [...document.querySelectorAll('.mantine-Modal-body [role=slider]')];
+  for (const [i, n] of steps.entries()) {
+    thumbs[i].focus();
+    for (let k = 0; k < Math.abs(n); k++) {
+      thumbs[i].dispatchEvent(new KeyboardEvent('keydown',
+        {key: n > 0 ? 'ArrowRight' : 'ArrowLeft', bubbles: true}));
+      await new Promise(r => setTimeout(r, 1));  // the slider draws its new value
+    }
+  }
+}"""
+
+
+def _slider_values(thumbs: Any) -> list[int]:
+    return [int(thumbs.nth(i).get_attribute("aria-valuenow")) for i in range(len(KEYS))]
+
+
+def _press_keys(thumb: Any, steps: int) -> None:
+    thumb.focus()
+    for _ in range(abs(steps)):
+        thumb.press("ArrowRight" if steps > 0 else "ArrowLeft")
 
 
 HIDE_SOFTWARE_NOTICE_JS = """() => {
@@ -248,7 +370,7 @@ def make_tablet(tmp_path: Path, request: pytest.FixtureRequest) -> Iterator[Call
             features, catalogue = FeatureSpace(web), ActionCatalogue(web)
             session = factory(PartialStateLearner(len(features), len(catalogue)))
         app = TabletApp(
-            web, supervisor=sup, host="127.0.0.1", port=0, memory_path=tmp_path / "memory.json",
+            web, supervisor=sup, host="127.0.0.1", port=0, memory_path=tmp_path / "memory.npz",
             token=token,
             on_answers=session.answer, tlx_after_round=tlx_after_round,
         )  # fmt: skip
