@@ -178,8 +178,11 @@ def test_an_existing_log_is_not_overwritten_without_force(
 
 
 def test_the_console_script_lists_scenarios() -> None:
-    exe = shutil.which("sandtray") or f"{sys.executable} -m sandtray.cli"
-    done = subprocess.run([*exe.split(), "scenarios"], capture_output=True, text=True, timeout=60)
+    # the script pip installed beside this interpreter (a venv's bin), else the first on PATH
+    beside = Path(sys.executable).parent / "sandtray"
+    exe = str(beside) if beside.exists() else shutil.which("sandtray")
+    assert exe is not None, "no sandtray console script is installed"
+    done = subprocess.run([exe, "scenarios"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0
     for name in ("default", "tutorial", "shy", "impulsive", "distractible", "confident", "typical"):
         assert name in done.stdout
