@@ -23,8 +23,10 @@ MaskRule = Literal["items", "all"]
 StateSpace = Literal["items", "roles"]
 #: What *Not now* teaches. ``wait``: the study's +1 for *wait* on the proposal's partial state;
 #: ``refuse``: -1 for the proposed action there (restraint as firm as an acceptance; *wait* is what
-#: remains when no action is convincing).
-NotNow = Literal["wait", "refuse"]
+#: remains when no action is convincing); ``refuse_wait``: both, -1 for the proposed action and +1 for
+#: *wait* in that moment (on wait's own partial state), so that the robot learns to keep quiet where
+#: its teacher said "not now", not only to avoid the one thing it proposed.
+NotNow = Literal["wait", "refuse", "refuse_wait"]
 #: When the robot alone may propose again after one of its own actions. ``immediate``: as soon as the
 #: proposal gap allows (the robot then acts faster than it ever did under supervision, where each
 #: proposal first waited ``window_s`` for an answer); ``supervised``: only ``window_s`` after its
@@ -69,11 +71,14 @@ SPARC_ROLES = LearnerMode(
     name="sparc-roles",
     description=(
         "action-relative role states shared by each family of actions, sensible bindings only, "
-        "Not now as firm as a Cancel, threshold kept within [0.6, 0.9]"
+        "Not now as firm as a Cancel and a lesson to wait, threshold kept within [0.6, 0.97]"
     ),
     space="roles",
-    not_now="refuse",
-    threshold_bounds=(0.6, 0.9),
+    not_now="refuse_wait",
+    # Role similarities are a mean of squared differences over 5-8 dimensions: proposals the
+    # teachers refused sat at a median D of about 0.97, accepted ones at 0.99, so a ceiling of 0.9
+    # let the adaptation do nothing once it was reached.
+    threshold_bounds=(0.6, 0.97),
     alone_rhythm="supervised",
 )
 

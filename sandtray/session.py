@@ -605,12 +605,15 @@ class Session:
                 p.action, p.state, mask, -1.0, source="cancel", proposal=p.id, marked=marked
             )
         elif cmd.response == "skip":
-            if self.config.mode.not_now == "refuse":
+            not_now = self.config.mode.not_now
+            if not_now in ("refuse", "refuse_wait"):
                 self._reward(
                     p.action, p.state, mask, -1.0, source="skip", proposal=p.id, marked=marked
                 )
-            else:
+            if not_now in ("wait", "refuse_wait"):
                 wait = self.catalogue.wait
+                if not_now == "refuse_wait":  # the moment as the proposal saw it, on wait's mask
+                    mask = self.perspective.mask_for(wait, ())
                 self._reward(wait, p.state, mask, 1.0, source="skip", proposal=p.id, marked=marked)
         elif cmd.response == "do_it":
             self._reward(p.action, p.state, mask, 1.0, source="do_it", proposal=p.id, marked=marked)

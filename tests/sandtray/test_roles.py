@@ -117,9 +117,15 @@ def test_not_now_holds_the_robot_back_in_that_situation() -> None:
     run_for(session, 30.0)
     rewards = events(session, "reward")
     assert rewards[0]["source"] == "teacher"
-    skips = [r for r in rewards if r["source"] == "skip"]
-    # as firm as a refusal, for the action proposed (the study's rule taught +1 for wait instead)
+    skips = [r for r in rewards if r["source"] == "skip" and r["action"] != "wait"]
+    waits = [r for r in rewards if r["source"] == "skip" and r["action"] == "wait"]
+    # as firm as a refusal, for the action proposed (the study's rule taught +1 for wait instead),
+    # and a lesson to keep quiet in that moment
     assert skips and all(r["reward"] == -1.0 and r["action"] == "congratulate" for r in skips)
+    assert [w["proposal"] for w in waits] == [s["proposal"] for s in skips]
+    assert all(w["reward"] == 1.0 for w in waits)
+    wait_mask = SPACE.default_mask(CATALOGUE.wait)
+    assert all(w["mask"] == np.flatnonzero(wait_mask).tolist() for w in waits)
     # each Not now is a new instance: the robot is held back where it was said, and tries again
     # only in a situation unlike every refused one
     assert len({r["instance"] for r in skips}) == len(skips) == len(proposed(session))
@@ -229,3 +235,41 @@ def test_a_role_memory_fits_any_food_web() -> None:
     from sandtray.cli.wiring import sizes as scenario_sizes
 
     assert scenario_sizes(tutorial) == scenario_sizes(default) == (len(ROLE_NAMES), len(FAMILIES))
+
+
+def _refuse_then_offer(refuse: bool) -> tuple[Session, list[dict[str, Any]]]:
+    """A hint taught for eagle -> mouse; the frog's hint in the same situation is answered Not now
+    (or left to run); then the snake is as hungry as the frog was: what is offered for it?"""
+    sup = ScriptedSupervisor(
+        plan=lambda view, p: (0.5, Respond(p.id, "skip")) if refuse else None,
+        at={0.5: [Select("move_close:eagle:mouse", ("eagle", "mouse"))]},
+    )
+    session = role_session(sup, threshold=0.88)
+    set_energy(session, {"eagle": 0.35})
+    run_for(session, 4.0)
+    set_energy(session, {"eagle": 1.0, "frog": 0.35})
+    session.tick()
+    (first,) = events(session, "proposal")
+    assert first["action"].startswith("move_close:frog:")
+    run_for(session, 9.0 - session.t)  # answered (or left to run, until its move ended)
+    set_energy(session, {"frog": 1.0, "snake": 0.35})
+    run_for(session, 2.0)  # one more chance to propose (the proposal gap is 2 s)
+    later = [p for p in events(session, "proposal") if p["id"] != first["id"]]
+    return session, later
+
+
+def test_a_not_now_for_one_pair_holds_the_robot_back_for_another_pair_in_that_situation() -> None:
+    _, offered = _refuse_then_offer(refuse=False)
+    assert [p["action"].split(":")[:2] for p in offered][:1] == [["move_close", "snake"]]
+    session, held = _refuse_then_offer(refuse=True)
+    assert not held
+    (skip,) = [r for r in events(session, "reward") if r["source"] == "skip" and r["reward"] < 0]
+    assert skip["action"].startswith("move_close:frog:")
+    # the memory says "not here" for the family and "wait" for the moment: nothing beats it
+    assert events(session, "robot_waits")
+
+
+def test_the_study_mode_keeps_its_own_not_now() -> None:
+    """``sparc-2019`` teaches +1 for wait on the proposal's own partial state, and nothing else."""
+    assert SPARC_2019.not_now == "wait" and SPARC_ROLES.not_now == "refuse_wait"
+    assert SPARC_ROLES.threshold_bounds == (0.6, 0.97)
