@@ -79,15 +79,16 @@ _HINTS = ("move_to", "move_close")
 #: supervisor marks something else. Small on purpose: similarity is a mean over the mask, so every
 #: dimension that cannot matter dilutes the ones that do.
 DEFAULT_MASKS: dict[str, tuple[str, ...]] = {
+    # A hint: is the animal hungry, did the robot just help it, how long since the last hint, and
+    # is the target the nearest food or a link not shown yet. Rank, the child's touches and the
+    # robot's talk made the hunger a fifth of the mean at best; with them, a hint taught for a
+    # hungry animal stayed the nearest instance of a fed one.
     "move_to": (
         "subject_hunger",
-        "subject_hunger_rank",
-        "subject_since_child_touch",
         "subject_since_robot_help",
         "target_nearest_food",
         "target_eaten_this_round",
         "since_family",
-        "robot_utterances_30s",
     ),
     "move_away": (
         "subject_energy",

@@ -26,11 +26,16 @@ from tests.sandtray.conftest import ScriptedSupervisor, events, run_for
 SPACE = RoleSpace(CATALOGUE)
 
 
-def role_session(supervisor: Any = None, *, threshold: float = 0.5) -> Session:
+def role_session(
+    supervisor: Any = None, *, threshold: float = 0.5, decay_per_s: float | None = None
+) -> Session:
     learner = PartialStateLearner(len(ROLE_NAMES), len(FAMILIES), threshold=threshold)
+    rules = GameRules(max_duration_s=60.0)
+    if decay_per_s is not None:
+        rules = GameRules(max_duration_s=60.0, decay_per_s=decay_per_s)
     session = Session(
         web=WEB,
-        rules=GameRules(max_duration_s=60.0),
+        rules=rules,
         child=StillChild(),
         learner=learner,
         supervisors=[supervisor] if supervisor is not None else [],
@@ -57,15 +62,17 @@ def keys(actions: Sequence[int]) -> set[str]:
 
 def test_a_hint_taught_for_one_pair_is_proposed_for_another_pair_in_the_same_situation() -> None:
     sup = ScriptedSupervisor(at={0.5: [Select("move_close:eagle:mouse", ("eagle", "mouse"))]})
-    session = role_session(sup, threshold=0.88)
+    # energies hold still: only what the test sets changes
+    session = role_session(sup, threshold=0.88, decay_per_s=0.0)
     set_energy(session, {"eagle": 0.35})
     run_for(session, 1.0)
     (reward,) = events(session, "reward")
     assert reward["source"] == "teacher" and reward["action"] == "move_close:eagle:mouse"
-    run_for(session, 4.0)  # the move runs (3 s); nothing else is in that situation
+    set_energy(session, {"eagle": 1.0})
+    run_for(session, 31.0)  # the move runs (3 s); nothing is in that situation: a fed eagle
     assert not proposed(session)
-    # now the eagle is fed and the frog is as hungry as the eagle was
-    set_energy(session, {"eagle": 1.0, "frog": 0.35})
+    # now the frog is as hungry as the eagle was, and the last hint is as long ago as it was then
+    set_energy(session, {"frog": 0.35})
     session.tick()
     (proposal,) = events(session, "proposal")
     kind, frog, food = proposal["action"].split(":")
@@ -238,23 +245,30 @@ def test_a_role_memory_fits_any_food_web() -> None:
 
 
 def _refuse_then_offer(refuse: bool) -> tuple[Session, list[dict[str, Any]]]:
-    """A hint taught for eagle -> mouse; the frog's hint in the same situation is answered Not now
-    (or left to run); then the snake is as hungry as the frog was: what is offered for it?"""
+    """A hint taught for eagle -> mouse; then (if ``refuse``) the frog's hint in the same situation
+    is answered Not now; then the snake is as hungry as the frog was: what is offered for it?"""
     sup = ScriptedSupervisor(
-        plan=lambda view, p: (0.5, Respond(p.id, "skip")) if refuse else None,
+        plan=lambda view, p: (0.5, Respond(p.id, "skip")),
         at={0.5: [Select("move_close:eagle:mouse", ("eagle", "mouse"))]},
     )
-    session = role_session(sup, threshold=0.88)
+    session = role_session(sup, threshold=0.88, decay_per_s=0.0)
     set_energy(session, {"eagle": 0.35})
-    run_for(session, 4.0)
-    set_energy(session, {"eagle": 1.0, "frog": 0.35})
-    session.tick()
-    (first,) = events(session, "proposal")
-    assert first["action"].startswith("move_close:frog:")
-    run_for(session, 9.0 - session.t)  # answered (or left to run, until its move ended)
-    set_energy(session, {"frog": 1.0, "snake": 0.35})
-    run_for(session, 2.0)  # one more chance to propose (the proposal gap is 2 s)
-    later = [p for p in events(session, "proposal") if p["id"] != first["id"]]
+    run_for(session, 1.0)
+    set_energy(session, {"eagle": 1.0})
+    run_for(session, 31.0)  # the last hint is as long ago as it was when it was taught
+    assert not proposed(session)
+    if refuse:
+        set_energy(session, {"frog": 0.35})
+        session.tick()
+        (first,) = events(session, "proposal")
+        assert first["action"].startswith("move_close:frog:")
+        run_for(session, 1.0)  # Not now after 0.5 s
+        set_energy(session, {"frog": 1.0})
+    set_energy(session, {"snake": 0.35})
+    run_for(session, 2.5)  # at least one more chance to propose (the proposal gap is 2 s)
+    later = [
+        p for p in events(session, "proposal") if not p["action"].startswith("move_close:frog")
+    ]
     return session, later
 
 
