@@ -283,7 +283,23 @@ def test_a_not_now_for_one_pair_holds_the_robot_back_for_another_pair_in_that_si
     assert events(session, "robot_waits")
 
 
-def test_the_study_mode_keeps_its_own_not_now() -> None:
-    """``sparc-2019`` teaches +1 for wait on the proposal's own partial state, and nothing else."""
-    assert SPARC_2019.not_now == "wait" and SPARC_ROLES.not_now == "refuse_wait"
-    assert SPARC_ROLES.threshold_bounds == (0.6, 0.97)
+def test_a_marked_not_now_marks_the_refusal_and_a_cancel_teaches_no_wait() -> None:
+    """The marks carry the -1; the lesson to wait rests on wait's own moment, and only *Not now*
+    gives it (a *Cancel* says the action was wrong, not that the robot should keep quiet)."""
+    for response in ("skip", "cancel"):
+        sup = ScriptedSupervisor(
+            plan=lambda view, p, r=response: (0.5, Respond(p.id, r, ("subject_energy",))),
+            at={0.2: [Select("draw_attention:frog", ("frog",))]},
+        )
+        session = role_session(sup)
+        run_for(session, 10.0)
+        refusals = [r for r in events(session, "reward") if r["source"] == response]
+        minus = [r for r in refusals if r["reward"] < 0]
+        waits = [r for r in refusals if r["action"] == "wait"]
+        assert minus and all(r["mask"] == [ROLE_NAMES.index("subject_energy")] for r in minus)
+        if response == "cancel":
+            assert not waits
+        else:
+            assert len(waits) == len(minus)
+            wait_mask = np.flatnonzero(SPACE.default_mask(CATALOGUE.wait)).tolist()
+            assert all(w["mask"] == wait_mask and w["reward"] == 1.0 for w in waits)
