@@ -75,7 +75,7 @@ SPARC_ROLES = LearnerMode(
     ),
     space="roles",
     not_now="refuse_wait",
-    # Role similarities are a mean of squared differences over 5-8 dimensions: proposals the
+    # Role similarities are a mean of squared differences over 5-7 dimensions: proposals the
     # teachers refused sat at a median D of about 0.97, accepted ones at 0.99, so a ceiling of 0.9
     # let the adaptation do nothing once it was reached.
     threshold_bounds=(0.6, 0.97),
