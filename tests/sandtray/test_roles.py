@@ -27,11 +27,16 @@ from tests.sandtray.conftest import ScriptedSupervisor, events, run_for
 SPACE = RoleSpace(CATALOGUE)
 
 
-def role_session(supervisor: Any = None, *, threshold: float = 0.5) -> Session:
+def role_session(
+    supervisor: Any = None, *, threshold: float = 0.5, decay_per_s: float | None = None
+) -> Session:
     learner = PartialStateLearner(len(ROLE_NAMES), len(FAMILIES), threshold=threshold)
+    rules = GameRules(max_duration_s=60.0)
+    if decay_per_s is not None:
+        rules = GameRules(max_duration_s=60.0, decay_per_s=decay_per_s)
     session = Session(
         web=WEB,
-        rules=GameRules(max_duration_s=60.0),
+        rules=rules,
         child=StillChild(),
         learner=learner,
         supervisors=[supervisor] if supervisor is not None else [],
@@ -58,15 +63,17 @@ def keys(actions: Sequence[int]) -> set[str]:
 
 def test_a_hint_taught_for_one_pair_is_proposed_for_another_pair_in_the_same_situation() -> None:
     sup = ScriptedSupervisor(at={0.5: [Select("move_close:eagle:mouse", ("eagle", "mouse"))]})
-    session = role_session(sup, threshold=0.88)
+    # energies hold still: only what the test sets changes
+    session = role_session(sup, threshold=0.88, decay_per_s=0.0)
     set_energy(session, {"eagle": 0.35})
     run_for(session, 1.0)
     (reward,) = events(session, "reward")
     assert reward["source"] == "teacher" and reward["action"] == "move_close:eagle:mouse"
-    run_for(session, 4.0)  # the move runs (3 s); nothing else is in that situation
+    set_energy(session, {"eagle": 1.0})
+    run_for(session, 31.0)  # the move runs (3 s); nothing is in that situation: a fed eagle
     assert not proposed(session)
-    # now the eagle is fed and the frog is as hungry as the eagle was
-    set_energy(session, {"eagle": 1.0, "frog": 0.35})
+    # now the frog is as hungry as the eagle was, and the last hint is as long ago as it was then
+    set_energy(session, {"frog": 0.35})
     session.tick()
     (proposal,) = events(session, "proposal")
     key = ActionKey.parse(proposal["action"])
@@ -119,9 +126,15 @@ def test_not_now_holds_the_robot_back_in_that_situation() -> None:
     run_for(session, 30.0)
     rewards = events(session, "reward")
     assert rewards[0]["source"] == "teacher"
-    skips = [r for r in rewards if r["source"] == "skip"]
-    # as firm as a refusal, for the action proposed (the study's rule taught +1 for wait instead)
+    skips = [r for r in rewards if r["source"] == "skip" and r["action"] != "wait"]
+    waits = [r for r in rewards if r["source"] == "skip" and r["action"] == "wait"]
+    # as firm as a refusal, for the action proposed (the study's rule taught +1 for wait instead),
+    # and a lesson to keep quiet in that moment
     assert skips and all(r["reward"] == -1.0 and r["action"] == "congratulate" for r in skips)
+    assert [w["proposal"] for w in waits] == [s["proposal"] for s in skips]
+    assert all(w["reward"] == 1.0 for w in waits)
+    wait_mask = SPACE.default_mask(CATALOGUE.wait)
+    assert all(w["mask"] == np.flatnonzero(wait_mask).tolist() for w in waits)
     # each Not now is a new instance: the robot is held back where it was said, and tries again
     # only in a situation unlike every refused one
     assert len({r["instance"] for r in skips}) == len(skips) == len(proposed(session))
@@ -231,3 +244,64 @@ def test_a_role_memory_fits_any_food_web() -> None:
     from sandtray.build import sizes as scenario_sizes
 
     assert scenario_sizes(tutorial) == scenario_sizes(default) == (len(ROLE_NAMES), len(FAMILIES))
+
+
+def _refuse_then_offer(refuse: bool) -> tuple[Session, list[dict[str, Any]]]:
+    """A hint taught for eagle -> mouse; then (if ``refuse``) the frog's hint in the same situation
+    is answered Not now; then the snake is as hungry as the frog was: what is offered for it?"""
+    sup = ScriptedSupervisor(
+        plan=lambda view, p: (0.5, Respond(p.id, "skip")),
+        at={0.5: [Select("move_close:eagle:mouse", ("eagle", "mouse"))]},
+    )
+    session = role_session(sup, threshold=0.88, decay_per_s=0.0)
+    set_energy(session, {"eagle": 0.35})
+    run_for(session, 1.0)
+    set_energy(session, {"eagle": 1.0})
+    run_for(session, 31.0)  # the last hint is as long ago as it was when it was taught
+    assert not proposed(session)
+    if refuse:
+        set_energy(session, {"frog": 0.35})
+        session.tick()
+        (first,) = events(session, "proposal")
+        assert first["action"].startswith("move_close:frog:")
+        run_for(session, 1.0)  # Not now after 0.5 s
+        set_energy(session, {"frog": 1.0})
+    set_energy(session, {"snake": 0.35})
+    run_for(session, 2.5)  # at least one more chance to propose (the proposal gap is 2 s)
+    later = [
+        p for p in events(session, "proposal") if not p["action"].startswith("move_close:frog")
+    ]
+    return session, later
+
+
+def test_a_not_now_for_one_pair_holds_the_robot_back_for_another_pair_in_that_situation() -> None:
+    _, offered = _refuse_then_offer(refuse=False)
+    assert [p["action"].split(":")[:2] for p in offered][:1] == [["move_close", "snake"]]
+    session, held = _refuse_then_offer(refuse=True)
+    assert not held
+    (skip,) = [r for r in events(session, "reward") if r["source"] == "skip" and r["reward"] < 0]
+    assert skip["action"].startswith("move_close:frog:")
+    # the memory says "not here" for the family and "wait" for the moment: nothing beats it
+    assert events(session, "robot_waits")
+
+
+def test_a_marked_not_now_marks_the_refusal_and_a_cancel_teaches_no_wait() -> None:
+    """The marks carry the -1; the lesson to wait rests on wait's own moment, and only *Not now*
+    gives it (a *Cancel* says the action was wrong, not that the robot should keep quiet)."""
+    for response in ("skip", "cancel"):
+        sup = ScriptedSupervisor(
+            plan=lambda view, p, r=response: (0.5, Respond(p.id, r, ("subject_energy",))),
+            at={0.2: [Select("draw_attention:frog", ("frog",))]},
+        )
+        session = role_session(sup)
+        run_for(session, 10.0)
+        refusals = [r for r in events(session, "reward") if r["source"] == response]
+        minus = [r for r in refusals if r["reward"] < 0]
+        waits = [r for r in refusals if r["action"] == "wait"]
+        assert minus and all(r["mask"] == [ROLE_NAMES.index("subject_energy")] for r in minus)
+        if response == "cancel":
+            assert not waits
+        else:
+            assert len(waits) == len(minus)
+            wait_mask = np.flatnonzero(SPACE.default_mask(CATALOGUE.wait)).tolist()
+            assert all(w["mask"] == wait_mask and w["reward"] == 1.0 for w in waits)
