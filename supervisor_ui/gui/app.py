@@ -25,7 +25,6 @@ from __future__ import annotations
 import functools
 import itertools
 import math
-import re
 import threading
 import time
 from collections import deque
@@ -43,6 +42,8 @@ from sandtray.supervision import (
     UNDO_WINDOW_S,
     Answers,
     Command,
+    Refusal,
+    Respond,
     Response,
     Seen,
     Select,
@@ -80,7 +81,6 @@ FOV = math.radians(20.0)
 SIGHT_TIMEOUT_S = 5.0
 #: How long a round's start or end stays in the banner under the status (wall seconds).
 COURSE_SHOWN_S = 8.0
-_NOT_ON_SCREEN = re.compile(r"^proposal (\d+) is not on screen")
 P = ParamSpec("P")
 R = TypeVar("R")
 
@@ -317,6 +317,14 @@ class TabletApp(PanelServer[ClientPanel]):
             self._say_too_late(pressed)
         self._submit(out)
 
+    def _refused(self, cmd: Command, refusal: Refusal) -> None:
+        """One of this tablet's commands that the session refused: a press that crossed its
+        proposal's end says so in the bubble, anything else is a notification to the supervisor."""
+        if refusal.code == "not_on_screen" and isinstance(cmd, Respond):
+            self._say_too_late(cmd.proposal)
+        else:
+            self._errors.append((self.supervisor.roles.acting, refusal.message))
+
     def _say_too_late(self, pid: int) -> None:
         """Tell the supervisor, in the bubble, that their press came after proposal ``pid`` ended."""
         tracker = self.supervisor.tracker
@@ -536,6 +544,8 @@ class TabletApp(PanelServer[ClientPanel]):
     def render(self) -> None:
         for ev in self.supervisor.drain_events():
             self._absorb(ev)
+        for cmd, refusal in self.supervisor.drain_refusals():
+            self._refused(cmd, refusal)
         self._submit_expired()
         sup = self.supervisor
         if sup.view is not None and not self.ending.over:
@@ -659,12 +669,6 @@ class TabletApp(PanelServer[ClientPanel]):
                     rest[0], origin, None if dest is None else (float(dest[0]), float(dest[1])),
                     t, float(ev.get("duration", 0.0)),
                 )  # fmt: skip
-        elif kind == "error" and ev.get("source") == "supervisor":
-            late = _NOT_ON_SCREEN.match(str(ev.get("message")))
-            if late is not None:  # a press that crossed the proposal's end: say so in the bubble
-                self._say_too_late(int(late.group(1)))
-            else:
-                self._errors.append((self.supervisor.roles.acting, str(ev.get("message"))))
         elif kind == "undo":
             self.controls.feedback = Feedback(
                 f"Undone: {sentence_of(str(ev.get('action')))}. The robot forgets it."

@@ -15,7 +15,7 @@ from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from sandtray.supervision import Command, SessionView
+from sandtray.supervision import Command, Refusal, SessionView
 from supervisor_ui.gui.controls import ProposalTracker, Roles
 from supervisor_ui.gui.pulse import Pulse
 
@@ -48,6 +48,7 @@ class GuiSupervisor:
         """Set when something urgent happened, so the render thread draws now instead of next frame."""
         self._commands: queue.SimpleQueue[tuple[Command, float]] = queue.SimpleQueue()
         self._events: deque[dict[str, Any]] = deque(maxlen=5000)
+        self._refusals: queue.SimpleQueue[tuple[Command, Refusal]] = queue.SimpleQueue()
         self.delivered: deque[tuple[Command, float, float]] = deque(maxlen=2000)
         """(command, submitted, handed to the session) as ``time.time()``: tap-to-session latency, comparable
         with a browser's ``Date.now()`` on the same machine."""
@@ -99,12 +100,28 @@ class GuiSupervisor:
         self.poll_seconds.append(time.perf_counter() - t0)
         return out
 
+    def refused(self, command: Command, refusal: Refusal) -> None:
+        """The session refused ``command``, one of this tablet's own (session thread): the render
+        thread tells the page (:meth:`drain_refusals`). Others' refused commands (a remote
+        supervisor's, through the API) are theirs to hear of, never this page's."""
+        self._refusals.put((command, refusal))
+        self.wake.set()
+
     # ------------------------------------------------------------------------- for the GUI
     def submit(self, commands: Sequence[Command] | Command) -> None:
         """Queue commands for the next tick (thread-safe; what every GUI callback ends with)."""
         now = time.time()
         for cmd in commands if isinstance(commands, Sequence) else (commands,):
             self._commands.put((cmd, now))
+
+    def drain_refusals(self) -> list[tuple[Command, Refusal]]:
+        """This tablet's commands the session refused since the last call (render thread only)."""
+        out: list[tuple[Command, Refusal]] = []
+        while True:
+            try:
+                out.append(self._refusals.get_nowait())
+            except queue.Empty:
+                return out
 
     def drain_events(self) -> list[dict[str, Any]]:
         """The events observed since the last call (render thread only)."""

@@ -3,20 +3,24 @@ a free port, no browser), and :class:`PlotStats` against :func:`sandtray.metrics
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+from partial_state import PartialStateLearner
 from sandtray.cli.wiring import build_session
 from sandtray.eventlog import EventLog
 from sandtray.foodweb import study_food_web
+from sandtray.game import GameRules
 from sandtray.metrics import is_intervention, summarise
-from sandtray.supervision import Command
+from sandtray.session import Session, SessionConfig
+from sandtray.supervision import Command, Refusal, Respond, SessionView
 from scenarios.schema import RoundsConfig, Scenario
 from supervisor_ui.gui import GuiSupervisor, TabletApp
 from supervisor_ui.gui.plot_stats import PLOT_EVERY_S, PlotStats
+from tests.doubles import CATALOGUE, FEATURES, WEB, StillChild
 
 
 @pytest.fixture
@@ -105,3 +109,53 @@ def test_acceptance_is_over_the_last_ten_decided_and_interventions_over_the_last
     assert per_min == pytest.approx(11 / (5.0 / 60.0))  # ten cancels and a command in 5 s
     stats.advance(70.0)  # a quiet board: the minute slides past them
     assert stats.points[-1][2] == 0.0 and stats.points[-1][1] == 1.0
+
+
+class _Remote:
+    """A second supervisor beside the tablet (as the API's hub is for a remote one): it sends
+    what ``sent`` holds and hears of its own refused commands."""
+
+    attending = True
+
+    def __init__(self) -> None:
+        self.sent: list[Command] = []
+        self.refusals: list[Refusal] = []
+
+    def observe(self, event: Mapping[str, Any]) -> None:
+        pass
+
+    def poll(self, view: SessionView) -> Sequence[Command]:
+        out, self.sent = self.sent, []
+        return out
+
+    def refused(self, command: Command, refusal: Refusal) -> None:
+        self.refusals.append(refusal)
+
+
+def test_a_late_press_is_too_late_only_on_the_page_that_pressed(tmp_path: Path) -> None:
+    sup, remote = GuiSupervisor(), _Remote()
+    log = EventLog(tmp_path / "events.jsonl")
+    learner = PartialStateLearner(len(FEATURES), len(CATALOGUE))
+    session = Session(web=WEB, rules=GameRules(), child=StillChild(), learner=learner,
+                      supervisors=[sup, remote], config=SessionConfig(rounds=1), seed=3, log=log)  # fmt: skip
+    app = TabletApp(WEB, supervisor=sup, port=0)
+    try:
+        session.start()
+        remote.sent = [Respond(4, "cancel")]  # no proposal on screen: refused as late
+        session.tick()
+        app.render()
+        assert [r.code for r in remote.refusals] == ["not_on_screen"]
+        assert sup.tracker.outcome is None  # someone else's press: nothing on this page
+        sup.submit(Respond(7, "do_it"))
+        session.tick()
+        app.render()
+        outcome = sup.tracker.outcome
+        assert outcome is not None and outcome.text.startswith("Too late")
+        assert len(remote.refusals) == 1
+        assert [e["message"] for e in log.events if e["type"] == "error"] == [
+            "proposal 4 is not on screen (current: none)",
+            "proposal 7 is not on screen (current: none)",
+        ]
+    finally:
+        app.stop()
+        log.close()
