@@ -594,11 +594,19 @@ class TabletApp(PanelServer[ClientPanel]):
                 continue
 
     def _course_html(self) -> str:
-        now = time.monotonic()
+        """The round and session banners above the proposal card. One outlives its
+        :data:`COURSE_SHOWN_S` while a proposal is on screen: its going would move the live answer
+        buttons under the supervisor's finger."""
+        if self.supervisor.tracker.current is None:
+            now = time.monotonic()
+            shown = [
+                c for c in self._course
+                if now <= c[3] or (self.ending.over and c[0] == "Session over")
+            ]  # fmt: skip
+            self._course.clear()
+            self._course.extend(shown)
         return "".join(
-            panels.course_html(title, text, colour)
-            for title, text, colour, until in list(self._course)
-            if now <= until or (self.ending.over and title == "Session over")
+            panels.course_html(title, text, colour) for title, text, colour, _ in self._course
         )
 
     def _undoable(self) -> str | None:

@@ -288,9 +288,11 @@ class ClientPanel:
         p.set(self.take_over, "visible", not acting)
         p.set(self.status, "content", f.status)
         p.set(self.bubble, "content", f.bubble)
-        p.set(self.undo, "visible", acting and f.undo is not None)
-        if f.undo is not None:
-            p.set(self.undo, "label", f"Undo: {f.undo}")
+        # always in its place, disabled while there is nothing to undo: its coming and going would
+        # move the answer buttons under the supervisor's finger while they are live
+        p.set(self.undo, "visible", acting)
+        p.set(self.undo, "disabled", f.undo is None)
+        p.set(self.undo, "label", "Undo" if f.undo is None else f"Undo: {f.undo}")
         if f.proposal_id != self.answers_pid:
             self._renew_answers(f.proposal_id)
         for b in (self.cancel, self.skip, self.do_it, self.remove):

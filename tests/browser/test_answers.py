@@ -7,8 +7,10 @@ from typing import Any
 
 import pytest
 
+from sandtray.supervision import Control
+from supervisor_ui.gui import app as app_module
 from supervisor_ui.gui.client_panel import ClientPanel
-from tests.browser.conftest import TIMEOUT_S, Tablet, wait_until
+from tests.browser.conftest import TIMEOUT_S, VIEWPORTS, Tablet, wait_until
 
 
 def _shown(t: Tablet, page: Any, index: int = 0) -> dict[str, Any]:
@@ -89,4 +91,43 @@ def test_a_proposal_counts_down_only_once_the_page_shows_it(make_tablet: Any, br
                          what="the page to show it")[0]  # fmt: skip
     run = wait_until(lambda: t.events("execute", proposal=first["id"]), what="it to run")[0]
     assert run["t"] >= started["t"] + 1.0 - 1e-9
+    assert t.errors == []
+
+
+def _at(page: Any, name: str = "Cancel") -> tuple[int, int]:
+    box = page.get_by_role("button", name=name, exact=True).bounding_box()
+    assert box is not None
+    return round(box["x"]), round(box["y"])
+
+
+@pytest.mark.parametrize("name", ["portrait", "landscape"])
+def test_the_answer_buttons_stay_put_while_they_are_live(
+    make_tablet: Any, browser: Any, monkeypatch: pytest.MonkeyPatch, name: str
+) -> None:
+    monkeypatch.setattr(app_module, "COURSE_SHOWN_S", 1.0)
+    t = make_tablet(window_s=None, rounds=2, proposal_gap_s=0.5)  # proposals stay on screen
+    page = t.open(browser, context=VIEWPORTS[name])
+    _shown(t, page)
+    t.session.submit(Control("next_round"))  # its end and the next start are told above the card
+    page.locator(".st-course", has_text="Round 2 of 2 starts").wait_for(timeout=TIMEOUT_S * 1000)
+    second = wait_until(lambda: [e for e in t.events("proposal") if e["round"] == 2],
+                        what="a proposal in round 2")[0]  # fmt: skip
+    page.locator(f'.st-bubble[data-pid="{second["id"]}"]').wait_for(timeout=TIMEOUT_S * 1000)
+    at = _at(page)
+    page.wait_for_timeout(2000)  # the banners' time is over while the proposal is live
+    assert _at(page) == at
+    # a command: it can be undone for a while, and the next proposal comes meanwhile
+    t.tap_item(page, "frog", lambda: t.events("selecting", active=True), "composing to start")
+    t.tap_item(page, "fly", lambda: t.events("reward", source="teacher"), "the teacher's move")
+    undo = page.get_by_role("button", name="Undo: Move the frog close to the fly")
+    undo.wait_for(timeout=TIMEOUT_S * 1000)
+    third = wait_until(lambda: [e for e in t.events("proposal") if e["id"] > second["id"]],
+                       what="the next proposal")[0]  # fmt: skip
+    page.locator(f'.st-bubble[data-pid="{third["id"]}"]').wait_for(timeout=TIMEOUT_S * 1000)
+    assert undo.is_enabled()  # it came while the command could still be undone
+    at = _at(page)
+    undo.wait_for(state="hidden", timeout=TIMEOUT_S * 1000)  # the undo's time is over
+    page.wait_for_timeout(300)
+    assert _at(page) == at  # nothing moved
+    assert not t.events("response", proposal=third["id"])
     assert t.errors == []
