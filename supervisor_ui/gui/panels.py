@@ -41,7 +41,11 @@ CSS = """
 .st-log{font-family:ui-monospace,monospace;font-size:12px;line-height:1.35;margin:0 8px;max-height:430px;
   overflow-y:auto}
 .st-log div{border-bottom:1px solid #f1f3f5;padding:1px 0}
+.uplot-container{contain:inline-size;overflow:hidden}
 """
+"""The panel's look. The last rule keeps a plot as wide as its panel: a uPlot takes its container's
+width, and the container grew with the plot in it, so the plots widened the panel with every update
+and pushed the proposal card and its buttons off the right of the screen."""
 
 
 #: Every touch target at least 44 px (viser's defaults are 24-30 px), and the collapse wrapper of

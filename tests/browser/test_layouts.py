@@ -24,12 +24,22 @@ SCROLL_DOWN_JS = """() => { for (const v of document.querySelectorAll('.mantine-
   v.scrollTop = v.scrollHeight; }"""
 
 
-def _card_on_screen(page: Any, height: int) -> None:
+def _on_screen(box: dict[str, float] | None, width: int, height: int) -> bool:
+    return (
+        box is not None
+        and box["x"] >= 0
+        and box["x"] + box["width"] <= width
+        and box["y"] >= 0
+        and box["y"] + box["height"] <= height
+    )
+
+
+def _card_on_screen(page: Any, width: int, height: int) -> None:
     for name in ("Cancel", "Not now", "Do it"):
         box = page.get_by_role("button", name=name, exact=True).bounding_box()
-        assert box is not None and box["y"] >= 0 and box["y"] + box["height"] <= height, name
+        assert _on_screen(box, width, height), (name, box)
     box = page.locator(".st-bubble").first.bounding_box()
-    assert box is not None and box["y"] >= 0 and box["y"] + box["height"] <= height
+    assert _on_screen(box, width, height), box
 
 
 @pytest.mark.parametrize("name", list(VIEWPORTS))
@@ -65,7 +75,7 @@ def test_every_layout(make_tablet: Any, browser: Any, name: str) -> None:
         assert small == [], f"{name}, {tab} tab: targets under {MIN_PX} px: {small}"
         page.evaluate(SCROLL_DOWN_JS)
         page.wait_for_timeout(200)
-        _card_on_screen(page, height)
+        _card_on_screen(page, width, height)
     assert t.errors == []
 
 
@@ -76,11 +86,13 @@ def test_both_plots_on_a_768_px_screen_in_session_minutes(make_tablet: Any, brow
     page.get_by_role("tab", name="Plots").click(timeout=MS)
     page.locator(".uplot").nth(1).wait_for(timeout=MS)
     page.evaluate(SCROLL_DOWN_JS)
+    shown = len(t.app.plots.points)
+    wait_until(lambda: len(t.app.plots.points) >= shown + 2, what="the plots to be updated twice")
     page.wait_for_timeout(300)
-    for k in range(2):
+    for k in range(2):  # as wide as the panel however often they are updated
         box = page.locator(".uplot").nth(k).bounding_box()
-        assert box is not None and box["y"] >= 0 and box["y"] + box["height"] <= 768, k
-    _card_on_screen(page, 768)
+        assert _on_screen(box, 1024, 768), (k, box)
+    _card_on_screen(page, 1024, 768)
     panel = t.app._panels[t.client_of(page)]
     for plot in (panel.acceptance, panel.interventions):
         assert plot.scales is not None and plot.scales["x"]["time"] is False  # minutes, not dates
