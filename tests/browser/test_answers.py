@@ -131,3 +131,19 @@ def test_the_answer_buttons_stay_put_while_they_are_live(
     assert _at(page) == at  # nothing moved
     assert not t.events("response", proposal=third["id"])
     assert t.errors == []
+
+
+@pytest.mark.parametrize("name", ["portrait", "landscape"])
+def test_the_card_keeps_its_height_from_idle_to_a_proposal(
+    make_tablet: Any, browser: Any, name: str
+) -> None:
+    """A sentence that wraps must not push the answer buttons down: a tap aimed at Cancel as a
+    proposal appears lands on Cancel, not on the button below it."""
+    t = make_tablet(window_s=None)
+    page = t.open(browser, context=VIEWPORTS[name])
+    card = page.locator(".st-bubble").first
+    idle = wait_until(card.bounding_box, what="the idle card on screen")
+    _shown(t, page)
+    shown = wait_until(card.bounding_box, what="the proposal's card on screen")
+    assert (shown["y"], shown["height"]) == (idle["y"], idle["height"])
+    assert t.errors == []
