@@ -32,8 +32,10 @@ NotNow = Literal["wait", "refuse", "refuse_wait"]
 #: When the robot alone may propose again after one of its own actions. ``immediate``: as soon as the
 #: proposal gap allows (the robot then acts faster than it ever did under supervision, where each
 #: proposal first waited ``window_s`` for an answer); ``supervised``: only ``window_s`` after its
-#: action ended, the rhythm its teacher let it keep.
-AloneRhythm = Literal["immediate", "supervised"]
+#: action ended, the rhythm its teacher let it keep; ``supervised_no_repeat``: that, and the family
+#: of its last action again only a proposal gap later still, the time a refused proposal cost under
+#: supervision (alone nothing refuses). Measured, not the default: see docs/learner.md.
+AloneRhythm = Literal["immediate", "supervised", "supervised_no_repeat"]
 
 
 @dataclass(frozen=True)

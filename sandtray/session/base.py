@@ -79,6 +79,8 @@ class SessionBase:
     _selecting: bool
     _last_proposal_t: float
     _alone_next_t: float
+    _alone_repeat: tuple[str, float] | None
+    """Alone: the family of the robot's last action, and when it may do that family again."""
     _next_proposal_id: int
     _state: np.ndarray | None
     _deeds: list[RobotDeed]
@@ -173,6 +175,7 @@ class SessionBase:
         self.child.start_round(index)
         self._last_proposal_t = -np.inf
         self._alone_next_t = -np.inf
+        self._alone_repeat = None
         self._last_child_touch = None
         self._emit("round_start", game=self.game.snapshot())
         if self._selecting:

@@ -102,6 +102,7 @@ class Session(Controls):
         self._selecting = False
         self._last_proposal_t = -np.inf
         self._alone_next_t = -np.inf
+        self._alone_repeat = None
         self._next_proposal_id = 1
         self._state = None
         self._deeds = []

@@ -68,7 +68,7 @@ class Proposals(RobotExecution):
             return
         action, state, proposal = choice.action, choice.state, choice.proposal
         self._last_proposal_t = self.t
-        if action.kind == "wait":
+        if action.kind == "wait" or self._too_soon_alone(action):
             self._emit("robot_waits", similarity=proposal.similarity)
             return
         destination = self._destination(action)
@@ -123,6 +123,17 @@ class Proposals(RobotExecution):
             awaits_sight=awaits_sight,
         )
         self._pending = _Pending(shown, action, state.copy(), proposal.mask.copy())
+
+    def _too_soon_alone(self, action: RobotAction) -> bool:
+        """Alone, the family of the robot's last action before its repeat gap ran out: the robot
+        keeps quiet (the mode's ``supervised_no_repeat`` rhythm)."""
+        again = self._alone_repeat
+        return (
+            self.condition == "autonomous"
+            and again is not None
+            and again[0] == action.kind
+            and self.t < again[1] - 1e-9
+        )
 
     def _check_deadline(self) -> None:
         p = self._pending

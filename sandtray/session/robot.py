@@ -51,9 +51,13 @@ class RobotExecution(SessionBase):
             destination=None if destination is None else list(destination),
         )
         self.context.robot_acted(action.action_type, self.t)
-        if source == "autonomous" and self.config.mode.alone_rhythm == "supervised":
+        rhythm = self.config.mode.alone_rhythm
+        if source == "autonomous" and rhythm != "immediate":
             # alone, keep the rhythm of supervision: an answer window after each action
             self._alone_next_t = round(self.t + action.duration_s + (self.window_s or 0.0), 9)
+            if rhythm == "supervised_no_repeat":  # and the proposal gap a refusal cost
+                again = round(self._alone_next_t + self.config.proposal_gap_s, 9)
+                self._alone_repeat = (action.kind, again)
         self._state = None
         self._deeds.append(RobotDeed(action.kind, action.subject, action.target, self.t))
         self._running = _Running(action, source, round(self.t + action.duration_s, 9), destination)

@@ -3,6 +3,7 @@ candidates are only bindings the food web makes sensible, and Not now holds the 
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from collections.abc import Sequence
 from typing import Any
@@ -188,8 +189,12 @@ def test_every_family_has_a_small_default_mask(family: str) -> None:
     assert np.array_equal(SPACE.mask_for(action, ()), mask)
 
 
-@pytest.mark.parametrize(("mode", "gap"), [(SPARC_ROLES, 2.0 + 2.0), (SPARC_2019, 2.0)])
-def test_alone_the_robot_keeps_the_rhythm_its_mode_says(mode: LearnerMode, gap: float) -> None:
+NO_REPEAT = dataclasses.replace(SPARC_ROLES, alone_rhythm="supervised_no_repeat")
+
+
+def alone_session(mode: LearnerMode, taught: Sequence[str]) -> Session:
+    """The robot alone (a still child, 60 s) on a memory holding +1 for each of ``taught`` in the
+    first moment, on their default masks."""
     learner = PartialStateLearner(*sizes(mode, FEATURES, CATALOGUE), threshold=0.5)
     session = Session(
         web=WEB,
@@ -201,17 +206,69 @@ def test_alone_the_robot_keeps_the_rhythm_its_mode_says(mode: LearnerMode, gap: 
         seed=0,
     )
     session.start()
-    action = CATALOGUE.get("encourage")  # a 2 s action
+    view = session.perspective
+    for key in taught:
+        action = CATALOGUE.get(key)
+        state = view.state_of(action, session.state())
+        learner.add(view.learner_action(action), state, view.mask_for(action, ()), 1.0)
+    learner.adapt_threshold = False
+    return session
+
+
+@pytest.mark.parametrize(
+    ("mode", "gap"),
+    [(NO_REPEAT, 2.0 + 2.0 + 2.0), (SPARC_ROLES, 2.0 + 2.0), (SPARC_2019, 2.0)],
+)
+def test_alone_the_robot_keeps_the_rhythm_its_mode_says(mode: LearnerMode, gap: float) -> None:
+    session = alone_session(mode, ["encourage"])  # a 2 s action
+    run_for(session, 14.0)
+    starts = [e["t"] for e in events(session, "execute")]
+    assert len(starts) >= 2
+    # the next action starts no sooner than its duration plus the answer window (roles) and, for
+    # the same family again, the proposal gap a refusal cost (no repeat); or the proposal gap
+    # (the study's configuration, where the robot alone acts as fast as it may)
+    assert min(b - a for a, b in itertools.pairwise(starts)) == pytest.approx(gap)
+    if mode is NO_REPEAT:  # what held it back is in the log
+        waits = [e["t"] for e in events(session, "robot_waits")]
+        assert any(starts[0] < w < starts[1] for w in waits)
+
+
+def test_alone_another_family_may_follow_after_the_answer_window_only() -> None:
+    session = alone_session(NO_REPEAT, ["encourage", "remind_rules"])
+    run_for(session, 40.0)
+    done = [(e["t"], ActionKey.parse(e["action"]).kind) for e in events(session, "execute")]
+    assert {kind for _, kind in done} == {"encourage", "remind_rules"}
+    pairs = list(itertools.pairwise(done))
+    same = [b[0] - a[0] for a, b in pairs if a[1] == b[1]]
+    other = [b[0] - a[0] for a, b in pairs if a[1] != b[1]]
+    assert other and min(other) == pytest.approx(2.0 + 2.0)  # a 2 s action, then the window
+    assert all(gap >= 6.0 - 1e-6 for gap in same)
+
+
+def test_under_supervision_the_same_family_may_be_proposed_again_at_once() -> None:
+    learner = PartialStateLearner(*sizes(NO_REPEAT, FEATURES, CATALOGUE), threshold=0.5)
+    session = Session(
+        web=WEB,
+        rules=GameRules(max_duration_s=60.0),
+        child=StillChild(),
+        learner=learner,
+        supervisors=[ScriptedSupervisor()],
+        config=SessionConfig(rounds=1, mode=NO_REPEAT, condition="supervised"),
+        seed=0,
+    )
+    session.start()
+    action = CATALOGUE.get("encourage")
     view = session.perspective
     state = view.state_of(action, session.state())
     learner.add(view.learner_action(action), state, view.mask_for(action, ()), 1.0)
     learner.adapt_threshold = False
     run_for(session, 12.0)
     starts = [e["t"] for e in events(session, "execute")]
+    # each proposal waits the 2 s window, runs 2 s, and the next one comes at once: the teacher,
+    # not the rhythm, holds the robot back under supervision
     assert len(starts) >= 2
-    # the next action starts no sooner than its duration plus the answer window (roles), or the
-    # proposal gap (the study's configuration, where the robot alone acts as fast as it may)
-    assert min(b - a for a, b in itertools.pairwise(starts)) == pytest.approx(gap)
+    assert min(b - a for a, b in itertools.pairwise(starts)) == pytest.approx(2.0 + 2.0)
+    assert not events(session, "robot_waits")
 
 
 def test_a_role_mode_session_resumes_with_its_memory_and_context(tmp_path) -> None:
