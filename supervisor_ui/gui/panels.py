@@ -27,7 +27,7 @@ CSS = """
 .st-status{display:flex;flex-wrap:wrap;gap:4px 12px;font-size:14px;margin:0 8px 6px;color:#343a40}
 .st-status b{font-size:16px}.st-paused{background:#e03131;color:#fff;border-radius:6px;padding:0 6px}
 .st-bubble{border:3px solid #ff8c00;border-radius:14px;padding:10px 12px;margin:0 6px 8px;background:#fffaf0;
-  height:186px;overflow:hidden;box-sizing:border-box}
+  height:186px;overflow:hidden;box-sizing:border-box;contain:inline-size}
 .st-bubble.idle{border-color:#ced4da;background:#f8f9fa;color:#868e96}
 .st-sentence{font-size:24px;line-height:1.2;font-weight:800;color:#212529;display:-webkit-box;
   -webkit-line-clamp:2;-webkit-box-orient:vertical;overflow:hidden}
