@@ -27,12 +27,13 @@ CSS = """
 .st-status{display:flex;flex-wrap:wrap;gap:4px 12px;font-size:14px;margin:0 8px 6px;color:#343a40}
 .st-status b{font-size:16px}.st-paused{background:#e03131;color:#fff;border-radius:6px;padding:0 6px}
 .st-bubble{border:3px solid #ff8c00;border-radius:14px;padding:10px 12px;margin:0 6px 8px;background:#fffaf0;
-  height:186px;overflow:hidden;box-sizing:border-box;contain:inline-size}
+  height:196px;overflow:hidden;box-sizing:border-box;contain:inline-size}
 .st-bubble.idle{border-color:#ced4da;background:#f8f9fa;color:#868e96}
 .st-sentence{font-size:24px;line-height:1.2;font-weight:800;color:#212529;display:-webkit-box;
   -webkit-line-clamp:2;-webkit-box-orient:vertical;overflow:hidden}
 .st-bubble.idle .st-sentence{font-size:18px;font-weight:600;color:#868e96}
-.st-meta{font-size:13px;color:#495057;margin-top:4px;white-space:nowrap;overflow:hidden;text-overflow:ellipsis}
+.st-meta{font-size:13px;line-height:1.25;color:#495057;margin-top:4px;display:-webkit-box;
+  -webkit-line-clamp:2;-webkit-box-orient:vertical;overflow:hidden}
 .st-bar{height:14px;background:#e9ecef;border-radius:7px;margin-top:8px;overflow:hidden}
 .st-fill{height:100%;background:#ff8c00;border-radius:7px}
 .st-when{font-size:13px;color:#495057;margin-top:3px}
