@@ -20,7 +20,7 @@ from sandtray.modes import SPARC_2019, SPARC_ROLES, LearnerMode
 from sandtray.perspective import sizes
 from sandtray.roles import FAMILIES, ROLE_NAMES, RoleSpace
 from sandtray.session import Session, SessionConfig
-from sandtray.supervision import Respond, Select
+from sandtray.supervision import Condition, Respond, Select
 from scenarios.catalog import load_scenario
 from tests.doubles import CATALOGUE, FEATURES, WEB, StillChild
 from tests.sandtray.conftest import ScriptedSupervisor, events, run_for
@@ -192,9 +192,11 @@ def test_every_family_has_a_small_default_mask(family: str) -> None:
 NO_REPEAT = dataclasses.replace(SPARC_ROLES, alone_rhythm="supervised_no_repeat")
 
 
-def alone_session(mode: LearnerMode, taught: Sequence[str]) -> Session:
-    """The robot alone (a still child, 60 s) on a memory holding +1 for each of ``taught`` in the
-    first moment, on their default masks."""
+def alone_session(
+    mode: LearnerMode, taught: Sequence[str], condition: Condition = "autonomous"
+) -> Session:
+    """The robot alone (a still child, 60 s; or under ``condition``) on a memory holding +1 for
+    each of ``taught`` in the first moment, on their default masks."""
     learner = PartialStateLearner(*sizes(mode, FEATURES, CATALOGUE), threshold=0.5)
     session = Session(
         web=WEB,
@@ -202,7 +204,7 @@ def alone_session(mode: LearnerMode, taught: Sequence[str]) -> Session:
         child=StillChild(),
         learner=learner,
         supervisors=[ScriptedSupervisor()],
-        config=SessionConfig(rounds=1, mode=mode, condition="autonomous"),
+        config=SessionConfig(rounds=1, mode=mode, condition=condition),
         seed=0,
     )
     session.start()
@@ -246,22 +248,7 @@ def test_alone_another_family_may_follow_after_the_answer_window_only() -> None:
 
 
 def test_under_supervision_the_same_family_may_be_proposed_again_at_once() -> None:
-    learner = PartialStateLearner(*sizes(NO_REPEAT, FEATURES, CATALOGUE), threshold=0.5)
-    session = Session(
-        web=WEB,
-        rules=GameRules(max_duration_s=60.0),
-        child=StillChild(),
-        learner=learner,
-        supervisors=[ScriptedSupervisor()],
-        config=SessionConfig(rounds=1, mode=NO_REPEAT, condition="supervised"),
-        seed=0,
-    )
-    session.start()
-    action = CATALOGUE.get("encourage")
-    view = session.perspective
-    state = view.state_of(action, session.state())
-    learner.add(view.learner_action(action), state, view.mask_for(action, ()), 1.0)
-    learner.adapt_threshold = False
+    session = alone_session(NO_REPEAT, ["encourage"], condition="supervised")
     run_for(session, 12.0)
     starts = [e["t"] for e in events(session, "execute")]
     # each proposal waits the 2 s window, runs 2 s, and the next one comes at once: the teacher,
