@@ -13,7 +13,7 @@ right way up with no orbit singularity.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -213,6 +213,7 @@ class _Item:
     subject_ring: viser.MeshHandle
     bar_bg: viser.MeshHandle | None = None
     bar: viser.MeshHandle | None = None
+    font_scale: float = 0.95
 
 
 ItemTap = Callable[[int, str, "tuple[float, float] | None"], None]
@@ -260,6 +261,13 @@ class Board:
             self.items[spec.name] = self._add_item(
                 spec.name, spec.kind, spec.species, spec.radius, spec.home
             )
+
+        # tags are placed animals first (they carry the energy bars), then plants, in web order
+        self._order = [i.name for i in web.items if i.kind == "animal"] + [
+            i.name for i in web.items if i.kind != "animal"
+        ]
+        self._tags_key: object = None
+        self._tags_at: dict[str, tuple[float, float]] = {}
 
         gz = GAZE_POSITION
         self.gaze_frame = scene.add_frame("/gaze", show_axes=False, position=(gz[0], gz[1], 0.0))
@@ -372,15 +380,17 @@ class Board:
                 parts.append((h, c))
                 clickable.append(h)
         label_text = name if kind == "animal" else name.split("-")[0]
+        font_scale = 0.95 if kind == "animal" else 0.75
         label = scene.add_label(
             f"/items/{name}/label", label_text, position=(0, -r - 0.004, _Z_BAR), anchor="top-center",
-            font_screen_scale=0.95 if kind == "animal" else 0.75,
+            font_screen_scale=font_scale,
         )  # fmt: skip
         item = _Item(
             name, kind, r, colour, frame, parts, label,
             proposal_ring=self._ring_node(f"/items/{name}/proposal", r + 0.006, r + 0.013, PROPOSAL_RING),
             feature_ring=self._ring_node(f"/items/{name}/feature", r + 0.015, r + 0.021, FEATURE_RING),
             subject_ring=self._ring_node(f"/items/{name}/subject", r + 0.015, r + 0.027, SUBJECT_RING),
+            font_scale=font_scale,
         )  # fmt: skip
         if kind == "animal":
             bg = trimesh.creation.box(extents=(1.0, 1.0, 0.001))
@@ -422,31 +432,34 @@ class Board:
     def update(self, s: BoardState) -> None:
         """Bring the scene up to date with ``s``, sending only what changed."""
         p = self.push
-        above = label_above(s.positions, {n: it.radius for n, it in self.items.items()})
+        tags, sizes = self._tags(s)
         for name, it in self.items.items():
             pos = s.positions.get(name)
             if pos is not None:
                 p.set(it.frame, "position", (round(pos[0], 4), round(pos[1], 4), 0.0))
-            up = name in above  # in a cluster: the label above the disc, the energy bar below
-            p.set(it.label, "position", (0.0, (it.radius + 0.004) * (1 if up else -1), _Z_BAR))
-            p.set(it.label, "anchor", "bottom-center" if up else "top-center")
             alive = name in s.alive
+            text = self._label_text(it, alive)
+            h = sizes[name][1]
+            dx, dy = tags.get(name, (0.0, -(it.radius + TAG_GAP + h / 2)))
+            top = dy + h / 2
+            # the bar on the tag's side nearer the disc: under a name above, over a name below
+            bar_y = dy - h / 2 + BAR_H / 2 if dy > 0 else top - BAR_H / 2
+            label_top = top if dy > 0 or it.bar is None else top - BAR_H - BAR_GAP
+            p.set(it.label, "position", (round(dx, 4), round(label_top, 4), _Z_BAR))
+            p.set(it.label, "anchor", "top-center")
             for handle, colour in it.parts:
                 p.set(handle, "color", colour if alive else DEAD)
-            if it.kind == "animal":
-                p.set(it.label, "text", name if alive else f"{name} (dead)")
+            p.set(it.label, "text", text)
             if it.bar is not None and it.bar_bg is not None:
                 e = max(0.0, min(1.0, s.energies.get(name, 0.0)))
                 w = 2 * it.radius
                 e_shown = round(e, 2)
                 p.set(it.bar, "visible", alive and e_shown > 0)
                 p.set(it.bar_bg, "visible", alive)
-                bar_y = (it.radius + 0.009) * (-1 if up else 1)
-                p.set(it.bar_bg, "position", (0.0, bar_y, _Z_BAR))
+                p.set(it.bar_bg, "position", (round(dx, 4), round(bar_y, 4), _Z_BAR))
                 p.set(it.bar, "scale", (max(w * e_shown, 1e-4), 0.006, 1.0))
-                p.set(
-                    it.bar, "position", (round(-w / 2 + w * e_shown / 2, 4), bar_y, _Z_BAR + 0.001)
-                )
+                bar_x = round(dx - w / 2 + w * e_shown / 2, 4)
+                p.set(it.bar, "position", (bar_x, round(bar_y, 4), _Z_BAR + 0.001))
                 p.set(it.bar, "color", energy_colour(e_shown))
             p.set(it.proposal_ring, "visible", name in s.proposal_items)
             p.set(it.subject_ring, "visible", name == s.subject)
@@ -459,6 +472,32 @@ class Board:
         p.set(self.gaze_pupil, "position", (dx, dy, _Z_BAR))
         self._update_proposal(s)
         self._update_marks(s)
+
+    @staticmethod
+    def _label_text(it: _Item, alive: bool) -> str:
+        if it.kind != "animal":
+            return it.name.split("-")[0]
+        return it.name if alive else f"{it.name} (dead)"
+
+    def _tags(
+        self, s: BoardState
+    ) -> tuple[dict[str, tuple[float, float]], dict[str, tuple[float, float]]]:
+        """Where every tag goes (:func:`place_tags`, recomputed only when the board changed) and
+        each tag's size."""
+        sizes = {
+            n: tag_size(
+                self._label_text(it, n in s.alive),
+                it.font_scale,
+                2 * it.radius if it.bar is not None else 0.0,
+            )
+            for n, it in self.items.items()
+        }
+        positions = {n: (round(x, 4), round(y, 4)) for n, (x, y) in s.positions.items()}
+        key = (tuple(sorted(positions.items())), tuple(sorted(sizes.items())))
+        if key != self._tags_key:
+            radii = {n: it.radius for n, it in self.items.items()}
+            self._tags_key, self._tags_at = key, place_tags(positions, radii, sizes, self._order)
+        return self._tags_at, sizes
 
     def _update_proposal(self, s: BoardState) -> None:
         p = self.push
@@ -545,30 +584,125 @@ def board_point(
     return origin[0] + t * direction[0], origin[1] + t * direction[1]
 
 
-#: The board area a label takes under its item (half width, height), in board units.
-LABEL_HALF_W, LABEL_H = 0.045, 0.03
+#: The board area a name takes at font_screen_scale 1.0 (least half width, height, width per
+#: character), in board units, measured with some margin on a 1180x820 tablet (board 757 px
+#: wide), where a name takes the most of the board of the layouts in use.
+LABEL_HALF_W, LABEL_H, LABEL_CHAR_W = 0.02, 0.02, 0.009
+#: Height of an energy bar, the gap between it and its name, the gap between a disc and its tag.
+BAR_H, BAR_GAP, TAG_GAP = 0.008, 0.002, 0.004
+#: How much further out each further ring of candidate places lies, and how many rings there are.
+TAG_FURTHER, TAG_RINGS = 0.02, 5
+
+#: Candidate directions (angles from +x), tried in this order: below, above, right, left, the four
+#: corners, then the eight directions between those.
+_ANGLES = tuple(
+    math.radians(a)
+    for a in (270, 90, 0, 180, 315, 225, 45, 135, *(22.5 + 45 * k for k in range(8)))
+)
+_DIRECTIONS = tuple((math.cos(a), math.sin(a)) for a in _ANGLES)
 
 
-def label_above(
-    positions: Mapping[str, tuple[float, float]], radii: Mapping[str, float]
-) -> set[str]:
-    """The items whose label goes above their disc: those with another item where the label would
-    be (just below them), when the space above is free. In a cluster the names then stay legible
-    instead of printing over each other ("mofrog")."""
+def tag_size(text: str, font_scale: float, bar_width: float) -> tuple[float, float]:
+    """(width, height) of an item's tag: its name and, for an animal (``bar_width`` > 0), the
+    energy bar just beside it."""
+    w = max(2 * LABEL_HALF_W * font_scale, len(text) * LABEL_CHAR_W * font_scale, bar_width)
+    h = LABEL_H * font_scale + (BAR_H + BAR_GAP if bar_width > 0 else 0.0)
+    return w, h
 
-    def blocked(name: str, below: bool) -> bool:
+
+def _candidates(r: float, w: float, h: float) -> list[tuple[float, float]]:
+    """Tag centres around a disc of radius ``r``: in each direction, the box whose edge point in that
+    direction's opposite touches the circle ``r + gap`` (a box may still clip its own disc between
+    the axes; :func:`place_tags` counts that as an overlap)."""
+    out = []
+    for k in range(TAG_RINGS):
+        d = r + TAG_GAP + k * TAG_FURTHER
+        for ux, uy in _DIRECTIONS:
+            m = max(abs(ux), abs(uy))  # (ux, uy) / m: the box's edge point in that direction
+            out.append((ux * d + ux / m * w / 2, uy * d + uy / m * h / 2))
+    return out
+
+
+def _disc_overlap(
+    cx: float, cy: float, hw: float, hh: float, x: float, y: float, r: float
+) -> float:
+    """How far a disc reaches into a box (0: not at all), a cheap stand-in for the shared area."""
+    nx, ny = min(max(x, cx - hw), cx + hw), min(max(y, cy - hh), cy + hh)
+    d = math.hypot(x - nx, y - ny)
+    return r - d if d < r else 0.0
+
+
+def place_tags(
+    positions: Mapping[str, tuple[float, float]],
+    radii: Mapping[str, float],
+    sizes: Mapping[str, tuple[float, float]],
+    order: Sequence[str] | None = None,
+    bounds: tuple[tuple[float, float], tuple[float, float]] = (VIEW_MIN, VIEW_MAX),
+) -> dict[str, tuple[float, float]]:
+    """Where each item's tag (name and energy bar, of ``sizes``) goes: the offset of the tag's
+    centre from the item's centre.
+
+    Greedily, the most crowded items first (ties in ``order``, default by name), each item takes
+    the first of its candidate places (below, above, right, left, the corners, then the same a
+    little further out) whose box overlaps no other disc and no tag already placed, and stays
+    inside ``bounds``; if none is free, the one that overlaps least, and a second pass moves such
+    tags again once every other tag is known. In a cluster (animals left on their food) names and
+    bars then stay legible instead of printing over each other ("mofrog"). A pure function of the
+    geometry, so the same board always gets the same labels; O(n^2) in the number of items."""
+    given = [n for n in (order if order is not None else sorted(positions)) if n in positions]
+    (bx0, by0), (bx1, by1) = bounds
+    r_max = max(radii.values(), default=0.035)
+    geometry: dict[str, tuple[float, float, float, float, float]] = {}  # x, y, r, half w, half h
+    near: dict[str, list[tuple[float, float, float]]] = {}  # the discs that could touch its tag
+    crowd: dict[str, int] = {}
+    for name in given:
         x, y = positions[name]
         r = radii.get(name, 0.035)
-        top, bottom = (y - r, y - r - LABEL_H) if below else (y + r + LABEL_H, y + r)
-        for other, (ox, oy) in positions.items():
-            if other == name:
-                continue
-            orad = radii.get(other, 0.035)
-            if abs(ox - x) < LABEL_HALF_W + orad and bottom - orad < oy < top + orad:
-                return True
-        return False
+        w, h = sizes.get(name, (2 * LABEL_HALF_W, LABEL_H))
+        geometry[name] = (x, y, r, w / 2, h / 2)
+        reach = r + TAG_GAP + TAG_RINGS * TAG_FURTHER + r_max
+        near[name] = [
+            (ox, oy, radii.get(o, 0.035))
+            for o, (ox, oy) in positions.items()
+            if abs(ox - x) < reach + w and abs(oy - y) < reach + h  # its own disc too
+        ]
+        crowd[name] = sum(math.hypot(ox - x, oy - y) < 2.5 * r for ox, oy, _ in near[name]) - 1
+    rank = {n: k for k, n in enumerate(given)}
+    names = sorted(given, key=lambda n: (-crowd[n], rank[n]))
+    placed: dict[str, tuple[float, float, float, float]] = {}  # cx, cy, half w, half h
+    out: dict[str, tuple[float, float]] = {}
+    costs: dict[str, float] = {}
 
-    return {n for n in positions if n in radii and blocked(n, True) and not blocked(n, False)}
+    def place(name: str) -> None:
+        x, y, r, hw, hh = geometry[name]
+        best, best_cost = (0.0, 0.0), math.inf
+        for dx, dy in _candidates(r, 2 * hw, 2 * hh):
+            cx, cy = x + dx, y + dy
+            cost = 0.0
+            if cx - hw < bx0 or cx + hw > bx1 or cy - hh < by0 or cy + hh > by1:
+                cost += 1.0  # off the view: worse than touching anything
+            for ox, oy, orad in near[name]:
+                cost += _disc_overlap(cx, cy, hw, hh, ox, oy, orad)
+            for other, (px, py, phw, phh) in placed.items():
+                if other == name:
+                    continue
+                ox_ = min(cx + hw, px + phw) - max(cx - hw, px - phw)
+                oy_ = min(cy + hh, py + phh) - max(cy - hh, py - phh)
+                if ox_ > 0 and oy_ > 0:
+                    cost += min(ox_, oy_)
+            if cost < best_cost - 1e-12:
+                best, best_cost = (dx, dy), cost
+                if cost == 0.0:
+                    break
+        out[name], costs[name] = best, best_cost
+        placed[name] = (x + best[0], y + best[1], hw, hh)
+
+    for name in names:
+        place(name)
+    for name in names:  # a tag that overlaps something gets another look, knowing all others
+        if costs[name] > 0.0:
+            place(name)
+    return out
 
 
 def items_under(

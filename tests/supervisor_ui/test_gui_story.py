@@ -45,14 +45,19 @@ def test_rounds_and_the_end_are_told() -> None:
     assert course_notice({"type": "proposal"}, 4) is None
 
 
-def test_in_a_cluster_labels_move_above_where_an_item_is_below() -> None:
-    from supervisor_ui.gui.board import label_above
+def test_in_a_cluster_a_name_moves_off_the_item_below() -> None:
+    from supervisor_ui.gui.board import place_tags, tag_size
 
-    radii = {"frog": 0.035, "fly": 0.03, "wolf": 0.035}
-    # the fly sits just under the frog: the frog's name goes above it, the fly's stays below
-    positions = {"frog": (0.5, 0.30), "fly": (0.51, 0.24), "wolf": (0.9, 0.1)}
-    assert label_above(positions, radii) == {"frog"}
-    assert label_above({"frog": (0.5, 0.3), "wolf": (0.9, 0.1)}, radii) == set()
+    radii = {"frog": 0.04, "fly": 0.04, "wolf": 0.04}
+    sizes = {n: tag_size(n, 0.95, 0.08) for n in radii}
+    # the fly sits just under the frog: the frog's name and bar leave the space below it
+    positions = {"frog": (0.5, 0.30), "fly": (0.51, 0.22), "wolf": (0.9, 0.1)}
+    tags = place_tags(positions, radii, sizes)
+    assert tags["frog"][1] > 0.04  # above it: the first place tried after below
+    for n in ("fly", "wolf"):  # nothing under them: below, as usual
+        assert abs(tags[n][0]) < 1e-9 and tags[n][1] < -0.04
+    alone = place_tags({"frog": (0.5, 0.3), "wolf": (0.9, 0.1)}, radii, sizes)
+    assert alone["frog"][1] < -0.04
 
 
 def test_a_questionnaire_after_a_round_pauses_the_session_until_it_is_answered() -> None:
