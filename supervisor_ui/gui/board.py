@@ -619,7 +619,8 @@ def _candidates(r: float, w: float, h: float) -> list[tuple[float, float]]:
         d = r + TAG_GAP + k * TAG_FURTHER
         for ux, uy in _DIRECTIONS:
             m = max(abs(ux), abs(uy))  # (ux, uy) / m: the box's edge point in that direction
-            out.append((ux * d + ux / m * w / 2, uy * d + uy / m * h / 2))
+            # rounded: a side place is exactly level with its disc (sin 180 degrees is not 0)
+            out.append((round(ux * d + ux / m * w / 2, 6), round(uy * d + uy / m * h / 2, 6)))
     return out
 
 
