@@ -13,7 +13,7 @@ right way up with no orbit singularity.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -599,7 +599,12 @@ _ANGLES = tuple(
     math.radians(a)
     for a in (270, 90, 0, 180, 315, 225, 45, 135, *(22.5 + 45 * k for k in range(8)))
 )
-_DIRECTIONS = tuple((math.cos(a), math.sin(a)) for a in _ANGLES)
+#: Per direction: its unit vector, rounded (a side place is then exactly level with its disc), and
+#: that vector scaled to touch the unit square (the box's edge point in that direction).
+_DIRECTIONS = tuple(
+    (c, s, round(c / max(abs(c), abs(s)), 12), round(s / max(abs(c), abs(s)), 12))
+    for c, s in ((round(math.cos(a), 12), round(math.sin(a), 12)) for a in _ANGLES)
+)
 
 
 def tag_size(text: str, font_scale: float, bar_width: float) -> tuple[float, float]:
@@ -610,18 +615,15 @@ def tag_size(text: str, font_scale: float, bar_width: float) -> tuple[float, flo
     return w, h
 
 
-def _candidates(r: float, w: float, h: float) -> list[tuple[float, float]]:
-    """Tag centres around a disc of radius ``r``: in each direction, the box whose edge point in that
-    direction's opposite touches the circle ``r + gap`` (a box may still clip its own disc between
-    the axes; :func:`place_tags` counts that as an overlap)."""
-    out = []
+def _candidates(r: float, w: float, h: float) -> Iterator[tuple[float, float]]:
+    """Tag centres around a disc of radius ``r``, best first (lazily: the first free one ends the
+    search): in each direction, the box whose edge point facing the disc lies on the circle
+    ``r + gap`` (a box may still clip its own disc between the axes; :func:`place_tags` counts that
+    as an overlap)."""
     for k in range(TAG_RINGS):
         d = r + TAG_GAP + k * TAG_FURTHER
-        for ux, uy in _DIRECTIONS:
-            m = max(abs(ux), abs(uy))  # (ux, uy) / m: the box's edge point in that direction
-            # rounded: a side place is exactly level with its disc (sin 180 degrees is not 0)
-            out.append((round(ux * d + ux / m * w / 2, 6), round(uy * d + uy / m * h / 2, 6)))
-    return out
+        for ux, uy, ex, ey in _DIRECTIONS:
+            yield ux * d + ex * w / 2, uy * d + ey * h / 2
 
 
 def _disc_overlap(
