@@ -647,8 +647,9 @@ def place_tags(
 
     Greedily, the most crowded items first (ties in ``order``, default by name), each item takes
     the first of its candidate places (below, above, right, left, the corners, the directions
-    between those, then the same a little further out) whose box overlaps no other disc and no tag already placed, and stays
-    inside ``bounds``; if none is free, the one that overlaps least, and a second pass moves such
+    between those, then the same a little further out) whose box overlaps no other disc and no
+    tag already placed, and stays inside ``bounds``; if none is free, the one that overlaps
+    least, and a second pass moves such
     tags again once every other tag is known. In a cluster (animals left on their food) names and
     bars then stay legible instead of printing over each other ("mofrog"). A pure function of the
     geometry, so the same board always gets the same labels; O(n^2) in the number of items."""
