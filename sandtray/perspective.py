@@ -22,6 +22,7 @@ from partial_state import PartialStateLearner, Proposal
 from sandtray.actions import ActionCatalogue, RobotAction
 from sandtray.features import FeatureSpace
 from sandtray.modes import LearnerMode
+from sandtray.reasons import REASON_MARKS, reason_of
 
 
 @dataclass(frozen=True)
@@ -56,8 +57,14 @@ class Perspective(Protocol):
         """The partial state of a supervisor's own action because of ``items``."""
 
     def marked_mask(self, action: RobotAction, marked: Sequence[str]) -> np.ndarray:
-        """The partial state a supervisor marked on a proposal (items or feature names); a
-        ValueError naming the allowed values for anything else."""
+        """The partial state a supervisor marked on a proposal (items, feature names or reasons,
+        :mod:`sandtray.reasons`); empty when none of it speaks of this action (the proposal's
+        own partial state is then meant); a ValueError naming the allowed values for anything
+        else."""
+
+    def wait_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray:
+        """The partial state a *Not now* with these marks teaches *wait* on (``not_now =
+        "refuse_wait"``)."""
 
     def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
         """The items to highlight for a proposal of ``action`` resting on ``mask``."""
@@ -98,19 +105,29 @@ class ItemPerspective:
         return self.features.mask_for(items, action.action_type)
 
     def marked_mask(self, action: RobotAction, marked: Sequence[str]) -> np.ndarray:
+        """The study's view has no dimension for a reason: reasons are kept in the log and add
+        nothing to the mask (only reasons: the proposal's own partial state)."""
         names = set(self.features.names)
+        for m in marked:
+            reason_of(m)  # an unknown reason is refused like an unknown item
+        marked = [m for m in marked if reason_of(m) is None]
+        if not marked:
+            return np.zeros(self.n_features, dtype=bool)
         items = [m for m in marked if m not in names]
         bad = [m for m in items if m not in self.features.highlightable]
         if bad:
             raise ValueError(
-                f"cannot mark {bad}; allowed: items ({', '.join(self.features.highlightable)}) "
-                "or feature names (e.g. energy:frog)"
+                f"cannot mark {bad}; allowed: items ({', '.join(self.features.highlightable)}), "
+                f"feature names (e.g. energy:frog) or reasons ({', '.join(REASON_MARKS)})"
             )
         mask = self.features.mask_for(items, action.action_type)
         for m in marked:
             if m in names:
                 mask[self.features.index(m)] = True
         return mask
+
+    def wait_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray:
+        return self.mask_for(wait, ())
 
     def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
         return self.features.items_of(mask)

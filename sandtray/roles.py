@@ -44,6 +44,7 @@ from sandtray.features import GAZE, TIME_HORIZON_S, FeatureContext, time_since
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH
 from sandtray.game import SandtrayGame
 from sandtray.perspective import Choice
+from sandtray.reasons import REASON_MARKS, reason_of
 
 #: The learner's actions: one per kind of robot action, whatever it is applied to.
 FAMILIES: tuple[str, ...] = get_args(ActionKind)
@@ -138,6 +139,27 @@ DEFAULT_MASKS: dict[str, tuple[str, ...]] = {
     ),
 }
 DEFAULT_MASKS["move_close"] = DEFAULT_MASKS["move_to"]
+
+#: What each reason a supervisor gives (:mod:`sandtray.reasons`) says in role dimensions, by family
+#: (``"*"``: any family). A refusal with a reason rests on these alone, so it holds wherever they
+#: are true: "the robot just spoke" is about the moment, whatever the hint's animal was.
+REASON_FEATURES: dict[str, dict[str, tuple[str, ...]]] = {
+    "robot_just_spoke": {"*": ("since_robot_spoke",)},
+    "child_busy": {"*": ("since_child_action",)},
+    "child_on_it": {"*": ("subject_since_child_touch",)},
+    "not_hungry": {"*": ("subject_hunger",)},
+    "just_helped": {"*": ("subject_since_robot_help",)},
+    "already_beside": {"*": ("beside",)},
+    "nothing_to_answer": {
+        "congratulate": ("event_feeding", "feeding_since_family"),
+        "remind_rules": ("event_failed", "failure_since_family"),
+        "encourage": ("since_child_action",),
+    },
+    "said_recently": {"*": ("since_family",)},
+}
+#: The reasons that say the moment is wrong for the robot to speak at all: with *Not now* they also
+#: teach *wait* on what they name (others teach it on wait's own partial state).
+QUIET_REASONS = frozenset({"robot_just_spoke", "child_busy"})
 
 #: A move whose animal would end up closer than this to where it is does nothing: not a candidate.
 NO_OP_DISTANCE = 0.03
@@ -302,10 +324,18 @@ class RoleSpace:
 
     def marked_mask(self, action: RobotAction, marked: Sequence[str]) -> np.ndarray:
         """The partial state a supervisor points at: its items (the action's subject, target, or the
-        gaze: that role's default dimensions, else all of them) and named role features."""
+        gaze: that role's default dimensions, else all of them), named role features and reasons
+        (:data:`REASON_FEATURES`). Empty when nothing marked speaks of this action (a reason about
+        an animal given for a praise): the proposal's own partial state is meant."""
         mask = np.zeros(len(self.names), dtype=bool)
         default = self._default[action.kind]
-        roles = self._roles_named(action, [m for m in marked if m not in self._index])
+        for m in marked:
+            reason = reason_of(m)
+            if reason is not None:
+                mask |= self.mask_of_names(self.reason_features(action, reason))
+        roles = self._roles_named(
+            action, [m for m in marked if m not in self._index and reason_of(m) is None]
+        )
         for role in roles:
             of_role = np.array([r == role for r in self.roles])
             mask |= (of_role & default) if (of_role & default).any() else of_role
@@ -314,8 +344,30 @@ class RoleSpace:
                 mask[self._index[m]] = True
         return mask
 
+    def reason_features(self, action: RobotAction, reason: str) -> tuple[str, ...]:
+        """The role dimensions ``reason`` names for ``action`` (maybe none: a reason about an
+        animal says nothing of a praise, one about a target nothing of drawing attention)."""
+        by_family = REASON_FEATURES[reason]
+        names = by_family.get(action.kind, by_family.get("*", ()))
+        has = {"generic", "gaze"}
+        if action.subject is not None:
+            has.add("subject")
+        if action.target is not None:
+            has.add("target")
+        return tuple(n for n in names if self.roles[self._index[n]] in has)
+
+    def wait_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray:
+        """The partial state *Not now* teaches *wait* on: what its quiet reasons name, else
+        wait's own partial state of that moment."""
+        mask = np.zeros(len(self.names), dtype=bool)
+        for m in marked:
+            reason = reason_of(m)
+            if reason in QUIET_REASONS:
+                mask |= self.mask_of_names(self.reason_features(wait, reason))
+        return mask if mask.any() else self._default["wait"].copy()
+
     def check_marked(self, action: RobotAction, marked: Sequence[str]) -> None:
-        allowed = [*action.items, GAZE, *self.names]
+        allowed = [*action.items, GAZE, *self.names, *REASON_MARKS]
         bad = [m for m in marked if m not in allowed]
         if bad:
             raise ValueError(f"cannot mark {bad} for {action.key}; allowed: {', '.join(allowed)}")
@@ -549,6 +601,9 @@ class RolePerspective:
     def marked_mask(self, action: RobotAction, marked: Sequence[str]) -> np.ndarray:
         self.space.check_marked(action, marked)
         return self.space.marked_mask(action, marked)
+
+    def wait_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray:
+        return self.space.wait_mask(wait, marked)
 
     def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
         return self.space.items_of(action, mask)

@@ -37,6 +37,7 @@ import numpy as np
 
 from sandtray.actions import ActionKey, format_action_key
 from sandtray.foodweb import FoodWeb
+from sandtray.reasons import mark
 from sandtray.supervision import Command, ProposalView, Respond, Select, Selecting, SessionView
 from supervisor_ui.teachers import TEACHERS
 from supervisor_ui.verdicts import Teacher, Verdict
@@ -74,15 +75,19 @@ class BotProfile:
     praise_cooldown_s: float = 15.0
     """At most one congratulation (and one rule reminder) in this many seconds: a chatty robot bores."""
     react_window_s: float = 4.0
+    explains: float = 1.0
+    """Probability of also tapping the reason of a "no" it means (:meth:`SupervisorBot.why`)."""
 
 
 #: The numbers of the rule-based teachers of this module.
 RULE_PROFILES: dict[str, BotProfile] = {
     "expert": BotProfile("expert"),
     "noisy": BotProfile(
-        "noisy", attention=0.8, consistency=0.85, reaction_sigma=0.4, initiative=0.7
+        "noisy", attention=0.8, consistency=0.85, reaction_sigma=0.4, initiative=0.7, explains=0.7
     ),
-    "lazy": BotProfile("lazy", attention=0.6, consistency=0.95, initiative=0.3, p_do_it=0.0),
+    "lazy": BotProfile(
+        "lazy", attention=0.6, consistency=0.95, initiative=0.3, p_do_it=0.0, explains=0.4
+    ),
 }
 
 
@@ -213,6 +218,28 @@ class SupervisorBot:
             return None if threatened else False
         return False
 
+    def why(self, view: SessionView, action: str) -> str | None:
+        """The tablet's reason (:mod:`sandtray.reasons`) for a "no" to ``action`` now; None for a
+        wrong action (a dead item, not its food), which no reason describes."""
+        pr, t = self.profile, view.t
+        head = ActionKey.parse(action).kind
+        last = {"remind_rules": self._last_fail, "congratulate": self._last_feed}.get(head)
+        if head in ("remind_rules", "congratulate"):
+            if not self._fresh(last, t) or self._said_since(head, last):
+                return "nothing_to_answer"
+            return "said_recently"
+        if head == "encourage":
+            return "child_busy"
+        if (
+            head in ("move_to", "move_close", "draw_attention")
+            and self.is_right(view, action) is None
+        ):
+            animal = ActionKey.parse(action).subject or ""
+            if view.energies[animal] >= pr.hungry_below + 0.1:
+                return "not_hungry"
+            return "just_helped"
+        return None
+
     # ----------------------------------------------------------------------------- internals
     def _due(self, head: str, last: tuple[float, Any] | None, t: float) -> bool:
         """A fresh event not yet answered, and the same words not said too recently."""
@@ -269,7 +296,7 @@ class SupervisorBot:
 
     def _judge(self, view: SessionView, p: ProposalView) -> None:
         pr = self.profile
-        verdict = self.is_right(view, p.action)
+        verdict = meant = self.is_right(view, p.action)
         reason = {True: "right now", None: "not now", False: "wrong"}[verdict]
         self.verdicts[p.id] = Verdict(p.id, p.action, self._round, view.t, verdict is True, reason)
         if self.rng.random() >= pr.attention:
@@ -283,7 +310,12 @@ class SupervisorBot:
         at = view.t + min(
             self._delay(pr.refuse_median_s), (p.deadline - view.t - 0.1) if p.deadline else math.inf
         )
-        self._schedule(at, Respond(p.id, "skip" if verdict is None else "cancel"))
+        marked: tuple[str, ...] = ()
+        if meant is not True:  # a "no" it means, not a slip of judgement
+            why = self.why(view, p.action)
+            if why is not None and (pr.explains >= 1.0 or self.rng.random() < pr.explains):
+                marked = (mark(why),)
+        self._schedule(at, Respond(p.id, "skip" if verdict is None else "cancel", marked))
 
     def _maybe_take_initiative(self, view: SessionView) -> None:
         if view.robot_action is not None:

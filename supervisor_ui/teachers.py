@@ -34,7 +34,16 @@ import numpy as np
 
 from sandtray.actions import HINT_KINDS, ActionKey, format_action_key
 from sandtray.foodweb import FoodWeb
-from sandtray.supervision import Command, ProposalView, Respond, Select, Selecting, SessionView
+from sandtray.reasons import mark
+from sandtray.supervision import (
+    Command,
+    ProposalView,
+    Respond,
+    Response,
+    Select,
+    Selecting,
+    SessionView,
+)
 from supervisor_ui.verdicts import Verdict
 
 #: Gap (board units, between the contact circles) under which an animal counts as beside an item.
@@ -65,6 +74,31 @@ class Timing:
     """Seconds of the robot being quiet before the teacher acts itself."""
     initiative: float = 1.0
     """Probability of acting on a need it sees (decided once per need)."""
+    explains: float = 1.0
+    """Probability of also tapping the reason of a "no" (when one of the tablet's fits)."""
+
+
+#: Which of the tablet's reasons (:mod:`sandtray.reasons`) a teacher's own words pick when it says
+#: no; words with none (a dead item, not its food, a pointless move) are said without one.
+WHY: dict[str, str] = {
+    "already beside its food": "already_beside",
+    "the child is on it": "child_on_it",
+    "the child has seen it": "child_on_it",
+    "the child is playing": "child_busy",
+    "not hungry": "not_hungry",
+    "not hungry yet": "not_hungry",
+    "not in trouble": "not_hungry",
+    "just hinted": "just_helped",
+    "hinted already": "just_helped",
+    "nothing to praise": "nothing_to_answer",
+    "no mistake to answer": "nothing_to_answer",
+    "no fresh mistake": "nothing_to_answer",
+    "no mistake": "nothing_to_answer",
+    "praised recently": "said_recently",
+    "reminded recently": "said_recently",
+    "too soon after the last utterance": "robot_just_spoke",
+    "the robot just spoke": "robot_just_spoke",
+}
 
 
 @dataclass(frozen=True)
@@ -73,6 +107,11 @@ class Judgement:
     reason: str
     refusal: str = "cancel"
     """How it says no: ``"cancel"`` (wrong) or ``"skip"`` (not now)."""
+
+    @property
+    def why(self) -> str | None:
+        """The tablet's reason for this "no" (None: none fits, or it is a yes)."""
+        return None if self.wanted else WHY.get(self.reason)
 
 
 def yes(reason: str) -> Judgement:
@@ -409,7 +448,12 @@ class TeacherBot:
                 self._schedule(max(at, view.t), Respond(p.id, "do_it"))
             return
         at = p.offered_at + self._delay(tm.refuse_median_s)
-        self._schedule(max(at, view.t), Respond(p.id, "skip" if j.refusal == "skip" else "cancel"))
+        why = j.why
+        marked: tuple[str, ...] = ()
+        if why is not None and (tm.explains >= 1.0 or self.rng.random() < tm.explains):
+            marked = (mark(why),)
+        response: Response = "skip" if j.refusal == "skip" else "cancel"
+        self._schedule(max(at, view.t), Respond(p.id, response, marked))
 
     def _take_initiative(self, view: SessionView) -> None:
         if view.robot_action is not None or self._composing:
@@ -615,7 +659,8 @@ class Slow(TeacherBot):
     every 10 s; a reminder within 5 s of a mistake; encouragement after 10 s without a move. Moving
     animals away is never wanted. Its timing is the real teacher's, with lapses: it misses 15% of
     proposals, and one reaction in five is held up by an exponential delay (mean 1.2 s), so that
-    about a tenth of its refusals arrive after the 2 s window.
+    about a tenth of its refusals arrive after the 2 s window; it taps the reason of only half
+    of its refusals.
     """
 
     timing = Timing(
@@ -629,6 +674,7 @@ class Slow(TeacherBot):
         lapse_mean_s=1.2,
         patience_s=3.0,
         initiative=0.6,
+        explains=0.5,
     )
     encourage_idle_s = 10.0
 
@@ -637,8 +683,10 @@ class Slow(TeacherBot):
         if target is None:  # draw attention
             if subject not in view.alive or subject not in view.animals:
                 return wrong("not a living animal")
-            if view.energies[subject] >= 0.5 or room.child_on(subject, t, 5.0):
-                return not_now("not needed")
+            if view.energies[subject] >= 0.5:
+                return not_now("not hungry")
+            if room.child_on(subject, t, 5.0):
+                return not_now("the child is on it")
             return yes("a hungry animal")
         if subject not in view.alive:
             return wrong("dead")

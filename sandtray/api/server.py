@@ -48,6 +48,7 @@ from sandtray.api.access import (
 )
 from sandtray.api.remote import RemoteHub
 from sandtray.events import ROBOT_EVENTS
+from sandtray.reasons import REASON_MARKS
 from sandtray.session import Session
 from sandtray.supervision import (
     ChildTouch,
@@ -155,7 +156,7 @@ class ApiServer:
         self.web = session.web
         self.catalogue = session.catalogue
         self.highlightable = tuple(session.features.highlightable)
-        self.markable = (*self.highlightable, *session.perspective.feature_names)
+        self.markable = (*self.highlightable, *session.perspective.feature_names, *REASON_MARKS)
         self.animals = tuple(session.web.animals)
         self._clients: dict[int, _Client] = {}
         self._next_client = 1
@@ -731,7 +732,7 @@ class ApiServer:
             if unknown:
                 raise P.ProtocolError(
                     "unknown_item",
-                    f"cannot mark {', '.join(unknown)}: not an item or a feature",
+                    f"cannot mark {', '.join(unknown)}: not an item, a feature or a reason",
                     allowed=list(self.markable),
                 )
             return _checked(Respond(msg.proposal, msg.response, tuple(msg.marked)))

@@ -170,7 +170,9 @@ class Proposals(RobotExecution):
         cmd.check()
         mask = p.mask
         if cmd.marked:
-            mask = self.perspective.marked_mask(p.action, cmd.marked)
+            marked_mask = self.perspective.marked_mask(p.action, cmd.marked)
+            if marked_mask.any():  # else nothing marked speaks of this action: its own mask
+                mask = marked_mask
         self._pending = None
         self._emit(
             "response",
@@ -192,7 +194,7 @@ class Proposals(RobotExecution):
             if not_now in ("wait", "refuse_wait"):
                 wait = self.catalogue.wait
                 if not_now == "refuse_wait":  # the moment as the proposal saw it, on wait's mask
-                    mask = self.perspective.mask_for(wait, ())
+                    mask = self.perspective.wait_mask(wait, cmd.marked)
                 self._reward(
                     wait, p.state, mask, 1.0, source="skip", proposal=p.shown.id, marked=marked
                 )
