@@ -62,9 +62,9 @@ class Perspective(Protocol):
         own partial state is then meant); a ValueError naming the allowed values for anything
         else."""
 
-    def wait_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray:
-        """The partial state a *Not now* with these marks teaches *wait* on (``not_now =
-        "refuse_wait"``)."""
+    def quiet_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray | None:
+        """What the marked reasons that say "the robot should keep quiet now" name, for a lesson
+        to *wait* (``not_now = "refuse_wait"``); None: no such reason."""
 
     def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
         """The items to highlight for a proposal of ``action`` resting on ``mask``."""
@@ -126,8 +126,8 @@ class ItemPerspective:
                 mask[self.features.index(m)] = True
         return mask
 
-    def wait_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray:
-        return self.mask_for(wait, ())
+    def quiet_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray | None:
+        return None
 
     def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
         return self.features.items_of(mask)

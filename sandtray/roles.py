@@ -157,8 +157,9 @@ REASON_FEATURES: dict[str, dict[str, tuple[str, ...]]] = {
     },
     "said_recently": {"*": ("since_family",)},
 }
-#: The reasons that say the moment is wrong for the robot to speak at all: with *Not now* they also
-#: teach *wait* on what they name (others teach it on wait's own partial state).
+#: The reasons that say the moment is wrong for the robot to speak at all: with *Cancel* or *Not now*
+#: they also teach *wait* on what they name (a *Not now* without one teaches it on wait's own
+#: partial state of that moment).
 QUIET_REASONS = frozenset({"robot_just_spoke", "child_busy"})
 
 #: A move whose animal would end up closer than this to where it is does nothing: not a candidate.
@@ -356,15 +357,14 @@ class RoleSpace:
             has.add("target")
         return tuple(n for n in names if self.roles[self._index[n]] in has)
 
-    def wait_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray:
-        """The partial state *Not now* teaches *wait* on: what its quiet reasons name, else
-        wait's own partial state of that moment."""
+    def quiet_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray | None:
+        """What the marked reasons of :data:`QUIET_REASONS` name (None: no such reason)."""
         mask = np.zeros(len(self.names), dtype=bool)
         for m in marked:
             reason = reason_of(m)
             if reason in QUIET_REASONS:
                 mask |= self.mask_of_names(self.reason_features(wait, reason))
-        return mask if mask.any() else self._default["wait"].copy()
+        return mask if mask.any() else None
 
     def check_marked(self, action: RobotAction, marked: Sequence[str]) -> None:
         allowed = [*action.items, GAZE, *self.names, *REASON_MARKS]
@@ -602,8 +602,8 @@ class RolePerspective:
         self.space.check_marked(action, marked)
         return self.space.marked_mask(action, marked)
 
-    def wait_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray:
-        return self.space.wait_mask(wait, marked)
+    def quiet_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray | None:
+        return self.space.quiet_mask(wait, marked)
 
     def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
         return self.space.items_of(action, mask)

@@ -181,20 +181,26 @@ class Proposals(RobotExecution):
             latency=round(self.t - p.shown.offered_at, 9),
         )
         marked = list(cmd.marked) if cmd.marked else None
+        not_now = self.config.mode.not_now
+        wait = self.catalogue.wait
         if cmd.response == "cancel":
             self._reward(
                 p.action, p.state, mask, -1.0, source="cancel", proposal=p.shown.id, marked=marked
             )
+            quiet = self.perspective.quiet_mask(wait, cmd.marked)
+            if not_now == "refuse_wait" and quiet is not None:  # "wrong: the robot just spoke"
+                self._reward(
+                    wait, p.state, quiet, 1.0, source="cancel", proposal=p.shown.id, marked=marked
+                )
         elif cmd.response == "skip":
-            not_now = self.config.mode.not_now
             if not_now in ("refuse", "refuse_wait"):
                 self._reward(
                     p.action, p.state, mask, -1.0, source="skip", proposal=p.shown.id, marked=marked
                 )
             if not_now in ("wait", "refuse_wait"):
-                wait = self.catalogue.wait
                 if not_now == "refuse_wait":  # the moment as the proposal saw it, on wait's mask
-                    mask = self.perspective.wait_mask(wait, cmd.marked)
+                    quiet = self.perspective.quiet_mask(wait, cmd.marked)
+                    mask = self.perspective.mask_for(wait, ()) if quiet is None else quiet
                 self._reward(
                     wait, p.state, mask, 1.0, source="skip", proposal=p.shown.id, marked=marked
                 )
