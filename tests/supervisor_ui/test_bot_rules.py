@@ -150,11 +150,31 @@ def test_a_wrong_proposal_is_cancelled_and_a_premature_one_skipped_within_the_wi
     cancel = _answer(expert(), "move_close:frog:mouse", energy=HUNGRY_FROG)
     assert cancel == [Respond(1, "cancel")]
     skip = _answer(expert(), "move_close:frog:fly", energy={"frog": 0.9})
-    assert skip == [Respond(1, "skip")]
+    assert skip == [Respond(1, "skip", ("why:not_hungry",))]
     # its verdict is kept with the reason, whatever it pressed
     bot = expert()
     _answer(bot, "move_close:frog:mouse", energy=HUNGRY_FROG)
     assert (bot.verdicts[1].wanted, bot.verdicts[1].reason) == (False, "wrong")
+
+
+def test_a_no_it_means_says_why_and_a_slip_or_a_wrong_action_says_nothing() -> None:
+    """The reason is the bot's own (:meth:`SupervisorBot.why`); a wrong food has none, and a
+    "no" that is a slip of its judgement (inconsistency) gives none either."""
+    helped = expert()
+    helped.observe(event("execute", 29.0, action="move_close:frog:fly"))
+    assert _answer(helped, "move_close:frog:fly", energy=HUNGRY_FROG) == [
+        Respond(1, "skip", ("why:just_helped",))
+    ]
+    assert _answer(expert(), "congratulate", energy=HUNGRY_FROG) == [
+        Respond(1, "cancel", ("why:nothing_to_answer",))
+    ]
+    assert _answer(expert(idle_s=100.0), "encourage", energy=HUNGRY_FROG) == [
+        Respond(1, "skip", ("why:child_busy",))
+    ]
+    slipped = _answer(expert(consistency=0.0), "move_close:frog:fly", energy=HUNGRY_FROG)
+    assert slipped == [Respond(1, "cancel")]
+    silent = _answer(expert(explains=0.0), "move_close:frog:fly", energy={"frog": 0.9})
+    assert silent == [Respond(1, "skip")]
 
 
 def test_a_right_proposal_runs_or_is_confirmed() -> None:

@@ -153,6 +153,47 @@ def _answers(bot: TeacherBot, action: str, n: int, **kw: Any) -> list[float | No
     return out
 
 
+def _first_answer(bot: TeacherBot, action: str, **kw: Any) -> Respond | None:
+    p = proposal(1, action, 30.0)
+    t = 30.0
+    while t < 36.0:
+        for c in bot.poll(view(t, p=p, **kw)):
+            if isinstance(c, Respond):
+                return c
+        t = round(t + 0.05, 9)
+    return None
+
+
+def test_a_teacher_taps_the_reason_its_own_words_pick() -> None:
+    strict = fresh(Strict)
+    strict.observe(ev("execute", 28.0, action="encourage"))
+    answers = [
+        _first_answer(strict, "congratulate"),
+        _first_answer(fresh(Hinter), "move_close:frog:fly", energy={"frog": 0.6}, at=BESIDE),
+        # a wrong food: none of the tablet's reasons says it, the refusal goes without one
+        _first_answer(fresh(Hinter), "move_close:frog:mouse", energy={"frog": 0.6}),
+    ]
+    patient = fresh(Patient)
+    patient.observe(ev("game", 28.0, kind="touch", items=["wolf"], by="child"))
+    answers.append(_first_answer(patient, "draw_attention:frog", energy={"frog": 0.5}))
+    assert [(a.response, a.marked) if a else None for a in answers] == [
+        ("cancel", ("why:robot_just_spoke",)),
+        ("skip", ("why:already_beside",)),
+        ("cancel", ()),
+        ("skip", ("why:child_busy",)),
+    ]
+
+
+def test_the_slow_teacher_taps_a_reason_about_half_the_time() -> None:
+    answers = [
+        _first_answer(fresh(Slow, seed), "move_close:frog:fly", energy={"frog": 0.9})
+        for seed in range(40)
+    ]
+    marks = [a.marked for a in answers if a is not None]  # it misses some proposals
+    assert len(marks) >= 25 and set(marks) == {(), ("why:not_hungry",)}
+    assert 0.25 <= sum(map(bool, marks)) / len(marks) <= 0.75
+
+
 def test_the_slow_teacher_reacts_like_the_real_teacher_with_lapses() -> None:
     bot = fresh(Slow, seed=3)
     latencies = _answers(bot, "move_away:frog:fly", 300)
