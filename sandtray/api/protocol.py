@@ -98,9 +98,9 @@ class RespondMsg(_ClientMessage):
     """The ``id`` of the proposal event."""
     response: Literal["cancel", "skip", "do_it", "remove"]
     marked: Annotated[list[ItemName], Field(max_length=32)] = []
-    """What made the proposal wrong (or right): the proposal's items, ``gaze``, or feature names of
-    the session's learner mode (the proposal event's ``features``); the reward then rests on what
-    is marked. Not with ``remove``."""
+    """What made the proposal wrong (or right): the proposal's items, ``gaze``, feature names of
+    the session's learner mode (the proposal event's ``features``) or reasons (``why:<name>``,
+    :mod:`sandtray.reasons`); the reward then rests on what is marked. Not with ``remove``."""
 
 
 class SelectMsg(_ClientMessage):

@@ -79,13 +79,14 @@ def test_a_cancel_marks_what_made_the_proposal_wrong(served: Served) -> None:
     err = c.expect("error")
     assert err["code"] == "unknown_item" and err["re"] == 8 and "unicorn" in err["message"]
     assert "energy:snake" in err["allowed"] and "snake" in err["allowed"]
+    assert "why:robot_just_spoke" in err["allowed"]  # the reasons a supervisor may give
     c.send({**bad, "id": 9, "response": "remove", "marked": ["snake"]})
     assert c.expect("error")["code"] == "invalid_message"
-    c.send({**bad, "id": 10, "marked": ["energy:snake"]})
+    c.send({**bad, "id": 10, "marked": ["energy:snake", "why:not_hungry"]})
     served.wait_pending()
     served.tick()
     reward = c.event("reward")
-    assert (reward["reward"], reward["marked"]) == (-1.0, ["energy:snake"])
+    assert (reward["reward"], reward["marked"]) == (-1.0, ["energy:snake", "why:not_hungry"])
     assert FEATURES.index("energy:snake") in reward["mask"]
 
 
