@@ -59,6 +59,11 @@ class LearnerMode:
     threshold_bounds: tuple[float, float] | None = None
     """Where the adaptation may move the threshold (None: the study's unbounded rule)."""
     alone_rhythm: AloneRhythm = "immediate"
+    wait_until_news: bool = False
+    """After the robot chose to wait, decide again at the next news of the game (a feed, a
+    mistake, a death) instead of only once the proposal gap has passed: a robot that waited two
+    seconds ago must not miss the praise a feed calls for, and its teacher answers a feed within
+    a fraction of a second. False: the study's cadence, one decision per proposal gap."""
 
     def fresh_learner(self, n_features: int, n_actions: int) -> PartialStateLearner:
         """An empty memory as this mode starts one."""
@@ -95,6 +100,7 @@ SPARC_ROLES = LearnerMode(
     # let the adaptation do nothing once it was reached.
     threshold_bounds=(0.6, 0.97),
     alone_rhythm="supervised",
+    wait_until_news=True,
 )
 
 #: Every mode by name.

@@ -157,10 +157,13 @@ REASON_FEATURES: dict[str, dict[str, tuple[str, ...]]] = {
     },
     "said_recently": {"*": ("since_family",)},
 }
-#: The reasons that say the moment is wrong for the robot to speak at all: with *Cancel* or *Not now*
-#: they also teach *wait* on what they name (a *Not now* without one teaches it on wait's own
+#: The reason that says the moment is wrong for the robot to speak at all: with *Cancel* or *Not now*
+#: it also teaches *wait* on what it names (a *Not now* without it teaches wait on wait's own
 #: partial state of that moment).
-QUIET_REASONS = frozenset({"robot_just_spoke", "child_busy"})
+#: "The child is playing" is not one: said of an encouragement or a hint it does not mean that a
+#: feed the child just made should go unpraised (taught as a lesson to wait, it silenced the robot
+#: after every move of the child, praise included).
+QUIET_REASONS = frozenset({"robot_just_spoke"})
 
 #: A move whose animal would end up closer than this to where it is does nothing: not a candidate.
 NO_OP_DISTANCE = 0.03

@@ -78,6 +78,10 @@ class SessionBase:
     _queued: tuple[RobotAction, tuple[str, ...]] | None
     _selecting: bool
     _last_proposal_t: float
+    _waited: bool
+    """The robot's last decision was to wait (``robot_waits``)."""
+    _news_t: float
+    """When the game last had news: a feed, a failed interaction or a death."""
     _alone_next_t: float
     _alone_repeat: tuple[str, float] | None
     """Alone: the family of the robot's last action, and when it may do that family again."""
@@ -174,6 +178,8 @@ class SessionBase:
         self.context.reset()
         self.child.start_round(index)
         self._last_proposal_t = -np.inf
+        self._waited = False
+        self._news_t = -np.inf
         self._alone_next_t = -np.inf
         self._alone_repeat = None
         self._last_child_touch = None
@@ -225,6 +231,7 @@ class SessionBase:
                 continue
             if ev.kind in ("eat", "failed_interaction", "death"):
                 self._outcomes.append((ev.kind, ev.items))
+                self._news_t = ev.t
             if ev.kind == "touch" and ev.data.get("by") == "child":
                 self._last_child_touch = (ev.items[0], ev.t)
             self._emit("game", kind=ev.kind, items=list(ev.items), **ev.data)

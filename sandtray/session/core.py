@@ -101,6 +101,8 @@ class Session(Controls):
         self._queued = None
         self._selecting = False
         self._last_proposal_t = -np.inf
+        self._waited = False
+        self._news_t = -np.inf
         self._alone_next_t = -np.inf
         self._alone_repeat = None
         self._next_proposal_id = 1

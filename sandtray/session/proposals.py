@@ -57,7 +57,11 @@ class Proposals(RobotExecution):
             return
         if self._pending is not None or self._queued is not None:
             return
-        if self.t - self._last_proposal_t < self.config.proposal_gap_s - 1e-9:
+        if self.t - self._last_proposal_t < self.config.proposal_gap_s - 1e-9 and not (
+            self._waited
+            and self.config.mode.wait_until_news
+            and self._news_t > self._last_proposal_t + 1e-9
+        ):
             return
         if self.condition == "autonomous" and self.t < self._alone_next_t - 1e-9:
             return
@@ -68,7 +72,8 @@ class Proposals(RobotExecution):
             return
         action, state, proposal = choice.action, choice.state, choice.proposal
         self._last_proposal_t = self.t
-        if action.kind == "wait" or self._too_soon_alone(action):
+        self._waited = action.kind == "wait" or self._too_soon_alone(action)
+        if self._waited:
             self._emit("robot_waits", similarity=proposal.similarity)
             return
         destination = self._destination(action)
