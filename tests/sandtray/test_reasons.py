@@ -4,10 +4,14 @@ not given for."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from partial_state import PartialStateLearner
+from sandtray.game import GameEvent
+from sandtray.modes import SPARC_ROLES
 from sandtray.reasons import REASON_MARKS, REASONS, mark, reason_of
 from sandtray.roles import DEFAULT_MASKS, FAMILIES, QUIET_REASONS, REASON_FEATURES, ROLE_NAMES
 from sandtray.supervision import Respond, Select
@@ -129,3 +133,23 @@ def test_an_unknown_reason_is_refused_and_loses_nothing() -> None:
     assert "cannot mark ['why:bored']" in error["message"]
     assert "why:robot_just_spoke" in error["message"]
     assert not [r for r in events(session, "reward") if r["source"] == "cancel"]
+
+
+@pytest.mark.parametrize("news", [True, False])
+def test_after_a_wait_the_robot_decides_again_at_the_next_news(news: bool) -> None:
+    """With ``wait_until_news`` (sparc-roles) a feed makes a waiting robot decide again at once;
+    without it (the study's cadence) it decides again only once the proposal gap has passed."""
+    mode = dataclasses.replace(SPARC_ROLES, wait_until_news=news)
+    session = role_session(ScriptedSupervisor(at={0.1: [Select("wait")]}), mode=mode)
+    run_for(session, 1.0)
+    first = events(session, "robot_waits")[0]["t"]
+    run_for(session, 0.5)
+    session._game_events([GameEvent("eat", session.t, ("frog", "fly"))])
+    fed = session.t
+    run_for(session, 0.3)
+    waits = [w["t"] for w in events(session, "robot_waits") if w["t"] > first]
+    gap = session.config.proposal_gap_s
+    if news:
+        assert waits and waits[0] == pytest.approx(fed, abs=0.11) and waits[0] < first + gap
+    else:
+        assert not waits

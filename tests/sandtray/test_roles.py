@@ -29,7 +29,11 @@ SPACE = RoleSpace(CATALOGUE)
 
 
 def role_session(
-    supervisor: Any = None, *, threshold: float = 0.5, decay_per_s: float | None = None
+    supervisor: Any = None,
+    *,
+    threshold: float = 0.5,
+    decay_per_s: float | None = None,
+    mode: LearnerMode = SPARC_ROLES,
 ) -> Session:
     learner = PartialStateLearner(len(ROLE_NAMES), len(FAMILIES), threshold=threshold)
     rules = GameRules(max_duration_s=60.0)
@@ -41,7 +45,7 @@ def role_session(
         child=StillChild(),
         learner=learner,
         supervisors=[supervisor] if supervisor is not None else [],
-        config=SessionConfig(rounds=1, mode=SPARC_ROLES),
+        config=SessionConfig(rounds=1, mode=mode),
         seed=0,
     )
     session.start()
