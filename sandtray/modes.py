@@ -34,7 +34,7 @@ NotNow = Literal["wait", "refuse", "refuse_wait"]
 #: proposal first waited ``window_s`` for an answer); ``supervised``: only ``window_s`` after its
 #: action ended, the rhythm its teacher let it keep; ``supervised_no_repeat``: that, and the family
 #: of its last action again only a proposal gap later still, the time a refused proposal cost under
-#: supervision (alone nothing refuses). Measured, not the default: see docs/learner.md.
+#: supervision (alone nothing refuses); ``sparc-roles`` keeps it (docs/learner.md has the figures).
 AloneRhythm = Literal["immediate", "supervised", "supervised_no_repeat"]
 
 
@@ -91,7 +91,9 @@ SPARC_ROLES = LearnerMode(
     name="sparc-roles",
     description=(
         "action-relative role states shared by each family of actions, sensible bindings only, "
-        "Not now as firm as a Cancel and a lesson to wait, threshold kept within [0.6, 0.97]"
+        "Not now as firm as a Cancel and a lesson to wait, refusals resting on the reason given, "
+        "threshold kept within [0.6, 0.97], a decision at each news after a wait, and alone "
+        "the rhythm of supervision without repeats"
     ),
     space="roles",
     not_now="refuse_wait",
@@ -99,7 +101,7 @@ SPARC_ROLES = LearnerMode(
     # teachers refused sat at a median D of about 0.97, accepted ones at 0.99, so a ceiling of 0.9
     # let the adaptation do nothing once it was reached.
     threshold_bounds=(0.6, 0.97),
-    alone_rhythm="supervised",
+    alone_rhythm="supervised_no_repeat",
     wait_until_news=True,
 )
 

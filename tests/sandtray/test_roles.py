@@ -193,7 +193,8 @@ def test_every_family_has_a_small_default_mask(family: str) -> None:
     assert np.array_equal(SPACE.mask_for(action, ()), mask)
 
 
-NO_REPEAT = dataclasses.replace(SPARC_ROLES, alone_rhythm="supervised_no_repeat")
+NO_REPEAT = SPARC_ROLES  # its rhythm alone: "supervised_no_repeat"
+SUPERVISED_RHYTHM = dataclasses.replace(SPARC_ROLES, alone_rhythm="supervised")
 
 
 def alone_session(
@@ -223,7 +224,7 @@ def alone_session(
 
 @pytest.mark.parametrize(
     ("mode", "gap"),
-    [(NO_REPEAT, 2.0 + 2.0 + 2.0), (SPARC_ROLES, 2.0 + 2.0), (SPARC_2019, 2.0)],
+    [(NO_REPEAT, 2.0 + 2.0 + 2.0), (SUPERVISED_RHYTHM, 2.0 + 2.0), (SPARC_2019, 2.0)],
 )
 def test_alone_the_robot_keeps_the_rhythm_its_mode_says(mode: LearnerMode, gap: float) -> None:
     session = alone_session(mode, ["encourage"])  # a 2 s action
@@ -234,7 +235,7 @@ def test_alone_the_robot_keeps_the_rhythm_its_mode_says(mode: LearnerMode, gap: 
     # the same family again, the proposal gap a refusal cost (no repeat); or the proposal gap
     # (the study's configuration, where the robot alone acts as fast as it may)
     assert min(b - a for a, b in itertools.pairwise(starts)) == pytest.approx(gap)
-    if mode is NO_REPEAT:  # what held it back is in the log
+    if mode.alone_rhythm == "supervised_no_repeat":  # what held it back is in the log
         waits = [e["t"] for e in events(session, "robot_waits")]
         assert any(starts[0] < w < starts[1] for w in waits)
 
