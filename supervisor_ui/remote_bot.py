@@ -32,7 +32,10 @@ from supervisor_ui.verdicts import Teacher
 def command_message(cmd: Command) -> dict[str, Any]:
     """A supervisor command as a protocol message body."""
     if isinstance(cmd, Respond):
-        return {"v": 1, "type": "respond", "proposal": cmd.proposal, "response": cmd.response}
+        msg = {"v": 1, "type": "respond", "proposal": cmd.proposal, "response": cmd.response}
+        if cmd.marked:  # what made it wrong: items, features or reasons
+            msg["marked"] = list(cmd.marked)
+        return msg
     if isinstance(cmd, Select):
         return {"v": 1, "type": "select", "action": cmd.action, "items": list(cmd.items)}
     if isinstance(cmd, Selecting):

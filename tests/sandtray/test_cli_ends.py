@@ -59,7 +59,14 @@ def test_a_resumed_lockstep_serve_gives_up_when_no_supervisor_comes(tmp_path: Pa
     assert time.monotonic() - started < 30  # it gave up instead of waiting for ever
     after = list(read_events(folder / "events.jsonl"))
     assert after[: len(before)] == before
-    assert {e["type"] for e in after[len(before) :]} <= {"resumed"}  # nothing was played alone
+    # nothing was played alone: only the resumption, and the withdrawal of a proposal left on
+    # screen when the session was cut
+    new = after[len(before) :]
+    assert [e["type"] for e in new][:1] == ["resumed"]
+    assert all(
+        e["type"] == "response" and (e["response"], e["reason"]) == ("withdrawn", "resumed")
+        for e in new[1:]
+    )
     # the folder resumes just as it would have before the attempt
     points = []
     for f in (twin, folder):
