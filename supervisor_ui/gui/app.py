@@ -348,6 +348,19 @@ class TabletApp(PanelServer[ClientPanel]):
         self.respond(client, response, pressed=pressed)  # type: ignore[arg-type]
 
     @acting_only
+    def toggle_reason(self, client: int, reason: str, *, pressed: int | None) -> None:
+        """A reason button made for proposal ``pressed``: marks why it is wrong (and holds it).
+        A press meant for a proposal that has ended marks nothing on the next one."""
+        if pressed is None:
+            return
+        current = self.supervisor.tracker.current
+        if current is None or current.id != pressed:
+            self._say_too_late(pressed)
+            self.supervisor.wake.set()
+            return
+        self._submit(self.controls.toggle_reason(reason, current, time.monotonic()))
+
+    @acting_only
     def tap_item(self, client: int, name: str, at: tuple[float, float] | None = None) -> None:
         """A tap on an item; in a cluster (several items under the tap) the supervisor picks."""
         v = self.supervisor.view
@@ -572,6 +585,7 @@ class TabletApp(PanelServer[ClientPanel]):
             undo=self._undoable(),
             log=panels.log_html(list(self._log)),
             started=self._started,
+            reasons=self.controls.reasons_for(None if proposal is None else proposal.id),
         )
         if v is not None:
             self.board.update(self._board_state(v, proposal))
@@ -663,6 +677,11 @@ class TabletApp(PanelServer[ClientPanel]):
         notice = panels.course_notice(ev, v0.rounds if v0 is not None else None)
         if notice is not None:
             self._course.append((*notice, time.monotonic() + COURSE_SHOWN_S))
+        if kind == "response" or kind in ("round_start", "round_end", "session_end"):
+            # the proposal (or the round) ended: no reason marked for it may outlive it
+            forgotten = self.controls.forget_reasons(ev.get("proposal"))
+            if forgotten:
+                self._submit(forgotten)
         if kind == "round_start":
             self._motion = None
         elif kind == "execute":

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import viser
 
 from sandtray.actions import MoveKind
+from sandtray.reasons import REASONS
 from sandtray.supervision import CONDITIONS, Response, SessionView
 from supervisor_ui.gui import panels
 from supervisor_ui.gui.board import Pusher
@@ -37,7 +38,7 @@ if TYPE_CHECKING:
 #: (``HotkeyKey``) viser keeps in a private module, so the few keys used here are named again.
 Hotkey = Literal["space", "escape", "N"]
 #: The colours of the answer buttons, for ``add_button(color=...)`` (viser's type is private too).
-ButtonColour = Literal["red", "yellow", "green", "gray"]
+ButtonColour = Literal["red", "yellow", "green", "gray", "violet"]
 MOVE_LABELS: dict[MoveKind, str] = {
     "move_close": "close to",
     "move_to": "to (touching)",
@@ -53,6 +54,10 @@ ANSWERS: tuple[
     ("Do it", "green", "Execute now (+1). Space", "do_it", 0.3),
     ("Remove this memory...", "gray", None, "remove...", 0.5),
 )
+#: Where the reasons sit in the card: under its answers, after a small "Why?" label.
+WHY_AT = 0.6
+#: The colour of a reason button while it is marked (unmarked: gray).
+MARKED: ButtonColour = "violet"
 Callback = Callable[[Any], None]
 ACTION_LABELS = {
     "draw_attention": "Draw attention", "congratulate": "Congratulate", "encourage": "Encourage",
@@ -74,6 +79,8 @@ class Frame:
     """The sentence of the command that can still be undone."""
     log: str
     started: bool
+    reasons: frozenset[str] = frozenset()
+    """The reasons marked for the proposal on screen (names of :data:`REASONS`)."""
 
 
 class ClientPanel:
@@ -105,6 +112,10 @@ class ClientPanel:
         self.sighted_pid: int | None = None
         """The proposal this page confirmed it shows (keys answer this one, never a newer one)."""
         self._sight_asked: tuple[int | None, bool] | None = None
+        with self.answer_folder:
+            self.why = gui.add_html(panels.WHY_LABEL, order=o + WHY_AT)
+        self.reasons: dict[str, viser.GuiButtonHandle] = {}
+        """The reason buttons, made with the answer buttons for the same proposal."""
         self.cancel, self.skip, self.do_it, self.remove = self._make_answers(None)
 
         tabs = gui.add_tab_group()
@@ -194,12 +205,18 @@ class ClientPanel:
                 b = gui.add_button(label, color=colour, disabled=off, hint=hint, order=o + at)
                 b.on_click(self._answer(response, pid))
                 buttons.append(b)
+            for k, (reason, words) in enumerate(REASONS.items()):
+                r = gui.add_button(
+                    words, color="gray", disabled=off, order=o + WHY_AT + 0.01 * (k + 1)
+                )
+                r.on_click(self._reason(reason, pid))
+                self.reasons[reason] = r
         cancel, skip, do_it, remove = buttons
         self.answers_pid = pid
         return cancel, skip, do_it, remove
 
     def _renew_answers(self, pid: int | None) -> None:
-        old = (self.cancel, self.skip, self.do_it, self.remove)
+        old = (self.cancel, self.skip, self.do_it, self.remove, *self.reasons.values())
         self.cancel, self.skip, self.do_it, self.remove = self._make_answers(pid)
         for b in old:
             self.push.forget(b)
@@ -228,6 +245,7 @@ class ClientPanel:
         ]
         big = [u for u in ids.values() if u]
         grid = [u for u in (uuid_of(b) for b in (*self.teach.values(), self.clear)) if u]
+        chips = [u for u in (uuid_of(b) for b in self.reasons.values()) if u]
         return panels.big_button_css(
             big=big,
             row=big if len(big) == 3 else [],
@@ -235,6 +253,7 @@ class ClientPanel:
             touch=touch,
             grid=grid,
             dark_text=[ids["skip"]] if ids["skip"] else [],
+            chips=chips,
         )
 
     def _ask_sight(self, pid: int | None, acting: bool) -> None:
@@ -252,6 +271,9 @@ class ClientPanel:
         if response == "remove...":  # asks first (the countdown holds meanwhile)
             return lambda ev: self.app.confirm_remove(self.id, pressed=pid)
         return lambda ev: self.app.respond(self.id, response, pressed=pid)
+
+    def _reason(self, reason: str, pid: int | None) -> Callback:
+        return lambda ev: self.app.toggle_reason(self.id, reason, pressed=pid)
 
     def _press(self, action: str) -> Callable[[Any], None]:
         return lambda ev: self.app.press(self.id, action)
@@ -295,8 +317,12 @@ class ClientPanel:
         p.set(self.undo, "label", "Undo" if f.undo is None else f"Undo: {f.undo}")
         if f.proposal_id != self.answers_pid:
             self._renew_answers(f.proposal_id)
-        for b in (self.cancel, self.skip, self.do_it, self.remove):
+        for b in (self.cancel, self.skip, self.do_it, self.remove, *self.reasons.values()):
             p.set(b, "disabled", not (acting and f.has_proposal))
+        for reason, b in self.reasons.items():
+            marked = reason in f.reasons
+            p.set(b, "color", MARKED if marked else "gray")
+            p.set(b, "icon", viser.Icon.CHECK if marked else None)
         for w in self.acting_widgets:
             p.set(w, "disabled", not acting)
         p.set(

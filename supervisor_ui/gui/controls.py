@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from sandtray.actions import MOVE_KINDS, MoveKind, format_action_key, sentence_of
+from sandtray.reasons import REASONS, mark
 from sandtray.supervision import (
     Command,
     Control,
@@ -168,7 +169,11 @@ class Composition:
     armed: str | None = None
     """``"draw_attention"`` pressed before an item was chosen: the next item tap completes it."""
     correcting: int | None = None
-    """The proposal on screen when composing began: its features were pre-selected."""
+    """The proposal on screen when composing began: its countdown is stopped meanwhile."""
+    reasons: set[str] = field(default_factory=set)
+    """Why the proposal :attr:`correcting` is wrong (names of :data:`~sandtray.reasons.REASONS`):
+    its next *Cancel* or *Not now* carries them. Kept in the composition so that whatever ends it
+    (an answer, a command, a clear, the timeout) forgets them with it."""
     touched_at: float = 0.0
     """Wall time of the last input (for :data:`COMPOSE_TIMEOUT_S`)."""
 
@@ -198,6 +203,10 @@ class TabletControls:
       pre-selected and its countdown is stopped (the robot waits for the supervisor).
     * **Teaching buttons**: draw attention (to the chosen item; without one, the next tapped item),
       congratulate, encourage, remind rules, wait (with the marked features).
+    * **Reasons** (:meth:`toggle_reason`): why the proposal on screen is wrong. Marking one stops its
+      countdown like correcting does; its next *Cancel* or *Not now* carries the marked reasons,
+      and they belong to that proposal alone (never sent with another, nor with *Do it* or
+      *Remove*).
 
     Every method returns the commands to queue (possibly none) and leaves :attr:`feedback` saying what
     happened or what to do next.
@@ -246,11 +255,71 @@ class TabletControls:
             if proposal.id in self._responded:
                 return []
             self._responded.add(proposal.id)
-            out: list[Command] = [Respond(proposal.id, response)]
+            why = self._reasons_for(proposal.id) if response in ("cancel", "skip") else ()
+            out: list[Command] = [Respond(proposal.id, response, marked=tuple(map(mark, why)))]
             if self.composition is not None:
                 out = [*self._abandon(), *out]
-            self.feedback = None
+            self.feedback = Feedback(f"Sent, because {_words(why)}") if why else None
             return out
+
+    # ------------------------------------------------------------------------ reasons
+    def toggle_reason(
+        self, reason: str, proposal: ProposalView | None, now: float
+    ) -> list[Command]:
+        """A reason button: mark ``reason`` for the proposal on screen (or unmark it). The
+        proposal's countdown stops, so that it cannot run while the supervisor says why not."""
+        with self._lock:
+            if reason not in REASONS:
+                self.feedback = Feedback(
+                    f"Unknown reason {reason!r}; allowed: {', '.join(REASONS)}", "bad"
+                )
+                return []
+            if proposal is None:
+                self.feedback = Feedback("No proposal on screen to say why about", "bad")
+                return []
+            if proposal.id in self._responded:
+                return []  # answered already: its reasons would go nowhere
+            out = self._expire(now) + self._start(proposal, now)
+            comp = self.composition
+            assert comp is not None
+            if comp.correcting != proposal.id:  # composing began without this proposal
+                comp.correcting = proposal.id
+                comp.reasons.clear()
+                out.append(Selecting(True, hold_proposal=True))
+            comp.reasons ^= {reason}
+            why = self._reasons_for(proposal.id)
+            self.feedback = Feedback(
+                f"Why: {_words(why)} — now press Cancel or Not now"
+                if why
+                else "No reason marked: Cancel or Not now says only no"
+            )
+            return out
+
+    def forget_reasons(self, proposal: int | None = None) -> list[Command]:
+        """``proposal`` ended (None: the round did): its reasons are forgotten, and a composition
+        that held nothing else ends with them (it would only keep the robot from proposing)."""
+        with self._lock:
+            comp = self.composition
+            if comp is None or not comp.reasons:
+                return []
+            if proposal is not None and comp.correcting != proposal:
+                return []
+            comp.reasons.clear()
+            if comp.subject is None and not comp.features and comp.armed is None:
+                return self._abandon()
+            return []
+
+    def reasons_for(self, proposal: int | None) -> frozenset[str]:
+        """The reasons marked for ``proposal`` (for drawing; none for any other proposal)."""
+        with self._lock:
+            return frozenset(self._reasons_for(proposal)) if proposal is not None else frozenset()
+
+    def _reasons_for(self, proposal: int) -> tuple[str, ...]:
+        """The reasons marked for ``proposal``, in :data:`REASONS`' order (none for another)."""
+        comp = self.composition
+        if comp is None or comp.correcting != proposal:
+            return ()
+        return tuple(r for r in REASONS if r in comp.reasons)
 
     # ------------------------------------------------------------------------ the board
     def tap_item(
@@ -457,6 +526,11 @@ class TabletControls:
             self.feedback = Feedback("Selection timed out and was cleared")
             return self._abandon()
         return []
+
+
+def _words(reasons: Sequence[str]) -> str:
+    """The reasons as the tablet says them: "the robot just spoke, said that recently"."""
+    return ", ".join(REASONS[r] for r in reasons)
 
 
 def _kind_words(kind: str) -> str:

@@ -44,11 +44,14 @@ CSS = """
   overflow-y:auto}
 .st-log div{border-bottom:1px solid #f1f3f5;padding:1px 0}
 .uplot-container{contain:inline-size;overflow:hidden}
+.st-why{font-size:15px;font-weight:800;color:#495057;margin:0 4px 4px 10px;line-height:44px}
 """
 """The panel's look. The last rule keeps a plot as wide as its panel: a uPlot takes its container's
 width, and the container grew with the plot in it, so the plots widened the panel with every update
 and pushed the proposal card and its buttons off the right of the screen."""
 
+#: The small label over the reason buttons in the proposal card.
+WHY_LABEL = '<div class="st-why" title="Mark what is wrong, then Cancel or Not now">Why?</div>'
 
 #: Every touch target at least 44 px (viser's defaults are 24-30 px), and the collapse wrapper of
 #: the panel clips instead of hiding overflow (``overflow: hidden`` would break the sticky card).
@@ -77,9 +80,11 @@ def big_button_css(
     grid: Sequence[str] = (),
     dark_text: Sequence[str] = (),
     card: str | None = None,
+    chips: Sequence[str] = (),
 ) -> str:
     """CSS that enlarges viser's buttons by their element ids, puts the response buttons (``row``, one
-    folder) side by side and the teaching buttons (``grid``, one folder) two to a row.
+    folder) side by side, the teaching buttons (``grid``, one folder) two to a row, and the reason
+    buttons (``chips``, in the ``row``'s folder) as many to a line as their words allow.
 
     viser has no size option for buttons; each button element carries its id, and the panel accepts
     raw HTML, so a ``<style>`` block is the least intrusive way to make touch targets large.
@@ -118,6 +123,23 @@ def big_button_css(
         )
         rules.append(
             ",".join(f'div:has(> [id="{b}"])' for b in row) + "{flex:1 1 0!important;min-width:0}"
+        )
+    if chips:
+        # after the "Why?" label, as many to a line as fit (their words wrap inside): one line on
+        # a portrait tablet, two or three in a docked panel, so the card still fits the screen
+        rules.append("div:has(> .st-why){flex:0 0 auto!important}")
+        rules.append(
+            ",".join(f'div:has(> [id="{c}"])' for c in chips)
+            + "{flex:1 1 84px!important;min-width:84px;margin:0 3px!important;"
+            "padding-bottom:4px!important}"
+        )
+        rules.append(
+            sel_of(chips)
+            + "{height:44px!important;font-size:12px!important;padding:0 4px!important}"
+        )
+        rules.append(
+            ",".join(f'[id="{c}"] .mantine-Button-label' for c in chips)
+            + "{white-space:normal!important;line-height:1.1!important;text-align:center}"
         )
     if grid:
         rules.append(

@@ -1,11 +1,12 @@
 """Teaching without accidents, in headless Chromium: the Remove dialog holds the countdown, a command
-carries only the items the supervisor marked, a tap in a cluster asks which item, a command can be
-undone."""
+carries only the items the supervisor marked, a reason goes with the refusal it was given for, a tap
+in a cluster asks which item, a command can be undone."""
 
 from __future__ import annotations
 
 from typing import Any
 
+from sandtray.reasons import REASONS
 from sandtray.supervision import ChildTouch
 from tests.browser.conftest import TIMEOUT_S, Tablet, wait_until
 
@@ -34,6 +35,29 @@ def test_the_remove_dialog_holds_the_countdown(make_tablet: Any, browser: Any) -
     page.get_by_role("button", name="Cancel").click(timeout=MS)  # it still waits for an answer
     answer = wait_until(lambda: t.events("response", proposal=ev["id"]), what="the answer")[0]
     assert answer["response"] == "cancel" and not t.events("memory_remove")
+    assert t.errors == []
+
+
+def test_a_reason_holds_the_countdown_and_goes_with_the_cancel(
+    make_tablet: Any, browser: Any
+) -> None:
+    t = make_tablet(window_s=6.0)
+    page = t.open(browser)
+    ev = _shown(t, page)
+    started = wait_until(lambda: t.events("countdown_started", proposal=ev["id"]), what="it")[0]
+    t.press(page, page.get_by_role("button", name=REASONS["robot_just_spoke"], exact=True))
+    stopped = wait_until(lambda: t.events("countdown_stopped", proposal=ev["id"]),
+                         what="the countdown to stop")[0]  # fmt: skip
+    assert stopped["t"] < started["deadline"]
+    page.get_by_text("Why: the robot just spoke — now press Cancel or Not now").wait_for(timeout=MS)
+    wait_until(lambda: t.session.t > started["deadline"] + 0.5, what="its deadline to pass")
+    assert not t.events("execute") and not t.events("response", proposal=ev["id"])
+    t.press(page, page.get_by_role("button", name="Cancel", exact=True))
+    reward = wait_until(lambda: t.events("reward", proposal=ev["id"]), what="the refusal")[0]
+    assert (reward["source"], reward["reward"]) == ("cancel", -1.0)
+    assert reward["marked"] == ["why:robot_just_spoke"]
+    assert [e["response"] for e in t.events("response", proposal=ev["id"])] == ["cancel"]
+    assert not t.events("execute", proposal=ev["id"])
     assert t.errors == []
 
 

@@ -79,6 +79,89 @@ def test_a_response_ends_a_composition(controls: TabletControls) -> None:
     assert controls.composition is None
 
 
+# ------------------------------------------------------------------------------ reasons
+HELD = [Selecting(True, hold_proposal=True)]
+
+
+@pytest.mark.parametrize("response", ["cancel", "skip"])
+def test_the_marked_reasons_go_with_the_next_refusal_and_no_further(
+    controls: TabletControls, response: str
+) -> None:
+    p = proposal()
+    assert controls.toggle_reason("said_recently", p, 0.0) == HELD  # its countdown stops
+    assert controls.toggle_reason("robot_just_spoke", p, 0.1) == []
+    assert controls.toggle_reason("child_busy", p, 0.2) == []
+    assert controls.toggle_reason("child_busy", p, 0.3) == []  # tapped again: unmarked
+    assert controls.feedback is not None and controls.feedback.text == (
+        "Why: the robot just spoke, said that recently — now press Cancel or Not now"
+    )
+    assert controls.reasons_for(7) == {"robot_just_spoke", "said_recently"}
+    out = controls.respond(response, p, pressed=7)  # type: ignore[arg-type]
+    assert out == [
+        Selecting(False),
+        Respond(7, response, marked=("why:robot_just_spoke", "why:said_recently")),  # type: ignore[arg-type]
+    ]
+    assert controls.composition is None and controls.reasons_for(7) == frozenset()
+    assert controls.respond("cancel", proposal(8), pressed=8) == [Respond(8, "cancel")]
+
+
+@pytest.mark.parametrize("response", ["do_it", "remove"])
+def test_do_it_and_remove_carry_no_reasons_and_forget_them(
+    controls: TabletControls, response: str
+) -> None:
+    controls.toggle_reason("not_hungry", proposal(), 0.0)
+    out = controls.respond(response, proposal(), pressed=7)  # type: ignore[arg-type]
+    assert out == [Selecting(False), Respond(7, response)]  # type: ignore[arg-type]
+    out[-1].check()  # type: ignore[attr-defined]  # a removal with marks would be refused
+    assert controls.respond("cancel", proposal(8), pressed=8) == [Respond(8, "cancel")]
+
+
+def test_reasons_never_leak_onto_another_proposal(controls: TabletControls) -> None:
+    """A reason the supervisor gave about one proposal, sent with the next, would teach the robot
+    something nobody said: whatever ends the first one forgets its reasons."""
+    controls.toggle_reason("robot_just_spoke", proposal(7), 0.0)
+    assert controls.reasons_for(8) == frozenset()  # drawn unmarked on a new proposal
+    assert controls.respond("cancel", proposal(8)) == [Selecting(False), Respond(8, "cancel")]
+    # withdrawn, or its round ended: forgotten, and the hold it made ends with it
+    controls.toggle_reason("robot_just_spoke", proposal(9), 1.0)
+    assert controls.forget_reasons(8) == []  # another proposal's end: not these
+    assert controls.forget_reasons(9) == [Selecting(False)]
+    assert controls.respond("cancel", proposal(9)) == [Respond(9, "cancel")]
+    controls.toggle_reason("child_busy", proposal(10), 2.0)
+    assert controls.forget_reasons(None) == [Selecting(False)]  # the round's end
+    assert controls.respond("skip", proposal(10)) == [Respond(10, "skip")]
+    # a composition nobody touches times out with its reasons
+    controls.toggle_reason("child_busy", proposal(11), 3.0)
+    assert controls.expire(3.0 + controls.compose_timeout_s + 1) == [Selecting(False)]
+    assert controls.respond("cancel", proposal(11)) == [Respond(11, "cancel")]
+    # the supervisor's own command answers the proposal: its reasons go nowhere
+    controls.toggle_reason("child_busy", proposal(12), 30.0)
+    controls.tap_item("frog", proposal=proposal(12), alive=ALIVE, now=30.1)
+    assert controls.tap_item("fly", proposal=proposal(12), alive=ALIVE, now=30.2) == [
+        Select("move_close:frog:fly", ("fly", "frog"))
+    ]
+    assert controls.respond("cancel", proposal(13)) == [Respond(13, "cancel")]
+
+
+def test_a_reason_with_nothing_on_screen_or_unknown_does_nothing(controls: TabletControls) -> None:
+    assert controls.toggle_reason("child_busy", None, 0.0) == []
+    assert controls.feedback is not None and controls.feedback.tone == "bad"
+    assert controls.toggle_reason("sleepy", proposal(), 0.0) == []
+    assert controls.feedback is not None and "allowed: robot_just_spoke" in controls.feedback.text
+    controls.respond("do_it", proposal())
+    assert controls.toggle_reason("child_busy", proposal(), 0.1) == []  # answered already
+    assert controls.composition is None
+
+
+def test_a_reason_holds_a_proposal_that_came_while_composing(controls: TabletControls) -> None:
+    controls.tap_item("frog", proposal=None, alive=ALIVE, now=0.0)  # composing, nothing on screen
+    assert controls.toggle_reason("child_on_it", proposal(), 0.1) == HELD
+    assert controls.respond("cancel", proposal()) == [
+        Selecting(False),
+        Respond(7, "cancel", marked=("why:child_on_it",)),
+    ]
+
+
 # ------------------------------------------------------------------------------ teaching on the board
 def test_tap_animal_then_target_moves_it_close_by_default(controls: TabletControls) -> None:
     assert controls.tap_item("frog", proposal=None, alive=ALIVE, now=0.0) == [Selecting(True)]

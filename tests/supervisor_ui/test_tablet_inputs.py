@@ -16,7 +16,7 @@ from sandtray.foodweb import study_food_web
 from sandtray.game import GameRules
 from sandtray.metrics import is_intervention, summarise
 from sandtray.session import Session, SessionConfig
-from sandtray.supervision import Command, Refusal, Respond, SessionView
+from sandtray.supervision import Command, Refusal, Respond, Selecting, SessionView
 from scenarios.schema import RoundsConfig, Scenario
 from supervisor_ui.gui import GuiSupervisor, TabletApp
 from supervisor_ui.gui.plot_stats import PLOT_EVERY_S, PlotStats
@@ -50,6 +50,7 @@ def test_every_input_of_a_browser_not_in_the_seat_does_nothing(app: TabletApp) -
     app.clear(observer)
     app.send_control(observer, "pause")
     app.respond(observer, "cancel", pressed=1)
+    app.toggle_reason(observer, "robot_just_spoke", pressed=1)
     app.hotkey(observer, "cancel", pressed=None)
     app.confirm_remove(observer, pressed=1)
     app.undo(observer)
@@ -59,6 +60,33 @@ def test_every_input_of_a_browser_not_in_the_seat_does_nothing(app: TabletApp) -
     app.set_mark_features(1, True)
     assert [type(c).__name__ for c in _queued(app)] == ["Control"]
     assert app.controls.mark_features is True
+
+
+def test_a_reason_marks_only_the_proposal_the_seated_page_showed(app: TabletApp) -> None:
+    roles = app.supervisor.roles
+    roles.connect(1)
+    roles.connect(2)
+    roles.take_over(1)
+    app.supervisor.observe(_PROPOSAL)
+    app.toggle_reason(2, "robot_just_spoke", pressed=5)  # an observer
+    app.toggle_reason(1, "robot_just_spoke", pressed=4)  # a press meant for an ended proposal
+    assert _queued(app) == [] and app.controls.reasons_for(5) == frozenset()
+    outcome = app.supervisor.tracker.outcome
+    assert outcome is not None and outcome.text.startswith("Too late")
+    app.toggle_reason(1, "robot_just_spoke", pressed=5)
+    assert _queued(app) == [Selecting(True, hold_proposal=True)]
+    assert app.controls.reasons_for(5) == {"robot_just_spoke"}
+    app.supervisor.observe({"type": "response", "proposal": 5, "response": "withdrawn"})
+    app.render()  # the proposal ended: its reason is forgotten and the hold ends
+    assert _queued(app) == [Selecting(False)] and app.controls.composition is None
+
+
+_PROPOSAL = {
+    "type": "proposal", "id": 5, "t": 1.0, "action": "move_close:eagle:mouse",
+    "sentence": "Move the eagle close to the mouse", "subject": "eagle", "target": "mouse",
+    "destination": [0.6, 0.4], "highlights": ["eagle", "mouse"], "similarity": 0.9,
+    "expected_reward": 0.8, "offered_at": 1.0, "deadline": 3.0,
+}  # fmt: skip
 
 
 def _logged(tmp_path: Path) -> list[dict[str, Any]]:
