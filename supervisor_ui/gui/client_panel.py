@@ -38,7 +38,7 @@ if TYPE_CHECKING:
 #: (``HotkeyKey``) viser keeps in a private module, so the few keys used here are named again.
 Hotkey = Literal["space", "escape", "N"]
 #: The colours of the answer buttons, for ``add_button(color=...)`` (viser's type is private too).
-ButtonColour = Literal["red", "yellow", "green", "gray", "violet"]
+ButtonColour = Literal["red", "yellow", "green", "gray"]
 MOVE_LABELS: dict[MoveKind, str] = {
     "move_close": "close to",
     "move_to": "to (touching)",
@@ -56,8 +56,6 @@ ANSWERS: tuple[
 )
 #: Where the reasons sit in the card: under its answers, after a small "Why?" label.
 WHY_AT = 0.6
-#: The colour of a reason button while it is marked (unmarked: gray).
-MARKED: ButtonColour = "violet"
 Callback = Callable[[Any], None]
 ACTION_LABELS = {
     "draw_attention": "Draw attention", "congratulate": "Congratulate", "encourage": "Encourage",
@@ -223,7 +221,8 @@ class ClientPanel:
             b.remove()
         self.push.set(self.style, "content", self._css())
 
-    def _css(self) -> str:
+    def _css(self, marked: frozenset[str] = frozenset()) -> str:
+        """The panel's style; ``marked``: the reasons drawn as marked."""
         ids = {
             k: uuid_of(b)
             for k, b in (("cancel", self.cancel), ("skip", self.skip), ("do_it", self.do_it))
@@ -246,6 +245,7 @@ class ClientPanel:
         big = [u for u in ids.values() if u]
         grid = [u for u in (uuid_of(b) for b in (*self.teach.values(), self.clear)) if u]
         chips = [u for u in (uuid_of(b) for b in self.reasons.values()) if u]
+        chips_on = [u for u in (uuid_of(self.reasons[r]) for r in marked) if u]
         return panels.big_button_css(
             big=big,
             row=big if len(big) == 3 else [],
@@ -254,6 +254,7 @@ class ClientPanel:
             grid=grid,
             dark_text=[ids["skip"]] if ids["skip"] else [],
             chips=chips,
+            chips_on=chips_on,
         )
 
     def _ask_sight(self, pid: int | None, acting: bool) -> None:
@@ -320,9 +321,8 @@ class ClientPanel:
         for b in (self.cancel, self.skip, self.do_it, self.remove, *self.reasons.values()):
             p.set(b, "disabled", not (acting and f.has_proposal))
         for reason, b in self.reasons.items():
-            marked = reason in f.reasons
-            p.set(b, "color", MARKED if marked else "gray")
-            p.set(b, "icon", viser.Icon.CHECK if marked else None)
+            p.set(b, "icon", viser.Icon.CHECK if reason in f.reasons else None)
+        p.set(self.style, "content", self._css(f.reasons))
         for w in self.acting_widgets:
             p.set(w, "disabled", not acting)
         p.set(

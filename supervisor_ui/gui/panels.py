@@ -81,10 +81,12 @@ def big_button_css(
     dark_text: Sequence[str] = (),
     card: str | None = None,
     chips: Sequence[str] = (),
+    chips_on: Sequence[str] = (),
 ) -> str:
     """CSS that enlarges viser's buttons by their element ids, puts the response buttons (``row``, one
     folder) side by side, the teaching buttons (``grid``, one folder) two to a row, and the reason
-    buttons (``chips``, in the ``row``'s folder) as many to a line as their words allow.
+    buttons (``chips``, in the ``row``'s folder) as many to a line as their words allow, light
+    unless marked (``chips_on``), so that a marked one stands out and none looks like *Remove*.
 
     viser has no size option for buttons; each button element carries its id, and the panel accepts
     raw HTML, so a ``<style>`` block is the least intrusive way to make touch targets large.
@@ -141,6 +143,19 @@ def big_button_css(
             ",".join(f'[id="{c}"] .mantine-Button-label' for c in chips)
             + "{white-space:normal!important;line-height:1.1!important;text-align:center}"
         )
+        off = [c for c in chips if c not in chips_on]
+        if off:
+            rules.append(
+                ",".join(f'[id="{c}"]:not(:disabled)' for c in off)
+                + "{background:#fff!important;color:#343a40!important;"
+                "border:2px solid #adb5bd!important}"
+            )
+        if chips_on:
+            rules.append(
+                ",".join(f'[id="{c}"]:not(:disabled)' for c in chips_on)
+                + "{background:#7048e8!important;color:#fff!important;"
+                "border:2px solid #5f3dc4!important}"
+            )
     if grid:
         rules.append(
             f'div:has(> div > [id="{grid[0]}"]){{display:flex!important;flex-flow:row wrap}}'
