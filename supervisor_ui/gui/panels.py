@@ -43,14 +43,15 @@ CSS = """
 .st-log{font-family:ui-monospace,monospace;font-size:12px;line-height:1.35;margin:0 8px;max-height:430px;
   overflow-y:auto}
 .st-log div{border-bottom:1px solid #f1f3f5;padding:1px 0}
-.uplot-container{contain:inline-size;overflow:hidden}
 .st-why{font-size:15px;font-weight:800;color:#495057;margin:0 4px 4px 10px;line-height:44px}
+.uplot-container{contain:inline-size;overflow:hidden}
 """
 """The panel's look. The last rule keeps a plot as wide as its panel: a uPlot takes its container's
 width, and the container grew with the plot in it, so the plots widened the panel with every update
 and pushed the proposal card and its buttons off the right of the screen."""
 
-#: The small label over the reason buttons in the proposal card.
+#: The small label that leads the reason buttons in the proposal card (on their first line, so
+#: that the card still fits a portrait tablet's screen).
 WHY_LABEL = '<div class="st-why" title="Mark what is wrong, then Cancel or Not now">Why?</div>'
 
 #: Every touch target at least 44 px (viser's defaults are 24-30 px), and the collapse wrapper of
