@@ -342,7 +342,7 @@ def browser() -> Iterator[Any]:
 
 @pytest.fixture
 def make_tablet(tmp_path: Path, request: pytest.FixtureRequest) -> Iterator[Callable[..., Tablet]]:
-    """Start a tablet: ``make_tablet(window_s=..., teach=(action, items) or None)``."""
+    """Start a tablet: ``make_tablet(window_s=..., teach=(action, items) or None, speed=...)``."""
     made: list[Tablet] = []
 
     def make(
@@ -354,6 +354,7 @@ def make_tablet(tmp_path: Path, request: pytest.FixtureRequest) -> Iterator[Call
         rounds: int = 1,
         max_duration_s: float = 600,
         tlx_after_round: bool = False,
+        speed: float = 1.0,
     ) -> Tablet:
         web = study_food_web()
         log = EventLog(tmp_path / f"events-{len(made)}.jsonl")
@@ -374,7 +375,7 @@ def make_tablet(tmp_path: Path, request: pytest.FixtureRequest) -> Iterator[Call
             token=token,
             on_answers=session.answer, tlx_after_round=tlx_after_round,
         )  # fmt: skip
-        runner = RealtimeRunner(session)
+        runner = RealtimeRunner(session, speed=speed)
         app.start()
         runner.start()
         tablet = Tablet(session, log, sup, app, runner)

@@ -80,7 +80,7 @@ def test_every_layout(make_tablet: Any, browser: Any, name: str) -> None:
 
 
 def test_both_plots_on_a_768_px_screen_in_session_minutes(make_tablet: Any, browser: Any) -> None:
-    t: Tablet = make_tablet(window_s=None)
+    t: Tablet = make_tablet(window_s=None, speed=4.0)  # the plots update every few session seconds
     page = t.open(browser, context=VIEWPORTS["landscape"])
     wait_until(lambda: t.session.t > 11.0 and len(t.app.plots.points) >= 2, what="two plot points")
     page.get_by_role("tab", name="Plots").click(timeout=MS)
