@@ -123,6 +123,8 @@ class SupervisorBot:
         self._last_offer = -math.inf
         self._scheduled.clear()
         self._declined: set[tuple[str, float]] = set()
+        self._composing: str | None = None
+        """The kind of action it is composing itself (None: none)."""
         self._eaten: set[tuple[str, str]] = set()
 
     # ----------------------------------------------------------------------------- Supervisor
@@ -164,6 +166,8 @@ class SupervisorBot:
                 view.proposal is None or view.proposal.id != cmd.proposal
             ):
                 continue
+            if isinstance(cmd, Select):
+                self._composing = None
             out.append(cmd)
         if not self._scheduled and view.proposal is None and view.condition == "supervised":
             self._maybe_take_initiative(view)
@@ -301,6 +305,8 @@ class SupervisorBot:
         self.verdicts[p.id] = Verdict(p.id, p.action, self._round, view.t, verdict is True, reason)
         if self.rng.random() >= pr.attention:
             return  # missed it: it will run by itself
+        if meant is True and self._composing == ActionKey.parse(p.action).kind:
+            self._leave_it_to_the_robot(view)
         if self.rng.random() >= pr.consistency:
             verdict = not verdict
         if verdict:
@@ -316,6 +322,16 @@ class SupervisorBot:
             if why is not None and (pr.explains >= 1.0 or self.rng.random() < pr.explains):
                 marked = (mark(why),)
         self._schedule(at, Respond(p.id, "skip" if verdict is None else "cancel", marked))
+
+    def _leave_it_to_the_robot(self, view: SessionView) -> None:
+        """It was composing an action of its own when the robot offered one of the same kind that
+        it wants: a person lets the robot's run rather than command a second one on top of it."""
+        mine = (Select, Selecting)
+        started = not any(isinstance(c[2], Selecting) for c in self._scheduled)
+        self._scheduled = [c for c in self._scheduled if not isinstance(c[2], mine)]
+        self._composing = None
+        if started:  # its page already said it was composing
+            self._schedule(view.t, Selecting(False))
 
     def _maybe_take_initiative(self, view: SessionView) -> None:
         if view.robot_action is not None:
@@ -333,6 +349,7 @@ class SupervisorBot:
             self._declined.add(need)
             return
         start = view.t
+        self._composing = ActionKey.parse(wish.action).kind
         self._schedule(start, Selecting(True))
         self._schedule(
             start + self._delay(self.profile.select_median_s), Select(wish.action, wish.items)

@@ -311,7 +311,8 @@ class TeacherBot:
         self.verdicts: dict[int, Verdict] = {}
         self._seen = 0
         self._scheduled: list[tuple[float, int, Command]] = []
-        self._composing = False
+        self._composing: str | None = None
+        """The kind of action it is composing itself (None: none)."""
         self._stop_composing = False
         self._decided: set[tuple[str, float]] = set()
         """Needs it already decided on (acted or let pass), so each need is weighed once."""
@@ -323,13 +324,13 @@ class TeacherBot:
             self._scheduled.clear()
             self._decided.clear()
             # a teacher who was composing when the round ended gives up that action
-            self._stop_composing = self._composing
+            self._stop_composing = self._composing is not None
         self.room.observe(event)
 
     def poll(self, view: SessionView) -> Sequence[Command]:
         out: list[Command] = []
         if self._stop_composing:
-            self._stop_composing = self._composing = False
+            self._stop_composing, self._composing = False, None
             out.append(Selecting(False))
         if view.condition != "supervised":
             return out
@@ -345,7 +346,7 @@ class TeacherBot:
             ):
                 continue  # too late: the proposal already ran or was withdrawn
             if isinstance(cmd, Select):
-                self._composing = False
+                self._composing = None
                 if any(
                     i in view.animals and i not in view.alive
                     for i in ActionKey.parse(cmd.action).items
@@ -441,6 +442,8 @@ class TeacherBot:
         tm = self.timing
         if self.rng.random() >= tm.attention:
             return  # never noticed it: it runs by itself
+        if j.wanted and self._composing == ActionKey.parse(p.action).kind:
+            self._leave_it_to_the_robot(view)
         # reaction times count from the proposal's appearance, as the real teacher's were measured
         if j.wanted:
             if self.rng.random() < tm.p_do_it:
@@ -454,6 +457,16 @@ class TeacherBot:
             marked = (mark(why),)
         response: Response = "skip" if j.refusal == "skip" else "cancel"
         self._schedule(max(at, view.t), Respond(p.id, response, marked))
+
+    def _leave_it_to_the_robot(self, view: SessionView) -> None:
+        """It was composing an action of its own when the robot offered one of the same kind that
+        it wants: a person lets the robot's run rather than command a second one on top of it."""
+        mine = (Select, Selecting)
+        started = not any(isinstance(c[2], Selecting) for c in self._scheduled)
+        self._scheduled = [c for c in self._scheduled if not isinstance(c[2], mine)]
+        self._composing = None
+        if started:  # its page already said it was composing
+            self._schedule(view.t, Selecting(False))
 
     def _take_initiative(self, view: SessionView) -> None:
         if view.robot_action is not None or self._composing:
@@ -470,7 +483,7 @@ class TeacherBot:
         self._decided.add(key)
         if self.rng.random() >= self.timing.initiative:
             return
-        self._composing = True
+        self._composing = ActionKey.parse(need.action).kind
         self._schedule(view.t, Selecting(True))
         self._schedule(
             view.t + self._delay(self.timing.select_median_s), Select(need.action, need.items)

@@ -215,3 +215,24 @@ def test_it_does_not_act_while_the_robot_acts_nor_on_a_need_it_let_pass() -> Non
     assert not any(busy)
     lazy = expert(initiative=0.0)  # sees the need, decides once not to act on it
     assert not any(lazy.poll(session_view(t / 10, energy=HUNGRY_FROG)) for t in range(1, 100))
+
+
+def test_composing_its_own_hint_it_lets_the_robots_hint_of_that_kind_run() -> None:
+    """The bot began composing a hint in the moment the robot offered one it wants: it lets the
+    robot's run rather than command a second one on top of it."""
+    for offered, mine in (("move_close:frog:fly", []), ("encourage", [Selecting, Select])):
+        bot = expert(p_do_it=0.0)
+        t = 0.0
+        while bot._composing is None:
+            t = round(t + 0.1, 9)
+            bot.poll(session_view(t, energy=HUNGRY_FROG, at={"frog": HOME["frog"]}))
+        p = proposal_view(1, offered, t)
+        sent: list[object] = []
+        for _ in range(50):
+            t = round(t + 0.1, 9)
+            live = p if t < p.offered_at + 2.0 else None
+            if t == round(p.offered_at + 2.0, 9):  # nobody stopped it: it runs
+                bot.observe(event("execute", t, action=offered))
+            sent += bot.poll(session_view(t, p=live, energy=HUNGRY_FROG, at={"frog": HOME["frog"]}))
+        got = [type(c) for c in sent if isinstance(c, (Select, Selecting))]
+        assert got[: len(mine)] == mine and (mine or not got), offered

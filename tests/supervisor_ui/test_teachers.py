@@ -292,3 +292,29 @@ def test_the_patient_teacher_reminds_the_rules_only_after_repeated_mistakes() ->
     bot.observe(ev("execute", 26.0, action="remind_rules"))
     bot.observe(ev("game", 30.0, kind="eat", items=["frog", "fly"]))
     assert judge(bot, "congratulate", t=31.0)[2] == "the robot just spoke"
+
+
+def _compose_then_offer(action: str) -> list[object]:
+    """The hinter starts composing a hint for the hungry frog; in that same moment the robot
+    offers ``action``. Every command the hinter sends over the next 6 s."""
+    bot = fresh(Hinter)
+    t = 0.0
+    while not bot._composing:
+        t = round(t + 0.1, 9)
+        bot.poll(view(t, energy={"frog": 0.6}, at=FAR))
+    p = proposal(1, action, t)
+    sent: list[object] = []
+    for _ in range(60):
+        t = round(t + 0.1, 9)
+        live = p if t < p.offered_at + 2.0 else None
+        sent += bot.poll(view(t, p=live, energy={"frog": 0.6}, at=FAR))
+    return sent
+
+
+def test_a_teacher_composing_a_hint_lets_the_robots_hint_of_that_kind_run() -> None:
+    """A person does not command a second hint on top of the one the robot just offered."""
+    offered = _compose_then_offer("move_close:frog:fly")
+    assert not [c for c in offered if isinstance(c, (Select, Selecting))]
+    # another kind of proposal (not wanted: nothing to praise) leaves its own hint on its way
+    other = _compose_then_offer("congratulate")
+    assert [type(c) for c in other if isinstance(c, (Select, Selecting))] == [Selecting, Select]
