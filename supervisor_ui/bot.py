@@ -19,7 +19,9 @@ Judging a proposal: it is **right** when it is what the rules want now or an equ
 right proposal is left to run, or confirmed with *Do it* (``p_do_it``). A sensible action at the wrong
 moment (a hint for an animal that is not hungry yet) gets *Not now*; anything else is *cancelled*,
 after which the bot commands what it wants itself. Without a proposal, the bot commands the rules'
-action when one applies.
+action when one applies; if the robot offers one of that kind it wants while the bot is composing,
+it lets the robot's run instead. A "no" it means carries the tablet's reason for it
+(:meth:`SupervisorBot.why`), with probability ``explains``.
 
 Noise: with ``1 - attention`` it misses a proposal (no reaction, so it runs); with ``1 - consistency``
 its judgement of a proposal flips. Reaction times are log-normal, by default like the real teacher's

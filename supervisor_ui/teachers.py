@@ -18,6 +18,11 @@ much or hint what the child is already doing. Where they differ:
   animal is about to die, praise only when the robot has been quiet, reminders only after repeated
   mistakes.
 
+When the robot stays quiet, each commands what it wants itself; if the robot offers an action of
+that kind it wants while it is composing its own, it lets the robot's run instead of commanding a
+second one on top. With *Cancel* or *Not now* it taps the tablet's reason its own words pick
+(:data:`WHY`), when one fits.
+
 Every bot records a :class:`~supervisor_ui.verdicts.Verdict` on each proposal when it appears (its
 judgement, before its attention decides whether it reacts in time), so that the unwanted actions
 that were executed can be counted. All randomness comes from the generator given to the bot.
