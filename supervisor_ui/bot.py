@@ -41,7 +41,7 @@ from sandtray.actions import ActionKey, format_action_key
 from sandtray.foodweb import FoodWeb
 from sandtray.reasons import mark
 from sandtray.supervision import Command, ProposalView, Respond, Select, Selecting, SessionView
-from supervisor_ui.teachers import TEACHERS
+from supervisor_ui.teachers import TEACHERS, give_way
 from supervisor_ui.verdicts import Teacher, Verdict
 
 
@@ -326,14 +326,8 @@ class SupervisorBot:
         self._schedule(at, Respond(p.id, "skip" if verdict is None else "cancel", marked))
 
     def _leave_it_to_the_robot(self, view: SessionView) -> None:
-        """It was composing an action of its own when the robot offered one of the same kind that
-        it wants: a person lets the robot's run rather than command a second one on top of it."""
-        mine = (Select, Selecting)
-        started = not any(isinstance(c[2], Selecting) for c in self._scheduled)
-        self._scheduled = [c for c in self._scheduled if not isinstance(c[2], mine)]
+        self._scheduled = give_way(self._scheduled, view.t)
         self._composing = None
-        if started:  # its page already said it was composing
-            self._schedule(view.t, Selecting(False))
 
     def _maybe_take_initiative(self, view: SessionView) -> None:
         if view.robot_action is not None:

@@ -464,14 +464,8 @@ class TeacherBot:
         self._schedule(max(at, view.t), Respond(p.id, response, marked))
 
     def _leave_it_to_the_robot(self, view: SessionView) -> None:
-        """It was composing an action of its own when the robot offered one of the same kind that
-        it wants: a person lets the robot's run rather than command a second one on top of it."""
-        mine = (Select, Selecting)
-        started = not any(isinstance(c[2], Selecting) for c in self._scheduled)
-        self._scheduled = [c for c in self._scheduled if not isinstance(c[2], mine)]
+        self._scheduled = give_way(self._scheduled, view.t)
         self._composing = None
-        if started:  # its page already said it was composing
-            self._schedule(view.t, Selecting(False))
 
     def _take_initiative(self, view: SessionView) -> None:
         if view.robot_action is not None or self._composing:
@@ -493,6 +487,21 @@ class TeacherBot:
         self._schedule(
             view.t + self._delay(self.timing.select_median_s), Select(need.action, need.items)
         )
+
+
+Schedule = list[tuple[float, int, Command]]
+
+
+def give_way(scheduled: Schedule, now: float) -> Schedule:
+    """A bot's schedule once it lets the robot's offer run instead of its own action: it was
+    composing one of the same kind when the robot offered one it wants, and a person does not
+    command a second one on top of it. Its own composition goes; if its page had already said it
+    was composing (``Selecting(True)`` sent), it says it stopped."""
+    started = not any(isinstance(c[2], Selecting) for c in scheduled)
+    kept = [c for c in scheduled if not isinstance(c[2], (Select, Selecting))]
+    if started:
+        kept.append((round(now, 9), len(kept), Selecting(False)))
+    return kept
 
 
 def _parts(action: str) -> tuple[str, str | None, str | None]:
