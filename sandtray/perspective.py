@@ -108,9 +108,7 @@ class ItemPerspective:
         """The study's view has no dimension for a reason: reasons are kept in the log and add
         nothing to the mask (only reasons: the proposal's own partial state)."""
         names = set(self.features.names)
-        for m in marked:
-            reason_of(m)  # an unknown reason is refused like an unknown item
-        marked = [m for m in marked if reason_of(m) is None]
+        marked = [m for m in marked if reason_of(m) is None]  # an unknown reason is refused
         if not marked:
             return np.zeros(self.n_features, dtype=bool)
         items = [m for m in marked if m not in names]

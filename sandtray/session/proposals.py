@@ -57,11 +57,7 @@ class Proposals(RobotExecution):
             return
         if self._pending is not None or self._queued is not None:
             return
-        if self.t - self._last_proposal_t < self.config.proposal_gap_s - 1e-9 and not (
-            self._waited
-            and self.config.mode.wait_until_news
-            and self._news_t > self._last_proposal_t + 1e-9
-        ):
+        if self._decided_lately():
             return
         if self.condition == "autonomous" and self.t < self._alone_next_t - 1e-9:
             return
@@ -128,6 +124,14 @@ class Proposals(RobotExecution):
             awaits_sight=awaits_sight,
         )
         self._pending = _Pending(shown, action, state.copy(), proposal.mask.copy())
+
+    def _decided_lately(self) -> bool:
+        """The last decision is less than a proposal gap old, and no news since a wait lets the
+        robot decide again (the mode's ``wait_until_news``)."""
+        if self.t - self._last_proposal_t >= self.config.proposal_gap_s - 1e-9:
+            return False
+        news = self._news_t > self._last_proposal_t + 1e-9
+        return not (self._waited and self.config.mode.wait_until_news and news)
 
     def _too_soon_alone(self, action: RobotAction) -> bool:
         """Alone, the family of the robot's last action before its repeat gap ran out: the robot
