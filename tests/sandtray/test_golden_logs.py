@@ -1,0 +1,95 @@
+"""The shipped scenarios write the same log, byte for byte, as when these digests were taken.
+
+Every behaviour-neutral change (a faster game loop, the typed contract, a module moved) must leave
+these logs as they are: each case runs a whole session headless and compares the SHA-256 of its
+``events.jsonl`` with ``tests/golden/logs.json``. A change that is *meant* to change what a session
+does rewrites the digests in the same commit, and says why in its message:
+
+    python tests/sandtray/test_golden_logs.py --write
+
+A mismatch names the case; to see where two logs part, run the case on both commits with
+``sandtray simulate --scenario NAME --learner-mode MODE --seed S --out DIR`` and diff the logs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+import pytest
+
+GOLDEN = Path(__file__).resolve().parents[1] / "golden" / "logs.json"
+
+#: (scenario, learner mode, seed, condition): every shipped scenario under the study's configuration
+#: and the role mode, and the default scenario under the other conditions and a second seed.
+CASES: tuple[tuple[str, str, int, str], ...] = (
+    *(
+        (s, m, 1, "supervised")
+        for s in (
+            "default",
+            "confident",
+            "distractible",
+            "impulsive",
+            "noisy-teacher",
+            "shy",
+            "tutorial",
+        )
+        for m in ("sparc-2019", "sparc-roles")
+    ),
+    ("default", "full-state", 1, "supervised"),
+    ("default", "sparc-roles", 7, "supervised"),
+    ("default", "sparc-roles", 1, "passive"),
+)
+
+
+def case_name(case: tuple[str, str, int, str]) -> str:
+    scenario, mode, seed, condition = case
+    return f"{scenario}/{mode}/seed{seed}/{condition}"
+
+
+def run_case(case: tuple[str, str, int, str], folder: Path) -> bytes:
+    """The log of one whole session of ``case``, written into ``folder``."""
+    import sandtray
+
+    scenario_name, mode, seed, condition = case
+    scenario, path = sandtray.load_scenario(scenario_name)
+    scenario = sandtray.with_overrides(scenario, seed=seed, learner_mode=mode, condition=condition)
+    log = sandtray.EventLog(folder / "events.jsonl")
+    session = sandtray.build_session(scenario, scenario_file=path, log=log)
+    session.run()
+    log.close()
+    return (folder / "events.jsonl").read_bytes()
+
+
+def digest(data: bytes) -> dict[str, object]:
+    return {"sha256": hashlib.sha256(data).hexdigest(), "lines": data.count(b"\n")}
+
+
+@pytest.mark.parametrize("case", CASES, ids=case_name)
+def test_shipped_logs_are_unchanged(case: tuple[str, str, int, str], tmp_path: Path) -> None:
+    golden = json.loads(GOLDEN.read_text())
+    data = run_case(case, tmp_path)
+    assert digest(data) == golden[case_name(case)], (
+        f"{case_name(case)} writes another log than tests/golden/logs.json holds; if that is meant, "
+        "rewrite the digests with `python tests/sandtray/test_golden_logs.py --write`"
+    )
+
+
+def write() -> None:
+    out: dict[str, object] = {}
+    for case in CASES:
+        with tempfile.TemporaryDirectory() as folder:
+            out[case_name(case)] = digest(run_case(case, Path(folder)))
+            print(case_name(case), out[case_name(case)])
+    GOLDEN.parent.mkdir(exist_ok=True)
+    GOLDEN.write_text(json.dumps(out, indent=1, sort_keys=True) + "\n")
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] != ["--write"]:
+        sys.exit("usage: python tests/sandtray/test_golden_logs.py --write")
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+    write()
