@@ -14,13 +14,17 @@ child). Every figure is computed from the sessions' event logs plus the teacher'
 * **the robot alone**: unique eatings (alone, passive, supervised) and robot utterances per minute
   (alone and supervised).
 
-The teaching targets (issue 9) are then checked for every (mode, teacher, child) cell: a target holds for a
+* **the supervisor's work**: the teacher's own commands, each refusal it gave in its own words
+  (its verdict's reason, for a "no" it meant) and interventions per minute.
+
+The teaching targets are then checked for every (mode, teacher, child) cell: a target holds for a
 teacher when it holds for every child, and overall when it holds for every teacher.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import statistics
 import tempfile
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -34,11 +38,14 @@ from sandtray.metrics import ACCEPTED, summarise
 from scenarios.catalog import load_scenario
 from scenarios.schema import Scenario
 
+#: Responses that refuse a proposal: what a teacher says no with.
+REFUSALS = ("cancel", "skip")
+
 #: Seeds of the test sessions are offset, so the child met alone is not the one that taught (as in
 #: ``sandtray study``).
 TEST_SEED_OFFSET = 10_000
 DEFAULT_CHILDREN: tuple[str, ...] = ("typical", "shy", "impulsive")
-#: The issue's number of seeds for the targets.
+#: The number of seeds the targets are stated for.
 TARGET_SEEDS = 25
 
 
@@ -97,6 +104,8 @@ def round_figures(
             "unwanted_proposed": 0,
             "waits": 0,
             "waits_overruled": 0,
+            "refusals": {},
+            "refusals_given": 0,
             **{f"{f}_proposals": 0 for f in FAMILIES},
             **{f"{f}_accepted": 0 for f in FAMILIES},
         }
@@ -120,6 +129,12 @@ def round_figures(
             verdict = (verdicts or {}).get(pid)
             if verdict is not None and not verdict["wanted"]:
                 r["unwanted_executed"] += 1
+        elif kind == "response" and ev["response"] in REFUSALS:
+            verdict = (verdicts or {}).get(int(ev["proposal"]))
+            if verdict is not None and not verdict["wanted"]:  # a "no" it meant, in its words
+                words = verdict["reason"]
+                r["refusals"][words] = r["refusals"].get(words, 0) + 1
+                r["refusals_given"] += 1
         elif kind == "execute" and ev["action"] != "wait":
             r["utterances"] += 1
         elif kind == "robot_waits":
@@ -268,6 +283,15 @@ def _mean(values: Iterable[float | None]) -> float | None:
     return statistics.fmean(present) if present else None
 
 
+def _summed(counts: Iterable[Mapping[str, int]]) -> dict[str, int]:
+    """Counts by key, summed (keys in order)."""
+    out: dict[str, int] = {}
+    for c in counts:
+        for k, v in c.items():
+            out[k] = out.get(k, 0) + v
+    return dict(sorted(out.items()))
+
+
 def _ratio(num: float, den: float) -> float | None:
     return num / den if den else None
 
@@ -313,6 +337,8 @@ def aggregate(results: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
                 "eat_passive": _mean(s["unique_eatings"] for s in pas),
                 "utter_supervised": _mean(s["utterances_per_min"] for s in sup),
                 "utter_alone": _mean(s["utterances_per_min"] for s in alone),
+                "refusals_given": _mean(s["refusals_given"] for s in sup),
+                "refusals": _summed(s["refusals"] for s in sup),
             }
             rounds.append(row)
         cells[key] = rounds
@@ -322,7 +348,7 @@ def aggregate(results: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 # ------------------------------------------------------------------------------ targets
 @dataclass(frozen=True)
 class Target:
-    """One of the issue's targets: a figure of a cell's rounds (its worst case) against a limit."""
+    """One of the teaching targets: a figure of a cell's rounds (its worst case) against a limit."""
 
     name: str
     text: str
@@ -363,26 +389,70 @@ def _worst(values: Iterable[float | None], *, low: bool) -> float | None:
     return min(present) if low else max(present)
 
 
-def _interventions_ratio(rounds: Sequence[Mapping[str, Any]]) -> float | None:
-    first, last = rounds[0]["interventions_per_min"], rounds[-1]["interventions_per_min"]
-    if first is None or last is None or first <= 0 or len(rounds) < 2:
-        return None
-    return float(last / first)
-
-
 def _diff(a: str, b: str, *, low: bool) -> Callable[[Sequence[Mapping[str, Any]]], float | None]:
     return lambda rounds: _worst(
         (None if r[a] is None or r[b] is None else r[a] - r[b] for r in rounds), low=low
     )
 
 
+def _fall(key: str) -> Callable[[Sequence[Mapping[str, Any]]], float | None]:
+    """The last round's figure over round 1's (0 when both are 0: nothing left to fall)."""
+
+    def figure(rounds: Sequence[Mapping[str, Any]]) -> float | None:
+        if len(rounds) < 2:
+            return None
+        first, last = rounds[0][key], rounds[-1][key]
+        if first is None or last is None:
+            return None
+        if first <= 0:
+            return 0.0 if last <= 0 else math.inf
+        return float(last / first)
+
+    return figure
+
+
+#: A refusal reason counts for the "reasons" target when a teacher gave it this often in round 1
+#: (summed over the cell's seeds).
+RECURRING = 10
+
+
+def recurring_reasons(rounds: Sequence[Mapping[str, Any]]) -> dict[str, tuple[int, int]]:
+    """Each reason given at least :data:`RECURRING` times in round 1: (round 1, last round)."""
+    if len(rounds) < 2:
+        return {}
+    first, last = rounds[0]["refusals"], rounds[-1]["refusals"]
+    return {w: (n, last.get(w, 0)) for w, n in first.items() if n >= RECURRING}
+
+
+def _reasons_fall(rounds: Sequence[Mapping[str, Any]]) -> float | None:
+    """The worst last-round / round-1 ratio of the reasons given at least :data:`RECURRING` times
+    in round 1 (0 when none was)."""
+    if len(rounds) < 2:
+        return None
+    ratios = [last / first for first, last in recurring_reasons(rounds).values()]
+    return max(ratios, default=0.0)
+
+
 TARGETS: tuple[Target, ...] = (
     Target("acceptance", "acceptance in the last round >= 0.8", _last("acceptance"), 0.8, True),
-    Target("hints", "hints accepted in the last round >= 0.6", _last("hints"), 0.6, True),
     Target(
         "workload",
         "interventions/min, last round / round 1 <= 0.5",
-        _interventions_ratio,
+        _fall("interventions_per_min"),
+        0.5,
+        False,
+    ),
+    Target(
+        "commands",
+        "teacher's own commands, last round / round 1 <= 0.5",
+        _fall("teacher_selected"),
+        0.5,
+        False,
+    ),
+    Target(
+        "reasons",
+        f"every refusal reason given >= {RECURRING} times in round 1: last round / round 1 <= 0.5",
+        _reasons_fall,
         0.5,
         False,
     ),

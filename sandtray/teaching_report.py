@@ -20,7 +20,8 @@ ROUND_ROWS: tuple[tuple[str, str, str], ...] = (
     ("wait", "· wait (let stand)", ".2f"),
     ("proposals", "proposals", ".1f"),
     ("hints_proposed", "· hints proposed", ".1f"),
-    ("teacher_selected", "teacher's own actions", ".1f"),
+    ("teacher_selected", "teacher's own commands", ".1f"),
+    ("refusals_given", "refusals given", ".1f"),
     ("interventions_per_min", "interventions/min", ".1f"),
     ("unwanted_executed", "unwanted executed", ".2f"),
     ("eat_supervised", "unique eatings: supervised", ".1f"),
@@ -56,9 +57,14 @@ def _mean_cell(cells: Sequence[Sequence[Mapping[str, Any]]]) -> list[dict[str, A
 
 
 def round_table(
-    title: str, by_mode: Mapping[str, Sequence[Mapping[str, Any]]], modes: Sequence[str]
+    title: str,
+    by_mode: Mapping[str, Sequence[Mapping[str, Any]]],
+    modes: Sequence[str],
+    *,
+    reasons: bool = False,
 ) -> TableRows:
-    """Rows: the figures; columns: each mode's rounds, side by side."""
+    """Rows: the figures; columns: each mode's rounds, side by side. With ``reasons``, then one row
+    per refusal reason the teacher gave (its own words; summed over the seeds), most given first."""
     n = max(len(by_mode[m]) for m in modes)
     header = ("", *(f"{m} r{i}" for m in modes for i in range(1, n + 1)))
     rows = []
@@ -68,7 +74,57 @@ def round_table(
             rounds = by_mode[m]
             cells += [_fmt(rounds[i][key] if i < len(rounds) else None, spec) for i in range(n)]
         rows.append((label, *cells))
+    if reasons:
+        totals: dict[str, int] = {}
+        for m in modes:
+            for r in by_mode[m]:
+                for words, count in r.get("refusals", {}).items():
+                    totals[words] = totals.get(words, 0) + count
+        for words in sorted(totals, key=lambda w: (-totals[w], w)):
+            cells = []
+            for m in modes:
+                rounds = by_mode[m]
+                cells += [
+                    str(rounds[i]["refusals"].get(words, 0)) if i < len(rounds) else "-"
+                    for i in range(n)
+                ]
+            rows.append((f"· refused: {words} (all seeds)", *cells))
     return TableRows(title, header, tuple(rows))
+
+
+def concerns_table(
+    cells: Mapping[tuple[str, str, str], Sequence[Mapping[str, Any]]],
+    modes: Sequence[str],
+    teachers: Sequence[str],
+    children: Sequence[str],
+    undesigned: Mapping[str, Sequence[str]],
+    new: Sequence[str],
+) -> TableRows:
+    """The refusals for concerns nothing of the learner was designed for, per round, summed over
+    the seeds and children: whether the robot learned them from the answers alone."""
+    n = max(len(cells[(m, t, c)]) for m in modes for t in teachers for c in children)
+    header = ("teacher", "concern", *(f"{m} r{i}" for m in modes for i in range(1, n + 1)))
+    rows = []
+    for t in teachers:
+        for words in undesigned.get(t, ()):
+            out = []
+            for m in modes:
+                for i in range(n):
+                    out.append(
+                        str(
+                            sum(
+                                cells[(m, t, c)][i]["refusals"].get(words, 0)
+                                for c in children
+                                if i < len(cells[(m, t, c)])
+                            )
+                        )
+                    )
+            rows.append((f"{t} (new)" if t in new else t, words, *out))
+    return TableRows(
+        "concerns no mask or reason was made for: refusals per round (every seed and child)",
+        header,
+        tuple(rows),
+    )
 
 
 def targets_table(mode: str, targets: Mapping[str, Any], teachers: Sequence[str]) -> TableRows:
@@ -133,9 +189,11 @@ def all_tables(
     teachers: Sequence[str],
     children: Sequence[str],
     teacher_figs: Mapping[str, Mapping[str, Any]] | None = None,
+    undesigned: Mapping[str, Sequence[str]] | None = None,
+    new: Sequence[str] = (),
 ) -> list[TableRows]:
-    """The overview (mean over every teacher and child), the targets per mode, then one round table
-    per teacher and child."""
+    """The overview (mean over every teacher and child), the targets per mode, the teachers as
+    measured, the undesigned concerns, then one round table per teacher and child."""
     overview = {
         m: _mean_cell([cells[(m, t, c)] for t in teachers for c in children]) for m in modes
     }
@@ -143,10 +201,17 @@ def all_tables(
     out += [targets_table(m, targets, teachers) for m in modes]
     if teacher_figs:
         out.append(teachers_table(teacher_figs, teachers))
+    if undesigned and any(undesigned.get(t) for t in teachers):
+        out.append(concerns_table(cells, modes, teachers, children, undesigned, new))
     for t in teachers:
         for c in children:
             out.append(
-                round_table(f"teacher {t}, child {c}", {m: cells[(m, t, c)] for m in modes}, modes)
+                round_table(
+                    f"teacher {t}, child {c}",
+                    {m: cells[(m, t, c)] for m in modes},
+                    modes,
+                    reasons=True,
+                )
             )
     return out
 

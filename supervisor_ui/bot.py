@@ -39,7 +39,7 @@ import numpy as np
 
 from sandtray.actions import ActionKey, format_action_key
 from sandtray.foodweb import FoodWeb
-from sandtray.reasons import mark
+from sandtray.reasons import REASONS, mark
 from sandtray.supervision import Command, ProposalView, Respond, Select, Selecting, SessionView
 from supervisor_ui.teachers import TEACHERS, give_way
 from supervisor_ui.verdicts import Teacher, Verdict
@@ -246,6 +246,16 @@ class SupervisorBot:
             return "just_helped"
         return None
 
+    def words(self, view: SessionView, action: str, verdict: bool | None) -> str:
+        """Its judgement of ``action`` in a few words: the tablet's words of the reason it would
+        tap (:meth:`why`), else "right now", "not now" or "wrong"."""
+        if verdict is True:
+            return "right now"
+        why = self.why(view, action)
+        if why is not None:
+            return REASONS[why]
+        return "not now" if verdict is None else "wrong"
+
     # ----------------------------------------------------------------------------- internals
     def _due(self, head: str, last: tuple[float, Any] | None, t: float) -> bool:
         """A fresh event not yet answered, and the same words not said too recently."""
@@ -303,8 +313,14 @@ class SupervisorBot:
     def _judge(self, view: SessionView, p: ProposalView) -> None:
         pr = self.profile
         verdict = meant = self.is_right(view, p.action)
-        reason = {True: "right now", None: "not now", False: "wrong"}[verdict]
-        self.verdicts[p.id] = Verdict(p.id, p.action, self._round, view.t, verdict is True, reason)
+        self.verdicts[p.id] = Verdict(
+            p.id,
+            p.action,
+            self._round,
+            view.t,
+            verdict is True,
+            self.words(view, p.action, verdict),
+        )
         if self.rng.random() >= pr.attention:
             return  # missed it: it will run by itself
         if meant is True and self._composing == ActionKey.parse(p.action).kind:

@@ -18,6 +18,18 @@ much or hint what the child is already doing. Where they differ:
   animal is about to die, praise only when the robot has been quiet, reminders only after repeated
   mistakes.
 
+Three more were written, before the learner was changed to learn concerns it was not designed for,
+each with two concerns that no default mask of :mod:`sandtray.roles` and no reason of
+:mod:`sandtray.reasons` holds (the register, :mod:`supervisor_ui.concerns`, says which of every
+bot's concerns are those):
+
+* :class:`Guardian` looks after the prey too: never a weak animal offered as food, and the
+  neediest animal first.
+* :class:`Attentive` speaks to a child who listens: nothing said while the child looks away, and
+  no cheering right after an animal died.
+* :class:`Sparing` lets the child play: nothing more once the robot has said three things in 20 s,
+  and no long carries.
+
 When the robot stays quiet, each commands what it wants itself; if the robot offers an action of
 that kind it wants while it is composing its own, it lets the robot's run instead of commanding a
 second one on top. With *Cancel* or *Not now* it taps the tablet's reason its own words pick
@@ -38,6 +50,7 @@ from typing import Any
 import numpy as np
 
 from sandtray.actions import HINT_KINDS, ActionKey, format_action_key
+from sandtray.features import GAZE
 from sandtray.foodweb import FoodWeb
 from sandtray.reasons import mark
 from sandtray.supervision import (
@@ -81,6 +94,10 @@ class Timing:
     """Probability of acting on a need it sees (decided once per need)."""
     explains: float = 1.0
     """Probability of also tapping the reason of a "no" (when one of the tablet's fits)."""
+    marks: float = 0.0
+    """Probability of also tapping the item a "no" is about (:attr:`Judgement.about`), as a
+    supervisor on the tablet taps the weak prey or the child's gaze icon while the proposal is
+    stopped."""
 
 
 #: Which of the tablet's reasons (:mod:`sandtray.reasons`) a teacher's own words pick when it says
@@ -112,6 +129,9 @@ class Judgement:
     reason: str
     refusal: str = "cancel"
     """How it says no: ``"cancel"`` (wrong) or ``"skip"`` (not now)."""
+    about: tuple[str, ...] = ()
+    """The items (or the child's gaze icon, ``"gaze"``) this "no" is about, which the teacher may
+    tap on the board with it (:attr:`Timing.marks`); none: nothing on the board to point at."""
 
     @property
     def why(self) -> str | None:
@@ -123,12 +143,12 @@ def yes(reason: str) -> Judgement:
     return Judgement(True, reason)
 
 
-def not_now(reason: str) -> Judgement:
-    return Judgement(False, reason, "skip")
+def not_now(reason: str, about: tuple[str, ...] = ()) -> Judgement:
+    return Judgement(False, reason, "skip", about)
 
 
-def wrong(reason: str) -> Judgement:
-    return Judgement(False, reason, "cancel")
+def wrong(reason: str, about: tuple[str, ...] = ()) -> Judgement:
+    return Judgement(False, reason, "cancel", about)
 
 
 @dataclass(frozen=True)
@@ -152,6 +172,7 @@ class Classroom:
         self.feeds: list[tuple[float, str, str, bool]] = []
         """(t, eater, eaten species, whether this link was new this round)."""
         self.fails: list[float] = []
+        self.deaths: list[float] = []
         self.eaten: set[tuple[str, str]] = set()
         self.child_touch: dict[str, float] = {}
         self.child_last = 0.0
@@ -159,6 +180,8 @@ class Classroom:
         """Last time the robot performed each kind of action."""
         self.spoke = -math.inf
         """Last time the robot said anything (every action but *wait* speaks)."""
+        self.utterances: list[float] = []
+        """When the robot said each thing this round."""
         self.hinted: dict[str, float] = {}
         """Last time the robot hinted about each animal."""
         self.robot_idle_since = 0.0
@@ -174,6 +197,8 @@ class Classroom:
                 self.eaten.add(pair)
             elif event["kind"] == "failed_interaction":
                 self.fails.append(t)
+            elif event["kind"] == "death":
+                self.deaths.append(t)
             elif event["kind"] == "touch" and event.get("by") == "child":
                 self.child_touch[items[0]] = t
                 self.child_last = t
@@ -185,6 +210,7 @@ class Classroom:
             key = ActionKey.parse(event["action"])
             self.said[key.kind] = t
             self.spoke = t
+            self.utterances.append(t)
             if key.kind in HINT_KINDS and key.subject:
                 self.hinted[key.subject] = t
 
@@ -209,6 +235,13 @@ class Classroom:
         if fail is None or now - fail > within_s or self.said_since("remind_rules", fail):
             return None
         return fail
+
+    def last_death(self) -> float | None:
+        return self.deaths[-1] if self.deaths else None
+
+    def said_within(self, now: float, within_s: float) -> int:
+        """How many things the robot said in the last ``within_s`` seconds."""
+        return sum(1 for u in self.utterances if now - u < within_s)
 
     def since(self, t: float | None, now: float) -> float:
         return math.inf if t is None else now - t
@@ -440,7 +473,7 @@ class TeacherBot:
     def _react(self, view: SessionView, p: ProposalView) -> None:
         if p.action == "wait":  # a wait shown on screen: right when there is nothing to do
             need = self.need(view)
-            j = yes("nothing to do") if need is None else not_now(f"wants {need.action}")
+            j = yes("nothing to do") if need is None else not_now("wants an action of its own")
         else:
             j = self.judge(view, p)
         self.verdicts[p.id] = Verdict(p.id, p.action, view.round, view.t, j.wanted, j.reason)
@@ -460,6 +493,8 @@ class TeacherBot:
         marked: tuple[str, ...] = ()
         if why is not None and (tm.explains >= 1.0 or self.rng.random() < tm.explains):
             marked = (mark(why),)
+        if j.about and tm.marks > 0 and self.rng.random() < tm.marks:
+            marked = (*marked, *j.about)
         response: Response = "skip" if j.refusal == "skip" else "cancel"
         self._schedule(max(at, view.t), Respond(p.id, response, marked))
 
@@ -816,10 +851,307 @@ class Patient(TeacherBot):
         return None
 
 
+class Guardian(TeacherBot):
+    """Looks after every animal on the board, the prey as much as the hungry.
+
+    Two concerns of its own: **never offer a weak animal as food** (a hint that brings an animal
+    to a prey animal under 0.35 energy is wrong: being eaten costs the prey 0.25 and would leave it
+    dying, and three deaths end the round), and **the neediest first** (a hint about an animal
+    while another living animal the child is not moving has at least 0.25 less energy is not now).
+    Otherwise a hint is welcome for an animal under 0.6 energy towards a living food it is not
+    beside, unless the child moved it in the last 4 s or the robot hinted about it in the last
+    10 s; attention to an animal under 0.5 energy that the child has not moved for 6 s; praise within
+    4 s of a feed, at most every 12 s; a reminder within 4 s of a mistake, at most every 20 s;
+    encouragement for a child idle for 12 s, at most every 20 s. When the robot stays quiet it
+    praises a fresh feed, and brings the hungriest animal the child has left alone for 8 s close to a
+    food that is not a weak prey. Cancelling a hint for a weak prey, it taps the prey half the
+    time.
+    """
+
+    timing = Timing(
+        refuse_median_s=1.2,
+        accept_median_s=1.2,
+        select_median_s=2.2,
+        sigma=0.25,
+        p_do_it=0.2,
+        attention=0.95,
+        patience_s=2.5,
+        initiative=0.9,
+        explains=0.8,
+        marks=0.5,
+    )
+    weak_prey = 0.35
+    """A prey animal under this energy must not be offered as food."""
+    neediest_gap = 0.25
+    """Another animal this much hungrier comes first."""
+    encourage_idle_s = 12.0
+    encourage_every_s = 20.0
+
+    def weak(self, view: SessionView, food: str) -> bool:
+        return food in view.animals and view.energies[food] < self.weak_prey
+
+    def neediest(self, view: SessionView, subject: str) -> str | None:
+        """A living animal the child is not moving that has ``neediest_gap`` less energy than
+        ``subject`` (the hungriest such; None: ``subject`` may go first)."""
+        t = view.t
+        others = [
+            a
+            for a in view.animals
+            if a != subject
+            and a in view.alive
+            and not self.room.child_on(a, t, 4.0)
+            and view.energies[a] <= view.energies[subject] - self.neediest_gap
+        ]
+        return min(others, key=lambda a: view.energies[a]) if others else None
+
+    def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
+        room, t = self.room, view.t
+        if subject not in view.alive or subject not in view.animals:
+            return wrong("not a living animal")
+        if target is not None:
+            fault = self.food_fault(view, subject, target)
+            if fault is not None:
+                return fault
+            if self.weak(view, target):
+                return wrong("feeding it would kill a weak prey", (target,))
+        if self.neediest(view, subject) is not None:
+            return not_now("another animal needs it more")
+        if room.child_on(subject, t, 4.0):
+            return not_now("the child is on it")
+        if target is None:
+            if view.energies[subject] >= 0.5:
+                return not_now("not hungry")
+            if room.child_on(subject, t, 6.0):
+                return not_now("the child has seen it")
+        elif view.energies[subject] >= 0.6:
+            return not_now("not hungry")
+        if room.since_hint(subject, t) < 10.0:
+            return not_now("just hinted")
+        return yes("a hungry animal")
+
+    def judge_praise(self, view: SessionView) -> Judgement:
+        if self.room.unpraised_feed(view.t, 4.0) is None:
+            return not_now("nothing to praise")
+        if self.room.quiet_for("congratulate", view.t) < 12.0:
+            return not_now("praised recently")
+        return yes("a feed")
+
+    def judge_reminder(self, view: SessionView) -> Judgement:
+        if self.room.unanswered_fail(view.t, 4.0) is None:
+            return not_now("no mistake to answer")
+        if self.room.quiet_for("remind_rules", view.t) < 20.0:
+            return not_now("reminded recently")
+        return yes("a fresh mistake")
+
+    def need(self, view: SessionView) -> Need | None:
+        room, t = self.room, view.t
+        feed = room.unpraised_feed(t, 3.0)
+        if feed is not None and room.quiet_for("congratulate", t) >= 12.0:
+            return Need("congratulate", (), stamp=feed[0])
+        for animal in room.needy(view, 0.5, unhinted_s=12.0, untouched_s=8.0):
+            foods = [f for f in room.foods_apart(view, animal) if not self.weak(view, f)]
+            food = room.nearest(view, animal, foods)
+            if food is not None:
+                return room.hint_need("move_close", animal, food)
+        if room.idle(t) >= 15.0 and room.quiet_for("encourage", t) >= 20.0:
+            return room.encourage_need()
+        return None
+
+
+class Attentive(TeacherBot):
+    """Speaks to a child who is listening, and keeps a sense of occasion.
+
+    Two concerns of its own: **nothing said while the child looks away** (while the child's gaze
+    is away from the game, anything but drawing attention is not now: the words would be lost, and
+    drawing attention is what brings the child back), and **no cheering right after a death**
+    (praise or encouragement within 6 s of an animal dying is wrong). Otherwise a hint is welcome
+    for an animal under 0.55 energy towards a living food it is not beside, unless the child moved
+    it in the last 4 s or the robot hinted about it in the last 12 s; attention to an animal under
+    0.55 energy, or to any animal while the child looks away; praise within 3 s of a feed, at most
+    every 10 s; a reminder within 4 s of a mistake, at most every 15 s; encouragement for a child
+    idle for 10 s, at most every 20 s. When the robot stays quiet it draws attention to the
+    hungriest animal once the child has looked away, reminds the rules after a mistake, and brings a
+    hungry animal the child left alone for 10 s close to its food. Saying not now because the child
+    looks away, it taps the child's gaze icon 60% of the time.
+    """
+
+    timing = Timing(
+        refuse_median_s=1.0,
+        accept_median_s=1.1,
+        select_median_s=1.8,
+        sigma=0.25,
+        p_do_it=0.3,
+        attention=0.97,
+        patience_s=2.0,
+        explains=0.7,
+        marks=0.6,
+    )
+    mourning_s = 6.0
+    """No cheering this long after an animal died."""
+    encourage_idle_s = 10.0
+    encourage_every_s = 20.0
+
+    def away(self, view: SessionView) -> bool:
+        return view.child_gaze == "away"
+
+    def judge(self, view: SessionView, p: ProposalView) -> Judgement:
+        head = ActionKey.parse(p.action).kind
+        if self.away(view) and head != "draw_attention":
+            return not_now("the child is looking away", (GAZE,))
+        if head in ("congratulate", "encourage"):
+            death = self.room.last_death()
+            if death is not None and view.t - death < self.mourning_s:
+                return wrong("an animal just died")
+        return super().judge(view, p)
+
+    def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
+        room, t = self.room, view.t
+        if subject not in view.alive or subject not in view.animals:
+            return wrong("not a living animal")
+        if target is None and self.away(view):
+            return yes("brings the child back")
+        if target is not None:
+            fault = self.food_fault(view, subject, target)
+            if fault is not None:
+                return fault
+        if room.child_on(subject, t, 4.0):
+            return not_now("the child is on it")
+        if view.energies[subject] >= 0.55:
+            return not_now("not hungry")
+        if room.since_hint(subject, t) < 12.0:
+            return not_now("just hinted")
+        return yes("a hungry animal")
+
+    def judge_praise(self, view: SessionView) -> Judgement:
+        if self.room.unpraised_feed(view.t, 3.0) is None:
+            return not_now("nothing to praise")
+        if self.room.quiet_for("congratulate", view.t) < 10.0:
+            return not_now("praised recently")
+        return yes("a feed")
+
+    def judge_reminder(self, view: SessionView) -> Judgement:
+        if self.room.unanswered_fail(view.t, 4.0) is None:
+            return not_now("no mistake to answer")
+        if self.room.quiet_for("remind_rules", view.t) < 15.0:
+            return not_now("reminded recently")
+        return yes("a fresh mistake")
+
+    def need(self, view: SessionView) -> Need | None:
+        room, t = self.room, view.t
+        if self.away(view):
+            hungry = room.needy(view, 1.0, unhinted_s=10.0)
+            if hungry:
+                return room.hint_need("draw_attention", hungry[0])
+            return None
+        fail = room.unanswered_fail(t, 3.0)
+        if fail is not None and room.quiet_for("remind_rules", t) >= 15.0:
+            return Need("remind_rules", (), stamp=fail)
+        for animal in room.needy(view, 0.45, unhinted_s=15.0, untouched_s=10.0):
+            food = room.food_to_show(view, animal)
+            if food is not None:
+                return room.hint_need("move_close", animal, food)
+        return None
+
+
+class Sparing(TeacherBot):
+    """Lets the child do the playing: the robot nudges, it neither carries nor chatters.
+
+    Two concerns of its own: **the robot has talked a lot just now** (once the robot has said three
+    things in the last 20 s, anything more is not now, whatever it is), and **no long carries** (a
+    move that would carry an animal more than 0.35 board widths to its food is wrong: the child
+    should bring it there, and drawing attention to the animal says as much). Otherwise a hint is
+    welcome for an animal under 0.5 energy towards a living food it is not beside, unless the child
+    moved it in the last 5 s or the robot hinted about it in the last 15 s; attention to an animal
+    under 0.45 energy that the child has not moved for 8 s; praise within 4 s of a feed, at most
+    every 8 s; a reminder within 4 s of a mistake, at most every 20 s; encouragement for a child idle
+    for 15 s, at most every 30 s. When the robot stays quiet it draws attention to the hungriest
+    animal the child has left alone for 10 s, or moves it close to a food within reach, and
+    encourages a child idle for 20 s. It reacts like a person with a lot to watch: it misses a
+    tenth of the proposals and one reaction in ten is held up.
+    """
+
+    timing = Timing(
+        refuse_median_s=1.3,
+        accept_median_s=1.3,
+        select_median_s=2.5,
+        sigma=0.3,
+        p_do_it=0.1,
+        attention=0.9,
+        lapse=0.1,
+        lapse_mean_s=1.0,
+        patience_s=3.0,
+        initiative=0.8,
+        explains=0.6,
+    )
+    talk_limit = 3
+    """Things said in :attr:`talk_window_s` after which the robot should keep quiet."""
+    talk_window_s = 20.0
+    carry_limit = 0.35
+    """The longest carry (gap to the food, board units) a hint may make."""
+    encourage_idle_s = 15.0
+    encourage_every_s = 30.0
+
+    def judge(self, view: SessionView, p: ProposalView) -> Judgement:
+        if self.room.said_within(view.t, self.talk_window_s) >= self.talk_limit:
+            return not_now("the robot has talked a lot just now")
+        return super().judge(view, p)
+
+    def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
+        room, t = self.room, view.t
+        if subject not in view.alive or subject not in view.animals:
+            return wrong("not a living animal")
+        if target is not None:
+            fault = self.food_fault(view, subject, target)
+            if fault is not None:
+                return fault
+            if room.gap(view, subject, target) > self.carry_limit:
+                return wrong("too far to carry it")
+        if room.child_on(subject, t, 5.0):
+            return not_now("the child is on it")
+        if target is None:
+            if view.energies[subject] >= 0.45:
+                return not_now("not hungry")
+            if room.child_on(subject, t, 8.0):
+                return not_now("the child has seen it")
+        elif view.energies[subject] >= 0.5:
+            return not_now("not hungry")
+        if room.since_hint(subject, t) < 15.0:
+            return not_now("just hinted")
+        return yes("a hungry animal")
+
+    def judge_praise(self, view: SessionView) -> Judgement:
+        if self.room.unpraised_feed(view.t, 4.0) is None:
+            return not_now("nothing to praise")
+        if self.room.quiet_for("congratulate", view.t) < 8.0:
+            return not_now("praised recently")
+        return yes("a feed")
+
+    def judge_reminder(self, view: SessionView) -> Judgement:
+        if self.room.unanswered_fail(view.t, 4.0) is None:
+            return not_now("no mistake to answer")
+        if self.room.quiet_for("remind_rules", view.t) < 20.0:
+            return not_now("reminded recently")
+        return yes("a fresh mistake")
+
+    def need(self, view: SessionView) -> Need | None:
+        room, t = self.room, view.t
+        for animal in room.needy(view, 0.45, unhinted_s=15.0, untouched_s=10.0):
+            food = room.nearest(view, animal, room.foods_apart(view, animal))
+            if food is not None and room.gap(view, animal, food) <= self.carry_limit:
+                return room.hint_need("move_close", animal, food)
+            return room.hint_need("draw_attention", animal)
+        if room.idle(t) >= 20.0 and room.quiet_for("encourage", t) >= 30.0:
+            return room.encourage_need()
+        return None
+
+
 #: The teacher bots of this module by profile name (registered in :data:`supervisor_ui.bot.PROFILES`).
 TEACHERS: dict[str, type[TeacherBot]] = {
     "hinter": Hinter,
     "strict": Strict,
     "slow": Slow,
     "patient": Patient,
+    "guardian": Guardian,
+    "attentive": Attentive,
+    "sparing": Sparing,
 }

@@ -79,6 +79,7 @@ def session_view(
     dead: tuple[str, ...] = (),
     p: ProposalView | None = None,
     robot_action: str | None = None,
+    gaze: str = "screen",
 ) -> SessionView:
     """What a supervisor sees at ``t`` of round 1: the study board at :data:`HOME` (``at`` moves
     items), every animal full and every plant at 0.25 unless ``energy`` says otherwise, ``dead``
@@ -103,7 +104,7 @@ def session_view(
         proposal=p,
         robot_action=robot_action,
         robot_busy_until=-1.0,
-        child_gaze="screen",
+        child_gaze=gaze,
         last_child_touch=None,
     )
 

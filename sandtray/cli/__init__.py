@@ -30,6 +30,7 @@ from scenarios.catalog import (
     load_scenario,
 )
 from scenarios.schema import Scenario
+from supervisor_ui.bot import PROFILES
 
 console = Console(highlight=False, width=None if sys.stdout.isatty() else 160)
 err_console = Console(stderr=True, highlight=False)
@@ -104,7 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_overrides(sim)
     sim.add_argument(
         "--supervisor",
-        help="override the supervisor bot profile (expert, noisy, lazy, hinter, strict, slow, patient)",
+        help=f"override the supervisor bot profile ({', '.join(PROFILES)})",
     )
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
 

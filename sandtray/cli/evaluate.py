@@ -72,7 +72,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--brief",
         action="store_true",
-        help="print only the overview, the targets and the teachers (--write still has every table)",
+        help="print only the overview, the targets, the teachers and the undesigned concerns "
+        "(--write still has every table)",
     )
     p.set_defaults(func=run)
 
@@ -88,6 +89,7 @@ def _check(kind: str, names: list[str], allowed: list[str]) -> None:
 def run(args: argparse.Namespace) -> int:
     from sandtray.modes import LEARNER_MODES
     from supervisor_ui.bot import PROFILES
+    from supervisor_ui.concerns import NEW_TEACHERS, undesigned
 
     load_scenario(args.scenario)  # fail before anything runs
     modes = args.modes or list(LEARNER_MODES)
@@ -120,8 +122,11 @@ def run(args: argparse.Namespace) -> int:
     cells = aggregate(results)["cells"]
     targets = check_targets(cells)
     measured = teacher_figures(results)
-    tables = all_tables(cells, targets, modes, teachers, args.children, measured)
-    shown = tables[: 2 + len(modes)] if args.brief else tables
+    concerns = {t: undesigned(t) for t in teachers}
+    tables = all_tables(
+        cells, targets, modes, teachers, args.children, measured, concerns, NEW_TEACHERS
+    )
+    shown = [t for t in tables if not t.title.startswith("teacher ")] if args.brief else tables
     for table in shown:
         console.print(_rich(table))
     from sandtray.modes import SPARC_2019
@@ -144,6 +149,7 @@ def run(args: argparse.Namespace) -> int:
             "cells": {"/".join(k): v for k, v in sorted(cells.items())},
             "targets": targets,
             "teachers_measured": measured,
+            "undesigned_concerns": concerns,
             "baseline": baseline,
             "improvements": better,
         }
@@ -279,8 +285,11 @@ For every learner mode, teacher bot and child profile, {n_seeds} seeds: a superv
 ({rounds or "the scenario's"} rounds) teaches a memory, then the same kind of child meets the robot
 alone on that memory (autonomous) and a passive robot, both on the study's test seed. The
 teachers: `expert`, `noisy` and `lazy` (the project's rule-based bot, `supervisor_ui/bot.py`) and
-`hinter`, `strict`, `slow` and `patient` (`supervisor_ui/teachers.py`), written from the game's
-goals and never tuned to the learner.
+the bots of `supervisor_ui/teachers.py`, written from the game's goals and never tuned to the
+learner. `guardian`, `attentive` and `sparing` were written before the learner was changed to
+learn relevance from answers, each with two concerns no default mask and no reason holds
+(`supervisor_ui/concerns.py` registers every bot's concerns): their refusals are counted apart
+below.
 
 - **acceptance**: proposals that ran (nobody reacted in the 2 s window, or *Do it*) over proposals
   offered, pooled over seeds; per family: hints (move to / close / away, draw attention), praise,
@@ -290,12 +299,15 @@ goals and never tuned to the learner.
   proposal appeared) that ran anyway, because its "no" was missed or came after the window.
 - **alone / passive**: the autonomous robot on the taught memory, and a passive robot, with the same
   child. Utterances: every executed action but *wait* speaks.
+- **the supervisor's work**: the teacher's own commands (a round's mean), the refusals it gave (a
+  "no" it meant; each reason in its own words, summed over the seeds), interventions per minute
+  (refusals, *Do it* and its own commands).
 
 ## The teachers
 
 {_teachers()}
 
-## Targets (issue 9)
+## Targets
 
 A target counts only when it holds for every teacher (and, for a teacher, for every child); a mode
 improves on `{baseline}` only where it is better for every teacher (figures: the mean over the

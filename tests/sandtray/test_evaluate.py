@@ -48,7 +48,7 @@ def test_every_mode_teacher_and_child_has_its_rounds_and_targets(evaluated) -> N
         assert workload["overall"] is False  # one round: no fall to measure, so it cannot hold
     for mode in modes[1:]:  # each against the study's configuration, teacher by teacher
         assert set(data["improvements"][mode]) == {t.name for t in TARGETS}
-        assert set(data["improvements"][mode]["hints"]["teachers"]) == set(TEACHERS)
+        assert set(data["improvements"][mode]["acceptance"]["teachers"]) == set(TEACHERS)
     page = (tmp / "teaching.md").read_text()
     assert "sandtray evaluate --modes " in page and "--seeds 1 --rounds 1" in page
     assert "1 seeds, fewer than the 25 the targets are stated for" in page
@@ -119,6 +119,14 @@ def test_the_figures_are_the_logs_figures(evaluated) -> None:
         assert set(verdicts) <= {str(p) for p in offered}
         unwanted = [p for p in ran if not verdicts[str(p)]["wanted"]]
         assert row["unwanted_executed"] == len(unwanted)
+        said: dict[str, int] = {}
+        for e in sup:
+            if e["type"] == "response" and e["response"] in ("cancel", "skip"):
+                v = verdicts[str(e["proposal"])]
+                if not v["wanted"]:
+                    said[v["reason"]] = said.get(v["reason"], 0) + 1
+        assert row["refusals"] == dict(sorted(said.items()))
+        assert row["refusals_given"] == sum(said.values())
         alone = _events(folder / "autonomous.jsonl")
         eaten = {
             (e["items"][0], e["items"][1].split("-")[0])
@@ -153,7 +161,8 @@ def _rounds(**last: float) -> list[dict[str, Any]]:
     base = {
         "acceptance": 0.5, "hints": 0.5, "interventions_per_min": 10.0, "unwanted_executed": 0.0,
         "eat_alone": 10.0, "eat_passive": 9.0, "eat_supervised": 10.0,
-        "utter_alone": 3.0, "utter_supervised": 4.0,
+        "utter_alone": 3.0, "utter_supervised": 4.0, "teacher_selected": 8.0,
+        "refusals": {"not hungry": 20, "said once": 3},
     }  # fmt: skip
     return [dict(base), {**base, **last}]
 
@@ -173,12 +182,28 @@ def test_a_target_holds_for_a_teacher_only_when_it_holds_for_every_child() -> No
     assert targets["a"]["workload"]["teachers"] == {"t1": True, "t2": False}
     assert targets["a"]["unwanted"]["cells"]["t2/typical"] == {"value": 0.5, "holds": False}
     assert targets["b"]["acceptance"]["overall"] is True
+    assert targets["a"]["commands"]["cells"]["t1/typical"] == {"value": 1.0, "holds": False}
+    assert targets["a"]["reasons"]["cells"]["t1/typical"] == {"value": 1.0, "holds": False}
     better = improvements(targets, "a")
     # t1: 0.95 against the mean 0.8 of its children; t2: 0.8 against 0.85
     assert better["b"]["acceptance"]["teachers"]["t1"]["better"] is True
     assert better["b"]["acceptance"]["overall"] is False
     # the same figure where both meet the limit is no regression
     assert better["b"]["quiet alone"]["overall"] is True
+
+
+def test_the_supervisors_work_falls_only_when_its_commands_and_every_recurring_reason_halve() -> (
+    None
+):
+    halved = _rounds(teacher_selected=4.0, refusals={"not hungry": 10, "said once": 3})
+    assert check_targets({("a", "t", "c"): halved})["a"]["reasons"]["overall"] is True
+    assert check_targets({("a", "t", "c"): halved})["a"]["commands"]["overall"] is True
+    # a reason given 3 times in round 1 does not count, however often it comes back
+    stays = _rounds(refusals={"not hungry": 11, "said once": 30})
+    assert check_targets({("a", "t", "c"): stays})["a"]["reasons"]["cells"]["t/c"]["value"] == 0.55
+    # nothing refused ten times in round 1: nothing to halve
+    calm = [{**r, "refusals": {}} for r in _rounds()]
+    assert check_targets({("a", "t", "c"): calm})["a"]["reasons"]["overall"] is True
 
 
 def test_brief_prints_the_summary_tables_only(capsys: pytest.CaptureFixture[str]) -> None:

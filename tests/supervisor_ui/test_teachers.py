@@ -13,7 +13,17 @@ from pydantic import ValidationError
 from sandtray.supervision import Respond, Select, Selecting
 from scenarios.schema import SupervisorConfig
 from supervisor_ui.bot import PROFILES, SupervisorBot, make_bot
-from supervisor_ui.teachers import BESIDE_GAP, Hinter, Patient, Slow, Strict, TeacherBot
+from supervisor_ui.teachers import (
+    BESIDE_GAP,
+    Attentive,
+    Guardian,
+    Hinter,
+    Patient,
+    Slow,
+    Sparing,
+    Strict,
+    TeacherBot,
+)
 from tests.doubles import HOME, WEB
 from tests.doubles import event as ev
 from tests.doubles import proposal_view as proposal
@@ -254,7 +264,7 @@ def test_an_unknown_profile_is_refused_with_the_known_ones() -> None:
         make_bot(WEB, "nobody", np.random.default_rng(0))
 
 
-@pytest.mark.parametrize("cls", [Hinter, Strict, Slow, Patient])
+@pytest.mark.parametrize("cls", [Hinter, Strict, Slow, Patient, Guardian, Attentive, Sparing])
 def test_a_wait_on_screen_is_right_only_when_the_teacher_has_nothing_to_do(
     cls: type[TeacherBot],
 ) -> None:
@@ -318,3 +328,72 @@ def test_a_teacher_composing_a_hint_lets_the_robots_hint_of_that_kind_run() -> N
     # another kind of proposal (not wanted: nothing to praise) leaves its own hint on its way
     other = _compose_then_offer("congratulate")
     assert [type(c) for c in other if isinstance(c, (Select, Selecting))] == [Selecting, Select]
+
+
+# ----------------------------------------------------------------------------- the new concerns
+def test_the_guardian_never_offers_a_weak_animal_as_food_and_taps_it_half_the_time() -> None:
+    hungry = {"snake": 0.5}
+    assert judge(fresh(Guardian), "move_close:snake:mouse", energy=hungry)[0]
+    weak = {"snake": 0.5, "mouse": 0.3}
+    assert judge(fresh(Guardian), "move_close:snake:mouse", energy=weak) == (
+        False,
+        "cancel",
+        "feeding it would kill a weak prey",
+    )
+    answers = [
+        _first_answer(fresh(Guardian, seed), "move_close:snake:mouse", energy=weak)
+        for seed in range(40)
+    ]
+    marks = [a.marked for a in answers if a is not None]
+    assert {m for m in marks if "mouse" in m} and {m for m in marks if "mouse" not in m}
+    assert all(set(m) <= {"mouse"} for m in marks)  # the prey, and no tablet reason fits
+
+
+def test_the_guardian_helps_the_neediest_animal_first() -> None:
+    both = {"snake": 0.55, "frog": 0.25}
+    assert judge(fresh(Guardian), "move_close:snake:mouse", energy=both) == (
+        False,
+        "skip",
+        "another animal needs it more",
+    )
+    assert judge(fresh(Guardian), "move_close:frog:fly", energy=both, at=FAR)[0]
+
+
+def test_the_attentive_teacher_says_nothing_to_a_child_looking_away_but_calls_it_back() -> None:
+    hungry = {"frog": 0.4}
+    assert judge(fresh(Attentive), "move_close:frog:fly", energy=hungry, at=FAR)[0]
+    away = judge(fresh(Attentive), "move_close:frog:fly", energy=hungry, at=FAR, gaze="away")
+    assert away == (False, "skip", "the child is looking away")
+    assert judge(fresh(Attentive), "draw_attention:frog", energy={"frog": 0.9}, gaze="away")[0]
+    answer = _first_answer(fresh(Attentive, 2), "encourage", gaze="away")
+    assert answer is not None and answer.response == "skip"
+    assert set(answer.marked) <= {"gaze"}
+
+
+def test_the_attentive_teacher_does_not_cheer_right_after_a_death() -> None:
+    bot = fresh(Attentive)
+    bot.observe(ev("game", 28.0, kind="eat", items=["frog", "fly"]))
+    assert judge(bot, "congratulate", t=29.0)[0]
+    bot.observe(ev("game", 28.5, kind="death", items=["wolf"]))
+    assert judge(bot, "congratulate", t=29.0) == (False, "cancel", "an animal just died")
+
+
+def test_the_sparing_teacher_stops_a_robot_that_talked_a_lot_and_carries_nothing_far() -> None:
+    bot = fresh(Sparing)
+    hungry = {"frog": 0.4}
+    near = {"frog": (HOME["fly"][0] - 0.3, HOME["fly"][1])}
+    assert judge(bot, "move_close:frog:fly", energy=hungry, at=near)[0]
+    far = {"frog": (HOME["fly"][0] - 0.6, HOME["fly"][1])}
+    assert judge(bot, "move_close:frog:fly", energy=hungry, at=far) == (
+        False,
+        "cancel",
+        "too far to carry it",
+    )
+    for t in (15.0, 20.0, 25.0):
+        bot.observe(ev("execute", t, action="encourage"))
+    assert judge(bot, "move_close:frog:fly", energy=hungry, at=near) == (
+        False,
+        "skip",
+        "the robot has talked a lot just now",
+    )
+    assert judge(bot, "move_close:frog:fly", t=36.0, energy=hungry, at=near)[0]  # two in 20 s
