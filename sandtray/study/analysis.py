@@ -10,7 +10,9 @@ Definitions the report relies on:
   accepted reached the target. A robot that never reaches it is *censored*: it needed more than all
   the inputs it got, and counts as infinitely many in a median.
 * **Confidence intervals**: 95%, Student's t over the seeds' means (each seed is a whole replication);
-  with a single seed, over the children instead (and the report says so).
+  with a single seed, over the children instead (and the report says so). The t quantile is scipy's
+  exact one; a figure that cannot be negative (a count, points, a duration, a share) has its lower
+  bound cut at 0.
 """
 
 from __future__ import annotations
@@ -36,24 +38,29 @@ Row = dict[str, Any]
 #: How the report words a check's outcome (None: the study cannot tell, e.g. it lacks the modes).
 VERDICTS = {True: "holds", False: "does not hold", None: "not shown"}
 
-# two-sided 95% Student t quantiles by degrees of freedom
-_T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262,
-        10: 2.228, 12: 2.179, 15: 2.131, 20: 2.086, 25: 2.060, 30: 2.042, 40: 2.021, 60: 2.000,
-        120: 1.980}  # fmt: skip
+#: Figures that cannot be negative (counts, points, durations, shares): their intervals stop at 0.
+NON_NEGATIVE = frozenset(
+    {"unique_eatings", "eatings", "failed_interactions", "points", "duration_s", "duration_min",
+     "proposals", "accepted", "refused", "teacher_selected", "interventions",
+     "interventions_per_min", "acceptance"}
+)  # fmt: skip
 
 
 def t95(df: int) -> float:
+    """The two-sided 95% quantile of Student's t with ``df`` degrees of freedom (scipy's exact
+    value; nan below one degree of freedom)."""
     if df < 1:
         return math.nan
-    keys = sorted(_T95)
-    for k in keys:
-        if df <= k:
-            return _T95[k]
-    return 1.96
+    from scipy.stats import t
+
+    return float(t.ppf(0.975, df))
 
 
-def mean_ci(values: Sequence[float]) -> tuple[float, float, float, int]:
-    """(mean, low, high, n) of a 95% t interval; nan bounds with a single value."""
+def mean_ci(
+    values: Sequence[float], *, floor: float | None = None
+) -> tuple[float, float, float, int]:
+    """(mean, low, high, n) of a 95% t interval; nan bounds with a single value. ``floor``: the
+    least value the figure can take (0 for a count): a bound beyond it says nothing and is cut."""
     vals = [v for v in values if v is not None and not math.isnan(v)]
     if not vals:
         return (math.nan, math.nan, math.nan, 0)
@@ -61,7 +68,8 @@ def mean_ci(values: Sequence[float]) -> tuple[float, float, float, int]:
     if len(vals) < 2:
         return (m, math.nan, math.nan, 1)
     half = t95(len(vals) - 1) * statistics.stdev(vals) / math.sqrt(len(vals))
-    return (m, m - half, m + half, len(vals))
+    low = m - half if floor is None else max(m - half, floor)
+    return (m, low, m + half, len(vals))
 
 
 def _group(rows: Iterable[Row], key: Callable[[Row], Any]) -> dict[Any, list[Row]]:
@@ -174,7 +182,7 @@ def outcomes(rows: Sequence[Row], figure: str, *, round_: int | None = None) -> 
             over = "children"
             values = list(children.values())
         label = cond if cond == "passive" else f"{cond} ({teacher}, {mode})"
-        m, lo, hi, n = mean_ci(values)
+        m, lo, hi, n = mean_ci(values, floor=0.0 if figure in NON_NEGATIVE else None)
         out[label] = {"condition": cond, "teacher": teacher, "mode": mode, "mean": m,
                       "low": lo, "high": hi, "n": n, "over": over}  # fmt: skip
     return out

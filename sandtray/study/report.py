@@ -139,8 +139,15 @@ def _plots(out: Path, data: dict[str, Any]) -> list[str]:
         axes[0].axhline(0.292, color="grey", ls="--", lw=1, label="real teacher (29.2%)")
         if per_min_line:  # the real teacher's rate is known per round, not per child
             axes[1].axhline(10, color="grey", ls="--", lw=1, label="real teacher (~10/min)")
-        axes[0].set(title=acceptance_title, xlabel=by, ylim=(0, 1))
-        axes[1].set(title=f"interventions per minute over {over}", xlabel=by, ylim=(0, None))
+        axes[0].set(
+            title=acceptance_title, xlabel=by, ylabel="share of proposals accepted", ylim=(0, 1)
+        )
+        axes[1].set(
+            title=f"interventions per minute over {over}",
+            xlabel=by,
+            ylabel="teacher inputs per minute",
+            ylim=(0, None),
+        )
         for ax in axes:
             ax.legend(fontsize=7)
         return fig
@@ -157,15 +164,21 @@ def _plots(out: Path, data: dict[str, Any]) -> list[str]:
             for key, color in (("accepted", "C2"), ("refused", "C3"), ("teacher_selected", "C0")):
                 ax.plot(x, [p[key] for p in pts], marker=".", color=color, label=key)
                 ax.axhline(an.REAL_TEACHER_PER_CHILD[key], color=color, ls="--", lw=1)
-            ax.set(title=f"teacher's load per child: {arm}", xlabel="child", ylim=(0, None))
+            ax.set(
+                title=f"teacher's load per child: {arm}",
+                xlabel="child",
+                ylabel="count per child (its rounds summed)",
+                ylim=(0, None),
+            )
             ax.legend(fontsize=7, title="dashed: the real teacher", title_fontsize=7)
         save(fig, "load.png")
     outcomes = data["outcomes"]
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
-    for ax, (key, title) in zip(
+    for ax, (key, title, ylabel) in zip(
         axes,
-        (("unique_eatings_round1", "unique eatings, round 1"), ("points", "points per round"),
-         ("normalised_gain", "normalised learning gain")),
+        (("unique_eatings_round1", "unique eatings, round 1", "unique eatings per child"),
+         ("points", "points per round", "points per round"),
+         ("normalised_gain", "normalised learning gain", "share of missing knowledge learned")),
         strict=True,
     ):  # fmt: skip
         items = list(outcomes[key].items())
@@ -187,6 +200,7 @@ def _plots(out: Path, data: dict[str, Any]) -> list[str]:
             range(len(items)), [k.replace(" (", "\n(") for k, _ in items], fontsize=7, rotation=30
         )
         ax.set_title(title + " (black: real study)" if key != "points" else title)
+        ax.set_ylabel(f"{ylabel}\n(mean, 95% CI)")
     save(fig, "outcomes.png")
     fit = data["fit"]
     if fit.get("real"):
@@ -207,7 +221,12 @@ def _plots(out: Path, data: dict[str, Any]) -> list[str]:
                     continue
                 ax.errorbar([i + dx for i in x], [m for m, _ in src], yerr=[s for _, s in src],
                             fmt="o", capsize=3, color=color, label=label)  # fmt: skip
-            ax.set(title=f"calibration: {title}", xlabel="round", xticks=x)
+            ax.set(
+                title=f"calibration: {title}",
+                xlabel="round",
+                ylabel=f"{title.split(' (')[0]}: mean ± sd over children",
+                xticks=x,
+            )
             ax.legend(fontsize=7)
         save(fig, "calibration.png")
     return made
@@ -336,18 +355,37 @@ def _html(data: dict[str, Any], plots: Sequence[str]) -> str:
         for (fname, freal, sim, chk), (fkey, idx) in zip(
             fit_rows(fit), _fit_keys(fit), strict=True
         ):
-            mine = "-"
+            row: tuple[str, ...] = (fname, freal, sim, chk)
             if passive:
                 v = passive[fkey] if idx is None else passive[fkey][idx]
                 mine = f"{v[0]:.2f} ({v[1]:.2f})" if isinstance(v, (list, tuple)) else f"{v:.2f}"
-            body.append((fname, freal, sim, chk, mine))
+                row = (*row, mine)
+            body.append(row)
+        head3: tuple[str, ...] = ("figure", "real", "fit children", "held-out")
+        if passive:
+            head3 = (*head3, "this study's passive")
+        parts.append(_table(head3, body))
         parts.append(
-            _table(("figure", "real", "fit children", "held-out", "this study's passive"), body)
+            "<p>Figures with two numbers are mean (sd) over children; one number is a mean over "
+            "child-rounds (failed interactions, eatings).</p>"
         )
+        if not passive:
+            parts.append(
+                "<p>This study's own passive children are not compared: "
+                + _why_no_passive(data)
+                + ".</p>"
+            )
         img("calibration.png")
     title = html.escape(data["study"])
     head_html = f"<meta charset='utf-8'><title>{title}</title><style>{_CSS}</style>"
     return f"<!doctype html><html><head>{head_html}</head><body>{''.join(parts)}</body></html>\n"
+
+
+def _why_no_passive(data: dict[str, Any]) -> str:
+    """Why a study's passive children cannot be set beside the calibration's."""
+    if not data["outcomes"]["unique_eatings"].get("passive"):
+        return "it has no passive condition"
+    return "the calibration's figures are per round over 4 rounds, and its sessions are shorter"
 
 
 def _fit_keys(fit: dict[str, Any]) -> list[tuple[str, int | None]]:

@@ -216,3 +216,44 @@ def test_ray_missing_or_unreachable_is_one_line(
         return
     assert main([*argv, "ray://127.0.0.1:1"]) == 2
     assert "option --ray ray://127.0.0.1:1: cannot connect" in capsys.readouterr().err
+
+
+def test_intervals_use_the_exact_t_quantile_and_stop_at_zero_for_counts() -> None:
+    from scipy.stats import t
+
+    from sandtray.study import analysis as an
+
+    assert an.t95(24) == pytest.approx(float(t.ppf(0.975, 24)), abs=1e-12)
+    assert an.t95(24) != pytest.approx(2.060, abs=1e-4)  # not a rounded table's neighbour
+    m, lo, hi, n = an.mean_ci([0.0, 0.0, 3.0], floor=0.0)
+    assert (m, lo, n) == (1.0, 0.0, 3) and hi > 1.0
+    _, free_lo, _, _ = an.mean_ci([0.0, 0.0, 3.0])
+    assert free_lo < 0.0  # a gain may be negative: no floor unless asked
+
+
+def test_the_report_labels_its_axes_and_says_why_a_column_is_missing(
+    smoke: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    pytest.importorskip("matplotlib")
+    from matplotlib.figure import Figure
+
+    from sandtray.cli.study import finish
+
+    labels: list[tuple[str, str]] = []
+    real_save = Figure.savefig
+
+    def savefig(fig: Figure, *args: object, **kwargs: object) -> None:
+        labels.extend((ax.get_title(), ax.get_ylabel()) for ax in fig.axes)
+        real_save(fig, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+    out = tmp_path / "again"
+    shutil.copytree(smoke, out)
+    finish(load_study(SMOKE), out)
+    assert labels and all(ylabel for _, ylabel in labels), labels
+    assert any("sd over children" in y for _, y in labels)  # the error bars say they are sds
+    html = (out / "report.html").read_text()
+    # one-round sessions cannot be set beside the calibration's four rounds, and the report says so
+    assert "this study&#x27;s passive" not in html.lower()
+    assert "passive children are not compared" in html
+    assert "mean (sd) over children" in html
