@@ -9,10 +9,23 @@ from __future__ import annotations
 
 import hmac
 import ipaddress
+from collections.abc import Mapping
 from http.cookies import CookieError, SimpleCookie
+from typing import Any
 from urllib.parse import parse_qs, urlsplit
 
 from websockets.datastructures import Headers
+from websockets.http11 import Response
+
+#: Headers on every HTTP response of every server of the platform: no page of it may be shown inside
+#: another page's frame. A page that could frame the tablet (at opacity 0, under its own button)
+#: would let a click meant for something else take the supervisor seat, and the robot would then act
+#: with nobody watching it (clickjacking). ``frame-ancestors`` is the standard; ``X-Frame-Options``
+#: is for browsers older than it.
+NO_FRAMING: Mapping[str, str] = {
+    "Content-Security-Policy": "frame-ancestors 'none'",
+    "X-Frame-Options": "DENY",
+}
 
 #: Shorter tokens are refused: a token is the only barrier once a server is reachable from a network.
 MIN_TOKEN_LENGTH = 16
@@ -84,3 +97,13 @@ def check_token(token: str | None) -> str | None:
             "or leave it out to have one generated"
         )
     return token
+
+
+def refuse_framing(connection: Any, request: Any, response: Response) -> Response:
+    """A websockets ``process_response`` hook: ``response`` with the :data:`NO_FRAMING` headers
+    (every server of the platform installs it, so every answer it gives carries them)."""
+    for name, value in NO_FRAMING.items():
+        if name in response.headers:
+            del response.headers[name]
+        response.headers[name] = value
+    return response

@@ -43,6 +43,7 @@ from sandtray.api.access import (
     check_token,
     is_loopback,
     origin_is_loopback,
+    refuse_framing,
     token_matches,
     token_of,
 )
@@ -233,6 +234,7 @@ class ApiServer:
             cfg.port,
             max_size=cfg.max_size,
             process_request=self._check_request,
+            process_response=refuse_framing,  # no answer of this port may be framed by a page
             ping_interval=None,  # our own keepalive: a client that does not read gets 4009
             ping_timeout=None,
             logger=logging.getLogger("sandtray.api.websockets"),

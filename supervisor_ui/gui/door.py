@@ -1,4 +1,5 @@
-"""The tablet's door: who may load the tablet's page and open its websocket.
+"""The pages' door: who may load a page of the platform and open its websocket, and that no other
+page may frame it.
 
 viser serves the page and the GUI's websocket on one port and has no authentication: any web page
 open in the supervisor's browser (any Origin) and any local process could open that websocket.
@@ -13,20 +14,30 @@ tablet's port, before viser sees it:
 * **Origin** on the websocket upgrade: the page's own origin only (``Origin`` equal to
   ``http(s)://`` + the ``Host`` the browser used). An upgrade with no ``Origin`` is refused too:
   browsers always send one, and the tablet has no non-browser clients (bots use the JSON API).
+* **no framing**: every response, the page, its assets and every refusal, carries
+  ``Content-Security-Policy: frame-ancestors 'none'`` and ``X-Frame-Options: DENY``
+  (:data:`sandtray.api.access.NO_FRAMING`), so no other page can show it in a frame, invisible,
+  under a button of its own.
+
+Every viser page of the platform (the tablet, the kitchen page, the replay, any page added later)
+is made by :func:`served_behind_door`, so it has all of the above without asking for it;
+``tests/supervisor_ui/test_frame_refusal.py`` fails if a module builds a ``viser.ViserServer``
+another way.
 
 Why a private hook: viser 1.1.1 offers no way to see a request before its websocket opens. It starts
 its server with ``websockets.asyncio.server.serve(..., process_request=viser_http_server)``, looked
 up at call time on its own thread while ``ViserServer.__init__`` waits. :func:`guarded` replaces that
 one public websockets function for the duration of the constructor, and only for viser's call (the
 one whose ``process_request`` comes from ``viser.infra``), wrapping viser's ``process_request`` with
-the door. If a viser release starts its server another way, the hook is not called and
-:func:`guarded` raises :class:`DoorNotInstalled`: the tablet refuses to start rather than run
-unguarded (``tests/supervisor_ui/test_tablet_door.py`` fails loudly too).
+the door and adding the framing headers as its ``process_response``. If a viser release starts its
+server another way, the hook is not called and :func:`guarded` raises :class:`DoorNotInstalled`:
+the page refuses to start rather than run unguarded (``tests/supervisor_ui/test_tablet_door.py`` fails loudly too).
 """
 
 from __future__ import annotations
 
 import contextlib
+import inspect
 import logging
 import secrets
 import threading
@@ -44,6 +55,7 @@ from sandtray.api.access import (
     check_token,
     host_header_is_loopback,
     is_loopback,
+    refuse_framing,
     token_matches,
     token_of,
 )
@@ -168,6 +180,20 @@ def same_origin(origin: str, host_header: str) -> bool:
     )
 
 
+def _framing_refused(inner: Callable[..., Any] | None) -> Callable[..., Any]:
+    """viser's ``process_response`` (if it ever has one), then the framing headers on the answer."""
+    if inner is None:
+        return refuse_framing
+
+    async def process_response(connection: Any, request: Request, response: Response) -> Any:
+        changed = inner(connection, request, response)
+        if inspect.isawaitable(changed):
+            changed = await changed
+        return refuse_framing(connection, request, changed or response)
+
+    return process_response
+
+
 def guarded(door: Door, build: Callable[[], T]) -> T:
     """``build()`` (which constructs a ``viser.ViserServer``) with ``door`` in front of its server.
 
@@ -180,6 +206,7 @@ def guarded(door: Door, build: Callable[[], T]) -> T:
         inner = kwargs.get("process_request")
         if getattr(inner, "__module__", "").startswith("viser.infra"):
             kwargs["process_request"] = door.wrap(inner)
+            kwargs["process_response"] = _framing_refused(kwargs.get("process_response"))
             kwargs.setdefault("ping_interval", PING_INTERVAL_S)
             kwargs.setdefault("ping_timeout", PING_TIMEOUT_S)
             installed.set()

@@ -29,6 +29,7 @@ from sandtray.supervision import ProposalView
 from supervisor_ui.gui import panels
 from supervisor_ui.gui.board import Board, BoardState, Pusher, camera_pose
 from supervisor_ui.gui.controls import ProposalTracker
+from supervisor_ui.gui.door import page_url, served_behind_door
 from supervisor_ui.gui.plot_stats import PlotStats
 from supervisor_ui.gui.plots import add_plots
 
@@ -95,7 +96,8 @@ class ReplayApp:
         self.proposals = [
             (k, int(ev["id"])) for k, ev in enumerate(self.events) if ev["type"] == "proposal"
         ]
-        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        # behind the same door as the tablet: Host, Origin and framing checked on every request
+        self.door, self.server = served_behind_door(host, port, None)
         self.server.gui.configure_theme(show_logo=False, show_share_button=False)
         self.server.gui.set_panel_label(f"Replay: {folder.name}")
         self.server.gui.main_panel.dock_right()
@@ -138,7 +140,7 @@ class ReplayApp:
 
     @property
     def url(self) -> str:
-        return f"http://localhost:{self.port}"
+        return page_url(self.door, self.server)
 
     def start(self) -> None:
         self.seek(0.0)
