@@ -33,6 +33,10 @@ import numpy as np
 
 FORMAT = "partial-state-learner/1"
 ARRAYS = ("meta", "values", "mask", "action", "reward", "ident", "stamp")
+#: What a memory with learned relevance (:mod:`partial_state.relevance`) holds besides: whether each
+#: instance's mask grows, and per action the learned dimensions and their votes. Its ``values`` are
+#: the whole states the instances were rated in.
+RELEVANCE_ARRAYS = ("grows", "learned", "votes")
 MAX_FEATURES = 1_000_000
 MAX_ACTIONS = 100_000_000
 MAX_ALLOCATION = 16 * 2**30
@@ -103,6 +107,9 @@ def read_snapshot(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     with archive:
         infos = {i.filename: i for i in archive.infolist()}
         expected = {f"{name}.npy" for name in ARRAYS}
+        extra = {f"{name}.npy" for name in RELEVANCE_ARRAYS}
+        if extra <= set(infos):
+            expected |= extra
         if set(infos) != expected:
             found = ", ".join(sorted(infos)[:8]) or "nothing"
             raise bad(f"it holds {found}; a memory holds {', '.join(sorted(expected))}")
@@ -122,8 +129,13 @@ def read_snapshot(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
                 f"{', '.join(sorted(odd))}: compressed, encrypted or patched; a memory is stored "
                 "plainly, as PartialStateLearner.save writes it"
             )
-        arrays = {name: _read_array(archive, infos[f"{name}.npy"], bad) for name in ARRAYS}
+        names = [n.removesuffix(".npy") for n in sorted(expected)]
+        arrays = {name: _read_array(archive, infos[f"{name}.npy"], bad) for name in names}
     meta = _check_meta(arrays.pop("meta"), bad)
+    if ("relevance" in meta) != (extra <= set(infos)):
+        raise bad(
+            "meta.relevance and the arrays grows, learned and votes come together, or not at all"
+        )
     _check_arrays(meta, arrays, bad)
     return meta, arrays
 
@@ -196,6 +208,13 @@ def _check_meta(raw: np.ndarray, bad: Any) -> dict[str, Any]:
             raise bad(f"meta.{flag} must be true or false, got {meta.get(flag)!r}")
     if meta.get("dtype") not in ("float32", "float64"):
         raise bad(f"meta.dtype must be float32 or float64, got {meta.get('dtype')!r}")
+    if "relevance" in meta:
+        from partial_state.relevance import Relevance
+
+        try:
+            Relevance.from_dict(meta["relevance"])
+        except (TypeError, ValueError) as e:
+            raise bad(f"meta.relevance: {e}") from None
     return meta
 
 
@@ -222,6 +241,8 @@ def _check_arrays(meta: dict[str, Any], a: dict[str, np.ndarray], bad: Any) -> N
             f"meta.capacity {meta['capacity']} for {k} instances (at least {k}, at most "
             f"{MAX_ALLOCATION // row_bytes:,} rows of this size)"
         )
+    if "relevance" in meta:
+        _check_relevance(meta, a, bad)
     if k == 0:
         return
     empty = np.flatnonzero(~a["mask"].any(axis=1))
@@ -235,7 +256,8 @@ def _check_arrays(meta: dict[str, Any], a: dict[str, np.ndarray], bad: Any) -> N
         raise bad(
             f"instance {int(np.flatnonzero(~np.isfinite(a['reward']))[0])}: reward is not finite"
         )
-    values = np.where(a["mask"], a["values"], 0)
+    whole = "relevance" in meta
+    values = a["values"] if whole else np.where(a["mask"], a["values"], 0)
     off = ~((values >= 0) & (values <= 1))  # also true for nan
     if off.any():
         i = int(np.flatnonzero(off.any(axis=1))[0])
@@ -247,3 +269,21 @@ def _check_arrays(meta: dict[str, Any], a: dict[str, np.ndarray], bad: Any) -> N
         if np.unique(arr).size != k:
             dup = int(arr[np.flatnonzero(np.diff(np.sort(arr)) == 0)[0]])
             raise bad(f"{name}: {dup} appears more than once")
+
+
+def _check_relevance(meta: dict[str, Any], a: dict[str, np.ndarray], bad: Any) -> None:
+    """The arrays of learned relevance: a flag per instance, per action a mask and its votes."""
+    n, n_actions, k = meta["n_features"], meta["n_actions"], a["values"].shape[0]
+    if a["grows"].dtype != np.bool_ or a["grows"].shape != (k,):
+        raise bad(f"grows: {a['grows'].dtype} of shape {a['grows'].shape}, expected {k} booleans")
+    if a["learned"].dtype != np.bool_ or a["learned"].shape != (n_actions, n):
+        raise bad(
+            f"learned: {a['learned'].dtype} of shape {a['learned'].shape}, expected booleans of "
+            f"shape {(n_actions, n)}"
+        )
+    votes = a["votes"]
+    if votes.dtype.kind not in "iu" or votes.shape != (n_actions, n) or (votes < 0).any():
+        raise bad(
+            f"votes: {votes.dtype} of shape {votes.shape}, expected non-negative integers of "
+            f"shape {(n_actions, n)}"
+        )

@@ -30,7 +30,15 @@ GROWTH = 1.5
 class InstanceStore:
     """Contiguous, growable arrays of instances with O(1) insert, replace and remove."""
 
-    def __init__(self, n_features: int, n_actions: int, capacity: int, dtype: np.dtype[Any]):
+    def __init__(
+        self,
+        n_features: int,
+        n_actions: int,
+        capacity: int,
+        dtype: np.dtype[Any],
+        *,
+        whole: bool = False,
+    ):
         self.n_features = n_features
         self.n_actions = n_actions
         self.dtype = dtype
@@ -47,6 +55,11 @@ class InstanceStore:
         self.ident = np.empty(cap, dtype=np.int64)
         self.stamp = np.empty(cap, dtype=np.int64)  # larger = more recent
         self.slot = np.empty(cap, dtype=np.intp)  # position of the row in its action's list
+        # With ``whole`` (learned relevance): the whole state each instance was rated in, and
+        # whether its mask grows with what the learner learns matters for its action.
+        self.whole = whole
+        self.full = np.empty((cap, n if whole else 0), dtype=dtype)
+        self.grows = np.empty(cap if whole else 0, dtype=bool)
         self.row_of_id: dict[int, int] = {}
         self.id_of_key: dict[bytes, int] = {}
         self.action_rows: list[np.ndarray] = [np.empty(0, dtype=np.intp)] * n_actions
@@ -61,7 +74,7 @@ class InstanceStore:
         return int(self.rows.shape[0])
 
     def _row_arrays(self) -> tuple[np.ndarray, ...]:
-        return (
+        plain = (
             self.rows,
             self.base,
             self.inv_n,
@@ -71,6 +84,7 @@ class InstanceStore:
             self.stamp,
             self.slot,
         )
+        return (*plain, self.full, self.grows) if self.whole else plain
 
     def allocated_nbytes(self) -> int:
         """Bytes held by the row arrays, including unused capacity."""
@@ -88,7 +102,10 @@ class InstanceStore:
         if need <= cap:
             return
         new_cap = max(need, int(cap * GROWTH) + 1)
-        for name in ("rows", "base", "inv_n", "action", "reward", "ident", "stamp", "slot"):
+        names = ["rows", "base", "inv_n", "action", "reward", "ident", "stamp", "slot"]
+        if self.whole:
+            names += ["full", "grows"]
+        for name in names:
             old = getattr(self, name)
             new = np.empty((new_cap, *old.shape[1:]), dtype=old.dtype)
             new[: self.size] = old[: self.size]
@@ -96,18 +113,32 @@ class InstanceStore:
 
     # -- keys ----------------------------------------------------------------------------------
 
-    def key(self, action: int, mask: np.ndarray, masked_values: np.ndarray) -> bytes:
-        """Identity of a partial state: action, mask bits and the masked values' stored bytes."""
-        return (
+    def key(
+        self,
+        action: int,
+        mask: np.ndarray,
+        masked_values: np.ndarray,
+        grows: bool = True,
+        full: np.ndarray | None = None,
+    ) -> bytes:
+        """Identity of a partial state: action, mask bits and the masked values' stored bytes.
+        With ``whole``, whether the mask grows; and a growing instance is identified by its whole
+        state (``full``), since the dimensions outside its mask may join it later."""
+        values = full if self.whole and grows else masked_values
+        assert values is not None
+        key = (
             int(action).to_bytes(8, "little", signed=True)
             + np.packbits(mask).tobytes()
-            + masked_values.tobytes()
+            + values.tobytes()
         )
+        return key + (b"g" if grows else b"x") if self.whole else key
 
     def key_of_row(self, row: int) -> bytes:
         n = self.n_features
         mask = self.rows[row, n:] != 0
-        return self.key(int(self.action[row]), mask, self.rows[row, :n][mask])
+        grows = bool(self.grows[row]) if self.whole else True
+        full = self.full[row] if self.whole else None
+        return self.key(int(self.action[row]), mask, self.rows[row, :n][mask], grows, full)
 
     # -- mutation ------------------------------------------------------------------------------
 
@@ -120,19 +151,18 @@ class InstanceStore:
         *,
         ident: int | None = None,
         stamp: int | None = None,
+        full: np.ndarray | None = None,
+        grows: bool = True,
     ) -> int:
-        """Store a new instance and return its id (``ident``/``stamp`` are used when reloading)."""
-        n = self.n_features
+        """Store a new instance and return its id (``ident``/``stamp`` are used when reloading;
+        ``full``, the whole state, and ``grows`` with ``whole`` only)."""
         self._grow(self.size + 1)
         r = self.size
-        row = self.rows[r]
-        row[:n] = 0
-        row[:n][mask] = masked_values
-        row[n:] = mask
-        vals64 = masked_values.astype(np.float64)
-        inv_n = 1.0 / float(np.count_nonzero(mask))
-        self.base[r] = 1.0 - float(vals64 @ vals64) * inv_n
-        self.inv_n[r] = inv_n
+        if self.whole:
+            assert full is not None
+            self.full[r] = full
+            self.grows[r] = grows
+        self.set_mask(r, mask, masked_values)
         self.action[r] = action
         self.reward[r] = reward
         if ident is None:
@@ -145,6 +175,18 @@ class InstanceStore:
         self._link(action, r)
         self.size += 1
         return ident
+
+    def set_mask(self, r: int, mask: np.ndarray, masked_values: np.ndarray) -> None:
+        """Row ``r`` rests on ``mask`` with these values: the block and its precomputed terms."""
+        n = self.n_features
+        row = self.rows[r]
+        row[:n] = 0
+        row[:n][mask] = masked_values
+        row[n:] = mask
+        vals64 = masked_values.astype(np.float64)
+        inv_n = 1.0 / float(np.count_nonzero(mask))
+        self.base[r] = 1.0 - float(vals64 @ vals64) * inv_n
+        self.inv_n[r] = inv_n
 
     def take_stamp(self) -> int:
         stamp = self.next_stamp

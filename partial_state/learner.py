@@ -47,6 +47,7 @@ import numpy as np
 
 from partial_state._snapshot import FORMAT, SnapshotError, read_snapshot, write_snapshot
 from partial_state._store import InstanceStore
+from partial_state.relevance import Relevance
 
 _EXACT_CHUNK = 4096  # rows per block in the direct float64 recomputation (bounds temporaries)
 _PRUNE_MIN = 64  # below this many candidates, pruning costs more than it saves
@@ -124,6 +125,7 @@ class PartialStateLearner:
         adapt_threshold: bool = True,
         replace_identical: bool = True,
         threshold_bounds: tuple[float, float] | None = None,
+        relevance: Relevance | None = None,
         capacity: int = 1024,
         dtype: type[np.floating[Any]] | np.dtype[Any] = np.float32,
     ) -> None:
@@ -144,7 +146,16 @@ class PartialStateLearner:
             )
         self._adapt = bool(adapt_threshold)
         self._replace = bool(replace_identical)
-        self._store = InstanceStore(int(n_features), int(n_actions), int(capacity), dt)
+        if relevance is not None and not isinstance(relevance, Relevance):
+            raise TypeError(f"relevance must be a Relevance or None, got {relevance!r}")
+        self._relevance = relevance
+        self._store = InstanceStore(
+            int(n_features), int(n_actions), int(capacity), dt, whole=relevance is not None
+        )
+        shape = (int(n_actions), int(n_features)) if relevance is not None else (0, 0)
+        self._learned = np.zeros(shape, dtype=bool)
+        """Per action, the dimensions learned to matter (:mod:`partial_state.relevance`)."""
+        self._votes = np.zeros(shape, dtype=np.int64)
         # Worst-case error of the storage-dtype product on D, for any instance: the product sums
         # 2n terms whose magnitudes add up to at most 3n' (|2 s' s| <= 2, m s^2 <= 1), and s*s is
         # itself rounded once. Dividing by n' leaves a bound independent of the instance; the
@@ -190,6 +201,25 @@ class PartialStateLearner:
         return self._bounds
 
     @property
+    def relevance(self) -> Relevance | None:
+        """The rule that learns which dimensions matter (None: the masks given, as in the study)."""
+        return self._relevance
+
+    def learned(self, action: int) -> np.ndarray:
+        """The dimensions learned to matter for ``action`` (a copy; all False without relevance)."""
+        a = self._check_action(action)
+        if self._relevance is None:
+            return np.zeros(self.n_features, dtype=bool)
+        return self._learned[a].copy()
+
+    def votes(self, action: int) -> np.ndarray:
+        """The votes each dimension has towards being learned for ``action`` (a copy)."""
+        a = self._check_action(action)
+        if self._relevance is None:
+            return np.zeros(self.n_features, dtype=np.int64)
+        return self._votes[a].copy()
+
+    @property
     def dtype(self) -> np.dtype[Any]:
         return self._store.dtype
 
@@ -217,7 +247,16 @@ class PartialStateLearner:
 
     # -- learning ------------------------------------------------------------------------------
 
-    def add(self, action: int, state: np.ndarray, mask: np.ndarray, reward: float) -> int:
+    def add(
+        self,
+        action: int,
+        state: np.ndarray,
+        mask: np.ndarray,
+        reward: float,
+        *,
+        grows: bool = True,
+        pointed: np.ndarray | None = None,
+    ) -> int:
         """Record that ``action`` earned ``reward`` in the partial state ``state[mask]``.
 
         The whole state is passed (not just s') so the threshold can be adapted against how
@@ -227,12 +266,18 @@ class PartialStateLearner:
         (D - t)/5. An identical partial state for the same action replaces the old rating, so
         the memory follows the supervisor's changing policy instead of averaging over it.
         Returns the instance id (the replaced instance keeps its id).
+
+        With :attr:`relevance`: ``grows`` False says the mask is exactly what the supervisor named
+        (a reason), so learned dimensions never join it; ``pointed`` marks the dimensions the
+        supervisor pointed at with this rating (an item), evidence of what matters for the action
+        (:mod:`partial_state.relevance`). Without relevance both are ignored.
         """
         st = self._store
         a = self._check_action(action)
         s = self._check_state(state, "state")
         m = self._check_mask(mask)
         r = _finite(reward, "reward")
+        point = None if pointed is None else self._check_pointed(pointed)
 
         if self._adapt and st.action_count[a] > 0:
             _, d_closest = self._closest_of_action(a, s)
@@ -245,19 +290,135 @@ class PartialStateLearner:
                 lo, hi = self._bounds
                 self._threshold = min(max(self._threshold, lo), hi)
 
+        grows = bool(grows)
+        full: np.ndarray | None = None
+        said = nominated = None
+        if self._relevance is not None:
+            full = s.astype(st.dtype) + st.dtype.type(0)
+            if grows:
+                if st.action_count[a] > 0:
+                    said, nominated = self._vote(a, full.astype(np.float64), m, r, point)
+                m = m | self._learned[a]
+        else:
+            grows = True
+        ident = self._store_instance(a, m, s, r, full, grows)
+        if said is not None and nominated is not None:
+            self._settle(a, said, nominated)
+        return ident
+
+    def _store_instance(
+        self, a: int, m: np.ndarray, s: np.ndarray, r: float, full: np.ndarray | None, grows: bool
+    ) -> int:
+        st = self._store
         values = s[m].astype(st.dtype) + st.dtype.type(0)  # +0 folds -0.0 into 0.0 for the key
         if self._replace:
-            key = st.key(a, m, values)
+            key = st.key(a, m, values, grows, full)
             existing = st.id_of_key.get(key)
             if existing is not None:
                 row = st.row_of_id[existing]
                 st.reward[row] = r
                 st.stamp[row] = st.take_stamp()
+                if full is not None:
+                    st.full[row] = full  # the newer word, in the state it was said in
                 return existing
-            ident = st.append(a, m, values, r)
+            ident = st.append(a, m, values, r, full=full, grows=grows)
             st.id_of_key[key] = ident
             return ident
-        return st.append(a, m, values, r)
+        return st.append(a, m, values, r, full=full, grows=grows)
+
+    def _vote(
+        self, a: int, s: np.ndarray, m: np.ndarray, r: float, pointed: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The votes of a growing rating before it is stored (:mod:`partial_state.relevance`;
+        ``s`` is the state as stored): the dimension the supervisor's mark says, and the
+        dimensions that now have enough votes to be put to the test."""
+        rel = self._relevance
+        assert rel is not None
+        st = self._store
+        said = np.zeros(st.n_features, dtype=bool)
+        votes = self._votes[a]
+        if r != 0:
+            rows = st.rows_of_action(a)
+            own = m | self._learned[a]
+            x = st.full[rows].astype(np.float64)
+            gap = np.abs(x - s)  # (instances, n)
+            sq = gap[:, own]
+            d = 1.0 - np.einsum("ij,ij->i", sq, sq) / float(np.count_nonzero(own))
+            rewards = st.reward[rows]
+            stamps = st.stamp[rows]
+            opposite = (rewards > 0) if r < 0 else (rewards < 0)
+            same = (rewards > 0) if r > 0 else (rewards < 0)
+            q, h = _closest_among(d, stamps, opposite), _closest_among(d, stamps, same)
+            if q >= 0 and d[q] >= rel.confusion and (h < 0 or d[q] >= d[h]):
+                margin = gap[q] - (gap[h] if h >= 0 else 0.0)
+                margin[own] = -np.inf
+                i = int(np.argmax(margin))
+                if margin[i] >= rel.difference:
+                    votes[i] += 1
+            if q >= 0 and pointed is not None and (pointed & ~own).any():
+                apart = np.where(pointed & ~own, gap[q], -np.inf)
+                i = int(np.argmax(apart))
+                if apart[i] >= rel.difference:
+                    said[i] = True
+        return said, (votes >= rel.votes) & ~self._learned[a]
+
+    def _settle(self, a: int, said: np.ndarray, nominated: np.ndarray) -> None:
+        """Once the rating is stored: the dimension its mark said joins the action's learned
+        dimensions, and each nominated one that passes the test; one that fails starts again."""
+        for i in np.flatnonzero(said | nominated):
+            if self._learned[a, i]:
+                continue
+            if said[i] or self._helps(a, int(i)):
+                self._learned[a, i] = True
+                self._regrow(a)
+            else:
+                self._votes[a, i] = 0
+
+    def _helps(self, a: int, dim: int) -> bool:
+        """Whether ``dim`` makes the closest other rating agree with each of action ``a``'s last
+        ``window`` ratings at least ``gain`` more times (:mod:`partial_state.relevance`)."""
+        rel = self._relevance
+        assert rel is not None
+        st = self._store
+        n = st.n_features
+        rows = st.rows_of_action(a)
+        rows = rows[np.argsort(st.stamp[rows])][-rel.window :]
+        x = st.full[rows].astype(np.float64)
+        mask = (st.rows[rows, n:] != 0).astype(np.float64)
+        sign = np.sign(st.reward[rows])
+        stamps = st.stamp[rows]
+        before = _agreeing(x, mask, sign, stamps)
+        mask[st.grows[rows], dim] = 1.0
+        return _agreeing(x, mask, sign, stamps) - before >= rel.gain
+
+    def _regrow(self, a: int) -> None:
+        """Every growing instance of action ``a`` now rests on its action's learned dimensions too;
+        of two that become identical, the more recent stays."""
+        st = self._store
+        learned = self._learned[a]
+        n = st.n_features
+        for ident in sorted(int(st.ident[r]) for r in st.rows_of_action(a)):
+            row = st.row_of_id.get(ident)
+            if row is None or not st.grows[row]:
+                continue
+            mask = st.rows[row, n:] != 0
+            if not (learned & ~mask).any():
+                continue
+            if self._replace:
+                st.id_of_key.pop(st.key_of_row(row), None)
+            mask = mask | learned
+            st.set_mask(row, mask, st.full[row][mask])
+            if not self._replace:
+                continue
+            key = st.key_of_row(row)
+            other = st.id_of_key.get(key)
+            survivor = ident
+            if other is not None:
+                if st.stamp[st.row_of_id[other]] > st.stamp[row]:
+                    survivor = other
+                older = ident if survivor == other else other
+                st.delete_row(st.row_of_id[older])  # drops the key both share
+            st.id_of_key[key] = survivor
 
     def remove(self, instance: int) -> None:
         """Forget one instance (e.g. a rating the supervisor retracted)."""
@@ -416,8 +577,9 @@ class PartialStateLearner:
         n = st.n_features
         k = st.size
         masks = st.rows[:k, n:] != 0
-        instances = [
-            {
+        instances = []
+        for i in range(k):
+            inst: dict[str, Any] = {
                 "id": int(st.ident[i]),
                 "action": int(st.action[i]),
                 "stamp": int(st.stamp[i]),
@@ -425,9 +587,15 @@ class PartialStateLearner:
                 "values": st.rows[i, :n][masks[i]].astype(np.float64).tolist(),
                 "reward": float(st.reward[i]),
             }
-            for i in range(k)
-        ]
-        return {**self._meta(), "instances": instances}
+            if st.whole:
+                inst["state"] = st.full[i].astype(np.float64).tolist()
+                inst["grows"] = bool(st.grows[i])
+            instances.append(inst)
+        out = {**self._meta(), "instances": instances}
+        if self._relevance is not None:
+            out["learned"] = [np.flatnonzero(row).tolist() for row in self._learned]
+            out["votes"] = self._votes.tolist()
+        return out
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> PartialStateLearner:
@@ -437,8 +605,14 @@ class PartialStateLearner:
             mask = np.zeros(n, dtype=bool)
             mask[np.asarray(inst["mask"], dtype=np.intp)] = True
             values = np.asarray(inst["values"], dtype=np.float64)
+            full = None if "state" not in inst else np.asarray(inst["state"], dtype=np.float64)
             learner._restore(int(inst["action"]), mask, values, float(inst["reward"]),
-                             int(inst["id"]), int(inst["stamp"]))  # fmt: skip
+                             int(inst["id"]), int(inst["stamp"]), full,
+                             bool(inst.get("grows", True)))  # fmt: skip
+        if learner._relevance is not None:
+            for a, dims in enumerate(data["learned"]):
+                learner._learned[a, np.asarray(dims, dtype=np.intp)] = True
+            learner._votes[:] = np.asarray(data["votes"], dtype=np.int64)
         return learner
 
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -448,13 +622,15 @@ class PartialStateLearner:
         k = st.size
         arrays = {
             "meta": np.array(json.dumps(self._meta())),
-            "values": st.rows[:k, :n],
+            "values": st.full[:k] if st.whole else st.rows[:k, :n],
             "mask": st.rows[:k, n:] != 0,
             "action": st.action[:k],
             "reward": st.reward[:k],
             "ident": st.ident[:k],
             "stamp": st.stamp[:k],
         }
+        if self._relevance is not None:
+            arrays |= {"grows": st.grows[:k], "learned": self._learned, "votes": self._votes}
         write_snapshot(Path(path), arrays)
 
     @classmethod
@@ -467,15 +643,21 @@ class PartialStateLearner:
         except MemoryError:
             raise SnapshotError(f"{path}: not enough memory for its capacity") from None
         values, masks = a["values"], a["mask"]
+        whole = learner._relevance is not None
         for i in range(values.shape[0]):
             m = masks[i]
             learner._restore(int(a["action"][i]), m, values[i][m], float(a["reward"][i]),
-                             int(a["ident"][i]), int(a["stamp"][i]))  # fmt: skip
+                             int(a["ident"][i]), int(a["stamp"][i]),
+                             values[i] if whole else None,
+                             bool(a["grows"][i]) if whole else True)  # fmt: skip
         if learner._replace and len(learner._store.id_of_key) != len(learner):
             raise SnapshotError(
                 f"{path}: not a usable learner memory: two instances of one action hold the same "
                 "partial state (with replace_identical, the later rating replaces the earlier)"
             )
+        if whole:
+            learner._learned[:] = a["learned"]
+            learner._votes[:] = a["votes"]
         return learner
 
     def _meta(self) -> dict[str, Any]:
@@ -488,6 +670,7 @@ class PartialStateLearner:
             "adapt_threshold": self._adapt,
             "replace_identical": self._replace,
             "threshold_bounds": None if self._bounds is None else list(self._bounds),
+            **({} if self._relevance is None else {"relevance": self._relevance.to_dict()}),
             "capacity": st.capacity,
             "dtype": st.dtype.name,
             "next_id": st.next_id,
@@ -498,6 +681,7 @@ class PartialStateLearner:
     def _from_meta(cls, meta: dict[str, Any]) -> PartialStateLearner:
         if meta.get("format") != FORMAT:
             raise ValueError(f"not a {FORMAT} snapshot (format={meta.get('format')!r})")
+        relevance = meta.get("relevance")
         learner = cls(
             int(meta["n_features"]),
             int(meta["n_actions"]),
@@ -505,6 +689,7 @@ class PartialStateLearner:
             adapt_threshold=bool(meta["adapt_threshold"]),
             replace_identical=bool(meta["replace_identical"]),
             threshold_bounds=_bounds(meta.get("threshold_bounds")),
+            relevance=None if relevance is None else Relevance.from_dict(relevance),
             capacity=int(meta["capacity"]),
             dtype=np.dtype(meta["dtype"]),
         )
@@ -520,12 +705,15 @@ class PartialStateLearner:
         reward: float,
         ident: int,
         stamp: int,
+        full: np.ndarray | None = None,
+        grows: bool = True,
     ) -> None:
         st = self._store
         values = np.asarray(masked_values).astype(st.dtype)
-        st.append(action, mask, values, reward, ident=ident, stamp=stamp)
+        whole = None if full is None else np.asarray(full).astype(st.dtype)
+        st.append(action, mask, values, reward, ident=ident, stamp=stamp, full=whole, grows=grows)
         if self._replace:
-            st.id_of_key[st.key(action, mask, values)] = ident
+            st.id_of_key[st.key(action, mask, values, grows, whole)] = ident
 
     # -- the vectorised Algorithm 1 ------------------------------------------------------------
 
@@ -675,6 +863,15 @@ class PartialStateLearner:
             raise ValueError("mask must select at least one feature (an empty mask has no D)")
         return m.copy()
 
+    def _check_pointed(self, pointed: np.ndarray) -> np.ndarray:
+        p = np.asarray(pointed)
+        if p.shape != (self.n_features,) or p.dtype != np.bool_:
+            raise ValueError(
+                f"pointed must be a boolean array of shape ({self.n_features},), "
+                f"got {p.dtype} {p.shape}"
+            )
+        return p.copy()
+
     def _check_allowed(self, allowed: np.ndarray | None) -> np.ndarray | None:
         if allowed is None:
             return None
@@ -685,6 +882,34 @@ class PartialStateLearner:
                 f"got {ok.dtype} {ok.shape}"
             )
         return ok
+
+
+def _agreeing(x: np.ndarray, mask: np.ndarray, sign: np.ndarray, stamps: np.ndarray) -> int:
+    """How many of these ratings have, as their closest other rating (Algorithm 1's similarity of
+    the rating's state to the other's partial state; the most recent among equals), one with a
+    reward of the same sign."""
+    k = x.shape[0]
+    if k < 2:
+        return 0
+    d = np.empty((k, k))
+    for p in range(k):
+        diff = x - x[p]
+        d[p] = 1.0 - np.einsum("qj,qj,qj->q", diff, diff, mask) / mask.sum(axis=1)
+    np.fill_diagonal(d, -np.inf)
+    top = d.max(axis=1, keepdims=True)
+    nearest = np.argmax(np.where(d == top, stamps[None, :], -1), axis=1)
+    return int(np.count_nonzero(sign[nearest] == sign))
+
+
+def _closest_among(d: np.ndarray, stamps: np.ndarray, among: np.ndarray) -> int:
+    """The index of the largest ``d`` among ``among`` (the most recent stamp among equals; -1:
+    none)."""
+    idx = np.flatnonzero(among)
+    if not idx.shape[0]:
+        return -1
+    top = d[idx].max()
+    tied = idx[d[idx] == top]
+    return int(tied[np.argmax(stamps[tied])])
 
 
 def _bounds(value: Any) -> tuple[float, float] | None:

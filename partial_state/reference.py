@@ -16,12 +16,18 @@ Algorithm 1, line by line:
 * propose the argmax if it beats the threshold t (:meth:`ReferenceLearner.propose`);
 * the study's threshold rule, applied with the closest instance of the rated action before the new
   one is stored: on a positive reward with D < t, t -= (t - D)/10; on a negative one with D > t,
-  t += (D - t)/5 (:meth:`ReferenceLearner.add`).
+  t += (D - t)/5 (:meth:`ReferenceLearner.add`);
+* with ``relevance``, the dimensions learned to matter (:mod:`partial_state.relevance`): a growing
+  rating votes for the dimension that sets it apart from an opposite answer the memory could not
+  tell from it, or that the supervisor pointed at, and a dimension with enough votes joins every
+  growing instance of its action (:meth:`ReferenceLearner.learn_relevance`).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from partial_state.relevance import Relevance
 
 
 class ReferenceLearner:
@@ -35,14 +41,21 @@ class ReferenceLearner:
         threshold: float = 0.8,
         adapt_threshold: bool = True,
         replace_identical: bool = True,
+        relevance: Relevance | None = None,
     ) -> None:
         self.n_features = n_features
         self.n_actions = n_actions
         self.threshold = threshold
         self.adapt_threshold = adapt_threshold
         self.replace_identical = replace_identical
+        self.relevance = relevance
+        # per action, in the order the ratings came (the most recent last); the data of each row
+        # is the whole state it was rated in, its mask hides what it does not rest on
         self.instances: list[np.ma.MaskedArray | None] = [None] * n_actions
         self.rewards: list[np.ndarray] = [np.empty(0) for _ in range(n_actions)]
+        self.grows: list[list[bool]] = [[] for _ in range(n_actions)]
+        self.learned = np.zeros((n_actions, n_features), dtype=bool)
+        self.votes = np.zeros((n_actions, n_features), dtype=np.int64)
 
     @classmethod
     def from_instances(
@@ -65,6 +78,7 @@ class ReferenceLearner:
                 data = states[idx].astype(np.float64)
                 ref.instances[a] = np.ma.MaskedArray(data, mask=~masks[idx])
                 ref.rewards[a] = rewards[idx].astype(np.float64)
+                ref.grows[a] = [True] * idx.size
         return ref
 
     def __len__(self) -> int:
@@ -87,7 +101,16 @@ class ReferenceLearner:
         i = d.shape[0] - 1 - int(np.argmax(d[::-1]))  # the most recent instance wins ties
         return i, float(d[i])
 
-    def add(self, action: int, state: np.ndarray, mask: np.ndarray, reward: float) -> None:
+    def add(
+        self,
+        action: int,
+        state: np.ndarray,
+        mask: np.ndarray,
+        reward: float,
+        *,
+        grows: bool = True,
+        pointed: np.ndarray | None = None,
+    ) -> None:
         arr = self.instances[action]
         if arr is not None and self.adapt_threshold:
             d = self.closest(action, state)[1]
@@ -96,16 +119,168 @@ class ReferenceLearner:
                 self.threshold = t - (t - d) / 10
             elif reward < 0 and d > t:
                 self.threshold = t + (d - t) / 5
-        row = np.ma.MaskedArray(np.asarray(state, dtype=np.float64)[None], mask=~mask[None])
-        rewards = self.rewards[action]
+        state = np.asarray(state, dtype=np.float64)
+        nominated = None
+        if self.relevance is None:
+            grows = True
+        elif grows:
+            if arr is not None:
+                nominated = self.vote(action, state, mask, reward, pointed)
+            mask = mask | self.learned[action]
+        self._store(action, state, mask, reward, grows)
+        if nominated is not None:
+            self.settle(action, *nominated)
+
+    def _store(
+        self, action: int, state: np.ndarray, mask: np.ndarray, reward: float, grows: bool
+    ) -> None:
+        """Append a rating, dropping an older one of the same partial state (and kind of mask)."""
+        arr = self.instances[action]
+        row = np.ma.MaskedArray(state[None], mask=~mask[None])
+        rewards, kinds = self.rewards[action], self.grows[action]
         if arr is not None and self.replace_identical:
-            same = np.all(np.ma.getmaskarray(arr) == ~mask, axis=1) & np.all(
-                (arr == row).filled(True), axis=1
-            )
+            whole = self.relevance is not None and grows  # its mask may grow: all of it counts
+            same = np.array([self._identical(arr[i], row[0], whole) for i in range(arr.shape[0])])
+            same &= np.array(kinds) == grows
             if same.any():
                 arr, rewards = arr[~same], rewards[~same]
-        self.instances[action] = row if arr is None else np.ma.vstack((arr, row))
+                kinds = [k for k, s in zip(kinds, same, strict=True) if not s]
+        self.instances[action] = (
+            row if arr is None or not arr.shape[0] else np.ma.vstack((arr, row))
+        )
         self.rewards[action] = np.concatenate((rewards, [reward]))
+        self.grows[action] = [*kinds, grows]
+
+    @staticmethod
+    def _identical(a: np.ma.MaskedArray, b: np.ma.MaskedArray, whole: bool = False) -> bool:
+        """Two rows with the same mask and the same values on it (with ``whole``: everywhere)."""
+        hidden = np.ma.getmaskarray(a)
+        if not np.array_equal(hidden, np.ma.getmaskarray(b)):
+            return False
+        if whole:
+            return bool(np.all(a.data == b.data))
+        return bool(np.all(a.data[~hidden] == b.data[~hidden]))
+
+    def vote(
+        self,
+        action: int,
+        state: np.ndarray,
+        mask: np.ndarray,
+        reward: float,
+        pointed: np.ndarray | None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The votes of a growing rating (:mod:`partial_state.relevance`), before it is stored:
+        the dimension the supervisor's mark says, and those with votes enough for the test."""
+        rel = self.relevance
+        assert rel is not None
+        arr = self.instances[action]
+        assert arr is not None
+        said = np.zeros(self.n_features, dtype=bool)
+        votes = self.votes[action]
+        if reward == 0:
+            return said, (votes >= rel.votes) & ~self.learned[action]
+        own = mask | self.learned[action]
+        whole = arr.data  # every instance's whole state
+        similarity = [1.0 - np.mean((x[own] - state[own]) ** 2) for x in whole]
+        rewards = self.rewards[action]
+
+        def closest(sign: float) -> int | None:
+            """The most similar instance whose reward has this sign (the latest among equals)."""
+            best = None
+            for i, d in enumerate(similarity):
+                if np.sign(rewards[i]) == sign and (best is None or d >= similarity[best]):
+                    best = i
+            return best
+
+        opposite, same = closest(-np.sign(reward)), closest(np.sign(reward))
+        if opposite is None:
+            return said, (votes >= rel.votes) & ~self.learned[action]
+        confused = similarity[opposite] >= rel.confusion
+        if confused and (same is None or similarity[opposite] >= similarity[same]):
+            best_dim, best_margin = None, -np.inf
+            for i in range(self.n_features):
+                if own[i]:
+                    continue
+                margin = abs(state[i] - whole[opposite][i])
+                if same is not None:
+                    margin -= abs(state[i] - whole[same][i])
+                if margin > best_margin:
+                    best_dim, best_margin = i, margin
+            if best_dim is not None and best_margin >= rel.difference:
+                votes[best_dim] += 1
+        if pointed is not None:
+            best_dim, best_apart = None, -np.inf
+            for i in range(self.n_features):
+                if pointed[i] and not own[i] and abs(state[i] - whole[opposite][i]) > best_apart:
+                    best_dim, best_apart = i, abs(state[i] - whole[opposite][i])
+            if best_dim is not None and best_apart >= rel.difference:
+                said[best_dim] = True
+        return said, (votes >= rel.votes) & ~self.learned[action]
+
+    def settle(self, action: int, said: np.ndarray, nominated: np.ndarray) -> None:
+        """Once the rating is stored: what its mark said joins the learned dimensions, and each
+        nominated dimension that passes the test; one that fails starts again from no votes."""
+        for i in range(self.n_features):
+            if (said[i] or nominated[i]) and not self.learned[action][i]:
+                if said[i] or self.helps(action, i):
+                    self.learned[action][i] = True
+                    self._regrow(action)
+                else:
+                    self.votes[action][i] = 0
+
+    def helps(self, action: int, dim: int) -> bool:
+        """Over the action's last ``window`` ratings: does taking ``dim`` into account for the
+        growing ones make each rating's closest other rating agree with its answer at least
+        ``gain`` more times?"""
+        rel = self.relevance
+        assert rel is not None
+        arr = self.instances[action]
+        assert arr is not None
+        keep = slice(max(0, arr.shape[0] - rel.window), arr.shape[0])
+        states = arr.data[keep]
+        rewards = self.rewards[action][keep]
+        masks = ~np.ma.getmaskarray(arr)[keep]
+        grown = masks.copy()
+        for i, grows in enumerate(self.grows[action][keep]):
+            if grows:
+                grown[i, dim] = True
+
+        def agreeing(masks: np.ndarray) -> int:
+            right = 0
+            for p in range(states.shape[0]):
+                best = None
+                best_d = -np.inf
+                for q in range(states.shape[0]):
+                    if q == p:
+                        continue
+                    d = 1.0 - np.mean((states[q][masks[q]] - states[p][masks[q]]) ** 2)
+                    if d >= best_d:  # the most recent among equals
+                        best, best_d = q, d
+                if best is not None and np.sign(rewards[best]) == np.sign(rewards[p]):
+                    right += 1
+            return right
+
+        return agreeing(grown) - agreeing(masks) >= rel.gain
+
+    def _regrow(self, action: int) -> None:
+        """Every growing instance of the action rests on the learned dimensions too; of two that
+        are then identical, the more recent stays."""
+        arr = self.instances[action]
+        assert arr is not None
+        hidden = np.ma.getmaskarray(arr).copy()
+        for i, grows in enumerate(self.grows[action]):
+            if grows:
+                hidden[i] &= ~self.learned[action]
+        arr = np.ma.MaskedArray(arr.data, mask=hidden)
+        keep = np.ones(arr.shape[0], dtype=bool)
+        for i in range(arr.shape[0]):
+            for j in range(i + 1, arr.shape[0]):
+                grows_i, grows_j = self.grows[action][i], self.grows[action][j]
+                if grows_i == grows_j and self._identical(arr[i], arr[j], grows_i):
+                    keep[i] = False  # j came later
+        self.instances[action] = arr[keep]
+        self.rewards[action] = self.rewards[action][keep]
+        self.grows[action] = [g for g, k in zip(self.grows[action], keep, strict=True) if k]
 
     def expected_rewards(self, state: np.ndarray) -> np.ndarray:
         out = np.full(self.n_actions, -np.inf)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from partial_state import PartialStateLearner
+from partial_state.relevance import Relevance
 
 #: How the mask of a supervisor's command is built. ``items``: the study's rule (every dimension all
 #: of whose items the supervisor highlighted, plus the generic ones and the "time since this action
@@ -36,6 +37,16 @@ NotNow = Literal["wait", "refuse", "refuse_wait"]
 #: of its last action again only a proposal gap later still, the time a refused proposal cost under
 #: supervision (alone nothing refuses); ``sparc-roles`` keeps it (docs/learner.md has the figures).
 AloneRhythm = Literal["immediate", "supervised", "supervised_no_repeat"]
+#: What an item a supervisor marks with a refusal teaches (role modes). ``replace``: the refusal
+#: rests on the marked roles' default dimensions instead of the proposal's partial state;
+#: ``point``: it rests on the proposal's partial state, and the marked items' role dimensions are
+#: what the supervisor pointed at, for the learner's relevance (:mod:`partial_state.relevance`) to
+#: learn which of them matters for the whole family.
+ItemMarks = Literal["replace", "point"]
+#: The moment a supervisor's own command is taught in. ``select``: when it arrives; ``composing``:
+#: when the supervisor began composing it (its :class:`~sandtray.supervision.Selecting`), the moment
+#: they decided, so that the robot offers it then the next time instead of after their delay.
+CommandMoment = Literal["select", "composing"]
 
 
 @dataclass(frozen=True)
@@ -64,6 +75,11 @@ class LearnerMode:
     mistake, a death) instead of only once the proposal gap has passed: a robot that waited two
     seconds ago must not miss the praise a feed calls for, and its teacher answers a feed within
     a fraction of a second. False: the study's cadence, one decision per proposal gap."""
+    relevance: Relevance | None = None
+    """The learner's rule for the dimensions that matter beyond the masks given
+    (:mod:`partial_state.relevance`); None: the masks alone, as in the study."""
+    item_marks: ItemMarks = "replace"
+    command_moment: CommandMoment = "select"
 
     def fresh_learner(self, n_features: int, n_actions: int) -> PartialStateLearner:
         """An empty memory as this mode starts one."""
@@ -74,6 +90,7 @@ class LearnerMode:
             adapt_threshold=self.adapt_threshold,
             replace_identical=self.replace_identical,
             threshold_bounds=self.threshold_bounds,
+            relevance=self.relevance,
         )
 
 
@@ -105,8 +122,27 @@ SPARC_ROLES = LearnerMode(
     wait_until_news=True,
 )
 
+SPARC_RELEVANCE = LearnerMode(
+    name="sparc-relevance",
+    description=(
+        "sparc-roles, and the dimensions that separate what the supervisor accepts from what it "
+        "refuses learned from the answers, an item marked with a refusal pointing at what "
+        "matters, and a command taught in the moment the supervisor began it"
+    ),
+    space="roles",
+    not_now="refuse_wait",
+    threshold_bounds=(0.6, 0.97),
+    alone_rhythm="supervised_no_repeat",
+    wait_until_news=True,
+    relevance=Relevance(),
+    item_marks="point",
+    command_moment="composing",
+)
+
 #: Every mode by name.
-LEARNER_MODES: dict[str, LearnerMode] = {m.name: m for m in (SPARC_2019, FULL_STATE, SPARC_ROLES)}
+LEARNER_MODES: dict[str, LearnerMode] = {
+    m.name: m for m in (SPARC_2019, FULL_STATE, SPARC_ROLES, SPARC_RELEVANCE)
+}
 #: The mode a scenario gets unless it names one: the role mode, which beats the study's configuration
 #: under every supervisor bot and child profile measured (docs/learner.md).
 DEFAULT_MODE: str = SPARC_ROLES.name

@@ -25,6 +25,27 @@ from sandtray.modes import LearnerMode
 from sandtray.reasons import REASON_MARKS, reason_of
 
 
+@dataclass(frozen=True, eq=False)
+class Lesson:
+    """What a rating rests on (see :meth:`Perspective.lesson`)."""
+
+    mask: np.ndarray
+    """The dimensions of its partial state."""
+    grows: bool = True
+    """Whether the dimensions the learner learns to matter join it (False: the supervisor named
+    exactly what it rests on, with a reason)."""
+    pointed: np.ndarray | None = None
+    """The dimensions the supervisor pointed at with it (an item marked), evidence of what matters
+    (None: nothing pointed at)."""
+
+
+class Moment(Protocol):
+    """The world at one moment, kept to teach a command in it later (``command_moment``)."""
+
+    def state_of(self, action: RobotAction) -> np.ndarray:
+        """The learner-space state in which ``action`` would have been taken then."""
+
+
 @dataclass(frozen=True)
 class Choice:
     """What the robot would do now: the action, the state it was judged in, and why."""
@@ -62,9 +83,17 @@ class Perspective(Protocol):
         own partial state is then meant); a ValueError naming the allowed values for anything
         else."""
 
+    def lesson(self, action: RobotAction, marked: Sequence[str], own: np.ndarray) -> Lesson:
+        """What a rating of a proposal of ``action`` rests on, given what the supervisor marked
+        with it and the proposal's own partial state ``own``; a ValueError naming the allowed
+        values for anything that cannot be marked."""
+
     def quiet_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray | None:
         """What the marked reasons that say "the robot should keep quiet now" name, for a lesson
         to *wait* (``not_now = "refuse_wait"``); None: no such reason."""
+
+    def moment(self, state: np.ndarray) -> Moment:
+        """Now, kept for later (``state``: the 210 dims of this tick)."""
 
     def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
         """The items to highlight for a proposal of ``action`` resting on ``mask``."""
@@ -124,14 +153,38 @@ class ItemPerspective:
                 mask[self.features.index(m)] = True
         return mask
 
+    def lesson(self, action: RobotAction, marked: Sequence[str], own: np.ndarray) -> Lesson:
+        return replaced(self.marked_mask(action, marked) if marked else None, own)
+
     def quiet_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray | None:
         return None
+
+    def moment(self, state: np.ndarray) -> Moment:
+        return _Same(state.copy())
 
     def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
         return self.features.items_of(mask)
 
     def observe(self, event: Mapping[str, Any]) -> None:
         return None
+
+
+def replaced(marked: np.ndarray | None, own: np.ndarray) -> Lesson:
+    """The lesson of marks that replace the proposal's partial state: what they name, exactly;
+    the proposal's own partial state when they name nothing of its action."""
+    if marked is not None and marked.any():
+        return Lesson(marked, grows=False)
+    return Lesson(own)
+
+
+class _Same:
+    """A moment of the item view: one state for every action."""
+
+    def __init__(self, state: np.ndarray) -> None:
+        self._state = state
+
+    def state_of(self, action: RobotAction) -> np.ndarray:
+        return self._state
 
 
 def sizes(mode: LearnerMode, features: FeatureSpace, catalogue: ActionCatalogue) -> tuple[int, int]:
@@ -165,5 +218,5 @@ def make_perspective(
 
         if world is None:
             raise ValueError("the role perspective needs the game and its feature context")
-        return RolePerspective(catalogue, world)
+        return RolePerspective(catalogue, world, item_marks=mode.item_marks)
     return ItemPerspective(features, catalogue, mode)

@@ -231,7 +231,14 @@ def rebuild_memory(
                 robot_action = catalogue.get(ev["action"])
                 action = learner_action(robot_action)
                 reward = float(ev["reward"])
-                inst = learner.add(action, np.asarray(state, dtype=float), mask, reward)
+                pointed = None
+                if "pointed" in ev:  # what the supervisor pointed at (learned relevance)
+                    pointed = np.zeros(n, dtype=bool)
+                    pointed[np.asarray(ev["pointed"], dtype=np.intp)] = True
+                inst = learner.add(
+                    action, np.asarray(state, dtype=float), mask, reward,
+                    grows=not ev.get("exact", False), pointed=pointed,
+                )  # fmt: skip
                 if inst != ev.get("instance") or learner.threshold != ev.get("threshold"):
                     raise ResumeError(
                         f"{where}: the rebuilt memory disagrees with the log (instance {inst}, "

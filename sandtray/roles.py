@@ -43,7 +43,8 @@ from sandtray.actions import (
 from sandtray.features import GAZE, TIME_HORIZON_S, FeatureContext, time_since
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH
 from sandtray.game import SandtrayGame
-from sandtray.perspective import Choice
+from sandtray.modes import ItemMarks
+from sandtray.perspective import Choice, Lesson, replaced
 from sandtray.reasons import REASON_MARKS, reason_of
 
 #: The learner's actions: one per kind of robot action, whatever it is applied to.
@@ -369,11 +370,36 @@ class RoleSpace:
                 mask |= self.mask_of_names(self.reason_features(wait, reason))
         return mask if mask.any() else None
 
-    def check_marked(self, action: RobotAction, marked: Sequence[str]) -> None:
-        allowed = [*action.items, GAZE, *self.names, *REASON_MARKS]
+    def check_marked(
+        self, action: RobotAction, marked: Sequence[str], *, any_item: bool = False
+    ) -> None:
+        """A ValueError naming the allowed marks for anything else: the action's items (with
+        ``any_item``: any item of the board, one that is not the action's pointing at nothing of
+        it), the gaze, role feature names and reasons."""
+        items = self.web.names if any_item else action.items
+        allowed = [*items, GAZE, *self.names, *REASON_MARKS]
         bad = [m for m in marked if m not in allowed]
         if bad:
             raise ValueError(f"cannot mark {bad} for {action.key}; allowed: {', '.join(allowed)}")
+
+    def exact_mask(self, action: RobotAction, marked: Sequence[str]) -> np.ndarray:
+        """What the reasons (:data:`REASON_FEATURES`) and role feature names marked name exactly."""
+        mask = np.zeros(len(self.names), dtype=bool)
+        for m in marked:
+            reason = reason_of(m)
+            if reason is not None:
+                mask |= self.mask_of_names(self.reason_features(action, reason))
+            elif m in self._index:
+                mask[self._index[m]] = True
+        return mask
+
+    def pointed_mask(self, action: RobotAction, marked: Sequence[str]) -> np.ndarray:
+        """Every dimension of the roles the marked items play in ``action`` (its subject, its
+        target, the gaze): what a supervisor points at by tapping an item."""
+        roles = self._roles_named(
+            action, [m for m in marked if m not in self._index and not m.startswith("why:")]
+        )
+        return np.array([r in roles for r in self.roles])
 
     def _roles_named(self, action: RobotAction, items: Iterable[str]) -> set[str]:
         roles = set()
@@ -458,6 +484,20 @@ class RoleSpace:
             np.array([d]),
             np.array([gap]),
         )[0]
+
+    def all_states(
+        self, game: SandtrayGame, context: FeatureContext, roles: RoleContext
+    ) -> np.ndarray:
+        """The role state of every catalogue action now (row = the action's id)."""
+        s, tg = self.subject, self.target
+        both = (s >= 0) & (tg >= 0)
+        dist = np.zeros(s.shape[0])
+        gap = np.zeros(s.shape[0])
+        if both.any():
+            pos = game.positions
+            dist[both] = np.linalg.norm(pos[s[both]] - pos[tg[both]], axis=1)
+            gap[both] = dist[both] - self.radius[s[both]] - self.radius[tg[both]]
+        return self._rows(game, context, roles, self.family_of, s, tg, dist, gap)
 
     def _states(
         self,
@@ -568,9 +608,14 @@ class RolePerspective:
     family, each candidate binding judged on its own role state."""
 
     def __init__(
-        self, catalogue: ActionCatalogue, world: Callable[[], tuple[SandtrayGame, FeatureContext]]
+        self,
+        catalogue: ActionCatalogue,
+        world: Callable[[], tuple[SandtrayGame, FeatureContext]],
+        *,
+        item_marks: ItemMarks = "replace",
     ):
         self.catalogue = catalogue
+        self.item_marks = item_marks
         self.space = RoleSpace(catalogue)
         self.context = RoleContext(catalogue)
         self._world = world
@@ -605,6 +650,24 @@ class RolePerspective:
         self.space.check_marked(action, marked)
         return self.space.marked_mask(action, marked)
 
+    def lesson(self, action: RobotAction, marked: Sequence[str], own: np.ndarray) -> Lesson:
+        """With ``item_marks = "replace"``, what is marked replaces the proposal's partial state.
+        With ``"point"``, reasons and feature names still say exactly what a refusal rests on;
+        items marked (any item of the board) leave it on the proposal's partial state and point at
+        their roles' dimensions, for the learner to find which of them sets it apart."""
+        if self.item_marks == "replace":
+            return replaced(self.marked_mask(action, marked) if marked else None, own)
+        self.space.check_marked(action, marked, any_item=True)
+        exact = self.space.exact_mask(action, marked)
+        if exact.any():
+            return Lesson(exact, grows=False)
+        pointed = self.space.pointed_mask(action, marked)
+        return Lesson(own, pointed=pointed if pointed.any() else None)
+
+    def moment(self, state: np.ndarray) -> _RoleMoment:
+        game, context = self._world()
+        return _RoleMoment(self.space.all_states(game, context, self.context))
+
     def quiet_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray | None:
         return self.space.quiet_mask(wait, marked)
 
@@ -613,3 +676,13 @@ class RolePerspective:
 
     def observe(self, event: Mapping[str, Any]) -> None:
         self.context.observe(event)
+
+
+class _RoleMoment:
+    """The role states of every binding at one moment."""
+
+    def __init__(self, states: np.ndarray) -> None:
+        self._states = states
+
+    def state_of(self, action: RobotAction) -> np.ndarray:
+        return self._states[action.id].copy()

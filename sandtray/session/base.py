@@ -15,7 +15,7 @@ from sandtray.attendance import EVIDENCE_S
 from sandtray.child import ChildPerception
 from sandtray.events import EventType
 from sandtray.game import GameEvent
-from sandtray.perspective import Perspective, make_perspective
+from sandtray.perspective import Moment, Perspective, make_perspective
 from sandtray.supervision import Answers, ChildTouch, Refusal, SessionView
 
 if TYPE_CHECKING:
@@ -77,6 +77,9 @@ class SessionBase:
     _running: _Running | None
     _queued: tuple[RobotAction, tuple[str, ...]] | None
     _selecting: bool
+    _composed: tuple[int, float, Moment] | None
+    """(round, time, the world then) of when the supervisor began composing their action, with
+    ``command_moment = "composing"``: what their command is taught in."""
     _last_proposal_t: float
     _waited: bool
     """The robot's last decision was to wait (``robot_waits``)."""

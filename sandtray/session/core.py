@@ -100,6 +100,7 @@ class Session(Controls):
         self._running = None
         self._queued = None
         self._selecting = False
+        self._composed = None
         self._last_proposal_t = -np.inf
         self._waited = False
         self._news_t = -np.inf

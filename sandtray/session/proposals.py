@@ -27,6 +27,10 @@ from sandtray.supervision import (
     Undo,
 )
 
+#: A command is taught in the moment its composing began only if that is at most this long ago
+#: (a composition left open longer was not the decision the command carries out).
+COMPOSING_WINDOW_S = 8.0
+
 
 @dataclass
 class _Pending:
@@ -177,11 +181,9 @@ class Proposals(RobotExecution):
                 code="not_on_screen",
             )
         cmd.check()
-        mask = p.mask
-        if cmd.marked:
-            marked_mask = self.perspective.marked_mask(p.action, cmd.marked)
-            if marked_mask.any():  # else nothing marked speaks of this action: its own mask
-                mask = marked_mask
+        # what the marks name (nothing of this action named: the proposal's own partial state)
+        lesson = self.perspective.lesson(p.action, cmd.marked, p.mask)
+        mask, grows, pointed = lesson.mask, lesson.grows, lesson.pointed
         self._pending = None
         self._emit(
             "response",
@@ -192,31 +194,37 @@ class Proposals(RobotExecution):
         marked = list(cmd.marked) if cmd.marked else None
         not_now = self.config.mode.not_now
         wait = self.catalogue.wait
+        rated: dict[str, Any] = {
+            "proposal": p.shown.id,
+            "marked": marked,
+            "grows": grows,
+            "pointed": pointed,
+        }
         if cmd.response == "cancel":
-            self._reward(
-                p.action, p.state, mask, -1.0, source="cancel", proposal=p.shown.id, marked=marked
-            )
+            self._reward(p.action, p.state, mask, -1.0, source="cancel", **rated)
             quiet = self.perspective.quiet_mask(wait, cmd.marked)
             if not_now == "refuse_wait" and quiet is not None:  # "wrong: the robot just spoke"
                 self._reward(
-                    wait, p.state, quiet, 1.0, source="cancel", proposal=p.shown.id, marked=marked
-                )
+                    wait, p.state, quiet, 1.0, source="cancel", proposal=p.shown.id, marked=marked,
+                    grows=False,
+                )  # fmt: skip
         elif cmd.response == "skip":
             if not_now in ("refuse", "refuse_wait"):
-                self._reward(
-                    p.action, p.state, mask, -1.0, source="skip", proposal=p.shown.id, marked=marked
-                )
+                self._reward(p.action, p.state, mask, -1.0, source="skip", **rated)
             if not_now in ("wait", "refuse_wait"):
+                grows = True
                 if not_now == "refuse_wait":  # the moment as the proposal saw it, on wait's mask
                     quiet = self.perspective.quiet_mask(wait, cmd.marked)
-                    mask = self.perspective.mask_for(wait, ()) if quiet is None else quiet
+                    if quiet is None:
+                        mask = self.perspective.mask_for(wait, ())
+                    else:
+                        mask, grows = quiet, False
                 self._reward(
-                    wait, p.state, mask, 1.0, source="skip", proposal=p.shown.id, marked=marked
-                )
+                    wait, p.state, mask, 1.0, source="skip", proposal=p.shown.id, marked=marked,
+                    grows=grows,
+                )  # fmt: skip
         elif cmd.response == "do_it":
-            self._reward(
-                p.action, p.state, mask, 1.0, source="do_it", proposal=p.shown.id, marked=marked
-            )
+            self._reward(p.action, p.state, mask, 1.0, source="do_it", **rated)
             self._execute(p.action, source="proposal", proposal=p.shown.id)
         else:
             removed = self.learner.remove_closest(
@@ -268,6 +276,11 @@ class Proposals(RobotExecution):
         if cmd.active != self._selecting:
             self._selecting = cmd.active
             self._emit("selecting", active=cmd.active)
+            began = cmd.active and self.config.mode.command_moment == "composing"
+            # the moment they decided: what their command is taught in (``command_moment``)
+            self._composed = (
+                (self.round, self.t, self.perspective.moment(self.state())) if began else None
+            )
         p = self._pending
         if (
             cmd.active
@@ -293,7 +306,7 @@ class Proposals(RobotExecution):
             raise ValueError(
                 "the robot is passive in this condition; switch to supervised to command it"
             )
-        state = self.perspective.state_of(action, self.state())
+        state = self._command_state(action)
         mask = self.perspective.mask_for(action, items)
         if self._pending is not None:
             p = self._pending
@@ -312,6 +325,17 @@ class Proposals(RobotExecution):
             self._emit("queued", action=action.key, until=self._running.ends_at)
         else:
             self._execute(action, source="teacher")
+
+    def _command_state(self, action: RobotAction) -> np.ndarray:
+        """The state a command is taught in: now, or with ``command_moment = "composing"`` the
+        moment the supervisor began composing it (in this round, at most
+        :data:`COMPOSING_WINDOW_S` ago)."""
+        composed, self._composed = self._composed, None
+        if composed is not None:
+            round_, began, moment = composed
+            if round_ == self.round and self.t - began <= COMPOSING_WINDOW_S + 1e-9:
+                return moment.state_of(action)
+        return self.perspective.state_of(action, self.state())
 
     def _withdraw(self, reason: str, *, response: str = "withdrawn") -> None:
         p = self._pending
@@ -337,8 +361,13 @@ class Proposals(RobotExecution):
         proposal: int | None = None,
         highlights: list[str] | None = None,
         marked: list[str] | None = None,
+        grows: bool = True,
+        pointed: np.ndarray | None = None,
     ) -> int:
-        instance = self.learner.add(self.perspective.learner_action(action), state, mask, reward)
+        instance = self.learner.add(
+            self.perspective.learner_action(action), state, mask, reward, grows=grows,
+            pointed=pointed,
+        )  # fmt: skip
         fields: dict[str, Any] = {
             "action": action.key,
             "reward": reward,
@@ -355,5 +384,10 @@ class Proposals(RobotExecution):
             fields["highlights"] = highlights
         if marked is not None:
             fields["marked"] = marked
+        if self.learner.relevance is not None:  # what the memory needs to be rebuilt from the log
+            if not grows:
+                fields["exact"] = True
+            if pointed is not None:
+                fields["pointed"] = np.flatnonzero(pointed).tolist()
         self._emit("reward", **fields)
         return instance

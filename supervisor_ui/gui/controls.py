@@ -255,11 +255,16 @@ class TabletControls:
             if proposal.id in self._responded:
                 return []
             self._responded.add(proposal.id)
-            why = self._reasons_for(proposal.id) if response in ("cancel", "skip") else ()
-            out: list[Command] = [Respond(proposal.id, response, marked=tuple(map(mark, why)))]
+            refusal = response in ("cancel", "skip")
+            why = self._reasons_for(proposal.id) if refusal else ()
+            about = self._items_for(proposal) if refusal else ()
+            marked = (*map(mark, why), *about)
+            out: list[Command] = [Respond(proposal.id, response, marked=marked)]
             if self.composition is not None:
                 out = [*self._abandon(), *out]
-            self.feedback = Feedback(f"Sent, because {_words(why)}") if why else None
+            said = f", because {_words(why)}" if why else ""
+            said += f", about the {' and the '.join(about)}" if about else ""
+            self.feedback = Feedback(f"Sent{said}") if said else None
             return out
 
     # ------------------------------------------------------------------------ reasons
@@ -314,6 +319,16 @@ class TabletControls:
         with self._lock:
             return frozenset(self._reasons_for(proposal)) if proposal is not None else frozenset()
 
+    def _items_for(self, proposal: ProposalView) -> tuple[str, ...]:
+        """The items of ``proposal`` (its subject, its target, the child's gaze) tapped while it
+        was stopped: what its *Cancel* or *Not now* is about (none for another proposal)."""
+        comp = self.composition
+        if comp is None or comp.correcting != proposal.id:
+            return ()
+        tapped = comp.features | ({comp.subject} if comp.subject is not None else set())
+        own = (proposal.subject, proposal.target, self.gaze)
+        return tuple(i for i in own if i is not None and i in tapped)
+
     def _reasons_for(self, proposal: int) -> tuple[str, ...]:
         """The reasons marked for ``proposal``, in :data:`REASONS`' order (none for another)."""
         comp = self.composition
@@ -345,7 +360,9 @@ class TabletControls:
                     out += self._start(proposal, now)
                     assert self.composition is not None
                     self.composition.subject = name
-                    self.feedback = Feedback(f"{name}: press Draw attention, or tap an animal")
+                    self.feedback = Feedback(
+                        f"{name}: press Draw attention, or tap an animal" + _about(name, proposal)
+                    )
                     return out
                 if name not in alive:
                     self.feedback = Feedback(f"The {name} is dead: it cannot move", "bad")
@@ -355,6 +372,7 @@ class TabletControls:
                 self.composition.subject = name
                 self.feedback = Feedback(
                     f"{name}: now tap the item to move it {_kind_words(self.move_kind)}, or a teaching button"
+                    + _about(name, proposal)
                 )
                 return out
             if name == comp.subject:
@@ -526,6 +544,14 @@ class TabletControls:
             self.feedback = Feedback("Selection timed out and was cleared")
             return self._abandon()
         return []
+
+
+def _about(item: str, proposal: ProposalView | None) -> str:
+    """What the tap also says when ``item`` is the stopped proposal's own: its refusal will be about
+    it."""
+    if proposal is None or item not in (proposal.subject, proposal.target):
+        return ""
+    return f"; or Cancel / Not now: the robot learns it is about the {item}"
 
 
 def _words(reasons: Sequence[str]) -> str:

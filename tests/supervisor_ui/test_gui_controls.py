@@ -211,6 +211,33 @@ def test_correcting_stops_the_countdown_and_carries_only_what_the_supervisor_mar
     assert controls.respond("do_it", p) == []  # the correction answered the proposal
 
 
+@pytest.mark.parametrize("response", ["cancel", "skip"])
+def test_one_tap_on_the_proposals_item_says_what_its_refusal_is_about(
+    controls: TabletControls, response: str
+) -> None:
+    p = proposal()
+    assert controls.tap_item("mouse", proposal=p, alive=ALIVE, now=0.0) == HELD  # it stops
+    assert controls.feedback is not None and "it is about the mouse" in controls.feedback.text
+    out = controls.respond(response, p, pressed=7)  # type: ignore[arg-type]
+    assert out == [Selecting(False), Respond(7, response, marked=("mouse",))]  # type: ignore[arg-type]
+    assert controls.feedback is not None and controls.feedback.text == "Sent, about the mouse"
+    # with a reason, and the child's gaze icon: all of it goes with the refusal
+    q = proposal(8)
+    controls.toggle_reason("child_busy", q, 1.0)
+    controls.tap_item("gaze", proposal=q, alive=ALIVE, now=1.1)
+    controls.tap_item("eagle", proposal=q, alive=ALIVE, now=1.2)
+    assert controls.respond("cancel", q, pressed=8)[-1] == Respond(
+        8, "cancel", marked=("why:child_busy", "eagle", "gaze")
+    )
+    # an item that is not the proposal's is no mark of it; Do it carries none
+    r = proposal(9)
+    controls.tap_item("frog", proposal=r, alive=ALIVE, now=2.0)
+    assert controls.respond("cancel", r, pressed=9)[-1] == Respond(9, "cancel")
+    s = proposal(10)
+    controls.tap_item("mouse", proposal=s, alive=ALIVE, now=3.0)
+    assert controls.respond("do_it", s, pressed=10)[-1] == Respond(10, "do_it")
+
+
 def test_a_tap_on_a_plant_is_never_a_feature_of_the_next_action(controls: TabletControls) -> None:
     controls.tap_item("flower-1", proposal=None, alive=ALIVE, now=0.0)  # a mis-tap, marking off
     assert controls.snapshot()[1] == frozenset()

@@ -1,0 +1,192 @@
+"""What a lesson rests on in ``sparc-relevance``: an item marked with a refusal points at what matters
+for the whole family, a refusal nothing names stops recurring once the answers show what sets it
+apart, and a command is taught in the moment the supervisor began it."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from sandtray.features import FeatureContext
+from sandtray.game import GameRules, SandtrayGame
+from sandtray.modes import SPARC_RELEVANCE, SPARC_ROLES, LearnerMode
+from sandtray.roles import FAMILIES, ROLE_NAMES, RolePerspective
+from sandtray.session import Session, SessionConfig
+from sandtray.supervision import ChildTouch
+from supervisor_ui.bot import RULE_PROFILES, make_bot
+from tests.doubles import CATALOGUE, HOME, WEB, StillChild
+from tests.sandtray.conftest import ScriptedSupervisor, events, run_for
+
+HINT = FAMILIES.index("move_close")
+
+
+class _World:
+    """A board whose energies the test sets, seen through the role perspective."""
+
+    def __init__(self, mode: LearnerMode = SPARC_RELEVANCE) -> None:
+        self.game = SandtrayGame(WEB)
+        self.game.reset(seed=np.random.default_rng(0), jitter=0.0)
+        self.context = FeatureContext(WEB)
+        self.view = RolePerspective(
+            CATALOGUE, lambda: (self.game, self.context), item_marks=mode.item_marks
+        )
+        self.learner = mode.fresh_learner(len(ROLE_NAMES), len(FAMILIES))
+
+    def state(self, key: str, **energy: float) -> np.ndarray:
+        self.game.energies[:] = [0.25 if n not in WEB.animals else 1.0 for n in WEB.names]
+        for name, e in energy.items():
+            self.game.energies[self.game.item(name.replace("_", "-"))] = e
+        return self.view.state_of(CATALOGUE.get(key), np.zeros(0))
+
+    def rate(self, key: str, reward: float, marked: tuple[str, ...] = (), **energy: float) -> None:
+        action = CATALOGUE.get(key)
+        own = self.view.space.default_mask(action)
+        lesson = self.view.lesson(action, marked, own)
+        self.learner.add(
+            HINT, self.state(key, **energy), lesson.mask, reward, grows=lesson.grows,
+            pointed=lesson.pointed,
+        )  # fmt: skip
+
+    def answer(self, key: str, **energy: float) -> float:
+        """The reward of the closest instance for this binding now: what the robot expects."""
+        return float(self.learner.evaluate(self.state(key, **energy)).reward[HINT])
+
+
+def test_a_marked_prey_makes_the_refusal_rest_on_the_target_and_hold_for_another_pair() -> None:
+    world = _World()
+    hungry = {"eagle": 0.4, "snake": 0.4, "wolf": 0.4}
+    for key in ("move_close:eagle:mouse", "move_close:snake:frog", "move_close:eagle:bird"):
+        world.rate(key, 1.0, **hungry)  # hints for hungry animals, their prey well
+    # the supervisor cancels a hint towards a weak mouse and taps the mouse
+    world.rate("move_close:eagle:mouse", -1.0, ("mouse",), **hungry, mouse=0.2)
+    assert ROLE_NAMES[int(np.flatnonzero(world.learner.learned(HINT))[0])] == "target_energy"
+    # another pair: the snake and a weak bird is refused, a well bird still wanted
+    assert world.answer("move_close:snake:bird", **hungry, bird=0.2) == -1.0
+    assert world.answer("move_close:snake:bird", **hungry) == 1.0
+
+
+def test_without_the_mark_the_same_refusal_holds_for_every_pair_alike() -> None:
+    world = _World()
+    hungry = {"eagle": 0.4, "snake": 0.4, "wolf": 0.4}
+    for key in ("move_close:eagle:mouse", "move_close:snake:frog", "move_close:eagle:bird"):
+        world.rate(key, 1.0, **hungry)
+    world.rate("move_close:eagle:mouse", -1.0, **hungry, mouse=0.2)
+    assert not world.learner.learned(HINT).any()
+    # the refusal rests on the hint's own partial state, where a well bird looks the same
+    assert world.answer("move_close:snake:bird", **hungry) == -1.0
+
+
+def test_in_sparc_roles_a_marked_prey_replaces_the_partial_state_as_before() -> None:
+    world = _World(SPARC_ROLES)
+    action = CATALOGUE.get("move_close:eagle:mouse")
+    lesson = world.view.lesson(action, ("mouse",), world.view.space.default_mask(action))
+    named = {ROLE_NAMES[i] for i in np.flatnonzero(lesson.mask)}
+    assert named == {"target_nearest_food", "target_eaten_this_round"} and not lesson.grows
+
+
+def test_a_recurring_refusal_nobody_explains_stops_recurring() -> None:
+    """The robot's proposals in the same situations: with the relevance rule the refusals of a talkative
+    moment stop within 60 ratings; with it off they recur as often at the end as at the start."""
+    world = {m.name: _proposals(m) for m in (SPARC_RELEVANCE, SPARC_ROLES)}
+    learned, still = world["sparc-relevance"], world["sparc-roles"]
+    assert learned[0] >= 5 and learned[-1] <= 1
+    assert still[-1] >= still[0] // 2 and still[-1] >= 5
+
+
+def _proposals(mode: LearnerMode, ratings: int = 90) -> list[int]:
+    """Per 30 ratings, the refusals a teacher gives who wants a hint for a hungry animal unless the
+    robot has said three things or more in the last 30 s, and never says why. Each step the robot
+    weighs the hints of three pairs on a real board (one animal hungry), the robot's recent talk
+    and its last hint drawn at random; it proposes the best above the threshold, else the teacher
+    commands the hint it wants."""
+    rng = np.random.default_rng(4)
+    world = _World(mode)
+    roles = world.view.context
+    keys = ["move_close:eagle:mouse", "move_close:snake:frog", "move_close:snake:bird"]
+    refusals = [0] * (ratings // 30)
+    for k in range(ratings):
+        world.game.t = t = 100.0 + 40.0 * k
+        roles.reset()
+        talk = int(rng.integers(0, 6))
+        roles.robot_times.extend(t - 1.0 - 4.0 * j for j in reversed(range(talk)))
+        roles.family_t[HINT] = t - float(rng.choice([12.0, 24.0]))
+        world.game.energies[:] = [0.25 if n not in WEB.animals else 0.95 for n in WEB.names]
+        for key in keys:
+            subject = CATALOGUE.get(key).subject
+            world.game.energies[world.game.item(subject)] = float(rng.choice([0.35, 0.45, 0.95]))
+        actions = [CATALOGUE.get(key) for key in keys]
+        states = np.array([world.view.state_of(a, np.zeros(0)) for a in actions])
+        won = world.learner.propose_of(states, np.full(len(keys), HINT))
+        hungry = [
+            i
+            for i, a in enumerate(actions)
+            if world.game.energies[world.game.item(a.subject)] < 0.6
+        ]  # type: ignore[arg-type]
+        if won is None:
+            if hungry and talk < 3:
+                i = hungry[0]
+                world.learner.add(HINT, states[i], world.view.space.mask_for(actions[i], ()), 1.0)
+            continue
+        i = won.index
+        wanted = i in hungry and talk < 3
+        own = world.view.space.default_mask(actions[i])
+        world.learner.add(HINT, states[i], own, 1.0 if wanted else -1.0)
+        if not wanted and i in hungry:
+            refusals[k // 30] += 1
+    return refusals
+
+
+def _praise_race(mode: LearnerMode) -> tuple[list[float], list[float], float]:
+    """The expert bot supervises a child who feeds the frog at 5 s and the mouse at 45 s, and
+    moves the wolf about in between (a busy child needs no encouragement): how long after each feed
+    the robot proposed a congratulation, after each the bot commanded one, and how fresh the feed
+    was in the state the bot's first command was taught in."""
+    bot = make_bot(WEB, "expert", np.random.default_rng(1))
+    moves = {float(t): [ChildTouch("wolf", 0.1 + 0.01 * t, 0.05)] for t in range(8, 44, 6)}
+    child = ScriptedSupervisor(
+        at={
+            5.0: [ChildTouch("frog", *HOME["fly"])],
+            **moves,
+            45.0: [ChildTouch("mouse", *HOME["wheat-1"])],
+        }
+    )
+    session = Session(
+        web=WEB,
+        rules=GameRules(max_duration_s=80.0, decay_per_s=0.0),  # nobody hungry: no hints
+        child=StillChild(),
+        learner=mode.fresh_learner(len(ROLE_NAMES), len(FAMILIES)),
+        supervisors=[child, bot],
+        config=SessionConfig(rounds=1, mode=mode),
+        seed=0,
+    )
+    session.start()
+    run_for(session, 60.0)
+    feeds = [e["t"] for e in events(session, "game") if e["kind"] == "eat"]
+    assert len(feeds) == 2
+
+    def after(times: list[float]) -> list[float]:
+        return [min((t - f for t in times if 0 <= t - f < 10), default=np.inf) for f in feeds]
+
+    offered = [e["t"] for e in events(session, "proposal") if e["action"] == "congratulate"]
+    praised = [
+        e
+        for e in events(session, "reward")
+        if e["source"] == "teacher" and e["action"] == "congratulate"
+    ]
+    fresh = praised[0]["state"][ROLE_NAMES.index("event_feeding")]
+    return after(offered), after([e["t"] for e in praised]), fresh
+
+
+def test_a_command_taught_once_is_offered_next_time_before_the_bot_would_give_it() -> None:
+    # a robot whose threshold has climbed to its ceiling, as it does in a role session
+    high = dataclasses.replace(SPARC_RELEVANCE, threshold=0.97)
+    offered, commanded, fresh = _praise_race(high)
+    assert commanded[0] < np.inf  # the first feed: the teacher praised it itself
+    assert fresh > 0.95  # taught as the feed was when the bot began: just now
+    # the second: the robot offers it at once, before the bot's patience (2.5 s) has let it begin
+    # composing, and the bot leaves it to the robot
+    patience = RULE_PROFILES["expert"].patience_s
+    assert offered[1] < patience and commanded[1] == np.inf
+    # taught in the moment the command arrived, it rests on a feed the bot's delay made stale
+    assert _praise_race(dataclasses.replace(high, command_moment="select"))[2] < 0.7
