@@ -36,13 +36,13 @@ from report import machine, write_section
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
+from sandtray.contract import Control, Respond
 from sandtray.eventlog import EventLog
 from sandtray.features import FeatureSpace
 from sandtray.foodweb import FoodWeb, study_food_web
 from sandtray.game import GameRules
 from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session, SessionConfig
-from sandtray.supervision import Control, Respond
 from supervisor_ui.gui import GuiSupervisor, TabletApp
 from supervisor_ui.gui.seat import SEAT_LABEL
 
@@ -123,7 +123,7 @@ def _board_taps(page: Any, app: Any, sup: Any, n: int) -> list[float]:
     clear = page.get_by_role("button", name="Clear selection")
     for k in range(n):
         view = sup.view
-        x, y = _screen_point(page, app, view.positions["frog"])
+        x, y = _screen_point(page, app, view.board.positions["frog"])
         presses = (lambda x=x, y=y: page.mouse.click(x, y), lambda: clear.click())
         for press in presses:
             n_hints = page.evaluate("() => window.__hints.length")

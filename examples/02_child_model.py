@@ -44,23 +44,25 @@ class HungriestFirst:
                 self.hint = (deed.subject, deed.target)
         if self.rng.random() >= self.moves_per_s * p.dt:
             return None
-        if self.hint is not None and set(self.hint) <= p.alive:
+        if self.hint is not None and set(self.hint) <= p.board.alive:
             animal, target = self.hint
             self.hint = None
         else:
-            animals = [a for a in self.web.animals if a in p.alive and a != p.robot_holding]
+            animals = [a for a in self.web.animals if a in p.board.alive and a != p.robot_holding]
             if not animals:
                 return None
-            animal = min(animals, key=lambda a: p.energies[a])
+            animal = min(animals, key=lambda a: p.board.energies[a])
             foods = [
                 i.name
                 for i in self.web.items
-                if i.name in p.alive and (animal, i.species) in self.known and i.name != animal
+                if i.name in p.board.alive
+                and (animal, i.species) in self.known
+                and i.name != animal
             ]
-            others = [n for n in p.alive if n != animal]
+            others = [n for n in p.board.alive if n != animal]
             pool = foods or others
             target = pool[int(self.rng.integers(len(pool)))]
-        x, y = p.positions[target]
+        x, y = p.board.positions[target]
         return sandtray.ChildMove(animal, x, y, target)
 
     def knowledge(self) -> float:

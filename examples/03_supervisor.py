@@ -42,7 +42,7 @@ class FoodFirst:
         if p.target is None or not p.action.startswith(("move_close", "move_to")):
             return False
         food = self.web.spec(p.target).species in self.web.eats.get(p.subject, ())
-        return food and p.target in view.alive
+        return food and p.target in view.board.alive
 
     def poll(self, view: sandtray.SessionView) -> Sequence[sandtray.Command]:
         p = view.proposal
@@ -53,12 +53,13 @@ class FoodFirst:
             return []  # let the countdown run: +1 for the robot's choice
         if p is None and view.robot_action is None and view.t - self.last_taught > 15.0:
             hungry = min(
-                (a for a in view.animals if a in view.alive), key=lambda a: view.energies[a]
+                (a for a in view.animals if a in view.board.alive),
+                key=lambda a: view.board.energies[a],
             )
             foods = [
                 i.name
                 for i in self.web.items
-                if i.name in view.alive and i.species in self.web.eats.get(hungry, ())
+                if i.name in view.board.alive and i.species in self.web.eats.get(hungry, ())
             ]
             if foods:
                 self.last_taught = view.t
@@ -72,7 +73,7 @@ class FoodFirst:
 
 
 def _distance(view: sandtray.SessionView, a: str, b: str) -> float:
-    (ax, ay), (bx, by) = view.positions[a], view.positions[b]
+    (ax, ay), (bx, by) = view.board.positions[a], view.board.positions[b]
     return float(((ax - bx) ** 2 + (ay - by) ** 2) ** 0.5)
 
 

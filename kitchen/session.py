@@ -44,8 +44,8 @@ from kitchen.world import (
     target_of,
     undo_of,
 )
+from sandtray.contract import Answers
 from sandtray.eventlog import EventLog
-from sandtray.supervision import Answers
 
 Method = Literal["sparc", "irl"]
 METHODS: tuple[str, ...] = ("sparc", "irl")

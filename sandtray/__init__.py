@@ -24,14 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 from sandtray.actions import ActionCatalogue, RobotAction
 from sandtray.child import ChildModel, ChildMove, ChildPerception, RobotDeed
-from sandtray.eventlog import EventLog, read_events
-from sandtray.features import FeatureSpace
-from sandtray.foodweb import FoodWeb
-from sandtray.game import GameRules, SandtrayGame
-from sandtray.metrics import summarise
-from sandtray.modes import LEARNER_MODES, LearnerMode, learner_mode
-from sandtray.session import Session, SessionConfig
-from sandtray.supervision import (
+from sandtray.contract import (
     ChildTouch,
     Command,
     Control,
@@ -40,8 +33,15 @@ from sandtray.supervision import (
     Select,
     Selecting,
     SessionView,
-    Supervisor,
 )
+from sandtray.eventlog import EventLog, read_events
+from sandtray.features import FeatureSpace
+from sandtray.foodweb import FoodWeb
+from sandtray.game import GameRules, SandtrayGame
+from sandtray.metrics import summarise
+from sandtray.modes import LEARNER_MODES, LearnerMode, learner_mode
+from sandtray.session import Session, SessionConfig
+from sandtray.supervision import Supervisor
 
 if TYPE_CHECKING:
     from sandtray.build import build_session, with_overrides

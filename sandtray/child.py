@@ -7,12 +7,13 @@ methods, so a researcher's own model in Python plugs in the same way.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
+from sandtray.contract.views import Board
 from sandtray.foodweb import FoodWeb
 
 
@@ -34,10 +35,8 @@ class ChildPerception:
     """Round time in seconds."""
     dt: float
     """Seconds since the previous perception (the session's tick)."""
-    positions: Mapping[str, tuple[float, float]]
-    energies: Mapping[str, float]
-    alive: frozenset[str]
-    """Animals with energy left and plants with food left."""
+    board: Board
+    """Where the items are, their energies, which are alive."""
     robot: Sequence[RobotDeed]
     """Robot actions that started since the previous perception."""
     outcomes: Sequence[tuple[str, tuple[str, ...]]]

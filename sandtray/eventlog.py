@@ -16,6 +16,8 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+from sandtray.contract.events import Event, body_of, place
+
 SCHEMA_VERSION = 1
 
 Listener = Callable[[dict[str, Any]], None]
@@ -73,23 +75,42 @@ class EventLog:
         if listener in self._listeners:
             self._listeners.remove(listener)
 
-    def append(self, type_: str, **fields: Any) -> dict[str, Any]:
-        """Log one event; a :class:`LogWriteError` if it cannot be written (then and from then on)."""
+    def record(self, event: Event, *, round: int, t: float) -> dict[str, Any]:
+        """Log a session's event (:mod:`sandtray.contract.events`) in round ``round`` at round time
+        ``t``: it gets its place in the log and is written through the contract's one serialiser
+        (:func:`~sandtray.contract.events.body_of`). A :class:`LogWriteError` if it cannot be."""
         with self._lock:
-            if self.failure is not None:
-                raise self.failure
-            event = {"v": SCHEMA_VERSION, "seq": self._seq, "type": type_, **fields}
-            if self._fd is not None:
-                line = json.dumps(event, separators=(",", ":"), allow_nan=False) + "\n"
-                self._write(line.encode("utf-8"))
-            self._seq += 1
-            self.last = event
-            self._events.append(event)
-            if self._keep is not None and len(self._events) > self._keep:
-                del self._events[: len(self._events) - self._keep]
+            place(event, seq=self._seq, round=round, t=t)
+            record = self._line(event.type, {"round": round, "t": t, **body_of(event)})
+        self._tell(record)
+        return record
+
+    def append(self, type_: str, **fields: Any) -> dict[str, Any]:
+        """Log one event of another world than the Sandtray's (the kitchen's), given as its fields;
+        a :class:`LogWriteError` if it cannot be written (then and from then on)."""
+        with self._lock:
+            record = self._line(type_, fields)
+        self._tell(record)
+        return record
+
+    def _line(self, type_: str, fields: dict[str, Any]) -> dict[str, Any]:
+        """Write one line (under the lock): the JSON object of the event, numbered."""
+        if self.failure is not None:
+            raise self.failure
+        event = {"v": SCHEMA_VERSION, "seq": self._seq, "type": type_, **fields}
+        if self._fd is not None:
+            line = json.dumps(event, separators=(",", ":"), allow_nan=False) + "\n"
+            self._write(line.encode("utf-8"))
+        self._seq += 1
+        self.last = event
+        self._events.append(event)
+        if self._keep is not None and len(self._events) > self._keep:
+            del self._events[: len(self._events) - self._keep]
+        return event
+
+    def _tell(self, event: dict[str, Any]) -> None:
         for listener in list(self._listeners):
             listener(event)
-        return event
 
     def _write(self, data: bytes) -> None:
         assert self._fd is not None

@@ -8,6 +8,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from sandtray.contract.views import Board
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
 
 GameEventKind = Literal["touch", "move", "eat", "failed_interaction", "death", "round_end"]
@@ -189,6 +190,16 @@ class SandtrayGame:
         ]
 
     # ----------------------------------------------------------------------------------- snapshot
+    def board(self) -> Board:
+        """The board now, as plain Python values (what the child and the supervisors see)."""
+        pos = self.positions.tolist()
+        energies = self.energies.tolist()
+        return Board(
+            positions={n: (p[0], p[1]) for n, p in zip(self.names, pos, strict=True)},
+            energies=dict(zip(self.names, energies, strict=True)),
+            alive=frozenset(n for n, e in zip(self.names, energies, strict=True) if e > 0),
+        )
+
     def snapshot(self) -> dict[str, Any]:
         """JSON-safe state of the round, enough to restore it exactly."""
         return {

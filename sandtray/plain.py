@@ -1,7 +1,7 @@
 """Frozen dataclasses as JSON values and back, driven by their field types.
 
-The views a supervisor sees (:class:`~sandtray.supervision.SessionView`,
-:class:`~sandtray.supervision.ProposalView`) are defined once, as dataclasses; the websocket protocol
+The views a supervisor sees (:class:`~sandtray.contract.SessionView`,
+:class:`~sandtray.contract.ProposalView`) are defined once, as dataclasses; the websocket protocol
 and the event stream carry them as JSON. Rather than each writing the fields out again, they go
 through these functions, which read the dataclass's own field types: a tuple or a frozenset travels
 as a list (a frozenset sorted, so the same view always gives the same JSON), a mapping as an object,
@@ -24,6 +24,9 @@ Convert = Callable[[Any], Any]
 #: Field metadata of a field that stays in the process: :func:`to_json` and :func:`json_fields`
 #: leave it out (what a client gets another way, e.g. from the events).
 LOCAL: Mapping[str, Any] = types.MappingProxyType({"json": False})
+#: Field metadata of a nested dataclass that travels flat: its fields take its place, beside the
+#: outer one's own (a view's board: ``positions``, ``energies``, ``alive``).
+FLAT: Mapping[str, Any] = types.MappingProxyType({"json": "flat"})
 
 
 def _arms(tp: Any) -> tuple[Any, ...] | None:
@@ -45,11 +48,33 @@ def hints(cls: type) -> dict[str, Any]:
     return _HINTS[cls]
 
 
+_TRAVEL: dict[type, dict[str, Any]] = {}
+
+
+def _travel(cls: type) -> dict[str, Any]:
+    """How each field travels: ``True`` as itself, ``"flat"`` spread (:data:`FLAT`); the
+    :data:`LOCAL` ones not at all (worked out once per class)."""
+    if cls not in _TRAVEL:
+        _TRAVEL[cls] = {
+            f.name: f.metadata.get("json", True)
+            for f in dataclasses.fields(cls)
+            if f.metadata.get("json") is not False
+        }
+    return _TRAVEL[cls]
+
+
 def json_fields(cls: type) -> dict[str, Any]:
-    """The resolved types of the fields that travel as JSON (all but the :data:`LOCAL` ones)."""
+    """The resolved types of the fields that travel as JSON (all but the :data:`LOCAL` ones; the
+    fields of a :data:`FLAT` one in its place), by their names as JSON."""
     if cls not in _JSON_FIELDS:
-        local = {f.name for f in dataclasses.fields(cls) if f.metadata.get("json") is False}
-        _JSON_FIELDS[cls] = {n: tp for n, tp in hints(cls).items() if n not in local}
+        types_ = hints(cls)
+        out: dict[str, Any] = {}
+        for name, how in _travel(cls).items():
+            if how == "flat":
+                out.update(json_fields(types_[name]))
+            else:
+                out[name] = types_[name]
+        _JSON_FIELDS[cls] = out
     return _JSON_FIELDS[cls]
 
 
@@ -106,18 +131,24 @@ def _same(value: Any) -> Any:
 
 def to_json(obj: Any) -> dict[str, Any]:
     """A dataclass's fields (but the :data:`LOCAL` ones) as JSON values, in field order."""
-    return {
-        name: _converter(tp, True)(getattr(obj, name))
-        for name, tp in json_fields(type(obj)).items()
-    }
+    cls = type(obj)
+    types_ = hints(cls)
+    out: dict[str, Any] = {}
+    for name, how in _travel(cls).items():
+        if how == "flat":
+            out.update(to_json(getattr(obj, name)))
+        else:
+            out[name] = _converter(types_[name], True)(getattr(obj, name))
+    return out
 
 
 def from_json(cls: type[T], data: Mapping[str, Any], **given: Any) -> T:
     """The inverse of :func:`to_json`: the fields found in ``data`` (a field left out takes its
-    default), and those ``given`` as they are."""
+    default; a :data:`FLAT` one gathers its own from ``data``), and those ``given`` as they are."""
+    flat = {n for n, how in _travel(cls).items() if how == "flat"}
     values = {
-        name: _converter(tp, False)(data[name])
+        name: from_json(tp, data) if name in flat else _converter(tp, False)(data[name])
         for name, tp in hints(cls).items()
-        if name in data and name not in given
+        if (name in data or name in flat) and name not in given
     }
     return cls(**values, **given)

@@ -159,7 +159,7 @@ class ScriptedChild:
     def _choose_move(self, perception: ChildPerception) -> ChildMove | None:
         p, rng, t = self.params, self.rng, perception.t
         living = [
-            a for a in self.animals if a in perception.alive and a != perception.robot_holding
+            a for a in self.animals if a in perception.board.alive and a != perception.robot_holding
         ]
         if not living:
             return None
@@ -171,18 +171,18 @@ class ScriptedChild:
             animal, target = hint[0], hint[1]
             self._hint = None
         if animal is None:
-            hunger = np.array([1.0 - perception.energies[a] for a in living])
+            hunger = np.array([1.0 - perception.board.energies[a] for a in living])
             w = (hunger + 0.05) ** p.hunger_focus
             animal = living[int(rng.choice(len(living), p=w / w.sum()))]
         others = [n for n in self.web.names if n != animal]
-        if target is None or target not in perception.alive:
+        if target is None or target not in perception.board.alive:
             if rng.random() < p.impulsivity * damp:
                 target = others[int(rng.integers(len(others)))]
             else:
                 target = self._recall_food(animal, perception, others, guess=p.guess_rate * damp)
         if target is None:
             return None
-        tx, ty = perception.positions[target]
+        tx, ty = perception.board.positions[target]
         angle = rng.uniform(0, 2 * math.pi)
         r = self.web.spec(target).radius * 0.5
         return ChildMove(animal, tx + r * math.cos(angle), ty + r * math.sin(angle), target)
@@ -194,11 +194,11 @@ class ScriptedChild:
         recalled = [
             n
             for n in others
-            if n in perception.alive and self.rng.random() < self.belief[a, self._sp[n]]
+            if n in perception.board.alive and self.rng.random() < self.belief[a, self._sp[n]]
         ]
         if recalled:
-            ax, ay = perception.positions[animal]
-            return min(recalled, key=lambda n: math.dist((ax, ay), perception.positions[n]))
+            ax, ay = perception.board.positions[animal]
+            return min(recalled, key=lambda n: math.dist((ax, ay), perception.board.positions[n]))
         if self.rng.random() < guess:
             return others[int(self.rng.integers(len(others)))]
         return None

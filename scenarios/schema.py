@@ -24,6 +24,7 @@ from pydantic import (
 )
 
 from sandtray.actions import ACTION_KINDS
+from sandtray.contract.vocab import Condition
 from sandtray.features import GAZE
 from sandtray.modes import DEFAULT_MODE, LearnerMode, learner_mode
 from supervisor_ui.bot import check_profile
@@ -217,7 +218,7 @@ class Scenario(Strict):
     """Also part of output folder names: letters, digits, '.', '-', '_' (at most 64)."""
     description: Annotated[str, Field(max_length=1000)] = ""
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
-    condition: Literal["passive", "supervised", "autonomous"] = "supervised"
+    condition: Condition = "supervised"
     tick_s: Annotated[float, Field(ge=MIN_TICK_S, le=1.0)] = 0.1
     """The session's time step: the state is computed and the child may act every tick."""
     game: GameConfig = Field(default_factory=GameConfig)

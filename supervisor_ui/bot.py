@@ -38,9 +38,9 @@ from typing import Any
 import numpy as np
 
 from sandtray.actions import ActionKey, format_action_key
+from sandtray.contract import Command, ProposalView, Respond, Select, Selecting, SessionView
 from sandtray.foodweb import FoodWeb
 from sandtray.reasons import mark
-from sandtray.supervision import Command, ProposalView, Respond, Select, Selecting, SessionView
 from supervisor_ui.teachers import TEACHERS, give_way
 from supervisor_ui.verdicts import Teacher, Verdict
 
@@ -210,13 +210,13 @@ class SupervisorBot:
                 return True
             return None
         if head in ("move_to", "move_close", "draw_attention"):
-            if animal not in view.animals or animal not in view.alive:
+            if animal not in view.animals or animal not in view.board.alive:
                 return False
             if head != "draw_attention" and (
-                target not in view.alive or not self.web.can_eat(animal, target)
+                target not in view.board.alive or not self.web.can_eat(animal, target)
             ):
                 return False
-            hungry = view.energies[animal] < pr.hungry_below + 0.1
+            hungry = view.board.energies[animal] < pr.hungry_below + 0.1
             recently_helped = t - self._helped.get(animal, -math.inf) < pr.help_cooldown_s / 2
             return True if hungry and not recently_helped else None
         if head == "move_away":
@@ -241,7 +241,7 @@ class SupervisorBot:
             and self.is_right(view, action) is None
         ):
             animal = ActionKey.parse(action).subject or ""
-            if view.energies[animal] >= pr.hungry_below + 0.1:
+            if view.board.energies[animal] >= pr.hungry_below + 0.1:
                 return "not_hungry"
             return "just_helped"
         return None
@@ -263,13 +263,13 @@ class SupervisorBot:
         out = [
             a
             for a in view.animals
-            if a in view.alive
-            and view.energies[a] < pr.hungry_below
+            if a in view.board.alive
+            and view.board.energies[a] < pr.hungry_below
             and t - self._child_touch.get(a, -math.inf) >= pr.neglect_s
             and t - self._helped.get(a, -math.inf) >= pr.help_cooldown_s
             and self._nearest_food(view, a) is not None
         ]
-        return sorted(out, key=lambda a: view.energies[a])
+        return sorted(out, key=lambda a: view.board.energies[a])
 
     def _teaching_food(self, view: SessionView, animal: str) -> str | None:
         """The nearest living food of a species this animal has not eaten yet this round (a new link
@@ -277,22 +277,22 @@ class SupervisorBot:
         fresh = [
             f
             for f in self.web.foods_of(animal)
-            if f in view.alive and (animal, self.web.spec(f).species) not in self._eaten
+            if f in view.board.alive and (animal, self.web.spec(f).species) not in self._eaten
         ]
         return self._nearest(view, animal, fresh) or self._nearest_food(view, animal)
 
     def _nearest(self, view: SessionView, animal: str, foods: list[str]) -> str | None:
         if not foods:
             return None
-        ax, ay = view.positions[animal]
-        return min(foods, key=lambda f: math.dist((ax, ay), view.positions[f]))
+        ax, ay = view.board.positions[animal]
+        return min(foods, key=lambda f: math.dist((ax, ay), view.board.positions[f]))
 
     def _nearest_food(self, view: SessionView, animal: str) -> str | None:
-        foods = [f for f in self.web.foods_of(animal) if f in view.alive]
+        foods = [f for f in self.web.foods_of(animal) if f in view.board.alive]
         if not foods:
             return None
-        ax, ay = view.positions[animal]
-        return min(foods, key=lambda f: math.dist((ax, ay), view.positions[f]))
+        ax, ay = view.board.positions[animal]
+        return min(foods, key=lambda f: math.dist((ax, ay), view.board.positions[f]))
 
     def _delay(self, median: float) -> float:
         return float(median * math.exp(self.profile.reaction_sigma * self.rng.standard_normal()))

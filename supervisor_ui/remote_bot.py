@@ -23,8 +23,8 @@ from websockets.sync.client import connect
 from websockets.sync.connection import Connection
 
 from sandtray.api.protocol import view_from_wire
+from sandtray.contract import Command, Control, Respond, Select, Selecting, Undo
 from sandtray.replay import game_from_start
-from sandtray.supervision import Command, Control, Respond, Select, Selecting, Undo
 from supervisor_ui.bot import PROFILES, make_bot
 from supervisor_ui.verdicts import Teacher
 

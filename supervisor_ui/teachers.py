@@ -38,9 +38,7 @@ from typing import Any
 import numpy as np
 
 from sandtray.actions import HINT_KINDS, ActionKey, format_action_key
-from sandtray.foodweb import FoodWeb
-from sandtray.reasons import mark
-from sandtray.supervision import (
+from sandtray.contract import (
     Command,
     ProposalView,
     Respond,
@@ -49,6 +47,8 @@ from sandtray.supervision import (
     Selecting,
     SessionView,
 )
+from sandtray.foodweb import FoodWeb
+from sandtray.reasons import mark
 from supervisor_ui.verdicts import Verdict
 
 #: Gap (board units, between the contact circles) under which an animal counts as beside an item.
@@ -238,7 +238,7 @@ class Classroom:
 
     def gap(self, view: SessionView, a: str, b: str) -> float:
         reach = self.web.spec(a).radius + self.web.spec(b).radius
-        return math.dist(view.positions[a], view.positions[b]) - reach
+        return math.dist(view.board.positions[a], view.board.positions[b]) - reach
 
     def beside(self, view: SessionView, a: str, b: str) -> bool:
         return self.gap(view, a, b) < BESIDE_GAP
@@ -259,12 +259,12 @@ class Classroom:
             (
                 a
                 for a in view.animals
-                if a in view.alive
-                and view.energies[a] < below
+                if a in view.board.alive
+                and view.board.energies[a] < below
                 and (untouched_s is None or not self.child_on(a, t, untouched_s))
                 and self.since_hint(a, t) >= unhinted_s
             ),
-            key=lambda a: view.energies[a],
+            key=lambda a: view.board.energies[a],
         )
 
     def foods_apart(self, view: SessionView, animal: str) -> list[str]:
@@ -272,7 +272,7 @@ class Classroom:
         return [
             f
             for f in self.web.foods_of(animal)
-            if f in view.alive and not self.beside(view, animal, f)
+            if f in view.board.alive and not self.beside(view, animal, f)
         ]
 
     def nearest(self, view: SessionView, animal: str, foods: list[str]) -> str | None:
@@ -353,7 +353,7 @@ class TeacherBot:
             if isinstance(cmd, Select):
                 self._composing = None
                 if any(
-                    i in view.animals and i not in view.alive
+                    i in view.animals and i not in view.board.alive
                     for i in ActionKey.parse(cmd.action).items
                 ):
                     out.append(Selecting(False))  # the animal died meanwhile
@@ -414,7 +414,7 @@ class TeacherBot:
         """What is wrong with showing ``animal`` this ``food`` (None: nothing): a dead item or not
         its food (*Cancel*), and, unless ``beside`` is False, an animal already beside it (*Not
         now*)."""
-        if food not in view.alive:
+        if food not in view.board.alive:
             return wrong(dead)
         if not self.web.can_eat(animal, food):
             return wrong("not its food")
@@ -537,7 +537,7 @@ class Hinter(TeacherBot):
 
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
-        if subject not in view.alive:
+        if subject not in view.board.alive:
             return wrong("dead")
         if subject not in view.animals:
             return wrong("not an animal")
@@ -547,7 +547,7 @@ class Hinter(TeacherBot):
                 return fault
         if room.child_on(subject, t, 3.0):
             return not_now("the child is on it")
-        if view.energies[subject] >= self.peckish:
+        if view.board.energies[subject] >= self.peckish:
             return not_now("not hungry yet")
         if room.since_hint(subject, t) < 6.0:
             return not_now("just hinted")
@@ -624,19 +624,19 @@ class Strict(TeacherBot):
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
         if target is None:  # draw attention
-            if subject not in view.alive or subject not in view.animals:
+            if subject not in view.board.alive or subject not in view.animals:
                 return wrong("not a living animal")
-            if view.energies[subject] >= 0.4:
+            if view.board.energies[subject] >= 0.4:
                 return wrong("not in trouble")
             if room.child_on(subject, t, 10.0):
                 return wrong("the child has seen it")
         else:
-            if subject not in view.alive:
+            if subject not in view.board.alive:
                 return wrong("dead")
             fault = self.food_fault(view, subject, target, dead="dead", beside=False)
             if fault is not None:
                 return fault
-            if view.energies[subject] >= self.hungry_below:
+            if view.board.energies[subject] >= self.hungry_below:
                 return wrong("not hungry")
             if room.beside(view, subject, target):
                 return wrong("already beside its food")
@@ -649,8 +649,12 @@ class Strict(TeacherBot):
         return yes("a hungry animal, far from its food")
 
     def judge_move_away(self, view: SessionView, subject: str, target: str) -> Judgement:
-        threatened = target in view.alive and self.web.can_eat(target, subject)
-        if subject in view.alive and threatened and self.room.gap(view, subject, target) < 0.08:
+        threatened = target in view.board.alive and self.web.can_eat(target, subject)
+        if (
+            subject in view.board.alive
+            and threatened
+            and self.room.gap(view, subject, target) < 0.08
+        ):
             return yes("saved from a predator")
         return wrong("a pointless move")
 
@@ -708,19 +712,19 @@ class Slow(TeacherBot):
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
         if target is None:  # draw attention
-            if subject not in view.alive or subject not in view.animals:
+            if subject not in view.board.alive or subject not in view.animals:
                 return wrong("not a living animal")
-            if view.energies[subject] >= 0.5:
+            if view.board.energies[subject] >= 0.5:
                 return not_now("not hungry")
             if room.child_on(subject, t, 5.0):
                 return not_now("the child is on it")
             return yes("a hungry animal")
-        if subject not in view.alive:
+        if subject not in view.board.alive:
             return wrong("dead")
         fault = self.food_fault(view, subject, target, dead="dead")
         if fault is not None:
             return fault
-        if view.energies[subject] >= 0.6:
+        if view.board.energies[subject] >= 0.6:
             return not_now("not hungry yet")
         return yes("a hungry animal")
 
@@ -775,13 +779,13 @@ class Patient(TeacherBot):
 
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room = self.room
-        if subject not in view.alive or subject not in view.animals:
+        if subject not in view.board.alive or subject not in view.animals:
             return wrong("not a living animal")
         if target is not None:
             fault = self.food_fault(view, subject, target)
             if fault is not None:
                 return fault
-        energy = view.energies[subject]
+        energy = view.board.energies[subject]
         if energy < 0.3:
             return yes("about to die")
         if room.idle(view.t) < self.playing_s:

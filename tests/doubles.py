@@ -8,10 +8,10 @@ import numpy as np
 
 from sandtray.actions import ActionCatalogue, ActionKey
 from sandtray.child import ChildMove, ChildPerception
+from sandtray.contract import Board, ProposalView, SessionView
 from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import FoodWeb, study_food_web
 from sandtray.game import SandtrayGame
-from sandtray.supervision import ProposalView, SessionView
 
 WEB = study_food_web()
 FEATURES = FeatureSpace(WEB)
@@ -96,9 +96,11 @@ def session_view(
         paused=False,
         over=False,
         points=0.0,
-        positions={**HOME, **(at or {})},
-        energies=energies,
-        alive=frozenset(n for n, e in energies.items() if e > 0),
+        board=Board(
+            positions={**HOME, **(at or {})},
+            energies=energies,
+            alive=frozenset(n for n, e in energies.items() if e > 0),
+        ),
         animals=WEB.animals,
         proposal=p,
         robot_action=robot_action,

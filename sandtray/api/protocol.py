@@ -28,14 +28,20 @@ from pydantic import (
     model_serializer,
 )
 
+from sandtray.contract import (
+    CONTROL_NAMES,
+    ControlName,
+    ErrorCode,
+    ProposalView,
+    Response,
+    Role,
+    SessionView,
+)
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH
 from sandtray.plain import from_json, json_fields, json_type, to_json
-from sandtray.supervision import CONTROL_NAMES, ControlName, ProposalView, SessionView
 
 PROTOCOL_VERSION = 1
 
-Role = Literal["supervisor", "observer", "child", "robot"]
-ROLES: tuple[str, ...] = ("supervisor", "observer", "child", "robot")
 
 #: Controls a remote supervisor may use: all of the session's but ``save_memory`` and
 #: ``load_memory``, which take a file path on the server's disk.
@@ -96,7 +102,7 @@ class RespondMsg(_ClientMessage):
     type: Literal["respond"] = "respond"
     proposal: Annotated[int, Field(ge=1)]
     """The ``id`` of the proposal event."""
-    response: Literal["cancel", "skip", "do_it", "remove"]
+    response: Response
     marked: Annotated[list[ItemName], Field(max_length=32)] = []
     """What made the proposal wrong (or right): the proposal's items, ``gaze``, feature names of
     the session's learner mode (the proposal event's ``features``) or reasons (``why:<name>``,
@@ -349,30 +355,6 @@ class Result(_Message):
     type: Literal["result"] = "result"
     re: MessageId | None
     ok: Literal[True] = True
-
-
-ErrorCode = Literal[
-    "invalid_json",
-    "not_an_object",
-    "binary",
-    "version",
-    "unknown_type",
-    "invalid_message",
-    "hello_first",
-    "duplicate_hello",
-    "not_allowed",
-    "lockstep",
-    "unknown_action",
-    "unknown_item",
-    "not_an_animal",
-    "dead_animal",
-    "not_on_screen",
-    "not_in_progress",
-    "no_tick",
-    "rate_limited",
-    "too_large",
-    "refused",
-]
 
 
 class ErrorMsg(_Message):

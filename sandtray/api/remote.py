@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from sandtray.api.protocol import ErrorMsg, Result
-from sandtray.supervision import Command, Refusal, SessionView
+from sandtray.contract import Command, Refusal, SessionView
 
 
 class HubSink(Protocol):

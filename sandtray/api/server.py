@@ -47,10 +47,7 @@ from sandtray.api.access import (
     token_of,
 )
 from sandtray.api.remote import RemoteHub
-from sandtray.events import ROBOT_EVENTS
-from sandtray.reasons import REASON_MARKS
-from sandtray.session import Session
-from sandtray.supervision import (
+from sandtray.contract import (
     ChildTouch,
     Command,
     Control,
@@ -62,6 +59,9 @@ from sandtray.supervision import (
     SessionView,
     Undo,
 )
+from sandtray.contract.events import ROBOT_EVENTS
+from sandtray.reasons import REASON_MARKS
+from sandtray.session import Session
 
 logger = logging.getLogger("sandtray.api")
 Checked = TypeVar("Checked", Respond, Control)

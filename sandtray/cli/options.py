@@ -11,7 +11,7 @@ import os
 from pathlib import Path
 
 from sandtray.cli import CliError
-from sandtray.supervision import CONDITIONS
+from sandtray.contract import CONDITIONS
 
 
 def add_overrides(p: argparse.ArgumentParser) -> None:

@@ -32,13 +32,13 @@ from sandtray.cli.options import add_resume
 from sandtray.cli.pages import add_page_arguments, page_port
 from sandtray.cli.resuming import resume_session
 from sandtray.cli.stopping import stop_on_sigterm
+from sandtray.contract import Control
 from sandtray.durability import Durability
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
 from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session
-from sandtray.supervision import Control
 from scenarios.schema import Scenario
 
 if TYPE_CHECKING:

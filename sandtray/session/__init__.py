@@ -18,9 +18,8 @@ The parts are one class hierarchy, not separate objects: each needs most of the 
 and the session stays the one writer of the game and the learner.
 """
 
-from sandtray.session.base import BoardValues
 from sandtray.session.config import SessionConfig
 from sandtray.session.core import Session
 from sandtray.session.persistence import Resumption
 
-__all__ = ["BoardValues", "Resumption", "Session", "SessionConfig"]
+__all__ = ["Resumption", "Session", "SessionConfig"]

@@ -6,17 +6,32 @@ from __future__ import annotations
 
 import queue
 from collections import deque
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sandtray.attendance import EVIDENCE_S
 from sandtray.child import ChildPerception
-from sandtray.events import EventType
+from sandtray.contract import Answers, Board, ChildTouch, Condition, Refusal, SessionView
+from sandtray.contract.events import (
+    ChildMoved,
+    Composing,
+    ErrorNoted,
+    Event,
+    GameChanged,
+    KnowledgeTested,
+    QuestionnaireAnswered,
+    Responded,
+    RobotInterrupted,
+    RoundEnded,
+    RoundStarted,
+    SessionEnded,
+    SupervisionLost,
+    SupervisionResumed,
+)
+from sandtray.contract.vocab import RoundEndReason
 from sandtray.game import GameEvent
 from sandtray.perspective import Perspective, make_perspective
-from sandtray.supervision import Answers, ChildTouch, Refusal, SessionView
 
 if TYPE_CHECKING:
     from partial_state import PartialStateLearner
@@ -32,16 +47,6 @@ if TYPE_CHECKING:
     from sandtray.session.proposals import _Pending
     from sandtray.session.robot import _Running
     from sandtray.supervision import Command, RobotLink, Supervisor
-
-
-@dataclass(frozen=True)
-class BoardValues:
-    """The board as plain Python values at one version of the game."""
-
-    version: int
-    positions: dict[str, tuple[float, float]]
-    energies: dict[str, float]
-    alive: frozenset[str]
 
 
 class SessionBase:
@@ -65,7 +70,7 @@ class SessionBase:
     _child_rng: np.random.Generator
     _layout_rng: np.random.Generator
     _speech: UtterancePool
-    condition: str
+    condition: Condition
     window_s: float | None
     commands: queue.SimpleQueue[Command]
     round: int
@@ -91,7 +96,8 @@ class SessionBase:
     _outcomes: list[tuple[str, tuple[str, ...]]]
     _last_child_touch: tuple[str, float] | None
     _recent: deque[dict[str, Any]]
-    _board: BoardValues | None
+    _board: tuple[int, Board] | None
+    """The board and the version of the game it was made at."""
     _attending: bool
     _attendance: Attendance
     _undoable: tuple[int, float, RobotAction, int] | None
@@ -107,9 +113,10 @@ class SessionBase:
     # ================================================================================ questionnaires
     def _answers(self, cmd: Answers) -> None:
         self._emit(
-            "questionnaire", name=cmd.name, phase=cmd.phase, answers=dict(cmd.answers),
-            score=cmd.score,
-        )  # fmt: skip
+            QuestionnaireAnswered(
+                name=cmd.name, phase=cmd.phase, answers=dict(cmd.answers), score=cmd.score
+            )
+        )
 
     # ================================================================================ views
     @property
@@ -130,24 +137,16 @@ class SessionBase:
             self._state = self.features.vector(self.game, self.context)
         return self._state
 
-    def board(self) -> BoardValues:
-        """Positions, energies and the living items as plain Python, rebuilt only when the board
-        changed (the child and every supervisor read it each tick)."""
+    def board(self) -> Board:
+        """The board, rebuilt only when the game changed (the child and every supervisor read it
+        each tick)."""
         g = self.game
-        if self._board is None or self._board.version != g.version:
-            pos = g.positions.tolist()
-            energies = g.energies.tolist()
-            self._board = BoardValues(
-                version=g.version,
-                positions={n: (p[0], p[1]) for n, p in zip(g.names, pos, strict=True)},
-                energies=dict(zip(g.names, energies, strict=True)),
-                alive=frozenset(n for n, e in zip(g.names, energies, strict=True) if e > 0),
-            )
-        return self._board
+        if self._board is None or self._board[0] != g.version:
+            self._board = (g.version, g.board())
+        return self._board[1]
 
     def view(self) -> SessionView:
         g = self.game
-        board = self.board()
         proposal = None if self._pending is None else self._pending.shown
         return SessionView(
             t=g.t,
@@ -158,9 +157,7 @@ class SessionBase:
             paused=self.paused,
             over=self.finished,
             points=g.points,
-            positions=board.positions,
-            energies=board.energies,
-            alive=board.alive,
+            board=self.board(),
             animals=self.web.animals,
             proposal=proposal,
             robot_action=None if self._running is None else self._running.action.key,
@@ -183,68 +180,67 @@ class SessionBase:
         self._alone_next_t = -np.inf
         self._alone_repeat = None
         self._last_child_touch = None
-        self._emit("round_start", game=self.game.snapshot())
+        self._emit(RoundStarted(game=self.game.snapshot()))
         if self._selecting:
             # whatever the supervisor was composing belonged to the round that ended
             self._selecting = False
-            self._emit("selecting", active=False, reason="round_start")
+            self._emit(Composing(active=False, reason="round_start"))
 
-    def _end_reason(self) -> str:
+    def _end_reason(self) -> RoundEndReason:
         if len(self.game.dead) >= self.game.rules.deaths_to_end:
             return "deaths"
         return "time_limit"
 
-    def _end_round(self, reason: str) -> None:
+    def _end_round(self, reason: RoundEndReason) -> None:
         if self._pending is not None:
             self._emit(
-                "response",
-                proposal=self._pending.shown.id,
-                response="withdrawn",
-                reason="round_end",
-                latency=self.t - self._pending.shown.offered_at,
+                Responded(
+                    proposal=self._pending.shown.id,
+                    response="withdrawn",
+                    reason="round_end",
+                    latency=self.t - self._pending.shown.offered_at,
+                )
             )
             self._pending = None
         if self._running is not None:
-            self._emit("robot_interrupted", action=self._running.action.key, reason="round_end")
+            self._emit(RobotInterrupted(action=self._running.action.key, reason="round_end"))
             self._running = None
         self._queued = None
-        self._emit("round_end", reason=reason, points=self.game.points, game=self.game.snapshot())
+        self._emit(RoundEnded(reason=reason, points=self.game.points, game=self.game.snapshot()))
         self._after_round()
 
     def _after_round(self) -> None:
         """Once a round ended: the post-test and the session's end after the last, else the next."""
         if self.round >= self.config.rounds:
-            self._emit("knowledge_test", phase="post", score=self.child.knowledge())
-            self._emit("session_end", game=self.game.snapshot(), memory_instances=len(self.learner))
+            self._emit(KnowledgeTested(phase="post", score=self.child.knowledge()))
+            self._emit(SessionEnded(game=self.game.snapshot(), memory_instances=len(self.learner)))
             self.finished = True
         else:
             self._start_round(self.round + 1)
 
     # ================================================================================ world
-    def _emit(self, type_: EventType, **fields: Any) -> dict[str, Any]:
-        return self.log.append(type_, round=self.round, t=self.game.t, **fields)
+    def _emit(self, event: Event) -> dict[str, Any]:
+        """Log ``event`` now: in this round, at this moment of the game."""
+        return self.log.record(event, round=self.round, t=self.game.t)
 
     def _game_events(self, events: list[GameEvent]) -> None:
-        for ev in events:
-            self.context.observe(ev)
-            if ev.kind == "round_end":
+        for change in events:
+            self.context.observe(change)
+            if change.kind == "round_end":
                 continue
-            if ev.kind in ("eat", "failed_interaction", "death"):
-                self._outcomes.append((ev.kind, ev.items))
-                self._news_t = ev.t
-            if ev.kind == "touch" and ev.data.get("by") == "child":
-                self._last_child_touch = (ev.items[0], ev.t)
-            self._emit("game", kind=ev.kind, items=list(ev.items), **ev.data)
+            if change.kind in ("eat", "failed_interaction", "death"):
+                self._outcomes.append((change.kind, change.items))
+                self._news_t = change.t
+            if change.kind == "touch" and change.data.get("by") == "child":
+                self._last_child_touch = (change.items[0], change.t)
+            self._emit(GameChanged(kind=change.kind, items=list(change.items), **change.data))
 
     def _child_turn(self) -> None:
         g = self.game
-        board = self.board()
         perception = ChildPerception(
             t=g.t,
             dt=self.config.tick_s,
-            positions=board.positions,
-            energies=board.energies,
-            alive=board.alive,
+            board=self.board(),
             robot=tuple(self._deeds),
             outcomes=tuple(self._outcomes),
             robot_holding=self._running.action.subject
@@ -258,13 +254,14 @@ class SessionBase:
             return
         if not g.is_alive(move.animal) or not g.is_animal[g.item(move.animal)]:
             self._emit(
-                "error",
-                source="child",
-                message=f"child tried to move {move.animal!r}, which cannot move",
+                ErrorNoted(
+                    source="child",
+                    message=f"child tried to move {move.animal!r}, which cannot move",
+                )
             )
             return
         self._state = None
-        self._emit("child_move", animal=move.animal, x=move.x, y=move.y, target=move.target)
+        self._emit(ChildMoved(animal=move.animal, x=move.x, y=move.y, target=move.target))
         self._game_events(g.child_move(move.animal, move.x, move.y))
 
     def _feature_names(self, mask: np.ndarray) -> tuple[str, ...]:
@@ -290,15 +287,16 @@ class SessionBase:
             return
         self._attending = attending
         if attending:
-            self._emit("supervision_resumed")
+            self._emit(SupervisionResumed())
         elif present:
             self._emit(
-                "supervision_lost",
-                reason=f"no sign of life from a supervisor for {EVIDENCE_S:g} s of game time: "
-                "the robot holds",
+                SupervisionLost(
+                    reason=f"no sign of life from a supervisor for {EVIDENCE_S:g} s of game time: "
+                    "the robot holds"
+                )
             )
         else:
-            self._emit("supervision_lost", reason="no supervisor attending: the robot holds")
+            self._emit(SupervisionLost(reason="no supervisor attending: the robot holds"))
 
     # ================================================================================ the child
     def _child_touch(self, cmd: ChildTouch) -> None:
@@ -319,7 +317,7 @@ class SessionBase:
             raise ValueError(f"the robot is moving the {cmd.animal}")
         self._state = None
         self._emit(
-            "child_move", animal=cmd.animal, x=cmd.x, y=cmd.y, target=None, source="touchscreen"
+            ChildMoved(animal=cmd.animal, x=cmd.x, y=cmd.y, target=None, source="touchscreen")
         )
         self._game_events(g.child_move(cmd.animal, cmd.x, cmd.y))
         if g.over:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from sandtray.contract import Condition
 from sandtray.modes import SPARC_2019, LearnerMode
 
 
@@ -11,7 +12,7 @@ from sandtray.modes import SPARC_2019, LearnerMode
 class SessionConfig:
     rounds: int = 4
     tick_s: float = 0.1
-    condition: str = "supervised"
+    condition: Condition = "supervised"
     window_s: float | None = 2.0
     """Seconds a proposal waits before executing by itself; None: never."""
     proposal_gap_s: float = 2.0

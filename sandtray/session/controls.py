@@ -9,8 +9,7 @@ from __future__ import annotations
 import queue
 from pathlib import Path
 
-from sandtray.session.persistence import Persistence
-from sandtray.supervision import (
+from sandtray.contract import (
     Answers,
     ChildTouch,
     Command,
@@ -21,10 +20,16 @@ from sandtray.supervision import (
     Seen,
     Select,
     Selecting,
-    Supervisor,
     Undo,
+    check_condition,
     describe,
 )
+from sandtray.contract.events import (
+    ControlApplied,
+    ErrorNoted,
+)
+from sandtray.session.persistence import Persistence
+from sandtray.supervision import Supervisor
 
 
 class Controls(Persistence):
@@ -49,7 +54,7 @@ class Controls(Persistence):
                 self._apply(cmd)
             except (KeyError, ValueError, TypeError) as e:
                 message = str(e).strip("'\"")
-                self._emit("error", source="supervisor", command=describe(cmd), message=message)
+                self._emit(ErrorNoted(source="supervisor", command=describe(cmd), message=message))
                 # the sender hears of it with the command itself (its ref says whose it was)
                 refused = getattr(sender, "refused", None)
                 if refused is not None:
@@ -87,18 +92,18 @@ class Controls(Persistence):
         elif name == "resume":
             self.paused = False
         elif name == "next_round":
-            self._emit("control", name=name, value=value)
+            self._emit(ControlApplied(name=name, value=value))
             self._end_round("next_round")
             return
         elif name == "condition":
-            self.condition = value
+            self.condition = check_condition(value)
             if value != "supervised" and self._pending is not None:
                 self._withdraw("condition")
         elif name == "window":
             self.window_s = None if value is None else float(value)
         elif name == "child_speed":
             if hasattr(self.child, "speed"):
-                self.child.speed = float(value)
+                self.child.speed = float(value)  # type: ignore[arg-type]  # checked: a number
         elif name == "save_memory":
             self._save_memory(value)
         elif name == "load_memory":
@@ -107,4 +112,6 @@ class Controls(Persistence):
             self._reset_memory()
         else:
             raise ValueError(f"unknown control {name!r}")
-        self._emit("control", name=name, value=value if not isinstance(value, Path) else str(value))
+        self._emit(
+            ControlApplied(name=name, value=value if not isinstance(value, Path) else str(value))
+        )

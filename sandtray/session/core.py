@@ -1,7 +1,7 @@
 """The SPARC session: the game, a child, the learner and its supervisors, one tick at a time.
 
 The session is the one writer: only it touches the game and the learner. Supervisors send
-commands (:mod:`sandtray.supervision`) and read snapshots and the event log. Time is virtual: each
+commands (:mod:`sandtray.contract.commands`) and read snapshots and the event log. Time is virtual: each
 :meth:`Session.tick` advances it by ``tick_s``; a headless run ticks as fast as it can, the GUI runner
 paces ticks to the wall clock.
 
@@ -35,13 +35,19 @@ from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue, UtterancePool
 from sandtray.attendance import Attendance
 from sandtray.child import ChildModel
+from sandtray.contract import Answers, Command, check_condition
+from sandtray.contract.events import (
+    KnowledgeTested,
+    RoundInterrupted,
+    SessionStarted,
+)
 from sandtray.eventlog import EventLog
 from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import FoodWeb
 from sandtray.game import GameRules, SandtrayGame
 from sandtray.session.config import SessionConfig
 from sandtray.session.controls import Controls
-from sandtray.supervision import Answers, Command, Supervisor, check_condition
+from sandtray.supervision import Supervisor
 
 
 class Session(Controls):
@@ -64,7 +70,6 @@ class Session(Controls):
         meta: dict[str, Any] | None = None,
     ) -> None:
         self.config = config or SessionConfig()
-        check_condition(self.config.condition)
         self.web = web
         self.game = SandtrayGame(web, rules=rules)
         self.features = FeatureSpace(web)
@@ -88,7 +93,7 @@ class Session(Controls):
         self._child_rng = np.random.default_rng(streams[0])
         self._layout_rng = np.random.default_rng(streams[1])
         self._speech = UtterancePool(np.random.default_rng(streams[2]))
-        self.condition = self.config.condition
+        self.condition = check_condition(self.config.condition)
         self.window_s = self.config.window_s
         self.commands = queue.SimpleQueue()
         self.round = 0
@@ -132,7 +137,7 @@ class Session(Controls):
         later); a finished one records nothing."""
         if not self.started or self.finished or self.round <= 0 or self.game.over:
             return
-        self._emit("round_interrupted", points=self.game.points, game=self.game.snapshot())
+        self._emit(RoundInterrupted(points=self.game.points, game=self.game.snapshot()))
 
     def answer(self, answers: Answers) -> None:
         """Log a questionnaire: queued while the session runs; once it is over nobody ticks any
@@ -149,20 +154,21 @@ class Session(Controls):
         self.started = True
         self.child.begin(self.web, self._child_rng)
         self._emit(
-            "session_start",
-            seed=self.seed,
-            condition=self.condition,
-            rounds=self.config.rounds,
-            tick_s=self.config.tick_s,
-            window_s=self.window_s,
-            proposal_gap_s=self.config.proposal_gap_s,
-            items=list(self.web.names),
-            n_features=self.perspective.n_features,  # what the learner sees, in its mode
-            n_actions=self.perspective.n_actions,
-            memory_instances=len(self.learner),
-            **self.meta,
+            SessionStarted(
+                seed=self.seed,
+                condition=self.condition,
+                rounds=self.config.rounds,
+                tick_s=self.config.tick_s,
+                window_s=self.window_s,
+                proposal_gap_s=self.config.proposal_gap_s,
+                items=list(self.web.names),
+                n_features=self.perspective.n_features,  # what the learner sees, in its mode
+                n_actions=self.perspective.n_actions,
+                memory_instances=len(self.learner),
+                meta=self.meta,
+            )
         )
-        self._emit("knowledge_test", phase="pre", score=self.child.knowledge())
+        self._emit(KnowledgeTested(phase="pre", score=self.child.knowledge()))
         self._start_round(1)
 
     def run(self, *, on_tick: Any = None) -> None:

@@ -12,8 +12,13 @@ import numpy as np
 
 from partial_state import PartialStateLearner
 from sandtray.actions import UtterancePool
+from sandtray.contract import check_condition
+from sandtray.contract.events import (
+    Responded,
+    Resumed,
+    RobotInterrupted,
+)
 from sandtray.session.proposals import Proposals
-from sandtray.supervision import check_condition
 
 
 @dataclass(frozen=True)
@@ -112,21 +117,21 @@ class Persistence(Proposals):
         self._last_proposal_t = r.last_proposal_t
         self.paused = r.paused
         self._emit(
-            "resumed",
-            memory_instances=len(self.learner),
-            threshold=self.learner.threshold,
-            **dict(r.info),
+            Resumed(
+                memory_instances=len(self.learner), threshold=self.learner.threshold, info=r.info
+            )
         )
         if r.withdrawn_proposal is not None:
             self._emit(
-                "response",
-                proposal=r.withdrawn_proposal,
-                response="withdrawn",
-                reason="resumed",
-                latency=None,
+                Responded(
+                    proposal=r.withdrawn_proposal,
+                    response="withdrawn",
+                    reason="resumed",
+                    latency=None,
+                )
             )
         if r.interrupted_action is not None:
-            self._emit("robot_interrupted", action=r.interrupted_action, reason="resumed")
+            self._emit(RobotInterrupted(action=r.interrupted_action, reason="resumed"))
         if r.round_over:
             self._after_round()
         elif self.game.over:

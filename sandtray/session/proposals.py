@@ -8,15 +8,12 @@ none (the countdown ran out), corrected or superseded (the supervisor commanded 
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from sandtray.actions import RobotAction
-from sandtray.session.robot import RobotExecution
-from sandtray.supervision import (
+from sandtray.contract import (
     UNDO_WINDOW_S,
     ProposalView,
     Refusal,
@@ -26,6 +23,21 @@ from sandtray.supervision import (
     Selecting,
     Undo,
 )
+from sandtray.contract.events import (
+    Composing,
+    CountdownStarted,
+    CountdownStopped,
+    MemoryRemoved,
+    Proposed,
+    Queued,
+    Responded,
+    Rewarded,
+    RobotInterrupted,
+    RobotWaited,
+    Undone,
+)
+from sandtray.contract.vocab import Outcome, RewardSource
+from sandtray.session.robot import RobotExecution
 
 
 @dataclass
@@ -42,9 +54,9 @@ class _Pending:
     """Game time of the :class:`Seen` that started the countdown: it runs by itself only on a sign
     of life after that (the page was alive once it showed the proposal, not only before)."""
 
-    def countdown(self, deadline: float | None) -> None:
-        """Its countdown (re)started (a deadline) or stopped (None): no longer waiting for sight."""
-        self.shown = dataclasses.replace(self.shown, deadline=deadline, awaits_sight=False)
+    def countdown(self, deadline: float | None, at: float) -> None:
+        """Its countdown (re)started at ``at`` (a deadline) or stopped (None)."""
+        self.shown = self.shown.counting(deadline, at)
 
 
 class Proposals(RobotExecution):
@@ -70,7 +82,7 @@ class Proposals(RobotExecution):
         self._last_proposal_t = self.t
         self._waited = action.kind == "wait" or self._too_soon_alone(action)
         if self._waited:
-            self._emit("robot_waits", similarity=proposal.similarity)
+            self._emit(RobotWaited(similarity=proposal.similarity))
             return
         destination = self._destination(action)
         highlights = tuple(self.perspective.items_of(action, proposal.mask))
@@ -86,24 +98,24 @@ class Proposals(RobotExecution):
         )
         if supervised and self.window_s is not None and not awaits_sight:
             deadline = round(self.t + self.window_s, 9)
-        sight = {"awaits_sight": True} if awaits_sight else {}
         self._emit(
-            "proposal",
-            id=pid,
-            action=action.key,
-            sentence=action.sentence,
-            similarity=proposal.similarity,
-            expected_reward=proposal.expected_reward,
-            reward=proposal.reward,
-            threshold=proposal.threshold,
-            highlights=list(highlights),
-            mask=np.flatnonzero(proposal.mask).tolist(),
-            features=list(self._feature_names(proposal.mask)),
-            state=state.tolist(),
-            deadline=deadline,
-            destination=None if destination is None else list(destination),
-            supervised=supervised,
-            **sight,
+            Proposed(
+                id=pid,
+                action=action.key,
+                sentence=action.sentence,
+                similarity=proposal.similarity,
+                expected_reward=proposal.expected_reward,
+                reward=proposal.reward,
+                threshold=proposal.threshold,
+                highlights=list(highlights),
+                mask=np.flatnonzero(proposal.mask).tolist(),
+                features=list(self._feature_names(proposal.mask)),
+                state=state.tolist(),
+                deadline=deadline,
+                destination=None if destination is None else list(destination),
+                supervised=supervised,
+                awaits_sight=awaits_sight,
+            )
         )
         if not supervised:
             self._execute(action, source="autonomous", proposal=pid)
@@ -160,10 +172,9 @@ class Proposals(RobotExecution):
             return
         self._pending = None
         self._emit(
-            "response",
-            proposal=p.shown.id,
-            response="none",
-            latency=round(self.t - p.shown.offered_at, 9),
+            Responded(
+                proposal=p.shown.id, response="none", latency=round(self.t - p.shown.offered_at, 9)
+            )
         )
         self._reward(p.action, p.state, p.mask, 1.0, source="no_reaction", proposal=p.shown.id)
         self._execute(p.action, source="proposal", proposal=p.shown.id)
@@ -184,10 +195,11 @@ class Proposals(RobotExecution):
                 mask = marked_mask
         self._pending = None
         self._emit(
-            "response",
-            proposal=p.shown.id,
-            response=cmd.response,
-            latency=round(self.t - p.shown.offered_at, 9),
+            Responded(
+                proposal=p.shown.id,
+                response=cmd.response,
+                latency=round(self.t - p.shown.offered_at, 9),
+            )
         )
         marked = list(cmd.marked) if cmd.marked else None
         not_now = self.config.mode.not_now
@@ -222,7 +234,7 @@ class Proposals(RobotExecution):
             removed = self.learner.remove_closest(
                 self.perspective.learner_action(p.action), p.state
             )
-            self._emit("memory_remove", proposal=p.shown.id, action=p.action.key, instance=removed)
+            self._emit(MemoryRemoved(proposal=p.shown.id, action=p.action.key, instance=removed))
 
     def _undo(self, cmd: Undo) -> None:
         """Take back the last command: stop the robot doing it, forget what it taught, log it."""
@@ -237,7 +249,7 @@ class Proposals(RobotExecution):
         r = self._running
         if r is not None and r.source == "teacher" and r.action.key == action.key:
             self._running = None
-            self._emit("robot_interrupted", action=action.key, reason="undo")
+            self._emit(RobotInterrupted(action=action.key, reason="undo"))
             stopped = True
         if self._queued is not None and self._queued[0].key == action.key:
             self._queued = None
@@ -246,8 +258,9 @@ class Proposals(RobotExecution):
             self.learner.remove(instance)
         except (KeyError, ValueError):
             instance = -1  # already gone (a memory reset or removal in between)
-        self._emit("undo", action=action.key, instance=None if instance < 0 else instance,
-                   stopped=stopped)  # fmt: skip
+        self._emit(
+            Undone(action=action.key, instance=None if instance < 0 else instance, stopped=stopped)
+        )
 
     def _seen(self, cmd: Seen) -> None:
         """The supervisor's page shows the proposal: a full window from now (never a shorter one)."""
@@ -259,15 +272,15 @@ class Proposals(RobotExecution):
         deadline = round(self.t + self.window_s, 9)
         if p.shown.deadline is not None and deadline <= p.shown.deadline + 1e-9:
             return
-        p.countdown(deadline)
+        p.countdown(deadline, self.t)
         p.shown_at = self.t
-        self._emit("countdown_started", proposal=p.shown.id, deadline=deadline)
+        self._emit(CountdownStarted(proposal=p.shown.id, deadline=deadline))
 
     def _composing(self, cmd: Selecting) -> None:
         """The supervisor starts or stops composing an action of their own."""
         if cmd.active != self._selecting:
             self._selecting = cmd.active
-            self._emit("selecting", active=cmd.active)
+            self._emit(Composing(active=cmd.active))
         p = self._pending
         if (
             cmd.active
@@ -277,8 +290,8 @@ class Proposals(RobotExecution):
         ):
             # The supervisor is correcting the proposal on screen: it must not run under their
             # fingers. It now waits for an explicit response or their own action.
-            p.countdown(None)
-            self._emit("countdown_stopped", proposal=p.shown.id, reason="supervisor composing")
+            p.countdown(None, self.t)
+            self._emit(CountdownStopped(proposal=p.shown.id, reason="supervisor composing"))
 
     def _select(self, cmd: Select) -> None:
         self._selecting = False
@@ -297,32 +310,32 @@ class Proposals(RobotExecution):
         mask = self.perspective.mask_for(action, items)
         if self._pending is not None:
             p = self._pending
-            how = "corrected" if p.action.id == action.id else "superseded"
+            how: Outcome = "corrected" if p.action.id == action.id else "superseded"
             self._pending = None
             self._emit(
-                "response",
-                proposal=p.shown.id,
-                response=how,
-                latency=round(self.t - p.shown.offered_at, 9),
+                Responded(
+                    proposal=p.shown.id, response=how, latency=round(self.t - p.shown.offered_at, 9)
+                )
             )
         instance = self._reward(action, state, mask, 1.0, source="teacher", highlights=list(items))
         self._undoable = (self.round, self.t, action, instance)
         if self._running is not None:
             self._queued = (action, items)
-            self._emit("queued", action=action.key, until=self._running.ends_at)
+            self._emit(Queued(action=action.key, until=self._running.ends_at))
         else:
             self._execute(action, source="teacher")
 
-    def _withdraw(self, reason: str, *, response: str = "withdrawn") -> None:
+    def _withdraw(self, reason: str, *, response: Outcome = "withdrawn") -> None:
         p = self._pending
         if p is not None:
             self._pending = None
             self._emit(
-                "response",
-                proposal=p.shown.id,
-                response=response,
-                reason=reason,
-                latency=round(self.t - p.shown.offered_at, 9),
+                Responded(
+                    proposal=p.shown.id,
+                    response=response,
+                    reason=reason,
+                    latency=round(self.t - p.shown.offered_at, 9),
+                )
             )
 
     # ================================================================================ learning
@@ -333,27 +346,24 @@ class Proposals(RobotExecution):
         mask: np.ndarray,
         reward: float,
         *,
-        source: str,
+        source: RewardSource,
         proposal: int | None = None,
         highlights: list[str] | None = None,
         marked: list[str] | None = None,
     ) -> int:
         instance = self.learner.add(self.perspective.learner_action(action), state, mask, reward)
-        fields: dict[str, Any] = {
-            "action": action.key,
-            "reward": reward,
-            "source": source,
-            "mask": np.flatnonzero(mask).tolist(),
-            "instance": instance,
-            "threshold": self.learner.threshold,
-        }
-        if proposal is not None:
-            fields["proposal"] = proposal
-        else:
-            fields["state"] = state.tolist()
-        if highlights is not None:
-            fields["highlights"] = highlights
-        if marked is not None:
-            fields["marked"] = marked
-        self._emit("reward", **fields)
+        self._emit(
+            Rewarded(
+                action=action.key,
+                reward=reward,
+                source=source,
+                mask=np.flatnonzero(mask).tolist(),
+                instance=instance,
+                threshold=self.learner.threshold,
+                proposal=proposal,
+                state=state.tolist() if proposal is None else None,
+                highlights=highlights,
+                marked=marked,
+            )
+        )
         return instance

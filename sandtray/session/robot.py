@@ -8,14 +8,21 @@ from dataclasses import dataclass
 
 from sandtray.actions import RobotAction
 from sandtray.child import RobotDeed
+from sandtray.contract import Refusal, RobotReport
+from sandtray.contract.events import (
+    Executed,
+    Rejected,
+    RobotDone,
+    RobotFailed,
+)
+from sandtray.contract.vocab import ExecuteSource
 from sandtray.session.base import SessionBase
-from sandtray.supervision import Refusal, RobotReport
 
 
 @dataclass
 class _Running:
     action: RobotAction
-    source: str
+    source: ExecuteSource
     ends_at: float
     destination: tuple[float, float] | None
     execution: int | None = None
@@ -34,21 +41,24 @@ class RobotExecution(SessionBase):
         }
         return self.catalogue.destination(action, positions)
 
-    def _execute(self, action: RobotAction, *, source: str, proposal: int | None = None) -> None:
+    def _execute(
+        self, action: RobotAction, *, source: ExecuteSource, proposal: int | None = None
+    ) -> None:
         dead = set(self._dead_animals()).intersection(action.items)
         if dead:
-            self._emit("rejected", action=action.key, reason="dead animal", source=source)
+            self._emit(Rejected(action=action.key, reason="dead animal", source=source))
             return
         destination = self._destination(action)
         utterance = self._speech.say(action) if action.kind != "wait" else ""
         event = self._emit(
-            "execute",
-            action=action.key,
-            source=source,
-            proposal=proposal,
-            utterance=utterance,
-            duration=action.duration_s,
-            destination=None if destination is None else list(destination),
+            Executed(
+                action=action.key,
+                source=source,
+                proposal=proposal,
+                utterance=utterance,
+                duration=action.duration_s,
+                destination=None if destination is None else list(destination),
+            )
         )
         self.context.robot_acted(action.action_type, self.t)
         rhythm = self.config.mode.alone_rhythm
@@ -78,19 +88,19 @@ class RobotExecution(SessionBase):
             if link is None or not link.connected:
                 self._running = None
                 self._emit(
-                    "robot_failed",
-                    action=r.action.key,
-                    execution=r.execution,
-                    reason="robot disconnected",
+                    RobotFailed(
+                        action=r.action.key, execution=r.execution, reason="robot disconnected"
+                    )
                 )
             elif self.t >= r.ends_at - 1e-9:
                 self._running = None
                 timeout = self.config.robot_timeout_s
                 self._emit(
-                    "robot_failed",
-                    action=r.action.key,
-                    execution=r.execution,
-                    reason=f"timeout: the robot did not report within {timeout:g} s",
+                    RobotFailed(
+                        action=r.action.key,
+                        execution=r.execution,
+                        reason=f"timeout: the robot did not report within {timeout:g} s",
+                    )
                 )
             return
         if self.t < r.ends_at - 1e-9:
@@ -104,9 +114,9 @@ class RobotExecution(SessionBase):
                 self._state = None
                 self._game_events(self.game.robot_move(r.action.subject, *r.destination))
             else:
-                self._emit("robot_failed", action=r.action.key, reason=f"{r.action.subject} died")
+                self._emit(RobotFailed(action=r.action.key, reason=f"{r.action.subject} died"))
                 return
-        self._emit("robot_done", action=r.action.key)
+        self._emit(RobotDone(action=r.action.key))
 
     def _start_queued(self) -> None:
         if self._queued is None or self._running is not None:
@@ -128,8 +138,9 @@ class RobotExecution(SessionBase):
             self._complete_robot_action(r)
         else:
             self._emit(
-                "robot_failed",
-                action=r.action.key,
-                execution=r.execution,
-                reason=f"robot: {cmd.reason or 'failed'}",
+                RobotFailed(
+                    action=r.action.key,
+                    execution=r.execution,
+                    reason=f"robot: {cmd.reason or 'failed'}",
+                )
             )

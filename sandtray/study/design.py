@@ -22,20 +22,18 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
+from sandtray.contract.vocab import CONDITIONS, Condition
 from sandtray.modes import LEARNER_MODES, learner_mode
 from scenarios.catalog import ScenarioError, child_params, explain, load_scenario
 from scenarios.schema import Scenario, Strict
 
 STUDIES_DIR = Path(__file__).resolve().parents[2] / "studies"
-CONDITIONS = ("passive", "supervised", "autonomous")
 #: The two baselines every improved mode is measured against.
 BASELINES = ("sparc-2019", "full-state")
 #: Session seeds: child ``k`` of study seed ``s`` teaches with seed ``s * SEED_STRIDE + k`` and is tested
 #: with ``s * SEED_STRIDE + TEST_OFFSET + k``.
 SEED_STRIDE = 100_000
 TEST_OFFSET = 50_000
-
-Condition = Literal["passive", "supervised", "autonomous"]
 
 
 class ChildrenConfig(Strict):
@@ -91,7 +89,7 @@ class StudyFile(Strict):
     seeds: list[Annotated[int, Field(ge=0)]] = Field(default_factory=lambda: [1], min_length=1)
     """Each seed is a whole replication of the study (other children, other draws)."""
     conditions: list[Condition] = Field(
-        default_factory=lambda: list(CONDITIONS),  # type: ignore[arg-type]
+        default_factory=lambda: list(CONDITIONS),
         min_length=1,
     )
     children: ChildrenConfig = Field(default_factory=ChildrenConfig)

@@ -22,6 +22,7 @@ live plots' figures are :mod:`supervisor_ui.gui.plot_stats`'s.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 import math
@@ -37,8 +38,7 @@ import numpy as np
 import viser
 
 from sandtray.actions import HINT_KINDS, ActionKey, MoveKind, sentence_of
-from sandtray.foodweb import FoodWeb
-from sandtray.supervision import (
+from sandtray.contract import (
     UNDO_WINDOW_S,
     Answers,
     Command,
@@ -50,10 +50,11 @@ from sandtray.supervision import (
     SessionView,
     Undo,
 )
+from sandtray.foodweb import FoodWeb
 from supervisor_ui.gui import panels
 from supervisor_ui.gui.board import (
     TOUCH_SHOWN_S,
-    Board,
+    BoardScene,
     BoardState,
     camera_pose,
     items_under,
@@ -147,7 +148,7 @@ class TabletApp(PanelServer[ClientPanel]):
         self.server.initial_camera.position = pos
         self.server.initial_camera.look_at = look
         self.server.initial_camera.up = (0.0, 1.0, 0.0)
-        self.board = Board(
+        self.board = BoardScene(
             self.server,
             web,
             on_item_tap=self.tap_item,
@@ -301,7 +302,7 @@ class TabletApp(PanelServer[ClientPanel]):
 
     def _alive(self) -> frozenset[str]:
         v = self.supervisor.view
-        return v.alive if v is not None else frozenset(self.web.names)
+        return v.board.alive if v is not None else frozenset(self.web.names)
 
     @acting_only
     def respond(self, client: int, response: Response, *, pressed: int | None) -> None:
@@ -364,7 +365,11 @@ class TabletApp(PanelServer[ClientPanel]):
     def tap_item(self, client: int, name: str, at: tuple[float, float] | None = None) -> None:
         """A tap on an item; in a cluster (several items under the tap) the supervisor picks."""
         v = self.supervisor.view
-        under = items_under(at, v.positions, self.radii) if at is not None and v is not None else []
+        under = (
+            items_under(at, v.board.positions, self.radii)
+            if at is not None and v is not None
+            else []
+        )
         if len(under) > 1:
             self._pick(client, "Which one did you tap?", under, lambda n: self._tapped(client, n))
             return
@@ -380,7 +385,9 @@ class TabletApp(PanelServer[ClientPanel]):
     def tap_board(self, client: int, x: float, y: float) -> None:
         """A tap on the board plane: on (or right next to) an item counts as a tap on it."""
         v = self.supervisor.view
-        near = items_under((x, y), v.positions, self.radii, slack=0.02) if v is not None else []
+        near = (
+            items_under((x, y), v.board.positions, self.radii, slack=0.02) if v is not None else []
+        )
         item = near[0] if near else None
         if item is not None:
             self.tap_item(client, item, (x, y))
@@ -434,7 +441,7 @@ class TabletApp(PanelServer[ClientPanel]):
             self._drag = None
             v = self.supervisor.view
             under = (
-                items_under(at, v.positions, self.radii, slack=0.03, exclude=animal)
+                items_under(at, v.board.positions, self.radii, slack=0.03, exclude=animal)
                 if v is not None
                 else []
             )
@@ -636,7 +643,7 @@ class TabletApp(PanelServer[ClientPanel]):
             self.supervisor.submit(expired)
 
     def _board_state(self, v: SessionView, proposal: Any) -> BoardState:
-        positions = dict(v.positions)
+        positions = dict(v.board.positions)
         moving = None
         m = self._motion
         if m is not None:
@@ -659,7 +666,7 @@ class TabletApp(PanelServer[ClientPanel]):
         if proposal is not None and proposal.is_move and proposal.subject and proposal.destination:
             move = (proposal.subject, proposal.destination)
         return BoardState(
-            positions=positions, energies=v.energies, alive=v.alive,
+            board=dataclasses.replace(v.board, positions=positions),
             proposal_items=frozenset(proposal.highlights) if proposal is not None else frozenset(),
             proposal_move=move, subject=chosen, features=features, touched=touched,
             robot_moving=moving, gaze=v.child_gaze, drag=self._drag,
@@ -690,7 +697,7 @@ class TabletApp(PanelServer[ClientPanel]):
             rest = key.items
             if rest and key.kind in HINT_KINDS:
                 v = self.supervisor.view
-                origin = v.positions.get(rest[0], (0.0, 0.0)) if v is not None else (0.0, 0.0)
+                origin = v.board.positions.get(rest[0], (0.0, 0.0)) if v is not None else (0.0, 0.0)
                 dest = ev.get("destination")
                 self._motion = (
                     rest[0], origin, None if dest is None else (float(dest[0]), float(dest[1])),

@@ -21,6 +21,7 @@ import numpy as np
 import trimesh
 import viser
 
+from sandtray.contract import Board
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
 from supervisor_ui.gui.pictures import BACKGROUND as PICTURE_BACKGROUND
 from supervisor_ui.gui.pictures import animal_picture
@@ -179,9 +180,8 @@ def _same(a: Any, b: Any) -> bool:
 class BoardState:
     """Everything the board draws in one frame."""
 
-    positions: Mapping[str, tuple[float, float]]
-    energies: Mapping[str, float]
-    alive: frozenset[str]
+    board: Board
+    """The items where they are drawn (an animal the robot moves, on its way)."""
     proposal_items: frozenset[str]
     """Rings: the proposal's partial state."""
     proposal_move: tuple[str, tuple[float, float]] | None
@@ -224,7 +224,7 @@ DragCallback = Callable[[int, str, str, tuple[float, float]], None]
 """(client, item, phase, where the pointer is)."""
 
 
-class Board:
+class BoardScene:
     """The scene: the board, its items and the supervision overlays. Shared by every browser."""
 
     def __init__(
@@ -434,10 +434,10 @@ class Board:
         p = self.push
         tags, sizes = self._tags(s)
         for name, it in self.items.items():
-            pos = s.positions.get(name)
+            pos = s.board.positions.get(name)
             if pos is not None:
                 p.set(it.frame, "position", (round(pos[0], 4), round(pos[1], 4), 0.0))
-            alive = name in s.alive
+            alive = name in s.board.alive
             text = self._label_text(it, alive)
             h = sizes[name][1]
             dx, dy = tags.get(name, (0.0, -(it.radius + TAG_GAP + h / 2)))
@@ -451,7 +451,7 @@ class Board:
                 p.set(handle, "color", colour if alive else DEAD)
             p.set(it.label, "text", text)
             if it.bar is not None and it.bar_bg is not None:
-                e = max(0.0, min(1.0, s.energies.get(name, 0.0)))
+                e = max(0.0, min(1.0, s.board.energies.get(name, 0.0)))
                 w = 2 * it.radius
                 e_shown = round(e, 2)
                 p.set(it.bar, "visible", alive and e_shown > 0)
@@ -486,13 +486,13 @@ class Board:
         each tag's size."""
         sizes = {
             n: tag_size(
-                self._label_text(it, n in s.alive),
+                self._label_text(it, n in s.board.alive),
                 it.font_scale,
                 2 * it.radius if it.bar is not None else 0.0,
             )
             for n, it in self.items.items()
         }
-        positions = {n: (round(x, 4), round(y, 4)) for n, (x, y) in s.positions.items()}
+        positions = {n: (round(x, 4), round(y, 4)) for n, (x, y) in s.board.positions.items()}
         key = (tuple(sorted(positions.items())), tuple(sorted(sizes.items())))
         if key != self._tags_key:
             radii = {n: it.radius for n, it in self.items.items()}
@@ -502,7 +502,7 @@ class Board:
     def _update_proposal(self, s: BoardState) -> None:
         p = self.push
         move = s.proposal_move
-        if move is None or move[0] not in s.positions:
+        if move is None or move[0] not in s.board.positions:
             p.set(self.ghost, "visible", False)
             self._set_arrow(None)
             return
@@ -513,7 +513,7 @@ class Board:
         p.set(self.ghost, "scale", (it.radius / 0.04) if it is not None else 1.0)
         p.set(self.ghost_label, "text", animal)
         p.set(self.ghost, "visible", True)
-        self._set_arrow((s.positions[animal], dest))
+        self._set_arrow((s.board.positions[animal], dest))
 
     def _set_arrow(self, seg: tuple[tuple[float, float], tuple[float, float]] | None) -> None:
         key = None if seg is None else tuple(round(v, 3) for pt in seg for v in pt)
@@ -550,14 +550,14 @@ class Board:
 
     def _update_marks(self, s: BoardState) -> None:
         p = self.push
-        if s.touched is not None and s.touched in s.positions:
-            x, y = s.positions[s.touched]
+        if s.touched is not None and s.touched in s.board.positions:
+            x, y = s.board.positions[s.touched]
             p.set(self.touch_ring, "position", (round(x, 4), round(y, 4), _Z_RING))
             p.set(self.touch_ring, "visible", True)
         else:
             p.set(self.touch_ring, "visible", False)
-        if s.robot_moving is not None and s.robot_moving in s.positions:
-            x, y = s.positions[s.robot_moving]
+        if s.robot_moving is not None and s.robot_moving in s.board.positions:
+            x, y = s.board.positions[s.robot_moving]
             p.set(self.hand, "position", (round(x + 0.03, 4), round(y - 0.02, 4), _Z_HAND))
             p.set(self.hand, "visible", True)
         else:

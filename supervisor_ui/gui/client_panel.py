@@ -16,8 +16,8 @@ from typing import TYPE_CHECKING, Any, Literal
 import viser
 
 from sandtray.actions import MoveKind
+from sandtray.contract import CONDITIONS, Response, SessionView
 from sandtray.reasons import REASONS
-from sandtray.supervision import CONDITIONS, Response, SessionView
 from supervisor_ui.gui import panels
 from supervisor_ui.gui.board import Pusher
 from supervisor_ui.gui.controls import (

@@ -15,24 +15,24 @@ Three pieces:
 
 from __future__ import annotations
 
-import dataclasses
 import threading
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from sandtray.actions import MOVE_KINDS, MoveKind, format_action_key, sentence_of
-from sandtray.reasons import REASONS, mark
-from sandtray.supervision import (
+from sandtray.contract import (
     Command,
     Control,
     ProposalView,
     Respond,
     Response,
+    Seat,
     Select,
     Selecting,
     check_control,
 )
+from sandtray.reasons import REASONS, mark
 
 #: The move a board drag makes until the supervisor picks another.
 DEFAULT_MOVE: MoveKind = "move_close"
@@ -45,8 +45,6 @@ PLAIN_ACTIONS: tuple[str, ...] = ("congratulate", "encourage", "remind_rules", "
 COMPOSE_TIMEOUT_S = 20.0
 #: Supervisor window choices offered on the tablet (seconds; None: never auto-execute).
 WINDOW_CHOICES: tuple[float | None, ...] = (1.0, 1.5, 2.0, 3.0, 5.0, None)
-
-Role = Literal["supervisor", "observer"]
 
 
 # ============================================================================ the proposal on screen
@@ -113,12 +111,7 @@ class ProposalTracker:
             cur = self.current
             if cur is not None and cur.id == ev.get("proposal"):
                 deadline = ev.get("deadline")
-                self.current = dataclasses.replace(
-                    cur,
-                    deadline=None if deadline is None else float(deadline),
-                    awaits_sight=False,
-                    window_start=t if deadline is not None else cur.window_start,
-                )
+                self.current = cur.counting(None if deadline is None else float(deadline), t)
                 return True
             return False
         if kind == "response":
@@ -187,7 +180,7 @@ class Feedback:
 
 
 class TabletControls:
-    """Turns the acting supervisor's inputs into :mod:`sandtray.supervision` commands.
+    """Turns the acting supervisor's inputs into :mod:`sandtray.contract` commands.
 
     The rules:
 
@@ -580,7 +573,7 @@ class Roles:
         self._clients: list[int] = []
         self.acting: int | None = None
 
-    def connect(self, client: int) -> Role:
+    def connect(self, client: int) -> Seat:
         with self._lock:
             if client not in self._clients:
                 self._clients.append(client)
@@ -598,7 +591,7 @@ class Roles:
             if client in self._clients:
                 self.acting = client
 
-    def role(self, client: int) -> Role:
+    def role(self, client: int) -> Seat:
         return "supervisor" if self.acting == client else "observer"
 
     def may_act(self, client: int | None) -> bool:

@@ -16,9 +16,9 @@ import threading
 from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
+from sandtray.contract import Answers, Board, Command, Control, SessionView
 from sandtray.metrics import summarise
 from sandtray.questionnaire import NAME, TlxAnswers
-from sandtray.supervision import Answers, Command, Control, SessionView
 from supervisor_ui.gui.dom import uuid_of
 from supervisor_ui.gui.plots import PlotData, add_plots
 from supervisor_ui.gui.questionnaire import TlxForm, add_tlx_form
@@ -131,12 +131,9 @@ class Ending:
         game = (end or {}).get("game")
         if not game:
             return dataclasses.replace(view, over=True)
-        energies = {str(k): float(e) for k, e in game["energies"].items()}
         return dataclasses.replace(
             view, over=True, paused=False, t=float(game["t"]), points=float(game["points"]),
-            energies=energies, alive=frozenset(k for k, e in energies.items() if e > 0),
-            positions={str(k): (float(p[0]), float(p[1])) for k, p in game["positions"].items()},
-            proposal=None,
+            board=Board.from_snapshot(game), proposal=None,
         )  # fmt: skip
 
     # ------------------------------------------------------------------------ drawing

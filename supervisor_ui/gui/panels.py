@@ -11,9 +11,9 @@ import html
 from collections.abc import Mapping, Sequence
 from typing import Any, Literal, Protocol
 
+from sandtray.contract import Seat, SessionView
 from sandtray.foodweb import FoodWeb
-from sandtray.supervision import SessionView
-from supervisor_ui.gui.controls import Outcome, ProposalView, Role, window_label
+from supervisor_ui.gui.controls import Outcome, ProposalView, window_label
 
 #: How long the outcome of a response stays in the bubble (game seconds).
 OUTCOME_SHOWN_S = 3.0
@@ -177,7 +177,7 @@ def item_label(name: str, web: FoodWeb) -> str:
     return f"{name} ({spec.species})" if spec.species not in name else name
 
 
-def role_html(role: Role, acting_exists: bool, *, over: bool = False) -> str:
+def role_html(role: Seat, acting_exists: bool, *, over: bool = False) -> str:
     if over:
         return '<div class="st-role none">Session over: the robot does nothing more.</div>'
     if role == "supervisor":
@@ -193,7 +193,7 @@ def role_html(role: Role, acting_exists: bool, *, over: bool = False) -> str:
 def status_html(view: SessionView | None, *, started: bool) -> str:
     if view is None:
         return '<div class="st-status">Waiting for the session...</div>'
-    alive = sum(1 for a in view.animals if a in view.alive)
+    alive = sum(1 for a in view.animals if a in view.board.alive)
     minutes, seconds = divmod(int(view.t), 60)
     state = ""
     if view.over:

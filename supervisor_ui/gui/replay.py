@@ -22,12 +22,12 @@ from typing import Any
 
 import viser
 
+from sandtray.contract import Board, ProposalView
 from sandtray.foodweb import FoodWeb, ItemSpec
 from sandtray.logread import read_session_log
 from sandtray.replay import replay_game
-from sandtray.supervision import ProposalView
 from supervisor_ui.gui import panels
-from supervisor_ui.gui.board import Board, BoardState, Pusher, camera_pose
+from supervisor_ui.gui.board import BoardScene, BoardState, Pusher, camera_pose
 from supervisor_ui.gui.controls import ProposalTracker
 from supervisor_ui.gui.plot_stats import PlotStats
 from supervisor_ui.gui.plots import add_plots
@@ -46,8 +46,7 @@ class Moment:
     round: int
     t: float
     points: float
-    positions: Mapping[str, tuple[float, float]]
-    energies: Mapping[str, float]
+    board: Board
 
 
 def moments(events: list[dict[str, Any]]) -> list[Moment]:
@@ -57,14 +56,7 @@ def moments(events: list[dict[str, Any]]) -> list[Moment]:
     for k, (ev, game) in enumerate(replay_game(events), start=1):
         st = clock.absorb(ev)
         t = float(ev.get("t", 0.0))
-        pos = game.positions.tolist()
-        out.append(
-            Moment(
-                k, st, int(ev.get("round", 0)), t, float(game.points),
-                {n: (p[0], p[1]) for n, p in zip(game.names, pos, strict=True)},
-                dict(zip(game.names, game.energies.tolist(), strict=True)),
-            )
-        )  # fmt: skip
+        out.append(Moment(k, st, int(ev.get("round", 0)), t, float(game.points), game.board()))
     return out
 
 
@@ -100,7 +92,7 @@ class ReplayApp:
         self.server.gui.set_panel_label(f"Replay: {folder.name}")
         self.server.gui.main_panel.dock_right()
         self.server.gui.main_panel.set_width(420)
-        self.board = Board(
+        self.board = BoardScene(
             self.server, self.web, on_item_tap=lambda *a: None, on_board_tap=lambda *a: None,
             on_drag=lambda *a: None,
         )  # fmt: skip
@@ -228,13 +220,12 @@ class ReplayApp:
             if line is not None:
                 lines.append(f"R{ev.get('round', 0)} {float(ev.get('t', 0.0)):6.1f}s  {line}")
         p: ProposalView | None = tracker.current
-        alive = frozenset(n for n, e in m.energies.items() if e > 0)
         move = None
         if p is not None and p.is_move and p.subject and p.destination:
             move = (p.subject, p.destination)
         self.board.update(
             BoardState(
-                positions=m.positions, energies=m.energies, alive=alive,
+                board=m.board,
                 proposal_items=frozenset(p.highlights) if p is not None else frozenset(),
                 proposal_move=move, subject=None, features=frozenset(), touched=None,
                 robot_moving=None, gaze="screen",
@@ -244,7 +235,7 @@ class ReplayApp:
         self.push.set(self.status, "content", (
             f'<div class="st-status"><span>Replay <b>{minutes}:{seconds:02d}</b></span>'
             f"<span>Round <b>{m.round}</b></span><span>Points <b>{m.points:.0f}</b></span>"
-            f"<span>Alive <b>{sum(1 for a in self.web.animals if a in alive)}/"
+            f"<span>Alive <b>{sum(1 for a in self.web.animals if a in m.board.alive)}/"
             f"{len(self.web.animals)}</b></span></div>"
         ))  # fmt: skip
         bubble = panels.bubble_html(

@@ -15,7 +15,7 @@ from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from sandtray.supervision import Command, Refusal, SessionView
+from sandtray.contract import Command, Refusal, SessionView
 from supervisor_ui.gui.controls import ProposalTracker, Roles
 from supervisor_ui.gui.pulse import Pulse
 
@@ -32,7 +32,7 @@ class GuiSupervisor:
     connected (see :class:`~supervisor_ui.gui.controls.Roles` and :mod:`supervisor_ui.gui.seat`) and
     :attr:`ready` (its page has drawn the panel): a browser that only connects never counts, and with
     the seated one gone the robot holds. It changes only in :meth:`poll`, together with the commands
-    handed over, so a page that comes back and the :class:`~sandtray.supervision.Seen` of the
+    handed over, so a page that comes back and the :class:`~sandtray.contract.Seen` of the
     proposal it shows reach the session in the same tick: nothing runs by itself before the
     supervisor has had a full window.
     """

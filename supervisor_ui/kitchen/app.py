@@ -21,9 +21,9 @@ import numpy as np
 import viser
 
 from kitchen.session import Input, KitchenView, Ready, Reward, StopTest, Tap
+from sandtray.contract import Answers
 from sandtray.questionnaire import NAME as TLX_NAME
 from sandtray.questionnaire import TlxAnswers
-from sandtray.supervision import Answers
 from supervisor_ui.gui import panels as tablet_panels
 from supervisor_ui.gui.board import Pusher
 from supervisor_ui.gui.controls import Roles

@@ -21,7 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from websockets.exceptions import ConnectionClosed
 
 from sandtray.api import protocol as P
-from sandtray.supervision import Command, SessionView
+from sandtray.contract import Command, SessionView
 from tests.api.conftest import CATALOGUE, WEB, serving, taught_session, wait_for
 
 DEAD = "frog"

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import threading
+from pathlib import Path
 
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
@@ -12,6 +14,8 @@ from sandtray.eventlog import EventLog
 from sandtray.metrics import summarise
 from scenarios.catalog import load_scenario
 from supervisor_ui.remote_bot import RemoteBot
+
+GOLDEN = Path(__file__).resolve().parents[1] / "golden" / "logs.json"
 
 
 def lines(events: list[dict]) -> list[str]:
@@ -43,6 +47,10 @@ def test_remote_lockstep_bot_writes_the_same_log_and_summary_as_the_in_process_r
     assert info.ticks > 4000
     assert summarise(session.log.events) == summarise(reference.log.events)
     assert lines(session.log.events) == lines(reference.log.events)
+    # and that log is the one the shipped scenario has always written, byte for byte
+    golden = json.loads(GOLDEN.read_text())["default/sparc-roles/seed1/supervised"]
+    data = "".join(line + "\n" for line in lines(session.log.events)).encode()
+    assert hashlib.sha256(data).hexdigest() == golden["sha256"]
     # the bot acted on stale views sometimes, exactly as in-process: the session's refusals came back
     refused = [e for e in info.errors if e["code"] == "refused"]
     assert len(refused) == sum(e["type"] == "error" for e in reference.log.events)

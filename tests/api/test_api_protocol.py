@@ -10,7 +10,7 @@ from typing import Any
 import pytest
 
 from sandtray.api import protocol as P
-from sandtray.supervision import ProposalView, SessionView
+from sandtray.contract import Board, ProposalView, SessionView
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 SERVER_TYPES = ("snapshot", "event", "view", "tick", "perform", "result", "error")
@@ -106,8 +106,8 @@ def test_the_message_id_is_echoed_even_when_the_rest_is_bad() -> None:
 def test_views_cross_the_wire_exactly() -> None:
     view = SessionView(
         t=12.3, round=2, rounds=4, condition="supervised", window_s=None, paused=False, over=False,
-        points=101.25, positions={"eagle": (0.1 + 0.2, 1 / 3)}, energies={"eagle": 0.7000000000000001},
-        alive=frozenset({"eagle"}), animals=("eagle",),
+        points=101.25, board=Board(positions={"eagle": (0.1 + 0.2, 1 / 3)},
+        energies={"eagle": 0.7000000000000001}, alive=frozenset({"eagle"})), animals=("eagle",),
         proposal=ProposalView(
             id=3, action="move_close:eagle:mouse", sentence="Move the eagle close to the mouse",
             subject="eagle", target="mouse", destination=(0.25, 0.125), highlights=("eagle", "mouse"),

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from sandtray.supervision import Select, describe
+from sandtray.contract import Select, describe
 from tests.api.conftest import Served
 
 

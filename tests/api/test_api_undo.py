@@ -3,7 +3,7 @@ the rating the ``select`` taught is forgotten, the log says so; a late undo is r
 
 from __future__ import annotations
 
-from sandtray.supervision import UNDO_WINDOW_S
+from sandtray.contract import UNDO_WINDOW_S
 from tests.api.conftest import Client, Served
 
 ACTION = "draw_attention:frog"

@@ -7,7 +7,7 @@ from typing import Any
 
 import pytest
 
-from sandtray.supervision import Control
+from sandtray.contract import Control
 from supervisor_ui.gui import app as app_module
 from supervisor_ui.gui.client_panel import ClientPanel
 from tests.browser.conftest import TIMEOUT_S, VIEWPORTS, Tablet, wait_until

@@ -13,7 +13,7 @@ MS = TIMEOUT_S * 1000
 def test_the_questionnaire_is_saved_and_the_summary_stays_until_closed(
     make_tablet: Any, browser: Any, screen: dict[str, Any]
 ) -> None:
-    from sandtray.supervision import Control
+    from sandtray.contract import Control
 
     t = make_tablet(teach=None)
     page = t.open(browser, context=screen)  # seated before the end (a page loads in seconds)
@@ -56,7 +56,7 @@ def test_the_questionnaire_is_saved_and_the_summary_stays_until_closed(
 def test_a_page_not_seated_at_the_end_takes_the_seat_on_the_summary_and_answers(
     make_tablet: Any, browser: Any
 ) -> None:
-    from sandtray.supervision import Control
+    from sandtray.contract import Control
     from supervisor_ui.gui.seat import SEAT_LABEL
 
     t = make_tablet(teach=None)
@@ -78,7 +78,7 @@ def test_a_page_not_seated_at_the_end_takes_the_seat_on_the_summary_and_answers(
 def test_when_the_seat_moves_after_the_end_the_questionnaire_moves_with_it(
     make_tablet: Any, browser: Any
 ) -> None:
-    from sandtray.supervision import Control
+    from sandtray.contract import Control
     from supervisor_ui.gui.seat import SEAT_LABEL
     from tests.browser.conftest import DESKTOP
 
@@ -99,7 +99,7 @@ def test_when_the_seat_moves_after_the_end_the_questionnaire_moves_with_it(
 
 
 def test_rounds_are_told_and_a_withheld_proposal_says_so(make_tablet: Any, browser: Any) -> None:
-    from sandtray.supervision import Control
+    from sandtray.contract import Control
     from tests.browser.conftest import DESKTOP
 
     t = make_tablet(window_s=20.0, rounds=2)

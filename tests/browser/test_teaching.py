@@ -6,8 +6,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from sandtray.contract import ChildTouch
 from sandtray.reasons import REASONS
-from sandtray.supervision import ChildTouch
 from tests.browser.conftest import TIMEOUT_S, Tablet, wait_until
 
 MS = TIMEOUT_S * 1000

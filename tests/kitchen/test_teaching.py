@@ -272,7 +272,7 @@ def test_a_tap_when_no_window_was_on_screen_is_refused_as_such() -> None:
 
 def test_the_questionnaire_is_logged_only_after_the_test() -> None:
     from kitchen.metrics import summarise
-    from sandtray.supervision import Answers
+    from sandtray.contract import Answers
 
     s, _ = session("sparc", lambda v: [Ready()], test_max_steps=3)
     answers = Answers("nasa_tlx", "session_end", {"mental": 50}, 50.0)

@@ -9,9 +9,9 @@ from typing import Any
 import pytest
 
 from partial_state import PartialStateLearner
+from sandtray.contract import Command, SessionView
 from sandtray.game import GameRules
 from sandtray.session import Session, SessionConfig
-from sandtray.supervision import Command, SessionView
 from tests.doubles import CATALOGUE, FEATURES, WEB, StillChild, initial_state
 
 

@@ -18,9 +18,8 @@ from sandtray.actions import (
     parse_action_key,
 )
 from sandtray.api import protocol as P
-from sandtray.foodweb import study_food_web
-from sandtray.plain import from_json, json_fields, to_json
-from sandtray.supervision import (
+from sandtray.contract import (
+    Board,
     Control,
     ProposalView,
     Refusal,
@@ -29,6 +28,8 @@ from sandtray.supervision import (
     SessionView,
     check_control,
 )
+from sandtray.foodweb import study_food_web
+from sandtray.plain import from_json, json_fields, to_json
 from supervisor_ui.gui.controls import DEFAULT_MOVE, MOVE_MENU
 
 CATALOGUE = ActionCatalogue(study_food_web())
@@ -73,16 +74,21 @@ def _proposal(**kw: object) -> ProposalView:
 def _view(proposal: ProposalView | None) -> SessionView:
     return SessionView(
         t=3.5, round=1, rounds=4, condition="supervised", window_s=2.0, paused=False, over=False,
-        points=2.0, positions={"frog": (0.1, 0.2), "fly": (0.3, 0.4)},
-        energies={"frog": 0.5, "fly": 1.0}, alive=frozenset({"fly", "frog"}),
+        points=2.0, board=Board(positions={"frog": (0.1, 0.2), "fly": (0.3, 0.4)},
+        energies={"frog": 0.5, "fly": 1.0}, alive=frozenset({"fly", "frog"})),
         animals=("frog", "fly"), proposal=proposal, robot_action=None, robot_busy_until=-1.0,
         child_gaze="frog", last_child_touch=("frog", 1.25), recent=({"type": "x"},),
     )  # fmt: skip
 
 
 def test_the_wire_models_have_the_fields_of_the_views_but_the_local_ones() -> None:
+    # the board travels flat: its fields in its place
+    board = [f.name for f in dataclasses.fields(Board)]
     assert list(P.ViewModel.model_fields) == [
-        f.name for f in dataclasses.fields(SessionView) if f.name != "recent"
+        name
+        for f in dataclasses.fields(SessionView)
+        if f.name != "recent"
+        for name in (board if f.name == "board" else [f.name])
     ]
     local = {"features", "awaits_sight", "window_start"}
     assert list(P.ProposalModel.model_fields) == [

@@ -162,7 +162,7 @@ def test_a_memory_in_a_missing_folder_is_refused_before_the_session(
 def test_a_memory_command_the_file_system_refuses_is_an_error_event(tmp_path: Path) -> None:
     """The tablet's Save/Load memory with a bad path: the session logs an error and plays on."""
     from sandtray.build import build_session
-    from sandtray.supervision import Control
+    from sandtray.contract import Control
     from scenarios.catalog import load_scenario
 
     scenario, path = load_scenario("tutorial")

@@ -45,6 +45,15 @@ CASES: tuple[tuple[str, str, int, str], ...] = (
 )
 
 
+#: (name, learner mode, seed): the default scenario with every path the shipped ones leave alone
+#: (:mod:`tests.golden.script`: pause, answers, undo, remove, reasons, a touchscreen, a robot's
+#: reports, conditions and windows changed, refusals), and the same killed mid-round and resumed.
+SCRIPTED: tuple[tuple[str, str, int], ...] = (
+    ("script", "sparc-2019", 1),
+    ("resume", "sparc-roles", 1),
+)
+
+
 def case_name(case: tuple[str, str, int, str]) -> str:
     scenario, mode, seed, condition = case
     return f"{scenario}/{mode}/seed{seed}/{condition}"
@@ -64,6 +73,20 @@ def run_case(case: tuple[str, str, int, str], folder: Path) -> bytes:
     return (folder / "events.jsonl").read_bytes()
 
 
+def scripted_name(case: tuple[str, str, int]) -> str:
+    name, mode, seed = case
+    return f"{name}/default/{mode}/seed{seed}"
+
+
+def run_scripted(case: tuple[str, str, int], folder: Path) -> bytes:
+    from tests.golden.script import resumed_session, scripted_session
+
+    name, mode, seed = case
+    run = resumed_session if name == "resume" else scripted_session
+    run(folder, mode=mode, seed=seed)
+    return (folder / "events.jsonl").read_bytes()
+
+
 def digest(data: bytes) -> dict[str, object]:
     return {"sha256": hashlib.sha256(data).hexdigest(), "lines": data.count(b"\n")}
 
@@ -78,12 +101,24 @@ def test_shipped_logs_are_unchanged(case: tuple[str, str, int, str], tmp_path: P
     )
 
 
+@pytest.mark.parametrize("case", SCRIPTED, ids=scripted_name)
+def test_the_scripted_paths_write_the_same_log(case: tuple[str, str, int], tmp_path: Path) -> None:
+    golden = json.loads(GOLDEN.read_text())
+    assert digest(run_scripted(case, tmp_path)) == golden[scripted_name(case)], (
+        f"{scripted_name(case)} writes another log than tests/golden/logs.json holds"
+    )
+
+
 def write() -> None:
     out: dict[str, object] = {}
     for case in CASES:
         with tempfile.TemporaryDirectory() as folder:
             out[case_name(case)] = digest(run_case(case, Path(folder)))
             print(case_name(case), out[case_name(case)])
+    for scripted in SCRIPTED:
+        with tempfile.TemporaryDirectory() as folder:
+            out[scripted_name(scripted)] = digest(run_scripted(scripted, Path(folder)))
+            print(scripted_name(scripted), out[scripted_name(scripted)])
     GOLDEN.parent.mkdir(exist_ok=True)
     GOLDEN.write_text(json.dumps(out, indent=1, sort_keys=True) + "\n")
 

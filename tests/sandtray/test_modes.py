@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 from pydantic import ValidationError
 
+from sandtray.contract import Select
 from sandtray.modes import DEFAULT_MODE, FULL_STATE, LEARNER_MODES, SPARC_2019, learner_mode
 from sandtray.session import SessionConfig
-from sandtray.supervision import Select
 from scenarios.schema import LearnerConfig
 from tests.doubles import FEATURES
 from tests.sandtray.conftest import ScriptedSupervisor, events, run_for

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
+from sandtray.contract import Answers
 from sandtray.metrics import summarise
 from sandtray.questionnaire import KEYS, NAME, SCALES, TlxAnswers, check_rating
-from sandtray.supervision import Answers
 from tests.sandtray.conftest import ScriptedSupervisor, events, run_for
 
 RATINGS = {"mental": 70, "physical": 10, "temporal": 55, "performance": 25, "effort": 60,

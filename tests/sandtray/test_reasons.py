@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from partial_state import PartialStateLearner
+from sandtray.contract import Respond, Select
 from sandtray.game import GameEvent
 from sandtray.modes import SPARC_ROLES
 from sandtray.reasons import REASON_MARKS, REASONS, mark, reason_of
 from sandtray.roles import DEFAULT_MASKS, FAMILIES, QUIET_REASONS, REASON_FEATURES, ROLE_NAMES
-from sandtray.supervision import Respond, Select
 from supervisor_ui.teachers import WHY
 from tests.doubles import CATALOGUE
 from tests.sandtray.conftest import ScriptedSupervisor, events, run_for

@@ -14,13 +14,13 @@ import pytest
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionKey
 from sandtray.build import build_session, with_overrides
+from sandtray.contract import Condition, Respond, Select
 from sandtray.eventlog import EventLog
 from sandtray.game import GameRules
 from sandtray.modes import SPARC_2019, SPARC_ROLES, LearnerMode
 from sandtray.perspective import sizes
 from sandtray.roles import FAMILIES, ROLE_NAMES, RoleSpace
 from sandtray.session import Session, SessionConfig
-from sandtray.supervision import Condition, Respond, Select
 from scenarios.catalog import load_scenario
 from tests.doubles import CATALOGUE, FEATURES, WEB, StillChild
 from tests.sandtray.conftest import ScriptedSupervisor, events, run_for

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sandtray.attendance import EVIDENCE_S
-from sandtray.supervision import Control, Respond, Select, Selecting
+from sandtray.contract import Control, Respond, Select, Selecting
 from tests.sandtray.conftest import CATALOGUE, FEATURES, ScriptedSupervisor, events, run_for
 
 TAUGHT = "move_close:eagle:snake"

@@ -1,9 +1,9 @@
 """A supervisor whose page can lag gets the full window, counted from when their page shows the
-proposal (:class:`~sandtray.supervision.Seen`), never a shorter one."""
+proposal (:class:`~sandtray.contract.Seen`), never a shorter one."""
 
 from __future__ import annotations
 
-from sandtray.supervision import Seen, Selecting
+from sandtray.contract import Seen, Selecting
 from tests.sandtray.conftest import ScriptedSupervisor, events, run_for
 
 
@@ -107,7 +107,7 @@ def test_without_sight_the_countdown_starts_with_the_proposal(make_session) -> N
 
 # ------------------------------------------------------------------------------ undo
 def test_undo_stops_the_robot_forgets_the_rating_and_is_logged(make_session) -> None:
-    from sandtray.supervision import Select, Undo
+    from sandtray.contract import Select, Undo
 
     sup = ScriptedSupervisor(at={0.0: [Select("move_close:frog:fly", ("frog", "fly"))]})
     session = make_session(supervisor=sup)
@@ -128,7 +128,7 @@ def test_undo_stops_the_robot_forgets_the_rating_and_is_logged(make_session) -> 
 
 
 def test_undo_is_refused_after_its_window(make_session) -> None:
-    from sandtray.supervision import UNDO_WINDOW_S, Select, Undo
+    from sandtray.contract import UNDO_WINDOW_S, Select, Undo
 
     sup = ScriptedSupervisor(at={0.0: [Select("congratulate", ())]})
     session = make_session(supervisor=sup)

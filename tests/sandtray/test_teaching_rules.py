@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from partial_state import PartialStateLearner
+from sandtray.contract import Control, Respond, Selecting
 from sandtray.modes import SPARC_2019
 from sandtray.session import SessionConfig
-from sandtray.supervision import Control, Respond, Selecting
 from tests.doubles import FEATURES
 from tests.sandtray.conftest import ScriptedSupervisor, events, run_for
 
@@ -120,7 +120,7 @@ def test_the_study_mode_keeps_its_not_now(make_session) -> None:
 
 
 def test_an_undo_after_a_memory_change_deletes_nothing_of_the_new_memory(make_session) -> None:
-    from sandtray.supervision import Select, Undo
+    from sandtray.contract import Select, Undo
 
     session = make_session(supervisor=ScriptedSupervisor(), teach=())
     session.submit(Select("draw_attention:frog", ("frog",)))

@@ -17,9 +17,7 @@ def perceive(game: SandtrayGame, t: float, dt: float, robot=(), outcomes=()) -> 
     return ChildPerception(
         t=t,
         dt=dt,
-        positions={n: game.position(n) for n in WEB.names},
-        energies={n: game.energy(n) for n in WEB.names},
-        alive=frozenset(n for n in WEB.names if game.is_alive(n)),
+        board=game.board(),
         robot=tuple(robot),
         outcomes=tuple(outcomes),
         robot_holding=None,

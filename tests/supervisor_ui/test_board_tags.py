@@ -23,7 +23,7 @@ RADII = {i.name: i.radius for i in WEB.items}
 
 
 def _sizes(web: FoodWeb) -> dict[str, tuple[float, float]]:
-    """The sizes :class:`~supervisor_ui.gui.board.Board` gives its tags (names, font scales, bars)."""
+    """The sizes :class:`~supervisor_ui.gui.board.BoardScene` gives its tags (names, font scales, bars)."""
     return {
         i.name: tag_size(i.name, 0.95, 2 * i.radius)
         if i.kind == "animal"

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sandtray.supervision import Respond, Select, Selecting
+from sandtray.contract import Respond, Select, Selecting
 from supervisor_ui.bot import BotProfile, SupervisorBot, Wish
 from tests.doubles import HOME, WEB, event, proposal_view, session_view
 

@@ -10,11 +10,11 @@ import pytest
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
+from sandtray.contract import Control, ProposalView, Respond, Select, Selecting
 from sandtray.features import FeatureSpace
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, study_food_web
 from sandtray.game import GameRules
 from sandtray.session import Session, SessionConfig
-from sandtray.supervision import Control, ProposalView, Respond, Select, Selecting
 from supervisor_ui.gui.board import VIEW_MAX, VIEW_MIN, board_point, camera_pose, items_under
 from supervisor_ui.gui.controls import (
     ProposalTracker,
@@ -431,7 +431,7 @@ def test_taps_map_back_to_the_board_and_its_items() -> None:
 
 
 def test_the_interlock_holds_until_the_acting_page_shows_the_session() -> None:
-    from sandtray.supervision import Seen
+    from sandtray.contract import Seen
 
     sup = GuiSupervisor()
     ready = {"yes": False}

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sandtray.supervision import ProposalView
+from sandtray.contract import ProposalView
 from supervisor_ui.gui.panels import countdown_html, course_notice
 
 
@@ -61,8 +61,8 @@ def test_in_a_cluster_a_name_moves_off_the_item_below() -> None:
 
 
 def test_a_questionnaire_after_a_round_pauses_the_session_until_it_is_answered() -> None:
+    from sandtray.contract import Answers, Control
     from sandtray.questionnaire import TlxAnswers
-    from sandtray.supervision import Answers, Control
     from supervisor_ui.gui.ending import Ending
 
     sent: list[object] = []

@@ -130,7 +130,7 @@ def test_foreign_origin_no_origin_and_no_token_get_no_socket_no_seat_and_the_rob
     # without a page, that someone has no pulse: they count as present at every tick, and the test
     # says what their page would: it shows the session and each proposal (Seen). The pulse, the
     # panel and the Seen of a real page are in tests/browser/test_tablet_seat.py.
-    from sandtray.supervision import Seen
+    from sandtray.contract import Seen
 
     sup = app.supervisor
     sup.pulse = None

@@ -11,12 +11,12 @@ import pytest
 
 from partial_state import PartialStateLearner
 from sandtray.build import build_session
+from sandtray.contract import Command, Refusal, Respond, Selecting, SessionView
 from sandtray.eventlog import EventLog
 from sandtray.foodweb import study_food_web
 from sandtray.game import GameRules
 from sandtray.metrics import is_intervention, summarise
 from sandtray.session import Session, SessionConfig
-from sandtray.supervision import Command, Refusal, Respond, Selecting, SessionView
 from scenarios.schema import RoundsConfig, Scenario
 from supervisor_ui.gui import GuiSupervisor, TabletApp
 from supervisor_ui.gui.plot_stats import PLOT_EVERY_S, PlotStats

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from sandtray.supervision import Respond, Select, Selecting
+from sandtray.contract import Respond, Select, Selecting
 from scenarios.schema import SupervisorConfig
 from supervisor_ui.bot import PROFILES, SupervisorBot, make_bot
 from supervisor_ui.teachers import BESIDE_GAP, Hinter, Patient, Slow, Strict, TeacherBot
