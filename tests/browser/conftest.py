@@ -190,7 +190,7 @@ class Tablet:
 
     def item_point(self, page: Any, item: str) -> tuple[float, float]:
         view = wait_until(lambda: self.supervisor.view, what="a session view")
-        return self.screen_point(page, view.positions[item])
+        return self.screen_point(page, view.board.positions[item])
 
     def shot(self, page: Any, name: str) -> Path:
         """A screenshot as a person with a GPU would see it: without the browser's notice that
