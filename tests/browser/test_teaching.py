@@ -6,8 +6,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from sandtray.contract import ChildTouch
 from sandtray.reasons import REASONS
-from sandtray.supervision import ChildTouch
 from tests.browser.conftest import TIMEOUT_S, Tablet, wait_until
 
 MS = TIMEOUT_S * 1000
@@ -89,9 +89,9 @@ def test_a_tap_in_a_cluster_asks_which_item(
     page = t.open(browser, context=screen)
     height = screen["viewport"]["height"]
     view = wait_until(lambda: t.supervisor.view, what="a view")
-    wx, wy = view.positions["wheat-1"]
+    wx, wy = view.board.positions["wheat-1"]
     t.session.submit(ChildTouch("wolf", wx + 0.03, wy))  # the child leaves the wolf on the wheat
-    wait_until(lambda: abs(t.supervisor.view.positions["wolf"][0] - (wx + 0.03)) < 1e-6,
+    wait_until(lambda: abs(t.supervisor.view.board.positions["wolf"][0] - (wx + 0.03)) < 1e-6,
                what="the wolf on the wheat")  # fmt: skip
     page.locator(".st-bubble").first.wait_for(timeout=MS)
     between = t.screen_point(page, (wx + 0.015, wy))
