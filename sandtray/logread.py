@@ -23,6 +23,17 @@ class LogError(ValueError):
     """The log cannot be read as asked; the message names the file or the line and why."""
 
 
+#: The faults of :func:`read_checked` that only say the session stopped before its end (Ctrl-C,
+#: a crash): everything before them may be sound, and such a session can be continued.
+ENDS_EARLY = "the log ends before session_end"
+CUT_MID_LINE = "cut mid-line"
+
+
+def stopped_early(fault: str) -> bool:
+    """Whether a fault of :func:`read_checked` is only the session stopping before its end."""
+    return ENDS_EARLY in fault or CUT_MID_LINE in fault
+
+
 def read_log(path: Path, *, repair: bool = True) -> tuple[list[dict[str, Any]], int]:
     """The events of a log, and how many bytes of a torn end were cut off (with ``repair``).
 
@@ -82,10 +93,12 @@ def read_checked(path: Path) -> tuple[list[dict[str, Any]], list[str]]:
         raw_lines = path.read_bytes().split(b"\n")
     except OSError as e:
         raise LogError(f"{path}: cannot read: {e.strerror}") from None
+    torn: int | None = None
     if raw_lines and raw_lines[-1] == b"":
         raw_lines.pop()
-    elif raw_lines:
-        return events, [f"line {len(raw_lines)}: the last line has no end (a torn write)"]
+    elif raw_lines:  # the writer stopped in the middle of its last line: read up to that line
+        torn = len(raw_lines)
+        raw_lines.pop()
     rnd, t = 0, -math.inf
     for n, raw in enumerate(raw_lines, 1):
         try:
@@ -123,12 +136,15 @@ def read_checked(path: Path) -> tuple[list[dict[str, Any]], list[str]]:
             return events, [f"line {n}: t {ev_t} is beyond any round ({MAX_ROUND_S:g} s at most)"]
         rnd, t = ev_round, max(t, float(ev_t))
         events.append(event)
+    if torn is not None:
+        return events, [
+            f"line {torn}: {CUT_MID_LINE} (the last line has no end: the session stopped while "
+            "writing it)"
+        ]
     if not events:
         raise LogError(f"{path}: the log is empty")
     if events[-1]["type"] != "session_end":
-        return events, [
-            f"line {len(events)}: the log ends before session_end (cut short, or still running)"
-        ]
+        return events, [f"line {len(events)}: {ENDS_EARLY} (stopped early, or still running)"]
     return events, []
 
 
@@ -139,6 +155,8 @@ def read_session_log(folder: Path) -> tuple[list[dict[str, Any]], list[str]]:
     if not path.is_file():
         raise LogError(f"{folder}: no events.jsonl here")
     events, faults = read_checked(path)
+    if not events and faults:  # nothing before the first fault: that fault is the answer
+        raise LogError(f"{path}: {faults[0]}")
     if not events or events[0].get("type") != "session_start":
         raise LogError(f"{path}: does not start with a session_start event")
     return events, faults

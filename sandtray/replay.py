@@ -16,7 +16,7 @@ from sandtray.actions import ActionCatalogue
 from sandtray.features import FeatureContext
 from sandtray.foodweb import FoodWeb, ItemSpec
 from sandtray.game import GameEvent, GameRules, SandtrayGame
-from sandtray.logread import LogError, read_session_log
+from sandtray.logread import LogError, read_session_log, stopped_early
 from sandtray.metrics import summarise
 from scenarios.schema import MAX_ROUND_S, MIN_TICK_S
 
@@ -36,6 +36,8 @@ class ReplayResult:
     final: dict[str, Any] | None = None
     memory_checked: bool = False
     """Whether the learner's memory was rebuilt from the log and agreed with every rating."""
+    interrupted: str | None = None
+    """How the session stopped before its end, and how to continue it (None: it ended)."""
 
     @property
     def ok(self) -> bool:
@@ -43,6 +45,8 @@ class ReplayResult:
 
     def report(self) -> str:
         lines = [f"replayed the game through {self.checked_states} logged round-end states"]
+        if self.interrupted is not None:
+            lines.append(f"interrupted: {self.interrupted}")
         if self.memory_checked:
             lines.append("memory: rebuilt from the log, every rating agrees")
         if self.summary_matches is None:
@@ -52,8 +56,23 @@ class ReplayResult:
                 "summary.json: " + ("identical" if self.summary_matches else "DIFFERS from the log")
             )
         lines += [f"mismatch: {m}" for m in self.mismatches]
-        lines.append("OK" if self.ok else "FAILED")
+        if not self.ok:
+            lines.append("FAILED")
+        elif self.interrupted is not None:
+            lines.append("OK so far: everything logged checks out, but the session did not end")
+        else:
+            lines.append("OK")
         return "\n".join(lines)
+
+
+def continue_with(start: dict[str, Any], folder: Path) -> str:
+    """How to continue a session that stopped early, from who supervised it (its log's meta)."""
+    who = str(start.get("supervisor", ""))
+    if who.startswith("tablet:"):
+        return f"continue it with `sandtray supervise --resume {folder}`"
+    if who.startswith("remote:"):
+        return f"continue it with `sandtray serve --resume {folder}`"
+    return "a simulated session is not continued: run it again"
 
 
 def game_from_start(event: dict[str, Any]) -> SandtrayGame:
@@ -200,8 +219,19 @@ def replay(folder: Path) -> ReplayResult:
         events, faults = read_session_log(folder)
     except LogError as e:
         raise ReplayError(str(e)) from None
-    result = ReplayResult(summary=None, summary_matches=None, mismatches=list(faults))
     start = events[0]
+    faults = list(faults)
+    interrupted = None
+    if faults and stopped_early(faults[-1]):
+        last = events[-1]
+        where = f"round {last.get('round')}, t {last.get('t')} s"
+        interrupted = (
+            f"the session stopped in {where} before its end ({faults.pop().split(': ', 1)[-1]}); "
+            + continue_with(start, folder)
+        )
+    result = ReplayResult(
+        summary=None, summary_matches=None, mismatches=faults, interrupted=interrupted
+    )
     try:
         board = game_from_start(start)
         log_tick(start)
@@ -227,7 +257,7 @@ def replay(folder: Path) -> ReplayResult:
     except ReplayError as e:
         result.mismatches.append(str(e))
         return result
-    if not faults and start.get("memory_instances") in (0, None):
+    if not faults and interrupted is None and start.get("memory_instances") in (0, None):
         problem = _check_memory(events, board)
         if problem is None:
             result.memory_checked = True

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import errno
 import logging
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -144,10 +145,27 @@ def start_api(
     attach_hub(session, hub)
     configure_session(session, args)
     server = ApiServer(session, hub, config, session_start=session_start, preload=preload)
-    server.start()
+    try:
+        server.start()
+    except OSError as e:
+        raise ApiUnavailable(listen_problem(config.host, args.api_port, e)) from None
     if not is_loopback(config.host):
         logger.warning("the API listens on %s: clients need the token in the URL", config.host)
     return ApiHandle(hub, server)
+
+
+class ApiUnavailable(ValueError):
+    """The API cannot listen where it was asked to (one line naming ``--api-port``)."""
+
+
+def listen_problem(host: str, port: int, e: OSError) -> str:
+    """Why the API cannot listen on ``host:port``, as one line naming the option to change."""
+    if e.errno == errno.EADDRINUSE:
+        return (
+            f"--api-port {port}: already in use on {host}; stop what uses it, or give another "
+            "port (--api-port 0: any free one; -1: no API)"
+        )
+    return f"--api-port {port}: the API cannot listen on {host} ({e.strerror or e})"
 
 
 class TouchscreenChild:

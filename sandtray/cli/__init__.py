@@ -6,6 +6,7 @@ import argparse
 import importlib
 import json
 import os
+import re
 import sys
 import time
 from collections.abc import Sequence
@@ -50,6 +51,35 @@ EXTRA_COMMANDS: list[str] = [
 
 class CliError(Exception):
     """A user error: printed as one message, exit status 2."""
+
+
+_ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
+_LITERAL = re.compile(r"``([^`]+)``")
+_STRONG = re.compile(r"\*\*([^*]+)\*\*")
+
+
+def help_text(doc: str | None) -> str:
+    """A module docstring as a help page says it: without its reStructuredText markup (``code``,
+    :role:`target`, **strong**); a role's target by its last name (``sandtray.evaluation`` stays
+    whole, ``~pkg.Class.method`` is ``method``)."""
+    if not doc:
+        return ""
+
+    def role(m: re.Match[str]) -> str:
+        target = m.group(1)
+        return (
+            target.rsplit(".", 1)[-1]
+            if m.group(0).startswith(":") and "`~" in m.group(0)
+            else target
+        )
+
+    text = _ROLE.sub(role, doc)
+    text = _LITERAL.sub(r"\1", text)
+    return _STRONG.sub(r"\1", text)
+
+
+#: How a command with a docstring of paragraphs and lists shows it: as written (lists stay lists).
+DOC_FORMAT = argparse.RawDescriptionHelpFormatter
 
 
 def _window(text: str) -> float | str:
@@ -156,6 +186,12 @@ def _prepare_out(
         out = Path("runs") / f"{name}-{condition}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {out}: exists and is not a folder")
+    study = study_folder_of(out)
+    if study is not None:
+        raise CliError(
+            f"--out {out}: is part of the study folder {study} (it holds study.json); a session of "
+            "its own goes in a folder of its own"
+        )
     try:
         lock = FolderLock(out)
     except FolderBusy as e:
@@ -168,6 +204,15 @@ def _prepare_out(
     for stale in ("events.jsonl", "summary.json"):
         (out / stale).unlink(missing_ok=True)
     return out, lock
+
+
+def study_folder_of(out: Path) -> Path | None:
+    """The study folder ``out`` is, or lies in (``DIR/sessions/ID``), if any: a study's folder
+    holds its own sessions, and a session written there by hand would be taken for one of them."""
+    for folder in (out, out.parent, out.parent.parent):
+        if (folder / "study.json").is_file():
+            return folder
+    return None
 
 
 _OPTION_OF_FIELD = {

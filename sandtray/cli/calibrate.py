@@ -11,11 +11,21 @@ from pathlib import Path
 from rich.table import Table
 
 from sandtray import calibration as cal
-from sandtray.cli import CliError, console
+from sandtray.cli import DOC_FORMAT, CliError, console, help_text
 from scenarios.population import POPULATIONS_DIR
 from scenarios.tomlout import dumps
 
-DEFAULT_OUT = POPULATIONS_DIR / "study-2019.toml"
+
+def default_out() -> Path:
+    """Where the population goes by default: the shipped file in a source checkout (next to the
+    project's pyproject.toml), else ``study-2019.toml`` in the current folder (an installed
+    package's folder is not a place to write into; a scenario takes the file by its path)."""
+    if (POPULATIONS_DIR.parents[1] / "pyproject.toml").is_file():
+        return POPULATIONS_DIR / "study-2019.toml"
+    return Path("study-2019.toml")
+
+
+DEFAULT_OUT = default_out()
 
 
 def _positive(text: str) -> int:
@@ -32,7 +42,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "calibrate",
         help="fit the child population to the real passive children (writes study-2019.toml)",
-        description=__doc__,
+        description=help_text(__doc__),
+        formatter_class=DOC_FORMAT,
     )
     p.add_argument("--seed", type=int, default=1, help="the fit's seed (default 1)")
     p.add_argument("--children", type=_positive, default=16, help="children per evaluation")

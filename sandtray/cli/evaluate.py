@@ -14,7 +14,7 @@ from typing import Any
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from sandtray.cli import CliError, console
+from sandtray.cli import DOC_FORMAT, CliError, console, help_text
 from sandtray.cli.options import add_batch_options, check_batch_options, parse_seeds
 from sandtray.evaluation import (
     DEFAULT_CHILDREN,
@@ -44,7 +44,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "evaluate",
         help="learner modes against every teacher bot and child, per round, with the targets",
-        description=__doc__,
+        description=help_text(__doc__),
+        formatter_class=DOC_FORMAT,
     )
     p.add_argument("--scenario", default=DEFAULT_SCENARIO, help="a shipped name or a .toml path")
     p.add_argument(
@@ -168,11 +169,15 @@ def _write_csv(path: Path, cells: dict[tuple[str, str, str], list[dict[str, Any]
 
 
 def _rich(t: TableRows) -> Table:
+    """A table for the console; its first column (the mode, teacher or child) never cut or
+    wrapped, however narrow the console (160 columns outside a terminal), and no cell cut short."""
     table = Table(title=t.title)
+    first = max([len(t.header[0]), *(len(r[0]) for r in t.rows)])
     for i, col in enumerate(t.header):
-        table.add_column(
-            col.replace(" r", "\nr", 1) if i else col, justify="left" if i == 0 else "right"
-        )
+        if i == 0:
+            table.add_column(col, justify="left", no_wrap=True, min_width=first)
+        else:
+            table.add_column(col.replace(" r", "\nr", 1), justify="right", overflow="fold")
     for row in t.rows:
         table.add_row(*row)
     return table

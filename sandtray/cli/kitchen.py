@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from sandtray.cli import CliError, console
+from sandtray.cli import DOC_FORMAT, CliError, console, help_text
 from sandtray.cli.pages import add_page_arguments, page_port
 from sandtray.cli.stopping import stop_on_sigterm
 
@@ -21,7 +21,10 @@ STUDY_FILE = Path("studies/kitchen.toml")
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "kitchen", help="Sophie's Kitchen: teach with SPARC or Interactive RL", description=__doc__
+        "kitchen",
+        help="Sophie's Kitchen: teach with SPARC or Interactive RL",
+        description=help_text(__doc__),
+        formatter_class=DOC_FORMAT,
     )
     kitchen = p.add_subparsers(dest="kitchen_command", required=True, metavar="ACTION")
 

@@ -33,8 +33,13 @@ def parse_seeds(text: str) -> list[int]:
     seeds: list[int] = []
     try:
         for part in text.split(","):
-            if "-" in part:
+            if "-" in part.strip()[1:]:  # a range (a leading "-" would be a sign)
                 lo, hi = (int(x) for x in part.split("-", 1))
+                if hi < lo:
+                    raise argparse.ArgumentTypeError(
+                        f"the seed range {part.strip()} runs backwards; give it low to high "
+                        f"({hi}-{lo}); got {text!r}"
+                    )
                 seeds += range(lo, hi + 1)
             else:
                 seeds.append(int(part))

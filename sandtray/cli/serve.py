@@ -17,7 +17,7 @@ from typing import Any
 
 from sandtray.api.access import check_token
 from sandtray.api.remote import RemoteHub
-from sandtray.api.service import TouchscreenChild, add_api_arguments, start_api
+from sandtray.api.service import ApiUnavailable, TouchscreenChild, add_api_arguments, start_api
 from sandtray.cli import (
     CliError,
     _prepare_out,
@@ -123,11 +123,11 @@ def run(args: argparse.Namespace) -> int:
             session_start=session_start,
             preload=preload,
         )
-    except OSError as e:
+    except ApiUnavailable as e:
         log.close()
         discard_if_empty(log)
         lock.release()
-        raise CliError(f"cannot listen on port {args.api_port}: {e.strerror}") from None
+        raise CliError(str(e)) from None
     assert handle is not None
     try:
         durability = Durability(out, session, fsync_every_s=fsync_s)  # checkpoints the memory

@@ -17,7 +17,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
-from sandtray.cli import CliError, console
+from sandtray.cli import DOC_FORMAT, CliError, console, help_text
 from sandtray.cli.options import add_batch_options, check_batch_options, parse_seeds
 from sandtray.folderlock import FolderBusy, FolderLock
 from sandtray.study import analysis as an
@@ -40,7 +40,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "study",
         help="run a study file (conditions x teachers x modes x children x seeds) and report it",
-        description=__doc__,
+        description=help_text(__doc__),
+        formatter_class=DOC_FORMAT,
     )
     p.add_argument("study", help="a study file (studies/NAME.toml) or a shipped study's name")
     p.add_argument("--out", type=Path, help="the study's folder (default: runs/NAME); resumable")

@@ -20,6 +20,7 @@ from sandtray.cli.resuming import resume_session
 from sandtray.durability import Durability
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
+from sandtray.replay import replay
 from scenarios.catalog import load_scenario
 from tests.processes import CLI, ENV, one_line, sandtray
 
@@ -167,3 +168,8 @@ def test_supervise_ends_on_sigterm_as_on_ctrl_c(tmp_path: Path) -> None:
     assert summary["rounds"] and summary["rounds"][0]["interrupted"] is True
     with FolderLock(out) as lock:  # the folder was let go
         assert lock.held
+    # its check says it stopped in round 1 and how to go on, not FAILED
+    checked = replay(out)
+    assert checked.ok and checked.interrupted is not None
+    assert f"sandtray supervise --resume {out}" in checked.interrupted
+    assert "FAILED" not in checked.report()

@@ -97,8 +97,14 @@ def test_an_out_below_a_file_isone_line(tmp_path: Path) -> None:
     assert "cannot write here: Not a directory" in one_line(done.stderr)
 
 
-def test_a_failed_start_leaves_no_folder_behind(tmp_path: Path) -> None:
-    """serve on a port that is taken: the output folder it created is removed again."""
+@pytest.mark.parametrize(
+    "command", [("serve", "--quiet"), ("supervise", "--port", "0", "--no-wait")]
+)
+def test_a_taken_api_port_is_named_and_a_failed_start_leaves_no_folder_behind(
+    tmp_path: Path, command: tuple[str, ...]
+) -> None:
+    """An --api-port that is taken: one line naming the option and how to get a free port; the
+    output folder serve created is removed again."""
     import socket
 
     with socket.socket() as busy:
@@ -106,6 +112,9 @@ def test_a_failed_start_leaves_no_folder_behind(tmp_path: Path) -> None:
         busy.listen()
         port = busy.getsockname()[1]
         out = tmp_path / "never"
-        done = sandtray("serve", "--api-port", str(port), "--out", str(out), "--quiet")
-        assert done.returncode == 2 and "cannot listen on port" in one_line(done.stderr)
-        assert not out.exists()
+        done = sandtray(*command, "--api-port", str(port), "--out", str(out))
+        line = one_line(done.stderr)
+        assert done.returncode == 2 and f"--api-port {port}: already in use" in line
+        assert "--api-port 0" in line
+        if command[0] == "serve":
+            assert not out.exists()

@@ -62,11 +62,35 @@ def failed_at(folder: Path) -> str:
     return result.mismatches[0]
 
 
-def test_a_log_cut_before_session_end_fails(finished: Path, tmp_path: Path) -> None:
+def test_a_log_cut_before_session_end_says_it_stopped_early(finished: Path, tmp_path: Path) -> None:
     folder = tampered(finished, tmp_path, lambda lines: lines[:-40])
     (folder / "summary.json").unlink()
-    n = len((folder / "events.jsonl").read_text().splitlines())
-    assert failed_at(folder).startswith(f"line {n}: the log ends before session_end")
+    result = replay(folder)
+    assert result.interrupted is not None and "before its end" in result.interrupted
+    assert "not continued" in result.interrupted  # a simulated session: run it again
+    assert "did not end" in result.report() and "FAILED" not in result.report()
+    # with the finished session's summary beside it, the cut is a mismatch
+    shutil.copy(finished / "summary.json", folder / "summary.json")
+    assert not replay(folder).ok
+
+
+@pytest.mark.parametrize("keep", [0, 25])
+def test_a_log_cut_mid_line_is_named_as_such(finished: Path, tmp_path: Path, keep: int) -> None:
+    """A crash (or Ctrl-C) while a line is written: read up to it, and say so; even the first
+    line cut is "cut mid-line", not "does not start with a session_start event"."""
+    folder = tmp_path / "copy"
+    shutil.copytree(finished, folder)
+    (folder / "summary.json").unlink()
+    log = folder / "events.jsonl"
+    lines = log.read_text().splitlines(keepends=True)
+    log.write_text("".join(lines[:keep]) + lines[keep][: len(lines[keep]) // 2])
+    if keep == 0:
+        with pytest.raises(ReplayError, match="line 1: cut mid-line"):
+            replay(folder)
+        return
+    result = replay(folder)
+    assert result.interrupted is not None and f"line {keep + 1}" not in result.interrupted
+    assert "cut mid-line" in result.interrupted and result.ok
 
 
 def test_a_deleted_reward_fails_even_with_the_summary_rewritten(
