@@ -8,12 +8,12 @@ import dataclasses
 
 import numpy as np
 
+from sandtray.contract import ChildTouch
 from sandtray.features import FeatureContext
 from sandtray.game import GameRules, SandtrayGame
 from sandtray.modes import SPARC_RELEVANCE, SPARC_ROLES, LearnerMode
 from sandtray.roles import FAMILIES, ROLE_NAMES, RolePerspective
 from sandtray.session import Session, SessionConfig
-from sandtray.supervision import ChildTouch
 from supervisor_ui.bot import RULE_PROFILES, make_bot
 from tests.doubles import CATALOGUE, HOME, WEB, StillChild
 from tests.sandtray.conftest import ScriptedSupervisor, events, run_for
