@@ -342,6 +342,7 @@ class PartialStateLearner:
             own = m | self._learned[a]
             x = st.full[rows].astype(np.float64)
             gap = np.abs(x - s)  # (instances, n)
+            scale = _spread(x, rel.floor)  # a dimension's differences, in its own spreads
             sq = gap[:, own]
             d = 1.0 - np.einsum("ij,ij->i", sq, sq) / float(np.count_nonzero(own))
             rewards = st.reward[rows]
@@ -350,13 +351,13 @@ class PartialStateLearner:
             same = (rewards > 0) if r > 0 else (rewards < 0)
             q, h = _closest_among(d, stamps, opposite), _closest_among(d, stamps, same)
             if q >= 0 and d[q] >= rel.confusion and (h < 0 or d[q] >= d[h]):
-                margin = gap[q] - (gap[h] if h >= 0 else 0.0)
+                margin = (gap[q] - (gap[h] if h >= 0 else 0.0)) / scale
                 margin[own] = -np.inf
                 i = int(np.argmax(margin))
                 if margin[i] >= rel.difference:
                     votes[i] += 1
             if q >= 0 and pointed is not None and (pointed & ~own).any():
-                apart = np.where(pointed & ~own, gap[q], -np.inf)
+                apart = np.where(pointed & ~own, gap[q] / scale, -np.inf)
                 i = int(np.argmax(apart))
                 if apart[i] >= rel.difference:
                     said[i] = True
@@ -375,8 +376,10 @@ class PartialStateLearner:
                 self._votes[a, i] = 0
 
     def _helps(self, a: int, dim: int) -> bool:
-        """Whether ``dim`` makes the closest other rating agree with each of action ``a``'s last
-        ``window`` ratings at least ``gain`` more times (:mod:`partial_state.relevance`)."""
+        """Whether ``dim`` passes the test of :mod:`partial_state.relevance` over action ``a``'s
+        last ``window`` ratings: it sets the ratings the memory confuses apart from their closest
+        other rating ``contrast`` more often than those it gets right, and taking it into account
+        makes that closest rating agree with the answer at least ``gain`` more times."""
         rel = self._relevance
         assert rel is not None
         st = self._store
@@ -387,9 +390,20 @@ class PartialStateLearner:
         mask = (st.rows[rows, n:] != 0).astype(np.float64)
         sign = np.sign(st.reward[rows])
         stamps = st.stamp[rows]
-        before = _agreeing(x, mask, sign, stamps)
+        if rows.shape[0] < 2:
+            return False
+        near = _closest_other(x, mask, stamps)
+        right = sign[near] == sign
+        apart = np.abs(x[:, dim] - x[near, dim]) / _spread(x, rel.floor)[dim] >= rel.difference
+        wrong = ~right
+        if not wrong.any():
+            return False
+        contrast = apart[wrong].mean() - (apart[right].mean() if right.any() else 0.0)
+        if contrast < rel.contrast:
+            return False
         mask[st.grows[rows], dim] = 1.0
-        return _agreeing(x, mask, sign, stamps) - before >= rel.gain
+        gained = int(np.count_nonzero(sign[_closest_other(x, mask, stamps)] == sign))
+        return gained - int(np.count_nonzero(right)) >= rel.gain
 
     def _regrow(self, a: int) -> None:
         """Every growing instance of action ``a`` now rests on its action's learned dimensions too;
@@ -884,21 +898,22 @@ class PartialStateLearner:
         return ok
 
 
-def _agreeing(x: np.ndarray, mask: np.ndarray, sign: np.ndarray, stamps: np.ndarray) -> int:
-    """How many of these ratings have, as their closest other rating (Algorithm 1's similarity of
-    the rating's state to the other's partial state; the most recent among equals), one with a
-    reward of the same sign."""
+def _spread(x: np.ndarray, floor: float) -> np.ndarray:
+    """Each dimension's standard deviation over these states, at least ``floor``."""
+    return np.maximum(x.std(axis=0), floor)
+
+
+def _closest_other(x: np.ndarray, mask: np.ndarray, stamps: np.ndarray) -> np.ndarray:
+    """For each of these ratings, its closest other rating: Algorithm 1's similarity of the
+    rating's state to the other's partial state, the most recent among equals."""
     k = x.shape[0]
-    if k < 2:
-        return 0
     d = np.empty((k, k))
     for p in range(k):
         diff = x - x[p]
         d[p] = 1.0 - np.einsum("qj,qj,qj->q", diff, diff, mask) / mask.sum(axis=1)
     np.fill_diagonal(d, -np.inf)
     top = d.max(axis=1, keepdims=True)
-    nearest = np.argmax(np.where(d == top, stamps[None, :], -1), axis=1)
-    return int(np.count_nonzero(sign[nearest] == sign))
+    return np.argmax(np.where(d == top, stamps[None, :], -1), axis=1)
 
 
 def _closest_among(d: np.ndarray, stamps: np.ndarray, among: np.ndarray) -> int:

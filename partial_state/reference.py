@@ -181,6 +181,8 @@ class ReferenceLearner:
             return said, (votes >= rel.votes) & ~self.learned[action]
         own = mask | self.learned[action]
         whole = arr.data  # every instance's whole state
+        # how far apart a dimension's values are, in its own spread over the stored instances
+        spread = np.maximum(np.std(whole, axis=0), rel.floor)
         similarity = [1.0 - np.mean((x[own] - state[own]) ** 2) for x in whole]
         rewards = self.rewards[action]
 
@@ -204,6 +206,7 @@ class ReferenceLearner:
                 margin = abs(state[i] - whole[opposite][i])
                 if same is not None:
                     margin -= abs(state[i] - whole[same][i])
+                margin /= spread[i]
                 if margin > best_margin:
                     best_dim, best_margin = i, margin
             if best_dim is not None and best_margin >= rel.difference:
@@ -211,8 +214,9 @@ class ReferenceLearner:
         if pointed is not None:
             best_dim, best_apart = None, -np.inf
             for i in range(self.n_features):
-                if pointed[i] and not own[i] and abs(state[i] - whole[opposite][i]) > best_apart:
-                    best_dim, best_apart = i, abs(state[i] - whole[opposite][i])
+                apart = abs(state[i] - whole[opposite][i]) / spread[i]
+                if pointed[i] and not own[i] and apart > best_apart:
+                    best_dim, best_apart = i, apart
             if best_dim is not None and best_apart >= rel.difference:
                 said[best_dim] = True
         return said, (votes >= rel.votes) & ~self.learned[action]
@@ -229,9 +233,10 @@ class ReferenceLearner:
                     self.votes[action][i] = 0
 
     def helps(self, action: int, dim: int) -> bool:
-        """Over the action's last ``window`` ratings: does taking ``dim`` into account for the
-        growing ones make each rating's closest other rating agree with its answer at least
-        ``gain`` more times?"""
+        """The test of a nominated dimension over the action's last ``window`` ratings: does it
+        set the ratings whose closest other rating has the opposite answer apart from that one
+        ``contrast`` more often than the others, and does taking it into account for the growing
+        ones make the closest other rating agree with the answer at least ``gain`` more times?"""
         rel = self.relevance
         assert rel is not None
         arr = self.instances[action]
@@ -240,27 +245,42 @@ class ReferenceLearner:
         states = arr.data[keep]
         rewards = self.rewards[action][keep]
         masks = ~np.ma.getmaskarray(arr)[keep]
-        grown = masks.copy()
-        for i, grows in enumerate(self.grows[action][keep]):
-            if grows:
-                grown[i, dim] = True
+        if states.shape[0] < 2:
+            return False
 
-        def agreeing(masks: np.ndarray) -> int:
-            right = 0
+        def closest_other(masks: np.ndarray) -> list[int]:
+            out = []
             for p in range(states.shape[0]):
-                best = None
-                best_d = -np.inf
+                best, best_d = -1, -np.inf
                 for q in range(states.shape[0]):
                     if q == p:
                         continue
                     d = 1.0 - np.mean((states[q][masks[q]] - states[p][masks[q]]) ** 2)
                     if d >= best_d:  # the most recent among equals
                         best, best_d = q, d
-                if best is not None and np.sign(rewards[best]) == np.sign(rewards[p]):
-                    right += 1
-            return right
+                out.append(best)
+            return out
 
-        return agreeing(grown) - agreeing(masks) >= rel.gain
+        near = closest_other(masks)
+        right = [np.sign(rewards[q]) == np.sign(rewards[p]) for p, q in enumerate(near)]
+        spread = max(float(np.std(states[:, dim])), rel.floor)
+        apart = [
+            abs(states[p][dim] - states[q][dim]) / spread >= rel.difference
+            for p, q in enumerate(near)
+        ]
+        confused = [a for a, r in zip(apart, right, strict=True) if not r]
+        agreed = [a for a, r in zip(apart, right, strict=True) if r]
+        if not confused:
+            return False
+        if np.mean(confused) - (np.mean(agreed) if agreed else 0.0) < rel.contrast:
+            return False
+        grown = masks.copy()
+        for i, grows in enumerate(self.grows[action][keep]):
+            if grows:
+                grown[i, dim] = True
+        after = closest_other(grown)
+        gained = sum(np.sign(rewards[q]) == np.sign(rewards[p]) for p, q in enumerate(after))
+        return gained - sum(right) >= rel.gain
 
     def _regrow(self, action: int) -> None:
         """Every growing instance of the action rests on the learned dimensions too; of two that

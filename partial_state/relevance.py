@@ -16,17 +16,21 @@ thing again and again. The rule:
   at least ``confusion`` similar and at least as close as the closest one of the same sign, the
   memory could not tell the two answers apart: a *conflict*. Of the dimensions outside that mask,
   the one where the new state differs most from that opposite instance, counting against it how
-  much it differs from the same-sign one (``|s - x_opposite| - |s - x_same|``), gets a vote, if
-  that margin is at least ``difference``;
+  much it differs from the same-sign one (``|s - x_opposite| - |s - x_same|``, in spreads of the
+  dimension: its standard deviation over the action's stored states), gets a vote, if that margin
+  is at least ``difference`` spreads;
 * a supervisor who marks something with a rating (an item, on the tablet) points at dimensions
   (``pointed``): of those outside the mask, the one where the state differs most from the closest
   opposite instance gets ``votes`` votes at once, if it differs by at least ``difference``;
-* a dimension with ``votes`` votes is put to the test: over the action's last ``window`` ratings,
-  each one's closest other rating (Algorithm 1's similarity, over that other rating's mask) is
-  looked up with the dimension and without it. If the dimension makes that closest rating agree
-  with the rating's own answer (the sign of its reward) at least ``gain`` more times, it joins the
-  action's learned dimensions; otherwise its votes start again from zero. A dimension the
-  supervisor pointed at joins at once: their mark is the test;
+* a dimension with ``votes`` votes is put to the test, over the action's last ``window`` ratings:
+  each one's closest other rating is looked up (Algorithm 1's similarity, over that other
+  rating's mask). Among the ratings whose closest other has the opposite answer (the sign of its
+  reward), the dimension must differ from it by at least ``difference`` ``contrast`` more often
+  (a share) than among those whose closest agrees: it is what the memory's confusions have in
+  common, not something that varies anyway. And taking it into account must make the closest
+  other rating agree with the answer at least ``gain`` more times. Then it joins the action's
+  learned dimensions; otherwise its votes start again from zero. A dimension the supervisor
+  pointed at joins at once: their mark is the test;
 * from then on every growing instance of the action, old and new, rests on the learned dimension
   too (when that makes two growing instances' partial states identical, the more recent one
   stays, as for any identical partial state).
@@ -47,20 +51,30 @@ class Relevance:
 
     confusion: float = 0.98
     """A rating conflicts with an opposite one at least this similar over its own mask."""
-    difference: float = 0.3
-    """A dimension separates two states when they differ by at least this (values in [0, 1])."""
-    votes: int = 3
+    difference: float = 1.0
+    """A dimension separates two states when they differ by at least this many of its spreads
+    (its standard deviation over the action's stored states): so that a binary dimension and a
+    distance that varies by a tenth are measured alike."""
+    floor: float = 0.05
+    """The smallest spread a dimension is given (one that never varied so far)."""
+    votes: int = 2
     """A dimension is put to the test after this many votes."""
     window: int = 300
     """How many of the action's latest ratings the test looks at."""
+    contrast: float = 0.25
+    """How much more often a dimension must set the confused ratings apart than the others."""
     gain: int = 2
     """How many more of them a dimension must answer right to join."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.confusion <= 1.0:
             raise ValueError(f"confusion must be in [0, 1], got {self.confusion!r}")
-        if not 0.0 < self.difference <= 1.0:
-            raise ValueError(f"difference must be in (0, 1], got {self.difference!r}")
+        if not self.difference > 0.0:
+            raise ValueError(f"difference must be positive, got {self.difference!r}")
+        if not self.floor > 0.0:
+            raise ValueError(f"floor must be positive, got {self.floor!r}")
+        if not -1.0 <= self.contrast <= 1.0:
+            raise ValueError(f"contrast must be in [-1, 1], got {self.contrast!r}")
         for name in ("votes", "window", "gain"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -71,7 +85,7 @@ class Relevance:
 
     @classmethod
     def from_dict(cls, data: Any) -> Relevance:
-        names = {"confusion", "difference", "votes", "window", "gain"}
+        names = {"confusion", "difference", "floor", "votes", "window", "contrast", "gain"}
         if not isinstance(data, dict) or set(data) != names:
             raise ValueError(f"relevance must hold {', '.join(sorted(names))}, got {data!r}")
         return cls(**data)
