@@ -377,33 +377,30 @@ class PartialStateLearner:
 
     def _helps(self, a: int, dim: int) -> bool:
         """Whether ``dim`` passes the test of :mod:`partial_state.relevance` over action ``a``'s
-        last ``window`` ratings: it sets the ratings the memory confuses apart from their closest
-        other rating ``contrast`` more often than those it gets right, and taking it into account
-        makes that closest rating agree with the answer at least ``gain`` more times."""
+        last ``window`` ratings: it sets the ratings the memory answered wrongly apart from the
+        earlier rating that answered them ``contrast`` more often than those it answered
+        rightly, for at least ``votes`` of them."""
         rel = self._relevance
         assert rel is not None
         st = self._store
         n = st.n_features
         rows = st.rows_of_action(a)
         rows = rows[np.argsort(st.stamp[rows])][-rel.window :]
+        if rows.shape[0] < 2:
+            return False
         x = st.full[rows].astype(np.float64)
         mask = (st.rows[rows, n:] != 0).astype(np.float64)
         sign = np.sign(st.reward[rows])
-        stamps = st.stamp[rows]
-        if rows.shape[0] < 2:
-            return False
-        near = _closest_other(x, mask, stamps)
-        right = sign[near] == sign
-        apart = np.abs(x[:, dim] - x[near, dim]) / _spread(x, rel.floor)[dim] >= rel.difference
-        wrong = ~right
+        near = _closest_earlier(x, mask)
+        asked = near >= 0
+        right = asked & (sign[np.maximum(near, 0)] == sign)
+        wrong = asked & ~right
         if not wrong.any():
             return False
+        apart = np.abs(x[:, dim] - x[np.maximum(near, 0), dim]) / _spread(x, rel.floor)[dim]
+        apart = apart >= rel.difference
         contrast = apart[wrong].mean() - (apart[right].mean() if right.any() else 0.0)
-        if contrast < rel.contrast:
-            return False
-        mask[st.grows[rows], dim] = 1.0
-        gained = int(np.count_nonzero(sign[_closest_other(x, mask, stamps)] == sign))
-        return gained - int(np.count_nonzero(right)) >= rel.gain
+        return bool(contrast >= rel.contrast and np.count_nonzero(apart & wrong) >= rel.votes)
 
     def _regrow(self, a: int) -> None:
         """Every growing instance of action ``a`` now rests on its action's learned dimensions too;
@@ -903,17 +900,17 @@ def _spread(x: np.ndarray, floor: float) -> np.ndarray:
     return np.maximum(x.std(axis=0), floor)
 
 
-def _closest_other(x: np.ndarray, mask: np.ndarray, stamps: np.ndarray) -> np.ndarray:
-    """For each of these ratings, its closest other rating: Algorithm 1's similarity of the
-    rating's state to the other's partial state, the most recent among equals."""
+def _closest_earlier(x: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """For each of these ratings (oldest first), the earlier one that answered it: the closest by
+    Algorithm 1's similarity of its state to the earlier one's partial state, the most recent among
+    equals (-1 for the first)."""
     k = x.shape[0]
-    d = np.empty((k, k))
-    for p in range(k):
-        diff = x - x[p]
-        d[p] = 1.0 - np.einsum("qj,qj,qj->q", diff, diff, mask) / mask.sum(axis=1)
-    np.fill_diagonal(d, -np.inf)
-    top = d.max(axis=1, keepdims=True)
-    return np.argmax(np.where(d == top, stamps[None, :], -1), axis=1)
+    near = np.full(k, -1, dtype=np.intp)
+    for p in range(1, k):
+        diff = x[:p] - x[p]
+        d = 1.0 - np.einsum("qj,qj,qj->q", diff, diff, mask[:p]) / mask[:p].sum(axis=1)
+        near[p] = p - 1 - int(np.argmax(d[::-1]))  # the most recent among equals
+    return near
 
 
 def _closest_among(d: np.ndarray, stamps: np.ndarray, among: np.ndarray) -> int:

@@ -233,10 +233,10 @@ class ReferenceLearner:
                     self.votes[action][i] = 0
 
     def helps(self, action: int, dim: int) -> bool:
-        """The test of a nominated dimension over the action's last ``window`` ratings: does it
-        set the ratings whose closest other rating has the opposite answer apart from that one
-        ``contrast`` more often than the others, and does taking it into account for the growing
-        ones make the closest other rating agree with the answer at least ``gain`` more times?"""
+        """The test of a nominated dimension over the action's last ``window`` ratings, oldest
+        first: each one was answered by the most similar earlier rating (over that one's mask).
+        Does the dimension set the wrongly answered ones apart from the rating that answered them
+        ``contrast`` more often than the rightly answered ones, for at least ``votes`` of them?"""
         rel = self.relevance
         assert rel is not None
         arr = self.instances[action]
@@ -245,42 +245,23 @@ class ReferenceLearner:
         states = arr.data[keep]
         rewards = self.rewards[action][keep]
         masks = ~np.ma.getmaskarray(arr)[keep]
-        if states.shape[0] < 2:
-            return False
-
-        def closest_other(masks: np.ndarray) -> list[int]:
-            out = []
-            for p in range(states.shape[0]):
-                best, best_d = -1, -np.inf
-                for q in range(states.shape[0]):
-                    if q == p:
-                        continue
-                    d = 1.0 - np.mean((states[q][masks[q]] - states[p][masks[q]]) ** 2)
-                    if d >= best_d:  # the most recent among equals
-                        best, best_d = q, d
-                out.append(best)
-            return out
-
-        near = closest_other(masks)
-        right = [np.sign(rewards[q]) == np.sign(rewards[p]) for p, q in enumerate(near)]
         spread = max(float(np.std(states[:, dim])), rel.floor)
-        apart = [
-            abs(states[p][dim] - states[q][dim]) / spread >= rel.difference
-            for p, q in enumerate(near)
-        ]
-        confused = [a for a, r in zip(apart, right, strict=True) if not r]
-        agreed = [a for a, r in zip(apart, right, strict=True) if r]
-        if not confused:
+        wrong_apart, right_apart = [], []
+        for p in range(1, states.shape[0]):
+            best, best_d = 0, -np.inf
+            for q in range(p):
+                d = 1.0 - np.mean((states[q][masks[q]] - states[p][masks[q]]) ** 2)
+                if d >= best_d:  # the most recent among equals
+                    best, best_d = q, d
+            apart = abs(states[p][dim] - states[best][dim]) / spread >= rel.difference
+            if np.sign(rewards[best]) == np.sign(rewards[p]):
+                right_apart.append(apart)
+            else:
+                wrong_apart.append(apart)
+        if not wrong_apart:
             return False
-        if np.mean(confused) - (np.mean(agreed) if agreed else 0.0) < rel.contrast:
-            return False
-        grown = masks.copy()
-        for i, grows in enumerate(self.grows[action][keep]):
-            if grows:
-                grown[i, dim] = True
-        after = closest_other(grown)
-        gained = sum(np.sign(rewards[q]) == np.sign(rewards[p]) for p, q in enumerate(after))
-        return gained - sum(right) >= rel.gain
+        contrast = np.mean(wrong_apart) - (np.mean(right_apart) if right_apart else 0.0)
+        return bool(contrast >= rel.contrast and sum(wrong_apart) >= rel.votes)
 
     def _regrow(self, action: int) -> None:
         """Every growing instance of the action rests on the learned dimensions too; of two that

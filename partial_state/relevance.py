@@ -22,15 +22,15 @@ thing again and again. The rule:
 * a supervisor who marks something with a rating (an item, on the tablet) points at dimensions
   (``pointed``): of those outside the mask, the one where the state differs most from the closest
   opposite instance gets ``votes`` votes at once, if it differs by at least ``difference``;
-* a dimension with ``votes`` votes is put to the test, over the action's last ``window`` ratings:
-  each one's closest other rating is looked up (Algorithm 1's similarity, over that other
-  rating's mask). Among the ratings whose closest other has the opposite answer (the sign of its
-  reward), the dimension must differ from it by at least ``difference`` ``contrast`` more often
-  (a share) than among those whose closest agrees: it is what the memory's confusions have in
-  common, not something that varies anyway. And taking it into account must make the closest
-  other rating agree with the answer at least ``gain`` more times. Then it joins the action's
-  learned dimensions; otherwise its votes start again from zero. A dimension the supervisor
-  pointed at joins at once: their mark is the test;
+* a dimension with ``votes`` votes is put to the test, over the action's last ``window`` ratings
+  in the order they came: each was answered, when it came, by the most similar earlier rating
+  (Algorithm 1's similarity, over that earlier rating's mask; the most recent among equals), and
+  that answer was right or wrong (the sign of its reward). The dimension passes when it sets the
+  wrongly answered ratings apart from the rating that answered them (by at least ``difference``
+  spreads) ``contrast`` more often, as a share, than the rightly answered ones, and does so for
+  at least ``votes`` of them: it is what the memory's mistakes have in common, not something that
+  varies anyway. Then it joins the action's learned dimensions; otherwise its votes start again
+  from zero. A dimension the supervisor pointed at joins at once: their mark is the test;
 * from then on every growing instance of the action, old and new, rests on the learned dimension
   too (when that makes two growing instances' partial states identical, the more recent one
   stays, as for any identical partial state).
@@ -62,9 +62,8 @@ class Relevance:
     window: int = 300
     """How many of the action's latest ratings the test looks at."""
     contrast: float = 0.25
-    """How much more often a dimension must set the confused ratings apart than the others."""
-    gain: int = 2
-    """How many more of them a dimension must answer right to join."""
+    """How much more often (a share) a dimension must set the wrongly answered ratings apart than
+    the rightly answered ones."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.confusion <= 1.0:
@@ -75,7 +74,7 @@ class Relevance:
             raise ValueError(f"floor must be positive, got {self.floor!r}")
         if not -1.0 <= self.contrast <= 1.0:
             raise ValueError(f"contrast must be in [-1, 1], got {self.contrast!r}")
-        for name in ("votes", "window", "gain"):
+        for name in ("votes", "window"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
@@ -85,7 +84,7 @@ class Relevance:
 
     @classmethod
     def from_dict(cls, data: Any) -> Relevance:
-        names = {"confusion", "difference", "floor", "votes", "window", "contrast", "gain"}
+        names = {"confusion", "difference", "floor", "votes", "window", "contrast"}
         if not isinstance(data, dict) or set(data) != names:
             raise ValueError(f"relevance must hold {', '.join(sorted(names))}, got {data!r}")
         return cls(**data)

@@ -90,8 +90,8 @@ def test_a_recurring_refusal_nobody_explains_stops_recurring() -> None:
     moment stop within 60 ratings; with it off they recur as often at the end as at the start."""
     world = {m.name: _proposals(m) for m in (SPARC_RELEVANCE, SPARC_ROLES)}
     learned, still = world["sparc-relevance"], world["sparc-roles"]
-    assert learned[0] >= 5 and learned[-1] <= 1
-    assert still[-1] >= still[0] // 2 and still[-1] >= 5
+    assert learned[0] >= 3 and learned[-1] <= 1  # it recurred, then it stopped
+    assert still[-1] >= still[0] // 2 and still[-1] >= 5  # without the rule: as often as ever
 
 
 def _proposals(mode: LearnerMode, ratings: int = 90) -> list[int]:
