@@ -80,6 +80,11 @@ class LearnerMode:
     (:mod:`partial_state.relevance`); None: the masks alone, as in the study."""
     item_marks: ItemMarks = "replace"
     command_moment: CommandMoment = "select"
+    command_unwaits: bool = False
+    """A supervisor's own command also teaches -1 for *wait* on wait's partial state of that moment:
+    the supervisor acted, so keeping quiet was wrong then (the counterpart of *Not now*'s +1 for
+    *wait*). Without it, a lesson to wait from an earlier *Not now* and the command's own lesson
+    match the moment equally, and the most recent decides."""
 
     def fresh_learner(self, n_features: int, n_actions: int) -> PartialStateLearner:
         """An empty memory as this mode starts one."""
@@ -137,6 +142,7 @@ SPARC_RELEVANCE = LearnerMode(
     relevance=Relevance(),
     item_marks="point",
     command_moment="composing",
+    command_unwaits=True,
 )
 
 #: Every mode by name.

@@ -249,6 +249,8 @@ def rebuild_memory(
             elif kind in ("memory_remove", "undo"):  # a removed memory, a command taken back
                 if ev.get("instance") is not None:
                     learner.remove(int(ev["instance"]))
+                for other in ev.get("also") or ():  # what else the command taught
+                    learner.remove(int(other))
                 replayed += 1
             elif kind == "resumed":
                 _check_count(where, learner, ev, used)

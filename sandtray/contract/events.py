@@ -402,6 +402,8 @@ class Undone(Event):
     """The rating forgotten (None: it was gone already)."""
     stopped: bool
     """Whether the robot stopped (or never started) it."""
+    also: Sequence[int] | None = field(default=None, metadata=OPTIONAL)
+    """Other ratings the command taught that were forgotten with it (its lesson to *wait*)."""
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -61,7 +61,9 @@ EXECUTE_SOURCES: tuple[ExecuteSource, ...] = get_args(ExecuteSource)
 
 #: What a rating of the learner answers, as a ``reward`` event says: the proposal let run, an
 #: answer to it, or the supervisor's own command.
-RewardSource = Literal["no_reaction", "cancel", "skip", "do_it", "teacher"]
+#: ``acted``: a lesson to *wait*, -1, that comes with a supervisor's own command in a mode whose
+#: ``command_unwaits`` is on (the supervisor acted: keeping quiet was wrong then).
+RewardSource = Literal["no_reaction", "cancel", "skip", "do_it", "teacher", "acted"]
 REWARD_SOURCES: tuple[RewardSource, ...] = get_args(RewardSource)
 
 #: Why a round ended.

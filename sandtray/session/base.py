@@ -103,8 +103,9 @@ class SessionBase:
     """The board and the version of the game it was made at."""
     _attending: bool
     _attendance: Attendance
-    _undoable: tuple[int, float, RobotAction, int] | None
-    """(round, time, action, instance) of the supervisor's last command, while it can be undone."""
+    _undoable: tuple[int, float, RobotAction, int, tuple[int, ...]] | None
+    """(round, time, action, instance, other instances it taught) of the supervisor's last command,
+    while it can be undone."""
     robot_link: RobotLink | None
     """A robot outside the process that performs the actions (None: the nominal durations)."""
 

@@ -38,6 +38,7 @@ from sandtray.contract.events import (
     Undone,
 )
 from sandtray.contract.vocab import Outcome, RewardSource
+from sandtray.perspective import Moment
 from sandtray.session.robot import RobotExecution
 
 #: A command is taught in the moment its composing began only if that is at most this long ago
@@ -247,7 +248,7 @@ class Proposals(RobotExecution):
         u = self._undoable
         if u is None or u[0] != self.round or u[2].key != cmd.action:
             raise ValueError(f"{cmd.action} is not the last command; only that one can be undone")
-        _, at, action, instance = u
+        _, at, action, instance, also = u
         if self.t - at > UNDO_WINDOW_S + 1e-9:
             raise ValueError(f"{cmd.action} was sent more than {UNDO_WINDOW_S:g} s ago")
         self._undoable = None
@@ -264,8 +265,20 @@ class Proposals(RobotExecution):
             self.learner.remove(instance)
         except (KeyError, ValueError):
             instance = -1  # already gone (a memory reset or removal in between)
+        forgotten = []
+        for other in also:  # what else the command taught (its lesson to wait)
+            try:
+                self.learner.remove(other)
+                forgotten.append(other)
+            except (KeyError, ValueError):
+                pass
         self._emit(
-            Undone(action=action.key, instance=None if instance < 0 else instance, stopped=stopped)
+            Undone(
+                action=action.key,
+                instance=None if instance < 0 else instance,
+                stopped=stopped,
+                also=forgotten or None,
+            )
         )
 
     def _seen(self, cmd: Seen) -> None:
@@ -317,7 +330,8 @@ class Proposals(RobotExecution):
             raise ValueError(
                 "the robot is passive in this condition; switch to supervised to command it"
             )
-        state = self._command_state(action)
+        moment = self._command_moment()
+        state = self._state_then(action, moment)
         mask = self.perspective.mask_for(action, items)
         if self._pending is not None:
             p = self._pending
@@ -329,22 +343,36 @@ class Proposals(RobotExecution):
                 )
             )
         instance = self._reward(action, state, mask, 1.0, source="teacher", highlights=list(items))
-        self._undoable = (self.round, self.t, action, instance)
+        also: tuple[int, ...] = ()
+        if self.config.mode.command_unwaits and action.kind != "wait":
+            wait = self.catalogue.wait
+            also = (
+                self._reward(
+                    wait, self._state_then(wait, moment), self.perspective.mask_for(wait, ()),
+                    -1.0, source="acted",
+                ),
+            )  # fmt: skip
+        self._undoable = (self.round, self.t, action, instance, also)
         if self._running is not None:
             self._queued = (action, items)
             self._emit(Queued(action=action.key, until=self._running.ends_at))
         else:
             self._execute(action, source="teacher")
 
-    def _command_state(self, action: RobotAction) -> np.ndarray:
-        """The state a command is taught in: now, or with ``command_moment = "composing"`` the
-        moment the supervisor began composing it (in this round, at most
-        :data:`COMPOSING_WINDOW_S` ago)."""
+    def _command_moment(self) -> Moment | None:
+        """With ``command_moment = "composing"``, the moment the supervisor began composing the
+        command now arriving (in this round, at most :data:`COMPOSING_WINDOW_S` ago): what it is
+        taught in. None: now."""
         composed, self._composed = self._composed, None
         if composed is not None:
             round_, began, moment = composed
             if round_ == self.round and self.t - began <= COMPOSING_WINDOW_S + 1e-9:
-                return moment.state_of(action)
+                return moment
+        return None
+
+    def _state_then(self, action: RobotAction, moment: Moment | None) -> np.ndarray:
+        if moment is not None:
+            return moment.state_of(action)
         return self.perspective.state_of(action, self.state())
 
     def _withdraw(self, reason: str, *, response: Outcome = "withdrawn") -> None:

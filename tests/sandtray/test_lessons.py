@@ -5,10 +5,11 @@ apart, and a command is taught in the moment the supervisor began it."""
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 
-from sandtray.contract import ChildTouch
+from sandtray.contract import ChildTouch, Select, Selecting, Undo
 from sandtray.features import FeatureContext
 from sandtray.game import GameRules, SandtrayGame
 from sandtray.modes import SPARC_RELEVANCE, SPARC_ROLES, LearnerMode
@@ -190,3 +191,50 @@ def test_a_command_taught_once_is_offered_next_time_before_the_bot_would_give_it
     assert offered[1] < patience and commanded[1] == np.inf
     # taught in the moment the command arrived, it rests on a feed the bot's delay made stale
     assert _praise_race(dataclasses.replace(high, command_moment="select"))[2] < 0.7
+
+
+def test_a_command_also_says_keeping_quiet_was_wrong_and_an_undo_takes_both_back(
+    tmp_path: Path,
+) -> None:
+    from sandtray.perspective import learner_action_of
+    from sandtray.resume import rebuild_memory
+
+    sup = ScriptedSupervisor(
+        at={
+            1.0: [Selecting(True)],
+            2.5: [Select("congratulate")],
+            3.0: [Undo("congratulate")],
+            5.0: [Select("encourage")],
+        }
+    )
+    session = Session(
+        web=WEB,
+        rules=GameRules(max_duration_s=30.0),
+        child=StillChild(),
+        learner=SPARC_RELEVANCE.fresh_learner(len(ROLE_NAMES), len(FAMILIES)),
+        supervisors=[sup],
+        config=SessionConfig(rounds=1, mode=SPARC_RELEVANCE),
+        seed=0,
+    )
+    session.start()
+    run_for(session, 2.6)
+    praise, quiet = events(session, "reward")
+    assert (praise["action"], praise["reward"], praise["source"]) == (
+        "congratulate",
+        1.0,
+        "teacher",
+    )
+    assert (quiet["action"], quiet["reward"], quiet["source"]) == ("wait", -1.0, "acted")
+    run_for(session, 3.0)
+    (undo,) = events(session, "undo")
+    assert undo["instance"] == praise["instance"] and undo["also"] == [quiet["instance"]]
+    assert len(session.learner) == 2  # the encouragement and its lesson to wait
+    # the memory rebuilt from the log is the session's
+    rebuilt = rebuild_memory(
+        tmp_path,
+        list(session.log.events),
+        fresh=SPARC_RELEVANCE.fresh_learner(len(ROLE_NAMES), len(FAMILIES)),
+        catalogue=CATALOGUE,
+        learner_action=learner_action_of(SPARC_RELEVANCE),
+    )
+    assert rebuilt.learner.to_dict() == session.learner.to_dict()
