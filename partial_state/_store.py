@@ -23,6 +23,8 @@ from typing import Any
 import numpy as np
 
 GROWTH = 1.5
+ACTION_DTYPE = np.int32
+"""Action ids per row (at most ``partial_state._snapshot.MAX_ACTIONS``, well within int32)."""
 """Capacity multiplier when the block is full: amortised O(1) inserts with at most 50% slack
 (doubling would allow up to 100% slack, which the memory budget cannot afford)."""
 
@@ -39,10 +41,11 @@ class InstanceStore:
         n = n_features
         self.rows = np.empty((cap, 2 * n), dtype=dtype)
         # D = 1 - (sum s'^2 + rows @ [-2s, s*s]) / n' = base - (rows @ [-2s, s*s]) * inv_n:
-        # the query-independent part is folded into ``base`` (float64) once, at insert.
-        self.base = np.empty(cap, dtype=np.float64)
-        self.inv_n = np.empty(cap, dtype=np.float64)  # 1 / n'
-        self.action = np.empty(cap, dtype=np.intp)
+        # the query-independent part is folded into ``base`` once, at insert. Both serve only the
+        # inexact first pass, so they are kept in the storage dtype (half the bytes to stream).
+        self.base = np.empty(cap, dtype=dtype)
+        self.inv_n = np.empty(cap, dtype=dtype)  # 1 / n'
+        self.action = np.empty(cap, dtype=ACTION_DTYPE)
         self.reward = np.empty(cap, dtype=np.float64)
         self.ident = np.empty(cap, dtype=np.int64)
         self.stamp = np.empty(cap, dtype=np.int64)  # larger = more recent
@@ -53,6 +56,8 @@ class InstanceStore:
         self.action_count = np.zeros(n_actions, dtype=np.intp)
         self.next_id = 0
         self.next_stamp = 0
+        self._groups: tuple[np.ndarray, np.ndarray, np.ndarray, int] | None = None
+        """Rows sorted by action (see :meth:`max_per_action`), or None once a removal moved rows."""
 
     # -- sizes ---------------------------------------------------------------------------------
 
@@ -129,10 +134,7 @@ class InstanceStore:
         row[:n] = 0
         row[:n][mask] = masked_values
         row[n:] = mask
-        vals64 = masked_values.astype(np.float64)
-        inv_n = 1.0 / float(np.count_nonzero(mask))
-        self.base[r] = 1.0 - float(vals64 @ vals64) * inv_n
-        self.inv_n[r] = inv_n
+        self._fold(r, r + 1)
         self.action[r] = action
         self.reward[r] = reward
         if ident is None:
@@ -145,6 +147,70 @@ class InstanceStore:
         self._link(action, r)
         self.size += 1
         return ident
+
+    def extend(
+        self,
+        action: np.ndarray,
+        mask: np.ndarray,
+        values: np.ndarray,
+        reward: np.ndarray,
+        ident: np.ndarray,
+        stamp: np.ndarray,
+    ) -> None:
+        """Store many instances at once (loading a memory): ``values`` dense, (count, n), read
+        only where ``mask`` is set; ids and stamps given. What :meth:`append` does one row at a
+        time, in array operations, so a million instances load in about the time it takes to
+        read them."""
+        n, k0, m = self.n_features, self.size, int(action.shape[0])
+        self._grow(k0 + m)
+        rows = self.rows[k0 : k0 + m]
+        np.copyto(rows[:, :n], np.where(mask, values, 0), casting="unsafe")
+        rows[:, n:] = mask
+        self._fold(k0, k0 + m)
+        new = slice(k0, k0 + m)
+        self.action[new], self.reward[new] = action, reward
+        self.ident[new], self.stamp[new] = ident, stamp
+        if m:
+            self.next_id = max(self.next_id, int(ident.max()) + 1)
+            self.next_stamp = max(self.next_stamp, int(stamp.max()) + 1)
+        self.row_of_id.update(zip(ident.tolist(), range(k0, k0 + m), strict=True))
+        order = np.argsort(action, kind="stable")
+        counts = np.bincount(action, minlength=self.n_actions)
+        ends = np.cumsum(counts)
+        for a in np.flatnonzero(counts).tolist():
+            self._link_many(a, order[ends[a] - counts[a] : ends[a]] + k0)
+        self.size = k0 + m
+
+    def keys_of_rows(self, start: int, stop: int) -> list[bytes]:
+        """:meth:`key_of_row` of every row in ``[start, stop)``, built from whole arrays."""
+        n = self.n_features
+        rows = self.rows[start:stop]
+        mask = rows[:, n:] != 0
+        head = np.concatenate(
+            [
+                self.action[start:stop].astype("<i8").view(np.uint8).reshape(-1, 8),
+                np.packbits(mask, axis=1),
+            ],
+            axis=1,
+        )
+        width = head.shape[1]
+        heads = head.tobytes()
+        values = rows[:, :n][mask].tobytes()  # row by row, each row's masked values in order
+        ends = (np.cumsum(mask.sum(axis=1)) * self.dtype.itemsize).tolist()
+        out, lo = [], 0
+        for i, hi in enumerate(ends):
+            out.append(heads[i * width : (i + 1) * width] + values[lo:hi])
+            lo = hi
+        return out
+
+    def _fold(self, start: int, stop: int) -> None:
+        """``base`` and ``inv_n`` of rows ``[start, stop)`` from their values and masks."""
+        n = self.n_features
+        rows = self.rows[start:stop]
+        vals64 = rows[:, :n].astype(np.float64)
+        inv_n = 1.0 / np.count_nonzero(rows[:, n:], axis=1)
+        self.base[start:stop] = 1.0 - np.einsum("ij,ij->i", vals64, vals64) * inv_n
+        self.inv_n[start:stop] = inv_n
 
     def take_stamp(self) -> int:
         stamp = self.next_stamp
@@ -162,6 +228,17 @@ class InstanceStore:
         self.slot[row] = count
         self.action_count[action] = count + 1
 
+    def _link_many(self, action: int, rows: np.ndarray) -> None:
+        have = int(self.action_count[action])
+        need = have + rows.shape[0]
+        if need > self.action_rows[action].shape[0]:
+            grown = np.empty(max(4, int(need * GROWTH) + 1), dtype=np.intp)
+            grown[:have] = self.action_rows[action][:have]
+            self.action_rows[action] = grown
+        self.action_rows[action][have:need] = rows
+        self.slot[rows] = np.arange(have, need)
+        self.action_count[action] = need
+
     def _unlink(self, action: int, row: int) -> None:
         rows = self.action_rows[action]
         last = int(self.action_count[action]) - 1
@@ -173,6 +250,7 @@ class InstanceStore:
 
     def delete_row(self, row: int) -> int:
         """Remove a row by moving the last row into its place; returns the removed id."""
+        self._groups = None
         ident = int(self.ident[row])
         self.id_of_key.pop(self.key_of_row(row), None)
         self._unlink(int(self.action[row]), row)
@@ -189,3 +267,36 @@ class InstanceStore:
 
     def rows_of_action(self, action: int) -> np.ndarray:
         return self.action_rows[action][: int(self.action_count[action])]
+
+    # -- per-action reductions -----------------------------------------------------------------
+
+    def max_per_action(self, values: np.ndarray) -> np.ndarray:
+        """The largest of ``values`` (one per stored row) for each action; -inf for none.
+
+        A scatter (``np.maximum.at``) costs as much as the whole matrix-vector product, so the
+        rows are kept sorted by action in one index array and reduced segment by segment
+        (``np.maximum.reduceat``). Sorting is lazy: rows added since the last sort (a few, between
+        two proposals) are scattered on their own, and the sort is redone once they are many, or
+        after a removal has moved a row.
+        """
+        top = np.full(self.n_actions, -np.inf, dtype=values.dtype)
+        order, starts, actions, upto = self._grouped()
+        if upto:
+            top[actions] = np.maximum.reduceat(values[order], starts)
+        if upto < self.size:
+            np.maximum.at(top, self.action[upto : self.size], values[upto : self.size])
+        return top
+
+    def _grouped(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """(rows sorted by action, where each non-empty action's run starts, those actions, how
+        many rows the sort covers)."""
+        g = self._groups
+        k = self.size
+        if g is None or k - g[3] > max(64, g[3] // 8):
+            act = self.action[:k]
+            order = np.argsort(act, kind="stable").astype(np.int32 if k < 2**31 else np.intp)
+            counts = np.bincount(act, minlength=self.n_actions)
+            actions = np.flatnonzero(counts)
+            starts = (np.cumsum(counts) - counts)[actions]
+            g = self._groups = (order, starts, actions, k)
+        return g

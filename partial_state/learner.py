@@ -50,6 +50,7 @@ from partial_state._store import InstanceStore
 
 _EXACT_CHUNK = 4096  # rows per block in the direct float64 recomputation (bounds temporaries)
 _PRUNE_MIN = 64  # below this many candidates, pruning costs more than it saves
+_PAIRS_AT_ONCE = 1 << 20  # best_of: (candidate, instance) pairs compared in one product
 
 
 class _ArrayFieldsEq:
@@ -149,8 +150,10 @@ class PartialStateLearner:
         # 2n terms whose magnitudes add up to at most 3n' (|2 s' s| <= 2, m s^2 <= 1), and s*s is
         # itself rounded once. Dividing by n' leaves a bound independent of the instance; the
         # factor 2 is a safety margin over the classical gamma_k bound.
+        # Folding in base and 1/n', both rounded to the storage dtype, and the two roundings of
+        # base - product * (1/n') (|product/n'| <= 3, |D| <= 4) add at most 8 eps more.
         eps = float(np.finfo(dt).eps)  # = 2u
-        self._tol = 2.0 * (3.0 * (2 * int(n_features) + 2) * eps + eps)
+        self._tol = 2.0 * (3.0 * (2 * int(n_features) + 2) * eps + eps) + 8.0 * eps
 
     # -- properties ----------------------------------------------------------------------------
 
@@ -356,32 +359,31 @@ class PartialStateLearner:
             raise ValueError(f"actions must be in [0, {self.n_actions})")
         st = self._store
         n = st.n_features
-        # rounded to the storage dtype, as in _query, so an identical partial state scores 1
-        s64 = s.astype(st.dtype).astype(np.float64)
-        parts: list[tuple[np.ndarray, ...]] = []  # per action: r_hat, stamp, candidate, row, D
-        for act in np.unique(a):
-            rows = st.rows_of_action(int(act))
-            if not rows.shape[0]:
-                continue
-            cand = np.flatnonzero(a == act)
-            block = st.rows[rows].astype(np.float64)
-            vals, mask = block[:, :n], block[:, n:]
-            sim = np.empty((cand.shape[0], rows.shape[0]))
-            step = max(1, _EXACT_CHUNK // rows.shape[0])
-            for lo in range(0, cand.shape[0], step):
-                diff = s64[cand[lo : lo + step], None, :] - vals[None, :, :]
-                diff *= mask[None, :, :]
-                d = np.einsum("bkn,bkn->bk", diff, diff)
-                sim[lo : lo + step] = 1.0 - d * st.inv_n[rows][None, :]
-            stamp = st.stamp[rows]
-            # per candidate, the closest instance (the most recent among equals)
-            top = sim.max(axis=1, keepdims=True)
-            win = np.argmax(np.where(sim == top, stamp[None, :], -1), axis=1)
-            d_win = sim[np.arange(cand.shape[0]), win]
-            parts.append((d_win * st.reward[rows[win]], stamp[win], cand, rows[win], d_win))
-        if not parts:
+        acts = [int(x) for x in np.unique(a) if st.action_count[x]]
+        if not acts:
             return None
-        r_hat, stamps, cands, wrows, dws = (np.concatenate(x) for x in zip(*parts, strict=True))
+        q = np.empty((s.shape[0], 2 * n), dtype=st.dtype)
+        q[:, n:] = s  # rounded to the storage dtype, so an identical partial state scores 1
+        s64 = q[:, n:].astype(np.float64)
+        np.multiply(q[:, n:], -2, out=q[:, :n])
+        q[:, n:] *= q[:, n:]
+        # 1. per candidate, the instances of its action that may be the closest: all actions in
+        #    one product while the pairs are few, else one action at a time
+        size = s.shape[0] * int(st.action_count[acts].sum())
+        batches = [acts] if size <= _PAIRS_AT_ONCE else [[x] for x in acts]
+        pairs = [self._shortlist_of(q, a, batch) for batch in batches]
+        cand = np.concatenate([c for c, _ in pairs])
+        won = np.concatenate([r for _, r in pairs])
+        # 2. exact D of those pairs; per candidate the closest (the most recent among equals)
+        sim = self._exact_pairs(s64[cand], won)
+        stamp = st.stamp[won]
+        order = np.lexsort((stamp, sim, cand))
+        last = np.ones(order.shape[0], dtype=bool)
+        last[:-1] = cand[order[1:]] != cand[order[:-1]]
+        win = order[last]
+        cands, wrows, dws, stamps = cand[win], won[win], sim[win], stamp[win]
+        r_hat = dws * st.reward[wrows]
+        # 3. the largest r_hat; among equals the most recent closest instance, then the first
         i = int(np.lexsort((-cands, stamps, r_hat))[-1])
         row = int(wrows[i])
         return Candidate(
@@ -396,6 +398,32 @@ class PartialStateLearner:
                 threshold=self._threshold,
             ),
         )
+
+    def _shortlist_of(
+        self, q: np.ndarray, actions: np.ndarray, batch: list[int]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(candidate, row) pairs where the instance in that row, of the candidate's action, may
+        be the closest one to the candidate's state; only candidates whose action is in ``batch``.
+
+        A fast, slightly inexact D for every pair comes from one matrix product of the queries
+        ``[-2s, s*s]`` with the stored block, as in :meth:`_closest`; per candidate every instance
+        within twice the error bound of the best stays on the list."""
+        st = self._store
+        rows = np.concatenate([st.rows_of_action(x) for x in batch])
+        block, base, inv_n, act = st.rows[rows], st.base[rows], st.inv_n[rows], st.action[rows]
+        mine = np.flatnonzero(np.isin(actions, batch))
+        step = max(1, _PAIRS_AT_ONCE // rows.shape[0])
+        cands, locals_ = [], []
+        for lo in range(0, mine.shape[0], step):
+            c = mine[lo : lo + step]
+            approx = np.multiply(q[c] @ block.T, inv_n)
+            approx = np.subtract(base, approx, out=approx)
+            approx[actions[c, None] != act[None, :]] = -np.inf  # another action's instance
+            top = _below(approx.max(axis=1, keepdims=True), 2.0 * self._tol)
+            near, local = np.nonzero(approx >= top)
+            cands.append(c[near])
+            locals_.append(local)
+        return np.concatenate(cands), rows[np.concatenate(locals_)]
 
     def propose_of(self, states: np.ndarray, actions: np.ndarray) -> Candidate | None:
         """:meth:`best_of`, if its expected reward beats the threshold."""
@@ -466,12 +494,19 @@ class PartialStateLearner:
             learner = cls._from_meta(meta)
         except MemoryError:
             raise SnapshotError(f"{path}: not enough memory for its capacity") from None
-        values, masks = a["values"], a["mask"]
-        for i in range(values.shape[0]):
-            m = masks[i]
-            learner._restore(int(a["action"][i]), m, values[i][m], float(a["reward"][i]),
-                             int(a["ident"][i]), int(a["stamp"][i]))  # fmt: skip
-        if learner._replace and len(learner._store.id_of_key) != len(learner):
+        st = learner._store
+        st.extend(
+            a["action"].astype(np.intp),
+            a["mask"],
+            a["values"],
+            a["reward"].astype(np.float64),
+            a["ident"].astype(np.int64),
+            a["stamp"].astype(np.int64),
+        )
+        if learner._replace:
+            keys = st.keys_of_rows(0, st.size)
+            st.id_of_key.update(zip(keys, st.ident[: st.size].tolist(), strict=True))
+        if learner._replace and len(st.id_of_key) != len(learner):
             raise SnapshotError(
                 f"{path}: not a usable learner memory: two instances of one action hold the same "
                 "partial state (with replace_identical, the later rating replaces the earlier)"
@@ -543,16 +578,21 @@ class PartialStateLearner:
 
     def _exact_similarity(self, rows: np.ndarray, s64: np.ndarray) -> np.ndarray:
         """D computed term by term in float64, for the short list of rows that matter."""
+        return self._exact_pairs(s64[None, :], rows)
+
+    def _exact_pairs(self, s64: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """D of stored row ``rows[i]`` in state ``s64[i]`` (or in the one state ``s64[0]``),
+        term by term in float64: ``1 - sum_mask (s' - s)^2 / n'``."""
         st = self._store
         n = st.n_features
         parts = []
         for start in range(0, max(rows.shape[0], 1), _EXACT_CHUNK):
             idx = rows[start : start + _EXACT_CHUNK]
             block = st.rows[idx]
-            diff = block[:, :n] - s64  # float64
-            diff *= block[:, n:]
+            diff = block[:, :n] - (s64 if s64.shape[0] == 1 else s64[start : start + _EXACT_CHUNK])
+            diff *= block[:, n:]  # float64
             d = np.einsum("ij,ij->i", diff, diff)
-            d *= st.inv_n[idx]
+            d *= 1.0 / np.count_nonzero(block[:, n:], axis=1)  # 1/n' in float64
             parts.append(np.subtract(1.0, d, out=d))
         return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
@@ -580,16 +620,18 @@ class PartialStateLearner:
             block, base, inv_n, act = st.rows[rows], st.base[rows], st.inv_n[rows], st.action[rows]
 
         # 1. fast, slightly inexact D for every instance: one memory-bound pass
-        approx = block @ x  # -2 s'.s + m.(s*s), storage dtype
-        approx = np.subtract(base, approx * inv_n)  # float64
+        approx = np.multiply(block @ x, inv_n)  # (-2 s'.s + m.(s*s)) / n', storage dtype
+        approx = np.subtract(base, approx, out=approx)
 
         # 2. per action, keep every instance that may still be the true closest one
-        top = np.full(st.n_actions, -np.inf)
-        np.maximum.at(top, act, approx)
+        if rows is None:
+            top = st.max_per_action(approx)
+        else:
+            top = np.full(st.n_actions, -np.inf, dtype=approx.dtype)
+            np.maximum.at(top, act, approx)
         if allowed is not None:
             top[~allowed] = np.inf  # nothing passes: excluded actions drop out here
-        top -= 2.0 * self._tol
-        local = np.flatnonzero(approx >= top[act])
+        local = np.flatnonzero(approx >= _below(top, 2.0 * self._tol)[act])
         cand = local if rows is None else rows[local]
         cand_act = st.action[cand]
 
@@ -685,6 +727,17 @@ class PartialStateLearner:
                 f"got {ok.dtype} {ok.shape}"
             )
         return ok
+
+
+def _below(top: np.ndarray, margin: float) -> np.ndarray:
+    """``top - margin`` in the dtype of ``top``, rounded down: a bar no value within ``margin``
+    of the top can fall under, whatever the rounding."""
+    exact = top.astype(np.float64) - margin
+    bar = exact.astype(top.dtype)
+    high = bar > exact
+    if high.any():
+        bar[high] = np.nextafter(bar[high], -np.inf)
+    return bar
 
 
 def _bounds(value: Any) -> tuple[float, float] | None:

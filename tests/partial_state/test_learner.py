@@ -530,3 +530,25 @@ def test_best_of_is_algorithm_1_per_candidate_state() -> None:
         assert won.proposal.expected_reward == pytest.approx(np.max(expected), abs=1e-12), trial
         assert expected[won.index] == pytest.approx(won.proposal.expected_reward, abs=1e-12)
         assert won.proposal.action == actions[won.index]
+
+
+def test_best_of_gives_the_same_winner_one_action_at_a_time(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """best_of compares every (candidate, instance) pair in one product while they are few, and one
+    action at a time beyond that; both ways give the same winner, bit for bit."""
+    import partial_state.learner as module
+
+    rng = np.random.default_rng(21)
+    learner = PartialStateLearner(6, 4, adapt_threshold=False)
+    for _ in range(300):
+        m = rng.random(6) < 0.5
+        m[int(rng.integers(6))] = True
+        learner.add(int(rng.integers(4)), rng.integers(0, 5, 6) / 4, m, float(rng.choice([-1, 1])))
+    for _ in range(30):
+        states, actions = rng.integers(0, 5, (40, 6)) / 4, rng.integers(0, 4, 40)
+        together = learner.best_of(states, actions)
+        monkeypatch.setattr(module, "_PAIRS_AT_ONCE", 7)  # a few candidates per product
+        apart = learner.best_of(states, actions)
+        monkeypatch.undo()
+        assert together == apart
