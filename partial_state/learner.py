@@ -359,7 +359,9 @@ class PartialStateLearner:
             raise ValueError(f"actions must be in [0, {self.n_actions})")
         st = self._store
         n = st.n_features
-        acts = [int(x) for x in np.unique(a) if st.action_count[x]]
+        asked = np.zeros(self.n_actions, dtype=bool)
+        asked[a] = True
+        acts = np.flatnonzero(asked & (st.action_count > 0)).tolist()
         if not acts:
             return None
         q = np.empty((s.shape[0], 2 * n), dtype=st.dtype)
@@ -411,7 +413,9 @@ class PartialStateLearner:
         st = self._store
         rows = np.concatenate([st.rows_of_action(x) for x in batch])
         block, base, inv_n, act = st.rows[rows], st.base[rows], st.inv_n[rows], st.action[rows]
-        mine = np.flatnonzero(np.isin(actions, batch))
+        in_batch = np.zeros(st.n_actions, dtype=bool)
+        in_batch[batch] = True
+        mine = np.flatnonzero(in_batch[actions])
         step = max(1, _PAIRS_AT_ONCE // rows.shape[0])
         cands, locals_ = [], []
         for lo in range(0, mine.shape[0], step):
