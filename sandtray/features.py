@@ -101,6 +101,7 @@ class FeatureSpace:
             ]
         )
         self._slices = {g: self._group_slice(g) for g in {f.group for f in feats}}
+        self._distances: tuple[bytes, np.ndarray] = (b"", np.empty(0))
 
     def __len__(self) -> int:
         return len(self.features)
@@ -155,8 +156,11 @@ class FeatureSpace:
         """The state s in [0, 1]^n of this moment."""
         s = np.empty(len(self))
         pos = game.positions
-        d = np.linalg.norm(pos[self._pairs[:, 0]] - pos[self._pairs[:, 1]], axis=1) / _DIAGONAL
-        s[self._slices["distance"]] = d
+        key = pos.tobytes()
+        if key != self._distances[0]:  # the items moved since the last state
+            d = np.linalg.norm(pos[self._pairs[:, 0]] - pos[self._pairs[:, 1]], axis=1)
+            self._distances = (key, d / _DIAGONAL)
+        s[self._slices["distance"]] = self._distances[1]
         s[self._slices["energy"]] = game.energies
         t = game.t
         s[self._slices["since_robot_touch"]] = time_since(t, context.robot_touch)
@@ -164,17 +168,22 @@ class FeatureSpace:
         s[self._slices["progress"]] = min(t / PROGRESS_HORIZON_S, 1.0)
         s[self._slices["since_action"]] = time_since(t, context.action_type)
         s[self._slices["gaze"]] = [context.gaze == g for g in GAZE_TARGETS]
-        s[self._slices["since_child_action"]] = time_since(t, np.array([context.child_action]))
-        s[self._slices["since_robot_action"]] = time_since(t, np.array([context.robot_action]))
+        s[self._slices["since_child_action"]] = time_since_one(t, context.child_action)
+        s[self._slices["since_robot_action"]] = time_since_one(t, context.robot_action)
         s[self._slices["event"]] = context.events
         return np.clip(s, 0.0, 1.0)
 
 
 def time_since(now: float, when: np.ndarray) -> np.ndarray:
     """Time since each moment, saturating at 1 after the horizon; ``nan`` (never) is 1."""
-    with np.errstate(invalid="ignore"):
-        v = (now - when) / TIME_HORIZON_S
+    v = (now - when) / TIME_HORIZON_S  # nan stays nan, quietly
     return np.where(np.isnan(v), 1.0, np.clip(v, 0.0, 1.0))
+
+
+def time_since_one(now: float, when: float) -> float:
+    """:func:`time_since` of one moment, in plain floats (the same value, bit for bit)."""
+    v = (now - when) / TIME_HORIZON_S
+    return 1.0 if v != v else min(max(v, 0.0), 1.0)
 
 
 class FeatureContext:
@@ -185,6 +194,7 @@ class FeatureContext:
 
     def __init__(self, web: FoodWeb) -> None:
         self._animals = {a: i for i, a in enumerate(web.animals)}
+        self._decay = (math.nan, 1.0)
         self.reset()
 
     def reset(self) -> None:
@@ -198,7 +208,9 @@ class FeatureContext:
         self.events = np.zeros(len(EVENT_KINDS))
 
     def decay(self, dt: float) -> None:
-        self.events *= math.exp(-EVENT_DECAY_PER_S * dt)
+        if self._decay[0] != dt:
+            self._decay = (dt, math.exp(-EVENT_DECAY_PER_S * dt))
+        self.events *= self._decay[1]
 
     def observe(self, event: GameEvent) -> None:
         if event.kind == "touch":

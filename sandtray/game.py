@@ -97,6 +97,9 @@ class SandtrayGame:
         self._next_point_s = 1
         self.version = 0
         """Bumped by every change of the board, so views of it can be cached until it changes."""
+        self._decay: tuple[float, np.ndarray] = (math.nan, np.zeros(len(self.names)))
+        self._positions_seen: tuple[bytes, dict[str, tuple[float, float]]] = (b"", {})
+        self._alive_seen: tuple[bytes, frozenset[str]] = (b"", frozenset())
 
     # ----------------------------------------------------------------------------------- state
     @property
@@ -148,12 +151,15 @@ class SandtrayGame:
         events: list[GameEvent] = []
         self.version += 1
         self.t = round(self.t + dt, 9)
-        living = self.is_animal & (self.energies > 0)
-        self.energies = np.where(
-            living, np.maximum(self.energies - self.rules.decay_per_s * dt, 0.0), self.energies
-        )
-        for i in np.flatnonzero(living & (self.energies <= 0)):
-            events += self._die(int(i), cause="starved")
+        if self._decay[0] != dt:  # what a step of dt takes from each item: animals decay
+            self._decay = (dt, np.where(self.is_animal, self.rules.decay_per_s * dt, 0.0))
+        before = self.energies
+        # A dead animal stays at 0 (0 - decay, clamped), a plant keeps its food (- 0.0).
+        after = before - self._decay[1]
+        starved = np.flatnonzero((after <= 0.0) & (before > 0.0))
+        self.energies = np.maximum(after, 0.0, out=after)
+        for i in starved.tolist():
+            events += self._die(i, cause="starved")
         while self._next_point_s <= self.t + 1e-9:
             self.points += float(self.energies[self.is_animal].sum())
             self._next_point_s += 1
@@ -191,13 +197,26 @@ class SandtrayGame:
 
     # ----------------------------------------------------------------------------------- snapshot
     def board(self) -> Board:
-        """The board now, as plain Python values (what the child and the supervisors see)."""
-        pos = self.positions.tolist()
+        """The board now, as plain Python values (what the child and the supervisors see).
+
+        Energies change at every step; the positions and the living items seldom, so their
+        values are made again only when the arrays' contents differ from the last board's."""
         energies = self.energies.tolist()
+        key = self.positions.tobytes()
+        if key != self._positions_seen[0]:
+            pos = self.positions.tolist()
+            self._positions_seen = (
+                key,
+                {n: (p[0], p[1]) for n, p in zip(self.names, pos, strict=True)},
+            )
+        key = (self.energies > 0).tobytes()
+        if key != self._alive_seen[0]:
+            alive = frozenset(n for n, e in zip(self.names, energies, strict=True) if e > 0)
+            self._alive_seen = (key, alive)
         return Board(
-            positions={n: (p[0], p[1]) for n, p in zip(self.names, pos, strict=True)},
+            positions=self._positions_seen[1],
             energies=dict(zip(self.names, energies, strict=True)),
-            alive=frozenset(n for n, e in zip(self.names, energies, strict=True) if e > 0),
+            alive=self._alive_seen[1],
         )
 
     def snapshot(self) -> dict[str, Any]:

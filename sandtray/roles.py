@@ -23,6 +23,7 @@ masks, family ids and rewards.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -40,7 +41,7 @@ from sandtray.actions import (
     ActionKind,
     RobotAction,
 )
-from sandtray.features import GAZE, TIME_HORIZON_S, FeatureContext, time_since
+from sandtray.features import GAZE, TIME_HORIZON_S, FeatureContext, time_since, time_since_one
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH
 from sandtray.game import SandtrayGame
 from sandtray.perspective import Choice
@@ -175,6 +176,7 @@ _UTTERANCE_SCALE = 5.0
 HUNGER_FED = 0.9
 HUNGER_STARVING = 0.3
 _DIAGONAL = math.hypot(BOARD_WIDTH, BOARD_HEIGHT)
+_CHANGES = itertools.count(1)
 
 
 @dataclass(frozen=True)
@@ -197,7 +199,12 @@ class RoleContext:
         self._species = {i.name: i.species for i in web.items}
         self.reset()
 
+    version = 0
+    """Renewed whenever what it holds changes, unique among all contexts (role states built from
+    it can be kept until then)."""
+
     def reset(self) -> None:
+        self.version = next(_CHANGES)
         self.family_t = np.full(len(FAMILIES), np.nan)
         self.help_t = np.full(len(self._animal), np.nan)
         self.robot_times: deque[float] = deque()
@@ -215,16 +222,19 @@ class RoleContext:
             fam, items = key.kind, key.items
             if fam == "wait":
                 return
+            self.version = next(_CHANGES)
             self.family_t[FAMILIES.index(fam)] = t
             self.robot_times.append(t)
             if fam != "move_away" and items and items[0] in self._animal:
                 self.help_t[self._animal[items[0]]] = t
         elif kind == "game":
             if event["kind"] == "eat":
+                self.version = next(_CHANGES)
                 self.last_eat = t
                 eater, eaten = event["items"][:2]
                 self.eaten.add((eater, self._species.get(eaten, eaten)))
             elif event["kind"] == "failed_interaction":
+                self.version = next(_CHANGES)
                 self.last_fail = t
 
     def utterances(self, t: float) -> int:
@@ -284,7 +294,44 @@ class RoleSpace:
         self._u_subject = self.subject[self._universe]
         self._u_target = self.target[self._universe]
         self._u_kind = np.array([kinds[k] for k in self._universe])
+        # what a binding's move must change to do anything (see _lay_out)
+        us, ut = self._u_subject, self._u_target
+        both = (us >= 0) & (ut >= 0)
+        reach = np.where(both, self.radius[us] + self.radius[np.maximum(ut, 0)], 0.0)
+        self._u_hint = np.isin(self._u_kind, _HINTS)
+        self._u_want = np.where(self._u_kind == "move_to", reach + 0.01, reach + GAP_CLOSE)
+        self._u_away = self._u_kind == "move_away"
         self._default = {f: self.mask_of_names(DEFAULT_MASKS[f]) for f in FAMILIES}
+        # where _fill puts what it computes per item, family and moment
+        animal_of_item = np.cumsum(self.is_animal) - 1  # item index -> animal index (animals)
+        self._animal_of_item = np.clip(animal_of_item, 0, len(web.animals) - 1)
+        self._subject_energy = self._index["subject_energy"]
+        self._subject_cols = [
+            self._index[n]
+            for n in (
+                "subject_hunger",
+                "subject_hunger_rank",
+                "subject_since_child_touch",
+                "subject_since_robot_help",
+            )
+        ]
+        self._target_energy = self._index["target_energy"]
+        self._family_cols = [
+            self._index[n] for n in ("since_family", "feeding_since_family", "failure_since_family")
+        ]
+        self._moment_cols = [
+            self._index[n]
+            for n in (
+                "since_robot_spoke",
+                "robot_utterances_30s",
+                "since_child_action",
+                "event_feeding",
+                "event_death",
+                "event_failed",
+                "gaze_away",
+            )
+        ]
+        self._layout: tuple[tuple[bytes, bytes, int], _Layout] | None = None
 
     def __len__(self) -> int:
         return len(self.names)
@@ -407,7 +454,23 @@ class RoleSpace:
         self, game: SandtrayGame, context: FeatureContext, roles: RoleContext
     ) -> Candidates:
         """Every binding that makes sense now (living items, real foods and predators, a move that
-        moves), with its role state."""
+        moves), with its role state.
+
+        Which bindings those are, and the part of their states the board alone decides (foods,
+        distances, who is beside whom), change only when an item moves, dies or is eaten; they are
+        kept until then (:class:`_Layout`), and each call fills in what time and the game's
+        energies change (:meth:`_fill`)."""
+        key = (game.positions.tobytes(), (game.energies > 0).tobytes(), roles.version)
+        if self._layout is None or self._layout[0] != key:
+            self._layout = (key, self._lay_out(game, roles))
+        layout = self._layout[1]
+        return Candidates(
+            actions=layout.actions,
+            families=layout.families,
+            states=self._fill(layout, game, context, roles),
+        )
+
+    def _lay_out(self, game: SandtrayGame, roles: RoleContext) -> _Layout:
         pos = game.positions
         alive = game.energies > 0
         u = self._universe
@@ -423,19 +486,20 @@ class RoleSpace:
             d = np.linalg.norm(pos[s[moves]] - pos[tg[moves]], axis=1)
             dist_centres[moves] = d
             gap[moves] = d - self.radius[s[moves]] - self.radius[tg[moves]]
-        kinds = self._u_kind
         # a move that leaves its animal (about) where it is does nothing
-        reach = np.where(has_s & has_t, self.radius[s] + self.radius[np.maximum(tg, 0)], 0.0)
-        to_close = np.isin(kinds, _HINTS)
-        want = np.where(kinds == "move_to", reach + 0.01, reach + GAP_CLOSE)
+        to_close, want, away = self._u_hint, self._u_want, self._u_away
         ok[to_close] &= np.abs(dist_centres[to_close] - want[to_close]) > NO_OP_DISTANCE
-        away = kinds == "move_away"
         ok[away] &= dist_centres[away] < DISTANCE_AWAY - NO_OP_DISTANCE
         keep = np.flatnonzero(ok)
-        return Candidates(
-            actions=u[keep],
-            families=self._u_family[keep],
-            states=self._states(game, context, roles, keep, dist_centres, gap),
+        return self._layout_of(
+            game,
+            roles,
+            u[keep],
+            self._u_family[keep],
+            self._u_subject[keep],
+            self._u_target[keep],
+            dist_centres[keep],
+            gap[keep],
         )
 
     def state_of(
@@ -448,119 +512,136 @@ class RoleSpace:
         if s >= 0 and tg >= 0:
             d = float(np.linalg.norm(game.positions[s] - game.positions[tg]))
             gap = d - float(self.radius[s] + self.radius[tg])
-        return self._rows(
+        layout = self._layout_of(
             game,
-            context,
             roles,
+            np.array([i]),
             np.array([self.family_of[i]]),
             np.array([s]),
             np.array([tg]),
             np.array([d]),
             np.array([gap]),
-        )[0]
-
-    def _states(
-        self,
-        game: SandtrayGame,
-        context: FeatureContext,
-        roles: RoleContext,
-        keep: np.ndarray,
-        dist_centres: np.ndarray,
-        gap: np.ndarray,
-    ) -> np.ndarray:
-        return self._rows(
-            game,
-            context,
-            roles,
-            self._u_family[keep],
-            self._u_subject[keep],
-            self._u_target[keep],
-            dist_centres[keep],
-            gap[keep],
         )
+        return self._fill(layout, game, context, roles)[0]
 
-    def _rows(
+    def _layout_of(
         self,
         game: SandtrayGame,
-        context: FeatureContext,
         roles: RoleContext,
+        actions: np.ndarray,
         family: np.ndarray,
         subject: np.ndarray,
         target: np.ndarray,
         dist: np.ndarray,
         gap: np.ndarray,
-    ) -> np.ndarray:
-        t = game.t
+    ) -> _Layout:
+        """These bindings, and the columns of their states that the board decides: what the target
+        is to the subject, whether it is its nearest food or one it ate this round, the distance,
+        whether they are beside each other."""
         k = family.shape[0]
-        out = np.zeros((k, len(self.names)))
+        none = len(self.web.names)  # the item tables' row of zeros: no such role
+        static = np.zeros((k, len(self.names)))
         col = self._index
-        energy = game.energies
-        alive = energy > 0
-        n_animals = int(self.is_animal.sum())
-        animal_of_item = np.cumsum(self.is_animal) - 1  # item index -> animal index (animals only)
-        # hunger rank among the living animals (ties by item order, deterministic)
-        living = np.flatnonzero(self.is_animal & alive)
-        rank = np.ones(len(self.web.names))
-        if living.shape[0] > 1:
-            order = living[np.lexsort((living, energy[living]))]
-            rank[order] = np.arange(order.shape[0]) / (order.shape[0] - 1)
-        elif living.shape[0] == 1:
-            rank[living] = 0.0
+        alive = game.energies > 0
         has_s = subject >= 0
         s = np.maximum(subject, 0)
         subj_animal = has_s & self.is_animal[s]
-        a_idx = animal_of_item[s]
-        child_touch = context.child_touch[np.clip(a_idx, 0, n_animals - 1)]
-        help_t = roles.help_t[np.clip(a_idx, 0, n_animals - 1)]
-        out[:, col["subject_energy"]] = np.where(has_s, energy[s], 0.0)
-        hunger = np.clip((HUNGER_FED - energy[s]) / (HUNGER_FED - HUNGER_STARVING), 0.0, 1.0)
-        out[:, col["subject_hunger"]] = np.where(subj_animal, hunger, 0.0)
-        out[:, col["subject_hunger_rank"]] = np.where(subj_animal, rank[s], 0.0)
-        out[:, col["subject_since_child_touch"]] = np.where(
-            subj_animal, time_since(t, child_touch), 0
-        )
-        out[:, col["subject_since_robot_help"]] = np.where(subj_animal, time_since(t, help_t), 0.0)
-
         has_t = has_s & (target >= 0)
         tg = np.maximum(target, 0)
         feeds = has_t & self.eats[s, tg]
-        out[:, col["target_is_food"]] = feeds
-        out[:, col["target_is_predator"]] = has_t & self.eats[tg, s]
-        out[:, col["target_energy"]] = np.where(has_t, energy[tg], 0.0)
+        static[:, col["target_is_food"]] = feeds
+        static[:, col["target_is_predator"]] = has_t & self.eats[tg, s]
         if has_t.any():
             pos = game.positions
             # per animal, its nearest living food (the first among equals, as argmin does)
             gaps = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=2)
             gaps = np.where(self.eats & alive[None, :], gaps, np.inf)
             nearest_of = np.argmin(gaps, axis=1)
-            out[:, col["target_nearest_food"]] = feeds & (nearest_of[s] == tg)
+            static[:, col["target_nearest_food"]] = feeds & (nearest_of[s] == tg)
             ate = np.zeros((len(self.web.names), len(self._species_ids)), dtype=bool)
             for eater, species in roles.eaten:
                 if eater in self._item and species in self._species_ids:
                     ate[self._item[eater], self._species_ids[species]] = True
-            out[:, col["target_eaten_this_round"]] = feeds & ate[s, self._species_of[tg]]
-        out[:, col["distance"]] = np.where(has_t, dist / _DIAGONAL, 0.0)
-        out[:, col["beside"]] = has_t & (gap < BESIDE_GAP)
+            static[:, col["target_eaten_this_round"]] = feeds & ate[s, self._species_of[tg]]
+        static[:, col["distance"]] = np.where(has_t, dist / _DIAGONAL, 0.0)
+        static[:, col["beside"]] = has_t & (gap < BESIDE_GAP)
+        return _Layout(
+            actions=actions,
+            families=family,
+            subject=np.where(has_s, s, none),
+            subject_animal=np.where(subj_animal, s, none),
+            target=np.where(has_t, tg, none),
+            static=static,
+        )
 
-        fam_t = roles.family_t[family]
-        out[:, col["since_family"]] = time_since(t, fam_t)
-        last_robot = np.nanmax(roles.family_t) if np.isfinite(roles.family_t).any() else math.nan
-        out[:, col["since_robot_spoke"]] = time_since(t, np.array([last_robot]))[0]
-        out[:, col["robot_utterances_30s"]] = min(roles.utterances(t) / _UTTERANCE_SCALE, 1.0)
-        out[:, col["since_child_action"]] = time_since(t, np.array([context.child_action]))[0]
-        out[:, col["event_feeding"]] = context.events[0]
-        out[:, col["event_death"]] = context.events[1]
-        out[:, col["event_failed"]] = context.events[2]
-        with np.errstate(invalid="ignore"):
-            never = np.isnan(fam_t)
-            out[:, col["feeding_since_family"]] = np.isfinite(roles.last_eat) & (
-                never | (roles.last_eat > fam_t)
-            )
-            out[:, col["failure_since_family"]] = np.isfinite(roles.last_fail) & (
-                never | (roles.last_fail > fam_t)
-            )
-        out[:, col["gaze_away"]] = context.gaze == "away"
-        return np.clip(out, 0.0, 1.0)
+    def _fill(
+        self, layout: _Layout, game: SandtrayGame, context: FeatureContext, roles: RoleContext
+    ) -> np.ndarray:
+        """The role states of a layout's bindings now: its board columns, and the ones that time
+        and energies change, each computed once per item, family or moment and then handed to
+        every binding it concerns."""
+        t = game.t
+        energy = game.energies
+        n_items = len(self.web.names)
+        # per item, and a last row of zeros for a binding without that role
+        items = np.zeros((n_items + 1, 5))
+        items[:n_items, 0] = energy
+        items[:n_items, 1] = np.clip(
+            (HUNGER_FED - energy) / (HUNGER_FED - HUNGER_STARVING), 0.0, 1.0
+        )
+        # hunger rank among the living animals (ties by item order, deterministic)
+        living = np.flatnonzero(self.is_animal & (energy > 0))
+        rank = items[:n_items, 2]
+        rank[:] = 1.0
+        if living.shape[0] > 1:
+            order = living[np.lexsort((living, energy[living]))]
+            rank[order] = np.arange(order.shape[0]) / (order.shape[0] - 1)
+        elif living.shape[0] == 1:
+            rank[living] = 0.0
+        animal = self._animal_of_item
+        items[:n_items, 3] = time_since(t, context.child_touch)[animal]
+        items[:n_items, 4] = time_since(t, roles.help_t)[animal]
+        # per family
+        fam_t = roles.family_t
+        families = np.empty((len(FAMILIES), 3))
+        families[:, 0] = time_since(t, fam_t)
+        never = np.isnan(fam_t)
+        families[:, 1] = math.isfinite(roles.last_eat) & (never | (roles.last_eat > fam_t))
+        families[:, 2] = math.isfinite(roles.last_fail) & (never | (roles.last_fail > fam_t))
+        # the moment
+        finite = fam_t[~never]
+        last_robot = float(finite.max()) if finite.shape[0] else math.nan
+        moment = (
+            time_since_one(t, last_robot),
+            min(roles.utterances(t) / _UTTERANCE_SCALE, 1.0),
+            time_since_one(t, context.child_action),
+            *context.events.tolist(),
+            float(context.gaze == "away"),
+        )
+
+        out = layout.static.copy()
+        out[:, self._subject_energy] = items[layout.subject, 0]
+        out[:, self._subject_cols] = items[layout.subject_animal, 1:]
+        out[:, self._target_energy] = items[layout.target, 0]
+        out[:, self._family_cols] = families[layout.families]
+        out[:, self._moment_cols] = moment
+        return np.clip(out, 0.0, 1.0, out=out)
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Bindings (catalogue ids and families), the rows of the item tables their subject and
+    target read (a last row of zeros for none), and the columns of their states that only the
+    board decides."""
+
+    actions: np.ndarray
+    families: np.ndarray
+    subject: np.ndarray
+    """For the subject's energy (any subject)."""
+    subject_animal: np.ndarray
+    """For the other subject columns (an animal subject)."""
+    target: np.ndarray
+    static: np.ndarray
 
 
 class RolePerspective:

@@ -96,6 +96,7 @@ class SessionBase:
     _outcomes: list[tuple[str, tuple[str, ...]]]
     _last_child_touch: tuple[str, float] | None
     _recent: deque[dict[str, Any]]
+    _recent_seen: tuple[int, tuple[dict[str, Any], ...]] = (-1, ())
     _board: tuple[int, Board] | None
     """The board and the version of the game it was made at."""
     _attending: bool
@@ -164,8 +165,15 @@ class SessionBase:
             robot_busy_until=-1.0 if self._running is None else self._running.ends_at,
             child_gaze=self.child.gaze,
             last_child_touch=self._last_child_touch,
-            recent=tuple(self._recent),
+            recent=self._recent_events(),
         )
+
+    def _recent_events(self) -> tuple[dict[str, Any], ...]:
+        """The newest events as a tuple, made again only once another event was logged."""
+        seq = self.log.seq
+        if self._recent_seen[0] != seq:
+            self._recent_seen = (seq, tuple(self._recent))
+        return self._recent_seen[1]
 
     # ================================================================================ rounds
     def _start_round(self, index: int) -> None:

@@ -6,7 +6,6 @@ A command that cannot be carried out is an ``error`` event naming it; it never s
 
 from __future__ import annotations
 
-import queue
 from pathlib import Path
 
 from sandtray.contract import (
@@ -37,11 +36,8 @@ class Controls(Persistence):
 
     def _apply_commands(self) -> None:
         commands: list[Command] = []
-        while True:
-            try:
-                commands.append(self.commands.get_nowait())
-            except queue.Empty:
-                break
+        while not self.commands.empty():  # the session is the queue's one reader
+            commands.append(self.commands.get_nowait())
         senders: list[Supervisor | None] = [None] * len(commands)
         if self.supervisors:
             view = self.view()

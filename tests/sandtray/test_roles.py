@@ -354,3 +354,29 @@ def test_a_marked_not_now_marks_the_refusal_and_a_cancel_teaches_no_wait() -> No
             assert len(waits) == len(minus)
             wait_mask = np.flatnonzero(SPACE.default_mask(CATALOGUE.wait)).tolist()
             assert all(w["mask"] == wait_mask and w["reward"] == 1.0 for w in waits)
+
+
+def test_kept_candidates_are_the_ones_made_afresh() -> None:
+    """The candidates and the columns of their states the board decides are kept until an item
+    moves, dies or is eaten, or the role context changes: at every decision of a session they are
+    what a space that kept nothing makes, bit for bit."""
+    scenario, _ = load_scenario("default")
+    session = build_session(with_overrides(scenario, seed=3, learner_mode="sparc-roles", rounds=1))
+    view = session.perspective
+    space, context = view.space, view.context  # type: ignore[attr-defined]
+    made = 0
+
+    def compare(s: Session) -> None:
+        nonlocal made
+        if s._tick_in_round % 7:
+            return
+        kept = space.candidates(s.game, s.context, context)
+        space._layout = None
+        fresh = space.candidates(s.game, s.context, context)
+        assert np.array_equal(kept.actions, fresh.actions)
+        assert np.array_equal(kept.families, fresh.families)
+        assert kept.states.tobytes() == fresh.states.tobytes()
+        made += 1
+
+    session.run(on_tick=compare)
+    assert made > 100
