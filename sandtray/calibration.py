@@ -23,11 +23,11 @@ from __future__ import annotations
 import math
 import statistics
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
+from sandtray.batch import worker_pool
 from scenarios.catalog import load_scenario
 from scenarios.population import ParamDistribution, Population
 from scenarios.schema import Scenario
@@ -277,7 +277,7 @@ def calibrate(
             'the calibration needs the cmaes package: pip install -e ".[calibrate]"'
         ) from None
     seeds = fit_seeds(seed, children)
-    with ProcessPoolExecutor(workers) as pool:
+    with worker_pool(workers) as pool:
 
         def mapper(fn: Callable[..., Any], *args: Sequence[Any]) -> list[Any]:
             return list(pool.map(fn, *args, chunksize=max(1, len(args[0]) // workers)))

@@ -7,13 +7,13 @@ import argparse
 import csv
 import json
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from pathlib import Path
 from typing import Any
 
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
+from sandtray.batch import BatchProgress, worker_pool
 from sandtray.cli import DOC_FORMAT, CliError, console, help_text
 from sandtray.cli.options import add_batch_options, check_batch_options, parse_seeds
 from sandtray.evaluation import (
@@ -107,18 +107,11 @@ def run(args: argparse.Namespace) -> int:
     logs = None if args.logs is None else str(args.logs)
     started = time.perf_counter()
     results: list[dict[str, Any]] = []
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, console=console) as progress, ProcessPoolExecutor(args.workers) as pool:
-        task = progress.add_task("sessions", total=len(jobs))
+    with BatchProgress(console, "runs", len(jobs)) as progress, worker_pool(args.workers) as pool:
         futures = [pool.submit(run_job, job, args.scenario, args.rounds, logs) for job in jobs]
         for done in as_completed(futures):
             results.append(done.result())
-            progress.advance(task)
+            progress.advance()
     elapsed = time.perf_counter() - started
     cells = aggregate(results)["cells"]
     targets = check_targets(cells)

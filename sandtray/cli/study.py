@@ -8,15 +8,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
-
+from sandtray.batch import BatchProgress
 from sandtray.cli import DOC_FORMAT, CliError, console, help_text
 from sandtray.cli.options import add_batch_options, check_batch_options, parse_seeds
 from sandtray.folderlock import FolderBusy, FolderLock
@@ -92,22 +84,14 @@ def _run_locked(args: argparse.Namespace, study: Study, out: Path) -> int:
         backend.close()
         raise CliError(str(e)) from None
     plan = study.sessions()
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-    )
     try:
-        with Progress(*columns, console=console) as progress:
-            task = progress.add_task(f"{study.file.name}: sessions", total=len(plan))
+        with BatchProgress(console, f"{study.file.name}: sessions", len(plan)) as progress:
             skipped = 0
 
             def done(spec: SessionSpec, ran: bool) -> None:
                 nonlocal skipped
                 skipped += not ran
-                progress.update(task, advance=1, description=f"{study.file.name}: {spec.id}")
+                progress.advance(f"{study.file.name}: {spec.id}")
 
             ran = run_study(study, out, backend, on_done=done)
     except StudyError as e:

@@ -21,10 +21,11 @@ import json
 import os
 import tempfile
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from pathlib import Path
 from typing import Any, Protocol
 
+from sandtray.batch import worker_pool
 from sandtray.folderlock import LOCK_NAME
 from sandtray.study.design import SessionSpec, Study
 
@@ -90,7 +91,7 @@ class LocalBackend:
 
     def __init__(self, workers: int) -> None:
         self.capacity = workers
-        self._pool = ProcessPoolExecutor(workers)
+        self._pool = worker_pool(workers)
 
     def submit(self, fn: Callable[..., dict[str, Any]], *args: Any) -> Future[dict[str, Any]]:
         return self._pool.submit(fn, *args)
