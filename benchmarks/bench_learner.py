@@ -14,6 +14,7 @@ import argparse
 import datetime as dt
 import os
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +32,7 @@ from report import machine, write_section  # noqa: E402
 from partial_state import PartialStateLearner, ReferenceLearner  # noqa: E402
 
 MASK_MIN, MASK_MAX = 5, 20
+FEATURES, ACTIONS, ROLES = 210, 625, False
 
 
 @dataclass
@@ -50,6 +52,8 @@ class Row:
     raw: int
     ref_bytes: int
     agree: str
+    load_s: float
+    file_bytes: int
 
     @property
     def speedup(self) -> float:
@@ -136,6 +140,13 @@ def bench_size(
     floor = read_floor(learner)
     used, allocated = learner.used_nbytes, learner.nbytes  # before the add phase below grows it
 
+    progress.update(task, description=f"N={n_inst:>9,}: save and load", total=None)
+    with tempfile.TemporaryDirectory(prefix="bench-learner-") as tmp:
+        path = Path(tmp) / "memory.npz"
+        learner.save(path)
+        file_bytes = path.stat().st_size
+        load_s = min(timed(PartialStateLearner.load, path) for _ in range(2 if quick else 3))
+
     progress.update(task, description=f"N={n_inst:>9,}: add ours", total=None)
     fresh = make_data(rng, 300, n, n_actions)
     add_t, adapt_t, replace_t, added = [], [], [], []
@@ -198,6 +209,8 @@ def bench_size(
         raw=raw_per_instance * n_inst,
         ref_bytes=ref.nbytes(),
         agree=f"{agree}/{ref_reps}",
+        load_s=load_s,
+        file_bytes=file_bytes,
     )
 
 
@@ -231,6 +244,8 @@ HEADERS = [
     "alloc / raw",
     "reference memory",
     "same action",
+    "bytes / instance (raw)",
+    "load (file)",
 ]
 
 
@@ -253,6 +268,8 @@ def cells(r: Row) -> list[str]:
         f"{r.allocated / r.raw:.2f}x",
         fmt_b(r.ref_bytes),
         r.agree,
+        f"{r.used / r.n:,.0f} ({r.raw / r.n:,.0f})",
+        f"{fmt_t(r.load_s)} ({fmt_b(r.file_bytes)})",
     ]
 
 
@@ -267,9 +284,13 @@ def verdicts(rows: list[Row]) -> list[str]:
         r = by_n[10_000]
         line(r.p50 < 1e-3, f"propose p50 under 1 ms at N = 10k ({fmt_t(r.p50)})")
         line(r.speedup >= 100, f"at least 100x the reference at N = 10k ({r.speedup:,.0f}x)")
-    if 1_000_000 in by_n:
-        r = by_n[1_000_000]
-        line(r.vs_floor <= 3, f"within 3x of the read floor at N = 1M ({r.vs_floor:.2f}x)")
+    for size, label in ((10_000, "10k"), (1_000_000, "1M")):
+        if size in by_n:
+            r = by_n[size]
+            line(
+                r.vs_floor <= 1.5,
+                f"within 1.5x of the read floor at N = {label} ({r.vs_floor:.2f}x)",
+            )
     worst_used = max(r.used / r.raw for r in rows)
     worst_alloc = max(r.allocated / r.raw for r in rows)
     line(
@@ -288,7 +309,7 @@ def render(
     info_load: tuple[float, float],
 ) -> str:
     lines = [
-        "## Learner",
+        "## Learner" + (", role states" if ROLES else ""),
         "",
         "`partial_state.PartialStateLearner` against `partial_state/reference.py`",
         "(Algorithm 1 as published implementations write it: a Python loop over the actions,",
@@ -301,7 +322,8 @@ def render(
         f"- Load average (1 min) at start / end: {info_load[0]:.2f} / {info_load[1]:.2f}"
         " (other processes compete for the 2 cores and inflate the timings; BLAS threads are"
         " especially hurt when a core is busy)",
-        f"- Workload: 210 features, 625 actions, uniform actions, masks with {MASK_MIN}-{MASK_MAX}"
+        f"- Workload: {FEATURES} features, {ACTIONS} actions, uniform actions, masks with"
+        f" {MASK_MIN}-{MASK_MAX}"
         " random dimensions on, float32 states, rewards ±1, default threshold 0.8.",
         "",
         "| " + " | ".join(HEADERS) + " |",
@@ -330,8 +352,9 @@ def render(
         "  map keyed on (action, mask bits, masked value bytes) - flat in N, no scan.",
         "  *reference add*:",
         "  scan for an identical state + `vstack` of the action's array.",
-        "- *raw* bytes per instance: the dense partial state as float32 (4 B x 210) + the mask as",
-        "  one byte per feature + int32 action + float64 reward = 1,062 B. This is what a plain",
+        f"- *raw* bytes per instance: the dense partial state as float32 (4 B x {FEATURES}) + the",
+        f"  mask as one byte per feature + int32 action + float64 reward = {5 * FEATURES + 12:,} B."
+        " This is what a plain",
         "  dense record of an instance takes; the study's own format (per-action float64 masked",
         "  arrays, the reference column) is 1.8x larger. *used*: bytes of our arrays holding live",
         "  instances; *allocated*: including spare capacity (growth factor 1.5).",
@@ -353,7 +376,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--output", type=Path, default=ROOT / "BENCHMARKS.md")
     parser.add_argument("--no-write", action="store_true", help="print only")
+    parser.add_argument(
+        "--roles",
+        action="store_true",
+        help="role states instead: 22 features, 8 actions (the families), masks of 5-7",
+    )
     args = parser.parse_args(argv)
+    global MASK_MIN, MASK_MAX, FEATURES, ACTIONS, ROLES
+    if args.roles:
+        MASK_MIN, MASK_MAX, ROLES = 5, 7, True
+        args.features, args.actions = 22, 8
+    FEATURES, ACTIONS = args.features, args.actions
     sizes = args.sizes or ([1_000, 10_000] if args.quick else [1_000, 10_000, 100_000, 1_000_000])
 
     console = Console()
@@ -385,7 +418,8 @@ def main(argv: list[str] | None = None) -> None:
     for v in verdicts(rows):
         console.print(v)
     if not args.no_write:
-        write_section("learner", render(rows, command, info, elapsed, load), args.output)
+        section = "learner-roles" if ROLES else "learner"
+        write_section(section, render(rows, command, info, elapsed, load), args.output)
         console.print(f"wrote {args.output}")
 
 

@@ -16,7 +16,6 @@ import pstats
 import statistics
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -25,18 +24,21 @@ from report import machine, write_section
 from rich.console import Console
 from rich.progress import track
 
+from sandtray.batch import worker_pool
 from sandtray.build import build_session, with_overrides
 from sandtray.metrics import summarise
+from sandtray.modes import LEARNER_MODES
 from scenarios.catalog import load_scenario
 
 console = Console()
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def one_session(seed: int) -> tuple[float, float]:
-    """(wall seconds, simulated seconds) of a 4-round supervised session of the default scenario."""
+def one_session(seed: int, mode: str | None = None) -> tuple[float, float]:
+    """(wall seconds, simulated seconds) of a 4-round supervised session of the default scenario
+    (in its learner mode, or ``mode``)."""
     scenario, _ = load_scenario("default")
-    session = build_session(with_overrides(scenario, seed=seed))
+    session = build_session(with_overrides(scenario, seed=seed, learner_mode=mode))
     start = time.perf_counter()
     session.run()
     wall = time.perf_counter() - start
@@ -50,7 +52,7 @@ def batch(seeds: list[int], workers: int) -> float:
         for seed in seeds:
             one_session(seed)
     else:
-        with ProcessPoolExecutor(workers) as pool:
+        with worker_pool(workers) as pool:
             list(pool.map(one_session, seeds, chunksize=max(1, len(seeds) // (4 * workers))))
     return time.perf_counter() - start
 
@@ -99,7 +101,17 @@ def main(argv: list[str] | None = None) -> None:
     walls = sorted(w for w, _ in singles)
     median_wall = statistics.median(walls)
     median_sim = statistics.median(s for _, s in singles)
-    console.print(f"one session: median {median_wall:.3f} s for {median_sim:.0f} s of play")
+    console.print(
+        f"one session: median {median_wall:.3f} s for {median_sim:.0f} s of play, "
+        f"{median_sim / median_wall:.0f}x real time"
+    )
+    per_mode: list[tuple[str, float, float]] = []
+    for mode in LEARNER_MODES:
+        runs = [one_session(seed, mode) for seed in range(1, 8)]
+        wall = statistics.median(w for w, _ in runs)
+        sim = statistics.median(x for _, x in runs)
+        per_mode.append((mode, wall, sim))
+        console.print(f"{mode}: median {wall:.3f} s for {sim:.0f} s of play, {sim / wall:.0f}x")
 
     seeds = list(range(1000, 1000 + n_batch))
     console.print(f"batch of {n_batch}: serial ...")
@@ -117,12 +129,20 @@ def main(argv: list[str] | None = None) -> None:
         f"- Date: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}",
         *[f"- {k}: {v}" for k, v in m.items()],
         f"- Load average at the end: {', '.join(f'{x:.2f}' for x in os.getloadavg())}",
+        "- How: wall time of each session, medians of 7 seeds; run under"
+        " `flock /tmp/heavy.lock` where the machine is shared, so no other batch runs meanwhile"
+        " (the other core may still be busy with lighter work).",
         "",
         "| what | figure | target |",
         "|---|---|---|",
-        f"| one 4-round supervised session of `default` (median of 7 seeds) | {median_wall:.2f} s "
-        f"for {median_sim:.0f} s of play | under 2 s |",
-        f"| speed against real time | {median_sim / median_wall:.0f}x | at least 500x |",
+        f"| one 4-round supervised session of `default` (median of 7 seeds) | {median_wall:.3f} s "
+        f"for {median_sim:.0f} s of play | under 0.11 s |",
+        f"| speed against real time | {median_sim / median_wall:.0f}x | at least 5,000x |",
+        *[
+            f"| learner mode `{mode}` (median of 7 seeds) | {wall * 1e3:.0f} ms for {sim:.0f} s, "
+            f"{sim / wall:.0f}x real time | at least 5,000x |"
+            for mode, wall, sim in per_mode
+        ],
         f"| batch of {n_batch} sessions, 1 process | {serial:.1f} s | |",
         f"| batch of {n_batch} sessions, {workers} processes | {parallel:.1f} s | |",
         f"| parallel speed-up on {workers} cores | {speedup:.2f}x | near-linear ({workers}x) |",
