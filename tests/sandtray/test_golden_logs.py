@@ -54,23 +54,45 @@ SCRIPTED: tuple[tuple[str, str, int], ...] = (
 )
 
 
+#: (teacher, learner mode, seed): the default scenario taught by other teacher bots than its own.
+TAUGHT: tuple[tuple[str, str, int], ...] = (
+    ("hinter", "sparc-roles", 1),
+    ("strict", "sparc-roles", 1),
+    ("patient", "sparc-roles", 1),
+    ("slow", "sparc-2019", 1),
+    ("lazy", "sparc-2019", 1),
+)
+
+
 def case_name(case: tuple[str, str, int, str]) -> str:
     scenario, mode, seed, condition = case
     return f"{scenario}/{mode}/seed{seed}/{condition}"
 
 
-def run_case(case: tuple[str, str, int, str], folder: Path) -> bytes:
+def run_case(case: tuple[str, str, int, str], folder: Path, *, teacher: str | None = None) -> bytes:
     """The log of one whole session of ``case``, written into ``folder``."""
     import sandtray
 
     scenario_name, mode, seed, condition = case
     scenario, path = sandtray.load_scenario(scenario_name)
-    scenario = sandtray.with_overrides(scenario, seed=seed, learner_mode=mode, condition=condition)
+    scenario = sandtray.with_overrides(
+        scenario, seed=seed, learner_mode=mode, condition=condition, supervisor=teacher
+    )
     log = sandtray.EventLog(folder / "events.jsonl")
     session = sandtray.build_session(scenario, scenario_file=path, log=log)
     session.run()
     log.close()
     return (folder / "events.jsonl").read_bytes()
+
+
+def taught_name(case: tuple[str, str, int]) -> str:
+    teacher, mode, seed = case
+    return f"taught-by-{teacher}/default/{mode}/seed{seed}"
+
+
+def run_taught(case: tuple[str, str, int], folder: Path) -> bytes:
+    teacher, mode, seed = case
+    return run_case(("default", mode, seed, "supervised"), folder, teacher=teacher)
 
 
 def scripted_name(case: tuple[str, str, int]) -> str:
@@ -101,6 +123,14 @@ def test_shipped_logs_are_unchanged(case: tuple[str, str, int, str], tmp_path: P
     )
 
 
+@pytest.mark.parametrize("case", TAUGHT, ids=taught_name)
+def test_other_teachers_write_the_same_log(case: tuple[str, str, int], tmp_path: Path) -> None:
+    golden = json.loads(GOLDEN.read_text())
+    assert digest(run_taught(case, tmp_path)) == golden[taught_name(case)], (
+        f"{taught_name(case)} writes another log than tests/golden/logs.json holds"
+    )
+
+
 @pytest.mark.parametrize("case", SCRIPTED, ids=scripted_name)
 def test_the_scripted_paths_write_the_same_log(case: tuple[str, str, int], tmp_path: Path) -> None:
     golden = json.loads(GOLDEN.read_text())
@@ -115,6 +145,10 @@ def write() -> None:
         with tempfile.TemporaryDirectory() as folder:
             out[case_name(case)] = digest(run_case(case, Path(folder)))
             print(case_name(case), out[case_name(case)])
+    for taught in TAUGHT:
+        with tempfile.TemporaryDirectory() as folder:
+            out[taught_name(taught)] = digest(run_taught(taught, Path(folder)))
+            print(taught_name(taught), out[taught_name(taught)])
     for scripted in SCRIPTED:
         with tempfile.TemporaryDirectory() as folder:
             out[scripted_name(scripted)] = digest(run_scripted(scripted, Path(folder)))
