@@ -27,6 +27,7 @@ from kitchen.metrics import summarise
 from kitchen.session import METHODS, KitchenConfig, KitchenSession
 from kitchen.teachers import PROFILES, TeacherProfile
 from kitchen.teachers import teacher as simulated_teacher
+from sandtray import bounds
 from sandtray.eventlog import EventLog
 
 #: The measures, as (column, label, lower is better).
@@ -144,17 +145,8 @@ def _some_of(field: str, names: list[str], allowed: Iterable[str]) -> None:
 
 
 def parse_seeds(text: str) -> list[int]:
-    """``1-20`` or ``1,4,9`` (or both: ``1-5,9``)."""
-    seeds: list[int] = []
-    try:
-        for part in str(text).split(","):
-            lo, _, hi = part.strip().partition("-")
-            seeds += range(int(lo), int(hi or lo) + 1)
-    except ValueError:
-        raise ValueError(f"seeds are like 1-20 or 1,4,9; got {text!r}") from None
-    if not seeds or min(seeds) < 0:
-        raise ValueError(f"seeds must be non-negative and at least one; got {text!r}")
-    return seeds
+    """``1-20`` or ``1,4,9`` (or both: ``1-5,9``); the platform's one rule for seed lists."""
+    return bounds.parse_seeds(text)
 
 
 def load_study(path: Path) -> KitchenStudy:

@@ -1,5 +1,6 @@
 """Learning from a supervisor's ratings of actions in partial states (Algorithm 1)."""
 
+from partial_state._snapshot import SizeMismatch
 from partial_state.learner import ActionValues, Candidate, Instance, PartialStateLearner, Proposal
 from partial_state.reference import ReferenceLearner
 
@@ -10,4 +11,5 @@ __all__ = [
     "PartialStateLearner",
     "Proposal",
     "ReferenceLearner",
+    "SizeMismatch",
 ]

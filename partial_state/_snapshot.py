@@ -3,12 +3,16 @@
 A memory file comes from disk, maybe from someone else's study, maybe damaged or crafted. Before any
 of it is used, :func:`read_snapshot` checks, in this order and without reading more than it has to:
 
+* it is a regular file (a FIFO at its path would block the reader; it is opened non-blocking and
+  refused);
 * it is a zip archive holding exactly the arrays :func:`write_snapshot` writes (not a plain ``.npy``,
   not a truncated file);
 * the sizes the zip directory declares fit in the file itself (``save`` stores the arrays
   uncompressed, so a 3 MB file declaring 1 GiB is a zip bomb, refused before a byte is inflated),
   and each array's header agrees with its declared size;
-* the metadata: format, sizes, threshold, flags, a capacity within reason;
+* the metadata: format, sizes (the caller's game's, when it says them: checked before any other
+  array is read, so a small file declaring 10^8 actions allocates nothing), threshold, flags, a
+  capacity within reason;
 * every array's dtype and shape: ``mask`` is boolean (a 0/1 integer mask would turn every instance
   into something else), actions are ids of this learner, rewards and masked values are finite and in
   range, every mask selects at least one feature, ids and recency stamps are unique.
@@ -83,24 +87,51 @@ def _umask() -> int:
     return 0o022
 
 
-def read_snapshot(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """The checked metadata and arrays of a memory file (see the module docstring)."""
+class SizeMismatch(SnapshotError):
+    """A memory of other sizes than the caller's game (refused before anything is allocated)."""
+
+    def __init__(self, message: str, n_features: int, n_actions: int) -> None:
+        super().__init__(message)
+        self.n_features = n_features
+        self.n_actions = n_actions
+
+
+def _open_regular(path: Path) -> Any:
+    """``path`` opened for reading, if it is a regular file: never blocks (a FIFO or a device at a
+    memory's path would hang the reader), never reads a directory or a socket."""
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
+    fd = os.open(path, flags)
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise SnapshotError(f"{path}: not a learner memory (not a regular file)")
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def read_snapshot(
+    path: Path, *, sizes: tuple[int, int] | None = None
+) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """The checked metadata and arrays of a memory file (see the module docstring). ``sizes``:
+    the (features, actions) the caller's game has; a memory of others is a :class:`SizeMismatch`,
+    found from its metadata before any array is read or allocated."""
     where = str(path)
 
     def bad(why: str) -> SnapshotError:
         return SnapshotError(f"{where}: not a usable learner memory: {why}")
 
+    f = _open_regular(path)
     try:
-        size = path.stat().st_size
-        archive = zipfile.ZipFile(path)
-    except FileNotFoundError:
-        raise
+        size = os.fstat(f.fileno()).st_size
+        archive = zipfile.ZipFile(f)
     except (zipfile.BadZipFile, OSError, ValueError, EOFError, NotImplementedError):
+        f.close()
         raise SnapshotError(
             f"{where}: not a learner memory (an .npz written by PartialStateLearner.save; "
             "this is not a zip archive, or a truncated one)"
         ) from None
-    with archive:
+    with f, archive:
         infos = {i.filename: i for i in archive.infolist()}
         expected = {f"{name}.npy" for name in ARRAYS}
         if set(infos) != expected:
@@ -122,8 +153,15 @@ def read_snapshot(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
                 f"{', '.join(sorted(odd))}: compressed, encrypted or patched; a memory is stored "
                 "plainly, as PartialStateLearner.save writes it"
             )
-        arrays = {name: _read_array(archive, infos[f"{name}.npy"], bad) for name in ARRAYS}
-    meta = _check_meta(arrays.pop("meta"), bad)
+        meta = _check_meta(_read_array(archive, infos["meta.npy"], bad), bad)
+        if sizes is not None and (meta["n_features"], meta["n_actions"]) != tuple(sizes):
+            raise SizeMismatch(
+                f"{where}: memory is for {meta['n_features']} features / {meta['n_actions']} "
+                f"actions, expected {sizes[0]} / {sizes[1]}",
+                meta["n_features"],
+                meta["n_actions"],
+            )
+        arrays = {name: _read_array(archive, infos[f"{name}.npy"], bad) for name in ARRAYS[1:]}
     _check_arrays(meta, arrays, bad)
     return meta, arrays
 

@@ -458,10 +458,14 @@ class PartialStateLearner:
         write_snapshot(Path(path), arrays)
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> PartialStateLearner:
+    def load(
+        cls, path: str | os.PathLike[str], *, sizes: tuple[int, int] | None = None
+    ) -> PartialStateLearner:
         """A memory written by :meth:`save`, checked in full before use (``partial_state._snapshot``);
-        anything else is a one-line ValueError that names the file and the problem."""
-        meta, a = read_snapshot(Path(path))
+        anything else is a one-line ValueError that names the file and the problem. ``sizes``:
+        the (features, actions) it must have, checked before anything is allocated (a
+        ``SizeMismatch`` otherwise)."""
+        meta, a = read_snapshot(Path(path), sizes=sizes)
         try:
             learner = cls._from_meta(meta)
         except MemoryError:

@@ -13,7 +13,7 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
-from partial_state import PartialStateLearner
+from partial_state import PartialStateLearner, SizeMismatch
 from sandtray.actions import ActionCatalogue
 from sandtray.child import ChildModel
 from sandtray.eventlog import EventLog
@@ -75,13 +75,13 @@ def load_or_new_learner(
     scenario: Scenario, memory: Path | None, n_features: int, n_actions: int
 ) -> PartialStateLearner:
     if memory is not None and memory.exists():
-        learner = PartialStateLearner.load(memory)
-        if learner.n_features != n_features or learner.n_actions != n_actions:
+        try:  # sizes first: a file declaring 10^8 actions is refused before it allocates anything
+            return PartialStateLearner.load(memory, sizes=(n_features, n_actions))
+        except SizeMismatch as e:
             raise ValueError(
-                f"{memory}: memory is for {learner.n_features} features and {learner.n_actions} actions; "
+                f"{memory}: memory is for {e.n_features} features and {e.n_actions} actions; "
                 f"scenario {scenario.name!r} has {n_features} and {n_actions}"
-            )
-        return learner
+            ) from None
     return new_learner(scenario, n_features, n_actions)
 
 

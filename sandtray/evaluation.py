@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from sandtray.actions import FAMILIES, FAMILY_OF_KIND, ActionKey
+from sandtray.atomic import write_atomic
 from sandtray.eventlog import EventLog
 from sandtray.metrics import ACCEPTED, summarise
 from scenarios.catalog import load_scenario
@@ -242,7 +243,7 @@ def run_job(job: Job, scenario_ref: str, rounds: int | None, logs: str | None) -
     result["supervised"] = round_figures(log.events, verdicts, gap_s=gap)
     result["latencies"] = reaction_latencies(log.events)
     if out is not None:
-        (out / "verdicts.json").write_text(json.dumps(verdicts, indent=1) + "\n")
+        write_atomic(out / "verdicts.json", json.dumps(verdicts, indent=1) + "\n")
     alone = _scenario(
         base,
         seed=job.seed + TEST_SEED_OFFSET,

@@ -27,6 +27,7 @@ from sandtray.durability import CHECKPOINT_FILE, CHECKPOINTS, event_digest
 from sandtray.logread import LogError, plausible_time, read_log
 from sandtray.replay import GameReplay
 from sandtray.session import Resumption
+from sandtray.supervision import Refusal, check_control, check_memory_name
 from scenarios.schema import MAX_ROUND_S
 
 
@@ -78,6 +79,8 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
         )
 
     rnd, round_over = 0, False
+    _check_logged_control(folder, {"seq": 0, "name": "condition", "value": start.get("condition")})
+    _check_logged_control(folder, {"seq": 0, "name": "window", "value": start.get("window_s")})
     condition = str(start["condition"])
     window_s: float | None = start.get("window_s")
     paused = False
@@ -117,6 +120,7 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
                 pending = None
             elif kind == "control":
                 name, value = ev.get("name"), ev.get("value")
+                _check_logged_control(folder, ev)
                 if name == "condition":
                     condition = str(value)
                 elif name == "window":
@@ -161,6 +165,16 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
     )
 
 
+def _check_logged_control(folder: Path, ev: dict[str, Any]) -> None:
+    """A control the log says was applied follows the control's own rule
+    (:func:`sandtray.supervision.check_control`): a resume takes a log's values through the same
+    bounds as a live command, so an edited log cannot give the session a window of 1e308 s."""
+    try:
+        check_control(ev.get("name"), ev.get("value"))
+    except Refusal as e:
+        raise ResumeError(f"{folder / 'events.jsonl'}:{int(ev['seq']) + 1}: {e}") from None
+
+
 # ============================================================================================ memory
 @dataclass
 class MemoryRebuild:
@@ -201,10 +215,8 @@ def rebuild_memory(
             path.unlink(missing_ok=True)
             continue
         try:
-            learner = PartialStateLearner.load(path)
-        except (OSError, ValueError):
-            continue
-        if learner.n_features != n or learner.n_actions != fresh.n_actions:
+            learner = PartialStateLearner.load(path, sizes=(n, fresh.n_actions))
+        except (OSError, ValueError):  # a SizeMismatch too: not this session's checkpoint
             learner = None
             continue
         base, used = seq, path.name
@@ -249,11 +261,17 @@ def rebuild_memory(
                 learner = PartialStateLearner.from_dict(fresh.to_dict())
                 replayed += 1
             elif kind == "control" and ev.get("name") == "load_memory":
+                # the path is the log's, so untrusted: a memory's name (never /etc/shadow), a
+                # regular file (never a FIFO that would hang the reader), this game's sizes
                 try:
-                    learner = PartialStateLearner.load(Path(str(ev["value"])))
+                    check_memory_name(str(ev["value"]), what="load_memory")
+                    learner = PartialStateLearner.load(
+                        Path(str(ev["value"])), sizes=(n, fresh.n_actions)
+                    )
                 except (OSError, ValueError) as e:
                     raise ResumeError(
-                        f"the session loaded memory {ev['value']} and it cannot be read: {e}"
+                        f"{where}: the session loaded memory {str(ev['value'])[:200]!r} and it "
+                        f"cannot be read: {e}"
                     ) from None
                 replayed += 1
         except ResumeError:

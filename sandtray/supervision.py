@@ -33,6 +33,13 @@ ControlName = Literal[
 CONTROL_NAMES: tuple[str, ...] = get_args(ControlName)
 #: The fastest a child model may be made to play (times its own pace).
 MAX_CHILD_SPEED = 100.0
+#: The longest countdown a proposal may have (seconds of game time), on every path that sets one:
+#: a scenario file, the command line's ``--window``, a control from the tablet or the API, a log
+#: being resumed. Beyond it a window means "never", which is ``None``, not a huge number (a window
+#: of 1e308 s made the tablet's countdown overflow on every frame).
+MAX_WINDOW_S = 60.0
+#: The longest memory file path a control may name.
+MAX_PATH_CHARS = 4096
 #: Kinds of refusal, as the websocket API names them in its ``error`` messages.
 RefusalCode = Literal["refused", "not_on_screen", "dead_animal", "not_an_animal", "not_in_progress"]
 
@@ -78,9 +85,10 @@ def check_control(name: object, value: object) -> None:
     if name == "condition":
         check_condition(value)
     elif name == "window":
-        if value is not None and not (_number(value) and value > 0):  # type: ignore[operator]
+        if value is not None and not (_number(value) and 0 < value <= MAX_WINDOW_S):  # type: ignore[operator]
             raise Refusal(
-                f"window must be a positive number of seconds or None (never), got {value!r}"
+                f"window must be a positive number of seconds up to {MAX_WINDOW_S:g}, or None "
+                f"(never), got {value!r}"
             )
     elif name == "child_speed":
         if not (_number(value) and 0 < value <= MAX_CHILD_SPEED):  # type: ignore[operator]
@@ -90,8 +98,19 @@ def check_control(name: object, value: object) -> None:
     elif name in ("save_memory", "load_memory"):
         if not isinstance(value, str) or not value.strip():
             raise Refusal(f"{name} needs a memory file path, got {value!r}")
+        check_memory_name(value, what=name)
     elif value is not None:
         raise Refusal(f"{name} takes no value, got {value!r}")
+
+
+def check_memory_name(path: str, *, what: str = "a memory file") -> None:
+    """The one rule for a memory file a control or a log names: a path (no NUL, at most
+    :data:`MAX_PATH_CHARS`) to an ``.npz`` file, so a control can neither overwrite nor read
+    another kind of file (``~/.bashrc``, ``/etc/shadow``) under the name of a memory."""
+    if len(path) > MAX_PATH_CHARS or "\x00" in path:
+        raise Refusal(f"{what}: not a usable file path (NUL, or over {MAX_PATH_CHARS} characters)")
+    if not path.lower().endswith(".npz"):
+        raise Refusal(f"{what}: a learner memory is an .npz file, got {path[:200]!r}")
 
 
 # ------------------------------------------------------------------------------------ commands

@@ -26,6 +26,7 @@ from pydantic import (
 from sandtray.actions import ACTION_KINDS
 from sandtray.features import GAZE
 from sandtray.modes import DEFAULT_MODE, LearnerMode, learner_mode
+from sandtray.supervision import MAX_WINDOW_S
 from supervisor_ui.bot import check_profile
 
 MIN_TICK_S = 0.01
@@ -66,6 +67,10 @@ Unit = Annotated[float, Field(ge=0.0, le=1.0)]
 Positive = Annotated[float, Field(gt=0.0, le=LARGE)]
 NonNegative = Annotated[float, Field(ge=0.0, le=LARGE)]
 ItemName = Annotated[str, AfterValidator(_item_name)]
+FOLDER_NAME = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
+"""A name that becomes part of an output folder's name (a scenario's, a study's): letters, digits,
+'.', '-', '_', starting with a letter or digit, at most 64; so never a path (``/``), never ``..``."""
+FolderName = Annotated[str, Field(pattern=FOLDER_NAME)]
 """An item or species name: it becomes part of action keys (``move_close:eagle:mouse``)."""
 Position = Annotated[tuple[Unit, Annotated[float, Field(ge=0.0, le=0.5625)]], Field(strict=False)]
 """A point on the board (x in [0, 1], y in [0, 0.5625]); a TOML array of two numbers."""
@@ -171,7 +176,7 @@ class SupervisorConfig(Strict):
     profile: Annotated[str, AfterValidator(check_profile)] = "expert"
     """The headless supervisor bot used by ``sandtray simulate``: one of
     :data:`supervisor_ui.bot.PROFILES` (expert, noisy, lazy, hinter, strict, slow, patient)."""
-    window_s: Annotated[float, Field(gt=0.0, le=60.0)] | Literal["never"] = 2.0
+    window_s: Annotated[float, Field(gt=0.0, le=MAX_WINDOW_S)] | Literal["never"] = 2.0
     """Seconds a proposal waits for a reaction before it executes; "never" disables auto-execution."""
     questionnaire_after_round: bool = False
     """The tablet asks the NASA-TLX after each round too (it always asks at the session's end)."""
@@ -213,7 +218,7 @@ class LearnerConfig(Strict):
 class Scenario(Strict):
     """A whole simulated study setting, as one TOML file."""
 
-    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")]
+    name: FolderName
     """Also part of output folder names: letters, digits, '.', '-', '_' (at most 64)."""
     description: Annotated[str, Field(max_length=1000)] = ""
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0

@@ -453,6 +453,25 @@ class ProtocolError(ValueError):
         return ErrorMsg(code=self.code, message=self.message, re=self.re, allowed=self.allowed)
 
 
+def _lone_surrogate(value: Any) -> bool:
+    """Whether a string in ``value`` (a parsed message, nested at most as deep as JSON let it be)
+    holds a surrogate code point that no UTF-8 text can carry."""
+    stack = [value]
+    while stack:
+        v = stack.pop()
+        if isinstance(v, str):
+            try:
+                v.encode("utf-8")
+            except UnicodeEncodeError:
+                return True
+        elif isinstance(v, dict):
+            stack.extend(v.keys())
+            stack.extend(v.values())
+        elif isinstance(v, list):
+            stack.extend(v)
+    return False
+
+
 def _id_of(data: dict[str, Any]) -> Any:
     """The client's message id if it is a usable one (to echo back even when the rest is bad)."""
     mid = data.get("id")
@@ -499,6 +518,11 @@ def parse_client(text: str | bytes) -> Any:
     if not isinstance(data, dict):
         raise ProtocolError(
             "not_an_object", f"a message is a JSON object, got a {type(data).__name__}"
+        )
+    if "\\u" in text and _lone_surrogate(data):
+        # JSON lets "\ud800" through; such a string is no text at all and cannot be echoed back
+        raise ProtocolError(
+            "invalid_json", "not valid JSON text: a string holds a lone UTF-16 surrogate (\\ud800)"
         )
     mid = _id_of(data)
     v = data.get("v")

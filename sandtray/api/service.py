@@ -21,6 +21,7 @@ from typing import Any
 from sandtray.api.access import MIN_TOKEN_LENGTH, is_loopback
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
+from sandtray.bounds import number_option
 from sandtray.foodweb import FoodWeb
 from sandtray.session import Session
 
@@ -58,7 +59,7 @@ def add_api_arguments(parser: argparse.ArgumentParser, *, host: bool = True) -> 
     )
     g.add_argument(
         "--heartbeat-s",
-        type=float,
+        type=number_option(lo=0.0, hi=600.0),
         default=2.0,
         help="a supervisor silent this long counts as absent (default 2)",
     )
@@ -69,13 +70,16 @@ def add_api_arguments(parser: argparse.ArgumentParser, *, host: bool = True) -> 
     )
     g.add_argument(
         "--robot-timeout",
-        type=float,
+        type=number_option(lo=0.0, hi=3600.0),
         default=5.0,
         help="seconds beyond an action's duration before a "
         "robot client that did not report fails it (default 5)",
     )
     g.add_argument(
-        "--rate", type=float, default=50.0, help="messages per second per client (default 50)"
+        "--rate",
+        type=number_option(lo=0.0, hi=10_000.0),
+        default=50.0,
+        help="messages per second per client (default 50)",
     )
 
 

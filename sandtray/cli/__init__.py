@@ -18,10 +18,13 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from sandtray.atomic import write_atomic
+from sandtray.bounds import check_number, number_option
 from sandtray.eventlog import EventLog, LogWriteError
 from sandtray.folderlock import FolderBusy, FolderLock
 from sandtray.metrics import summarise
 from sandtray.modes import LEARNER_MODES
+from sandtray.supervision import MAX_WINDOW_S
 from scenarios.catalog import (
     DEFAULT_SCENARIO,
     ScenarioError,
@@ -53,17 +56,19 @@ class CliError(Exception):
 
 
 def _window(text: str) -> float | str:
+    """``--window``: seconds up to :data:`~sandtray.supervision.MAX_WINDOW_S` (the control's own
+    bound), or ``never``."""
     if text == "never":
         return text
     try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"window must be seconds (e.g. 2.0) or 'never', got {text!r}"
-        ) from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"window must be positive or 'never', got {text!r}")
-    return value
+        return check_number(float(text), lo=0.0, hi=MAX_WINDOW_S)
+    except ValueError as e:
+        detail = str(e) if "must be" in str(e) else f"must be seconds (e.g. 2.0), got {text!r}"
+        raise argparse.ArgumentTypeError(f"window {detail}, or 'never'") from None
+
+
+#: ``--speed`` of a real-time command: game seconds per wall second.
+SPEED = number_option(lo=0.01, hi=10_000.0)
 
 
 def add_session_options(
@@ -86,7 +91,7 @@ def add_session_options(
     )
     if realtime:
         p.add_argument(
-            "--speed", type=float, default=1.0, help="game seconds per wall second (default 1)"
+            "--speed", type=SPEED, default=1.0, help="game seconds per wall second (default 1)"
         )
 
 
@@ -150,7 +155,8 @@ def _prepare_out(
     out: Path | None, name: str, condition: str, seed: int, force: bool
 ) -> tuple[Path, FolderLock]:
     """The output folder, created and locked for this process (see :mod:`sandtray.folderlock`),
-    with any old log and summary removed (only with ``force`` if a log is there). The caller
+    with any old log and summary removed (only with ``force``: without it, a folder holding either
+    is refused). The caller
     releases the lock once everything it writes into the folder is written."""
     if out is None:
         out = Path("runs") / f"{name}-{condition}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
@@ -160,12 +166,18 @@ def _prepare_out(
         lock = FolderLock(out)
     except FolderBusy as e:
         raise CliError(f"--out {e}") from None
-    if (out / "events.jsonl").exists() and not force:
+    held = [name for name in ("events.jsonl", "summary.json") if (out / name).exists()]
+    if (
+        held and not force
+    ):  # a summary.json without a log is someone else's file: never ours to drop
         lock.release()
-        raise CliError(
-            f"--out {out}: already holds a session log (events.jsonl); choose another folder or --force"
+        what = (
+            "a session log (events.jsonl)"
+            if "events.jsonl" in held
+            else "a summary.json of no session log here"
         )
-    for stale in ("events.jsonl", "summary.json"):
+        raise CliError(f"--out {out}: already holds {what}; choose another folder or --force")
+    for stale in held:
         (out / stale).unlink(missing_ok=True)
     return out, lock
 
@@ -263,9 +275,8 @@ def save_results(
     problems = []
     if summary is not None:
         try:
-            (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+            write_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
         except OSError as e:
-            (out / "summary.json").unlink(missing_ok=True)
             problems.append(f"summary.json not written ({e.strerror or e})")
     if memory is not None:
         try:

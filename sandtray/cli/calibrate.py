@@ -11,6 +11,7 @@ from pathlib import Path
 from rich.table import Table
 
 from sandtray import calibration as cal
+from sandtray.atomic import write_atomic
 from sandtray.cli import CliError, console
 from scenarios.population import POPULATIONS_DIR
 from scenarios.tomlout import dumps
@@ -55,6 +56,9 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"option --seed: must be non-negative (got {args.seed})")
     if args.out.exists() and not args.out.is_file():
         raise CliError(f"--out {args.out}: exists and is not a file")
+    folder = args.out.parent
+    if folder.exists() and not os.access(folder, os.W_OK | os.X_OK):  # before the long fit
+        raise CliError(f"--out {args.out}: cannot write to the folder {folder}")
 
     def progress(generation: int, best: float) -> None:
         console.print(f"generation {generation}/{args.generations}: best loss {best:.3f}")
@@ -77,8 +81,15 @@ def run(args: argparse.Namespace) -> int:
         f"--generations {args.generations} --population-size {args.population_size} "
         f"--check-children {args.check_children}"
     )
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(dumps(population.model_dump(exclude_none=True), header=header))
+    text = dumps(population.model_dump(exclude_none=True), header=header)
+    try:  # whole or not at all: a failed write leaves the old population file as it was
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic(args.out, text)
+    except OSError as e:
+        raise CliError(
+            f"--out {args.out}: cannot write the population ({e.strerror or e}); the file is as "
+            "it was"
+        ) from None
     print_fit(population.fit)
     console.print(f"Population written to {args.out}")
     return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -14,6 +15,7 @@ from typing import Any
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
+from sandtray.atomic import write_atomic
 from sandtray.cli import CliError, console
 from sandtray.cli.options import add_batch_options, check_batch_options, parse_seeds
 from sandtray.evaluation import (
@@ -147,24 +149,33 @@ def run(args: argparse.Namespace) -> int:
             "baseline": baseline,
             "improvements": better,
         }
-        args.json.write_text(json.dumps(data, indent=1) + "\n")
+        _write(args.json, json.dumps(data, indent=1) + "\n")
     if args.csv is not None:
         _write_csv(args.csv, cells)
     if args.write is not None:
         args.write.parent.mkdir(parents=True, exist_ok=True)
-        args.write.write_text(_page(command, len(seeds), args.rounds, baseline, verdicts, tables))
+        _write(args.write, _page(command, len(seeds), args.rounds, baseline, verdicts, tables))
         console.print(f"Written: {args.write}")
     return 0
 
 
+def _write(path: Path, text: str) -> None:
+    """One output file, whole or not at all; a failure is one line naming it."""
+    try:
+        write_atomic(path, text)
+    except OSError as e:
+        raise CliError(f"{path}: cannot write it ({e.strerror or e})") from None
+
+
 def _write_csv(path: Path, cells: dict[tuple[str, str, str], list[dict[str, Any]]]) -> None:
     fields = list(next(iter(cells.values()))[0])
-    with path.open("w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(["mode", "teacher", "child", *fields])
-        for key, rounds in sorted(cells.items()):
-            for r in rounds:
-                writer.writerow([*key, *("" if r[k] is None else r[k] for k in fields)])
+    text = io.StringIO(newline="")
+    writer = csv.writer(text)
+    writer.writerow(["mode", "teacher", "child", *fields])
+    for key, rounds in sorted(cells.items()):
+        for r in rounds:
+            writer.writerow([*key, *("" if r[k] is None else r[k] for k in fields)])
+    _write(path, text.getvalue())
 
 
 def _rich(t: TableRows) -> Table:

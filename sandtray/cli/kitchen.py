@@ -12,9 +12,12 @@ import time
 from pathlib import Path
 from typing import Any
 
+from sandtray.atomic import write_atomic
+from sandtray.bounds import number_option
 from sandtray.cli import CliError, console
 from sandtray.cli.pages import add_page_arguments, page_port
 from sandtray.cli.stopping import stop_on_sigterm
+from sandtray.supervision import MAX_WINDOW_S
 
 STUDY_FILE = Path("studies/kitchen.toml")
 
@@ -51,7 +54,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--out", type=Path, help="folder for the event log (default: runs/kitchen-METHOD-TIME)"
     )
     s.add_argument(
-        "--window", type=float, default=2.0, help="SPARC's window in seconds (default 2)"
+        "--window",
+        type=number_option(lo=0.0, hi=MAX_WINDOW_S),
+        default=2.0,
+        help=f"SPARC's window in seconds (default 2, at most {MAX_WINDOW_S:g})",
     )
     s.set_defaults(func=cmd_serve)
 
@@ -201,6 +207,9 @@ def cmd_serve(args: argparse.Namespace) -> int:
     finally:
         runner.stop()
         app.stop()
-        (out / "summary.json").write_text(json.dumps(summarise(log.events), indent=2) + "\n")
+        try:
+            write_atomic(out / "summary.json", json.dumps(summarise(log.events), indent=2) + "\n")
+        except OSError as e:
+            console.print(f"summary.json not written ({e.strerror or e}); the log is kept")
         log.close()
     return 0

@@ -10,6 +10,7 @@ import argparse
 import os
 from pathlib import Path
 
+from sandtray import bounds
 from sandtray.cli import CliError
 from sandtray.supervision import CONDITIONS
 
@@ -29,20 +30,12 @@ def add_resume(p: argparse.ArgumentParser) -> None:
 
 
 def parse_seeds(text: str) -> list[int]:
-    """``1-10``, ``1,4,9`` or both (``1-5,9``): an argparse type (a bad list is its error)."""
-    seeds: list[int] = []
+    """``1-10``, ``1,4,9`` or both (``1-5,9``): an argparse type (a bad list is its error; the rule
+    is :func:`sandtray.bounds.parse_seeds`)."""
     try:
-        for part in text.split(","):
-            if "-" in part:
-                lo, hi = (int(x) for x in part.split("-", 1))
-                seeds += range(lo, hi + 1)
-            else:
-                seeds.append(int(part))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"seeds are like 1-10 or 1,4,9; got {text!r}") from None
-    if not seeds or min(seeds) < 0:
-        raise argparse.ArgumentTypeError(f"seeds must be non-negative; got {text!r}")
-    return seeds
+        return bounds.parse_seeds(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def add_batch_options(p: argparse.ArgumentParser) -> None:

@@ -18,6 +18,7 @@ from typing import Any
 from sandtray.api.access import check_token
 from sandtray.api.remote import RemoteHub
 from sandtray.api.service import TouchscreenChild, add_api_arguments, start_api
+from sandtray.bounds import number_option
 from sandtray.cli import (
     CliError,
     _prepare_out,
@@ -67,13 +68,15 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     )
     p.add_argument(
         "--fsync-ms",
-        type=float,
+        type=number_option(lo=1.0, hi=60_000.0, lo_open=False),
         default=100.0,
         help="fsync the log at least this often (default "
         "100 ms: at most the last 100 ms are lost in a power cut)",
     )
     p.add_argument(
-        "--wait-timeout", type=float, help="lockstep: give up if no supervisor connects in time (s)"
+        "--wait-timeout",
+        type=number_option(lo=0.0, hi=86_400.0),
+        help="lockstep: give up if no supervisor connects in time (s)",
     )
     p.add_argument("--quiet", action="store_true", help="no connection log on stderr")
     add_api_arguments(p)
@@ -86,8 +89,6 @@ def run(args: argparse.Namespace) -> int:
         stream=sys.stderr,
         format="%(asctime)s %(name)s: %(message)s",
     )
-    if args.speed <= 0:
-        raise CliError(f"--speed must be positive, got {args.speed}")
     try:
         check_token(args.token)
     except ValueError as e:

@@ -80,15 +80,20 @@ def run(args: argparse.Namespace) -> int:
     except FolderBusy as e:
         raise CliError(f"--out {e}") from None
     with lock:
-        return _run_locked(args, study, out)
+        try:
+            return _run_locked(args, study, out)
+        except OSError as e:  # a full disk, a read-only folder: here or in a worker's session
+            raise CliError(_stopped(out, e)) from None
 
 
 def _run_locked(args: argparse.Namespace, study: Study, out: Path) -> int:
     backend = _backend(args)
     try:
         prepare(study, out)
-    except StudyError as e:
+    except (StudyError, OSError) as e:
         backend.close()
+        if isinstance(e, OSError):
+            raise
         raise CliError(str(e)) from None
     plan = study.sessions()
     columns = (
@@ -118,6 +123,15 @@ def _run_locked(args: argparse.Namespace, study: Study, out: Path) -> int:
     console.print(f"Study written to {out}: {', '.join(written)}, sessions/")
     _print_checks(out)
     return 0
+
+
+def _stopped(out: Path, e: OSError) -> str:
+    """A write that failed, as the one line that says what is kept."""
+    where = f" {e.filename}" if e.filename else ""
+    return (
+        f"--out {out}: cannot write{where} ({e.strerror or e}); every complete session is kept: "
+        "free the space and run the same command again to continue"
+    )
 
 
 def study_fit(study: Study) -> dict | None:

@@ -184,8 +184,6 @@ def run(args: argparse.Namespace) -> int:
             f"--host {args.host} serves the tablet to the network (anyone with its URL and token "
             "can supervise, unencrypted). Add --lan if this network is trusted."
         )
-    if args.speed <= 0:
-        raise CliError(f"--speed must be positive, got {args.speed}")
     try:
         check_token(args.token)
     except ValueError as e:

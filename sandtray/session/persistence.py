@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from partial_state import PartialStateLearner
+from partial_state import PartialStateLearner, SizeMismatch
 from sandtray.actions import UtterancePool
 from sandtray.session.proposals import Proposals
 from sandtray.supervision import check_condition
@@ -55,17 +55,15 @@ class Persistence(Proposals):
             raise ValueError(f"{value}: cannot save the memory: {e.strerror or e}") from None
 
     def _load_memory(self, value: Any) -> None:
+        sizes = (self.learner.n_features, self.learner.n_actions)
         try:
-            loaded = PartialStateLearner.load(Path(value))
+            loaded = PartialStateLearner.load(Path(value), sizes=sizes)
         except OSError as e:
             raise ValueError(f"{value}: cannot load the memory: {e.strerror or e}") from None
-        if (
-            loaded.n_features != self.learner.n_features
-            or loaded.n_actions != self.learner.n_actions
-        ):
+        except SizeMismatch as e:
             raise ValueError(
-                f"{value}: memory is for {loaded.n_features} features / {loaded.n_actions} actions"
-            )
+                f"{value}: memory is for {e.n_features} features / {e.n_actions} actions"
+            ) from None
         self._withdraw("memory changed")
         self._undoable = None  # its rating belongs to the memory that was replaced
         self.learner = loaded

@@ -24,7 +24,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from sandtray.modes import LEARNER_MODES, learner_mode
 from scenarios.catalog import ScenarioError, child_params, explain, load_scenario
-from scenarios.schema import Scenario, Strict
+from scenarios.schema import FolderName, Scenario, Strict
 
 STUDIES_DIR = Path(__file__).resolve().parents[2] / "studies"
 CONDITIONS = ("passive", "supervised", "autonomous")
@@ -81,7 +81,8 @@ class Check(Strict):
 class StudyFile(Strict):
     """A whole simulated study, as one TOML file."""
 
-    name: str
+    name: FolderName
+    """The default output folder is ``runs/NAME``: a name, never a path."""
     description: str = ""
     scenario: str = "default"
     """The base scenario (game, rounds, tick, supervisor window): a shipped name or a path (relative

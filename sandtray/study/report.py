@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from sandtray.atomic import write_atomic
 from sandtray.study import analysis as an
 from sandtray.study.design import Study
 
@@ -99,9 +100,9 @@ def _json_safe(v: Any) -> Any:
 def write(out: Path, study: Study, rows: Sequence[Row], fit: dict[str, Any] | None) -> list[str]:
     """report.json, report.html and the plots; returns the names written."""
     data = compute(study, rows, fit)
-    (out / "report.json").write_text(json.dumps(_json_safe(data), indent=2) + "\n")
+    write_atomic(out / "report.json", json.dumps(_json_safe(data), indent=2) + "\n")
     plots = _plots(out, data)
-    (out / "report.html").write_text(_html(data, plots))
+    write_atomic(out / "report.html", _html(data, plots))
     return ["report.html", "report.json", *(f"{PLOTS}/{p}" for p in plots)]
 
 

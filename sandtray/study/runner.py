@@ -18,13 +18,13 @@ study's files are the ones an uninterrupted run would have written.
 from __future__ import annotations
 
 import json
-import os
 import tempfile
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Any, Protocol
 
+from sandtray.atomic import write_atomic
 from sandtray.folderlock import LOCK_NAME
 from sandtray.study.design import SessionSpec, Study
 
@@ -99,12 +99,6 @@ class LocalBackend:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
-
-
 def study_record(study: Study) -> dict[str, Any]:
     """What identifies a study's results: its resolved settings and base scenario."""
     return {
@@ -142,7 +136,7 @@ def prepare(study: Study, out: Path) -> None:
     if check_out(study, out):
         return
     out.mkdir(parents=True, exist_ok=True)
-    _write_atomic(out / "study.json", (json.dumps(study_record(study), indent=2) + "\n").encode())
+    write_atomic(out / "study.json", (json.dumps(study_record(study), indent=2) + "\n").encode())
 
 
 def is_complete(out: Path, spec: SessionSpec) -> bool:
@@ -200,11 +194,11 @@ def run_study(
 def _store(out: Path, spec: SessionSpec, result: dict[str, Any]) -> None:
     folder = out / SESSIONS / spec.id
     folder.mkdir(parents=True, exist_ok=True)
-    _write_atomic(folder / "events.jsonl", result["events"])
+    write_atomic(folder / "events.jsonl", result["events"])
     if result["memory"] is not None:
-        _write_atomic(folder / "memory.npz", result["memory"])
+        write_atomic(folder / "memory.npz", result["memory"])
     summary = {"session": spec.id, **result["summary"]}
-    _write_atomic(folder / "summary.json", (json.dumps(summary, indent=2) + "\n").encode())
+    write_atomic(folder / "summary.json", (json.dumps(summary, indent=2) + "\n").encode())
 
 
 def load_summaries(study: Study, out: Path) -> list[tuple[SessionSpec, dict[str, Any]]]:

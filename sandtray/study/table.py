@@ -8,10 +8,12 @@ from the same numbers.
 from __future__ import annotations
 
 import csv
+import io
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from sandtray.atomic import write_atomic
 from sandtray.calibration import normalised_gain
 from sandtray.metrics import ROUND_FIELDS
 from sandtray.study.design import SessionSpec, Study
@@ -48,10 +50,11 @@ def rows(
 
 def write(out: Path, table: list[dict[str, Any]]) -> list[str]:
     """results.csv (and results.parquet with pyarrow); returns the names written."""
-    with (out / "results.csv").open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=COLUMNS)
-        writer.writeheader()
-        writer.writerows(table)
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, fieldnames=COLUMNS)
+    writer.writeheader()
+    writer.writerows(table)
+    write_atomic(out / "results.csv", text.getvalue())
     written = ["results.csv"]
     try:
         import pyarrow as pa

@@ -413,3 +413,30 @@ def test_a_too_short_token_is_refused_in_one_line(capsys: pytest.CaptureFixture[
         assert main([*command, "--token", "short"]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "--token" in err[0] and "at least 16" in err[0]
+
+
+def test_a_window_beyond_the_bound_is_refused_over_the_api(served: Served) -> None:
+    """``control window 1e308`` was accepted (only > 0 was checked) and froze the tablet's clock:
+    the API applies the control's own bound, the one the command line has."""
+    c = served.client()
+    for value in (1e308, 61, 0):
+        c.send({"v": 1, "type": "control", "name": "window", "value": value})
+        err = c.expect("error")
+        assert err["code"] == "invalid_message" and "up to 60" in err["message"]
+    c.send({"v": 1, "type": "control", "name": "window", "value": 60})
+    served.wait_pending()
+    served.tick()
+    assert c.event("control")["value"] == 60 and served.session.window_s == 60
+
+
+def test_a_lone_surrogate_is_an_error_message_and_the_connection_goes_on(served: Served) -> None:
+    c = served.client()
+    c.send('{"v": 1, "type": "heartbeat", "id": "\\ud800"}')
+    err = c.expect("error")
+    assert err["code"] == "invalid_json" and "surrogate" in err["message"]
+    c.send('{"v": 1, "type": "control", "name": "pause", "note": "\\ud83d\\ude00"}')
+    assert c.expect("error")["code"] == "invalid_message"  # a valid pair is text: parsed as such
+    c.send({"v": 1, "type": "control", "name": "pause"})
+    served.wait_pending()
+    served.tick()
+    assert served.session.paused

@@ -22,8 +22,11 @@ def test_serve_refuses_a_folder_that_holds_a_log(
 
 def test_serve_names_a_bad_window(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "run"
-    assert main(["kitchen", "serve", "--method", "irl", "--window", "0", "--out", str(out)]) == 2
-    assert "--window: window_s must be positive, got 0.0" in capsys.readouterr().err
+    for bad in ("0", "nan", "inf", "1e308"):  # nan once ended the session thread
+        with pytest.raises(SystemExit) as e:
+            main(["kitchen", "serve", "--method", "irl", "--window", bad, "--out", str(out)])
+        assert e.value.code == 2
+        assert "argument --window: must be a number in (0, 60]" in capsys.readouterr().err
     assert not out.exists()
 
 

@@ -199,7 +199,8 @@ def test_a_bad_memory_on_the_command_line_is_one_line_and_writes_nothing(
     out = tmp_path / "out"
     assert main(["simulate", "--memory", str(path), "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "a mask must be boolean" in err and "Traceback" not in err
+    # the sizes are checked first (before anything is read or allocated): this one is refused there
+    assert err.count("\n") == 1 and "memory is for 6 features" in err and "Traceback" not in err
     assert not out.exists() and path.read_bytes() == before  # never saved over
 
 

@@ -126,8 +126,11 @@ def test_a_proposal_event_becomes_the_proposal_view() -> None:
     ("name", "value", "needle"),
     [
         ("condition", "chaotic", "allowed: passive, supervised, autonomous"),
-        ("window", 0, "positive number of seconds or None"),
-        ("window", float("nan"), "positive number of seconds or None"),
+        ("window", 0, "positive number of seconds up to 60, or None"),
+        ("window", float("nan"), "positive number of seconds up to 60, or None"),
+        ("window", 1e308, "positive number of seconds up to 60, or None"),
+        ("load_memory", "/etc/shadow", "a learner memory is an .npz file"),
+        ("save_memory", "/home/someone/.bashrc", "a learner memory is an .npz file"),
         ("child_speed", 0, "positive number up to 100"),
         ("child_speed", 101, "positive number up to 100"),
         ("child_speed", float("inf"), "positive number up to 100"),
