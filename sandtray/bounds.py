@@ -52,16 +52,25 @@ def parse_seeds(text: str) -> list[int]:
     parts: list[tuple[int, int]] = []
     try:
         for part in str(text).split(","):
-            lo_text, dash, hi_text = part.strip().partition("-")
-            lo = int(lo_text)
-            hi = int(hi_text) if dash else lo
+            part = part.strip()
+            if "-" in part[1:]:  # a range (a leading "-" would be a sign)
+                lo, hi = (int(x) for x in part.split("-", 1))
+                if hi < lo:
+                    raise ValueError(
+                        f"the seed range {part} runs backwards; give it low to high "
+                        f"({hi}-{lo}); got {text!r}"
+                    )
+            else:
+                lo = hi = int(part)
             parts.append((lo, hi))
-    except ValueError:
+    except ValueError as e:
+        if "runs backwards" in str(e):
+            raise
         raise ValueError(f"seeds are like 1-10 or 1,4,9; got {text!r}") from None
-    if not parts or any(lo < 0 or hi < lo or hi > MAX_SEED for lo, hi in parts):
-        raise ValueError(
-            f"seeds must be in [0, {MAX_SEED}], each range low-high with low <= high; got {text!r}"
-        )
+    if not parts or min(lo for lo, _ in parts) < 0:
+        raise ValueError(f"seeds must be non-negative; got {text!r}")
+    if max(hi for _, hi in parts) > MAX_SEED:
+        raise ValueError(f"seeds are at most {MAX_SEED}; got {text!r}")
     count = sum(hi - lo + 1 for lo, hi in parts)
     if count > MAX_SEEDS:
         raise ValueError(f"at most {MAX_SEEDS:,} seeds in one run; {text!r} is {count:,}")

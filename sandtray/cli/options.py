@@ -12,7 +12,7 @@ from pathlib import Path
 
 from sandtray import bounds
 from sandtray.cli import CliError
-from sandtray.supervision import CONDITIONS
+from sandtray.contract import CONDITIONS
 
 
 def add_overrides(p: argparse.ArgumentParser) -> None:

@@ -123,8 +123,8 @@ def test_second_browser_sees_the_same_board_and_observes(make_tablet: Any, brows
                 f"/items/{item}",
             ), what=f"{item} in the browser")  # fmt: skip
             assert (
-                abs(got[0] - view.positions[item][0]) < 1e-3
-                and abs(got[1] - view.positions[item][1]) < 1e-3
+                abs(got[0] - view.board.positions[item][0]) < 1e-3
+                and abs(got[1] - view.board.positions[item][1]) < 1e-3
             )
     t.shot(second, "observer")
     second.get_by_role("button", name=SEAT_LABEL).click(timeout=TIMEOUT_S * 1000)
