@@ -23,11 +23,11 @@ import numpy as np
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue, RobotAction
+from sandtray.contract import Refusal, check_control, check_memory_name
 from sandtray.durability import CHECKPOINT_FILE, CHECKPOINTS, event_digest
 from sandtray.logread import LogError, plausible_time, read_log
 from sandtray.replay import GameReplay
 from sandtray.session import Resumption
-from sandtray.supervision import Refusal, check_control, check_memory_name
 from scenarios.schema import MAX_ROUND_S
 
 

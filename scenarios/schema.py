@@ -24,10 +24,10 @@ from pydantic import (
 )
 
 from sandtray.actions import ACTION_KINDS
+from sandtray.contract import MAX_WINDOW_S
 from sandtray.contract.vocab import Condition
 from sandtray.features import GAZE
 from sandtray.modes import DEFAULT_MODE, LearnerMode, learner_mode
-from sandtray.supervision import MAX_WINDOW_S
 from supervisor_ui.bot import check_profile
 
 MIN_TICK_S = 0.01

@@ -21,11 +21,11 @@ from rich.table import Table
 
 from sandtray.atomic import write_atomic
 from sandtray.bounds import check_number, number_option
+from sandtray.contract import MAX_WINDOW_S
 from sandtray.eventlog import EventLog, LogWriteError
 from sandtray.folderlock import FolderBusy, FolderLock
 from sandtray.metrics import summarise
 from sandtray.modes import LEARNER_MODES
-from sandtray.supervision import MAX_WINDOW_S
 from scenarios.catalog import (
     DEFAULT_SCENARIO,
     ScenarioError,

@@ -17,7 +17,7 @@ from sandtray.bounds import number_option
 from sandtray.cli import DOC_FORMAT, CliError, console, help_text
 from sandtray.cli.pages import add_page_arguments, page_port
 from sandtray.cli.stopping import stop_on_sigterm
-from sandtray.supervision import MAX_WINDOW_S
+from sandtray.contract import MAX_WINDOW_S
 
 STUDY_FILE = Path("studies/kitchen.toml")
 
