@@ -17,6 +17,8 @@ bots.
 from sandtray.contract.commands import (
     COMMANDS,
     MAX_CHILD_SPEED,
+    MAX_PATH_CHARS,
+    MAX_WINDOW_S,
     UNDO_WINDOW_S,
     WIRE_COMMANDS,
     Answers,
@@ -33,6 +35,7 @@ from sandtray.contract.commands import (
     Undo,
     check_condition,
     check_control,
+    check_memory_name,
     describe,
 )
 from sandtray.contract.views import Board, ProposalView, SessionView
@@ -61,6 +64,8 @@ __all__ = [
     "CONTROL_NAMES",
     "ENDINGS",
     "MAX_CHILD_SPEED",
+    "MAX_PATH_CHARS",
+    "MAX_WINDOW_S",
     "OUTCOMES",
     "RESPONSES",
     "ROLES",
@@ -93,5 +98,6 @@ __all__ = [
     "Undo",
     "check_condition",
     "check_control",
+    "check_memory_name",
     "describe",
 ]
