@@ -11,13 +11,9 @@ One decision step:
   on screen, or within ``proposal_gap_s`` of the previous one); actions involving a dead animal are
   no candidates (nobody said anything about them, so nothing is learned); what the learner sees is
   the learner mode's perspective (:mod:`sandtray.perspective`);
-* *supervised*: the proposal is offered for ``window_s``. No reaction: executed, +1 on its partial
-  state. Cancel: not executed, -1. Skip ("not now"): not executed, +1 for *wait* on that partial
-  state (or -1 for the action, as the mode says). Do it: executed at once, +1. Remove: not
-  executed, the closest instance deleted. A response may mark the items or features that made it
-  wrong: the reward then rests on those.
-  A selected action is executed with +1 on the mask of the items the supervisor highlighted (a
-  proposal on screen is withdrawn);
+* *supervised*: the proposal is offered for ``window_s``; whether it runs and what the learner
+  stores for each answer (no reaction, *Do it*, *Cancel*, *Not now*, *Remove*, marks and reasons)
+  and for a command of the supervisor's own is the SPARC rule, :mod:`sandtray.sparc`;
 * *autonomous*: the robot executes its own proposals; nothing is learned;
 * *passive*: the robot does nothing.
 """

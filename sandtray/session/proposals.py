@@ -1,5 +1,6 @@
 """The proposal lifecycle: the learner proposes, the supervisor sees, answers or overrides it, the
-countdown runs it, and every answer becomes a rating of the learner (or takes one back).
+countdown runs it, and every answer becomes the lessons :mod:`sandtray.sparc` says (or takes one
+back).
 
 Every proposal ends with exactly one ``response`` event: answered (cancel, skip, do it, remove),
 none (the countdown ran out), corrected or superseded (the supervisor commanded an action), withheld
@@ -38,6 +39,7 @@ from sandtray.contract.events import (
 )
 from sandtray.contract.vocab import Outcome, RewardSource
 from sandtray.session.robot import RobotExecution
+from sandtray.sparc import Lesson, lesson_of, lesson_of_command
 
 
 @dataclass
@@ -176,8 +178,7 @@ class Proposals(RobotExecution):
                 proposal=p.shown.id, response="none", latency=round(self.t - p.shown.offered_at, 9)
             )
         )
-        self._reward(p.action, p.state, p.mask, 1.0, source="no_reaction", proposal=p.shown.id)
-        self._execute(p.action, source="proposal", proposal=p.shown.id)
+        self._learn(p, lesson_of("none", self.config.mode.not_now), answer=p.mask, marked=())
 
     def _respond(self, cmd: Respond) -> None:
         p = self._pending
@@ -188,11 +189,12 @@ class Proposals(RobotExecution):
                 code="not_on_screen",
             )
         cmd.check()
-        mask = p.mask
+        lesson = lesson_of(cmd.response, self.config.mode.not_now)
+        answer = p.mask  # what the answer rests on: what was marked, if it speaks of this action
         if cmd.marked:
             marked_mask = self.perspective.marked_mask(p.action, cmd.marked)
             if marked_mask.any():  # else nothing marked speaks of this action: its own mask
-                mask = marked_mask
+                answer = marked_mask
         self._pending = None
         self._emit(
             Responded(
@@ -201,40 +203,40 @@ class Proposals(RobotExecution):
                 latency=round(self.t - p.shown.offered_at, 9),
             )
         )
-        marked = list(cmd.marked) if cmd.marked else None
-        not_now = self.config.mode.not_now
+        self._learn(p, lesson, answer=answer, marked=cmd.marked)
+
+    def _learn(
+        self, p: _Pending, lesson: Lesson, *, answer: np.ndarray, marked: tuple[str, ...]
+    ) -> None:
+        """Apply the lesson of an answer to proposal ``p`` (:mod:`sandtray.sparc`): its ratings in
+        order, each on its partial state (``answer``: what the answer rests on), then the removal
+        or the action itself."""
         wait = self.catalogue.wait
-        if cmd.response == "cancel":
+        logged_marks = list(marked) if marked else None
+        for rating in lesson.ratings:
+            mask: np.ndarray | None
+            if rating.on == "proposal":
+                mask = p.mask
+            elif rating.on == "answer":
+                mask = answer
+            else:  # the moment the marked "keep quiet" reasons name, for a lesson to wait
+                mask = self.perspective.quiet_mask(wait, marked)
+                if mask is None and rating.on == "quiet_or_wait":
+                    mask = self.perspective.mask_for(wait, ())
+            if mask is None:
+                continue
+            action = p.action if rating.action == "proposed" else wait
             self._reward(
-                p.action, p.state, mask, -1.0, source="cancel", proposal=p.shown.id, marked=marked
-            )
-            quiet = self.perspective.quiet_mask(wait, cmd.marked)
-            if not_now == "refuse_wait" and quiet is not None:  # "wrong: the robot just spoke"
-                self._reward(
-                    wait, p.state, quiet, 1.0, source="cancel", proposal=p.shown.id, marked=marked
-                )
-        elif cmd.response == "skip":
-            if not_now in ("refuse", "refuse_wait"):
-                self._reward(
-                    p.action, p.state, mask, -1.0, source="skip", proposal=p.shown.id, marked=marked
-                )
-            if not_now in ("wait", "refuse_wait"):
-                if not_now == "refuse_wait":  # the moment as the proposal saw it, on wait's mask
-                    quiet = self.perspective.quiet_mask(wait, cmd.marked)
-                    mask = self.perspective.mask_for(wait, ()) if quiet is None else quiet
-                self._reward(
-                    wait, p.state, mask, 1.0, source="skip", proposal=p.shown.id, marked=marked
-                )
-        elif cmd.response == "do_it":
-            self._reward(
-                p.action, p.state, mask, 1.0, source="do_it", proposal=p.shown.id, marked=marked
-            )
-            self._execute(p.action, source="proposal", proposal=p.shown.id)
-        else:
+                action, p.state, mask, rating.reward, source=rating.source,
+                proposal=p.shown.id, marked=logged_marks,
+            )  # fmt: skip
+        if lesson.removes:
             removed = self.learner.remove_closest(
                 self.perspective.learner_action(p.action), p.state
             )
             self._emit(MemoryRemoved(proposal=p.shown.id, action=p.action.key, instance=removed))
+        if lesson.runs:
+            self._execute(p.action, source="proposal", proposal=p.shown.id)
 
     def _undo(self, cmd: Undo) -> None:
         """Take back the last command: stop the robot doing it, forget what it taught, log it."""
@@ -317,7 +319,10 @@ class Proposals(RobotExecution):
                     proposal=p.shown.id, response=how, latency=round(self.t - p.shown.offered_at, 9)
                 )
             )
-        instance = self._reward(action, state, mask, 1.0, source="teacher", highlights=list(items))
+        (rating,) = lesson_of_command().ratings  # +1 on the items the supervisor highlighted
+        instance = self._reward(
+            action, state, mask, rating.reward, source=rating.source, highlights=list(items)
+        )
         self._undoable = (self.round, self.t, action, instance)
         if self._running is not None:
             self._queued = (action, items)

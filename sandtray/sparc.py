@@ -1,0 +1,135 @@
+"""The SPARC rule: what each answer of the supervisor teaches the learner, in one place.
+
+Read it beside "Combination with SPARC" in Senft et al., *Toward Supervised Reinforcement Learning
+with Partial States for Social HRI* (``/work/shared/seeds/002_*``, after Algorithm 1). The learner
+proposes the action whose closest stored partial state, times its reward, is highest; then the
+supervisor can "(1) not react, allowing the action to be executed and associating a reward of +1
+to the partial state and the action proposed, (2) change the partial state to correct the
+features related to this action or (3) cancel it, preventing the execution and associating a
+reward of -1 to the partial state identified by the robot or the supervisor". A supervisor's own
+action is stored with +1 on the features they selected.
+
+This platform's tablet offers a little more, and the learner mode (:mod:`sandtray.modes`) says
+what *Not now* means. Every answer becomes one :class:`Lesson`: whether the robot carries the
+proposal out, and the ratings the learner stores, each an (action, partial state, reward):
+
+=====================  ==========  =======================================================
+answer                 the robot   ratings
+=====================  ==========  =======================================================
+no reaction (``none``) runs it     proposed action, on the proposal's partial state, +1
+*Do it*                runs it     proposed action, on what the answer rests on, +1
+*Cancel*               holds       proposed action, on what the answer rests on, -1;
+                                   with ``not_now = "refuse_wait"`` also *wait*, +1, on
+                                   the moment the marked reasons say "keep quiet" about
+*Not now*, ``wait``    holds       *wait*, on what the answer rests on, +1
+*Not now*, ``refuse``  holds       proposed action, on what the answer rests on, -1
+*Not now*,             holds       proposed action, on what the answer rests on, -1, and
+``refuse_wait``                    *wait*, +1, on the "keep quiet" moment (else wait's own)
+*Remove*               holds       none: the instance closest to the proposal is deleted
+a command (*Select*)   runs it     the commanded action, on the items it highlighted, +1
+                                   (the proposal on screen ends ``corrected`` or
+                                   ``superseded``, unrated)
+*Undo* of a command    stops it    the command's rating is forgotten
+=====================  ==========  =======================================================
+
+"What the answer rests on" (:data:`ANSWER`) is the partial state of what the supervisor marked
+(items, feature names, reasons: :mod:`sandtray.reasons`) when any of it speaks of the proposed
+action, else the proposal's own: that is the paper's (2). Which dimensions a mark or a reason
+names is the learner mode's perspective's business (:mod:`sandtray.perspective`); the study's
+item view (``sparc-2019``) has no dimension for a reason, so there a reason changes nothing.
+
+The session (:mod:`sandtray.session.proposals`) applies these lessons and nothing else: it asks
+:func:`lesson_of` for every answer and :func:`lesson_of_command` for every command.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal, Never, NoReturn
+
+from sandtray.contract.vocab import Response, RewardSource
+from sandtray.modes import NotNow
+
+#: Whose action a rating is for: the one proposed, *wait*, or the supervisor's own command.
+Whose = Literal["proposed", "wait", "commanded"]
+#: The partial state a rating rests on.
+Basis = Literal["proposal", "answer", "quiet", "quiet_or_wait", "items"]
+PROPOSAL: Basis = "proposal"
+"""The proposal's own partial state (the closest instance's mask)."""
+ANSWER: Basis = "answer"
+"""What the supervisor marked, when any of it speaks of the proposed action; else the proposal's."""
+QUIET: Basis = "quiet"
+"""The moment the marked "keep quiet" reasons name (no such reason: no rating)."""
+QUIET_OR_WAIT: Basis = "quiet_or_wait"
+"""That moment, or without such a reason *wait*'s own default partial state."""
+ITEMS: Basis = "items"
+"""The items the supervisor's command highlighted."""
+
+
+@dataclass(frozen=True)
+class Rating:
+    """One instance stored in the learner's memory: ``action``, on partial state ``on``, with
+    ``reward``; ``source`` is the answer it came from, as the ``reward`` event names it."""
+
+    action: Whose
+    on: Basis
+    reward: float
+    source: RewardSource
+
+
+@dataclass(frozen=True)
+class Lesson:
+    """What one answer does: the robot runs the action (or not), the learner stores ``ratings``
+    in this order, and with ``removes`` the closest stored instance of the action is deleted."""
+
+    runs: bool
+    ratings: tuple[Rating, ...] = ()
+    removes: bool = False
+
+
+def lesson_of(answer: Response | Literal["none"], not_now: NotNow) -> Lesson:
+    """The lesson of an answer to a proposal (``none``: nobody reacted before its window ran out),
+    in a learner mode whose *Not now* means ``not_now``."""
+    match answer:
+        case "none":
+            return Lesson(runs=True, ratings=(Rating("proposed", PROPOSAL, 1.0, "no_reaction"),))
+        case "do_it":
+            return Lesson(runs=True, ratings=(Rating("proposed", ANSWER, 1.0, "do_it"),))
+        case "cancel":
+            no = Rating("proposed", ANSWER, -1.0, "cancel")
+            if not_now == "refuse_wait":  # "wrong: the robot just spoke" is also a lesson to wait
+                return Lesson(runs=False, ratings=(no, Rating("wait", QUIET, 1.0, "cancel")))
+            return Lesson(runs=False, ratings=(no,))
+        case "skip":
+            return Lesson(runs=False, ratings=_not_now(not_now))
+        case "remove":
+            return Lesson(runs=False, removes=True)
+        case _:
+            _no_rule(answer)
+
+
+def _not_now(not_now: NotNow) -> tuple[Rating, ...]:
+    """The ratings of *Not now*, as the learner mode means it (see :data:`sandtray.modes.NotNow`)."""
+    match not_now:
+        case "wait":  # the study's: +1 for waiting, on the proposal's moment
+            return (Rating("wait", ANSWER, 1.0, "skip"),)
+        case "refuse":  # as firm as a Cancel
+            return (Rating("proposed", ANSWER, -1.0, "skip"),)
+        case "refuse_wait":  # both: not this, and keep quiet in a moment like this
+            return (
+                Rating("proposed", ANSWER, -1.0, "skip"),
+                Rating("wait", QUIET_OR_WAIT, 1.0, "skip"),
+            )
+        case _:
+            _no_rule(not_now)
+
+
+def _no_rule(value: Never) -> NoReturn:
+    """An answer this rule does not know: the type checker says so where it is written, and at run
+    time the session refuses the command (one line; nothing is rated, the robot holds)."""
+    raise ValueError(f"the SPARC rule has no lesson for {value!r}, so nothing is taught")
+
+
+def lesson_of_command() -> Lesson:
+    """The lesson of the supervisor's own action: it runs, +1 on the items they highlighted."""
+    return Lesson(runs=True, ratings=(Rating("commanded", ITEMS, 1.0, "teacher"),))
