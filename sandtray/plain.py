@@ -104,8 +104,10 @@ def _converter(tp: Any, to_json_: bool) -> Convert:
     the type for both directions, so that they stay each other's inverse."""
     arms = _arms(tp)
     if arms is not None:
-        (inner,) = [a for a in arms if a is not type(None)]
-        conv = _converter(inner, to_json_)
+        inner = [_converter(a, to_json_) for a in arms if a is not type(None)]
+        if all(c is _same for c in inner):  # scalars (``float | str | None``) stay as they are
+            return _same
+        (conv,) = inner  # an optional value of one convertible type
         return lambda v: None if v is None else conv(v)
     if isinstance(tp, type) and dataclasses.is_dataclass(tp):
         return to_json if to_json_ else (lambda v: from_json(tp, v))

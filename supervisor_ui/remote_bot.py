@@ -3,9 +3,10 @@ a websocket client receives.
 
 The bot's logic is untouched: it ``observe``s the events the server forwards (in log order, the
 same dicts the session logged) and is ``poll``ed with views rebuilt from the server's ``tick`` (in
-lockstep) or ``view`` messages; its commands travel back as protocol messages. In lockstep the
-server waits for each answer, so the bot sees exactly the views and events an in-process bot would
-and, seeded like the in-process one (``SeedSequence([seed, 1])``), makes the same decisions.
+lockstep) or ``view`` messages; its commands travel back as their own protocol messages
+(:func:`~sandtray.api.generate.message_of`, made from the contract). In lockstep the server waits
+for each answer, so the bot sees exactly the views and events an in-process bot would and, seeded
+like the in-process one (``SeedSequence([seed, 1])``), makes the same decisions.
 """
 
 from __future__ import annotations
@@ -22,34 +23,11 @@ from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 from websockets.sync.connection import Connection
 
-from sandtray.api.protocol import view_from_wire
-from sandtray.contract import Command, Control, Respond, Select, Selecting, Undo
+from sandtray.api.generate import message_of
+from sandtray.api.protocol import Hello, dumps, view_from_wire
 from sandtray.replay import game_from_start
 from supervisor_ui.bot import PROFILES, make_bot
 from supervisor_ui.verdicts import Teacher
-
-
-def command_message(cmd: Command) -> dict[str, Any]:
-    """A supervisor command as a protocol message body."""
-    if isinstance(cmd, Respond):
-        msg = {"v": 1, "type": "respond", "proposal": cmd.proposal, "response": cmd.response}
-        if cmd.marked:  # what made it wrong: items, features or reasons
-            msg["marked"] = list(cmd.marked)
-        return msg
-    if isinstance(cmd, Select):
-        return {"v": 1, "type": "select", "action": cmd.action, "items": list(cmd.items)}
-    if isinstance(cmd, Selecting):
-        return {
-            "v": 1,
-            "type": "selecting",
-            "active": cmd.active,
-            "hold_proposal": cmd.hold_proposal,
-        }
-    if isinstance(cmd, Control):
-        return {"v": 1, "type": "control", "name": cmd.name, "value": cmd.value}
-    if isinstance(cmd, Undo):
-        return {"v": 1, "type": "undo", "action": cmd.action}
-    raise TypeError(f"not a supervisor command: {cmd!r}")
 
 
 @dataclass
@@ -117,14 +95,7 @@ class RemoteBot:
         """Connect, supervise until the session ends (or the server closes), return what happened."""
         info = self.run_info
         with connect(self.url, max_size=None, open_timeout=10, close_timeout=5) as ws:
-            hello = {
-                "v": 1,
-                "type": "hello",
-                "role": "supervisor",
-                "name": self.name,
-                "lockstep": self.lockstep,
-            }
-            ws.send(json.dumps(hello))
+            ws.send(dumps(Hello(role="supervisor", name=self.name, lockstep=self.lockstep)))
             last_beat = 0.0
             try:
                 while True:
@@ -189,6 +160,6 @@ class RemoteBot:
     def _decide(self, wire: dict[str, Any]) -> list[dict[str, Any]]:
         if self.bot is None:
             return []
-        commands = [command_message(c) for c in self.bot.poll(view_from_wire(wire))]
+        commands = [message_of(c) for c in self.bot.poll(view_from_wire(wire))]
         self.run_info.commands += len(commands)
         return commands

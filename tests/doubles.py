@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import collections.abc
+import dataclasses
+import typing
 from typing import Any
 
 import numpy as np
@@ -9,6 +12,7 @@ import numpy as np
 from sandtray.actions import ActionCatalogue, ActionKey
 from sandtray.child import ChildMove, ChildPerception
 from sandtray.contract import Board, ProposalView, SessionView
+from sandtray.contract.events import CLASS_OF, AnyEvent
 from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import FoodWeb, study_food_web
 from sandtray.game import SandtrayGame
@@ -111,6 +115,30 @@ def session_view(
     )
 
 
-def event(type_: str, t: float, **fields: Any) -> dict[str, Any]:
-    """A logged event of round 1, as a supervisor observes it."""
-    return {"type": type_, "t": t, "round": 1, **fields}
+def event(type_: str, t: float, **fields: Any) -> AnyEvent:
+    """A logged event of round 1 (unless ``round`` says otherwise), as a supervisor observes it:
+    the fields given, and a neutral value (none, zero, empty, the first of a vocabulary) for every
+    other field its class needs."""
+    cls = CLASS_OF[type_]
+    types = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        needed = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        if needed and f.name not in fields:
+            fields[f.name] = _neutral(types[f.name])
+    return cls(**{"round": 1, **fields, "t": t})  # type: ignore[return-value]
+
+
+def _neutral(tp: Any) -> Any:
+    """A value of type ``tp`` that says nothing."""
+    args = typing.get_args(tp)
+    if type(None) in args:
+        return None
+    if typing.get_origin(tp) is typing.Literal:
+        return args[0]
+    origin = typing.get_origin(tp) or tp
+    for kind, value in ((bool, False), (int, 0), (float, 0.0), (str, "")):
+        if origin is kind:
+            return value
+    if origin in (dict, collections.abc.Mapping):
+        return {}
+    return []

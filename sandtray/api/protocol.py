@@ -1,6 +1,9 @@
 """The websocket protocol, version 1: every message a client or the server may send, as pydantic models.
 
-These models are the protocol's definition: the server validates what it receives with them,
+The messages that carry the session's own concepts are made from the contract
+(:mod:`sandtray.contract`, by :mod:`sandtray.api.generate`): each command's message from its command,
+each event's model from its event class, the view from the view; the rest (hello, heartbeat, ack,
+snapshot, ...) is the protocol's own. The server validates what it receives with these models,
 ``docs/protocol.schema.json`` is exported from them (:func:`json_schema`), and ``docs/protocol.md``
 explains them with an example of each. Every message is one JSON object in one text frame, with
 ``"v": 1`` and a ``"type"`` that says which message it is.
@@ -12,7 +15,7 @@ learns about a mistake from the error message at once instead of having it half-
 from __future__ import annotations
 
 import json
-import math
+import typing
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
@@ -23,22 +26,23 @@ from pydantic import (
     SerializerFunctionWrapHandler,
     TypeAdapter,
     ValidationError,
-    create_model,
-    field_validator,
     model_serializer,
 )
 
+from sandtray.api.generate import command_model, event_model, view_model
 from sandtray.contract import (
     CONTROL_NAMES,
+    ROLES,
+    WIRE_COMMANDS,
+    Control,
     ControlName,
     ErrorCode,
     ProposalView,
-    Response,
     Role,
     SessionView,
 )
-from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH
-from sandtray.plain import from_json, json_fields, json_type, to_json
+from sandtray.contract.events import EVENT_CLASSES
+from sandtray.plain import from_json, to_json
 
 PROTOCOL_VERSION = 1
 
@@ -56,7 +60,6 @@ else:
 #: A client's own id for a message, echoed as ``re`` in the server's answer to it.
 MessageId = Annotated[int, Field(ge=0, le=2**53)] | Annotated[str, Field(max_length=64)]
 Name = Annotated[str, Field(max_length=64)]
-ItemName = Annotated[str, Field(min_length=1, max_length=64)]
 
 
 class _Message(BaseModel):
@@ -96,88 +99,19 @@ class Heartbeat(_ClientMessage):
     """False: connected but not looking (the tablet's screen is off) - counts as absent."""
 
 
-class RespondMsg(_ClientMessage):
-    """React to the proposal on screen."""
+# The commands' messages are made from the contract's commands (their fields, JSON types, limits
+# and docstrings); a remote supervisor's controls leave out the two that name a file on the
+# server's disk.
+_COMMAND_TYPES: dict[type, dict[str, Any]] = {Control: {"name": RemoteControlName}}
+COMMAND_MESSAGES: tuple[type[BaseModel], ...] = tuple(
+    command_model(c, _ClientMessage, types=_COMMAND_TYPES.get(c)) for c in WIRE_COMMANDS
+)
 
-    type: Literal["respond"] = "respond"
-    proposal: Annotated[int, Field(ge=1)]
-    """The ``id`` of the proposal event."""
-    response: Response
-    marked: Annotated[list[ItemName], Field(max_length=32)] = []
-    """What made the proposal wrong (or right): the proposal's items, ``gaze``, feature names of
-    the session's learner mode (the proposal event's ``features``) or reasons (``why:<name>``,
-    :mod:`sandtray.reasons`); the reward then rests on what is marked. Not with ``remove``."""
-
-
-class SelectMsg(_ClientMessage):
-    """Make the robot do ``action`` because of ``items`` (the supervisor's own action)."""
-
-    type: Literal["select"] = "select"
-    action: Annotated[str, Field(min_length=1, max_length=100)]
-    """A catalogue key: ``draw_attention:ITEM``, ``move_to|move_close|move_away:ANIMAL:ITEM``,
-    ``congratulate``, ``encourage``, ``remind_rules`` or ``wait``."""
-    items: Annotated[list[ItemName], Field(max_length=32)] = []
-    """The items the decision rests on (board items or ``gaze``)."""
-
-
-class UndoMsg(_ClientMessage):
-    """Take back your last ``select`` within 5 s of game time: the robot stops (or never starts)
-    it, the rating it taught is forgotten, and the log records an ``undo`` event."""
-
-    type: Literal["undo"] = "undo"
-    action: Annotated[str, Field(min_length=1, max_length=100)]
-    """The action key of that ``select`` (an undo of anything else is refused)."""
-
-
-class SelectingMsg(_ClientMessage):
-    """The supervisor started (or stopped) composing an action of their own."""
-
-    type: Literal["selecting"] = "selecting"
-    active: bool
-    hold_proposal: bool = False
-    """Also stop the countdown of the proposal on screen."""
-
-
-class ControlMsg(_ClientMessage):
-    """Session controls."""
-
-    type: Literal["control"] = "control"
-    name: RemoteControlName
-    value: float | str | None = None
-    """condition: passive|supervised|autonomous; window: seconds or null (never);
-    child_speed: a positive factor; the others take no value."""
-
-
-class ChildMoveMsg(_ClientMessage):
-    """The child dragged an animal to (x, y) on the touchscreen (board units)."""
-
-    type: Literal["child_move"] = "child_move"
-    animal: ItemName
-    x: Annotated[float, Field(ge=0.0, le=BOARD_WIDTH)]
-    y: Annotated[float, Field(ge=0.0, le=BOARD_HEIGHT)]
-
-    @field_validator("x", "y")
-    @classmethod
-    def _finite(cls, value: float) -> float:
-        if not math.isfinite(value):
-            raise ValueError("must be a finite number")
-        return value
-
-
-class RobotReportMsg(_ClientMessage):
-    """The robot finished (or failed) the action it was asked to ``perform``."""
-
-    type: Literal["robot_report"] = "robot_report"
-    execution: Annotated[int, Field(ge=0)]
-    """The ``execution`` of the ``perform`` message."""
-    ok: bool
-    reason: Annotated[str, Field(max_length=200)] = ""
-    """Why it failed ("arm blocked")."""
-
-
-Command = Annotated[
-    RespondMsg | SelectMsg | UndoMsg | SelectingMsg | ControlMsg, Field(discriminator="type")
-]
+if TYPE_CHECKING:
+    CommandMessage = Any
+else:
+    #: A command as a client sends it (on its own, or in a lockstep ``ack``).
+    CommandMessage = Annotated[typing.Union[COMMAND_MESSAGES], Field(discriminator="type")]  # noqa: UP007
 
 
 class Ack(_ClientMessage):
@@ -185,41 +119,25 @@ class Ack(_ClientMessage):
 
     type: Literal["ack"] = "ack"
     tick: Annotated[int, Field(ge=0)]
-    commands: Annotated[list[Command], Field(max_length=16)] = []
+    commands: Annotated[list[CommandMessage], Field(max_length=16)] = []
 
 
-ClientMessage = Annotated[
-    Hello
-    | Heartbeat
-    | RespondMsg
-    | SelectMsg
-    | UndoMsg
-    | SelectingMsg
-    | ControlMsg
-    | ChildMoveMsg
-    | RobotReportMsg
-    | Ack,
-    Field(discriminator="type"),
-]
-CLIENT_TYPES: tuple[str, ...] = (
-    "hello",
-    "heartbeat",
-    "respond",
-    "select",
-    "undo",
-    "selecting",
-    "control",
-    "child_move",
-    "robot_report",
-    "ack",
-)
+_CLIENT_MESSAGES: tuple[type[BaseModel], ...] = (Hello, Heartbeat, *COMMAND_MESSAGES, Ack)
+if TYPE_CHECKING:
+    ClientMessage = Any
+else:
+    ClientMessage = Annotated[typing.Union[_CLIENT_MESSAGES], Field(discriminator="type")]  # noqa: UP007
+CLIENT_TYPES: tuple[str, ...] = tuple(m.model_fields["type"].default for m in _CLIENT_MESSAGES)
 
-#: What each role may send after its hello.
+#: What each role may send after its hello: a heartbeat, the commands it is the sender of, and
+#: for a supervisor the lockstep ``ack``.
 ROLE_MESSAGES: dict[str, tuple[str, ...]] = {
-    "supervisor": ("heartbeat", "respond", "select", "undo", "selecting", "control", "ack"),
-    "observer": ("heartbeat",),
-    "child": ("heartbeat", "child_move"),
-    "robot": ("heartbeat", "robot_report"),
+    role: (
+        "heartbeat",
+        *(c.type for c in WIRE_COMMANDS if c.sender == role),
+        *(("ack",) if role == "supervisor" else ()),
+    )
+    for role in ROLES
 }
 
 #: The largest frame (bytes of JSON) of each message type; a bigger one is refused with
@@ -244,14 +162,6 @@ ROLE_MAX_BYTES: dict[str, int] = {
 
 
 # ====================================================================================== server -> client
-def _view_model(cls: type, name: str, doc: str, models: Mapping[type, Any]) -> Any:
-    """A wire model of a view dataclass: its fields (but the local ones) with their JSON types."""
-    fields: dict[str, Any] = {n: (json_type(tp, models), ...) for n, tp in json_fields(cls).items()}
-    return create_model(
-        name, __config__=ConfigDict(extra="forbid"), __doc__=doc, __module__=__name__, **fields
-    )
-
-
 if TYPE_CHECKING:  # the models are made from the dataclasses below; for the type checker:
 
     class ProposalModel(BaseModel): ...
@@ -259,10 +169,10 @@ if TYPE_CHECKING:  # the models are made from the dataclasses below; for the typ
     class ViewModel(BaseModel): ...
 
 else:
-    ProposalModel = _view_model(
+    ProposalModel = view_model(
         ProposalView, "ProposalModel", "The proposal on screen, as in a view.", {}
     )
-    ViewModel = _view_model(
+    ViewModel = view_model(
         SessionView,
         "ViewModel",
         "The session as it is at one tick (the same fields an in-process supervisor sees).",
@@ -289,6 +199,28 @@ class Limits(BaseModel):
     """Sustained bytes per second this client may send; above it, the server reads it more slowly."""
 
 
+# The events travel as the log wrote them (the same line, the same numbers); their models are made
+# from the contract's event classes, and they are what the schema says an event is and what
+# :func:`check_server` holds every event to.
+EVENT_MODELS: tuple[type[BaseModel], ...] = tuple(event_model(c) for c in EVENT_CLASSES)
+if TYPE_CHECKING:
+    WireEvent = Any
+else:
+    WireEvent = Annotated[typing.Union[EVENT_MODELS], Field(discriminator="type")]  # noqa: UP007
+EVENT_ADAPTER: TypeAdapter[Any] = TypeAdapter(WireEvent)
+#: The schema of what a field marked ``x-event`` carries (:func:`json_schema` puts it in).
+_EVENT_SCHEMAS: dict[str, dict[str, Any]] = {
+    "event": {"$ref": "#/$defs/Event"},
+    "events": {"type": "array", "items": {"$ref": "#/$defs/Event"}},
+    "start": {"anyOf": [{"$ref": "#/$defs/SessionStarted"}, {"type": "null"}]},
+}
+
+
+def _carries(what: str) -> Any:
+    """Field metadata: the field holds events as the log wrote them (``_EVENT_SCHEMAS[what]``)."""
+    return Field(json_schema_extra={"x-event": what})
+
+
 class Snapshot(_Message):
     """The first message the server sends, answering ``hello``: everything needed to start."""
 
@@ -299,11 +231,11 @@ class Snapshot(_Message):
     lockstep: bool
     seq: int
     """The ``seq`` of the first event that will follow; events before it are in ``recent``."""
-    session: dict[str, Any] | None
+    session: Annotated[dict[str, Any] | None, _carries("start")]
     """The ``session_start`` event (items, food web, rules, seed, settings); null before start."""
     view: ViewModel | None
     """The latest view (null before the first tick)."""
-    recent: list[dict[str, Any]]
+    recent: Annotated[list[dict[str, Any]], _carries("events")]
     """The current round's events so far (at most 200, oldest first), all before ``seq``."""
     limits: Limits
 
@@ -312,7 +244,7 @@ class EventMsg(_Message):
     """One logged event, in log order, each exactly once (``event.seq`` counts up by one)."""
 
     type: Literal["event"] = "event"
-    event: dict[str, Any]
+    event: Annotated[dict[str, Any], _carries("event")]
 
 
 class ViewMsg(_Message):
@@ -503,8 +435,17 @@ def parse_client(text: str | bytes) -> Any:
 
 
 def check_server(message: dict[str, Any] | BaseModel) -> Any:
-    """Validate a message the server sent (as a client receives it: JSON); for tests and clients."""
-    return SERVER_ADAPTER.validate_json(dumps(message))
+    """Validate a message the server sent (as a client receives it: JSON), and every event in it
+    against the contract's model of its type; for tests and clients."""
+    text = dumps(message)
+    checked = SERVER_ADAPTER.validate_json(text)
+    data = json.loads(text)
+    if checked.type == "event":
+        EVENT_ADAPTER.validate_python(data["event"])
+    elif checked.type == "snapshot":
+        for event in [*data["recent"], *([data["session"]] if data["session"] else [])]:
+            EVENT_ADAPTER.validate_python(event)
+    return checked
 
 
 def dumps(message: dict[str, Any] | BaseModel) -> str:
@@ -516,14 +457,27 @@ def dumps(message: dict[str, Any] | BaseModel) -> str:
 
 # ====================================================================================== schema
 def json_schema() -> dict[str, Any]:
-    """The JSON Schema of the protocol: ``ClientMessage`` and ``ServerMessage`` under ``$defs``."""
+    """The JSON Schema of the protocol: ``ClientMessage``, ``ServerMessage`` and ``Event`` (what
+    an event message carries) under ``$defs``."""
     defs: dict[str, Any] = {}
     tops = {}
-    for name, adapter in (("ClientMessage", CLIENT_ADAPTER), ("ServerMessage", SERVER_ADAPTER)):
+    adapters = (
+        ("ClientMessage", CLIENT_ADAPTER),
+        ("ServerMessage", SERVER_ADAPTER),
+        ("Event", EVENT_ADAPTER),
+    )
+    for name, adapter in adapters:
         schema = adapter.json_schema(ref_template="#/$defs/{model}")
         defs.update(schema.pop("$defs", {}))
         tops[name] = schema
     defs.update(tops)
+    for model in defs.values():  # the fields that carry events: the events' own schema
+        for name, prop in model.get("properties", {}).items():
+            if "x-event" in prop:
+                model["properties"][name] = {
+                    **_EVENT_SCHEMAS[prop["x-event"]],
+                    **({"title": prop["title"]} if "title" in prop else {}),
+                }
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "$id": "urn:sparc-sandtray:protocol:v1",

@@ -47,6 +47,7 @@ from sandtray.api.access import (
     token_matches,
     token_of,
 )
+from sandtray.api.generate import command_of
 from sandtray.api.remote import RemoteHub
 from sandtray.contract import (
     ChildTouch,
@@ -696,9 +697,9 @@ class ApiServer:
                     f"execution {msg.execution} is not in progress (current: {current})",
                 )
             client.in_flight = None
-            self.hub.submit(client.id, msg.id, RobotReport(msg.execution, msg.ok, msg.reason))
+            self.hub.submit(client.id, msg.id, command_of(msg))
             return
-        self.hub.submit(client.id, msg.id, self.command(msg))
+        self.hub.submit(client.id, msg.id, self.admit(command_of(msg)))
 
     def _ack(self, client: _Client, msg: P.Ack) -> None:
         if not client.lockstep:
@@ -709,7 +710,7 @@ class ApiServer:
         good: list[tuple[Any, Command]] = []
         for i, sub in enumerate(msg.commands):
             try:
-                good.append((sub.id, self.command(sub)))
+                good.append((sub.id, self.admit(command_of(sub))))
             except P.ProtocolError as e:
                 e.message = f"ack {msg.tick}, command {i}: {e.message}"
                 e.re = sub.id if sub.id is not None else msg.id
@@ -720,57 +721,55 @@ class ApiServer:
                 f"tick {msg.tick} is not waiting for this client (current: {self.hub.lock_tick})",
             )
 
-    def command(self, msg: Any) -> Command:
-        """The session command for a valid message, or a :class:`ProtocolError` for what is wrong
-        with it whatever the moment: unknown actions, items or animals, a control's value.
+    def admit(self, cmd: Command) -> Command:
+        """The command of a valid message, if it holds whatever the moment: a known action, known
+        items, animals and marks, a control's value by its own rule (else a
+        :class:`ProtocolError` saying what is wrong).
 
         What depends on the moment (a dead animal, the proposal on screen, the condition) the
         session checks when it applies the command, exactly as for an in-process supervisor: a
         refusal comes back to this client alone through the command's id (:meth:`RemoteHub.refused`),
         and a lockstep run stays identical to an in-process one, error events included.
         """
-        if isinstance(msg, P.RespondMsg):
-            unknown = [m for m in msg.marked if m not in self.markable]
-            if unknown:
-                raise P.ProtocolError(
-                    "unknown_item",
-                    f"cannot mark {', '.join(unknown)}: not an item, a feature or a reason",
-                    allowed=list(self.markable),
-                )
-            return _checked(Respond(msg.proposal, msg.response, tuple(msg.marked)))
-        if isinstance(msg, P.SelectMsg):
-            action = self._action(msg.action)
-            unknown = [i for i in msg.items if i not in self.highlightable]
-            if unknown:
-                raise P.ProtocolError(
-                    "unknown_item",
-                    f"unknown item(s) {', '.join(unknown)}",
-                    allowed=list(self.highlightable),
-                )
-            return Select(action.key, tuple(msg.items))
-        if isinstance(msg, P.UndoMsg):
-            return Undo(self._action(msg.action).key)
-        if isinstance(msg, P.SelectingMsg):
-            return Selecting(msg.active, hold_proposal=msg.hold_proposal)
-        if isinstance(msg, P.ControlMsg):
-            return self._control(msg)
-        if isinstance(msg, P.ChildMoveMsg):
-            if msg.animal not in self.animals:
-                raise P.ProtocolError(
-                    "not_an_animal", f"{msg.animal!r} is not an animal", allowed=list(self.animals)
-                )
-            return ChildTouch(msg.animal, msg.x, msg.y)
-        raise P.ProtocolError("not_allowed", f"{msg.type} is not a command")
+        match cmd:
+            case Respond(marked=marked):
+                unknown = [m for m in marked if m not in self.markable]
+                if unknown:
+                    raise P.ProtocolError(
+                        "unknown_item",
+                        f"cannot mark {', '.join(unknown)}: not an item, a feature or a reason",
+                        allowed=list(self.markable),
+                    )
+                return _checked(cmd)
+            case Select(action=key, items=items):
+                action = self._action(key)
+                unknown = [i for i in items if i not in self.highlightable]
+                if unknown:
+                    raise P.ProtocolError(
+                        "unknown_item",
+                        f"unknown item(s) {', '.join(unknown)}",
+                        allowed=list(self.highlightable),
+                    )
+                return Select(action.key, items)
+            case Undo(action=key):
+                return Undo(self._action(key).key)
+            case Control(name=name):
+                return _checked(cmd, f"control {name}: ")
+            case ChildTouch(animal=animal):
+                if animal not in self.animals:
+                    raise P.ProtocolError(
+                        "not_an_animal", f"{animal!r} is not an animal", allowed=list(self.animals)
+                    )
+                return cmd
+            case Selecting() | RobotReport():
+                return cmd
+        raise P.ProtocolError("not_allowed", f"{cmd.type} is not a command")
 
     def _action(self, key: str) -> RobotAction:
         try:
             return self.catalogue.get(key)
         except KeyError as e:
             raise P.ProtocolError("unknown_action", str(e).strip("'\"")) from None
-
-    def _control(self, msg: P.ControlMsg) -> Control:
-        """A control whose value follows the control's own rule (:func:`check_control`)."""
-        return _checked(Control(msg.name, msg.value), f"control {msg.name}: ")
 
     # ================================================================ for tests and benchmarks
     def client_stats(self) -> list[dict[str, Any]]:

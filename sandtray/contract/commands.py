@@ -28,6 +28,7 @@ from sandtray.contract.vocab import (
     Role,
 )
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH
+from sandtray.plain import LOCAL
 
 #: The fastest a child model may be made to play (times its own pace).
 MAX_CHILD_SPEED = 100.0
@@ -128,10 +129,10 @@ class Sent:
     sender: ClassVar[Role | None]
     """The API role that may send it (None: not on the wire)."""
 
-    ref: int | None = field(default=None, kw_only=True, compare=False, repr=False)
+    ref: int | None = field(default=None, kw_only=True, compare=False, repr=False, metadata=LOCAL)
     """The sender's own number for it (the API's command id): a refusal goes back to the sender
     with the command (``Supervisor.refused``), so the API knows whose it was. Not part of what
-    the command says: never compared, never logged (:func:`describe`)."""
+    the command says: never compared, never logged (:func:`describe`), never on the wire."""
 
 
 def describe(cmd: object) -> str:

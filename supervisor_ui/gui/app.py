@@ -62,7 +62,7 @@ from supervisor_ui.gui.board import (
 from supervisor_ui.gui.client_panel import ClientPanel, Frame
 from supervisor_ui.gui.controls import (
     Feedback,
-    Outcome,
+    OutcomeLine,
     TabletControls,
     control,
     too_late,
@@ -331,7 +331,7 @@ class TabletApp(PanelServer[ClientPanel]):
         tracker = self.supervisor.tracker
         current = tracker.current
         v = self.supervisor.view
-        tracker.outcome = Outcome(
+        tracker.outcome = OutcomeLine(
             too_late(tracker.ended.get(pid)),
             "bad",
             None if current is None else current.id,

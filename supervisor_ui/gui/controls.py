@@ -24,6 +24,7 @@ from sandtray.actions import MOVE_KINDS, MoveKind, format_action_key, sentence_o
 from sandtray.contract import (
     Command,
     Control,
+    Ending,
     ProposalView,
     Respond,
     Response,
@@ -48,37 +49,50 @@ WINDOW_CHOICES: tuple[float | None, ...] = (1.0, 1.5, 2.0, 3.0, 5.0, None)
 
 
 # ============================================================================ the proposal on screen
+Tone = Literal["ok", "wait", "bad", "info"]
+
+
 @dataclass(frozen=True)
-class Outcome:
+class OutcomeLine:
     """How the last proposal or teacher action ended, for the tablet's feedback line."""
 
     text: str
-    tone: Literal["ok", "wait", "bad", "info"]
+    tone: Tone
     proposal: int | None
     at: float
     """Round time of the event."""
 
 
-_RESPONSE_TEXT: dict[str, tuple[str, Literal["ok", "wait", "bad", "info"]]] = {
+#: The tablet's words for each way a proposal ends (every ending of the contract's vocabulary).
+ENDING_WORDS: dict[Ending, tuple[str, Tone]] = {
     "cancel": ("Cancelled: the robot learns not to (-1)", "bad"),
     "skip": ("Not now: the robot learns to wait here (+1 wait)", "wait"),
     "do_it": ("Doing it now (+1)", "ok"),
-    "none": ("No reaction: executing (+1)", "ok"),
     "remove": ("Removed the memory behind it", "bad"),
-    "corrected": ("Corrected by the supervisor", "info"),
-    "superseded": ("Replaced by the supervisor's action", "info"),
+    "none": ("No reaction: executing (+1)", "ok"),
     "withdrawn": ("Withdrawn", "info"),
     "withheld": ("Held: no supervisor attending", "info"),
+    "corrected": ("Corrected by the supervisor", "info"),
+    "superseded": ("Replaced by the supervisor's action", "info"),
+}
+#: What became of a proposal, said to a press that arrives after it ended.
+TOO_LATE: dict[Ending, str] = {
+    "cancel": "it was already cancelled",
+    "skip": "it was already answered (not now)",
+    "do_it": "it already ran",
+    "remove": "its memory was already removed",
+    "none": "it already ran",
+    "withdrawn": "it was withdrawn",
+    "withheld": "it was held (nobody was supervising)",
+    "corrected": "it was withdrawn",
+    "superseded": "it was withdrawn",
 }
 
 
-def too_late(ended: str | None) -> str:
-    """What the tablet says when a press arrives for a proposal that is no longer on screen."""
-    how = {
-        "none": "it already ran", "do_it": "it already ran", "cancel": "it was already cancelled",
-        "skip": "it was already answered (not now)", "remove": "its memory was already removed",
-        "withheld": "it was held (nobody was supervising)",
-    }.get(ended or "", "it was withdrawn")  # fmt: skip
+def too_late(ended: Ending | None) -> str:
+    """What the tablet says when a press arrives for a proposal that is no longer on screen
+    (``ended``: how it ended, None: not known any more)."""
+    how = TOO_LATE["withdrawn" if ended is None else ended]
     return f"Too late: {how}. Nothing else was answered."
 
 
@@ -92,8 +106,8 @@ class ProposalTracker:
 
     def __init__(self) -> None:
         self.current: ProposalView | None = None
-        self.outcome: Outcome | None = None
-        self.ended: dict[int, str] = {}
+        self.outcome: OutcomeLine | None = None
+        self.ended: dict[int, Ending] = {}
 
     def observe(self, ev: Mapping[str, Any]) -> bool:
         """Update from one event; True if what the tablet shows changed."""
@@ -101,7 +115,7 @@ class ProposalTracker:
         t = float(ev.get("t", 0.0))
         if kind == "proposal":
             if not ev.get("supervised", True):
-                self.outcome = Outcome(
+                self.outcome = OutcomeLine(
                     f"Robot (autonomous): {ev['sentence']}", "info", int(ev["id"]), t
                 )
                 return True
@@ -117,29 +131,29 @@ class ProposalTracker:
         if kind == "response":
             pid = ev.get("proposal")
             if pid is not None:
-                self.ended[int(pid)] = str(ev.get("response"))
+                self.ended[int(pid)] = ev["response"]
                 if len(self.ended) > 200:
                     self.ended.pop(next(iter(self.ended)))
             cur = self.current
             if cur is not None and cur.id == pid:
                 self.current = None
-            text, tone = _RESPONSE_TEXT.get(
-                str(ev.get("response")), (str(ev.get("response")), "info")
-            )
+            text, tone = ENDING_WORDS[ev["response"]]
             if cur is not None and cur.id == pid and ev.get("response") in ("none", "do_it"):
                 text = f"{text}: {cur.sentence}"
-            self.outcome = Outcome(text, tone, None if pid is None else int(pid), t)
+            self.outcome = OutcomeLine(text, tone, None if pid is None else int(pid), t)
             return True
         if kind == "undo":
-            self.outcome = Outcome(
+            self.outcome = OutcomeLine(
                 f"Undone: {sentence_of(str(ev['action']))} (the robot forgets it)", "info", None, t
             )
             return True
         if kind == "execute" and ev.get("source") == "teacher":
-            self.outcome = Outcome(f"Your action: {sentence_of(str(ev['action']))}", "ok", None, t)
+            self.outcome = OutcomeLine(
+                f"Your action: {sentence_of(str(ev['action']))}", "ok", None, t
+            )
             return True
         if kind == "rejected":
-            self.outcome = Outcome(
+            self.outcome = OutcomeLine(
                 f"Rejected {ev.get('action')}: {ev.get('reason')}", "bad", None, t
             )
             return True
@@ -231,7 +245,7 @@ class TabletControls:
         proposal: ProposalView | None,
         *,
         pressed: int | None = None,
-        ended: str | None = None,
+        ended: Ending | None = None,
     ) -> list[Command]:
         """Cancel / Not now / Do it / Remove for the proposal on screen.
 

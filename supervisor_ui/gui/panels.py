@@ -13,7 +13,7 @@ from typing import Any, Literal, Protocol
 
 from sandtray.contract import Seat, SessionView
 from sandtray.foodweb import FoodWeb
-from supervisor_ui.gui.controls import Outcome, ProposalView, window_label
+from supervisor_ui.gui.controls import OutcomeLine, ProposalView, window_label
 
 #: How long the outcome of a response stays in the bubble (game seconds).
 OUTCOME_SHOWN_S = 3.0
@@ -213,7 +213,7 @@ def status_html(view: SessionView | None, *, started: bool) -> str:
 
 def bubble_html(
     proposal: ProposalView | None,
-    outcome: Outcome | None,
+    outcome: OutcomeLine | None,
     *,
     t: float,
     paused: bool,

@@ -15,6 +15,7 @@ from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import ClientConnection, connect
 
 from partial_state import PartialStateLearner
+from sandtray.api import protocol as P
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
 from sandtray.eventlog import EventLog
@@ -147,7 +148,10 @@ class Client:
         self.ws.send(message if isinstance(message, str | bytes) else json.dumps(message))
 
     def recv(self, timeout: float = 5.0) -> dict[str, Any]:
+        """The next message, checked against the protocol's models (every event in it against the
+        contract's model of its type)."""
         msg = json.loads(self.ws.recv(timeout=timeout))
+        P.check_server(msg)
         self.seen.append(msg)
         return msg
 

@@ -49,6 +49,8 @@ def test_every_message_type_has_a_valid_example_on_the_protocol_page() -> None:
     assert {m["type"] for m in messages} == set(P.CLIENT_TYPES) | set(SERVER_TYPES)
     events = [e for e in examples if is_event(e)]
     assert events and all({"v", "seq", "type", "round", "t"} <= e.keys() for e in events)
+    for e in events:  # each as its type's model, made from the contract, says it is
+        P.EVENT_ADAPTER.validate_python(e)
 
 
 def test_the_examples_also_validate_against_the_exported_schema() -> None:
