@@ -156,10 +156,11 @@ class SandtrayGame:
         before = self.energies
         # A dead animal stays at 0 (0 - decay, clamped), a plant keeps its food (- 0.0).
         after = before - self._decay[1]
-        starved = np.flatnonzero((after <= 0.0) & (before > 0.0))
         self.energies = np.maximum(after, 0.0, out=after)
-        for i in starved.tolist():
-            events += self._die(i, cause="starved")
+        # a step only takes energy: an item left with none now is one that starved
+        if np.count_nonzero(after) != np.count_nonzero(before):
+            for i in np.flatnonzero((after <= 0.0) & (before > 0.0)).tolist():
+                events += self._die(i, cause="starved")
         while self._next_point_s <= self.t + 1e-9:
             self.points += float(self.energies[self.is_animal].sum())
             self._next_point_s += 1
