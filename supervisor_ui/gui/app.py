@@ -23,13 +23,11 @@ live plots' figures are :mod:`supervisor_ui.gui.plot_stats`'s.
 from __future__ import annotations
 
 import functools
-import itertools
 import math
 import threading
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any, Concatenate, ParamSpec, TypeVar
 
@@ -72,13 +70,12 @@ from supervisor_ui.gui.layout import DESKTOP_PANEL_PX, board_band, layout_for
 from supervisor_ui.gui.plot_stats import PlotStats
 from supervisor_ui.gui.pulse import Pulse
 from supervisor_ui.gui.served import PanelServer
+from supervisor_ui.gui.sight import SightProbe
 from supervisor_ui.gui.supervisor import GuiSupervisor
 
 FPS = 25.0
 #: Vertical field of view of the fixed camera: narrow, so the view is nearly orthographic.
 FOV = math.radians(20.0)
-#: How long a page may take to confirm it shows a frame before it is asked again.
-SIGHT_TIMEOUT_S = 5.0
 #: How long a round's start or end stays in the banner under the status (wall seconds).
 COURSE_SHOWN_S = 8.0
 P = ParamSpec("P")
@@ -133,9 +130,7 @@ class TabletApp(PanelServer[ClientPanel]):
         # the interlock holds until the acting page confirms it shows the session, and proposals
         # count down only once it shows them (see ask_sight)
         self._ready_client: int | None = None
-        self._sight_seq = itertools.count(1)
-        self._sight_last: dict[int, int] = {}
-        self._sight_pool = ThreadPoolExecutor(max_workers=4, thread_name_prefix="tablet-sight")
+        self.sight = SightProbe(name="tablet-sight")
         self.supervisor.ready = self._acting_page_ready
         self.supervisor.confirms_sight = True
         self.radii = {i.name: i.radius for i in web.items}
@@ -177,7 +172,7 @@ class TabletApp(PanelServer[ClientPanel]):
 
     def stopping(self) -> None:
         self.pulse.stop()
-        self._sight_pool.shutdown(wait=False, cancel_futures=True)
+        self.sight.stop()
 
     def camera_for(self, cam: viser.CameraHandle) -> tuple[tuple[float, float, float], ...]:
         """(position, look_at) of this browser's fixed camera, for its layout."""
@@ -236,19 +231,17 @@ class TabletApp(PanelServer[ClientPanel]):
 
     def ask_sight(self, panel: ClientPanel, pid: int | None) -> None:
         """Ask ``panel``'s page to answer once it has handled this frame (render thread)."""
-        self._sight_pool.submit(self._sight, panel, pid, next(self._sight_seq))
 
-    def _sight(self, panel: ClientPanel, pid: int | None, seq: int) -> None:
-        """The round trip: viser handles a page's messages in order, so when the page answers a
-        read of its storage, it has drawn everything sent before (the panel, the proposal)."""
-        try:
-            panel.client.local_storage.get_item("sandtray-sight", timeout=SIGHT_TIMEOUT_S)
-        except (RuntimeError, TimeoutError):
+        def lost() -> None:
             panel._sight_asked = None  # gone, or too slow: ask again next frame
+
+        self.sight.ask(panel.client, lambda: self._sight(panel, pid), on_lost=lost)
+
+    def _sight(self, panel: ClientPanel, pid: int | None) -> None:
+        """The page shows this frame (see :mod:`supervisor_ui.gui.sight`): the proposal in it
+        could be seen, and the panel is live."""
+        if not self.supervisor.roles.may_act(panel.id):
             return
-        if seq < self._sight_last.get(panel.id, 0) or not self.supervisor.roles.may_act(panel.id):
-            return
-        self._sight_last[panel.id] = seq
         panel.sighted_pid = pid
         current = self.supervisor.tracker.current
         if pid is not None and current is not None and current.id == pid:
