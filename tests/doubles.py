@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import collections.abc
+import dataclasses
+import typing
 from typing import Any
 
 import numpy as np
 
 from sandtray.actions import ActionCatalogue, ActionKey
 from sandtray.child import ChildMove, ChildPerception
+from sandtray.contract import Board, ProposalView, SessionView
+from sandtray.contract.events import CLASS_OF, AnyEvent
 from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import FoodWeb, study_food_web
 from sandtray.game import SandtrayGame
-from sandtray.supervision import ProposalView, SessionView
 
 WEB = study_food_web()
 FEATURES = FeatureSpace(WEB)
@@ -79,6 +83,7 @@ def session_view(
     dead: tuple[str, ...] = (),
     p: ProposalView | None = None,
     robot_action: str | None = None,
+    gaze: str = "screen",
 ) -> SessionView:
     """What a supervisor sees at ``t`` of round 1: the study board at :data:`HOME` (``at`` moves
     items), every animal full and every plant at 0.25 unless ``energy`` says otherwise, ``dead``
@@ -96,18 +101,44 @@ def session_view(
         paused=False,
         over=False,
         points=0.0,
-        positions={**HOME, **(at or {})},
-        energies=energies,
-        alive=frozenset(n for n, e in energies.items() if e > 0),
+        board=Board(
+            positions={**HOME, **(at or {})},
+            energies=energies,
+            alive=frozenset(n for n, e in energies.items() if e > 0),
+        ),
         animals=WEB.animals,
         proposal=p,
         robot_action=robot_action,
         robot_busy_until=-1.0,
-        child_gaze="screen",
+        child_gaze=gaze,
         last_child_touch=None,
     )
 
 
-def event(type_: str, t: float, **fields: Any) -> dict[str, Any]:
-    """A logged event of round 1, as a supervisor observes it."""
-    return {"type": type_, "t": t, "round": 1, **fields}
+def event(type_: str, t: float, **fields: Any) -> AnyEvent:
+    """A logged event of round 1 (unless ``round`` says otherwise), as a supervisor observes it:
+    the fields given, and a neutral value (none, zero, empty, the first of a vocabulary) for every
+    other field its class needs."""
+    cls = CLASS_OF[type_]
+    types = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        needed = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        if needed and f.name not in fields:
+            fields[f.name] = _neutral(types[f.name])
+    return cls(**{"round": 1, **fields, "t": t})  # type: ignore[return-value]
+
+
+def _neutral(tp: Any) -> Any:
+    """A value of type ``tp`` that says nothing."""
+    args = typing.get_args(tp)
+    if type(None) in args:
+        return None
+    if typing.get_origin(tp) is typing.Literal:
+        return args[0]
+    origin = typing.get_origin(tp) or tp
+    for kind, value in ((bool, False), (int, 0), (float, 0.0), (str, "")):
+        if origin is kind:
+            return value
+    if origin in (dict, collections.abc.Mapping):
+        return {}
+    return []

@@ -6,6 +6,7 @@ import argparse
 import importlib
 import json
 import os
+import re
 import sys
 import time
 from collections.abc import Sequence
@@ -18,6 +19,9 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from sandtray.atomic import write_atomic
+from sandtray.bounds import check_number, number_option
+from sandtray.contract import MAX_WINDOW_S
 from sandtray.eventlog import EventLog, LogWriteError
 from sandtray.folderlock import FolderBusy, FolderLock
 from sandtray.metrics import summarise
@@ -30,6 +34,7 @@ from scenarios.catalog import (
     load_scenario,
 )
 from scenarios.schema import Scenario
+from supervisor_ui.bot import PROFILES
 
 console = Console(highlight=False, width=None if sys.stdout.isatty() else 160)
 err_console = Console(stderr=True, highlight=False)
@@ -52,18 +57,49 @@ class CliError(Exception):
     """A user error: printed as one message, exit status 2."""
 
 
+_ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
+_LITERAL = re.compile(r"``([^`]+)``")
+_STRONG = re.compile(r"\*\*([^*]+)\*\*")
+
+
+def help_text(doc: str | None) -> str:
+    """A module docstring as a help page says it: without its reStructuredText markup (``code``,
+    :role:`target`, **strong**); a role's target by its last name (``sandtray.evaluation`` stays
+    whole, ``~pkg.Class.method`` is ``method``)."""
+    if not doc:
+        return ""
+
+    def role(m: re.Match[str]) -> str:
+        target = m.group(1)
+        return (
+            target.rsplit(".", 1)[-1]
+            if m.group(0).startswith(":") and "`~" in m.group(0)
+            else target
+        )
+
+    text = _ROLE.sub(role, doc)
+    text = _LITERAL.sub(r"\1", text)
+    return _STRONG.sub(r"\1", text)
+
+
+#: How a command with a docstring of paragraphs and lists shows it: as written (lists stay lists).
+DOC_FORMAT = argparse.RawDescriptionHelpFormatter
+
+
 def _window(text: str) -> float | str:
+    """``--window``: seconds up to :data:`~sandtray.supervision.MAX_WINDOW_S` (the control's own
+    bound), or ``never``."""
     if text == "never":
         return text
     try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"window must be seconds (e.g. 2.0) or 'never', got {text!r}"
-        ) from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"window must be positive or 'never', got {text!r}")
-    return value
+        return check_number(float(text), lo=0.0, hi=MAX_WINDOW_S)
+    except ValueError as e:
+        detail = str(e) if "must be" in str(e) else f"must be seconds (e.g. 2.0), got {text!r}"
+        raise argparse.ArgumentTypeError(f"window {detail}, or 'never'") from None
+
+
+#: ``--speed`` of a real-time command: game seconds per wall second.
+SPEED = number_option(lo=0.01, hi=10_000.0)
 
 
 def add_session_options(
@@ -86,7 +122,7 @@ def add_session_options(
     )
     if realtime:
         p.add_argument(
-            "--speed", type=float, default=1.0, help="game seconds per wall second (default 1)"
+            "--speed", type=SPEED, default=1.0, help="game seconds per wall second (default 1)"
         )
 
 
@@ -104,7 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_overrides(sim)
     sim.add_argument(
         "--supervisor",
-        help="override the supervisor bot profile (expert, noisy, lazy, hinter, strict, slow, patient)",
+        help=f"override the supervisor bot profile ({', '.join(PROFILES)})",
     )
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -150,24 +186,46 @@ def _prepare_out(
     out: Path | None, name: str, condition: str, seed: int, force: bool
 ) -> tuple[Path, FolderLock]:
     """The output folder, created and locked for this process (see :mod:`sandtray.folderlock`),
-    with any old log and summary removed (only with ``force`` if a log is there). The caller
+    with any old log and summary removed (only with ``force``: without it, a folder holding either
+    is refused). The caller
     releases the lock once everything it writes into the folder is written."""
     if out is None:
         out = Path("runs") / f"{name}-{condition}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {out}: exists and is not a folder")
+    study = study_folder_of(out)
+    if study is not None:
+        raise CliError(
+            f"--out {out}: is part of the study folder {study} (it holds study.json); a session of "
+            "its own goes in a folder of its own"
+        )
     try:
         lock = FolderLock(out)
     except FolderBusy as e:
         raise CliError(f"--out {e}") from None
-    if (out / "events.jsonl").exists() and not force:
+    held = [name for name in ("events.jsonl", "summary.json") if (out / name).exists()]
+    if (
+        held and not force
+    ):  # a summary.json without a log is someone else's file: never ours to drop
         lock.release()
-        raise CliError(
-            f"--out {out}: already holds a session log (events.jsonl); choose another folder or --force"
+        what = (
+            "a session log (events.jsonl)"
+            if "events.jsonl" in held
+            else "a summary.json of no session log here"
         )
-    for stale in ("events.jsonl", "summary.json"):
+        raise CliError(f"--out {out}: already holds {what}; choose another folder or --force")
+    for stale in held:
         (out / stale).unlink(missing_ok=True)
     return out, lock
+
+
+def study_folder_of(out: Path) -> Path | None:
+    """The study folder ``out`` is, or lies in (``DIR/sessions/ID``), if any: a study's folder
+    holds its own sessions, and a session written there by hand would be taken for one of them."""
+    for folder in (out, out.parent, out.parent.parent):
+        if (folder / "study.json").is_file():
+            return folder
+    return None
 
 
 _OPTION_OF_FIELD = {
@@ -263,9 +321,8 @@ def save_results(
     problems = []
     if summary is not None:
         try:
-            (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+            write_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
         except OSError as e:
-            (out / "summary.json").unlink(missing_ok=True)
             problems.append(f"summary.json not written ({e.strerror or e})")
     if memory is not None:
         try:

@@ -11,11 +11,22 @@ from pathlib import Path
 from rich.table import Table
 
 from sandtray import calibration as cal
-from sandtray.cli import CliError, console
+from sandtray.atomic import write_atomic
+from sandtray.cli import DOC_FORMAT, CliError, console, help_text
 from scenarios.population import POPULATIONS_DIR
 from scenarios.tomlout import dumps
 
-DEFAULT_OUT = POPULATIONS_DIR / "study-2019.toml"
+
+def default_out() -> Path:
+    """Where the population goes by default: the shipped file in a source checkout (next to the
+    project's pyproject.toml), else ``study-2019.toml`` in the current folder (an installed
+    package's folder is not a place to write into; a scenario takes the file by its path)."""
+    if (POPULATIONS_DIR.parents[1] / "pyproject.toml").is_file():
+        return POPULATIONS_DIR / "study-2019.toml"
+    return Path("study-2019.toml")
+
+
+DEFAULT_OUT = default_out()
 
 
 def _positive(text: str) -> int:
@@ -32,7 +43,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "calibrate",
         help="fit the child population to the real passive children (writes study-2019.toml)",
-        description=__doc__,
+        description=help_text(__doc__),
+        formatter_class=DOC_FORMAT,
     )
     p.add_argument("--seed", type=int, default=1, help="the fit's seed (default 1)")
     p.add_argument("--children", type=_positive, default=16, help="children per evaluation")
@@ -55,6 +67,9 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"option --seed: must be non-negative (got {args.seed})")
     if args.out.exists() and not args.out.is_file():
         raise CliError(f"--out {args.out}: exists and is not a file")
+    folder = args.out.parent
+    if folder.exists() and not os.access(folder, os.W_OK | os.X_OK):  # before the long fit
+        raise CliError(f"--out {args.out}: cannot write to the folder {folder}")
 
     def progress(generation: int, best: float) -> None:
         console.print(f"generation {generation}/{args.generations}: best loss {best:.3f}")
@@ -77,8 +92,15 @@ def run(args: argparse.Namespace) -> int:
         f"--generations {args.generations} --population-size {args.population_size} "
         f"--check-children {args.check_children}"
     )
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(dumps(population.model_dump(exclude_none=True), header=header))
+    text = dumps(population.model_dump(exclude_none=True), header=header)
+    try:  # whole or not at all: a failed write leaves the old population file as it was
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic(args.out, text)
+    except OSError as e:
+        raise CliError(
+            f"--out {args.out}: cannot write the population ({e.strerror or e}); the file is as "
+            "it was"
+        ) from None
     print_fit(population.fit)
     console.print(f"Population written to {args.out}")
     return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -14,7 +15,8 @@ from typing import Any
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from sandtray.cli import CliError, console
+from sandtray.atomic import write_atomic
+from sandtray.cli import DOC_FORMAT, CliError, console, help_text
 from sandtray.cli.options import add_batch_options, check_batch_options, parse_seeds
 from sandtray.evaluation import (
     DEFAULT_CHILDREN,
@@ -44,7 +46,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "evaluate",
         help="learner modes against every teacher bot and child, per round, with the targets",
-        description=__doc__,
+        description=help_text(__doc__),
+        formatter_class=DOC_FORMAT,
     )
     p.add_argument("--scenario", default=DEFAULT_SCENARIO, help="a shipped name or a .toml path")
     p.add_argument(
@@ -72,7 +75,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--brief",
         action="store_true",
-        help="print only the overview, the targets and the teachers (--write still has every table)",
+        help="print only the overview, the targets, the teachers and the undesigned concerns "
+        "(--write still has every table)",
     )
     p.set_defaults(func=run)
 
@@ -88,6 +92,7 @@ def _check(kind: str, names: list[str], allowed: list[str]) -> None:
 def run(args: argparse.Namespace) -> int:
     from sandtray.modes import LEARNER_MODES
     from supervisor_ui.bot import PROFILES
+    from supervisor_ui.concerns import NEW_TEACHERS, undesigned
 
     load_scenario(args.scenario)  # fail before anything runs
     modes = args.modes or list(LEARNER_MODES)
@@ -120,8 +125,11 @@ def run(args: argparse.Namespace) -> int:
     cells = aggregate(results)["cells"]
     targets = check_targets(cells)
     measured = teacher_figures(results)
-    tables = all_tables(cells, targets, modes, teachers, args.children, measured)
-    shown = tables[: 2 + len(modes)] if args.brief else tables
+    concerns = {t: undesigned(t) for t in teachers}
+    tables = all_tables(
+        cells, targets, modes, teachers, args.children, measured, concerns, NEW_TEACHERS
+    )
+    shown = [t for t in tables if not t.title.startswith("teacher ")] if args.brief else tables
     for table in shown:
         console.print(_rich(table))
     from sandtray.modes import SPARC_2019
@@ -144,35 +152,49 @@ def run(args: argparse.Namespace) -> int:
             "cells": {"/".join(k): v for k, v in sorted(cells.items())},
             "targets": targets,
             "teachers_measured": measured,
+            "undesigned_concerns": concerns,
             "baseline": baseline,
             "improvements": better,
         }
-        args.json.write_text(json.dumps(data, indent=1) + "\n")
+        _write(args.json, json.dumps(data, indent=1) + "\n")
     if args.csv is not None:
         _write_csv(args.csv, cells)
     if args.write is not None:
         args.write.parent.mkdir(parents=True, exist_ok=True)
-        args.write.write_text(_page(command, len(seeds), args.rounds, baseline, verdicts, tables))
+        _write(args.write, _page(command, len(seeds), args.rounds, baseline, verdicts, tables))
         console.print(f"Written: {args.write}")
     return 0
 
 
+def _write(path: Path, text: str) -> None:
+    """One output file, whole or not at all; a failure is one line naming it."""
+    try:
+        write_atomic(path, text)
+    except OSError as e:
+        raise CliError(f"{path}: cannot write it ({e.strerror or e})") from None
+
+
 def _write_csv(path: Path, cells: dict[tuple[str, str, str], list[dict[str, Any]]]) -> None:
     fields = list(next(iter(cells.values()))[0])
-    with path.open("w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(["mode", "teacher", "child", *fields])
-        for key, rounds in sorted(cells.items()):
-            for r in rounds:
-                writer.writerow([*key, *("" if r[k] is None else r[k] for k in fields)])
+    text = io.StringIO(newline="")
+    writer = csv.writer(text)
+    writer.writerow(["mode", "teacher", "child", *fields])
+    for key, rounds in sorted(cells.items()):
+        for r in rounds:
+            writer.writerow([*key, *("" if r[k] is None else r[k] for k in fields)])
+    _write(path, text.getvalue())
 
 
 def _rich(t: TableRows) -> Table:
+    """A table for the console; its first column (the mode, teacher or child) never cut or
+    wrapped, however narrow the console (160 columns outside a terminal), and no cell cut short."""
     table = Table(title=t.title)
+    first = max([len(t.header[0]), *(len(r[0]) for r in t.rows)])
     for i, col in enumerate(t.header):
-        table.add_column(
-            col.replace(" r", "\nr", 1) if i else col, justify="left" if i == 0 else "right"
-        )
+        if i == 0:
+            table.add_column(col, justify="left", no_wrap=True, min_width=first)
+        else:
+            table.add_column(col.replace(" r", "\nr", 1), justify="right", overflow="fold")
     for row in t.rows:
         table.add_row(*row)
     return table
@@ -279,8 +301,11 @@ For every learner mode, teacher bot and child profile, {n_seeds} seeds: a superv
 ({rounds or "the scenario's"} rounds) teaches a memory, then the same kind of child meets the robot
 alone on that memory (autonomous) and a passive robot, both on the study's test seed. The
 teachers: `expert`, `noisy` and `lazy` (the project's rule-based bot, `supervisor_ui/bot.py`) and
-`hinter`, `strict`, `slow` and `patient` (`supervisor_ui/teachers.py`), written from the game's
-goals and never tuned to the learner.
+the bots of `supervisor_ui/teachers.py`, written from the game's goals and never tuned to the
+learner. `guardian`, `attentive` and `sparing` were written before the learner was changed to
+learn relevance from answers, each with two concerns no default mask and no reason holds
+(`supervisor_ui/concerns.py` registers every bot's concerns): their refusals are counted apart
+below.
 
 - **acceptance**: proposals that ran (nobody reacted in the 2 s window, or *Do it*) over proposals
   offered, pooled over seeds; per family: hints (move to / close / away, draw attention), praise,
@@ -290,12 +315,15 @@ goals and never tuned to the learner.
   proposal appeared) that ran anyway, because its "no" was missed or came after the window.
 - **alone / passive**: the autonomous robot on the taught memory, and a passive robot, with the same
   child. Utterances: every executed action but *wait* speaks.
+- **the supervisor's work**: the teacher's own commands (a round's mean), the refusals it gave (a
+  "no" it meant; each reason in its own words, summed over the seeds), interventions per minute
+  (refusals, *Do it* and its own commands).
 
 ## The teachers
 
 {_teachers()}
 
-## Targets (issue 9)
+## Targets
 
 A target counts only when it holds for every teacher (and, for a teacher, for every child); a mode
 improves on `{baseline}` only where it is better for every teacher (figures: the mean over the

@@ -12,16 +12,22 @@ import time
 from pathlib import Path
 from typing import Any
 
-from sandtray.cli import CliError, console
+from sandtray.atomic import write_atomic
+from sandtray.bounds import number_option
+from sandtray.cli import DOC_FORMAT, CliError, console, help_text
 from sandtray.cli.pages import add_page_arguments, page_port
 from sandtray.cli.stopping import stop_on_sigterm
+from sandtray.contract import MAX_WINDOW_S
 
 STUDY_FILE = Path("studies/kitchen.toml")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "kitchen", help="Sophie's Kitchen: teach with SPARC or Interactive RL", description=__doc__
+        "kitchen",
+        help="Sophie's Kitchen: teach with SPARC or Interactive RL",
+        description=help_text(__doc__),
+        formatter_class=DOC_FORMAT,
     )
     kitchen = p.add_subparsers(dest="kitchen_command", required=True, metavar="ACTION")
 
@@ -51,7 +57,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--out", type=Path, help="folder for the event log (default: runs/kitchen-METHOD-TIME)"
     )
     s.add_argument(
-        "--window", type=float, default=2.0, help="SPARC's window in seconds (default 2)"
+        "--window",
+        type=number_option(lo=0.0, hi=MAX_WINDOW_S),
+        default=2.0,
+        help=f"SPARC's window in seconds (default 2, at most {MAX_WINDOW_S:g})",
     )
     s.set_defaults(func=cmd_serve)
 
@@ -201,6 +210,9 @@ def cmd_serve(args: argparse.Namespace) -> int:
     finally:
         runner.stop()
         app.stop()
-        (out / "summary.json").write_text(json.dumps(summarise(log.events), indent=2) + "\n")
+        try:
+            write_atomic(out / "summary.json", json.dumps(summarise(log.events), indent=2) + "\n")
+        except OSError as e:
+            console.print(f"summary.json not written ({e.strerror or e}); the log is kept")
         log.close()
     return 0
