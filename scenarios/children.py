@@ -17,9 +17,11 @@ How it behaves, and how the robot's actions change it (each effect is a paramete
   reminders) within ``chatty_window_s`` cost ``chatty_penalty`` engagement each: a chatty robot bores.
 * **Attention.** With ``distraction_per_s`` the child looks away (no moves), coming back with
   ``return_per_s``, or at once with ``attention_return`` when the robot draws attention.
-* **Learning.** A correct feed teaches its link (``learn_from_feed``); a failed interaction removes the
-  misconception that caused it. :meth:`knowledge` is the test score: the mean, over the food web's links,
-  of the probability of knowing it.
+* **Learning.** A correct feed teaches its link (``learn_from_feed``; a feed that followed a robot
+  hint teaches ``hinted_feed_learning`` of that); a failed interaction lowers the misconception that
+  caused it by ``unlearn_from_fail`` (1: gone). :meth:`knowledge` is the test score: the mean, over
+  the food web's links, of the probability of knowing it; with ``test_noise`` part of each answer is
+  drawn from that probability (from a generator of its own, so the game's draws are the same).
 """
 
 from __future__ import annotations
@@ -73,6 +75,11 @@ class ScriptedChild:
         self._gaze = "screen"
         self._gaze_robot_until = -math.inf
         self._distracted = False
+        self._followed: str | None = None
+        """The animal of the child's last move if that move followed a robot hint."""
+        self._test_rng = (
+            np.random.default_rng(int(rng.integers(2**63))) if p.test_noise > 0 else None
+        )
 
     def start_round(self, index: int) -> None:
         self._hint = None
@@ -87,12 +94,20 @@ class ScriptedChild:
         return self._gaze
 
     def knowledge(self) -> float:
-        return float(self.belief[self.is_link].mean()) if self.is_link.any() else 1.0
+        if not self.is_link.any():
+            return 1.0
+        known = self.belief[self.is_link]
+        if self._test_rng is None:
+            return float(known.mean())
+        w = self.params.test_noise
+        answers = self._test_rng.random(known.shape) < known
+        return float(((1 - w) * known + w * answers).mean())
 
     def act(self, perception: ChildPerception) -> ChildMove | None:
         p, rng, t, dt = self.params, self.rng, perception.t, perception.dt
         for event, items in perception.outcomes:
             self._learn_from(event, items)
+        self._followed = None
         for deed in perception.robot:
             self._react_to_robot(deed.kind, deed.subject, deed.target, t)
         while self._utterances and self._utterances[0] < t - p.chatty_window_s:
@@ -148,13 +163,17 @@ class ScriptedChild:
                 self.belief[a, s] += p.learn_from_demo * (1 - self.belief[a, s])
 
     def _learn_from(self, event: str, items: tuple[str, ...]) -> None:
+        p = self.params
         if event == "eat" and items[0] in self._an:
             a, s = self._an[items[0]], self._sp[items[1]]
-            self.belief[a, s] += self.params.learn_from_feed * (1 - self.belief[a, s])
+            rate = p.learn_from_feed
+            if self._followed == items[0] and p.hinted_feed_learning != 1.0:
+                rate *= p.hinted_feed_learning
+            self.belief[a, s] += rate * (1 - self.belief[a, s])
         elif event == "failed_interaction" and items[0] in self._an:
             a, s = self._an[items[0]], self._sp[items[1]]
             if not self.is_link[a, s]:
-                self.belief[a, s] = 0.0
+                self.belief[a, s] *= 1.0 - p.unlearn_from_fail
 
     def _choose_move(self, perception: ChildPerception) -> ChildMove | None:
         p, rng, t = self.params, self.rng, perception.t
@@ -170,6 +189,7 @@ class ScriptedChild:
         if hint is not None and hint[0] in living and rng.random() < p.hint_follow:
             animal, target = hint[0], hint[1]
             self._hint = None
+            self._followed = animal
         if animal is None:
             hunger = np.array([1.0 - perception.energies[a] for a in living])
             w = (hunger + 0.05) ** p.hunger_focus

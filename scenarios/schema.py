@@ -98,6 +98,16 @@ class ChildParams(Strict):
     """A correct feed moves the link's knowledge this far towards certain."""
     learn_from_demo: Unit = 0.25
     """A robot move of an animal to/close to its food, seen by the child, teaches the link this much."""
+    hinted_feed_learning: Unit = 1.0
+    """A feed the child made following the robot's hint teaches this share of what a feed it found
+    itself does (1: as much; children remember what they find more than what they are shown)."""
+    unlearn_from_fail: Unit = 1.0
+    """A failed interaction lowers the belief that caused it by this share (1: the misconception is
+    gone at once; real children try the same wrong pairs again)."""
+    test_noise: Unit = 0.0
+    """How much of the knowledge test is answered by recall, link by link, rather than scored at
+    the child's expected recall (0: the expected score; 1: every answer drawn). The mean score is
+    the same; a real test's answers vary as a real child's do."""
     hint_follow: Unit = 0.6
     """Probability that the next move follows a robot hint (a move or a draw attention)."""
     hint_window_s: Positive = 8.0
