@@ -41,6 +41,8 @@ from sandtray.actions import ActionKey, format_action_key
 from sandtray.foodweb import FoodWeb
 from sandtray.reasons import mark
 from sandtray.supervision import Command, ProposalView, Respond, Select, Selecting, SessionView
+from supervisor_ui.study_teacher import NAME as STUDY_TEACHER
+from supervisor_ui.study_teacher import make as make_study_teacher
 from supervisor_ui.teachers import TEACHERS, give_way
 from supervisor_ui.verdicts import Teacher, Verdict
 
@@ -372,6 +374,7 @@ def _rule_bot(profile: BotProfile) -> BotFactory:
 PROFILES: dict[str, BotFactory] = {
     **{name: _rule_bot(p) for name, p in RULE_PROFILES.items()},
     **TEACHERS,
+    STUDY_TEACHER: make_study_teacher,
 }
 
 

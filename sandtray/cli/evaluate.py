@@ -231,6 +231,8 @@ def _command(args: argparse.Namespace, modes: list[str], teachers: list[str]) ->
 def _teachers() -> str:
     """One line per teacher bot, from its own description (so the page cannot drift from the code)."""
     from supervisor_ui.bot import PROFILES, RULE_PROFILES
+    from supervisor_ui.study_teacher import NAME as STUDY_TEACHER
+    from supervisor_ui.study_teacher import shipped as study_habits
     from supervisor_ui.teachers import TEACHERS
 
     lines = []
@@ -248,6 +250,16 @@ def _teachers() -> str:
             lines.append(
                 f"- `{name}`: {summary} Refuses after a median {tm.refuse_median_s:g} s, misses "
                 f"{1 - tm.attention:.0%} of proposals, lapses on {tm.lapse:.0%} of its reactions."
+            )
+        elif name == STUDY_TEACHER:
+            h = study_habits()[0]
+            lines.append(
+                f"- `{name}`: the 2019 study's teacher, its judgement written from the game's "
+                f"goals and its habits fitted to the real teacher's figures (`sandtray calibrate "
+                f"--teacher`): refuses after a median {h.refuse_median_s:g} s, misses "
+                f"{1 - h.attention:.0%} of proposals, refuses {h.play_safe:.0%} of the good ones "
+                f"to play safe, says no with Skip {h.skip_share:.0%} of the time whatever the "
+                f"reason, misses {h.miss_press:.0%} of its presses."
             )
         else:
             lines.append(f"- `{name}`.")
