@@ -181,7 +181,7 @@ class SupervisorConfig(Strict):
     profile: Annotated[str, AfterValidator(check_profile)] = "expert"
     """The headless supervisor bot used by ``sandtray simulate``: one of
     :data:`supervisor_ui.bot.PROFILES` (expert, noisy, lazy, hinter, strict, slow, patient, guardian,
-    attentive, sparing)."""
+    attentive, sparing, study-2019-teacher)."""
     window_s: Annotated[float, Field(gt=0.0, le=60.0)] | Literal["never"] = 2.0
     """Seconds a proposal waits for a reaction before it executes; "never" disables auto-execution."""
     questionnaire_after_round: bool = False

@@ -194,6 +194,18 @@ CONCERNS: dict[str, tuple[Concern, ...]] = {
         *_REMINDERS,
         *_ENCOURAGING,
     ),
+    "study-2019-teacher": (
+        *_FOOD_RULES,
+        _c("already beside its food", "hints"),
+        _c("the child is on it", "hints"),
+        _c("not hungry yet", "hints", "subject_hunger"),
+        _c("just hinted", "hints", "subject_since_robot_help"),
+        *_AWAY,
+        *_PRAISE,
+        *_REMINDERS,
+        *_ENCOURAGING,
+        _c("wants an action of its own", "any"),
+    ),
 }
 
 #: The bots written to check what the learner learns beyond its design (each with two undesigned

@@ -200,7 +200,7 @@ class StudyTeacher(TeacherBot):
         h, rng = self.habits, self.rng
         if p.action == "wait":
             need = self.need(view)
-            j = yes("nothing to do") if need is None else not_now(f"wants {need.action}")
+            j = yes("nothing to do") if need is None else not_now("wants an action of its own")
         else:
             j = self.judge(view, p)
         self.verdicts[p.id] = Verdict(p.id, p.action, view.round, view.t, j.wanted, j.reason)
