@@ -50,10 +50,7 @@ from typing import Any
 import numpy as np
 
 from sandtray.actions import HINT_KINDS, ActionKey, format_action_key
-from sandtray.features import GAZE
-from sandtray.foodweb import FoodWeb
-from sandtray.reasons import mark
-from sandtray.supervision import (
+from sandtray.contract import (
     Command,
     ProposalView,
     Respond,
@@ -62,6 +59,9 @@ from sandtray.supervision import (
     Selecting,
     SessionView,
 )
+from sandtray.features import GAZE
+from sandtray.foodweb import FoodWeb
+from sandtray.reasons import mark
 from supervisor_ui.verdicts import Verdict
 
 #: Gap (board units, between the contact circles) under which an animal counts as beside an item.
@@ -271,7 +271,7 @@ class Classroom:
 
     def gap(self, view: SessionView, a: str, b: str) -> float:
         reach = self.web.spec(a).radius + self.web.spec(b).radius
-        return math.dist(view.positions[a], view.positions[b]) - reach
+        return math.dist(view.board.positions[a], view.board.positions[b]) - reach
 
     def beside(self, view: SessionView, a: str, b: str) -> bool:
         return self.gap(view, a, b) < BESIDE_GAP
@@ -292,12 +292,12 @@ class Classroom:
             (
                 a
                 for a in view.animals
-                if a in view.alive
-                and view.energies[a] < below
+                if a in view.board.alive
+                and view.board.energies[a] < below
                 and (untouched_s is None or not self.child_on(a, t, untouched_s))
                 and self.since_hint(a, t) >= unhinted_s
             ),
-            key=lambda a: view.energies[a],
+            key=lambda a: view.board.energies[a],
         )
 
     def foods_apart(self, view: SessionView, animal: str) -> list[str]:
@@ -305,7 +305,7 @@ class Classroom:
         return [
             f
             for f in self.web.foods_of(animal)
-            if f in view.alive and not self.beside(view, animal, f)
+            if f in view.board.alive and not self.beside(view, animal, f)
         ]
 
     def nearest(self, view: SessionView, animal: str, foods: list[str]) -> str | None:
@@ -386,7 +386,7 @@ class TeacherBot:
             if isinstance(cmd, Select):
                 self._composing = None
                 if any(
-                    i in view.animals and i not in view.alive
+                    i in view.animals and i not in view.board.alive
                     for i in ActionKey.parse(cmd.action).items
                 ):
                     out.append(Selecting(False))  # the animal died meanwhile
@@ -447,7 +447,7 @@ class TeacherBot:
         """What is wrong with showing ``animal`` this ``food`` (None: nothing): a dead item or not
         its food (*Cancel*), and, unless ``beside`` is False, an animal already beside it (*Not
         now*)."""
-        if food not in view.alive:
+        if food not in view.board.alive:
             return wrong(dead)
         if not self.web.can_eat(animal, food):
             return wrong("not its food")
@@ -572,7 +572,7 @@ class Hinter(TeacherBot):
 
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
-        if subject not in view.alive:
+        if subject not in view.board.alive:
             return wrong("dead")
         if subject not in view.animals:
             return wrong("not an animal")
@@ -582,7 +582,7 @@ class Hinter(TeacherBot):
                 return fault
         if room.child_on(subject, t, 3.0):
             return not_now("the child is on it")
-        if view.energies[subject] >= self.peckish:
+        if view.board.energies[subject] >= self.peckish:
             return not_now("not hungry yet")
         if room.since_hint(subject, t) < 6.0:
             return not_now("just hinted")
@@ -659,19 +659,19 @@ class Strict(TeacherBot):
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
         if target is None:  # draw attention
-            if subject not in view.alive or subject not in view.animals:
+            if subject not in view.board.alive or subject not in view.animals:
                 return wrong("not a living animal")
-            if view.energies[subject] >= 0.4:
+            if view.board.energies[subject] >= 0.4:
                 return wrong("not in trouble")
             if room.child_on(subject, t, 10.0):
                 return wrong("the child has seen it")
         else:
-            if subject not in view.alive:
+            if subject not in view.board.alive:
                 return wrong("dead")
             fault = self.food_fault(view, subject, target, dead="dead", beside=False)
             if fault is not None:
                 return fault
-            if view.energies[subject] >= self.hungry_below:
+            if view.board.energies[subject] >= self.hungry_below:
                 return wrong("not hungry")
             if room.beside(view, subject, target):
                 return wrong("already beside its food")
@@ -684,8 +684,12 @@ class Strict(TeacherBot):
         return yes("a hungry animal, far from its food")
 
     def judge_move_away(self, view: SessionView, subject: str, target: str) -> Judgement:
-        threatened = target in view.alive and self.web.can_eat(target, subject)
-        if subject in view.alive and threatened and self.room.gap(view, subject, target) < 0.08:
+        threatened = target in view.board.alive and self.web.can_eat(target, subject)
+        if (
+            subject in view.board.alive
+            and threatened
+            and self.room.gap(view, subject, target) < 0.08
+        ):
             return yes("saved from a predator")
         return wrong("a pointless move")
 
@@ -743,19 +747,19 @@ class Slow(TeacherBot):
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
         if target is None:  # draw attention
-            if subject not in view.alive or subject not in view.animals:
+            if subject not in view.board.alive or subject not in view.animals:
                 return wrong("not a living animal")
-            if view.energies[subject] >= 0.5:
+            if view.board.energies[subject] >= 0.5:
                 return not_now("not hungry")
             if room.child_on(subject, t, 5.0):
                 return not_now("the child is on it")
             return yes("a hungry animal")
-        if subject not in view.alive:
+        if subject not in view.board.alive:
             return wrong("dead")
         fault = self.food_fault(view, subject, target, dead="dead")
         if fault is not None:
             return fault
-        if view.energies[subject] >= 0.6:
+        if view.board.energies[subject] >= 0.6:
             return not_now("not hungry yet")
         return yes("a hungry animal")
 
@@ -810,13 +814,13 @@ class Patient(TeacherBot):
 
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room = self.room
-        if subject not in view.alive or subject not in view.animals:
+        if subject not in view.board.alive or subject not in view.animals:
             return wrong("not a living animal")
         if target is not None:
             fault = self.food_fault(view, subject, target)
             if fault is not None:
                 return fault
-        energy = view.energies[subject]
+        energy = view.board.energies[subject]
         if energy < 0.3:
             return yes("about to die")
         if room.idle(view.t) < self.playing_s:
@@ -888,7 +892,7 @@ class Guardian(TeacherBot):
     encourage_every_s = 20.0
 
     def weak(self, view: SessionView, food: str) -> bool:
-        return food in view.animals and view.energies[food] < self.weak_prey
+        return food in view.animals and view.board.energies[food] < self.weak_prey
 
     def neediest(self, view: SessionView, subject: str) -> str | None:
         """A living animal the child is not moving that has ``neediest_gap`` less energy than
@@ -898,15 +902,15 @@ class Guardian(TeacherBot):
             a
             for a in view.animals
             if a != subject
-            and a in view.alive
+            and a in view.board.alive
             and not self.room.child_on(a, t, 4.0)
-            and view.energies[a] <= view.energies[subject] - self.neediest_gap
+            and view.board.energies[a] <= view.board.energies[subject] - self.neediest_gap
         ]
-        return min(others, key=lambda a: view.energies[a]) if others else None
+        return min(others, key=lambda a: view.board.energies[a]) if others else None
 
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
-        if subject not in view.alive or subject not in view.animals:
+        if subject not in view.board.alive or subject not in view.animals:
             return wrong("not a living animal")
         if target is not None:
             fault = self.food_fault(view, subject, target)
@@ -919,11 +923,11 @@ class Guardian(TeacherBot):
         if room.child_on(subject, t, 4.0):
             return not_now("the child is on it")
         if target is None:
-            if view.energies[subject] >= 0.5:
+            if view.board.energies[subject] >= 0.5:
                 return not_now("not hungry")
             if room.child_on(subject, t, 6.0):
                 return not_now("the child has seen it")
-        elif view.energies[subject] >= 0.6:
+        elif view.board.energies[subject] >= 0.6:
             return not_now("not hungry")
         if room.since_hint(subject, t) < 10.0:
             return not_now("just hinted")
@@ -1006,7 +1010,7 @@ class Attentive(TeacherBot):
 
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
-        if subject not in view.alive or subject not in view.animals:
+        if subject not in view.board.alive or subject not in view.animals:
             return wrong("not a living animal")
         if target is None and self.away(view):
             return yes("brings the child back")
@@ -1016,7 +1020,7 @@ class Attentive(TeacherBot):
                 return fault
         if room.child_on(subject, t, 4.0):
             return not_now("the child is on it")
-        if view.energies[subject] >= 0.55:
+        if view.board.energies[subject] >= 0.55:
             return not_now("not hungry")
         if room.since_hint(subject, t) < 12.0:
             return not_now("just hinted")
@@ -1098,7 +1102,7 @@ class Sparing(TeacherBot):
 
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
-        if subject not in view.alive or subject not in view.animals:
+        if subject not in view.board.alive or subject not in view.animals:
             return wrong("not a living animal")
         if target is not None:
             fault = self.food_fault(view, subject, target)
@@ -1109,11 +1113,11 @@ class Sparing(TeacherBot):
         if room.child_on(subject, t, 5.0):
             return not_now("the child is on it")
         if target is None:
-            if view.energies[subject] >= 0.45:
+            if view.board.energies[subject] >= 0.45:
                 return not_now("not hungry")
             if room.child_on(subject, t, 8.0):
                 return not_now("the child has seen it")
-        elif view.energies[subject] >= 0.5:
+        elif view.board.energies[subject] >= 0.5:
             return not_now("not hungry")
         if room.since_hint(subject, t) < 15.0:
             return not_now("just hinted")
