@@ -1,28 +1,36 @@
-"""Calibrating the scripted children on the real study's passive condition.
+"""Calibrating the scripted children on the real study's children.
 
-The real children who played with a *passive* robot (25 children, 4 rounds each; figures from the
-study's public per-child data, see ``REAL_PASSIVE``) are the only ones whose behaviour owes nothing to
-the robot, so they are what the child model is fitted to. The supervised and autonomous conditions are
-then predictions of the calibrated model, never fitted.
+Two stages, each a CMA-ES search (the ``cmaes`` package) over a population
+(:mod:`scenarios.population`) whose varying parameters are logit-normal:
 
-The fit: a population (:mod:`scenarios.population`) whose varying parameters are logit-normal, each
-with a fitted location and, for some, a fitted spread. An evaluation simulates ``children`` passive
-sessions of the shipped ``default`` scenario, one per fixed seed, so the same population is always the
-same set of children (common random numbers): the objective is a deterministic function of the
-numbers, CMA-ES (the ``cmaes`` package) minimises it, and the fit is reproduced exactly from its seed.
-The objective is the mean squared standardised error of the simulated figures against the real ones;
-each mean is scaled by its standard error over 25 children, each spread by the standard error of a
-standard deviation, the counts without a published spread by 10% of their value.
+1. **The passive condition** (:data:`FITTED`): the real children who played with a *passive* robot
+   (25 children, 4 rounds each; :data:`REAL_PASSIVE`) owe nothing to the robot. Their unique eatings
+   and round durations per round (mean and spread), failed interactions and eatings a round and
+   their normalised learning gain fit every parameter that acts without a robot.
+2. **Learning from the robot** (:data:`ROBOT_FITTED`): what the robot's actions teach (its
+   demonstrations, the feeds its hints lead to) is fitted, with the passive parameters fixed, to the
+   gains of the supervised and autonomous children (:data:`REAL_GAIN_WITH_ROBOT`), taught by the
+   calibrated teacher (``study-2019-teacher``, :mod:`supervisor_ui.study_teacher_fit`) with the study's learner
+   and one robot carried across them. Those parameters do nothing without a robot, so stage 1 is
+   exact without them. The other figures of those conditions (round-1 eatings, points, round
+   lengths) are never fitted: they are the calibration's predictions.
 
-A fit is checked on children it never saw (``check_children`` other seeds): the shipped file records
-both, so an overfitted population shows itself.
+An evaluation simulates fixed children, one per fixed seed, so the same population is always the same
+set of children (common random numbers): the objective is a deterministic function of the numbers and
+the fit is reproduced exactly from its seed. The objective is the mean squared standardised error of
+the simulated figures against the real ones; each mean is scaled by its standard error over 25
+children, each spread by the standard error of a standard deviation, the counts without a published
+spread by 10% of their value.
+
+A fit is checked on children it never saw (other seeds): the shipped file records both, so an
+overfitted population shows itself.
 """
 
 from __future__ import annotations
 
 import math
 import statistics
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
@@ -41,6 +49,11 @@ REAL_PASSIVE: dict[str, Any] = {
     "eatings": 18.5,
     "normalised_gain": (0.12, 0.14),
 }
+#: The real children with a robot: normalised gain, mean and sd over 25 children each.
+REAL_GAIN_WITH_ROBOT: dict[str, tuple[float, float]] = {
+    "supervised": (0.11, 0.12),
+    "autonomous": (0.14, 0.12),
+}
 
 
 @dataclass(frozen=True)
@@ -53,7 +66,7 @@ class Fitted:
     spread: bool
 
 
-#: What the fit moves. Every other number is the base profile's.
+#: What the passive stage moves. Every other number is the base profile's.
 FITTED: tuple[Fitted, ...] = (
     Fitted("knowledge_prior", 0.0, 1.0, True),
     Fitted("misconception", 0.0, 0.5, False),
@@ -62,27 +75,44 @@ FITTED: tuple[Fitted, ...] = (
     Fitted("impulsivity", 0.0, 1.0, False),
     Fitted("hunger_focus", 0.0, 4.0, False),
     Fitted("learn_from_feed", 0.0, 1.0, True),
+    Fitted("unlearn_from_fail", 0.0, 1.0, False),
+    Fitted("test_noise", 0.0, 1.0, False),
+)
+#: What the robot stage moves: what the robot's actions teach (nothing without a robot).
+ROBOT_FITTED: tuple[Fitted, ...] = (
+    Fitted("learn_from_demo", 0.0, 1.0, False),
+    Fitted("hinted_feed_learning", 0.0, 1.0, False),
 )
 #: Where the search starts: a guess from the real figures, not a fit. Real children made about 42
 #: contacts in a 1.6-minute round (0.4 a second), most of them wrong (23.5 failed, 18.5 eatings), so
-#: they act fast and impulsively; their rounds end by predation, so they do not favour hungry animals
-#: much; and they learn little (12% of what they did not know).
+#: they act fast and impulsively and try the same wrong pairs again; their rounds end by predation,
+#: so they do not favour hungry animals much; and they learn little (12% of what they did not know),
+#: with or without a robot. The numbers of the earlier fit (passive figures only) start the ones it had.
 START = {
-    "knowledge_prior": 0.4,
-    "misconception": 0.1,
+    "knowledge_prior": 0.23,
+    "misconception": 0.15,
     "act_rate_per_s": 0.6,
-    "guess_rate": 0.8,
-    "impulsivity": 0.3,
-    "hunger_focus": 0.5,
-    "learn_from_feed": 0.08,
+    "guess_rate": 0.6,
+    "impulsivity": 0.2,
+    "hunger_focus": 0.2,
+    "learn_from_feed": 0.12,
+    "unlearn_from_fail": 0.3,
+    "test_noise": 0.5,
+    "learn_from_demo": 0.05,
+    "hinted_feed_learning": 0.5,
 }
 BASE_PROFILE = "typical"
 BASE_SCENARIO = "default"
+#: The learner the real children met, and how many robot children a stage-2 evaluation simulates.
+ROBOT_MODE = "sparc-2019"
 #: Seeds of the fit's children and of the check's: disjoint for every fit seed.
 FIT_SEED_BASE = 1_000_000
 CHECK_SEED_BASE = 2_000_000
+ROBOT_FIT_SEED_BASE = 5_000_000
+ROBOT_CHECK_SEED_BASE = 6_000_000
 MU_BOUND = 5.0
 SIGMA_BOUND = 2.5
+TEACHER = "study-2019-teacher"
 
 
 def _logit(p: float) -> float:
@@ -99,38 +129,57 @@ def check_seeds(seed: int, n: int) -> list[int]:
 
 
 # ================================================================================ the population
-def initial_vector() -> list[float]:
+def initial_vector(fitted: Sequence[Fitted] = FITTED) -> list[float]:
     """The start of the search: :data:`START`, with a modest spread."""
     x: list[float] = []
-    for f in FITTED:
+    for f in fitted:
         x.append(_logit((START[f.name] - f.low) / (f.high - f.low)))
         if f.spread:
             x.append(0.5)
     return x
 
 
-def bounds() -> list[tuple[float, float]]:
+def bounds(fitted: Sequence[Fitted] = FITTED) -> list[tuple[float, float]]:
     out: list[tuple[float, float]] = []
-    for f in FITTED:
+    for f in fitted:
         out.append((-MU_BOUND, MU_BOUND))
         if f.spread:
             out.append((0.0, SIGMA_BOUND))
     return out
 
 
-def population_of(
-    x: Sequence[float], *, description: str = "", fit: dict[str, Any] | None = None
-) -> Population:
-    """The population a search vector stands for (and its parameters' means and sds)."""
+def _distributions(fitted: Sequence[Fitted], x: Sequence[float]) -> dict[str, ParamDistribution]:
     params: dict[str, ParamDistribution] = {}
     it = iter(x)
-    for f in FITTED:
+    for f in fitted:
         mu = float(next(it))
         sigma = float(next(it)) if f.spread else 0.0
         dist = ParamDistribution(low=f.low, high=f.high, mu=mu, sigma=sigma)
         mean, sd = _moments(dist)
         params[f.name] = dist.model_copy(update={"mean": round(mean, 4), "sd": round(sd, 4)})
+    return params
+
+
+def population_of(
+    x: Sequence[float],
+    robot_x: Sequence[float] | None = None,
+    *,
+    description: str = "",
+    fit: dict[str, Any] | None = None,
+) -> Population:
+    """The population a search vector stands for (and its parameters' means and sds); ``robot_x``:
+    the robot stage's vector (None: its starting guess)."""
+    robot_x = initial_vector(ROBOT_FITTED) if robot_x is None else robot_x
+    params = {**_distributions(FITTED, x), **_distributions(ROBOT_FITTED, robot_x)}
     return Population(description=description, base=BASE_PROFILE, params=params, fit=fit or {})
+
+
+def teacher_children(population: Population) -> Population:
+    """The population with what the robot teaches at its starting guess: the children the teacher is
+    fitted with (the robot stage is fitted afterwards, with the fitted teacher), so that each fit
+    depends only on the other's file and its own seed."""
+    start = _distributions(ROBOT_FITTED, initial_vector(ROBOT_FITTED))
+    return population.model_copy(update={"params": {**population.params, **start}, "fit": {}})
 
 
 def _moments(dist: ParamDistribution) -> tuple[float, float]:
@@ -145,27 +194,34 @@ def _moments(dist: ParamDistribution) -> tuple[float, float]:
 
 
 # ================================================================================ simulating
-def passive_scenario(population: Population, seed: int) -> Scenario:
-    """The passive session of child ``seed`` of the population: the shipped default scenario, with the
-    child's drawn numbers as overrides of the base profile (what ``profile = NAME`` would give)."""
+def passive_scenario(
+    population: Population,
+    seed: int,
+    *,
+    condition: str = "passive",
+    supervisor: str | None = None,
+    mode: str | None = None,
+) -> Scenario:
+    """The session of child ``seed`` of the population: the shipped default scenario, with the
+    child's drawn numbers as overrides of the base profile (what ``profile = NAME`` would give), in
+    ``condition`` (supervised: with ``supervisor`` and learner ``mode``)."""
     scenario, _ = load_scenario(BASE_SCENARIO)
     data = scenario.model_dump()
     data["seed"] = seed
-    data["condition"] = "passive"
+    data["condition"] = condition
     data["child"]["profile"] = population.base
     data["child"]["overrides"] = population.values(seed)
+    if supervisor is not None:
+        data["supervisor"]["profile"] = supervisor
+    if mode is not None:
+        data["learner"]["mode"] = mode
     return Scenario.model_validate(data)
 
 
-def child_record(population_json: str, seed: int) -> dict[str, Any]:
-    """One simulated passive child: per round (unique eatings, minutes, failures, eatings) and tests."""
-    from sandtray.build import build_session
+def _record(events: Sequence[dict[str, Any]]) -> dict[str, Any]:
     from sandtray.metrics import summarise
 
-    population = Population.model_validate_json(population_json)
-    session = build_session(passive_scenario(population, seed))
-    session.run()
-    s = summarise(session.log.events)
+    s = summarise(events)
     return {
         "rounds": [
             {
@@ -181,6 +237,60 @@ def child_record(population_json: str, seed: int) -> dict[str, Any]:
     }
 
 
+def child_record(population_json: str, seed: int) -> dict[str, Any]:
+    """One simulated passive child: per round (unique eatings, minutes, failures, eatings) and tests."""
+    from sandtray.build import build_session
+
+    population = Population.model_validate_json(population_json)
+    session = build_session(passive_scenario(population, seed))
+    session.run()
+    return _record(session.log.events)
+
+
+TeacherFactory = Callable[..., Any]
+"""``factory(web, rng)``: the teacher bot of a robot child's session (picklable: it travels to the
+worker processes). The caller gives it, so this module needs no supervisor code."""
+
+
+def robot_records(
+    population_json: str, teacher: TeacherFactory, seeds: Sequence[int]
+) -> dict[str, list[dict[str, Any]]]:
+    """The robot conditions as in the real study: the children of ``seeds`` teach one robot in turn
+    (``sparc-2019``, supervised by ``teacher``), then the same number of other children (the seeds
+    shifted by 500) meet it acting alone on its final memory."""
+    import tempfile
+    from pathlib import Path
+
+    import numpy as np
+
+    from sandtray.build import build_session
+    from scenarios.catalog import build_web
+
+    population = Population.model_validate_json(population_json)
+    out: dict[str, list[dict[str, Any]]] = {"supervised": [], "autonomous": []}
+    with tempfile.TemporaryDirectory(prefix="sandtray-calibrate-") as tmp:
+        memory: Path | None = None
+        for k, seed in enumerate(seeds):
+            scenario = passive_scenario(
+                population, seed, condition="supervised", supervisor=TEACHER, mode=ROBOT_MODE
+            )
+            rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))  # as the registry's bot
+            bot = teacher(build_web(scenario), rng)
+            session = build_session(scenario, memory=memory, supervisors=[bot])
+            session.run()
+            memory = Path(tmp) / f"child-{k}.npz"
+            session.learner.save(memory)
+            out["supervised"].append(_record(session.log.events))
+        for seed in seeds:
+            scenario = passive_scenario(
+                population, seed + 500, condition="autonomous", mode=ROBOT_MODE
+            )
+            session = build_session(scenario, memory=memory)
+            session.run()
+            out["autonomous"].append(_record(session.log.events))
+    return out
+
+
 def normalised_gain(pre: float | None, post: float | None) -> float | None:
     """The share of the missing knowledge recovered: (post - pre) / (1 - pre)."""
     if pre is None or post is None or pre >= 1.0:
@@ -190,6 +300,11 @@ def normalised_gain(pre: float | None, post: float | None) -> float | None:
 
 def _mean_sd(values: Sequence[float]) -> tuple[float, float]:
     return statistics.fmean(values), statistics.stdev(values) if len(values) > 1 else 0.0
+
+
+def _gains(records: Sequence[dict[str, Any]]) -> tuple[float, float]:
+    gains = [g for r in records if (g := normalised_gain(r["pre"], r["post"])) is not None]
+    return _mean_sd(gains) if gains else (math.nan, math.nan)
 
 
 def figures(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
@@ -203,25 +318,48 @@ def figures(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         ]
     for key in ("failed_interactions", "eatings"):
         out[key] = statistics.fmean(rnd[key] for r in records for rnd in r["rounds"])
-    gains = [g for r in records if (g := normalised_gain(r["pre"], r["post"])) is not None]
-    out["normalised_gain"] = _mean_sd(gains)
+    out["normalised_gain"] = _gains(records)
     return out
+
+
+def robot_figures(records: Mapping[str, Sequence[dict[str, Any]]]) -> dict[str, Any]:
+    """The robot conditions' gains, in the shape of :data:`REAL_GAIN_WITH_ROBOT`, and their round-1
+    unique eatings (never fitted: a prediction to compare with the real 10.1 and 10.2)."""
+    out: dict[str, Any] = {}
+    for cond, recs in records.items():
+        out[f"{cond}_gain"] = _gains(recs)
+        out[f"{cond}_unique_eatings_r1"] = _mean_sd(
+            [r["rounds"][0]["unique_eatings"] for r in recs]
+        )
+    return out
+
+
+def _z_mean_sd(real: tuple[float, float], sim: tuple[float, float]) -> tuple[float, float]:
+    n = REAL_CHILDREN
+    (m, s), (sm, ss) = real, sim
+    if math.isnan(sm):
+        return 10.0, 10.0
+    return (sm - m) / (s / math.sqrt(n)), (ss - s) / (s / math.sqrt(2 * (n - 1)))
 
 
 def z_scores(sim: dict[str, Any]) -> dict[str, float]:
     """Each simulated figure's distance from the real one, in units of the real figure's uncertainty."""
-    n = REAL_CHILDREN
-    se_sd = 1.0 / math.sqrt(2 * (n - 1))
     z: dict[str, float] = {}
     for key in ("unique_eatings", "duration_min"):
-        for i, ((m, s), (sm, ss)) in enumerate(zip(REAL_PASSIVE[key], sim[key], strict=True), 1):
-            z[f"{key}_r{i}_mean"] = (sm - m) / (s / math.sqrt(n))
-            z[f"{key}_r{i}_sd"] = (ss - s) / (s * se_sd)
+        for i, (real, got) in enumerate(zip(REAL_PASSIVE[key], sim[key], strict=True), 1):
+            z[f"{key}_r{i}_mean"], z[f"{key}_r{i}_sd"] = _z_mean_sd(real, got)
     for key in ("failed_interactions", "eatings"):
         z[key] = (sim[key] - REAL_PASSIVE[key]) / (0.1 * REAL_PASSIVE[key])
-    (m, s), (sm, ss) = REAL_PASSIVE["normalised_gain"], sim["normalised_gain"]
-    z["normalised_gain_mean"] = (sm - m) / (s / math.sqrt(n))
-    z["normalised_gain_sd"] = (ss - s) / (s * se_sd)
+    z["normalised_gain_mean"], z["normalised_gain_sd"] = _z_mean_sd(
+        REAL_PASSIVE["normalised_gain"], sim["normalised_gain"]
+    )
+    return z
+
+
+def robot_z_scores(sim: dict[str, Any]) -> dict[str, float]:
+    z: dict[str, float] = {}
+    for cond, real in REAL_GAIN_WITH_ROBOT.items():
+        z[f"{cond}_gain_mean"], z[f"{cond}_gain_sd"] = _z_mean_sd(real, sim[f"{cond}_gain"])
     return z
 
 
@@ -230,8 +368,13 @@ def loss(sim: dict[str, Any]) -> float:
     return statistics.fmean(v * v for v in zs.values())
 
 
+def robot_loss(sim: dict[str, Any]) -> float:
+    return statistics.fmean(v * v for v in robot_z_scores(sim).values())
+
+
 # ================================================================================ the search
-Mapper = Callable[[Callable[..., Any], Sequence[Any], Sequence[Any]], list[Any]]
+Mapper = Callable[..., list[Any]]
+"""``mapper(fn, *argument_lists)``: ``[fn(*args) for args in zip(*argument_lists)]``, in order."""
 
 
 def evaluate(population: Population, seeds: Sequence[int], mapper: Mapper) -> dict[str, Any]:
@@ -240,15 +383,33 @@ def evaluate(population: Population, seeds: Sequence[int], mapper: Mapper) -> di
     return figures(records)
 
 
-def _rounded(sim: dict[str, Any]) -> dict[str, Any]:
+def evaluate_robot(
+    population: Population,
+    teacher: TeacherFactory,
+    chains: Sequence[Sequence[int]],
+    mapper: Mapper,
+) -> dict[str, Any]:
+    js = population.model_dump_json()
+    results = mapper(robot_records, [js] * len(chains), [teacher] * len(chains), list(chains))
+    return robot_figures(
+        {c: [r for res in results for r in res[c]] for c in ("supervised", "autonomous")}
+    )
+
+
+def rounded(sim: dict[str, Any]) -> dict[str, Any]:
     def r(v: Any) -> Any:
         if isinstance(v, float):
             return round(v, 4)
         if isinstance(v, (list, tuple)):
             return [r(x) for x in v]
+        if isinstance(v, dict):
+            return {k: r(x) for k, x in v.items()}
         return v
 
     return {k: r(v) for k, v in sim.items()}
+
+
+_rounded = rounded
 
 
 def optimiser_version() -> str:
@@ -258,7 +419,58 @@ def optimiser_version() -> str:
         return "cmaes (unknown version)"
 
 
-def calibrate(
+def cma_search(
+    x0: Sequence[float],
+    box: Sequence[tuple[float, float]],
+    objective: Callable[[Sequence[Sequence[float]], Mapper], list[float]],
+    *,
+    seed: int,
+    generations: int,
+    population_size: int,
+    workers: int,
+    on_generation: Callable[[int, float], None] | None = None,
+    after: Callable[[Sequence[float], Mapper], Any] = lambda x, mapper: None,
+) -> tuple[list[float], float, int, Any]:
+    """CMA-ES from ``x0`` within ``box``: each generation's candidates are scored together by
+    ``objective(candidates, mapper)`` (so their sessions share the worker processes); returns the
+    best vector, its loss, the population size and ``after(best, mapper)``."""
+    try:
+        import numpy as np
+        from cmaes import CMA
+    except ImportError:
+        raise RuntimeError(
+            'the calibration needs the cmaes package: pip install -e ".[calibrate]"'
+        ) from None
+    with ProcessPoolExecutor(workers) as pool:
+
+        def mapper(fn: Callable[..., Any], *args: Sequence[Any]) -> list[Any]:
+            return list(pool.map(fn, *args, chunksize=max(1, len(args[0]) // (4 * workers))))
+
+        opt = CMA(
+            mean=np.array(x0, dtype=float),
+            sigma=0.6,
+            bounds=np.array(box, dtype=float),
+            seed=seed,
+            population_size=population_size,
+        )
+        best_x, best_loss = list(x0), math.inf
+        for g in range(generations):
+            xs = [opt.ask() for _ in range(opt.population_size)]
+            values = objective([x.tolist() for x in xs], mapper)
+            for x, value in zip(xs, values, strict=True):
+                if value < best_loss:
+                    best_x, best_loss = x.tolist(), value
+            opt.tell(list(zip(xs, values, strict=True)))
+            if on_generation is not None:
+                on_generation(g + 1, best_loss)
+        return best_x, best_loss, opt.population_size, after(best_x, mapper)
+
+
+def robot_chains(base: int, seed: int, chains: int, children: int) -> list[list[int]]:
+    return [[base + 1000 * seed + 100 * c + k for k in range(children)] for c in range(chains)]
+
+
+def fit_passive(
     *,
     seed: int,
     children: int,
@@ -268,69 +480,155 @@ def calibrate(
     workers: int,
     on_generation: Callable[[int, float], None] | None = None,
 ) -> Population:
-    """Fit the population; the result records the fit's settings and figures (see the module)."""
-    try:
-        import numpy as np
-        from cmaes import CMA
-    except ImportError:
-        raise RuntimeError(
-            'the calibration needs the cmaes package: pip install -e ".[calibrate]"'
-        ) from None
+    """Stage 1 (see the module): the population fitted to the passive children, what the robot
+    teaches at its starting guess; its ``fit`` records the stage."""
     seeds = fit_seeds(seed, children)
-    with ProcessPoolExecutor(workers) as pool:
 
-        def mapper(fn: Callable[..., Any], *args: Sequence[Any]) -> list[Any]:
-            return list(pool.map(fn, *args, chunksize=max(1, len(args[0]) // workers)))
-
-        opt = CMA(
-            mean=np.array(initial_vector()),
-            sigma=0.6,
-            bounds=np.array(bounds()),
-            seed=seed,
-            population_size=population_size,
+    def objective(xs: Sequence[Sequence[float]], mapper: Mapper) -> list[float]:
+        jobs = [population_of(x).model_dump_json() for x in xs]
+        records = mapper(
+            child_record, [j for j in jobs for _ in seeds], [s for _ in jobs for s in seeds]
         )
-        best_x, best_loss = list(initial_vector()), math.inf
-        for g in range(generations):
-            batch = []
-            for _ in range(opt.population_size):
-                x = opt.ask()
-                value = loss(evaluate(population_of(x.tolist()), seeds, mapper))
-                batch.append((x, value))
-                if value < best_loss:
-                    best_x, best_loss = x.tolist(), value
-            opt.tell(batch)
-            if on_generation is not None:
-                on_generation(g + 1, best_loss)
-        best = population_of(best_x)
-        fit_figures = evaluate(best, seeds, mapper)
-        check_figures = evaluate(best, check_seeds(seed, check_children), mapper)
-    fit = {
+        n = len(seeds)
+        return [loss(figures(records[i * n : (i + 1) * n])) for i in range(len(xs))]
+
+    best_x, best_loss, size, (fit_figures, check_figures) = cma_search(
+        initial_vector(),
+        bounds(),
+        objective,
+        seed=seed,
+        generations=generations,
+        population_size=population_size,
+        workers=workers,
+        on_generation=on_generation,
+        after=lambda x, mapper: (
+            evaluate(population_of(x), seeds, mapper),
+            evaluate(population_of(x), check_seeds(seed, check_children), mapper),
+        ),
+    )
+    fit: dict[str, Any] = {
         "seed": seed,
         "optimiser": optimiser_version(),
         "objective": "mean squared standardised error against the real passive children",
         "children": children,
         "generations": generations,
-        "population_size": opt.population_size,
+        "population_size": size,
         "check_children": check_children,
         "scenario": BASE_SCENARIO,
         "loss": round(best_loss, 4),
         "check_loss": round(loss(check_figures), 4),
-        "real": _rounded(REAL_PASSIVE),
-        "simulated": _rounded(fit_figures),
-        "checked": _rounded(check_figures),
+        "real": rounded(REAL_PASSIVE),
+        "simulated": rounded(fit_figures),
+        "checked": rounded(check_figures),
     }
-    description = (
-        "Children like the 2019 study's passive condition: per-child numbers drawn from "
-        "distributions fitted by sandtray calibrate"
+    return population_of(best_x, description=DESCRIPTION, fit=fit)
+
+
+DESCRIPTION = (
+    "Children like the 2019 study's: per-child numbers drawn from distributions fitted by "
+    "sandtray calibrate to the passive children, and what the robot teaches them to the "
+    "supervised and autonomous children's learning gains"
+)
+
+
+def passive_vector(population: Population) -> list[float]:
+    """The stage-1 search vector a population's numbers stand for."""
+    x: list[float] = []
+    for f in FITTED:
+        d = population.params[f.name]
+        x.append(d.mu)
+        if f.spread:
+            x.append(d.sigma)
+    return x
+
+
+def fit_robot(
+    passive: Population,
+    teacher: TeacherFactory,
+    habits: dict[str, float],
+    *,
+    seed: int,
+    children: int,
+    generations: int,
+    population_size: int,
+    workers: int,
+    chains: int = 1,
+    on_generation: Callable[[int, float], None] | None = None,
+) -> Population:
+    """Stage 2 (see the module): what the robot teaches, fitted with the passive numbers of
+    ``passive`` fixed and the study's teacher made by ``teacher`` (whose fitted ``habits`` the
+    record keeps); the result's ``fit.robot`` records it."""
+    best_x = passive_vector(passive)
+    fit_chains = robot_chains(ROBOT_FIT_SEED_BASE, seed, chains, children)
+    check_chains = robot_chains(ROBOT_CHECK_SEED_BASE, seed, 2, children)
+
+    def objective(xs: Sequence[Sequence[float]], mapper: Mapper) -> list[float]:
+        jobs = [population_of(best_x, x).model_dump_json() for x in xs]
+        results = mapper(
+            robot_records,
+            [j for j in jobs for _ in fit_chains],
+            [teacher] * (len(jobs) * len(fit_chains)),
+            [c for _ in jobs for c in fit_chains],
+        )
+        n = len(fit_chains)
+        out = []
+        for i in range(len(xs)):
+            mine = results[i * n : (i + 1) * n]
+            recs = {c: [r for res in mine for r in res[c]] for c in REAL_GAIN_WITH_ROBOT}
+            out.append(robot_loss(robot_figures(recs)))
+        return out
+
+    robot_x, robot_best, robot_size, (robot_fit, robot_check) = cma_search(
+        initial_vector(ROBOT_FITTED),
+        bounds(ROBOT_FITTED),
+        objective,
+        seed=seed,
+        generations=generations,
+        population_size=population_size,
+        workers=workers,
+        on_generation=on_generation,
+        after=lambda x, mapper: (
+            evaluate_robot(population_of(best_x, x), teacher, fit_chains, mapper),
+            evaluate_robot(population_of(best_x, x), teacher, check_chains, mapper),
+        ),
     )
-    return population_of(best_x, description=description, fit=fit)
+    fit = dict(passive.fit)
+    fit["robot"] = {
+        "objective": "mean squared standardised error against the real supervised and autonomous gains",
+        "teacher": TEACHER,
+        "teacher_habits": dict(habits),
+        "mode": ROBOT_MODE,
+        "children": children,
+        "chains": chains,
+        "generations": generations,
+        "population_size": robot_size,
+        "check_children": 2 * children,
+        "loss": round(robot_best, 4),
+        "check_loss": round(robot_loss(robot_check), 4),
+        "real": rounded(
+            {f"{c}_gain": v for c, v in REAL_GAIN_WITH_ROBOT.items()}
+            | {"supervised_unique_eatings_r1": 10.1, "autonomous_unique_eatings_r1": 10.2}
+        ),
+        "simulated": rounded(robot_fit),
+        "checked": rounded(robot_check),
+    }
+    return population_of(best_x, robot_x, description=DESCRIPTION, fit=fit)
+
+
+def _sha256(data: bytes) -> str:
+    import hashlib
+
+    return hashlib.sha256(data).hexdigest()
 
 
 def fit_rows(fit: dict[str, Any]) -> list[tuple[str, str, str, str]]:
     """The fit's figures as text rows, (figure, real, fit children, held-out children): one table
-    for the terminal (``sandtray calibrate``) and the study report."""
+    for the terminal (``sandtray calibrate``) and the study report. Two numbers are mean (sd) over
+    children; one is a mean."""
 
     def ms(v: object) -> str:
+        if v is None:
+            return "-"
         if isinstance(v, (list, tuple)):
             return f"{v[0]:.2f} ({v[1]:.2f})"
         return f"{float(v):.2f}"  # type: ignore[arg-type]
@@ -342,4 +640,41 @@ def fit_rows(fit: dict[str, Any]) -> list[tuple[str, str, str, str]]:
             out.append((f"{key} r{i + 1}", ms(real[key][i]), ms(sim[key][i]), ms(chk[key][i])))
     for key in ("failed_interactions", "eatings", "normalised_gain"):
         out.append((key, ms(real[key]), ms(sim[key]), ms(chk[key])))
+    robot = fit.get("robot")
+    if robot:
+        for key in robot["real"]:
+            out.append(
+                (key, ms(robot["real"][key]), ms(robot["simulated"].get(key)),
+                 ms(robot["checked"].get(key)))
+            )  # fmt: skip
+    return out
+
+
+def teacher_rows(fit: dict[str, Any]) -> list[tuple[str, str, str, str, str]]:
+    """The teacher fit's figures as text rows: (figure, fitted or held out, real, fit chain,
+    held-out chain), for the terminal and the study report; from the record alone (its
+    ``fitted`` and ``held_out`` lists name the figures)."""
+
+    def fmt(v: Any) -> str:
+        if v is None:
+            return "-"
+        if isinstance(v, (list, tuple)):
+            return " / ".join(fmt(x) for x in v)
+        if isinstance(v, float) and math.isnan(v):
+            return "-"
+        return f"{v:.0f}" if isinstance(v, int) else f"{v:.3g}"
+
+    out = []
+    for key in (*fit["fitted"], *fit["held_out"]):
+        which = "fitted" if key in fit["fitted"] else "held out"
+        out.append(
+            (key, which, fmt(fit["real"].get(key)), fmt(fit["simulated"].get(key)),
+             fmt(fit["checked"].get(key)))
+        )  # fmt: skip
+    kinds = fit["checked"].get("own_kinds") or {}
+    total = sum(kinds.values()) or 1
+    out.append(
+        ("own action kinds", "held out", "not published",
+         ", ".join(f"{k} {v / total:.0%}" for k, v in kinds.items()), "")
+    )  # fmt: skip
     return out

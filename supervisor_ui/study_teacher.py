@@ -46,8 +46,8 @@ from typing import Any
 import numpy as np
 
 from sandtray.actions import ActionKey
+from sandtray.contract import ProposalView, Respond, Response, Select, Selecting, SessionView
 from sandtray.foodweb import FoodWeb
-from sandtray.supervision import ProposalView, Respond, Response, Select, Selecting, SessionView
 from supervisor_ui.teachers import (
     Judgement,
     Need,
@@ -139,7 +139,7 @@ class StudyTeacher(TeacherBot):
     # ----------------------------------------------------------------------------- judgement
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
-        if subject not in view.alive or subject not in view.animals:
+        if subject not in view.board.alive or subject not in view.animals:
             return wrong("not a living animal")
         if target is not None:
             fault = self.food_fault(view, subject, target)
@@ -147,15 +147,15 @@ class StudyTeacher(TeacherBot):
                 return fault
         if room.child_on(subject, t, 3.0):
             return not_now("the child is on it")
-        if view.energies[subject] >= self.hungry_below:
+        if view.board.energies[subject] >= self.hungry_below:
             return not_now("not hungry yet")
         if room.since_hint(subject, t) < self.hint_again_s:
             return not_now("just hinted")
         return yes("a hungry animal")
 
     def judge_move_away(self, view: SessionView, subject: str, target: str) -> Judgement:
-        threatened = target in view.alive and self.web.can_eat(target, subject)
-        if subject in view.alive and threatened and self.room.beside(view, subject, target):
+        threatened = target in view.board.alive and self.web.can_eat(target, subject)
+        if subject in view.board.alive and threatened and self.room.beside(view, subject, target):
             return yes("saved from a predator")
         return wrong("a pointless move")
 

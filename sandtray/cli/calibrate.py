@@ -1,31 +1,40 @@
-"""``sandtray calibrate``: fit the scripted children to the real passive children (see
-:mod:`sandtray.calibration`) and write the population file. The same ``--seed`` and budget give the same
-file, number for number."""
+"""``sandtray calibrate``: fit the scripted children to the real children and the study's teacher to
+the real teacher (see :mod:`sandtray.calibration` and :mod:`supervisor_ui.study_teacher_fit`), and write their
+files. With neither ``--children`` nor ``--teacher`` it fits both, in the order each needs: the
+children on the passive condition, the teacher with them, then what the robot teaches the children,
+with that teacher. The same ``--seed`` and budget give the same files, byte for byte."""
 
 from __future__ import annotations
 
 import argparse
 import os
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 from rich.table import Table
 
 from sandtray import calibration as cal
 from sandtray.cli import DOC_FORMAT, CliError, console, help_text
-from scenarios.population import POPULATIONS_DIR
+from scenarios.population import POPULATIONS_DIR, Population
 from scenarios.tomlout import dumps
+from supervisor_ui.study_teacher import TEACHER_FILE, Habits, StudyTeacher
+from supervisor_ui.study_teacher import load as load_teacher
 
 
-def default_out() -> Path:
-    """Where the population goes by default: the shipped file in a source checkout (next to the
-    project's pyproject.toml), else ``study-2019.toml`` in the current folder (an installed
+def default_out(shipped: Path) -> Path:
+    """Where a fitted file goes by default: the shipped file in a source checkout (next to the
+    project's pyproject.toml), else a file of that name in the current folder (an installed
     package's folder is not a place to write into; a scenario takes the file by its path)."""
     if (POPULATIONS_DIR.parents[1] / "pyproject.toml").is_file():
-        return POPULATIONS_DIR / "study-2019.toml"
-    return Path("study-2019.toml")
+        return shipped
+    return Path(shipped.name)
 
 
-DEFAULT_OUT = default_out()
+DEFAULT_OUT = default_out(POPULATIONS_DIR / "study-2019.toml")
+DEFAULT_TEACHER_OUT = default_out(TEACHER_FILE)
+#: Makes the progress line of one stage: (stage, generations) -> on_generation.
+Progress = Callable[[str, int], Callable[[int, float], None]]
 
 
 def _positive(text: str) -> int:
@@ -38,67 +47,186 @@ def _positive(text: str) -> int:
     return value
 
 
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be non-negative, got {value}")
+    return value
+
+
+#: The budget options and their defaults: what the shipped files were written with.
+BUDGET = {
+    "fit_children": 12,
+    "generations": 8,
+    "population_size": 8,
+    "check_children": 40,
+    "robot_children": 5,
+    "robot_generations": 4,
+    "robot_population_size": 5,
+    "teacher_children": 6,
+    "teacher_generations": 6,
+    "teacher_population_size": 8,
+    "teacher_check_children": 15,
+}
+_HELP = {
+    "fit_children": "children per evaluation of the passive stage",
+    "generations": "CMA-ES generations of the passive stage",
+    "population_size": "CMA-ES candidates per generation of the passive stage",
+    "check_children": "held-out passive children for the check",
+    "robot_children": "children of the robot stage's chain (each also one autonomous child)",
+    "robot_generations": "CMA-ES generations of the robot stage",
+    "robot_population_size": "CMA-ES candidates per generation of the robot stage",
+    "teacher_children": "children of the teacher fit's chain (one robot taught in turn)",
+    "teacher_generations": "CMA-ES generations of the teacher fit",
+    "teacher_population_size": "CMA-ES candidates per generation of the teacher fit",
+    "teacher_check_children": "children of the held-out chain the teacher is checked on",
+}
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "calibrate",
-        help="fit the child population to the real passive children (writes study-2019.toml)",
+        help="fit the study-2019 children and the study-2019-teacher to the real study",
         description=help_text(__doc__),
         formatter_class=DOC_FORMAT,
     )
-    p.add_argument("--seed", type=int, default=1, help="the fit's seed (default 1)")
-    p.add_argument("--children", type=_positive, default=16, help="children per evaluation")
-    p.add_argument("--generations", type=_positive, default=10, help="CMA-ES generations")
-    p.add_argument(
-        "--population-size", type=_positive, default=8, help="CMA-ES candidates per generation"
-    )
-    p.add_argument(
-        "--check-children", type=_positive, default=60, help="held-out children for the check"
-    )
+    p.add_argument("--seed", type=_seed, default=1, help="the fit's seed (default 1)")
+    p.add_argument("--children", action="store_true", help="fit the children (study-2019)")
+    p.add_argument("--teacher", action="store_true", help="fit the teacher (study-2019-teacher)")
+    for name, default in BUDGET.items():
+        flag = "--" + name.replace("_", "-")
+        p.add_argument(flag, type=_positive, default=default, help=f"{_HELP[name]} ({default})")
     p.add_argument(
         "--out", type=Path, default=DEFAULT_OUT, help=f"the population file (default {DEFAULT_OUT})"
+    )
+    p.add_argument(
+        "--teacher-out",
+        type=Path,
+        default=DEFAULT_TEACHER_OUT,
+        help=f"the teacher file (default {DEFAULT_TEACHER_OUT})",
     )
     p.add_argument("--workers", type=_positive, default=os.cpu_count() or 1)
     p.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    if args.seed < 0:
-        raise CliError(f"option --seed: must be non-negative (got {args.seed})")
-    if args.out.exists() and not args.out.is_file():
-        raise CliError(f"--out {args.out}: exists and is not a file")
+def _command(args: argparse.Namespace, what: str) -> str:
+    parts = [f"sandtray calibrate {what} --seed {args.seed}"]
+    parts += [f"--{k.replace('_', '-')} {getattr(args, k)}" for k in BUDGET]
+    return " ".join(parts)
 
-    def progress(generation: int, best: float) -> None:
-        console.print(f"generation {generation}/{args.generations}: best loss {best:.3f}")
+
+def run(args: argparse.Namespace) -> int:
+    for flag, path in (("--out", args.out), ("--teacher-out", args.teacher_out)):
+        if path.exists() and not path.is_file():
+            raise CliError(f"{flag} {path}: exists and is not a file")
+    both = not args.children and not args.teacher
+
+    def progress(stage: str, total: int) -> Callable[[int, float], None]:
+        def show(generation: int, best: float) -> None:
+            console.print(f"{stage}: generation {generation}/{total}: best loss {best:.3f}")
+
+        return show
 
     try:
-        population = cal.calibrate(
-            seed=args.seed,
-            children=args.children,
-            generations=args.generations,
-            population_size=args.population_size,
-            check_children=args.check_children,
-            workers=args.workers,
-            on_generation=progress,
-        )
+        if args.teacher or both:
+            from scenarios.catalog import load_population
+
+            passive = _passive(args, progress) if both else load_population(args.out)
+            habits = _teacher(args, passive, progress)
+        if args.children or both:
+            if not both:
+                passive = _passive(args, progress)
+                habits = load_teacher(args.teacher_out)[0]
+            population = cal.fit_robot(
+                passive,
+                partial(StudyTeacher, habits=habits),
+                habits.to_dict(),
+                seed=args.seed,
+                children=args.robot_children,
+                generations=args.robot_generations,
+                population_size=args.robot_population_size,
+                workers=args.workers,
+                on_generation=progress("children, with a robot", args.robot_generations),
+            )
+            _write_population(args, population)
     except RuntimeError as e:
         raise CliError(str(e)) from None
+    return 0
+
+
+def _passive(args: argparse.Namespace, progress: Progress) -> Population:
+    return cal.fit_passive(
+        seed=args.seed,
+        children=args.fit_children,
+        generations=args.generations,
+        population_size=args.population_size,
+        check_children=args.check_children,
+        workers=args.workers,
+        on_generation=progress("children, passive", args.generations),
+    )
+
+
+def _write_population(args: argparse.Namespace, population: Population) -> None:
     header = (
-        "A child population fitted to the 2019 study's passive children.\n"
-        f"Written by: sandtray calibrate --seed {args.seed} --children {args.children} "
-        f"--generations {args.generations} --population-size {args.population_size} "
-        f"--check-children {args.check_children}"
+        "A child population fitted to the 2019 study's children.\n"
+        f"Written by: {_command(args, '--children')}"
     )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(dumps(population.model_dump(exclude_none=True), header=header))
     print_fit(population.fit)
     console.print(f"Population written to {args.out}")
-    return 0
+
+
+def _teacher(args: argparse.Namespace, population: Population, progress: Progress) -> Habits:
+    from supervisor_ui import study_teacher_fit as teacher_fit
+
+    habits, fit = teacher_fit.calibrate(
+        seed=args.seed,
+        population=population,
+        children=args.teacher_children,
+        chains=1,
+        generations=args.teacher_generations,
+        population_size=args.teacher_population_size,
+        check_children=args.teacher_check_children,
+        workers=args.workers,
+        on_generation=progress("teacher", args.teacher_generations),
+    )
+    header = (
+        "The 2019 study's teacher: habits fitted to the real teacher's process figures.\n"
+        f"Written by: {_command(args, '--teacher')}"
+    )
+    args.teacher_out.parent.mkdir(parents=True, exist_ok=True)
+    args.teacher_out.write_text(dumps({"habits": habits.to_dict(), "fit": fit}, header=header))
+    print_teacher_fit(fit)
+    console.print(f"Teacher written to {args.teacher_out}")
+    return habits
 
 
 def print_fit(fit: dict) -> None:
-    table = Table(title=f"fit (loss {fit['loss']:.3f}; held-out children {fit['check_loss']:.3f})")
+    title = f"children (loss {fit['loss']:.3f}; held-out children {fit['check_loss']:.3f})"
+    robot = fit.get("robot")
+    if robot:
+        title += f"; with a robot {robot['loss']:.3f}, held-out {robot['check_loss']:.3f}"
+    table = Table(title=title, caption="two numbers: mean (sd) over children")
     for col in ("figure", "real", "fit children", "held-out children"):
         table.add_column(col, justify="right")
     for name, real, sim, chk in cal.fit_rows(fit):
         table.add_row(name, real, sim, chk)
+    console.print(table)
+
+
+def print_teacher_fit(fit: dict) -> None:
+    from sandtray.calibration import teacher_rows
+
+    table = Table(
+        title=f"teacher (loss {fit['loss']:.3f})",
+        caption="held out: figures the fit never saw, predictions",
+    )
+    for col in ("figure", "", "real", "fit chain", "held-out chain"):
+        table.add_column(col, justify="right")
+    for row in teacher_rows(fit):
+        table.add_row(*row)
     console.print(table)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from sandtray.build import build_session, with_overrides
-from sandtray.supervision import Respond
+from sandtray.contract import Respond
 from scenarios.catalog import load_scenario
 from supervisor_ui.bot import PROFILES
 from supervisor_ui.study_teacher import NAME, Habits, StudyTeacher, habits_ok, shipped
