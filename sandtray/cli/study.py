@@ -132,10 +132,20 @@ def study_fit(study: Study) -> dict | None:
         return None
 
 
+def teacher_fit(study: Study) -> dict | None:
+    """The calibration record of the study's calibrated teacher, if it has one."""
+    from supervisor_ui.study_teacher import NAME, shipped
+
+    if NAME not in study.file.teachers:
+        return None
+    return shipped()[1] or None
+
+
 def finish(study: Study, out: Path) -> list[str]:
     """The table and the report from the study folder's sessions."""
     rows = table.rows(study, load_summaries(study, out))
-    return [*table.write(out, rows), *report.write(out, study, rows, study_fit(study))]
+    fits = (study_fit(study), teacher_fit(study))
+    return [*table.write(out, rows), *report.write(out, study, rows, *fits)]
 
 
 def _print_checks(out: Path) -> None:

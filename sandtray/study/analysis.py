@@ -286,3 +286,184 @@ def _fmt_inputs(v: float) -> str:
 
 def _reached(robots: Sequence[dict[str, Any]]) -> str:
     return f"{sum(r['inputs'] is not None for r in robots)}/{len(robots)} robots"
+
+
+# ================================================================================ the real study
+#: The real study's children (STUDY-FACTS.md), 25 a condition: (mean, sd over children); sd None
+#: where it is not published.
+REAL_CHILDREN_N = 25
+REAL_BY_CONDITION: dict[str, dict[str, tuple[float, float | None]]] = {
+    "unique_eatings_r1": {"passive": (7.68, 2.98), "supervised": (10.1, None),
+                          "autonomous": (10.2, None)},
+    "points_r1": {"passive": (767.8, None), "supervised": (870.8, None),
+                  "autonomous": (840.6, None)},
+    "duration_min_r1": {"passive": (1.60, 0.49), "supervised": (1.91, None),
+                        "autonomous": (1.83, None)},
+    "normalised_gain": {c: (m, s) for c, (m, s) in REAL_GAIN.items()},
+}  # fmt: skip
+#: The passive children's later rounds and their play a round (the calibration's targets).
+REAL_PASSIVE_ROUNDS: dict[str, list[tuple[float, float | None]]] = {
+    "unique_eatings": [(7.68, 2.98), (8.44, 2.89), (10.04, 3.24), (9.80, 2.91)],
+    "duration_min": [(1.60, 0.49), (1.68, 0.53), (1.66, 0.59), (1.69, 0.62)],
+    "failed_interactions": [(23.5, None)] * 4,
+    "eatings": [(18.5, None)] * 4,
+}
+#: The real teacher: load per child, acceptance over the children (flat), interventions a minute
+#: over rounds (flat, about 10).
+REAL_ACCEPTANCE = 0.292
+REAL_INTERVENTIONS_PER_MIN = 10.0
+
+
+def _real_interval(mean: float, sd: float | None) -> tuple[float, float]:
+    """The real mean's 95% interval over its 25 children (nan without a published sd)."""
+    if sd is None:
+        return (math.nan, math.nan)
+    half = t95(REAL_CHILDREN_N - 1) * sd / math.sqrt(REAL_CHILDREN_N)
+    return (mean - half, mean + half)
+
+
+def _by_seed(
+    rows: Sequence[Row], value: Callable[[Sequence[Row]], float]
+) -> tuple[list[float], str]:
+    """``value`` of each seed's rows (over children, one value per child, with a single seed)."""
+    seeds = sorted({r["seed"] for r in rows})
+    if len(seeds) > 1:
+        return [value([r for r in rows if r["seed"] == s]) for s in seeds], "seeds"
+    children = sorted({r["child"] for r in rows})
+    return [value([r for r in rows if r["child"] == c]) for c in children], "children"
+
+
+def _child_mean(figure: str, round_: int | None = None, scale: float = 1.0) -> Callable:
+    def value(rs: Sequence[Row]) -> float:
+        sel = [r for r in rs if round_ is None or r["round"] == round_]
+        per_child: dict[tuple[int, int], list[float]] = defaultdict(list)
+        for r in sel:
+            if r[figure] is not None:
+                per_child[(r["seed"], r["child"])].append(float(r[figure]) * scale)
+        vals = [statistics.fmean(v) for v in per_child.values() if v]
+        return statistics.fmean(vals) if vals else math.nan
+
+    return value
+
+
+def _per_child_sum(figure: str) -> Callable:
+    def value(rs: Sequence[Row]) -> float:
+        per_child: dict[tuple[int, int], float] = defaultdict(float)
+        for r in rs:
+            per_child[(r["seed"], r["child"])] += float(r[figure])
+        return statistics.fmean(per_child.values()) if per_child else math.nan
+
+    return value
+
+
+def _acceptance(part: str) -> Callable:
+    """Accepted / (accepted + refused) over the first or last fifth of the children, or all."""
+
+    def value(rs: Sequence[Row]) -> float:
+        children = sorted({r["child"] for r in rs})
+        n = max(len(children) // 5, 1)
+        keep = set(
+            children[:n] if part == "first" else children[-n:] if part == "last" else children
+        )
+        sel = [r for r in rs if r["child"] in keep]
+        acc = sum(r["accepted"] for r in sel)
+        return _ratio(acc, acc + sum(r["refused"] for r in sel))
+
+    return value
+
+
+def _per_min(round_: int) -> Callable:
+    def value(rs: Sequence[Row]) -> float:
+        sel = [r for r in rs if r["round"] == round_]
+        return _rates(sel)["interventions_per_min"] if sel else math.nan
+
+    return value
+
+
+def _compare(
+    figure: str, arm: str, real: tuple[float, float | None], rs: Sequence[Row], value: Callable,
+    *, floor: float | None = 0.0,
+) -> dict[str, Any]:  # fmt: skip
+    values, over = _by_seed(rs, value)
+    m, lo, hi, n = mean_ci(values, floor=floor)
+    r_lo, r_hi = _real_interval(real[0], real[1])
+    miss = m - real[0]
+    if math.isnan(r_lo):  # no published spread: the simulated interval must hold the real figure
+        agrees = (not math.isnan(lo)) and lo <= real[0] <= hi
+    else:  # the two intervals overlap
+        agrees = (not math.isnan(lo)) and lo <= r_hi and r_lo <= hi
+    return {
+        "figure": figure, "arm": arm, "real": real[0], "real_sd": real[1], "real_low": r_lo,
+        "real_high": r_hi, "mean": m, "low": lo, "high": hi, "n": n, "over": over,
+        "agrees": agrees, "miss": miss,
+        "miss_share": miss / real[0] if real[0] else math.nan,
+    }  # fmt: skip
+
+
+def real_vs_simulated(rows: Sequence[Row]) -> list[dict[str, Any]]:
+    """Every figure of the real study the simulation can be set beside, with the simulated 95%
+    interval (over seeds; over children with one seed), the real 95% interval where its sd is
+    published, whether they agree (the intervals overlap; without a real sd, the simulated interval
+    holds the real figure) and the miss (simulated minus real)."""
+    out: list[dict[str, Any]] = []
+
+    def arms_of(cond: str) -> list[tuple[str, list[Row]]]:
+        sel = [r for r in rows if r["condition"] == cond]
+        if cond == "passive":
+            return [("passive", sel)] if sel else []
+        groups = _group(sel, lambda r: (r["teacher"], r["mode"]))
+        return [(f"{cond} ({t}, {m})", g) for (t, m), g in groups.items()]
+
+    per_condition = (
+        ("unique eatings, round 1", "unique_eatings_r1", _child_mean("unique_eatings", 1), 0.0),
+        ("points, round 1", "points_r1", _child_mean("points", 1), 0.0),
+        ("round length, round 1 (min)", "duration_min_r1",
+         _child_mean("duration_s", 1, 1 / 60), 0.0),
+        ("normalised gain", "normalised_gain", _child_mean("normalised_gain"), None),
+    )  # fmt: skip
+    for label, key, value, floor in per_condition:
+        for cond in CONDITIONS_ORDER:
+            for arm, rs in arms_of(cond):
+                if key.endswith("_r1") and not any(r["round"] == 1 for r in rs):
+                    continue
+                real = REAL_BY_CONDITION[key][cond]
+                out.append(_compare(label, arm, real, rs, value, floor=floor))
+    for arm, rs in arms_of("passive"):
+        for key, label in (
+            ("unique_eatings", "passive unique eatings"),
+            ("duration_min", "passive round length (min)"),
+            ("failed_interactions", "passive failed interactions"),
+            ("eatings", "passive eatings"),
+        ):
+            for i, real in enumerate(REAL_PASSIVE_ROUNDS[key], 1):
+                if (key in ("unique_eatings", "duration_min") and i == 1) or not any(
+                    r["round"] == i for r in rs
+                ):
+                    continue  # round 1 is in the table above
+                figure = "duration_s" if key == "duration_min" else key
+                scale = 1 / 60 if key == "duration_min" else 1.0
+                value = _child_mean(figure, i, scale)
+                out.append(_compare(f"{label}, round {i}", arm, real, rs, value))
+    for arm, rs in arms_of("supervised"):
+        for key, label in (
+            ("accepted", "teacher's load: accepted per child"),
+            ("refused", "teacher's load: refused per child"),
+            ("teacher_selected", "teacher's load: chosen per child"),
+        ):
+            real = (REAL_TEACHER_PER_CHILD[key], None)
+            out.append(_compare(label, arm, real, rs, _per_child_sum(key)))
+        for part, label in (
+            ("all", "acceptance, all children"),
+            ("first", "acceptance, first fifth of the children"),
+            ("last", "acceptance, last fifth of the children"),
+        ):
+            out.append(_compare(label, arm, (REAL_ACCEPTANCE, None), rs, _acceptance(part)))
+        for rnd in sorted({r["round"] for r in rs}):
+            real = (REAL_INTERVENTIONS_PER_MIN, None)
+            out.append(
+                _compare(f"interventions a minute, round {rnd}", arm, real, rs, _per_min(rnd))
+            )
+    return out
+
+
+CONDITIONS_ORDER = ("passive", "supervised", "autonomous")

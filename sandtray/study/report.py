@@ -40,7 +40,12 @@ def _ci(o: dict[str, Any]) -> str:
     return f"{o['mean']:.2f} [{o['low']:.2f}, {o['high']:.2f}]"
 
 
-def compute(study: Study, rows: Sequence[Row], fit: dict[str, Any] | None) -> dict[str, Any]:
+def compute(
+    study: Study,
+    rows: Sequence[Row],
+    fit: dict[str, Any] | None,
+    teacher_fit: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     """Every figure of the report, as plain data (``report.json``)."""
     modes = study.file.mode_names()
     arms = an.arms(rows)
@@ -82,6 +87,8 @@ def compute(study: Study, rows: Sequence[Row], fit: dict[str, Any] | None) -> di
         },
         "passive_vs_real": an.passive_figures(rows),
         "fit": fit or {},
+        "teacher_fit": teacher_fit or {},
+        "real_vs_simulated": an.real_vs_simulated(rows),
         "checks": [an.check(c, rows, modes) for c in study.file.checks],
     }
 
@@ -96,13 +103,35 @@ def _json_safe(v: Any) -> Any:
     return v
 
 
-def write(out: Path, study: Study, rows: Sequence[Row], fit: dict[str, Any] | None) -> list[str]:
+def write(
+    out: Path,
+    study: Study,
+    rows: Sequence[Row],
+    fit: dict[str, Any] | None,
+    teacher_fit: dict[str, Any] | None = None,
+) -> list[str]:
     """report.json, report.html and the plots; returns the names written."""
-    data = compute(study, rows, fit)
+    data = compute(study, rows, fit, teacher_fit)
     (out / "report.json").write_text(json.dumps(_json_safe(data), indent=2) + "\n")
     plots = _plots(out, data)
     (out / "report.html").write_text(_html(data, plots))
-    return ["report.html", "report.json", *(f"{PLOTS}/{p}" for p in plots)]
+    (out / "report.md").write_text(markdown(data))
+    return ["report.html", "report.md", "report.json", *(f"{PLOTS}/{p}" for p in plots)]
+
+
+def markdown(data: dict[str, Any]) -> str:
+    """The real study beside the simulation as a Markdown table (what docs/studies.md quotes)."""
+    rows = _real_rows(data["real_vs_simulated"], no="**no**")
+    lines = [
+        f"Study `{data['study']}`: {data['sessions']} sessions, seeds {data['seeds']}.",
+        "",
+        "| figure | condition | real | simulated | agrees | miss |",
+        "|---|---|---|---|---|---|",
+        *("| " + " | ".join(r) + " |" for r in rows),
+        "",
+        _misses(data["real_vs_simulated"]),
+    ]
+    return "\n".join(lines) + "\n"
 
 
 # ================================================================================ plots
@@ -265,6 +294,7 @@ def _html(data: dict[str, Any], plots: Sequence[str]) -> str:
             verdict = an.VERDICTS[c["holds"]]
             body.append((c["claim"], c["source"], verdict, c["detail"]))
         parts.append(_table(("direction", "source", "in simulation", "numbers"), body))
+    _real_section(parts, data["real_vs_simulated"])
     parts.append("<h2>Child outcomes per condition (95% CI)</h2>")
     out = data["outcomes"]
     labels = list(out["unique_eatings"])
@@ -283,22 +313,6 @@ def _html(data: dict[str, Any], plots: Sequence[str]) -> str:
     )
     parts.append(_table(head, body2))
     img("outcomes.png")
-    parts.append("<h2>Predictions next to the real round 1</h2>")
-    r1 = data["round1"]
-    body = []
-    for lab in labels:
-        cond = r1["unique_eatings"][lab]["condition"]
-        real = an.REAL_ROUND1[cond]
-        body.append((lab, _f(r1["unique_eatings"][lab]["mean"]), _f(real["unique_eatings"]),
-                     _f(r1["points"][lab]["mean"], ".1f"), _f(real["points"], ".1f"),
-                     _f(r1["duration_s"][lab]["mean"] / 60), _f(real["duration_min"])))  # fmt: skip
-    parts.append(
-        _table(("condition", "unique eatings", "real", "points", "real", "minutes", "real"), body)
-    )
-    parts.append(
-        "<p>Only the passive condition was calibrated; the supervised and autonomous figures are "
-        "predictions. Points are the game's own sum of energies per second.</p>"
-    )
     if data["per_round"]:
         parts.append("<h2>The teacher and the robot over rounds and over children</h2>")
         img("rounds.png")
@@ -339,24 +353,44 @@ def _html(data: dict[str, Any], plots: Sequence[str]) -> str:
             "<p>Unwanted actions executed: not measured (the teacher bots do not yet mark a proposal "
             "as unwanted in the log).</p>"
         )
+    tfit = data["teacher_fit"]
+    if tfit.get("real"):
+        from sandtray.calibration import teacher_rows
+
+        parts.append("<h2>The teacher's calibration against the real teacher</h2>")
+        parts.append(
+            f"<p><code>study-2019-teacher</code>: habits fitted by <code>sandtray calibrate "
+            f"--teacher --seed {tfit['seed']}</code> ({html.escape(tfit['optimiser'])}, one robot "
+            f"({html.escape(tfit['mode'])}) taught across {tfit['children']} children, "
+            f"{tfit['generations']} generations of {tfit['population_size']}): loss "
+            f"{tfit['loss']:.2f}. The held-out figures are predictions: the fit never saw them; "
+            f"the held-out chain is {tfit['check_children']} other children. Its judgement is "
+            "written from the game's goals, not fitted.</p>"
+        )
+        parts.append(
+            _table(("figure", "", "real", "fit chain", "held-out chain"), teacher_rows(tfit))
+        )
     fit = data["fit"]
     if fit.get("real"):
-        parts.append("<h2>The calibration against the real passive children</h2>")
+        parts.append("<h2>The calibration against the real children</h2>")
         parts.append(
-            f"<p>Fitted by <code>sandtray calibrate --seed {fit['seed']}</code> "
-            f"({html.escape(fit['optimiser'])}, {fit['children']} children per evaluation, "
-            f"{fit['generations']} generations): loss {fit['loss']:.2f} on the fit's children, "
-            f"{fit['check_loss']:.2f} on {fit['check_children']} held-out children.</p>"
+            f"<p>Fitted by <code>sandtray calibrate --children --seed {fit['seed']}</code> "
+            f"({html.escape(fit['optimiser'])}): on the passive children, {fit['children']} "
+            f"children per evaluation, {fit['generations']} generations, loss {fit['loss']:.2f} "
+            f"on the fit's children, {fit['check_loss']:.2f} on {fit['check_children']} held-out "
+            "children." + _robot_fit_text(fit.get("robot")) + "</p>"
         )
         from sandtray.calibration import fit_rows
 
         passive = data["passive_vs_real"]
         body = []
-        for (fname, freal, sim, chk), (fkey, idx) in zip(
-            fit_rows(fit), _fit_keys(fit), strict=True
-        ):
+        keys = dict(_fit_keys(fit))
+        for fname, freal, sim, chk in fit_rows(fit):
             row: tuple[str, ...] = (fname, freal, sim, chk)
-            if passive:
+            if passive and fname not in keys:
+                row = (*row, "-")
+            elif passive:
+                fkey, idx = keys[fname]
                 v = passive[fkey] if idx is None else passive[fkey][idx]
                 mine = f"{v[0]:.2f} ({v[1]:.2f})" if isinstance(v, (list, tuple)) else f"{v:.2f}"
                 row = (*row, mine)
@@ -381,6 +415,18 @@ def _html(data: dict[str, Any], plots: Sequence[str]) -> str:
     return f"<!doctype html><html><head>{head_html}</head><body>{''.join(parts)}</body></html>\n"
 
 
+def _robot_fit_text(robot: dict[str, Any] | None) -> str:
+    if not robot:
+        return ""
+    return (
+        f" What the robot teaches them: fitted to the supervised and autonomous gains, one robot "
+        f"({html.escape(robot['mode'])}, taught by {html.escape(robot['teacher'])}) carried "
+        f"across {robot['children']} children, {robot['generations']} generations, loss "
+        f"{robot['loss']:.2f}, {robot['check_loss']:.2f} on {robot['check_children']} held-out "
+        "children (their round-1 unique eatings are not fitted: predictions)."
+    )
+
+
 def _why_no_passive(data: dict[str, Any]) -> str:
     """Why a study's passive children cannot be set beside the calibration's."""
     if not data["outcomes"]["unique_eatings"].get("passive"):
@@ -388,9 +434,61 @@ def _why_no_passive(data: dict[str, Any]) -> str:
     return "the calibration's figures are per round over 4 rounds, and its sessions are shorter"
 
 
-def _fit_keys(fit: dict[str, Any]) -> list[tuple[str, int | None]]:
-    keys: list[tuple[str, int | None]] = []
+def _fit_keys(fit: dict[str, Any]) -> list[tuple[str, tuple[str, int | None]]]:
+    """The passive rows of the fit's table: their names and where the study's passive figures hold
+    them (the robot rows have none there: the study's own robot children are in the table above)."""
+    keys: list[tuple[str, tuple[str, int | None]]] = []
     for key in ("unique_eatings", "duration_min"):
-        keys += [(key, i) for i in range(len(fit["real"][key]))]
-    keys += [("failed_interactions", None), ("eatings", None), ("normalised_gain", None)]
+        keys += [(f"{key} r{i + 1}", (key, i)) for i in range(len(fit["real"][key]))]
+    keys += [(k, (k, None)) for k in ("failed_interactions", "eatings", "normalised_gain")]
     return keys
+
+
+def _interval(lo: float, hi: float) -> str:
+    return "" if math.isnan(lo) else f" [{lo:.2f}, {hi:.2f}]"
+
+
+def _real_section(parts: list[str], comparisons: Sequence[dict[str, Any]]) -> None:
+    """The real study's figures beside the simulated ones, with what each misses by."""
+    if not comparisons:
+        return
+    parts.append("<h2>The real study beside the simulation</h2>")
+    parts.append(
+        "<p>Real: the 2019 study (25 children a condition; its 95% interval where the spread over "
+        "children is published). Simulated: the mean with its 95% interval (Student's t over the "
+        "seeds' means; over children with one seed; cut at 0 for figures that cannot be "
+        "negative). <b>Agrees</b>: the two intervals overlap, or, without a published spread, "
+        "the simulated interval holds the real figure. <b>Miss</b>: simulated minus real. The "
+        "calibrated children were fitted to the passive children and to the gains of all three "
+        "conditions; the other figures of the supervised and autonomous children are predictions "
+        "(with a calibrated teacher, see its table for what it was fitted to). Points are the "
+        "game's own sum of energies per second.</p>"
+    )
+    head = ("figure", "condition", "real", "simulated", "agrees", "miss")
+    parts.append(_table(head, _real_rows(comparisons)))
+    parts.append(f"<p>{html.escape(_misses(comparisons))}</p>")
+
+
+def _real_rows(comparisons: Sequence[dict[str, Any]], *, no: str = "no") -> list[tuple[str, ...]]:
+    """The comparison's rows as text; ``no`` is how a miss is written (bold in Markdown)."""
+    body: list[tuple[str, ...]] = []
+    for c in comparisons:
+        real = f"{c['real']:.3g}" + _interval(c["real_low"], c["real_high"])
+        sim = f"{c['mean']:.3g}" + _interval(c["low"], c["high"])
+        body.append((c["figure"], c["arm"], real, sim, "yes" if c["agrees"] else no, _miss(c)))
+    return body
+
+
+def _miss(c: dict[str, Any]) -> str:
+    share = "" if math.isnan(c["miss_share"]) else f" ({c['miss_share']:+.0%})"
+    return f"{c['miss']:+.3g}{share}"
+
+
+def _misses(comparisons: Sequence[dict[str, Any]]) -> str:
+    """One sentence: how many figures agree, and what every other one misses by."""
+    misses = [c for c in comparisons if not c["agrees"]]
+    text = f"{len(comparisons) - len(misses)} of {len(comparisons)} figures agree."
+    if misses:
+        text += " Misses: " + "; ".join(f"{c['figure']} ({c['arm']}) by {_miss(c)}" for c in misses)
+        text += "."
+    return text

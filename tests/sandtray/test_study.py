@@ -257,3 +257,31 @@ def test_the_report_labels_its_axes_and_says_why_a_column_is_missing(
     assert "this study&#x27;s passive" not in html.lower()
     assert "passive children are not compared" in html
     assert "mean (sd) over children" in html
+
+
+@pytest.mark.parametrize(
+    ("name", "modes"), [("study-2019", ["sparc-2019"]), ("forecast-2019", ["sparc-roles"])]
+)
+def test_the_2019_study_and_its_forecast_validate(name: str, modes: list[str]) -> None:
+    study = load_study(name)
+    f = study.file
+    assert f.teachers == ["study-2019-teacher"] and f.mode_names() == modes
+    assert f.children.population == "study-2019" and f.children.count == 25
+    assert f.memory == "carried" and len(f.seeds) >= 3
+    assert len(study.sessions()) == len(f.seeds) * 25 * (1 + 2 * len(modes))
+
+
+def test_the_report_sets_the_real_study_beside_the_simulation(smoke: Path) -> None:
+    report = json.loads((smoke / "report.json").read_text())
+    rows = report["real_vs_simulated"]
+    figures = {r["figure"] for r in rows}
+    assert {"unique eatings, round 1", "normalised gain", "teacher's load: refused per child",
+            "acceptance, all children", "interventions a minute, round 1"} <= figures  # fmt: skip
+    passive = next(
+        r for r in rows if r["figure"] == "unique eatings, round 1" and r["arm"] == "passive"
+    )
+    assert passive["real"] == 7.68 and passive["real_low"] < 7.68 < passive["real_high"]
+    assert passive["miss"] == pytest.approx(passive["mean"] - 7.68)
+    assert all(r["low"] is None or r["low"] >= 0 for r in rows if r["figure"] != "normalised gain")
+    html = (smoke / "report.html").read_text()
+    assert "The real study beside the simulation" in html and "figures agree" in html
