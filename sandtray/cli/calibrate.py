@@ -15,6 +15,7 @@ from pathlib import Path
 from rich.table import Table
 
 from sandtray import calibration as cal
+from sandtray.atomic import write_atomic
 from sandtray.cli import DOC_FORMAT, CliError, console, help_text
 from scenarios.population import POPULATIONS_DIR, Population
 from scenarios.tomlout import dumps
@@ -122,6 +123,9 @@ def run(args: argparse.Namespace) -> int:
     for flag, path in (("--out", args.out), ("--teacher-out", args.teacher_out)):
         if path.exists() and not path.is_file():
             raise CliError(f"{flag} {path}: exists and is not a file")
+        folder = path.parent
+        if folder.exists() and not os.access(folder, os.W_OK | os.X_OK):  # before the long fit
+            raise CliError(f"{flag} {path}: cannot write to the folder {folder}")
     both = not args.children and not args.teacher
 
     def progress(stage: str, total: int) -> Callable[[int, float], None]:
@@ -174,8 +178,12 @@ def _write_population(args: argparse.Namespace, population: Population) -> None:
         "A child population fitted to the 2019 study's children.\n"
         f"Written by: {_command(args, '--children')}"
     )
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(dumps(population.model_dump(exclude_none=True), header=header))
+    _write(
+        args.out,
+        "--out",
+        "the population",
+        dumps(population.model_dump(exclude_none=True), header=header),
+    )
     print_fit(population.fit)
     console.print(f"Population written to {args.out}")
 
@@ -198,11 +206,22 @@ def _teacher(args: argparse.Namespace, population: Population, progress: Progres
         "The 2019 study's teacher: habits fitted to the real teacher's process figures.\n"
         f"Written by: {_command(args, '--teacher')}"
     )
-    args.teacher_out.parent.mkdir(parents=True, exist_ok=True)
-    args.teacher_out.write_text(dumps({"habits": habits.to_dict(), "fit": fit}, header=header))
+    text = dumps({"habits": habits.to_dict(), "fit": fit}, header=header)
+    _write(args.teacher_out, "--teacher-out", "the teacher", text)
     print_teacher_fit(fit)
     console.print(f"Teacher written to {args.teacher_out}")
     return habits
+
+
+def _write(path: Path, flag: str, what: str, text: str) -> None:
+    """Whole or not at all: a failed write leaves the old file as it was."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic(path, text)
+    except OSError as e:
+        raise CliError(
+            f"{flag} {path}: cannot write {what} ({e.strerror or e}); the file is as it was"
+        ) from None
 
 
 def print_fit(fit: dict) -> None:

@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from sandtray.atomic import write_atomic
 from sandtray.study import analysis as an
 from sandtray.study.design import Study
 
@@ -112,10 +113,10 @@ def write(
 ) -> list[str]:
     """report.json, report.html and the plots; returns the names written."""
     data = compute(study, rows, fit, teacher_fit)
-    (out / "report.json").write_text(json.dumps(_json_safe(data), indent=2) + "\n")
+    write_atomic(out / "report.json", json.dumps(_json_safe(data), indent=2) + "\n")
     plots = _plots(out, data)
-    (out / "report.html").write_text(_html(data, plots))
-    (out / "report.md").write_text(markdown(data))
+    write_atomic(out / "report.html", _html(data, plots))
+    write_atomic(out / "report.md", markdown(data))
     return ["report.html", "report.md", "report.json", *(f"{PLOTS}/{p}" for p in plots)]
 
 
