@@ -16,7 +16,6 @@ from scenarios.catalog import load_scenario
 from supervisor_ui.bot import PROFILES
 from supervisor_ui.study_teacher import NAME, Habits, StudyTeacher, habits_ok, shipped
 from tests.doubles import HOME, WEB
-from tests.doubles import event as ev
 from tests.doubles import proposal_view as proposal
 from tests.doubles import session_view as view
 
@@ -25,7 +24,7 @@ FAR = {"frog": HOME["frog"]}
 
 def fresh(habits: Habits, seed: int = 0) -> StudyTeacher:
     bot = StudyTeacher(WEB, np.random.default_rng(seed), habits)
-    bot.observe(ev("round_start", 0.0))
+    bot.observe({"type": "round_start", "t": 0.0, "round": 1})  # as the session hands it over
     return bot
 
 
