@@ -64,6 +64,27 @@ TAUGHT: tuple[tuple[str, str, int], ...] = (
 )
 
 
+#: (teacher, child profile, learner mode, seed): the default scenario with other pairs of teacher
+#: and child, so that the bots' and the children's quiet spells (a lazy or patient teacher's long
+#: silences, a distractible child's looking away, a shy child's rare moves) are held too.
+PAIRED: tuple[tuple[str, str, str, int], ...] = (
+    ("noisy", "impulsive", "sparc-2019", 2),
+    ("lazy", "shy", "sparc-roles", 3),
+    ("patient", "shy", "sparc-2019", 4),
+    ("attentive", "distractible", "sparc-roles", 5),
+    ("guardian", "typical", "sparc-roles", 6),
+    ("sparing", "confident", "sparc-2019", 7),
+    ("expert", "distractible", "full-state", 8),
+)
+
+#: (learner mode, seed): the robot alone on the memory the default scenario's session taught
+#: (as ``sandtray evaluate`` runs it: the child of another seed, the autonomous condition).
+ALONE: tuple[tuple[str, int], ...] = (
+    ("sparc-2019", 1),
+    ("sparc-roles", 1),
+)
+
+
 def case_name(case: tuple[str, str, int, str]) -> str:
     scenario, mode, seed, condition = case
     return f"{scenario}/{mode}/seed{seed}/{condition}"
@@ -93,6 +114,53 @@ def taught_name(case: tuple[str, str, int]) -> str:
 def run_taught(case: tuple[str, str, int], folder: Path) -> bytes:
     teacher, mode, seed = case
     return run_case(("default", mode, seed, "supervised"), folder, teacher=teacher)
+
+
+def paired_name(case: tuple[str, str, str, int]) -> str:
+    teacher, child, mode, seed = case
+    return f"taught-by-{teacher}/child-{child}/default/{mode}/seed{seed}"
+
+
+def _with_child(scenario: object, child: str) -> object:
+    data = scenario.model_dump()  # type: ignore[attr-defined]
+    data["child"]["profile"] = child
+    return type(scenario).model_validate(data)  # type: ignore[attr-defined]
+
+
+def run_paired(case: tuple[str, str, str, int], folder: Path) -> bytes:
+    import sandtray
+
+    teacher, child, mode, seed = case
+    scenario, path = sandtray.load_scenario("default")
+    scenario = sandtray.with_overrides(scenario, seed=seed, learner_mode=mode, supervisor=teacher)
+    log = sandtray.EventLog(folder / "events.jsonl")
+    sandtray.build_session(_with_child(scenario, child), scenario_file=path, log=log).run()
+    log.close()
+    return (folder / "events.jsonl").read_bytes()
+
+
+def alone_name(case: tuple[str, int]) -> str:
+    mode, seed = case
+    return f"alone-on-taught-memory/default/{mode}/seed{seed}"
+
+
+def run_alone(case: tuple[str, int], folder: Path) -> bytes:
+    import sandtray
+
+    mode, seed = case
+    scenario, path = sandtray.load_scenario("default")
+    taught = sandtray.with_overrides(scenario, seed=seed, learner_mode=mode)
+    session = sandtray.build_session(taught, scenario_file=path)
+    session.run()
+    memory = folder / "memory.npz"
+    session.learner.save(memory)
+    alone = sandtray.with_overrides(
+        scenario, seed=seed + 10_000, learner_mode=mode, condition="autonomous"
+    )
+    log = sandtray.EventLog(folder / "events.jsonl")
+    sandtray.build_session(alone, scenario_file=path, log=log, memory=memory).run()
+    log.close()
+    return (folder / "events.jsonl").read_bytes()
 
 
 def scripted_name(case: tuple[str, str, int]) -> str:
@@ -139,6 +207,26 @@ def test_the_scripted_paths_write_the_same_log(case: tuple[str, str, int], tmp_p
     )
 
 
+@pytest.mark.parametrize("case", PAIRED, ids=paired_name)
+def test_other_pairs_of_teacher_and_child_write_the_same_log(
+    case: tuple[str, str, str, int], tmp_path: Path
+) -> None:
+    golden = json.loads(GOLDEN.read_text())
+    assert digest(run_paired(case, tmp_path)) == golden[paired_name(case)], (
+        f"{paired_name(case)} writes another log than tests/golden/logs.json holds"
+    )
+
+
+@pytest.mark.parametrize("case", ALONE, ids=alone_name)
+def test_the_robot_alone_on_a_taught_memory_writes_the_same_log(
+    case: tuple[str, int], tmp_path: Path
+) -> None:
+    golden = json.loads(GOLDEN.read_text())
+    assert digest(run_alone(case, tmp_path)) == golden[alone_name(case)], (
+        f"{alone_name(case)} writes another log than tests/golden/logs.json holds"
+    )
+
+
 def write() -> None:
     out: dict[str, object] = {}
     for case in CASES:
@@ -149,6 +237,14 @@ def write() -> None:
         with tempfile.TemporaryDirectory() as folder:
             out[taught_name(taught)] = digest(run_taught(taught, Path(folder)))
             print(taught_name(taught), out[taught_name(taught)])
+    for paired in PAIRED:
+        with tempfile.TemporaryDirectory() as folder:
+            out[paired_name(paired)] = digest(run_paired(paired, Path(folder)))
+            print(paired_name(paired), out[paired_name(paired)])
+    for alone in ALONE:
+        with tempfile.TemporaryDirectory() as folder:
+            out[alone_name(alone)] = digest(run_alone(alone, Path(folder)))
+            print(alone_name(alone), out[alone_name(alone)])
     for scripted in SCRIPTED:
         with tempfile.TemporaryDirectory() as folder:
             out[scripted_name(scripted)] = digest(run_scripted(scripted, Path(folder)))
