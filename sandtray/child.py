@@ -57,7 +57,18 @@ class ChildMove:
 
 
 class ChildModel(Protocol):
-    """A simulated child. All randomness must come from the generator given to :meth:`begin`."""
+    """A simulated child. All randomness must come from the generator given to :meth:`begin`.
+
+    Optionally also ``quiet_ticks(perception, times) -> int``, so that a headless session can pass
+    quiet ticks in one stride: ``perception`` is what the child sees now (nothing new in it: no
+    robot deed, no outcome), ``times`` the game times of the coming ticks, at which only the time
+    and the energies move on. The child plays through the leading ticks at which it would
+    certainly neither move nor look elsewhere (its :attr:`gaze` stays), exactly as :meth:`act`
+    would have at each (the same random draws, the same state after them), and returns how many;
+    it must not touch the tick after those, whose :meth:`act` the session then calls as usual. A
+    child without the method is asked to :meth:`act` at every tick (a researcher's own model
+    keeps working unchanged); the test that plays sessions tick by tick beside strided ones
+    catches a ``quiet_ticks`` that differs from :meth:`act`."""
 
     profile: str
     """A short name for logs ("shy", "my-model")."""

@@ -207,10 +207,21 @@ class FeatureContext:
         self.gaze = "screen"
         self.events = np.zeros(len(EVENT_KINDS))
 
-    def decay(self, dt: float) -> None:
+    def decay(self, dt: float, *, steps: int = 1) -> None:
+        """The event dimensions fade over ``steps`` ticks of ``dt``: one product a tick, so that
+        many ticks at once give the same values, bit for bit, as one at a time."""
         if self._decay[0] != dt:
             self._decay = (dt, math.exp(-EVENT_DECAY_PER_S * dt))
-        self.events *= self._decay[1]
+        f = self._decay[1]
+        if steps == 1:
+            self.events *= f
+            return
+        faded = self.events.tolist()
+        for i, v in enumerate(faded):
+            for _ in range(steps if v != 0.0 else 0):
+                v *= f
+            faded[i] = v
+        self.events[:] = faded
 
     def observe(self, event: GameEvent) -> None:
         if event.kind == "touch":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -47,6 +48,18 @@ class GameEvent:
 
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "t": self.t, "items": list(self.items), **self.data}
+
+
+@dataclass(frozen=True, eq=False)
+class CalmSpell:
+    """Steps of the game in which nothing happens on the board but time and energy: nobody dies
+    and the round goes on (:meth:`SandtrayGame.calm`)."""
+
+    dt: float
+    times: list[float]
+    """Game time after each step, as the clock reads it."""
+    energies: np.ndarray
+    """``(len(times), n_items)``: the energies after each step, the values :meth:`step` gives."""
 
 
 class SandtrayGame:
@@ -98,6 +111,7 @@ class SandtrayGame:
         self.version = 0
         """Bumped by every change of the board, so views of it can be cached until it changes."""
         self._decay: tuple[float, np.ndarray] = (math.nan, np.zeros(len(self.names)))
+        self._clock: tuple[float, list[float], dict[float, int]] = (math.nan, [], {})
         self._positions_seen: tuple[bytes, dict[str, tuple[float, float]]] = (b"", {})
         self._alive_seen: tuple[bytes, frozenset[str]] = (b"", frozenset())
 
@@ -168,6 +182,72 @@ class SandtrayGame:
         if not self.over and limit is not None and self.t >= limit - 1e-9:
             events.append(self._end("time_limit"))
         return events
+
+    def coming_times(self, dt: float, steps: int) -> list[float]:
+        """The game times after each of the next ``steps`` steps of ``dt``, as :meth:`step`'s
+        clock reads them (``round(t + dt, 9)`` after each). A round's clock always runs from 0
+        through the same times, so they are kept, and read from there while ``t`` is one of them."""
+        if self._clock[0] != dt:
+            self._clock = (dt, [0.0], {0.0: 0})
+        _, ticks, index = self._clock
+
+        def extend(until: float, count: int) -> None:
+            while ticks[-1] < until or len(ticks) < count:
+                t = round(ticks[-1] + dt, 9)
+                index[t] = len(ticks)
+                ticks.append(t)
+
+        extend(self.t, 0)
+        at = index.get(self.t)
+        if at is None:  # a clock restored off the usual times: count them out
+            out, t = [], self.t
+            for _ in range(steps):
+                t = round(t + dt, 9)
+                out.append(t)
+            return out
+        extend(self.t, at + 1 + steps)
+        return ticks[at + 1 : at + 1 + steps]
+
+    def calm(self, dt: float, steps: int) -> CalmSpell:
+        """The next steps of ``dt`` (at most ``steps``) up to the first one that would bring an
+        event (a death, the time limit), without taking them: what :meth:`advance` may then take
+        at once. Each step subtracts the same decay from the energies as :meth:`step`, in the same
+        order (``subtract.accumulate`` is the running subtraction, float for float), so a spell
+        ends exactly where ``steps`` single steps would bring their first event."""
+        times = self.coming_times(dt, steps) if not self.over else []
+        limit = self.rules.max_duration_s
+        if limit is not None and times and times[-1] >= limit - 1e-9:
+            # the step that reaches the time limit ends the round
+            times = times[: bisect.bisect_left(times, True, key=lambda t: t >= limit - 1e-9)]
+        if self._decay[0] != dt:
+            self._decay = (dt, np.where(self.is_animal, self.rules.decay_per_s * dt, 0.0))
+        run = np.empty((len(times) + 1, self.energies.shape[0]))
+        run[0] = self.energies
+        run[1:] = self._decay[1]
+        run = np.subtract.accumulate(run, axis=0)[1:]
+        # an item with energy now that would have none after a step: a death ends the spell there
+        living = self.energies > 0.0
+        starved = np.flatnonzero((run[:, living] <= 0.0).any(axis=1))
+        if starved.shape[0]:
+            del times[int(starved[0]) :]
+            run = run[: len(times)]
+        return CalmSpell(dt, times, np.maximum(run, 0.0, out=run))
+
+    def advance(self, spell: CalmSpell, steps: int) -> None:
+        """Take the first ``steps`` steps of a calm spell at once: the same time, energies,
+        points and version as that many calls of :meth:`step` (none of which has an event)."""
+        if steps <= 0:
+            return
+        if steps > len(spell.times):
+            raise ValueError(f"a calm spell of {len(spell.times)} steps cannot take {steps}")
+        self.version += steps
+        for k in range(steps):  # points: every whole second, the animals' energy then
+            t = spell.times[k]
+            while self._next_point_s <= t + 1e-9:
+                self.points += float(spell.energies[k][self.is_animal].sum())
+                self._next_point_s += 1
+        self.t = spell.times[steps - 1]
+        self.energies = spell.energies[steps - 1].copy()
 
     # ----------------------------------------------------------------------------------- moves
     def child_move(self, animal: str, x: float, y: float) -> list[GameEvent]:

@@ -9,10 +9,20 @@ The tablet GUI, the headless bot and a remote client over the websocket all impl
 
 from __future__ import annotations
 
+import itertools
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any, Protocol
 
+import numpy as np
+
 from sandtray.contract import Command, SessionView
+from sandtray.game import CalmSpell
+
+#: How far before a moment a supervisor's ``quiet_until`` should end, when that moment is a
+#: threshold of its own rules (an event's time plus one of its delays): a tick that falls on it is
+#: then played in full, whichever way the rounding of the comparison goes.
+QUIET_MARGIN_S = 1e-6
 
 
 class Supervisor(Protocol):
@@ -20,7 +30,19 @@ class Supervisor(Protocol):
 
     Optionally also ``refused(command, refusal)``: the session hands back a command from this
     supervisor's ``poll`` that it refused (the :class:`Refusal` says why), so a supervisor that
-    relays others' commands (the websocket API's hub) tells the one who sent it, by its ``ref``."""
+    relays others' commands (the websocket API's hub) tells the one who sent it, by its ``ref``.
+
+    Optionally also ``quiet_until(view, forecast) -> float``: the game time before which this
+    supervisor will certainly do nothing if nothing happens meanwhile. Asked after a tick (the
+    ``view`` of now) when the session could pass the coming ticks in one stride; for every coming
+    tick at a time ``t`` before the answer, in which only the time and the energies have moved on
+    (as ``forecast`` tells) and no event was logged, ``poll`` would return no command and change
+    nothing it would later read, and ``attending`` and ``signs_of_life`` would stay as they are.
+    The session then plays those ticks without polling (and without building their views). An
+    answer too early only costs time (``view.t``: poll me at the next tick); one too late changes
+    the session, which the test that plays sessions tick by tick beside strided ones catches.
+    A supervisor without the method is polled at every tick (a person on the tablet, a client
+    over the network, a researcher's own bot)."""
 
     @property
     def attending(self) -> bool:
@@ -44,3 +66,42 @@ class RobotLink(Protocol):
     @property
     def connected(self) -> bool:
         """Whether a robot is there to perform the next action."""
+
+
+class Forecast:
+    """How the board goes on over the coming ticks if nothing happens: their times, and every
+    item's energy then (a :class:`~sandtray.game.CalmSpell` of the game, read by item name). What
+    a supervisor's ``quiet_until`` may rely on besides its view."""
+
+    def __init__(self, spell: CalmSpell, names: Sequence[str]) -> None:
+        self.times: Sequence[float] = spell.times
+        """The game time of each coming tick."""
+        self._energies = spell.energies
+        self._column = {n: i for i, n in enumerate(names)}
+
+    def energy(self, item: str, tick: int) -> float:
+        """The item's energy after coming tick ``tick`` (0: the next one)."""
+        return float(self._energies[tick, self._column[item]])
+
+    def first_below(self, item: str, level: float) -> float:
+        """The time of the first coming tick at which the item's energy is under ``level``
+        (inf: none of the coming ticks)."""
+        below = np.flatnonzero(self._energies[:, self._column[item]] < level)
+        return self.times[int(below[0])] if below.shape[0] else math.inf
+
+    def ties_until(self, items: Sequence[str], now: Mapping[str, float]) -> float:
+        """The time of the first coming tick at which two of these items whose energies differ
+        ``now`` have the same energy (inf: none): until then every order of them by energy is the
+        order of now. (Every item loses the same energy a tick, so two differ until, rounded,
+        they meet; then they stay equal.)"""
+        if len(items) < 2 or not len(self.times):
+            return math.inf
+        ordered = sorted(items, key=lambda n: now[n])
+        cols = [self._column[n] for n in ordered]
+        apart = np.array([now[a] != now[b] for a, b in itertools.pairwise(ordered)])
+        if not apart.any():
+            return math.inf
+        run = self._energies[:, cols]
+        met = (run[:, 1:] == run[:, :-1])[:, apart].any(axis=1)
+        hit = np.flatnonzero(met)
+        return self.times[int(hit[0])] if hit.shape[0] else math.inf

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -132,6 +133,52 @@ class ScriptedChild:
         if rng.random() >= 1 - math.exp(-rate * dt):
             return None
         return self._choose_move(perception)
+
+    def quiet_ticks(self, perception: ChildPerception, times: Sequence[float]) -> int:
+        """Play through the coming ticks at which this child neither moves nor looks elsewhere
+        (:class:`~sandtray.child.ChildModel`), as :meth:`act` would: each tick the engagement
+        recovers and one draw decides the attention, and a child looking at the game draws once
+        more for a move. The draws are looked at ahead (drawing n doubles at once is n single
+        draws), then the generator is put back and moved on by exactly the draws of the ticks
+        played, so the first tick that brings a move or a glance elsewhere is left whole to
+        :meth:`act`."""
+        p, dt, rng = self.params, perception.dt, self.rng
+        if not times:
+            return 0
+        saved = rng.bit_generator.state
+        draws = rng.random(2 * len(times)).tolist()
+        back = 1 - (1 - p.return_per_s) ** dt
+        away = 1 - (1 - p.distraction_per_s) ** dt
+        recovery = min(p.engagement_recovery_per_s * dt, 1.0)
+        engagement, gaze = self.engagement, self._gaze
+        used = played = 0
+        for t in times:
+            e = engagement + (p.engagement - engagement) * recovery
+            if self._distracted:
+                if draws[used] < back:
+                    break  # it looks back at the game
+                used += 1
+            else:
+                if draws[used] < away:
+                    break  # it looks away
+                if ("robot" if t < self._gaze_robot_until else "screen") != gaze:
+                    break
+                rate = p.act_rate_per_s * e * self.speed
+                if not draws[used + 1] >= 1 - math.exp(-rate * dt):
+                    break  # it moves
+                used += 2
+            engagement = e
+            played += 1
+        rng.bit_generator.state = saved
+        if used:
+            rng.random(used)
+        if played:
+            self.engagement = engagement
+            self._followed = None
+            last = times[played - 1]
+            while self._utterances and self._utterances[0] < last - p.chatty_window_s:
+                self._utterances.popleft()
+        return played
 
     # ---------------------------------------------------------------------------- internals
     def _react_to_robot(self, kind: str, subject: str | None, target: str | None, t: float) -> None:

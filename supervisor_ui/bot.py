@@ -41,6 +41,7 @@ from sandtray.actions import ActionKey, format_action_key
 from sandtray.contract import Command, ProposalView, Respond, Select, Selecting, SessionView
 from sandtray.foodweb import FoodWeb
 from sandtray.reasons import REASONS, mark
+from sandtray.supervision import QUIET_MARGIN_S, Forecast
 from supervisor_ui.study_teacher import NAME as STUDY_TEACHER
 from supervisor_ui.study_teacher import make as make_study_teacher
 from supervisor_ui.teachers import TEACHERS, give_way
@@ -176,6 +177,49 @@ class SupervisorBot:
         if not self._scheduled and view.proposal is None and view.condition == "supervised":
             self._maybe_take_initiative(view)
         return out
+
+    def quiet_until(self, view: SessionView, forecast: Forecast) -> float:
+        """Until when :meth:`poll` certainly returns nothing (:class:`~sandtray.supervision.
+        Supervisor`): a proposal not judged yet, or a command due, ends the quiet; with nothing
+        scheduled and the robot idle, so does the moment its patience runs out, or any moment at
+        which what the rules want could change (a rule's delay after an event, an animal's energy
+        falling under ``hungry_below``, two animals' energies meeting) unless what they want now is
+        something it already let pass."""
+        p = view.proposal
+        if p is not None and p.id > self._handled_proposal:
+            return view.t
+        if self._scheduled:
+            return min(c[0] for c in self._scheduled) - QUIET_MARGIN_S
+        if p is not None or view.condition != "supervised" or view.robot_action is not None:
+            return math.inf
+        pr = self.profile
+        quiet_since = max(self._robot_idle_since, self._last_offer)
+        if view.t - quiet_since < pr.patience_s:
+            return quiet_since + pr.patience_s - QUIET_MARGIN_S
+        wish = self.wish(view)
+        if wish is not None and (wish.action, self._need_stamp(wish)) not in self._declined:
+            return view.t
+        moments = [
+            (self._last_fail, pr.react_window_s),
+            (self._last_feed, pr.react_window_s),
+        ]
+        flips = [at[0] + delay for at, delay in moments if at is not None]
+        flips += [self._child_last + pr.idle_s]
+        flips += [s + pr.praise_cooldown_s for s in self._last_said.values()]
+        flips += [s + pr.encourage_cooldown_s for s in self._last_said.values()]
+        flips += [c + pr.neglect_s for c in self._child_touch.values()]
+        flips += [h + pr.help_cooldown_s for h in self._helped.values()]
+        alive = [a for a in view.animals if a in view.board.alive]
+        energies = view.board.energies
+        flips += [
+            forecast.first_below(a, pr.hungry_below)
+            for a in alive
+            if energies[a] >= pr.hungry_below
+        ]
+        flips.append(forecast.ties_until(alive, energies))
+        # a delay that runs out about now may, rounded, run out at the next tick: it counts
+        soon = (f for f in flips if f > view.t - QUIET_MARGIN_S)
+        return min(soon, default=math.inf) - QUIET_MARGIN_S
 
     # ----------------------------------------------------------------------------- rules
     def wish(self, view: SessionView) -> Wish | None:

@@ -62,6 +62,7 @@ from sandtray.contract import (
 from sandtray.features import GAZE
 from sandtray.foodweb import FoodWeb
 from sandtray.reasons import mark
+from sandtray.supervision import QUIET_MARGIN_S, Forecast
 from supervisor_ui.verdicts import Verdict
 
 #: Gap (board units, between the contact circles) under which an animal counts as beside an item.
@@ -265,6 +266,38 @@ class Classroom:
         """The child moved this animal in the last ``within_s``: hinting it says what it is doing."""
         return now - self.child_touch.get(animal, -math.inf) < within_s
 
+    def settled_until(
+        self,
+        view: SessionView,
+        forecast: Forecast,
+        *,
+        delays: Sequence[float],
+        levels: Sequence[float],
+    ) -> float:
+        """A moment before which no fact of this room that a rule compares with one of these
+        ``delays`` (seconds since any time the room holds) or ``levels`` (an animal's energy)
+        changes, if nothing happens meanwhile: the first such delay to run out, the first living
+        animal to fall under a level, the first two animals whose energies meet (which changes
+        an order by energy). A teacher whose :meth:`TeacherBot.need` compares only such facts is
+        quiet until then when it needs nothing new."""
+        moments = [self.child_last, self.robot_idle_since, self.last_offer, self.spoke]
+        moments += [*self.child_touch.values(), *self.said.values(), *self.hinted.values()]
+        moments += self.utterances
+        moments += [f[0] for f in self.feeds[-1:]] + self.fails[-1:] + self.deaths[-1:]
+        now = view.t
+        # a delay that runs out about now may, rounded, run out at the next tick: it counts
+        flips = [m + d for m in moments for d in delays if m + d > now - QUIET_MARGIN_S]
+        energies = view.board.energies
+        alive = [a for a in view.animals if a in view.board.alive]
+        flips += [
+            forecast.first_below(a, level)
+            for a in alive
+            for level in levels
+            if energies[a] >= level
+        ]
+        flips.append(forecast.ties_until(alive, energies))
+        return min(flips, default=math.inf) - QUIET_MARGIN_S
+
     def hint_stamp(self, animal: str) -> float:
         """A need to help this animal is new again once the robot has hinted about it."""
         return self.hinted.get(animal, -1.0)
@@ -341,6 +374,12 @@ class TeacherBot:
     """Encouragement at most once in this many seconds."""
     only_cancels = False
     """Says no with *Cancel* only, never with *Not now*."""
+    need_delays: tuple[float, ...] | None = None
+    """Every delay (seconds since a time the :class:`Classroom` holds) and every energy level
+    (:attr:`need_levels`) that :meth:`need` compares with: with them, the teacher knows until when
+    its need cannot change (:meth:`Classroom.settled_until`) and the session may pass those ticks
+    in one stride; None: its need is asked at every tick it is free to act."""
+    need_levels: tuple[float, ...] = ()
 
     def __init__(self, web: FoodWeb, rng: np.random.Generator) -> None:
         self.web = web
@@ -395,6 +434,35 @@ class TeacherBot:
         if not self._scheduled and view.proposal is None:
             self._take_initiative(view)
         return out
+
+    def quiet_until(self, view: SessionView, forecast: Forecast) -> float:
+        """Until when :meth:`poll` certainly returns nothing (:class:`~sandtray.supervision.
+        Supervisor`): a proposal not reacted to yet, a command due or a composition to drop end
+        the quiet; with nothing scheduled and the robot idle, so does the end of its patience,
+        and then, unless it needs nothing new, the next moment its need could change
+        (:attr:`need_delays`)."""
+        if self._stop_composing:
+            return view.t
+        if view.condition != "supervised":
+            return math.inf
+        p = view.proposal
+        if p is not None and p.id > self._seen:
+            return view.t
+        if self._scheduled:
+            return min(c[0] for c in self._scheduled) - QUIET_MARGIN_S
+        if p is not None or view.robot_action is not None or self._composing:
+            return math.inf
+        quiet_since = max(self.room.robot_idle_since, self.room.last_offer)
+        if view.t - quiet_since < self.timing.patience_s:
+            return quiet_since + self.timing.patience_s - QUIET_MARGIN_S
+        if self.need_delays is None:
+            return view.t
+        need = self.need(view)
+        if need is not None and (need.action, need.stamp) not in self._decided:
+            return view.t
+        return self.room.settled_until(
+            view, forecast, delays=self.need_delays, levels=self.need_levels
+        )
 
     # ----------------------------------------------------------------------------- to write
     def judge(self, view: SessionView, p: ProposalView) -> Judgement:
@@ -570,6 +638,9 @@ class Hinter(TeacherBot):
     encourage_idle_s = 8.0
     encourage_every_s = 15.0
 
+    need_delays = (10.0, 6.0, 12.0, 20.0)
+    need_levels = (help_below,)
+
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
         if subject not in view.board.alive:
@@ -650,6 +721,9 @@ class Strict(TeacherBot):
     dying_below = 0.3
     encourage_idle_s = 15.0
     only_cancels = True
+
+    need_delays = (6.0, 30.0, 20.0, 8.0)
+    need_levels = (dying_below,)
 
     def judge(self, view: SessionView, p: ProposalView) -> Judgement:
         if view.t - self.room.spoke < self.quiet_s:
@@ -744,6 +818,9 @@ class Slow(TeacherBot):
     )
     encourage_idle_s = 10.0
 
+    need_delays = (20.0, 10.0)
+    need_levels = (0.45,)
+
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
         if target is None:  # draw attention
@@ -811,6 +888,9 @@ class Patient(TeacherBot):
     )
     playing_s = 6.0
     encourage_idle_s = 12.0
+
+    need_delays = (8.0, 15.0)
+    need_levels = (0.6,)
 
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room = self.room
@@ -890,6 +970,9 @@ class Guardian(TeacherBot):
     """Another animal this much hungrier comes first."""
     encourage_idle_s = 12.0
     encourage_every_s = 20.0
+
+    need_delays = (3.0, 12.0, 8.0, 15.0, 20.0)
+    need_levels = (0.5, weak_prey)
 
     def weak(self, view: SessionView, food: str) -> bool:
         return food in view.animals and view.board.energies[food] < self.weak_prey
@@ -995,6 +1078,9 @@ class Attentive(TeacherBot):
     encourage_idle_s = 10.0
     encourage_every_s = 20.0
 
+    need_delays = (10.0, 3.0, 15.0)
+    need_levels = (1.0, 0.45)
+
     def away(self, view: SessionView) -> bool:
         return view.child_gaze == "away"
 
@@ -1094,6 +1180,9 @@ class Sparing(TeacherBot):
     """The longest carry (gap to the food, board units) a hint may make."""
     encourage_idle_s = 15.0
     encourage_every_s = 30.0
+
+    need_delays = (15.0, 10.0, 20.0, 30.0)
+    need_levels = (0.45,)
 
     def judge(self, view: SessionView, p: ProposalView) -> Judgement:
         if self.room.said_within(view.t, self.talk_window_s) >= self.talk_limit:

@@ -42,11 +42,11 @@ from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import FoodWeb
 from sandtray.game import GameRules, SandtrayGame
 from sandtray.session.config import SessionConfig
-from sandtray.session.controls import Controls
+from sandtray.session.quiet import QuietStrides
 from sandtray.supervision import Supervisor
 
 
-class Session(Controls):
+class Session(QuietStrides):
     """One supervised-autonomy session (pre-test, rounds, post-test) on a virtual clock.
 
     Its parts live in the modules of :mod:`sandtray.session`; this class sets the session up and
@@ -167,10 +167,15 @@ class Session(Controls):
         self._emit(KnowledgeTested(phase="pre", score=self.child.knowledge()))
         self._start_round(1)
 
-    def run(self, *, on_tick: Any = None) -> None:
-        """Run the whole session headless, as fast as possible."""
+    def run(self, *, on_tick: Any = None, every_tick: bool = False) -> None:
+        """Run the whole session headless, as fast as possible: after each tick, the quiet ticks
+        that follow are passed in one stride (:mod:`sandtray.session.quiet`; the same log as
+        ``every_tick=True``, which plays them one by one). ``on_tick`` is called after each tick
+        and its stride."""
         self.start()
         while self.tick():
+            if not every_tick:
+                self.stride()
             if on_tick is not None:
                 on_tick(self)
 

@@ -65,15 +65,7 @@ class Proposals(RobotExecution):
     """Part of :class:`~sandtray.session.Session`: proposing, answering and rating."""
 
     def _maybe_propose(self) -> None:
-        if self.condition == "passive" or self._running is not None or self._selecting:
-            return
-        if not self._attending:
-            return
-        if self._pending is not None or self._queued is not None:
-            return
-        if self._decided_lately():
-            return
-        if self.condition == "autonomous" and self.t < self._alone_next_t - 1e-9:
+        if not self._may_propose() or not self._time_to_decide(self.t):
             return
         # Actions involving a dead animal are not candidates: nobody is asked about them, and the
         # learner is never rewarded for them.
@@ -139,10 +131,26 @@ class Proposals(RobotExecution):
         )
         self._pending = _Pending(shown, action, state.copy(), proposal.mask.copy())
 
-    def _decided_lately(self) -> bool:
-        """The last decision is less than a proposal gap old, and no news since a wait lets the
-        robot decide again (the mode's ``wait_until_news``)."""
-        if self.t - self._last_proposal_t >= self.config.proposal_gap_s - 1e-9:
+    def _may_propose(self) -> bool:
+        """Whether the robot may decide at all now: a condition in which it acts, nothing running,
+        queued or on screen, the supervisor not composing, someone attending."""
+        if self.condition == "passive" or self._running is not None or self._selecting:
+            return False
+        if not self._attending:
+            return False
+        return self._pending is None and self._queued is None
+
+    def _time_to_decide(self, t: float) -> bool:
+        """Whether at game time ``t`` the robot's last decision is old enough for another (the
+        proposal gap, or news after a wait), and alone its rhythm lets it act."""
+        if self._decided_lately(t):
+            return False
+        return not (self.condition == "autonomous" and t < self._alone_next_t - 1e-9)
+
+    def _decided_lately(self, t: float) -> bool:
+        """The last decision is less than a proposal gap old at ``t``, and no news since a wait
+        lets the robot decide again (the mode's ``wait_until_news``)."""
+        if t - self._last_proposal_t >= self.config.proposal_gap_s - 1e-9:
             return False
         news = self._news_t > self._last_proposal_t + 1e-9
         return not (self._waited and self.config.mode.wait_until_news and news)
@@ -158,9 +166,14 @@ class Proposals(RobotExecution):
             and self.t < again[1] - 1e-9
         )
 
+    def _deadline_due(self, t: float) -> bool:
+        """Whether the countdown of the proposal on screen has run out at game time ``t``."""
+        p = self._pending
+        return p is not None and p.shown.deadline is not None and t >= p.shown.deadline - 1e-9
+
     def _check_deadline(self) -> None:
         p = self._pending
-        if p is None or p.shown.deadline is None or self.t < p.shown.deadline - 1e-9:
+        if p is None or not self._deadline_due(self.t):
             return
         if not self._attending:
             self._withdraw("no supervisor attending: the robot holds", response="withheld")

@@ -103,10 +103,15 @@ class RobotExecution(SessionBase):
                     )
                 )
             return
-        if self.t < r.ends_at - 1e-9:
+        if not self._robot_done_at(self.t):
             return
         self._running = None
         self._complete_robot_action(r)
+
+    def _robot_done_at(self, t: float) -> bool:
+        """Whether the action the robot performs (by its nominal duration) is over at ``t``."""
+        r = self._running
+        return r is not None and t >= r.ends_at - 1e-9
 
     def _complete_robot_action(self, r: _Running) -> None:
         if r.action.is_move and r.destination is not None and r.action.subject is not None:

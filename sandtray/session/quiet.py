@@ -1,0 +1,132 @@
+"""Quiet strides: a headless session passes, in one step, the ticks at which nothing can happen.
+
+Most ticks of a simulated session change nothing but the clock and the energies: the child does not
+move, the supervisor has nothing to say, the robot is busy or not due to decide. After each tick
+:meth:`QuietStrides.stride` works out how many of the coming ticks are such ticks and plays them at
+once, with the same values as one tick at a time:
+
+* the session's own rules say when something of its own is next due (the robot's action ends, a
+  countdown runs out, the robot may decide again, the interlock would change its mind), each
+  evaluated at the coming ticks' times by the very checks :meth:`~sandtray.session.Session.tick`
+  makes;
+* the game says how far the board stays calm (:meth:`~sandtray.game.SandtrayGame.calm`: no death,
+  the round goes on);
+* each supervisor says until when it is quiet (its optional ``quiet_until``,
+  :class:`~sandtray.supervision.Supervisor`), given how the energies go on
+  (:class:`~sandtray.supervision.Forecast`);
+* the child plays through the quiet ticks it can (its optional ``quiet_ticks``,
+  :class:`~sandtray.child.ChildModel`), consuming exactly the random draws those ticks would have.
+
+Anything that cannot promise (a supervisor or child without the method, a robot outside the
+process, a command waiting in the queue) makes the session tick as before. The log is the same byte
+for byte either way; ``Session.run(every_tick=True)`` plays every tick, which the tests compare.
+"""
+
+from __future__ import annotations
+
+import bisect
+from collections.abc import Callable, Sequence
+
+from sandtray.child import ChildPerception
+from sandtray.session.controls import Controls
+from sandtray.supervision import Forecast
+
+#: The most ticks one stride looks ahead (a stride that could go further ends there, and the next
+#: one goes on): what a look-ahead costs grows with it, and most strides end far sooner.
+STRIDE_TICKS = 200
+
+
+class QuietStrides(Controls):
+    """Part of :class:`~sandtray.session.Session`: passing quiet ticks in one stride."""
+
+    def stride(self) -> int:
+        """Play the coming ticks at which nothing can happen, all at once; how many (0: the next
+        tick must be played in full). Call it between ticks of a headless run."""
+        if not self._may_stride():
+            return 0
+        dt = self.config.tick_s
+        times = self.game.coming_times(dt, STRIDE_TICKS)
+        n = self._quiet_prefix(times)
+        if n == 0:
+            return 0
+        spell = self.game.calm(dt, n)
+        times = spell.times
+        if self.supervisors and times:
+            view = self.view()
+            forecast = Forecast(spell, self.web.names)
+            for sup in self.supervisors:
+                until = sup.quiet_until(view, forecast)  # type: ignore[attr-defined]
+                times = times[: bisect.bisect_left(times, until)]
+                if not times:
+                    return 0
+        if not times:
+            return 0
+        n = self.child.quiet_ticks(self._perception(), times)  # type: ignore[attr-defined]
+        if n <= 0:
+            return 0
+        self.game.advance(spell, n)
+        self.context.decay(dt, steps=n)
+        self._tick_in_round += n
+        self._state = None
+        self._check_attending()  # the last of those ticks' looks at the supervisors
+        return n
+
+    def _may_stride(self) -> bool:
+        """Whether every part of the session can promise its quiet (see the module docstring)."""
+        if not self.started or self.finished or self.paused or self.game.over:
+            return False
+        if self.robot_link is not None or not self.commands.empty():
+            return False
+        if self._deeds or self._outcomes:  # the child has yet to see them
+            return False
+        if not hasattr(self.child, "quiet_ticks"):
+            return False
+        return all(hasattr(sup, "quiet_until") for sup in self.supervisors)
+
+    def _quiet_prefix(self, times: Sequence[float]) -> int:
+        """How many of the coming ticks (at ``times``) leave the session's own rules quiet: each
+        rule is the tick's own check, at that tick's time (every one of them, once due, stays
+        due, so the first tick at which one is due ends the prefix)."""
+        due: list[Callable[[float], bool]] = []
+        if self._running is not None:
+            due.append(self._robot_done_at)
+        elif self._queued is not None:
+            return 0
+        if self._pending is not None:
+            due.append(self._deadline_due)
+        if self._may_propose():
+            due.append(self._time_to_decide)
+        n = len(times)
+        for rule in due:
+            n = min(n, bisect.bisect_left(times, True, key=rule))
+        return min(n, self._attendance_holds(times[:n]))
+
+    def _attendance_holds(self, times: Sequence[float]) -> int:
+        """How many of these ticks would see the interlock as it is now. A supervisor without a
+        counter of signs of life gives one at every tick it attends (so the evidence stays fresh);
+        counters do not move during quiet ticks, so evidence from them only ages."""
+        present = [s for s in self.supervisors if getattr(s, "attending", True)]
+        if not self.config.require_supervisor:
+            return len(times) if self._attending else 0
+        if not present:
+            return len(times) if not self._attending else 0
+        if not self._attending:
+            return 0
+        if any(getattr(s, "signs_of_life", None) is None for s in present):
+            return len(times)
+        fresh = self._attendance.fresh
+        return bisect.bisect_left(times, True, key=lambda t: not fresh(t))
+
+    def _perception(self) -> ChildPerception:
+        """What the child sees now (what ``_child_turn`` hands it, with nothing new)."""
+        g = self.game
+        return ChildPerception(
+            t=g.t,
+            dt=self.config.tick_s,
+            board=self.board(),
+            robot=(),
+            outcomes=(),
+            robot_holding=self._running.action.subject
+            if self._running is not None and self._running.action.is_move
+            else None,
+        )
