@@ -356,20 +356,18 @@ def _per_child_sum(figure: str) -> Callable:
     return value
 
 
-def _acceptance(part: str) -> Callable:
-    """Accepted / (accepted + refused) over the first or last fifth of the children, or all."""
+def _acceptance(rs: Sequence[Row]) -> float:
+    """Accepted / (accepted + refused) of these rounds, pooled."""
+    acc = sum(r["accepted"] for r in rs)
+    return _ratio(acc, acc + sum(r["refused"] for r in rs))
 
-    def value(rs: Sequence[Row]) -> float:
-        children = sorted({r["child"] for r in rs})
-        n = max(len(children) // 5, 1)
-        keep = set(
-            children[:n] if part == "first" else children[-n:] if part == "last" else children
-        )
-        sel = [r for r in rs if r["child"] in keep]
-        acc = sum(r["accepted"] for r in sel)
-        return _ratio(acc, acc + sum(r["refused"] for r in sel))
 
-    return value
+def _fifth(rs: Sequence[Row], part: str) -> list[Row]:
+    """The rows of the first or last fifth of the children taught in turn (``all``: every row)."""
+    children = sorted({r["child"] for r in rs})
+    n = max(len(children) // 5, 1)
+    keep = set(children[:n] if part == "first" else children[-n:] if part == "last" else children)
+    return [r for r in rs if r["child"] in keep]
 
 
 def _per_min(round_: int) -> Callable:
@@ -457,7 +455,8 @@ def real_vs_simulated(rows: Sequence[Row]) -> list[dict[str, Any]]:
             ("first", "acceptance, first fifth of the children"),
             ("last", "acceptance, last fifth of the children"),
         ):
-            out.append(_compare(label, arm, (REAL_ACCEPTANCE, None), rs, _acceptance(part)))
+            sel = _fifth(rs, part)
+            out.append(_compare(label, arm, (REAL_ACCEPTANCE, None), sel, _acceptance))
         for rnd in sorted({r["round"] for r in rs}):
             real = (REAL_INTERVENTIONS_PER_MIN, None)
             out.append(

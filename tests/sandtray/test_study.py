@@ -285,3 +285,20 @@ def test_the_report_sets_the_real_study_beside_the_simulation(smoke: Path) -> No
     assert all(r["low"] is None or r["low"] >= 0 for r in rows if r["figure"] != "normalised gain")
     html = (smoke / "report.html").read_text()
     assert "The real study beside the simulation" in html and "figures agree" in html
+
+
+def test_the_acceptance_of_the_first_and_last_children_is_theirs_alone() -> None:
+    from sandtray.study import analysis as an
+
+    def row(child: int, accepted: int, refused: int) -> dict[str, object]:
+        return {"condition": "supervised", "teacher": "t", "mode": "m", "seed": 1, "child": child,
+                "round": 1, "accepted": accepted, "refused": refused, "teacher_selected": 0,
+                "interventions": 0, "duration_s": 60.0, "unique_eatings": 8, "points": 700.0,
+                "normalised_gain": 0.1, "failed_interactions": 20, "eatings": 15,
+                "proposals": 10}  # fmt: skip
+
+    rows = [row(k, accepted=k, refused=10 - k) for k in range(1, 11)]  # acceptance climbs
+    got = {r["figure"]: r["mean"] for r in an.real_vs_simulated(rows)}
+    assert got["acceptance, first fifth of the children"] == pytest.approx(0.15)  # children 1-2
+    assert got["acceptance, last fifth of the children"] == pytest.approx(0.95)  # children 9-10
+    assert got["acceptance, all children"] == pytest.approx(0.55)
