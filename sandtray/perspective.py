@@ -26,8 +26,9 @@ from sandtray.reasons import REASON_MARKS, reason_of
 
 
 @dataclass(frozen=True, eq=False)
-class Lesson:
-    """What a rating rests on (see :meth:`Perspective.lesson`)."""
+class Marked:
+    """What an answer rests on, given what the supervisor marked with it (see
+    :meth:`Perspective.marked_basis`; :data:`sandtray.sparc.ANSWER`)."""
 
     mask: np.ndarray
     """The dimensions of its partial state."""
@@ -83,8 +84,8 @@ class Perspective(Protocol):
         own partial state is then meant); a ValueError naming the allowed values for anything
         else."""
 
-    def lesson(self, action: RobotAction, marked: Sequence[str], own: np.ndarray) -> Lesson:
-        """What a rating of a proposal of ``action`` rests on, given what the supervisor marked
+    def marked_basis(self, action: RobotAction, marked: Sequence[str], own: np.ndarray) -> Marked:
+        """What an answer to a proposal of ``action`` rests on, given what the supervisor marked
         with it and the proposal's own partial state ``own``; a ValueError naming the allowed
         values for anything that cannot be marked."""
 
@@ -153,7 +154,7 @@ class ItemPerspective:
                 mask[self.features.index(m)] = True
         return mask
 
-    def lesson(self, action: RobotAction, marked: Sequence[str], own: np.ndarray) -> Lesson:
+    def marked_basis(self, action: RobotAction, marked: Sequence[str], own: np.ndarray) -> Marked:
         return replaced(self.marked_mask(action, marked) if marked else None, own)
 
     def quiet_mask(self, wait: RobotAction, marked: Sequence[str]) -> np.ndarray | None:
@@ -169,12 +170,12 @@ class ItemPerspective:
         return None
 
 
-def replaced(marked: np.ndarray | None, own: np.ndarray) -> Lesson:
-    """The lesson of marks that replace the proposal's partial state: what they name, exactly;
-    the proposal's own partial state when they name nothing of its action."""
+def replaced(marked: np.ndarray | None, own: np.ndarray) -> Marked:
+    """Marks that replace the proposal's partial state: the answer rests on what they name,
+    exactly; on the proposal's own partial state when they name nothing of its action."""
     if marked is not None and marked.any():
-        return Lesson(marked, grows=False)
-    return Lesson(own)
+        return Marked(marked, grows=False)
+    return Marked(own)
 
 
 class _Same:

@@ -11,13 +11,9 @@ One decision step:
   on screen, or within ``proposal_gap_s`` of the previous one); actions involving a dead animal are
   no candidates (nobody said anything about them, so nothing is learned); what the learner sees is
   the learner mode's perspective (:mod:`sandtray.perspective`);
-* *supervised*: the proposal is offered for ``window_s``. No reaction: executed, +1 on its partial
-  state. Cancel: not executed, -1. Skip ("not now"): not executed, +1 for *wait* on that partial
-  state (or -1 for the action, as the mode says). Do it: executed at once, +1. Remove: not
-  executed, the closest instance deleted. A response may mark the items or features that made it
-  wrong: the reward then rests on those.
-  A selected action is executed with +1 on the mask of the items the supervisor highlighted (a
-  proposal on screen is withdrawn);
+* *supervised*: the proposal is offered for ``window_s``; whether it runs and what the learner
+  stores for each answer (no reaction, *Do it*, *Cancel*, *Not now*, *Remove*, marks and reasons)
+  and for a command of the supervisor's own is the SPARC rule, :mod:`sandtray.sparc`;
 * *autonomous*: the robot executes its own proposals; nothing is learned;
 * *passive*: the robot does nothing.
 """
@@ -46,11 +42,11 @@ from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import FoodWeb
 from sandtray.game import GameRules, SandtrayGame
 from sandtray.session.config import SessionConfig
-from sandtray.session.controls import Controls
+from sandtray.session.quiet import QuietStrides
 from sandtray.supervision import Supervisor
 
 
-class Session(Controls):
+class Session(QuietStrides):
     """One supervised-autonomy session (pre-test, rounds, post-test) on a virtual clock.
 
     Its parts live in the modules of :mod:`sandtray.session`; this class sets the session up and
@@ -172,10 +168,15 @@ class Session(Controls):
         self._emit(KnowledgeTested(phase="pre", score=self.child.knowledge()))
         self._start_round(1)
 
-    def run(self, *, on_tick: Any = None) -> None:
-        """Run the whole session headless, as fast as possible."""
+    def run(self, *, on_tick: Any = None, every_tick: bool = False) -> None:
+        """Run the whole session headless, as fast as possible: after each tick, the quiet ticks
+        that follow are passed in one stride (:mod:`sandtray.session.quiet`; the same log as
+        ``every_tick=True``, which plays them one by one). ``on_tick`` is called after each tick
+        and its stride."""
         self.start()
         while self.tick():
+            if not every_tick:
+                self.stride()
             if on_tick is not None:
                 on_tick(self)
 

@@ -1,5 +1,6 @@
 """The proposal lifecycle: the learner proposes, the supervisor sees, answers or overrides it, the
-countdown runs it, and every answer becomes a rating of the learner (or takes one back).
+countdown runs it, and every answer becomes the lessons :mod:`sandtray.sparc` says (or takes one
+back).
 
 Every proposal ends with exactly one ``response`` event: answered (cancel, skip, do it, remove),
 none (the countdown ran out), corrected or superseded (the supervisor commanded an action), withheld
@@ -9,7 +10,6 @@ none (the countdown ran out), corrected or superseded (the supervisor commanded 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -38,8 +38,9 @@ from sandtray.contract.events import (
     Undone,
 )
 from sandtray.contract.vocab import Outcome, RewardSource
-from sandtray.perspective import Moment
+from sandtray.perspective import Marked, Moment
 from sandtray.session.robot import RobotExecution
+from sandtray.sparc import Lesson, lesson_of, lesson_of_command
 
 #: A command is taught in the moment its composing began only if that is at most this long ago
 #: (a composition left open longer was not the decision the command carries out).
@@ -69,15 +70,7 @@ class Proposals(RobotExecution):
     """Part of :class:`~sandtray.session.Session`: proposing, answering and rating."""
 
     def _maybe_propose(self) -> None:
-        if self.condition == "passive" or self._running is not None or self._selecting:
-            return
-        if not self._attending:
-            return
-        if self._pending is not None or self._queued is not None:
-            return
-        if self._decided_lately():
-            return
-        if self.condition == "autonomous" and self.t < self._alone_next_t - 1e-9:
+        if not self._may_propose() or not self._time_to_decide(self.t):
             return
         # Actions involving a dead animal are not candidates: nobody is asked about them, and the
         # learner is never rewarded for them.
@@ -143,10 +136,26 @@ class Proposals(RobotExecution):
         )
         self._pending = _Pending(shown, action, state.copy(), proposal.mask.copy())
 
-    def _decided_lately(self) -> bool:
-        """The last decision is less than a proposal gap old, and no news since a wait lets the
-        robot decide again (the mode's ``wait_until_news``)."""
-        if self.t - self._last_proposal_t >= self.config.proposal_gap_s - 1e-9:
+    def _may_propose(self) -> bool:
+        """Whether the robot may decide at all now: a condition in which it acts, nothing running,
+        queued or on screen, the supervisor not composing, someone attending."""
+        if self.condition == "passive" or self._running is not None or self._selecting:
+            return False
+        if not self._attending:
+            return False
+        return self._pending is None and self._queued is None
+
+    def _time_to_decide(self, t: float) -> bool:
+        """Whether at game time ``t`` the robot's last decision is old enough for another (the
+        proposal gap, or news after a wait), and alone its rhythm lets it act."""
+        if self._decided_lately(t):
+            return False
+        return not (self.condition == "autonomous" and t < self._alone_next_t - 1e-9)
+
+    def _decided_lately(self, t: float) -> bool:
+        """The last decision is less than a proposal gap old at ``t``, and no news since a wait
+        lets the robot decide again (the mode's ``wait_until_news``)."""
+        if t - self._last_proposal_t >= self.config.proposal_gap_s - 1e-9:
             return False
         news = self._news_t > self._last_proposal_t + 1e-9
         return not (self._waited and self.config.mode.wait_until_news and news)
@@ -162,9 +171,14 @@ class Proposals(RobotExecution):
             and self.t < again[1] - 1e-9
         )
 
+    def _deadline_due(self, t: float) -> bool:
+        """Whether the countdown of the proposal on screen has run out at game time ``t``."""
+        p = self._pending
+        return p is not None and p.shown.deadline is not None and t >= p.shown.deadline - 1e-9
+
     def _check_deadline(self) -> None:
         p = self._pending
-        if p is None or p.shown.deadline is None or self.t < p.shown.deadline - 1e-9:
+        if p is None or not self._deadline_due(self.t):
             return
         if not self._attending:
             self._withdraw("no supervisor attending: the robot holds", response="withheld")
@@ -182,8 +196,9 @@ class Proposals(RobotExecution):
                 proposal=p.shown.id, response="none", latency=round(self.t - p.shown.offered_at, 9)
             )
         )
-        self._reward(p.action, p.state, p.mask, 1.0, source="no_reaction", proposal=p.shown.id)
-        self._execute(p.action, source="proposal", proposal=p.shown.id)
+        self._learn(
+            p, lesson_of("none", self.config.mode.not_now), answer=Marked(p.mask), marked=()
+        )
 
     def _respond(self, cmd: Respond) -> None:
         p = self._pending
@@ -194,9 +209,9 @@ class Proposals(RobotExecution):
                 code="not_on_screen",
             )
         cmd.check()
-        # what the marks name (nothing of this action named: the proposal's own partial state)
-        lesson = self.perspective.lesson(p.action, cmd.marked, p.mask)
-        mask, grows, pointed = lesson.mask, lesson.grows, lesson.pointed
+        lesson = lesson_of(cmd.response, self.config.mode.not_now)
+        # what the answer rests on: what was marked, if it speaks of this action
+        answer = self.perspective.marked_basis(p.action, cmd.marked, p.mask)
         self._pending = None
         self._emit(
             Responded(
@@ -205,43 +220,42 @@ class Proposals(RobotExecution):
                 latency=round(self.t - p.shown.offered_at, 9),
             )
         )
-        marked = list(cmd.marked) if cmd.marked else None
-        not_now = self.config.mode.not_now
+        self._learn(p, lesson, answer=answer, marked=cmd.marked)
+
+    def _learn(
+        self, p: _Pending, lesson: Lesson, *, answer: Marked, marked: tuple[str, ...]
+    ) -> None:
+        """Apply the lesson of an answer to proposal ``p`` (:mod:`sandtray.sparc`): its ratings in
+        order, each on its partial state (``answer``: what the answer rests on), then the removal
+        or the action itself."""
         wait = self.catalogue.wait
-        rated: dict[str, Any] = {
-            "proposal": p.shown.id, "marked": marked, "grows": grows, "pointed": pointed
-        }  # fmt: skip
-        if cmd.response == "cancel":
-            self._reward(p.action, p.state, mask, -1.0, source="cancel", **rated)
-            quiet = self.perspective.quiet_mask(wait, cmd.marked)
-            if not_now == "refuse_wait" and quiet is not None:  # "wrong: the robot just spoke"
-                self._reward(
-                    wait, p.state, quiet, 1.0, source="cancel", proposal=p.shown.id, marked=marked,
-                    grows=False,
-                )  # fmt: skip
-        elif cmd.response == "skip":
-            if not_now in ("refuse", "refuse_wait"):
-                self._reward(p.action, p.state, mask, -1.0, source="skip", **rated)
-            if not_now in ("wait", "refuse_wait"):
-                grows = True
-                if not_now == "refuse_wait":  # the moment as the proposal saw it, on wait's mask
-                    quiet = self.perspective.quiet_mask(wait, cmd.marked)
-                    if quiet is None:
-                        mask = self.perspective.mask_for(wait, ())
-                    else:
-                        mask, grows = quiet, False
-                self._reward(
-                    wait, p.state, mask, 1.0, source="skip", proposal=p.shown.id, marked=marked,
-                    grows=grows,
-                )  # fmt: skip
-        elif cmd.response == "do_it":
-            self._reward(p.action, p.state, mask, 1.0, source="do_it", **rated)
-            self._execute(p.action, source="proposal", proposal=p.shown.id)
-        else:
+        logged_marks = list(marked) if marked else None
+        for rating in lesson.ratings:
+            mask: np.ndarray | None
+            grows, pointed = True, None
+            if rating.on == "proposal":
+                mask = p.mask
+            elif rating.on == "answer":
+                mask, grows, pointed = answer.mask, answer.grows, answer.pointed
+            else:  # the moment the marked "keep quiet" reasons name, for a lesson to wait
+                mask = self.perspective.quiet_mask(wait, marked)
+                grows = mask is None  # a reason names exactly what it rests on
+                if mask is None and rating.on == "quiet_or_wait":
+                    mask = self.perspective.mask_for(wait, ())
+            if mask is None:
+                continue
+            action = p.action if rating.action == "proposed" else wait
+            self._reward(
+                action, p.state, mask, rating.reward, source=rating.source,
+                proposal=p.shown.id, marked=logged_marks, grows=grows, pointed=pointed,
+            )  # fmt: skip
+        if lesson.removes:
             removed = self.learner.remove_closest(
                 self.perspective.learner_action(p.action), p.state
             )
             self._emit(MemoryRemoved(proposal=p.shown.id, action=p.action.key, instance=removed))
+        if lesson.runs:
+            self._execute(p.action, source="proposal", proposal=p.shown.id)
 
     def _undo(self, cmd: Undo) -> None:
         """Take back the last command: stop the robot doing it, forget what it taught, log it."""
@@ -342,17 +356,32 @@ class Proposals(RobotExecution):
                     proposal=p.shown.id, response=how, latency=round(self.t - p.shown.offered_at, 9)
                 )
             )
-        instance = self._reward(action, state, mask, 1.0, source="teacher", highlights=list(items))
-        also: tuple[int, ...] = ()
-        if self.config.mode.command_unwaits and action.kind != "wait":
-            wait = self.catalogue.wait
-            also = (
-                self._reward(
-                    wait, self._state_then(wait, moment), self.perspective.mask_for(wait, ()),
-                    -1.0, source="acted",
-                ),
-            )  # fmt: skip
-        self._undoable = (self.round, self.t, action, instance, also)
+        # +1 on the items the supervisor highlighted (and, with command_unwaits, -1 for waiting)
+        instances = []
+        for rating in lesson_of_command(self.config.mode.command_unwaits).ratings:
+            if rating.action == "wait":
+                wait = self.catalogue.wait
+                instances.append(
+                    self._reward(
+                        wait,
+                        self._state_then(wait, moment),
+                        self.perspective.mask_for(wait, ()),
+                        rating.reward,
+                        source=rating.source,
+                    )
+                )
+            else:
+                instances.append(
+                    self._reward(
+                        action,
+                        state,
+                        mask,
+                        rating.reward,
+                        source=rating.source,
+                        highlights=list(items),
+                    )
+                )
+        self._undoable = (self.round, self.t, action, instances[0], tuple(instances[1:]))
         if self._running is not None:
             self._queued = (action, items)
             self._emit(Queued(action=action.key, until=self._running.ends_at))

@@ -43,7 +43,7 @@ class _World:
     def rate(self, key: str, reward: float, marked: tuple[str, ...] = (), **energy: float) -> None:
         action = CATALOGUE.get(key)
         own = self.view.space.default_mask(action)
-        lesson = self.view.lesson(action, marked, own)
+        lesson = self.view.marked_basis(action, marked, own)
         self.learner.add(
             HINT, self.state(key, **energy), lesson.mask, reward, grows=lesson.grows,
             pointed=lesson.pointed,
@@ -81,7 +81,7 @@ def test_without_the_mark_the_same_refusal_holds_for_every_pair_alike() -> None:
 def test_in_sparc_roles_a_marked_prey_replaces_the_partial_state_as_before() -> None:
     world = _World(SPARC_ROLES)
     action = CATALOGUE.get("move_close:eagle:mouse")
-    lesson = world.view.lesson(action, ("mouse",), world.view.space.default_mask(action))
+    lesson = world.view.marked_basis(action, ("mouse",), world.view.space.default_mask(action))
     named = {ROLE_NAMES[i] for i in np.flatnonzero(lesson.mask)}
     assert named == {"target_nearest_food", "target_eaten_this_round"} and not lesson.grows
 
