@@ -31,6 +31,10 @@ class GameRules:
     """The round ends when this many animals have died."""
     max_duration_s: float | None = None
     """Optional time limit of a round (None: only deaths end it)."""
+    bounce_back: bool = False
+    """After a failed interaction the child's animal goes back to where it was picked up, as on
+    the study's touchscreen (where a child sees it bounce back); off, it stays where it was
+    dropped (the simulated children's game)."""
 
 
 @dataclass(frozen=True)
@@ -163,9 +167,11 @@ class SandtrayGame:
 
     # ----------------------------------------------------------------------------------- moves
     def child_move(self, animal: str, x: float, y: float) -> list[GameEvent]:
-        """The child drags ``animal`` to (x, y); a contact at the drop is an eating or a failure."""
+        """The child drags ``animal`` to (x, y); a contact at the drop is an eating or a failure
+        (with ``rules.bounce_back``, a failure sends the animal back where it came from)."""
         i = self._movable(animal)
         self.version += 1
+        picked_up = self.positions[i].copy()
         self.positions[i] = self._clip(np.array([x, y]))
         px, py = self.positions[i]
         events = [
@@ -175,6 +181,12 @@ class SandtrayGame:
         other = self._closest_contact(i)
         if other is not None:
             events += self._interact(i, other)
+            if self.rules.bounce_back and events[-1].kind == "failed_interaction":
+                self.positions[i] = picked_up
+                bx, by = (float(v) for v in picked_up)
+                events.append(
+                    GameEvent("move", self.t, (animal,), {"by": "bounce", "x": bx, "y": by})
+                )
         return events
 
     def robot_move(self, animal: str, x: float, y: float) -> list[GameEvent]:

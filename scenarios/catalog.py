@@ -265,6 +265,7 @@ def game_rules(scenario: Scenario) -> GameRules:
         eaten_loss=r.eaten_loss,
         plant_energy=r.plant_energy,
         deaths_to_end=r.deaths_to_end,
+        bounce_back=r.bounce_back,
         max_duration_s=scenario.rounds.max_duration_s,
     )
 

@@ -134,6 +134,9 @@ class RulesConfig(Strict):
     eaten_loss: Unit = 0.25
     plant_energy: Unit = 0.25
     deaths_to_end: Annotated[int, Field(ge=1, le=1000)] = 3
+    bounce_back: bool = False
+    """A failed interaction sends the child's animal back where it was picked up (the study's
+    touchscreen; ``sandtray supervise --child screen`` turns it on)."""
 
 
 class GameConfig(Strict):
