@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
+from sandtray.metrics import normalised_gain
 from scenarios.catalog import load_scenario
 from scenarios.population import ParamDistribution, Population
 from scenarios.schema import Scenario
@@ -179,13 +180,6 @@ def child_record(population_json: str, seed: int) -> dict[str, Any]:
         "pre": s.get("knowledge_pre"),
         "post": s.get("knowledge_post"),
     }
-
-
-def normalised_gain(pre: float | None, post: float | None) -> float | None:
-    """The share of the missing knowledge recovered: (post - pre) / (1 - pre)."""
-    if pre is None or post is None or pre >= 1.0:
-        return None
-    return (post - pre) / (1.0 - pre)
 
 
 def _mean_sd(values: Sequence[float]) -> tuple[float, float]:

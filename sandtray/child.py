@@ -7,7 +7,7 @@ methods, so a researcher's own model in Python plugs in the same way.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -76,5 +76,37 @@ class ChildModel(Protocol):
     def gaze(self) -> str:
         """Where the child looks now: ``robot``, ``screen`` or ``away``."""
 
-    def knowledge(self) -> float:
-        """The child's score on the food-web test, in [0, 1] (fraction of links it knows)."""
+    def knowledge(self) -> float | None:
+        """The child's score on the food-web test, in [0, 1] (fraction of links it knows); None
+        for a child that takes the test itself (:class:`ScreenChild`: its answers are scored)."""
+
+
+class ScreenChild:
+    """A real child playing on the touchscreen page: it never moves anything itself (the screen's
+    moves arrive as :class:`~sandtray.supervision.ChildTouch` commands), looks at the screen, and
+    takes the knowledge test on the screen (:class:`~sandtray.supervision.KnowledgeAnswers`), so
+    :meth:`knowledge` has no score of its own.
+
+    A session with this child waits for it: for its test before the first round and after the
+    last, for its tap before each round, and for its screen whenever ``present()`` says the screen
+    is gone (a page that disconnected or was hidden): the round then holds where it was."""
+
+    profile = "screen"
+    gaze = "screen"
+
+    def __init__(self, present: Callable[[], bool] = lambda: True) -> None:
+        self.present = present
+        """Whether the child's screen is there (the websocket API's children: a page connected and
+        heard from lately)."""
+
+    def begin(self, web: FoodWeb, rng: np.random.Generator) -> None:
+        pass
+
+    def start_round(self, index: int) -> None:
+        pass
+
+    def act(self, perception: ChildPerception) -> ChildMove | None:
+        return None
+
+    def knowledge(self) -> float | None:
+        return None  # the screen's test answers are scored instead (sandtray.knowledge)

@@ -36,6 +36,8 @@ EventType = Literal[
     "round_interrupted",
     "supervision_lost",
     "supervision_resumed",
+    "child_screen",
+    "child_ready",
     "error",
     "round_end",
     "session_end",

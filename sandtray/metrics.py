@@ -18,6 +18,13 @@ ROUND_FIELDS = (
 )  # fmt: skip
 
 
+def normalised_gain(pre: float | None, post: float | None) -> float | None:
+    """The share of the missing knowledge recovered between the tests: (post - pre) / (1 - pre)."""
+    if pre is None or post is None or pre >= 1.0:
+        return None
+    return (post - pre) / (1.0 - pre)
+
+
 def is_intervention(ev: Mapping[str, Any]) -> bool:
     """Whether an event is an intervention of the supervisor: a reaction to a proposal, or a
     command of their own (the live plots and :func:`summarise` count the same thing)."""
@@ -72,6 +79,8 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
             continue
         if kind == "knowledge_test":
             session[f"knowledge_{ev['phase']}"] = ev["score"]
+            if "answers" in ev:  # a child's own answers on the screen (sandtray.knowledge)
+                session.setdefault("knowledge_answers", {})[ev["phase"]] = ev["answers"]
             continue
         if kind == "questionnaire":  # the supervisor's workload ratings (e.g. NASA-TLX)
             session.setdefault("questionnaires", []).append(
@@ -151,4 +160,5 @@ def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
         if rs.get("interrupted"):
             out["interrupted"] = True
         out_rounds.append(out)
-    return {**session, "rounds": out_rounds}
+    gain = normalised_gain(session.get("knowledge_pre"), session.get("knowledge_post"))
+    return {**session, "learning_gain": gain, "rounds": out_rounds}

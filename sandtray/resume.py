@@ -86,6 +86,7 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
     pending: int | None = None
     running: str | None = None
     queued: str | None = None
+    child_ready = False
     round_events: list[dict[str, Any]] = []
     ev: dict[str, Any] = start
     try:
@@ -95,6 +96,7 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
             if kind == "round_start":
                 rnd, round_over = int(ev["round"]), False
                 last_prop_t, pending, running, queued = -math.inf, None, None, None
+                child_ready = False
                 round_events = []
             round_events.append(ev)
             if kind == "round_end":
@@ -106,6 +108,8 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
                 running = None
             elif kind == "queued":
                 queued = ev["action"]
+            elif kind == "child_ready":
+                child_ready = True
             elif kind == "proposal":
                 next_pid = max(next_pid, int(ev["id"]) + 1)
                 last_prop_t = float(ev["t"])
@@ -150,6 +154,7 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
         interrupted_action=running,
         round_over=round_over,
         entropy=len(events),
+        awaits_child=not child_ready,
     )
     return ResumePoint(
         events=events,

@@ -177,6 +177,30 @@ class ChildTouch(Sent):
     y: float
 
 
+KnowledgePhase = Literal["pre", "post"]
+KNOWLEDGE_PHASES: tuple[str, ...] = get_args(KnowledgePhase)
+#: What a round can wait for on the child's side: the child's test before or after the game, the
+#: child's tap that starts a round, or the child's screen (gone, or hidden).
+Waiting = Literal["pre_test", "post_test", "child_ready", "child_screen"]
+
+
+@dataclass(frozen=True)
+class KnowledgeAnswers(Sent):
+    """The child's answers to the knowledge test (:mod:`sandtray.knowledge`), from the child's
+    screen: for each animal, the species the child marked as its food.
+
+    Like :class:`ChildTouch`, the child's and not a supervisor's; it reaches the log and the
+    summary, never the learner."""
+
+    phase: KnowledgePhase
+    answers: Mapping[str, tuple[str, ...]]
+
+
+@dataclass(frozen=True)
+class ChildReady(Sent):
+    """The child tapped *play* on the screen between rounds: the round that waits for it starts."""
+
+
 @dataclass(frozen=True)
 class RobotReport(Sent):
     """A robot bridge reports how the action it was asked to perform ended.
@@ -187,6 +211,8 @@ class RobotReport(Sent):
     execution: int
     ok: bool
     reason: str = ""
+    took_s: float | None = None
+    """How long the robot took, as it measured it (None: it did not say)."""
 
 
 @dataclass(frozen=True)
@@ -228,7 +254,19 @@ class Answers(Sent):
     """The questionnaire's score (the raw TLX for the NASA-TLX)."""
 
 
-Command = Respond | Select | Selecting | Control | ChildTouch | RobotReport | Seen | Undo | Answers
+Command = (
+    Respond
+    | Select
+    | Selecting
+    | Control
+    | ChildTouch
+    | KnowledgeAnswers
+    | ChildReady
+    | RobotReport
+    | Seen
+    | Undo
+    | Answers
+)
 
 
 # ------------------------------------------------------------------------------------ views
@@ -295,6 +333,10 @@ class SessionView:
     robot_busy_until: float
     child_gaze: str
     last_child_touch: tuple[str, float] | None
+    waiting: str | None = None
+    """What the session waits for on the child's side (a :data:`Waiting`), None while it plays or
+    with a scripted child: the child's test (``pre_test``, ``post_test``), the child's tap that
+    starts the round (``child_ready``), the child's screen (``child_screen``: gone or hidden)."""
     recent: Sequence[Mapping[str, Any]] = field(default_factory=tuple, metadata=LOCAL)
     """The newest events (at most 50, newest last; not on the wire: clients have the events)."""
 

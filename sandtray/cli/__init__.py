@@ -43,6 +43,7 @@ EXTRA_COMMANDS: list[str] = [
     "calibrate",
     "serve",
     "bot",
+    "robot",
     "evaluate",
     "kitchen",
 ]
@@ -367,7 +368,8 @@ def print_summary(summary: dict[str, Any]) -> None:
     console.print(table)
     console.print(
         f"knowledge test: pre {_fmt(summary.get('knowledge_pre'), '.2f')}, "
-        f"post {_fmt(summary.get('knowledge_post'), '.2f')}"
+        f"post {_fmt(summary.get('knowledge_post'), '.2f')}, "
+        f"learning gain {_fmt(summary.get('learning_gain'), '.2f')}"
     )
 
 

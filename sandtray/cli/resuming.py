@@ -14,6 +14,7 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from sandtray.build import build_session, new_learner
+from sandtray.child import ChildModel, ScreenChild
 from sandtray.eventlog import EventLog
 from sandtray.folderlock import FolderBusy, FolderLock
 from sandtray.resume import MemoryRebuild, ResumeError, ResumePoint, rebuild_memory, resume_point
@@ -55,8 +56,12 @@ def resume_session(
     supervisors: Sequence[Supervisor] = (),
     fsync_every_s: float | None = 0.1,
     restore: bool = True,
+    child: ChildModel | None = None,
 ) -> Resumed:
     """A session that continues the one logged in ``folder`` (call ``restore`` before ticking).
+
+    The child is the logged scenario's, or ``child``; a session a child played on the screen
+    goes on with a :class:`~sandtray.child.ScreenChild` (the caller says where its screen is).
 
     With ``restore=False`` the caller runs ``session.restore(resumed.resumption)`` itself, once
     its listeners (an API server, a GUI) are attached and should see the ``resumed`` event.
@@ -83,11 +88,14 @@ def resume_session(
             fsync_every_s=fsync_every_s,
         )
         scenario_file = point.start.get("scenario_file")
+        if child is None and point.start.get("child") == ScreenChild.profile:
+            child = ScreenChild()
         session = build_session(
             scenario,
             scenario_file=None if scenario_file is None else Path(scenario_file),
             log=log,
             supervisors=list(supervisors),
+            child=child,
         )
         fresh = new_learner(scenario, session.learner.n_features, session.learner.n_actions)
         view = session.perspective

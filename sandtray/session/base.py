@@ -12,11 +12,20 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from sandtray.attendance import EVIDENCE_S
-from sandtray.child import ChildPerception
+from sandtray.child import ChildPerception, ScreenChild
 from sandtray.events import EventType
 from sandtray.game import GameEvent
+from sandtray.knowledge import check_answers, score_answers
 from sandtray.perspective import Perspective, make_perspective
-from sandtray.supervision import Answers, ChildTouch, Refusal, SessionView
+from sandtray.supervision import (
+    Answers,
+    ChildReady,
+    ChildTouch,
+    KnowledgeAnswers,
+    Refusal,
+    SessionView,
+    Waiting,
+)
 
 if TYPE_CHECKING:
     from partial_state import PartialStateLearner
@@ -98,6 +107,10 @@ class SessionBase:
     """(round, time, action, instance) of the supervisor's last command, while it can be undone."""
     robot_link: RobotLink | None
     """A robot outside the process that performs the actions (None: the nominal durations)."""
+    _waiting: Waiting | None
+    """What the session waits for from a child on the screen (its test, its tap to play)."""
+    _screen_present: bool
+    """Whether the child's screen was there at the last tick (a :class:`ScreenChild` only)."""
 
     # ================================================================================ clock
     @property
@@ -167,6 +180,7 @@ class SessionBase:
             robot_busy_until=-1.0 if self._running is None else self._running.ends_at,
             child_gaze=self.child.gaze,
             last_child_touch=self._last_child_touch,
+            waiting=self.waiting,
             recent=tuple(self._recent),
         )
 
@@ -184,10 +198,26 @@ class SessionBase:
         self._alone_repeat = None
         self._last_child_touch = None
         self._emit("round_start", game=self.game.snapshot())
+        if self.plays_on_screen:
+            self._waiting = "child_ready"  # the round starts when the child taps play
         if self._selecting:
             # whatever the supervisor was composing belonged to the round that ended
             self._selecting = False
             self._emit("selecting", active=False, reason="round_start")
+
+    @property
+    def plays_on_screen(self) -> bool:
+        """Whether a real child plays, on the screen (:class:`~sandtray.child.ScreenChild`)."""
+        return isinstance(self.child, ScreenChild)
+
+    @property
+    def waiting(self) -> Waiting | None:
+        """What the session waits for on the child's side (the game holds meanwhile): its screen
+        when that is gone, else its test or its tap to play; None while it plays (always, with a
+        simulated child)."""
+        if self.plays_on_screen and not self._screen_present:
+            return "child_screen"
+        return self._waiting
 
     def _end_reason(self) -> str:
         if len(self.game.dead) >= self.game.rules.deaths_to_end:
@@ -214,6 +244,9 @@ class SessionBase:
     def _after_round(self) -> None:
         """Once a round ended: the post-test and the session's end after the last, else the next."""
         if self.round >= self.config.rounds:
+            if self.plays_on_screen:
+                self._waiting = "post_test"  # the session ends with the child's answers
+                return
             self._emit("knowledge_test", phase="post", score=self.child.knowledge())
             self._emit("session_end", game=self.game.snapshot(), memory_instances=len(self.learner))
             self.finished = True
@@ -301,6 +334,42 @@ class SessionBase:
             self._emit("supervision_lost", reason="no supervisor attending: the robot holds")
 
     # ================================================================================ the child
+    def _watch_screen(self) -> None:
+        """A child on the screen: log when its screen goes and comes back (the round holds while
+        it is gone, and goes on where it was)."""
+        if not isinstance(self.child, ScreenChild):
+            return
+        present = bool(self.child.present())
+        if present != self._screen_present:
+            self._screen_present = present
+            self._emit("child_screen", present=present)
+
+    def _knowledge_answers(self, cmd: KnowledgeAnswers) -> None:
+        """The child's answers to the test the session waits for: logged with their score (the
+        log and the summary have them; the learner never sees them); then the game goes on."""
+        expected = f"{cmd.phase}_test"
+        if self._waiting != expected:
+            now = "nothing" if self._waiting is None else self._waiting.replace("_", " ")
+            raise Refusal(f"no {cmd.phase}-test is being taken now (the session waits for {now})")
+        answers = check_answers(self.web, cmd.answers)
+        score = score_answers(self.web, answers)
+        self._waiting = None
+        self._emit(
+            "knowledge_test", phase=cmd.phase, score=score.score, answers=answers,
+            hits=score.hits, false_alarms=score.false_alarms, links=score.links,
+        )  # fmt: skip
+        if cmd.phase == "pre":
+            self._start_round(1)
+        else:
+            self._emit("session_end", game=self.game.snapshot(), memory_instances=len(self.learner))
+            self.finished = True
+
+    def _child_ready(self, cmd: ChildReady) -> None:
+        if self._waiting != "child_ready":
+            raise Refusal("no round is waiting for the child to start it")
+        self._waiting = None
+        self._emit("child_ready")
+
     def _child_touch(self, cmd: ChildTouch) -> None:
         g = self.game
         if g.over:

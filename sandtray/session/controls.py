@@ -12,9 +12,11 @@ from pathlib import Path
 from sandtray.session.persistence import Persistence
 from sandtray.supervision import (
     Answers,
+    ChildReady,
     ChildTouch,
     Command,
     Control,
+    KnowledgeAnswers,
     Refusal,
     Respond,
     RobotReport,
@@ -25,6 +27,16 @@ from sandtray.supervision import (
     Undo,
     describe,
 )
+
+#: Commands that come from the child's screen, not from a supervisor.
+CHILD_COMMANDS = (ChildTouch, KnowledgeAnswers, ChildReady)
+#: Why the game holds, for each thing it can wait for (:data:`~sandtray.supervision.Waiting`).
+HOLDS: dict[str, str] = {
+    "pre_test": "the child is taking the knowledge test before the game",
+    "post_test": "the child is taking the knowledge test after the game",
+    "child_ready": "the round starts when the child taps play",
+    "child_screen": "the child's screen is gone; the round goes on when it is back",
+}
 
 
 class Controls(Persistence):
@@ -44,12 +56,34 @@ class Controls(Persistence):
                 polled = sup.poll(view)
                 commands.extend(polled)
                 senders += [sup] * len(polled)
+        self._apply_each(commands, senders)
+
+    def react(self) -> None:
+        """Between two ticks, when the real-time runner is woken: the child's moves that arrived
+        since the last tick, applied now, at the current time (supervisors that relay a child's
+        screen hand them over with an ``urgent()`` of their own). A drop then reaches the game
+        and the log at once instead of waiting for the next tick; no time passes and nothing
+        else is polled. Only while the game plays."""
+        if not self.started or self.finished or self.paused or self.waiting is not None:
+            return
+        commands: list[Command] = []
+        senders: list[Supervisor | None] = []
+        for sup in self.supervisors:
+            take = getattr(sup, "urgent", None)
+            if take is not None:
+                got = take()
+                commands.extend(got)
+                senders += [sup] * len(got)
+        self._apply_each(commands, senders)
+
+    def _apply_each(self, commands: list[Command], senders: list[Supervisor | None]) -> None:
         for cmd, sender in zip(commands, senders, strict=True):
             try:
                 self._apply(cmd)
             except (KeyError, ValueError, TypeError) as e:
                 message = str(e).strip("'\"")
-                self._emit("error", source="supervisor", command=describe(cmd), message=message)
+                source = "child" if isinstance(cmd, CHILD_COMMANDS) else "supervisor"
+                self._emit("error", source=source, command=describe(cmd), message=message)
                 # the sender hears of it with the command itself (its ref says whose it was)
                 refused = getattr(sender, "refused", None)
                 if refused is not None:
@@ -62,8 +96,14 @@ class Controls(Persistence):
             self._answers(cmd)
         elif isinstance(cmd, RobotReport):
             self._robot_report(cmd)
+        elif isinstance(cmd, KnowledgeAnswers):
+            self._knowledge_answers(cmd)
+        elif isinstance(cmd, ChildReady):
+            self._child_ready(cmd)
         elif self.paused:
             raise ValueError("the session is paused; resume it first")
+        elif self.waiting is not None:
+            raise ValueError(f"the game holds: {HOLDS[self.waiting]}")
         elif isinstance(cmd, Respond):
             self._respond(cmd)
         elif isinstance(cmd, Select):
@@ -87,6 +127,8 @@ class Controls(Persistence):
         elif name == "resume":
             self.paused = False
         elif name == "next_round":
+            if self._waiting in ("pre_test", "post_test"):
+                raise Refusal("the child is taking the knowledge test; there is no round to end")
             self._emit("control", name=name, value=value)
             self._end_round("next_round")
             return

@@ -116,6 +116,8 @@ class Session(Controls):
         self._attendance = Attendance()
         self._undoable = None
         self.robot_link = None
+        self._waiting = None
+        self._screen_present = False
         for sup in self.supervisors:
             self.log.subscribe(sup.observe)
         self.log.subscribe(self._recent.append)
@@ -162,6 +164,9 @@ class Session(Controls):
             memory_instances=len(self.learner),
             **self.meta,
         )
+        if self.plays_on_screen:
+            self._waiting = "pre_test"  # round 1 starts once the child answered the test
+            return
         self._emit("knowledge_test", phase="pre", score=self.child.knowledge())
         self._start_round(1)
 
@@ -178,7 +183,8 @@ class Session(Controls):
             self.start()
         if self.finished:
             return False
-        if self.paused:
+        self._watch_screen()
+        if self.paused or self.waiting is not None:  # the game holds; commands are still heard
             self._apply_commands()
             return not self.finished
         self._state = None

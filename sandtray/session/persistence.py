@@ -42,6 +42,9 @@ class Resumption:
     is reproducible from its log too."""
     info: Mapping[str, Any] = field(default_factory=dict)
     """Logged with the ``resumed`` event (where the log was taken up, the memory rebuilt)."""
+    awaits_child: bool = False
+    """The round has not had the child's tap to play yet (:class:`~sandtray.child.ScreenChild`
+    only: a round played on the child's screen starts with that tap)."""
 
 
 class Persistence(Proposals):
@@ -111,6 +114,8 @@ class Persistence(Proposals):
         self._next_proposal_id = r.next_proposal_id
         self._last_proposal_t = r.last_proposal_t
         self.paused = r.paused
+        if self.plays_on_screen and r.awaits_child and not r.round_over:
+            self._waiting = "child_ready"
         self._emit(
             "resumed",
             memory_instances=len(self.learner),

@@ -41,6 +41,9 @@ class RobotExecution(SessionBase):
             return
         destination = self._destination(action)
         utterance = self._speech.say(action) if action.kind != "wait" else ""
+        link = self.robot_link
+        linked = link is not None and link.connected and action.duration_s > 0
+        performed = {"performed_by": "robot"} if linked else {}  # a robot bridge does it
         event = self._emit(
             "execute",
             action=action.key,
@@ -49,6 +52,7 @@ class RobotExecution(SessionBase):
             utterance=utterance,
             duration=action.duration_s,
             destination=None if destination is None else list(destination),
+            **performed,
         )
         self.context.robot_acted(action.action_type, self.t)
         rhythm = self.config.mode.alone_rhythm
@@ -61,8 +65,7 @@ class RobotExecution(SessionBase):
         self._state = None
         self._deeds.append(RobotDeed(action.kind, action.subject, action.target, self.t))
         self._running = _Running(action, source, round(self.t + action.duration_s, 9), destination)
-        link = self.robot_link
-        if link is not None and link.connected and action.duration_s > 0:
+        if linked:
             self._running.execution = int(event["seq"])
             limit = action.duration_s + self.config.robot_timeout_s
             self._running.ends_at = round(self.t + limit, 9)
@@ -98,7 +101,7 @@ class RobotExecution(SessionBase):
         self._running = None
         self._complete_robot_action(r)
 
-    def _complete_robot_action(self, r: _Running) -> None:
+    def _complete_robot_action(self, r: _Running, *, took_s: float | None = None) -> None:
         if r.action.is_move and r.destination is not None and r.action.subject is not None:
             if self.game.is_alive(r.action.subject):
                 self._state = None
@@ -106,7 +109,10 @@ class RobotExecution(SessionBase):
             else:
                 self._emit("robot_failed", action=r.action.key, reason=f"{r.action.subject} died")
                 return
-        self._emit("robot_done", action=r.action.key)
+        if r.execution is None:
+            self._emit("robot_done", action=r.action.key)
+        else:  # a robot performed it and said how long it took
+            self._emit("robot_done", action=r.action.key, execution=r.execution, took_s=took_s)
 
     def _start_queued(self) -> None:
         if self._queued is None or self._running is not None:
@@ -125,7 +131,7 @@ class RobotExecution(SessionBase):
             )
         self._running = None
         if cmd.ok:
-            self._complete_robot_action(r)
+            self._complete_robot_action(r, took_s=cmd.took_s)
         else:
             self._emit(
                 "robot_failed",

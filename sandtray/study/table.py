@@ -12,8 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from sandtray.calibration import normalised_gain
-from sandtray.metrics import ROUND_FIELDS
+from sandtray.metrics import ROUND_FIELDS, normalised_gain
 from sandtray.study.design import SessionSpec, Study
 
 SETTING_COLUMNS = (
