@@ -48,6 +48,7 @@ class RealtimeRunner(Generic[S]):
         self._on_tick = on_tick
         self._on_end = on_end
         self._stop = threading.Event()
+        self._wake = threading.Event()
         self._thread: threading.Thread | None = None
         self.error: BaseException | None = None
 
@@ -61,8 +62,14 @@ class RealtimeRunner(Generic[S]):
         self._thread = threading.Thread(target=self._loop, name="sandtray-session", daemon=True)
         self._thread.start()
 
+    def nudge(self) -> None:
+        """Something should not wait for the next tick (a child's move): between ticks the
+        runner calls the session's ``react()``, if it has one. Thread-safe."""
+        self._wake.set()
+
     def stop(self, timeout: float | None = 5.0) -> None:
         self._stop.set()
+        self._wake.set()
         if self._thread is not None:
             self._thread.join(timeout)
 
@@ -88,7 +95,7 @@ class RealtimeRunner(Generic[S]):
                 if delay < -MAX_LAG_S:
                     next_at = time.monotonic()
                 elif delay > 0:
-                    self._stop.wait(delay)
+                    self._until(next_at, session)
         except OSError as e:  # a full disk or the like: the caller reports it in one line
             self.error = e
         except BaseException as e:  # surfaced to the caller instead of dying silently in a thread
@@ -97,3 +104,14 @@ class RealtimeRunner(Generic[S]):
         finally:
             if self._on_end is not None:
                 self._on_end(session)
+
+    def _until(self, when: float, session: S) -> None:
+        """Wait for the next tick at ``when``; when nudged meanwhile, let the session react."""
+        while not self._stop.is_set():
+            left = when - time.monotonic()
+            if left <= 0 or not self._wake.wait(left):
+                return
+            self._wake.clear()
+            react = getattr(session, "react", None)
+            if react is not None and not self._stop.is_set():
+                react()

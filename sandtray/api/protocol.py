@@ -30,7 +30,13 @@ from pydantic import (
 
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH
 from sandtray.plain import from_json, json_fields, json_type, to_json
-from sandtray.supervision import CONTROL_NAMES, ControlName, ProposalView, SessionView
+from sandtray.supervision import (
+    CONTROL_NAMES,
+    ControlName,
+    KnowledgePhase,
+    ProposalView,
+    SessionView,
+)
 
 PROTOCOL_VERSION = 1
 
@@ -158,6 +164,24 @@ class ChildMoveMsg(_ClientMessage):
         return value
 
 
+class KnowledgeAnswersMsg(_ClientMessage):
+    """The child's answers to the knowledge test, from the child's screen: for each animal, the
+    species the child marked as its food (an animal left out: nothing marked)."""
+
+    type: Literal["knowledge_answers"] = "knowledge_answers"
+    phase: KnowledgePhase
+    """``pre`` (before the first round) or ``post`` (after the last)."""
+    answers: Annotated[
+        dict[ItemName, Annotated[list[ItemName], Field(max_length=64)]], Field(max_length=64)
+    ]
+
+
+class ChildReadyMsg(_ClientMessage):
+    """The child tapped *play*: the round that waits for it starts."""
+
+    type: Literal["child_ready"] = "child_ready"
+
+
 class RobotReportMsg(_ClientMessage):
     """The robot finished (or failed) the action it was asked to ``perform``."""
 
@@ -167,6 +191,15 @@ class RobotReportMsg(_ClientMessage):
     ok: bool
     reason: Annotated[str, Field(max_length=200)] = ""
     """Why it failed ("arm blocked")."""
+    took_s: Annotated[float, Field(ge=0.0, le=3600.0)] | None = None
+    """How long the robot took, in seconds (logged with ``robot_done``)."""
+
+    @field_validator("took_s")
+    @classmethod
+    def _finite(cls, value: float | None) -> float | None:
+        if value is not None and not math.isfinite(value):
+            raise ValueError("must be a finite number")
+        return value
 
 
 Command = Annotated[
@@ -191,6 +224,8 @@ ClientMessage = Annotated[
     | SelectingMsg
     | ControlMsg
     | ChildMoveMsg
+    | KnowledgeAnswersMsg
+    | ChildReadyMsg
     | RobotReportMsg
     | Ack,
     Field(discriminator="type"),
@@ -204,6 +239,8 @@ CLIENT_TYPES: tuple[str, ...] = (
     "selecting",
     "control",
     "child_move",
+    "knowledge_answers",
+    "child_ready",
     "robot_report",
     "ack",
 )
@@ -212,7 +249,7 @@ CLIENT_TYPES: tuple[str, ...] = (
 ROLE_MESSAGES: dict[str, tuple[str, ...]] = {
     "supervisor": ("heartbeat", "respond", "select", "undo", "selecting", "control", "ack"),
     "observer": ("heartbeat",),
-    "child": ("heartbeat", "child_move"),
+    "child": ("heartbeat", "child_move", "knowledge_answers", "child_ready"),
     "robot": ("heartbeat", "robot_report"),
 }
 
@@ -227,6 +264,8 @@ MAX_BYTES: dict[str, int] = {
     "selecting": 512,
     "control": 1024,
     "child_move": 512,
+    "knowledge_answers": 8192,
+    "child_ready": 512,
     "robot_report": 1024,
     "ack": 16384,
 }

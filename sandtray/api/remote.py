@@ -20,6 +20,8 @@ the order the session made them).
   connected: their answers are the heartbeat); ``signs_of_life`` counts those messages, so the
   session can also judge them in game time (:mod:`sandtray.attendance`).
 * ``connected`` tells the session whether a robot client performs the actions.
+* ``child_present`` tells a session played on the child's screen whether the screen is there: a
+  child client that sent something within ``heartbeat_s`` and did not say it is hidden.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from sandtray.api.protocol import ErrorMsg, Result
-from sandtray.supervision import Command, Refusal, SessionView
+from sandtray.supervision import ChildTouch, Command, Refusal, SessionView
 
 
 class HubSink(Protocol):
@@ -79,6 +81,7 @@ class RemoteHub:
         self._next_ref = 1
         self._inflight: list[Submitted] = []
         self._supervisors: dict[int, _SupervisorState] = {}
+        self._children: dict[int, _SupervisorState] = {}
         self._robot: int | None = None
         self._signs = 0
         self._tick = 0
@@ -88,6 +91,9 @@ class RemoteHub:
         """Views reach the server at most this often (lockstep ticks always): the loop never gets
         more work than it can send, however fast the session ticks."""
         self._last_view_post = -1e18
+        self.on_urgent: Callable[[], None] | None = None
+        """Called (on the server's thread) when a child's move arrives: the real-time runner's
+        ``nudge``, so the session takes it at once (:meth:`urgent`)."""
         # lockstep: the tick the session waits for, who still has to answer (None: nobody got it
         # yet), and the commands of the answers
         self._lock_tick = 0
@@ -196,9 +202,26 @@ class RemoteHub:
 
     # ================================================================ server side (loop thread)
     def submit(self, client: int, msg_id: Any, command: Command) -> None:
-        """A checked command for the next tick."""
+        """A checked command for the next tick (a child's move: maybe sooner, see :meth:`urgent`)."""
         with self._cv:
             self._commands.append(self._sent(client, msg_id, command))
+        wake = self.on_urgent
+        if wake is not None and isinstance(command, ChildTouch) and not self.lockstep:
+            wake()
+
+    def urgent(self) -> list[Command]:
+        """The children's moves waiting for the next tick, handed over now (the session's
+        ``react``, between ticks): answered at the next tick, like every command. None in
+        lockstep, where every command belongs to its tick."""
+        if self.lockstep:
+            return []
+        with self._cv:
+            picked = [s for s in self._commands if isinstance(s.command, ChildTouch)]
+            if not picked:
+                return []
+            self._commands = [s for s in self._commands if not isinstance(s.command, ChildTouch)]
+            self._inflight += picked
+        return [s.command for s in picked]
 
     def pending(self) -> int:
         """Commands waiting for the next tick (tests wait on it instead of sleeping)."""
@@ -221,6 +244,28 @@ class RemoteHub:
             if self._supervisors[client].attending:
                 self._signs += 1
 
+    def heard_child(self, client: int, *, attending: bool | None = None) -> None:
+        """A child's screen sent something (``attending=False``: its page is hidden)."""
+        now = time.monotonic()
+        with self._cv:
+            s = self._children.get(client)
+            if s is None:
+                self._children[client] = _SupervisorState(now, attending is not False, False)
+            else:
+                s.heard = now
+                if attending is not None:
+                    s.attending = attending
+
+    @property
+    def child_present(self) -> bool:
+        """Some child's screen is connected, was heard from within ``heartbeat_s`` of wall time,
+        and is not hidden (:class:`sandtray.child.ScreenChild` reads it every tick)."""
+        now = time.monotonic()
+        with self._cv:
+            return any(
+                s.attending and now - s.heard <= self.heartbeat_s for s in self._children.values()
+            )
+
     def set_robot(self, client: int | None) -> None:
         with self._cv:
             self._robot = client
@@ -233,6 +278,7 @@ class RemoteHub:
         """A client went away: it no longer attends, and a lockstep tick no longer waits for it."""
         with self._cv:
             self._supervisors.pop(client, None)
+            self._children.pop(client, None)
             if self._robot == client:
                 self._robot = None
             if self._waiting is not None and client in self._waiting:

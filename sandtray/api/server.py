@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 import logging
 import math
 import secrets
@@ -48,12 +49,15 @@ from sandtray.api.access import (
 )
 from sandtray.api.remote import RemoteHub
 from sandtray.events import ROBOT_EVENTS
+from sandtray.knowledge import check_answers
 from sandtray.reasons import REASON_MARKS
 from sandtray.session import Session
 from sandtray.supervision import (
+    ChildReady,
     ChildTouch,
     Command,
     Control,
+    KnowledgeAnswers,
     Refusal,
     Respond,
     RobotReport,
@@ -131,6 +135,26 @@ class _Client:
     """The longest the outbound queue has been (bounded by ``outbound_limit``)."""
     in_flight: int | None = None
     """Robot: the execution it was asked to perform and has not reported."""
+    keepalive: tuple[float, float] | None = None
+    """(ping interval, ping timeout) of its listener, if not the server's own."""
+
+
+@dataclass(frozen=True)
+class Listener:
+    """A second address of the API for one kind of client, behind its own door: the child's
+    screen page (:mod:`supervisor_ui.child_screen`) serves its page and takes its websocket on
+    its own port, where only its roles may say hello."""
+
+    host: str
+    port: int
+    """0: any free port."""
+    process_request: Any
+    """websockets' ``process_request`` hook: the door (token, Host, Origin) and the page itself."""
+    roles: tuple[str, ...]
+    """The roles that may connect here; any other hello is refused (4000)."""
+    ping_interval_s: float = 2.0
+    ping_timeout_s: float = 5.0
+    """A page whose network died is closed (and counts as gone) within about 7 s."""
 
 
 class ApiServer:
@@ -172,6 +196,7 @@ class ApiServer:
             self._round_events.append(ev)
         self._loop: asyncio.AbstractEventLoop | None = None
         self._server: Server | None = None
+        self._listeners: list[Server] = []
         self._thread: threading.Thread | None = None
         self._ready = threading.Event()
         self._stopped: asyncio.Event | None = None
@@ -243,8 +268,9 @@ class ApiServer:
         self._ready.set()
         await self._stopped.wait()
         watchdog.cancel()
-        self._server.close()
-        await self._server.wait_closed()
+        for server in (self._server, *self._listeners):
+            server.close()
+            await server.wait_closed()
 
     async def _shutdown(self, code: int, reason: str, drain_s: float) -> None:
         end = time.monotonic() + drain_s
@@ -256,6 +282,28 @@ class ApiServer:
         )
         assert self._stopped is not None
         self._stopped.set()
+
+    def listen(self, listener: Listener, timeout: float = 10.0) -> int:
+        """Take ``listener``'s clients too (after :meth:`start`); returns the port it is bound to.
+        Its connections are the API's like any other: the same checks, events and limits."""
+        loop = self._loop
+        if loop is None:
+            raise RuntimeError("start the API server before adding a listener")
+        return asyncio.run_coroutine_threadsafe(self._listen(listener), loop).result(timeout)
+
+    async def _listen(self, listener: Listener) -> int:
+        server = await serve(
+            functools.partial(self._handler, listener=listener),
+            listener.host,
+            listener.port,
+            max_size=self.config.max_size,
+            process_request=listener.process_request,
+            ping_interval=None,
+            ping_timeout=None,
+            logger=logging.getLogger("sandtray.api.websockets"),
+        )
+        self._listeners.append(server)
+        return int(server.sockets[0].getsockname()[1])
 
     # ================================================================ handshake: token and Origin
     def _check_request(self, connection: ServerConnection, request: Request) -> Response | None:
@@ -281,7 +329,7 @@ class ApiServer:
         return None
 
     # ================================================================ connections
-    async def _handler(self, ws: ServerConnection) -> None:
+    async def _handler(self, ws: ServerConnection, listener: Listener | None = None) -> None:
         client: _Client | None = None
         writer: asyncio.Task[None] | None = None
         keepalive: asyncio.Task[None] | None = None
@@ -313,6 +361,16 @@ class ApiServer:
                 await ws.send(P.dumps(err.to_message()))
                 await ws.close(P.CLOSE_BAD_HELLO, "the first message must be a hello")
                 return
+            if listener is not None and hello.role not in listener.roles:
+                err = P.ProtocolError(
+                    "not_allowed",
+                    f"this address is for a {' or '.join(listener.roles)}, not a {hello.role}",
+                    allowed=list(listener.roles),
+                    re=hello.id,
+                )
+                await ws.send(P.dumps(err.to_message()))
+                await ws.close(P.CLOSE_BAD_HELLO, f"no {hello.role} here")
+                return
             if hello.role == "robot" and self.hub.robot is not None:
                 await ws.close(P.CLOSE_ROLE_UNAVAILABLE, "a robot is already connected")
                 return
@@ -326,6 +384,8 @@ class ApiServer:
                 tokens=float(self.config.burst),
                 refilled=time.monotonic(),
             )
+            if listener is not None:
+                client.keepalive = (listener.ping_interval_s, listener.ping_timeout_s)
             client.byte_tokens = 2 * self._bytes_per_s(client)
             client.byte_refilled = client.refilled
             self._next_client += 1
@@ -362,6 +422,8 @@ class ApiServer:
         self._clients[client.id] = client
         if client.role == "supervisor":
             self.hub.heard(client.id, attending=True, lockstep=client.lockstep)
+        elif client.role == "child":
+            self.hub.heard_child(client.id)
         elif client.role == "robot":
             self.hub.set_robot(client.id)
         view = self._last_view
@@ -423,18 +485,19 @@ class ApiServer:
 
         websockets' own keepalive would close it with 1011 (an internal error) instead."""
         cfg = self.config
+        interval, timeout = client.keepalive or (cfg.ping_interval_s, cfg.ping_timeout_s)
         try:
             while not client.closing:
-                await asyncio.sleep(cfg.ping_interval_s)
+                await asyncio.sleep(interval)
                 try:
-                    async with asyncio.timeout(cfg.ping_timeout_s):
+                    async with asyncio.timeout(timeout):
                         await (await client.ws.ping())
                 except TimeoutError:
                     logger.warning("client %d does not answer pings; closing it", client.id)
                     self._spawn_close(
                         client,
                         P.CLOSE_TOO_SLOW,
-                        f"too slow: no answer to a ping within {cfg.ping_timeout_s:g} s "
+                        f"too slow: no answer to a ping within {timeout:g} s "
                         "(the client does not read)",
                     )
                     return
@@ -681,6 +744,10 @@ class ApiServer:
             )
         if client.role == "supervisor":
             self.hub.heard(client.id, attending=msg.attending if kind == "heartbeat" else None)
+        elif client.role == "child":
+            self.hub.heard_child(
+                client.id, attending=msg.attending if kind == "heartbeat" else None
+            )
         if kind == "heartbeat":
             return
         if kind == "ack":
@@ -694,7 +761,8 @@ class ApiServer:
                     f"execution {msg.execution} is not in progress (current: {current})",
                 )
             client.in_flight = None
-            self.hub.submit(client.id, msg.id, RobotReport(msg.execution, msg.ok, msg.reason))
+            report = RobotReport(msg.execution, msg.ok, msg.reason, took_s=msg.took_s)
+            self.hub.submit(client.id, msg.id, report)
             return
         self.hub.submit(client.id, msg.id, self.command(msg))
 
@@ -758,6 +826,15 @@ class ApiServer:
                     "not_an_animal", f"{msg.animal!r} is not an animal", allowed=list(self.animals)
                 )
             return ChildTouch(msg.animal, msg.x, msg.y)
+        if isinstance(msg, P.KnowledgeAnswersMsg):
+            try:
+                answers = check_answers(self.web, msg.answers)
+            except Refusal as e:
+                code: P.ErrorCode = "not_an_animal" if e.code == "not_an_animal" else "unknown_item"
+                raise P.ProtocolError(code, e.message, allowed=e.allowed) from None
+            return KnowledgeAnswers(msg.phase, {a: tuple(m) for a, m in answers.items()})
+        if isinstance(msg, P.ChildReadyMsg):
+            return ChildReady()
         raise P.ProtocolError("not_allowed", f"{msg.type} is not a command")
 
     def _action(self, key: str) -> RobotAction:

@@ -21,7 +21,6 @@ from typing import Any
 from sandtray.api.access import MIN_TOKEN_LENGTH, is_loopback
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
-from sandtray.foodweb import FoodWeb
 from sandtray.session import Session
 
 logger = logging.getLogger("sandtray.api")
@@ -148,23 +147,3 @@ def start_api(
     if not is_loopback(config.host):
         logger.warning("the API listens on %s: clients need the token in the URL", config.host)
     return ApiHandle(hub, server)
-
-
-class TouchscreenChild:
-    """The child model when a real child plays on a touchscreen client: it never moves anything
-    itself (the touchscreen's ``child_move`` messages do), looks at the screen, and took no test."""
-
-    profile = "touchscreen"
-    gaze = "screen"
-
-    def begin(self, web: FoodWeb, rng: Any) -> None:
-        pass
-
-    def start_round(self, index: int) -> None:
-        pass
-
-    def act(self, perception: Any) -> None:
-        return None
-
-    def knowledge(self) -> Any:
-        return None  # no test taken: logged as null, and summaries show "-"
