@@ -17,7 +17,8 @@ from typing import Any
 
 from sandtray.api.access import check_token
 from sandtray.api.remote import RemoteHub
-from sandtray.api.service import TouchscreenChild, add_api_arguments, start_api
+from sandtray.api.service import add_api_arguments, start_api
+from sandtray.child import ScreenChild
 from sandtray.cli import (
     CliError,
     _prepare_out,
@@ -33,6 +34,7 @@ from sandtray.cli import (
 )
 from sandtray.cli.options import add_overrides, add_resume
 from sandtray.cli.resuming import resume_session
+from sandtray.cli.screen import add_child_arguments, screen_child, screen_scenario, start_screen
 from sandtray.cli.stopping import stop_on_sigterm
 from sandtray.durability import CHECKPOINTS, Durability
 from sandtray.eventlog import EventLog, read_events
@@ -59,12 +61,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "(deterministic; waits for one to connect before starting)",
     )
     add_overrides(p)
-    p.add_argument(
-        "--child",
-        choices=("scripted", "touchscreen"),
-        default="scripted",
-        help="who plays: the scenario's scripted child, or a real child on a touchscreen client",
-    )
+    add_child_arguments(p)
     p.add_argument(
         "--fsync-ms",
         type=float,
@@ -103,7 +100,10 @@ def run(args: argparse.Namespace) -> int:
     if args.resume is not None:
         out: Path = args.resume
         try:
-            resumed = resume_session(out, supervisors=[hub], fsync_every_s=fsync_s, restore=False)
+            resumed = resume_session(
+                out, supervisors=[hub], fsync_every_s=fsync_s, restore=False,
+                child=screen_child(hub) if args.child == "screen" else None,
+            )  # fmt: skip
         except (ResumeError, OSError) as e:
             raise CliError(f"--resume {out}: {e}") from None
         session, log, lock = resumed.session, resumed.log, resumed.lock
@@ -112,8 +112,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         session, log, out, lock = _fresh(args, hub, fsync_s)
         session_start, preload = None, None
-    if args.child == "touchscreen":
-        session.child = TouchscreenChild()
+    if isinstance(session.child, ScreenChild):  # a real child plays: its screen is the API's
+        session.child.present = lambda: hub.child_present
     try:
         handle = start_api(
             session,
@@ -129,6 +129,16 @@ def run(args: argparse.Namespace) -> int:
         lock.release()
         raise CliError(f"cannot listen on port {args.api_port}: {e.strerror}") from None
     assert handle is not None
+    screen = None
+    if isinstance(session.child, ScreenChild):
+        try:
+            screen = start_screen(handle.server, session.web, host=args.host, port=args.screen_port)
+        except CliError:
+            handle.stop(code=1001, reason="server shutting down")
+            log.close()
+            discard_if_empty(log)
+            lock.release()
+            raise
     try:
         durability = Durability(out, session, fsync_every_s=fsync_s)  # checkpoints the memory
         if resumed is not None:
@@ -139,6 +149,11 @@ def run(args: argparse.Namespace) -> int:
         lock.release()
         raise CliError(f"--out {out}: cannot start: {write_failure(e)}") from None
     console.print(f"API: [bold]{handle.url}[/]  (log: {out / 'events.jsonl'})")
+    if screen is not None:
+        console.print(
+            f"Child's screen: [bold]{screen.url}[/] on the touchscreen "
+            f"(to watch without playing: {screen.watch_url})"
+        )
     console.print(
         f"supervise it with: sandtray bot --url '{handle.url}'"
         + (" (lockstep)" if args.lockstep else "")
@@ -157,7 +172,7 @@ def run(args: argparse.Namespace) -> int:
             if args.lockstep:
                 lonely = not _run_lockstep(session, hub, durability, args.wait_timeout)
             else:
-                _run_realtime(session, args.speed, durability)
+                _run_realtime(session, args.speed, durability, hub)
         except KeyboardInterrupt:
             interrupted = True
         except OSError as e:  # a full disk, a file system gone read-only, ...
@@ -208,6 +223,9 @@ def _fresh(
     from sandtray.build import build_session
 
     scenario, path = scenario_from_args(args)
+    child = None
+    if args.child == "screen":
+        scenario, child = screen_scenario(scenario), screen_child(hub)
     out = args.out or Path("runs") / f"{scenario.name}-serve-{time.strftime('%Y%m%d-%H%M%S')}"
     out, lock = _prepare_out(out, scenario.name, scenario.condition, scenario.seed, args.force)
     try:
@@ -216,7 +234,7 @@ def _fresh(
         try:
             session = build_session(
                 scenario, scenario_file=path, log=log, memory=args.memory, supervisors=[hub],
-                supervised_by="remote:api",
+                supervised_by="remote:api", child=child,
             )  # fmt: skip
         except ValueError as e:
             log.close()
@@ -243,8 +261,9 @@ def _run_lockstep(
     return True
 
 
-def _run_realtime(session: Session, speed: float, on_tick: Durability) -> None:
+def _run_realtime(session: Session, speed: float, on_tick: Durability, hub: RemoteHub) -> None:
     runner = RealtimeRunner(session, speed=speed, on_tick=on_tick)
+    hub.on_urgent = runner.nudge  # a child's move reaches the session at once
     runner.start()
     try:
         while not runner.wait(0.2):

@@ -14,7 +14,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sandtray.api.access import check_token, is_loopback
+from sandtray.api.remote import RemoteHub
 from sandtray.api.service import ApiHandle, add_api_arguments, start_api
+from sandtray.child import ScreenChild
 from sandtray.cli import (
     CliError,
     _prepare_out,
@@ -31,6 +33,7 @@ from sandtray.cli import (
 from sandtray.cli.options import add_resume
 from sandtray.cli.pages import add_page_arguments, page_port
 from sandtray.cli.resuming import resume_session
+from sandtray.cli.screen import add_child_arguments, screen_child, screen_scenario, start_screen
 from sandtray.cli.stopping import stop_on_sigterm
 from sandtray.durability import Durability
 from sandtray.eventlog import EventLog, read_events
@@ -42,6 +45,7 @@ from sandtray.supervision import Control
 from scenarios.schema import Scenario
 
 if TYPE_CHECKING:
+    from supervisor_ui.child_screen import ChildScreen
     from supervisor_ui.gui import TabletApp
 
 
@@ -70,6 +74,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         default="supervisor",
         help="who supervises, recorded in the log as tablet:NAME (default: supervisor)",
     )
+    add_child_arguments(p)
     add_api_arguments(p, host=False)
     p.set_defaults(func=run)
 
@@ -86,6 +91,8 @@ class Supervised:
     durability: Durability | None = None
     lock: FolderLock | None = None
     """The resumed folder's lock (see :mod:`sandtray.folderlock`); the caller releases it."""
+    screen: ChildScreen | None = None
+    """The child's screen, when a real child plays (``--child screen``)."""
 
     @property
     def url(self) -> str:
@@ -119,26 +126,42 @@ def start_supervised(
     resume: Path | None = None,
     token: str | None = None,
     name: str = "supervisor",
+    child_screen: tuple[str, int] | None = None,
 ) -> Supervised:
     """Build the session with the tablet as its supervisor and start the tablet and the runner.
 
     With ``wait_for_start`` the session opens paused at the very start of round 1, so the child does
-    not play before the supervisor presses Start on the tablet.
+    not play before the supervisor presses Start on the tablet. With ``child_screen`` (host, port)
+    a real child plays on the child's screen served there (it needs the API: ``api_args``); a
+    resumed session a child played on the screen goes on on the screen.
     """
     from sandtray.build import build_session
     from supervisor_ui.gui import GuiSupervisor, TabletApp
 
     supervisor = GuiSupervisor()
+    hub = RemoteHub(heartbeat_s=api_args.heartbeat_s) if api_args is not None else None
+    child = None
+    if child_screen is not None:
+        if hub is None:
+            raise ValueError("the child's screen needs the websocket API (--api-port 0 or more)")
+        child = screen_child(hub)
+        scenario = screen_scenario(scenario)
     resumed = (
-        None if resume is None else resume_session(resume, supervisors=[supervisor], restore=False)
+        None
+        if resume is None
+        else resume_session(resume, supervisors=[supervisor], restore=False, child=child)
     )
     if resumed is not None:
         session, log = resumed.session, resumed.log
+        if isinstance(session.child, ScreenChild) and hub is not None:
+            session.child.present = lambda: hub.child_present
+            child_screen = child_screen or (host, 8081)
     else:
         session = build_session(
             scenario, scenario_file=scenario_file, log=log, memory=memory, supervisors=[supervisor],
-            supervised_by=f"tablet:{name}",
+            supervised_by=f"tablet:{name}", child=child,
         )  # fmt: skip
+    screen = None
     try:
         api = None
         if api_args is not None:
@@ -147,7 +170,11 @@ def start_supervised(
                 if resumed is None
                 else (resumed.point.start, resumed.point.round_events)
             )
-            api = start_api(session, api_args, session_start=start, preload=preload)
+            api = start_api(session, api_args, hub=hub, session_start=start, preload=preload)
+            if child_screen is not None and api is not None:
+                screen = start_screen(
+                    api.server, session.web, host=child_screen[0], port=child_screen[1]
+                )
         durability = None if log.path is None else Durability(log.path.parent, session)
         if resumed is not None:
             session.restore(resumed.resumption)
@@ -163,6 +190,8 @@ def start_supervised(
             tlx_after_round=scenario.supervisor.questionnaire_after_round,
         )
     except BaseException:
+        if api is not None:
+            api.stop(code=1001, reason="server shutting down")
         if resumed is not None:
             resumed.log.close()
             resumed.lock.release()
@@ -170,11 +199,13 @@ def start_supervised(
     if wait_for_start:
         session.submit(Control("pause"))
     runner = RealtimeRunner(session, speed=speed, on_tick=durability)
+    if hub is not None:
+        hub.on_urgent = runner.nudge  # a child's move reaches the session at once
     tablet.start()
     runner.start()
     return Supervised(
         session=session, log=log, tablet=tablet, runner=runner, api=api, durability=durability,
-        lock=None if resumed is None else resumed.lock,
+        lock=None if resumed is None else resumed.lock, screen=screen,
     )  # fmt: skip
 
 
@@ -218,8 +249,9 @@ def run(args: argparse.Namespace) -> int:
             memory_path=args.memory or out / "memory.npz", host=args.host, port=port, speed=args.speed,
             wait_for_start=not args.no_wait, api_args=args, resume=args.resume, token=args.token,
             name=args.name,
+            child_screen=(args.host, args.screen_port) if args.child == "screen" else None,
         )  # fmt: skip
-    except (ValueError, OSError) as e:  # a ResumeError is a ValueError
+    except (ValueError, OSError, CliError) as e:  # a ResumeError is a ValueError
         log.close()
         discard_if_empty(log)
         if lock is not None:
@@ -232,6 +264,12 @@ def run(args: argparse.Namespace) -> int:
             f"[bold]Tablet:[/] open {running.url} (Ctrl-C to stop). Log: {out / 'events.jsonl'}",
             markup=True,
         )
+        if running.screen is not None:
+            console.print(
+                f"[bold]Child's screen:[/] open {running.screen.url} on the touchscreen "
+                f"(to watch the game without playing: {running.screen.watch_url})",
+                markup=True,
+            )
         if running.api is not None:
             console.print(f"[bold]API:[/] {running.api.url} (docs/protocol.md)", markup=True)
         if not args.no_wait:

@@ -22,8 +22,7 @@ import trimesh
 import viser
 
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
-from supervisor_ui.gui.pictures import BACKGROUND as PICTURE_BACKGROUND
-from supervisor_ui.gui.pictures import animal_picture
+from supervisor_ui.gui.pictures import item_colour, item_picture
 
 RGB = tuple[int, int, int]
 
@@ -35,23 +34,6 @@ VIEW_MAX = (BOARD_WIDTH + 0.02, BOARD_HEIGHT + 0.085)
 #: Seconds the child's last touch stays marked.
 TOUCH_SHOWN_S = 1.5
 
-ANIMAL_COLOURS: dict[str, RGB] = {
-    "eagle": (150, 95, 45),
-    "wolf": (110, 115, 130),
-    "mouse": (205, 160, 150),
-    "snake": (60, 150, 70),
-    "bird": (65, 125, 225),
-    "frog": (135, 200, 55),
-    "dragonfly": (30, 175, 185),
-    "fly": (60, 60, 70),
-    "butterfly": (185, 95, 215),
-    "grasshopper": (185, 190, 35),
-}
-PLANT_COLOURS: dict[str, RGB] = {
-    "flower": (240, 110, 175),
-    "apple": (215, 40, 40),
-    "wheat": (225, 180, 60),
-}
 DEAD: RGB = (175, 175, 175)
 BOARD_COLOUR: RGB = (238, 226, 196)
 PROPOSAL_RING: RGB = (255, 140, 0)
@@ -63,22 +45,16 @@ ENERGY_BG: RGB = (70, 70, 70)
 _Z_RING, _Z_BODY, _Z_BAR, _Z_GHOST, _Z_HAND = 0.002, 0.004, 0.008, 0.010, 0.014
 
 
-def _colour_of(name: str, species: str, kind: str) -> RGB:
-    if kind == "animal" and name in ANIMAL_COLOURS:
-        return ANIMAL_COLOURS[name]
-    if species in PLANT_COLOURS:
-        return PLANT_COLOURS[species]
-    h = sum(ord(c) for c in name) * 47 % 360  # a stable colour for items of custom webs
-    r, g, b = (int(200 * max(0.0, math.cos(math.radians(h - off)))) + 40 for off in (0, 120, 240))
-    return r, g, b
+#: An energy bar's colour: the first whose floor the energy is above (the child's screen too).
+ENERGY_COLOURS: tuple[tuple[float, RGB], ...] = (
+    (0.5, (40, 180, 70)),
+    (0.25, (240, 170, 0)),
+    (-1.0, (220, 40, 40)),
+)
 
 
 def energy_colour(e: float) -> RGB:
-    if e > 0.5:
-        return (40, 180, 70)
-    if e > 0.25:
-        return (240, 170, 0)
-    return (220, 40, 40)
+    return next(colour for floor, colour in ENERGY_COLOURS if e > floor)
 
 
 # ------------------------------------------------------------------------------ geometry
@@ -102,30 +78,6 @@ def _ellipse(rx: float, ry: float, angle: float, offset: tuple[float, float]) ->
     m.apply_transform(trimesh.transformations.rotation_matrix(angle, (0, 0, 1)))
     m.apply_translation((offset[0], offset[1], 0.0))
     return m
-
-
-def _plant_parts(species: str, r: float) -> list[tuple[trimesh.Trimesh, RGB]]:
-    """A simple recognisable shape per plant species: petals, an apple with a leaf, ears of wheat."""
-    colour = PLANT_COLOURS.get(species, (120, 180, 90))
-    if species == "flower":
-        petals = [_ellipse(r * 0.42, r * 0.42, 0, (r * 0.55 * math.cos(a), r * 0.55 * math.sin(a)))
-                  for a in np.linspace(0, 2 * math.pi, 6)[:-1]]  # fmt: skip
-        return [
-            (_concat(petals), colour),
-            (_disc(r * 0.35, 0.003), (250, 210, 40)),
-        ]
-    if species == "apple":
-        return [
-            (_disc(r * 0.9), colour),
-            (_ellipse(r * 0.45, r * 0.2, 0.6, (r * 0.35, r * 0.95)), (60, 150, 40)),
-        ]
-    if species == "wheat":
-        ears = [
-            _ellipse(r * 0.22, r * 0.75, a, (r * 0.6 * math.sin(-a), 0.0))
-            for a in (-0.45, 0.0, 0.45)
-        ]
-        return [(_concat(ears), colour)]
-    return [(_disc(r * 0.9), colour)]
 
 
 def _hand() -> trimesh.Trimesh:
@@ -341,44 +293,25 @@ class Board:
         self, name: str, kind: str, species: str, r: float, home: tuple[float, float]
     ) -> _Item:
         scene = self.server.scene
-        colour = _colour_of(name, species, kind)
+        colour = item_colour(name, species, kind)
         frame = scene.add_frame(f"/items/{name}", show_axes=False, position=(home[0], home[1], 0.0))
         parts: list[tuple[viser.MeshHandle, RGB]] = []
-        if kind == "animal":
-            picture = animal_picture(name, r * 0.86)
-            outline = _disc(r, 0.0015)
-            out = scene.add_mesh_simple(
-                f"/items/{name}/outline", outline.vertices, outline.faces,
-                color=colour if picture is not None else (255, 255, 255),
-                position=(0, 0, _Z_BODY - 0.001),
+        clickable = []
+        for k, (m, c) in enumerate(item_picture(name, kind, species, r)):
+            # an animal: its outline under its disc under its picture; a plant: its parts
+            z = (
+                _Z_BODY + 0.0005 * k
+                if kind != "animal"
+                else (_Z_BODY - 0.001, _Z_BODY)[k]
+                if k < 2
+                else _Z_BODY + 0.0008 + 0.0004 * (k - 2)
+            )
+            h = scene.add_mesh_simple(
+                f"/items/{name}/part{k}", m.vertices, m.faces, color=c, position=(0, 0, z),
+                side="double",
             )  # fmt: skip
-            body = _disc(r * 0.86)
-            fill = PICTURE_BACKGROUND if picture is not None else colour
-            mesh = scene.add_mesh_simple(
-                f"/items/{name}/body", body.vertices, body.faces, color=fill,
-                position=(0, 0, _Z_BODY),
-            )  # fmt: skip
-            parts = [(out, colour if picture is not None else (255, 255, 255)), (mesh, fill)]
-            clickable = [out, mesh]
-            for k, (m, c) in enumerate(picture or []):
-                h = scene.add_mesh_simple(
-                    f"/items/{name}/picture{k}", m.vertices, m.faces, color=c,
-                    position=(0, 0, _Z_BODY + 0.0008 + 0.0004 * k), side="double",
-                )  # fmt: skip
-                parts.append((h, c))
-                clickable.append(h)
-        else:
-            clickable = []
-            for k, (m, c) in enumerate(_plant_parts(species, r)):
-                h = scene.add_mesh_simple(
-                    f"/items/{name}/part{k}",
-                    m.vertices,
-                    m.faces,
-                    color=c,
-                    position=(0, 0, _Z_BODY + 0.0005 * k),
-                )
-                parts.append((h, c))
-                clickable.append(h)
+            parts.append((h, c))
+            clickable.append(h)
         label_text = name if kind == "animal" else name.split("-")[0]
         font_scale = 0.95 if kind == "animal" else 0.75
         label = scene.add_label(

@@ -1,11 +1,14 @@
-"""Pictures of the study's animals, drawn by the project as flat meshes (no image files, no licence
-to track): each is a few ellipses and triangles in the animal's own colours on a light disc, so a
-supervisor (and later a child) sees an eagle with spread wings and a beak, a frog with eyes on top, a
-mouse with round ears and a tail, rather than an abstract emblem.
+"""Pictures of the study's animals and plants, drawn by the project as flat meshes (no image files,
+no licence to track): each is a few ellipses and triangles in the animal's own colours on a light
+disc, so a supervisor and a child see an eagle with spread wings and a beak, a frog with eyes on top,
+a mouse with round ears and a tail, rather than an abstract emblem.
 
-:func:`animal_picture` returns the parts (mesh, colour), each centred on the item; the board draws
-them above the item's disc and greys every part when the animal dies. Animals of custom food webs
-get no picture (their coloured disc and name).
+:func:`item_picture` is how an item looks, the one definition both screens draw: the tablet's board
+(:mod:`supervisor_ui.gui.board`) as meshes, the child's screen (:mod:`supervisor_ui.child_screen`)
+as SVG made from the same meshes. An animal is its coloured outline, a light disc and
+:func:`animal_picture` on it; a plant is :func:`plant_picture`. Each part is (mesh, colour), centred
+on the item; the board greys every part when the item dies. Animals of custom food webs get no
+picture (a coloured disc and their name).
 """
 
 from __future__ import annotations
@@ -215,3 +218,82 @@ def animal_picture(name: str, r: float) -> list[Part] | None:
     """The parts of ``name``'s picture inside a disc of radius ``r`` (None: no picture for it)."""
     draw = _PICTURES.get(name)
     return None if draw is None else draw(r)
+
+
+# ------------------------------------------------------------------------------ the plants
+def _disc(radius: float, height: float = 0.002) -> trimesh.Trimesh:
+    return trimesh.creation.cylinder(radius=radius, height=height, sections=24)
+
+
+def _concat(meshes: Sequence[trimesh.Trimesh]) -> trimesh.Trimesh:
+    return _join(meshes)
+
+
+def plant_picture(species: str, r: float) -> list[Part]:
+    """A simple recognisable shape per plant species: petals, an apple with a leaf, ears of wheat."""
+    colour = PLANT_COLOURS.get(species, (120, 180, 90))
+    if species == "flower":
+        petals = [ellipse(r * 0.42, r * 0.42, 0, (r * 0.55 * math.cos(a), r * 0.55 * math.sin(a)))
+                  for a in np.linspace(0, 2 * math.pi, 6)[:-1]]  # fmt: skip
+        return [
+            (_concat(petals), colour),
+            (_disc(r * 0.35, 0.003), (250, 210, 40)),
+        ]
+    if species == "apple":
+        return [
+            (_disc(r * 0.9), colour),
+            (ellipse(r * 0.45, r * 0.2, 0.6, (r * 0.35, r * 0.95)), (60, 150, 40)),
+        ]
+    if species == "wheat":
+        ears = [
+            ellipse(r * 0.22, r * 0.75, a, (r * 0.6 * math.sin(-a), 0.0))
+            for a in (-0.45, 0.0, 0.45)
+        ]
+        return [(_concat(ears), colour)]
+    return [(_disc(r * 0.9), colour)]
+
+
+# ------------------------------------------------------------------------------ an item
+ANIMAL_COLOURS: dict[str, RGB] = {
+    "eagle": (150, 95, 45),
+    "wolf": (110, 115, 130),
+    "mouse": (205, 160, 150),
+    "snake": (60, 150, 70),
+    "bird": (65, 125, 225),
+    "frog": (135, 200, 55),
+    "dragonfly": (30, 175, 185),
+    "fly": (60, 60, 70),
+    "butterfly": (185, 95, 215),
+    "grasshopper": (185, 190, 35),
+}
+PLANT_COLOURS: dict[str, RGB] = {
+    "flower": (240, 110, 175),
+    "apple": (215, 40, 40),
+    "wheat": (225, 180, 60),
+}
+#: The share of an animal's disc its picture fills (inside its coloured outline).
+PICTURE_SCALE = 0.86
+
+
+def item_colour(name: str, species: str, kind: str) -> RGB:
+    """An item's own colour: its outline (an animal) or its body (a plant)."""
+    if kind == "animal" and name in ANIMAL_COLOURS:
+        return ANIMAL_COLOURS[name]
+    if species in PLANT_COLOURS:
+        return PLANT_COLOURS[species]
+    h = sum(ord(c) for c in name) * 47 % 360  # a stable colour for items of custom webs
+    r, g, b = (int(200 * max(0.0, math.cos(math.radians(h - off)))) + 40 for off in (0, 120, 240))
+    return r, g, b
+
+
+def item_picture(name: str, kind: str, species: str, r: float) -> list[Part]:
+    """How the item looks inside its contact disc of radius ``r``, bottom part first: an animal is
+    its outline, its disc and its picture (a custom animal: a white outline round a disc of its
+    colour), a plant its :func:`plant_picture`."""
+    if kind != "animal":
+        return plant_picture(species, r)
+    colour = item_colour(name, species, kind)
+    picture = animal_picture(name, r * PICTURE_SCALE)
+    if picture is None:
+        return [(_disc(r, 0.0015), (255, 255, 255)), (_disc(r * PICTURE_SCALE), colour)]
+    return [(_disc(r, 0.0015), colour), (_disc(r * PICTURE_SCALE), BACKGROUND), *picture]
