@@ -3,7 +3,7 @@
 What the page shows of the game comes from Python, never from a copy in the script: the items
 (names, kinds, species, sizes) and the pictures (:mod:`supervisor_ui.child_screen.pictures`,
 the tablet's meshes), the knowledge test's questions (:func:`sandtray.knowledge.questions`), the
-energy bar's colours (the tablet's), the kinds of action that move an item, and the protocol's
+board's and the energy bar's colours (the tablet's), the kinds of action that move an item, and the protocol's
 version. They travel in the page as one JSON block (``<script type="application/json">``, which
 runs nothing); the state of the game comes over the websocket (the snapshot, the views and the
 events, as for any client). ``static/screen.js`` holds only what a browser must do: draw, follow a
@@ -23,7 +23,7 @@ from sandtray.api.protocol import PROTOCOL_VERSION
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
 from sandtray.knowledge import questions
 from supervisor_ui.child_screen.pictures import item_svgs, species_svgs
-from supervisor_ui.gui.board import DEAD, ENERGY_COLOURS
+from supervisor_ui.gui.board import BOARD_COLOUR, ENERGY_COLOURS
 
 STATIC = files("supervisor_ui.child_screen") / "static"
 #: The page's modes: the child plays (``/``), or someone watches and can move nothing (``/watch``).
@@ -52,8 +52,8 @@ def page_assets(web: FoodWeb) -> dict[str, Any]:
         ],
         "species": species_svgs(web, pictures),
         "test": [{"animal": q.animal, "options": list(q.options)} for q in questions(web)],
+        "board_colour": _hex(BOARD_COLOUR),
         "energy_colours": [[floor, _hex(c)] for floor, c in ENERGY_COLOURS],
-        "dead_colour": _hex(DEAD),
         "move_kinds": list(MOVE_KINDS),
     }
 

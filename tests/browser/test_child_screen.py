@@ -26,6 +26,7 @@ from sandtray.eventlog import EventLog
 from sandtray.game import GameRules
 from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session, SessionConfig
+from sandtray.supervision import KnowledgeAnswers
 from supervisor_ui.child_screen import ChildScreen
 from tests.browser.conftest import ARTIFACTS, wait_until
 from tests.doubles import CATALOGUE, FEATURES, WEB
@@ -154,7 +155,7 @@ def finger_drag(page: Any, start: tuple[float, float], end: tuple[float, float])
     """One finger on the screen at ``start``, moved to ``end`` and lifted: touch events, as a
     touchscreen sends them (Chromium makes the page's pointer events from them)."""
     cdp = page.context.new_cdp_session(page)
-    steps = 8
+    steps = 5
     points = [
         (start[0] + (end[0] - start[0]) * k / steps, start[1] + (end[1] - start[1]) * k / steps)
         for k in range(steps + 1)
@@ -188,7 +189,7 @@ def shot(page: Any, name: str) -> None:
 def test_a_child_plays_with_the_robot_and_a_reload_takes_up_the_round(
     browser: Any, make_pilot: Callable[..., Pilot]
 ) -> None:
-    p = make_pilot(speed=1.0)
+    p = make_pilot(speed=0.5)  # the robot's 3 s move takes 6 s: time for a screenshot of it
     page = p.open(browser, FULL_HD)
     page.locator("button.tap.play").wait_for()
     shot(page, "child-start")
@@ -251,12 +252,13 @@ def test_a_child_plays_with_the_robot_and_a_reload_takes_up_the_round(
     assert "held" in page.locator('.item[data-name="eagle"]').get_attribute("class")
     assert page.locator("#caption").inner_text() == ex["utterance"]
     assert page.locator("#robot.busy.speaking").count() == 1
-    shot(page, "child-robot")
     finger_drag(page, centre(page, "eagle"), centre(page, "snake"))  # the child cannot take it
+    shot(page, "child-robot")
     done = wait_until(lambda: p.events("robot_done"), what="the robot done")[0]
     assert not [m for m in p.events("child_move", animal="eagle") if m["seq"] < done["seq"]]
+    (moved,) = p.events("game", kind="move", by="robot")
+    assert (moved["x"], moved["y"]) == pytest.approx(tuple(ex["destination"]))
     eagle = p.session.view().positions["eagle"]
-    assert eagle == pytest.approx(tuple(ex["destination"]))
 
     # a reload: the page takes the round up where it is
     page.reload()
@@ -274,10 +276,10 @@ def test_a_child_plays_with_the_robot_and_a_reload_takes_up_the_round(
 def test_a_watching_page_moves_nothing_a_screen_that_goes_holds_the_round_and_the_game_ends(
     browser: Any, make_pilot: Callable[..., Pilot]
 ) -> None:
-    p = make_pilot(decay_per_s=0.1, speed=1.0)  # unfed animals die after 10 s
+    p = make_pilot(decay_per_s=0.2, speed=1.0)  # unfed animals die after 5 s
     page = p.open(browser, TABLET)
-    page.locator("button.tap.play").tap()
-    take_the_test(page, {})
+    wait_until(lambda: p.hub.child_present, what="the page")
+    p.session.submit(KnowledgeAnswers("pre", {}))  # the first test tapped everything already
     page.locator("button.tap.play").tap()
     wait_until(lambda: p.events("child_ready"), what="the round to start")
     watch = p.open(browser, TABLET, "/watch")

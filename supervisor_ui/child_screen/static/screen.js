@@ -93,6 +93,7 @@
 
   // ------------------------------------------------------------------------- the board
   board.style.setProperty("--ratio", String(W / H));
+  board.style.setProperty("--board", A.board_colour);
   for (const spec of A.items) {
     const el = document.createElement("div");
     el.className = `item ${spec.kind}`;
@@ -470,6 +471,7 @@
     const r = S.robot;
     S.robot = null;
     endRobotLook();
+    if (r) hideCaption(1500);
     const v = S.view;
     if (r && r.subject && v && v.positions[r.subject] && followsView(r.subject)) {
       place(r.subject, ...v.positions[r.subject]);
@@ -482,16 +484,18 @@
     for (const it of Object.values(items)) it.el.classList.remove("held", "pulse");
   }
 
+  // The caption stays while the robot acts, and a moment after (so it can be read to the end).
   let captionTimer = 0;
   function say(text, duration, aloud) {
     caption.textContent = text;
     robotBox.classList.add("speaking");
-    clearTimeout(captionTimer);
-    captionTimer = setTimeout(
-      () => robotBox.classList.remove("speaking"),
-      Math.max(duration, 2.5) * 1000 + 800,
-    );
+    hideCaption(Math.max(duration, 2.5) * 4000); // at the latest, should the end never come
     if (aloud && MODE === "play") speak(text);
+  }
+
+  function hideCaption(afterMs) {
+    clearTimeout(captionTimer);
+    captionTimer = setTimeout(() => robotBox.classList.remove("speaking"), afterMs);
   }
 
   function speak(text) {
