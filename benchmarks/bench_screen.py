@@ -36,13 +36,13 @@ from sandtray.actions import ActionCatalogue
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
 from sandtray.child import ScreenChild
+from sandtray.contract import ChildReady, KnowledgeAnswers
 from sandtray.eventlog import EventLog
 from sandtray.features import FeatureSpace
 from sandtray.foodweb import study_food_web
 from sandtray.game import GameRules
 from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session, SessionConfig
-from sandtray.supervision import ChildReady, KnowledgeAnswers
 from supervisor_ui.child_screen import ChildScreen
 
 CHROMIUM = "/usr/bin/chromium"
@@ -209,8 +209,7 @@ def main() -> None:
     info = machine()
     load = " / ".join(f"{x:.1f}" for x in r["load"])
     met = {
-        k: "met" if pct(v, 0.9) <= 100 else "not met"
-        for k, v in (("drag", drag), ("robot", robot))
+        k: "met" if pct(v, 0.9) <= 100 else "not met" for k, v in (("drag", drag), ("robot", robot))
     }
     body = f"""## Child's screen
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+from sandtray.contract import Refusal
 from sandtray.foodweb import FoodWeb
-from sandtray.supervision import Refusal
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from sandtray.api.protocol import ErrorMsg, Result
-from sandtray.supervision import ChildTouch, Command, Refusal, SessionView
+from sandtray.contract import ChildTouch, Command, Refusal, SessionView
 
 
 class HubSink(Protocol):

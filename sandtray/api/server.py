@@ -44,15 +44,13 @@ from sandtray.api.access import (
     check_token,
     is_loopback,
     origin_is_loopback,
+    refuse_framing,
     token_matches,
     token_of,
 )
+from sandtray.api.generate import command_of
 from sandtray.api.remote import RemoteHub
-from sandtray.events import ROBOT_EVENTS
-from sandtray.knowledge import check_answers
-from sandtray.reasons import REASON_MARKS
-from sandtray.session import Session
-from sandtray.supervision import (
+from sandtray.contract import (
     ChildReady,
     ChildTouch,
     Command,
@@ -66,8 +64,24 @@ from sandtray.supervision import (
     SessionView,
     Undo,
 )
+from sandtray.contract.events import ROBOT_EVENTS
+from sandtray.knowledge import check_answers
+from sandtray.reasons import REASON_MARKS
+from sandtray.session import Session
 
 logger = logging.getLogger("sandtray.api")
+
+
+class _PagesServed(logging.Filter):
+    """websockets logs every page a listener serves as a refused handshake (its answer is a page,
+    not an upgrade): not news."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not record.getMessage().startswith("connection rejected (200 OK)")
+
+
+_PAGE_LOGGER = logging.getLogger("sandtray.api.pages")
+_PAGE_LOGGER.addFilter(_PagesServed())
 Checked = TypeVar("Checked", Respond, Control)
 
 
@@ -152,6 +166,8 @@ class Listener:
     """websockets' ``process_request`` hook: the door (token, Host, Origin) and the page itself."""
     roles: tuple[str, ...]
     """The roles that may connect here; any other hello is refused (4000)."""
+    process_response: Any = refuse_framing
+    """websockets' ``process_response`` hook: at least the framing headers on every answer."""
     ping_interval_s: float = 2.0
     ping_timeout_s: float = 5.0
     """A page whose network died is closed (and counts as gone) within about 7 s."""
@@ -258,6 +274,7 @@ class ApiServer:
             cfg.port,
             max_size=cfg.max_size,
             process_request=self._check_request,
+            process_response=refuse_framing,  # no answer of this port may be framed by a page
             ping_interval=None,  # our own keepalive: a client that does not read gets 4009
             ping_timeout=None,
             logger=logging.getLogger("sandtray.api.websockets"),
@@ -298,9 +315,10 @@ class ApiServer:
             listener.port,
             max_size=self.config.max_size,
             process_request=listener.process_request,
+            process_response=listener.process_response,
             ping_interval=None,
             ping_timeout=None,
-            logger=logging.getLogger("sandtray.api.websockets"),
+            logger=_PAGE_LOGGER,
         )
         self._listeners.append(server)
         return int(server.sockets[0].getsockname()[1])
@@ -761,10 +779,9 @@ class ApiServer:
                     f"execution {msg.execution} is not in progress (current: {current})",
                 )
             client.in_flight = None
-            report = RobotReport(msg.execution, msg.ok, msg.reason, took_s=msg.took_s)
-            self.hub.submit(client.id, msg.id, report)
+            self.hub.submit(client.id, msg.id, command_of(msg))
             return
-        self.hub.submit(client.id, msg.id, self.command(msg))
+        self.hub.submit(client.id, msg.id, self.admit(command_of(msg)))
 
     def _ack(self, client: _Client, msg: P.Ack) -> None:
         if not client.lockstep:
@@ -775,7 +792,7 @@ class ApiServer:
         good: list[tuple[Any, Command]] = []
         for i, sub in enumerate(msg.commands):
             try:
-                good.append((sub.id, self.command(sub)))
+                good.append((sub.id, self.admit(command_of(sub))))
             except P.ProtocolError as e:
                 e.message = f"ack {msg.tick}, command {i}: {e.message}"
                 e.re = sub.id if sub.id is not None else msg.id
@@ -786,66 +803,64 @@ class ApiServer:
                 f"tick {msg.tick} is not waiting for this client (current: {self.hub.lock_tick})",
             )
 
-    def command(self, msg: Any) -> Command:
-        """The session command for a valid message, or a :class:`ProtocolError` for what is wrong
-        with it whatever the moment: unknown actions, items or animals, a control's value.
+    def admit(self, cmd: Command) -> Command:
+        """The command of a valid message, if it holds whatever the moment: a known action, known
+        items, animals and marks, a control's value by its own rule (else a
+        :class:`ProtocolError` saying what is wrong).
 
         What depends on the moment (a dead animal, the proposal on screen, the condition) the
         session checks when it applies the command, exactly as for an in-process supervisor: a
         refusal comes back to this client alone through the command's id (:meth:`RemoteHub.refused`),
         and a lockstep run stays identical to an in-process one, error events included.
         """
-        if isinstance(msg, P.RespondMsg):
-            unknown = [m for m in msg.marked if m not in self.markable]
-            if unknown:
-                raise P.ProtocolError(
-                    "unknown_item",
-                    f"cannot mark {', '.join(unknown)}: not an item, a feature or a reason",
-                    allowed=list(self.markable),
-                )
-            return _checked(Respond(msg.proposal, msg.response, tuple(msg.marked)))
-        if isinstance(msg, P.SelectMsg):
-            action = self._action(msg.action)
-            unknown = [i for i in msg.items if i not in self.highlightable]
-            if unknown:
-                raise P.ProtocolError(
-                    "unknown_item",
-                    f"unknown item(s) {', '.join(unknown)}",
-                    allowed=list(self.highlightable),
-                )
-            return Select(action.key, tuple(msg.items))
-        if isinstance(msg, P.UndoMsg):
-            return Undo(self._action(msg.action).key)
-        if isinstance(msg, P.SelectingMsg):
-            return Selecting(msg.active, hold_proposal=msg.hold_proposal)
-        if isinstance(msg, P.ControlMsg):
-            return self._control(msg)
-        if isinstance(msg, P.ChildMoveMsg):
-            if msg.animal not in self.animals:
-                raise P.ProtocolError(
-                    "not_an_animal", f"{msg.animal!r} is not an animal", allowed=list(self.animals)
-                )
-            return ChildTouch(msg.animal, msg.x, msg.y)
-        if isinstance(msg, P.KnowledgeAnswersMsg):
-            try:
-                answers = check_answers(self.web, msg.answers)
-            except Refusal as e:
-                code: P.ErrorCode = "not_an_animal" if e.code == "not_an_animal" else "unknown_item"
-                raise P.ProtocolError(code, e.message, allowed=e.allowed) from None
-            return KnowledgeAnswers(msg.phase, {a: tuple(m) for a, m in answers.items()})
-        if isinstance(msg, P.ChildReadyMsg):
-            return ChildReady()
-        raise P.ProtocolError("not_allowed", f"{msg.type} is not a command")
+        match cmd:
+            case Respond(marked=marked):
+                unknown = [m for m in marked if m not in self.markable]
+                if unknown:
+                    raise P.ProtocolError(
+                        "unknown_item",
+                        f"cannot mark {', '.join(unknown)}: not an item, a feature or a reason",
+                        allowed=list(self.markable),
+                    )
+                return _checked(cmd)
+            case Select(action=key, items=items):
+                action = self._action(key)
+                unknown = [i for i in items if i not in self.highlightable]
+                if unknown:
+                    raise P.ProtocolError(
+                        "unknown_item",
+                        f"unknown item(s) {', '.join(unknown)}",
+                        allowed=list(self.highlightable),
+                    )
+                return Select(action.key, items)
+            case Undo(action=key):
+                return Undo(self._action(key).key)
+            case Control(name=name):
+                return _checked(cmd, f"control {name}: ")
+            case ChildTouch(animal=animal):
+                if animal not in self.animals:
+                    raise P.ProtocolError(
+                        "not_an_animal", f"{animal!r} is not an animal", allowed=list(self.animals)
+                    )
+                return cmd
+            case KnowledgeAnswers(phase=phase, answers=answers):
+                try:
+                    checked = check_answers(self.web, answers)
+                except Refusal as e:
+                    code: P.ErrorCode = (
+                        "not_an_animal" if e.code == "not_an_animal" else "unknown_item"
+                    )
+                    raise P.ProtocolError(code, e.message, allowed=e.allowed) from None
+                return KnowledgeAnswers(phase, {a: tuple(m) for a, m in checked.items()})
+            case Selecting() | RobotReport() | ChildReady():
+                return cmd
+        raise P.ProtocolError("not_allowed", f"{cmd.type} is not a command")
 
     def _action(self, key: str) -> RobotAction:
         try:
             return self.catalogue.get(key)
         except KeyError as e:
             raise P.ProtocolError("unknown_action", str(e).strip("'\"")) from None
-
-    def _control(self, msg: P.ControlMsg) -> Control:
-        """A control whose value follows the control's own rule (:func:`check_control`)."""
-        return _checked(Control(msg.name, msg.value), f"control {msg.name}: ")
 
     # ================================================================ for tests and benchmarks
     def client_stats(self) -> list[dict[str, Any]]:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import errno
 import logging
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -21,6 +22,7 @@ from typing import Any
 from sandtray.api.access import MIN_TOKEN_LENGTH, is_loopback
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
+from sandtray.bounds import number_option
 from sandtray.session import Session
 
 logger = logging.getLogger("sandtray.api")
@@ -57,7 +59,7 @@ def add_api_arguments(parser: argparse.ArgumentParser, *, host: bool = True) -> 
     )
     g.add_argument(
         "--heartbeat-s",
-        type=float,
+        type=number_option(lo=0.0, hi=600.0),
         default=2.0,
         help="a supervisor silent this long counts as absent (default 2)",
     )
@@ -68,13 +70,16 @@ def add_api_arguments(parser: argparse.ArgumentParser, *, host: bool = True) -> 
     )
     g.add_argument(
         "--robot-timeout",
-        type=float,
+        type=number_option(lo=0.0, hi=3600.0),
         default=5.0,
         help="seconds beyond an action's duration before a "
         "robot client that did not report fails it (default 5)",
     )
     g.add_argument(
-        "--rate", type=float, default=50.0, help="messages per second per client (default 50)"
+        "--rate",
+        type=number_option(lo=0.0, hi=10_000.0),
+        default=50.0,
+        help="messages per second per client (default 50)",
     )
 
 
@@ -143,7 +148,24 @@ def start_api(
     attach_hub(session, hub)
     configure_session(session, args)
     server = ApiServer(session, hub, config, session_start=session_start, preload=preload)
-    server.start()
+    try:
+        server.start()
+    except OSError as e:
+        raise ApiUnavailable(listen_problem(config.host, args.api_port, e)) from None
     if not is_loopback(config.host):
         logger.warning("the API listens on %s: clients need the token in the URL", config.host)
     return ApiHandle(hub, server)
+
+
+class ApiUnavailable(ValueError):
+    """The API cannot listen where it was asked to (one line naming ``--api-port``)."""
+
+
+def listen_problem(host: str, port: int, e: OSError) -> str:
+    """Why the API cannot listen on ``host:port``, as one line naming the option to change."""
+    if e.errno == errno.EADDRINUSE:
+        return (
+            f"--api-port {port}: already in use on {host}; stop what uses it, or give another "
+            "port (--api-port 0: any free one; -1: no API)"
+        )
+    return f"--api-port {port}: the API cannot listen on {host} ({e.strerror or e})"

@@ -35,13 +35,13 @@ from sandtray.cli.pages import add_page_arguments, page_port
 from sandtray.cli.resuming import resume_session
 from sandtray.cli.screen import add_child_arguments, screen_child, screen_scenario, start_screen
 from sandtray.cli.stopping import stop_on_sigterm
+from sandtray.contract import Control
 from sandtray.durability import Durability
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
 from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session
-from sandtray.supervision import Control
 from scenarios.schema import Scenario
 
 if TYPE_CHECKING:
@@ -53,8 +53,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p = subparsers.add_parser(
         "supervise",
         help="run a real-time session supervised from a tablet in the browser",
-        description="Run a real-time session with the scripted child of the scenario, supervised from the "
-        "tablet GUI. Open the printed URL in a browser.",
+        description="Run a real-time session supervised from the tablet GUI, played by the scenario's "
+        "scripted child or, with --child screen, by a real child on the child's screen (a page for a "
+        "touchscreen). Open the printed addresses in a browser.",
     )
     add_session_options(p, out_default="SCENARIO-supervise-TIME", realtime=True)
     add_page_arguments(p)
@@ -215,8 +216,6 @@ def run(args: argparse.Namespace) -> int:
             f"--host {args.host} serves the tablet to the network (anyone with its URL and token "
             "can supervise, unencrypted). Add --lan if this network is trusted."
         )
-    if args.speed <= 0:
-        raise CliError(f"--speed must be positive, got {args.speed}")
     try:
         check_token(args.token)
     except ValueError as e:

@@ -9,8 +9,7 @@ from __future__ import annotations
 import queue
 from pathlib import Path
 
-from sandtray.session.persistence import Persistence
-from sandtray.supervision import (
+from sandtray.contract import (
     Answers,
     ChildReady,
     ChildTouch,
@@ -23,15 +22,22 @@ from sandtray.supervision import (
     Seen,
     Select,
     Selecting,
-    Supervisor,
     Undo,
+    Waiting,
+    check_condition,
     describe,
 )
+from sandtray.contract.events import (
+    ControlApplied,
+    ErrorNoted,
+)
+from sandtray.session.persistence import Persistence
+from sandtray.supervision import Supervisor
 
 #: Commands that come from the child's screen, not from a supervisor.
 CHILD_COMMANDS = (ChildTouch, KnowledgeAnswers, ChildReady)
-#: Why the game holds, for each thing it can wait for (:data:`~sandtray.supervision.Waiting`).
-HOLDS: dict[str, str] = {
+#: Why the game holds, for each thing it can wait for (:data:`~sandtray.contract.Waiting`).
+HOLDS: dict[Waiting, str] = {
     "pre_test": "the child is taking the knowledge test before the game",
     "post_test": "the child is taking the knowledge test after the game",
     "child_ready": "the round starts when the child taps play",
@@ -82,8 +88,14 @@ class Controls(Persistence):
                 self._apply(cmd)
             except (KeyError, ValueError, TypeError) as e:
                 message = str(e).strip("'\"")
-                source = "child" if isinstance(cmd, CHILD_COMMANDS) else "supervisor"
-                self._emit("error", source=source, command=describe(cmd), message=message)
+                child = isinstance(cmd, CHILD_COMMANDS)
+                self._emit(
+                    ErrorNoted(
+                        source="child" if child else "supervisor",
+                        command=describe(cmd),
+                        message=message,
+                    )
+                )
                 # the sender hears of it with the command itself (its ref says whose it was)
                 refused = getattr(sender, "refused", None)
                 if refused is not None:
@@ -129,18 +141,18 @@ class Controls(Persistence):
         elif name == "next_round":
             if self._waiting in ("pre_test", "post_test"):
                 raise Refusal("the child is taking the knowledge test; there is no round to end")
-            self._emit("control", name=name, value=value)
+            self._emit(ControlApplied(name=name, value=value))
             self._end_round("next_round")
             return
         elif name == "condition":
-            self.condition = value
+            self.condition = check_condition(value)
             if value != "supervised" and self._pending is not None:
                 self._withdraw("condition")
         elif name == "window":
             self.window_s = None if value is None else float(value)
         elif name == "child_speed":
             if hasattr(self.child, "speed"):
-                self.child.speed = float(value)
+                self.child.speed = float(value)  # type: ignore[arg-type]  # checked: a number
         elif name == "save_memory":
             self._save_memory(value)
         elif name == "load_memory":
@@ -149,4 +161,6 @@ class Controls(Persistence):
             self._reset_memory()
         else:
             raise ValueError(f"unknown control {name!r}")
-        self._emit("control", name=name, value=value if not isinstance(value, Path) else str(value))
+        self._emit(
+            ControlApplied(name=name, value=value if not isinstance(value, Path) else str(value))
+        )

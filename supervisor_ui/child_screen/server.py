@@ -21,7 +21,7 @@ from websockets.asyncio.server import ServerConnection
 from websockets.datastructures import Headers
 from websockets.http11 import Request, Response
 
-from sandtray.api.access import check_token, is_loopback
+from sandtray.api.access import NO_FRAMING, check_token, is_loopback, refuse_framing
 from sandtray.api.server import ApiServer, Listener
 from sandtray.foodweb import FoodWeb
 from supervisor_ui.child_screen.page import Page, page_assets
@@ -30,15 +30,18 @@ from supervisor_ui.gui.door import Door
 logger = logging.getLogger("sandtray.screen")
 #: The roles the child's screen's port lets in.
 ROLES = ("child", "observer")
-#: What every response of the page says besides its content: never framed by another page, never
-#: cached, no token in a referrer, no guessing of types.
+#: What the page may load and run: its own files only (the platform's framing rule included).
+POLICY = (
+    "default-src 'self'; img-src 'self' data:; style-src 'self'; script-src 'self'; "
+    "connect-src 'self'; base-uri 'none'; form-action 'none'; "
+    + NO_FRAMING["Content-Security-Policy"]
+)
+#: What every response of the page says besides its content: never framed by another page
+#: (:data:`~sandtray.api.access.NO_FRAMING`), never cached, no token in a referrer, no guessing of
+#: types.
 SECURITY_HEADERS = (
-    ("X-Frame-Options", "DENY"),
-    (
-        "Content-Security-Policy",
-        "default-src 'self'; img-src 'self' data:; style-src 'self'; script-src 'self'; "
-        "connect-src 'self'; frame-ancestors 'none'; base-uri 'none'; form-action 'none'",
-    ),
+    ("X-Frame-Options", NO_FRAMING["X-Frame-Options"]),
+    ("Content-Security-Policy", POLICY),
     ("Cache-Control", "no-store"),
     ("Referrer-Policy", "no-referrer"),
     ("X-Content-Type-Options", "nosniff"),
@@ -57,8 +60,11 @@ class ChildScreen:
         self.host = host
         self.page = Page(page_assets(web))
         self.port = api.listen(
-            Listener(host, port, process_request=self.door.wrap(self._respond), roles=ROLES)
-        )
+            Listener(
+                host, port, process_request=self.door.wrap(self._respond), roles=ROLES,
+                process_response=_framed_never,
+            )
+        )  # fmt: skip
 
     @property
     def url(self) -> str:
@@ -89,6 +95,14 @@ class ChildScreen:
         return Response(
             HTTPStatus.OK, "OK", Headers([("Content-Type", kind), *SECURITY_HEADERS]), body
         )
+
+
+def _framed_never(connection: ServerConnection, request: Request, response: Response) -> Response:
+    """The platform's framing rule on every answer (the door's refusals, the websocket's upgrade),
+    keeping the page's own policy, which says it already along with what the page may load."""
+    if response.headers.get("Content-Security-Policy") == POLICY:
+        return response
+    return refuse_framing(connection, request, response)
 
 
 def _plain(status: HTTPStatus, text: str) -> Response:

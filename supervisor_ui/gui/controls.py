@@ -15,24 +15,25 @@ Three pieces:
 
 from __future__ import annotations
 
-import dataclasses
 import threading
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from sandtray.actions import MOVE_KINDS, MoveKind, format_action_key, sentence_of
-from sandtray.reasons import REASONS, mark
-from sandtray.supervision import (
+from sandtray.contract import (
     Command,
     Control,
+    Ending,
     ProposalView,
     Respond,
     Response,
+    Seat,
     Select,
     Selecting,
     check_control,
 )
+from sandtray.reasons import REASONS, mark
 
 #: The move a board drag makes until the supervisor picks another.
 DEFAULT_MOVE: MoveKind = "move_close"
@@ -46,41 +47,52 @@ COMPOSE_TIMEOUT_S = 20.0
 #: Supervisor window choices offered on the tablet (seconds; None: never auto-execute).
 WINDOW_CHOICES: tuple[float | None, ...] = (1.0, 1.5, 2.0, 3.0, 5.0, None)
 
-Role = Literal["supervisor", "observer"]
-
 
 # ============================================================================ the proposal on screen
+Tone = Literal["ok", "wait", "bad", "info"]
+
+
 @dataclass(frozen=True)
-class Outcome:
+class OutcomeLine:
     """How the last proposal or teacher action ended, for the tablet's feedback line."""
 
     text: str
-    tone: Literal["ok", "wait", "bad", "info"]
+    tone: Tone
     proposal: int | None
     at: float
     """Round time of the event."""
 
 
-_RESPONSE_TEXT: dict[str, tuple[str, Literal["ok", "wait", "bad", "info"]]] = {
+#: The tablet's words for each way a proposal ends (every ending of the contract's vocabulary).
+ENDING_WORDS: dict[Ending, tuple[str, Tone]] = {
     "cancel": ("Cancelled: the robot learns not to (-1)", "bad"),
     "skip": ("Not now: the robot learns to wait here (+1 wait)", "wait"),
     "do_it": ("Doing it now (+1)", "ok"),
-    "none": ("No reaction: executing (+1)", "ok"),
     "remove": ("Removed the memory behind it", "bad"),
-    "corrected": ("Corrected by the supervisor", "info"),
-    "superseded": ("Replaced by the supervisor's action", "info"),
+    "none": ("No reaction: executing (+1)", "ok"),
     "withdrawn": ("Withdrawn", "info"),
     "withheld": ("Held: no supervisor attending", "info"),
+    "corrected": ("Corrected by the supervisor", "info"),
+    "superseded": ("Replaced by the supervisor's action", "info"),
+}
+#: What became of a proposal, said to a press that arrives after it ended.
+TOO_LATE: dict[Ending, str] = {
+    "cancel": "it was already cancelled",
+    "skip": "it was already answered (not now)",
+    "do_it": "it already ran",
+    "remove": "its memory was already removed",
+    "none": "it already ran",
+    "withdrawn": "it was withdrawn",
+    "withheld": "it was held (nobody was supervising)",
+    "corrected": "it was withdrawn",
+    "superseded": "it was withdrawn",
 }
 
 
-def too_late(ended: str | None) -> str:
-    """What the tablet says when a press arrives for a proposal that is no longer on screen."""
-    how = {
-        "none": "it already ran", "do_it": "it already ran", "cancel": "it was already cancelled",
-        "skip": "it was already answered (not now)", "remove": "its memory was already removed",
-        "withheld": "it was held (nobody was supervising)",
-    }.get(ended or "", "it was withdrawn")  # fmt: skip
+def too_late(ended: Ending | None) -> str:
+    """What the tablet says when a press arrives for a proposal that is no longer on screen
+    (``ended``: how it ended, None: not known any more)."""
+    how = TOO_LATE["withdrawn" if ended is None else ended]
     return f"Too late: {how}. Nothing else was answered."
 
 
@@ -94,8 +106,8 @@ class ProposalTracker:
 
     def __init__(self) -> None:
         self.current: ProposalView | None = None
-        self.outcome: Outcome | None = None
-        self.ended: dict[int, str] = {}
+        self.outcome: OutcomeLine | None = None
+        self.ended: dict[int, Ending] = {}
 
     def observe(self, ev: Mapping[str, Any]) -> bool:
         """Update from one event; True if what the tablet shows changed."""
@@ -103,7 +115,7 @@ class ProposalTracker:
         t = float(ev.get("t", 0.0))
         if kind == "proposal":
             if not ev.get("supervised", True):
-                self.outcome = Outcome(
+                self.outcome = OutcomeLine(
                     f"Robot (autonomous): {ev['sentence']}", "info", int(ev["id"]), t
                 )
                 return True
@@ -113,40 +125,35 @@ class ProposalTracker:
             cur = self.current
             if cur is not None and cur.id == ev.get("proposal"):
                 deadline = ev.get("deadline")
-                self.current = dataclasses.replace(
-                    cur,
-                    deadline=None if deadline is None else float(deadline),
-                    awaits_sight=False,
-                    window_start=t if deadline is not None else cur.window_start,
-                )
+                self.current = cur.counting(None if deadline is None else float(deadline), t)
                 return True
             return False
         if kind == "response":
             pid = ev.get("proposal")
             if pid is not None:
-                self.ended[int(pid)] = str(ev.get("response"))
+                self.ended[int(pid)] = ev["response"]
                 if len(self.ended) > 200:
                     self.ended.pop(next(iter(self.ended)))
             cur = self.current
             if cur is not None and cur.id == pid:
                 self.current = None
-            text, tone = _RESPONSE_TEXT.get(
-                str(ev.get("response")), (str(ev.get("response")), "info")
-            )
+            text, tone = ENDING_WORDS[ev["response"]]
             if cur is not None and cur.id == pid and ev.get("response") in ("none", "do_it"):
                 text = f"{text}: {cur.sentence}"
-            self.outcome = Outcome(text, tone, None if pid is None else int(pid), t)
+            self.outcome = OutcomeLine(text, tone, None if pid is None else int(pid), t)
             return True
         if kind == "undo":
-            self.outcome = Outcome(
+            self.outcome = OutcomeLine(
                 f"Undone: {sentence_of(str(ev['action']))} (the robot forgets it)", "info", None, t
             )
             return True
         if kind == "execute" and ev.get("source") == "teacher":
-            self.outcome = Outcome(f"Your action: {sentence_of(str(ev['action']))}", "ok", None, t)
+            self.outcome = OutcomeLine(
+                f"Your action: {sentence_of(str(ev['action']))}", "ok", None, t
+            )
             return True
         if kind == "rejected":
-            self.outcome = Outcome(
+            self.outcome = OutcomeLine(
                 f"Rejected {ev.get('action')}: {ev.get('reason')}", "bad", None, t
             )
             return True
@@ -187,7 +194,7 @@ class Feedback:
 
 
 class TabletControls:
-    """Turns the acting supervisor's inputs into :mod:`sandtray.supervision` commands.
+    """Turns the acting supervisor's inputs into :mod:`sandtray.contract` commands.
 
     The rules:
 
@@ -238,7 +245,7 @@ class TabletControls:
         proposal: ProposalView | None,
         *,
         pressed: int | None = None,
-        ended: str | None = None,
+        ended: Ending | None = None,
     ) -> list[Command]:
         """Cancel / Not now / Do it / Remove for the proposal on screen.
 
@@ -580,7 +587,7 @@ class Roles:
         self._clients: list[int] = []
         self.acting: int | None = None
 
-    def connect(self, client: int) -> Role:
+    def connect(self, client: int) -> Seat:
         with self._lock:
             if client not in self._clients:
                 self._clients.append(client)
@@ -598,7 +605,7 @@ class Roles:
             if client in self._clients:
                 self.acting = client
 
-    def role(self, client: int) -> Role:
+    def role(self, client: int) -> Seat:
         return "supervisor" if self.acting == client else "observer"
 
     def may_act(self, client: int | None) -> bool:

@@ -17,11 +17,11 @@ from websockets.exceptions import InvalidStatus
 from partial_state import PartialStateLearner
 from sandtray.api import protocol as P
 from sandtray.child import ScreenChild
+from sandtray.contract import ChildReady, KnowledgeAnswers
 from sandtray.eventlog import EventLog
 from sandtray.game import GameRules
 from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session, SessionConfig
-from sandtray.supervision import ChildReady, KnowledgeAnswers
 from supervisor_ui.child_screen import ChildScreen
 from supervisor_ui.child_screen.server import SECURITY_HEADERS
 from tests.api.conftest import Client, Served, serving, wait_for
@@ -76,8 +76,9 @@ def as_page(page: ChildScreen, **extra: str) -> dict[str, str]:
 def test_the_page_is_served_with_its_token_and_never_framed(screen: Any) -> None:
     _, page = screen
     base = f"http://127.0.0.1:{page.port}"
-    status, _, _ = get(base + "/")
+    status, headers, _ = get(base + "/")
     assert status == 401  # no token: no page
+    assert headers["X-Frame-Options"] == "DENY"  # and no framing, refusals included
     status, headers, body = get(base + f"/?token={TOKEN}")
     assert status == 200 and b'id="assets"' in body and b"mode-play" in body
     for name, value in SECURITY_HEADERS:

@@ -22,11 +22,12 @@ from partial_state import PartialStateLearner
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
 from sandtray.child import ScreenChild
+from sandtray.contract import KnowledgeAnswers
 from sandtray.eventlog import EventLog
 from sandtray.game import GameRules
+from sandtray.metrics import summarise
 from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session, SessionConfig
-from sandtray.supervision import KnowledgeAnswers
 from supervisor_ui.child_screen import ChildScreen
 from tests.browser.conftest import ARTIFACTS, wait_until
 from tests.doubles import CATALOGUE, FEATURES, WEB
@@ -258,7 +259,7 @@ def test_a_child_plays_with_the_robot_and_a_reload_takes_up_the_round(
     assert not [m for m in p.events("child_move", animal="eagle") if m["seq"] < done["seq"]]
     (moved,) = p.events("game", kind="move", by="robot")
     assert (moved["x"], moved["y"]) == pytest.approx(tuple(ex["destination"]))
-    eagle = p.session.view().positions["eagle"]
+    eagle = p.session.view().board.positions["eagle"]
 
     # a reload: the page takes the round up where it is
     page.reload()
@@ -300,10 +301,12 @@ def test_a_watching_page_moves_nothing_a_screen_that_goes_holds_the_round_and_th
 
     wait_until(lambda: p.events("round_end"), what="three animals starving", timeout=60)
     wait_until(lambda: screen_is(page, "test-post"), what="the post-test")
-    take_the_test(page, {a: sorted(WEB.eats[a]) for a in WEB.animals})
+    take_the_test(page, {"eagle": ["snake", "mouse"], "butterfly": ["flower"]})
     wait_until(lambda: p.events("session_end"), what="the session's end")
     wait_until(lambda: screen_is(page, "end"), what="the end screen")
     shot(page, "child-end")
     post = p.events("knowledge_test", phase="post")[0]
-    assert post["score"] == 1.0 and json.dumps(post["answers"])
+    assert post["answers"]["eagle"] == ["mouse", "snake"] and post["score"] == 3 / 25
+    summary = summarise(p.log.events)
+    assert summary["knowledge_post"] == 3 / 25 and summary["learning_gain"] == 3 / 25
     assert not p.errors, p.errors

@@ -8,11 +8,11 @@ import pytest
 
 from partial_state import PartialStateLearner
 from sandtray.child import ScreenChild
+from sandtray.contract import ChildReady, ChildTouch, KnowledgeAnswers, Refusal, Select
 from sandtray.game import GameRules
 from sandtray.knowledge import check_answers, questions, score_answers
 from sandtray.metrics import summarise
 from sandtray.session import Session, SessionConfig
-from sandtray.supervision import ChildReady, ChildTouch, KnowledgeAnswers, Refusal, Select
 from tests.doubles import CATALOGUE, FEATURES, WEB
 from tests.sandtray.conftest import ScriptedSupervisor, events, run_for
 

@@ -687,23 +687,14 @@
   }
 
   function demo() {
-    // a finger takes an animal to its food: the game, shown without words
+    // a finger takes an animal to its food, a plant if it eats one: the game, shown without words
     const d = div("demo");
-    const first = A.test.find((q) => q.options.length) || null;
     const eats = S.session && S.session.web ? S.session.web.eats : {};
-    let animal = null;
-    let food = null;
-    for (const q of A.test) {
-      const f = (eats[q.animal] || []).find((s) => A.species[s]);
-      if (f) {
-        animal = q.animal;
-        food = f;
-        break;
-      }
-    }
-    if (!animal && first) animal = first.animal;
+    const plants = new Set(A.items.filter((i) => i.kind === "plant").map((i) => i.species));
+    const links = A.test.flatMap((q) => (eats[q.animal] || []).map((food) => [q.animal, food]));
+    const [animal, food] = links.find(([, f]) => plants.has(f)) || links[0] || [null, null];
     const a = div("demo-animal");
-    a.innerHTML = A.species[animal] || "";
+    a.innerHTML = animal ? A.species[animal] : "";
     const f = div("demo-food");
     f.innerHTML = food ? A.species[food] : "";
     const finger = div("demo-finger");
