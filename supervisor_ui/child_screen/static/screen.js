@@ -286,10 +286,11 @@
     S.view = v;
     S.clock = { t: v.t, at: performance.now() };
     if (v.round !== S.round) S.round = v.round;
+    const before = v.round < 1; // before the first round the board is set out, full and alive
     for (const [name, it] of Object.entries(items)) {
-      const e = v.energies[name] ?? 0;
+      const e = before ? 1 : (v.energies[name] ?? 0);
       it.energy = e;
-      it.alive = v.alive.includes(name);
+      it.alive = before || v.alive.includes(name);
       it.el.classList.toggle("dead", it.spec.kind === "animal" && !it.alive);
       it.el.classList.toggle("eaten", it.spec.kind === "plant" && !it.alive);
       if (it.fill) {
@@ -539,7 +540,7 @@
     if (!v) return;
     document.querySelector("#points b").textContent = String(Math.round(v.points));
     const toEnd = S.session && S.session.rules ? S.session.rules.deaths_to_end : 3;
-    const dead = v.animals.filter((a) => !v.alive.includes(a)).length;
+    const dead = v.round < 1 ? 0 : v.animals.filter((a) => !v.alive.includes(a)).length;
     const lives = document.getElementById("lives");
     if (lives.childElementCount !== toEnd) {
       lives.innerHTML = "";
