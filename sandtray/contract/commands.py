@@ -23,6 +23,7 @@ from sandtray.contract.vocab import (
     RESPONSES,
     Condition,
     ControlName,
+    KnowledgePhase,
     RefusalCode,
     Response,
     Role,
@@ -50,6 +51,8 @@ CommandType = Literal[
     "selecting",
     "control",
     "child_move",
+    "knowledge_answers",
+    "child_ready",
     "robot_report",
     "seen",
     "answers",
@@ -269,6 +272,31 @@ class ChildTouch(Sent):
 
 
 @dataclass(frozen=True)
+class KnowledgeAnswers(Sent):
+    """The child's answers to the knowledge test (:mod:`sandtray.knowledge`), from the child's
+    screen: for each animal, the species the child marked as its food (an animal left out:
+    nothing marked).
+
+    Like :class:`ChildTouch`, the child's and not a supervisor's: it reaches the log and the
+    summary, never the learner."""
+
+    type: ClassVar[CommandType] = "knowledge_answers"
+    sender: ClassVar[Role | None] = "child"
+
+    phase: KnowledgePhase
+    """``pre`` (before the first round) or ``post`` (after the last)."""
+    answers: Mapping[str, tuple[str, ...]] = field(metadata=limits(max_length=2 * MAX_NAMES))
+
+
+@dataclass(frozen=True)
+class ChildReady(Sent):
+    """The child tapped *play* on the screen: the round that waits for it starts."""
+
+    type: ClassVar[CommandType] = "child_ready"
+    sender: ClassVar[Role | None] = "child"
+
+
+@dataclass(frozen=True)
 class RobotReport(Sent):
     """A robot bridge reports how the action it was asked to perform ended.
 
@@ -283,6 +311,8 @@ class RobotReport(Sent):
     ok: bool
     reason: str = field(default="", metadata=limits(max_length=200))
     """Why it failed ("arm blocked")."""
+    took_s: float | None = field(default=None, metadata=limits(ge=0.0, le=3600.0, finite=True))
+    """How long the robot took, in seconds, as it measured it (logged with ``robot_done``)."""
 
 
 @dataclass(frozen=True)
@@ -317,7 +347,19 @@ class Answers(Sent):
     """The questionnaire's score (the raw TLX for the NASA-TLX)."""
 
 
-Command = Respond | Select | Undo | Selecting | Control | ChildTouch | RobotReport | Seen | Answers
+Command = (
+    Respond
+    | Select
+    | Undo
+    | Selecting
+    | Control
+    | ChildTouch
+    | KnowledgeAnswers
+    | ChildReady
+    | RobotReport
+    | Seen
+    | Answers
+)
 #: Every command, in the order the wire lists them.
 COMMANDS: tuple[type[Sent], ...] = get_args(Command)
 #: The commands that travel on the wire.

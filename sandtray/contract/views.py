@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from sandtray.actions import ActionKey
-from sandtray.contract.vocab import Condition
+from sandtray.contract.vocab import Condition, Waiting
 from sandtray.plain import FLAT, LOCAL, from_json
 
 
@@ -114,5 +114,9 @@ class SessionView:
     robot_busy_until: float
     child_gaze: str
     last_child_touch: tuple[str, float] | None
+    waiting: Waiting | None = None
+    """What the session waits for on the child's side, None while it plays (always, with a
+    scripted child): the child's test (``pre_test``, ``post_test``), the child's tap that starts
+    the round (``child_ready``), the child's screen (``child_screen``: gone or hidden)."""
     recent: Sequence[Mapping[str, Any]] = field(default_factory=tuple, metadata=LOCAL)
     """The newest events (at most 50, newest last; not on the wire: clients have the events)."""
