@@ -36,6 +36,7 @@ from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
 from sandtray.batch import worker_pool
+from sandtray.metrics import normalised_gain
 from scenarios.catalog import load_scenario
 from scenarios.population import ParamDistribution, Population
 from scenarios.schema import Scenario
@@ -289,13 +290,6 @@ def robot_records(
             session.run()
             out["autonomous"].append(_record(session.log.events))
     return out
-
-
-def normalised_gain(pre: float | None, post: float | None) -> float | None:
-    """The share of the missing knowledge recovered: (post - pre) / (1 - pre)."""
-    if pre is None or post is None or pre >= 1.0:
-        return None
-    return (post - pre) / (1.0 - pre)
 
 
 def _mean_sd(values: Sequence[float]) -> tuple[float, float]:

@@ -11,7 +11,7 @@ import html
 from collections.abc import Mapping, Sequence
 from typing import Any, Literal, Protocol
 
-from sandtray.contract import Seat, SessionView
+from sandtray.contract import Seat, SessionView, Waiting
 from sandtray.foodweb import FoodWeb
 from supervisor_ui.gui.controls import OutcomeLine, ProposalView, window_label
 
@@ -190,6 +190,15 @@ def role_html(role: Seat, acting_exists: bool, *, over: bool = False) -> str:
     return '<div class="st-role obs">Observing: another browser supervises. Take the seat to act.</div>'
 
 
+#: What the status line says while a session played on the child's screen waits for the child.
+WAITING_LABELS: dict[Waiting, str] = {
+    "pre_test": "THE CHILD'S TEST",
+    "post_test": "THE CHILD'S LAST TEST",
+    "child_ready": "WAITING FOR THE CHILD'S PLAY",
+    "child_screen": "THE CHILD'S SCREEN IS GONE",
+}
+
+
 def status_html(view: SessionView | None, *, started: bool) -> str:
     if view is None:
         return '<div class="st-status">Waiting for the session...</div>'
@@ -198,8 +207,11 @@ def status_html(view: SessionView | None, *, started: bool) -> str:
     state = ""
     if view.over:
         state = '<span class="st-paused">SESSION OVER</span>'
-    elif view.paused:
-        state = f'<span class="st-paused">{"PAUSED" if started else "PRESS START"}</span>'
+    else:
+        if view.waiting is not None:  # a child on the screen: what the game waits for
+            state += f'<span class="st-paused">{WAITING_LABELS[view.waiting]}</span>'
+        if view.paused:
+            state += f'<span class="st-paused">{"PAUSED" if started else "PRESS START"}</span>'
     return (
         '<div class="st-status">'
         f"<span>Round <b>{view.round}/{view.rounds}</b></span>"
