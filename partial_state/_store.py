@@ -32,7 +32,15 @@ ACTION_DTYPE = np.int32
 class InstanceStore:
     """Contiguous, growable arrays of instances with O(1) insert, replace and remove."""
 
-    def __init__(self, n_features: int, n_actions: int, capacity: int, dtype: np.dtype[Any]):
+    def __init__(
+        self,
+        n_features: int,
+        n_actions: int,
+        capacity: int,
+        dtype: np.dtype[Any],
+        *,
+        whole: bool = False,
+    ):
         self.n_features = n_features
         self.n_actions = n_actions
         self.dtype = dtype
@@ -50,6 +58,11 @@ class InstanceStore:
         self.ident = np.empty(cap, dtype=np.int64)
         self.stamp = np.empty(cap, dtype=np.int64)  # larger = more recent
         self.slot = np.empty(cap, dtype=np.intp)  # position of the row in its action's list
+        # With ``whole`` (learned relevance): the whole state each instance was rated in, and
+        # whether its mask grows with what the learner learns matters for its action.
+        self.whole = whole
+        self.full = np.empty((cap, n if whole else 0), dtype=dtype)
+        self.grows = np.empty(cap if whole else 0, dtype=bool)
         self.row_of_id: dict[int, int] = {}
         self.id_of_key: dict[bytes, int] = {}
         self.action_rows: list[np.ndarray] = [np.empty(0, dtype=np.intp)] * n_actions
@@ -66,7 +79,7 @@ class InstanceStore:
         return int(self.rows.shape[0])
 
     def _row_arrays(self) -> tuple[np.ndarray, ...]:
-        return (
+        plain = (
             self.rows,
             self.base,
             self.inv_n,
@@ -76,6 +89,7 @@ class InstanceStore:
             self.stamp,
             self.slot,
         )
+        return (*plain, self.full, self.grows) if self.whole else plain
 
     def allocated_nbytes(self) -> int:
         """Bytes held by the row arrays, including unused capacity."""
@@ -93,7 +107,10 @@ class InstanceStore:
         if need <= cap:
             return
         new_cap = max(need, int(cap * GROWTH) + 1)
-        for name in ("rows", "base", "inv_n", "action", "reward", "ident", "stamp", "slot"):
+        names = ["rows", "base", "inv_n", "action", "reward", "ident", "stamp", "slot"]
+        if self.whole:
+            names += ["full", "grows"]
+        for name in names:
             old = getattr(self, name)
             new = np.empty((new_cap, *old.shape[1:]), dtype=old.dtype)
             new[: self.size] = old[: self.size]
@@ -101,18 +118,32 @@ class InstanceStore:
 
     # -- keys ----------------------------------------------------------------------------------
 
-    def key(self, action: int, mask: np.ndarray, masked_values: np.ndarray) -> bytes:
-        """Identity of a partial state: action, mask bits and the masked values' stored bytes."""
-        return (
+    def key(
+        self,
+        action: int,
+        mask: np.ndarray,
+        masked_values: np.ndarray,
+        grows: bool = True,
+        full: np.ndarray | None = None,
+    ) -> bytes:
+        """Identity of a partial state: action, mask bits and the masked values' stored bytes.
+        With ``whole``, whether the mask grows; and a growing instance is identified by its whole
+        state (``full``), since the dimensions outside its mask may join it later."""
+        values = full if self.whole and grows else masked_values
+        assert values is not None
+        key = (
             int(action).to_bytes(8, "little", signed=True)
             + np.packbits(mask).tobytes()
-            + masked_values.tobytes()
+            + values.tobytes()
         )
+        return key + (b"g" if grows else b"x") if self.whole else key
 
     def key_of_row(self, row: int) -> bytes:
         n = self.n_features
         mask = self.rows[row, n:] != 0
-        return self.key(int(self.action[row]), mask, self.rows[row, :n][mask])
+        grows = bool(self.grows[row]) if self.whole else True
+        full = self.full[row] if self.whole else None
+        return self.key(int(self.action[row]), mask, self.rows[row, :n][mask], grows, full)
 
     # -- mutation ------------------------------------------------------------------------------
 
@@ -125,16 +156,18 @@ class InstanceStore:
         *,
         ident: int | None = None,
         stamp: int | None = None,
+        full: np.ndarray | None = None,
+        grows: bool = True,
     ) -> int:
-        """Store a new instance and return its id (``ident``/``stamp`` are used when reloading)."""
-        n = self.n_features
+        """Store a new instance and return its id (``ident``/``stamp`` are used when reloading;
+        ``full``, the whole state, and ``grows`` with ``whole`` only)."""
         self._grow(self.size + 1)
         r = self.size
-        row = self.rows[r]
-        row[:n] = 0
-        row[:n][mask] = masked_values
-        row[n:] = mask
-        self._fold(r, r + 1)
+        if self.whole:
+            assert full is not None
+            self.full[r] = full
+            self.grows[r] = grows
+        self.set_mask(r, mask, masked_values)
         self.action[r] = action
         self.reward[r] = reward
         if ident is None:
@@ -148,6 +181,15 @@ class InstanceStore:
         self.size += 1
         return ident
 
+    def set_mask(self, r: int, mask: np.ndarray, masked_values: np.ndarray) -> None:
+        """Row ``r`` rests on ``mask`` with these values: the block and its precomputed terms."""
+        n = self.n_features
+        row = self.rows[r]
+        row[:n] = 0
+        row[:n][mask] = masked_values
+        row[n:] = mask
+        self._fold(r, r + 1)
+
     def extend(
         self,
         action: np.ndarray,
@@ -156,13 +198,20 @@ class InstanceStore:
         reward: np.ndarray,
         ident: np.ndarray,
         stamp: np.ndarray,
+        *,
+        full: np.ndarray | None = None,
+        grows: np.ndarray | None = None,
     ) -> None:
         """Store many instances at once (loading a memory): ``values`` dense, (count, n), read
-        only where ``mask`` is set; ids and stamps given. What :meth:`append` does one row at a
-        time, in array operations, so a million instances load in about the time it takes to
-        read them."""
+        only where ``mask`` is set; ids and stamps given (with ``whole``, the whole states and
+        whether each grows). What :meth:`append` does one row at a time, in array operations, so
+        a million instances load in about the time it takes to read them."""
         n, k0, m = self.n_features, self.size, int(action.shape[0])
         self._grow(k0 + m)
+        if self.whole:
+            assert full is not None and grows is not None
+            np.copyto(self.full[k0 : k0 + m], full, casting="unsafe")
+            self.grows[k0 : k0 + m] = grows
         rows = self.rows[k0 : k0 + m]
         np.copyto(rows[:, :n], np.where(mask, values, 0), casting="unsafe")
         rows[:, n:] = mask
@@ -183,6 +232,8 @@ class InstanceStore:
 
     def keys_of_rows(self, start: int, stop: int) -> list[bytes]:
         """:meth:`key_of_row` of every row in ``[start, stop)``, built from whole arrays."""
+        if self.whole:  # keys of growing rows hold whole states: row by row (small memories)
+            return [self.key_of_row(r) for r in range(start, stop)]
         n = self.n_features
         rows = self.rows[start:stop]
         mask = rows[:, n:] != 0

@@ -28,15 +28,21 @@ no reaction (``none``) runs it     proposed action, on the proposal's partial st
 *Remove*               holds       none: the instance closest to the proposal is deleted
 a command (*Select*)   runs it     the commanded action, on the items it highlighted, +1
                                    (the proposal on screen ends ``corrected`` or
-                                   ``superseded``, unrated)
-*Undo* of a command    stops it    the command's rating is forgotten
+                                   ``superseded``, unrated); with ``command_unwaits``
+                                   also *wait*, -1, on wait's own partial state
+*Undo* of a command    stops it    the command's ratings are forgotten
 =====================  ==========  =======================================================
 
 "What the answer rests on" (:data:`ANSWER`) is the partial state of what the supervisor marked
 (items, feature names, reasons: :mod:`sandtray.reasons`) when any of it speaks of the proposed
 action, else the proposal's own: that is the paper's (2). Which dimensions a mark or a reason
-names is the learner mode's perspective's business (:mod:`sandtray.perspective`); the study's
-item view (``sparc-2019``) has no dimension for a reason, so there a reason changes nothing.
+names is the learner mode's perspective's business (:mod:`sandtray.perspective`,
+``marked_basis``); the study's item view (``sparc-2019``) has no dimension for a reason, so there
+a reason changes nothing. In ``sparc-relevance`` an item marked leaves the answer on the
+proposal's own partial state and points at the item's dimensions instead, for the learner's
+relevance rule (:mod:`partial_state.relevance`) to learn which of them matters. A command is
+taught in the state of the moment the mode's ``command_moment`` says (when it arrived, or when the
+supervisor began composing it).
 
 The session (:mod:`sandtray.session.proposals`) applies these lessons and nothing else: it asks
 :func:`lesson_of` for every answer and :func:`lesson_of_command` for every command.
@@ -53,7 +59,7 @@ from sandtray.modes import NotNow
 #: Whose action a rating is for: the one proposed, *wait*, or the supervisor's own command.
 Whose = Literal["proposed", "wait", "commanded"]
 #: The partial state a rating rests on.
-Basis = Literal["proposal", "answer", "quiet", "quiet_or_wait", "items"]
+Basis = Literal["proposal", "answer", "quiet", "quiet_or_wait", "items", "wait_own"]
 PROPOSAL: Basis = "proposal"
 """The proposal's own partial state (the closest instance's mask)."""
 ANSWER: Basis = "answer"
@@ -64,6 +70,8 @@ QUIET_OR_WAIT: Basis = "quiet_or_wait"
 """That moment, or without such a reason *wait*'s own default partial state."""
 ITEMS: Basis = "items"
 """The items the supervisor's command highlighted."""
+WAIT_OWN: Basis = "wait_own"
+"""*Wait*'s own default partial state."""
 
 
 @dataclass(frozen=True)
@@ -130,6 +138,11 @@ def _no_rule(value: Never) -> NoReturn:
     raise ValueError(f"the SPARC rule has no lesson for {value!r}, so nothing is taught")
 
 
-def lesson_of_command() -> Lesson:
-    """The lesson of the supervisor's own action: it runs, +1 on the items they highlighted."""
-    return Lesson(runs=True, ratings=(Rating("commanded", ITEMS, 1.0, "teacher"),))
+def lesson_of_command(unwaits: bool = False) -> Lesson:
+    """The lesson of the supervisor's own action: it runs, +1 on the items they highlighted; with
+    ``unwaits`` (the mode's ``command_unwaits``) also -1 for *wait* then: the supervisor acted, so
+    keeping quiet was wrong (the counterpart of *Not now*'s +1 for *wait*)."""
+    done = Rating("commanded", ITEMS, 1.0, "teacher")
+    if unwaits:
+        return Lesson(runs=True, ratings=(done, Rating("wait", WAIT_OWN, -1.0, "acted")))
+    return Lesson(runs=True, ratings=(done,))

@@ -292,6 +292,13 @@ class Rewarded(Event):
     """The items the supervisor's command highlighted."""
     marked: Sequence[str] | None = field(default=None, metadata=OPTIONAL)
     """What the supervisor marked on the proposal (items, features, reasons)."""
+    exact: bool | None = field(default=None, metadata=OPTIONAL)
+    """True: its mask is exactly what the supervisor named (a reason), and the dimensions a
+    learner with relevance (:mod:`partial_state.relevance`) learns never join it. Logged only by
+    such a learner."""
+    pointed: Sequence[int] | None = field(default=None, metadata=OPTIONAL)
+    """The dimensions the supervisor pointed at with it (an item marked), for a learner with
+    relevance."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -431,6 +438,8 @@ class Undone(Event):
     """The rating forgotten (None: it was gone already)."""
     stopped: bool
     """Whether the robot stopped (or never started) it."""
+    also: Sequence[int] | None = field(default=None, metadata=OPTIONAL)
+    """Other ratings the command taught that were forgotten with it (its lesson to *wait*)."""
 
 
 @dataclass(frozen=True, kw_only=True)

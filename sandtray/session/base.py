@@ -44,7 +44,7 @@ from sandtray.contract.events import (
 from sandtray.contract.vocab import RoundEndReason
 from sandtray.game import GameEvent
 from sandtray.knowledge import check_answers, score_answers
-from sandtray.perspective import Perspective, make_perspective
+from sandtray.perspective import Moment, Perspective, make_perspective
 
 if TYPE_CHECKING:
     from partial_state import PartialStateLearner
@@ -95,6 +95,9 @@ class SessionBase:
     _running: _Running | None
     _queued: tuple[RobotAction, tuple[str, ...]] | None
     _selecting: bool
+    _composed: tuple[int, float, Moment] | None
+    """(round, time, the world then) of when the supervisor began composing their action, with
+    ``command_moment = "composing"``: what their command is taught in."""
     _last_proposal_t: float
     _waited: bool
     """The robot's last decision was to wait (``robot_waits``)."""
@@ -114,8 +117,9 @@ class SessionBase:
     """The board and the version of the game it was made at."""
     _attending: bool
     _attendance: Attendance
-    _undoable: tuple[int, float, RobotAction, int] | None
-    """(round, time, action, instance) of the supervisor's last command, while it can be undone."""
+    _undoable: tuple[int, float, RobotAction, int, tuple[int, ...]] | None
+    """(round, time, action, instance, other instances it taught) of the supervisor's last command,
+    while it can be undone."""
     robot_link: RobotLink | None
     """A robot outside the process that performs the actions (None: the nominal durations)."""
     _waiting: Waiting | None

@@ -101,6 +101,7 @@ class Session(QuietStrides):
         self._running = None
         self._queued = None
         self._selecting = False
+        self._composed = None
         self._last_proposal_t = -np.inf
         self._waited = False
         self._news_t = -np.inf

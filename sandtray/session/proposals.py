@@ -38,8 +38,13 @@ from sandtray.contract.events import (
     Undone,
 )
 from sandtray.contract.vocab import Outcome, RewardSource
+from sandtray.perspective import Marked, Moment
 from sandtray.session.robot import RobotExecution
 from sandtray.sparc import Lesson, lesson_of, lesson_of_command
+
+#: A command is taught in the moment its composing began only if that is at most this long ago
+#: (a composition left open longer was not the decision the command carries out).
+COMPOSING_WINDOW_S = 8.0
 
 
 @dataclass
@@ -191,7 +196,9 @@ class Proposals(RobotExecution):
                 proposal=p.shown.id, response="none", latency=round(self.t - p.shown.offered_at, 9)
             )
         )
-        self._learn(p, lesson_of("none", self.config.mode.not_now), answer=p.mask, marked=())
+        self._learn(
+            p, lesson_of("none", self.config.mode.not_now), answer=Marked(p.mask), marked=()
+        )
 
     def _respond(self, cmd: Respond) -> None:
         p = self._pending
@@ -203,11 +210,8 @@ class Proposals(RobotExecution):
             )
         cmd.check()
         lesson = lesson_of(cmd.response, self.config.mode.not_now)
-        answer = p.mask  # what the answer rests on: what was marked, if it speaks of this action
-        if cmd.marked:
-            marked_mask = self.perspective.marked_mask(p.action, cmd.marked)
-            if marked_mask.any():  # else nothing marked speaks of this action: its own mask
-                answer = marked_mask
+        # what the answer rests on: what was marked, if it speaks of this action
+        answer = self.perspective.marked_basis(p.action, cmd.marked, p.mask)
         self._pending = None
         self._emit(
             Responded(
@@ -219,7 +223,7 @@ class Proposals(RobotExecution):
         self._learn(p, lesson, answer=answer, marked=cmd.marked)
 
     def _learn(
-        self, p: _Pending, lesson: Lesson, *, answer: np.ndarray, marked: tuple[str, ...]
+        self, p: _Pending, lesson: Lesson, *, answer: Marked, marked: tuple[str, ...]
     ) -> None:
         """Apply the lesson of an answer to proposal ``p`` (:mod:`sandtray.sparc`): its ratings in
         order, each on its partial state (``answer``: what the answer rests on), then the removal
@@ -228,12 +232,14 @@ class Proposals(RobotExecution):
         logged_marks = list(marked) if marked else None
         for rating in lesson.ratings:
             mask: np.ndarray | None
+            grows, pointed = True, None
             if rating.on == "proposal":
                 mask = p.mask
             elif rating.on == "answer":
-                mask = answer
+                mask, grows, pointed = answer.mask, answer.grows, answer.pointed
             else:  # the moment the marked "keep quiet" reasons name, for a lesson to wait
                 mask = self.perspective.quiet_mask(wait, marked)
+                grows = mask is None  # a reason names exactly what it rests on
                 if mask is None and rating.on == "quiet_or_wait":
                     mask = self.perspective.mask_for(wait, ())
             if mask is None:
@@ -241,7 +247,7 @@ class Proposals(RobotExecution):
             action = p.action if rating.action == "proposed" else wait
             self._reward(
                 action, p.state, mask, rating.reward, source=rating.source,
-                proposal=p.shown.id, marked=logged_marks,
+                proposal=p.shown.id, marked=logged_marks, grows=grows, pointed=pointed,
             )  # fmt: skip
         if lesson.removes:
             removed = self.learner.remove_closest(
@@ -256,7 +262,7 @@ class Proposals(RobotExecution):
         u = self._undoable
         if u is None or u[0] != self.round or u[2].key != cmd.action:
             raise ValueError(f"{cmd.action} is not the last command; only that one can be undone")
-        _, at, action, instance = u
+        _, at, action, instance, also = u
         if self.t - at > UNDO_WINDOW_S + 1e-9:
             raise ValueError(f"{cmd.action} was sent more than {UNDO_WINDOW_S:g} s ago")
         self._undoable = None
@@ -273,8 +279,20 @@ class Proposals(RobotExecution):
             self.learner.remove(instance)
         except (KeyError, ValueError):
             instance = -1  # already gone (a memory reset or removal in between)
+        forgotten = []
+        for other in also:  # what else the command taught (its lesson to wait)
+            try:
+                self.learner.remove(other)
+                forgotten.append(other)
+            except (KeyError, ValueError):
+                pass
         self._emit(
-            Undone(action=action.key, instance=None if instance < 0 else instance, stopped=stopped)
+            Undone(
+                action=action.key,
+                instance=None if instance < 0 else instance,
+                stopped=stopped,
+                also=forgotten or None,
+            )
         )
 
     def _seen(self, cmd: Seen) -> None:
@@ -296,6 +314,11 @@ class Proposals(RobotExecution):
         if cmd.active != self._selecting:
             self._selecting = cmd.active
             self._emit(Composing(active=cmd.active))
+            began = cmd.active and self.config.mode.command_moment == "composing"
+            # the moment they decided: what their command is taught in (``command_moment``)
+            self._composed = (
+                (self.round, self.t, self.perspective.moment(self.state())) if began else None
+            )
         p = self._pending
         if (
             cmd.active
@@ -321,7 +344,8 @@ class Proposals(RobotExecution):
             raise ValueError(
                 "the robot is passive in this condition; switch to supervised to command it"
             )
-        state = self.perspective.state_of(action, self.state())
+        moment = self._command_moment()
+        state = self._state_then(action, moment)
         mask = self.perspective.mask_for(action, items)
         if self._pending is not None:
             p = self._pending
@@ -332,16 +356,53 @@ class Proposals(RobotExecution):
                     proposal=p.shown.id, response=how, latency=round(self.t - p.shown.offered_at, 9)
                 )
             )
-        (rating,) = lesson_of_command().ratings  # +1 on the items the supervisor highlighted
-        instance = self._reward(
-            action, state, mask, rating.reward, source=rating.source, highlights=list(items)
-        )
-        self._undoable = (self.round, self.t, action, instance)
+        # +1 on the items the supervisor highlighted (and, with command_unwaits, -1 for waiting)
+        instances = []
+        for rating in lesson_of_command(self.config.mode.command_unwaits).ratings:
+            if rating.action == "wait":
+                wait = self.catalogue.wait
+                instances.append(
+                    self._reward(
+                        wait,
+                        self._state_then(wait, moment),
+                        self.perspective.mask_for(wait, ()),
+                        rating.reward,
+                        source=rating.source,
+                    )
+                )
+            else:
+                instances.append(
+                    self._reward(
+                        action,
+                        state,
+                        mask,
+                        rating.reward,
+                        source=rating.source,
+                        highlights=list(items),
+                    )
+                )
+        self._undoable = (self.round, self.t, action, instances[0], tuple(instances[1:]))
         if self._running is not None:
             self._queued = (action, items)
             self._emit(Queued(action=action.key, until=self._running.ends_at))
         else:
             self._execute(action, source="teacher")
+
+    def _command_moment(self) -> Moment | None:
+        """With ``command_moment = "composing"``, the moment the supervisor began composing the
+        command now arriving (in this round, at most :data:`COMPOSING_WINDOW_S` ago): what it is
+        taught in. None: now."""
+        composed, self._composed = self._composed, None
+        if composed is not None:
+            round_, began, moment = composed
+            if round_ == self.round and self.t - began <= COMPOSING_WINDOW_S + 1e-9:
+                return moment
+        return None
+
+    def _state_then(self, action: RobotAction, moment: Moment | None) -> np.ndarray:
+        if moment is not None:
+            return moment.state_of(action)
+        return self.perspective.state_of(action, self.state())
 
     def _withdraw(self, reason: str, *, response: Outcome = "withdrawn") -> None:
         p = self._pending
@@ -368,8 +429,14 @@ class Proposals(RobotExecution):
         proposal: int | None = None,
         highlights: list[str] | None = None,
         marked: list[str] | None = None,
+        grows: bool = True,
+        pointed: np.ndarray | None = None,
     ) -> int:
-        instance = self.learner.add(self.perspective.learner_action(action), state, mask, reward)
+        instance = self.learner.add(
+            self.perspective.learner_action(action), state, mask, reward, grows=grows,
+            pointed=pointed,
+        )  # fmt: skip
+        relevant = self.learner.relevance is not None  # what its memory needs to be rebuilt
         self._emit(
             Rewarded(
                 action=action.key,
@@ -382,6 +449,10 @@ class Proposals(RobotExecution):
                 state=state.tolist() if proposal is None else None,
                 highlights=highlights,
                 marked=marked,
+                exact=True if relevant and not grows else None,
+                pointed=np.flatnonzero(pointed).tolist()
+                if relevant and pointed is not None
+                else None,
             )
         )
         return instance
