@@ -62,6 +62,8 @@ class Controls(Persistence):
             self._answers(cmd)
         elif isinstance(cmd, RobotReport):
             self._robot_report(cmd)
+        elif isinstance(cmd, Selecting):  # composing (or a question) may begin while paused
+            self._composing(cmd)
         elif self.paused:
             raise ValueError("the session is paused; resume it first")
         elif isinstance(cmd, Respond):
@@ -74,8 +76,6 @@ class Controls(Persistence):
             self._seen(cmd)
         elif isinstance(cmd, Undo):
             self._undo(cmd)
-        elif isinstance(cmd, Selecting):
-            self._composing(cmd)
         else:
             raise TypeError(f"not a command: {cmd!r}")
 

@@ -23,7 +23,6 @@ live plots' figures are :mod:`supervisor_ui.gui.plot_stats`'s.
 from __future__ import annotations
 
 import functools
-import itertools
 import math
 import threading
 import time
@@ -66,9 +65,11 @@ from supervisor_ui.gui.controls import (
     control,
     too_late,
 )
+from supervisor_ui.gui.dialogs import Dialog, Dialogs
 from supervisor_ui.gui.dom import uuid_of
 from supervisor_ui.gui.ending import Ending
-from supervisor_ui.gui.layout import DESKTOP_PANEL_PX, board_band, layout_for
+from supervisor_ui.gui.layout import DESKTOP_PANEL_PX, Layout, board_band, layout_for
+from supervisor_ui.gui.pagescript import Drawn, Life, PageReport
 from supervisor_ui.gui.plot_stats import PlotStats
 from supervisor_ui.gui.pulse import Pulse
 from supervisor_ui.gui.served import PanelServer
@@ -77,12 +78,12 @@ from supervisor_ui.gui.supervisor import GuiSupervisor
 FPS = 25.0
 #: Vertical field of view of the fixed camera: narrow, so the view is nearly orthographic.
 FOV = math.radians(20.0)
-#: How long a page may take to confirm it shows a frame before it is asked again.
-SIGHT_TIMEOUT_S = 5.0
-#: How long a round's start or end stays in the banner under the status (wall seconds).
+#: How long a round's start or end stays in the news line under the status (wall seconds).
 COURSE_SHOWN_S = 8.0
 P = ParamSpec("P")
 R = TypeVar("R")
+#: How a question's button is made: ``answer(then, keep=False)`` (see :meth:`TabletApp._ask`).
+Answer = Callable[..., Callable[[Any], None]]
 
 
 def acting_only(
@@ -133,9 +134,11 @@ class TabletApp(PanelServer[ClientPanel]):
         # the interlock holds until the acting page confirms it shows the session, and proposals
         # count down only once it shows them (see ask_sight)
         self._ready_client: int | None = None
-        self._sight_seq = itertools.count(1)
-        self._sight_last: dict[int, int] = {}
-        self._sight_pool = ThreadPoolExecutor(max_workers=4, thread_name_prefix="tablet-sight")
+        self.inputs = ThreadPoolExecutor(max_workers=1, thread_name_prefix="tablet-inputs")
+        """Where the panels' presses are handled, one at a time in the order they came, once
+        each is bound to the proposal its page had drawn (:meth:`ClientPanel.bound`)."""
+        self._sentences: dict[int, str] = {}
+        """Proposal id -> its sentence, for the recent ones (a late press names what it missed)."""
         self.supervisor.ready = self._acting_page_ready
         self.supervisor.confirms_sight = True
         self.radii = {i.name: i.radius for i in web.items}
@@ -167,8 +170,13 @@ class TabletApp(PanelServer[ClientPanel]):
         self._undo: tuple[str, float] | None = None
         """(action, until) of the supervisor's last command while it can be undone (monotonic)."""
         self._errors: deque[tuple[int | None, str]] = deque()
-        self._course: deque[tuple[str, str, panels.NoticeColour, float]] = deque(maxlen=2)
-        """(title, text, colour, until) of the banners telling the session's course (monotonic)."""
+        self.dialogs = Dialogs()
+        self._course: tuple[str, str, panels.NoticeColour, float, float] | None = None
+        """(title, text, colour, since, until) of the latest banner telling the session's course
+        (monotonic)."""
+        self._feedback: tuple[Feedback | None, float] = (None, -math.inf)
+        """The last feedback drawn and since when (the news line shows the newer of it and the
+        banner)."""
         self.serve_browsers()
 
     # ------------------------------------------------------------------------ browsers
@@ -177,7 +185,7 @@ class TabletApp(PanelServer[ClientPanel]):
 
     def stopping(self) -> None:
         self.pulse.stop()
-        self._sight_pool.shutdown(wait=False, cancel_futures=True)
+        self.inputs.shutdown(wait=False, cancel_futures=True)
 
     def camera_for(self, cam: viser.CameraHandle) -> tuple[tuple[float, float, float], ...]:
         """(position, look_at) of this browser's fixed camera, for its layout."""
@@ -186,24 +194,50 @@ class TabletApp(PanelServer[ClientPanel]):
         return camera_pose(cam.aspect, FOV, band)
 
     def _fit_layout(self, cam: viser.CameraHandle) -> None:
-        """Give this browser the layout of its viewport (see :mod:`supervisor_ui.gui.layout`)."""
+        """Until its page says how large it is, a browser's layout from its camera: the canvas,
+        plus the docked panel's width (a guess while the panel is changing, so never a phone)."""
         panel = self.panel(cam.client.client_id)
         w, h = cam.image_width, cam.image_height
-        if panel is None or w <= 0 or h <= 0:
+        if panel is None or w <= 0 or h <= 0 or panel.channel.life is not None:
             return
         cur = panel.layout
         wanted = layout_for(w + (cur.panel_width if cur.docked else 0.0), h)
-        if wanted == cur:
+        if wanted.kind != "phone":
+            self._give_layout(panel, wanted, w, h)
+
+    def _fit_page(self, panel: ClientPanel, width: float, height: float) -> None:
+        """The layout of the viewport the page reports (see :mod:`supervisor_ui.gui.layout`)."""
+        if width > 0 and height > 0:
+            self._give_layout(panel, layout_for(width, height), width, height)
+
+    def _give_layout(self, panel: ClientPanel, wanted: Layout, width: float, height: float) -> None:
+        """Give ``panel``'s browser layout ``wanted``. A phone is told it needs a tablet; one in
+        the seat leaves it (the robot holds)."""
+        if wanted == panel.layout:
             return
         panel.layout = wanted
+        if wanted.kind == "phone":
+            if self.supervisor.roles.acting == panel.id:
+                self.supervisor.roles.leave(panel.id)
+            panel.show_phone_notice(width, height)
+        else:
+            panel.hide_phone_notice()
         main = panel.client.gui.main_panel
         if wanted.panel_top is None:
             main.dock_right()
             main.set_width(wanted.panel_width)
         else:
             main.float(
-                x=0, y=wanted.panel_top, width=wanted.panel_width, height=h - wanted.panel_top
+                x=0, y=wanted.panel_top, width=wanted.panel_width, height=height - wanted.panel_top
             )
+        self.supervisor.wake.set()
+
+    def take_over(self, client: int) -> None:
+        """The seat button: refused on a phone (its screen cannot show what a supervisor needs)."""
+        panel = self.panel(client)
+        if panel is not None and panel.layout.kind == "phone":
+            return
+        super().take_over(client)
 
     def fix_camera(self, cam: viser.CameraHandle) -> None:
         """Keep every browser's camera straight above the board: no orbit, no zoom, no pan."""
@@ -234,26 +268,24 @@ class TabletApp(PanelServer[ClientPanel]):
         acting = self.supervisor.roles.acting
         return acting is not None and acting == self._ready_client
 
-    def ask_sight(self, panel: ClientPanel, pid: int | None) -> None:
-        """Ask ``panel``'s page to answer once it has handled this frame (render thread)."""
-        self._sight_pool.submit(self._sight, panel, pid, next(self._sight_seq))
-
-    def _sight(self, panel: ClientPanel, pid: int | None, seq: int) -> None:
-        """The round trip: viser handles a page's messages in order, so when the page answers a
-        read of its storage, it has drawn everything sent before (the panel, the proposal)."""
-        try:
-            panel.client.local_storage.get_item("sandtray-sight", timeout=SIGHT_TIMEOUT_S)
-        except (RuntimeError, TimeoutError):
-            panel._sight_asked = None  # gone, or too slow: ask again next frame
+    def page_report(self, panel: ClientPanel, report: PageReport) -> None:
+        """A report of ``panel``'s page (viser's loop, in the page's order). A receipt of the
+        frame the panel asks for (its card's current token) from the seated page makes the page
+        ready (the interlock), and starts the countdown of the proposal it painted."""
+        if isinstance(report, Life):
+            if (report.width, report.height) != (panel.layout_for_size or (0.0, 0.0)):
+                panel.layout_for_size = (report.width, report.height)
+                self.inputs.submit(self._fit_page, panel, report.width, report.height)
             return
-        if seq < self._sight_last.get(panel.id, 0) or not self.supervisor.roles.may_act(panel.id):
+        if not isinstance(report, Drawn) or report.token != panel.token:
             return
-        self._sight_last[panel.id] = seq
-        panel.sighted_pid = pid
+        if not self.supervisor.roles.may_act(panel.id):
+            return
+        panel.sighted_pid = report.pid
         current = self.supervisor.tracker.current
-        if pid is not None and current is not None and current.id == pid:
+        if report.pid is not None and current is not None and current.id == report.pid:
             # queued before the page counts as ready: both reach the session in one poll
-            self.supervisor.submit(Seen(pid))
+            self.supervisor.submit(Seen(report.pid))
         self._ready_client = panel.id
         self.supervisor.wake.set()
 
@@ -305,17 +337,18 @@ class TabletApp(PanelServer[ClientPanel]):
 
     @acting_only
     def respond(self, client: int, response: Response, *, pressed: int | None) -> None:
-        """An answer button of proposal ``pressed`` (None: the disabled set, no proposal)."""
+        """An answer pressed on the page that had drawn proposal ``pressed`` (None: none) when
+        the finger went down: it answers that proposal or nothing, and always says which."""
         if pressed is None:
+            self._say_nothing_on_screen()
             return
         tracker = self.supervisor.tracker
         current = tracker.current
-        out = self.controls.respond(
-            response, current, pressed=pressed, ended=tracker.ended.get(pressed)
-        )
         if current is None or current.id != pressed:
             self._say_too_late(pressed)
-        self._submit(out)
+            self.supervisor.wake.set()
+            return
+        self._submit(self.controls.respond(response, current, pressed=pressed))
 
     def _refused(self, cmd: Command, refusal: Refusal) -> None:
         """One of this tablet's commands that the session refused: a press that crossed its
@@ -326,24 +359,29 @@ class TabletApp(PanelServer[ClientPanel]):
             self._errors.append((self.supervisor.roles.acting, refusal.message))
 
     def _say_too_late(self, pid: int) -> None:
-        """Tell the supervisor, in the bubble, that their press came after proposal ``pid`` ended."""
+        """Tell the supervisor, in the bubble, that their press came after proposal ``pid`` ended,
+        naming it and how it ended."""
+        tracker = self.supervisor.tracker
+        self._answer_in_bubble(too_late(tracker.ended.get(pid), self._sentences.get(pid)))
+
+    def _say_nothing_on_screen(self) -> None:
+        self._answer_in_bubble("No proposal was on your screen: nothing was answered.")
+
+    def _answer_in_bubble(self, text: str) -> None:
         tracker = self.supervisor.tracker
         current = tracker.current
         v = self.supervisor.view
         tracker.outcome = Outcome(
-            too_late(tracker.ended.get(pid)),
-            "bad",
-            None if current is None else current.id,
-            v.t if v is not None else 0.0,
+            text, "bad", None if current is None else current.id, v.t if v is not None else 0.0
         )
+        self.supervisor.wake.set()
 
     @acting_only
     def hotkey(self, client: int, response: str, *, pressed: int | None) -> None:
         """Space / Esc / N, for the proposal this page confirmed it shows. Esc with no proposal on
         screen clears the selection instead."""
-        if self.supervisor.tracker.current is None and pressed is None:
-            if response == "cancel":
-                self._submit(self.controls.clear())
+        if pressed is None and self.controls.composition is not None and response == "cancel":
+            self._submit(self.controls.clear())
             return
         self.respond(client, response, pressed=pressed)  # type: ignore[arg-type]
 
@@ -352,11 +390,11 @@ class TabletApp(PanelServer[ClientPanel]):
         """A reason button made for proposal ``pressed``: marks why it is wrong (and holds it).
         A press meant for a proposal that has ended marks nothing on the next one."""
         if pressed is None:
+            self._say_nothing_on_screen()
             return
         current = self.supervisor.tracker.current
         if current is None or current.id != pressed:
             self._say_too_late(pressed)
-            self.supervisor.wake.set()
             return
         self._submit(self.controls.toggle_reason(reason, current, time.monotonic()))
 
@@ -390,35 +428,67 @@ class TabletApp(PanelServer[ClientPanel]):
     def _pick(
         self, client: int, title: str, names: list[str], on_pick: Callable[[str], None]
     ) -> None:
-        """Ask which of the items under a tap was meant (a cluster). The proposal on screen, if any,
-        waits meanwhile: a question must not let it run under the supervisor's fingers."""
-        panel = self.panel(client)
-        if panel is None:
-            return
-        p = self.supervisor.tracker.current
-        if p is not None:
-            self._submit(self.controls.hold(p, time.monotonic()))
-        gui = panel.client.gui
-        with gui.add_modal(title) as modal:
+        """Ask which of the items under a tap was meant (a cluster), each by its name on the
+        board; the robot holds while the question is open (:meth:`_ask`)."""
+
+        v = self.supervisor.view
+        labels = panels.pick_labels(names, v.positions if v is not None else {}, self.web)
+
+        def build(gui: Any, answer: Answer) -> None:
             buttons = []
-            for name in names:
-                b = gui.add_button(panels.item_label(name, self.web), color="indigo")
+            for name, label in zip(names, labels, strict=True):
+                b = gui.add_button(label, color="indigo")
+                b.on_click(answer(lambda name=name: on_pick(name), keep=True))
                 buttons.append(b)
-
-                def chosen(ev: Any, name: str = name) -> None:
-                    modal.close()
-                    on_pick(name)
-
-                b.on_click(chosen)
             none = gui.add_button("None of these", color="gray")
+            none.on_click(answer(lambda: None))
             gui.add_html(
                 panels.big_button_css(touch=[u for u in map(uuid_of, [*buttons, none]) if u])
             )
 
-        @none.on_click
-        def _(ev: Any) -> None:
-            modal.close()
-            self.clear(client)
+        self._ask(client, title, build)
+
+    def _ask(self, client: int, title: str, build: Callable[[Any, Answer], None]) -> None:
+        """Open a question on ``client``'s page. While it is open the robot holds, whatever was
+        on screen when it opened, and a proposal that comes meanwhile waits; it closes without
+        acting when the round changes or the seat moves (:mod:`supervisor_ui.gui.dialogs`).
+        ``build(gui, answer)`` adds its contents; ``answer(then, keep=False)`` is the callback of
+        a button that closes it and then does ``then`` (``keep``: composing goes on after it)."""
+        panel = self.panel(client)
+        if panel is None:
+            return
+        self._submit(self.controls.open_dialog(self.supervisor.tracker.current, time.monotonic()))
+        gui = panel.client.gui
+        with gui.add_modal(title) as modal:
+            dialog = Dialog(client, title, modal)
+            self.dialogs.add(dialog)
+
+            def answer(then: Callable[[], None], *, keep: bool = False) -> Callable[[Any], None]:
+                def pressed(ev: Any) -> None:
+                    if not self.dialogs.answered(dialog):  # it closed while the finger came
+                        self.controls.feedback = Feedback(
+                            f"“{dialog.title}” had closed: nothing was done", "bad"
+                        )
+                        self.supervisor.wake.set()
+                        return
+                    self._submit(self.controls.close_dialog(keep=keep))
+                    then()
+
+                return pressed
+
+            build(gui, answer)
+
+    def _check_dialogs(self) -> None:
+        """A question outlives neither its hold (left open too long) nor its page's seat."""
+        if not self.dialogs.open:
+            return
+        if not self.controls.in_dialog:
+            self.dialogs.close()
+            return
+        acting = self.supervisor.roles.acting
+        self.dialogs.close(keep=lambda d: d.client == acting)
+        if not self.dialogs.open:
+            self._submit(self.controls.close_dialog(keep=False))
 
     @acting_only
     def drag(self, client: int, animal: str, phase: str, at: tuple[float, float]) -> None:
@@ -501,43 +571,31 @@ class TabletApp(PanelServer[ClientPanel]):
         *,
         on_keep: Callable[[], None] | None = None,
     ) -> None:
-        panel = self.panel(client)
-        if panel is None:
-            return
-        gui = panel.client.gui
-        with gui.add_modal(title) as modal:
+        """A question with a red *yes* and *Keep* (the robot holds while it is open)."""
+
+        def build(gui: Any, answer: Answer) -> None:
             gui.add_markdown(text)
-            ok = gui.add_button(yes, color="red")
-            keep = gui.add_button("Keep", color="gray")
+            gui.add_button(yes, color="red").on_click(answer(on_yes))
+            gui.add_button("Keep", color="gray").on_click(answer(on_keep or (lambda: None)))
 
-        @ok.on_click
-        def _(ev: Any) -> None:
-            modal.close()
-            on_yes()
-
-        @keep.on_click
-        def _(ev: Any) -> None:
-            modal.close()
-            if on_keep is not None:
-                on_keep()
+        self._ask(client, title, build)
 
     @acting_only
     def confirm_remove(self, client: int, *, pressed: int | None) -> None:
-        """Ask before removing; the proposal's countdown stops while the dialog is open."""
+        """Ask before removing; the proposal's countdown stops while the dialog is open, and
+        *Keep* leaves it waiting for an answer."""
         if pressed is None:
+            self._say_nothing_on_screen()
             return
         p = self.supervisor.tracker.current
         if p is None or p.id != pressed:
             self._say_too_late(pressed)
-            self.supervisor.wake.set()
             return
-        self._submit(self.controls.hold(p, time.monotonic()))
         self._confirm(
             client, "Remove this memory?",
             f"Delete the robot's memory closest to **{p.sentence}** here, so it stops proposing it "
             "in situations like this one. This cannot be undone.",
             "Remove it", lambda: self.respond(client, "remove", pressed=pressed),
-            on_keep=lambda: self.clear(client),
         )  # fmt: skip
 
     def confirm_next_round(self, client: int) -> None:
@@ -555,21 +613,28 @@ class TabletApp(PanelServer[ClientPanel]):
 
     # ------------------------------------------------------------------------ rendering
     def render(self) -> None:
+        # the snapshot taken before the events are drained: every event from before its time is
+        # among them, so the plots sample no point before the events it must count
+        seen = self.supervisor.view
         for ev in self.supervisor.drain_events():
             self._absorb(ev)
         for cmd, refusal in self.supervisor.drain_refusals():
             self._refused(cmd, refusal)
         self._submit_expired()
+        self._check_dialogs()
         sup = self.supervisor
-        if sup.view is not None and not self.ending.over:
-            self.plots.advance(self.plots.session_time(sup.view.t))
+        if seen is not None and not self.ending.over:
+            self.plots.advance_to(seen.round, seen.t)
         v = self.ending.final_view(sup.view)
+        if v is not None and not v.paused and not v.over:
+            self._started = True  # running (started with --no-wait, or resumed elsewhere)
         proposal = sup.tracker.current
         outcome = sup.tracker.outcome
         fb = self.controls.feedback
+        news, banner = self._news_html(fb)
         frame = Frame(
             view=v,
-            status=panels.status_html(v, started=self._started) + self._course_html(),
+            status=panels.status_html(v, started=self._started),
             bubble=panels.bubble_html(
                 proposal,
                 outcome,
@@ -578,10 +643,15 @@ class TabletApp(PanelServer[ClientPanel]):
                 speed=self.speed,
                 condition=v.condition if v is not None else "supervised",
                 attending=sup.attending,
+                receipt=True,
+                nodes=()
+                if proposal is None
+                else self.board.proposal_nodes(proposal.highlights, proposal.is_move),
             ),
             has_proposal=proposal is not None,
             proposal_id=None if proposal is None else proposal.id,
-            hint=panels.hint_html(fb.text if fb else None, fb.tone if fb else "info"),
+            news=news,
+            banner=banner,
             undo=self._undoable(),
             log=panels.log_html(list(self._log)),
             started=self._started,
@@ -607,21 +677,26 @@ class TabletApp(PanelServer[ClientPanel]):
             except Exception:  # a browser that left mid-frame
                 continue
 
-    def _course_html(self) -> str:
-        """The round and session banners above the proposal card. One outlives its
-        :data:`COURSE_SHOWN_S` while a proposal is on screen: its going would move the live answer
-        buttons under the supervisor's finger."""
-        if self.supervisor.tracker.current is None:
-            now = time.monotonic()
-            shown = [
-                c for c in self._course
-                if now <= c[3] or (self.ending.over and c[0] == "Session over")
-            ]  # fmt: skip
-            self._course.clear()
-            self._course.extend(shown)
-        return "".join(
-            panels.course_html(title, text, colour) for title, text, colour, _ in self._course
-        )
+    def _news_html(self, fb: Feedback | None) -> tuple[str, str | None]:
+        """The news line, and the banner alone if one is up (an observer sees it in its role
+        line). The round's or the session's banner shows for :data:`COURSE_SHOWN_S` (the
+        session's end's for good), unless the supervisor did something since it came; else what
+        the last tap did, or what to do. One line of fixed height: its changes move nothing."""
+        now = time.monotonic()
+        if fb is not self._feedback[0]:
+            self._feedback = (fb, now)
+        c = self._course
+        if c is not None:
+            title, text, colour, since, until = c
+            lasting = self.ending.over and title.endswith("Session over")
+            if now <= until or lasting:
+                banner = panels.course_html(title, text, colour)
+                if self._feedback[1] <= since:
+                    return panels.news_html(banner), banner
+                hint = panels.hint_html(fb.text if fb else None, fb.tone if fb else "info")
+                return panels.news_html(hint), banner
+        hint = panels.hint_html(fb.text if fb else None, fb.tone if fb else "info")
+        return panels.news_html(hint), None
 
     def _undoable(self) -> str | None:
         u = self._undo
@@ -671,17 +746,34 @@ class TabletApp(PanelServer[ClientPanel]):
         t = float(ev.get("t", 0.0))
         v0 = self.supervisor.view
         self.ending.absorb(ev, rounds=v0.rounds if v0 is not None else None)
+        if kind == "proposal" and ev.get("supervised", True):
+            self._sentences[int(ev["id"])] = str(ev.get("sentence", ""))
+            if len(self._sentences) > 200:
+                self._sentences.pop(next(iter(self._sentences)))
         line = panels.describe_event(ev)
         if line is not None:
             self._log.append(f"R{ev.get('round', 0)} {t:6.1f}s  {line}")
         notice = panels.course_notice(ev, v0.rounds if v0 is not None else None)
         if notice is not None:
-            self._course.append((*notice, time.monotonic() + COURSE_SHOWN_S))
-        if kind == "response" or kind in ("round_start", "round_end", "session_end"):
-            # the proposal (or the round) ended: no reason marked for it may outlive it
+            now = time.monotonic()
+            title, text, colour = notice
+            prev = self._course
+            if prev is not None and now <= prev[4] and kind != "session_end":
+                # one line for both (a round's end and the next one's start come together)
+                title, text = f"{prev[0]} · {title}", f"{prev[1]} {text}"
+            self._course = (title, text, colour, now, now + COURSE_SHOWN_S)
+        if kind == "response":
+            # the proposal ended: no reason marked for it may outlive it
             forgotten = self.controls.forget_reasons(ev.get("proposal"))
             if forgotten:
                 self._submit(forgotten)
+        elif kind in ("round_start", "round_end", "session_end"):
+            # what was being composed, and any question open, belonged to the round that ended
+            self._submit(self.controls.round_changed())
+            if self.dialogs.close():
+                self.controls.feedback = Feedback(
+                    "The round changed: the question was closed and nothing was done", "bad"
+                )
         if kind == "round_start":
             self._motion = None
         elif kind == "execute":

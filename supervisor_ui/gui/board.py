@@ -13,6 +13,7 @@ right way up with no orbit singularity.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -22,6 +23,7 @@ import trimesh
 import viser
 
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
+from supervisor_ui.gui.controls import board_name
 from supervisor_ui.gui.pictures import BACKGROUND as PICTURE_BACKGROUND
 from supervisor_ui.gui.pictures import animal_picture
 
@@ -29,11 +31,22 @@ RGB = tuple[int, int, int]
 
 #: Where the child's gaze icon sits (above the board's top edge, tappable as a feature).
 GAZE_POSITION = (BOARD_WIDTH - 0.06, BOARD_HEIGHT + 0.05)
-#: The part of the world the camera must show (board plus the gaze icon and a margin).
-VIEW_MIN = (-0.02, -0.03)
-VIEW_MAX = (BOARD_WIDTH + 0.02, BOARD_HEIGHT + 0.085)
+#: How far outside the board an item may reach: its centre can be on the edge (the game keeps
+#: centres on the board), so its disc (radius up to 0.04) and its proposal's ring (0.013 further)
+#: reach this far out.
+EDGE_REACH = 0.055
+#: The part of the world the camera must show (the board, whole items on its edges and the gaze
+#: icon above it).
+VIEW_MIN = (-EDGE_REACH, -EDGE_REACH)
+VIEW_MAX = (BOARD_WIDTH + EDGE_REACH, BOARD_HEIGHT + 0.085)
 #: Seconds the child's last touch stays marked.
 TOUCH_SHOWN_S = 1.5
+#: The energy bars move in steps of this much, all together at most once every
+#: :data:`BAR_REFRESH_S` wall seconds (a meal or a death at once). Every scene update makes the
+#: page draw the board again for a while, and drawn in software that leaves a slow tablet too busy
+#: to show a proposal promptly; energies drain slowly, so nothing is lost.
+ENERGY_STEP = 0.05
+BAR_REFRESH_S = 2.0
 
 ANIMAL_COLOURS: dict[str, RGB] = {
     "eagle": (150, 95, 45),
@@ -235,10 +248,16 @@ class Board:
         on_item_tap: ItemTap,
         on_board_tap: BoardTap,
         on_drag: DragCallback,
+        bar_refresh_s: float = BAR_REFRESH_S,
     ) -> None:
+        """``bar_refresh_s``: how often the energy bars may move (0: at every update, for a
+        replay's scrubbing)."""
         self.server = server
         self.web = web
         self.push = Pusher()
+        self.bar_refresh_s = bar_refresh_s
+        self._bars: dict[str, float] = {}
+        self._bars_at = -math.inf
         scene = server.scene
         scene.set_up_direction("+y")
         # Flat, even light from everywhere: a board game seen from above should show its true colours.
@@ -379,7 +398,7 @@ class Board:
                 )
                 parts.append((h, c))
                 clickable.append(h)
-        label_text = name if kind == "animal" else name.split("-")[0]
+        label_text = board_name(name, animal=kind == "animal")
         font_scale = 0.95 if kind == "animal" else 0.75
         label = scene.add_label(
             f"/items/{name}/label", label_text, position=(0, -r - 0.004, _Z_BAR), anchor="top-center",
@@ -408,6 +427,13 @@ class Board:
                 h.on_drag(self._item_dragged(name))
         return item
 
+    def proposal_nodes(self, items: Sequence[str], move: bool) -> list[str]:
+        """The scene nodes that show a proposal resting on ``items`` (its rings, and a move's
+        ghost): a page has drawn the proposal once these are visible (see
+        :mod:`supervisor_ui.gui.pagescript`)."""
+        nodes = [f"/items/{name}/proposal" for name in items if name in self.items]
+        return [*nodes, "/proposal/ghost"] if move else nodes
+
     # ------------------------------------------------------------------------ input
     def _item_clicked(self, name: str) -> Callable[[viser.SceneNodePointerEvent[Any]], None]:
         def cb(ev: viser.SceneNodePointerEvent[Any]) -> None:
@@ -433,6 +459,7 @@ class Board:
         """Bring the scene up to date with ``s``, sending only what changed."""
         p = self.push
         tags, sizes = self._tags(s)
+        shown = self._energies_shown(s)
         for name, it in self.items.items():
             pos = s.positions.get(name)
             if pos is not None:
@@ -451,9 +478,8 @@ class Board:
                 p.set(handle, "color", colour if alive else DEAD)
             p.set(it.label, "text", text)
             if it.bar is not None and it.bar_bg is not None:
-                e = max(0.0, min(1.0, s.energies.get(name, 0.0)))
                 w = 2 * it.radius
-                e_shown = round(e, 2)
+                e_shown = shown.get(name, 0.0)
                 p.set(it.bar, "visible", alive and e_shown > 0)
                 p.set(it.bar_bg, "visible", alive)
                 p.set(it.bar_bg, "position", (round(dx, 4), round(bar_y, 4), _Z_BAR))
@@ -473,10 +499,31 @@ class Board:
         self._update_proposal(s)
         self._update_marks(s)
 
+    def _energies_shown(self, s: BoardState) -> dict[str, float]:
+        """The energy each bar shows: the energy in :data:`ENERGY_STEP` steps, changed for all
+        bars together every :attr:`bar_refresh_s` (at once for a meal, a death or a new round)."""
+        now = time.monotonic()
+        due = now - self._bars_at >= self.bar_refresh_s
+        moved = False
+        for name, it in self.items.items():
+            if it.bar is None:
+                continue
+            e = max(0.0, min(1.0, s.energies.get(name, 0.0)))
+            q = round(round(e / ENERGY_STEP) * ENERGY_STEP, 4)
+            if name not in s.alive:
+                q = 0.0
+            old = self._bars.get(name)
+            if old is None or (q != old and (due or abs(q - old) > 2 * ENERGY_STEP - 1e-9)):
+                self._bars[name] = q
+                moved = moved or old is not None
+        if moved and due:
+            self._bars_at = now
+        return self._bars
+
     @staticmethod
     def _label_text(it: _Item, alive: bool) -> str:
         if it.kind != "animal":
-            return it.name.split("-")[0]
+            return board_name(it.name, animal=False)
         return it.name if alive else f"{it.name} (dead)"
 
     def _tags(

@@ -9,6 +9,7 @@ to the app, which checks the role and turns it into commands.
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
@@ -27,7 +28,14 @@ from supervisor_ui.gui.controls import (
     window_label,
 )
 from supervisor_ui.gui.dom import uuid_of
-from supervisor_ui.gui.layout import DESKTOP_PANEL_PX, Layout
+from supervisor_ui.gui.layout import (
+    DESKTOP_PANEL_PX,
+    PHONE_MAX_PX,
+    PHONE_NOTICE,
+    Layout,
+    fit_html,
+)
+from supervisor_ui.gui.pagescript import PageChannel, receipt
 from supervisor_ui.gui.plots import PlotData, add_plots
 from supervisor_ui.gui.seat import add_seat_button
 
@@ -44,18 +52,13 @@ MOVE_LABELS: dict[MoveKind, str] = {
     "move_to": "to (touching)",
     "move_away": "away from",
 }
-#: The answer buttons: label, colour, hint, what a press does, place in the card (the card's
-#: order plus this). ``remove...`` opens the confirmation dialog.
-ANSWERS: tuple[
-    tuple[str, ButtonColour, str | None, Response | Literal["remove..."], float], ...
-] = (
-    ("Cancel", "red", "Wrong, don't do it (-1). Esc", "cancel", 0.1),
-    ("Not now", "yellow", "Fine, but wait (+1 wait). N", "skip", 0.2),
-    ("Do it", "green", "Execute now (+1). Space", "do_it", 0.3),
-    ("Remove this memory...", "gray", None, "remove...", 0.5),
+#: The answer buttons, side by side under the bubble: label, colour, hint, what a press does.
+ANSWERS: tuple[tuple[str, ButtonColour, str, Response], ...] = (
+    ("Cancel", "red", "Wrong, don't do it (-1). Esc", "cancel"),
+    ("Not now", "yellow", "Fine, but wait (+1 wait). N", "skip"),
+    ("Do it", "green", "Execute now (+1). Space", "do_it"),
 )
-#: Where the reasons sit in the card: under its answers, after a small "Why?" label.
-WHY_AT = 0.6
+REMOVE_HINT = "Remove the memory this proposal comes from (asks first)"
 Callback = Callable[[Any], None]
 ACTION_LABELS = {
     "draw_attention": "Draw attention", "congratulate": "Congratulate", "encourage": "Encourage",
@@ -72,7 +75,10 @@ class Frame:
     bubble: str
     has_proposal: bool
     proposal_id: int | None
-    hint: str
+    news: str
+    """The news line: a round's or the session's banner, or what the last tap did."""
+    banner: str | None
+    """The round's or the session's banner while it is up (an observer's role line shows it)."""
     undo: str | None
     """The sentence of the command that can still be undone."""
     log: str
@@ -82,7 +88,14 @@ class Frame:
 
 
 class ClientPanel:
-    """One browser's control panel. Built when it connects, removed when it leaves."""
+    """One browser's control panel. Built when it connects, removed when it leaves.
+
+    From the top, each with a fixed height so that nothing moves while a proposal is live: the
+    role (or, for a browser not in the seat, the seat button), the round's status, the news line
+    (a round's start or end, or what the last tap did), the proposal card (the bubble, *Cancel*,
+    *Not now*, *Do it*, then *Start*/*Pause*, *Undo* and *Remove*, then the *Why?* reasons), and
+    the tabs: *Teach* (the teaching buttons, the kind of move, marking), *Session*, *Log* and
+    *Plots*, whose content scrolls inside them (:data:`~supervisor_ui.gui.layout.FIT_SCRIPT`)."""
 
     def __init__(self, app: TabletApp, client: viser.ClientHandle) -> None:
         self.app = app
@@ -91,34 +104,51 @@ class ClientPanel:
         self.push = Pusher()
         self.layout = Layout("desktop", DESKTOP_PANEL_PX)
         """This browser's layout (every browser starts with the server's docked panel)."""
+        self.notice: Any = None
+        """The phone's notice (a viser modal) while this browser's screen is too small."""
+        self.layout_for_size: tuple[float, float] | None = None
+        """The viewport (CSS px) the page last reported, which :attr:`layout` is made for."""
         gui = client.gui
         self.role = gui.add_html("")
-        self.take_over = add_seat_button(gui, lambda: self.app.take_over(self.id))
         self.status = gui.add_html("")
-        # the proposal card: the bubble, its answers, Undo and Remove in one folder that stays on
-        # screen while the rest of the panel scrolls (sticky, see panels.big_button_css)
-        self.answer_folder = gui.add_folder("The robot's proposal", expand_by_default=True)
-        self._answer_order = o = self.answer_folder.order
-        with self.answer_folder:
-            self.bubble = gui.add_html("", order=o + 0.01)
-            self.undo = gui.add_button(
-                "Undo", color="gray", visible=False, icon=viser.Icon.ARROW_BACK_UP, order=o + 0.02
-            )
-        self.undo.on_click(lambda ev: self.app.undo(self.id))
-        self.answers_pid: int | None = None
-        """The proposal the answer buttons were made for (None: no proposal, disabled buttons)."""
+        # the news line and the seat button take the same place: a browser not in the seat sees
+        # the button there, the seated one what is happening
+        self.news = gui.add_html("")
+        self.take_over = add_seat_button(gui, lambda: self.app.take_over(self.id))
+        self.bubble = gui.add_html("")
         self.sighted_pid: int | None = None
-        """The proposal this page confirmed it shows (keys answer this one, never a newer one)."""
-        self._sight_asked: tuple[int | None, bool] | None = None
-        with self.answer_folder:
-            self.why = gui.add_html(panels.WHY_LABEL, order=o + WHY_AT)
+        """The proposal this page last confirmed it painted (with the current receipt token)."""
+        self.token = 0
+        """The token of the receipt the page's card carries now: bumped whenever what it must
+        confirm changes (another proposal, the seat), so a receipt says which frame was painted."""
+        self._receipt_key: tuple[int | None, bool] | None = None
+        # made once and never moved or removed: a press always lands on a live button, and binds
+        # to the proposal the page had drawn when the finger went down (pagescript's receipt)
+        self.cancel, self.skip, self.do_it = (self._answer_button(*a) for a in ANSWERS)
+        self.start = gui.add_button("Start", color="green")
+        self.start.on_click(lambda ev: self.app.toggle_pause(self.id))
+        self.undo = gui.add_button("Undo", color="gray", icon=viser.Icon.ARROW_BACK_UP)
+        self.undo.on_click(lambda ev: self.app.undo(self.id))
+        self.remove = self._answer_button("Remove memory...", "gray", REMOVE_HINT, "remove...")
+        self.why = gui.add_html(panels.WHY_LABEL)
         self.reasons: dict[str, viser.GuiButtonHandle] = {}
-        """The reason buttons, made with the answer buttons for the same proposal."""
-        self.cancel, self.skip, self.do_it, self.remove = self._make_answers(None)
+        """The reason buttons (names of :data:`REASONS`)."""
+        for reason, words in REASONS.items():
+            r = gui.add_button(words, color="gray")
+            r.on_click(self._bound(r, self._reason(reason)))
+            self.reasons[reason] = r
 
         tabs = gui.add_tab_group()
         with tabs.add_tab("Teach"):
-            self.hint = gui.add_html("")
+            self.teach: dict[str, viser.GuiButtonHandle] = {}
+            for action in ("draw_attention", *PLAIN_ACTIONS):
+                b = gui.add_button(
+                    ACTION_LABELS[action], color="indigo" if action != "wait" else "gray"
+                )
+                b.on_click(self._press(action))
+                self.teach[action] = b
+            self.clear = gui.add_button("Clear", color="gray", hint="Clear the selection")
+            self.clear.on_click(lambda ev: self.app.clear(self.id))
             self.move_kind = gui.add_dropdown(
                 "Move",
                 tuple(MOVE_LABELS[k] for k in MOVE_MENU),
@@ -127,19 +157,7 @@ class ClientPanel:
             self.move_kind.on_update(self._move_kind_changed)
             self.mark = gui.add_checkbox("Taps mark features", False)
             self.mark.on_update(self._mark_changed)
-            self.teach: dict[str, viser.GuiButtonHandle] = {}
-            with gui.add_folder("Robot, do this", expand_by_default=True):
-                for action in ("draw_attention", *PLAIN_ACTIONS):
-                    b = gui.add_button(
-                        ACTION_LABELS[action], color="indigo" if action != "wait" else "gray"
-                    )
-                    b.on_click(self._press(action))
-                    self.teach[action] = b
-                self.clear = gui.add_button("Clear selection", color="gray")
-            self.clear.on_click(lambda ev: self.app.clear(self.id))
         with tabs.add_tab("Session"):
-            self.start = gui.add_button("Start", color="green")
-            self.start.on_click(lambda ev: self.app.toggle_pause(self.id))
             self.next_round = gui.add_button("Next round...", color="orange")
             self.next_round.on_click(lambda ev: self.app.confirm_next_round(self.id))
             self.condition = gui.add_dropdown("Condition", CONDITIONS, initial_value="supervised")
@@ -176,6 +194,8 @@ class ClientPanel:
             self.child_speed, self.save, self.load, self.reset, self.move_kind, self.mark,
         ]  # fmt: skip
         self.style = gui.add_html(self._css())
+        self.fit = gui.add_html(fit_html())
+        self.channel = PageChannel(gui, self.id, lambda report: app.page_report(self, report))
         hotkeys: tuple[tuple[str, Hotkey, str], ...] = (
             ("Do it", "space", "do_it"),
             ("Cancel", "escape", "cancel"),
@@ -190,97 +210,82 @@ class ClientPanel:
             cmd.on_trigger(self._hotkey(response))
 
     # ------------------------------------------------------------------------ answer buttons
-    def _make_answers(self, pid: int | None) -> tuple[viser.GuiButtonHandle, ...]:
-        """Answer buttons made for proposal ``pid``: a press on them answers that proposal and no
-        other. A new proposal gets new buttons, so a press meant for one that just ran (the click
-        was on its way) can never land on the next one: the session sees the id the page showed."""
-        gui = self.client.gui
-        off = pid is None
-        o = self._answer_order
-        buttons = []
-        with self.answer_folder:
-            for label, colour, hint, response, at in ANSWERS:
-                b = gui.add_button(label, color=colour, disabled=off, hint=hint, order=o + at)
-                b.on_click(self._answer(response, pid))
-                buttons.append(b)
-            for k, (reason, words) in enumerate(REASONS.items()):
-                r = gui.add_button(
-                    words, color="gray", disabled=off, order=o + WHY_AT + 0.01 * (k + 1)
-                )
-                r.on_click(self._reason(reason, pid))
-                self.reasons[reason] = r
-        cancel, skip, do_it, remove = buttons
-        self.answers_pid = pid
-        return cancel, skip, do_it, remove
+    def _answer_button(
+        self,
+        label: str,
+        colour: ButtonColour,
+        hint: str | None,
+        response: Response | Literal["remove..."],
+    ) -> viser.GuiButtonHandle:
+        """An answer button: each press answers the proposal the page had drawn when the finger
+        went down on it, whatever the page holds when the click is handled."""
+        b = self.client.gui.add_button(label, color=colour, hint=hint)
+        b.on_click(self._bound(b, self._answer(response)))
+        return b
 
-    def _renew_answers(self, pid: int | None) -> None:
-        old = (self.cancel, self.skip, self.do_it, self.remove, *self.reasons.values())
-        self.cancel, self.skip, self.do_it, self.remove = self._make_answers(pid)
-        for b in old:
-            self.push.forget(b)
-            b.remove()
-        self.push.set(self.style, "content", self._css())
+    def _bound(self, button: viser.GuiButtonHandle, then: Callable[[int | None], None]) -> Any:
+        """A click callback that binds the press to the proposal the page had drawn when it went
+        down. It runs on viser's loop, in the order the page sent its messages, so the receipt of
+        this press (sent before the click) is the one read; ``then(pid)`` runs on the app's input
+        thread."""
+        dom = uuid_of(button)
 
-    def _css(self, marked: frozenset[str] = frozenset()) -> str:
-        """The panel's style; ``marked``: the reasons drawn as marked."""
-        ids = {
-            k: uuid_of(b)
-            for k, b in (("cancel", self.cancel), ("skip", self.skip), ("do_it", self.do_it))
-        }
-        touch = [
-            u
-            for u in (
-                uuid_of(b)
-                for b in (
-                    *self.teach.values(),
-                    self.clear,
-                    self.take_over,
-                    self.start,
-                    self.remove,
-                    self.undo,
-                )
-            )
-            if u
-        ]
-        big = [u for u in ids.values() if u]
-        grid = [u for u in (uuid_of(b) for b in (*self.teach.values(), self.clear)) if u]
-        chips = [u for u in (uuid_of(b) for b in self.reasons.values()) if u]
-        chips_on = [u for u in (uuid_of(self.reasons[r]) for r in marked) if u]
-        return panels.big_button_css(
-            big=big,
-            row=big if len(big) == 3 else [],
-            card=ids["cancel"],
-            touch=touch,
+        async def clicked(ev: Any) -> None:
+            pid = self.bound(dom)
+            self.app.inputs.submit(then, pid)
+
+        return clicked
+
+    def bound(self, button: str | None) -> int | None:
+        """The proposal a press on ``button`` (a DOM id; None: a key) answers: the one the page
+        had drawn when it went down, or, with no receipt of that press, the one it last said it
+        drew (None: none, or nothing confirmed)."""
+        press = self.channel.take_press(button)
+        return press.pid if press is not None else self.channel.drawn_pid()
+
+    def _css(self, marked: frozenset[str] = frozenset(), *, idle: bool = True) -> str:
+        """The panel's style, for its layout; ``marked``: the reasons drawn as marked; ``idle``:
+        no proposal on screen (the answers greyed)."""
+
+        def ids(*handles: Any) -> list[str]:
+            return [u for u in map(uuid_of, handles) if u]
+
+        answers = ids(self.cancel, self.skip, self.do_it)
+        chips = ids(*self.reasons.values())
+        grid = ids(*self.teach.values(), self.clear)
+        portrait = self.layout.kind == "portrait"
+        css = panels.big_button_css(
+            big=answers,
+            row=answers if len(answers) == 3 else [],
+            strip=ids(self.start, self.undo, self.remove),
+            touch=ids(*self.teach.values(), self.clear, self.take_over, self.next_round),
             grid=grid,
-            dark_text=[ids["skip"]] if ids["skip"] else [],
+            per_line=4 if portrait else 2,
+            dark_text=ids(self.skip),
             chips=chips,
-            chips_on=chips_on,
+            chips_on=ids(*(self.reasons[r] for r in marked)),
+            idle=[*answers, *ids(self.remove), *chips] if idle else [],
         )
-
-    def _ask_sight(self, pid: int | None, acting: bool) -> None:
-        """After this frame's messages, ask the page to answer: once it has, it shows them (the
-        messages are handled in order), so the proposal could be seen and the panel is live."""
-        key = (pid, acting)
-        if self._sight_asked == key:
-            return
-        self._sight_asked = key
-        if acting:
-            self.app.ask_sight(self, pid)
+        return css.replace("</style>", panels.tablet_css(self.layout.kind) + "</style>")
 
     # ------------------------------------------------------------------------ callbacks
-    def _answer(self, response: Response | Literal["remove..."], pid: int | None) -> Callback:
+    def _answer(self, response: Response | Literal["remove..."]) -> Callable[[int | None], None]:
         if response == "remove...":  # asks first (the countdown holds meanwhile)
-            return lambda ev: self.app.confirm_remove(self.id, pressed=pid)
-        return lambda ev: self.app.respond(self.id, response, pressed=pid)
+            return lambda pid: self.app.confirm_remove(self.id, pressed=pid)
+        return lambda pid: self.app.respond(self.id, response, pressed=pid)
 
-    def _reason(self, reason: str, pid: int | None) -> Callback:
-        return lambda ev: self.app.toggle_reason(self.id, reason, pressed=pid)
+    def _reason(self, reason: str) -> Callable[[int | None], None]:
+        return lambda pid: self.app.toggle_reason(self.id, reason, pressed=pid)
 
     def _press(self, action: str) -> Callable[[Any], None]:
         return lambda ev: self.app.press(self.id, action)
 
-    def _hotkey(self, response: str) -> Callable[[Any], None]:
-        return lambda ev: self.app.hotkey(self.id, response, pressed=self.sighted_pid)
+    def _hotkey(self, response: str) -> Any:
+        async def triggered(ev: Any) -> None:
+            pid = self.bound(None)
+            self.app.inputs.submit(lambda: self.app.hotkey(self.id, response, pressed=pid))
+
+        return triggered
 
     def _move_kind_changed(self, ev: Any) -> None:
         if ev.client_id is not None:
@@ -303,33 +308,35 @@ class ClientPanel:
         p = self.push
         role = app.supervisor.roles.role(self.id)
         acting = role == "supervisor"
-        p.set(
-            self.role,
-            "content",
-            panels.role_html(role, app.supervisor.roles.attending, over=app.ending.over),
-        )
-        p.set(self.take_over, "visible", not acting)
+        said = panels.role_html(role, app.supervisor.roles.attending, over=app.ending.over)
+        p.set(self.role, "content", said if acting or f.banner is None else f.banner)
+        # the seat button and the news line share one place (see the class docstring)
+        p.set(self.take_over, "visible", not acting and self.layout.kind != "phone")
+        p.set(self.news, "visible", acting)
+        p.set(self.news, "content", f.news)
         p.set(self.status, "content", f.status)
-        p.set(self.bubble, "content", f.bubble)
+        key = (f.proposal_id, acting)
+        if key != self._receipt_key:  # what the page must confirm it shows changed
+            self._receipt_key = key
+            self.token += 1
+        p.set(
+            self.bubble,
+            "content",
+            f.bubble.replace(panels.RECEIPT_SLOT, receipt(f.proposal_id, self.token), 1),
+        )
         # always in its place, disabled while there is nothing to undo: its coming and going would
         # move the answer buttons under the supervisor's finger while they are live
-        p.set(self.undo, "visible", acting)
-        p.set(self.undo, "disabled", f.undo is None)
+        p.set(self.undo, "disabled", not acting or f.undo is None)
         p.set(self.undo, "label", "Undo" if f.undo is None else f"Undo: {f.undo}")
-        if f.proposal_id != self.answers_pid:
-            self._renew_answers(f.proposal_id)
+        # live for the supervisor even with no proposal on screen (a press then hears that there
+        # was none); greyed by the style meanwhile, in their place
         for b in (self.cancel, self.skip, self.do_it, self.remove, *self.reasons.values()):
-            p.set(b, "disabled", not (acting and f.has_proposal))
+            p.set(b, "disabled", not acting)
         for reason, b in self.reasons.items():
             p.set(b, "icon", viser.Icon.CHECK if reason in f.reasons else None)
-        p.set(self.style, "content", self._css(f.reasons))
+        p.set(self.style, "content", self._css(f.reasons, idle=not f.has_proposal))
         for w in self.acting_widgets:
             p.set(w, "disabled", not acting)
-        p.set(
-            self.hint,
-            "content",
-            f.hint if acting else panels.hint_html("Observing: the board and log are live."),
-        )
         p.set(self.log, "content", f.log)
         p.set(self.mark, "value", app.controls.mark_features)
         p.set(self.move_kind, "value", MOVE_LABELS[app.controls.move_kind])
@@ -341,7 +348,23 @@ class ClientPanel:
             p.set(self.condition, "value", v.condition)
             if v.window_s in WINDOW_CHOICES:
                 p.set(self.window, "value", window_label(v.window_s))
-        self._ask_sight(f.proposal_id, acting)
+
+    def show_phone_notice(self, width: float, height: float) -> None:
+        """This browser's screen is a phone's: say the tablet needs a bigger one (once)."""
+        if self.notice is not None:
+            return
+        gui = self.client.gui
+        with gui.add_modal("The supervisor's tablet needs a bigger screen") as modal:
+            gui.add_markdown(
+                PHONE_NOTICE.format(min_px=int(PHONE_MAX_PX), width=int(width), height=int(height))
+            )
+        self.notice = modal
+
+    def hide_phone_notice(self) -> None:
+        if self.notice is not None:
+            with contextlib.suppress(Exception):
+                self.notice.close()
+            self.notice = None
 
     def update_plots(self, data: PlotData) -> None:
         self.acceptance.data = data[0]

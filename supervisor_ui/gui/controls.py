@@ -49,6 +49,14 @@ WINDOW_CHOICES: tuple[float | None, ...] = (1.0, 1.5, 2.0, 3.0, 5.0, None)
 Role = Literal["supervisor", "observer"]
 
 
+def board_name(name: str, *, animal: bool) -> str:
+    """An item as the board names it: an animal by its name, a plant by its species ("apple",
+    not "apple-4"); the picker and the tablet's feedback say the same."""
+    if name == "gaze":
+        return "the child's gaze"
+    return name if animal else name.split("-")[0]
+
+
 # ============================================================================ the proposal on screen
 @dataclass(frozen=True)
 class Outcome:
@@ -74,14 +82,17 @@ _RESPONSE_TEXT: dict[str, tuple[str, Literal["ok", "wait", "bad", "info"]]] = {
 }
 
 
-def too_late(ended: str | None) -> str:
-    """What the tablet says when a press arrives for a proposal that is no longer on screen."""
+def too_late(ended: str | None, sentence: str | None = None) -> str:
+    """What the tablet says when a press arrives for a proposal that is no longer on screen,
+    naming it (``sentence``) and how it ended (``ended``: its response)."""
     how = {
-        "none": "it already ran", "do_it": "it already ran", "cancel": "it was already cancelled",
-        "skip": "it was already answered (not now)", "remove": "its memory was already removed",
-        "withheld": "it was held (nobody was supervising)",
-    }.get(ended or "", "it was withdrawn")  # fmt: skip
-    return f"Too late: {how}. Nothing else was answered."
+        "none": "already ran", "do_it": "already ran", "cancel": "was already cancelled",
+        "skip": "was already answered (not now)", "remove": "had its memory removed already",
+        "withheld": "was held (nobody was supervising)",
+        "corrected": "was replaced by your action", "superseded": "was replaced by your action",
+    }.get(ended or "", "was withdrawn")  # fmt: skip
+    what = f"“{sentence}”" if sentence else "it"
+    return f"Too late: {what} {how}. Nothing else was answered."
 
 
 class ProposalTracker:
@@ -176,6 +187,20 @@ class Composition:
     (an answer, a command, a clear, the timeout) forgets them with it."""
     touched_at: float = 0.0
     """Wall time of the last input (for :data:`COMPOSE_TIMEOUT_S`)."""
+    dialog: bool = False
+    """A question is open on the tablet (which item was meant, a confirmation): the robot holds
+    meanwhile, as while composing, and nothing that ends a proposal ends the hold."""
+
+    @property
+    def empty(self) -> bool:
+        """Nothing is being put together: no item chosen or marked, no reason, no question."""
+        return (
+            self.subject is None
+            and not self.features
+            and self.armed is None
+            and not self.reasons
+            and not self.dialog
+        )
 
 
 @dataclass(frozen=True)
@@ -305,9 +330,7 @@ class TabletControls:
             if proposal is not None and comp.correcting != proposal:
                 return []
             comp.reasons.clear()
-            if comp.subject is None and not comp.features and comp.armed is None:
-                return self._abandon()
-            return []
+            return self._abandon() if comp.empty else []
 
     def reasons_for(self, proposal: int | None) -> frozenset[str]:
         """The reasons marked for ``proposal`` (for drawing; none for any other proposal)."""
@@ -345,7 +368,9 @@ class TabletControls:
                     out += self._start(proposal, now)
                     assert self.composition is not None
                     self.composition.subject = name
-                    self.feedback = Feedback(f"{name}: press Draw attention, or tap an animal")
+                    self.feedback = Feedback(
+                        f"{self._said(name)}: press Draw attention, or tap an animal"
+                    )
                     return out
                 if name not in alive:
                     self.feedback = Feedback(f"The {name} is dead: it cannot move", "bad")
@@ -367,7 +392,7 @@ class TabletControls:
         """The chosen item tapped again: unchoose it (and stop composing if nothing is left)."""
         comp.subject = None
         comp.touched_at = now
-        if not comp.features and comp.correcting is None:
+        if comp.empty and comp.correcting is None:
             return self._abandon()
         self.feedback = Feedback("Deselected")
         return []
@@ -439,10 +464,38 @@ class TabletControls:
                 return out
             return out + self._send(action, set(), alive)
 
-    def hold(self, proposal: ProposalView, now: float) -> list[Command]:
-        """Stop the proposal's countdown while the supervisor decides (a confirmation dialog)."""
+    def open_dialog(self, proposal: ProposalView | None, now: float) -> list[Command]:
+        """A question opens on the tablet (which item was meant, a confirmation): the robot holds
+        while it is open, whatever is on screen, and any proposal that comes meanwhile waits."""
         with self._lock:
-            return self._start(proposal, now)
+            out = self._start(proposal, now)
+            assert self.composition is not None
+            self.composition.dialog = True
+            return out
+
+    def close_dialog(self, *, keep: bool) -> list[Command]:
+        """The question closed. ``keep``: what it answered goes on being composed (an item picked
+        in a cluster); otherwise a composition that held nothing but the question ends."""
+        with self._lock:
+            comp = self.composition
+            if comp is None or not comp.dialog:
+                return []
+            comp.dialog = False
+            return [] if keep or not comp.empty else self._abandon()
+
+    @property
+    def in_dialog(self) -> bool:
+        """Whether a question is open (it holds the robot)."""
+        with self._lock:
+            return self.composition is not None and self.composition.dialog
+
+    def round_changed(self) -> list[Command]:
+        """A round ended or began: whatever was being composed (a question too) belonged to the
+        round that ended (the session drops its side of it at the round's start)."""
+        with self._lock:
+            if self.composition is None:
+                return []
+            return self._abandon()
 
     def clear(self) -> list[Command]:
         """The Clear button (or Esc with no proposal on screen)."""
@@ -486,7 +539,9 @@ class TabletControls:
             # items the supervisor marked themselves
             comp.correcting = proposal.id
         self.composition = comp
-        return [Selecting(True, hold_proposal=proposal is not None)]
+        # always a hold: a proposal the session made while this was on its way (one the tablet
+        # has not drawn yet) must not count down under the supervisor's fingers either
+        return [Selecting(True, hold_proposal=True)]
 
     def _toggle_feature(
         self, name: str, proposal: ProposalView | None, now: float
@@ -497,11 +552,14 @@ class TabletControls:
         comp.touched_at = now
         if name in comp.features:
             comp.features.discard(name)
-            self.feedback = Feedback(f"{name}: no longer a feature")
+            self.feedback = Feedback(f"{self._said(name)}: no longer a feature")
         else:
             comp.features.add(name)
-            self.feedback = Feedback(f"{name}: marked as a feature")
+            self.feedback = Feedback(f"{self._said(name)}: marked as a feature")
         return out
+
+    def _said(self, name: str) -> str:
+        return board_name(name, animal=name in self.animals)
 
     def _send(self, action: str, items: set[str], alive: frozenset[str]) -> list[Command]:
         comp = self.composition
@@ -523,7 +581,11 @@ class TabletControls:
     def _expire(self, now: float) -> list[Command]:
         c = self.composition
         if c is not None and now - c.touched_at > self.compose_timeout_s:
-            self.feedback = Feedback("Selection timed out and was cleared")
+            self.feedback = Feedback(
+                "The question was left open too long: closed, nothing was done"
+                if c.dialog
+                else "Selection timed out and was cleared"
+            )
             return self._abandon()
         return []
 
@@ -597,6 +659,12 @@ class Roles:
         with self._lock:
             if client in self._clients:
                 self.acting = client
+
+    def leave(self, client: int) -> None:
+        """Browser ``client`` gives up the seat (if it has it): nobody acts, the robot holds."""
+        with self._lock:
+            if self.acting == client:
+                self.acting = None
 
     def role(self, client: int) -> Role:
         return "supervisor" if self.acting == client else "observer"

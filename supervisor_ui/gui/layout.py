@@ -1,10 +1,20 @@
-"""Where the board and the panel go on each screen: desktop, landscape tablet, portrait tablet.
+"""Where the board and the panel go on each screen: desktop, landscape tablet, portrait tablet, and
+a phone (which is told it needs a tablet).
 
 viser docks its control panel on the left or right only; on a portrait tablet a docked panel would
 leave the board a narrow strip (362 px of 820). There the panel floats over the bottom of the page
 at full width instead, and the camera draws the board in the free band above it, as large as the
 width allows. Each browser gets its own layout from its own viewport (the size of its canvas, as its
 camera reports it, plus the docked panel's width).
+
+On every tablet the panel fits its screen without scrolling: the essentials (the round's status,
+the proposal card with its answers, the teaching buttons) have fixed heights, and the tabs below
+them take what is left, scrolling inside themselves (:data:`FIT_SCRIPT` bounds them to the space
+that is left), so opening the log or the plots never pushes the answers off screen.
+
+A phone is too small for the board, the card and the answers at once (the panel would cover the
+board, *Do it* would be off screen and most animals too small to tap), so it gets a page saying the
+tablet needs a bigger screen, and cannot take the supervisor seat.
 """
 
 from __future__ import annotations
@@ -15,14 +25,16 @@ from typing import Literal
 
 from supervisor_ui.gui.board import VIEW_MAX, VIEW_MIN
 
-LayoutKind = Literal["desktop", "landscape", "portrait"]
+LayoutKind = Literal["desktop", "landscape", "portrait", "phone"]
 #: Panel widths of the docked layouts (px).
 DESKTOP_PANEL_PX = 440.0
-LANDSCAPE_PANEL_PX = 390.0
+LANDSCAPE_PANEL_PX = 400.0
 #: Below this viewport width a landscape screen is a tablet (narrower panel, larger board).
 DESKTOP_MIN_PX = 1200.0
 #: The board's share of the height in portrait may not leave the panel less than this (px).
-PORTRAIT_MIN_PANEL_PX = 560.0
+PORTRAIT_MIN_PANEL_PX = 620.0
+#: A screen whose shorter side is under this (CSS px) is a phone: it gets the notice instead.
+PHONE_MAX_PX = 560.0
 
 
 @dataclass(frozen=True)
@@ -39,6 +51,8 @@ class Layout:
 
 def layout_for(width: float, height: float) -> Layout:
     """The layout for a viewport of ``width`` x ``height`` CSS pixels."""
+    if min(width, height) < PHONE_MAX_PX:
+        return Layout("phone", LANDSCAPE_PANEL_PX)
     if width < height:
         view_w, view_h = VIEW_MAX[0] - VIEW_MIN[0], VIEW_MAX[1] - VIEW_MIN[1]
         board = min(width * view_h / view_w, height - PORTRAIT_MIN_PANEL_PX)
@@ -53,3 +67,40 @@ def board_band(layout: Layout | None, canvas_height: float) -> float:
     if layout is None or layout.panel_top is None or canvas_height <= 0:
         return 1.0
     return max(0.2, min(1.0, layout.panel_top / canvas_height))
+
+
+#: What a phone shows instead of the tablet (markdown).
+PHONE_NOTICE = (
+    "**This screen is too small for the supervisor's tablet.** The board, the robot's proposal "
+    "and its answers do not fit on it at once, and the animals would be too small to tap.\n\n"
+    "Open this page on a tablet (at least {min_px} px on its shorter side, portrait or landscape) "
+    "or a computer. This screen is {width} x {height} px; it cannot take the supervisor seat."
+)
+
+#: Keeps the tabs under the proposal card within the panel: their content scrolls inside them
+#: instead of making the panel scroll, so the card, its answers and the teaching buttons stay put
+#: whatever tab is open. Run by the page (installed like :mod:`supervisor_ui.gui.pagescript`'s
+#: script); it sets ``--st-tabs``, the height left under the tab list, every quarter second.
+FIT_SCRIPT = """(function () {
+  if (window.__sandtrayFit) return;
+  window.__sandtrayFit = true;
+  function fit() {
+    var list = document.querySelector('[role="tablist"]');
+    var vp = list && list.closest('.mantine-ScrollArea-viewport');
+    if (vp) {
+      var left = vp.getBoundingClientRect().bottom - list.getBoundingClientRect().bottom - 6;
+      var px = Math.max(96, Math.floor(left)) + 'px';
+      if (document.documentElement.style.getPropertyValue('--st-tabs') !== px)
+        document.documentElement.style.setProperty('--st-tabs', px);
+    }
+    setTimeout(fit, 250);
+  }
+  fit();
+})()"""
+
+
+def fit_html() -> str:
+    """The HTML that installs :data:`FIT_SCRIPT` in the page."""
+    import html
+
+    return f'<img alt="" hidden src="data:," onerror="{html.escape(FIT_SCRIPT)}">'

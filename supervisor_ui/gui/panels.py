@@ -13,7 +13,7 @@ from typing import Any, Literal, Protocol
 
 from sandtray.foodweb import FoodWeb
 from sandtray.supervision import SessionView
-from supervisor_ui.gui.controls import Outcome, ProposalView, Role, window_label
+from supervisor_ui.gui.controls import Outcome, ProposalView, Role, board_name, window_label
 
 #: How long the outcome of a response stays in the bubble (game seconds).
 OUTCOME_SHOWN_S = 3.0
@@ -45,17 +45,25 @@ CSS = """
 .st-log div{border-bottom:1px solid #f1f3f5;padding:1px 0}
 .st-why{font-size:15px;font-weight:800;color:#495057;margin:0 4px 4px 10px;line-height:44px}
 .uplot-container{contain:inline-size;overflow:hidden}
+.st-tap{position:fixed;width:48px;height:48px;margin:-24px 0 0 -24px;border:4px solid #ff8c00;
+  border-radius:50%;pointer-events:none;z-index:100000;animation:st-tap .5s ease-out forwards}
+@keyframes st-tap{from{transform:scale(.5);opacity:1}to{transform:scale(1.25);opacity:0}}
+.st-pressed{outline:4px solid #ff8c00!important;outline-offset:1px}
+.st-sending{background:#495057}
 """
-"""The panel's look. The last rule keeps a plot as wide as its panel: a uPlot takes its container's
-width, and the container grew with the plot in it, so the plots widened the panel with every update
-and pushed the proposal card and its buttons off the right of the screen."""
+"""The panel's look. The ``uplot-container`` rule keeps a plot as wide as its panel: a uPlot takes
+its container's width, and the container grew with the plot in it, so the plots widened the panel
+with every update and pushed the proposal card and its buttons off the right of the screen. The
+``st-tap``, ``st-pressed`` and ``st-sending`` marks are the page's own answer to a press
+(:mod:`supervisor_ui.gui.pagescript`), drawn before the server's."""
 
 #: The small label that leads the reason buttons in the proposal card (on their first line, so
 #: that the card still fits a portrait tablet's screen).
 WHY_LABEL = '<div class="st-why" title="Mark what is wrong, then Cancel or Not now">Why?</div>'
 
-#: Every touch target at least 44 px (viser's defaults are 24-30 px), and the collapse wrapper of
-#: the panel clips instead of hiding overflow (``overflow: hidden`` would break the sticky card).
+#: Every touch target at least 44 px (viser's defaults are 24-30 px): buttons, tabs, inputs, the
+#: checkbox, a slider along its whole 44 px (not only its thin track) and viser's own panel
+#: controls; and the collapse wrapper of a folder clips instead of hiding overflow.
 TOUCH_CSS = """
 .mantine-Button-root{min-height:44px!important}
 [role="tab"]{min-height:44px!important;font-size:15px!important}
@@ -70,6 +78,36 @@ TOUCH_CSS = """
   display:flex!important;align-items:center!important}
 .mantine-ScrollArea-content div[style*="grid-template-rows"] > div[style*="overflow: hidden"]{
   overflow:clip!important}
+.mantine-Slider-root{display:flex!important;align-items:center}
+.mantine-Slider-trackContainer{height:44px!important;width:100%}
+[aria-label="Minimize panel"],[aria-label="Collapse panel area"],[aria-label="Expand panel area"]{
+  min-width:44px!important;min-height:44px!important;display:flex!important;align-items:center;
+  justify-content:center;box-sizing:border-box}
+"""
+
+
+def tablet_css(kind: str) -> str:
+    """The tablet's own layout (not the kitchen page's), for a layout ``kind``: every line above
+    the tabs has a fixed height, so a banner, a wrapped sentence or an outcome never moves the
+    answer buttons, and the tabs get what is left and scroll inside themselves (``--st-tabs``,
+    set by :data:`supervisor_ui.gui.layout.FIT_SCRIPT`)."""
+    narrow = kind != "portrait"  # the docked panels: two lines of status
+    return f"""
+.st-role{{height:32px;box-sizing:border-box;padding:5px 10px;font-size:14px;white-space:nowrap;
+  overflow:hidden;text-overflow:ellipsis;margin:0 6px 4px}}
+.st-status{{height:{46 if narrow else 26}px;overflow:hidden;align-content:flex-start;margin:0 8px 4px}}
+.st-news{{height:44px;overflow:hidden;margin:0 6px 6px}}
+.st-news .st-course,.st-news .st-hint{{margin:0;max-height:44px;box-sizing:border-box;
+  overflow:hidden;display:-webkit-box;-webkit-line-clamp:2;-webkit-box-orient:vertical;
+  line-height:1.25}}
+.st-news .st-course{{padding:4px 10px;font-size:14px}}.st-news .st-hint{{padding:2px 4px}}
+.st-bubble[data-receipt]{{height:130px;position:relative;padding:8px 12px;margin-bottom:6px}}
+.st-bubble[data-receipt] .st-sentence{{font-size:22px}}
+.st-bubble[data-receipt] .st-meta{{-webkit-line-clamp:1}}
+.st-bubble[data-receipt] .st-outcome{{position:absolute;left:10px;right:10px;bottom:8px;margin:0;
+  display:-webkit-box;-webkit-line-clamp:2;-webkit-box-orient:vertical;overflow:hidden}}
+[role="tablist"] + div{{max-height:var(--st-tabs,160px);overflow-y:auto}}
+.st-log{{max-height:none}}
 """
 
 
@@ -80,14 +118,20 @@ def big_button_css(
     touch: Sequence[str] = (),
     grid: Sequence[str] = (),
     dark_text: Sequence[str] = (),
-    card: str | None = None,
     chips: Sequence[str] = (),
     chips_on: Sequence[str] = (),
+    idle: Sequence[str] = (),
+    strip: Sequence[str] = (),
+    per_line: int = 2,
 ) -> str:
     """CSS that enlarges viser's buttons by their element ids, puts the response buttons (``row``, one
     folder) side by side, the teaching buttons (``grid``, one folder) two to a row, and the reason
     buttons (``chips``, in the ``row``'s folder) as many to a line as their words allow, light
     unless marked (``chips_on``), so that a marked one stands out and none looks like *Remove*.
+    ``idle``: buttons greyed because there is nothing to answer (they stay pressable: a press
+    then hears that no proposal was on screen). ``strip``: the line of smaller buttons under the
+    ``row`` (*Start*, *Undo*, *Remove*), as wide as the line together; ``per_line``: how many of
+    the ``grid``'s buttons (and the inputs beside them) share a line.
 
     viser has no size option for buttons; each button element carries its id, and the panel accepts
     raw HTML, so a ``<style>`` block is the least intrusive way to make touch targets large.
@@ -98,17 +142,10 @@ def big_button_css(
         return ",".join(f'{prefix}[id="{i}"]' for i in ids)
 
     rules = [CSS, TOUCH_CSS]
-    if card:
-        # the folder holding the answer buttons is the proposal card: it sticks to the top of the
-        # panel, so its sentence and buttons are never scrolled away while they are live
-        rules.append(
-            f'.mantine-Paper-root:has([id="{card}"]){{position:sticky;top:0;z-index:30;'
-            "background:var(--mantine-color-body);box-shadow:0 3px 6px rgba(0,0,0,.12)}"
-        )
     if big:
         sel = sel_of(big)
         rules.append(
-            f"{sel}{{height:66px!important;font-size:20px!important;font-weight:800!important;"
+            f"{sel}{{height:60px!important;font-size:20px!important;font-weight:800!important;"
             "padding:0 4px!important}"
         )
     if touch:
@@ -124,8 +161,23 @@ def big_button_css(
             f'div:has(> div > [id="{first}"]){{display:flex!important;flex-flow:row wrap;gap:0}}'
             f'div:has(> div > [id="{first}"]) > *{{flex:1 1 100%;min-width:0}}'
         )
+        # three to a line at most, so the strip after them starts a line of its own (each
+        # button's box has a 10 px margin on either side, inside its share)
         rules.append(
-            ",".join(f'div:has(> [id="{b}"])' for b in row) + "{flex:1 1 0!important;min-width:0}"
+            ",".join(f'div:has(> [id="{b}"])' for b in row)
+            + "{flex:1 1 calc(30% - 20px)!important;min-width:0}"
+        )
+    if strip:
+        shares = (22, 38, 39) if len(strip) == 3 else (99 // len(strip),) * len(strip)
+        for b, share in zip(strip, shares, strict=False):
+            rules.append(
+                f'div:has(> [id="{b}"]){{flex:0 0 calc({share}% - 20px)!important;min-width:0}}'
+            )
+        rules.append(
+            sel_of(strip)
+            + "{height:44px!important;font-size:14px!important;padding:0 6px!important}"
+            + ",".join(f'[id="{b}"] .mantine-Button-label' for b in strip)
+            + "{overflow:hidden;text-overflow:ellipsis;white-space:nowrap}"
         )
     if chips:
         # after the "Why?" label, as many to a line as fit (their words wrap inside): one line on
@@ -133,12 +185,12 @@ def big_button_css(
         rules.append("div:has(> .st-why){flex:0 0 auto!important}")
         rules.append(
             ",".join(f'div:has(> [id="{c}"])' for c in chips)
-            + "{flex:1 1 84px!important;min-width:84px;margin:0 3px!important;"
+            + "{flex:1 1 72px!important;min-width:72px;margin:0 2px!important;"
             "padding-bottom:4px!important}"
         )
         rules.append(
             sel_of(chips)
-            + "{height:44px!important;font-size:12px!important;padding:0 4px!important}"
+            + "{height:44px!important;font-size:11.5px!important;padding:0 3px!important}"
         )
         rules.append(
             ",".join(f'[id="{c}"] .mantine-Button-label' for c in chips)
@@ -157,24 +209,55 @@ def big_button_css(
                 + "{background:#7048e8!important;color:#fff!important;"
                 "border:2px solid #5f3dc4!important}"
             )
+    if idle:  # after the colours above, and as specific: it wins over them
+        rules.append(
+            ",".join(f'[id="{i}"]:not(:disabled)' for i in idle)
+            + "{background:#e9ecef!important;color:#adb5bd!important;border-color:#dee2e6!important}"
+        )
     if grid:
+        share = 99 // max(per_line, 1)
         rules.append(
             f'div:has(> div > [id="{grid[0]}"]){{display:flex!important;flex-flow:row wrap}}'
+            f'div:has(> div > [id="{grid[0]}"]) > *{{flex:1 1 calc({share}% - 20px);min-width:0}}'
         )
         rules.append(
-            ",".join(f'div:has(> [id="{b}"])' for b in grid) + "{flex:1 1 40%;min-width:0}"
+            ",".join(f'[id="{b}"] .mantine-Button-label' for b in grid)
+            + "{white-space:normal!important;line-height:1.1!important;text-align:center}"
         )
     return "<style>" + "\n".join(rules) + "</style>"
 
 
 def item_label(name: str, web: FoodWeb) -> str:
-    """How an item is named in a picker: its name, and what it is if that is not obvious."""
-    if name == "gaze":
-        return "the child's gaze"
+    """How an item is named in a picker: as the board names it (an animal by its name, a plant by
+    its species: "apple", not "apple-4")."""
     spec = next((i for i in web.items if i.name == name), None)
-    if spec is None or spec.kind == "animal":
-        return name
-    return f"{name} ({spec.species})" if spec.species not in name else name
+    return board_name(name, animal=spec is None or spec.kind == "animal")
+
+
+def pick_labels(
+    names: Sequence[str], positions: Mapping[str, tuple[float, float]], web: FoodWeb
+) -> list[str]:
+    """The picker's buttons for ``names``, each as the board names it; two with the same board
+    name (two apples) also say where each is ("apple, left" / "apple, right"), the way the
+    supervisor sees them."""
+    labels = [item_label(n, web) for n in names]
+    for label in set(labels):
+        same = [k for k, other in enumerate(labels) if other == label]
+        if len(same) < 2:
+            continue
+        xs = [positions.get(names[k], (0.0, 0.0)) for k in same]
+        wide = max(p[0] for p in xs) - min(p[0] for p in xs)
+        tall = max(p[1] for p in xs) - min(p[1] for p in xs)
+        axis, words = (
+            (0, ("left", "middle", "right")) if wide >= tall else (1, ("lower", "middle", "upper"))
+        )
+        order = sorted(range(len(same)), key=lambda j: xs[j][axis])
+        for rank, j in enumerate(order):
+            where = words[0] if rank == 0 else words[2] if rank == len(order) - 1 else words[1]
+            if len(order) > 3 and 0 < rank < len(order) - 1:
+                where = f"{words[1]} {rank}"
+            labels[same[j]] = f"{label}, {where}"
+    return labels
 
 
 def role_html(role: Role, acting_exists: bool, *, over: bool = False) -> str:
@@ -211,6 +294,11 @@ def status_html(view: SessionView | None, *, started: bool) -> str:
     )
 
 
+#: Where a panel puts its drawn-frame receipt in a bubble made with ``receipt=True`` (see
+#: :mod:`supervisor_ui.gui.pagescript`): each browser's page gets its own.
+RECEIPT_SLOT = "{receipt}"
+
+
 def bubble_html(
     proposal: ProposalView | None,
     outcome: Outcome | None,
@@ -220,8 +308,19 @@ def bubble_html(
     speed: float,
     condition: str = "supervised",
     attending: bool = True,
+    receipt: bool = False,
+    nodes: Sequence[str] = (),
 ) -> str:
-    """The proposal bubble: the sentence, its confidence, the countdown, and the last outcome."""
+    """The proposal bubble: the sentence, its confidence, the countdown, and the last outcome.
+
+    ``receipt``: the page reports when it has painted this bubble (:data:`RECEIPT_SLOT` is left
+    for the panel to fill), once the scene ``nodes`` (the proposal's rings and ghost) show too."""
+    marks = ""
+    if receipt:
+        marks = f' data-receipt="{RECEIPT_SLOT}"'
+        if proposal is not None and nodes:
+            marks += f' data-nodes="{html.escape(" ".join(nodes))}"'
+
     out_html = ""
     if (
         outcome is not None
@@ -238,13 +337,16 @@ def bubble_html(
             "autonomous": "Autonomous: the robot acts by itself.",
             "passive": "Passive: the robot does nothing.",
         }.get(condition, "No proposal.")
-        return f'<div class="st-bubble idle" data-pid="0"><div class="st-sentence">{idle}</div>{out_html}</div>'
+        return (
+            f'<div class="st-bubble idle" data-pid="0"{marks}>'
+            f'<div class="st-sentence">{idle}</div>{out_html}</div>'
+        )
     meta = f"similarity {proposal.similarity:.2f} · expected reward {proposal.expected_reward:+.2f}"
     if proposal.highlights:
         meta += " · because of: " + ", ".join(proposal.highlights)
     bar = countdown_html(proposal, t=t, paused=paused, speed=speed, attending=attending)
     return (
-        f'<div class="st-bubble" data-pid="{proposal.id}">'
+        f'<div class="st-bubble" data-pid="{proposal.id}"{marks}>'
         f'<div class="st-sentence">{html.escape(proposal.sentence)}</div>'
         f'<div class="st-meta">{html.escape(meta)}</div>{bar}{out_html}</div>'
     )
@@ -339,6 +441,11 @@ def course_notice(
 
 
 COURSE_COLOURS: dict[str, str] = {"blue": "#1864ab", "orange": "#d9480f", "green": "#2b8a3e"}
+
+
+def news_html(inner: str) -> str:
+    """The news line under the status (one fixed-height slot): a banner or the hint."""
+    return f'<div class="st-news">{inner}</div>'
 
 
 def course_html(title: str, text: str, colour: NoticeColour) -> str:

@@ -42,6 +42,7 @@ class PlotStats:
         self._interventions: deque[float] = deque()
         self._round_offset = 0.0
         self._last_round_t = 0.0
+        self._round = 0
         self._next_t = PLOT_EVERY_S
 
     def session_time(self, t: float) -> float:
@@ -49,19 +50,29 @@ class PlotStats:
         return self._round_offset + t
 
     def absorb(self, ev: Mapping[str, Any]) -> float:
-        """Fold one event in; returns its session time."""
+        """Fold one event in; returns its session time. The points due before it are sampled
+        first, so a point at session time T counts what happened before T, however the events
+        and :meth:`advance_to` calls interleave (the live tablet and a replay agree)."""
         t = float(ev.get("t", 0.0))
         if ev.get("type") == "round_start":
             self._round_offset += self._last_round_t
             self._last_round_t = 0.0
+            self._round = int(ev.get("round", self._round + 1))
         self._last_round_t = max(self._last_round_t, t)
         st = self._round_offset + t
+        self.advance(st)
         if ev.get("type") == "response" and ev.get("response") in DECISIONS:
             self._decisions.append((st, ev.get("response") in ACCEPTED))
         if is_intervention(ev):
             self._interventions.append(st)
-        self.advance(st)
         return st
+
+    def advance_to(self, round_: int, t: float) -> None:
+        """Sample up to round time ``t`` of round ``round_`` (a live snapshot's time, on a quiet
+        board): ignored for a round other than the one the events are in (a snapshot from
+        before the ``round_start`` just folded in, or after a ``round_end`` not folded in yet)."""
+        if round_ == self._round:
+            self.advance(self.session_time(t))
 
     def advance(self, st: float) -> None:
         """Sample the plots up to session time ``st`` (also when no event comes: a quiet board)."""

@@ -104,7 +104,7 @@ class ReplayApp:
         self.server.gui.main_panel.set_width(420)
         self.board = Board(
             self.server, self.web, on_item_tap=lambda *a: None, on_board_tap=lambda *a: None,
-            on_drag=lambda *a: None,
+            on_drag=lambda *a: None, bar_refresh_s=0.0,
         )  # fmt: skip
         gui = self.server.gui
         self.status = gui.add_html("")

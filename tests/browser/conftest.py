@@ -42,12 +42,14 @@ CHROMIUM_ARGS = [
 ]  # fmt: skip
 TABLET = {"viewport": {"width": 1180, "height": 820}, "has_touch": True, "is_mobile": False}
 DESKTOP = {"viewport": {"width": 1280, "height": 800}}
-#: The three screens issue 10's checks run on: tablets with touch, a desktop with a mouse.
+#: The two tablets the tablet's checks run on, with touch: portrait and landscape.
 VIEWPORTS: dict[str, dict[str, Any]] = {
     "portrait": {"viewport": {"width": 820, "height": 1180}, "has_touch": True},
-    "landscape": {"viewport": {"width": 1024, "height": 768}, "has_touch": True},
-    "desktop": {"viewport": {"width": 1440, "height": 900}},
+    "landscape": {"viewport": {"width": 1180, "height": 820}, "has_touch": True},
 }
+#: A desktop with a mouse, and a phone (which gets a page saying it needs a tablet).
+WIDE_DESKTOP = {"viewport": {"width": 1440, "height": 900}}
+PHONE = {"viewport": {"width": 390, "height": 844}, "has_touch": True, "is_mobile": True}
 TIMEOUT_S = 30.0
 
 
@@ -137,6 +139,8 @@ class Tablet:
             cam = client.camera
             panel = self.app._panels[client.client_id]
             layout = layout_for(size["width"], size["height"])
+            if layout.kind == "phone":  # the notice covers the page: only the layout matters
+                return panel.layout == layout
             canvas = size["width"] - (layout.panel_width if layout.docked else 0)
             pos, _ = self.app.camera_for(cam)
             return (

@@ -102,7 +102,7 @@ def test_rounds_are_told_and_a_withheld_proposal_says_so(make_tablet: Any, brows
     from sandtray.supervision import Control
     from tests.browser.conftest import DESKTOP
 
-    t = make_tablet(window_s=20.0, rounds=2)
+    t = make_tablet(window_s=None, rounds=2)  # the proposal stays, however slow the pages are
     first = t.open(browser)
     second = t.open(browser, context=DESKTOP)  # an observer
     ev = wait_until(lambda: t.events("proposal"), what="a proposal")[0]

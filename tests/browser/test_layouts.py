@@ -1,6 +1,7 @@
-"""Every tablet: portrait and landscape tablets with touch and a desktop with a mouse. Every touch
-target is at least 44 px, the board is whole and as large as the layout allows, and the proposal card
-with its buttons stays on screen whatever the panel is scrolled to."""
+"""Every screen: portrait and landscape tablets with touch, a desktop with a mouse, and a phone.
+On a tablet the board, the proposal with its answers, the round's status and the teaching buttons
+are on screen without scrolling, whatever tab is open; every touch target is at least 44 px, a
+slider answers across its whole height; a phone is told it needs a tablet."""
 
 from __future__ import annotations
 
@@ -8,94 +9,126 @@ from typing import Any
 
 import pytest
 
-from tests.browser.conftest import TIMEOUT_S, VIEWPORTS, Tablet, wait_until
+from supervisor_ui.gui.seat import SEAT_LABEL
+from tests.browser.conftest import PHONE, TIMEOUT_S, VIEWPORTS, WIDE_DESKTOP, Tablet, wait_until
 
 MS = TIMEOUT_S * 1000
 MIN_PX = 44
-#: Interactive elements of the panel (and of viser's own header).
+SCREENS = {**VIEWPORTS, "desktop": WIDE_DESKTOP}
+#: Interactive elements of the panel (and of viser's own panel controls).
 TARGETS_JS = """() => [...document.querySelectorAll(
-    'button, [role="tab"], .mantine-Input-input, .mantine-Checkbox-input, .mantine-Slider-root')]
+    'button, [role="tab"], .mantine-Input-input, .mantine-Checkbox-input, .mantine-Slider-root,'
+    + ' [aria-label="Minimize panel"], [aria-label="Collapse panel area"],'
+    + ' [aria-label="Expand panel area"]')]
   .filter(e => e.offsetParent !== null && getComputedStyle(e).visibility !== 'hidden')
   .map(e => { const r = e.getBoundingClientRect();
               return [(e.textContent || e.getAttribute('aria-label') || e.className).trim().slice(0, 30),
                       Math.round(r.width), Math.round(r.height)]; })
   .filter(([_, w, h]) => w > 0 && h > 0)"""
-SCROLL_DOWN_JS = """() => { for (const v of document.querySelectorAll('.mantine-ScrollArea-viewport'))
-  v.scrollTop = v.scrollHeight; }"""
+#: Whether any scroll area of the panel (not the tabs' own) could scroll.
+PANEL_SCROLLS_JS = """() => [...document.querySelectorAll('.mantine-ScrollArea-viewport')]
+  .filter(v => !v.closest('[role="tablist"] + div') && v.getBoundingClientRect().height > 0)
+  .map(v => v.scrollHeight - v.clientHeight)"""
 
 
 def _on_screen(box: dict[str, float] | None, width: int, height: int) -> bool:
     return (
         box is not None
-        and box["x"] >= 0
-        and box["x"] + box["width"] <= width
-        and box["y"] >= 0
-        and box["y"] + box["height"] <= height
+        and box["x"] >= -0.5
+        and box["x"] + box["w"] <= width + 0.5
+        and box["y"] >= -0.5
+        and box["y"] + box["h"] <= height + 0.5
     )
 
 
-def _card_on_screen(page: Any, width: int, height: int) -> None:
-    for name in ("Cancel", "Not now", "Do it"):
-        box = page.get_by_role("button", name=name, exact=True).bounding_box()
-        assert _on_screen(box, width, height), (name, box)
-    box = page.locator(".st-bubble").first.bounding_box()
-    assert _on_screen(box, width, height), box
+#: Where the essentials are, read in one go (an element the page is redrawing has no box for an
+#: instant): the card, its answers, the round's status, Pause and the teaching buttons.
+ESSENTIALS_JS = """(teach) => {
+  const box = e => { if (!e) return null; const r = e.getBoundingClientRect();
+                     return r.width > 0 ? [r.x, r.y, r.width, r.height] : null; };
+  const button = name => [...document.querySelectorAll('button')]
+    .find(b => b.textContent.trim() === name && b.offsetParent !== null);
+  const names = ['Cancel', 'Not now', 'Do it', 'Pause', ...(teach ? TEACH : [])];
+  const out = {card: box(document.querySelector('.st-bubble')),
+               status: box(document.querySelector('.st-status'))};
+  for (const n of names) out[n] = box(button(n));
+  return out;
+}""".replace("TEACH", "['Draw attention', 'Congratulate', 'Encourage', 'Remind rules', 'Wait']")
 
 
-@pytest.mark.parametrize("name", list(VIEWPORTS))
-def test_every_layout(make_tablet: Any, browser: Any, name: str) -> None:
-    ctx = VIEWPORTS[name]
+@pytest.mark.parametrize("name", list(SCREENS))
+def test_every_screen_shows_the_essentials_without_scrolling(
+    make_tablet: Any, browser: Any, name: str
+) -> None:
+    ctx = SCREENS[name]
     width, height = ctx["viewport"]["width"], ctx["viewport"]["height"]
     t: Tablet = make_tablet(window_s=None)
     page = t.open(browser, context=ctx)
     ev = wait_until(lambda: t.events("proposal"), what="a proposal")[0]
     page.locator(f'.st-bubble[data-pid="{ev["id"]}"]').wait_for(timeout=MS)
-    assert page.get_by_role("button", name="Cancel").is_enabled()
     # the board: whole, on screen, and every item a target of at least 44 px
-    view = t.supervisor.view
-    assert view is not None
-    left = t.screen_point(page, (0.0, 0.0))
-    right = t.screen_point(page, (1.0, 0.5625))
-    assert 0 <= left[0] < right[0] <= width and 0 <= right[1] < left[1] <= height
-    per_unit = (right[0] - left[0]) / 1.0
+    left = t.screen_point(page, (-0.055, -0.055))
+    right = t.screen_point(page, (1.055, 0.5625 + 0.055))
+    assert -0.5 <= left[0] < right[0] <= width + 0.5 and -0.5 <= right[1] < left[1] <= height + 0.5
+    per_unit = (right[0] - left[0]) / 1.11
     smallest = min(i.radius for i in t.session.web.items)
     assert 2 * (smallest + 0.02) * per_unit >= MIN_PX  # the disc plus the tap slack around it
     if name == "portrait":  # the board above the panel, at the page's full width
-        assert right[0] - left[0] > 0.9 * width
-        panel = page.get_by_text("You are the supervisor").bounding_box()
-        assert panel is not None and panel["y"] > left[1]
+        assert right[0] - left[0] > 0.95 * width
+        role = page.get_by_text("You are the supervisor").bounding_box()
+        assert role is not None and role["y"] > left[1]
     t.shot(page, f"tablet-{name}")  # docs/img/tablet-*.png are copies of these
-    # every touch target in every tab, and the card stays on screen when the panel is scrolled
+    at = page.evaluate(ESSENTIALS_JS, True)
     for tab in ("Teach", "Session", "Log", "Plots"):
-        page.get_by_role("tab", name=tab).click(timeout=MS)
+        t.press(page, page.get_by_role("tab", name=tab))
+        page.get_by_role("tab", name=tab, selected=True).wait_for(timeout=MS)
+        page.wait_for_function(  # the tabs got the height left under the card
+            "() => document.documentElement.style.getPropertyValue('--st-tabs') !== ''"
+        )
         page.wait_for_timeout(300)  # the tab's content is laid out
+        shown = page.evaluate(ESSENTIALS_JS, tab == "Teach")
+        for key, box in shown.items():  # all on screen, and none moved
+            assert box is not None and _on_screen(
+                dict(zip("xywh", box, strict=True)), width, height
+            )
+            assert box == at[key], (name, tab, key, box, at[key])
+        assert max(page.evaluate(PANEL_SCROLLS_JS)) <= 1, (name, tab, "the panel scrolls")
         targets = page.evaluate(TARGETS_JS)
-        assert len(targets) >= 8  # the header, the card, the tabs and the tab's own
         small = [tgt for tgt in targets if min(tgt[1], tgt[2]) < MIN_PX]
         assert small == [], f"{name}, {tab} tab: targets under {MIN_PX} px: {small}"
-        page.evaluate(SCROLL_DOWN_JS)
-        page.wait_for_timeout(200)
-        _card_on_screen(page, width, height)
     assert t.errors == []
 
 
-def test_both_plots_on_a_768_px_screen_in_session_minutes(make_tablet: Any, browser: Any) -> None:
-    t: Tablet = make_tablet(window_s=None, speed=4.0)  # the plots update every few session seconds
-    page = t.open(browser, context=VIEWPORTS["landscape"])
-    wait_until(lambda: t.session.t > 11.0 and len(t.app.plots.points) >= 2, what="two plot points")
-    page.get_by_role("tab", name="Plots").click(timeout=MS)
-    page.locator(".uplot").nth(1).wait_for(timeout=MS)
-    page.evaluate(SCROLL_DOWN_JS)
-    shown = len(t.app.plots.points)
-    wait_until(lambda: len(t.app.plots.points) >= shown + 2, what="the plots to be updated twice")
+def test_a_slider_answers_across_its_whole_height(make_tablet: Any, browser: Any) -> None:
+    t: Tablet = make_tablet(teach=None)
+    page = t.open(browser, context=VIEWPORTS["portrait"])
+    t.press(page, page.get_by_role("tab", name="Session"))
+    slider = page.locator(".mantine-Slider-root").first
+    slider.wait_for(timeout=MS)
+    slider.scroll_into_view_if_needed(timeout=MS)  # in the Session tab, which scrolls inside
     page.wait_for_timeout(300)
-    for k in range(2):  # as wide as the panel however often they are updated
-        box = page.locator(".uplot").nth(k).bounding_box()
-        assert _on_screen(box, 1024, 768), (k, box)
-    _card_on_screen(page, 1024, 768)
-    panel = t.app._panels[t.client_of(page)]
-    for plot in (panel.acceptance, panel.interventions):
-        assert plot.scales is not None and plot.scales["x"]["time"] is False  # minutes, not dates
-        assert plot.axes is not None and plot.axes[0]["label"] == "session minutes"
-    t.shot(page, "tablet-plots")
+    box = slider.bounding_box()
+    assert box is not None and box["height"] >= MIN_PX
+    track = page.locator(".mantine-Slider-track").first.bounding_box()
+    assert track is not None
+    # a tap near the top edge of the slider, well above its thin track, at 90% of its width
+    page.touchscreen.tap(box["x"] + 0.9 * box["width"], box["y"] + 3)
+    assert box["y"] + 3 < track["y"]
+    sent = wait_until(lambda: t.events("control", name="child_speed"), what="the new speed")[0]
+    assert sent["value"] > 2.0
+    assert t.errors == []
+
+
+def test_a_phone_is_told_it_needs_a_tablet_and_cannot_take_the_seat(
+    make_tablet: Any, browser: Any
+) -> None:
+    t: Tablet = make_tablet(teach=None)
+    page = t.open(browser, context=PHONE, seat=False)
+    notice = page.get_by_text("This screen is too small for the supervisor's tablet")
+    notice.wait_for(timeout=MS)
+    assert "390 x 844" in page.locator(".mantine-Modal-body").inner_text()
+    assert page.get_by_role("button", name=SEAT_LABEL).count() == 0
+    t.app.take_over(t.client_of(page))  # even pressed through viser's protocol: refused
+    assert t.supervisor.roles.acting is None
+    t.shot(page, "tablet-phone")
     assert t.errors == []

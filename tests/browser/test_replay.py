@@ -74,6 +74,19 @@ def test_replay_scrubs_to_a_proposal_and_plays_with_the_plots_up_to_then(
         press(page, page.get_by_role("button", name="Play"), touch=touch)
         wait_until(lambda: app.at > at + 2.0, what="the replay to play")
         press(page, page.get_by_role("button", name="Pause"), touch=touch)
+        # the time slider answers across its whole 44 px, not only on its thin track
+        slider = page.locator(".mantine-Slider-root").first
+        box = slider.bounding_box()
+        track = page.locator(".mantine-Slider-track").first.bounding_box()
+        assert box is not None and track is not None and box["height"] >= 44
+        assert box["y"] + 3 < track["y"]
+        before = app.at
+        spot = (box["x"] + 0.25 * box["width"], box["y"] + 3)  # near its top edge, a quarter in
+        if touch:
+            page.touchscreen.tap(*spot)
+        else:
+            page.mouse.click(*spot)
+        wait_until(lambda: abs(app.at - before) > 1.0, what="the tap to scrub")
         ARTIFACTS.mkdir(exist_ok=True)
         page.evaluate(HIDE_SOFTWARE_NOTICE_JS)
         page.screenshot(path=str(ARTIFACTS / f"replay-{screen['viewport']['width']}.png"))

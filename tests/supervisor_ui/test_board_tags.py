@@ -131,3 +131,23 @@ def test_the_same_board_gets_the_same_labels_whatever_the_order_of_the_mapping()
     first = place_tags(positions, RADII, SIZES, ORDER)
     assert place_tags(shuffled, RADII, SIZES, ORDER) == first
     assert place_tags(positions, RADII, SIZES, ORDER) == first
+
+
+@pytest.mark.parametrize("corner", [(0.0, 0.0), (1.0, 0.0), (0.0, 0.5625), (1.0, 0.5625)])
+def test_an_item_on_the_board_s_edge_is_inside_the_view_with_its_ring_and_name(
+    corner: tuple[float, float],
+) -> None:
+    """The game keeps an item's centre on the board, so it can sit on an edge: its disc, the
+    proposal's ring around it and its name all stay inside what the camera shows."""
+    from supervisor_ui.gui.board import BOARD_HEIGHT, BOARD_WIDTH
+
+    positions = {i.name: i.home for i in WEB.items}
+    for name in ("eagle", "apple-1"):
+        at = dict(positions, **{name: (corner[0] * BOARD_WIDTH, corner[1] / 0.5625 * BOARD_HEIGHT)})
+        x, y = at[name]
+        reach = RADII[name] + 0.013  # the proposal's ring (board.py: r + 0.006 .. r + 0.013)
+        assert VIEW_MIN[0] <= x - reach and x + reach <= VIEW_MAX[0], name
+        assert VIEW_MIN[1] <= y - reach and y + reach <= VIEW_MAX[1], name
+        box = _boxes(at, place_tags(at, RADII, SIZES, ORDER))[name]
+        assert VIEW_MIN[0] <= box[0] and box[2] <= VIEW_MAX[0], name
+        assert VIEW_MIN[1] <= box[1] and box[3] <= VIEW_MAX[1], name

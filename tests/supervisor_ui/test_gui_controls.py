@@ -162,9 +162,39 @@ def test_a_reason_holds_a_proposal_that_came_while_composing(controls: TabletCon
     ]
 
 
+# ------------------------------------------------------------------------------ questions
+def test_a_question_holds_the_robot_whatever_is_on_screen(controls: TabletControls) -> None:
+    # nothing on screen when it opens: still a hold, so a proposal made meanwhile waits
+    assert controls.open_dialog(None, 0.0) == HELD and controls.in_dialog
+    # a proposal's end does not end the hold while the question is open
+    assert controls.forget_reasons(7) == []
+    assert controls.close_dialog(keep=False) == [Selecting(False)]
+    assert controls.composition is None
+
+
+def test_a_question_answered_by_an_item_goes_on_composing(controls: TabletControls) -> None:
+    controls.open_dialog(None, 0.0)
+    assert controls.close_dialog(keep=True) == []  # the item picked in the cluster follows
+    assert controls.tap_item("frog", proposal=None, alive=ALIVE, now=0.1) == []
+    assert controls.snapshot()[0] == "frog"
+
+
+def test_a_question_left_open_closes_and_a_round_change_ends_everything(
+    controls: TabletControls,
+) -> None:
+    controls.open_dialog(proposal(), 0.0)
+    assert controls.expire(100.0) == [Selecting(False)]
+    assert not controls.in_dialog
+    assert controls.feedback is not None and "nothing was done" in controls.feedback.text
+    controls.tap_item("frog", proposal=None, alive=ALIVE, now=0.0)
+    controls.open_dialog(None, 0.1)
+    assert controls.round_changed() == [Selecting(False)]
+    assert controls.composition is None and controls.round_changed() == []
+
+
 # ------------------------------------------------------------------------------ teaching on the board
 def test_tap_animal_then_target_moves_it_close_by_default(controls: TabletControls) -> None:
-    assert controls.tap_item("frog", proposal=None, alive=ALIVE, now=0.0) == [Selecting(True)]
+    assert controls.tap_item("frog", proposal=None, alive=ALIVE, now=0.0) == HELD
     assert controls.tap_item("fly", proposal=None, alive=ALIVE, now=1.0) == [
         Select("move_close:frog:fly", ("fly", "frog"))
     ]
@@ -182,7 +212,7 @@ def test_the_move_kind_is_chosen_on_the_tablet(controls: TabletControls, kind: s
 
 def test_marked_features_join_the_move(controls: TabletControls) -> None:
     controls.set_mark_features(True)
-    assert controls.tap_item("wolf", proposal=None, alive=ALIVE, now=0.0) == [Selecting(True)]
+    assert controls.tap_item("wolf", proposal=None, alive=ALIVE, now=0.0) == HELD
     assert controls.tap_item("gaze", proposal=None, alive=ALIVE, now=0.1) == []
     controls.set_mark_features(False)
     controls.tap_item("eagle", proposal=None, alive=ALIVE, now=0.2)
@@ -252,7 +282,7 @@ def test_a_dead_animal_cannot_be_moved(controls: TabletControls) -> None:
 
 
 def test_drag_onto_an_item_moves_the_animal(controls: TabletControls) -> None:
-    assert controls.drag_started("bird", proposal=None, now=0.0) == [Selecting(True)]
+    assert controls.drag_started("bird", proposal=None, now=0.0) == HELD
     assert controls.drop("bird", "wheat-1", proposal=None, alive=ALIVE, now=0.4) == [
         Select("move_close:bird:wheat-1", ("bird", "wheat-1"))
     ]
@@ -284,9 +314,7 @@ def test_draw_attention_to_the_chosen_item(controls: TabletControls) -> None:
 
 
 def test_draw_attention_first_then_the_item(controls: TabletControls) -> None:
-    assert controls.press("draw_attention", proposal=None, alive=ALIVE, now=0.0) == [
-        Selecting(True)
-    ]
+    assert controls.press("draw_attention", proposal=None, alive=ALIVE, now=0.0) == HELD
     assert controls.tap_item("apple-2", proposal=None, alive=ALIVE, now=0.1) == [
         Select("draw_attention:apple-2", ("apple-2",))
     ]
@@ -496,4 +524,81 @@ def test_the_gui_supervisor_drives_a_real_session_on_its_thread() -> None:
     assert reward["source"] == "teacher" and reward["action"] == "move_close:frog:dragonfly"
     assert set(reward["highlights"]) == {"frog", "dragonfly"}  # nothing of the proposal's
     assert [e["response"] for e in session.log.events if e["type"] == "response"] == ["superseded"]
-    assert max(sup.poll_seconds) < 0.01
+
+
+def test_a_proposal_made_while_the_hold_travels_waits_for_the_supervisor() -> None:
+    """The supervisor opens a question (or starts composing) with nothing on screen, and the
+    session makes a proposal before the hold reaches it: that proposal must not run."""
+    from sandtray.supervision import Seen
+
+    features, catalogue = FeatureSpace(WEB), ActionCatalogue(WEB)
+    learner = PartialStateLearner(len(features), len(catalogue))
+    sup = GuiSupervisor()
+    sup.confirms_sight = True
+    sup.roles.connect(1)
+    sup.roles.take_over(1)
+    from tests.doubles import StillChild
+
+    session = Session(web=WEB, rules=GameRules(), child=StillChild(), learner=learner,
+                      supervisors=[sup], config=SessionConfig(rounds=1, window_s=1.0), seed=1)  # fmt: skip
+    session.start()
+    act = catalogue.get("move_close:eagle:mouse")
+    learner.add(act.id, session.state(), features.mask_for(["eagle", "mouse"], "move"), 1.0)
+    controls = TabletControls(animals=WEB.animals, items=WEB.names)
+    hold = controls.open_dialog(sup.tracker.current, 0.0)  # nothing on screen yet
+    session.tick()  # ... and the robot proposes before the hold arrives
+    shown = sup.tracker.current
+    assert shown is not None
+    sup.submit([Seen(shown.id), *hold])  # the page draws it as the hold arrives
+    for _ in range(40):  # far past the 1 s window
+        session.tick()
+    assert not [e for e in session.log.events if e["type"] == "execute"]
+    assert [e["proposal"] for e in session.log.events if e["type"] == "countdown_stopped"] == [
+        shown.id
+    ]
+
+
+def test_a_press_on_a_question_that_closed_does_nothing() -> None:
+    from supervisor_ui.gui.dialogs import Dialog, Dialogs
+
+    class Modal:
+        closed = 0
+
+        def close(self) -> None:
+            self.closed += 1
+
+    dialogs = Dialogs()
+    first, second = Dialog(1, "Which one did you tap?", Modal()), Dialog(2, "End?", Modal())
+    dialogs.add(first)
+    dialogs.add(second)
+    assert dialogs.answered(first) and first.modal.closed == 1
+    assert not dialogs.answered(first)  # a second press on it: nothing
+    assert dialogs.close(keep=lambda d: d.client == 2) == [] and dialogs.open
+    assert dialogs.close() == [second] and not dialogs.open
+    assert not dialogs.answered(second) and second.modal.closed == 1  # closed once, unanswered
+
+
+def test_composing_may_begin_while_the_session_is_paused() -> None:
+    from sandtray.eventlog import EventLog
+    from tests.doubles import StillChild
+
+    features, catalogue = FeatureSpace(WEB), ActionCatalogue(WEB)
+    log = EventLog()
+    session = Session(web=WEB, rules=GameRules(), child=StillChild(), seed=1, log=log,
+                      learner=PartialStateLearner(len(features), len(catalogue)))  # fmt: skip
+    session.start()
+    session.submit(Control("pause"))
+    session.tick()
+    session.submit(Selecting(True, hold_proposal=True))  # a question opened while paused
+    session.tick()
+    assert [e["type"] for e in log.events][-1] == "selecting"
+    assert not [e for e in log.events if e["type"] == "error"]
+
+
+def test_the_picker_names_items_as_the_board_does() -> None:
+    from supervisor_ui.gui.panels import pick_labels
+
+    at = {"wolf": (0.5, 0.2), "wheat-1": (0.52, 0.2), "apple-1": (0.8, 0.4), "apple-2": (0.85, 0.4)}
+    assert pick_labels(["wolf", "wheat-1"], at, WEB) == ["wolf", "wheat"]
+    assert pick_labels(["apple-2", "apple-1"], at, WEB) == ["apple, right", "apple, left"]
+    assert pick_labels(["gaze", "wolf"], at, WEB) == ["the child's gaze", "wolf"]

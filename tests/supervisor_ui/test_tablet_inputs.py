@@ -3,8 +3,10 @@ a free port, no browser), and :class:`PlotStats` against :func:`sandtray.metrics
 
 from __future__ import annotations
 
+import asyncio
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import pytest
@@ -16,9 +18,10 @@ from sandtray.foodweb import study_food_web
 from sandtray.game import GameRules
 from sandtray.metrics import is_intervention, summarise
 from sandtray.session import Session, SessionConfig
-from sandtray.supervision import Command, Refusal, Respond, Selecting, SessionView
+from sandtray.supervision import Command, Refusal, Respond, Seen, Selecting, SessionView
 from scenarios.schema import RoundsConfig, Scenario
 from supervisor_ui.gui import GuiSupervisor, TabletApp
+from supervisor_ui.gui.pagescript import Drawn, Life, PageChannel, Press, parse_report
 from supervisor_ui.gui.plot_stats import PLOT_EVERY_S, PlotStats
 from tests.doubles import CATALOGUE, FEATURES, WEB, StillChild
 
@@ -187,3 +190,131 @@ def test_a_late_press_is_too_late_only_on_the_page_that_pressed(tmp_path: Path) 
     finally:
         app.stop()
         log.close()
+
+
+# ------------------------------------------------------------------------------ the page's reports
+def test_a_page_report_is_read_once_and_bad_ones_are_dropped() -> None:
+    assert parse_report('{"kind":"drawn","pid":5,"token":3,"at":1.5}') == Drawn(5, 3, 1.5)
+    assert parse_report('{"kind":"drawn","pid":0,"token":3,"at":1}') == Drawn(None, 3, 1.0)
+    assert parse_report('{"kind":"press","button":"b1","key":null,"pid":4,"at":2}') == Press(
+        "b1", None, 4, 2.0
+    )
+    life = '{"kind":"life","frames":9,"visible":false,"focused":true,"at":3}'
+    assert parse_report(life) == Life(9, False, True, 3.0)
+    for bad in ("", "[]", "{}", '{"kind":"drawn","at":1}', '{"kind":"other","at":1}', "x" * 3000,
+                '{"kind":"press","pid":true,"at":1}', '{"kind":"drawn","pid":"x","token":1,"at":1}',
+                '{"kind":"drawn","pid":Infinity,"token":1,"at":1}'):  # fmt: skip
+        assert parse_report(bad) is None, bad
+
+
+class _Gui:
+    """Just enough of a viser panel for a PageChannel: a hidden input and an HTML element."""
+
+    class _Input:
+        value = ""
+
+        def on_update(self, cb: Any) -> None:
+            self.cb = cb
+
+    def add_text(self, *a: Any, **k: Any) -> _Input:
+        self.input = _Gui._Input()
+        return self.input
+
+    def add_html(self, content: str) -> object:
+        self.html = content
+        return object()
+
+
+def _report(channel: PageChannel, gui: _Gui, text: str) -> None:
+    gui.input.value = text
+    asyncio.run(gui.input.cb(None))
+
+
+def test_a_click_binds_to_its_own_press_and_never_to_a_later_one() -> None:
+    gui = _Gui()
+    heard: list[Any] = []
+    channel = PageChannel(gui, 3, heard.append)
+    assert 'data-client="3"' in gui.html and "onerror=" in gui.html
+    assert channel.take_press("cancel") is None and channel.drawn_pid() is None
+    _report(channel, gui, '{"kind":"drawn","pid":4,"token":1,"at":1}')
+    _report(channel, gui, '{"kind":"press","button":"cancel","key":null,"pid":4,"at":2}')
+    _report(channel, gui, '{"kind":"press","button":"board","key":null,"pid":5,"at":3}')
+    _report(channel, gui, '{"kind":"drawn","pid":5,"token":2,"at":4}')
+    press = channel.take_press("cancel")  # the click of the first press, handled late
+    assert press is not None and press.pid == 4  # what was drawn then, not now
+    assert channel.take_press("cancel") is None  # taken: a second click binds to no old press
+    assert channel.drawn_pid() == 5 and len(heard) == 4
+    _report(channel, gui, '{"kind":"press","button":null,"key":" ","pid":5,"at":5}')
+    key = channel.take_press(None)
+    assert key is not None and key.pid == 5
+
+
+def test_a_press_answers_what_the_page_had_drawn_and_always_says_so(app: TabletApp) -> None:
+    roles = app.supervisor.roles
+    roles.connect(1)
+    roles.take_over(1)
+    app.respond(1, "cancel", pressed=None)  # nothing was drawn when the finger went down
+    outcome = app.supervisor.tracker.outcome
+    assert outcome is not None and outcome.text.startswith("No proposal was on your screen")
+    app.supervisor.observe({**_PROPOSAL, "id": 4, "sentence": "Congratulate the child"})
+    app.render()
+    app.supervisor.observe({"type": "response", "proposal": 4, "response": "none", "t": 2.0})
+    app.supervisor.observe(_PROPOSAL)  # 5 is on screen now
+    app.render()
+    app.respond(1, "cancel", pressed=4)  # drawn then: 4, which ran meanwhile
+    outcome = app.supervisor.tracker.outcome
+    assert outcome is not None
+    assert (
+        outcome.text == "Too late: “Congratulate the child” already ran. Nothing else was answered."
+    )
+    assert outcome.proposal == 5  # shown on the card of the proposal now on screen
+    assert _queued(app) == []  # nothing answered, 5 least of all
+    app.respond(1, "cancel", pressed=5)
+    assert _queued(app) == [Respond(5, "cancel")]
+
+
+def test_only_the_seated_page_s_receipt_of_the_asked_frame_starts_the_countdown(
+    app: TabletApp,
+) -> None:
+    roles = app.supervisor.roles
+    for c in (1, 2):
+        roles.connect(c)
+    roles.take_over(1)
+    app.supervisor.observe(_PROPOSAL)
+    seated = SimpleNamespace(id=1, token=7, sighted_pid=None)
+    observer = SimpleNamespace(id=2, token=7, sighted_pid=None)
+    app.page_report(observer, Drawn(5, 7, 0.0))  # type: ignore[arg-type]
+    app.page_report(seated, Drawn(5, 6, 0.0))  # type: ignore[arg-type]  # an older frame's
+    assert _queued(app) == [] and not app.supervisor.ready()
+    app.page_report(seated, Drawn(5, 7, 0.0))  # type: ignore[arg-type]
+    assert _queued(app) == [Seen(5)] and app.supervisor.ready() and seated.sighted_pid == 5
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_the_live_plots_end_as_the_replay_s_plots_of_the_same_log(
+    tmp_path: Path, seed: int
+) -> None:
+    """The tablet folds the events in as they come, with snapshots between them that may be a
+    tick old or new (its render thread samples a quiet board by them); a replay folds the log.
+    Both end with the same points."""
+    import random
+
+    events = _logged(tmp_path)
+    replayed = PlotStats()
+    for ev in events:
+        replayed.absorb(ev)
+    replayed.advance(replayed.session_time(float(events[-1]["t"])))
+    live, rng = PlotStats(), random.Random(seed)
+    seen: tuple[int, float] | None = None  # the snapshot taken before each drain
+    for k, ev in enumerate(events):
+        if seen is not None and rng.random() < 0.5:  # a render before this event is drained
+            live.advance_to(*seen)
+        live.absorb(ev)
+        if seen is not None and rng.random() < 0.2:  # a render with a snapshot a tick old
+            live.advance_to(*seen)  # (after a round_start: the last round's, to be ignored)
+        # the snapshot a render may take next: this event's tick, or a quiet one up to the next
+        nxt = events[k + 1] if k + 1 < len(events) else ev
+        same = nxt.get("round", 0) == ev.get("round", 0)
+        t = float(ev["t"]) if not same else rng.uniform(float(ev["t"]), float(nxt["t"]))
+        seen = (int(ev.get("round", 0)), t)
+    assert live.points == replayed.points
