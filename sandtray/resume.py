@@ -23,6 +23,7 @@ import numpy as np
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue, RobotAction
+from sandtray.contract import Refusal, check_control, check_memory_name
 from sandtray.durability import CHECKPOINT_FILE, CHECKPOINTS, event_digest
 from sandtray.logread import LogError, plausible_time, read_log
 from sandtray.replay import GameReplay
@@ -78,6 +79,8 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
         )
 
     rnd, round_over = 0, False
+    _check_logged_control(folder, {"seq": 0, "name": "condition", "value": start.get("condition")})
+    _check_logged_control(folder, {"seq": 0, "name": "window", "value": start.get("window_s")})
     condition = str(start["condition"])
     window_s: float | None = start.get("window_s")
     paused = False
@@ -86,6 +89,7 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
     pending: int | None = None
     running: str | None = None
     queued: str | None = None
+    child_ready = False
     round_events: list[dict[str, Any]] = []
     ev: dict[str, Any] = start
     try:
@@ -95,6 +99,7 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
             if kind == "round_start":
                 rnd, round_over = int(ev["round"]), False
                 last_prop_t, pending, running, queued = -math.inf, None, None, None
+                child_ready = False
                 round_events = []
             round_events.append(ev)
             if kind == "round_end":
@@ -106,6 +111,8 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
                 running = None
             elif kind == "queued":
                 queued = ev["action"]
+            elif kind == "child_ready":
+                child_ready = True
             elif kind == "proposal":
                 next_pid = max(next_pid, int(ev["id"]) + 1)
                 last_prop_t = float(ev["t"])
@@ -117,6 +124,7 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
                 pending = None
             elif kind == "control":
                 name, value = ev.get("name"), ev.get("value")
+                _check_logged_control(folder, ev)
                 if name == "condition":
                     condition = str(value)
                 elif name == "window":
@@ -150,6 +158,7 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
         interrupted_action=running,
         round_over=round_over,
         entropy=len(events),
+        awaits_child=not child_ready,
     )
     return ResumePoint(
         events=events,
@@ -159,6 +168,16 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
         truncated_bytes=torn,
         round_events=round_events,
     )
+
+
+def _check_logged_control(folder: Path, ev: dict[str, Any]) -> None:
+    """A control the log says was applied follows the control's own rule
+    (:func:`sandtray.supervision.check_control`): a resume takes a log's values through the same
+    bounds as a live command, so an edited log cannot give the session a window of 1e308 s."""
+    try:
+        check_control(ev.get("name"), ev.get("value"))
+    except Refusal as e:
+        raise ResumeError(f"{folder / 'events.jsonl'}:{int(ev['seq']) + 1}: {e}") from None
 
 
 # ============================================================================================ memory
@@ -201,10 +220,8 @@ def rebuild_memory(
             path.unlink(missing_ok=True)
             continue
         try:
-            learner = PartialStateLearner.load(path)
-        except (OSError, ValueError):
-            continue
-        if learner.n_features != n or learner.n_actions != fresh.n_actions:
+            learner = PartialStateLearner.load(path, sizes=(n, fresh.n_actions))
+        except (OSError, ValueError):  # a SizeMismatch too: not this session's checkpoint
             learner = None
             continue
         base, used = seq, path.name
@@ -249,11 +266,17 @@ def rebuild_memory(
                 learner = PartialStateLearner.from_dict(fresh.to_dict())
                 replayed += 1
             elif kind == "control" and ev.get("name") == "load_memory":
+                # the path is the log's, so untrusted: a memory's name (never /etc/shadow), a
+                # regular file (never a FIFO that would hang the reader), this game's sizes
                 try:
-                    learner = PartialStateLearner.load(Path(str(ev["value"])))
+                    check_memory_name(str(ev["value"]), what="load_memory")
+                    learner = PartialStateLearner.load(
+                        Path(str(ev["value"])), sizes=(n, fresh.n_actions)
+                    )
                 except (OSError, ValueError) as e:
                     raise ResumeError(
-                        f"the session loaded memory {ev['value']} and it cannot be read: {e}"
+                        f"{where}: the session loaded memory {str(ev['value'])[:200]!r} and it "
+                        f"cannot be read: {e}"
                     ) from None
                 replayed += 1
         except ResumeError:

@@ -38,9 +38,12 @@ from typing import Any
 import numpy as np
 
 from sandtray.actions import ActionKey, format_action_key
+from sandtray.contract import Command, ProposalView, Respond, Select, Selecting, SessionView
 from sandtray.foodweb import FoodWeb
 from sandtray.reasons import REASONS, mark
-from sandtray.supervision import Command, ProposalView, Respond, Select, Selecting, SessionView
+from sandtray.supervision import QUIET_MARGIN_S, Forecast
+from supervisor_ui.study_teacher import NAME as STUDY_TEACHER
+from supervisor_ui.study_teacher import make as make_study_teacher
 from supervisor_ui.teachers import TEACHERS, give_way
 from supervisor_ui.verdicts import Teacher, Verdict
 
@@ -175,6 +178,49 @@ class SupervisorBot:
             self._maybe_take_initiative(view)
         return out
 
+    def quiet_until(self, view: SessionView, forecast: Forecast) -> float:
+        """Until when :meth:`poll` certainly returns nothing (:class:`~sandtray.supervision.
+        Supervisor`): a proposal not judged yet, or a command due, ends the quiet; with nothing
+        scheduled and the robot idle, so does the moment its patience runs out, or any moment at
+        which what the rules want could change (a rule's delay after an event, an animal's energy
+        falling under ``hungry_below``, two animals' energies meeting) unless what they want now is
+        something it already let pass."""
+        p = view.proposal
+        if p is not None and p.id > self._handled_proposal:
+            return view.t
+        if self._scheduled:
+            return min(c[0] for c in self._scheduled) - QUIET_MARGIN_S
+        if p is not None or view.condition != "supervised" or view.robot_action is not None:
+            return math.inf
+        pr = self.profile
+        quiet_since = max(self._robot_idle_since, self._last_offer)
+        if view.t - quiet_since < pr.patience_s:
+            return quiet_since + pr.patience_s - QUIET_MARGIN_S
+        wish = self.wish(view)
+        if wish is not None and (wish.action, self._need_stamp(wish)) not in self._declined:
+            return view.t
+        moments = [
+            (self._last_fail, pr.react_window_s),
+            (self._last_feed, pr.react_window_s),
+        ]
+        flips = [at[0] + delay for at, delay in moments if at is not None]
+        flips += [self._child_last + pr.idle_s]
+        flips += [s + pr.praise_cooldown_s for s in self._last_said.values()]
+        flips += [s + pr.encourage_cooldown_s for s in self._last_said.values()]
+        flips += [c + pr.neglect_s for c in self._child_touch.values()]
+        flips += [h + pr.help_cooldown_s for h in self._helped.values()]
+        alive = [a for a in view.animals if a in view.board.alive]
+        energies = view.board.energies
+        flips += [
+            forecast.first_below(a, pr.hungry_below)
+            for a in alive
+            if energies[a] >= pr.hungry_below
+        ]
+        flips.append(forecast.ties_until(alive, energies))
+        # a delay that runs out about now may, rounded, run out at the next tick: it counts
+        soon = (f for f in flips if f > view.t - QUIET_MARGIN_S)
+        return min(soon, default=math.inf) - QUIET_MARGIN_S
+
     # ----------------------------------------------------------------------------- rules
     def wish(self, view: SessionView) -> Wish | None:
         """What the rules want the robot to do now (None: wait)."""
@@ -210,13 +256,13 @@ class SupervisorBot:
                 return True
             return None
         if head in ("move_to", "move_close", "draw_attention"):
-            if animal not in view.animals or animal not in view.alive:
+            if animal not in view.animals or animal not in view.board.alive:
                 return False
             if head != "draw_attention" and (
-                target not in view.alive or not self.web.can_eat(animal, target)
+                target not in view.board.alive or not self.web.can_eat(animal, target)
             ):
                 return False
-            hungry = view.energies[animal] < pr.hungry_below + 0.1
+            hungry = view.board.energies[animal] < pr.hungry_below + 0.1
             recently_helped = t - self._helped.get(animal, -math.inf) < pr.help_cooldown_s / 2
             return True if hungry and not recently_helped else None
         if head == "move_away":
@@ -241,7 +287,7 @@ class SupervisorBot:
             and self.is_right(view, action) is None
         ):
             animal = ActionKey.parse(action).subject or ""
-            if view.energies[animal] >= pr.hungry_below + 0.1:
+            if view.board.energies[animal] >= pr.hungry_below + 0.1:
                 return "not_hungry"
             return "just_helped"
         return None
@@ -273,13 +319,13 @@ class SupervisorBot:
         out = [
             a
             for a in view.animals
-            if a in view.alive
-            and view.energies[a] < pr.hungry_below
+            if a in view.board.alive
+            and view.board.energies[a] < pr.hungry_below
             and t - self._child_touch.get(a, -math.inf) >= pr.neglect_s
             and t - self._helped.get(a, -math.inf) >= pr.help_cooldown_s
             and self._nearest_food(view, a) is not None
         ]
-        return sorted(out, key=lambda a: view.energies[a])
+        return sorted(out, key=lambda a: view.board.energies[a])
 
     def _teaching_food(self, view: SessionView, animal: str) -> str | None:
         """The nearest living food of a species this animal has not eaten yet this round (a new link
@@ -287,22 +333,22 @@ class SupervisorBot:
         fresh = [
             f
             for f in self.web.foods_of(animal)
-            if f in view.alive and (animal, self.web.spec(f).species) not in self._eaten
+            if f in view.board.alive and (animal, self.web.spec(f).species) not in self._eaten
         ]
         return self._nearest(view, animal, fresh) or self._nearest_food(view, animal)
 
     def _nearest(self, view: SessionView, animal: str, foods: list[str]) -> str | None:
         if not foods:
             return None
-        ax, ay = view.positions[animal]
-        return min(foods, key=lambda f: math.dist((ax, ay), view.positions[f]))
+        ax, ay = view.board.positions[animal]
+        return min(foods, key=lambda f: math.dist((ax, ay), view.board.positions[f]))
 
     def _nearest_food(self, view: SessionView, animal: str) -> str | None:
-        foods = [f for f in self.web.foods_of(animal) if f in view.alive]
+        foods = [f for f in self.web.foods_of(animal) if f in view.board.alive]
         if not foods:
             return None
-        ax, ay = view.positions[animal]
-        return min(foods, key=lambda f: math.dist((ax, ay), view.positions[f]))
+        ax, ay = view.board.positions[animal]
+        return min(foods, key=lambda f: math.dist((ax, ay), view.board.positions[f]))
 
     def _delay(self, median: float) -> float:
         return float(median * math.exp(self.profile.reaction_sigma * self.rng.standard_normal()))
@@ -388,6 +434,7 @@ def _rule_bot(profile: BotProfile) -> BotFactory:
 PROFILES: dict[str, BotFactory] = {
     **{name: _rule_bot(p) for name, p in RULE_PROFILES.items()},
     **TEACHERS,
+    STUDY_TEACHER: make_study_teacher,
 }
 
 

@@ -50,10 +50,7 @@ from typing import Any
 import numpy as np
 
 from sandtray.actions import HINT_KINDS, ActionKey, format_action_key
-from sandtray.features import GAZE
-from sandtray.foodweb import FoodWeb
-from sandtray.reasons import mark
-from sandtray.supervision import (
+from sandtray.contract import (
     Command,
     ProposalView,
     Respond,
@@ -62,6 +59,10 @@ from sandtray.supervision import (
     Selecting,
     SessionView,
 )
+from sandtray.features import GAZE
+from sandtray.foodweb import FoodWeb
+from sandtray.reasons import mark
+from sandtray.supervision import QUIET_MARGIN_S, Forecast
 from supervisor_ui.verdicts import Verdict
 
 #: Gap (board units, between the contact circles) under which an animal counts as beside an item.
@@ -265,13 +266,45 @@ class Classroom:
         """The child moved this animal in the last ``within_s``: hinting it says what it is doing."""
         return now - self.child_touch.get(animal, -math.inf) < within_s
 
+    def settled_until(
+        self,
+        view: SessionView,
+        forecast: Forecast,
+        *,
+        delays: Sequence[float],
+        levels: Sequence[float],
+    ) -> float:
+        """A moment before which no fact of this room that a rule compares with one of these
+        ``delays`` (seconds since any time the room holds) or ``levels`` (an animal's energy)
+        changes, if nothing happens meanwhile: the first such delay to run out, the first living
+        animal to fall under a level, the first two animals whose energies meet (which changes
+        an order by energy). A teacher whose :meth:`TeacherBot.need` compares only such facts is
+        quiet until then when it needs nothing new."""
+        moments = [self.child_last, self.robot_idle_since, self.last_offer, self.spoke]
+        moments += [*self.child_touch.values(), *self.said.values(), *self.hinted.values()]
+        moments += self.utterances
+        moments += [f[0] for f in self.feeds[-1:]] + self.fails[-1:] + self.deaths[-1:]
+        now = view.t
+        # a delay that runs out about now may, rounded, run out at the next tick: it counts
+        flips = [m + d for m in moments for d in delays if m + d > now - QUIET_MARGIN_S]
+        energies = view.board.energies
+        alive = [a for a in view.animals if a in view.board.alive]
+        flips += [
+            forecast.first_below(a, level)
+            for a in alive
+            for level in levels
+            if energies[a] >= level
+        ]
+        flips.append(forecast.ties_until(alive, energies))
+        return min(flips, default=math.inf) - QUIET_MARGIN_S
+
     def hint_stamp(self, animal: str) -> float:
         """A need to help this animal is new again once the robot has hinted about it."""
         return self.hinted.get(animal, -1.0)
 
     def gap(self, view: SessionView, a: str, b: str) -> float:
         reach = self.web.spec(a).radius + self.web.spec(b).radius
-        return math.dist(view.positions[a], view.positions[b]) - reach
+        return math.dist(view.board.positions[a], view.board.positions[b]) - reach
 
     def beside(self, view: SessionView, a: str, b: str) -> bool:
         return self.gap(view, a, b) < BESIDE_GAP
@@ -292,12 +325,12 @@ class Classroom:
             (
                 a
                 for a in view.animals
-                if a in view.alive
-                and view.energies[a] < below
+                if a in view.board.alive
+                and view.board.energies[a] < below
                 and (untouched_s is None or not self.child_on(a, t, untouched_s))
                 and self.since_hint(a, t) >= unhinted_s
             ),
-            key=lambda a: view.energies[a],
+            key=lambda a: view.board.energies[a],
         )
 
     def foods_apart(self, view: SessionView, animal: str) -> list[str]:
@@ -305,7 +338,7 @@ class Classroom:
         return [
             f
             for f in self.web.foods_of(animal)
-            if f in view.alive and not self.beside(view, animal, f)
+            if f in view.board.alive and not self.beside(view, animal, f)
         ]
 
     def nearest(self, view: SessionView, animal: str, foods: list[str]) -> str | None:
@@ -341,6 +374,12 @@ class TeacherBot:
     """Encouragement at most once in this many seconds."""
     only_cancels = False
     """Says no with *Cancel* only, never with *Not now*."""
+    need_delays: tuple[float, ...] | None = None
+    """Every delay (seconds since a time the :class:`Classroom` holds) and every energy level
+    (:attr:`need_levels`) that :meth:`need` compares with: with them, the teacher knows until when
+    its need cannot change (:meth:`Classroom.settled_until`) and the session may pass those ticks
+    in one stride; None: its need is asked at every tick it is free to act."""
+    need_levels: tuple[float, ...] = ()
 
     def __init__(self, web: FoodWeb, rng: np.random.Generator) -> None:
         self.web = web
@@ -386,7 +425,7 @@ class TeacherBot:
             if isinstance(cmd, Select):
                 self._composing = None
                 if any(
-                    i in view.animals and i not in view.alive
+                    i in view.animals and i not in view.board.alive
                     for i in ActionKey.parse(cmd.action).items
                 ):
                     out.append(Selecting(False))  # the animal died meanwhile
@@ -395,6 +434,35 @@ class TeacherBot:
         if not self._scheduled and view.proposal is None:
             self._take_initiative(view)
         return out
+
+    def quiet_until(self, view: SessionView, forecast: Forecast) -> float:
+        """Until when :meth:`poll` certainly returns nothing (:class:`~sandtray.supervision.
+        Supervisor`): a proposal not reacted to yet, a command due or a composition to drop end
+        the quiet; with nothing scheduled and the robot idle, so does the end of its patience,
+        and then, unless it needs nothing new, the next moment its need could change
+        (:attr:`need_delays`)."""
+        if self._stop_composing:
+            return view.t
+        if view.condition != "supervised":
+            return math.inf
+        p = view.proposal
+        if p is not None and p.id > self._seen:
+            return view.t
+        if self._scheduled:
+            return min(c[0] for c in self._scheduled) - QUIET_MARGIN_S
+        if p is not None or view.robot_action is not None or self._composing:
+            return math.inf
+        quiet_since = max(self.room.robot_idle_since, self.room.last_offer)
+        if view.t - quiet_since < self.timing.patience_s:
+            return quiet_since + self.timing.patience_s - QUIET_MARGIN_S
+        if self.need_delays is None:
+            return view.t
+        need = self.need(view)
+        if need is not None and (need.action, need.stamp) not in self._decided:
+            return view.t
+        return self.room.settled_until(
+            view, forecast, delays=self.need_delays, levels=self.need_levels
+        )
 
     # ----------------------------------------------------------------------------- to write
     def judge(self, view: SessionView, p: ProposalView) -> Judgement:
@@ -447,7 +515,7 @@ class TeacherBot:
         """What is wrong with showing ``animal`` this ``food`` (None: nothing): a dead item or not
         its food (*Cancel*), and, unless ``beside`` is False, an animal already beside it (*Not
         now*)."""
-        if food not in view.alive:
+        if food not in view.board.alive:
             return wrong(dead)
         if not self.web.can_eat(animal, food):
             return wrong("not its food")
@@ -570,9 +638,12 @@ class Hinter(TeacherBot):
     encourage_idle_s = 8.0
     encourage_every_s = 15.0
 
+    need_delays = (10.0, 6.0, 12.0, 20.0)
+    need_levels = (help_below,)
+
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
-        if subject not in view.alive:
+        if subject not in view.board.alive:
             return wrong("dead")
         if subject not in view.animals:
             return wrong("not an animal")
@@ -582,7 +653,7 @@ class Hinter(TeacherBot):
                 return fault
         if room.child_on(subject, t, 3.0):
             return not_now("the child is on it")
-        if view.energies[subject] >= self.peckish:
+        if view.board.energies[subject] >= self.peckish:
             return not_now("not hungry yet")
         if room.since_hint(subject, t) < 6.0:
             return not_now("just hinted")
@@ -651,6 +722,9 @@ class Strict(TeacherBot):
     encourage_idle_s = 15.0
     only_cancels = True
 
+    need_delays = (6.0, 30.0, 20.0, 8.0)
+    need_levels = (dying_below,)
+
     def judge(self, view: SessionView, p: ProposalView) -> Judgement:
         if view.t - self.room.spoke < self.quiet_s:
             return wrong("too soon after the last utterance")
@@ -659,19 +733,19 @@ class Strict(TeacherBot):
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
         if target is None:  # draw attention
-            if subject not in view.alive or subject not in view.animals:
+            if subject not in view.board.alive or subject not in view.animals:
                 return wrong("not a living animal")
-            if view.energies[subject] >= 0.4:
+            if view.board.energies[subject] >= 0.4:
                 return wrong("not in trouble")
             if room.child_on(subject, t, 10.0):
                 return wrong("the child has seen it")
         else:
-            if subject not in view.alive:
+            if subject not in view.board.alive:
                 return wrong("dead")
             fault = self.food_fault(view, subject, target, dead="dead", beside=False)
             if fault is not None:
                 return fault
-            if view.energies[subject] >= self.hungry_below:
+            if view.board.energies[subject] >= self.hungry_below:
                 return wrong("not hungry")
             if room.beside(view, subject, target):
                 return wrong("already beside its food")
@@ -684,8 +758,12 @@ class Strict(TeacherBot):
         return yes("a hungry animal, far from its food")
 
     def judge_move_away(self, view: SessionView, subject: str, target: str) -> Judgement:
-        threatened = target in view.alive and self.web.can_eat(target, subject)
-        if subject in view.alive and threatened and self.room.gap(view, subject, target) < 0.08:
+        threatened = target in view.board.alive and self.web.can_eat(target, subject)
+        if (
+            subject in view.board.alive
+            and threatened
+            and self.room.gap(view, subject, target) < 0.08
+        ):
             return yes("saved from a predator")
         return wrong("a pointless move")
 
@@ -740,22 +818,25 @@ class Slow(TeacherBot):
     )
     encourage_idle_s = 10.0
 
+    need_delays = (20.0, 10.0)
+    need_levels = (0.45,)
+
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
         if target is None:  # draw attention
-            if subject not in view.alive or subject not in view.animals:
+            if subject not in view.board.alive or subject not in view.animals:
                 return wrong("not a living animal")
-            if view.energies[subject] >= 0.5:
+            if view.board.energies[subject] >= 0.5:
                 return not_now("not hungry")
             if room.child_on(subject, t, 5.0):
                 return not_now("the child is on it")
             return yes("a hungry animal")
-        if subject not in view.alive:
+        if subject not in view.board.alive:
             return wrong("dead")
         fault = self.food_fault(view, subject, target, dead="dead")
         if fault is not None:
             return fault
-        if view.energies[subject] >= 0.6:
+        if view.board.energies[subject] >= 0.6:
             return not_now("not hungry yet")
         return yes("a hungry animal")
 
@@ -808,15 +889,18 @@ class Patient(TeacherBot):
     playing_s = 6.0
     encourage_idle_s = 12.0
 
+    need_delays = (8.0, 15.0)
+    need_levels = (0.6,)
+
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room = self.room
-        if subject not in view.alive or subject not in view.animals:
+        if subject not in view.board.alive or subject not in view.animals:
             return wrong("not a living animal")
         if target is not None:
             fault = self.food_fault(view, subject, target)
             if fault is not None:
                 return fault
-        energy = view.energies[subject]
+        energy = view.board.energies[subject]
         if energy < 0.3:
             return yes("about to die")
         if room.idle(view.t) < self.playing_s:
@@ -887,8 +971,11 @@ class Guardian(TeacherBot):
     encourage_idle_s = 12.0
     encourage_every_s = 20.0
 
+    need_delays = (3.0, 12.0, 8.0, 15.0, 20.0)
+    need_levels = (0.5, weak_prey)
+
     def weak(self, view: SessionView, food: str) -> bool:
-        return food in view.animals and view.energies[food] < self.weak_prey
+        return food in view.animals and view.board.energies[food] < self.weak_prey
 
     def neediest(self, view: SessionView, subject: str) -> str | None:
         """A living animal the child is not moving that has ``neediest_gap`` less energy than
@@ -898,15 +985,15 @@ class Guardian(TeacherBot):
             a
             for a in view.animals
             if a != subject
-            and a in view.alive
+            and a in view.board.alive
             and not self.room.child_on(a, t, 4.0)
-            and view.energies[a] <= view.energies[subject] - self.neediest_gap
+            and view.board.energies[a] <= view.board.energies[subject] - self.neediest_gap
         ]
-        return min(others, key=lambda a: view.energies[a]) if others else None
+        return min(others, key=lambda a: view.board.energies[a]) if others else None
 
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
-        if subject not in view.alive or subject not in view.animals:
+        if subject not in view.board.alive or subject not in view.animals:
             return wrong("not a living animal")
         if target is not None:
             fault = self.food_fault(view, subject, target)
@@ -919,11 +1006,11 @@ class Guardian(TeacherBot):
         if room.child_on(subject, t, 4.0):
             return not_now("the child is on it")
         if target is None:
-            if view.energies[subject] >= 0.5:
+            if view.board.energies[subject] >= 0.5:
                 return not_now("not hungry")
             if room.child_on(subject, t, 6.0):
                 return not_now("the child has seen it")
-        elif view.energies[subject] >= 0.6:
+        elif view.board.energies[subject] >= 0.6:
             return not_now("not hungry")
         if room.since_hint(subject, t) < 10.0:
             return not_now("just hinted")
@@ -991,6 +1078,9 @@ class Attentive(TeacherBot):
     encourage_idle_s = 10.0
     encourage_every_s = 20.0
 
+    need_delays = (10.0, 3.0, 15.0)
+    need_levels = (1.0, 0.45)
+
     def away(self, view: SessionView) -> bool:
         return view.child_gaze == "away"
 
@@ -1006,7 +1096,7 @@ class Attentive(TeacherBot):
 
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
-        if subject not in view.alive or subject not in view.animals:
+        if subject not in view.board.alive or subject not in view.animals:
             return wrong("not a living animal")
         if target is None and self.away(view):
             return yes("brings the child back")
@@ -1016,7 +1106,7 @@ class Attentive(TeacherBot):
                 return fault
         if room.child_on(subject, t, 4.0):
             return not_now("the child is on it")
-        if view.energies[subject] >= 0.55:
+        if view.board.energies[subject] >= 0.55:
             return not_now("not hungry")
         if room.since_hint(subject, t) < 12.0:
             return not_now("just hinted")
@@ -1091,6 +1181,9 @@ class Sparing(TeacherBot):
     encourage_idle_s = 15.0
     encourage_every_s = 30.0
 
+    need_delays = (15.0, 10.0, 20.0, 30.0)
+    need_levels = (0.45,)
+
     def judge(self, view: SessionView, p: ProposalView) -> Judgement:
         if self.room.said_within(view.t, self.talk_window_s) >= self.talk_limit:
             return not_now("the robot has talked a lot just now")
@@ -1098,7 +1191,7 @@ class Sparing(TeacherBot):
 
     def judge_hint(self, view: SessionView, subject: str, target: str | None) -> Judgement:
         room, t = self.room, view.t
-        if subject not in view.alive or subject not in view.animals:
+        if subject not in view.board.alive or subject not in view.animals:
             return wrong("not a living animal")
         if target is not None:
             fault = self.food_fault(view, subject, target)
@@ -1109,11 +1202,11 @@ class Sparing(TeacherBot):
         if room.child_on(subject, t, 5.0):
             return not_now("the child is on it")
         if target is None:
-            if view.energies[subject] >= 0.45:
+            if view.board.energies[subject] >= 0.45:
                 return not_now("not hungry")
             if room.child_on(subject, t, 8.0):
                 return not_now("the child has seen it")
-        elif view.energies[subject] >= 0.5:
+        elif view.board.energies[subject] >= 0.5:
             return not_now("not hungry")
         if room.since_hint(subject, t) < 15.0:
             return not_now("just hinted")

@@ -22,7 +22,7 @@ from typing import Any
 from sandtray.api.access import MIN_TOKEN_LENGTH, is_loopback
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
-from sandtray.foodweb import FoodWeb
+from sandtray.bounds import number_option
 from sandtray.session import Session
 
 logger = logging.getLogger("sandtray.api")
@@ -59,7 +59,7 @@ def add_api_arguments(parser: argparse.ArgumentParser, *, host: bool = True) -> 
     )
     g.add_argument(
         "--heartbeat-s",
-        type=float,
+        type=number_option(lo=0.0, hi=600.0),
         default=2.0,
         help="a supervisor silent this long counts as absent (default 2)",
     )
@@ -70,13 +70,16 @@ def add_api_arguments(parser: argparse.ArgumentParser, *, host: bool = True) -> 
     )
     g.add_argument(
         "--robot-timeout",
-        type=float,
+        type=number_option(lo=0.0, hi=3600.0),
         default=5.0,
         help="seconds beyond an action's duration before a "
         "robot client that did not report fails it (default 5)",
     )
     g.add_argument(
-        "--rate", type=float, default=50.0, help="messages per second per client (default 50)"
+        "--rate",
+        type=number_option(lo=0.0, hi=10_000.0),
+        default=50.0,
+        help="messages per second per client (default 50)",
     )
 
 
@@ -166,23 +169,3 @@ def listen_problem(host: str, port: int, e: OSError) -> str:
             "port (--api-port 0: any free one; -1: no API)"
         )
     return f"--api-port {port}: the API cannot listen on {host} ({e.strerror or e})"
-
-
-class TouchscreenChild:
-    """The child model when a real child plays on a touchscreen client: it never moves anything
-    itself (the touchscreen's ``child_move`` messages do), looks at the screen, and took no test."""
-
-    profile = "touchscreen"
-    gaze = "screen"
-
-    def begin(self, web: FoodWeb, rng: Any) -> None:
-        pass
-
-    def start_round(self, index: int) -> None:
-        pass
-
-    def act(self, perception: Any) -> None:
-        return None
-
-    def knowledge(self) -> Any:
-        return None  # no test taken: logged as null, and summaries show "-"

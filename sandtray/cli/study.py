@@ -8,15 +8,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
-
+from sandtray.batch import BatchProgress
 from sandtray.cli import DOC_FORMAT, CliError, console, help_text
 from sandtray.cli.options import add_batch_options, check_batch_options, parse_seeds
 from sandtray.folderlock import FolderBusy, FolderLock
@@ -81,33 +73,30 @@ def run(args: argparse.Namespace) -> int:
     except FolderBusy as e:
         raise CliError(f"--out {e}") from None
     with lock:
-        return _run_locked(args, study, out)
+        try:
+            return _run_locked(args, study, out)
+        except OSError as e:  # a full disk, a read-only folder: here or in a worker's session
+            raise CliError(_stopped(out, e)) from None
 
 
 def _run_locked(args: argparse.Namespace, study: Study, out: Path) -> int:
     backend = _backend(args)
     try:
         prepare(study, out)
-    except StudyError as e:
+    except (StudyError, OSError) as e:
         backend.close()
+        if isinstance(e, OSError):
+            raise
         raise CliError(str(e)) from None
     plan = study.sessions()
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-    )
     try:
-        with Progress(*columns, console=console) as progress:
-            task = progress.add_task(f"{study.file.name}: sessions", total=len(plan))
+        with BatchProgress(console, f"{study.file.name}: sessions", len(plan)) as progress:
             skipped = 0
 
             def done(spec: SessionSpec, ran: bool) -> None:
                 nonlocal skipped
                 skipped += not ran
-                progress.update(task, advance=1, description=f"{study.file.name}: {spec.id}")
+                progress.advance(f"{study.file.name}: {spec.id}")
 
             ran = run_study(study, out, backend, on_done=done)
     except StudyError as e:
@@ -121,6 +110,15 @@ def _run_locked(args: argparse.Namespace, study: Study, out: Path) -> int:
     return 0
 
 
+def _stopped(out: Path, e: OSError) -> str:
+    """A write that failed, as the one line that says what is kept."""
+    where = f" {e.filename}" if e.filename else ""
+    return (
+        f"--out {out}: cannot write{where} ({e.strerror or e}); every complete session is kept: "
+        "free the space and run the same command again to continue"
+    )
+
+
 def study_fit(study: Study) -> dict | None:
     """The calibration record of the study's children, if they are a fitted population."""
     name = study.file.children.population
@@ -132,10 +130,20 @@ def study_fit(study: Study) -> dict | None:
         return None
 
 
+def teacher_fit(study: Study) -> dict | None:
+    """The calibration record of the study's calibrated teacher, if it has one."""
+    from supervisor_ui.study_teacher import NAME, shipped
+
+    if NAME not in study.file.teachers:
+        return None
+    return shipped()[1] or None
+
+
 def finish(study: Study, out: Path) -> list[str]:
     """The table and the report from the study folder's sessions."""
     rows = table.rows(study, load_summaries(study, out))
-    return [*table.write(out, rows), *report.write(out, study, rows, study_fit(study))]
+    fits = (study_fit(study), teacher_fit(study))
+    return [*table.write(out, rows), *report.write(out, study, rows, *fits)]
 
 
 def _print_checks(out: Path) -> None:

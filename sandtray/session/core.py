@@ -1,7 +1,7 @@
 """The SPARC session: the game, a child, the learner and its supervisors, one tick at a time.
 
 The session is the one writer: only it touches the game and the learner. Supervisors send
-commands (:mod:`sandtray.supervision`) and read snapshots and the event log. Time is virtual: each
+commands (:mod:`sandtray.contract.commands`) and read snapshots and the event log. Time is virtual: each
 :meth:`Session.tick` advances it by ``tick_s``; a headless run ticks as fast as it can, the GUI runner
 paces ticks to the wall clock.
 
@@ -11,13 +11,9 @@ One decision step:
   on screen, or within ``proposal_gap_s`` of the previous one); actions involving a dead animal are
   no candidates (nobody said anything about them, so nothing is learned); what the learner sees is
   the learner mode's perspective (:mod:`sandtray.perspective`);
-* *supervised*: the proposal is offered for ``window_s``. No reaction: executed, +1 on its partial
-  state. Cancel: not executed, -1. Skip ("not now"): not executed, +1 for *wait* on that partial
-  state (or -1 for the action, as the mode says). Do it: executed at once, +1. Remove: not
-  executed, the closest instance deleted. A response may mark the items or features that made it
-  wrong: the reward then rests on those.
-  A selected action is executed with +1 on the mask of the items the supervisor highlighted (a
-  proposal on screen is withdrawn);
+* *supervised*: the proposal is offered for ``window_s``; whether it runs and what the learner
+  stores for each answer (no reaction, *Do it*, *Cancel*, *Not now*, *Remove*, marks and reasons)
+  and for a command of the supervisor's own is the SPARC rule, :mod:`sandtray.sparc`;
 * *autonomous*: the robot executes its own proposals; nothing is learned;
 * *passive*: the robot does nothing.
 """
@@ -35,16 +31,22 @@ from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue, UtterancePool
 from sandtray.attendance import Attendance
 from sandtray.child import ChildModel
+from sandtray.contract import Answers, Command, check_condition
+from sandtray.contract.events import (
+    KnowledgeTested,
+    RoundInterrupted,
+    SessionStarted,
+)
 from sandtray.eventlog import EventLog
 from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import FoodWeb
 from sandtray.game import GameRules, SandtrayGame
 from sandtray.session.config import SessionConfig
-from sandtray.session.controls import Controls
-from sandtray.supervision import Answers, Command, Supervisor, check_condition
+from sandtray.session.quiet import QuietStrides
+from sandtray.supervision import Supervisor
 
 
-class Session(Controls):
+class Session(QuietStrides):
     """One supervised-autonomy session (pre-test, rounds, post-test) on a virtual clock.
 
     Its parts live in the modules of :mod:`sandtray.session`; this class sets the session up and
@@ -64,7 +66,6 @@ class Session(Controls):
         meta: dict[str, Any] | None = None,
     ) -> None:
         self.config = config or SessionConfig()
-        check_condition(self.config.condition)
         self.web = web
         self.game = SandtrayGame(web, rules=rules)
         self.features = FeatureSpace(web)
@@ -88,7 +89,7 @@ class Session(Controls):
         self._child_rng = np.random.default_rng(streams[0])
         self._layout_rng = np.random.default_rng(streams[1])
         self._speech = UtterancePool(np.random.default_rng(streams[2]))
-        self.condition = self.config.condition
+        self.condition = check_condition(self.config.condition)
         self.window_s = self.config.window_s
         self.commands = queue.SimpleQueue()
         self.round = 0
@@ -116,6 +117,8 @@ class Session(Controls):
         self._attendance = Attendance()
         self._undoable = None
         self.robot_link = None
+        self._waiting = None
+        self._screen_present = False
         for sup in self.supervisors:
             self.log.subscribe(sup.observe)
         self.log.subscribe(self._recent.append)
@@ -132,7 +135,7 @@ class Session(Controls):
         later); a finished one records nothing."""
         if not self.started or self.finished or self.round <= 0 or self.game.over:
             return
-        self._emit("round_interrupted", points=self.game.points, game=self.game.snapshot())
+        self._emit(RoundInterrupted(points=self.game.points, game=self.game.snapshot()))
 
     def answer(self, answers: Answers) -> None:
         """Log a questionnaire: queued while the session runs; once it is over nobody ticks any
@@ -149,26 +152,35 @@ class Session(Controls):
         self.started = True
         self.child.begin(self.web, self._child_rng)
         self._emit(
-            "session_start",
-            seed=self.seed,
-            condition=self.condition,
-            rounds=self.config.rounds,
-            tick_s=self.config.tick_s,
-            window_s=self.window_s,
-            proposal_gap_s=self.config.proposal_gap_s,
-            items=list(self.web.names),
-            n_features=self.perspective.n_features,  # what the learner sees, in its mode
-            n_actions=self.perspective.n_actions,
-            memory_instances=len(self.learner),
-            **self.meta,
+            SessionStarted(
+                seed=self.seed,
+                condition=self.condition,
+                rounds=self.config.rounds,
+                tick_s=self.config.tick_s,
+                window_s=self.window_s,
+                proposal_gap_s=self.config.proposal_gap_s,
+                items=list(self.web.names),
+                n_features=self.perspective.n_features,  # what the learner sees, in its mode
+                n_actions=self.perspective.n_actions,
+                memory_instances=len(self.learner),
+                meta=self.meta,
+            )
         )
-        self._emit("knowledge_test", phase="pre", score=self.child.knowledge())
+        if self.plays_on_screen:
+            self._waiting = "pre_test"  # round 1 starts once the child answered the test
+            return
+        self._emit(KnowledgeTested(phase="pre", score=self.child.knowledge()))
         self._start_round(1)
 
-    def run(self, *, on_tick: Any = None) -> None:
-        """Run the whole session headless, as fast as possible."""
+    def run(self, *, on_tick: Any = None, every_tick: bool = False) -> None:
+        """Run the whole session headless, as fast as possible: after each tick, the quiet ticks
+        that follow are passed in one stride (:mod:`sandtray.session.quiet`; the same log as
+        ``every_tick=True``, which plays them one by one). ``on_tick`` is called after each tick
+        and its stride."""
         self.start()
         while self.tick():
+            if not every_tick:
+                self.stride()
             if on_tick is not None:
                 on_tick(self)
 
@@ -178,7 +190,8 @@ class Session(Controls):
             self.start()
         if self.finished:
             return False
-        if self.paused:
+        self._watch_screen()
+        if self.paused or self.waiting is not None:  # the game holds; commands are still heard
             self._apply_commands()
             return not self.finished
         self._state = None

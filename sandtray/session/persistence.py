@@ -10,10 +10,15 @@ from typing import Any
 
 import numpy as np
 
-from partial_state import PartialStateLearner
+from partial_state import PartialStateLearner, SizeMismatch
 from sandtray.actions import UtterancePool
+from sandtray.contract import check_condition
+from sandtray.contract.events import (
+    Responded,
+    Resumed,
+    RobotInterrupted,
+)
 from sandtray.session.proposals import Proposals
-from sandtray.supervision import check_condition
 
 
 @dataclass(frozen=True)
@@ -42,6 +47,9 @@ class Resumption:
     is reproducible from its log too."""
     info: Mapping[str, Any] = field(default_factory=dict)
     """Logged with the ``resumed`` event (where the log was taken up, the memory rebuilt)."""
+    awaits_child: bool = False
+    """The round has not had the child's tap to play yet (:class:`~sandtray.child.ScreenChild`
+    only: a round played on the child's screen starts with that tap)."""
 
 
 class Persistence(Proposals):
@@ -55,17 +63,15 @@ class Persistence(Proposals):
             raise ValueError(f"{value}: cannot save the memory: {e.strerror or e}") from None
 
     def _load_memory(self, value: Any) -> None:
+        sizes = (self.learner.n_features, self.learner.n_actions)
         try:
-            loaded = PartialStateLearner.load(Path(value))
+            loaded = PartialStateLearner.load(Path(value), sizes=sizes)
         except OSError as e:
             raise ValueError(f"{value}: cannot load the memory: {e.strerror or e}") from None
-        if (
-            loaded.n_features != self.learner.n_features
-            or loaded.n_actions != self.learner.n_actions
-        ):
+        except SizeMismatch as e:
             raise ValueError(
-                f"{value}: memory is for {loaded.n_features} features / {loaded.n_actions} actions"
-            )
+                f"{value}: memory is for {e.n_features} features / {e.n_actions} actions"
+            ) from None
         self._withdraw("memory changed")
         self._undoable = None  # its rating belongs to the memory that was replaced
         self.learner = loaded
@@ -111,22 +117,24 @@ class Persistence(Proposals):
         self._next_proposal_id = r.next_proposal_id
         self._last_proposal_t = r.last_proposal_t
         self.paused = r.paused
+        if self.plays_on_screen and r.awaits_child and not r.round_over:
+            self._waiting = "child_ready"
         self._emit(
-            "resumed",
-            memory_instances=len(self.learner),
-            threshold=self.learner.threshold,
-            **dict(r.info),
+            Resumed(
+                memory_instances=len(self.learner), threshold=self.learner.threshold, info=r.info
+            )
         )
         if r.withdrawn_proposal is not None:
             self._emit(
-                "response",
-                proposal=r.withdrawn_proposal,
-                response="withdrawn",
-                reason="resumed",
-                latency=None,
+                Responded(
+                    proposal=r.withdrawn_proposal,
+                    response="withdrawn",
+                    reason="resumed",
+                    latency=None,
+                )
             )
         if r.interrupted_action is not None:
-            self._emit("robot_interrupted", action=r.interrupted_action, reason="resumed")
+            self._emit(RobotInterrupted(action=r.interrupted_action, reason="resumed"))
         if r.round_over:
             self._after_round()
         elif self.game.over:

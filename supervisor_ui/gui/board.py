@@ -22,10 +22,10 @@ import numpy as np
 import trimesh
 import viser
 
+from sandtray.contract import Board
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
 from supervisor_ui.gui.controls import board_name
-from supervisor_ui.gui.pictures import BACKGROUND as PICTURE_BACKGROUND
-from supervisor_ui.gui.pictures import animal_picture
+from supervisor_ui.gui.pictures import item_colour, item_picture
 
 RGB = tuple[int, int, int]
 
@@ -48,23 +48,6 @@ TOUCH_SHOWN_S = 1.5
 ENERGY_STEP = 0.05
 BAR_REFRESH_S = 2.0
 
-ANIMAL_COLOURS: dict[str, RGB] = {
-    "eagle": (150, 95, 45),
-    "wolf": (110, 115, 130),
-    "mouse": (205, 160, 150),
-    "snake": (60, 150, 70),
-    "bird": (65, 125, 225),
-    "frog": (135, 200, 55),
-    "dragonfly": (30, 175, 185),
-    "fly": (60, 60, 70),
-    "butterfly": (185, 95, 215),
-    "grasshopper": (185, 190, 35),
-}
-PLANT_COLOURS: dict[str, RGB] = {
-    "flower": (240, 110, 175),
-    "apple": (215, 40, 40),
-    "wheat": (225, 180, 60),
-}
 DEAD: RGB = (175, 175, 175)
 BOARD_COLOUR: RGB = (238, 226, 196)
 PROPOSAL_RING: RGB = (255, 140, 0)
@@ -76,22 +59,16 @@ ENERGY_BG: RGB = (70, 70, 70)
 _Z_RING, _Z_BODY, _Z_BAR, _Z_GHOST, _Z_HAND = 0.002, 0.004, 0.008, 0.010, 0.014
 
 
-def _colour_of(name: str, species: str, kind: str) -> RGB:
-    if kind == "animal" and name in ANIMAL_COLOURS:
-        return ANIMAL_COLOURS[name]
-    if species in PLANT_COLOURS:
-        return PLANT_COLOURS[species]
-    h = sum(ord(c) for c in name) * 47 % 360  # a stable colour for items of custom webs
-    r, g, b = (int(200 * max(0.0, math.cos(math.radians(h - off)))) + 40 for off in (0, 120, 240))
-    return r, g, b
+#: An energy bar's colour: the first whose floor the energy is above (the child's screen too).
+ENERGY_COLOURS: tuple[tuple[float, RGB], ...] = (
+    (0.5, (40, 180, 70)),
+    (0.25, (240, 170, 0)),
+    (-1.0, (220, 40, 40)),
+)
 
 
 def energy_colour(e: float) -> RGB:
-    if e > 0.5:
-        return (40, 180, 70)
-    if e > 0.25:
-        return (240, 170, 0)
-    return (220, 40, 40)
+    return next(colour for floor, colour in ENERGY_COLOURS if e > floor)
 
 
 # ------------------------------------------------------------------------------ geometry
@@ -115,30 +92,6 @@ def _ellipse(rx: float, ry: float, angle: float, offset: tuple[float, float]) ->
     m.apply_transform(trimesh.transformations.rotation_matrix(angle, (0, 0, 1)))
     m.apply_translation((offset[0], offset[1], 0.0))
     return m
-
-
-def _plant_parts(species: str, r: float) -> list[tuple[trimesh.Trimesh, RGB]]:
-    """A simple recognisable shape per plant species: petals, an apple with a leaf, ears of wheat."""
-    colour = PLANT_COLOURS.get(species, (120, 180, 90))
-    if species == "flower":
-        petals = [_ellipse(r * 0.42, r * 0.42, 0, (r * 0.55 * math.cos(a), r * 0.55 * math.sin(a)))
-                  for a in np.linspace(0, 2 * math.pi, 6)[:-1]]  # fmt: skip
-        return [
-            (_concat(petals), colour),
-            (_disc(r * 0.35, 0.003), (250, 210, 40)),
-        ]
-    if species == "apple":
-        return [
-            (_disc(r * 0.9), colour),
-            (_ellipse(r * 0.45, r * 0.2, 0.6, (r * 0.35, r * 0.95)), (60, 150, 40)),
-        ]
-    if species == "wheat":
-        ears = [
-            _ellipse(r * 0.22, r * 0.75, a, (r * 0.6 * math.sin(-a), 0.0))
-            for a in (-0.45, 0.0, 0.45)
-        ]
-        return [(_concat(ears), colour)]
-    return [(_disc(r * 0.9), colour)]
 
 
 def _hand() -> trimesh.Trimesh:
@@ -192,9 +145,8 @@ def _same(a: Any, b: Any) -> bool:
 class BoardState:
     """Everything the board draws in one frame."""
 
-    positions: Mapping[str, tuple[float, float]]
-    energies: Mapping[str, float]
-    alive: frozenset[str]
+    board: Board
+    """The items where they are drawn (an animal the robot moves, on its way)."""
     proposal_items: frozenset[str]
     """Rings: the proposal's partial state."""
     proposal_move: tuple[str, tuple[float, float]] | None
@@ -237,7 +189,7 @@ DragCallback = Callable[[int, str, str, tuple[float, float]], None]
 """(client, item, phase, where the pointer is)."""
 
 
-class Board:
+class BoardScene:
     """The scene: the board, its items and the supervision overlays. Shared by every browser."""
 
     def __init__(
@@ -360,44 +312,25 @@ class Board:
         self, name: str, kind: str, species: str, r: float, home: tuple[float, float]
     ) -> _Item:
         scene = self.server.scene
-        colour = _colour_of(name, species, kind)
+        colour = item_colour(name, species, kind)
         frame = scene.add_frame(f"/items/{name}", show_axes=False, position=(home[0], home[1], 0.0))
         parts: list[tuple[viser.MeshHandle, RGB]] = []
-        if kind == "animal":
-            picture = animal_picture(name, r * 0.86)
-            outline = _disc(r, 0.0015)
-            out = scene.add_mesh_simple(
-                f"/items/{name}/outline", outline.vertices, outline.faces,
-                color=colour if picture is not None else (255, 255, 255),
-                position=(0, 0, _Z_BODY - 0.001),
+        clickable = []
+        for k, (m, c) in enumerate(item_picture(name, kind, species, r)):
+            # an animal: its outline under its disc under its picture; a plant: its parts
+            z = (
+                _Z_BODY + 0.0005 * k
+                if kind != "animal"
+                else (_Z_BODY - 0.001, _Z_BODY)[k]
+                if k < 2
+                else _Z_BODY + 0.0008 + 0.0004 * (k - 2)
+            )
+            h = scene.add_mesh_simple(
+                f"/items/{name}/part{k}", m.vertices, m.faces, color=c, position=(0, 0, z),
+                side="double",
             )  # fmt: skip
-            body = _disc(r * 0.86)
-            fill = PICTURE_BACKGROUND if picture is not None else colour
-            mesh = scene.add_mesh_simple(
-                f"/items/{name}/body", body.vertices, body.faces, color=fill,
-                position=(0, 0, _Z_BODY),
-            )  # fmt: skip
-            parts = [(out, colour if picture is not None else (255, 255, 255)), (mesh, fill)]
-            clickable = [out, mesh]
-            for k, (m, c) in enumerate(picture or []):
-                h = scene.add_mesh_simple(
-                    f"/items/{name}/picture{k}", m.vertices, m.faces, color=c,
-                    position=(0, 0, _Z_BODY + 0.0008 + 0.0004 * k), side="double",
-                )  # fmt: skip
-                parts.append((h, c))
-                clickable.append(h)
-        else:
-            clickable = []
-            for k, (m, c) in enumerate(_plant_parts(species, r)):
-                h = scene.add_mesh_simple(
-                    f"/items/{name}/part{k}",
-                    m.vertices,
-                    m.faces,
-                    color=c,
-                    position=(0, 0, _Z_BODY + 0.0005 * k),
-                )
-                parts.append((h, c))
-                clickable.append(h)
+            parts.append((h, c))
+            clickable.append(h)
         label_text = board_name(name, animal=kind == "animal")
         font_scale = 0.95 if kind == "animal" else 0.75
         label = scene.add_label(
@@ -461,10 +394,10 @@ class Board:
         tags, sizes = self._tags(s)
         shown = self._energies_shown(s)
         for name, it in self.items.items():
-            pos = s.positions.get(name)
+            pos = s.board.positions.get(name)
             if pos is not None:
                 p.set(it.frame, "position", (round(pos[0], 4), round(pos[1], 4), 0.0))
-            alive = name in s.alive
+            alive = name in s.board.alive
             text = self._label_text(it, alive)
             h = sizes[name][1]
             dx, dy = tags.get(name, (0.0, -(it.radius + TAG_GAP + h / 2)))
@@ -508,9 +441,9 @@ class Board:
         for name, it in self.items.items():
             if it.bar is None:
                 continue
-            e = max(0.0, min(1.0, s.energies.get(name, 0.0)))
+            e = max(0.0, min(1.0, s.board.energies.get(name, 0.0)))
             q = round(round(e / ENERGY_STEP) * ENERGY_STEP, 4)
-            if name not in s.alive:
+            if name not in s.board.alive:
                 q = 0.0
             old = self._bars.get(name)
             if old is None or (q != old and (due or abs(q - old) > 2 * ENERGY_STEP - 1e-9)):
@@ -533,13 +466,13 @@ class Board:
         each tag's size."""
         sizes = {
             n: tag_size(
-                self._label_text(it, n in s.alive),
+                self._label_text(it, n in s.board.alive),
                 it.font_scale,
                 2 * it.radius if it.bar is not None else 0.0,
             )
             for n, it in self.items.items()
         }
-        positions = {n: (round(x, 4), round(y, 4)) for n, (x, y) in s.positions.items()}
+        positions = {n: (round(x, 4), round(y, 4)) for n, (x, y) in s.board.positions.items()}
         key = (tuple(sorted(positions.items())), tuple(sorted(sizes.items())))
         if key != self._tags_key:
             radii = {n: it.radius for n, it in self.items.items()}
@@ -549,7 +482,7 @@ class Board:
     def _update_proposal(self, s: BoardState) -> None:
         p = self.push
         move = s.proposal_move
-        if move is None or move[0] not in s.positions:
+        if move is None or move[0] not in s.board.positions:
             p.set(self.ghost, "visible", False)
             self._set_arrow(None)
             return
@@ -560,7 +493,7 @@ class Board:
         p.set(self.ghost, "scale", (it.radius / 0.04) if it is not None else 1.0)
         p.set(self.ghost_label, "text", animal)
         p.set(self.ghost, "visible", True)
-        self._set_arrow((s.positions[animal], dest))
+        self._set_arrow((s.board.positions[animal], dest))
 
     def _set_arrow(self, seg: tuple[tuple[float, float], tuple[float, float]] | None) -> None:
         key = None if seg is None else tuple(round(v, 3) for pt in seg for v in pt)
@@ -597,14 +530,14 @@ class Board:
 
     def _update_marks(self, s: BoardState) -> None:
         p = self.push
-        if s.touched is not None and s.touched in s.positions:
-            x, y = s.positions[s.touched]
+        if s.touched is not None and s.touched in s.board.positions:
+            x, y = s.board.positions[s.touched]
             p.set(self.touch_ring, "position", (round(x, 4), round(y, 4), _Z_RING))
             p.set(self.touch_ring, "visible", True)
         else:
             p.set(self.touch_ring, "visible", False)
-        if s.robot_moving is not None and s.robot_moving in s.positions:
-            x, y = s.positions[s.robot_moving]
+        if s.robot_moving is not None and s.robot_moving in s.board.positions:
+            x, y = s.board.positions[s.robot_moving]
             p.set(self.hand, "position", (round(x + 0.03, 4), round(y - 0.02, 4), _Z_HAND))
             p.set(self.hand, "visible", True)
         else:

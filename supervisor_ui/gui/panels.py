@@ -11,9 +11,9 @@ import html
 from collections.abc import Mapping, Sequence
 from typing import Any, Literal, Protocol
 
+from sandtray.contract import Seat, SessionView, Waiting
 from sandtray.foodweb import FoodWeb
-from sandtray.supervision import SessionView
-from supervisor_ui.gui.controls import Outcome, ProposalView, Role, board_name, window_label
+from supervisor_ui.gui.controls import OutcomeLine, ProposalView, board_name, window_label
 
 #: How long the outcome of a response stays in the bubble (game seconds).
 OUTCOME_SHOWN_S = 3.0
@@ -260,7 +260,7 @@ def pick_labels(
     return labels
 
 
-def role_html(role: Role, acting_exists: bool, *, over: bool = False) -> str:
+def role_html(role: Seat, acting_exists: bool, *, over: bool = False) -> str:
     if over:
         return '<div class="st-role none">Session over: the robot does nothing more.</div>'
     if role == "supervisor":
@@ -273,16 +273,28 @@ def role_html(role: Role, acting_exists: bool, *, over: bool = False) -> str:
     return '<div class="st-role obs">Observing: another browser supervises. Take the seat to act.</div>'
 
 
+#: What the status line says while a session played on the child's screen waits for the child.
+WAITING_LABELS: dict[Waiting, str] = {
+    "pre_test": "THE CHILD'S TEST",
+    "post_test": "THE CHILD'S LAST TEST",
+    "child_ready": "WAITING FOR THE CHILD'S PLAY",
+    "child_screen": "THE CHILD'S SCREEN IS GONE",
+}
+
+
 def status_html(view: SessionView | None, *, started: bool) -> str:
     if view is None:
         return '<div class="st-status">Waiting for the session...</div>'
-    alive = sum(1 for a in view.animals if a in view.alive)
+    alive = sum(1 for a in view.animals if a in view.board.alive)
     minutes, seconds = divmod(int(view.t), 60)
     state = ""
     if view.over:
         state = '<span class="st-paused">SESSION OVER</span>'
-    elif view.paused:
-        state = f'<span class="st-paused">{"PAUSED" if started else "PRESS START"}</span>'
+    else:
+        if view.waiting is not None:  # a child on the screen: what the game waits for
+            state += f'<span class="st-paused">{WAITING_LABELS[view.waiting]}</span>'
+        if view.paused:
+            state += f'<span class="st-paused">{"PAUSED" if started else "PRESS START"}</span>'
     return (
         '<div class="st-status">'
         f"<span>Round <b>{view.round}/{view.rounds}</b></span>"
@@ -301,7 +313,7 @@ RECEIPT_SLOT = "{receipt}"
 
 def bubble_html(
     proposal: ProposalView | None,
-    outcome: Outcome | None,
+    outcome: OutcomeLine | None,
     *,
     t: float,
     paused: bool,

@@ -15,9 +15,9 @@ def _open_the_picker(t: Tablet, page: Any) -> float:
     """Leave the wolf on the wheat (a cluster) and tap between them: "Which one did you tap?"
     opens. Returns the session time it opened at."""
     view = wait_until(lambda: t.supervisor.view, what="a view")
-    wx, wy = view.positions["wheat-1"]
+    wx, wy = view.board.positions["wheat-1"]
     t.session.submit(ChildTouch("wolf", wx + 0.03, wy))  # the child leaves the wolf on the wheat
-    wait_until(lambda: abs(t.supervisor.view.positions["wolf"][0] - (wx + 0.03)) < 1e-6,
+    wait_until(lambda: abs(t.supervisor.view.board.positions["wolf"][0] - (wx + 0.03)) < 1e-6,
                what="the wolf on the wheat")  # fmt: skip
     between = t.screen_point(page, (wx + 0.015, wy))
     for _ in range(3):  # a first tap on a page drawing in software may be lost

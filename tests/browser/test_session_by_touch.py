@@ -55,9 +55,9 @@ def test_a_whole_session_supervised_by_touch_in_portrait(make_tablet: Any, brows
         _essentials_on_screen(page)
     # a question: the robot holds while it is open, however long
     view = t.supervisor.view
-    wx, wy = view.positions["wheat-1"]
+    wx, wy = view.board.positions["wheat-1"]
     t.session.submit(ChildTouch("wolf", wx + 0.03, wy))
-    wait_until(lambda: abs(t.supervisor.view.positions["wolf"][0] - (wx + 0.03)) < 1e-6,
+    wait_until(lambda: abs(t.supervisor.view.board.positions["wolf"][0] - (wx + 0.03)) < 1e-6,
                what="the wolf on the wheat")  # fmt: skip
     for _ in range(3):
         t.tap(page, *t.screen_point(page, (wx + 0.015, wy)))
