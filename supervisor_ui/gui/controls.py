@@ -48,6 +48,14 @@ COMPOSE_TIMEOUT_S = 20.0
 WINDOW_CHOICES: tuple[float | None, ...] = (1.0, 1.5, 2.0, 3.0, 5.0, None)
 
 
+def board_name(name: str, *, animal: bool) -> str:
+    """An item as the board names it: an animal by its name, a plant by its species ("apple",
+    not "apple-4"); the picker and the tablet's feedback say the same."""
+    if name == "gaze":
+        return "the child's gaze"
+    return name if animal else name.split("-")[0]
+
+
 # ============================================================================ the proposal on screen
 Tone = Literal["ok", "wait", "bad", "info"]
 
@@ -77,23 +85,24 @@ ENDING_WORDS: dict[Ending, tuple[str, Tone]] = {
 }
 #: What became of a proposal, said to a press that arrives after it ended.
 TOO_LATE: dict[Ending, str] = {
-    "cancel": "it was already cancelled",
-    "skip": "it was already answered (not now)",
-    "do_it": "it already ran",
-    "remove": "its memory was already removed",
-    "none": "it already ran",
-    "withdrawn": "it was withdrawn",
-    "withheld": "it was held (nobody was supervising)",
-    "corrected": "it was withdrawn",
-    "superseded": "it was withdrawn",
+    "cancel": "was already cancelled",
+    "skip": "was already answered (not now)",
+    "do_it": "already ran",
+    "remove": "had its memory removed already",
+    "none": "already ran",
+    "withdrawn": "was withdrawn",
+    "withheld": "was held (nobody was supervising)",
+    "corrected": "was replaced by your action",
+    "superseded": "was replaced by your action",
 }
 
 
-def too_late(ended: Ending | None) -> str:
-    """What the tablet says when a press arrives for a proposal that is no longer on screen
-    (``ended``: how it ended, None: not known any more)."""
+def too_late(ended: Ending | None, sentence: str | None = None) -> str:
+    """What the tablet says when a press arrives for a proposal that is no longer on screen,
+    naming it (``sentence``) and how it ended (``ended``: None, not known any more)."""
     how = TOO_LATE["withdrawn" if ended is None else ended]
-    return f"Too late: {how}. Nothing else was answered."
+    what = f"“{sentence}”" if sentence else "it"
+    return f"Too late: {what} {how}. Nothing else was answered."
 
 
 class ProposalTracker:
@@ -183,6 +192,20 @@ class Composition:
     (an answer, a command, a clear, the timeout) forgets them with it."""
     touched_at: float = 0.0
     """Wall time of the last input (for :data:`COMPOSE_TIMEOUT_S`)."""
+    dialog: bool = False
+    """A question is open on the tablet (which item was meant, a confirmation): the robot holds
+    meanwhile, as while composing, and nothing that ends a proposal ends the hold."""
+
+    @property
+    def empty(self) -> bool:
+        """Nothing is being put together: no item chosen or marked, no reason, no question."""
+        return (
+            self.subject is None
+            and not self.features
+            and self.armed is None
+            and not self.reasons
+            and not self.dialog
+        )
 
 
 @dataclass(frozen=True)
@@ -317,9 +340,7 @@ class TabletControls:
             if proposal is not None and comp.correcting != proposal:
                 return []
             comp.reasons.clear()
-            if comp.subject is None and not comp.features and comp.armed is None:
-                return self._abandon()
-            return []
+            return self._abandon() if comp.empty else []
 
     def reasons_for(self, proposal: int | None) -> frozenset[str]:
         """The reasons marked for ``proposal`` (for drawing; none for any other proposal)."""
@@ -368,7 +389,8 @@ class TabletControls:
                     assert self.composition is not None
                     self.composition.subject = name
                     self.feedback = Feedback(
-                        f"{name}: press Draw attention, or tap an animal" + _about(name, proposal)
+                        f"{self._said(name)}: press Draw attention, or tap an animal"
+                        + _about(name, proposal)
                     )
                     return out
                 if name not in alive:
@@ -392,7 +414,7 @@ class TabletControls:
         """The chosen item tapped again: unchoose it (and stop composing if nothing is left)."""
         comp.subject = None
         comp.touched_at = now
-        if not comp.features and comp.correcting is None:
+        if comp.empty and comp.correcting is None:
             return self._abandon()
         self.feedback = Feedback("Deselected")
         return []
@@ -464,10 +486,38 @@ class TabletControls:
                 return out
             return out + self._send(action, set(), alive)
 
-    def hold(self, proposal: ProposalView, now: float) -> list[Command]:
-        """Stop the proposal's countdown while the supervisor decides (a confirmation dialog)."""
+    def open_dialog(self, proposal: ProposalView | None, now: float) -> list[Command]:
+        """A question opens on the tablet (which item was meant, a confirmation): the robot holds
+        while it is open, whatever is on screen, and any proposal that comes meanwhile waits."""
         with self._lock:
-            return self._start(proposal, now)
+            out = self._start(proposal, now)
+            assert self.composition is not None
+            self.composition.dialog = True
+            return out
+
+    def close_dialog(self, *, keep: bool) -> list[Command]:
+        """The question closed. ``keep``: what it answered goes on being composed (an item picked
+        in a cluster); otherwise a composition that held nothing but the question ends."""
+        with self._lock:
+            comp = self.composition
+            if comp is None or not comp.dialog:
+                return []
+            comp.dialog = False
+            return [] if keep or not comp.empty else self._abandon()
+
+    @property
+    def in_dialog(self) -> bool:
+        """Whether a question is open (it holds the robot)."""
+        with self._lock:
+            return self.composition is not None and self.composition.dialog
+
+    def round_changed(self) -> list[Command]:
+        """A round ended or began: whatever was being composed (a question too) belonged to the
+        round that ended (the session drops its side of it at the round's start)."""
+        with self._lock:
+            if self.composition is None:
+                return []
+            return self._abandon()
 
     def clear(self) -> list[Command]:
         """The Clear button (or Esc with no proposal on screen)."""
@@ -511,7 +561,9 @@ class TabletControls:
             # items the supervisor marked themselves
             comp.correcting = proposal.id
         self.composition = comp
-        return [Selecting(True, hold_proposal=proposal is not None)]
+        # always a hold: a proposal the session made while this was on its way (one the tablet
+        # has not drawn yet) must not count down under the supervisor's fingers either
+        return [Selecting(True, hold_proposal=True)]
 
     def _toggle_feature(
         self, name: str, proposal: ProposalView | None, now: float
@@ -522,11 +574,14 @@ class TabletControls:
         comp.touched_at = now
         if name in comp.features:
             comp.features.discard(name)
-            self.feedback = Feedback(f"{name}: no longer a feature")
+            self.feedback = Feedback(f"{self._said(name)}: no longer a feature")
         else:
             comp.features.add(name)
-            self.feedback = Feedback(f"{name}: marked as a feature")
+            self.feedback = Feedback(f"{self._said(name)}: marked as a feature")
         return out
+
+    def _said(self, name: str) -> str:
+        return board_name(name, animal=name in self.animals)
 
     def _send(self, action: str, items: set[str], alive: frozenset[str]) -> list[Command]:
         comp = self.composition
@@ -548,7 +603,11 @@ class TabletControls:
     def _expire(self, now: float) -> list[Command]:
         c = self.composition
         if c is not None and now - c.touched_at > self.compose_timeout_s:
-            self.feedback = Feedback("Selection timed out and was cleared")
+            self.feedback = Feedback(
+                "The question was left open too long: closed, nothing was done"
+                if c.dialog
+                else "Selection timed out and was cleared"
+            )
             return self._abandon()
         return []
 
@@ -630,6 +689,12 @@ class Roles:
         with self._lock:
             if client in self._clients:
                 self.acting = client
+
+    def leave(self, client: int) -> None:
+        """Browser ``client`` gives up the seat (if it has it): nobody acts, the robot holds."""
+        with self._lock:
+            if self.acting == client:
+                self.acting = None
 
     def role(self, client: int) -> Seat:
         return "supervisor" if self.acting == client else "observer"
