@@ -33,7 +33,13 @@ from sandtray.cli import (
 from sandtray.cli.options import add_resume
 from sandtray.cli.pages import add_page_arguments, page_port
 from sandtray.cli.resuming import resume_session
-from sandtray.cli.screen import add_child_arguments, screen_child, screen_scenario, start_screen
+from sandtray.cli.screen import (
+    DEFAULT_SCREEN_PORT,
+    add_child_arguments,
+    screen_child,
+    screen_scenario,
+    start_screen,
+)
 from sandtray.cli.stopping import stop_on_sigterm
 from sandtray.contract import Control
 from sandtray.durability import Durability
@@ -156,7 +162,7 @@ def start_supervised(
         session, log = resumed.session, resumed.log
         if isinstance(session.child, ScreenChild) and hub is not None:
             session.child.present = lambda: hub.child_present
-            child_screen = child_screen or (host, 8081)
+            child_screen = child_screen or (host, DEFAULT_SCREEN_PORT)
     else:
         session = build_session(
             scenario, scenario_file=scenario_file, log=log, memory=memory, supervisors=[supervisor],

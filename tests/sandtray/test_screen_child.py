@@ -3,12 +3,15 @@ its screen; the child's moves and answers reach the log and the summary, never t
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from partial_state import PartialStateLearner
 from sandtray.child import ScreenChild
 from sandtray.contract import ChildReady, ChildTouch, KnowledgeAnswers, Refusal, Select
+from sandtray.eventlog import EventLog
 from sandtray.game import GameRules
 from sandtray.knowledge import check_answers, questions, score_answers
 from sandtray.metrics import summarise
@@ -176,3 +179,35 @@ def test_nothing_the_child_does_reaches_the_learner_but_through_the_game() -> No
     assert (len(learner), learner.threshold) == before and not events(session, "reward")
     # the test's answers are nowhere in what the learner sees: only the board is
     assert len(session.state()) == len(FEATURES)
+
+
+def test_a_screen_session_resumed_after_a_crash_waits_for_the_child_where_the_log_ends(
+    tmp_path: Path,
+) -> None:
+    import sandtray
+    from sandtray.cli.resuming import resume_session
+
+    scenario, _ = sandtray.load_scenario("default")
+    log = EventLog(tmp_path / "events.jsonl")
+    session = sandtray.build_session(scenario, log=log, child=ScreenChild(), supervisors=[])
+    session.start()
+    session.submit(KnowledgeAnswers("pre", ANSWERS))
+    for _ in range(3):
+        session.tick()
+    assert session.waiting == "child_ready"
+    log.close()  # the crash: round 1 was set out, the child had not tapped play
+    resumed = resume_session(tmp_path, supervisors=[])
+    try:
+        again = resumed.session
+        again.tick()  # its screen is there again
+        assert isinstance(again.child, ScreenChild) and again.waiting == "child_ready"
+        t = again.t
+        for _ in range(5):
+            again.tick()
+        assert again.t == t  # it waits for the child's tap, as before the crash
+        again.submit(ChildReady())
+        run_for(again, 1.0)
+        assert again.t == pytest.approx(t + 1.0)
+    finally:
+        resumed.log.close()
+        resumed.lock.release()
