@@ -608,6 +608,78 @@ class PartialStateLearner:
             return None
         return c
 
+    def reward_bounds(
+        self,
+        states: np.ndarray,
+        actions: np.ndarray | None = None,
+        allowed: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Per row of ``states``, a number its expected reward certainly does not exceed: with
+        ``actions``, that of action ``actions[b]`` in state ``b`` (a candidate of
+        :meth:`best_of`); without, that of the best ``allowed`` action in state ``b`` (as
+        :meth:`best` finds it); -inf where no instance speaks. A row whose bound is at most the
+        threshold is one :meth:`propose` / :meth:`propose_of` certainly says nothing to, which
+        lets a caller ask about many moments at once (one inexact product for all of them).
+
+        Why it holds: the closest instance ``c`` of an action is among those within twice the
+        product's error bound of the action's best inexact D (the short list of :meth:`best_of`),
+        and its exact D is within one bound of the inexact one, so ``D_c * r_c <= approx_c * r_c
+        + tol * |r_c|``; the bound is the largest of those over the short list."""
+        st = self._store
+        n = st.n_features
+        s = np.asarray(states, dtype=np.float64)
+        if s.ndim != 2 or s.shape[1] != n:
+            raise ValueError(f"states must have shape (k, {n}), got {s.shape}")
+        out = np.full(s.shape[0], -np.inf)
+        k = st.size
+        if not k or not s.shape[0]:
+            return out
+        q = np.empty((s.shape[0], 2 * n), dtype=st.dtype)
+        q[:, n:] = s
+        np.multiply(q[:, n:], -2, out=q[:, :n])
+        q[:, n:] *= q[:, n:]
+        if actions is not None:  # each row against its own action's instances only
+            acts = np.asarray(actions)
+            for a in np.unique(acts).tolist():
+                if not 0 <= a < self.n_actions or not st.action_count[a]:
+                    continue
+                mine = np.flatnonzero(acts == a)
+                out[mine] = self._bounds_against(q[mine], st.rows_of_action(a), None)
+            return out
+        ok = np.ones(self.n_actions, dtype=bool) if allowed is None else allowed
+        return self._bounds_against(q, np.arange(k), ok)
+
+    def _bounds_against(
+        self, q: np.ndarray, rows: np.ndarray, allowed: np.ndarray | None
+    ) -> np.ndarray:
+        """:meth:`reward_bounds` of queries ``q`` (as :meth:`best_of` makes them) over the
+        instances in ``rows``: of one action (``allowed`` None), or per row the best of the
+        ``allowed`` actions."""
+        st = self._store
+        block, base, inv_n, act = st.rows[rows], st.base[rows], st.inv_n[rows], st.action[rows]
+        reward = st.reward[rows]
+        value_of = self._tol * np.abs(reward)
+        out = np.empty(q.shape[0])
+        if allowed is not None:
+            order = np.argsort(act, kind="stable")
+            change = act[order][1:] != act[order][:-1]
+            starts = np.flatnonzero(np.r_[True, change])
+            slot = np.empty(rows.shape[0], dtype=np.intp)
+            slot[order] = np.cumsum(np.r_[False, change])
+            speaks = allowed[act]
+        step = max(1, _PAIRS_AT_ONCE // max(rows.shape[0], 1))
+        for lo in range(0, q.shape[0], step):
+            approx = np.multiply(q[lo : lo + step] @ block.T, inv_n)
+            approx = np.subtract(base, approx, out=approx)
+            if allowed is None:
+                near = approx >= _below(approx.max(axis=1, keepdims=True), 2.0 * self._tol)
+            else:
+                top = np.maximum.reduceat(approx[:, order], starts, axis=1)
+                near = (approx >= _below(top, 2.0 * self._tol)[:, slot]) & speaks[None, :]
+            value = approx.astype(np.float64) * reward + value_of
+            out[lo : lo + step] = np.where(near, value, -np.inf).max(axis=1)
+        return out
+
     def rows_of(self, action: int) -> np.ndarray:
         """Storage rows of one action's instances (a copy)."""
         return self._store.rows_of_action(self._check_action(action)).copy()

@@ -68,7 +68,9 @@ class ChildModel(Protocol):
     it must not touch the tick after those, whose :meth:`act` the session then calls as usual. A
     child without the method is asked to :meth:`act` at every tick (a researcher's own model
     keeps working unchanged); the test that plays sessions tick by tick beside strided ones
-    catches a ``quiet_ticks`` that differs from :meth:`act`."""
+    catches a ``quiet_ticks`` that differs from :meth:`act`. A child whose ``quiet_outcomes`` is
+    True is also handed the outcomes of the last tick in ``perception`` (still no robot deed): if
+    it plays any tick, it learns from them first, as :meth:`act` at that tick would."""
 
     profile: str
     """A short name for logs ("shy", "my-model")."""

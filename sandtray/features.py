@@ -11,12 +11,15 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from itertools import combinations
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
 from sandtray.game import GameEvent, SandtrayGame
+
+if TYPE_CHECKING:
+    from sandtray.ahead import Ahead
 
 #: The pseudo-item a supervisor highlights to say "the child's gaze matters here".
 GAZE = "gaze"
@@ -173,8 +176,30 @@ class FeatureSpace:
         s[self._slices["event"]] = context.events
         return np.clip(s, 0.0, 1.0)
 
+    def vector_ahead(
+        self, game: SandtrayGame, context: FeatureContext, ahead: Ahead, span: range
+    ) -> np.ndarray:
+        """The states at the coming quiet ticks ``span`` of ``ahead`` (:mod:`sandtray.ahead`),
+        one row each: :meth:`vector` at each of those ticks, value for value (the board does not
+        move; the clock, the energies and the events do)."""
+        ticks = np.asarray(span)
+        t = np.asarray(ahead.times)[ticks][:, None]
+        s = np.empty((ticks.shape[0], len(self)))
+        self.vector(game, context)  # the distances of this board
+        s[:, self._slices["distance"]] = self._distances[1]
+        s[:, self._slices["energy"]] = ahead.energies[ticks]
+        s[:, self._slices["since_robot_touch"]] = time_since(t, context.robot_touch)
+        s[:, self._slices["since_child_touch"]] = time_since(t, context.child_touch)
+        s[:, self._slices["progress"]] = np.minimum(t / PROGRESS_HORIZON_S, 1.0)
+        s[:, self._slices["since_action"]] = time_since(t, context.action_type)
+        s[:, self._slices["gaze"]] = [ahead.gaze == g for g in GAZE_TARGETS]
+        s[:, self._slices["since_child_action"]] = time_since(t, np.array([context.child_action]))
+        s[:, self._slices["since_robot_action"]] = time_since(t, np.array([context.robot_action]))
+        s[:, self._slices["event"]] = ahead.events[ticks]
+        return np.clip(s, 0.0, 1.0)
 
-def time_since(now: float, when: np.ndarray) -> np.ndarray:
+
+def time_since(now: float | np.ndarray, when: np.ndarray) -> np.ndarray:
     """Time since each moment, saturating at 1 after the horizon; ``nan`` (never) is 1."""
     v = (now - when) / TIME_HORIZON_S  # nan stays nan, quietly
     return np.where(np.isnan(v), 1.0, np.clip(v, 0.0, 1.0))
@@ -222,6 +247,18 @@ class FeatureContext:
                 v *= f
             faded[i] = v
         self.events[:] = faded
+
+    def events_ahead(self, dt: float, steps: int) -> np.ndarray:
+        """The event dimensions after each of the next ``steps`` ticks of ``dt`` (row ``k``:
+        after ``k + 1`` of them), faded as :meth:`decay` fades them, product by product."""
+        if self._decay[0] != dt:
+            self._decay = (dt, math.exp(-EVENT_DECAY_PER_S * dt))
+        f = self._decay[1]
+        out = np.empty((steps, self.events.shape[0]))
+        now = self.events
+        for k in range(steps):
+            now = out[k] = now * f
+        return out
 
     def observe(self, event: GameEvent) -> None:
         if event.kind == "touch":

@@ -20,6 +20,7 @@ import numpy as np
 
 from partial_state import PartialStateLearner, Proposal
 from sandtray.actions import ActionCatalogue, RobotAction
+from sandtray.ahead import Ahead, leading_silent
 from sandtray.features import FeatureSpace
 from sandtray.modes import LearnerMode
 from sandtray.reasons import REASON_MARKS, reason_of
@@ -71,6 +72,18 @@ class Perspective(Protocol):
         self, learner: PartialStateLearner, state: np.ndarray, dead: Sequence[str]
     ) -> Choice | None:
         """The proposal to make now (above the threshold), never involving a dead item."""
+
+    def silent_ticks(
+        self,
+        learner: PartialStateLearner,
+        dead: Sequence[str],
+        world: tuple[Any, Any],
+        ahead: Ahead,
+        span: range,
+    ) -> int:
+        """How many of the coming quiet ticks ``span`` (indices into ``ahead``), from its first,
+        :meth:`choose` would certainly propose nothing at (:mod:`sandtray.ahead`); ``world`` is
+        (game, feature context) now."""
 
     def state_of(self, action: RobotAction, state: np.ndarray) -> np.ndarray:
         """The learner-space state in which ``action`` is taken now (``state``: the 210 dims)."""
@@ -125,6 +138,19 @@ class ItemPerspective:
         if proposal is None:
             return None
         return Choice(self.catalogue[proposal.action], state, proposal)
+
+    def silent_ticks(
+        self,
+        learner: PartialStateLearner,
+        dead: Sequence[str],
+        world: tuple[Any, Any],
+        ahead: Ahead,
+        span: range,
+    ) -> int:
+        game, context = world
+        states = self.features.vector_ahead(game, context, ahead, span)
+        bounds = learner.reward_bounds(states, allowed=~self.catalogue.involving(dead))
+        return leading_silent(bounds, learner.threshold)
 
     def state_of(self, action: RobotAction, state: np.ndarray) -> np.ndarray:
         return state

@@ -41,6 +41,7 @@ from sandtray.actions import (
     ActionKind,
     RobotAction,
 )
+from sandtray.ahead import Ahead, RolesAt, leading_silent
 from sandtray.features import GAZE, TIME_HORIZON_S, FeatureContext, time_since, time_since_one
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH
 from sandtray.game import SandtrayGame
@@ -486,10 +487,7 @@ class RoleSpace:
         distances, who is beside whom), change only when an item moves, dies or is eaten; they are
         kept until then (:class:`_Layout`), and each call fills in what time and the game's
         energies change (:meth:`_fill`)."""
-        key = (game.positions.tobytes(), (game.energies > 0).tobytes(), roles.version)
-        if self._layout is None or self._layout[0] != key:
-            self._layout = (key, self._lay_out(game, roles))
-        layout = self._layout[1]
+        layout = self.layout_now(game, roles)
         return Candidates(
             actions=layout.actions,
             families=layout.families,
@@ -616,6 +614,77 @@ class RoleSpace:
             static=static,
         )
 
+    def layout_now(self, game: SandtrayGame, roles: RoleContext) -> _Layout:
+        """The bindings that make sense now and their board columns (kept while the board and
+        ``roles`` stay as they are)."""
+        key = (game.positions.tobytes(), (game.energies > 0).tobytes(), roles.version)
+        if self._layout is None or self._layout[0] != key:
+            self._layout = (key, self._lay_out(game, roles))
+        return self._layout[1]
+
+    def fill_ahead(
+        self,
+        layout: _Layout,
+        context: FeatureContext,
+        roles: RoleContext,
+        ahead: Ahead,
+        span: range,
+    ) -> np.ndarray:
+        """The role states of ``layout``'s bindings at each coming quiet tick of ``span``
+        (:mod:`sandtray.ahead`), shape (ticks, bindings, n): what :meth:`_fill` gives at each of
+        those ticks, value for value (the same operations, over all the ticks at once)."""
+        ticks = np.asarray(span)
+        t = np.asarray(ahead.times)[ticks]
+        energy = ahead.energies[ticks]
+        k, n_items = energy.shape
+        items = np.zeros((k, n_items + 1, 5))
+        items[:, :n_items, 0] = energy
+        items[:, :n_items, 1] = np.clip(
+            (HUNGER_FED - energy) / (HUNGER_FED - HUNGER_STARVING), 0.0, 1.0
+        )
+        rank = items[:, :n_items, 2]
+        rank[:] = 1.0
+        for j in range(k):
+            e = energy[j]
+            living = np.flatnonzero(self.is_animal & (e > 0))
+            if living.shape[0] > 1:
+                order = living[np.lexsort((living, e[living]))]
+                rank[j, order] = np.arange(order.shape[0]) / (order.shape[0] - 1)
+            elif living.shape[0] == 1:
+                rank[j, living] = 0.0
+        animal = self._animal_of_item
+        items[:, :n_items, 3] = time_since(t[:, None], context.child_touch)[:, animal]
+        items[:, :n_items, 4] = time_since(t[:, None], roles.help_t)[:, animal]
+        fam_t = roles.family_t
+        families = np.empty((k, len(FAMILIES), 3))
+        families[:, :, 0] = time_since(t[:, None], fam_t)
+        never = np.isnan(fam_t)
+        families[:, :, 1] = math.isfinite(roles.last_eat) & (never | (roles.last_eat > fam_t))
+        families[:, :, 2] = math.isfinite(roles.last_fail) & (never | (roles.last_fail > fam_t))
+        finite = fam_t[~never]
+        last_robot = float(finite.max()) if finite.shape[0] else math.nan
+        then = RolesAt(roles)
+        away = float(ahead.gaze == "away")
+        moment = np.array(
+            [
+                (
+                    time_since_one(tj, last_robot),
+                    min(then.utterances(tj) / _UTTERANCE_SCALE, 1.0),
+                    time_since_one(tj, context.child_action),
+                    *ahead.events[j].tolist(),
+                    away,
+                )
+                for j, tj in zip(ticks.tolist(), t.tolist(), strict=True)
+            ]
+        )
+        out = np.repeat(layout.static[None, :, :], k, axis=0)
+        out[:, :, self._subject_energy] = items[:, layout.subject, 0]
+        out[:, :, self._subject_cols] = items[:, layout.subject_animal, 1:]
+        out[:, :, self._target_energy] = items[:, layout.target, 0]
+        out[:, :, self._family_cols] = families[:, layout.families]
+        out[:, :, self._moment_cols] = moment[:, None, :]
+        return np.clip(out, 0.0, 1.0, out=out)
+
     def _fill(
         self, layout: _Layout, game: SandtrayGame, context: FeatureContext, roles: RoleContext
     ) -> np.ndarray:
@@ -721,6 +790,25 @@ class RolePerspective:
             return None
         action = self.catalogue[int(c.actions[win.index])]  # living items only: never a dead one
         return Choice(action, c.states[win.index].copy(), win.proposal)
+
+    def silent_ticks(
+        self,
+        learner: PartialStateLearner,
+        dead: Sequence[str],
+        world: tuple[Any, Any],
+        ahead: Ahead,
+        span: range,
+    ) -> int:
+        game, context = world
+        layout = self.space.layout_now(game, self.context)  # the board stays as it is
+        k = layout.actions.shape[0]
+        if not k:
+            return len(span)
+        states = self.space.fill_ahead(layout, context, self.context, ahead, span)
+        bounds = learner.reward_bounds(
+            states.reshape(-1, self.n_features), np.tile(layout.families, len(span))
+        )
+        return leading_silent(bounds.reshape(len(span), k).max(axis=1), learner.threshold)
 
     def state_of(self, action: RobotAction, state: np.ndarray) -> np.ndarray:
         game, context = self._world()

@@ -134,6 +134,10 @@ class ScriptedChild:
             return None
         return self._choose_move(perception)
 
+    quiet_outcomes = True
+    """:meth:`quiet_ticks` also plays a first tick that brings outcomes (they teach it without a
+    draw, whether it then moves or not)."""
+
     def quiet_ticks(self, perception: ChildPerception, times: Sequence[float]) -> int:
         """Play through the coming ticks at which this child neither moves nor looks elsewhere
         (:class:`~sandtray.child.ChildModel`), as :meth:`act` would: each tick the engagement
@@ -173,6 +177,8 @@ class ScriptedChild:
         if used:
             rng.random(used)
         if played:
+            for event, items in perception.outcomes:  # what act learns first (no draws)
+                self._learn_from(event, items)
             self.engagement = engagement
             self._followed = None
             last = times[played - 1]

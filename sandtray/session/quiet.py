@@ -27,13 +27,19 @@ from __future__ import annotations
 import bisect
 from collections.abc import Callable, Sequence
 
+from sandtray.ahead import Ahead
 from sandtray.child import ChildPerception
+from sandtray.game import CalmSpell
 from sandtray.session.controls import Controls
 from sandtray.supervision import Forecast
 
 #: The most ticks one stride looks ahead (a stride that could go further ends there, and the next
 #: one goes on): what a look-ahead costs grows with it, and most strides end far sooner.
 STRIDE_TICKS = 200
+
+#: How many ticks due for a decision the learner is first asked about at once (then twice as many
+#: while they are all silent: most such spells are short, a few last a hundred ticks).
+_FIRST_LOOK = 4
 
 
 class QuietStrides(Controls):
@@ -46,7 +52,7 @@ class QuietStrides(Controls):
             return 0
         dt = self.config.tick_s
         times = self.game.coming_times(dt, STRIDE_TICKS)
-        n = self._quiet_prefix(times)
+        n, decide = self._quiet_prefix(times)
         if n == 0:
             return 0
         spell = self.game.calm(dt, n)
@@ -59,11 +65,14 @@ class QuietStrides(Controls):
                 times = times[: bisect.bisect_left(times, until)]
                 if not times:
                     return 0
+        if decide < len(times):
+            times = times[: decide + self._silent_decisions(spell, decide, len(times))]
         if not times:
             return 0
         n = self.child.quiet_ticks(self._perception(), times)  # type: ignore[attr-defined]
         if n <= 0:
             return 0
+        self._outcomes.clear()  # seen at the first of those ticks
         self.game.advance(spell, n)
         self.context.decay(dt, steps=n)
         self._tick_in_round += n
@@ -77,29 +86,55 @@ class QuietStrides(Controls):
             return False
         if self.robot_link is not None or not self.commands.empty():
             return False
-        if self._deeds or self._outcomes:  # the child has yet to see them
+        if self._deeds:  # the child has yet to see them
+            return False
+        if self._outcomes and not getattr(self.child, "quiet_outcomes", False):
             return False
         if not hasattr(self.child, "quiet_ticks"):
             return False
         return all(hasattr(sup, "quiet_until") for sup in self.supervisors)
 
-    def _quiet_prefix(self, times: Sequence[float]) -> int:
-        """How many of the coming ticks (at ``times``) leave the session's own rules quiet: each
-        rule is the tick's own check, at that tick's time (every one of them, once due, stays
-        due, so the first tick at which one is due ends the prefix)."""
+    def _quiet_prefix(self, times: Sequence[float]) -> tuple[int, int]:
+        """How many of the coming ticks (at ``times``) leave the session's own rules quiet, and
+        the first of them at which the robot is due to decide (``len(times)``: none). Each rule
+        is the tick's own check, at that tick's time (every one of them, once due, stays due, so
+        the first tick at which one is due ends the prefix). A decision due is quiet only while
+        the learner proposes nothing, which :meth:`_silent_decisions` works out later."""
         due: list[Callable[[float], bool]] = []
         if self._running is not None:
             due.append(self._robot_done_at)
         elif self._queued is not None:
-            return 0
+            return 0, 0
         if self._pending is not None:
             due.append(self._deadline_due)
-        if self._may_propose():
-            due.append(self._time_to_decide)
         n = len(times)
         for rule in due:
             n = min(n, bisect.bisect_left(times, True, key=rule))
-        return min(n, self._attendance_holds(times[:n]))
+        n = min(n, self._attendance_holds(times[:n]))
+        decide = n
+        if self._may_propose():
+            decide = min(n, bisect.bisect_left(times, True, key=self._time_to_decide))
+        return n, decide
+
+    def _silent_decisions(self, spell: CalmSpell, lo: int, hi: int) -> int:
+        """How many of the coming ticks ``lo..hi-1`` of ``spell`` (each due for a decision) the
+        learner certainly proposes nothing at (:mod:`sandtray.ahead`), asked about a few ticks
+        first and about twice as many each time they were all silent."""
+        dt = self.config.tick_s
+        ahead = Ahead(
+            spell.times, spell.energies, self.context.events_ahead(dt, hi), self.child.gaze
+        )
+        dead = self._dead_animals()
+        world = (self.game, self.context)
+        silent, size = 0, _FIRST_LOOK
+        while lo + silent < hi:
+            span = range(lo + silent, min(hi, lo + silent + size))
+            quiet = self.perspective.silent_ticks(self.learner, dead, world, ahead, span)
+            silent += quiet
+            if quiet < len(span):
+                break
+            size *= 2
+        return silent
 
     def _attendance_holds(self, times: Sequence[float]) -> int:
         """How many of these ticks would see the interlock as it is now. A supervisor without a
@@ -118,14 +153,15 @@ class QuietStrides(Controls):
         return bisect.bisect_left(times, True, key=lambda t: not fresh(t))
 
     def _perception(self) -> ChildPerception:
-        """What the child sees now (what ``_child_turn`` hands it, with nothing new)."""
+        """What the child sees now (what ``_child_turn`` hands it: no robot deed, and the last
+        tick's outcomes for a child that takes them in a stride)."""
         g = self.game
         return ChildPerception(
             t=g.t,
             dt=self.config.tick_s,
             board=self.board(),
             robot=(),
-            outcomes=(),
+            outcomes=tuple(self._outcomes),
             robot_holding=self._running.action.subject
             if self._running is not None and self._running.action.is_move
             else None,

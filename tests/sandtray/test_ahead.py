@@ -1,0 +1,79 @@
+"""Asking the learner about coming quiet ticks at once (:mod:`sandtray.ahead`): the states made
+ahead are the states those ticks then have, and the learner's bound never falls under what it
+would answer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from partial_state import PartialStateLearner
+from sandtray.ahead import Ahead
+from sandtray.build import build_session, with_overrides
+from scenarios.catalog import load_scenario
+
+
+@pytest.mark.parametrize("mode", ["sparc-2019", "sparc-roles"])
+def test_states_made_ahead_are_the_states_the_ticks_then_have(mode: str) -> None:
+    scenario, _ = load_scenario("default")
+    session = build_session(with_overrides(scenario, seed=2, learner_mode=mode))
+    session.start()
+    compared = 0
+    while compared < 60 and session.tick():
+        if session.game.t < 5 or session._deeds or session._outcomes:
+            continue
+        spell = session.game.calm(session.config.tick_s, 12)
+        n = len(spell.times)
+        if n < 4:
+            continue
+        ahead = Ahead(
+            spell.times,
+            spell.energies,
+            session.context.events_ahead(session.config.tick_s, n),
+            session.child.gaze,
+        )
+        view = session.perspective
+        if mode == "sparc-roles":
+            layout = view.space.layout_now(session.game, view.context)  # type: ignore[attr-defined]
+            made = view.space.fill_ahead(layout, session.context, view.context, ahead, range(n))  # type: ignore[attr-defined]
+        else:
+            made = session.features.vector_ahead(session.game, session.context, ahead, range(n))
+        seq, board = session.log.seq, session.game.positions.copy()
+        for k in range(n):
+            if not session.tick():
+                break
+            if session.log.seq != seq or not np.array_equal(session.game.positions, board):
+                break  # something happened: the spell was not quiet after all
+            if session.child.gaze != ahead.gaze:
+                break
+            if mode == "sparc-roles":
+                now = view.space.candidates(session.game, session.context, view.context)  # type: ignore[attr-defined]
+                assert np.array_equal(now.states, made[k])
+            else:
+                assert np.array_equal(session.state(), made[k])
+            compared += 1
+    assert compared >= 60
+
+
+@pytest.mark.parametrize("per_row_action", [True, False])
+def test_reward_bounds_never_fall_under_the_answer(per_row_action: bool) -> None:
+    rng = np.random.default_rng(5)
+    n, actions = 12, 5
+    learner = PartialStateLearner(n, actions)
+    for _ in range(300):
+        mask = rng.random(n) < 0.4
+        mask[rng.integers(n)] = True
+        learner.add(int(rng.integers(actions)), rng.random(n), mask, float(rng.choice([-1.0, 1.0])))
+    states = rng.random((200, n))
+    if per_row_action:
+        acts = rng.integers(actions, size=200)
+        bounds = learner.reward_bounds(states, acts)
+        truth = np.array(
+            [learner.evaluate(s).expected_reward[a] for s, a in zip(states, acts, strict=True)]
+        )
+    else:
+        allowed = np.array([True, False, True, True, False])
+        bounds = learner.reward_bounds(states, allowed=allowed)
+        truth = np.array([learner.evaluate(s, allowed).expected_reward.max() for s in states])
+    assert (bounds >= truth).all()
+    assert np.median(bounds - truth) < 1e-4  # within the product's error bound, mostly
