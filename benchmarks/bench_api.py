@@ -17,7 +17,6 @@ import json
 import sys
 import threading
 import time
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -31,6 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
 from sandtray.build import build_session
+from sandtray.contract.events import AnyEvent
 from sandtray.eventlog import EventLog
 from sandtray.realtime import RealtimeRunner
 from sandtray.session import Session
@@ -45,8 +45,8 @@ class TimedHub(RemoteHub):
         super().__init__(**kw)
         self.handed: dict[int, float] = {}
 
-    def observe(self, event: Mapping[str, Any]) -> None:
-        self.handed[int(event["seq"])] = time.perf_counter()
+    def observe(self, event: AnyEvent) -> None:
+        self.handed[event.seq] = time.perf_counter()
         super().observe(event)
 
 

@@ -15,11 +15,11 @@ sooner than 10 s after the last; it cancels everything else at once, and teaches
 from __future__ import annotations
 
 import argparse
-from collections.abc import Mapping, Sequence
-from typing import Any
+from collections.abc import Sequence
 
 import sandtray
 from sandtray.actions import format_action_key
+from sandtray.contract.events import AnyEvent, Executed
 from scenarios.catalog import build_web
 
 
@@ -32,9 +32,9 @@ class FoodFirst:
         self.last_speech = -1e9
         self.last_taught = -1e9
 
-    def observe(self, event: Mapping[str, Any]) -> None:
-        if event["type"] == "execute" and ":" not in str(event["action"]):
-            self.last_speech = float(event["t"])
+    def observe(self, event: AnyEvent) -> None:  # every logged event: match on its class
+        if isinstance(event, Executed) and ":" not in event.action:
+            self.last_speech = event.t
 
     def good(self, p: sandtray.ProposalView, view: sandtray.SessionView) -> bool:
         if p.subject is None:  # speech, or wait

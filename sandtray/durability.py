@@ -28,6 +28,15 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from sandtray.contract.events import (
+    AnyEvent,
+    ControlApplied,
+    Event,
+    MemoryRemoved,
+    Rewarded,
+    Undone,
+)
+
 if TYPE_CHECKING:
     from sandtray.session import Session
 
@@ -104,7 +113,7 @@ class Checkpointer:
     the last checkpoint and at least ``every_s`` of wall time passed, keeps the ``keep`` newest.
     """
 
-    CHANGES = frozenset({"reward", "memory_remove", "undo", "control"})
+    CHANGES: tuple[type[Event], ...] = (Rewarded, MemoryRemoved, Undone, ControlApplied)
 
     def __init__(self, folder: Path, *, every_s: float = 1.0, keep: int = 2) -> None:
         self.dir = folder / CHECKPOINTS
@@ -115,9 +124,9 @@ class Checkpointer:
         self._last = -math.inf
         self.saved = 0
 
-    def observe(self, event: dict[str, Any]) -> None:
+    def observe(self, event: AnyEvent) -> None:
         """A log listener: notes memory-changing events."""
-        if event["type"] in self.CHANGES:
+        if isinstance(event, self.CHANGES):
             self._dirty = True
 
     def __call__(self, session: Session, *, force: bool = False) -> None:

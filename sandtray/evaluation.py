@@ -33,6 +33,15 @@ from pathlib import Path
 from typing import Any
 
 from sandtray.actions import FAMILIES, FAMILY_OF_KIND, ActionKey
+from sandtray.contract.events import (
+    Event,
+    Executed,
+    Proposed,
+    Responded,
+    Rewarded,
+    RobotWaited,
+    events_of,
+)
 from sandtray.eventlog import EventLog
 from sandtray.metrics import ACCEPTED, summarise
 from scenarios.catalog import load_scenario
@@ -82,12 +91,13 @@ def plan(
 
 # ------------------------------------------------------------------------------ one session's figures
 def round_figures(
-    events: Sequence[Mapping[str, Any]],
+    lines: Sequence[Mapping[str, Any] | Event],
     verdicts: Mapping[int, Mapping[str, Any]] | None = None,
     *,
     gap_s: float = 2.0,
 ) -> list[dict[str, Any]]:
     """Per round of one session: the counts the evaluation pools (see the module docstring)."""
+    events = list(events_of(lines))
     summary = summarise(events)
     per: dict[int, dict[str, Any]] = {}
     for r in summary["rounds"]:
@@ -112,39 +122,38 @@ def round_figures(
     family_of: dict[int, str] = {}
     waits: list[tuple[int, float]] = []
     for ev in events:
-        r = per.get(ev.get("round", 0))
+        r = per.get(ev.round)
         if r is None:
             continue
-        kind = ev["type"]
-        if kind == "proposal":
-            fam = FAMILY_OF_KIND[ActionKey.parse(ev["action"]).kind]
-            family_of[int(ev["id"])] = fam
-            r[f"{fam}_proposals"] += 1
-            verdict = (verdicts or {}).get(int(ev["id"]))
-            if verdict is not None and not verdict["wanted"]:
-                r["unwanted_proposed"] += 1
-        elif kind == "response" and ev["response"] in ACCEPTED:
-            pid = int(ev["proposal"])
-            r[f"{family_of[pid]}_accepted"] += 1
-            verdict = (verdicts or {}).get(pid)
-            if verdict is not None and not verdict["wanted"]:
-                r["unwanted_executed"] += 1
-        elif kind == "response" and ev["response"] in REFUSALS:
-            verdict = (verdicts or {}).get(int(ev["proposal"]))
-            if verdict is not None and not verdict["wanted"]:  # a "no" it meant, in its words
-                words = verdict["reason"]
-                r["refusals"][words] = r["refusals"].get(words, 0) + 1
-                r["refusals_given"] += 1
-        elif kind == "execute" and ev["action"] != "wait":
-            r["utterances"] += 1
-        elif kind == "robot_waits":
-            r["waits"] += 1
-            waits.append((ev["round"], float(ev["t"])))
-        elif kind == "reward" and ev["source"] == "teacher":
-            overruled = [w for w in waits if w[0] == ev["round"] and 0 <= ev["t"] - w[1] <= gap_s]
-            for w in overruled:
-                waits.remove(w)
-                r["waits_overruled"] += 1
+        match ev:
+            case Proposed(id=pid, action=action):
+                fam = FAMILY_OF_KIND[ActionKey.parse(action).kind]
+                family_of[int(pid)] = fam
+                r[f"{fam}_proposals"] += 1
+                verdict = (verdicts or {}).get(int(pid))
+                if verdict is not None and not verdict["wanted"]:
+                    r["unwanted_proposed"] += 1
+            case Responded(proposal=pid, response=response) if response in ACCEPTED:
+                r[f"{family_of[int(pid)]}_accepted"] += 1
+                verdict = (verdicts or {}).get(int(pid))
+                if verdict is not None and not verdict["wanted"]:
+                    r["unwanted_executed"] += 1
+            case Responded(proposal=pid, response=response) if response in REFUSALS:
+                verdict = (verdicts or {}).get(int(pid))
+                if verdict is not None and not verdict["wanted"]:  # a "no" it meant, in its words
+                    words = verdict["reason"]
+                    r["refusals"][words] = r["refusals"].get(words, 0) + 1
+                    r["refusals_given"] += 1
+            case Executed(action=action) if action != "wait":
+                r["utterances"] += 1
+            case RobotWaited():
+                r["waits"] += 1
+                waits.append((ev.round, float(ev.t)))
+            case Rewarded(source="teacher"):
+                overruled = [w for w in waits if w[0] == ev.round and 0 <= ev.t - w[1] <= gap_s]
+                for w in overruled:
+                    waits.remove(w)
+                    r["waits_overruled"] += 1
     for r in per.values():
         # the robot's own waits join any wait offered on screen
         r["wait_proposals"] += r["waits"]
@@ -153,16 +162,16 @@ def round_figures(
     return [per[k] for k in sorted(per)]
 
 
-def reaction_latencies(events: Iterable[Mapping[str, Any]]) -> dict[str, list[float]]:
+def reaction_latencies(events: Iterable[Mapping[str, Any] | Event]) -> dict[str, list[float]]:
     """The teacher's reaction times in one session: refusals (cancel, skip) and *Do it*, seconds
     after the proposal appeared (to set beside the real teacher's)."""
     out: dict[str, list[float]] = {"refuse": [], "do_it": []}
-    for ev in events:
-        if ev["type"] == "response" and ev.get("latency") is not None:
-            if ev["response"] in ("cancel", "skip"):
-                out["refuse"].append(float(ev["latency"]))
-            elif ev["response"] == "do_it":
-                out["do_it"].append(float(ev["latency"]))
+    for ev in events_of(events):
+        if isinstance(ev, Responded) and ev.latency is not None:
+            if ev.response in REFUSALS:
+                out["refuse"].append(float(ev.latency))
+            elif ev.response == "do_it":
+                out["do_it"].append(float(ev.latency))
     return out
 
 

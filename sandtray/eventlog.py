@@ -16,11 +16,10 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-from sandtray.contract.events import Event, body_of, place
+from sandtray.contract.events import SCHEMA_VERSION, AnyEvent, Event, body_of, place
 
-SCHEMA_VERSION = 1
-
-Listener = Callable[[dict[str, Any]], None]
+#: Hears every event of a session as it is written: the event itself (its class says which).
+Listener = Callable[[AnyEvent], None]
 
 
 class LogWriteError(OSError):
@@ -82,16 +81,15 @@ class EventLog:
         with self._lock:
             place(event, seq=self._seq, round=round, t=t)
             record = self._line(event.type, {"round": round, "t": t, **body_of(event)})
-        self._tell(record)
+        for listener in list(self._listeners):
+            listener(event)  # type: ignore[arg-type]
         return record
 
     def append(self, type_: str, **fields: Any) -> dict[str, Any]:
         """Log one event of another world than the Sandtray's (the kitchen's), given as its fields;
         a :class:`LogWriteError` if it cannot be written (then and from then on)."""
         with self._lock:
-            record = self._line(type_, fields)
-        self._tell(record)
-        return record
+            return self._line(type_, fields)
 
     def _line(self, type_: str, fields: dict[str, Any]) -> dict[str, Any]:
         """Write one line (under the lock): the JSON object of the event, numbered."""
@@ -107,10 +105,6 @@ class EventLog:
         if self._keep is not None and len(self._events) > self._keep:
             del self._events[: len(self._events) - self._keep]
         return event
-
-    def _tell(self, event: dict[str, Any]) -> None:
-        for listener in list(self._listeners):
-            listener(event)
 
     def _write(self, data: bytes) -> None:
         assert self._fd is not None

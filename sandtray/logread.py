@@ -15,7 +15,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from sandtray.eventlog import SCHEMA_VERSION
+from sandtray.contract.events import SCHEMA_VERSION
 from scenarios.schema import MAX_ROUND_S
 
 

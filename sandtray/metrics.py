@@ -5,6 +5,21 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+from sandtray.contract.events import (
+    Event,
+    Executed,
+    GameChanged,
+    KnowledgeTested,
+    Proposed,
+    QuestionnaireAnswered,
+    Responded,
+    Rewarded,
+    RoundEnded,
+    RoundInterrupted,
+    SessionStarted,
+    events_of,
+)
+
 #: Supervisor responses that count as an intervention (a reaction of the teacher).
 INTERVENTIONS = ("cancel", "skip", "do_it", "remove")
 #: Responses after which a proposal ran: nobody reacted in the window, or *Do it*.
@@ -18,13 +33,15 @@ ROUND_FIELDS = (
 )  # fmt: skip
 
 
-def is_intervention(ev: Mapping[str, Any]) -> bool:
+def is_intervention(ev: Event) -> bool:
     """Whether an event is an intervention of the supervisor: a reaction to a proposal, or a
     command of their own (the live plots and :func:`summarise` count the same thing)."""
-    kind = ev.get("type")
-    if kind == "response":
-        return ev.get("response") in INTERVENTIONS
-    return kind == "reward" and ev.get("source") == "teacher"
+    match ev:
+        case Responded(response=response):
+            return response in INTERVENTIONS
+        case Rewarded(source="teacher"):
+            return True
+    return False
 
 
 def _empty_round(index: int) -> dict[str, Any]:
@@ -48,80 +65,75 @@ def _empty_round(index: int) -> dict[str, Any]:
     }
 
 
-def summarise(events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
-    """The summary of a session: what ``summary.json`` holds, recomputable from ``events.jsonl``."""
+#: What a summary says of the session, from its ``session_start`` (the scenario's meta or its own).
+SESSION_KEYS = ("scenario", "scenario_file", "seed", "condition", "version", "child", "supervisor")
+
+
+def summarise(events: Iterable[Mapping[str, Any] | Event]) -> dict[str, Any]:
+    """The summary of a session: what ``summary.json`` holds, recomputable from ``events.jsonl``
+    (its lines, or the events themselves)."""
     rounds: dict[int, dict[str, Any]] = {}
     session: dict[str, Any] = {}
     species: dict[str, str] = {}
-    for ev in events:
-        kind = ev["type"]
-        if kind == "session_start":
-            session = {
-                k: ev.get(k)
-                for k in (
-                    "scenario",
-                    "scenario_file",
-                    "seed",
-                    "condition",
-                    "version",
-                    "child",
-                    "supervisor",
-                )
-            }
-            species = {n: n.split("-")[0] for n in ev["items"]}
-            continue
-        if kind == "knowledge_test":
-            session[f"knowledge_{ev['phase']}"] = ev["score"]
-            continue
-        if kind == "questionnaire":  # the supervisor's workload ratings (e.g. NASA-TLX)
-            session.setdefault("questionnaires", []).append(
-                {k: ev.get(k) for k in ("name", "phase", "round", "answers", "score")}
-            )
-            continue
-        r = ev.get("round", 0)
+    for ev in events_of(events):
+        match ev:
+            case SessionStarted():
+                own = {"seed": ev.seed, "condition": ev.condition}
+                session = {k: own[k] if k in own else ev.meta.get(k) for k in SESSION_KEYS}
+                species = {n: n.split("-")[0] for n in ev.items}
+                continue
+            case KnowledgeTested():
+                session[f"knowledge_{ev.phase}"] = ev.score
+                continue
+            case QuestionnaireAnswered():  # the supervisor's workload ratings (e.g. NASA-TLX)
+                session.setdefault("questionnaires", []).append(
+                    {"name": ev.name, "phase": ev.phase, "round": ev.round, "answers": ev.answers,
+                     "score": ev.score}
+                )  # fmt: skip
+                continue
+        r = ev.round
         if r <= 0:
             continue
         rs = rounds.setdefault(r, _empty_round(r))
-        if kind == "proposal":
-            rs["proposals"] += 1
-        elif kind == "response":
-            resp = ev["response"]
-            if resp in ACCEPTED:
-                rs["accepted"] += 1
-            elif resp == "cancel":
-                rs["cancelled"] += 1
-            elif resp == "skip":
-                rs["skipped"] += 1
-            elif resp == "remove":
-                rs["removed"] += 1
-            if is_intervention(ev):
+        match ev:
+            case Proposed():
+                rs["proposals"] += 1
+            case Responded(response=response):
+                if response in ACCEPTED:
+                    rs["accepted"] += 1
+                elif response == "cancel":
+                    rs["cancelled"] += 1
+                elif response == "skip":
+                    rs["skipped"] += 1
+                elif response == "remove":
+                    rs["removed"] += 1
+                if is_intervention(ev):
+                    rs["_interventions"] += 1
+            case Executed(action=action, source=source) if action != "wait":
+                rs["_executed"] += 1
+                if source in ("proposal", "autonomous"):
+                    rs["_own"] += 1
+                if source == "autonomous":
+                    rs["accepted"] += 1
+            case Rewarded(source="teacher"):
+                rs["teacher_selected"] += 1
                 rs["_interventions"] += 1
-        elif kind == "execute" and ev["action"] != "wait":
-            rs["_executed"] += 1
-            if ev["source"] in ("proposal", "autonomous"):
-                rs["_own"] += 1
-            if ev["source"] == "autonomous":
-                rs["accepted"] += 1
-        elif kind == "reward" and ev["source"] == "teacher":
-            rs["teacher_selected"] += 1
-            rs["_interventions"] += 1
-        elif kind == "game":
-            if ev["kind"] == "eat":
-                eater, eaten = ev["items"]
+            case GameChanged(kind="eat", items=items):
+                eater, eaten = items
                 rs["_eatings"].add((eater, species.get(eaten, eaten)))
                 rs["eatings"] += 1
-            elif ev["kind"] == "failed_interaction":
+            case GameChanged(kind="failed_interaction"):
                 rs["failed_interactions"] += 1
-            elif ev["kind"] == "death":
+            case GameChanged(kind="death"):
                 rs["deaths"] += 1
-        elif kind == "round_end":
-            rs["points"] = ev["points"]
-            rs["duration_s"] = ev["t"]
-            rs.pop("interrupted", None)  # resumed and ended after all
-        elif kind == "round_interrupted":  # stopped mid-round: its points and time so far
-            rs["points"] = ev["points"]
-            rs["duration_s"] = ev["t"]
-            rs["interrupted"] = True
+            case RoundEnded(points=points, t=t):
+                rs["points"] = points
+                rs["duration_s"] = t
+                rs.pop("interrupted", None)  # resumed and ended after all
+            case RoundInterrupted(points=points, t=t):  # stopped mid-round: its points and time
+                rs["points"] = points
+                rs["duration_s"] = t
+                rs["interrupted"] = True
     out_rounds = []
     for r in sorted(rounds):
         rs = rounds[r]

@@ -12,7 +12,7 @@ highlights; it never builds a state or a mask itself. Two perspectives exist:
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -20,6 +20,7 @@ import numpy as np
 
 from partial_state import PartialStateLearner, Proposal
 from sandtray.actions import ActionCatalogue, RobotAction
+from sandtray.contract.events import AnyEvent
 from sandtray.features import FeatureSpace
 from sandtray.modes import LearnerMode
 from sandtray.reasons import REASON_MARKS, reason_of
@@ -69,7 +70,7 @@ class Perspective(Protocol):
     def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
         """The items to highlight for a proposal of ``action`` resting on ``mask``."""
 
-    def observe(self, event: Mapping[str, Any]) -> None:
+    def observe(self, event: AnyEvent) -> None:
         """Every logged event (the role perspective keeps its context from them)."""
 
 
@@ -130,7 +131,7 @@ class ItemPerspective:
     def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
         return self.features.items_of(mask)
 
-    def observe(self, event: Mapping[str, Any]) -> None:
+    def observe(self, event: AnyEvent) -> None:
         return None
 
 

@@ -7,12 +7,24 @@ robot moves on the logged time step must land on exactly the logged state at eve
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from sandtray.actions import ActionCatalogue
+from sandtray.contract.events import (
+    AnyEvent,
+    ChildMoved,
+    EventError,
+    Executed,
+    GameChanged,
+    RoundEnded,
+    RoundStarted,
+    SessionEnded,
+    SessionStarted,
+    parse_event,
+)
 from sandtray.features import FeatureContext
 from sandtray.foodweb import FoodWeb, ItemSpec
 from sandtray.game import GameEvent, GameRules, SandtrayGame
@@ -65,9 +77,9 @@ class ReplayResult:
         return "\n".join(lines)
 
 
-def continue_with(start: dict[str, Any], folder: Path) -> str:
+def continue_with(start: SessionStarted, folder: Path) -> str:
     """How to continue a session that stopped early, from who supervised it (its log's meta)."""
-    who = str(start.get("supervisor", ""))
+    who = str(start.meta.get("supervisor", ""))
     if who.startswith("tablet:"):
         return f"continue it with `sandtray supervise --resume {folder}`"
     if who.startswith("remote:"):
@@ -75,8 +87,9 @@ def continue_with(start: dict[str, Any], folder: Path) -> str:
     return "a simulated session is not continued: run it again"
 
 
-def game_from_start(event: dict[str, Any]) -> SandtrayGame:
+def game_from_start(start: SessionStarted) -> SandtrayGame:
     """The game a ``session_start`` event describes; a ValueError if it describes none."""
+    event = start.meta
     if "web" not in event or "rules" not in event:
         raise ReplayError("session_start holds no food web; this log cannot be replayed")
     try:
@@ -103,9 +116,9 @@ def game_from_start(event: dict[str, Any]) -> SandtrayGame:
     return SandtrayGame(web, rules=rules)
 
 
-def log_tick(event: dict[str, Any]) -> float:
+def log_tick(start: SessionStarted) -> float:
     """The ``tick_s`` of a ``session_start`` event, checked: what a replay steps the game by."""
-    tick = event.get("tick_s")
+    tick = start.tick_s
     if isinstance(tick, bool) or not isinstance(tick, int | float) or not MIN_TICK_S <= tick <= 1:
         raise ReplayError(
             f"session_start: tick_s must be a number in [{MIN_TICK_S:g}, 1], got {tick!r}"
@@ -123,16 +136,15 @@ def _same(a: Any, b: Any) -> bool:
     return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
 
 
-def _check_memory(events: list[dict[str, Any]], game: SandtrayGame) -> str | None:
+def _check_memory(start: SessionStarted, events: list[AnyEvent], game: SandtrayGame) -> str | None:
     """Rebuild the learner from the log and check every rating against it (None: it agrees)."""
     from sandtray.resume import ResumeError, rebuild_memory
 
-    start = events[0]
     try:
         from scenarios.schema import Scenario
 
-        mode = Scenario.model_validate(start["settings"]).learner.resolved()
-        fresh = mode.fresh_learner(int(start["n_features"]), int(start["n_actions"]))
+        mode = Scenario.model_validate(start.meta["settings"]).learner.resolved()
+        fresh = mode.fresh_learner(int(start.n_features), int(start.n_actions))
         catalogue = ActionCatalogue(game.web)
         rebuilt = rebuild_memory(Path("/nonexistent"), events, fresh=fresh, catalogue=catalogue)
     except ResumeError as e:
@@ -140,9 +152,10 @@ def _check_memory(events: list[dict[str, Any]], game: SandtrayGame) -> str | Non
     except Exception as e:  # a tampered session_start: name it, never a traceback
         return f"line 1: the logged settings cannot rebuild the memory ({_one_line(e)})"
     end = events[-1]
-    if end.get("memory_instances") != len(rebuilt.learner):
+    logged = end.memory_instances if isinstance(end, SessionEnded) else None
+    if logged != len(rebuilt.learner):
         return (
-            f"line {len(events)}: session_end says {end.get('memory_instances')!r} instances, "
+            f"line {len(events)}: session_end says {logged!r} instances, "
             f"the ratings logged make {len(rebuilt.learner)}"
         )
     return None
@@ -157,7 +170,7 @@ class GameReplay:
     game's events and the robot's actions), which a resume needs to continue the round.
     """
 
-    def __init__(self, start: dict[str, Any], *, with_context: bool = False) -> None:
+    def __init__(self, start: SessionStarted, *, with_context: bool = False) -> None:
         self.game = game_from_start(start)
         self.dt = log_tick(start)
         self.context = FeatureContext(self.game.web) if with_context else None
@@ -171,26 +184,27 @@ class GameReplay:
                 context.decay(self.dt)
             self._observe(game.step(self.dt))
 
-    def apply(self, ev: dict[str, Any]) -> None:
+    def apply(self, ev: AnyEvent) -> None:
         """Take one logged event; the others leave the game alone (a KeyError, ValueError, ...
         for an event the game cannot take)."""
-        kind, game = ev["type"], self.game
-        if kind == "round_start":
-            game.restore(ev["game"])
-            if self.context is not None:
-                self.context.reset()
-        elif kind == "child_move":
-            self.advance(ev["t"])
-            self._observe(game.child_move(ev["animal"], ev["x"], ev["y"]))
-        elif kind == "game" and ev["kind"] == "move" and ev.get("by") == "robot":
-            self.advance(ev["t"])
-            self._observe(game.robot_move(ev["items"][0], ev["x"], ev["y"]))
-        elif kind == "execute" and self.context is not None and self._catalogue is not None:
-            self.advance(ev["t"])
-            action = self._catalogue.get(ev["action"])
-            self.context.robot_acted(action.action_type, float(ev["t"]))
-        elif kind in ("round_end", "session_end"):
-            self.advance(ev["t"])
+        game, context = self.game, self.context
+        match ev:
+            case RoundStarted():
+                game.restore(dict(ev.game))
+                if context is not None:
+                    context.reset()
+            case ChildMoved():
+                self.advance(ev.t)
+                self._observe(game.child_move(ev.animal, ev.x, ev.y))
+            case GameChanged(kind="move", by="robot"):
+                self.advance(ev.t)
+                self._observe(game.robot_move(ev.items[0], ev.x, ev.y))  # type: ignore[arg-type]
+            case Executed() if context is not None and self._catalogue is not None:
+                self.advance(ev.t)
+                action = self._catalogue.get(ev.action)
+                context.robot_acted(action.action_type, float(ev.t))
+            case RoundEnded() | SessionEnded():
+                self.advance(ev.t)
 
     def _observe(self, events: Sequence[GameEvent]) -> None:
         if self.context is not None:
@@ -198,33 +212,53 @@ class GameReplay:
                 self.context.observe(ev)
 
 
-def replay_game(events: list[dict[str, Any]]) -> Iterator[tuple[dict[str, Any], SandtrayGame]]:
-    """The game as it was after each event of a log (one game, advanced in place by
-    :class:`GameReplay`). ``events[0]`` is the ``session_start``. An event the game cannot take
-    is a ReplayError naming its line."""
-    replayed = GameReplay(events[0])
-    for ev in events[1:]:
+def replay_game(
+    start: SessionStarted, events: Sequence[AnyEvent]
+) -> Iterator[tuple[AnyEvent, SandtrayGame]]:
+    """The game as it was after each of ``events`` (the log's after its ``session_start``; one
+    game, advanced in place by :class:`GameReplay`). An event the game cannot take is a
+    ReplayError naming its line."""
+    replayed = GameReplay(start)
+    for ev in events:
         try:
             replayed.apply(ev)
         except Exception as e:  # a tampered event: name its line, never a traceback
             raise ReplayError(
-                f"line {ev['seq'] + 1}: a {ev['type']} event the game cannot take ({_one_line(e)})"
+                f"line {ev.seq + 1}: a {ev.type} event the game cannot take ({_one_line(e)})"
             ) from None
         yield ev, replayed.game
+
+
+def parse_log(lines: Sequence[Mapping[str, Any]]) -> tuple[list[AnyEvent], str | None]:
+    """The events of a log's lines, each parsed once, up to the first line that is not an event
+    of the contract, and what is wrong with that line (``line N: ...``; None: none)."""
+    out: list[AnyEvent] = []
+    for line in lines:
+        try:
+            out.append(parse_event(line))
+        except EventError as e:
+            return out, f"line {len(out) + 1}: {e}"
+    return out, None
 
 
 def replay(folder: Path) -> ReplayResult:
     """Check a session folder: the log's structure, the game, the memory and summary.json."""
     try:
-        events, faults = read_session_log(folder)
+        lines, faults = read_session_log(folder)
     except LogError as e:
         raise ReplayError(str(e)) from None
-    start = events[0]
     faults = list(faults)
+    events, bad = parse_log(lines)
+    if bad is not None:  # the first line that is no event: the log is only good up to it
+        faults = [bad]
+    if not events:
+        return ReplayResult(summary=None, summary_matches=None, mismatches=faults)
+    start = events[0]
+    assert isinstance(start, SessionStarted)  # read_session_log checked its type
     interrupted = None
     if faults and stopped_early(faults[-1]):
         last = events[-1]
-        where = f"round {last.get('round')}, t {last.get('t')} s"
+        where = f"round {last.round}, t {last.t} s"
         interrupted = (
             f"the session stopped in {where} before its end ({faults.pop().split(': ', 1)[-1]}); "
             + continue_with(start, folder)
@@ -243,22 +277,21 @@ def replay(folder: Path) -> ReplayResult:
     except Exception as e:  # the log is untrusted input: a tampered field is a finding
         result.mismatches.append(f"the summary cannot be computed from the log ({_one_line(e)})")
     try:
-        for ev, game in replay_game(events):
-            kind = ev["type"]
-            if kind in ("round_end", "session_end"):
-                result.checked_states += kind == "round_end"
-                if not _same(game.snapshot(), ev["game"]):
+        for ev, game in replay_game(start, events[1:]):
+            if isinstance(ev, RoundEnded | SessionEnded):
+                result.checked_states += isinstance(ev, RoundEnded)
+                if not _same(game.snapshot(), ev.game):
                     result.mismatches.append(
-                        f"line {ev['seq'] + 1}: round {ev['round']}: replayed state differs from "
-                        f"the logged {kind}"
+                        f"line {ev.seq + 1}: round {ev.round}: replayed state differs from "
+                        f"the logged {ev.type}"
                     )
-                if kind == "session_end":
+                if isinstance(ev, SessionEnded):
                     result.final = game.snapshot()
     except ReplayError as e:
         result.mismatches.append(str(e))
         return result
-    if not faults and interrupted is None and start.get("memory_instances") in (0, None):
-        problem = _check_memory(events, board)
+    if not faults and interrupted is None and start.memory_instances in (0, None):
+        problem = _check_memory(start, events, board)
         if problem is None:
             result.memory_checked = True
         else:

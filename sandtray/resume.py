@@ -14,7 +14,7 @@ last logged moment (at most one tick of game time earlier than the crash).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,6 +23,29 @@ import numpy as np
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue, RobotAction
+from sandtray.contract.events import (
+    AnyEvent,
+    ControlApplied,
+    EventError,
+    Executed,
+    MemoryRemoved,
+    Proposed,
+    Queued,
+    Responded,
+    Resumed,
+    Rewarded,
+    RobotDone,
+    RobotFailed,
+    RobotInterrupted,
+    RobotWaited,
+    RoundEnded,
+    RoundStarted,
+    SessionEnded,
+    SessionStarted,
+    Undone,
+    parse_event,
+    record_of,
+)
 from sandtray.durability import CHECKPOINT_FILE, CHECKPOINTS, event_digest
 from sandtray.logread import LogError, plausible_time, read_log
 from sandtray.replay import GameReplay
@@ -38,31 +61,49 @@ class ResumeError(LogError):
 class ResumePoint:
     """Where an interrupted session stands, as its log tells it."""
 
-    events: list[dict[str, Any]]
-    start: dict[str, Any]
+    lines: list[dict[str, Any]]
+    """The log's lines, as written (a checkpoint is tied to the last one)."""
+    events: list[AnyEvent]
+    """The same, each parsed once."""
+    start: SessionStarted
     resumption: Resumption
     """What the session takes up again (its ``info`` is left to the caller, who rebuilds the
     memory)."""
     dropped_queued: str | None
     """The command that waited behind the action in progress: dropped with it."""
     truncated_bytes: int
-    round_events: list[dict[str, Any]] = field(default_factory=list)
+    round_events: list[AnyEvent] = field(default_factory=list)
 
     @property
     def next_seq(self) -> int:
         return len(self.events)
 
 
+def parsed(path: Path, lines: list[dict[str, Any]]) -> list[AnyEvent]:
+    """The events of a log's lines, each parsed once; a :class:`ResumeError` naming the first line
+    that is not an event of the contract."""
+    out: list[AnyEvent] = []
+    for line in lines:
+        try:
+            out.append(parse_event(line))
+        except EventError as e:
+            raise ResumeError(f"{path}:{len(out) + 1}: {e}") from None
+    return out
+
+
 def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
     """Read ``folder/events.jsonl`` and work out the state to continue from."""
+    path = folder / "events.jsonl"
     try:
-        events, torn = read_log(folder / "events.jsonl", repair=repair)
+        lines, torn = read_log(path, repair=repair)
     except LogError as e:
         raise ResumeError(str(e)) from None
-    if not events or events[0]["type"] != "session_start":
+    if not lines or lines[0].get("type") != "session_start":
         raise ResumeError(f"{folder}: the log does not start with a session_start event")
+    events = parsed(path, lines)
     start = events[0]
-    if any(e["type"] == "session_end" for e in events):
+    assert isinstance(start, SessionStarted)
+    if any(isinstance(e, SessionEnded) for e in events):
         raise ResumeError(f"{folder}: this session is already over (session_end is logged)")
     try:
         replayed = GameReplay(start, with_context=True)
@@ -70,71 +111,67 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
         raise ResumeError(f"{folder}: {e}") from None
     game, context = replayed.game, replayed.context
     assert context is not None
-    beyond = next((e for e in events if not plausible_time(e.get("t"))), None)
+    beyond = next((e for e in events if not plausible_time(e.t)), None)
     if beyond is not None:
         raise ResumeError(
-            f"{folder / 'events.jsonl'}:{beyond['seq'] + 1}: t must be a finite number of seconds "
-            f"up to {MAX_ROUND_S:g}, got {beyond.get('t')!r}"
+            f"{path}:{beyond.seq + 1}: t must be a finite number of seconds "
+            f"up to {MAX_ROUND_S:g}, got {beyond.t!r}"
         )
 
     rnd, round_over = 0, False
-    condition = str(start["condition"])
-    window_s: float | None = start.get("window_s")
+    condition = str(start.condition)
+    window_s: float | None = start.window_s
     paused = False
     next_pid = 1
     last_prop_t = -math.inf
     pending: int | None = None
     running: str | None = None
     queued: str | None = None
-    round_events: list[dict[str, Any]] = []
-    ev: dict[str, Any] = start
+    round_events: list[AnyEvent] = []
+    ev: AnyEvent = start
     try:
         for ev in events[1:]:
-            kind = ev["type"]
             replayed.apply(ev)  # the game and its feature context
-            if kind == "round_start":
-                rnd, round_over = int(ev["round"]), False
+            if isinstance(ev, RoundStarted):
+                rnd, round_over = int(ev.round), False
                 last_prop_t, pending, running, queued = -math.inf, None, None, None
                 round_events = []
             round_events.append(ev)
-            if kind == "round_end":
-                round_over = True
-                game.restore(ev["game"])
-            elif kind == "execute":
-                running, queued = ev["action"], None
-            elif kind in ("robot_done", "robot_failed", "robot_interrupted"):
-                running = None
-            elif kind == "queued":
-                queued = ev["action"]
-            elif kind == "proposal":
-                next_pid = max(next_pid, int(ev["id"]) + 1)
-                last_prop_t = float(ev["t"])
-                if ev.get("supervised"):
-                    pending = int(ev["id"])
-            elif kind == "robot_waits":
-                last_prop_t = float(ev["t"])
-            elif kind == "response" and ev.get("proposal") == pending:
-                pending = None
-            elif kind == "control":
-                name, value = ev.get("name"), ev.get("value")
-                if name == "condition":
+            match ev:
+                case RoundEnded(game=logged):
+                    round_over = True
+                    game.restore(dict(logged))
+                case Executed(action=action):
+                    running, queued = action, None
+                case RobotDone() | RobotFailed() | RobotInterrupted():
+                    running = None
+                case Queued(action=action):
+                    queued = action
+                case Proposed(id=pid, t=t, supervised=supervised):
+                    next_pid = max(next_pid, int(pid) + 1)
+                    last_prop_t = float(t)
+                    if supervised:
+                        pending = int(pid)
+                case RobotWaited(t=t):
+                    last_prop_t = float(t)
+                case Responded(proposal=pid) if pid == pending:
+                    pending = None
+                case ControlApplied(name="condition", value=value):
                     condition = str(value)
-                elif name == "window":
+                case ControlApplied(name="window", value=value):
                     window_s = None if value is None else float(value)
-                elif name == "pause":
+                case ControlApplied(name="pause"):
                     paused = True
-                elif name == "resume":
+                case ControlApplied(name="resume"):
                     paused = False
     except ResumeError:
         raise
     except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
-        line = int(ev.get("seq", 0)) + 1 if isinstance(ev.get("seq"), int) else "?"
-        raise ResumeError(
-            f"{folder / 'events.jsonl'}:{line}: a {ev.get('type')} event the game cannot take ({e})"
-        ) from None
+        line = int(ev.seq) + 1 if isinstance(ev.seq, int) else "?"
+        raise ResumeError(f"{path}:{line}: a {ev.type} event the game cannot take ({e})") from None
 
-    if not round_over and events[-1]["type"] != "round_start":
-        replayed.advance(float(events[-1].get("t", game.t)))
+    if not round_over and not isinstance(events[-1], RoundStarted):
+        replayed.advance(float(events[-1].t))
     if rnd == 0:
         raise ResumeError(f"{folder}: no round was started yet; start the session again instead")
     resumption = Resumption(
@@ -152,6 +189,7 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
         entropy=len(events),
     )
     return ResumePoint(
+        lines=lines,
         events=events,
         start=start,
         resumption=resumption,
@@ -175,7 +213,7 @@ class MemoryRebuild:
 
 def rebuild_memory(
     folder: Path,
-    events: list[dict[str, Any]],
+    events: Sequence[AnyEvent],
     *,
     fresh: PartialStateLearner,
     catalogue: ActionCatalogue,
@@ -195,7 +233,7 @@ def rebuild_memory(
         if found is None:
             continue  # not a checkpoint this version wrote: it cannot be tied to the log
         seq, digest = int(found.group(1)), found.group(2)
-        if seq > len(events) or digest != event_digest(events[seq - 1] if seq else None):
+        if seq > len(events) or digest != event_digest(record_of(events[seq - 1]) if seq else None):
             # past the log's end, or from a history the log no longer has (a power cut took the
             # end of the log, which then went on differently): the log is the truth, drop it
             path.unlink(missing_ok=True)
@@ -210,7 +248,8 @@ def rebuild_memory(
         base, used = seq, path.name
         break
     if learner is None:
-        started_with = int(events[0].get("memory_instances", 0)) if events else 0
+        start = events[0] if events else None
+        started_with = int(start.memory_instances) if isinstance(start, SessionStarted) else 0
         if started_with:
             raise ResumeError(
                 f"{folder}: the session started with a memory of {started_with} instances and "
@@ -218,56 +257,56 @@ def rebuild_memory(
             )
         learner = PartialStateLearner.from_dict(fresh.to_dict())
     _check_against_log(folder, used, learner, events[:base])
-    states = {e["id"]: e["state"] for e in events if e["type"] == "proposal"}
+    states = {e.id: e.state for e in events if isinstance(e, Proposed)}
     replayed = 0
     for ev in events[base:]:
-        kind = ev["type"]
-        where = f"{folder / 'events.jsonl'}:{int(ev['seq']) + 1}"
+        where = f"{folder / 'events.jsonl'}:{int(ev.seq) + 1}"
         try:
-            if kind == "reward":
-                state = ev["state"] if "state" in ev else states[ev["proposal"]]
-                mask = np.zeros(n, dtype=bool)
-                mask[np.asarray(ev["mask"], dtype=np.intp)] = True
-                robot_action = catalogue.get(ev["action"])
-                action = learner_action(robot_action)
-                reward = float(ev["reward"])
-                inst = learner.add(action, np.asarray(state, dtype=float), mask, reward)
-                if inst != ev.get("instance") or learner.threshold != ev.get("threshold"):
-                    raise ResumeError(
-                        f"{where}: the rebuilt memory disagrees with the log (instance {inst}, "
-                        f"threshold {learner.threshold!r}; the log says {ev.get('instance')}, "
-                        f"{ev.get('threshold')!r}), starting from {used or 'a fresh memory'}"
-                    )
-                replayed += 1
-            elif kind in ("memory_remove", "undo"):  # a removed memory, a command taken back
-                if ev.get("instance") is not None:
-                    learner.remove(int(ev["instance"]))
-                replayed += 1
-            elif kind == "resumed":
-                _check_count(where, learner, ev, used)
-            elif kind == "control" and ev.get("name") == "reset_memory":
-                learner = PartialStateLearner.from_dict(fresh.to_dict())
-                replayed += 1
-            elif kind == "control" and ev.get("name") == "load_memory":
-                try:
-                    learner = PartialStateLearner.load(Path(str(ev["value"])))
-                except (OSError, ValueError) as e:
-                    raise ResumeError(
-                        f"the session loaded memory {ev['value']} and it cannot be read: {e}"
-                    ) from None
-                replayed += 1
+            match ev:
+                case Rewarded():
+                    state = ev.state if ev.state is not None else states[ev.proposal]  # type: ignore[index]
+                    mask = np.zeros(n, dtype=bool)
+                    mask[np.asarray(ev.mask, dtype=np.intp)] = True
+                    action = learner_action(catalogue.get(ev.action))
+                    reward = float(ev.reward)
+                    inst = learner.add(action, np.asarray(state, dtype=float), mask, reward)
+                    if inst != ev.instance or learner.threshold != ev.threshold:
+                        raise ResumeError(
+                            f"{where}: the rebuilt memory disagrees with the log (instance {inst}, "
+                            f"threshold {learner.threshold!r}; the log says {ev.instance}, "
+                            f"{ev.threshold!r}), starting from {used or 'a fresh memory'}"
+                        )
+                    replayed += 1
+                case MemoryRemoved() | Undone():  # a removed memory, a command taken back
+                    if ev.instance is not None:
+                        learner.remove(int(ev.instance))
+                    replayed += 1
+                case Resumed():
+                    _check_count(where, learner, ev, used)
+                case ControlApplied(name="reset_memory"):
+                    learner = PartialStateLearner.from_dict(fresh.to_dict())
+                    replayed += 1
+                case ControlApplied(name="load_memory", value=value):
+                    try:
+                        learner = PartialStateLearner.load(Path(str(value)))
+                    except (OSError, ValueError) as e:
+                        raise ResumeError(
+                            f"the session loaded memory {value} and it cannot be read: {e}"
+                        ) from None
+                    replayed += 1
         except ResumeError:
             raise
         except (KeyError, TypeError, ValueError, IndexError) as e:
-            raise ResumeError(f"{where}: a {kind} event the memory cannot take: {e}") from None
+            raise ResumeError(f"{where}: a {ev.type} event the memory cannot take: {e}") from None
     return MemoryRebuild(learner, used, replayed, 0)
 
 
-def _logged_learner_action(events: list[dict[str, Any]]) -> Callable[[RobotAction], int]:
+def _logged_learner_action(events: Sequence[AnyEvent]) -> Callable[[RobotAction], int]:
     from sandtray.modes import SPARC_2019, learner_mode
     from sandtray.perspective import learner_action_of
 
-    settings = events[0].get("settings") if events else None
+    start = events[0] if events else None
+    settings = start.meta.get("settings") if isinstance(start, SessionStarted) else None
     name = settings.get("learner", {}).get("mode") if isinstance(settings, dict) else None
     try:
         mode = learner_mode(str(name)) if name is not None else SPARC_2019
@@ -276,11 +315,9 @@ def _logged_learner_action(events: list[dict[str, Any]]) -> Callable[[RobotActio
     return learner_action_of(mode)
 
 
-def _check_count(
-    where: str, learner: PartialStateLearner, ev: dict[str, Any], used: str | None
-) -> None:
+def _check_count(where: str, learner: PartialStateLearner, ev: Resumed, used: str | None) -> None:
     """A ``resumed`` event records the memory the session went on with: the rebuild must match."""
-    count, threshold = ev.get("memory_instances"), ev.get("threshold")
+    count, threshold = ev.memory_instances, ev.threshold
     if count is not None and count != len(learner):
         raise ResumeError(
             f"{where}: the log continued with a memory of {count} instances; rebuilt from "
@@ -293,39 +330,35 @@ def _check_count(
         )
 
 
-def _replaces_memory(ev: dict[str, Any]) -> bool:
-    return ev["type"] == "control" and ev.get("name") in ("reset_memory", "load_memory")
+def _replaces_memory(ev: AnyEvent) -> bool:
+    return isinstance(ev, ControlApplied) and ev.name in ("reset_memory", "load_memory")
 
 
 def _check_against_log(
-    folder: Path, used: str | None, learner: PartialStateLearner, before: list[dict[str, Any]]
+    folder: Path, used: str | None, learner: PartialStateLearner, before: Sequence[AnyEvent]
 ) -> None:
     """A checkpoint must hold what the log says the memory held at its point: the threshold of the
     last rating or resume, and every instance rated since then that was not removed again."""
     if used is None:
         return
-    marks = [e for e in before if e["type"] in ("reward", "resumed") or _replaces_memory(e)]
+    marks = [e for e in before if isinstance(e, Rewarded | Resumed) or _replaces_memory(e)]
     if not marks:
         return
     last = marks[-1]
     where = f"{folder / CHECKPOINTS / used}"
-    if last["type"] != "control" and last.get("threshold") != learner.threshold:
+    if isinstance(last, Rewarded | Resumed) and last.threshold != learner.threshold:
         raise ResumeError(
-            f"{where}: threshold {learner.threshold!r}, the log says {last.get('threshold')!r}"
+            f"{where}: threshold {learner.threshold!r}, the log says {last.threshold!r}"
         )
     ids = set(learner.instance_ids().tolist())
     for ev in reversed(marks):
-        if ev["type"] != "reward":
+        if not isinstance(ev, Rewarded):
             break
-        if (
-            ev["type"] == "reward"
-            and ev.get("instance") not in ids
-            and not any(
-                e["type"] in ("memory_remove", "undo") and e.get("instance") == ev.get("instance")
-                for e in before[int(ev["seq"]) :]
-            )
+        if ev.instance not in ids and not any(
+            isinstance(e, MemoryRemoved | Undone) and e.instance == ev.instance
+            for e in before[int(ev.seq) :]
         ):
             raise ResumeError(
-                f"{where}: has no instance {ev.get('instance')}, which the log rated at "
-                f"line {int(ev['seq']) + 1}"
+                f"{where}: has no instance {ev.instance}, which the log rated at "
+                f"line {int(ev.seq) + 1}"
             )

@@ -25,9 +25,9 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any, get_args
+from typing import get_args
 
 import numpy as np
 
@@ -40,6 +40,7 @@ from sandtray.actions import (
     ActionKind,
     RobotAction,
 )
+from sandtray.contract.events import AnyEvent, Executed, GameChanged, RoundStarted
 from sandtray.features import GAZE, TIME_HORIZON_S, FeatureContext, time_since
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH
 from sandtray.game import SandtrayGame
@@ -205,26 +206,25 @@ class RoleContext:
         self.last_fail = math.nan
         self.eaten: set[tuple[str, str]] = set()
 
-    def observe(self, event: Mapping[str, Any]) -> None:
-        kind = event["type"]
-        t = float(event.get("t", 0.0))
-        if kind == "round_start":
-            self.reset()
-        elif kind == "execute":
-            key = ActionKey.parse(event["action"])
-            fam, items = key.kind, key.items
-            if fam == "wait":
-                return
-            self.family_t[FAMILIES.index(fam)] = t
-            self.robot_times.append(t)
-            if fam != "move_away" and items and items[0] in self._animal:
-                self.help_t[self._animal[items[0]]] = t
-        elif kind == "game":
-            if event["kind"] == "eat":
+    def observe(self, event: AnyEvent) -> None:
+        t = float(event.t)
+        match event:
+            case RoundStarted():
+                self.reset()
+            case Executed(action=action):
+                key = ActionKey.parse(action)
+                fam, items = key.kind, key.items
+                if fam == "wait":
+                    return
+                self.family_t[FAMILIES.index(fam)] = t
+                self.robot_times.append(t)
+                if fam != "move_away" and items and items[0] in self._animal:
+                    self.help_t[self._animal[items[0]]] = t
+            case GameChanged(kind="eat", items=items):
                 self.last_eat = t
-                eater, eaten = event["items"][:2]
+                eater, eaten = items[:2]
                 self.eaten.add((eater, self._species.get(eaten, eaten)))
-            elif event["kind"] == "failed_interaction":
+            case GameChanged(kind="failed_interaction"):
                 self.last_fail = t
 
     def utterances(self, t: float) -> int:
@@ -611,5 +611,5 @@ class RolePerspective:
     def items_of(self, action: RobotAction, mask: np.ndarray) -> list[str]:
         return self.space.items_of(action, mask)
 
-    def observe(self, event: Mapping[str, Any]) -> None:
+    def observe(self, event: AnyEvent) -> None:
         self.context.observe(event)

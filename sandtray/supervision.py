@@ -9,10 +9,11 @@ The tablet GUI, the headless bot and a remote client over the websocket all impl
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import Any, Protocol
+from collections.abc import Sequence
+from typing import Protocol
 
 from sandtray.contract import Command, SessionView
+from sandtray.contract.events import AnyEvent
 
 
 class Supervisor(Protocol):
@@ -27,8 +28,8 @@ class Supervisor(Protocol):
         """Whether a person (or bot) is watching right now: the safety interlock lets the robot's own
         actions run only while some supervisor attends. An in-process bot always does."""
 
-    def observe(self, event: Mapping[str, Any]) -> None:
-        """Every logged event, in order, as it is written."""
+    def observe(self, event: AnyEvent) -> None:
+        """Every logged event, in order, as it is written (match on its class)."""
 
     def poll(self, view: SessionView) -> Sequence[Command]:
         """Called once per tick: the commands that are ready now."""

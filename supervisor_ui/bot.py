@@ -31,7 +31,7 @@ its judgement of a proposal flips. Reaction times are log-normal, by default lik
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -39,6 +39,16 @@ import numpy as np
 
 from sandtray.actions import ActionKey, format_action_key
 from sandtray.contract import Command, ProposalView, Respond, Select, Selecting, SessionView
+from sandtray.contract.events import (
+    AnyEvent,
+    Executed,
+    GameChanged,
+    Proposed,
+    RobotDone,
+    RobotFailed,
+    RobotInterrupted,
+    RoundStarted,
+)
 from sandtray.foodweb import FoodWeb
 from sandtray.reasons import REASONS, mark
 from supervisor_ui.teachers import TEACHERS, give_way
@@ -130,30 +140,29 @@ class SupervisorBot:
         self._eaten: set[tuple[str, str]] = set()
 
     # ----------------------------------------------------------------------------- Supervisor
-    def observe(self, event: Mapping[str, Any]) -> None:
-        kind, t = event["type"], float(event.get("t", 0.0))
-        if kind == "round_start":
-            self._round = int(event["round"])
-            self._reset_round()
-        elif kind == "game":
-            items = tuple(event["items"])
-            if event["kind"] == "eat":
-                self._last_feed = (t, (items[0], items[1]))
-                self._eaten.add((items[0], self.web.spec(items[1]).species))
-            elif event["kind"] == "failed_interaction":
-                self._last_fail = (t, (items[0], items[1]))
-            elif event["kind"] == "touch" and event.get("by") == "child":
-                self._child_touch[items[0]] = t
+    def observe(self, event: AnyEvent) -> None:
+        t = float(event.t)
+        match event:
+            case RoundStarted():
+                self._round = int(event.round)
+                self._reset_round()
+            case GameChanged(kind="eat", items=(eater, eaten, *_)):
+                self._last_feed = (t, (eater, eaten))
+                self._eaten.add((eater, self.web.spec(eaten).species))
+            case GameChanged(kind="failed_interaction", items=(a, b, *_)):
+                self._last_fail = (t, (a, b))
+            case GameChanged(kind="touch", by="child", items=(item, *_)):
+                self._child_touch[item] = t
                 self._child_last = t
-        elif kind == "proposal":
-            self._last_offer = t
-        elif kind in ("robot_done", "robot_failed", "robot_interrupted"):
-            self._robot_idle_since = t
-        elif kind == "execute":
-            key = ActionKey.parse(event["action"])
-            self._last_said[key.kind] = t
-            if key.kind in ("move_to", "move_close", "draw_attention") and key.subject:
-                self._helped[key.subject] = t
+            case Proposed():
+                self._last_offer = t
+            case RobotDone() | RobotFailed() | RobotInterrupted():
+                self._robot_idle_since = t
+            case Executed(action=action):
+                key = ActionKey.parse(action)
+                self._last_said[key.kind] = t
+                if key.kind in ("move_to", "move_close", "draw_attention") and key.subject:
+                    self._helped[key.subject] = t
 
     def poll(self, view: SessionView) -> Sequence[Command]:
         out: list[Command] = []

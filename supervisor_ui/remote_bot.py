@@ -25,6 +25,7 @@ from websockets.sync.connection import Connection
 
 from sandtray.api.generate import message_of
 from sandtray.api.protocol import Hello, dumps, view_from_wire
+from sandtray.contract.events import SessionEnded, SessionStarted, parse_event, parse_events
 from sandtray.replay import game_from_start
 from supervisor_ui.bot import PROFILES, make_bot
 from supervisor_ui.verdicts import Teacher
@@ -84,8 +85,8 @@ class RemoteBot:
         if self._log is not None:
             print(text, file=self._log, flush=True)
 
-    def _make_bot(self, start: dict[str, Any]) -> None:
-        seed = int(start["seed"]) if self.seed is None else self.seed
+    def _make_bot(self, start: SessionStarted) -> None:
+        seed = int(start.seed) if self.seed is None else self.seed
         web = game_from_start(start).web
         self.bot = make_bot(
             web, self.profile, np.random.default_rng(np.random.SeedSequence([seed, 1]))
@@ -127,21 +128,23 @@ class RemoteBot:
                 self._say("the server is not in lockstep: supervising in real time")
             self._next_seq = int(msg["seq"])
             if msg["session"] is not None:
-                self._make_bot(msg["session"])
+                start = parse_event(msg["session"])
+                assert isinstance(start, SessionStarted)
+                self._make_bot(start)
                 assert self.bot is not None
-                for ev in msg["recent"]:  # joining mid-round: catch up on the round so far
+                for ev in parse_events(msg["recent"]):  # joining mid-round: catch up on the round
                     self.bot.observe(ev)
         elif kind == "event":
-            ev = msg["event"]
-            if self._next_seq is not None and ev["seq"] != self._next_seq:
+            ev = parse_event(msg["event"])  # once: the bot matches on the class
+            if self._next_seq is not None and ev.seq != self._next_seq:
                 info.gaps += 1
-            self._next_seq = int(ev["seq"]) + 1
+            self._next_seq = ev.seq + 1
             info.events += 1
-            if ev["type"] == "session_start":
+            if isinstance(ev, SessionStarted):
                 self._make_bot(ev)
             if self.bot is not None:
                 self.bot.observe(ev)
-            if ev["type"] == "session_end":
+            if isinstance(ev, SessionEnded):
                 info.finished = True
         elif kind == "tick":
             info.ticks += 1

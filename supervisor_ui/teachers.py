@@ -43,9 +43,8 @@ that were executed can be counted. All randomness comes from the generator given
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -58,6 +57,16 @@ from sandtray.contract import (
     Select,
     Selecting,
     SessionView,
+)
+from sandtray.contract.events import (
+    AnyEvent,
+    Executed,
+    GameChanged,
+    Proposed,
+    RobotDone,
+    RobotFailed,
+    RobotInterrupted,
+    RoundStarted,
 )
 from sandtray.features import GAZE
 from sandtray.foodweb import FoodWeb
@@ -187,32 +196,31 @@ class Classroom:
         self.robot_idle_since = 0.0
         self.last_offer = -math.inf
 
-    def observe(self, event: Mapping[str, Any]) -> None:
-        kind, t = event["type"], float(event.get("t", 0.0))
-        if kind == "game":
-            items = list(event["items"])
-            if event["kind"] == "eat":
-                pair = (items[0], self.web.spec(items[1]).species)
+    def observe(self, event: AnyEvent) -> None:
+        t = float(event.t)
+        match event:
+            case GameChanged(kind="eat", items=(eater, eaten, *_)):
+                pair = (eater, self.web.spec(eaten).species)
                 self.feeds.append((t, pair[0], pair[1], pair not in self.eaten))
                 self.eaten.add(pair)
-            elif event["kind"] == "failed_interaction":
+            case GameChanged(kind="failed_interaction"):
                 self.fails.append(t)
-            elif event["kind"] == "death":
+            case GameChanged(kind="death"):
                 self.deaths.append(t)
-            elif event["kind"] == "touch" and event.get("by") == "child":
-                self.child_touch[items[0]] = t
+            case GameChanged(kind="touch", by="child", items=(item, *_)):
+                self.child_touch[item] = t
                 self.child_last = t
-        elif kind == "proposal":
-            self.last_offer = t
-        elif kind in ("robot_done", "robot_failed", "robot_interrupted"):
-            self.robot_idle_since = t
-        elif kind == "execute" and event["action"] != "wait":
-            key = ActionKey.parse(event["action"])
-            self.said[key.kind] = t
-            self.spoke = t
-            self.utterances.append(t)
-            if key.kind in HINT_KINDS and key.subject:
-                self.hinted[key.subject] = t
+            case Proposed():
+                self.last_offer = t
+            case RobotDone() | RobotFailed() | RobotInterrupted():
+                self.robot_idle_since = t
+            case Executed(action=action) if action != "wait":
+                key = ActionKey.parse(action)
+                self.said[key.kind] = t
+                self.spoke = t
+                self.utterances.append(t)
+                if key.kind in HINT_KINDS and key.subject:
+                    self.hinted[key.subject] = t
 
     # ------------------------------------------------------------------- facts a judgement uses
     def last_feed(self) -> tuple[float, str, str, bool] | None:
@@ -356,8 +364,8 @@ class TeacherBot:
         """Needs it already decided on (acted or let pass), so each need is weighed once."""
 
     # ----------------------------------------------------------------------------- Supervisor
-    def observe(self, event: Mapping[str, Any]) -> None:
-        if event["type"] == "round_start":
+    def observe(self, event: AnyEvent) -> None:
+        if isinstance(event, RoundStarted):
             self.room.reset()
             self._scheduled.clear()
             self._decided.clear()

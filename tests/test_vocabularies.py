@@ -32,12 +32,13 @@ from sandtray.contract import (
     Selecting,
     Undo,
 )
-from sandtray.contract.events import CLASS_OF, EVENTS, Proposed, place, record_of
+from sandtray.contract.events import CLASS_OF, EVENTS, AnyEvent
 from sandtray.foodweb import study_food_web
 from supervisor_ui.gui import GuiSupervisor, TabletApp
 from supervisor_ui.gui.client_panel import ANSWERS
 from supervisor_ui.gui.controls import ENDING_WORDS, TOO_LATE, ProposalTracker, Roles
 from tests.api.conftest import Served, serving
+from tests.doubles import event
 
 REMOTE = P.REMOTE_CONTROLS
 #: A value each control takes (the rule of each is the contract's, ``check_control``).
@@ -182,15 +183,12 @@ def test_the_tablet_has_a_button_for_every_answer_and_each_reaches_the_session()
         app.stop()
 
 
-def _proposal(pid: int) -> dict[str, object]:
-    """The ``proposal`` event of proposal ``pid``, as the log writes it."""
-    event = Proposed(
-        id=pid, action="congratulate", sentence="Congratulate the child", similarity=0.9,
-        expected_reward=0.9, reward=1.0, threshold=0.8, highlights=[], mask=[], features=[],
-        state=[], deadline=float(pid) + 2.0, destination=None, supervised=True,
+def _proposal(pid: int) -> AnyEvent:
+    """The ``proposal`` event of proposal ``pid``."""
+    return event(
+        "proposal", float(pid), id=pid, action="congratulate", sentence="Congratulate the child",
+        deadline=float(pid) + 2.0, supervised=True,
     )  # fmt: skip
-    place(event, seq=pid, round=1, t=float(pid))
-    return {"v": 1, **record_of(event)}
 
 
 @pytest.mark.parametrize("ending", ENDINGS)
@@ -198,7 +196,7 @@ def test_the_tablet_says_how_a_proposal_ended_in_words_of_its_own(ending: str) -
     """Every ending of a proposal (an answer or an outcome) has its line on the tablet."""
     tracker = ProposalTracker()
     tracker.observe(_proposal(1))
-    tracker.observe({"type": "response", "t": 2.0, "proposal": 1, "response": ending})
+    tracker.observe(event("response", 2.0, proposal=1, response=ending))
     assert tracker.current is None and tracker.ended[1] == ending
     assert tracker.outcome is not None
     assert tracker.outcome.text.startswith(ENDING_WORDS[ending][0])

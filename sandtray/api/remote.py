@@ -29,18 +29,19 @@ import contextlib
 import dataclasses
 import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
 from sandtray.api.protocol import ErrorMsg, Result
 from sandtray.contract import Command, Refusal, SessionView
+from sandtray.contract.events import AnyEvent
 
 
 class HubSink(Protocol):
     """What the hub calls on the server's loop thread."""
 
-    def on_event(self, event: dict[str, Any]) -> None: ...
+    def on_event(self, event: AnyEvent) -> None: ...
 
     def on_view(self, tick: int, seq: int, view: SessionView, lockstep: bool) -> None: ...
 
@@ -121,8 +122,8 @@ class RemoteHub:
             loop.call_soon_threadsafe(getattr(sink, name), *args)
 
     # ================================================================ Supervisor (session thread)
-    def observe(self, event: Mapping[str, Any]) -> None:
-        self._next_seq = int(event["seq"]) + 1
+    def observe(self, event: AnyEvent) -> None:
+        self._next_seq = event.seq + 1
         self._post("on_event", event)
 
     def poll(self, view: SessionView) -> Sequence[Command]:

@@ -28,7 +28,7 @@ import secrets
 import threading
 import time
 from collections import deque
-from collections.abc import Mapping
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from http import HTTPStatus
 from typing import Any, TypeVar
@@ -61,7 +61,17 @@ from sandtray.contract import (
     SessionView,
     Undo,
 )
-from sandtray.contract.events import ROBOT_EVENTS
+from sandtray.contract.events import (
+    ROBOT_EVENTS,
+    AnyEvent,
+    Executed,
+    RobotDone,
+    RobotFailed,
+    RobotInterrupted,
+    RoundStarted,
+    SessionStarted,
+    record_of,
+)
 from sandtray.reasons import REASON_MARKS
 from sandtray.session import Session
 
@@ -144,8 +154,8 @@ class ApiServer:
         hub: RemoteHub,
         config: ApiConfig | None = None,
         *,
-        session_start: Mapping[str, Any] | None = None,
-        preload: list[dict[str, Any]] | None = None,
+        session_start: SessionStarted | None = None,
+        preload: Sequence[AnyEvent] = (),
     ) -> None:
         self.config = config or ApiConfig()
         check_token(self.config.token)
@@ -162,16 +172,18 @@ class ApiServer:
         self.animals = tuple(session.web.animals)
         self._clients: dict[int, _Client] = {}
         self._next_client = 1
-        self._buffer: deque[tuple[int, str, dict[str, Any]]] = deque(maxlen=self.config.buffer)
+        self._buffer: deque[tuple[int, str, AnyEvent]] = deque(maxlen=self.config.buffer)
+        """(seq, the event message's text, the event) of the newest events, for catching up."""
         self._round_events: deque[dict[str, Any]] = deque(maxlen=self.config.recent_limit)
-        self._session_start: Mapping[str, Any] | None = session_start
+        """The current round's events as the log wrote them (a snapshot's ``recent``)."""
+        self._session_start = None if session_start is None else record_of(session_start)
         self._last_view: tuple[int, int, P.ViewModel] | None = None
         self._undelivered: tuple[int, P.ViewModel] | None = None
         self._last_view_sent = -math.inf
         self._tick_sent: tuple[int, float] | None = None
-        for ev in preload or ():
-            self._forwarded(ev)
-            self._round_events.append(ev)
+        for ev in preload:
+            self._forwarded(ev, record := record_of(ev))
+            self._round_events.append(record)
         self._loop: asyncio.AbstractEventLoop | None = None
         self._server: Server | None = None
         self._thread: threading.Thread | None = None
@@ -476,18 +488,19 @@ class ApiServer:
         self._send(client, P.dumps(err.to_message()))
 
     # ================================================================ from the session (via hub)
-    def on_event(self, event: dict[str, Any]) -> None:
-        text = P.dumps(P.EventMsg(event=event))
-        seq = int(event["seq"])
-        self._buffer.append((seq, text, event))
-        self._forwarded(event)
-        if event["type"] == "round_start":
+    def on_event(self, event: AnyEvent) -> None:
+        """One logged event (loop thread, in log order): forwarded as the log wrote it."""
+        record = record_of(event)
+        text = P.dumps(P.EventMsg(event=record))
+        self._buffer.append((event.seq, text, event))
+        self._forwarded(event, record)
+        if isinstance(event, RoundStarted):
             self._round_events.clear()
-        self._round_events.append(event)
+        self._round_events.append(record)
         for client in list(self._clients.values()):
             if self._wants(client, event):
                 self._send(client, text)
-        if event["type"] == "execute":
+        if isinstance(event, Executed):
             self._perform(event)
 
     def on_view(self, tick: int, seq: int, view: SessionView, lockstep: bool) -> None:
@@ -520,38 +533,38 @@ class ApiServer:
                 self.stats["errors_sent"] += 1
             self._send(client, P.dumps(message))
 
-    def _wants(self, client: _Client, event: Mapping[str, Any]) -> bool:
-        return client.role != "robot" or event["type"] in ROBOT_EVENTS
+    def _wants(self, client: _Client, event: AnyEvent) -> bool:
+        return client.role != "robot" or isinstance(event, ROBOT_EVENTS)
 
-    def _forwarded(self, event: Mapping[str, Any]) -> None:
+    def _forwarded(self, event: AnyEvent, record: dict[str, Any]) -> None:
         """What the server itself needs from an event it forwards (loop thread, in log order): the
         ``session_start`` for snapshots, and the end of the execution it asked the robot for. The
         session's state stays the session's: it refuses what does not fit it."""
-        kind = event["type"]
-        if kind == "session_start":
-            self._session_start = event
-        elif kind in ("robot_done", "robot_failed", "robot_interrupted"):
-            robot = self._clients.get(self.hub.robot or -1)
-            if robot is not None:
-                robot.in_flight = None
+        match event:
+            case SessionStarted():
+                self._session_start = record
+            case RobotDone() | RobotFailed() | RobotInterrupted():
+                robot = self._clients.get(self.hub.robot or -1)
+                if robot is not None:
+                    robot.in_flight = None
 
     # ================================================================ robot
-    def _perform(self, event: Mapping[str, Any]) -> None:
+    def _perform(self, event: Executed) -> None:
         robot_id = self.hub.robot
         robot = self._clients.get(robot_id) if robot_id is not None else None
-        action = self.catalogue.get(str(event["action"]))
+        action = self.catalogue.get(event.action)
         if robot is None or action.duration_s <= 0 or action.kind == "wait":
             return
-        robot.in_flight = int(event["seq"])
-        dest = event.get("destination")
+        robot.in_flight = event.seq
+        dest = event.destination
         order = P.Perform(
-            execution=int(event["seq"]),
+            execution=event.seq,
             action=action.key,
             kind=action.kind,
             subject=action.subject,
             target=action.target,
             destination=None if dest is None else (float(dest[0]), float(dest[1])),
-            utterance=str(event.get("utterance", "")),
+            utterance=event.utterance,
             duration=float(action.duration_s),
             timeout_s=float(action.duration_s + self.session.config.robot_timeout_s),
         )

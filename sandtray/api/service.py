@@ -15,13 +15,14 @@ import argparse
 import dataclasses
 import errno
 import logging
-from collections.abc import Mapping
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from sandtray.api.access import MIN_TOKEN_LENGTH, is_loopback
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
+from sandtray.contract.events import AnyEvent, SessionStarted
 from sandtray.foodweb import FoodWeb
 from sandtray.session import Session
 
@@ -132,8 +133,8 @@ def start_api(
     *,
     hub: RemoteHub | None = None,
     lockstep: bool = False,
-    session_start: Mapping[str, Any] | None = None,
-    preload: list[dict[str, Any]] | None = None,
+    session_start: SessionStarted | None = None,
+    preload: Sequence[AnyEvent] = (),
 ) -> ApiHandle | None:
     """Start the API for ``session`` (None when ``--api-port -1``). Call it before the session starts
     so that clients see every event from the first."""

@@ -70,7 +70,7 @@ def resume_session(
     try:
         point = resume_point(folder)
         try:
-            scenario = Scenario.model_validate(point.start.get("settings"))
+            scenario = Scenario.model_validate(point.start.meta.get("settings"))
         except ValidationError as e:
             why = "; ".join(explain("settings", e, Scenario).splitlines())
             raise ResumeError(
@@ -79,10 +79,10 @@ def resume_session(
         log = EventLog(
             folder / "events.jsonl",
             start_seq=point.next_seq,
-            last=point.events[-1],
+            last=point.lines[-1],
             fsync_every_s=fsync_every_s,
         )
-        scenario_file = point.start.get("scenario_file")
+        scenario_file = point.start.meta.get("scenario_file")
         session = build_session(
             scenario,
             scenario_file=None if scenario_file is None else Path(scenario_file),
@@ -102,9 +102,9 @@ def resume_session(
             try:
                 view.observe(ev)
             except (KeyError, TypeError, ValueError, IndexError) as e:
-                where = f"{folder / 'events.jsonl'}:{int(ev.get('seq', -1)) + 1}"
+                where = f"{folder / 'events.jsonl'}:{ev.seq + 1}"
                 raise ResumeError(
-                    f"{where}: a {ev.get('type')} event the learner cannot read: {e}"
+                    f"{where}: a {ev.type} event the learner cannot read: {e}"
                 ) from None
     except BaseException:
         lock.release()

@@ -13,7 +13,6 @@ import shutil
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
 from sandtray.api.access import check_token
 from sandtray.api.remote import RemoteHub
@@ -34,6 +33,7 @@ from sandtray.cli import (
 from sandtray.cli.options import add_overrides, add_resume
 from sandtray.cli.resuming import resume_session
 from sandtray.cli.stopping import stop_on_sigterm
+from sandtray.contract.events import AnyEvent, SessionStarted
 from sandtray.durability import CHECKPOINTS, Durability
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
@@ -107,11 +107,11 @@ def run(args: argparse.Namespace) -> int:
         except (ResumeError, OSError) as e:
             raise CliError(f"--resume {out}: {e}") from None
         session, log, lock = resumed.session, resumed.log, resumed.lock
-        session_start: dict[str, Any] | None = resumed.point.start
-        preload = resumed.point.round_events
+        session_start: SessionStarted | None = resumed.point.start
+        preload: list[AnyEvent] = resumed.point.round_events
     else:
         session, log, out, lock = _fresh(args, hub, fsync_s)
-        session_start, preload = None, None
+        session_start, preload = None, []
     if args.child == "touchscreen":
         session.child = TouchscreenChild()
     try:

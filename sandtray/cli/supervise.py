@@ -143,9 +143,7 @@ def start_supervised(
         api = None
         if api_args is not None:
             start, preload = (
-                (None, None)
-                if resumed is None
-                else (resumed.point.start, resumed.point.round_events)
+                (None, []) if resumed is None else (resumed.point.start, resumed.point.round_events)
             )
             api = start_api(session, api_args, session_start=start, preload=preload)
         durability = None if log.path is None else Durability(log.path.parent, session)

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import types
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal, get_args
 
@@ -64,12 +64,15 @@ EventType = Literal[
 #: Every event type, in the order the docs list them.
 EVENTS: tuple[EventType, ...] = get_args(EventType)
 
+#: The version of the log's schema, every line's ``v``.
+SCHEMA_VERSION = 1
+
 #: Field metadata: the field is left out of the log's line while it holds its default.
 OPTIONAL: Mapping[str, Any] = types.MappingProxyType({"log": "optional"})
 #: Field metadata: a mapping whose items are written as fields of their own, after the others.
 SPREAD: Mapping[str, Any] = types.MappingProxyType({"log": "spread"})
 
-#: The fields every line starts with, in this order (``v``, the schema version, is the log's).
+#: The fields every line starts with after ``v`` (:data:`SCHEMA_VERSION`), in this order.
 HEADER = ("seq", "type", "round", "t")
 
 
@@ -471,19 +474,17 @@ EVENT_CLASSES: tuple[type[Event], ...] = get_args(AnyEvent)
 CLASS_OF: dict[str, type[Event]] = {c.type: c for c in EVENT_CLASSES}
 
 #: What a robot client receives over the API: its orders and the session's course, not the game.
-ROBOT_EVENTS: frozenset[EventType] = frozenset(
-    {
-        "session_start",
-        "round_start",
-        "round_end",
-        "session_end",
-        "robot_done",
-        "robot_failed",
-        "robot_interrupted",
-        "supervision_lost",
-        "supervision_resumed",
-        "resumed",
-    }
+ROBOT_EVENTS: tuple[type[Event], ...] = (
+    SessionStarted,
+    RoundStarted,
+    RoundEnded,
+    SessionEnded,
+    RobotDone,
+    RobotFailed,
+    RobotInterrupted,
+    SupervisionLost,
+    SupervisionResumed,
+    Resumed,
 )
 
 
@@ -523,9 +524,10 @@ def body_of(event: Event) -> dict[str, Any]:
 
 
 def record_of(event: Event) -> dict[str, Any]:
-    """The event as the log's JSON object (without ``v``, which the log adds): the header, then
-    :func:`body_of`."""
+    """The event as the log's JSON object, the line it is: ``v``, the header, then
+    :func:`body_of` (what the API forwards, and what a parsed line gives back exactly)."""
     return {
+        "v": SCHEMA_VERSION,
         "seq": event.seq,
         "type": event.type,
         "round": event.round,
@@ -587,6 +589,13 @@ def parse_event(record: Mapping[str, Any]) -> AnyEvent:
     return cls(**given)  # type: ignore[return-value]
 
 
-def parse_events(records: Sequence[Mapping[str, Any]]) -> list[AnyEvent]:
+def parse_events(records: Iterable[Mapping[str, Any]]) -> list[AnyEvent]:
     """:func:`parse_event` of each, in order."""
     return [parse_event(r) for r in records]
+
+
+def events_of(items: Iterable[Mapping[str, Any] | Event]) -> Iterator[AnyEvent]:
+    """The events of a log whether they come as lines (a file, ``EventLog.events``) or as the
+    events themselves (a listener's): each line parsed once, on the way in."""
+    for item in items:
+        yield item if isinstance(item, Event) else parse_event(item)  # type: ignore[misc]

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from sandtray.actions import ActionKey
+from sandtray.contract.events import Event, Proposed
 from sandtray.contract.vocab import Condition
 from sandtray.plain import FLAT, LOCAL, from_json
 
@@ -73,13 +74,14 @@ class ProposalView:
         return ActionKey.parse(self.action).is_move
 
     @classmethod
-    def from_event(cls, event: Mapping[str, Any]) -> ProposalView:
+    def from_event(cls, event: Proposed) -> ProposalView:
         """The proposal as its ``proposal`` event describes it (the session makes its own view of a
-        proposal this way, and so do clients that follow the log): the event names the fields
-        alike, but for ``t`` (when it was offered) and the action's items."""
-        key = ActionKey.parse(event["action"])
+        proposal this way, and so does the tablet, which follows the log): the event names the
+        fields alike, but for ``t`` (when it was offered) and the action's items."""
+        key = ActionKey.parse(event.action)
+        shared = {f: getattr(event, f) for f in _FROM_EVENT}
         return from_json(
-            cls, event, subject=key.subject, target=key.target, offered_at=float(event["t"])
+            cls, shared, subject=key.subject, target=key.target, offered_at=float(event.t)
         )
 
     def counting(self, deadline: float | None, at: float) -> ProposalView:
@@ -92,6 +94,21 @@ class ProposalView:
             awaits_sight=False,
             window_start=at if deadline is not None else self.window_start,
         )
+
+
+#: What a ``proposal`` event and a proposal's view call alike.
+_FROM_EVENT = (
+    "id",
+    "action",
+    "sentence",
+    "destination",
+    "highlights",
+    "similarity",
+    "expected_reward",
+    "deadline",
+    "features",
+    "awaits_sight",
+)
 
 
 @dataclass(frozen=True)
@@ -114,5 +131,5 @@ class SessionView:
     robot_busy_until: float
     child_gaze: str
     last_child_touch: tuple[str, float] | None
-    recent: Sequence[Mapping[str, Any]] = field(default_factory=tuple, metadata=LOCAL)
+    recent: Sequence[Event] = field(default_factory=tuple, metadata=LOCAL)
     """The newest events (at most 50, newest last; not on the wire: clients have the events)."""

@@ -14,6 +14,7 @@ from sandtray.attendance import EVIDENCE_S
 from sandtray.child import ChildPerception
 from sandtray.contract import Answers, Board, ChildTouch, Condition, Refusal, SessionView
 from sandtray.contract.events import (
+    AnyEvent,
     ChildMoved,
     Composing,
     ErrorNoted,
@@ -95,7 +96,7 @@ class SessionBase:
     _deeds: list[RobotDeed]
     _outcomes: list[tuple[str, tuple[str, ...]]]
     _last_child_touch: tuple[str, float] | None
-    _recent: deque[dict[str, Any]]
+    _recent: deque[AnyEvent]
     _board: tuple[int, Board] | None
     """The board and the version of the game it was made at."""
     _attending: bool
@@ -219,9 +220,9 @@ class SessionBase:
             self._start_round(self.round + 1)
 
     # ================================================================================ world
-    def _emit(self, event: Event) -> dict[str, Any]:
+    def _emit(self, event: Event) -> None:
         """Log ``event`` now: in this round, at this moment of the game."""
-        return self.log.record(event, round=self.round, t=self.game.t)
+        self.log.record(event, round=self.round, t=self.game.t)
 
     def _game_events(self, events: list[GameEvent]) -> None:
         for change in events:

@@ -100,43 +100,28 @@ class Proposals(RobotExecution):
         )
         if supervised and self.window_s is not None and not awaits_sight:
             deadline = round(self.t + self.window_s, 9)
-        self._emit(
-            Proposed(
-                id=pid,
-                action=action.key,
-                sentence=action.sentence,
-                similarity=proposal.similarity,
-                expected_reward=proposal.expected_reward,
-                reward=proposal.reward,
-                threshold=proposal.threshold,
-                highlights=list(highlights),
-                mask=np.flatnonzero(proposal.mask).tolist(),
-                features=list(self._feature_names(proposal.mask)),
-                state=state.tolist(),
-                deadline=deadline,
-                destination=None if destination is None else list(destination),
-                supervised=supervised,
-                awaits_sight=awaits_sight,
-            )
-        )
-        if not supervised:
-            self._execute(action, source="autonomous", proposal=pid)
-            return
-        shown = ProposalView(
+        event = Proposed(
             id=pid,
             action=action.key,
             sentence=action.sentence,
-            subject=action.subject,
-            target=action.target,
-            destination=destination,
-            highlights=highlights,
             similarity=proposal.similarity,
             expected_reward=proposal.expected_reward,
-            offered_at=self.t,
+            reward=proposal.reward,
+            threshold=proposal.threshold,
+            highlights=list(highlights),
+            mask=np.flatnonzero(proposal.mask).tolist(),
+            features=list(self._feature_names(proposal.mask)),
+            state=state.tolist(),
             deadline=deadline,
-            features=self._feature_names(proposal.mask),
+            destination=None if destination is None else list(destination),
+            supervised=supervised,
             awaits_sight=awaits_sight,
         )
+        self._emit(event)
+        if not supervised:
+            self._execute(action, source="autonomous", proposal=pid)
+            return
+        shown = ProposalView.from_event(event)  # what supervisors see of it: the event
         self._pending = _Pending(shown, action, state.copy(), proposal.mask.copy())
 
     def _decided_lately(self) -> bool:

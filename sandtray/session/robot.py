@@ -50,16 +50,15 @@ class RobotExecution(SessionBase):
             return
         destination = self._destination(action)
         utterance = self._speech.say(action) if action.kind != "wait" else ""
-        event = self._emit(
-            Executed(
-                action=action.key,
-                source=source,
-                proposal=proposal,
-                utterance=utterance,
-                duration=action.duration_s,
-                destination=None if destination is None else list(destination),
-            )
+        executed = Executed(
+            action=action.key,
+            source=source,
+            proposal=proposal,
+            utterance=utterance,
+            duration=action.duration_s,
+            destination=None if destination is None else list(destination),
         )
+        self._emit(executed)
         self.context.robot_acted(action.action_type, self.t)
         rhythm = self.config.mode.alone_rhythm
         if source == "autonomous" and rhythm != "immediate":
@@ -73,7 +72,7 @@ class RobotExecution(SessionBase):
         self._running = _Running(action, source, round(self.t + action.duration_s, 9), destination)
         link = self.robot_link
         if link is not None and link.connected and action.duration_s > 0:
-            self._running.execution = int(event["seq"])
+            self._running.execution = executed.seq
             limit = action.duration_s + self.config.robot_timeout_s
             self._running.ends_at = round(self.t + limit, 9)
         if action.duration_s <= 0:

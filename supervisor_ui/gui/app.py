@@ -50,6 +50,16 @@ from sandtray.contract import (
     SessionView,
     Undo,
 )
+from sandtray.contract.events import (
+    AnyEvent,
+    ControlApplied,
+    Executed,
+    Responded,
+    RoundEnded,
+    RoundStarted,
+    SessionEnded,
+    Undone,
+)
 from sandtray.foodweb import FoodWeb
 from supervisor_ui.gui import panels
 from supervisor_ui.gui.board import (
@@ -672,43 +682,46 @@ class TabletApp(PanelServer[ClientPanel]):
             robot_moving=moving, gaze=v.child_gaze, drag=self._drag,
         )  # fmt: skip
 
-    def _absorb(self, ev: dict[str, Any]) -> None:
+    def _absorb(self, ev: AnyEvent) -> None:
         """Fold one event into the log, the plots and the robot's motion."""
-        kind = ev.get("type")
-        t = float(ev.get("t", 0.0))
+        t = float(ev.t)
         v0 = self.supervisor.view
         self.ending.absorb(ev, rounds=v0.rounds if v0 is not None else None)
         line = panels.describe_event(ev)
         if line is not None:
-            self._log.append(f"R{ev.get('round', 0)} {t:6.1f}s  {line}")
+            self._log.append(f"R{ev.round} {t:6.1f}s  {line}")
         notice = panels.course_notice(ev, v0.rounds if v0 is not None else None)
         if notice is not None:
             self._course.append((*notice, time.monotonic() + COURSE_SHOWN_S))
-        if kind == "response" or kind in ("round_start", "round_end", "session_end"):
+        if isinstance(ev, Responded | RoundStarted | RoundEnded | SessionEnded):
             # the proposal (or the round) ended: no reason marked for it may outlive it
-            forgotten = self.controls.forget_reasons(ev.get("proposal"))
+            forgotten = self.controls.forget_reasons(
+                ev.proposal if isinstance(ev, Responded) else None
+            )
             if forgotten:
                 self._submit(forgotten)
-        if kind == "round_start":
-            self._motion = None
-        elif kind == "execute":
-            action = str(ev.get("action", ""))
-            key = ActionKey.parse(action)
-            rest = key.items
-            if rest and key.kind in HINT_KINDS:
-                v = self.supervisor.view
-                origin = v.board.positions.get(rest[0], (0.0, 0.0)) if v is not None else (0.0, 0.0)
-                dest = ev.get("destination")
-                self._motion = (
-                    rest[0], origin, None if dest is None else (float(dest[0]), float(dest[1])),
-                    t, float(ev.get("duration", 0.0)),
-                )  # fmt: skip
-        elif kind == "undo":
-            self.controls.feedback = Feedback(
-                f"Undone: {sentence_of(str(ev.get('action')))}. The robot forgets it."
-            )
-        elif kind == "round_end":
-            self._undo = None
-        elif kind == "control" and ev.get("name") == "resume":
-            self._started = True
+        match ev:
+            case RoundStarted():
+                self._motion = None
+            case Executed(action=action):
+                key = ActionKey.parse(action)
+                rest = key.items
+                if rest and key.kind in HINT_KINDS:
+                    v = self.supervisor.view
+                    origin = (
+                        v.board.positions.get(rest[0], (0.0, 0.0)) if v is not None else (0.0, 0.0)
+                    )
+                    dest = ev.destination
+                    self._motion = (
+                        rest[0], origin, None if dest is None else (float(dest[0]), float(dest[1])),
+                        t, float(ev.duration),
+                    )  # fmt: skip
+            case Undone(action=action):
+                self.controls.feedback = Feedback(
+                    f"Undone: {sentence_of(action)}. The robot forgets it."
+                )
+            case RoundEnded():
+                self._undo = None
+            case ControlApplied(name="resume"):
+                self._started = True
         self.plots.absorb(ev)

@@ -16,7 +16,7 @@ Three pieces:
 from __future__ import annotations
 
 import threading
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -32,6 +32,18 @@ from sandtray.contract import (
     Select,
     Selecting,
     check_control,
+)
+from sandtray.contract.events import (
+    AnyEvent,
+    CountdownStarted,
+    CountdownStopped,
+    Executed,
+    Proposed,
+    Rejected,
+    Responded,
+    RoundStarted,
+    SessionEnded,
+    Undone,
 )
 from sandtray.reasons import REASONS, mark
 
@@ -109,59 +121,45 @@ class ProposalTracker:
         self.outcome: OutcomeLine | None = None
         self.ended: dict[int, Ending] = {}
 
-    def observe(self, ev: Mapping[str, Any]) -> bool:
+    def observe(self, ev: AnyEvent) -> bool:
         """Update from one event; True if what the tablet shows changed."""
-        kind = ev.get("type")
-        t = float(ev.get("t", 0.0))
-        if kind == "proposal":
-            if not ev.get("supervised", True):
-                self.outcome = OutcomeLine(
-                    f"Robot (autonomous): {ev['sentence']}", "info", int(ev["id"]), t
-                )
-                return True
-            self.current = ProposalView.from_event(ev)
-            return True
-        if kind in ("countdown_stopped", "countdown_started"):
-            cur = self.current
-            if cur is not None and cur.id == ev.get("proposal"):
-                deadline = ev.get("deadline")
+        t = float(ev.t)
+        match ev:
+            case Proposed(supervised=False):
+                self.outcome = OutcomeLine(f"Robot (autonomous): {ev.sentence}", "info", ev.id, t)
+            case Proposed():
+                self.current = ProposalView.from_event(ev)
+            case CountdownStarted() | CountdownStopped():
+                cur = self.current
+                if cur is None or cur.id != ev.proposal:
+                    return False
+                deadline = ev.deadline if isinstance(ev, CountdownStarted) else None
                 self.current = cur.counting(None if deadline is None else float(deadline), t)
-                return True
-            return False
-        if kind == "response":
-            pid = ev.get("proposal")
-            if pid is not None:
-                self.ended[int(pid)] = ev["response"]
+            case Responded(proposal=pid, response=response):
+                self.ended[pid] = response
                 if len(self.ended) > 200:
                     self.ended.pop(next(iter(self.ended)))
-            cur = self.current
-            if cur is not None and cur.id == pid:
+                cur = self.current
+                if cur is not None and cur.id == pid:
+                    self.current = None
+                text, tone = ENDING_WORDS.get(response, (str(response), "info"))  # a tampered log
+                if cur is not None and cur.id == pid and response in ("none", "do_it"):
+                    text = f"{text}: {cur.sentence}"
+                self.outcome = OutcomeLine(text, tone, pid, t)
+            case Undone(action=action):
+                self.outcome = OutcomeLine(
+                    f"Undone: {sentence_of(action)} (the robot forgets it)", "info", None, t
+                )
+            case Executed(source="teacher", action=action):
+                self.outcome = OutcomeLine(f"Your action: {sentence_of(action)}", "ok", None, t)
+            case Rejected(action=action, reason=reason):
+                self.outcome = OutcomeLine(f"Rejected {action}: {reason}", "bad", None, t)
+            case RoundStarted() | SessionEnded():
                 self.current = None
-            text, tone = ENDING_WORDS[ev["response"]]
-            if cur is not None and cur.id == pid and ev.get("response") in ("none", "do_it"):
-                text = f"{text}: {cur.sentence}"
-            self.outcome = OutcomeLine(text, tone, None if pid is None else int(pid), t)
-            return True
-        if kind == "undo":
-            self.outcome = OutcomeLine(
-                f"Undone: {sentence_of(str(ev['action']))} (the robot forgets it)", "info", None, t
-            )
-            return True
-        if kind == "execute" and ev.get("source") == "teacher":
-            self.outcome = OutcomeLine(
-                f"Your action: {sentence_of(str(ev['action']))}", "ok", None, t
-            )
-            return True
-        if kind == "rejected":
-            self.outcome = OutcomeLine(
-                f"Rejected {ev.get('action')}: {ev.get('reason')}", "bad", None, t
-            )
-            return True
-        if kind in ("round_start", "session_end"):
-            self.current = None
-            self.outcome = None
-            return True
-        return False
+                self.outcome = None
+            case _:
+                return False
+        return True
 
 
 # ============================================================================ taps -> commands

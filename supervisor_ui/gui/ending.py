@@ -17,6 +17,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 from sandtray.contract import Answers, Board, Command, Control, SessionView
+from sandtray.contract.events import AnyEvent, QuestionnaireAnswered, RoundEnded, SessionEnded
 from sandtray.metrics import summarise
 from sandtray.questionnaire import NAME, TlxAnswers
 from supervisor_ui.gui.dom import uuid_of
@@ -89,7 +90,7 @@ class Ending:
         self._submit = submit
         self._on_answers = on_answers
         self.tlx_after_round = tlx_after_round
-        self.events: list[dict[str, Any]] = []
+        self.events: list[AnyEvent] = []
         self.over = False
         """The session ended (``session_end`` seen)."""
         self.closed = threading.Event()
@@ -106,29 +107,28 @@ class Ending:
         self.version = 0
 
     # ------------------------------------------------------------------------ events
-    def absorb(self, ev: Mapping[str, Any], *, rounds: int | None) -> None:
-        self.events.append(dict(ev))
-        kind = ev.get("type")
-        if kind == "round_end" and self.tlx_after_round:
-            r = int(ev.get("round", 0))
-            if rounds is None or r < rounds:
-                self._asked.append(f"round_{r}")
-                self._paused_for = f"round_{r}"
-                self._submit([Control("pause")])
-        elif kind == "session_end":
-            self.over = True
-            self._asked.append("session_end")
-            self.version += 1
-        elif kind == "questionnaire" and self.over:
-            self.version += 1
+    def absorb(self, ev: AnyEvent, *, rounds: int | None) -> None:
+        self.events.append(ev)
+        match ev:
+            case RoundEnded(round=r) if self.tlx_after_round:
+                if rounds is None or r < rounds:
+                    self._asked.append(f"round_{r}")
+                    self._paused_for = f"round_{r}"
+                    self._submit([Control("pause")])
+            case SessionEnded():
+                self.over = True
+                self._asked.append("session_end")
+                self.version += 1
+            case QuestionnaireAnswered() if self.over:
+                self.version += 1
 
     def final_view(self, view: SessionView | None) -> SessionView | None:
         """After the end, the session stops ticking, so its last snapshot is from before the end:
         the status shows the final board of the ``session_end`` event instead (never stale)."""
         if not self.over or view is None:
             return view
-        end = next((e for e in reversed(self.events) if e["type"] == "session_end"), None)
-        game = (end or {}).get("game")
+        end = next((e for e in reversed(self.events) if isinstance(e, SessionEnded)), None)
+        game = None if end is None else end.game
         if not game:
             return dataclasses.replace(view, over=True)
         return dataclasses.replace(

@@ -8,10 +8,33 @@ message per proposal instead of one per frame.
 from __future__ import annotations
 
 import html
-from collections.abc import Mapping, Sequence
-from typing import Any, Literal, Protocol
+from collections.abc import Sequence
+from typing import Literal, Protocol
 
 from sandtray.contract import Seat, SessionView
+from sandtray.contract.events import (
+    AnyEvent,
+    ChildMoved,
+    ControlApplied,
+    CountdownStopped,
+    ErrorNoted,
+    Executed,
+    GameChanged,
+    MemoryRemoved,
+    Proposed,
+    Queued,
+    Rejected,
+    Responded,
+    Rewarded,
+    RoundEnded,
+    RoundInterrupted,
+    RoundStarted,
+    SessionEnded,
+    SupervisionLost,
+    SupervisionResumed,
+    Undone,
+    record_of,
+)
 from sandtray.foodweb import FoodWeb
 from supervisor_ui.gui.controls import OutcomeLine, ProposalView, window_label
 
@@ -319,22 +342,28 @@ def hint_html(text: str | None, tone: str = "info") -> str:
 NoticeColour = Literal["blue", "orange", "green"]
 
 
-def course_notice(
-    ev: Mapping[str, Any], rounds: int | None
-) -> tuple[str, str, NoticeColour] | None:
+#: How the tablet says why a round ended.
+ROUND_END_WORDS: dict[str, str] = {
+    "deaths": "too many animals died",
+    "time_limit": "time is up",
+    "next_round": "ended from the tablet",
+}
+
+
+def course_notice(ev: AnyEvent, rounds: int | None) -> tuple[str, str, NoticeColour] | None:
     """(title, text, colour) of the notification that tells the session's course, if ``ev`` is a
     round's start or end or the session's end."""
-    kind = ev.get("type")
-    r = ev.get("round", 0)
+    r = ev.round
     of = f" of {rounds}" if rounds else ""
-    if kind == "round_start":
-        return (f"Round {r}{of} starts", "A new board: the child plays again.", "blue")
-    if kind == "round_end":
-        why = {"deaths": "too many animals died", "time_limit": "time is up",
-               "next_round": "ended from the tablet"}.get(str(ev.get("reason")), str(ev.get("reason")))  # fmt: skip
-        return (f"Round {r} over", f"{float(ev.get('points', 0)):.0f} points ({why}).", "orange")
-    if kind == "session_end":
-        return ("Session over", "The summary stays on screen until you close the session.", "green")
+    match ev:
+        case RoundStarted():
+            return (f"Round {r}{of} starts", "A new board: the child plays again.", "blue")
+        case RoundEnded(reason=reason, points=points):
+            why = ROUND_END_WORDS.get(str(reason), str(reason))
+            return (f"Round {r} over", f"{float(points):.0f} points ({why}).", "orange")
+        case SessionEnded():
+            text = "The summary stays on screen until you close the session."
+            return ("Session over", text, "green")
     return None
 
 
@@ -350,59 +379,56 @@ def course_html(title: str, text: str, colour: NoticeColour) -> str:
 
 
 # ------------------------------------------------------------------------------ the event log
-def describe_event(ev: Mapping[str, Any]) -> str | None:
+def describe_event(ev: AnyEvent) -> str | None:
     """One line for the tablet's log, or None for events not worth a line."""
-    kind = ev.get("type")
-    if kind == "proposal":
-        tag = "robot proposes" if ev.get("supervised", True) else "robot (autonomous)"
-        return f"{tag}: {ev.get('sentence')} (sim {float(ev.get('similarity', 0)):.2f})"
-    if kind == "response":
-        return f"response to #{ev.get('proposal')}: {ev.get('response')}"
-    if kind == "reward":
-        r = float(ev.get("reward", 0))
-        items = ev.get("highlights")
-        why = f" because of {', '.join(items)}" if items else ""
-        return f"reward {r:+g} for {ev.get('action')} ({ev.get('source')}){why}"
-    if kind == "execute":
-        said = f' "{ev["utterance"]}"' if ev.get("utterance") else ""
-        return f"robot does {ev.get('action')} ({ev.get('source')}){said}"
-    if kind == "game":
-        k, items = ev.get("kind"), ev.get("items", [])
-        if k == "eat":
-            return f"{items[0]} eats {items[1]}"
-        if k == "failed_interaction":
-            return f"{items[0]} and {items[1]}: yuck!"
-        if k == "death":
-            return f"{items[0]} died"
-        return None
-    if kind == "child_move":
-        return f"child moves the {ev.get('animal')}"
-    if kind == "round_start":
-        return "round starts"
-    if kind == "round_interrupted":
-        return f"round interrupted, {float(ev.get('points', 0)):.0f} points"
-    if kind == "round_end":
-        return f"round ends ({ev.get('reason')}), {float(ev.get('points', 0)):.0f} points"
-    if kind == "control":
-        return f"control {ev.get('name')}" + (
-            f" = {ev.get('value')}" if ev.get("value") is not None else ""
-        )
-    if kind == "error":
-        return f"ERROR: {ev.get('message')}"
-    if kind in (
-        "supervision_lost",
-        "supervision_resumed",
-        "countdown_stopped",
-        "queued",
-        "rejected",
-        "memory_remove",
-    ):
-        rest = {k: v for k, v in ev.items() if k not in ("v", "seq", "type", "round", "t")}
-        return f"{kind.replace('_', ' ')} {rest if rest else ''}".strip()
-    if kind == "undo":
-        return f"undone: {ev.get('action')}" + (" (robot stopped)" if ev.get("stopped") else "")
-    if kind == "session_end":
-        return "session over"
+    match ev:
+        case Proposed():
+            tag = "robot proposes" if ev.supervised else "robot (autonomous)"
+            return f"{tag}: {ev.sentence} (sim {float(ev.similarity):.2f})"
+        case Responded():
+            return f"response to #{ev.proposal}: {ev.response}"
+        case Rewarded():
+            why = f" because of {', '.join(ev.highlights)}" if ev.highlights else ""
+            return f"reward {float(ev.reward):+g} for {ev.action} ({ev.source}){why}"
+        case Executed():
+            said = f' "{ev.utterance}"' if ev.utterance else ""
+            return f"robot does {ev.action} ({ev.source}){said}"
+        case GameChanged(kind="eat", items=(eater, eaten, *_)):
+            return f"{eater} eats {eaten}"
+        case GameChanged(kind="failed_interaction", items=(a, b, *_)):
+            return f"{a} and {b}: yuck!"
+        case GameChanged(kind="death", items=(animal, *_)):
+            return f"{animal} died"
+        case ChildMoved():
+            return f"child moves the {ev.animal}"
+        case RoundStarted():
+            return "round starts"
+        case RoundInterrupted():
+            return f"round interrupted, {float(ev.points):.0f} points"
+        case RoundEnded():
+            return f"round ends ({ev.reason}), {float(ev.points):.0f} points"
+        case ControlApplied():
+            return f"control {ev.name}" + (f" = {ev.value}" if ev.value is not None else "")
+        case ErrorNoted():
+            return f"ERROR: {ev.message}"
+        case (
+            SupervisionLost()
+            | SupervisionResumed()
+            | CountdownStopped()
+            | Queued()
+            | Rejected()
+            | MemoryRemoved()
+        ):
+            rest = {
+                k: v
+                for k, v in record_of(ev).items()
+                if k not in ("v", "seq", "type", "round", "t")
+            }
+            return f"{ev.type.replace('_', ' ')} {rest if rest else ''}".strip()
+        case Undone():
+            return f"undone: {ev.action}" + (" (robot stopped)" if ev.stopped else "")
+        case SessionEnded():
+            return "session over"
     return None
 
 

@@ -12,11 +12,10 @@ from __future__ import annotations
 import bisect
 import math
 from collections import deque
-from collections.abc import Mapping
-from typing import Any
 
 import numpy as np
 
+from sandtray.contract.events import AnyEvent, Responded, RoundStarted
 from sandtray.metrics import ACCEPTED, DECISIONS, is_intervention
 from supervisor_ui.gui.plots import PlotData
 
@@ -48,16 +47,16 @@ class PlotStats:
         """Session time (the rounds one after the other) of round time ``t`` in the current round."""
         return self._round_offset + t
 
-    def absorb(self, ev: Mapping[str, Any]) -> float:
+    def absorb(self, ev: AnyEvent) -> float:
         """Fold one event in; returns its session time."""
-        t = float(ev.get("t", 0.0))
-        if ev.get("type") == "round_start":
+        t = float(ev.t)
+        if isinstance(ev, RoundStarted):
             self._round_offset += self._last_round_t
             self._last_round_t = 0.0
         self._last_round_t = max(self._last_round_t, t)
         st = self._round_offset + t
-        if ev.get("type") == "response" and ev.get("response") in DECISIONS:
-            self._decisions.append((st, ev.get("response") in ACCEPTED))
+        if isinstance(ev, Responded) and ev.response in DECISIONS:
+            self._decisions.append((st, ev.response in ACCEPTED))
         if is_intervention(ev):
             self._interventions.append(st)
         self.advance(st)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import bisect
 import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,9 +23,9 @@ from typing import Any
 import viser
 
 from sandtray.contract import Board, ProposalView
-from sandtray.foodweb import FoodWeb, ItemSpec
+from sandtray.contract.events import AnyEvent, Proposed, SessionStarted
 from sandtray.logread import read_session_log
-from sandtray.replay import replay_game
+from sandtray.replay import game_from_start, parse_log, replay_game
 from supervisor_ui.gui import panels
 from supervisor_ui.gui.board import BoardScene, BoardState, Pusher, camera_pose
 from supervisor_ui.gui.controls import ProposalTracker
@@ -50,33 +50,26 @@ class Moment:
     board: Board
 
 
-def moments(events: list[dict[str, Any]]) -> list[Moment]:
+def moments(start: SessionStarted, events: Sequence[AnyEvent]) -> list[Moment]:
     """One :class:`Moment` per event after the ``session_start``, in order."""
     out: list[Moment] = []
     clock = PlotStats()  # session time as the live tablet counts it
-    for k, (ev, game) in enumerate(replay_game(events), start=1):
+    for k, (ev, game) in enumerate(replay_game(start, events), start=1):
         st = clock.absorb(ev)
-        t = float(ev.get("t", 0.0))
-        out.append(Moment(k, st, int(ev.get("round", 0)), t, float(game.points), game.board()))
+        out.append(Moment(k, st, int(ev.round), float(ev.t), float(game.points), game.board()))
     return out
-
-
-def web_of(start: Mapping[str, Any]) -> FoodWeb:
-    items = tuple(
-        ItemSpec(i["name"], i["kind"], i["species"], tuple(i["home"]), i["radius"])
-        for i in start["web"]["items"]
-    )
-    return FoodWeb(items=items, eats={a: frozenset(f) for a, f in start["web"]["eats"].items()})
 
 
 class ReplayApp:
     """A viser server showing one logged session, its timeline and controls (for every browser)."""
 
     def __init__(self, folder: Path, *, host: str = "127.0.0.1", port: int = 8080) -> None:
-        self.events = read_session_log(folder)[0]
-        self.start_event = self.events[0]
-        self.web = web_of(self.start_event)
-        self.moments = moments(self.events)
+        self.events = parse_log(read_session_log(folder)[0])[0]
+        start = self.events[0]
+        assert isinstance(start, SessionStarted)  # read_session_log checked its type
+        self.start_event = start
+        self.web = game_from_start(start).web
+        self.moments = moments(start, self.events[1:])
         self._times = [m.st for m in self.moments]
         self.duration = self._times[-1] if self._times else 0.0
         stats = PlotStats()
@@ -86,7 +79,7 @@ class ReplayApp:
         self.plot_stats = stats
         """The live plots' figures over the whole session (shown up to the moment on screen)."""
         self.proposals = [
-            (k, int(ev["id"])) for k, ev in enumerate(self.events) if ev["type"] == "proposal"
+            (k, ev.id) for k, ev in enumerate(self.events) if isinstance(ev, Proposed)
         ]
         # behind the same door as the tablet: Host, Origin and framing checked on every request
         self.door, self.server = served_behind_door(host, port, None)
@@ -220,7 +213,7 @@ class ReplayApp:
             tracker.observe(ev)
             line = panels.describe_event(ev)
             if line is not None:
-                lines.append(f"R{ev.get('round', 0)} {float(ev.get('t', 0.0)):6.1f}s  {line}")
+                lines.append(f"R{ev.round} {float(ev.t):6.1f}s  {line}")
         p: ProposalView | None = tracker.current
         move = None
         if p is not None and p.is_move and p.subject and p.destination:

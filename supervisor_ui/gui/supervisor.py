@@ -12,16 +12,30 @@ import queue
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from collections.abc import Callable, Sequence
 
 from sandtray.contract import Command, Refusal, SessionView
+from sandtray.contract.events import (
+    AnyEvent,
+    CountdownStopped,
+    Event,
+    Executed,
+    Proposed,
+    Responded,
+    RoundStarted,
+    SessionEnded,
+)
 from supervisor_ui.gui.controls import ProposalTracker, Roles
 from supervisor_ui.gui.pulse import Pulse
 
 #: Events that change what the tablet must show at once: they wake the render thread.
-URGENT_EVENTS = frozenset(
-    {"proposal", "response", "execute", "countdown_stopped", "round_start", "session_end"}
+URGENT_EVENTS: tuple[type[Event], ...] = (
+    Proposed,
+    Responded,
+    Executed,
+    CountdownStopped,
+    RoundStarted,
+    SessionEnded,
 )
 
 
@@ -47,7 +61,7 @@ class GuiSupervisor:
         self.wake = threading.Event()
         """Set when something urgent happened, so the render thread draws now instead of next frame."""
         self._commands: queue.SimpleQueue[tuple[Command, float]] = queue.SimpleQueue()
-        self._events: deque[dict[str, Any]] = deque(maxlen=5000)
+        self._events: deque[AnyEvent] = deque(maxlen=5000)
         self._refusals: queue.SimpleQueue[tuple[Command, Refusal]] = queue.SimpleQueue()
         self.delivered: deque[tuple[Command, float, float]] = deque(maxlen=2000)
         """(command, submitted, handed to the session) as ``time.time()``: tap-to-session latency, comparable
@@ -73,15 +87,14 @@ class GuiSupervisor:
         (then a seated client counts as present at every tick)."""
         return None if self.pulse is None else self.pulse.beats
 
-    def observe(self, event: Mapping[str, Any]) -> None:
-        ev = dict(event)
-        if ev.get("type") == "proposal":
-            self.seen_at[int(ev["id"])] = time.time()
+    def observe(self, event: AnyEvent) -> None:
+        if isinstance(event, Proposed):
+            self.seen_at[event.id] = time.time()
             if len(self.seen_at) > 1000:
                 self.seen_at.pop(next(iter(self.seen_at)))
-        changed = self.tracker.observe(ev)
-        self._events.append(ev)
-        if changed or ev.get("type") in URGENT_EVENTS:
+        changed = self.tracker.observe(event)
+        self._events.append(event)
+        if changed or isinstance(event, URGENT_EVENTS):
             self.wake.set()
 
     def poll(self, view: SessionView) -> Sequence[Command]:
@@ -123,9 +136,9 @@ class GuiSupervisor:
             except queue.Empty:
                 return out
 
-    def drain_events(self) -> list[dict[str, Any]]:
+    def drain_events(self) -> list[AnyEvent]:
         """The events observed since the last call (render thread only)."""
-        out: list[dict[str, Any]] = []
+        out: list[AnyEvent] = []
         while True:
             try:
                 out.append(self._events.popleft())

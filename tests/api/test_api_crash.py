@@ -16,6 +16,7 @@ from typing import Any
 
 from partial_state import PartialStateLearner
 from sandtray.build import build_session, new_learner, sizes
+from sandtray.contract.events import parse_events
 from sandtray.durability import CHECKPOINTS
 from sandtray.eventlog import read_events
 from sandtray.metrics import summarise
@@ -118,7 +119,7 @@ def test_kill_9_mid_round_then_resume(tmp_path: Path) -> None:
     fresh = new_learner(scenario, *sizes(scenario))
     rebuilt = rebuild_memory(
         tmp_path / "no-checkpoints",
-        events,
+        parse_events(events),
         fresh=fresh,
         catalogue=session.catalogue,
         learner_action=session.perspective.learner_action,

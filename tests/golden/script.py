@@ -10,7 +10,7 @@ rebuild too. Everything here is driven by ticks, views and events: the same run 
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +27,7 @@ from sandtray.contract import (
     SessionView,
     Undo,
 )
+from sandtray.contract.events import AnyEvent, Executed
 
 
 class Script:
@@ -45,11 +46,11 @@ class Script:
 
     attending = True
 
-    def observe(self, event: Mapping[str, Any]) -> None:
-        if event["type"] == "execute" and event["duration"] > 0:
+    def observe(self, event: AnyEvent) -> None:
+        if isinstance(event, Executed) and event.duration > 0:
             self.executions += 1
             ok = self.executions % 3 != 0
-            self.reports.append(RobotReport(int(event["seq"]), ok, "" if ok else "arm blocked"))
+            self.reports.append(RobotReport(event.seq, ok, "" if ok else "arm blocked"))
 
     def poll(self, view: SessionView) -> Sequence[Command]:
         self.tick += 1

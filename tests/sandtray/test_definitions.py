@@ -28,6 +28,7 @@ from sandtray.contract import (
     SessionView,
     check_control,
 )
+from sandtray.contract.events import Proposed, parse_event
 from sandtray.foodweb import study_food_web
 from sandtray.plain import from_json, json_fields, to_json
 from supervisor_ui.gui.controls import DEFAULT_MOVE, MOVE_MENU
@@ -118,12 +119,14 @@ def test_a_view_goes_over_the_wire_and_back_without_what_stays_local() -> None:
 
 
 def test_a_proposal_event_becomes_the_proposal_view() -> None:
-    event = {
+    event = parse_event({
         "v": 1, "seq": 9, "type": "proposal", "round": 1, "t": 3.5, "id": 4,
         "action": "move_to:frog:fly", "sentence": "Move the frog to the fly", "similarity": 0.875,
-        "expected_reward": 1.0, "highlights": ["frog", "fly"], "features": ["energy:frog"],
-        "deadline": 5.5, "destination": [0.25, 0.5], "supervised": True, "awaits_sight": True,
-    }  # fmt: skip
+        "expected_reward": 1.0, "reward": 1.0, "threshold": 0.8, "highlights": ["frog", "fly"],
+        "mask": [3], "features": ["energy:frog"], "state": [0.5], "deadline": 5.5,
+        "destination": [0.25, 0.5], "supervised": True, "awaits_sight": True,
+    })  # fmt: skip
+    assert isinstance(event, Proposed)
     assert ProposalView.from_event(event) == _proposal(window_start=None)
     assert to_json(from_json(ProposalView, to_json(_proposal()))) == to_json(_proposal())
 

@@ -14,6 +14,7 @@ from sandtray.cli import main
 from sandtray.evaluation import TARGETS, Job, check_targets, improvements, round_figures, run_job
 from sandtray.eventlog import read_events
 from sandtray.modes import LEARNER_MODES
+from tests.doubles import event
 
 TEACHERS = ("expert", "slow")
 CHILDREN = ("typical", "impulsive")
@@ -81,14 +82,14 @@ def test_the_csv_holds_a_row_per_cell_and_round(evaluated) -> None:
 
 def test_a_wait_counts_as_overruled_when_the_teacher_commands_within_the_gap() -> None:
     events = [
-        {"type": "session_start", "items": ["frog", "fly"]},
-        {"type": "round_start", "round": 1, "t": 0.0},
-        {"type": "robot_waits", "round": 1, "t": 2.0},
-        {"type": "robot_waits", "round": 1, "t": 4.0},
-        {"type": "reward", "round": 1, "t": 5.5, "source": "teacher", "action": "encourage"},
-        {"type": "robot_waits", "round": 1, "t": 10.0},
-        {"type": "reward", "round": 1, "t": 30.0, "source": "teacher", "action": "encourage"},
-        {"type": "round_end", "round": 1, "t": 60.0, "points": 0.0},
+        event("session_start", 0.0, round=0, items=["frog", "fly"]),
+        event("round_start", 0.0),
+        event("robot_waits", 2.0),
+        event("robot_waits", 4.0),
+        event("reward", 5.5, source="teacher", action="encourage"),
+        event("robot_waits", 10.0),
+        event("reward", 30.0, source="teacher", action="encourage"),
+        event("round_end", 60.0, points=0.0),
     ]
     (r,) = round_figures(events, gap_s=2.0)
     assert (r["wait_proposals"], r["wait_accepted"], r["teacher_selected"]) == (3, 2, 2)

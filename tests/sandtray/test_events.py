@@ -42,7 +42,7 @@ def _fields(cls: type) -> list[str]:
 def test_one_class_per_event_type_in_the_vocabulary_order() -> None:
     assert tuple(c.type for c in EVENT_CLASSES) == EVENTS
     assert get_args(AnyEvent) == EVENT_CLASSES and set(CLASS_OF) == set(EVENTS)
-    assert set(EVENTS) >= ROBOT_EVENTS
+    assert {c.type for c in ROBOT_EVENTS} <= set(EVENTS)
 
 
 def test_the_docs_table_lists_every_type_its_class_and_its_fields() -> None:
@@ -90,6 +90,6 @@ def test_a_session_writes_only_events_of_the_contract_and_reads_them_back_as_wri
             event = parse_event(line)
             assert type(event) is CLASS_OF[line["type"]]
             # the one serialiser writes it again exactly: the same fields, in the same order
-            assert list({"v": 1, **record_of(event)}.items()) == list(line.items())
+            assert list(record_of(event).items()) == list(line.items())
             kinds.add(line["type"])
     assert {"session_start", "round_start", "round_end", "session_end", "execute"} <= kinds

@@ -13,6 +13,7 @@ from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue
 from sandtray.build import build_session, new_learner, sizes
 from sandtray.cli.resuming import resume_session
+from sandtray.contract.events import parse_events
 from sandtray.durability import CHECKPOINTS, Durability
 from sandtray.eventlog import EventLog, read_events
 from sandtray.folderlock import FolderLock
@@ -42,7 +43,8 @@ def from_scratch(events: list[dict[str, Any]]) -> PartialStateLearner:
     scenario, _ = load_scenario("default")
     catalogue = ActionCatalogue(study_food_web())
     fresh = new_learner(scenario, *sizes(scenario))
-    return rebuild_memory(Path("/nonexistent"), events, fresh=fresh, catalogue=catalogue).learner
+    parsed = parse_events(events)
+    return rebuild_memory(Path("/nonexistent"), parsed, fresh=fresh, catalogue=catalogue).learner
 
 
 def cut_before_last_reward(folder: Path) -> list[dict[str, Any]]:

@@ -25,6 +25,7 @@ from supervisor_ui.gui.controls import (
 )
 from supervisor_ui.gui.panels import bubble_html, countdown_html, describe_event, log_html
 from supervisor_ui.gui.supervisor import GuiSupervisor
+from tests.doubles import event
 
 WEB = study_food_web()
 ALIVE = frozenset(WEB.names)
@@ -345,25 +346,25 @@ def test_one_acting_supervisor_the_others_observe_until_they_take_over() -> None
 def test_the_tracker_follows_a_proposal_from_the_event_stream() -> None:
     tr = ProposalTracker()
     tr.observe(
-        {
-            "type": "proposal",
-            "id": 3,
-            "t": 4.0,
-            "action": "move_to:frog:fly",
-            "sentence": "Move the frog to the fly",
-            "highlights": ["frog", "fly"],
-            "similarity": 0.9,
-            "expected_reward": 0.9,
-            "deadline": 6.0,
-            "destination": [0.3, 0.2],
-            "supervised": True,
-        }
+        event(
+            "proposal",
+            4.0,
+            id=3,
+            action="move_to:frog:fly",
+            sentence="Move the frog to the fly",
+            highlights=["frog", "fly"],
+            similarity=0.9,
+            expected_reward=0.9,
+            deadline=6.0,
+            destination=[0.3, 0.2],
+            supervised=True,
+        )
     )
     cur = tr.current
     assert cur is not None and cur.subject == "frog" and cur.target == "fly" and cur.deadline == 6.0
-    tr.observe({"type": "countdown_stopped", "proposal": 3, "t": 4.5})
+    tr.observe(event("countdown_stopped", 4.5, proposal=3))
     assert tr.current is not None and tr.current.deadline is None
-    tr.observe({"type": "response", "proposal": 3, "response": "cancel", "t": 5.0})
+    tr.observe(event("response", 5.0, proposal=3, response="cancel"))
     assert tr.current is None
     assert tr.outcome is not None and tr.outcome.tone == "bad" and "-1" in tr.outcome.text
 
@@ -384,14 +385,12 @@ def test_the_bubble_and_log_say_what_happened() -> None:
         proposal(), None, t=10.0, paused=False, speed=1.0
     )
     assert 'data-pid="0"' in bubble_html(None, None, t=0.0, paused=False, speed=1.0)
+    assert describe_event(event("game", 1.0, kind="eat", items=["frog", "fly"])) == "frog eats fly"
     assert (
-        describe_event({"type": "game", "kind": "eat", "items": ["frog", "fly"]}) == "frog eats fly"
-    )
-    assert (
-        describe_event({"type": "reward", "reward": -1.0, "action": "wait", "source": "cancel"})
+        describe_event(event("reward", 1.0, reward=-1.0, action="wait", source="cancel"))
         is not None
     )
-    assert describe_event({"type": "state"}) is None
+    assert describe_event(event("game", 1.0, kind="touch", items=["frog"])) is None
     html = log_html(["first", "second"])
     assert html.index("second") < html.index("first")  # newest first
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from sandtray.contract import ProposalView
 from supervisor_ui.gui.panels import countdown_html, course_notice
+from tests.doubles import event
 
 
 def _proposal(**kw: object) -> ProposalView:
@@ -32,17 +33,17 @@ def test_the_bar_counts_the_full_window_from_when_it_started() -> None:
 
 
 def test_rounds_and_the_end_are_told() -> None:
-    assert course_notice({"type": "round_start", "round": 2}, 4) == (
+    assert course_notice(event("round_start", 0.0, round=2), 4) == (
         "Round 2 of 4 starts",
         "A new board: the child plays again.",
         "blue",
     )
     title, text, _ = course_notice(
-        {"type": "round_end", "round": 1, "reason": "time_limit", "points": 57.0}, 4
+        event("round_end", 60.0, reason="time_limit", points=57.0), 4
     ) or ("", "", "")
     assert title == "Round 1 over" and text == "57 points (time is up)."
-    assert course_notice({"type": "session_end", "round": 4}, 4) is not None
-    assert course_notice({"type": "proposal"}, 4) is None
+    assert course_notice(event("session_end", 60.0, round=4), 4) is not None
+    assert course_notice(event("proposal", 1.0), 4) is None
 
 
 def test_in_a_cluster_a_name_moves_off_the_item_below() -> None:
@@ -67,9 +68,9 @@ def test_a_questionnaire_after_a_round_pauses_the_session_until_it_is_answered()
 
     sent: list[object] = []
     ending = Ending(submit=sent.extend, on_answers=None, tlx_after_round=True)
-    ending.absorb({"type": "round_end", "round": 1, "points": 10.0, "t": 60.0}, rounds=2)
+    ending.absorb(event("round_end", 60.0, round=1, points=10.0), rounds=2)
     assert sent == [Control("pause")]
-    ending.absorb({"type": "round_end", "round": 2, "points": 10.0, "t": 60.0}, rounds=2)
+    ending.absorb(event("round_end", 60.0, round=2, points=10.0), rounds=2)
     assert sent == [Control("pause")]  # the last round: asked at the session's end instead
     ratings = dict(mental=10, physical=0, temporal=20, performance=30, effort=40, frustration=50)
     ending._answered("round_1", TlxAnswers(**ratings))

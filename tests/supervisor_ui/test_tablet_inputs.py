@@ -12,6 +12,7 @@ import pytest
 from partial_state import PartialStateLearner
 from sandtray.build import build_session
 from sandtray.contract import Command, Refusal, Respond, Selecting, SessionView
+from sandtray.contract.events import AnyEvent, parse_events
 from sandtray.eventlog import EventLog
 from sandtray.foodweb import study_food_web
 from sandtray.game import GameRules
@@ -20,7 +21,7 @@ from sandtray.session import Session, SessionConfig
 from scenarios.schema import RoundsConfig, Scenario
 from supervisor_ui.gui import GuiSupervisor, TabletApp
 from supervisor_ui.gui.plot_stats import PLOT_EVERY_S, PlotStats
-from tests.doubles import CATALOGUE, FEATURES, WEB, StillChild
+from tests.doubles import CATALOGUE, FEATURES, WEB, StillChild, event
 
 
 @pytest.fixture
@@ -76,17 +77,17 @@ def test_a_reason_marks_only_the_proposal_the_seated_page_showed(app: TabletApp)
     app.toggle_reason(1, "robot_just_spoke", pressed=5)
     assert _queued(app) == [Selecting(True, hold_proposal=True)]
     assert app.controls.reasons_for(5) == {"robot_just_spoke"}
-    app.supervisor.observe({"type": "response", "proposal": 5, "response": "withdrawn"})
+    app.supervisor.observe(event("response", 2.0, proposal=5, response="withdrawn"))
     app.render()  # the proposal ended: its reason is forgotten and the hold ends
     assert _queued(app) == [Selecting(False)] and app.controls.composition is None
 
 
-_PROPOSAL = {
-    "type": "proposal", "id": 5, "t": 1.0, "action": "move_close:eagle:mouse",
-    "sentence": "Move the eagle close to the mouse", "subject": "eagle", "target": "mouse",
-    "destination": [0.6, 0.4], "highlights": ["eagle", "mouse"], "similarity": 0.9,
-    "expected_reward": 0.8, "offered_at": 1.0, "deadline": 3.0,
-}  # fmt: skip
+_PROPOSAL = event(
+    "proposal", 1.0, id=5, action="move_close:eagle:mouse",
+    sentence="Move the eagle close to the mouse", destination=[0.6, 0.4],
+    highlights=["eagle", "mouse"], similarity=0.9, expected_reward=0.8, deadline=3.0,
+    supervised=True,
+)  # fmt: skip
 
 
 def _logged(tmp_path: Path) -> list[dict[str, Any]]:
@@ -100,7 +101,7 @@ def _logged(tmp_path: Path) -> list[dict[str, Any]]:
 def test_the_plots_count_what_the_summary_counts(tmp_path: Path) -> None:
     events = _logged(tmp_path)
     stats = PlotStats()
-    times = [stats.absorb(ev) for ev in events]
+    times = [stats.absorb(ev) for ev in parse_events(events)]
     assert times == sorted(times)  # session time runs on over the rounds
     rounds = summarise(events)["rounds"]
     assert len(rounds) == 2
@@ -108,27 +109,27 @@ def test_the_plots_count_what_the_summary_counts(tmp_path: Path) -> None:
     assert times[-1] == pytest.approx(total)
     assert len(stats.points) == int(total // PLOT_EVERY_S)
     # an intervention is the summary's intervention
-    counted = sum(is_intervention(e) for e in events if e.get("round", 0) > 0)
+    counted = sum(is_intervention(e) for e in parse_events(events) if e.round > 0)
     assert counted == sum(r["interventions"] for r in rounds) > 0
     x, _ = stats.data(until=total / 2)[0]
     assert len(x) == int(total / 2 // PLOT_EVERY_S) and x[-1] <= total / 2 / 60.0
 
 
 def test_acceptance_is_over_the_last_ten_decided_and_interventions_over_the_last_minute() -> None:
-    def response(t: float, r: str, rnd: int = 1) -> dict[str, Any]:
-        return {"type": "response", "t": t, "round": rnd, "response": r}
+    def response(t: float, r: str, rnd: int = 1) -> AnyEvent:
+        return event("response", t, round=rnd, response=r)
 
     stats = PlotStats()
-    stats.absorb({"type": "round_start", "t": 0.0, "round": 1})
+    stats.absorb(event("round_start", 0.0, round=1))
     for k in range(10):  # ten cancels, then ten that ran
         stats.absorb(response(0.1 * k, "cancel"))
     stats.absorb(response(1.5, "withheld"))  # not decided by anyone: not counted
     for k in range(10):
         stats.absorb(response(2.0 + 0.1 * k, "none"))
-    stats.absorb({"type": "reward", "t": 3.5, "round": 1, "source": "teacher"})
-    stats.absorb({"type": "reward", "t": 3.6, "round": 1, "source": "cancel"})  # not a command
-    stats.absorb({"type": "round_end", "t": 4.0, "round": 1})
-    stats.absorb({"type": "round_start", "t": 0.0, "round": 2})
+    stats.absorb(event("reward", 3.5, source="teacher"))
+    stats.absorb(event("reward", 3.6, source="cancel"))  # not a command
+    stats.absorb(event("round_end", 4.0))
+    stats.absorb(event("round_start", 0.0, round=2))
     assert stats.session_time(1.0) == pytest.approx(5.0)  # round 2 starts after round 1's 4 s
     stats.advance(5.0)
     minutes, ratio, per_min = stats.points[-1]

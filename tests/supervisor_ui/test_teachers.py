@@ -244,7 +244,7 @@ def test_a_teacher_stops_composing_when_the_round_ends() -> None:
     while not bot._composing:
         t = round(t + 0.1, 9)
         bot.poll(view(t, energy={"frog": 0.6}, at=FAR))
-    bot.observe({"type": "round_start", "t": 0.0, "round": 2})
+    bot.observe(ev("round_start", 0.0, round=2))
     assert bot.poll(view(0.1, energy={"frog": 0.6}, at=FAR))[0] == Selecting(False)
 
 
