@@ -23,6 +23,7 @@ import numpy as np
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue, RobotAction
+from sandtray.contract import Refusal, check_control, check_memory_name
 from sandtray.contract.events import (
     AnyEvent,
     ControlApplied,
@@ -119,6 +120,8 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
         )
 
     rnd, round_over = 0, False
+    _check_logged_control(path, 0, "condition", start.condition)
+    _check_logged_control(path, 0, "window", start.window_s)
     condition = str(start.condition)
     window_s: float | None = start.window_s
     paused = False
@@ -156,6 +159,9 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
                     last_prop_t = float(t)
                 case Responded(proposal=pid) if pid == pending:
                     pending = None
+            if isinstance(ev, ControlApplied):
+                _check_logged_control(path, ev.seq, ev.name, ev.value)
+            match ev:
                 case ControlApplied(name="condition", value=value):
                     condition = str(value)
                 case ControlApplied(name="window", value=value):
@@ -199,6 +205,16 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
     )
 
 
+def _check_logged_control(path: Path, seq: int, name: object, value: object) -> None:
+    """A control the log says was applied follows the control's own rule
+    (:func:`sandtray.contract.check_control`): a resume takes a log's values through the same
+    bounds as a live command, so an edited log cannot give the session a window of 1e308 s."""
+    try:
+        check_control(name, value)
+    except Refusal as e:
+        raise ResumeError(f"{path}:{int(seq) + 1}: {e}") from None
+
+
 # ============================================================================================ memory
 @dataclass
 class MemoryRebuild:
@@ -239,10 +255,8 @@ def rebuild_memory(
             path.unlink(missing_ok=True)
             continue
         try:
-            learner = PartialStateLearner.load(path)
-        except (OSError, ValueError):
-            continue
-        if learner.n_features != n or learner.n_actions != fresh.n_actions:
+            learner = PartialStateLearner.load(path, sizes=(n, fresh.n_actions))
+        except (OSError, ValueError):  # a SizeMismatch too: not this session's checkpoint
             learner = None
             continue
         base, used = seq, path.name
@@ -287,11 +301,17 @@ def rebuild_memory(
                     learner = PartialStateLearner.from_dict(fresh.to_dict())
                     replayed += 1
                 case ControlApplied(name="load_memory", value=value):
+                    # the path is the log's, so untrusted: a memory's name (never /etc/shadow), a
+                    # regular file (never a FIFO that would hang the reader), this game's sizes
                     try:
-                        learner = PartialStateLearner.load(Path(str(value)))
+                        check_memory_name(str(value), what="load_memory")
+                        learner = PartialStateLearner.load(
+                            Path(str(value)), sizes=(n, fresh.n_actions)
+                        )
                     except (OSError, ValueError) as e:
                         raise ResumeError(
-                            f"the session loaded memory {value} and it cannot be read: {e}"
+                            f"{where}: the session loaded memory {str(value)[:200]!r} and it "
+                            f"cannot be read: {e}"
                         ) from None
                     replayed += 1
         except ResumeError:

@@ -24,6 +24,7 @@ from pydantic import (
 )
 
 from sandtray.actions import ACTION_KINDS
+from sandtray.contract import MAX_WINDOW_S
 from sandtray.contract.vocab import Condition
 from sandtray.features import GAZE
 from sandtray.modes import DEFAULT_MODE, LearnerMode, learner_mode
@@ -67,6 +68,10 @@ Unit = Annotated[float, Field(ge=0.0, le=1.0)]
 Positive = Annotated[float, Field(gt=0.0, le=LARGE)]
 NonNegative = Annotated[float, Field(ge=0.0, le=LARGE)]
 ItemName = Annotated[str, AfterValidator(_item_name)]
+FOLDER_NAME = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
+"""A name that becomes part of an output folder's name (a scenario's, a study's): letters, digits,
+'.', '-', '_', starting with a letter or digit, at most 64; so never a path (``/``), never ``..``."""
+FolderName = Annotated[str, Field(pattern=FOLDER_NAME)]
 """An item or species name: it becomes part of action keys (``move_close:eagle:mouse``)."""
 Position = Annotated[tuple[Unit, Annotated[float, Field(ge=0.0, le=0.5625)]], Field(strict=False)]
 """A point on the board (x in [0, 1], y in [0, 0.5625]); a TOML array of two numbers."""
@@ -99,6 +104,16 @@ class ChildParams(Strict):
     """A correct feed moves the link's knowledge this far towards certain."""
     learn_from_demo: Unit = 0.25
     """A robot move of an animal to/close to its food, seen by the child, teaches the link this much."""
+    hinted_feed_learning: Unit = 1.0
+    """A feed the child made following the robot's hint teaches this share of what a feed it found
+    itself does (1: as much; children remember what they find more than what they are shown)."""
+    unlearn_from_fail: Unit = 1.0
+    """A failed interaction lowers the belief that caused it by this share (1: the misconception is
+    gone at once; real children try the same wrong pairs again)."""
+    test_noise: Unit = 0.0
+    """How much of the knowledge test is answered by recall, link by link, rather than scored at
+    the child's expected recall (0: the expected score; 1: every answer drawn). The mean score is
+    the same; a real test's answers vary as a real child's do."""
     hint_follow: Unit = 0.6
     """Probability that the next move follows a robot hint (a move or a draw attention)."""
     hint_window_s: Positive = 8.0
@@ -172,8 +187,8 @@ class SupervisorConfig(Strict):
     profile: Annotated[str, AfterValidator(check_profile)] = "expert"
     """The headless supervisor bot used by ``sandtray simulate``: one of
     :data:`supervisor_ui.bot.PROFILES` (expert, noisy, lazy, hinter, strict, slow, patient, guardian,
-    attentive, sparing)."""
-    window_s: Annotated[float, Field(gt=0.0, le=60.0)] | Literal["never"] = 2.0
+    attentive, sparing, study-2019-teacher)."""
+    window_s: Annotated[float, Field(gt=0.0, le=MAX_WINDOW_S)] | Literal["never"] = 2.0
     """Seconds a proposal waits for a reaction before it executes; "never" disables auto-execution."""
     questionnaire_after_round: bool = False
     """The tablet asks the NASA-TLX after each round too (it always asks at the session's end)."""
@@ -215,7 +230,7 @@ class LearnerConfig(Strict):
 class Scenario(Strict):
     """A whole simulated study setting, as one TOML file."""
 
-    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")]
+    name: FolderName
     """Also part of output folder names: letters, digits, '.', '-', '_' (at most 64)."""
     description: Annotated[str, Field(max_length=1000)] = ""
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
