@@ -27,11 +27,20 @@ import math
 import statistics
 import tempfile
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from sandtray.calibration import Mapper, cma_search, rounded, teacher_children
+from sandtray.contract import RESPONSES
+from sandtray.contract.events import (
+    Executed,
+    Proposed,
+    Responded,
+    Rewarded,
+    RoundEnded,
+    events_of,
+)
 from scenarios.population import Population
 from supervisor_ui.study_teacher import NAME, Habits
 
@@ -171,13 +180,13 @@ def chain_record(habits_json: str, population_json: str, seeds: Sequence[int]) -
     return out
 
 
-def _child_figures(events: Sequence[dict[str, Any]]) -> dict[str, Any]:
+def _child_figures(lines: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     rounds: dict[int, dict[str, Any]] = {}
     refuse_lat: list[float] = []
     do_it_lat: list[float] = []
     own: list[str] = []
-    for ev in events:
-        r = ev.get("round", 0)
+    for ev in events_of(lines):
+        r = ev.round
         if r <= 0:
             continue
         rs = rounds.setdefault(
@@ -185,24 +194,23 @@ def _child_figures(events: Sequence[dict[str, Any]]) -> dict[str, Any]:
             {"proposals": 0, "own": 0, "interventions": 0, "duration_s": 0.0, "offers": [],
              **{v: 0 for v in _DECIDED.values()}},
         )  # fmt: skip
-        kind = ev["type"]
-        if kind == "proposal":
-            rs["proposals"] += 1
-            rs["offers"].append(ev["t"])
-        elif kind == "response":
-            resp = ev["response"]
-            if resp in _DECIDED:
-                rs[_DECIDED[resp]] += 1
-            if resp in ("skip", "cancel", "do_it", "remove"):
+        match ev:
+            case Proposed():
+                rs["proposals"] += 1
+                rs["offers"].append(ev.t)
+            case Responded(response=resp):
+                if resp in _DECIDED:
+                    rs[_DECIDED[resp]] += 1
+                if resp in RESPONSES:  # an answer of the teacher's
+                    rs["interventions"] += 1
+                    (do_it_lat if resp == "do_it" else refuse_lat).append(ev.latency)  # type: ignore[arg-type]  # answered live: timed
+            case Rewarded(source="teacher"):
+                rs["own"] += 1
                 rs["interventions"] += 1
-                (do_it_lat if resp == "do_it" else refuse_lat).append(ev["latency"])
-        elif kind == "reward" and ev.get("source") == "teacher":
-            rs["own"] += 1
-            rs["interventions"] += 1
-        elif kind == "execute" and ev.get("source") == "teacher":
-            own.append(ev["action"])
-        elif kind == "round_end":
-            rs["duration_s"] = ev["t"]
+            case Executed(source="teacher"):
+                own.append(ev.action)
+            case RoundEnded():
+                rs["duration_s"] = ev.t
     return {
         "rounds": [rounds[r] for r in sorted(rounds)],
         "refuse_latency": refuse_lat,
