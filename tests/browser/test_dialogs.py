@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sandtray.supervision import ChildTouch, Control
+from sandtray.contract import ChildTouch, Control
 from tests.browser.conftest import TIMEOUT_S, Tablet, wait_until
 
 MS = TIMEOUT_S * 1000

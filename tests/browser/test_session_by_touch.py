@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 
-from sandtray.supervision import ChildTouch
+from sandtray.contract import ChildTouch
 from tests.browser.conftest import TIMEOUT_S, VIEWPORTS, Tablet, wait_until
 from tests.browser.test_layouts import ESSENTIALS_JS, PANEL_SCROLLS_JS, _on_screen
 

@@ -555,7 +555,7 @@ def test_the_gui_supervisor_drives_a_real_session_on_its_thread() -> None:
 def test_a_proposal_made_while_the_hold_travels_waits_for_the_supervisor() -> None:
     """The supervisor opens a question (or starts composing) with nothing on screen, and the
     session makes a proposal before the hold reaches it: that proposal must not run."""
-    from sandtray.supervision import Seen
+    from sandtray.contract import Seen
 
     features, catalogue = FeatureSpace(WEB), ActionCatalogue(WEB)
     learner = PartialStateLearner(len(features), len(catalogue))
