@@ -7,9 +7,12 @@ teaching by the human":
 
     Q(s_t, a_t) <- Q(s_t, a_t) + alpha * (r_{t+1} + gamma * max_a Q(s_t, a) - Q(s_t, a_t))
 
-The seed gives no alpha, gamma or initial value; the defaults are those of seed 003's interactive
-Q-learning (alpha 0.3, gamma 0.75), with Q starting at 0 so that an untaught state has every action
-equally valued, which is what Interactive RL's gaze shows.
+Seed 000 gives no learning rate, discount or initial value. The settings here are those of seed
+003's interactive Q-learning (IV-A: "we set the learning rate alpha = 0.3 and the discount factor
+gamma = 0.75. We initialize the Q-values for every new state that the agent discovers to 0.5").
+Any initial value leaves an untaught state with every action equally valued, which is what
+Interactive RL's gaze shows; it matters for how far one approval lifts an action above the rest
+(0.5 against 0, the other value the comparison reports: ``sandtray kitchen compare``).
 """
 
 from __future__ import annotations
@@ -22,8 +25,11 @@ import numpy as np
 StateT = TypeVar("StateT", bound=Hashable)
 
 ALPHA = 0.3
+"""Seed 003, IV-A."""
 GAMMA = 0.75
-INITIAL_Q = 0.0
+"""Seed 003, IV-A."""
+INITIAL_Q = 0.5
+"""Seed 003, IV-A: the value of every action of a newly discovered state."""
 #: Actions whose values differ by less than this are "equally valued" (ties).
 TIE_TOLERANCE = 1e-9
 

@@ -1,24 +1,29 @@
 """A teaching session in Sophie's Kitchen: SPARC or Interactive RL around one Q-learner, then a test.
 
-Seed 000 (4.2, Algorithm 1) describes both methods; the timing they share here is one *window* per
-robot step, ``window_s`` (2 s) long, in which the teacher may act, followed by the action itself
-(``action_s``):
+Seed 000 (4.2, Algorithm 1) describes both methods; the teacher acts in *windows* between the
+robot's actions, each followed by the action itself (``action_s``):
 
-* **SPARC**: the window opens with the robot's proposal (its greedy action), shown by its gaze at the
-  action's object or location. A tap on any object or location during the window commands the action
-  it asks for (:func:`~kitchen.world.action_for`), which runs at once and earns +0.5; with no command
-  the proposal runs when the window closes and earns +0.25.
-* **Interactive RL**: the window follows each action; the teacher may reward that action (a slider
-  value in [-1, 1]) and guide the next by tapping an object at the robot's location
-  (:func:`~kitchen.world.guidance_for`), which the robot then does at once. The robot shows its
-  uncertainty by looking at the objects of its equally valued best actions. When the window closes
-  the last action is updated with the environment's reward plus the teacher's, and the robot does
-  its greedy action, or, after a negative reward, the action that undoes the last one.
+* **SPARC** (seed 000's Algorithm 1): one window a step, ``window_s`` (2 s) long, which opens with
+  the robot's proposal (its greedy action), shown by its gaze at the action's object or location. A
+  tap on any object or location during the window commands the action it asks for
+  (:func:`~kitchen.world.action_for`), which runs at once and earns +0.5; with no command the
+  proposal runs when the window closes and earns +0.25.
+* **Interactive RL** (seed 003's Algorithm 1, which waits for each input apart): after each action
+  a *reward wait* (``reward_wait_s``) in which the teacher may reward that action (a slider value
+  in [-1, 1]); the action is then updated with the environment's reward plus the teacher's. Then a
+  *guidance wait* (``guidance_wait_s``) in which the teacher may guide the next action by tapping an
+  object at the robot's location (:func:`~kitchen.world.guidance_for`), which the robot then does at
+  once; the robot shows its uncertainty by looking at the objects of its equally valued best
+  actions. With no guidance it does its greedy action, or, after a negative reward, the action
+  that undoes the last one. A wait ends when its input comes or its time is up.
 
 In both the learner's reward is the teacher's part plus the environment's (-0.04 a step, +1 success,
 -1 failure). *Sophie is ready* (or the 25-minute limit) ends teaching; the robot then acts alone,
 greedily and without learning, from the initial state until an absorbing state, the teacher stops
 it, or ``test_max_steps``.
+
+A teacher whose page can lag (the browser) says ``confirms_sight``: a window then counts down only
+from the :class:`Seen` that says the page shows it, as the Sandtray tablet's proposals do.
 
 The session is the one writer: teachers (a person's browser, or a simulated teacher) only return
 inputs from :meth:`Teacher.poll`; every change is an event in the :class:`~sandtray.eventlog.EventLog`
@@ -34,7 +39,7 @@ from typing import Any, Literal, Protocol
 
 import numpy as np
 
-from kitchen.learner import ALPHA, GAMMA, QLearner
+from kitchen.learner import ALPHA, GAMMA, INITIAL_Q, QLearner
 from kitchen.world import (
     Kitchen,
     KitchenState,
@@ -51,10 +56,12 @@ Method = Literal["sparc", "irl"]
 METHODS: tuple[str, ...] = ("sparc", "irl")
 Phase = Literal["teaching", "testing", "done"]
 Source = Literal["proposed", "commanded", "guided", "greedy", "undo", "test"]
+WindowKind = Literal["proposal", "reward", "guidance"]
+"""SPARC's proposal window; Interactive RL's reward wait and guidance wait."""
 KitchenEvent = Literal[
-    "kitchen_start", "window", "window_close", "input", "execute", "update", "episode_end",
-    "episode_start", "teaching_end", "test_start", "test_end", "session_end", "questionnaire",
-    "supervision_lost", "supervision_resumed",
+    "kitchen_start", "window", "countdown_started", "window_close", "input", "execute", "update",
+    "episode_end", "episode_start", "teaching_end", "test_start", "test_end", "session_end",
+    "questionnaire", "supervision_lost", "supervision_resumed", "hold",
 ]  # fmt: skip
 """Every ``type`` a kitchen session's log can hold (docs/kitchen.md lists them; a test checks)."""
 
@@ -79,8 +86,18 @@ class Reward:
 
 
 @dataclass(frozen=True)
+class Seen:
+    """The teacher's page shows window ``window`` now: its countdown starts (``confirms_sight``)."""
+
+    window: int
+
+
+@dataclass(frozen=True)
 class Ready:
     """*Sophie is ready*: end teaching and start the test."""
+
+    why: str | None = None
+    """A simulated teacher says why (``taught``, ``baked alone``, ``gave up``); logged."""
 
 
 @dataclass(frozen=True)
@@ -88,36 +105,33 @@ class StopTest:
     """Stop the test run (e.g. the robot is stuck in a loop)."""
 
 
-Input = Tap | Reward | Ready | StopTest
+Input = Tap | Reward | Seen | Ready | StopTest
 
 
 # ------------------------------------------------------------------------------------ views
 @dataclass(frozen=True)
 class WindowView:
-    """The open window as a teacher sees it."""
+    """The open window as a teacher sees it (a :class:`~supervisor_ui.gui.panels.Countdown`)."""
 
     id: int
     opened_at: float
-    deadline: float
+    deadline: float | None
+    """When it closes by itself (None while it waits for the teacher's page to show it)."""
     proposal: str | None
     """SPARC: the action about to run (None in Interactive RL, whose intention is not shown)."""
     gaze: tuple[str, ...]
     """What the robot looks at: the proposal's target (SPARC), the targets of its equally valued
-    best actions when there are several (IRL), or nothing."""
+    best actions when there are several (IRL's guidance wait), or nothing."""
     rewardable: str | None
-    """IRL: the action the slider rewards in this window."""
+    """IRL's reward wait: the action the slider rewards."""
+    kind: WindowKind = "proposal"
+    awaits_sight: bool = False
+    """Its countdown starts when the teacher's page shows it (:class:`Seen`)."""
+    window_start: float | None = None
+    """When its countdown started (None: when it opened)."""
 
     @property
     def offered_at(self) -> float:
-        return self.opened_at
-
-    @property
-    def awaits_sight(self) -> bool:
-        """A kitchen window counts down from when it opens."""
-        return False
-
-    @property
-    def window_start(self) -> float:
         return self.opened_at
 
 
@@ -141,7 +155,10 @@ class KitchenView:
 
 
 class Teacher(Protocol):
-    """Anyone who teaches Sophie: a person's browser or a simulated teacher."""
+    """Anyone who teaches Sophie: a person's browser or a simulated teacher.
+
+    Optional attributes: ``confirms_sight`` (windows count down only from its :class:`Seen`) and
+    ``holding`` (while true, nothing moves and no time passes: the teacher is in a dialog)."""
 
     @property
     def attending(self) -> bool:
@@ -158,7 +175,13 @@ class Teacher(Protocol):
 class KitchenConfig:
     method: Method = "sparc"
     window_s: float = 2.0
-    """The SPARC paper's 2 s; the same pace for Interactive RL's reward and guidance."""
+    """SPARC's window (seed 000, Algorithm 1: "waiting for correction (2 seconds)")."""
+    reward_wait_s: float = 2.0
+    """Interactive RL's wait for a reward after each action (seed 003, Algorithm 1, lines 18-21;
+    its length is not given: SPARC's 2 s)."""
+    guidance_wait_s: float = 2.0
+    """Interactive RL's wait for guidance before each action (seed 003, Algorithm 1, lines 6-8;
+    its length is not given: SPARC's 2 s)."""
     action_s: float = 0.5
     """How long an action takes on screen (not in the papers)."""
     tick_s: float = 0.1
@@ -171,31 +194,43 @@ class KitchenConfig:
     """Interactive RL undoes the last action after a negative reward (seed 000, 3.1)."""
     alpha: float = ALPHA
     gamma: float = GAMMA
+    initial_q: float = INITIAL_Q
+    """The value of an action not yet taught (seed 003: 0.5; seed 000 gives none)."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ValueError(f"method must be one of {', '.join(METHODS)}, got {self.method!r}")
-        for name in ("window_s", "action_s", "tick_s", "time_limit_s"):
+        for name in ("window_s", "reward_wait_s", "guidance_wait_s", "action_s", "tick_s",
+                     "time_limit_s"):  # fmt: skip
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+
+    def wait_s(self, kind: WindowKind) -> float:
+        """How long a window of ``kind`` counts down."""
+        return {"proposal": self.window_s, "reward": self.reward_wait_s,
+                "guidance": self.guidance_wait_s}[kind]  # fmt: skip
 
 
 @dataclass
 class _Window:
     id: int
+    kind: WindowKind
     opened_at: float
-    deadline: float
+    deadline: float | None
     proposal: str | None
     gaze: tuple[str, ...]
     rewardable: tuple[KitchenState, str, KitchenState, float] | None
-    """IRL: (before, action, after, environment reward) waiting for the teacher's reward."""
+    """IRL's reward wait: (before, action, after, environment reward) waiting for the reward."""
     human_reward: float | None = None
+    awaits_sight: bool = False
+    window_start: float | None = None
 
     def view(self) -> WindowView:
         rewarded = self.rewardable[1] if self.rewardable is not None else None
         return WindowView(
-            self.id, self.opened_at, self.deadline, self.proposal, self.gaze, rewarded
-        )
+            self.id, self.opened_at, self.deadline, self.proposal, self.gaze, rewarded,
+            kind=self.kind, awaits_sight=self.awaits_sight, window_start=self.window_start,
+        )  # fmt: skip
 
 
 @dataclass
@@ -227,8 +262,16 @@ class KitchenSession:
         self.log = log or EventLog()
         self.teacher_name = teacher_name
         self.rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
-        self.learner = learner or QLearner(
-            available, alpha=self.config.alpha, gamma=self.config.gamma
+        # an empty learner is falsy (len 0): test for None, or a learner passed in would be lost
+        self.learner: QLearner[KitchenState] = (
+            learner
+            if learner is not None
+            else QLearner(
+                available,
+                alpha=self.config.alpha,
+                gamma=self.config.gamma,
+                initial=self.config.initial_q,
+            )
         )
         self.env = Kitchen()
         self.env.reset(seed=seed)
@@ -244,6 +287,7 @@ class KitchenSession:
         self._pending: tuple[KitchenState, str, KitchenState, float] | None = None
         self._reset_after_window = False
         self._attending = True
+        self._holding = False
         self._started = False
         self.counts = _Counts()
 
@@ -290,6 +334,12 @@ class KitchenSession:
             self._emit("supervision_resumed" if attending else "supervision_lost")
         if not attending:
             return True  # nothing moves and no time passes while nobody watches
+        holding = bool(getattr(self.teacher, "holding", False))
+        if holding != self._holding:
+            self._holding = holding
+            self._emit("hold", on=holding)
+        if holding:
+            return True  # the teacher's page asks them something: nothing runs behind it
         self.t = round(self.t + self.config.tick_s, 9)
         for inp in self.teacher.poll(self.view()):
             self._handle(inp)
@@ -317,12 +367,16 @@ class KitchenSession:
 
     def _handle(self, inp: Input) -> None:
         teaching = self.phase == "teaching"
+        if isinstance(inp, Seen):
+            self._seen(inp)
+            return
         if isinstance(inp, Ready):
             if not teaching:
                 self._refuse("ready", "the test has already started", counted=False)
                 return
-            self._emit("input", kind="ready", result="accepted", counted=False)
-            self._end_teaching("ready")
+            said = {"why": inp.why} if inp.why is not None else {}
+            self._emit("input", kind="ready", result="accepted", counted=False, **said)
+            self._end_teaching("ready", **said)
             return
         if isinstance(inp, StopTest):
             if self.phase != "testing":
@@ -355,6 +409,16 @@ class KitchenSession:
         else:
             self._tap(inp, w, kind)
 
+    def _seen(self, inp: Seen) -> None:
+        """The page shows the window: a full countdown from now (a stale one does nothing)."""
+        w = self.window
+        if w is None or w.id != inp.window or not w.awaits_sight:
+            return
+        w.awaits_sight = False
+        w.window_start = self.t
+        w.deadline = round(self.t + self.config.wait_s(w.kind), 9)
+        self._emit("countdown_started", id=w.id, deadline=w.deadline)
+
     def _reward(self, inp: Reward, w: _Window) -> None:
         if self.config.method != "irl":
             why = "SPARC takes no rewards: let the action run or tap another"
@@ -364,7 +428,8 @@ class KitchenSession:
             self._refuse("reward", f"a reward must be a number in [-1, 1], got {inp.value!r}", False)  # fmt: skip
             return
         if w.rewardable is None:
-            self._refuse("reward", "no action to reward yet", counted=True, value=float(inp.value))
+            why = "no action to reward now: Sophie waits for guidance"
+            self._refuse("reward", why, counted=True, value=float(inp.value))
             return
         w.human_reward = float(inp.value)
         self.counts.inputs += 1
@@ -372,6 +437,7 @@ class KitchenSession:
             "input", kind="reward", result="accepted", counted=True, value=w.human_reward,
             window=w.id, action=w.rewardable[1],
         )  # fmt: skip
+        self._close_reward_wait()  # one reward an action: the wait is over
 
     def _tap(self, inp: Tap, w: _Window, kind: str) -> None:
         s = self.env.state
@@ -383,6 +449,10 @@ class KitchenSession:
             )
         except ValueError as e:
             self._refuse(kind, str(e), counted=False, target=str(inp.target))
+            return
+        if w.kind == "reward":
+            why = "Sophie waits for your reward of her last action first; guide her after it"
+            self._refuse(kind, why, counted=True, target=inp.target)
             return
         if action is None:
             why = (
@@ -397,61 +467,69 @@ class KitchenSession:
             "input", kind=kind, result="accepted", counted=True, target=inp.target, action=action,
             window=w.id,
         )  # fmt: skip
+        self._close_window()
         if self.config.method == "sparc":
-            self._close_window()
             self._execute(action, "commanded", self.config.commanded_reward)
         else:
-            self._close_irl_window()
             self._undo_next = None  # the teacher's guidance comes before the robot's own undo
             self._execute(action, "guided", None)
 
     # ------------------------------------------------------------------------ teaching
     def _teach(self) -> None:
-        if self.t + 1e-9 >= self.config.time_limit_s and self.window is None:
-            self._end_teaching("time_limit")
-            return
-        if self.window is None:
-            if self.config.method == "sparc":
+        w = self.window
+        if w is None:
+            if self.t + 1e-9 >= self.config.time_limit_s and self._pending is None:
+                self._end_teaching("time_limit")
+                return
+            if self._pending is None:
                 self._reset_if_due()
             self._open_window()
-        elif self.t + 1e-9 >= self.window.deadline:
-            if self.config.method == "sparc":
-                proposal = self.window.proposal
-                self._close_window()
-                if proposal is not None:
-                    self._execute(proposal, "proposed", self.config.passive_reward)
-            else:
-                self._close_irl_window()
-                if not self._reset_if_due():
-                    action, source = self._irl_next()
-                    if action is not None:
-                        self._execute(action, source, None)
+            return
+        if w.deadline is None or self.t + 1e-9 < w.deadline:
+            return  # counting down, or waiting for the teacher's page to show it
+        if w.kind == "proposal":
+            self._close_window()
+            if w.proposal is not None:
+                self._execute(w.proposal, "proposed", self.config.passive_reward)
+        elif w.kind == "reward":
+            self._close_reward_wait()
+        else:
+            self._close_window()
+            action, source = self._irl_next()
+            if action is not None:
+                self._execute(action, source, None)
 
     def _open_window(self) -> None:
         s = self.env.state
-        method = self.config.method
         proposal: str | None = None
         gaze: tuple[str, ...] = ()
         rewardable = None
-        if method == "sparc":
+        kind: WindowKind
+        if self.config.method == "sparc":
+            kind = "proposal"
             proposal = self.learner.choose(s, self.rng)
             gaze = (target_of(s, proposal),) if proposal is not None else ()
+        elif self._pending is not None:
+            kind = "reward"
+            rewardable, self._pending = self._pending, None
         else:
+            kind = "guidance"
             best = self.learner.best(s)
             if len(best) > 1:
                 gaze = tuple(dict.fromkeys(target_of(s, a) for a in best))
-            rewardable = self._pending
-            self._pending = None
+        awaits = bool(getattr(self.teacher, "confirms_sight", False))
+        deadline = None if awaits else round(self.t + self.config.wait_s(kind), 9)
         w = _Window(
-            id=self._next_window, opened_at=self.t, deadline=round(self.t + self.config.window_s, 9),
-            proposal=proposal, gaze=gaze, rewardable=rewardable,
+            id=self._next_window, kind=kind, opened_at=self.t, deadline=deadline,
+            proposal=proposal, gaze=gaze, rewardable=rewardable, awaits_sight=awaits,
         )  # fmt: skip
         self._next_window += 1
         self.window = w
+        sight = {"awaits_sight": True} if awaits else {}
         self._emit(
-            "window", id=w.id, state=s.key(), proposal=proposal, gaze=list(gaze),
+            "window", id=w.id, kind=kind, state=s.key(), proposal=proposal, gaze=list(gaze),
             deadline=w.deadline, rewardable=w.rewardable[1] if w.rewardable else None,
-            episode=self.episode,
+            episode=self.episode, **sight,
         )  # fmt: skip
 
     def _close_window(self) -> None:
@@ -459,14 +537,14 @@ class KitchenSession:
             self._emit("window_close", id=self.window.id)
         self.window = None
 
-    def _close_irl_window(self) -> None:
-        """Update the rewarded action with the environment's reward plus the teacher's."""
+    def _close_reward_wait(self) -> None:
+        """End IRL's reward wait: the rewarded action is updated with the environment's reward plus
+        the teacher's (0 if none came), and a negative one asks for the undo."""
         w = self.window
-        if w is None:
+        if w is None or w.kind != "reward":
             return
         self._close_window()
-        if w.rewardable is None:
-            return
+        assert w.rewardable is not None
         before, action, after, env_r = w.rewardable
         human = w.human_reward
         self._update(before, action, env_r + (human or 0.0), env=env_r, teacher=human)
@@ -524,20 +602,22 @@ class KitchenSession:
                 "episode_end", episode=self.episode, outcome=after.outcome,
                 failure=info["failure"], progress=after.progress,
             )  # fmt: skip
-            # SPARC restarts once the action has played; IRL after the window in which the teacher
-            # may still reward the action that ended the episode
+            # SPARC restarts once the action has played; IRL after the reward wait in which the
+            # teacher may still reward the action that ended the episode
             self._reset_after_window = True
 
-    def _end_teaching(self, reason: str) -> None:
-        if self.config.method == "irl":
-            self._close_irl_window()
-        else:
-            self._close_window()
+    def _end_teaching(self, reason: str, **why: Any) -> None:
+        if self.window is not None and self.window.kind == "reward":
+            self._close_reward_wait()
+        self._close_window()
+        if self._pending is not None:  # an action whose reward wait never opened: no reward
+            before, action, _, env_r = self._pending
+            self._update(before, action, env_r, env=env_r, teacher=None)
         self._pending = None
         self._reset_after_window = False
         self._emit(
             "teaching_end", reason=reason, episodes=self.episode, failures=self.counts.failures,
-            successes=self.counts.successes, inputs=self.counts.inputs,
+            successes=self.counts.successes, inputs=self.counts.inputs, **why,
         )  # fmt: skip
         self.phase = "testing"
         self.env.reset()

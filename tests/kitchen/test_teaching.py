@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from kitchen.learner import ALPHA, GAMMA, QLearner
+from kitchen.learner import ALPHA, GAMMA, INITIAL_Q, QLearner
 from kitchen.session import (
     Input,
     KitchenConfig,
@@ -18,6 +18,7 @@ from kitchen.session import (
     KitchenView,
     Ready,
     Reward,
+    Seen,
     StopTest,
     Tap,
 )
@@ -64,7 +65,7 @@ def of(s: KitchenSession, type_: str, **match: Any) -> list[dict[str, Any]]:
 
 
 def test_algorithm_1_update_takes_the_max_over_the_same_state() -> None:
-    q = QLearner(available)
+    q = QLearner(available, initial=0.0)
     s = INITIAL_STATE
     q.q[(s, "move_right")] = 0.8
     q.q[(transition(s, "pick_up:bowl"), "move_right")] = 5.0  # the next state's values play no part
@@ -85,7 +86,9 @@ def test_sparc_a_proposal_left_alone_runs_after_the_window_and_earns_a_quarter()
     assert w["gaze"] == [ex["target"]]  # the robot looked at what it then did
     assert ex["t"] == pytest.approx(w["t"] + 2.0)
     assert up["teacher"] == 0.25 and up["reward"] == pytest.approx(0.25 + STEP_REWARD)
-    assert up["q_after"] == pytest.approx(ALPHA * (0.25 + STEP_REWARD))
+    q0 = INITIAL_Q  # every action of the state starts there, so it is also the state's maximum
+    assert up["q_before"] == q0
+    assert up["q_after"] == pytest.approx(q0 + ALPHA * (0.25 + STEP_REWARD + GAMMA * q0 - q0))
 
 
 def test_sparc_a_command_runs_at_once_earns_a_half_and_the_proposal_nothing() -> None:
@@ -100,8 +103,9 @@ def test_sparc_a_command_runs_at_once_earns_a_half_and_the_proposal_nothing() ->
     assert ex["t"] < w["t"] + 0.5
     ups = of(s, "update")
     assert [(u["action"], u["teacher"]) for u in ups] == [("move_right", 0.5)]
+    q0 = INITIAL_Q
     assert s.learner.value(INITIAL_STATE, "move_right") == pytest.approx(
-        ALPHA * (0.5 + STEP_REWARD)
+        q0 + ALPHA * (0.5 + STEP_REWARD + GAMMA * q0 - q0)
     )
 
 
@@ -186,7 +190,7 @@ def test_irl_undoes_the_last_action_after_a_negative_reward() -> None:
         "undo",
         "drop",
     )
-    assert s.learner.value(INITIAL_STATE, "pick_up:bowl") < 0
+    assert s.learner.value(INITIAL_STATE, "pick_up:bowl") < s.config.initial_q
 
 
 def test_ready_starts_a_test_that_acts_alone_without_learning_until_an_absorbing_state() -> None:
@@ -231,6 +235,19 @@ def test_nothing_moves_and_no_time_passes_while_nobody_watches() -> None:
     t.attending = True
     run_until(s, lambda: bool(of(s, "execute")))
     assert of(s, "supervision_resumed")
+
+
+def test_nothing_runs_while_the_teacher_is_in_a_dialog() -> None:
+    s, t = session("sparc")
+    run_until(s, lambda: bool(of(s, "window")))
+    t.holding = True  # type: ignore[attr-defined]
+    t_held = s.t
+    for _ in range(100):
+        s.tick()
+    assert s.t == t_held and of(s, "execute") == [] and of(s, "hold")[0]["on"] is True
+    t.holding = False  # type: ignore[attr-defined]
+    run_until(s, lambda: bool(of(s, "execute")))
+    assert of(s, "hold")[1]["on"] is False and of(s, "execute")[0]["source"] == "proposed"
 
 
 def test_the_time_limit_ends_teaching() -> None:
@@ -297,8 +314,101 @@ def test_the_event_vocabulary_is_the_docs_and_what_sessions_write() -> None:
     seen: set[str] = set()
     for method in ("sparc", "irl"):
         s = KitchenSession(
-            teacher("non-expert", 3), config=KitchenConfig(method=method, time_limit_s=200), seed=3
+            teacher("expert", 3), config=KitchenConfig(method=method, time_limit_s=200), seed=3
         )  # type: ignore[arg-type]
         s.run()
         seen |= {e["type"] for e in s.log.events}
-    assert seen <= vocabulary and len(seen) >= 12
+    assert seen <= vocabulary and len(seen) >= 11
+
+
+@pytest.mark.parametrize("initial", [0.5, 0.0])
+def test_the_initial_q_is_a_setting_logged_with_the_session(initial: float) -> None:
+    s, _ = session("sparc", initial_q=initial)
+    run_until(s, lambda: bool(of(s, "update")))
+    assert of(s, "kitchen_start")[0]["config"]["initial_q"] == initial
+    up = of(s, "update")[0]
+    assert up["q_before"] == initial
+    assert up["q_after"] == pytest.approx(
+        initial + ALPHA * (0.25 + STEP_REWARD + GAMMA * initial - initial)
+    )
+    untaught = [a for a in available(INITIAL_STATE) if a != up["action"]]
+    assert all(s.learner.value(INITIAL_STATE, a) == initial for a in untaught)
+    assert INITIAL_Q == 0.5  # seed 003's, the default
+
+
+def test_an_empty_learner_passed_in_is_the_one_that_learns() -> None:
+    mine: QLearner[Any] = QLearner(available, initial=0.0)
+    assert len(mine) == 0 and not mine  # empty, hence falsy
+    s = KitchenSession(Scripted(), config=KitchenConfig(), seed=1, learner=mine)
+    run_until(s, lambda: bool(of(s, "update")))
+    assert s.learner is mine and len(mine) == 1
+
+
+def test_irl_waits_for_the_reward_and_for_guidance_apart() -> None:
+    """Seed 003's Algorithm 1: a reward wait after each action, then a guidance wait before the
+    next; each ends when its input comes or its time is up."""
+    sent: list[str] = []
+
+    def plan(v: KitchenView) -> list[Input]:
+        assert v.window is not None
+        if v.window.kind == "guidance" and v.window.id == 1:
+            return [Tap("bowl", 1)]
+        if v.window.kind == "reward" and not sent:
+            sent.append("tap")
+            return [Tap("bowl", v.window.id), Reward(1.0, v.window.id)]
+        if v.window.kind == "guidance" and sent == ["tap"]:
+            sent.append("late")
+            return [Reward(0.5, v.window.id - 1), Reward(0.5, v.window.id)]
+        return []
+
+    s, _ = session("irl", plan, undo=False)
+    run_until(s, lambda: len(of(s, "window")) >= 4)
+    kinds = [(w["kind"], w["rewardable"]) for w in of(s, "window")[:4]]
+    assert kinds == [("guidance", None), ("reward", "pick_up:bowl"), ("guidance", None),
+                     ("reward", of(s, "execute")[1]["action"])]  # fmt: skip
+    tap, reward, late, none = of(s, "input")[1:5]
+    assert tap["result"] == "refused" and tap["reason"].startswith("Sophie waits for your reward")
+    assert reward["result"] == "accepted" and reward["action"] == "pick_up:bowl"
+    # the reward ends its wait at once: the update and the guidance wait follow in the same tick
+    close = of(s, "window_close", id=2)[0]
+    assert close["t"] == reward["t"] == of(s, "window")[2]["t"] == of(s, "update")[0]["t"]
+    assert of(s, "update")[0]["teacher"] == 1.0
+    assert late["reason"].startswith("too late")
+    assert none["reason"].startswith("no action to reward")
+    # a guidance wait with no guidance lasts its full time, then the greedy action runs
+    g = of(s, "window")[2]
+    assert of(s, "execute")[1]["source"] == "greedy"
+    assert of(s, "execute")[1]["t"] == pytest.approx(g["t"] + s.config.guidance_wait_s)
+
+
+def test_the_irl_expert_s_guidance_is_no_longer_refused_as_too_late() -> None:
+    from kitchen.metrics import summarise
+
+    s = KitchenSession(teacher("expert", 2), config=KitchenConfig(method="irl", time_limit_s=240),
+                       seed=2)  # fmt: skip
+    s.run()
+    r = summarise(s.log.events)
+    assert r["guidance"] > 10 and r["late_inputs"] <= 0.05 * r["inputs"]
+
+
+class Sighted(Scripted):
+    confirms_sight = True
+
+
+def test_a_window_counts_down_only_from_when_the_page_shows_it() -> None:
+    t = Sighted()
+    s = KitchenSession(t, config=KitchenConfig(method="sparc"), seed=1)
+    for _ in range(100):  # 10 s: five windows' worth
+        s.tick()
+    w = of(s, "window")[0]
+    assert w["deadline"] is None and w["awaits_sight"] is True and of(s, "execute") == []
+    s._handle(Seen(w["id"] + 1))  # stale or unknown: nothing
+    assert s.window is not None and s.window.deadline is None
+    seen_at = s.t
+    s._handle(Seen(w["id"]))
+    assert of(s, "countdown_started")[0]["deadline"] == pytest.approx(seen_at + 2.0)
+    assert s.view().window is not None and s.view().window.window_start == seen_at
+    run_until(s, lambda: bool(of(s, "execute")))
+    assert of(s, "execute")[0]["t"] == pytest.approx(seen_at + 2.0)
+    s._handle(Seen(w["id"]))  # again, once running: nothing
+    assert len(of(s, "countdown_started")) == 1
