@@ -5,6 +5,10 @@ The same threads as the Sandtray tablet (``supervisor_ui.gui.app``): the session
 inputs, and a render thread draws what changed. One browser teaches at a time, the one that pressed
 the seat button (the tablet's :class:`~supervisor_ui.gui.controls.Roles` and
 :mod:`~supervisor_ui.gui.seat`); with nobody in the seat, Sophie stands still.
+
+As on the tablet, a window counts down only once the seated page shows it (the tablet's round trip,
+:class:`~supervisor_ui.gui.sight.SightProbe`), and a tap or a reward answers the window that page
+confirmed it shows. While the page asks whether Sophie is ready, she holds.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ from typing import Any, Literal
 import numpy as np
 import viser
 
-from kitchen.session import Input, KitchenView, Ready, Reward, StopTest, Tap
+from kitchen.session import Input, KitchenView, Ready, Reward, Seen, StopTest, Tap
 from sandtray.contract import Answers
 from sandtray.questionnaire import NAME as TLX_NAME
 from sandtray.questionnaire import TlxAnswers
@@ -28,15 +32,25 @@ from supervisor_ui.gui import panels as tablet_panels
 from supervisor_ui.gui.board import Pusher
 from supervisor_ui.gui.controls import Roles
 from supervisor_ui.gui.dom import uuid_of
+from supervisor_ui.gui.layout import Layout, layout_for
 from supervisor_ui.gui.questionnaire import TlxForm, add_tlx_form
 from supervisor_ui.gui.seat import add_seat_button
 from supervisor_ui.gui.served import PanelServer
+from supervisor_ui.gui.sight import SightProbe
 from supervisor_ui.kitchen import panels
-from supervisor_ui.kitchen.scene import DOUBT, INTENT, LOC_X, KitchenScene, SceneState
+from supervisor_ui.kitchen.scene import (
+    DOUBT,
+    FOV,
+    INTENT,
+    LOC_X,
+    KitchenScene,
+    SceneState,
+    camera_pose,
+)
 
 FPS = 20.0
-CAMERA_POSITION = (0.0, -3.7, 2.6)
-CAMERA_LOOK_AT = (0.0, -0.2, 0.75)
+#: The page's docked panel (px), as on a landscape tablet.
+PANEL_PX = 390.0
 #: Events after which the page draws at once instead of at the next frame.
 URGENT = frozenset({"window", "execute", "input", "episode_start", "teaching_end", "test_end"})
 FEEDBACK_S = 4.0
@@ -45,8 +59,13 @@ FEEDBACK_S = 4.0
 class BrowserTeacher:
     """The :class:`~kitchen.session.Teacher` behind the page's browsers."""
 
+    confirms_sight = True
+    """A page can lag: windows count down from the page's :class:`~kitchen.session.Seen`."""
+
     def __init__(self, roles: Roles | None = None) -> None:
         self.roles = roles or Roles()
+        self.holding = False
+        """The seated page asks the person something (is Sophie ready?): she holds meanwhile."""
         self.view: KitchenView | None = None
         self.wake = threading.Event()
         self._inputs: queue.SimpleQueue[Input] = queue.SimpleQueue()
@@ -116,22 +135,30 @@ class KitchenPanel:
             self.give = gui.add_button("Give reward", color="teal", hint="Reward her last action")
             slider = self.slider
             self.give.on_click(lambda ev: app.reward(self.id, float(slider.value)))
-        self.ready = gui.add_button(
-            "Sophie is ready", color="green", hint="End teaching, start the test"
-        )
-        self.ready.on_click(lambda ev: app.ready(self.id))
         self.stop = gui.add_button("Stop the test", color="red", visible=False)
         self.stop.on_click(lambda ev: app.stop_test(self.id))
         self.ask = gui.add_button("Workload questionnaire", color="blue", visible=False)
         self.ask.on_click(lambda ev: app.ask_again(self.id))
         self.hint = gui.add_html("")
+        # apart from the teaching inputs, and asked again before it ends teaching
+        self.gap = gui.add_html('<div class="st-gap"></div>')
+        self.ready = gui.add_button(
+            "Sophie is ready", color="green", hint="End teaching, start the test (asks first)"
+        )
+        self.ready.on_click(lambda ev: app.confirm_ready(self.id))
         with gui.add_folder("Log", expand_by_default=False):
             self.log = gui.add_html("")
         big = [u for u in map(uuid_of, (self.ready, self.stop, self.give)) if u]
-        gui.add_html(
-            tablet_panels.big_button_css(big=big, touch=[u for u in [uuid_of(self.take_over)] if u])
-        )
+        touch = [u for u in [uuid_of(self.take_over)] if u]
+        gui.add_html(tablet_panels.big_button_css(big=big, touch=touch) + panels.page_css())
         self.feedback: tuple[str, str, float] | None = None
+        self.layout = Layout("landscape", PANEL_PX)
+        """This browser's layout, from its viewport (the tablet's :func:`layout_for`)."""
+        self.sighted_window = 0
+        """The window this page confirmed it shows (0: none): what its taps and rewards answer."""
+        self._sight_asked: tuple[int, bool] | None = None
+        self.confirming: Any = None
+        """The open *Is Sophie ready?* dialog, if any."""
 
     def update(self, f: Frame) -> None:
         p = self.push
@@ -201,47 +228,130 @@ class KitchenApp(PanelServer[KitchenPanel]):
             host=host, port=port, token=token, label=label, panel_width=420, roles=teacher.roles,
             wake=teacher.wake, fps=fps, thread_name="kitchen-render",
         )  # fmt: skip
-        self.server.initial_camera.position = CAMERA_POSITION
-        self.server.initial_camera.look_at = CAMERA_LOOK_AT
+        self.server.gui.main_panel.set_width(PANEL_PX)
+        pos, look = camera_pose(1180.0 / 820.0 * 0.67)  # a landscape tablet's canvas, until told
+        self.server.initial_camera.fov = FOV
+        self.server.initial_camera.position = pos
+        self.server.initial_camera.look_at = look
         self.server.initial_camera.up = (0.0, 0.0, 1.0)
         self.scene = KitchenScene(self.server, on_tap=self.tap)
+        self.sight = SightProbe(name="kitchen-sight")
         self._log: deque[str] = deque(maxlen=60)
-        self._shown_window = 0
         self.serve_browsers()
 
     def new_panel(self, client: viser.ClientHandle) -> KitchenPanel:
         return KitchenPanel(self, client)
 
+    def stopping(self) -> None:
+        self.sight.stop()
+
+    def _fit_layout(self, cam: viser.CameraHandle) -> Layout | None:
+        """Give this browser the tablet's layout for its viewport: the panel docked on the right,
+        or in portrait floating over the bottom, the kitchen in the band above it."""
+        panel = self.panel(cam.client.client_id)
+        w, h = cam.image_width, cam.image_height
+        if panel is None or w <= 0 or h <= 0:
+            return None
+        cur = panel.layout
+        wanted = layout_for(w + (cur.panel_width if cur.docked else 0.0), h)
+        if wanted.docked:
+            wanted = Layout(wanted.kind, min(wanted.panel_width, PANEL_PX))
+        if wanted != cur:
+            panel.layout = wanted
+            main = panel.client.gui.main_panel
+            if wanted.panel_top is None:
+                main.dock_right()
+                main.set_width(wanted.panel_width)
+            else:
+                main.float(
+                    x=0, y=wanted.panel_top, width=wanted.panel_width, height=h - wanted.panel_top
+                )
+        return wanted
+
     def fix_camera(self, cam: viser.CameraHandle) -> None:
-        """One fixed view of the kitchen: a drag or a key meant for the panel must not turn the
-        kitchen away from the person (or move what a tap lands on)."""
+        """One fixed view of the kitchen, framed for this browser's canvas: a drag or a key meant
+        for the panel must not turn the kitchen away from the person (or move what a tap lands
+        on), and every counter, object and Sophie are on screen whatever the viewport."""
+        try:
+            aspect = cam.aspect
+        except (AssertionError, ZeroDivisionError):
+            return
+        if not aspect > 0:
+            return
+        layout = self._fit_layout(cam)
+        band = 1.0
+        if layout is not None and layout.panel_top is not None and cam.image_height > 0:
+            band = layout.panel_top / cam.image_height
+        pos, look = camera_pose(aspect, band)
         if not np.allclose(cam.up_direction, (0.0, 0.0, 1.0)):
             cam.up_direction = (0.0, 0.0, 1.0)
+        if abs(cam.fov - FOV) > 1e-4:
+            cam.fov = FOV
         if not (
-            np.allclose(cam.position, CAMERA_POSITION, atol=1e-3)
-            and np.allclose(cam.look_at, CAMERA_LOOK_AT, atol=1e-3)
+            np.allclose(cam.position, pos, atol=1e-3) and np.allclose(cam.look_at, look, atol=1e-3)
         ):
-            cam.look_at = CAMERA_LOOK_AT
-            cam.position = CAMERA_POSITION
+            cam.look_at = look
+            cam.position = pos
 
     def client_left(self, client: int) -> None:
+        panel = self.panel(client)
+        if panel is not None and panel.confirming is not None:
+            panel.confirming = None
+            self.teacher.holding = False  # the page that asked is gone
         if self._tlx_client == client and self.answered is None:
             self.tlx_form = None  # asked again of whoever takes the seat next
 
     # ------------------------------------------------------------------------ inputs
-    def _window_id(self) -> int:
-        """The window the page last drew (0: none): a tap or reward is bound to what the person
-        saw, so it can never apply to a proposal that reached the session but not the screen."""
-        return self._shown_window
+    def _window_id(self, client: int) -> int:
+        """The window this browser's page confirmed it shows (0: none): a tap or reward is bound
+        to what the person saw, so it can never apply to a window that reached the session but
+        not the screen."""
+        panel = self.panel(client)
+        return panel.sighted_window if panel is not None else 0
 
     def tap(self, target: str, client: int) -> None:
         """A tap on an object or counter: bound to the window this browser shows."""
         if self.teacher.roles.may_act(client):
-            self.teacher.submit(Tap(target, self._window_id()))
+            self.teacher.submit(Tap(target, self._window_id(client)))
 
     def reward(self, client: int, value: float) -> None:
         if self.teacher.roles.may_act(client):
-            self.teacher.submit(Reward(value, self._window_id()))
+            self.teacher.submit(Reward(value, self._window_id(client)))
+
+    def confirm_ready(self, client: int) -> None:
+        """*Sophie is ready* asks first (it ends teaching for good); Sophie holds meanwhile."""
+        panel = self.panel(client)
+        if panel is None or not self.teacher.roles.may_act(client) or panel.confirming is not None:
+            return
+        gui = panel.client.gui
+        self.teacher.holding = True
+        with gui.add_modal("Is Sophie ready?") as modal:
+            gui.add_markdown(
+                "Teaching ends now and Sophie bakes **alone**: the test. "
+                "You cannot teach her again in this session."
+            )
+            yes = gui.add_button("Yes, start the test", color="green")
+            keep = gui.add_button("Keep teaching", color="gray")
+        panel.confirming = modal
+
+        def close() -> None:
+            panel.confirming = None
+            modal.close()
+
+        @yes.on_click
+        def _(ev: Any) -> None:
+            close()
+            self.ready(client)
+            self.teacher.holding = False  # after Ready is queued: no tick runs in between
+            self.teacher.wake.set()
+
+        @keep.on_click
+        def _(ev: Any) -> None:
+            close()
+            self.teacher.holding = False
+            self.teacher.wake.set()
+
+        self.teacher.wake.set()
 
     def ready(self, client: int) -> None:
         if self.teacher.roles.may_act(client):
@@ -314,7 +424,6 @@ class KitchenApp(PanelServer[KitchenPanel]):
                 if panel is not None:
                     panel.feedback = (f"Not done: {ev.get('reason')}", "bad", time.monotonic())
         v = self.teacher.view
-        self._shown_window = v.window.id if v is not None and v.window is not None else 0
         if v is not None:
             gaze = v.window.gaze if v.window is not None and v.phase == "teaching" else ()
             colour = INTENT if v.method == "sparc" else DOUBT
@@ -327,10 +436,35 @@ class KitchenApp(PanelServer[KitchenPanel]):
         )
         current = self.panels()
         self._open_tlx(acting)
+        wid = v.window.id if v is not None and v.window is not None else 0
         for panel in current:
             try:
                 panel.update(frame)
                 for title, body, tone in notices:
                     panel.client.add_notification(title, body, color=tone, auto_close_seconds=4.0)
+                self._ask_sight(panel, wid)
             except Exception:  # a browser that left mid-frame
                 continue
+
+    def _ask_sight(self, panel: KitchenPanel, wid: int) -> None:
+        """After this frame, ask the seated page to answer once it shows it: the window in it then
+        counts down (:class:`~kitchen.session.Seen`), and the page's taps answer that window."""
+        acting = self.teacher.roles.may_act(panel.id)
+        key = (wid, acting)
+        if panel._sight_asked == key:
+            return
+        panel._sight_asked = key
+        if not acting:
+            return
+
+        def shown() -> None:
+            if not self.teacher.roles.may_act(panel.id):
+                return
+            panel.sighted_window = wid
+            if wid:
+                self.teacher.submit(Seen(wid))
+
+        def lost() -> None:
+            panel._sight_asked = None  # gone, or too slow: ask again next frame
+
+        self.sight.ask(panel.client, shown, on_lost=lost)

@@ -16,9 +16,23 @@ METHOD_NAMES = {"sparc": "SPARC", "irl": "Interactive RL"}
 HINTS = {
     "sparc": "Sophie looks at what she is about to do. Let it run, or tap an object or a counter "
     "to make her do that instead. Press <i>Sophie is ready</i> when she can bake alone.",
-    "irl": "After each action, reward it with the slider and <i>Give reward</i>. Tap an object "
-    "where Sophie is to guide her next action. Press <i>Sophie is ready</i> when she can bake alone.",
+    "irl": "After each action Sophie waits for your reward: set the slider and press <i>Give "
+    "reward</i>. Then she waits for guidance: tap an object where she is to guide her next action. "
+    "Press <i>Sophie is ready</i> when she can bake alone.",
 }
+
+
+PAGE_CSS = """
+.mantine-Slider-root{padding-top:0!important;padding-bottom:0!important}
+.mantine-Slider-trackContainer{height:44px!important}
+.st-gap{height:28px;border-top:1px solid #dee2e6;margin-top:10px}
+"""
+"""The kitchen page's own styles: the reward slider answers a touch anywhere across its 44 px (not
+only on its thin track), and a gap keeps *Sophie is ready* apart from the teaching inputs."""
+
+
+def page_css() -> str:
+    return f"<style>{PAGE_CSS}</style>"
 
 
 def status_html(v: KitchenView | None) -> str:
@@ -72,21 +86,20 @@ def bubble_html(v: KitchenView | None, *, paused: bool = False) -> str:
     if v.method == "sparc" and w.proposal is not None:
         text = f"Sophie will {sentence(v.state, w.proposal)}"
         meta = "Tap something else to make her do that instead."
+    elif w.kind == "reward":
+        done = sentence(v.last[0], v.last[1]) if v.last is not None else "her last action"
+        text = f"Reward her last action: {done}"
+        meta = "Set the slider and press Give reward (or let it pass)."
+        if v.state.terminal:
+            meta = (
+                f"{v.state.failure}: a failure. " if v.state.failure else "She baked the cake! "
+            ) + "The kitchen restarts after this."
     elif w.gaze:
         text = "Sophie is unsure"
         meta = f"She looks at {_names(w.gaze)}. Tap an object where she is to guide her."
-    elif v.state.terminal:
-        text = "Sophie baked the cake!" if v.state.outcome == "success" else "Oops: a failure"
-        meta = (
-            f"{v.state.failure}. The kitchen restarts."
-            if v.state.failure
-            else "The kitchen restarts."
-        )
     else:
         text = "Sophie is deciding..."
         meta = "Tap an object where she is to guide her."
-    if w.rewardable is not None and v.last is not None:
-        meta += f" Reward her last action: {sentence(v.last[0], v.last[1])}."
     bar = countdown_html(w, t=v.t, paused=paused, speed=1.0)
     return (
         f'<div class="st-bubble" data-wid="{w.id}"><div class="st-sentence">{html.escape(text)}</div>'

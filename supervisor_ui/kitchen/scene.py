@@ -11,6 +11,7 @@ viewer, z up. Sophie stands in front of the counters, at y = :data:`ROBOT_Y`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -23,18 +24,34 @@ from kitchen.world import INITIAL_STATE, LOCATIONS, OBJECTS, KitchenState
 from supervisor_ui.gui.board import Pusher, _concat
 
 RGB = tuple[int, int, int]
-LOC_X: dict[str, float] = {"shelf": -1.6, "table": 0.0, "oven": 1.6}
+LOC_X: dict[str, float] = {"shelf": -1.5, "table": 0.0, "oven": 1.5}
 TOP = 0.9
 """Height of the counter tops."""
 ROBOT_Y = -0.9
 ROBOT_DX = -0.45
 """Sophie stands at the front left of the counter she is at, so she does not hide its top."""
-SLOT: dict[str, float] = {o: -0.48 + 0.24 * i for i, o in enumerate(OBJECTS)}
-"""Each object's place along a counter, the same on every counter (so nothing overlaps)."""
-HAND = (0.3, 0.3, 1.02)
+SLOT: dict[str, tuple[float, float]] = {
+    "flour": (-0.44, 0.1),
+    "bowl": (0.0, 0.1),
+    "eggs": (0.42, 0.1),
+    "spoon": (-0.26, -0.15),
+    "tray": (0.22, -0.15),
+}
+"""Each object's place (x along the counter, y into it), the same on every counter: the tall ones
+at the back, the flat spoon and tray in front, so that from the camera none hides another."""
+HAND = (0.1, -0.3, 0.8)
+"""Where a held object sits, relative to Sophie's feet: in front of her, below her head, clear of
+every counter's objects from the camera."""
 OBJECT_SCALE = 1.5
 """Objects are drawn larger than life so that they are easy to see and to tap."""
-"""Where a held object sits, relative to Sophie's feet."""
+FOV = math.radians(40.0)
+"""The camera's vertical field of view."""
+VIEW_DIRECTION = (0.0, 3.0, -2.4)
+"""Where the camera looks: from the front, a little from above (about 39 degrees)."""
+SCENE_BOX = ((-2.18, -1.15, 0.0), (2.18, 0.3, 1.45))
+"""What must be on screen: the counters, Sophie at either end and her head, the labels."""
+MARGIN = 0.92
+"""The share of the canvas the scene may fill (normalised device coordinates)."""
 INTENT: RGB = (255, 140, 0)
 """SPARC: what Sophie is about to do."""
 DOUBT: RGB = (120, 80, 230)
@@ -46,6 +63,8 @@ BOWL_COLOURS: dict[str, RGB] = {
     "batter": (150, 95, 45),
 }
 BATTER: RGB = BOWL_COLOURS["batter"]
+LABEL_Z: dict[str, float] = {"flour": 0.4, "eggs": 0.22, "spoon": 0.12, "bowl": 0.28, "tray": 0.12}
+"""Each object's label, just above it."""
 
 
 def _coloured(mesh: trimesh.Trimesh, colour: RGB) -> tuple[trimesh.Trimesh, RGB]:
@@ -123,10 +142,10 @@ def _object_parts(name: str) -> list[tuple[trimesh.Trimesh, RGB]]:
             _coloured(_concat(eggs), (250, 240, 220)),
         ]
     if name == "spoon":
-        handle = trimesh.creation.cylinder(radius=0.011, height=0.2, sections=12)
+        handle = trimesh.creation.cylinder(radius=0.018, height=0.2, sections=12)
         handle.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (0, 1, 0)))
-        handle.apply_translation((-0.03, 0, 0.015))
-        head = _sphere(0.035, (0.09, 0, 0.015), (1.2, 0.8, 0.35))
+        handle.apply_translation((-0.03, 0, 0.02))
+        head = _sphere(0.045, (0.09, 0, 0.02), (1.3, 0.95, 0.45))
         return [_coloured(_concat([handle, head]), (150, 105, 60))]
     if name == "bowl":
         return [
@@ -152,8 +171,85 @@ def robot_parts() -> list[tuple[trimesh.Trimesh, RGB]]:
 HEAD = (0.0, 0.0, 1.12)
 
 
+def camera_pose(
+    aspect: float, band: float = 1.0
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """(position, look_at) of the fixed camera that shows the whole of :data:`SCENE_BOX` in a
+    canvas of this aspect ratio, as large as it fits, looking along :data:`VIEW_DIRECTION`.
+
+    ``band``: the scene fills only the top ``band`` of the canvas height (a portrait tablet, whose
+    panel floats over the rest)."""
+    lo, hi = np.asarray(SCENE_BOX[0]), np.asarray(SCENE_BOX[1])
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                        for z in (lo[2], hi[2])])  # fmt: skip
+    centre = (lo + hi) / 2
+    fwd = np.asarray(VIEW_DIRECTION, float)
+    fwd /= np.linalg.norm(fwd)
+    right = np.cross(fwd, (0.0, 0.0, 1.0))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, fwd)
+    half_v = math.tan(FOV / 2)
+    half_h = half_v * max(aspect, 1e-3)
+    band = min(1.0, max(band, 0.2))
+
+    def fits(dist: float) -> bool:
+        d = corners - (centre - dist * fwd)
+        depth = d @ fwd
+        if np.any(depth <= 0.05):
+            return False
+        x = (d @ right) / (depth * half_h)
+        y = (d @ up) / (depth * half_v)
+        return bool(np.all(np.abs(x) <= MARGIN) and np.all(np.abs(y) <= MARGIN * band))
+
+    near, far = 0.5, 60.0
+    for _ in range(40):
+        mid = (near + far) / 2
+        near, far = (near, mid) if fits(mid) else (mid, far)
+    dist = far
+    # in a band, the scene's centre sits at the band's centre, above the canvas centre
+    look = centre - (1.0 - band) * dist * half_v * up
+    pos = look - dist * fwd
+    return (float(pos[0]), float(pos[1]), float(pos[2])), (
+        float(look[0]), float(look[1]), float(look[2]),
+    )  # fmt: skip
+
+
 def _ring(r: float, thickness: float) -> trimesh.Trimesh:
     return trimesh.creation.annulus(r_min=r - thickness, r_max=r, height=0.012, sections=40)
+
+
+def object_position(s: KitchenState, name: str, robot_x: float) -> tuple[float, float, float]:
+    """Where an object is drawn: in its slot on its counter, or in Sophie's hand."""
+    where = s.where(name)
+    if where == "held":
+        return (robot_x + ROBOT_DX + HAND[0], ROBOT_Y + HAND[1], HAND[2])
+    dx, dy = SLOT[name]
+    return (LOC_X[where] + dx, dy, TOP)
+
+
+def target_point(s: KitchenState, target: str, robot_x: float) -> tuple[float, float, float]:
+    """What Sophie looks at: an object's middle, or the middle of a counter's top."""
+    if target in LOCATIONS:
+        return (LOC_X[target], 0.0, TOP)
+    x, y, z = object_position(s, target, robot_x)
+    return (x, y, z + 0.09)
+
+
+TAP_AT: dict[str, tuple[float, float, float]] = {
+    "flour": (0.0, 0.0, 0.15), "eggs": (0.0, 0.0, 0.09), "spoon": (0.135, 0.0, 0.03),
+    "bowl": (0.0, 0.0, 0.09), "tray": (0.0, 0.0, 0.025),
+}  # fmt: skip
+"""A point on each object's mesh (from its base, at :data:`OBJECT_SCALE`): the spoon's head."""
+
+
+def tap_point(s: KitchenState, target: str, robot_x: float) -> tuple[float, float, float]:
+    """A point of the target that no other target covers (what a test taps): on an object's mesh,
+    or the right end of a counter's top front edge, which no object's slot reaches."""
+    if target in LOCATIONS:
+        return (LOC_X[target] + 0.55, -0.22, TOP - 0.02)
+    x, y, z = object_position(s, target, robot_x)
+    dx, dy, dz = TAP_AT[target]
+    return (x + dx, y + dy, z + dz)
 
 
 @dataclass(frozen=True)
@@ -195,7 +291,7 @@ class KitchenScene:
                 f"/counters/{loc}/label", loc, position=(0, -0.3, 0.25), font_screen_scale=1.2
             )
         self.objects: dict[str, viser.FrameHandle] = {}
-        for i, name in enumerate(OBJECTS):
+        for name in OBJECTS:
             # where the initial state has it, so a browser never shows it anywhere else first
             at = self.object_position(INITIAL_STATE, name, LOC_X[INITIAL_STATE.robot])
             frame = scene.add_frame(f"/objects/{name}", show_axes=False, position=at)
@@ -205,7 +301,7 @@ class KitchenScene:
             scene.add_label(
                 f"/objects/{name}/label",
                 name,
-                position=(0, -0.12, 0.38 + 0.1 * (i % 2)),
+                position=(0, -0.05, LABEL_Z[name]),
                 font_screen_scale=0.9,
             )
             self.objects[name] = frame
@@ -250,22 +346,9 @@ class KitchenScene:
         handle.on_click(lambda ev: self._on_tap(target, ev.client_id))
 
     # ------------------------------------------------------------------------ positions
-    def object_position(
-        self, s: KitchenState, name: str, robot_x: float
-    ) -> tuple[float, float, float]:
-        where = s.where(name)
-        if where == "held":
-            return (robot_x + ROBOT_DX + HAND[0], ROBOT_Y + HAND[1], HAND[2])
-        return (LOC_X[where] + SLOT[name], 0.0, TOP)
-
-    def target_point(
-        self, s: KitchenState, target: str, robot_x: float
-    ) -> tuple[float, float, float]:
-        """Where a target is (what Sophie looks at, and what a test taps)."""
-        if target in LOCATIONS:
-            return (LOC_X[target], 0.0, TOP)
-        x, y, z = self.object_position(s, target, robot_x)
-        return (x, y, z + 0.09)
+    object_position = staticmethod(lambda s, name, robot_x: object_position(s, name, robot_x))
+    target_point = staticmethod(lambda s, target, robot_x: target_point(s, target, robot_x))
+    tap_point = staticmethod(lambda s, target, robot_x: tap_point(s, target, robot_x))
 
     # ------------------------------------------------------------------------ drawing
     def update(self, f: SceneState) -> None:

@@ -1,7 +1,9 @@
-"""The kitchen page end to end: a real viser server, a real session, headless Chromium.
+"""The kitchen page end to end: a real viser server, a real session, headless Chromium on a
+landscape tablet with touch.
 
-A tap on an object commands (SPARC) or guides (IRL); the countdown runs out and the proposal runs;
-the slider rewards; *Sophie is ready* starts the test."""
+A window counts down from when the page shows it; a tap on an object commands (SPARC) or guides
+(IRL); every object and counter answers a tap; the reward slider answers across its whole 44 px;
+*Sophie is ready* asks first (Sophie holds meanwhile), then the test and the NASA-TLX."""
 
 from __future__ import annotations
 
@@ -21,10 +23,11 @@ from sandtray.eventlog import EventLog
 from sandtray.realtime import RealtimeRunner
 from supervisor_ui.gui.seat import SEAT_LABEL
 from supervisor_ui.kitchen import BrowserTeacher, KitchenApp
+from supervisor_ui.kitchen.scene import tap_point
 from tests.browser.conftest import (
     ARTIFACTS,
-    DESKTOP,
     HIDE_SOFTWARE_NOTICE_JS,
+    TABLET,
     TIMEOUT_S,
     answer_tlx,
     wait_until,
@@ -67,22 +70,31 @@ class Page:
         ndc_y = float(d @ true_up) / (depth * half)
         return left + (ndc_x + 1) / 2 * width, top + (1 - ndc_y) / 2 * height
 
+    def shown_window(self) -> Any:
+        """The view, once the page confirmed it shows its open window (the countdown started)."""
+
+        def shown() -> Any:
+            v = self.teacher.view
+            if v is None or v.window is None or v.window.awaits_sight:
+                return None
+            closed = {e["id"] for e in self.events("window_close")}
+            return v if v.window.id not in closed else None
+
+        v = wait_until(shown, what="an open window the page shows")
+        self.page.locator(f'.st-bubble[data-wid="{v.window.id}"]').wait_for(
+            timeout=TIMEOUT_S * 1000
+        )
+        return v
+
+    def tap_point(self, v: Any, target: str) -> None:
+        point = tap_point(v.state, target, self.app._robot_x(v))
+        self.page.touchscreen.tap(*self.screen_point(point))
+
     def tap(self, target: str, done: Callable[[], Any], what: str) -> Any:
         """Tap ``target`` until ``done()`` holds (the first taps on a page rendering in software
         may be lost while it is busy, as a person would tap again)."""
         for _ in range(3):
-            # a person taps once Sophie shows a window, and what the page shows of it
-            def open_window() -> Any:
-                v = self.teacher.view
-                closed = {e["id"] for e in self.events("window_close")}
-                return v is not None and v.window is not None and v.window.id not in closed and v
-
-            v = wait_until(open_window, what="an open window on screen")
-            self.page.locator(f'.st-bubble[data-wid="{v.window.id}"]').wait_for(
-                timeout=TIMEOUT_S * 1000
-            )
-            point = self.app.scene.target_point(v.state, target, self.app._robot_x(v))
-            self.page.mouse.click(*self.screen_point(point))
+            self.tap_point(self.shown_window(), target)
             try:
                 return wait_until(done, timeout=6.0, what=what)
             except AssertionError:
@@ -108,8 +120,9 @@ def kitchen_page(
     def make(method: str, *, window_s: float = 30.0) -> Page:
         log = EventLog(tmp_path / f"{method}-{len(made)}.jsonl")
         teacher = BrowserTeacher()
-        session = KitchenSession(teacher, config=KitchenConfig(method=method, window_s=window_s),  # type: ignore[arg-type]
-                                 seed=1, log=log)  # fmt: skip
+        config = KitchenConfig(method=method, window_s=window_s, reward_wait_s=window_s,  # type: ignore[arg-type]
+                               guidance_wait_s=window_s)  # fmt: skip
+        session = KitchenSession(teacher, config=config, seed=1, log=log)
         app = KitchenApp(
             teacher, method=method, host="127.0.0.1", port=0, on_answers=session.answer
         )
@@ -118,7 +131,7 @@ def kitchen_page(
         runner.start()
         p = Page(session, log, teacher, app, runner)
         made.append(p)
-        ctx = browser.new_context(**DESKTOP)
+        ctx = browser.new_context(**TABLET)
         p.page = ctx.new_page()
         p.page.on("pageerror", lambda e: p.errors.append(str(e)))
         p.page.goto(f"http://127.0.0.1:{app.port}")
@@ -128,7 +141,7 @@ def kitchen_page(
         ]
         # connecting never seats a page: nothing happens until the person takes the seat
         assert teacher.roles.acting is None and session.t == 0.0 and not p.events("window")
-        p.page.get_by_role("button", name=SEAT_LABEL).click(timeout=TIMEOUT_S * 1000)
+        p.page.get_by_role("button", name=SEAT_LABEL).tap(timeout=TIMEOUT_S * 1000)
         wait_until(lambda: teacher.roles.acting == client, what="the page to take the seat")
         wait_until(lambda: p.events("window"), what="the first window")
         return p
@@ -146,17 +159,23 @@ def kitchen_page(
         p.log.close()
 
 
-def test_sparc_the_countdown_runs_and_the_proposal_runs_by_itself(kitchen_page: Any) -> None:
+def test_sparc_the_countdown_starts_when_the_page_shows_it_and_the_proposal_runs(
+    kitchen_page: Any,
+) -> None:
     k = kitchen_page("sparc", window_s=4.0)
     w = k.events("window")[0]
+    assert w["deadline"] is None and w["awaits_sight"]  # not counting down before it is seen
+    seen = wait_until(lambda: k.events("countdown_started"), what="the page to show it")[0]
+    assert seen["id"] == w["id"] and seen["deadline"] == pytest.approx(seen["t"] + 4.0)
     bubble = k.page.locator(f'.st-bubble[data-wid="{w["id"]}"]')
     bubble.wait_for(timeout=TIMEOUT_S * 1000)
     assert "Sophie will" in bubble.inner_text()
     fill = k.page.locator(".st-bubble .st-fill").first
+    fill.wait_for(timeout=TIMEOUT_S * 1000)
     assert "animation" in (fill.get_attribute("style") or "")  # the bar empties by itself
     ex = wait_until(lambda: k.events("execute"), what="the proposal to run")[0]
     assert ex["source"] == "proposed" and ex["action"] == w["proposal"]
-    assert ex["t"] == pytest.approx(w["t"] + 4.0, abs=0.15)
+    assert ex["t"] == pytest.approx(seen["t"] + 4.0, abs=0.15)
     assert k.errors == []
 
 
@@ -168,6 +187,7 @@ def test_sparc_a_tap_on_an_object_commands_it(kitchen_page: Any) -> None:
     assert up["teacher"] == 0.5
     inp = k.events("input", kind="command")[0]
     assert inp["target"] == "bowl" and inp["result"] == "accepted", k.events("input")
+    assert inp["window"] in {e["id"] for e in k.events("countdown_started")}  # one it had shown
     # a tap on a counter commands a move: the table is to the right
     k.tap("table", lambda: len(k.events("execute")) >= 2, "the move")
     assert k.events("execute")[1]["action"] == "move_right"
@@ -176,51 +196,80 @@ def test_sparc_a_tap_on_an_object_commands_it(kitchen_page: Any) -> None:
         lambda: k.events("window", episode=1)[-1]["state"].startswith("table"),
         what="a new proposal",
     )
+    k.shown_window()
     k.page.wait_for_timeout(600)
     k.shot("kitchen-sparc")
     assert k.errors == []
 
 
-def test_irl_a_tap_guides_and_the_slider_rewards(kitchen_page: Any) -> None:
+def test_irl_every_object_answers_a_tap_and_the_slider_its_whole_band(kitchen_page: Any) -> None:
     k = kitchen_page("irl")
     ex = k.tap("bowl", lambda: k.events("execute"), "the guided action")[0]
     assert (ex["source"], ex["action"]) == ("guided", "pick_up:bowl")
+    # the reward wait: Sophie holds the bowl; a tap on anything is answered (refused: a reward
+    # comes first), which shows every object and counter can be tapped, the held bowl included
+    v = k.shown_window()
+    assert v.window.kind == "reward" and v.window.rewardable == "pick_up:bowl"
+    targets = ("flour", "eggs", "spoon", "bowl", "tray", "shelf", "table", "oven")
+    for target in targets:
+        k.tap_point(v, target)
     wait_until(
-        lambda: any(w["rewardable"] == "pick_up:bowl" for w in k.events("window")),
-        what="the reward window",
+        lambda: (
+            {e["target"] for e in k.events("input", kind="guidance", result="refused")}
+            >= set(targets)
+        ),
+        what="every tap to be answered",
     )
+    assert all(
+        e["reason"].startswith("Sophie waits for your reward")
+        for e in k.events("input", kind="guidance", result="refused")
+    )
+    # the slider answers a touch well off its thin track: 18 px below it, at 90% of its length
     give = k.page.get_by_role("button", name="Give reward")
     wait_until(lambda: give.is_enabled(), what="Give reward to be enabled")
-    thumb = k.page.get_by_role("slider").first
-    thumb.focus()
-    for _ in range(8):  # eight steps of 0.1 to the right
-        thumb.press("ArrowRight")
-    give.click()
-    rew = wait_until(lambda: k.events("input", kind="reward"), what="the reward")[0]
-    assert rew["result"] == "accepted" and rew["value"] == pytest.approx(0.8)
-    assert rew["action"] == "pick_up:bowl"
-    k.page.wait_for_timeout(400)
+    track = k.page.locator(".mantine-Slider-track").first.bounding_box()
+    k.page.touchscreen.tap(track["x"] + 0.9 * track["width"], track["y"] + track["height"] / 2 + 18)
+    panel = k.app.panels()[0]
+    wait_until(lambda: panel.slider.value >= 0.7, what="the slider to move")
+    ready = k.page.get_by_role("button", name="Sophie is ready").bounding_box()
+    below = give.bounding_box()
+    assert ready["y"] - (below["y"] + below["height"]) >= 24  # apart from the teaching inputs
+    k.page.wait_for_timeout(300)
     k.shot("kitchen-irl")
-    # guidance ends the window: the rewarded action is learned with the slider's value
+    give.tap()
+    rew = wait_until(lambda: k.events("input", kind="reward"), what="the reward")[0]
+    assert rew["result"] == "accepted" and rew["value"] == pytest.approx(panel.slider.value)
+    assert rew["action"] == "pick_up:bowl" and rew["value"] >= 0.7
+    # the reward ends its wait: the action is learned with the slider's value, then guidance
+    up = wait_until(lambda: k.events("update"), what="the update")[0]
+    assert up["action"] == "pick_up:bowl" and up["teacher"] == pytest.approx(rew["value"])
     k.tap("bowl", lambda: len(k.events("execute")) >= 2, "the second guidance")
-    up = k.events("update")[0]
-    assert up["action"] == "pick_up:bowl" and up["teacher"] == pytest.approx(0.8)
     assert k.events("execute")[1]["action"] == "drop"
     assert k.errors == []
 
 
-def test_sophie_is_ready_starts_the_test_then_the_nasa_tlx_is_asked(kitchen_page: Any) -> None:
+def test_sophie_is_ready_asks_first_then_the_test_then_the_nasa_tlx(kitchen_page: Any) -> None:
     k = kitchen_page("sparc")
-    k.page.get_by_role("button", name="Sophie is ready").click()
+    ready = k.page.get_by_role("button", name="Sophie is ready")
+    ready.tap()
+    keep = k.page.get_by_role("button", name="Keep teaching")
+    keep.wait_for(timeout=TIMEOUT_S * 1000)
+    assert wait_until(lambda: k.events("hold", on=True), what="Sophie to hold")
+    t_held = k.session.t
+    keep.tap()
+    wait_until(lambda: k.events("hold", on=False), what="Sophie to go on")
+    assert not k.events("teaching_end") and k.session.t >= t_held
+    ready.tap()
+    k.page.get_by_role("button", name="Yes, start the test").tap(timeout=TIMEOUT_S * 1000)
     wait_until(lambda: k.events("test_start"), what="the test to start")
     assert k.events("teaching_end")[0]["reason"] == "ready"
     stop = k.page.get_by_role("button", name="Stop the test")
     stop.wait_for(timeout=TIMEOUT_S * 1000)
-    stop.click()
+    stop.tap()
     end = wait_until(lambda: k.events("test_end"), what="the test to end")[0]
     assert end["reason"] in ("stopped", "step_limit", "failure", "success")
     k.page.locator(".st-sentence", has_text="Test over").wait_for(timeout=TIMEOUT_S * 1000)
-    assert not k.page.get_by_role("button", name="Sophie is ready").is_visible()
+    assert not ready.is_visible()
     # then the NASA-TLX: every slider must be moved before Submit, and the answers are logged
     k.page.get_by_text("Rate every scale: 6 of 6 left").wait_for(timeout=TIMEOUT_S * 1000)
     submit = k.page.get_by_role("button", name="Submit")
@@ -240,6 +289,7 @@ def test_sophie_is_ready_starts_the_test_then_the_nasa_tlx_is_asked(kitchen_page
 
 def test_closing_the_page_freezes_sophie(kitchen_page: Any) -> None:
     k = kitchen_page("sparc", window_s=3.0)
+    wait_until(lambda: k.events("countdown_started"), what="the first countdown")
     before = len(k.events("supervision_lost"))  # one already: the session started before the page
     k.page.context.close()
     wait_until(lambda: len(k.events("supervision_lost")) > before, what="supervision to be lost")
