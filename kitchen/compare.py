@@ -1,10 +1,13 @@
-"""The papers' comparison, simulated: both methods, both kinds of teacher, across seeds.
+"""The papers' comparison, simulated: both methods, both kinds of teacher, both initial values of
+the learner, across seeds.
 
 Each session keeps its own event log; the tidy table (one row per session) and the report are
-computed from those logs. The report puts the simulated medians next to seed 001's Table 1 (the
-non-experts) and seed 000's Table 2 (the expert), and says for each measure whether the simulated
-difference points the same way as the published one. The teachers are not fitted to the papers:
-whatever the directions, they are reported as they come out.
+computed from those logs. The report puts the simulated figures next to seed 001's Table 1 (the
+non-experts) and seed 000's Table 2 (the expert). A direction counts only when the Wilcoxon
+rank-sum test (scipy's Mann-Whitney U, two-sided, tie-corrected) says p < .05; the effect size is
+seed 001's r = z / sqrt(n). The seeds on which any choice was made (``choice_seeds``: the teachers'
+calibration, the model's development) are reported apart from the held-out ones. The teachers are
+not fitted to the papers' results: performance is a prediction, reported as it comes out.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import json
 import math
 import statistics
 import tomllib
+from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -23,6 +27,7 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from kitchen.learner import ALPHA, GAMMA, INITIAL_Q
 from kitchen.metrics import summarise
 from kitchen.session import METHODS, KitchenConfig, KitchenSession
 from kitchen.teachers import PROFILES, TeacherProfile
@@ -37,19 +42,29 @@ MEASURES: tuple[tuple[str, str, bool], ...] = (
     ("failures", "Failures while teaching", True),
     ("inputs", "Inputs", True),
 )
-#: Seed 001, Table 1: medians of the non-experts (n = 20 per method), IRL vs SPARC.
-PUBLISHED_NON_EXPERT: dict[str, tuple[float, float]] = {
-    "performance": (0, 6),
-    "teaching_time_min": (16.3, 8.97),
-    "failures": (9, 3),
-    "inputs": (248, 141),
+#: Seed 001, Table 1: medians of the non-experts (n = 20 per method), IRL vs SPARC, all four
+#: significant (p < .05, Wilcoxon rank sum), with their z and effect size r.
+PUBLISHED_NON_EXPERT: dict[str, tuple[float, float, float, float]] = {
+    "performance": (0, 6, -4.2, -0.67),
+    "teaching_time_min": (16.3, 8.97, 2.53, 0.4),
+    "failures": (9, 3, 4.06, 0.641),
+    "inputs": (248, 141, 1.98, 0.312),
 }
-#: Seed 000, Table 2: the expert's means (SD) over 5 runs, IRL vs SPARC (inputs not reported).
-PUBLISHED_EXPERT: dict[str, tuple[str, str]] = {
-    "performance": ("6 (0)", "6 (0)"),
-    "teaching_time_min": ("4.5 (0.67)", "0.60 (0.03)"),
-    "failures": ("3.2 (0.84)", "0 (0)"),
+#: Seed 000, Table 2: the expert's means (SD) over 5 runs, IRL vs SPARC (inputs not reported);
+#: time and failures differ (t-test, p < .001), performance is 6 in every run of both.
+PUBLISHED_EXPERT: dict[str, tuple[str, str, str]] = {
+    "performance": ("6 (0)", "6 (0)", "equal"),
+    "teaching_time_min": ("4.5 (0.67)", "0.60 (0.03)", "SPARC better"),
+    "failures": ("3.2 (0.84)", "0 (0)", "SPARC better"),
 }
+#: What the papers report of their non-experts' teaching, per method (the teachers' process
+#: figures; see docs/kitchen.md): inputs a minute (seed 001's median inputs over its median time)
+#: and the share who let Sophie bake alone before the test (seed 000, 6.3.3; SPARC only).
+PUBLISHED_PROCESS: dict[str, dict[str, float | None]] = {
+    "sparc": {"inputs_per_min": 141 / 8.97, "baked_alone": 0.375},
+    "irl": {"inputs_per_min": 248 / 16.3, "baked_alone": None},
+}
+SIGNIFICANCE = 0.05
 WORKLOAD_NOTE = (
     "Workload (NASA-TLX, seed 000 5.1.5, the first system used): IRL 12.9 (2.33) vs SPARC 8.95 "
     "(3.02), apparently on the form's 0-20 scale (64.5 vs 44.8 on the 0-100 scale of the raw TLX "
@@ -57,10 +72,13 @@ WORKLOAD_NOTE = (
     "`questionnaire` event and `tlx` in `summary.json`); simulated teachers have no workload."
 )
 COLUMNS = (
-    "method", "teacher", "seed", "performance", "teaching_time_min", "failures", "inputs",
-    "commands", "guidance", "rewards", "late_inputs", "refused_inputs", "episodes", "successes",
-    "teaching_end", "test_outcome", "test_steps", "proposals", "proposals_accepted",
+    "method", "teacher", "initial_q", "seed", "performance", "teaching_time_min", "failures",
+    "inputs", "commands", "guidance", "rewards", "late_inputs", "refused_inputs", "episodes",
+    "successes", "unaided_successes", "teaching_end", "stopped_because", "test_outcome",
+    "test_steps", "proposals", "proposals_accepted",
 )  # fmt: skip
+TEST_ENDS = ("success", "failure", "stopped", "step_limit")
+"""How a test run ends: a cake, a failure, the teacher stopped it (a loop), the step cap."""
 
 
 # ------------------------------------------------------------------------------ the study file
@@ -70,33 +88,58 @@ class _Strict(BaseModel):
 
 Unit = Annotated[float, Field(ge=0.0, le=1.0)]
 Positive = Annotated[float, Field(gt=0.0)]
+NonNegative = Annotated[float, Field(ge=0.0)]
 
 
 class TeacherOverrides(_Strict):
-    likelihood: Unit | None = None
+    attention_sparc: Unit | None = None
+    attention_irl: Unit | None = None
     consistency: Unit | None = None
     reaction_median_s: Positive | None = None
-    reaction_sigma: Annotated[float, Field(ge=0.0)] | None = None
+    reaction_sigma: NonNegative | None = None
     careful_share: Unit | None = None
+    patience_median_min: Positive | None = None
+    patience_sigma: NonNegative | None = None
+    two_action_share: Unit | None = None
+    stuck_repeat: Unit | None = None
 
 
 class SessionOverrides(_Strict):
     window_s: Positive = 2.0
+    reward_wait_s: Positive = 2.0
+    guidance_wait_s: Positive = 2.0
     action_s: Positive = 0.5
     time_limit_min: Positive = 25.0
     test_max_steps: Annotated[int, Field(ge=1)] = 100
+
+
+class LearnerSettings(_Strict):
+    alpha: Annotated[float, Field(gt=0.0, le=1.0)] = ALPHA
+    gamma: Annotated[float, Field(ge=0.0, lt=1.0)] = GAMMA
+    initial_q: list[float] = Field(default_factory=lambda: [INITIAL_Q, 0.0])
+    """Every value is a cell of its own: seed 003's 0.5, and 0."""
+
+    @field_validator("initial_q")
+    @classmethod
+    def _some(cls, v: list[float]) -> list[float]:
+        if not v or len(set(v)) != len(v) or not all(math.isfinite(x) for x in v):
+            raise ValueError(f"initial_q must be distinct finite numbers, at least one; got {v}")
+        return v
 
 
 class KitchenStudy(_Strict):
     """``studies/kitchen.toml``: what to run. Every field has the default documented in
     ``docs/kitchen.md``; a file only needs what it changes."""
 
-    seeds: str = "1-20"
+    seeds: str = "1-100"
+    choice_seeds: str = "1-20"
+    """The seeds any choice was made on (calibration, development): reported apart."""
     methods: list[str] = Field(default_factory=lambda: list(METHODS))
     teachers: dict[str, TeacherOverrides] = Field(
         default_factory=lambda: {name: TeacherOverrides() for name in PROFILES}
     )
     session: SessionOverrides = SessionOverrides()
+    learner: LearnerSettings = LearnerSettings()
 
     @field_validator("methods")
     @classmethod
@@ -110,14 +153,18 @@ class KitchenStudy(_Strict):
         _some_of("teachers", list(v), PROFILES)
         return v
 
-    @field_validator("seeds")
+    @field_validator("seeds", "choice_seeds")
     @classmethod
     def _seeds(cls, v: str) -> str:
-        parse_seeds(v)
+        if v.strip():
+            parse_seeds(v)
         return v
 
     def seed_list(self) -> list[int]:
         return parse_seeds(self.seeds)
+
+    def choice_list(self) -> set[int]:
+        return set(parse_seeds(self.choice_seeds)) if self.choice_seeds.strip() else set()
 
     def profiles(self) -> dict[str, TeacherProfile]:
         out = {}
@@ -126,14 +173,19 @@ class KitchenStudy(_Strict):
             out[name] = replace(PROFILES[name], **changes)
         return out
 
-    def config(self, method: str) -> KitchenConfig:
-        s = self.session
+    def config(self, method: str, initial_q: float | None = None) -> KitchenConfig:
+        s, learner = self.session, self.learner
         return KitchenConfig(
             method=method,  # type: ignore[arg-type]
             window_s=s.window_s,
+            reward_wait_s=s.reward_wait_s,
+            guidance_wait_s=s.guidance_wait_s,
             action_s=s.action_s,
             time_limit_s=s.time_limit_min * 60.0,
             test_max_steps=s.test_max_steps,
+            alpha=learner.alpha,
+            gamma=learner.gamma,
+            initial_q=learner.initial_q[0] if initial_q is None else initial_q,
         )
 
 
@@ -179,6 +231,7 @@ def run_one(
     )
     session.run()
     row = summarise(log.events)
+    row["initial_q"] = config.initial_q
     return {c: row.get(c) for c in COLUMNS}
 
 
@@ -188,121 +241,59 @@ def run_study(
     *,
     on_done: Callable[[dict[str, Any]], None] | None = None,
 ) -> list[dict[str, Any]]:
-    """Run every (method, teacher, seed); write ``out/logs/*.jsonl``, ``runs.csv``,
+    """Run every (initial Q, method, teacher, seed); write ``out/logs/*.jsonl``, ``runs.csv``,
     ``summary.csv``, ``report.md`` (and ``report.png`` if matplotlib is there)."""
     logs = out / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     rows: list[dict[str, Any]] = []
     profiles = study.profiles()
-    for method in study.methods:
-        for name, profile in profiles.items():
-            for seed in study.seed_list():
-                log = EventLog(logs / f"{method}-{name}-s{seed}.jsonl")
-                try:
-                    row = run_one(method, profile, seed, study.config(method), log)
-                finally:
-                    log.close()
-                rows.append(row)
-                if on_done is not None:
-                    on_done(row)
+    for q in study.learner.initial_q:
+        for method in study.methods:
+            for name, profile in profiles.items():
+                for seed in study.seed_list():
+                    log = EventLog(logs / f"{method}-{name}-q{q:g}-s{seed}.jsonl")
+                    try:
+                        row = run_one(method, profile, seed, study.config(method, q), log)
+                    finally:
+                        log.close()
+                    rows.append(row)
+                    if on_done is not None:
+                        on_done(row)
     write_outputs(out, rows, study)
     return rows
 
 
-#: Griffith et al. (2013)'s grid, as seed 004 reports it: the sensitivity of the comparison to the
-#: non-expert's likelihood and consistency.
-SENSITIVITY_GRID: tuple[tuple[float, float], ...] = tuple(
-    (likelihood, consistency) for likelihood in (0.5, 1.0) for consistency in (0.55, 0.8, 1.0)
-)
-
-
-def run_sensitivity(
-    study: KitchenStudy,
-    out: Path,
-    *,
-    teacher_name: str = "non-expert",
-    on_done: Callable[[dict[str, Any]], None] | None = None,
-) -> list[dict[str, Any]]:
-    """The comparison again for each (likelihood, consistency) of :data:`SENSITIVITY_GRID`, the
-    other parameters as in ``study``; ``sensitivity.csv`` and a section of its own
-    (``sensitivity.md``). Logs are not kept (the rows are computed from them in memory)."""
-    base = study.profiles()[teacher_name]
-    rows: list[dict[str, Any]] = []
-    for likelihood, consistency in SENSITIVITY_GRID:
-        profile = replace(base, likelihood=likelihood, consistency=consistency)
-        for method in study.methods:
-            for seed in study.seed_list():
-                row = run_one(method, profile, seed, study.config(method), EventLog(keep=None))
-                row.update(likelihood=likelihood, consistency=consistency)
-                rows.append(row)
-                if on_done is not None:
-                    on_done(row)
-    cols = ("likelihood", "consistency", *COLUMNS)
-    with (out / "sensitivity.csv").open("w", newline="", encoding="utf-8") as f:
-        w = csv.DictWriter(f, fieldnames=cols, lineterminator="\n")
-        w.writeheader()
-        w.writerows({c: r.get(c) for c in cols} for r in rows)
-    (out / "sensitivity.md").write_text(sensitivity_markdown(rows, teacher_name), encoding="utf-8")
-    return rows
-
-
-def sensitivity_markdown(rows: Sequence[dict[str, Any]], teacher_name: str) -> str:
-    header = ["L", "C", *(f"{label.split(' (')[0]} IRL vs SPARC" for _, label, _ in MEASURES),
-              "directions as published"]  # fmt: skip
-    table = []
-    for likelihood, consistency in SENSITIVITY_GRID:
-        cell = [
-            r for r in rows if r["likelihood"] == likelihood and r["consistency"] == consistency
-        ]
-        cells, same = [], 0
-        for col, _, lower in MEASURES:
-            irl = _median(r[col] for r in cell if r["method"] == "irl")
-            sparc = _median(r[col] for r in cell if r["method"] == "sparc")
-            cells.append(f"{_fmt(irl)} vs {_fmt(sparc)}")
-            same += _direction(irl, sparc, lower) == "SPARC better"
-        table.append([f"{likelihood:g}", f"{consistency:g}", *cells, f"{same} of {len(MEASURES)}"])
-    return "\n".join([
-        f"## Sensitivity: the {teacher_name}'s likelihood L and consistency C",
-        "",
-        "Medians, IRL vs SPARC, over the same seeds, for Griffith et al.'s values of L and C (seed "
-        "004); every other parameter as in the study. Published (seed 001, Table 1): SPARC better "
-        "on all four.",
-        "",
-        _md_table(header, table),
-        "",
-    ])  # fmt: skip
-
-
 # ------------------------------------------------------------------------------ statistics
-def rank_sum(a: Sequence[float], b: Sequence[float]) -> tuple[float, float]:
-    """Wilcoxon rank-sum z (normal approximation, tie-corrected; positive when ``a`` ranks higher)
-    and the effect size r = z / sqrt(n), as seed 001's Table 1 reports them."""
-    x = np.concatenate([np.asarray(a, float), np.asarray(b, float)])
+def rank_sum(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float]:
+    """Wilcoxon rank-sum (scipy's Mann-Whitney U, two-sided, normal approximation with the tie
+    correction): (z, p, r). z is positive when ``a`` ranks higher; r = z / sqrt(n) as seed 001's
+    Table 1 reports it. NaNs when a side is empty; (0, 1, 0) when every value is the same."""
+    from scipy.stats import mannwhitneyu, norm
+
     n1, n2 = len(a), len(b)
-    n = n1 + n2
     if n1 == 0 or n2 == 0:
-        return math.nan, math.nan
-    order = x.argsort(kind="stable")
-    ranks = np.empty(n)
-    ranks[order] = np.arange(1, n + 1)
-    vals, inverse, counts = np.unique(x, return_inverse=True, return_counts=True)
-    ranks = np.array([ranks[inverse == k].mean() for k in range(len(vals))])[inverse]
-    w = ranks[:n1].sum()
-    mean = n1 * (n + 1) / 2
-    var = n1 * n2 / 12 * ((n + 1) - ((counts**3 - counts).sum()) / (n * (n - 1)))
-    if var <= 0:
-        return 0.0, 0.0
-    z = (w - mean) / math.sqrt(var)
-    return z, z / math.sqrt(n)
+        return math.nan, math.nan, math.nan
+    if len(set(map(float, a)) | set(map(float, b))) == 1:
+        return 0.0, 1.0, 0.0
+    res = mannwhitneyu(a, b, alternative="two-sided", method="asymptotic", use_continuity=False)
+    p = float(res.pvalue)
+    z = float(norm.isf(p / 2)) * (1.0 if res.statistic > n1 * n2 / 2 else -1.0)
+    if res.statistic == n1 * n2 / 2:
+        z = 0.0
+    return z, p, z / math.sqrt(n1 + n2)
+
+
+def share_test(a: Sequence[bool], b: Sequence[bool]) -> float:
+    """Fisher's exact test (two-sided) of two shares: its p."""
+    from scipy.stats import fisher_exact
+
+    table = [[sum(a), len(a) - sum(a)], [sum(b), len(b) - sum(b)]]
+    return float(fisher_exact(table).pvalue)
 
 
 def _median(values: Iterable[Any]) -> float | None:
     v = [float(x) for x in values if x is not None]
     return statistics.median(v) if v else None
-
-
-def _mean(values: Sequence[Any]) -> float | None:
-    return round(statistics.mean(float(x) for x in values), 4) if values else None
 
 
 def _mean_sd(values: Iterable[Any]) -> str:
@@ -319,34 +310,150 @@ def _fmt(x: float | None) -> str:
     return f"{x:.3g}" if abs(x) < 1000 else f"{x:.0f}"
 
 
-def _direction(irl: float | None, sparc: float | None, lower_better: bool) -> str:
-    if irl is None or sparc is None:
+def _p(p: float | None) -> str:
+    if p is None or math.isnan(p):
         return "-"
-    if irl == sparc:
-        return "equal"
-    sparc_better = sparc < irl if lower_better else sparc > irl
-    return "SPARC better" if sparc_better else "IRL better"
+    return "< .001" if p < 0.001 else f"{p:.3f}".lstrip("0")
 
 
-def summary_rows(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Medians per (teacher, method) and measure, with the rank-sum z between methods."""
+def direction(z: float, p: float, lower_better: bool) -> str:
+    """Which method the test favours, counted only when significant (p < .05)."""
+    if math.isnan(p) or p >= SIGNIFICANCE:
+        return "no difference"
+    irl_higher = z > 0
+    return "SPARC better" if irl_higher == lower_better else "IRL better"
+
+
+def group_of(seed: int, study: KitchenStudy) -> str:
+    return "choice" if seed in study.choice_list() else "held out"
+
+
+GROUPS = ("held out", "choice", "all")
+"""The seed groups the summary reports: held out, the seeds any choice was made on, both."""
+
+
+def summary_rows(rows: Sequence[dict[str, Any]], study: KitchenStudy) -> list[dict[str, Any]]:
+    """Per (seed group, teacher, initial Q) and measure: n, medians, mean (SD), the rank-sum test
+    IRL vs SPARC (z, p, r) and the direction it supports; plus the share of tests reaching all 6
+    steps (Fisher's exact test)."""
     out = []
-    for teacher in dict.fromkeys(r["teacher"] for r in rows):
-        by = {m: [r for r in rows if r["teacher"] == teacher and r["method"] == m] for m in METHODS}
-        for col, label, lower in MEASURES:
-            irl = [r[col] for r in by["irl"] if r[col] is not None]
-            sparc = [r[col] for r in by["sparc"] if r[col] is not None]
-            z, eff = rank_sum(irl, sparc)
-            out.append({
-                "teacher": teacher, "measure": col, "label": label, "n_irl": len(irl),
-                "n_sparc": len(sparc), "median_irl": _median(irl), "median_sparc": _median(sparc),
-                "mean_sd_irl": _mean_sd(irl), "mean_sd_sparc": _mean_sd(sparc),
-                "mean_irl": _mean(irl), "mean_sparc": _mean(sparc),
-                "z": None if math.isnan(z) else round(z, 3),
-                "effect_size": None if math.isnan(eff) else round(eff, 3),
-                "direction": _direction(_median(irl), _median(sparc), lower),
-            })  # fmt: skip
+    for group in GROUPS:
+        grouped = [r for r in rows if group == "all" or group_of(r["seed"], study) == group]
+        for teacher in dict.fromkeys(r["teacher"] for r in rows):
+            for q in dict.fromkeys(r["initial_q"] for r in rows):
+                cell = [r for r in grouped if r["teacher"] == teacher and r["initial_q"] == q]
+                by = {m: [r for r in cell if r["method"] == m] for m in METHODS}
+                if not by["irl"] or not by["sparc"]:
+                    continue
+                base = {"group": group, "teacher": teacher, "initial_q": q}
+                for col, label, lower in MEASURES:
+                    irl = [r[col] for r in by["irl"] if r[col] is not None]
+                    sparc = [r[col] for r in by["sparc"] if r[col] is not None]
+                    z, p, eff = rank_sum(irl, sparc)
+                    out.append({
+                        **base, "measure": col, "label": label, "n_irl": len(irl),
+                        "n_sparc": len(sparc), "median_irl": _median(irl),
+                        "median_sparc": _median(sparc), "mean_sd_irl": _mean_sd(irl),
+                        "mean_sd_sparc": _mean_sd(sparc),
+                        "z": None if math.isnan(z) else round(z, 3),
+                        "p": None if math.isnan(p) else p,
+                        "effect_size": None if math.isnan(eff) else round(eff, 3),
+                        "direction": direction(z, p, lower),
+                    })  # fmt: skip
+                six_irl = [r["performance"] == 6 for r in by["irl"]]
+                six_sparc = [r["performance"] == 6 for r in by["sparc"]]
+                p6 = share_test(six_irl, six_sparc)
+                diff = np.mean(six_irl) - np.mean(six_sparc)
+                out.append({
+                    **base, "measure": "reached_6", "label": "Tests reaching all 6 steps",
+                    "n_irl": len(six_irl), "n_sparc": len(six_sparc),
+                    "median_irl": float(np.mean(six_irl)), "median_sparc": float(np.mean(six_sparc)),
+                    "mean_sd_irl": "", "mean_sd_sparc": "", "z": None, "p": p6,
+                    "effect_size": round(float(diff), 3),
+                    "direction": direction(float(diff), p6, False),
+                })  # fmt: skip
     return out
+
+
+def _summary(
+    summary: Sequence[dict[str, Any]], group: str, teacher: str, q: float
+) -> list[dict[str, Any]]:
+    return [
+        s
+        for s in summary
+        if s["group"] == group and s["teacher"] == teacher and s["initial_q"] == q
+    ]
+
+
+def comparison_table(
+    summary: Sequence[dict[str, Any]], teacher: str, q: float, group: str = "held out"
+) -> list[list[str]]:
+    """Rows of the side-by-side table for one kind of teacher, initial Q and seed group, in plain
+    text (the report's Markdown bolds a "no")."""
+    table = []
+    for s in _summary(summary, group, teacher, q):
+        col = s["measure"]
+        n = f"{s['n_irl']}+{s['n_sparc']}"
+        if col == "reached_6":
+            sim = f"{s['median_irl']:.0%} vs {s['median_sparc']:.0%}"
+            pub = "-" if teacher == "expert" else "12.5% vs >= 50%"
+            pub_dir = "-"
+            stats = ["", _p(s["p"]), f"{s['effect_size']:+.2f}"]
+        elif teacher == "expert":
+            published = PUBLISHED_EXPERT.get(col)
+            pub = f"{published[0]} vs {published[1]}" if published else "not reported"
+            pub_dir = published[2] if published else "-"
+            sim = f"{s['mean_sd_irl']} vs {s['mean_sd_sparc']}"
+            stats = [_fmt(s["z"]), _p(s["p"]), _fmt(s["effect_size"])]
+        else:
+            irl, sparc, _, _ = PUBLISHED_NON_EXPERT[col]
+            pub = f"{_fmt(irl)} vs {_fmt(sparc)}"
+            pub_dir = "SPARC better"
+            sim = f"{_fmt(s['median_irl'])} vs {_fmt(s['median_sparc'])}"
+            stats = [_fmt(s["z"]), _p(s["p"]), _fmt(s["effect_size"])]
+        sim_dir = s["direction"]
+        if pub_dir == "-":
+            same = "-"
+        elif pub_dir == "equal":
+            same = "yes" if sim_dir == "no difference" else "no"
+        else:
+            same = "yes" if sim_dir == pub_dir else "no"
+        table.append([s["label"], pub, pub_dir, n, sim, *stats, sim_dir, same])
+    return table
+
+
+TABLE_HEADER = ("measure", "published IRL vs SPARC", "published", "n", "simulated IRL vs SPARC",
+                "z", "p", "r", "simulated", "same")  # fmt: skip
+
+
+def process_table(rows: Sequence[dict[str, Any]], q: float, study: KitchenStudy) -> list[list[str]]:
+    """The non-experts' teaching beside what the papers report of it, per method (held-out
+    seeds): inputs a minute, the share who saw Sophie bake alone before the test, why teaching
+    ended, how the test ended."""
+    table = []
+    for method in ("sparc", "irl"):
+        rs = [r for r in rows if r["teacher"] == "non-expert" and r["method"] == method
+              and r["initial_q"] == q and group_of(r["seed"], study) == "held out"]  # fmt: skip
+        if not rs:
+            continue
+        pub = PUBLISHED_PROCESS[method]
+        time_med = _median(r["teaching_time_min"] for r in rs) or 0.0
+        rate = (_median(r["inputs"] for r in rs) or 0.0) / time_med if time_med else math.nan
+        alone = np.mean([r["unaided_successes"] > 0 for r in rs])
+        why = Counter(r["stopped_because"] for r in rs)
+        ends = Counter(r["test_outcome"] for r in rs)
+        published_alone = pub["baked_alone"]
+        table.append([
+            method.upper(), f"{pub['inputs_per_min']:.1f}", f"{rate:.1f}",
+            "-" if published_alone is None else f"{published_alone:.1%}", f"{alone:.1%}",
+            ", ".join(f"{k} {v}" for k, v in sorted(why.items())),
+            ", ".join(f"{k} {ends.get(k, 0)}" for k in TEST_ENDS),
+        ])  # fmt: skip
+    return table
+
+
+PROCESS_HEADER = ("method", "inputs/min published", "simulated", "baked alone published",
+                  "simulated", "teaching ended", "test ended")  # fmt: skip
 
 
 # ------------------------------------------------------------------------------ writing
@@ -355,7 +462,7 @@ def write_outputs(out: Path, rows: Sequence[dict[str, Any]], study: KitchenStudy
         w = csv.DictWriter(f, fieldnames=COLUMNS, lineterminator="\n")
         w.writeheader()
         w.writerows(rows)
-    summary = summary_rows(rows)
+    summary = summary_rows(rows, study)
     with (out / "summary.csv").open("w", newline="", encoding="utf-8") as f:
         w = csv.DictWriter(f, fieldnames=list(summary[0]) if summary else [], lineterminator="\n")
         w.writeheader()
@@ -375,45 +482,27 @@ def write_outputs(out: Path, rows: Sequence[dict[str, Any]], study: KitchenStudy
     )
 
 
-def comparison_table(summary: Sequence[dict[str, Any]], teacher: str) -> list[list[str]]:
-    """Rows of the side-by-side table for one kind of teacher (markdown-ready cells)."""
-    table = []
-    for s in summary:
-        if s["teacher"] != teacher:
-            continue
-        col = s["measure"]
-        if teacher == "expert":
-            pub = PUBLISHED_EXPERT.get(col)
-            published = f"{pub[0]} vs {pub[1]}" if pub else "not reported"
-            pub_dir = {
-                "performance": "equal",
-                "teaching_time_min": "SPARC better",
-                "failures": "SPARC better",
-            }.get(col, "-")
-            sim = f"{s['mean_sd_irl']} vs {s['mean_sd_sparc']}"
-            lower = next(lb for c, _, lb in MEASURES if c == col)
-            sim_dir = _direction(s["mean_irl"], s["mean_sparc"], lower)
-        else:
-            p = PUBLISHED_NON_EXPERT[col]
-            published = f"{_fmt(p[0])} vs {_fmt(p[1])}"
-            lower = next(lb for c, _, lb in MEASURES if c == col)
-            pub_dir = _direction(p[0], p[1], lower)
-            sim = f"{_fmt(s['median_irl'])} vs {_fmt(s['median_sparc'])}"
-            sim_dir = s["direction"]
-        same = "yes" if pub_dir == sim_dir else ("-" if pub_dir == "-" else "**no**")
-        table.append(
-            [
-                s["label"], published, pub_dir, sim, sim_dir, same,
-                _fmt(s["z"]), _fmt(s["effect_size"]),
-            ]
-        )  # fmt: skip
-    return table
-
-
 def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    def cell(c: str) -> str:
+        c = html.escape(c, quote=False)
+        return "**no**" if c == "no" else c
+
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(html.escape(c, quote=False) for c in r) + " |" for r in rows]
+    lines += ["| " + " | ".join(cell(c) for c in r) + " |" for r in rows]
     return "\n".join(lines)
+
+
+def _seeds_text(seeds: Iterable[int]) -> str:
+    """``1-20, 31`` for a set of seeds."""
+    s = sorted(set(seeds))
+    parts, start = [], None
+    for i, x in enumerate(s):
+        if start is None:
+            start = x
+        if i + 1 == len(s) or s[i + 1] != x + 1:
+            parts.append(f"{start}" if start == x else f"{start}-{x}")
+            start = None
+    return ", ".join(parts) or "none"
 
 
 def report_markdown(
@@ -423,46 +512,74 @@ def report_markdown(
     plotted: bool,
 ) -> str:
     seeds = study.seed_list()
+    held = [s for s in seeds if s not in study.choice_list()]
+    chosen = [s for s in seeds if s in study.choice_list()]
+    qs = list(dict.fromkeys(r["initial_q"] for r in rows))
     parts = [
         "# Sophie's Kitchen: SPARC vs Interactive RL, simulated teachers",
         "",
         f"{len(rows)} sessions: methods {', '.join(study.methods)}; teachers "
-        f"{', '.join(study.teachers)}; seeds {study.seeds} ({len(seeds)} per cell). "
-        "Logs in `logs/`, one row per session in `runs.csv`, medians in `summary.csv`.",
+        f"{', '.join(study.teachers)}; initial Q {', '.join(f'{q:g}' for q in qs)}; seeds "
+        f"{study.seeds} ({len(seeds)} per cell). Held out: seeds {_seeds_text(held)}; the seeds "
+        f"any choice was made on (calibration, development): {_seeds_text(chosen)}, reported "
+        "apart. Logs in `logs/`, one row per session in `runs.csv`, every test in `summary.csv`.",
         "",
-        "Published figures are seed 001's Table 1 (non-experts, medians, n = 20) and seed 000's "
-        "Table 2 (the expert, mean (SD) of 5 runs). Simulated: medians (non-experts) or mean (SD) "
-        "(expert), IRL vs SPARC; the direction compares medians (non-experts) or means (expert). "
-        "*z* and *r*: Wilcoxon rank-sum IRL vs SPARC on the simulated "
-        "sessions (positive: IRL higher). The teachers are not fitted to the papers.",
+        "Published: seed 001's Table 1 (non-experts, medians, n = 20 per method, all four "
+        "differences significant) and seed 000's Table 2 (the expert, mean (SD) of 5 runs). "
+        "Simulated: medians (non-experts) or mean (SD) (expert), IRL vs SPARC; *z*, *p* and *r*: "
+        "Wilcoxon rank-sum IRL vs SPARC (positive z: IRL higher; r = z / sqrt(n)); a direction "
+        "counts only when p < .05. *Tests reaching all 6 steps*: shares, Fisher's exact test, "
+        "the difference as effect (published: 12.5% of IRL participants succeeded, seed 000 6.1; "
+        "SPARC's median is 6, so at least half). The teachers are not fitted to the papers' "
+        "results: performance is a prediction.",
     ]
-    header = ["measure", "published IRL vs SPARC", "published", "simulated IRL vs SPARC",
-              "simulated", "same direction", "z", "r"]  # fmt: skip
-    for teacher, title in (("non-expert", "Non-experts (seed 001, Table 1)"),
-                           ("expert", "The expert (seed 000, Table 2)")):  # fmt: skip
-        if teacher in study.teachers and set(study.methods) == set(METHODS):
-            parts += ["", f"## {title}", "", _md_table(header, comparison_table(summary, teacher))]
-            if teacher == "non-expert":
-                parts += ["", WORKLOAD_NOTE]
-    parts += ["", "## Every cell", ""]
-    cells = []
-    for teacher in study.teachers:
-        for method in study.methods:
-            rs = [r for r in rows if r["teacher"] == teacher and r["method"] == method]
-            if not rs:
+    for q in qs:
+        for group, seeds_of in (("held out", held), ("choice", chosen)):
+            if not seeds_of:
                 continue
-            succ = sum(r["performance"] == 6 for r in rs)
-            ready = sum(r["teaching_end"] == "ready" for r in rs)
-            cells.append([
-                teacher, method, str(len(rs)),
-                *(_fmt(_median(r[c] for r in rs)) for c, _, _ in MEASURES),
-                f"{succ}/{len(rs)}", f"{ready}/{len(rs)}",
-                _fmt(_median(r["late_inputs"] for r in rs)),
-            ])  # fmt: skip
+            where = (
+                f"held-out seeds {_seeds_text(seeds_of)}"
+                if group == "held out"
+                else f"the seeds the choices were made on, {_seeds_text(seeds_of)}"
+            )
+            for teacher, title in (("non-expert", "Non-experts (seed 001, Table 1)"),
+                                   ("expert", "The expert (seed 000, Table 2)")):  # fmt: skip
+                table = comparison_table(summary, teacher, q, group)
+                if teacher not in study.teachers or not table:
+                    continue
+                parts += ["", f"## {title}: initial Q {q:g}, {where}", ""]
+                parts.append(_md_table(TABLE_HEADER, table))
+                if teacher == "non-expert" and group == "held out":
+                    parts += [
+                        "",
+                        "Their teaching beside what the papers report of it (held-out seeds; the "
+                        "inputs a minute are what the attention was calibrated to, on the choice "
+                        "seeds):",
+                        "",
+                        _md_table(PROCESS_HEADER, process_table(rows, q, study)),
+                    ]
+    parts += ["", WORKLOAD_NOTE, "", "## Every cell (all seeds)", ""]
+    cells = []
+    for q in qs:
+        for teacher in study.teachers:
+            for method in study.methods:
+                rs = [r for r in rows if r["teacher"] == teacher and r["method"] == method
+                      and r["initial_q"] == q]  # fmt: skip
+                if not rs:
+                    continue
+                ends = Counter(r["test_outcome"] for r in rs)
+                cells.append([
+                    f"{q:g}", teacher, method, str(len(rs)),
+                    *(_fmt(_median(r[c] for r in rs)) for c, _, _ in MEASURES),
+                    f"{sum(r['performance'] == 6 for r in rs)}/{len(rs)}",
+                    " / ".join(str(ends.get(k, 0)) for k in TEST_ENDS),
+                    _fmt(_median(r["late_inputs"] for r in rs)),
+                ])  # fmt: skip
     parts.append(
         _md_table(
-            ["teacher", "method", "n", "performance", "time (min)", "failures", "inputs",
-             "taught to 6", "stopped as ready", "late inputs"],
+            ["initial Q", "teacher", "method", "n", "performance", "time (min)", "failures",
+             "inputs", "taught to 6", "test: success / failure / stopped / step limit",
+             "late inputs"],
             cells,
         )
     )  # fmt: skip
@@ -472,8 +589,8 @@ def report_markdown(
 
 
 def write_plot(path: Path, rows: Sequence[dict[str, Any]]) -> bool:
-    """Every session as a point, medians as bars, like seed 001's Figure 2; False without
-    matplotlib (the ``plots`` extra)."""
+    """Every session as a point, medians as bars, like seed 001's Figure 2 (one row of panels per
+    initial Q); False without matplotlib (the ``plots`` extra)."""
     try:
         import matplotlib
 
@@ -482,23 +599,29 @@ def write_plot(path: Path, rows: Sequence[dict[str, Any]]) -> bool:
     except ImportError:
         return False
     teachers = list(dict.fromkeys(r["teacher"] for r in rows))
-    fig, axes = plt.subplots(1, len(MEASURES), figsize=(3.2 * len(MEASURES), 3.4))
+    qs = list(dict.fromkeys(r["initial_q"] for r in rows))
+    fig, axes = plt.subplots(
+        len(qs), len(MEASURES), figsize=(3.2 * len(MEASURES), 3.2 * len(qs)), squeeze=False
+    )
     rng = np.random.default_rng(0)
     groups = [(t, m) for t in teachers for m in ("irl", "sparc")]
-    for ax, (col, label, _) in zip(np.atleast_1d(axes), MEASURES, strict=True):
-        for k, (t, m) in enumerate(groups):
-            vals = [float(r[col]) for r in rows if r["teacher"] == t and r["method"] == m
-                    and r[col] is not None]  # fmt: skip
-            if not vals:
-                continue
-            xs = k + rng.uniform(-0.15, 0.15, len(vals))
-            ax.scatter(xs, vals, s=14, color="#adb5bd" if m == "irl" else "#ffa94d", zorder=2)
-            med = statistics.median(vals)
-            ax.plot([k - 0.3, k + 0.3], [med, med], color="black", lw=2.5, zorder=3)
-        ax.set_xticks(range(len(groups)))
-        ax.set_xticklabels([f"{m.upper()}\n{t}" for t, m in groups], fontsize=8)
-        ax.set_title(label, fontsize=10)
+    for row_axes, q in zip(axes, qs, strict=True):
+        for ax, (col, label, _) in zip(row_axes, MEASURES, strict=True):
+            for k, (t, m) in enumerate(groups):
+                vals = [float(r[col]) for r in rows if r["teacher"] == t and r["method"] == m
+                        and r["initial_q"] == q and r[col] is not None]  # fmt: skip
+                if not vals:
+                    continue
+                xs = k + rng.uniform(-0.15, 0.15, len(vals))
+                ax.scatter(xs, vals, s=8, alpha=0.5,
+                           color="#adb5bd" if m == "irl" else "#ffa94d", zorder=2)  # fmt: skip
+                med = statistics.median(vals)
+                ax.plot([k - 0.3, k + 0.3], [med, med], color="black", lw=2.5, zorder=3)
+            ax.set_xticks(range(len(groups)))
+            ax.set_xticklabels([f"{m.upper()}\n{t}" for t, m in groups], fontsize=8)
+            ax.set_title(f"{label}, initial Q {q:g}", fontsize=9)
+            ax.set_ylabel(label.split(" (")[0], fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
     return True

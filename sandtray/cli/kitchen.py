@@ -1,7 +1,10 @@
 """``sandtray kitchen``: Sophie's Kitchen, the seeds' second world.
 
 * ``sandtray kitchen compare --out DIR`` simulates the papers' comparison (both methods, both kinds
-  of teacher, across seeds) and writes a tidy CSV, a report and a plot;
+  of teacher, both initial values of the learner, across seeds) and writes a tidy CSV, a report
+  and a plot;
+* ``sandtray kitchen calibrate`` sets the non-experts' attention per method from the inputs a
+  minute the papers report (on the study's choice seeds);
 * ``sandtray kitchen serve --method sparc|irl`` lets a person teach Sophie in the browser.
 """
 
@@ -37,17 +40,34 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=Path,
         help=f"a study file (default: {STUDY_FILE} if it exists, else built-in)",
     )
-    c.add_argument("--seeds", help="override the study's seeds, e.g. 1-20 or 1,4,9")
+    c.add_argument("--seeds", help="override the study's seeds, e.g. 1-100 or 1,4,9")
+    c.add_argument(
+        "--choice-seeds",
+        help="override the seeds choices were made on (reported apart), e.g. 1-20; '' for none",
+    )
     c.add_argument("--methods", help="override the methods, e.g. sparc,irl")
     c.add_argument("--teachers", help="override the teachers, e.g. expert,non-expert")
+    c.add_argument("--initial-q", help="override the learner's initial values, e.g. 0.5,0")
     c.add_argument("--out", type=Path, required=True, help="output folder (must be new or empty)")
     c.add_argument("--force", action="store_true", help="write into a folder that is not empty")
     c.add_argument(
         "--sensitivity",
         action="store_true",
-        help="also rerun the non-experts over Griffith et al.'s likelihood x consistency grid",
+        help="also rerun the non-experts with each unsourced number of their model changed",
     )
     c.set_defaults(func=cmd_compare)
+
+    k = kitchen.add_parser(
+        "calibrate", help="set the non-experts' attention from the papers' inputs a minute"
+    )
+    k.add_argument(
+        "--study",
+        type=Path,
+        help=f"a study file (default: {STUDY_FILE} if it exists, else built-in)",
+    )
+    k.add_argument("--choice-seeds", help="override the seeds to calibrate on, e.g. 1-20")
+    k.add_argument("--methods", help="override the methods, e.g. sparc,irl")
+    k.set_defaults(func=cmd_calibrate, seeds=None, teachers=None, initial_q=None)
 
     s = kitchen.add_parser("serve", help="a person teaches Sophie in the browser")
     s.add_argument("--method", choices=("sparc", "irl"), required=True, help="how to teach")
@@ -60,7 +80,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--window",
         type=number_option(lo=0.0, hi=MAX_WINDOW_S),
         default=2.0,
-        help=f"SPARC's window in seconds (default 2, at most {MAX_WINDOW_S:g})",
+        help="seconds of SPARC's window, and of each of Interactive RL's reward and guidance "
+        f"waits (default 2, at most {MAX_WINDOW_S:g})",
     )
     s.set_defaults(func=cmd_serve)
 
@@ -78,6 +99,14 @@ def _study(args: argparse.Namespace) -> Any:
         changes: dict[str, Any] = {}
         if args.seeds is not None:
             changes["seeds"] = args.seeds
+        if args.choice_seeds is not None:
+            changes["choice_seeds"] = args.choice_seeds
+        if args.initial_q is not None:
+            try:
+                values = [float(v) for v in args.initial_q.split(",") if v.strip()]
+            except ValueError:
+                raise CliError(f"--initial-q: numbers like 0.5,0; got {args.initial_q!r}") from None
+            changes["learner"] = {**study.learner.model_dump(), "initial_q": values}
         if args.methods is not None:
             changes["methods"] = [m.strip() for m in args.methods.split(",") if m.strip()]
         if args.teachers is not None:
@@ -91,7 +120,9 @@ def _study(args: argparse.Namespace) -> Any:
         first = getattr(e, "errors", None)
         if callable(first):
             err = first()[0]
-            option = {"seeds": "--seeds", "methods": "--methods", "teachers": "--teachers"}
+            option = {"seeds": "--seeds", "choice_seeds": "--choice-seeds",
+                      "methods": "--methods", "teachers": "--teachers",
+                      "learner": "--initial-q"}  # fmt: skip
             where = option.get(str(err["loc"][0]), str(err["loc"][0])) if err["loc"] else ""
             raise CliError(f"{where}: {err['msg'].removeprefix('Value error, ')}") from None
         raise CliError(str(e)) from None
@@ -101,7 +132,7 @@ def _study(args: argparse.Namespace) -> Any:
 def cmd_compare(args: argparse.Namespace) -> int:
     from rich.table import Table
 
-    from kitchen.compare import comparison_table, run_study, summary_rows
+    from kitchen.compare import TABLE_HEADER, comparison_table, run_study, summary_rows
 
     study = _study(args)
     out: Path = args.out
@@ -109,7 +140,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
         raise CliError(f"--out {out}: exists and is not a folder")
     if out.exists() and any(out.iterdir()) and not args.force:
         raise CliError(f"--out {out}: not empty; choose a new folder or --force")
-    n = len(study.methods) * len(study.teachers) * len(study.seed_list())
+    n = (
+        len(study.learner.initial_q)
+        * len(study.methods)
+        * len(study.teachers)
+        * len(study.seed_list())
+    )
     started = time.perf_counter()
     done = [0]
 
@@ -117,33 +153,62 @@ def cmd_compare(args: argparse.Namespace) -> int:
         done[0] += 1
         if console.is_terminal:
             console.print(
-                f"[{done[0]}/{n}] {row['method']} {row['teacher']} seed {row['seed']}: "
-                f"performance {row['performance']}, {row['teaching_time_min']:.1f} min",
+                f"[{done[0]}/{n}] {row['method']} {row['teacher']} Q0 {row['initial_q']:g} seed "
+                f"{row['seed']}: performance {row['performance']}, "
+                f"{row['teaching_time_min']:.1f} min",
                 highlight=False,
             )
 
     rows = run_study(study, out, on_done=progress)
+    summary = summary_rows(rows, study)
+    held = any(s not in study.choice_list() for s in study.seed_list())
+    group = "held out" if held else "choice"
+    if set(study.methods) == {"sparc", "irl"}:
+        for q in study.learner.initial_q:
+            for teacher in study.teachers:
+                table = Table(
+                    title=f"{teacher}, initial Q {q:g}, {group} seeds: published vs simulated "
+                    "(IRL vs SPARC)"
+                )
+                for h in TABLE_HEADER:
+                    table.add_column(h)
+                for r in comparison_table(summary, teacher, q, group):
+                    table.add_row(*r)
+                console.print(table)
     if args.sensitivity and "non-expert" in study.teachers:
-        from kitchen.compare import run_sensitivity
+        from kitchen.sensitivity import run_sensitivity
 
-        run_sensitivity(study, out)
+        text = run_sensitivity(study, out)
         with (out / "report.md").open("a", encoding="utf-8") as f:
-            f.write("\n" + (out / "sensitivity.md").read_text(encoding="utf-8"))
-        console.print((out / "sensitivity.md").read_text(encoding="utf-8"), markup=False)
-    summary = summary_rows(rows)
-    for teacher in study.teachers:
-        if set(study.methods) != {"sparc", "irl"}:
-            break
-        table = Table(title=f"{teacher}: published vs simulated (IRL vs SPARC)")
-        for h in ("measure", "published", "direction", "simulated", "direction", "same", "z", "r"):
-            table.add_column(h)
-        for r in comparison_table(summary, teacher):
-            table.add_row(*r)
-        console.print(table)
+            f.write("\n" + text)
+        console.print(text, markup=False, highlight=False)
     console.print(
         f"{len(rows)} sessions in {time.perf_counter() - started:.1f} s. "
         f"Report: {out / 'report.md'}; table: {out / 'runs.csv'}"
     )
+    return 0
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from kitchen.calibrate import calibrate_attention
+
+    study = _study(args)
+    if not study.choice_list():
+        raise CliError("--choice-seeds: the study has no choice seeds to calibrate on")
+    lines = []
+    for method in study.methods:
+
+        def step(attention: float, rate: float, method: str = method) -> None:
+            console.print(f"{method}: attention {attention:.3f} gives {rate:.2f} inputs a minute")
+
+        c = calibrate_attention(study, method, on_step=step)
+        note = "" if c.reached else " (the target is out of reach: the bound)"
+        console.print(
+            f"{method}: attention_{method} = {c.attention:g} gives {c.inputs_per_min:.2f} inputs "
+            f"a minute (published {c.target:.2f}){note}, seeds {study.choice_seeds}"
+        )
+        lines.append(f"attention_{method} = {c.attention:g}")
+    console.print("[teachers.non-expert]\n" + "\n".join(lines), markup=False, highlight=False)
     return 0
 
 
@@ -159,7 +224,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from supervisor_ui.kitchen import BrowserTeacher, KitchenApp
 
     try:
-        config = KitchenConfig(method=args.method, window_s=args.window)
+        w = args.window
+        config = KitchenConfig(method=args.method, window_s=w, reward_wait_s=w, guidance_wait_s=w)
     except ValueError as e:
         raise CliError(f"--window: {e}") from None
     port = page_port(args.host, args.port)

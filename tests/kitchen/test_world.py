@@ -163,3 +163,33 @@ def test_optimal_actions_lead_to_success_from_every_state_that_can_succeed() -> 
         if s in dist and not s.terminal:
             assert optimal_actions(s)
             assert all(dist[transition(s, a)] == dist[s] - 1 for a in optimal_actions(s))
+
+
+def test_the_world_against_what_the_papers_say_of_it() -> None:
+    """Checks of the world that no rule was chosen to meet (docs/kitchen.md, "Checks"): seed 000's
+    "different action policies can lead to success" (its participants used 47 strategies in 79
+    successes: the world has at least that many shortest ways alone) and "many actions end in a
+    failure state"; and the state space seed 001 counts ("more than 10,000 states"), read as the
+    one the state's variables span."""
+    from functools import cache
+
+    from kitchen.world import LOCATIONS, OBJECTS, KitchenState
+
+    @cache
+    def ways(s: KitchenState) -> int:
+        return (
+            1 if s.outcome == "success" else sum(ways(transition(s, a)) for a in optimal_actions(s))
+        )
+
+    assert ways(INITIAL_STATE) >= 47
+    live = [s for s in reachable_states() if not s.terminal]
+    pairs = [(s, a) for s in live for a in available(s)]
+    failing = [p for p in pairs if transition(*p).outcome == "failure"]
+    assert len(failing) > 500 and sum(
+        any(transition(s, a).outcome == "failure" for a in available(s)) for s in live
+    ) > 0.2 * len(live)
+    # the variables: Sophie's place, each object's (a location or her hand, one at most in it),
+    # the bowl's five contents, the tray's two
+    places = len(LOCATIONS) ** len(OBJECTS) + len(OBJECTS) * len(LOCATIONS) ** (len(OBJECTS) - 1)
+    assert len(LOCATIONS) * places * 5 * 2 == 19_440 > 10_000
+    assert len(reachable_states()) == 4_184  # under the rules, from the initial state
