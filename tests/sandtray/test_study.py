@@ -257,3 +257,48 @@ def test_the_report_labels_its_axes_and_says_why_a_column_is_missing(
     assert "this study&#x27;s passive" not in html.lower()
     assert "passive children are not compared" in html
     assert "mean (sd) over children" in html
+
+
+@pytest.mark.parametrize(
+    ("name", "modes"), [("study-2019", ["sparc-2019"]), ("forecast-2019", ["sparc-roles"])]
+)
+def test_the_2019_study_and_its_forecast_validate(name: str, modes: list[str]) -> None:
+    study = load_study(name)
+    f = study.file
+    assert f.teachers == ["study-2019-teacher"] and f.mode_names() == modes
+    assert f.children.population == "study-2019" and f.children.count == 25
+    assert f.memory == "carried" and len(f.seeds) >= 3
+    assert len(study.sessions()) == len(f.seeds) * 25 * (1 + 2 * len(modes))
+
+
+def test_the_report_sets_the_real_study_beside_the_simulation(smoke: Path) -> None:
+    report = json.loads((smoke / "report.json").read_text())
+    rows = report["real_vs_simulated"]
+    figures = {r["figure"] for r in rows}
+    assert {"unique eatings, round 1", "normalised gain", "teacher's load: refused per child",
+            "acceptance, all children", "interventions a minute, round 1"} <= figures  # fmt: skip
+    passive = next(
+        r for r in rows if r["figure"] == "unique eatings, round 1" and r["arm"] == "passive"
+    )
+    assert passive["real"] == 7.68 and passive["real_low"] < 7.68 < passive["real_high"]
+    assert passive["miss"] == pytest.approx(passive["mean"] - 7.68)
+    assert all(r["low"] is None or r["low"] >= 0 for r in rows if r["figure"] != "normalised gain")
+    html = (smoke / "report.html").read_text()
+    assert "The real study beside the simulation" in html and "figures agree" in html
+
+
+def test_the_acceptance_of_the_first_and_last_children_is_theirs_alone() -> None:
+    from sandtray.study import analysis as an
+
+    def row(child: int, accepted: int, refused: int) -> dict[str, object]:
+        return {"condition": "supervised", "teacher": "t", "mode": "m", "seed": 1, "child": child,
+                "round": 1, "accepted": accepted, "refused": refused, "teacher_selected": 0,
+                "interventions": 0, "duration_s": 60.0, "unique_eatings": 8, "points": 700.0,
+                "normalised_gain": 0.1, "failed_interactions": 20, "eatings": 15,
+                "proposals": 10}  # fmt: skip
+
+    rows = [row(k, accepted=k, refused=10 - k) for k in range(1, 11)]  # acceptance climbs
+    got = {r["figure"]: r["mean"] for r in an.real_vs_simulated(rows)}
+    assert got["acceptance, first fifth of the children"] == pytest.approx(0.15)  # children 1-2
+    assert got["acceptance, last fifth of the children"] == pytest.approx(0.95)  # children 9-10
+    assert got["acceptance, all children"] == pytest.approx(0.55)
