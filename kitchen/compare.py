@@ -92,9 +92,9 @@ NonNegative = Annotated[float, Field(ge=0.0)]
 
 
 class TeacherOverrides(_Strict):
-    attention_sparc: Unit | None = None
-    attention_irl: Unit | None = None
+    attention: Unit | None = None
     consistency: Unit | None = None
+    forcing_share: Unit | None = None
     reaction_median_s: Positive | None = None
     reaction_sigma: NonNegative | None = None
     careful_share: Unit | None = None
@@ -553,8 +553,8 @@ def report_markdown(
                     parts += [
                         "",
                         "Their teaching beside what the papers report of it (held-out seeds; the "
-                        "inputs a minute are what the attention was calibrated to, on the choice "
-                        "seeds):",
+                        "inputs a minute are what the attention (IRL) and the forcing share "
+                        "(SPARC) were calibrated to, on the choice seeds):",
                         "",
                         _md_table(PROCESS_HEADER, process_table(rows, q, study)),
                     ]

@@ -7,8 +7,15 @@ strategy"). What makes a non-expert, each from something the papers report (the 
 sources are in ``docs/kitchen.md``, "Simulated teachers"):
 
 * **attention lapses**: in a share of the windows it does not look, and does nothing (the
-  proposal runs, the action goes unrewarded, no guidance). Set per method so that the teacher
-  gives the papers' inputs a minute (``sandtray kitchen calibrate``).
+  proposal runs, the action goes unrewarded, no guidance). A person's, the same under both
+  methods; set so that the teachers give Interactive RL's inputs a minute, where every input is
+  asked for (``sandtray kitchen calibrate``).
+* **forcing every action** under SPARC (seed 000, 6.3.3: "many participants corrected SPARC only
+  when required rather than forcing every action", so some forced every one): a share of teachers
+  command each action, the proposal right or not. Set so that the teachers give SPARC's inputs a
+  minute (``sandtray kitchen calibrate``). The expert forces every action too: its 0.60 minutes
+  for the 28 actions (seed 000, Table 2) is 1.3 s an action, shorter than a proposal let run
+  (2.5 s).
 * **wrong judgements** (consistency C, Griffith et al. as seed 004 cites them): a judgement of an
   action, or the choice of what to tap, is right with chance C. Under Interactive RL this is the
   inconsistent rewarding seed 000 (6.1) blames for IRL's failures.
@@ -66,15 +73,16 @@ class TeacherProfile:
     """One kind of teacher; every field is documented with its source in ``docs/kitchen.md``."""
 
     name: str
-    attention_sparc: float
-    """Share of SPARC's windows in which the teacher looks (1 - the share of attention lapses)."""
-    attention_irl: float
-    """Share of Interactive RL's reward and guidance waits in which the teacher looks."""
+    attention: float
+    """Share of the windows (SPARC's, or IRL's reward and guidance waits) in which the teacher
+    looks: 1 - the share of attention lapses."""
     consistency: float
     """C: chance that a judgement (right/wrong action, what to tap) is correct."""
     reaction_median_s: float
     reaction_sigma: float
     """Log-normal spread of the reaction time (sigma of its logarithm)."""
+    forcing_share: float = 0.0
+    """Chance that this teacher commands every SPARC action, not only the ones it judges wrong."""
     careful_share: float = 0.0
     """Chance that this teacher waits to see Sophie bake alone (no command, no guidance)."""
     patience_median_min: float | None = None
@@ -89,7 +97,7 @@ class TeacherProfile:
     description: str = ""
 
     def __post_init__(self) -> None:
-        for name in ("attention_sparc", "attention_irl", "consistency", "careful_share",
+        for name in ("attention", "consistency", "forcing_share", "careful_share",
                      "two_action_share", "stuck_repeat"):  # fmt: skip
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
@@ -103,18 +111,15 @@ class TeacherProfile:
         if self.patience_sigma < 0:
             raise ValueError(f"patience_sigma must be >= 0, got {self.patience_sigma}")
 
-    def attention(self, method: str) -> float:
-        return self.attention_sparc if method == "sparc" else self.attention_irl
-
 
 PROFILES: dict[str, TeacherProfile] = {
     "expert": TeacherProfile(
-        "expert", attention_sparc=1.0, attention_irl=1.0, consistency=1.0,
+        "expert", attention=1.0, consistency=1.0, forcing_share=1.0,
         reaction_median_s=1.11, reaction_sigma=0.255,
-        description="knows the shortest recipe, always looks and acts, never stuck, never gives up",
+        description="knows the shortest recipe, always looks, commands every action, never gives up",
     ),
     "non-expert": TeacherProfile(
-        "non-expert", attention_sparc=0.87, attention_irl=0.52, consistency=0.8,
+        "non-expert", attention=0.781, consistency=0.8, forcing_share=0.58,
         reaction_median_s=1.5, reaction_sigma=0.35, careful_share=0.375,
         patience_median_min=16.3, patience_sigma=0.5, two_action_share=0.5, stuck_repeat=0.5,
         description="lapses, misjudges one time in five, taps what needs two actions, repeats "
@@ -155,6 +160,8 @@ class SimulatedTeacher:
         self.rng = rng
         self.careful = bool(rng.random() < profile.careful_share)
         p = profile
+        self.forcing = bool(rng.random() < p.forcing_share)
+        """It commands every SPARC action (outside a careful check)."""
         self.patience_s: float | None = None
         if p.patience_median_min is not None:
             self.patience_s = (
@@ -266,7 +273,7 @@ class SimulatedTeacher:
         assert w is not None
         s = view.state
         at = w.window_start if w.window_start is not None else w.opened_at
-        if not self._chance(self.profile.attention(view.method)):
+        if not self._chance(self.profile.attention):
             return []  # an attention lapse: it does not look at this window
         if w.kind == "reward":
             return self._plan_reward(view, at)
@@ -278,7 +285,7 @@ class SimulatedTeacher:
             failing = w.proposal is not None and transition(s, w.proposal).outcome == "failure"
             if not (failing or stuck):
                 return []
-        elif w.kind == "proposal":
+        elif w.kind == "proposal" and not self.forcing:
             assert w.proposal is not None
             if self._judge_right(s, w.proposal):
                 return []

@@ -3,8 +3,8 @@
 * ``sandtray kitchen compare --out DIR`` simulates the papers' comparison (both methods, both kinds
   of teacher, both initial values of the learner, across seeds) and writes a tidy CSV, a report
   and a plot;
-* ``sandtray kitchen calibrate`` sets the non-experts' attention per method from the inputs a
-  minute the papers report (on the study's choice seeds);
+* ``sandtray kitchen calibrate`` sets the non-experts' attention and SPARC forcing share from the
+  inputs a minute the papers report (on the study's choice seeds);
 * ``sandtray kitchen serve --method sparc|irl`` lets a person teach Sophie in the browser.
 """
 
@@ -58,7 +58,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.set_defaults(func=cmd_compare)
 
     k = kitchen.add_parser(
-        "calibrate", help="set the non-experts' attention from the papers' inputs a minute"
+        "calibrate",
+        help="set the non-experts' attention and forcing share from the papers' inputs a minute",
     )
     k.add_argument(
         "--study",
@@ -66,8 +67,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"a study file (default: {STUDY_FILE} if it exists, else built-in)",
     )
     k.add_argument("--choice-seeds", help="override the seeds to calibrate on, e.g. 1-20")
-    k.add_argument("--methods", help="override the methods, e.g. sparc,irl")
-    k.set_defaults(func=cmd_calibrate, seeds=None, teachers=None, initial_q=None)
+    k.set_defaults(func=cmd_calibrate, seeds=None, methods=None, teachers=None, initial_q=None)
 
     s = kitchen.add_parser("serve", help="a person teaches Sophie in the browser")
     s.add_argument("--method", choices=("sparc", "irl"), required=True, help="how to teach")
@@ -190,24 +190,24 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
-    from kitchen.calibrate import calibrate_attention
+    from kitchen.calibrate import calibrate_all
 
     study = _study(args)
     if not study.choice_list():
         raise CliError("--choice-seeds: the study has no choice seeds to calibrate on")
+
+    def step(method: str, value: float, rate: float) -> None:
+        console.print(f"{method}: {value:.3f} gives {rate:.2f} inputs a minute", highlight=False)
+
     lines = []
-    for method in study.methods:
-
-        def step(attention: float, rate: float, method: str = method) -> None:
-            console.print(f"{method}: attention {attention:.3f} gives {rate:.2f} inputs a minute")
-
-        c = calibrate_attention(study, method, on_step=step)
-        note = "" if c.reached else " (the target is out of reach: the bound)"
+    for c in calibrate_all(study, on_step=step):
+        note = "" if c.reached else " (out of reach: the nearer bound)"
         console.print(
-            f"{method}: attention_{method} = {c.attention:g} gives {c.inputs_per_min:.2f} inputs "
-            f"a minute (published {c.target:.2f}){note}, seeds {study.choice_seeds}"
+            f"{c.method}: {c.field} = {c.value:g} gives {c.inputs_per_min:.2f} inputs a minute "
+            f"(published {c.target:.2f}){note}, seeds {study.choice_seeds}",
+            highlight=False,
         )
-        lines.append(f"attention_{method} = {c.attention:g}")
+        lines.append(f"{c.field} = {c.value:g}")
     console.print("[teachers.non-expert]\n" + "\n".join(lines), markup=False, highlight=False)
     return 0
 

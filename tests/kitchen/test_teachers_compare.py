@@ -25,16 +25,17 @@ from kitchen.teachers import (
     LOOP_VISITS,
     PROFILES,
     SimulatedTeacher,
+    TeacherProfile,
     fetch_target,
     reaction_share_over,
     teacher,
 )
-from kitchen.world import INITIAL_STATE, action_for, transition
+from kitchen.world import INITIAL_STATE, action_for, optimal_actions, transition
 from sandtray.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Always looks: what a profile's choices are when it does.
-LOOKS = dataclasses.replace(PROFILES["non-expert"], attention_sparc=1.0, attention_irl=1.0)
+LOOKS = dataclasses.replace(PROFILES["non-expert"], attention=1.0, forcing_share=0.0)
 
 
 def run(method: str, who: str, seed: int, **config: float) -> dict:
@@ -92,7 +93,20 @@ def test_non_experts_reward_inconsistently_and_lapse_apart() -> None:
     # lapses are apart from wrong judgements: with its attention, some windows get nothing
     lapsing = SimulatedTeacher(prof, np.random.default_rng(6))
     given = sum(bool(lapsing._plan(_reward_window("pick_up:bowl"))) for _ in range(3000))
-    assert given / 3000 == pytest.approx(prof.attention_irl, abs=0.03)
+    assert given / 3000 == pytest.approx(prof.attention, abs=0.03)
+
+
+def test_a_forcing_teacher_commands_even_a_right_proposal() -> None:
+    right = WindowView(3, 0.0, 2.0, "pick_up:bowl", ("bowl",), None)
+    lets = SimulatedTeacher(PROFILES["non-expert"], np.random.default_rng(1))
+    lets.forcing = False
+    lets.profile = dataclasses.replace(LOOKS, consistency=1.0)
+    assert lets._plan(view_of(INITIAL_STATE, right)) == []
+    forces = SimulatedTeacher(dataclasses.replace(LOOKS, consistency=1.0, forcing_share=1.0),
+                              np.random.default_rng(1))  # fmt: skip
+    ((_, tap),) = forces._plan(view_of(INITIAL_STATE, right))
+    assert isinstance(tap, Tap)
+    assert action_for(INITIAL_STATE, tap.target) in optimal_actions(INITIAL_STATE)
 
 
 def test_sparc_corrections_tap_a_right_target() -> None:
@@ -176,10 +190,16 @@ def test_the_careful_check_lets_sophie_act_unless_she_is_about_to_fail() -> None
 
 
 def test_in_sessions_the_stop_rules_end_teaching_in_each_way() -> None:
-    seen = set()
-    for seed in range(1, 9):
-        seen.add(run("sparc", "non-expert", seed, time_limit_s=600)["stopped_because"])
-    assert {"taught", "baked alone"} <= seen
+    def stopped(profile: TeacherProfile) -> str:
+        s = KitchenSession(SimulatedTeacher(profile, np.random.default_rng(1)),
+                           config=KitchenConfig(method="sparc", time_limit_s=600), seed=1)  # fmt: skip
+        s.run()
+        return str(summarise(s.log.events)["stopped_because"])
+
+    hasty = dataclasses.replace(LOOKS, careful_share=0.0, patience_median_min=None)
+    assert stopped(hasty) == "taught"
+    assert stopped(dataclasses.replace(hasty, careful_share=1.0)) == "baked alone"
+    assert stopped(dataclasses.replace(hasty, patience_median_min=0.5)) == "gave up"
 
 
 def test_bad_profiles_and_teachers_are_named() -> None:
@@ -255,7 +275,7 @@ def test_compare_names_bad_options(tmp_path: Path, capsys: pytest.CaptureFixture
 
 
 def test_the_sensitivity_and_the_calibration_run(tmp_path: Path) -> None:
-    from kitchen.calibrate import calibrate_attention
+    from kitchen.calibrate import calibrate
     from kitchen.sensitivity import ASSUMPTIONS, run_sensitivity
 
     short = SessionOverrides(time_limit_min=0.5)
@@ -265,8 +285,8 @@ def test_the_sensitivity_and_the_calibration_run(tmp_path: Path) -> None:
     assert text.count("\n| ") == variants + 1
     assert len(list(csv.DictReader((tmp_path / "sensitivity.csv").open()))) == 2 * variants
     chosen = KitchenStudy(seeds="1", choice_seeds="1", session=short)
-    c = calibrate_attention(chosen, "sparc", iterations=2)
-    assert 0.0 <= c.attention <= 1.0 and c.seeds == (1,)
-    assert c.inputs_per_min >= c.target if c.reached else c.attention == 1.0
+    c = calibrate(chosen, "sparc", iterations=2)
+    assert c.field == "forcing_share" and 0.0 <= c.value <= 1.0 and c.seeds == (1,)
+    assert c.inputs_per_min >= c.target if c.reached else c.value in (0.0, 1.0)
     with pytest.raises(ValueError, match="no choice seeds"):
-        calibrate_attention(study, "irl")
+        calibrate(study, "irl")
