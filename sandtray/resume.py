@@ -89,6 +89,7 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
     pending: int | None = None
     running: str | None = None
     queued: str | None = None
+    child_ready = False
     round_events: list[dict[str, Any]] = []
     ev: dict[str, Any] = start
     try:
@@ -98,6 +99,7 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
             if kind == "round_start":
                 rnd, round_over = int(ev["round"]), False
                 last_prop_t, pending, running, queued = -math.inf, None, None, None
+                child_ready = False
                 round_events = []
             round_events.append(ev)
             if kind == "round_end":
@@ -109,6 +111,8 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
                 running = None
             elif kind == "queued":
                 queued = ev["action"]
+            elif kind == "child_ready":
+                child_ready = True
             elif kind == "proposal":
                 next_pid = max(next_pid, int(ev["id"]) + 1)
                 last_prop_t = float(ev["t"])
@@ -154,6 +158,7 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
         interrupted_action=running,
         round_over=round_over,
         entropy=len(events),
+        awaits_child=not child_ready,
     )
     return ResumePoint(
         events=events,
@@ -243,7 +248,14 @@ def rebuild_memory(
                 robot_action = catalogue.get(ev["action"])
                 action = learner_action(robot_action)
                 reward = float(ev["reward"])
-                inst = learner.add(action, np.asarray(state, dtype=float), mask, reward)
+                pointed = None
+                if "pointed" in ev:  # what the supervisor pointed at (learned relevance)
+                    pointed = np.zeros(n, dtype=bool)
+                    pointed[np.asarray(ev["pointed"], dtype=np.intp)] = True
+                inst = learner.add(
+                    action, np.asarray(state, dtype=float), mask, reward,
+                    grows=not ev.get("exact", False), pointed=pointed,
+                )  # fmt: skip
                 if inst != ev.get("instance") or learner.threshold != ev.get("threshold"):
                     raise ResumeError(
                         f"{where}: the rebuilt memory disagrees with the log (instance {inst}, "
@@ -254,6 +266,8 @@ def rebuild_memory(
             elif kind in ("memory_remove", "undo"):  # a removed memory, a command taken back
                 if ev.get("instance") is not None:
                     learner.remove(int(ev["instance"]))
+                for other in ev.get("also") or ():  # what else the command taught
+                    learner.remove(int(other))
                 replayed += 1
             elif kind == "resumed":
                 _check_count(where, learner, ev, used)

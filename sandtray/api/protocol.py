@@ -151,6 +151,8 @@ MAX_BYTES: dict[str, int] = {
     "selecting": 512,
     "control": 1024,
     "child_move": 512,
+    "knowledge_answers": 8192,
+    "child_ready": 512,
     "robot_report": 1024,
     "ack": 16384,
 }

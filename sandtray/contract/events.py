@@ -26,6 +26,7 @@ from sandtray.contract.vocab import (
     ControlName,
     Ending,
     ExecuteSource,
+    KnowledgePhase,
     RewardSource,
     RoundEndReason,
 )
@@ -56,6 +57,8 @@ EventType = Literal[
     "round_interrupted",
     "supervision_lost",
     "supervision_resumed",
+    "child_screen",
+    "child_ready",
     "error",
     "round_end",
     "session_end",
@@ -115,8 +118,18 @@ class KnowledgeTested(Event):
     """The child's knowledge test, before the first round and after the last."""
 
     type: ClassVar[EventType] = "knowledge_test"
-    phase: Literal["pre", "post"]
-    score: float
+    phase: KnowledgePhase
+    score: float | None
+    """In [0, 1]: the share of the web's links known (:mod:`sandtray.knowledge`)."""
+    answers: Mapping[str, Sequence[str]] | None = field(default=None, metadata=OPTIONAL)
+    """A child on the screen's answers: for each animal, the species it marked (the rest: the
+    simulated child's knowledge, which has no answers)."""
+    hits: int | None = field(default=None, metadata=OPTIONAL)
+    """Links the child marked."""
+    false_alarms: int | None = field(default=None, metadata=OPTIONAL)
+    """Marks that are not links."""
+    links: int | None = field(default=None, metadata=OPTIONAL)
+    """Links the test asked about."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -184,14 +197,30 @@ class ChildMoved(Event):
 
 
 @dataclass(frozen=True, kw_only=True)
+class ChildTappedPlay(Event):
+    """The child on the screen tapped *play*: the round that waited for it starts."""
+
+    type: ClassVar[EventType] = "child_ready"
+
+
+@dataclass(frozen=True, kw_only=True)
+class ChildScreenChanged(Event):
+    """The child's screen went away (the round holds where it is) or came back (it goes on)."""
+
+    type: ClassVar[EventType] = "child_screen"
+    present: bool
+
+
+@dataclass(frozen=True, kw_only=True)
 class GameChanged(Event):
     """Something happened on the board."""
 
     type: ClassVar[EventType] = "game"
     kind: Literal["touch", "move", "eat", "failed_interaction", "death"]
     items: Sequence[str]
-    by: Literal["child", "robot"] | None = field(default=None, metadata=OPTIONAL)
-    """Who touched or moved the item."""
+    by: Literal["child", "robot", "bounce"] | None = field(default=None, metadata=OPTIONAL)
+    """Who touched or moved the item (``bounce``: the game, sending an animal back after a failed
+    interaction)."""
     x: float | None = field(default=None, metadata=OPTIONAL)
     """Where a move put it."""
     y: float | None = field(default=None, metadata=OPTIONAL)
@@ -263,6 +292,13 @@ class Rewarded(Event):
     """The items the supervisor's command highlighted."""
     marked: Sequence[str] | None = field(default=None, metadata=OPTIONAL)
     """What the supervisor marked on the proposal (items, features, reasons)."""
+    exact: bool | None = field(default=None, metadata=OPTIONAL)
+    """True: its mask is exactly what the supervisor named (a reason), and the dimensions a
+    learner with relevance (:mod:`partial_state.relevance`) learns never join it. Logged only by
+    such a learner."""
+    pointed: Sequence[int] | None = field(default=None, metadata=OPTIONAL)
+    """The dimensions the supervisor pointed at with it (an item marked), for a learner with
+    relevance."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -316,6 +352,9 @@ class Executed(Event):
     utterance: str
     duration: float
     destination: Sequence[float] | None
+    performed_by: Literal["robot"] | None = field(default=None, metadata=OPTIONAL)
+    """``robot``: a robot bridge performs it (its report ends it); left out: the nominal duration
+    does."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -324,6 +363,10 @@ class RobotDone(Event):
 
     type: ClassVar[EventType] = "robot_done"
     action: str
+    execution: int | None = field(default=None, metadata=OPTIONAL)
+    """The ``seq`` of the ``execute`` a linked robot was asked to perform."""
+    took_s: float | None = field(default=None, metadata=OPTIONAL)
+    """How long the robot took, as it said in its report."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -395,6 +438,8 @@ class Undone(Event):
     """The rating forgotten (None: it was gone already)."""
     stopped: bool
     """Whether the robot stopped (or never started) it."""
+    also: Sequence[int] | None = field(default=None, metadata=OPTIONAL)
+    """Other ratings the command taught that were forgotten with it (its lesson to *wait*)."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -460,6 +505,8 @@ AnyEvent = (
     | RoundInterrupted
     | SupervisionLost
     | SupervisionResumed
+    | ChildScreenChanged
+    | ChildTappedPlay
     | ErrorNoted
     | RoundEnded
     | SessionEnded

@@ -61,8 +61,19 @@ EXECUTE_SOURCES: tuple[ExecuteSource, ...] = get_args(ExecuteSource)
 
 #: What a rating of the learner answers, as a ``reward`` event says: the proposal let run, an
 #: answer to it, or the supervisor's own command.
-RewardSource = Literal["no_reaction", "cancel", "skip", "do_it", "teacher"]
+#: ``acted``: a lesson to *wait*, -1, that comes with a supervisor's own command in a mode whose
+#: ``command_unwaits`` is on (the supervisor acted: keeping quiet was wrong then).
+RewardSource = Literal["no_reaction", "cancel", "skip", "do_it", "teacher", "acted"]
 REWARD_SOURCES: tuple[RewardSource, ...] = get_args(RewardSource)
+
+#: When a child takes the knowledge test: before the first round, after the last.
+KnowledgePhase = Literal["pre", "post"]
+KNOWLEDGE_PHASES: tuple[KnowledgePhase, ...] = get_args(KnowledgePhase)
+
+#: What a session played on the child's screen waits for: the child's test before the game or
+#: after it, the child's tap that starts a round, or the child's screen (gone, or hidden).
+Waiting = Literal["pre_test", "post_test", "child_ready", "child_screen"]
+WAITINGS: tuple[Waiting, ...] = get_args(Waiting)
 
 #: Why a round ended.
 RoundEndReason = Literal["deaths", "time_limit", "next_round"]

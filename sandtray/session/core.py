@@ -42,11 +42,11 @@ from sandtray.features import FeatureContext, FeatureSpace
 from sandtray.foodweb import FoodWeb
 from sandtray.game import GameRules, SandtrayGame
 from sandtray.session.config import SessionConfig
-from sandtray.session.controls import Controls
+from sandtray.session.quiet import QuietStrides
 from sandtray.supervision import Supervisor
 
 
-class Session(Controls):
+class Session(QuietStrides):
     """One supervised-autonomy session (pre-test, rounds, post-test) on a virtual clock.
 
     Its parts live in the modules of :mod:`sandtray.session`; this class sets the session up and
@@ -101,6 +101,7 @@ class Session(Controls):
         self._running = None
         self._queued = None
         self._selecting = False
+        self._composed = None
         self._last_proposal_t = -np.inf
         self._waited = False
         self._news_t = -np.inf
@@ -117,6 +118,8 @@ class Session(Controls):
         self._attendance = Attendance()
         self._undoable = None
         self.robot_link = None
+        self._waiting = None
+        self._screen_present = False
         for sup in self.supervisors:
             self.log.subscribe(sup.observe)
         self.log.subscribe(self._recent.append)
@@ -164,13 +167,21 @@ class Session(Controls):
                 meta=self.meta,
             )
         )
+        if self.plays_on_screen:
+            self._waiting = "pre_test"  # round 1 starts once the child answered the test
+            return
         self._emit(KnowledgeTested(phase="pre", score=self.child.knowledge()))
         self._start_round(1)
 
-    def run(self, *, on_tick: Any = None) -> None:
-        """Run the whole session headless, as fast as possible."""
+    def run(self, *, on_tick: Any = None, every_tick: bool = False) -> None:
+        """Run the whole session headless, as fast as possible: after each tick, the quiet ticks
+        that follow are passed in one stride (:mod:`sandtray.session.quiet`; the same log as
+        ``every_tick=True``, which plays them one by one). ``on_tick`` is called after each tick
+        and its stride."""
         self.start()
         while self.tick():
+            if not every_tick:
+                self.stride()
             if on_tick is not None:
                 on_tick(self)
 
@@ -180,7 +191,8 @@ class Session(Controls):
             self.start()
         if self.finished:
             return False
-        if self.paused:
+        self._watch_screen()
+        if self.paused or self.waiting is not None:  # the game holds; commands are still heard
             self._apply_commands()
             return not self.finished
         self._state = None

@@ -38,8 +38,13 @@ from sandtray.contract.events import (
     Undone,
 )
 from sandtray.contract.vocab import Outcome, RewardSource
+from sandtray.perspective import Marked, Moment
 from sandtray.session.robot import RobotExecution
 from sandtray.sparc import Lesson, lesson_of, lesson_of_command
+
+#: A command is taught in the moment its composing began only if that is at most this long ago
+#: (a composition left open longer was not the decision the command carries out).
+COMPOSING_WINDOW_S = 8.0
 
 
 @dataclass
@@ -65,15 +70,7 @@ class Proposals(RobotExecution):
     """Part of :class:`~sandtray.session.Session`: proposing, answering and rating."""
 
     def _maybe_propose(self) -> None:
-        if self.condition == "passive" or self._running is not None or self._selecting:
-            return
-        if not self._attending:
-            return
-        if self._pending is not None or self._queued is not None:
-            return
-        if self._decided_lately():
-            return
-        if self.condition == "autonomous" and self.t < self._alone_next_t - 1e-9:
+        if not self._may_propose() or not self._time_to_decide(self.t):
             return
         # Actions involving a dead animal are not candidates: nobody is asked about them, and the
         # learner is never rewarded for them.
@@ -139,10 +136,26 @@ class Proposals(RobotExecution):
         )
         self._pending = _Pending(shown, action, state.copy(), proposal.mask.copy())
 
-    def _decided_lately(self) -> bool:
-        """The last decision is less than a proposal gap old, and no news since a wait lets the
-        robot decide again (the mode's ``wait_until_news``)."""
-        if self.t - self._last_proposal_t >= self.config.proposal_gap_s - 1e-9:
+    def _may_propose(self) -> bool:
+        """Whether the robot may decide at all now: a condition in which it acts, nothing running,
+        queued or on screen, the supervisor not composing, someone attending."""
+        if self.condition == "passive" or self._running is not None or self._selecting:
+            return False
+        if not self._attending:
+            return False
+        return self._pending is None and self._queued is None
+
+    def _time_to_decide(self, t: float) -> bool:
+        """Whether at game time ``t`` the robot's last decision is old enough for another (the
+        proposal gap, or news after a wait), and alone its rhythm lets it act."""
+        if self._decided_lately(t):
+            return False
+        return not (self.condition == "autonomous" and t < self._alone_next_t - 1e-9)
+
+    def _decided_lately(self, t: float) -> bool:
+        """The last decision is less than a proposal gap old at ``t``, and no news since a wait
+        lets the robot decide again (the mode's ``wait_until_news``)."""
+        if t - self._last_proposal_t >= self.config.proposal_gap_s - 1e-9:
             return False
         news = self._news_t > self._last_proposal_t + 1e-9
         return not (self._waited and self.config.mode.wait_until_news and news)
@@ -158,9 +171,14 @@ class Proposals(RobotExecution):
             and self.t < again[1] - 1e-9
         )
 
+    def _deadline_due(self, t: float) -> bool:
+        """Whether the countdown of the proposal on screen has run out at game time ``t``."""
+        p = self._pending
+        return p is not None and p.shown.deadline is not None and t >= p.shown.deadline - 1e-9
+
     def _check_deadline(self) -> None:
         p = self._pending
-        if p is None or p.shown.deadline is None or self.t < p.shown.deadline - 1e-9:
+        if p is None or not self._deadline_due(self.t):
             return
         if not self._attending:
             self._withdraw("no supervisor attending: the robot holds", response="withheld")
@@ -178,7 +196,9 @@ class Proposals(RobotExecution):
                 proposal=p.shown.id, response="none", latency=round(self.t - p.shown.offered_at, 9)
             )
         )
-        self._learn(p, lesson_of("none", self.config.mode.not_now), answer=p.mask, marked=())
+        self._learn(
+            p, lesson_of("none", self.config.mode.not_now), answer=Marked(p.mask), marked=()
+        )
 
     def _respond(self, cmd: Respond) -> None:
         p = self._pending
@@ -190,11 +210,8 @@ class Proposals(RobotExecution):
             )
         cmd.check()
         lesson = lesson_of(cmd.response, self.config.mode.not_now)
-        answer = p.mask  # what the answer rests on: what was marked, if it speaks of this action
-        if cmd.marked:
-            marked_mask = self.perspective.marked_mask(p.action, cmd.marked)
-            if marked_mask.any():  # else nothing marked speaks of this action: its own mask
-                answer = marked_mask
+        # what the answer rests on: what was marked, if it speaks of this action
+        answer = self.perspective.marked_basis(p.action, cmd.marked, p.mask)
         self._pending = None
         self._emit(
             Responded(
@@ -206,7 +223,7 @@ class Proposals(RobotExecution):
         self._learn(p, lesson, answer=answer, marked=cmd.marked)
 
     def _learn(
-        self, p: _Pending, lesson: Lesson, *, answer: np.ndarray, marked: tuple[str, ...]
+        self, p: _Pending, lesson: Lesson, *, answer: Marked, marked: tuple[str, ...]
     ) -> None:
         """Apply the lesson of an answer to proposal ``p`` (:mod:`sandtray.sparc`): its ratings in
         order, each on its partial state (``answer``: what the answer rests on), then the removal
@@ -215,12 +232,14 @@ class Proposals(RobotExecution):
         logged_marks = list(marked) if marked else None
         for rating in lesson.ratings:
             mask: np.ndarray | None
+            grows, pointed = True, None
             if rating.on == "proposal":
                 mask = p.mask
             elif rating.on == "answer":
-                mask = answer
+                mask, grows, pointed = answer.mask, answer.grows, answer.pointed
             else:  # the moment the marked "keep quiet" reasons name, for a lesson to wait
                 mask = self.perspective.quiet_mask(wait, marked)
+                grows = mask is None  # a reason names exactly what it rests on
                 if mask is None and rating.on == "quiet_or_wait":
                     mask = self.perspective.mask_for(wait, ())
             if mask is None:
@@ -228,7 +247,7 @@ class Proposals(RobotExecution):
             action = p.action if rating.action == "proposed" else wait
             self._reward(
                 action, p.state, mask, rating.reward, source=rating.source,
-                proposal=p.shown.id, marked=logged_marks,
+                proposal=p.shown.id, marked=logged_marks, grows=grows, pointed=pointed,
             )  # fmt: skip
         if lesson.removes:
             removed = self.learner.remove_closest(
@@ -243,7 +262,7 @@ class Proposals(RobotExecution):
         u = self._undoable
         if u is None or u[0] != self.round or u[2].key != cmd.action:
             raise ValueError(f"{cmd.action} is not the last command; only that one can be undone")
-        _, at, action, instance = u
+        _, at, action, instance, also = u
         if self.t - at > UNDO_WINDOW_S + 1e-9:
             raise ValueError(f"{cmd.action} was sent more than {UNDO_WINDOW_S:g} s ago")
         self._undoable = None
@@ -260,8 +279,20 @@ class Proposals(RobotExecution):
             self.learner.remove(instance)
         except (KeyError, ValueError):
             instance = -1  # already gone (a memory reset or removal in between)
+        forgotten = []
+        for other in also:  # what else the command taught (its lesson to wait)
+            try:
+                self.learner.remove(other)
+                forgotten.append(other)
+            except (KeyError, ValueError):
+                pass
         self._emit(
-            Undone(action=action.key, instance=None if instance < 0 else instance, stopped=stopped)
+            Undone(
+                action=action.key,
+                instance=None if instance < 0 else instance,
+                stopped=stopped,
+                also=forgotten or None,
+            )
         )
 
     def _seen(self, cmd: Seen) -> None:
@@ -283,6 +314,11 @@ class Proposals(RobotExecution):
         if cmd.active != self._selecting:
             self._selecting = cmd.active
             self._emit(Composing(active=cmd.active))
+            began = cmd.active and self.config.mode.command_moment == "composing"
+            # the moment they decided: what their command is taught in (``command_moment``)
+            self._composed = (
+                (self.round, self.t, self.perspective.moment(self.state())) if began else None
+            )
         p = self._pending
         if (
             cmd.active
@@ -308,7 +344,8 @@ class Proposals(RobotExecution):
             raise ValueError(
                 "the robot is passive in this condition; switch to supervised to command it"
             )
-        state = self.perspective.state_of(action, self.state())
+        moment = self._command_moment()
+        state = self._state_then(action, moment)
         mask = self.perspective.mask_for(action, items)
         if self._pending is not None:
             p = self._pending
@@ -319,16 +356,53 @@ class Proposals(RobotExecution):
                     proposal=p.shown.id, response=how, latency=round(self.t - p.shown.offered_at, 9)
                 )
             )
-        (rating,) = lesson_of_command().ratings  # +1 on the items the supervisor highlighted
-        instance = self._reward(
-            action, state, mask, rating.reward, source=rating.source, highlights=list(items)
-        )
-        self._undoable = (self.round, self.t, action, instance)
+        # +1 on the items the supervisor highlighted (and, with command_unwaits, -1 for waiting)
+        instances = []
+        for rating in lesson_of_command(self.config.mode.command_unwaits).ratings:
+            if rating.action == "wait":
+                wait = self.catalogue.wait
+                instances.append(
+                    self._reward(
+                        wait,
+                        self._state_then(wait, moment),
+                        self.perspective.mask_for(wait, ()),
+                        rating.reward,
+                        source=rating.source,
+                    )
+                )
+            else:
+                instances.append(
+                    self._reward(
+                        action,
+                        state,
+                        mask,
+                        rating.reward,
+                        source=rating.source,
+                        highlights=list(items),
+                    )
+                )
+        self._undoable = (self.round, self.t, action, instances[0], tuple(instances[1:]))
         if self._running is not None:
             self._queued = (action, items)
             self._emit(Queued(action=action.key, until=self._running.ends_at))
         else:
             self._execute(action, source="teacher")
+
+    def _command_moment(self) -> Moment | None:
+        """With ``command_moment = "composing"``, the moment the supervisor began composing the
+        command now arriving (in this round, at most :data:`COMPOSING_WINDOW_S` ago): what it is
+        taught in. None: now."""
+        composed, self._composed = self._composed, None
+        if composed is not None:
+            round_, began, moment = composed
+            if round_ == self.round and self.t - began <= COMPOSING_WINDOW_S + 1e-9:
+                return moment
+        return None
+
+    def _state_then(self, action: RobotAction, moment: Moment | None) -> np.ndarray:
+        if moment is not None:
+            return moment.state_of(action)
+        return self.perspective.state_of(action, self.state())
 
     def _withdraw(self, reason: str, *, response: Outcome = "withdrawn") -> None:
         p = self._pending
@@ -355,8 +429,14 @@ class Proposals(RobotExecution):
         proposal: int | None = None,
         highlights: list[str] | None = None,
         marked: list[str] | None = None,
+        grows: bool = True,
+        pointed: np.ndarray | None = None,
     ) -> int:
-        instance = self.learner.add(self.perspective.learner_action(action), state, mask, reward)
+        instance = self.learner.add(
+            self.perspective.learner_action(action), state, mask, reward, grows=grows,
+            pointed=pointed,
+        )  # fmt: skip
+        relevant = self.learner.relevance is not None  # what its memory needs to be rebuilt
         self._emit(
             Rewarded(
                 action=action.key,
@@ -369,6 +449,10 @@ class Proposals(RobotExecution):
                 state=state.tolist() if proposal is None else None,
                 highlights=highlights,
                 marked=marked,
+                exact=True if relevant and not grows else None,
+                pointed=np.flatnonzero(pointed).tolist()
+                if relevant and pointed is not None
+                else None,
             )
         )
         return instance
