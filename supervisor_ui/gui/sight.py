@@ -2,8 +2,9 @@
 
 viser handles a page's messages in order, so when the page answers a read of its local storage it
 has handled every message sent before the read (the panel, the proposal): what they show is on its
-screen. The Sandtray tablet starts a proposal's countdown then (``Seen``), and the kitchen page its
-windows; both ask through one :class:`SightProbe`, from their render thread, after a frame.
+screen. The kitchen page starts its windows' countdown then (``Seen``), asking from its render
+thread after a frame. (The Sandtray tablet's page says what it has painted itself, through
+:mod:`supervisor_ui.gui.pagescript`; the kitchen page paints no proposal card to report.)
 """
 
 from __future__ import annotations
