@@ -174,7 +174,10 @@ class SupervisorBot:
             if isinstance(cmd, Select):
                 self._composing = None
             out.append(cmd)
-        if not self._scheduled and view.proposal is None and view.condition == "supervised":
+        # the view predates a command sent in this poll: its next wish waits for the next view
+        sent = any(isinstance(cmd, Select) for cmd in out)
+        idle = not self._scheduled and view.proposal is None and view.condition == "supervised"
+        if idle and not sent:
             self._maybe_take_initiative(view)
         return out
 

@@ -138,12 +138,12 @@ def _proposals(mode: LearnerMode, ratings: int = 90) -> list[int]:
     return refusals
 
 
-def _praise_race(mode: LearnerMode) -> tuple[list[float], list[float], float]:
-    """The expert bot supervises a child who feeds the frog at 5 s and the mouse at 45 s, and
+def _praise_race(mode: LearnerMode, teacher: str) -> tuple[list[float], list[float], float]:
+    """The teacher bot supervises a child who feeds the frog at 5 s and the mouse at 45 s, and
     moves the wolf about in between (a busy child needs no encouragement): how long after each feed
     the robot proposed a congratulation, after each the bot commanded one, and how fresh the feed
     was in the state the bot's first command was taught in."""
-    bot = make_bot(WEB, "expert", np.random.default_rng(1))
+    bot = make_bot(WEB, teacher, np.random.default_rng(1))
     moves = {float(t): [ChildTouch("wolf", 0.1 + 0.01 * t, 0.05)] for t in range(8, 44, 6)}
     child = ScriptedSupervisor(
         at={
@@ -182,15 +182,24 @@ def _praise_race(mode: LearnerMode) -> tuple[list[float], list[float], float]:
 def test_a_command_taught_once_is_offered_next_time_before_the_bot_would_give_it() -> None:
     # a robot whose threshold has climbed to its ceiling, as it does in a role session
     high = dataclasses.replace(SPARC_RELEVANCE, threshold=0.97)
-    offered, commanded, fresh = _praise_race(high)
+    patience = RULE_PROFILES["noisy"].patience_s
+    offered, commanded, fresh = _praise_race(high, "noisy")
     assert commanded[0] < np.inf  # the first feed: the teacher praised it itself
     assert fresh > 0.95  # taught as the feed was when the bot began: just now
-    # the second: the robot offers it at once, before the bot's patience (2.5 s) has let it begin
+    # the second: the robot offers it at once, before the bot's patience has let it begin
     # composing, and the bot leaves it to the robot
-    patience = RULE_PROFILES["expert"].patience_s
     assert offered[1] < patience and commanded[1] == np.inf
-    # taught in the moment the command arrived, it rests on a feed the bot's delay made stale
-    assert _praise_race(dataclasses.replace(high, command_moment="select"))[2] < 0.7
+    # taught in the moment the command arrived (sparc-roles), it rests on a feed the bot's delay
+    # made stale: the robot does not offer it at the next feed, and the teacher praises it again
+    for off in (dataclasses.replace(high, command_moment="select"), SPARC_ROLES_HIGH):
+        offered, commanded, fresh = _praise_race(off, "noisy")
+        assert fresh < 0.7 and offered[1] >= patience and commanded[1] < np.inf
+    # the expert bot, quicker, is offered the praise in time too
+    offered, commanded, _ = _praise_race(high, "expert")
+    assert offered[1] < RULE_PROFILES["expert"].patience_s and commanded[1] == np.inf
+
+
+SPARC_ROLES_HIGH = dataclasses.replace(SPARC_ROLES, threshold=0.97)
 
 
 def test_a_command_also_says_keeping_quiet_was_wrong_and_an_undo_takes_both_back(

@@ -206,6 +206,28 @@ def test_with_nothing_proposed_it_commands_what_it_wants_after_its_patience() ->
     assert sent[-1] == Select("move_close:frog:dragonfly", ("frog", "dragonfly"))
 
 
+def test_it_commands_an_action_once_not_again_from_the_view_its_command_has_not_reached() -> None:
+    """The poll that sends its command still sees the robot idle and the need unmet: it must not
+    begin the same command again from that view."""
+    bot = expert()
+    sent: list[object] = []
+    t = 0.0
+    while not any(isinstance(c, Select) for c in sent):
+        t = round(t + 0.1, 9)
+        sent += bot.poll(session_view(t, energy=HUNGRY_FROG, at={"frog": HOME["frog"]}))
+    action = sent[-1].action  # type: ignore[attr-defined]
+    bot.observe(event("execute", t, action=action))
+    again: list[object] = []
+    for k in range(1, 40):  # the robot says it for 3 s, then is idle again
+        now = round(t + k / 10, 9)
+        if k == 30:
+            bot.observe(event("robot_done", now, action=action))
+        acting = action if k < 30 else None
+        view = session_view(now, energy=HUNGRY_FROG, at={"frog": HOME["frog"]}, robot_action=acting)
+        again += bot.poll(view)
+    assert again == []
+
+
 def test_it_does_not_act_while_the_robot_acts_nor_on_a_need_it_let_pass() -> None:
     bot = expert()
     busy = [
