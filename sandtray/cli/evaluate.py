@@ -328,6 +328,10 @@ below.
 
 {_teachers()}
 
+Which mode is the default (`DEFAULT_MODE` in `sandtray/modes.py`) and why, what was tried for the
+targets missed, and the figures on the seeds changes were decided on:
+[learner.md](learner.md#the-supervisors-work-and-the-default-mode).
+
 ## Targets
 
 A target counts only when it holds for every teacher (and, for a teacher, for every child); a mode
