@@ -75,7 +75,7 @@ def resume_session(
     try:
         point = resume_point(folder)
         try:
-            scenario = Scenario.model_validate(point.start.get("settings"))
+            scenario = Scenario.model_validate(point.start.meta.get("settings"))
         except ValidationError as e:
             why = "; ".join(explain("settings", e, Scenario).splitlines())
             raise ResumeError(
@@ -84,11 +84,11 @@ def resume_session(
         log = EventLog(
             folder / "events.jsonl",
             start_seq=point.next_seq,
-            last=point.events[-1],
+            last=point.lines[-1],
             fsync_every_s=fsync_every_s,
         )
-        scenario_file = point.start.get("scenario_file")
-        if child is None and point.start.get("child") == ScreenChild.profile:
+        scenario_file = point.start.meta.get("scenario_file")
+        if child is None and point.start.meta.get("child") == ScreenChild.profile:
             child = ScreenChild()
         session = build_session(
             scenario,
@@ -110,9 +110,9 @@ def resume_session(
             try:
                 view.observe(ev)
             except (KeyError, TypeError, ValueError, IndexError) as e:
-                where = f"{folder / 'events.jsonl'}:{int(ev.get('seq', -1)) + 1}"
+                where = f"{folder / 'events.jsonl'}:{ev.seq + 1}"
                 raise ResumeError(
-                    f"{where}: a {ev.get('type')} event the learner cannot read: {e}"
+                    f"{where}: a {ev.type} event the learner cannot read: {e}"
                 ) from None
     except BaseException:
         lock.release()

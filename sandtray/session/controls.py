@@ -108,6 +108,8 @@ class Controls(Persistence):
             self._knowledge_answers(cmd)
         elif isinstance(cmd, ChildReady):
             self._child_ready(cmd)
+        elif isinstance(cmd, Selecting):  # composing (or a question) may begin while paused
+            self._composing(cmd)
         elif self.paused:
             raise ValueError("the session is paused; resume it first")
         elif self.waiting is not None:
@@ -122,8 +124,6 @@ class Controls(Persistence):
             self._seen(cmd)
         elif isinstance(cmd, Undo):
             self._undo(cmd)
-        elif isinstance(cmd, Selecting):
-            self._composing(cmd)
         else:
             raise TypeError(f"not a command: {cmd!r}")
 

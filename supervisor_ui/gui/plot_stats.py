@@ -12,11 +12,10 @@ from __future__ import annotations
 import bisect
 import math
 from collections import deque
-from collections.abc import Mapping
-from typing import Any
 
 import numpy as np
 
+from sandtray.contract.events import AnyEvent, Responded, RoundStarted
 from sandtray.metrics import ACCEPTED, DECISIONS, is_intervention
 from supervisor_ui.gui.plots import PlotData
 
@@ -42,26 +41,37 @@ class PlotStats:
         self._interventions: deque[float] = deque()
         self._round_offset = 0.0
         self._last_round_t = 0.0
+        self._round = 0
         self._next_t = PLOT_EVERY_S
 
     def session_time(self, t: float) -> float:
         """Session time (the rounds one after the other) of round time ``t`` in the current round."""
         return self._round_offset + t
 
-    def absorb(self, ev: Mapping[str, Any]) -> float:
-        """Fold one event in; returns its session time."""
-        t = float(ev.get("t", 0.0))
-        if ev.get("type") == "round_start":
+    def absorb(self, ev: AnyEvent) -> float:
+        """Fold one event in; returns its session time. The points due before it are sampled
+        first, so a point at session time T counts what happened before T, however the events
+        and :meth:`advance_to` calls interleave (the live tablet and a replay agree)."""
+        t = float(ev.t)
+        if isinstance(ev, RoundStarted):
             self._round_offset += self._last_round_t
             self._last_round_t = 0.0
+            self._round = int(ev.round)
         self._last_round_t = max(self._last_round_t, t)
         st = self._round_offset + t
-        if ev.get("type") == "response" and ev.get("response") in DECISIONS:
-            self._decisions.append((st, ev.get("response") in ACCEPTED))
+        self.advance(st)
+        if isinstance(ev, Responded) and ev.response in DECISIONS:
+            self._decisions.append((st, ev.response in ACCEPTED))
         if is_intervention(ev):
             self._interventions.append(st)
-        self.advance(st)
         return st
+
+    def advance_to(self, round_: int, t: float) -> None:
+        """Sample up to round time ``t`` of round ``round_`` (a live snapshot's time, on a quiet
+        board): ignored for a round other than the one the events are in (a snapshot from
+        before the ``round_start`` just folded in, or after a ``round_end`` not folded in yet)."""
+        if round_ == self._round:
+            self.advance(self.session_time(t))
 
     def advance(self, st: float) -> None:
         """Sample the plots up to session time ``st`` (also when no event comes: a quiet board)."""
