@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from sandtray.contract import ChildTouch, Select, Selecting, Undo
+from sandtray.contract.events import parse_events
 from sandtray.features import FeatureContext
 from sandtray.game import GameRules, SandtrayGame
 from sandtray.modes import SPARC_RELEVANCE, SPARC_ROLES, LearnerMode
@@ -241,7 +242,7 @@ def test_a_command_also_says_keeping_quiet_was_wrong_and_an_undo_takes_both_back
     # the memory rebuilt from the log is the session's
     rebuilt = rebuild_memory(
         tmp_path,
-        list(session.log.events),
+        parse_events(session.log.events),
         fresh=SPARC_RELEVANCE.fresh_learner(len(ROLE_NAMES), len(FAMILIES)),
         catalogue=CATALOGUE,
         learner_action=learner_action_of(SPARC_RELEVANCE),
