@@ -24,8 +24,10 @@ from sandtray.contract import (
     ROLES,
     SEATS,
     WIRE_COMMANDS,
+    ChildReady,
     ChildTouch,
     Control,
+    KnowledgeAnswers,
     Respond,
     RobotReport,
     Select,
@@ -35,7 +37,7 @@ from sandtray.contract import (
 from sandtray.contract.events import CLASS_OF, EVENTS, AnyEvent
 from sandtray.foodweb import study_food_web
 from supervisor_ui.gui import GuiSupervisor, TabletApp
-from supervisor_ui.gui.client_panel import ANSWERS
+from supervisor_ui.gui.client_panel import ANSWERS, REMOVE_ANSWER
 from supervisor_ui.gui.controls import ENDING_WORDS, TOO_LATE, ProposalTracker, Roles
 from tests.api.conftest import Served, serving
 from tests.doubles import event
@@ -121,6 +123,8 @@ def _one_of_each() -> list[object]:
         Selecting(True, hold_proposal=True),
         *(Control(n, VALUES.get(n)) for n in REMOTE),  # type: ignore[arg-type]
         ChildTouch("frog", 0.25, 0.5),
+        KnowledgeAnswers("pre", {"eagle": ("mouse", "frog"), "frog": ()}),
+        ChildReady(),
         RobotReport(12, False, "arm blocked"),
     ]
 
@@ -157,7 +161,7 @@ def test_every_event_type_has_its_model_on_the_wire() -> None:
 # ================================================================================ the tablet
 def tablet_problems(responses: Sequence[str], endings: Sequence[str]) -> list[str]:
     """The answers the tablet has no button for, and the endings it has no words for."""
-    pressed = {r.removesuffix("...") for *_, r, _ in ANSWERS}
+    pressed = {r.removesuffix("...") for *_, r in (*ANSWERS, REMOVE_ANSWER)}
     return [
         *(f"no button for {r}" for r in responses if r not in pressed),
         *(f"no words for {e}" for e in endings if e not in ENDING_WORDS or e not in TOO_LATE),

@@ -59,6 +59,10 @@ ANSWERS: tuple[tuple[str, ButtonColour, str, Response], ...] = (
     ("Do it", "green", "Execute now (+1). Space", "do_it"),
 )
 REMOVE_HINT = "Remove the memory this proposal comes from (asks first)"
+#: The fourth answer, apart from the three: it asks first, so it presses ``remove...``.
+REMOVE_ANSWER: tuple[str, ButtonColour, str, Literal["remove..."]] = (
+    "Remove memory...", "gray", REMOVE_HINT, "remove...",
+)  # fmt: skip
 Callback = Callable[[Any], None]
 ACTION_LABELS = {
     "draw_attention": "Draw attention", "congratulate": "Congratulate", "encourage": "Encourage",
@@ -129,7 +133,7 @@ class ClientPanel:
         self.start.on_click(lambda ev: self.app.toggle_pause(self.id))
         self.undo = gui.add_button("Undo", color="gray", icon=viser.Icon.ARROW_BACK_UP)
         self.undo.on_click(lambda ev: self.app.undo(self.id))
-        self.remove = self._answer_button("Remove memory...", "gray", REMOVE_HINT, "remove...")
+        self.remove = self._answer_button(*REMOVE_ANSWER)
         self.why = gui.add_html(panels.WHY_LABEL)
         self.reasons: dict[str, viser.GuiButtonHandle] = {}
         """The reason buttons (names of :data:`REASONS`)."""

@@ -97,7 +97,10 @@ def test_an_action_the_session_ends_stops_the_body_and_is_not_reported() -> None
         wait_for(lambda: bridge.run_info.stopped == [ex["seq"]])
         assert not bridge.run_info.performed and not bridge.run_info.errors
         ex2 = _do_it(s, sup)
-        tick_paced(s, lambda: bool(events_of(s, "robot_done")))
+        # the body's gesture takes wall time; the session's timeout is in game time, so the game
+        # waits (no tick) until the bridge has reported, however slow the machine is
+        wait_for(lambda: [p[0] for p in bridge.run_info.performed] == [ex2["seq"]], timeout=60)
+        tick_until(s, lambda: bool(events_of(s, "robot_done")))
         assert events_of(s, "robot_done")[-1]["execution"] == ex2["seq"]
         bridge.close()
         thread.join(5)

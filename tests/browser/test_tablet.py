@@ -99,7 +99,8 @@ def test_touch_tap_animal_then_target_commands_a_move(make_tablet: Any, browser:
     for i in reward["mask"]:
         mask[i] = True
     assert {"frog", "dragonfly"} <= set(t.session.features.items_of(mask))
-    assert t.events("execute", source="teacher")[0]["action"] == "move_close:frog:dragonfly"
+    executed = wait_until(lambda: t.events("execute", source="teacher"), what="the move to run")
+    assert executed[0]["action"] == "move_close:frog:dragonfly"
     t.shot(page, "tablet-teacher-move")
     assert t.errors == []
 

@@ -378,5 +378,5 @@ def test_kept_candidates_are_the_ones_made_afresh() -> None:
         assert kept.states.tobytes() == fresh.states.tobytes()
         made += 1
 
-    session.run(on_tick=compare)
+    session.run(on_tick=compare, every_tick=True)  # every seventh tick, none passed in a stride
     assert made > 100

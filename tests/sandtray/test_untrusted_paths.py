@@ -236,16 +236,18 @@ def test_calibrate_writes_its_population_whole_or_not_at_all(
     from scenarios.catalog import load_population
 
     fitted = load_population("study-2019")
-    monkeypatch.setattr(calibration, "calibrate", lambda **kw: fitted)  # the fit itself is slow
+    # the fits themselves are slow: the children's two stages give the shipped population
+    monkeypatch.setattr(calibration, "fit_passive", lambda **kw: fitted)
+    monkeypatch.setattr(calibration, "fit_robot", lambda *a, **kw: fitted)
     out = tmp_path / "population.toml"
     out.write_text("the population someone relies on\n")
     with file_size_limit(200):  # the disk fills while the file is written
-        code = main(["calibrate", "--out", str(out)])
+        code = main(["calibrate", "--children", "--out", str(out)])
     assert code == 2 and "the file is as it was" in _one_line(capsys.readouterr().err)
     assert out.read_text() == "the population someone relies on\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["population.toml"]
     # a folder nobody may write: one line, before the fit
-    assert main(["calibrate", "--out", "/proc/sandtray-population.toml"]) == 2
+    assert main(["calibrate", "--children", "--out", "/proc/sandtray-population.toml"]) == 2
     assert "Traceback" not in capsys.readouterr().err
 
 

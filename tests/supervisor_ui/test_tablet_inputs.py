@@ -4,6 +4,8 @@ a free port, no browser), and :class:`PlotStats` against :func:`sandtray.metrics
 from __future__ import annotations
 
 import asyncio
+import dataclasses
+import threading
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from types import SimpleNamespace
@@ -228,7 +230,10 @@ class _Gui:
 
 def _report(channel: PageChannel, gui: _Gui, text: str) -> None:
     gui.input.value = text
-    asyncio.run(gui.input.cb(None))
+    # in a thread of its own: the browser tests' Playwright keeps an event loop running in this one
+    worker = threading.Thread(target=lambda: asyncio.run(gui.input.cb(None)))
+    worker.start()
+    worker.join()
 
 
 def test_a_click_binds_to_its_own_press_and_never_to_a_later_one() -> None:
@@ -257,9 +262,9 @@ def test_a_press_answers_what_the_page_had_drawn_and_always_says_so(app: TabletA
     app.respond(1, "cancel", pressed=None)  # nothing was drawn when the finger went down
     outcome = app.supervisor.tracker.outcome
     assert outcome is not None and outcome.text.startswith("No proposal was on your screen")
-    app.supervisor.observe({**_PROPOSAL, "id": 4, "sentence": "Congratulate the child"})
+    app.supervisor.observe(dataclasses.replace(_PROPOSAL, id=4, sentence="Congratulate the child"))
     app.render()
-    app.supervisor.observe({"type": "response", "proposal": 4, "response": "none", "t": 2.0})
+    app.supervisor.observe(event("response", 2.0, proposal=4, response="none"))
     app.supervisor.observe(_PROPOSAL)  # 5 is on screen now
     app.render()
     app.respond(1, "cancel", pressed=4)  # drawn then: 4, which ran meanwhile
