@@ -24,20 +24,23 @@ from sandtray.contract import (
     ROLES,
     SEATS,
     WIRE_COMMANDS,
+    ChildReady,
     ChildTouch,
     Control,
+    KnowledgeAnswers,
     Respond,
     RobotReport,
     Select,
     Selecting,
     Undo,
 )
-from sandtray.contract.events import CLASS_OF, EVENTS, Proposed, place, record_of
+from sandtray.contract.events import CLASS_OF, EVENTS, AnyEvent
 from sandtray.foodweb import study_food_web
 from supervisor_ui.gui import GuiSupervisor, TabletApp
-from supervisor_ui.gui.client_panel import ANSWERS
+from supervisor_ui.gui.client_panel import ANSWERS, REMOVE_ANSWER
 from supervisor_ui.gui.controls import ENDING_WORDS, TOO_LATE, ProposalTracker, Roles
 from tests.api.conftest import Served, serving
+from tests.doubles import event
 
 REMOTE = P.REMOTE_CONTROLS
 #: A value each control takes (the rule of each is the contract's, ``check_control``).
@@ -120,6 +123,8 @@ def _one_of_each() -> list[object]:
         Selecting(True, hold_proposal=True),
         *(Control(n, VALUES.get(n)) for n in REMOTE),  # type: ignore[arg-type]
         ChildTouch("frog", 0.25, 0.5),
+        KnowledgeAnswers("pre", {"eagle": ("mouse", "frog"), "frog": ()}),
+        ChildReady(),
         RobotReport(12, False, "arm blocked"),
     ]
 
@@ -156,7 +161,7 @@ def test_every_event_type_has_its_model_on_the_wire() -> None:
 # ================================================================================ the tablet
 def tablet_problems(responses: Sequence[str], endings: Sequence[str]) -> list[str]:
     """The answers the tablet has no button for, and the endings it has no words for."""
-    pressed = {r.removesuffix("...") for *_, r, _ in ANSWERS}
+    pressed = {r.removesuffix("...") for *_, r in (*ANSWERS, REMOVE_ANSWER)}
     return [
         *(f"no button for {r}" for r in responses if r not in pressed),
         *(f"no words for {e}" for e in endings if e not in ENDING_WORDS or e not in TOO_LATE),
@@ -182,15 +187,12 @@ def test_the_tablet_has_a_button_for_every_answer_and_each_reaches_the_session()
         app.stop()
 
 
-def _proposal(pid: int) -> dict[str, object]:
-    """The ``proposal`` event of proposal ``pid``, as the log writes it."""
-    event = Proposed(
-        id=pid, action="congratulate", sentence="Congratulate the child", similarity=0.9,
-        expected_reward=0.9, reward=1.0, threshold=0.8, highlights=[], mask=[], features=[],
-        state=[], deadline=float(pid) + 2.0, destination=None, supervised=True,
+def _proposal(pid: int) -> AnyEvent:
+    """The ``proposal`` event of proposal ``pid``."""
+    return event(
+        "proposal", float(pid), id=pid, action="congratulate", sentence="Congratulate the child",
+        deadline=float(pid) + 2.0, supervised=True,
     )  # fmt: skip
-    place(event, seq=pid, round=1, t=float(pid))
-    return {"v": 1, **record_of(event)}
 
 
 @pytest.mark.parametrize("ending", ENDINGS)
@@ -198,7 +200,7 @@ def test_the_tablet_says_how_a_proposal_ended_in_words_of_its_own(ending: str) -
     """Every ending of a proposal (an answer or an outcome) has its line on the tablet."""
     tracker = ProposalTracker()
     tracker.observe(_proposal(1))
-    tracker.observe({"type": "response", "t": 2.0, "proposal": 1, "response": ending})
+    tracker.observe(event("response", 2.0, proposal=1, response=ending))
     assert tracker.current is None and tracker.ended[1] == ending
     assert tracker.outcome is not None
     assert tracker.outcome.text.startswith(ENDING_WORDS[ending][0])

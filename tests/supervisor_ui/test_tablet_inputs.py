@@ -4,6 +4,8 @@ a free port, no browser), and :class:`PlotStats` against :func:`sandtray.metrics
 from __future__ import annotations
 
 import asyncio
+import dataclasses
+import threading
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from types import SimpleNamespace
@@ -14,6 +16,7 @@ import pytest
 from partial_state import PartialStateLearner
 from sandtray.build import build_session
 from sandtray.contract import Command, Refusal, Respond, Seen, Selecting, SessionView
+from sandtray.contract.events import AnyEvent, parse_events
 from sandtray.eventlog import EventLog
 from sandtray.foodweb import study_food_web
 from sandtray.game import GameRules
@@ -23,7 +26,7 @@ from scenarios.schema import RoundsConfig, Scenario
 from supervisor_ui.gui import GuiSupervisor, TabletApp
 from supervisor_ui.gui.pagescript import Drawn, Life, PageChannel, Press, parse_report
 from supervisor_ui.gui.plot_stats import PLOT_EVERY_S, PlotStats
-from tests.doubles import CATALOGUE, FEATURES, WEB, StillChild
+from tests.doubles import CATALOGUE, FEATURES, WEB, StillChild, event
 
 
 @pytest.fixture
@@ -79,17 +82,17 @@ def test_a_reason_marks_only_the_proposal_the_seated_page_showed(app: TabletApp)
     app.toggle_reason(1, "robot_just_spoke", pressed=5)
     assert _queued(app) == [Selecting(True, hold_proposal=True)]
     assert app.controls.reasons_for(5) == {"robot_just_spoke"}
-    app.supervisor.observe({"type": "response", "proposal": 5, "response": "withdrawn"})
+    app.supervisor.observe(event("response", 2.0, proposal=5, response="withdrawn"))
     app.render()  # the proposal ended: its reason is forgotten and the hold ends
     assert _queued(app) == [Selecting(False)] and app.controls.composition is None
 
 
-_PROPOSAL = {
-    "type": "proposal", "id": 5, "t": 1.0, "action": "move_close:eagle:mouse",
-    "sentence": "Move the eagle close to the mouse", "subject": "eagle", "target": "mouse",
-    "destination": [0.6, 0.4], "highlights": ["eagle", "mouse"], "similarity": 0.9,
-    "expected_reward": 0.8, "offered_at": 1.0, "deadline": 3.0,
-}  # fmt: skip
+_PROPOSAL = event(
+    "proposal", 1.0, id=5, action="move_close:eagle:mouse",
+    sentence="Move the eagle close to the mouse", destination=[0.6, 0.4],
+    highlights=["eagle", "mouse"], similarity=0.9, expected_reward=0.8, deadline=3.0,
+    supervised=True,
+)  # fmt: skip
 
 
 def _logged(tmp_path: Path) -> list[dict[str, Any]]:
@@ -103,7 +106,7 @@ def _logged(tmp_path: Path) -> list[dict[str, Any]]:
 def test_the_plots_count_what_the_summary_counts(tmp_path: Path) -> None:
     events = _logged(tmp_path)
     stats = PlotStats()
-    times = [stats.absorb(ev) for ev in events]
+    times = [stats.absorb(ev) for ev in parse_events(events)]
     assert times == sorted(times)  # session time runs on over the rounds
     rounds = summarise(events)["rounds"]
     assert len(rounds) == 2
@@ -111,27 +114,27 @@ def test_the_plots_count_what_the_summary_counts(tmp_path: Path) -> None:
     assert times[-1] == pytest.approx(total)
     assert len(stats.points) == int(total // PLOT_EVERY_S)
     # an intervention is the summary's intervention
-    counted = sum(is_intervention(e) for e in events if e.get("round", 0) > 0)
+    counted = sum(is_intervention(e) for e in parse_events(events) if e.round > 0)
     assert counted == sum(r["interventions"] for r in rounds) > 0
     x, _ = stats.data(until=total / 2)[0]
     assert len(x) == int(total / 2 // PLOT_EVERY_S) and x[-1] <= total / 2 / 60.0
 
 
 def test_acceptance_is_over_the_last_ten_decided_and_interventions_over_the_last_minute() -> None:
-    def response(t: float, r: str, rnd: int = 1) -> dict[str, Any]:
-        return {"type": "response", "t": t, "round": rnd, "response": r}
+    def response(t: float, r: str, rnd: int = 1) -> AnyEvent:
+        return event("response", t, round=rnd, response=r)
 
     stats = PlotStats()
-    stats.absorb({"type": "round_start", "t": 0.0, "round": 1})
+    stats.absorb(event("round_start", 0.0, round=1))
     for k in range(10):  # ten cancels, then ten that ran
         stats.absorb(response(0.1 * k, "cancel"))
     stats.absorb(response(1.5, "withheld"))  # not decided by anyone: not counted
     for k in range(10):
         stats.absorb(response(2.0 + 0.1 * k, "none"))
-    stats.absorb({"type": "reward", "t": 3.5, "round": 1, "source": "teacher"})
-    stats.absorb({"type": "reward", "t": 3.6, "round": 1, "source": "cancel"})  # not a command
-    stats.absorb({"type": "round_end", "t": 4.0, "round": 1})
-    stats.absorb({"type": "round_start", "t": 0.0, "round": 2})
+    stats.absorb(event("reward", 3.5, source="teacher"))
+    stats.absorb(event("reward", 3.6, source="cancel"))  # not a command
+    stats.absorb(event("round_end", 4.0))
+    stats.absorb(event("round_start", 0.0, round=2))
     assert stats.session_time(1.0) == pytest.approx(5.0)  # round 2 starts after round 1's 4 s
     stats.advance(5.0)
     minutes, ratio, per_min = stats.points[-1]
@@ -227,7 +230,10 @@ class _Gui:
 
 def _report(channel: PageChannel, gui: _Gui, text: str) -> None:
     gui.input.value = text
-    asyncio.run(gui.input.cb(None))
+    # in a thread of its own: the browser tests' Playwright keeps an event loop running in this one
+    worker = threading.Thread(target=lambda: asyncio.run(gui.input.cb(None)))
+    worker.start()
+    worker.join()
 
 
 def test_a_click_binds_to_its_own_press_and_never_to_a_later_one() -> None:
@@ -256,9 +262,9 @@ def test_a_press_answers_what_the_page_had_drawn_and_always_says_so(app: TabletA
     app.respond(1, "cancel", pressed=None)  # nothing was drawn when the finger went down
     outcome = app.supervisor.tracker.outcome
     assert outcome is not None and outcome.text.startswith("No proposal was on your screen")
-    app.supervisor.observe({**_PROPOSAL, "id": 4, "sentence": "Congratulate the child"})
+    app.supervisor.observe(dataclasses.replace(_PROPOSAL, id=4, sentence="Congratulate the child"))
     app.render()
-    app.supervisor.observe({"type": "response", "proposal": 4, "response": "none", "t": 2.0})
+    app.supervisor.observe(event("response", 2.0, proposal=4, response="none"))
     app.supervisor.observe(_PROPOSAL)  # 5 is on screen now
     app.render()
     app.respond(1, "cancel", pressed=4)  # drawn then: 4, which ran meanwhile
@@ -299,11 +305,11 @@ def test_the_live_plots_end_as_the_replay_s_plots_of_the_same_log(
     Both end with the same points."""
     import random
 
-    events = _logged(tmp_path)
+    events = parse_events(_logged(tmp_path))
     replayed = PlotStats()
     for ev in events:
         replayed.absorb(ev)
-    replayed.advance(replayed.session_time(float(events[-1]["t"])))
+    replayed.advance(replayed.session_time(float(events[-1].t)))
     live, rng = PlotStats(), random.Random(seed)
     seen: tuple[int, float] | None = None  # the snapshot taken before each drain
     for k, ev in enumerate(events):
@@ -314,7 +320,7 @@ def test_the_live_plots_end_as_the_replay_s_plots_of_the_same_log(
             live.advance_to(*seen)  # (after a round_start: the last round's, to be ignored)
         # the snapshot a render may take next: this event's tick, or a quiet one up to the next
         nxt = events[k + 1] if k + 1 < len(events) else ev
-        same = nxt.get("round", 0) == ev.get("round", 0)
-        t = float(ev["t"]) if not same else rng.uniform(float(ev["t"]), float(nxt["t"]))
-        seen = (int(ev.get("round", 0)), t)
+        same = nxt.round == ev.round
+        t = float(ev.t) if not same else rng.uniform(float(ev.t), float(nxt.t))
+        seen = (int(ev.round), t)
     assert live.points == replayed.points
