@@ -259,7 +259,7 @@ class KitchenSession:
         self.config = config or KitchenConfig()
         self.teacher = teacher
         self.seed = seed
-        self.log = log or EventLog()
+        self.log = log if log is not None else EventLog()
         self.teacher_name = teacher_name
         self.rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
         # an empty learner is falsy (len 0): test for None, or a learner passed in would be lost
