@@ -12,11 +12,12 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 
 from sandtray.contract import Command, SessionView
+from sandtray.contract.events import AnyEvent
 from sandtray.game import CalmSpell
 
 #: How far before a moment a supervisor's ``quiet_until`` should end, when that moment is a
@@ -49,8 +50,8 @@ class Supervisor(Protocol):
         """Whether a person (or bot) is watching right now: the safety interlock lets the robot's own
         actions run only while some supervisor attends. An in-process bot always does."""
 
-    def observe(self, event: Mapping[str, Any]) -> None:
-        """Every logged event, in order, as it is written."""
+    def observe(self, event: AnyEvent) -> None:
+        """Every logged event, in order, as it is written (match on its class)."""
 
     def poll(self, view: SessionView) -> Sequence[Command]:
         """Called once per tick: the commands that are ready now."""

@@ -24,6 +24,7 @@ from sandtray.contract import (
     Waiting,
 )
 from sandtray.contract.events import (
+    AnyEvent,
     ChildMoved,
     ChildScreenChanged,
     ChildTappedPlay,
@@ -111,8 +112,8 @@ class SessionBase:
     _deeds: list[RobotDeed]
     _outcomes: list[tuple[str, tuple[str, ...]]]
     _last_child_touch: tuple[str, float] | None
-    _recent: deque[dict[str, Any]]
-    _recent_seen: tuple[int, tuple[dict[str, Any], ...]] = (-1, ())
+    _recent: deque[AnyEvent]
+    _recent_seen: tuple[int, tuple[AnyEvent, ...]] = (-1, ())
     _board: tuple[int, Board] | None
     """The board and the version of the game it was made at."""
     _attending: bool
@@ -190,7 +191,7 @@ class SessionBase:
             recent=self._recent_events(),
         )
 
-    def _recent_events(self) -> tuple[dict[str, Any], ...]:
+    def _recent_events(self) -> tuple[AnyEvent, ...]:
         """The newest events as a tuple, made again only once another event was logged."""
         seq = self.log.seq
         if self._recent_seen[0] != seq:
@@ -268,9 +269,9 @@ class SessionBase:
             self._start_round(self.round + 1)
 
     # ================================================================================ world
-    def _emit(self, event: Event) -> dict[str, Any]:
+    def _emit(self, event: Event) -> None:
         """Log ``event`` now: in this round, at this moment of the game."""
-        return self.log.record(event, round=self.round, t=self.game.t)
+        self.log.record(event, round=self.round, t=self.game.t)
 
     def _game_events(self, events: list[GameEvent]) -> None:
         for change in events:

@@ -52,17 +52,16 @@ class RobotExecution(SessionBase):
         utterance = self._speech.say(action) if action.kind != "wait" else ""
         link = self.robot_link
         linked = link is not None and link.connected and action.duration_s > 0
-        event = self._emit(
-            Executed(
-                action=action.key,
-                source=source,
-                proposal=proposal,
-                utterance=utterance,
-                duration=action.duration_s,
-                destination=None if destination is None else list(destination),
-                performed_by="robot" if linked else None,  # a robot bridge does it
-            )
+        executed = Executed(
+            action=action.key,
+            source=source,
+            proposal=proposal,
+            utterance=utterance,
+            duration=action.duration_s,
+            destination=None if destination is None else list(destination),
+            performed_by="robot" if linked else None,  # a robot bridge does it
         )
+        self._emit(executed)
         self.context.robot_acted(action.action_type, self.t)
         rhythm = self.config.mode.alone_rhythm
         if source == "autonomous" and rhythm != "immediate":
@@ -75,7 +74,7 @@ class RobotExecution(SessionBase):
         self._deeds.append(RobotDeed(action.kind, action.subject, action.target, self.t))
         self._running = _Running(action, source, round(self.t + action.duration_s, 9), destination)
         if linked:
-            self._running.execution = int(event["seq"])
+            self._running.execution = executed.seq
             limit = action.duration_s + self.config.robot_timeout_s
             self._running.ends_at = round(self.t + limit, 9)
         if action.duration_s <= 0:

@@ -49,6 +49,17 @@ from sandtray.contract import (
     SessionView,
     Undo,
 )
+from sandtray.contract.events import (
+    AnyEvent,
+    ControlApplied,
+    Executed,
+    Proposed,
+    Responded,
+    RoundEnded,
+    RoundStarted,
+    SessionEnded,
+    Undone,
+)
 from sandtray.foodweb import FoodWeb
 from supervisor_ui.gui import panels
 from supervisor_ui.gui.board import (
@@ -747,60 +758,62 @@ class TabletApp(PanelServer[ClientPanel]):
             robot_moving=moving, gaze=v.child_gaze, drag=self._drag,
         )  # fmt: skip
 
-    def _absorb(self, ev: dict[str, Any]) -> None:
+    def _absorb(self, ev: AnyEvent) -> None:
         """Fold one event into the log, the plots and the robot's motion."""
-        kind = ev.get("type")
-        t = float(ev.get("t", 0.0))
+        t = float(ev.t)
         v0 = self.supervisor.view
         self.ending.absorb(ev, rounds=v0.rounds if v0 is not None else None)
-        if kind == "proposal" and ev.get("supervised", True):
-            self._sentences[int(ev["id"])] = str(ev.get("sentence", ""))
+        if isinstance(ev, Proposed) and ev.supervised is not False:
+            self._sentences[int(ev.id)] = ev.sentence
             if len(self._sentences) > 200:
                 self._sentences.pop(next(iter(self._sentences)))
         line = panels.describe_event(ev)
         if line is not None:
-            self._log.append(f"R{ev.get('round', 0)} {t:6.1f}s  {line}")
+            self._log.append(f"R{ev.round} {t:6.1f}s  {line}")
         notice = panels.course_notice(ev, v0.rounds if v0 is not None else None)
         if notice is not None:
             now = time.monotonic()
             title, text, colour = notice
             prev = self._course
-            if prev is not None and now <= prev[4] and kind != "session_end":
+            if prev is not None and now <= prev[4] and not isinstance(ev, SessionEnded):
                 # one line for both (a round's end and the next one's start come together)
                 title, text = f"{prev[0]} · {title}", f"{prev[1]} {text}"
             self._course = (title, text, colour, now, now + COURSE_SHOWN_S)
-        if kind == "response":
-            # the proposal ended: no reason marked for it may outlive it
-            forgotten = self.controls.forget_reasons(ev.get("proposal"))
-            if forgotten:
-                self._submit(forgotten)
-        elif kind in ("round_start", "round_end", "session_end"):
-            # what was being composed, and any question open, belonged to the round that ended
-            self._submit(self.controls.round_changed())
-            if self.dialogs.close():
+        match ev:
+            case Responded(proposal=pid):
+                # the proposal ended: no reason marked for it may outlive it
+                forgotten = self.controls.forget_reasons(pid)
+                if forgotten:
+                    self._submit(forgotten)
+            case RoundStarted() | RoundEnded() | SessionEnded():
+                # what was being composed, and any question open, belonged to the round that ended
+                self._submit(self.controls.round_changed())
+                if self.dialogs.close():
+                    self.controls.feedback = Feedback(
+                        "The round changed: the question was closed and nothing was done", "bad"
+                    )
+        match ev:
+            case RoundStarted():
+                self._motion = None
+            case Executed(action=action):
+                key = ActionKey.parse(action)
+                rest = key.items
+                if rest and key.kind in HINT_KINDS:
+                    v = self.supervisor.view
+                    origin = (
+                        v.board.positions.get(rest[0], (0.0, 0.0)) if v is not None else (0.0, 0.0)
+                    )
+                    dest = ev.destination
+                    self._motion = (
+                        rest[0], origin, None if dest is None else (float(dest[0]), float(dest[1])),
+                        t, float(ev.duration),
+                    )  # fmt: skip
+            case Undone(action=action):
                 self.controls.feedback = Feedback(
-                    "The round changed: the question was closed and nothing was done", "bad"
+                    f"Undone: {sentence_of(action)}. The robot forgets it."
                 )
-        if kind == "round_start":
-            self._motion = None
-        elif kind == "execute":
-            action = str(ev.get("action", ""))
-            key = ActionKey.parse(action)
-            rest = key.items
-            if rest and key.kind in HINT_KINDS:
-                v = self.supervisor.view
-                origin = v.board.positions.get(rest[0], (0.0, 0.0)) if v is not None else (0.0, 0.0)
-                dest = ev.get("destination")
-                self._motion = (
-                    rest[0], origin, None if dest is None else (float(dest[0]), float(dest[1])),
-                    t, float(ev.get("duration", 0.0)),
-                )  # fmt: skip
-        elif kind == "undo":
-            self.controls.feedback = Feedback(
-                f"Undone: {sentence_of(str(ev.get('action')))}. The robot forgets it."
-            )
-        elif kind == "round_end":
-            self._undo = None
-        elif kind == "control" and ev.get("name") == "resume":
-            self._started = True
+            case RoundEnded():
+                self._undo = None
+            case ControlApplied(name="resume"):
+                self._started = True
         self.plots.absorb(ev)
