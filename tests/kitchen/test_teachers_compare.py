@@ -236,7 +236,11 @@ def test_compare_smoke_writes_the_table_report_and_logs(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "cmp"
-    assert main(["kitchen", "compare", "--seeds", "1-2", "--out", str(out)]) == 0
+    short = tmp_path / "short.toml"  # the shipped study with a 1-minute limit: a cheap run
+    short.write_text((ROOT / "studies" / "kitchen.toml").read_text().replace(
+        "time_limit_min = 25.0", "time_limit_min = 1.0"))  # fmt: skip
+    assert main(["kitchen", "compare", "--study", str(short), "--seeds", "1-2",
+                 "--choice-seeds", "1", "--out", str(out)]) == 0  # fmt: skip
     printed = capsys.readouterr().out
     assert "**" not in printed and "Performance" in printed  # plain text in the terminal
     rows = list(csv.DictReader((out / "runs.csv").open()))
@@ -251,7 +255,7 @@ def test_compare_smoke_writes_the_table_report_and_logs(
     report = (out / "report.md").read_text()
     for published in ("16.3 vs 8.97", "248 vs 141", "4.5 (0.67) vs 0.60 (0.03)", "initial Q 0"):
         assert published in report
-    assert "seeds the choices were made on, 1-2" in report
+    assert "held-out seeds 2" in report and "seeds the choices were made on, 1" in report
     summary = list(csv.DictReader((out / "summary.csv").open()))
     assert {s["measure"] for s in summary} >= {"performance", "reached_6"}
     try:
