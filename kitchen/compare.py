@@ -553,9 +553,8 @@ def report_markdown(
                     parts += [
                         "",
                         "Their teaching beside what the papers report of it (held-out seeds; the "
-                        "inputs a minute and the share baked alone are what the attention, the "
-                        "forcing share and the careful share were calibrated to, on the choice "
-                        "seeds):",
+                        "inputs a minute are what the attention (IRL) and the forcing share "
+                        "(SPARC) were calibrated to, on the choice seeds):",
                         "",
                         _md_table(PROCESS_HEADER, process_table(rows, q, study)),
                     ]

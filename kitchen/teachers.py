@@ -26,12 +26,10 @@ sources are in ``docs/kitchen.md``, "Simulated teachers"):
   without really exploring alternatives"): back in a state of this episode, it often taps (or
   rewards) as it did there before instead of thinking again.
 * **when it stops teaching** (a stop rule that can fire): after the first cake; or, for the
-  *careful* share, only once Sophie has baked a whole episode with no command or guidance (a check
-  it runs after each taught cake, stepping in only to prevent a failure or break a loop, which
-  fails the check). Not every careful teacher sees it before giving up, so the share is set so
-  that the teachers who do are seed 000's (6.3.3: 37.5% "let the robot complete the task without
-  giving a single command before starting the test"; ``sandtray kitchen calibrate``). And it
-  **gives up** after its patience (log-normal; the median,
+  *careful* share (6.3.3: 37.5% "let the robot complete the task without giving a single command
+  before starting the test"), only once Sophie has baked a whole episode with no command or
+  guidance (a check it runs after each taught cake, stepping in only to prevent a failure or break
+  a loop, which fails the check); and it **gives up** after its patience (log-normal; the median,
   16.3 min, is the IRL participants' teaching time, most of whom never taught the cake).
 * in the test, it **stops Sophie when she loops** (seed 000, 4.3: the participants stop the test
   "if the robot is stuck in a loop"): back in a state for the third time.
@@ -121,8 +119,8 @@ PROFILES: dict[str, TeacherProfile] = {
         description="knows the shortest recipe, always looks, commands every action, never gives up",
     ),
     "non-expert": TeacherProfile(
-        "non-expert", attention=0.822, consistency=0.8, forcing_share=0.58,
-        reaction_median_s=1.5, reaction_sigma=0.35, careful_share=0.979,
+        "non-expert", attention=0.781, consistency=0.8, forcing_share=0.58,
+        reaction_median_s=1.5, reaction_sigma=0.35, careful_share=0.375,
         patience_median_min=16.3, patience_sigma=0.5, two_action_share=0.5, stuck_repeat=0.5,
         description="lapses, misjudges one time in five, taps what needs two actions, repeats "
         "itself when stuck, gives up",

@@ -3,8 +3,8 @@
 * ``sandtray kitchen compare --out DIR`` simulates the papers' comparison (both methods, both kinds
   of teacher, both initial values of the learner, across seeds) and writes a tidy CSV, a report
   and a plot;
-* ``sandtray kitchen calibrate`` sets the non-experts' attention, careful share and SPARC forcing
-  share from what the papers report of their teaching (on the study's choice seeds);
+* ``sandtray kitchen calibrate`` sets the non-experts' attention and SPARC forcing share from the
+  inputs a minute the papers report (on the study's choice seeds);
 * ``sandtray kitchen serve --method sparc|irl`` lets a person teach Sophie in the browser.
 """
 
@@ -59,7 +59,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     k = kitchen.add_parser(
         "calibrate",
-        help="set the non-experts' unstated numbers from what the papers report of their teaching",
+        help="set the non-experts' attention and forcing share from the papers' inputs a minute",
     )
     k.add_argument(
         "--study",
@@ -196,15 +196,15 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     if not study.choice_list():
         raise CliError("--choice-seeds: the study has no choice seeds to calibrate on")
 
-    def step(method: str, field: str, value: float, got: float) -> None:
-        console.print(f"{method}: {field} {value:.3f} gives {got:.3f}", highlight=False)
+    def step(method: str, value: float, rate: float) -> None:
+        console.print(f"{method}: {value:.3f} gives {rate:.2f} inputs a minute", highlight=False)
 
     lines = []
     for c in calibrate_all(study, on_step=step):
         note = "" if c.reached else " (out of reach: the nearer bound)"
         console.print(
-            f"{c.method}: {c.field} = {c.value:g} gives {c.figure} {c.got:.3f} "
-            f"(published {c.target:.3f}){note}, seeds {study.choice_seeds}",
+            f"{c.method}: {c.field} = {c.value:g} gives {c.inputs_per_min:.2f} inputs a minute "
+            f"(published {c.target:.2f}){note}, seeds {study.choice_seeds}",
             highlight=False,
         )
         lines.append(f"{c.field} = {c.value:g}")

@@ -289,8 +289,8 @@ def test_the_sensitivity_and_the_calibration_run(tmp_path: Path) -> None:
     assert text.count("\n| ") == variants + 1
     assert len(list(csv.DictReader((tmp_path / "sensitivity.csv").open()))) == 2 * variants
     chosen = KitchenStudy(seeds="1", choice_seeds="1", session=short)
-    c = calibrate(chosen, "sparc", "forcing_share", "inputs_per_min", iterations=2)
+    c = calibrate(chosen, "sparc", iterations=2)
     assert c.field == "forcing_share" and 0.0 <= c.value <= 1.0 and c.seeds == (1,)
-    assert c.got >= c.target if c.reached else c.value in (0.0, 1.0)
+    assert c.inputs_per_min >= c.target if c.reached else c.value in (0.0, 1.0)
     with pytest.raises(ValueError, match="no choice seeds"):
-        calibrate(study, "irl", "attention", "inputs_per_min")
+        calibrate(study, "irl")
