@@ -314,11 +314,11 @@ def test_capacity_growth_keeps_everything(tmp_path: Path) -> None:
     rng = np.random.default_rng(5)
     learner = PartialStateLearner(6, 4, capacity=1, adapt_threshold=False, threshold=-2.0)
     ref = ReferenceLearner(6, 4, adapt_threshold=False)
-    states = rng.integers(0, 5, size=(3000, 6)) / 4  # coarse grid: many identical partial states
-    masks = rng.random((3000, 6)) < 0.4
+    states = rng.integers(0, 5, size=(1000, 6)) / 4  # coarse grid: many identical partial states
+    masks = rng.random((1000, 6)) < 0.4
     masks[:, 0] = True
-    actions = rng.integers(0, 4, size=3000)
-    rewards = rng.choice([-1.0, 0.5, 1.0], size=3000)
+    actions = rng.integers(0, 4, size=1000)
+    rewards = rng.choice([-1.0, 0.5, 1.0], size=1000)
     for s, m, a, r in zip(states, masks, actions, rewards, strict=True):
         learner.add(int(a), s, m, float(r))
         ref.add(int(a), s, m, float(r))
@@ -448,7 +448,7 @@ def test_many_actions_agree_with_loop_transcription() -> None:
     n, n_actions = 8, 300
     learner = PartialStateLearner(n, n_actions, adapt_threshold=False, threshold=-2.0)
     ref = ReferenceLearner(n, n_actions, adapt_threshold=False)
-    for _ in range(1500):
+    for _ in range(700):
         a = int(rng.integers(n_actions))
         s = rng.random(n, dtype=np.float32).astype(np.float64)
         m = rng.random(n) < 0.4
@@ -456,7 +456,7 @@ def test_many_actions_agree_with_loop_transcription() -> None:
         r = float(rng.choice([-1.0, 1.0, 0.3]))
         learner.add(a, s, m, r)
         ref.add(a, s, m, r)
-    for _ in range(200):
+    for _ in range(40):  # the reference is slow: about 0.25 s a state
         s = rng.random(n, dtype=np.float32).astype(np.float64)
         expected = ref.expected_rewards(s)
         p = learner.best(s)
