@@ -87,7 +87,8 @@ def cases(draw: st.DrawFn) -> Case:
     kind = draw(st.sampled_from([
         "junk", "not_object", "version", "unknown_type", "wrong_type", "extra_field", "missing_field",
         "unknown_action", "unknown_item", "not_an_animal", "control", "role", "duplicate_hello",
-        "binary", "ack", "robot_report", "off_board", "oversized", "too_large",
+        "binary", "ack", "robot_report", "off_board", "oversized", "too_large", "huge_window",
+        "surrogate",
 ]))  # fmt: skip
     if kind == "junk":
         return Case(
@@ -181,6 +182,24 @@ def cases(draw: st.DrawFn) -> Case:
         return Case(
             "supervisor", msg(type="control", name=name, value=value), "invalid_message", names
         )
+    if kind == "huge_window":  # accepted once (only > 0 was checked): the tablet's clock froze
+        value = draw(st.floats(60.0, 1e308, exclude_min=True) | st.integers(61, 10**15))
+        return Case(
+            "supervisor", msg(type="control", name="window", value=value), "invalid_message",
+            ("window", "up to 60"),
+        )  # fmt: skip
+    if kind == "surrogate":  # a lone UTF-16 surrogate: valid JSON, no text (once a 1011 close)
+        high = draw(st.integers(0xD800, 0xDFFF))
+        where = draw(st.sampled_from(["id", "name", "type", "key"]))
+        role = draw(st.sampled_from(["supervisor", "observer", "child", "robot"]))
+        escaped = f"\\u{high:04x}"
+        body = {
+            "id": f'{{"v": 1, "type": "heartbeat", "id": "a{escaped}"}}',
+            "name": f'{{"v": 1, "type": "hello", "role": "observer", "name": "{escaped}"}}',
+            "type": f'{{"v": 1, "type": "heart{escaped}"}}',
+            "key": f'{{"v": 1, "type": "heartbeat", "{escaped}": 1}}',
+        }[where]
+        return Case(role, body, "invalid_json", ("surrogate",))
     if kind == "role":
         role = draw(st.sampled_from(["observer", "child", "robot"]))
         return Case(role, msg(type="respond", proposal=1, response="skip"), "not_allowed", (role,))
