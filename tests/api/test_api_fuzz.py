@@ -10,6 +10,7 @@ to refuse, in its log: tests/api/test_api_refusals.py.)
 
 from __future__ import annotations
 
+import contextlib
 import json
 import string
 from collections.abc import Mapping, Sequence
@@ -316,10 +317,15 @@ def test_a_thousand_bad_messages_are_answered_and_change_nothing() -> None:
 
         def beat() -> None:
             """The honest supervisor's heartbeat, counted before the session ticks on (the
-            interlock wants a sign of life within a few seconds of game time)."""
+            interlock wants a sign of life within a few seconds of game time); then it reads what
+            reached it, as a live client does (one that never reads stops answering the server's
+            pings, and on a busy machine the run outlasts their timeout)."""
             signs = s.hub.signs_of_life
             honest.send({"v": 1, "type": "heartbeat"})
             wait_for(lambda: s.hub.signs_of_life > signs)
+            with contextlib.suppress(TimeoutError):
+                while True:
+                    honest.recv(timeout=0.001)
 
         send_one()
         assert sent["n"] >= 1000
