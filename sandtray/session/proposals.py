@@ -1,5 +1,6 @@
 """The proposal lifecycle: the learner proposes, the supervisor sees, answers or overrides it, the
-countdown runs it, and every answer becomes a rating of the learner (or takes one back).
+countdown runs it, and every answer becomes the lessons :mod:`sandtray.sparc` says (or takes one
+back).
 
 Every proposal ends with exactly one ``response`` event: answered (cancel, skip, do it, remove),
 none (the countdown ran out), corrected or superseded (the supervisor commanded an action), withheld
@@ -9,7 +10,6 @@ none (the countdown ran out), corrected or superseded (the supervisor commanded 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -38,7 +38,9 @@ from sandtray.contract.events import (
     Undone,
 )
 from sandtray.contract.vocab import Outcome, RewardSource
+from sandtray.perspective import Lesson as RestsOn
 from sandtray.session.robot import RobotExecution
+from sandtray.sparc import Lesson, lesson_of, lesson_of_command, resting_on
 
 #: A command is taught in the moment its composing began only if that is at most this long ago
 #: (a composition left open longer was not the decision the command carries out).
@@ -181,8 +183,8 @@ class Proposals(RobotExecution):
                 proposal=p.shown.id, response="none", latency=round(self.t - p.shown.offered_at, 9)
             )
         )
-        self._reward(p.action, p.state, p.mask, 1.0, source="no_reaction", proposal=p.shown.id)
-        self._execute(p.action, source="proposal", proposal=p.shown.id)
+        lesson = lesson_of("none", self.config.mode.not_now)
+        self._learn(p, lesson, answer=RestsOn(p.mask), marked=())
 
     def _respond(self, cmd: Respond) -> None:
         p = self._pending
@@ -193,9 +195,10 @@ class Proposals(RobotExecution):
                 code="not_on_screen",
             )
         cmd.check()
-        # what the marks name (nothing of this action named: the proposal's own partial state)
-        lesson = self.perspective.lesson(p.action, cmd.marked, p.mask)
-        mask, grows, pointed = lesson.mask, lesson.grows, lesson.pointed
+        lesson = lesson_of(cmd.response, self.config.mode.not_now)
+        # what the answer rests on: what was marked (nothing of this action named: the proposal's
+        # own partial state); a bad mark is refused here, before anything is taught
+        answer = self.perspective.lesson(p.action, cmd.marked, p.mask)
         self._pending = None
         self._emit(
             Responded(
@@ -204,43 +207,42 @@ class Proposals(RobotExecution):
                 latency=round(self.t - p.shown.offered_at, 9),
             )
         )
-        marked = list(cmd.marked) if cmd.marked else None
-        not_now = self.config.mode.not_now
+        self._learn(p, lesson, answer=answer, marked=cmd.marked)
+
+    def _learn(
+        self, p: _Pending, lesson: Lesson, *, answer: RestsOn, marked: tuple[str, ...]
+    ) -> None:
+        """Apply the lesson of an answer to proposal ``p`` (:mod:`sandtray.sparc`): its ratings in
+        order, each on its partial state (``answer``: what the answer rests on), then the removal
+        or the action itself."""
         wait = self.catalogue.wait
-        rated: dict[str, Any] = {
-            "proposal": p.shown.id, "marked": marked, "grows": grows, "pointed": pointed
-        }  # fmt: skip
-        if cmd.response == "cancel":
-            self._reward(p.action, p.state, mask, -1.0, source="cancel", **rated)
-            quiet = self.perspective.quiet_mask(wait, cmd.marked)
-            if not_now == "refuse_wait" and quiet is not None:  # "wrong: the robot just spoke"
-                self._reward(
-                    wait, p.state, quiet, 1.0, source="cancel", proposal=p.shown.id, marked=marked,
-                    grows=False,
-                )  # fmt: skip
-        elif cmd.response == "skip":
-            if not_now in ("refuse", "refuse_wait"):
-                self._reward(p.action, p.state, mask, -1.0, source="skip", **rated)
-            if not_now in ("wait", "refuse_wait"):
-                grows = True
-                if not_now == "refuse_wait":  # the moment as the proposal saw it, on wait's mask
-                    quiet = self.perspective.quiet_mask(wait, cmd.marked)
-                    if quiet is None:
-                        mask = self.perspective.mask_for(wait, ())
-                    else:
-                        mask, grows = quiet, False
-                self._reward(
-                    wait, p.state, mask, 1.0, source="skip", proposal=p.shown.id, marked=marked,
-                    grows=grows,
-                )  # fmt: skip
-        elif cmd.response == "do_it":
-            self._reward(p.action, p.state, mask, 1.0, source="do_it", **rated)
-            self._execute(p.action, source="proposal", proposal=p.shown.id)
-        else:
+        logged_marks = list(marked) if marked else None
+        quiet: list[np.ndarray | None] = []  # computed once, if a rating needs it
+
+        def quiet_mask() -> np.ndarray | None:
+            if not quiet:
+                quiet.append(self.perspective.quiet_mask(wait, marked))
+            return quiet[0]
+
+        for rating in lesson.ratings:
+            rest = resting_on(
+                rating, own=p.mask, answer=answer, quiet=quiet_mask,
+                wait_own=lambda: self.perspective.mask_for(wait, ()),
+            )  # fmt: skip
+            if rest is None:
+                continue
+            action = p.action if rating.action == "proposed" else wait
+            self._reward(
+                action, p.state, rest.mask, rating.reward, source=rating.source,
+                proposal=p.shown.id, marked=logged_marks, grows=rest.grows, pointed=rest.pointed,
+            )  # fmt: skip
+        if lesson.removes:
             removed = self.learner.remove_closest(
                 self.perspective.learner_action(p.action), p.state
             )
             self._emit(MemoryRemoved(proposal=p.shown.id, action=p.action.key, instance=removed))
+        if lesson.runs:
+            self._execute(p.action, source="proposal", proposal=p.shown.id)
 
     def _undo(self, cmd: Undo) -> None:
         """Take back the last command: stop the robot doing it, forget what it taught, log it."""
@@ -328,7 +330,10 @@ class Proposals(RobotExecution):
                     proposal=p.shown.id, response=how, latency=round(self.t - p.shown.offered_at, 9)
                 )
             )
-        instance = self._reward(action, state, mask, 1.0, source="teacher", highlights=list(items))
+        (rating,) = lesson_of_command().ratings  # +1 on the items the supervisor highlighted
+        instance = self._reward(
+            action, state, mask, rating.reward, source=rating.source, highlights=list(items)
+        )
         self._undoable = (self.round, self.t, action, instance)
         if self._running is not None:
             self._queued = (action, items)
