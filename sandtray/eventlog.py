@@ -14,7 +14,10 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from sandtray.chain import Chain
 
 from sandtray.contract.events import Event, body_of, place
 
@@ -42,9 +45,11 @@ class EventLog:
         keep: int | None = None,
         start_seq: int = 0,
         last: dict[str, Any] | None = None,
+        chain: Chain | None = None,
     ) -> None:
         """``start_seq`` numbers on from an existing log (a resumed session appends to its file),
-        whose last event is ``last``."""
+        whose last event is ``last``. ``chain``: seal every line written (:mod:`sandtray.chain`)."""
+        self.chain = chain
         self.path = path
         self.last = last
         """The last event of the log (None: none yet), including one logged before a resume."""
@@ -99,8 +104,10 @@ class EventLog:
             raise self.failure
         event = {"v": SCHEMA_VERSION, "seq": self._seq, "type": type_, **fields}
         if self._fd is not None:
-            line = json.dumps(event, separators=(",", ":"), allow_nan=False) + "\n"
-            self._write(line.encode("utf-8"))
+            line = json.dumps(event, separators=(",", ":"), allow_nan=False).encode("utf-8")
+            if self.chain is not None:
+                line = self.chain.seal(line)
+            self._write(line + b"\n")
         self._seq += 1
         self.last = event
         self._events.append(event)
@@ -161,4 +168,6 @@ def read_events(path: Path) -> Iterator[dict[str, Any]]:
                 raise ValueError(
                     f"{path}:{n}: schema version {event.get('v')!r}, expected {SCHEMA_VERSION}"
                 )
+            if isinstance(event, dict):
+                event.pop("chain", None)  # a line's seal, not part of the event (unchecked here)
             yield event

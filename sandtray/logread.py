@@ -15,6 +15,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from sandtray.chain import FIELD, ChainCheck
 from sandtray.eventlog import SCHEMA_VERSION
 from scenarios.schema import MAX_ROUND_S
 
@@ -34,13 +35,18 @@ def stopped_early(fault: str) -> bool:
     return ENDS_EARLY in fault or CUT_MID_LINE in fault
 
 
-def read_log(path: Path, *, repair: bool = True) -> tuple[list[dict[str, Any]], int]:
+def read_log(
+    path: Path, *, repair: bool = True, seal: ChainCheck | None = None
+) -> tuple[list[dict[str, Any]], int]:
     """The events of a log, and how many bytes of a torn end were cut off (with ``repair``).
 
     A crash mid-write can only damage the end: a last line without its newline, or (after a power
     cut) lines that do not parse up to the end of the file. That end is cut off. A bad line followed
-    by good ones is real damage: the log is left alone and an error names the line.
+    by good ones is real damage: the log is left alone and an error names the line. A sealed log's
+    hash chain must hold on every line kept (``seal``: what the caller requires of it,
+    :class:`~sandtray.chain.ChainCheck`).
     """
+    seal = seal or ChainCheck()
     if not path.is_file():
         raise LogError(f"{path}: no such log")
     data = path.read_bytes()
@@ -70,6 +76,10 @@ def read_log(path: Path, *, repair: bool = True) -> tuple[list[dict[str, Any]], 
                 raise LogError(
                     f"{path}:{n}: seq {event.get('seq')} where {len(events)} was expected"
                 )
+            broken = seal.line(n, raw)
+            if broken is not None:
+                raise LogError(f"{path}:{broken.removeprefix('line ')}")
+            event.pop(FIELD, None)
             events.append(event)
         offset = line_end
     torn = len(data) - cut
@@ -81,13 +91,17 @@ def read_log(path: Path, *, repair: bool = True) -> tuple[list[dict[str, Any]], 
     return events, torn
 
 
-def read_checked(path: Path) -> tuple[list[dict[str, Any]], list[str]]:
+def read_checked(
+    path: Path, *, seal: ChainCheck | None = None
+) -> tuple[list[dict[str, Any]], list[str]]:
     """The events of a log up to its first structural fault, and that fault (``line N: ...``).
 
     Structure: every line is a JSON object of this schema version, numbered ``seq`` 0, 1, 2, ...
     with no gap, repeat or swap, in non-decreasing round and, within a round, non-decreasing time;
-    the first is ``session_start`` and the last ``session_end``.
+    the first is ``session_start`` and the last ``session_end``; in a sealed log, the hash chain
+    holds on every line (``seal``: what the caller requires, :class:`~sandtray.chain.ChainCheck`).
     """
+    seal = seal or ChainCheck()
     events: list[dict[str, Any]] = []
     try:
         raw_lines = path.read_bytes().split(b"\n")
@@ -111,6 +125,10 @@ def read_checked(path: Path) -> tuple[list[dict[str, Any]], list[str]]:
             return events, [
                 f"line {n}: schema version {event.get('v')!r}, expected {SCHEMA_VERSION}"
             ]
+        broken = seal.line(n, raw)
+        if broken is not None:
+            return events, [broken]
+        event.pop(FIELD, None)
         seq = event.get("seq")
         if seq != len(events):
             return events, [
@@ -148,13 +166,15 @@ def read_checked(path: Path) -> tuple[list[dict[str, Any]], list[str]]:
     return events, []
 
 
-def read_session_log(folder: Path) -> tuple[list[dict[str, Any]], list[str]]:
+def read_session_log(
+    folder: Path, *, seal: ChainCheck | None = None
+) -> tuple[list[dict[str, Any]], list[str]]:
     """:func:`read_checked` on ``folder/events.jsonl``, which must exist and start with a
     ``session_start`` event (a LogError says why not)."""
     path = folder / "events.jsonl"
     if not path.is_file():
         raise LogError(f"{folder}: no events.jsonl here")
-    events, faults = read_checked(path)
+    events, faults = read_checked(path, seal=seal)
     if not events and faults:  # nothing before the first fault: that fault is the answer
         raise LogError(f"{path}: {faults[0]}")
     if not events or events[0].get("type") != "session_start":

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from sandtray.actions import ActionCatalogue
+from sandtray.chain import ChainCheck
 from sandtray.features import FeatureContext
 from sandtray.foodweb import FoodWeb, ItemSpec
 from sandtray.game import GameEvent, GameRules, SandtrayGame
@@ -38,6 +39,8 @@ class ReplayResult:
     """Whether the learner's memory was rebuilt from the log and agreed with every rating."""
     interrupted: str | None = None
     """How the session stopped before its end, and how to continue it (None: it ended)."""
+    sealed: str | None = None
+    """The kind of the log's hash chain, when it has one that holds (None: not sealed, or broken)."""
 
     @property
     def ok(self) -> bool:
@@ -47,6 +50,8 @@ class ReplayResult:
         lines = [f"replayed the game through {self.checked_states} logged round-end states"]
         if self.interrupted is not None:
             lines.append(f"interrupted: {self.interrupted}")
+        if self.sealed is not None:
+            lines.append(f"hash chain ({self.sealed}): holds on every line")
         if self.memory_checked:
             lines.append("memory: rebuilt from the log, every rating agrees")
         if self.summary_matches is None:
@@ -148,6 +153,27 @@ def _check_memory(events: list[dict[str, Any]], game: SandtrayGame) -> str | Non
     return None
 
 
+def check_teaching(events: list[dict[str, Any]], web: FoodWeb) -> str | None:
+    """Every rating of the log recomputed from its cause by the logged learner mode's rule
+    (:func:`sandtray.taught.check_rewards`): the first that disagrees, as ``line N: ...``."""
+    from sandtray.features import FeatureSpace
+    from sandtray.perspective import make_perspective
+    from sandtray.taught import check_rewards
+    from scenarios.schema import Scenario
+
+    try:
+        mode = Scenario.model_validate(events[0]["settings"]).learner.resolved()
+    except Exception as e:  # a tampered session_start: name it, never a traceback
+        return f"line 1: the logged settings name no learner mode ({_one_line(e)})"
+    catalogue = ActionCatalogue(web)
+
+    def no_world() -> Any:
+        raise ValueError("the rule of a rating needs no game")
+
+    perspective = make_perspective(mode, FeatureSpace(web), catalogue, world=no_world)
+    return check_rewards(events, mode=mode, perspective=perspective, catalogue=catalogue)
+
+
 class GameReplay:
     """The one replay loop: a game advanced through a log's events on the logged time step.
 
@@ -213,10 +239,12 @@ def replay_game(events: list[dict[str, Any]]) -> Iterator[tuple[dict[str, Any], 
         yield ev, replayed.game
 
 
-def replay(folder: Path) -> ReplayResult:
-    """Check a session folder: the log's structure, the game, the memory and summary.json."""
+def replay(folder: Path, *, seal: ChainCheck | None = None) -> ReplayResult:
+    """Check a session folder: the log's structure (and hash chain, if sealed), the game, every
+    rating against its cause, the memory and summary.json."""
+    check = seal or ChainCheck()
     try:
-        events, faults = read_session_log(folder)
+        events, faults = read_session_log(folder, seal=check)
     except LogError as e:
         raise ReplayError(str(e)) from None
     start = events[0]
@@ -232,6 +260,8 @@ def replay(folder: Path) -> ReplayResult:
     result = ReplayResult(
         summary=None, summary_matches=None, mismatches=faults, interrupted=interrupted
     )
+    if check.kind is not None and not faults:
+        result.sealed = check.kind
     try:
         board = game_from_start(start)
         log_tick(start)
@@ -257,6 +287,9 @@ def replay(folder: Path) -> ReplayResult:
     except ReplayError as e:
         result.mismatches.append(str(e))
         return result
+    problem = check_teaching(events, board.web)
+    if problem is not None:
+        result.mismatches.append(problem)
     if not faults and interrupted is None and start.get("memory_instances") in (0, None):
         problem = _check_memory(events, board)
         if problem is None:

@@ -23,10 +23,11 @@ import numpy as np
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue, RobotAction
+from sandtray.chain import ChainCheck
 from sandtray.contract import Refusal, check_control, check_memory_name
 from sandtray.durability import CHECKPOINT_FILE, CHECKPOINTS, event_digest
 from sandtray.logread import LogError, plausible_time, read_log
-from sandtray.replay import GameReplay
+from sandtray.replay import GameReplay, check_teaching
 from sandtray.session import Resumption
 from scenarios.schema import MAX_ROUND_S
 
@@ -54,10 +55,13 @@ class ResumePoint:
         return len(self.events)
 
 
-def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
-    """Read ``folder/events.jsonl`` and work out the state to continue from."""
+def resume_point(
+    folder: Path, *, repair: bool = True, seal: ChainCheck | None = None
+) -> ResumePoint:
+    """Read ``folder/events.jsonl`` (its hash chain checked, if sealed; ``seal`` says what is
+    required of it) and work out the state to continue from."""
     try:
-        events, torn = read_log(folder / "events.jsonl", repair=repair)
+        events, torn = read_log(folder / "events.jsonl", repair=repair, seal=seal)
     except LogError as e:
         raise ResumeError(str(e)) from None
     if not events or events[0]["type"] != "session_start":
@@ -137,6 +141,9 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
             f"{folder / 'events.jsonl'}:{line}: a {ev.get('type')} event the game cannot take ({e})"
         ) from None
 
+    taught = check_teaching(events, game.web)  # every rating is what its cause teaches
+    if taught is not None:
+        raise ResumeError(f"{folder / 'events.jsonl'}:{taught.removeprefix('line ')}")
     if not round_over and events[-1]["type"] != "round_start":
         replayed.advance(float(events[-1].get("t", game.t)))
     if rnd == 0:
@@ -342,9 +349,10 @@ def _check_against_log(
     for ev in reversed(marks):
         if ev["type"] != "reward":
             break
+        instance = ev.get("instance")
         if (
             ev["type"] == "reward"
-            and ev.get("instance") not in ids
+            and not (isinstance(instance, int) and instance in ids)  # a crafted one: not held
             and not any(
                 e["type"] in ("memory_remove", "undo") and e.get("instance") == ev.get("instance")
                 for e in before[int(ev["seq"]) :]

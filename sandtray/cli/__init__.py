@@ -21,6 +21,7 @@ from rich.table import Table
 
 from sandtray.atomic import write_atomic
 from sandtray.bounds import check_number, number_option
+from sandtray.chain import Chain, ChainError, load_key
 from sandtray.contract import MAX_WINDOW_S
 from sandtray.eventlog import EventLog, LogWriteError
 from sandtray.folderlock import FolderBusy, FolderLock
@@ -124,6 +125,52 @@ def add_session_options(
         p.add_argument(
             "--speed", type=SPEED, default=1.0, help="game seconds per wall second (default 1)"
         )
+    add_chain_options(p, writing=True)
+
+
+def add_chain_options(p: argparse.ArgumentParser, *, writing: bool) -> None:
+    """``--chain`` and ``--chain-key FILE``: a log sealed by a hash chain (:mod:`sandtray.chain`);
+    for a reader, what the log must be sealed with."""
+    if writing:
+        p.add_argument(
+            "--chain", action="store_true", help="seal the log's lines with a SHA-256 hash chain"
+        )
+        p.add_argument(
+            "--chain-key",
+            type=Path,
+            metavar="FILE",
+            help="seal them with HMAC-SHA256 and the key in FILE (made if missing; keep it apart "
+            "from the log); a resumed sealed log needs it too",
+        )
+    else:
+        p.add_argument(
+            "--chain", action="store_true", help="refuse a log that is not sealed by a hash chain"
+        )
+        p.add_argument(
+            "--chain-key", type=Path, metavar="FILE", help="the key a sealed log must check with"
+        )
+
+
+def chain_key_of(args: argparse.Namespace, *, create: bool) -> bytes | None:
+    """The key of ``--chain-key`` (None without it); a CliError for a key that cannot be used."""
+    path = getattr(args, "chain_key", None)
+    if path is None:
+        return None
+    try:
+        return load_key(path, create=create)
+    except ChainError as e:
+        raise CliError(str(e)) from None
+
+
+def chain_of(args: argparse.Namespace) -> Chain | None:
+    """The hash chain a new log is sealed with (``--chain``, ``--chain-key``), or None."""
+    key = chain_key_of(args, create=True)
+    return Chain(key) if key is not None or getattr(args, "chain", False) else None
+
+
+def sealed_note(log: EventLog) -> str:
+    """What to keep of a sealed log to prove it whole later: its last chain value."""
+    return "" if log.chain is None else f"; sealed, last line's chain: {log.chain.last}"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -154,6 +201,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument(
         "--gui", action="store_true", help="show it on the tablet's board, with a timeline"
     )
+    add_chain_options(rep, writing=False)
     rep.add_argument(
         "--port",
         type=int,
@@ -340,7 +388,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     scenario, path = scenario_from_args(args)
     out, lock = _prepare_out(args.out, scenario.name, scenario.condition, scenario.seed, args.force)
     with lock:
-        log = open_log(out / "events.jsonl")
+        log = open_log(out / "events.jsonl", chain=chain_of(args))
         try:
             session = build_session(scenario, scenario_file=path, log=log, memory=args.memory)
         except ValueError as e:
@@ -372,6 +420,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         f"{len(summary['rounds'])} rounds, {simulated:.0f} s of play simulated in {elapsed:.2f} s "
         f"({simulated / max(elapsed, 1e-9):.0f}x real time). Log: {out / 'events.jsonl'}"
         + (f"; memory: {args.memory} ({len(session.learner)} instances)" if args.memory else "")
+        + sealed_note(log)
     )
     if problems:
         raise CliError("; ".join(problems))
@@ -446,8 +495,11 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
     if getattr(args, "gui", False):
         return _replay_gui(args)
+    from sandtray.chain import ChainCheck
+
+    seal = ChainCheck(chain_key_of(args, create=False), required=args.chain)
     try:
-        result = replay(args.dir)
+        result = replay(args.dir, seal=seal)
     except ReplayError as e:
         raise CliError(str(e)) from None
     if result.summary is not None:

@@ -14,6 +14,7 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from sandtray.build import build_session, new_learner
+from sandtray.chain import Chain, ChainCheck
 from sandtray.eventlog import EventLog
 from sandtray.folderlock import FolderBusy, FolderLock
 from sandtray.resume import MemoryRebuild, ResumeError, ResumePoint, rebuild_memory, resume_point
@@ -55,6 +56,7 @@ def resume_session(
     supervisors: Sequence[Supervisor] = (),
     fsync_every_s: float | None = 0.1,
     restore: bool = True,
+    chain_key: bytes | None = None,
 ) -> Resumed:
     """A session that continues the one logged in ``folder`` (call ``restore`` before ticking).
 
@@ -68,7 +70,8 @@ def resume_session(
     except FolderBusy as e:
         raise ResumeError(str(e)) from None
     try:
-        point = resume_point(folder)
+        check = ChainCheck(chain_key)
+        point = resume_point(folder, seal=check)
         try:
             scenario = Scenario.model_validate(point.start.get("settings"))
         except ValidationError as e:
@@ -81,6 +84,8 @@ def resume_session(
             start_seq=point.next_seq,
             last=point.events[-1],
             fsync_every_s=fsync_every_s,
+            # a sealed log goes on sealed, after its last line
+            chain=None if check.kind is None else Chain(chain_key, previous=check.last),
         )
         scenario_file = point.start.get("scenario_file")
         session = build_session(

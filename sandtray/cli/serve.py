@@ -23,6 +23,8 @@ from sandtray.cli import (
     CliError,
     _prepare_out,
     add_session_options,
+    chain_key_of,
+    chain_of,
     check_memory_path,
     console,
     discard_if_empty,
@@ -104,7 +106,10 @@ def run(args: argparse.Namespace) -> int:
     if args.resume is not None:
         out: Path = args.resume
         try:
-            resumed = resume_session(out, supervisors=[hub], fsync_every_s=fsync_s, restore=False)
+            resumed = resume_session(
+                out, supervisors=[hub], fsync_every_s=fsync_s, restore=False,
+                chain_key=chain_key_of(args, create=False),
+            )  # fmt: skip
         except (ResumeError, OSError) as e:
             raise CliError(f"--resume {out}: {e}") from None
         session, log, lock = resumed.session, resumed.log, resumed.lock
@@ -213,7 +218,7 @@ def _fresh(
     out, lock = _prepare_out(out, scenario.name, scenario.condition, scenario.seed, args.force)
     try:
         shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)
-        log = open_log(out / "events.jsonl", fsync_every_s=fsync_s)
+        log = open_log(out / "events.jsonl", fsync_every_s=fsync_s, chain=chain_of(args))
         try:
             session = build_session(
                 scenario, scenario_file=path, log=log, memory=args.memory, supervisors=[hub],

@@ -19,6 +19,8 @@ from sandtray.cli import (
     CliError,
     _prepare_out,
     add_session_options,
+    chain_key_of,
+    chain_of,
     console,
     discard_if_empty,
     err_console,
@@ -119,6 +121,7 @@ def start_supervised(
     resume: Path | None = None,
     token: str | None = None,
     name: str = "supervisor",
+    chain_key: bytes | None = None,
 ) -> Supervised:
     """Build the session with the tablet as its supervisor and start the tablet and the runner.
 
@@ -130,7 +133,9 @@ def start_supervised(
 
     supervisor = GuiSupervisor()
     resumed = (
-        None if resume is None else resume_session(resume, supervisors=[supervisor], restore=False)
+        None
+        if resume is None
+        else resume_session(resume, supervisors=[supervisor], restore=False, chain_key=chain_key)
     )
     if resumed is not None:
         session, log = resumed.session, resumed.log
@@ -200,7 +205,7 @@ def run(args: argparse.Namespace) -> int:
         )
         out, lock = _prepare_out(out, scenario.name, "supervise", scenario.seed, args.force)
         try:
-            log = open_log(out / "events.jsonl", fsync_every_s=0.1)
+            log = open_log(out / "events.jsonl", fsync_every_s=0.1, chain=chain_of(args))
         except CliError:
             lock.release()
             raise
@@ -215,7 +220,7 @@ def run(args: argparse.Namespace) -> int:
             scenario, scenario_file=path, log=log, memory=args.memory,
             memory_path=args.memory or out / "memory.npz", host=args.host, port=port, speed=args.speed,
             wait_for_start=not args.no_wait, api_args=args, resume=args.resume, token=args.token,
-            name=args.name,
+            name=args.name, chain_key=chain_key_of(args, create=False),
         )  # fmt: skip
     except (ValueError, OSError) as e:  # a ResumeError is a ValueError
         log.close()

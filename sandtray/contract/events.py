@@ -270,6 +270,11 @@ class Rewarded(Event):
     pointed: Sequence[int] | None = field(default=None, metadata=OPTIONAL)
     """The dimensions the supervisor pointed at with it (an item marked), for a learner with
     relevance."""
+    cause: int | None = field(default=None, metadata=OPTIONAL)
+    """The ``seq`` of the event it follows from: the ``response`` it rates, or for the
+    supervisor's own command its ``execute`` (or ``queued``), logged just before it. A reader
+    recomputes the rating from it by the SPARC rule (:mod:`sandtray.taught`); logs older than the
+    field have none."""
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -178,13 +178,13 @@ class Proposals(RobotExecution):
             )
             return
         self._pending = None
-        self._emit(
+        answered = self._emit(
             Responded(
                 proposal=p.shown.id, response="none", latency=round(self.t - p.shown.offered_at, 9)
             )
         )
         lesson = lesson_of("none", self.config.mode.not_now)
-        self._learn(p, lesson, answer=RestsOn(p.mask), marked=())
+        self._learn(p, lesson, answer=RestsOn(p.mask), marked=(), cause=answered["seq"])
 
     def _respond(self, cmd: Respond) -> None:
         p = self._pending
@@ -200,17 +200,17 @@ class Proposals(RobotExecution):
         # own partial state); a bad mark is refused here, before anything is taught
         answer = self.perspective.lesson(p.action, cmd.marked, p.mask)
         self._pending = None
-        self._emit(
+        answered = self._emit(
             Responded(
                 proposal=p.shown.id,
                 response=cmd.response,
                 latency=round(self.t - p.shown.offered_at, 9),
             )
         )
-        self._learn(p, lesson, answer=answer, marked=cmd.marked)
+        self._learn(p, lesson, answer=answer, marked=cmd.marked, cause=answered["seq"])
 
     def _learn(
-        self, p: _Pending, lesson: Lesson, *, answer: RestsOn, marked: tuple[str, ...]
+        self, p: _Pending, lesson: Lesson, *, answer: RestsOn, marked: tuple[str, ...], cause: int
     ) -> None:
         """Apply the lesson of an answer to proposal ``p`` (:mod:`sandtray.sparc`): its ratings in
         order, each on its partial state (``answer``: what the answer rests on), then the removal
@@ -233,7 +233,7 @@ class Proposals(RobotExecution):
                 continue
             action = p.action if rating.action == "proposed" else wait
             self._reward(
-                action, p.state, rest.mask, rating.reward, source=rating.source,
+                action, p.state, rest.mask, rating.reward, source=rating.source, cause=cause,
                 proposal=p.shown.id, marked=logged_marks, grows=rest.grows, pointed=rest.pointed,
             )  # fmt: skip
         if lesson.removes:
@@ -330,16 +330,19 @@ class Proposals(RobotExecution):
                     proposal=p.shown.id, response=how, latency=round(self.t - p.shown.offered_at, 9)
                 )
             )
-        (rating,) = lesson_of_command().ratings  # +1 on the items the supervisor highlighted
-        instance = self._reward(
-            action, state, mask, rating.reward, source=rating.source, highlights=list(items)
-        )
-        self._undoable = (self.round, self.t, action, instance)
+        at = self.t
         if self._running is not None:
             self._queued = (action, items)
-            self._emit(Queued(action=action.key, until=self._running.ends_at))
+            done = self._emit(Queued(action=action.key, until=self._running.ends_at))
         else:
-            self._execute(action, source="teacher")
+            done = self._execute(action, source="teacher")
+        # its rating follows the command's execution (or its place in the queue), which it names
+        (rating,) = lesson_of_command().ratings  # +1 on the items the supervisor highlighted
+        instance = self._reward(
+            action, state, mask, rating.reward, source=rating.source, cause=done["seq"],
+            highlights=list(items),
+        )  # fmt: skip
+        self._undoable = (self.round, at, action, instance)
 
     def _command_state(self, action: RobotAction) -> np.ndarray:
         """The state a command is taught in: now, or with ``command_moment = "composing"`` the
@@ -374,12 +377,15 @@ class Proposals(RobotExecution):
         reward: float,
         *,
         source: RewardSource,
+        cause: int,
         proposal: int | None = None,
         highlights: list[str] | None = None,
         marked: list[str] | None = None,
         grows: bool = True,
         pointed: np.ndarray | None = None,
     ) -> int:
+        """Add one rating to the memory and log it (the one place a ``reward`` is written), naming
+        its ``cause``: the ``seq`` of the event it follows from."""
         instance = self.learner.add(
             self.perspective.learner_action(action), state, mask, reward, grows=grows,
             pointed=pointed,
@@ -401,6 +407,7 @@ class Proposals(RobotExecution):
                 pointed=np.flatnonzero(pointed).tolist()
                 if relevant and pointed is not None
                 else None,
+                cause=cause,
             )
         )
         return instance

@@ -5,6 +5,7 @@ nominal duration does. A move lands on the board only when the action completes.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from sandtray.actions import RobotAction
 from sandtray.child import RobotDeed
@@ -43,11 +44,11 @@ class RobotExecution(SessionBase):
 
     def _execute(
         self, action: RobotAction, *, source: ExecuteSource, proposal: int | None = None
-    ) -> None:
+    ) -> dict[str, Any]:
+        """Start ``action``; its ``execute`` record (or the ``rejected`` one, for a dead animal)."""
         dead = set(self._dead_animals()).intersection(action.items)
         if dead:
-            self._emit(Rejected(action=action.key, reason="dead animal", source=source))
-            return
+            return self._emit(Rejected(action=action.key, reason="dead animal", source=source))
         destination = self._destination(action)
         utterance = self._speech.say(action) if action.kind != "wait" else ""
         event = self._emit(
@@ -78,6 +79,7 @@ class RobotExecution(SessionBase):
             self._running.ends_at = round(self.t + limit, 9)
         if action.duration_s <= 0:
             self._finish_robot_action()
+        return event
 
     def _finish_robot_action(self) -> None:
         r = self._running

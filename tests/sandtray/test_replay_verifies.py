@@ -108,7 +108,8 @@ def test_a_deleted_reward_fails_even_with_the_summary_rewritten(
     result = replay(folder)
     assert result.summary_matches is True and not result.ok
     assert result.mismatches[0].startswith("line ")
-    assert "disagrees with the log" in result.mismatches[0] or "instances" in result.mismatches[0]
+    problem = result.mismatches[0]  # the rule of its answer, or the memory rebuilt, finds it
+    assert "does not follow it" in problem or "disagrees with the log" in problem
 
 
 @pytest.mark.parametrize(

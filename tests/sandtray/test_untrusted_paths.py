@@ -110,10 +110,11 @@ def test_the_lock_file_is_never_truncated(tmp_path: Path) -> None:
 
 # ------------------------------------------------------------------------------ a log's memory path
 def _with_load_memory(finished: Path, tmp_path: Path, path: str) -> Path:
-    """The finished session's log with a ``load_memory`` of ``path`` before its last reward."""
+    """The finished session's log with a ``load_memory`` of ``path`` before its last proposal
+    (between two lessons, so that each rating still follows its answer)."""
 
     def edit(lines: list[str]) -> list[str]:
-        last = max(i for i, line in enumerate(lines) if json.loads(line)["type"] == "reward")
+        last = max(i for i, line in enumerate(lines) if json.loads(line)["type"] == "proposal")
         ev = json.loads(lines[last])
         forged = {k: ev[k] for k in ("v", "seq", "round", "t")}
         forged.update(type="control", name="load_memory", value=path)

@@ -1,0 +1,204 @@
+"""A log that proves what it teaches: every rating recomputed from the event it names as its cause.
+
+The session logs each rating as a ``reward`` event whose ``cause`` is the ``seq`` of the event it
+follows from: the ``response`` it rates, or for the supervisor's own command its ``execute`` (or
+``queued``) event, logged just before the rating. :func:`check_rewards` asks the SPARC rule
+(:mod:`sandtray.sparc`, the rule the session taught by) again, from the log alone, what each cause
+teaches, and compares every rating with it: the action, the reward, the source, the partial state
+(and for a learner with relevance, whether the mask may grow and what was pointed at). A reward
+flipped, a mask changed, a rating added, removed or relabelled, an answer relabelled (*none* to
+*cancel*) each disagree with the rule at some line, and the first such line is named. Replay and
+resume both refuse such a log.
+
+What it cannot see: a story rewritten consistently throughout (an answer and all its ratings, and
+what follows from them), and the states a proposal or a command was judged in, which only the game's
+feature context at that moment could recompute. The log's hash chain (:mod:`sandtray.chain`) is
+what makes any edit detectable.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from sandtray.actions import ActionCatalogue, RobotAction
+from sandtray.modes import LearnerMode
+from sandtray.perspective import Lesson as RestsOn
+from sandtray.perspective import Perspective
+from sandtray.sparc import lesson_of, lesson_of_command, resting_on
+
+#: What a rating says, as the check compares it: (action key, reward, source, mask, exact,
+#: pointed), the last two as a learner with relevance logs them (None otherwise).
+Said = tuple[str, float, str, tuple[int, ...], bool | None, tuple[int, ...] | None]
+
+
+def check_rewards(
+    events: Sequence[Mapping[str, Any]],
+    *,
+    mode: LearnerMode,
+    perspective: Perspective,
+    catalogue: ActionCatalogue,
+) -> str | None:
+    """The first ``reward`` of a log that is not what its cause teaches, as ``line N: ...`` (None:
+    every one is). Also a reward that names no earlier event, a cause that teaches nothing or
+    fewer ratings, and an answer whose ratings are missing (unless a resume follows it, or the log
+    ends there: a crash can cut a log between an answer and its ratings). A log older than the
+    ``cause`` field (no reward has one) is not checked."""
+    if not any(e.get("type") == "reward" and "cause" in e for e in events):
+        return None
+    proposals: dict[int, Mapping[str, Any]] = {}
+    owed: dict[int, list[Said] | None] = {}
+    """Cause seq -> the ratings it still owes, in order (None: an answer none of whose ratings has
+    come yet; its first one says what was marked, and so what it teaches)."""
+    answer: tuple[int, str] | None = None
+    """The newest answer whose ratings may still follow (they follow it at once)."""
+    by_seq: dict[int, Mapping[str, Any]] = {}
+    for ev in events:
+        seq, kind = ev.get("seq"), ev.get("type")
+        if not isinstance(seq, int) or isinstance(seq, bool):
+            return f"line ?: a {kind!r} event without a seq"
+        try:
+            if kind == "reward":
+                problem = _check_one(ev, seq, by_seq, proposals, owed, mode, perspective, catalogue)
+                if problem is not None:
+                    return f"line {seq + 1}: {problem}"
+                continue
+            if answer is not None and kind != "resumed":
+                # a crash may cut a log between an answer and its ratings (a resume follows), but
+                # a log that goes on without them lost them
+                left = owed[answer[0]]
+                if left is None or left:
+                    missing = "a rating" if left is None else f"{len(left)} more rating(s)"
+                    return (
+                        f"line {answer[0] + 1}: the answer {answer[1]!r} teaches {missing} "
+                        "that does not follow it"
+                    )
+            answer = None
+            by_seq[seq] = ev
+            if kind == "proposal":
+                proposals[int(ev["id"])] = ev
+            elif kind == "response" and ev.get("response") in ("none", "cancel", "skip", "do_it"):
+                if ev.get("proposal") not in proposals:
+                    return (
+                        f"line {seq + 1}: an answer to proposal {ev.get('proposal')!r}, never made"
+                    )
+                owed[seq] = None
+                answer = (seq, str(ev["response"]))
+        except (KeyError, TypeError, ValueError, IndexError) as e:
+            return f"line {seq + 1}: a {kind} event the rule cannot read ({e})"
+    return None
+
+
+def _check_one(
+    ev: Mapping[str, Any],
+    seq: int,
+    by_seq: Mapping[int, Mapping[str, Any]],
+    proposals: Mapping[int, Mapping[str, Any]],
+    owed: dict[int, list[Said] | None],
+    mode: LearnerMode,
+    perspective: Perspective,
+    catalogue: ActionCatalogue,
+) -> str | None:
+    """What is wrong with one ``reward`` (None: it is what its cause teaches)."""
+    cause = ev.get("cause")
+    if not isinstance(cause, int) or isinstance(cause, bool) or cause not in by_seq or cause >= seq:
+        return f"a reward that names no earlier event as its cause (cause {cause!r})"
+    origin = by_seq[cause]
+    if origin["type"] == "response" and cause in owed:
+        if ev.get("proposal") != origin.get("proposal"):
+            return (
+                f"it names proposal {ev.get('proposal')!r}; its cause answered "
+                f"{origin.get('proposal')!r}"
+            )
+        if owed[cause] is None:  # its first rating: what was marked, so what the answer teaches
+            marked = tuple(map(str, ev.get("marked") or ()))
+            proposal = proposals[origin["proposal"]]
+            owed[cause] = _answer(origin, proposal, marked, mode, perspective, catalogue)
+    elif origin["type"] in ("execute", "queued") and cause not in owed:
+        if origin["type"] == "execute" and origin.get("source") != "teacher":
+            return f"its cause, line {cause + 1}, is the robot's own action: it teaches nothing"
+        items = tuple(map(str, ev.get("highlights") or ()))
+        action = catalogue.get(str(origin["action"]))
+        (rating,) = lesson_of_command().ratings
+        mask = perspective.mask_for(action, items)
+        owed[cause] = [_said(action, rating.reward, rating.source, RestsOn(mask), mode)]
+    lessons = owed.get(cause)
+    if not lessons:
+        what = "no more ratings than those before it" if cause in owed else "nothing"
+        return f"its cause, line {cause + 1} (a {origin['type']}), teaches {what}"
+    want = lessons.pop(0)
+    got: Said = (
+        str(ev.get("action")),
+        float(ev["reward"]),
+        str(ev.get("source")),
+        tuple(sorted(int(i) for i in ev["mask"])),
+        ev.get("exact"),
+        None if ev.get("pointed") is None else tuple(sorted(int(i) for i in ev["pointed"])),
+    )
+    if got == want:
+        return None
+    if got[:3] != want[:3]:
+        what = f"{got[1]:+g} for {got[0]} ({got[2]})"
+    else:
+        what = "its mask" if got[3] != want[3] else "what it says of the mask's growth or pointing"
+    return (
+        f"{what} is not what its cause, line {cause + 1}, teaches: {want[1]:+g} for {want[0]} "
+        f"({want[2]}) on {list(want[3])}"
+    )
+
+
+def _answer(
+    origin: Mapping[str, Any],
+    proposal: Mapping[str, Any],
+    marked: tuple[str, ...],
+    mode: LearnerMode,
+    perspective: Perspective,
+    catalogue: ActionCatalogue,
+) -> list[Said]:
+    """The ratings an answer teaches, as the session gave them (``Proposals._learn``): every
+    rating of the answer carries its marks (``marked``)."""
+    proposed = catalogue.get(str(proposal["action"]))
+    own = _mask(proposal["mask"], perspective.n_features)
+    response = str(origin["response"])
+    lesson = lesson_of(response, mode.not_now)  # type: ignore[arg-type]
+    rests = RestsOn(own) if response == "none" else perspective.lesson(proposed, marked, own)
+    wait = catalogue.wait
+    out = []
+    for rating in lesson.ratings:
+        rest = resting_on(
+            rating, own=own, answer=rests, quiet=lambda: perspective.quiet_mask(wait, marked),
+            wait_own=lambda: perspective.mask_for(wait, ()),
+        )  # fmt: skip
+        if rest is not None:
+            action = proposed if rating.action == "proposed" else wait
+            out.append(_said(action, rating.reward, rating.source, rest, mode))
+    return out
+
+
+def _said(
+    action: RobotAction, reward: float, source: str, rest: RestsOn, mode: LearnerMode
+) -> Said:
+    """A rating as the session logs it (:meth:`Proposals._reward`)."""
+    relevant = mode.relevance is not None
+    pointed = rest.pointed
+    return (
+        action.key,
+        float(reward),
+        source,
+        tuple(int(i) for i in np.flatnonzero(rest.mask)),
+        True if relevant and not rest.grows else None,
+        tuple(int(i) for i in np.flatnonzero(pointed))
+        if relevant and pointed is not None
+        else None,
+    )
+
+
+def _mask(indices: Any, n: int) -> np.ndarray:
+    mask = np.zeros(n, dtype=bool)
+    idx = np.asarray(indices, dtype=np.intp)
+    if idx.ndim != 1 or (idx.size and (idx.min() < 0 or idx.max() >= n)):
+        raise ValueError(f"a mask names dimensions outside [0, {n})")
+    mask[idx] = True
+    return mask
