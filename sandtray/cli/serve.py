@@ -32,6 +32,7 @@ from sandtray.cli import (
     print_summary,
     save_results,
     scenario_from_args,
+    sealed_note,
     write_failure,
 )
 from sandtray.cli.options import add_overrides, add_resume
@@ -205,6 +206,8 @@ def run(args: argparse.Namespace) -> int:
     print_summary(summary)
     if problems:
         raise CliError("; ".join(problems))
+    if log.chain is not None:
+        console.print(f"Log: {out / 'events.jsonl'}" + sealed_note(log))
     return 0
 
 

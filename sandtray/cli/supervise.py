@@ -28,6 +28,7 @@ from sandtray.cli import (
     print_summary,
     save_results,
     scenario_from_args,
+    sealed_note,
     write_failure,
 )
 from sandtray.cli.options import add_resume
@@ -267,5 +268,8 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"the session stopped on an error: {error!r}")
     if problems:
         raise CliError("; ".join(problems))
-    console.print(f"Log: {out / 'events.jsonl'}; summary: {out / 'summary.json'}")
+    console.print(
+        f"Log: {out / 'events.jsonl'}; summary: {out / 'summary.json'}"
+        + sealed_note(running.session.log)
+    )
     return 0
