@@ -168,12 +168,13 @@ def read_snapshot(
                 meta["n_features"],
                 meta["n_actions"],
             )
+        if ("relevance" in meta) != (extra <= set(infos)):
+            raise bad(
+                "meta.relevance and the arrays grows, learned and votes come together, or not at "
+                "all"
+            )
         names = [n.removesuffix(".npy") for n in sorted(expected) if n != "meta.npy"]
         arrays = {name: _read_array(archive, infos[f"{name}.npy"], bad) for name in names}
-    if ("relevance" in meta) != (extra <= set(infos)):
-        raise bad(
-            "meta.relevance and the arrays grows, learned and votes come together, or not at all"
-        )
     _check_arrays(meta, arrays, bad)
     return meta, arrays
 

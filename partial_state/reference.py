@@ -181,6 +181,8 @@ class ReferenceLearner:
             return said, (votes >= rel.votes) & ~self.learned[action]
         own = mask | self.learned[action]
         whole = arr.data  # every instance's whole state
+        # how far apart a dimension's values are, in its own spread over the stored instances
+        spread = np.maximum(np.std(whole, axis=0), rel.floor)
         similarity = [1.0 - np.mean((x[own] - state[own]) ** 2) for x in whole]
         rewards = self.rewards[action]
 
@@ -204,6 +206,7 @@ class ReferenceLearner:
                 margin = abs(state[i] - whole[opposite][i])
                 if same is not None:
                     margin -= abs(state[i] - whole[same][i])
+                margin /= spread[i]
                 if margin > best_margin:
                     best_dim, best_margin = i, margin
             if best_dim is not None and best_margin >= rel.difference:
@@ -211,8 +214,9 @@ class ReferenceLearner:
         if pointed is not None:
             best_dim, best_apart = None, -np.inf
             for i in range(self.n_features):
-                if pointed[i] and not own[i] and abs(state[i] - whole[opposite][i]) > best_apart:
-                    best_dim, best_apart = i, abs(state[i] - whole[opposite][i])
+                apart = abs(state[i] - whole[opposite][i]) / spread[i]
+                if pointed[i] and not own[i] and apart > best_apart:
+                    best_dim, best_apart = i, apart
             if best_dim is not None and best_apart >= rel.difference:
                 said[best_dim] = True
         return said, (votes >= rel.votes) & ~self.learned[action]
@@ -229,9 +233,10 @@ class ReferenceLearner:
                     self.votes[action][i] = 0
 
     def helps(self, action: int, dim: int) -> bool:
-        """Over the action's last ``window`` ratings: does taking ``dim`` into account for the
-        growing ones make each rating's closest other rating agree with its answer at least
-        ``gain`` more times?"""
+        """The test of a nominated dimension over the action's last ``window`` ratings, oldest
+        first: each one was answered by the most similar earlier rating (over that one's mask).
+        Does the dimension set the wrongly answered ones apart from the rating that answered them
+        ``contrast`` more often than the rightly answered ones, for at least ``votes`` of them?"""
         rel = self.relevance
         assert rel is not None
         arr = self.instances[action]
@@ -240,27 +245,23 @@ class ReferenceLearner:
         states = arr.data[keep]
         rewards = self.rewards[action][keep]
         masks = ~np.ma.getmaskarray(arr)[keep]
-        grown = masks.copy()
-        for i, grows in enumerate(self.grows[action][keep]):
-            if grows:
-                grown[i, dim] = True
-
-        def agreeing(masks: np.ndarray) -> int:
-            right = 0
-            for p in range(states.shape[0]):
-                best = None
-                best_d = -np.inf
-                for q in range(states.shape[0]):
-                    if q == p:
-                        continue
-                    d = 1.0 - np.mean((states[q][masks[q]] - states[p][masks[q]]) ** 2)
-                    if d >= best_d:  # the most recent among equals
-                        best, best_d = q, d
-                if best is not None and np.sign(rewards[best]) == np.sign(rewards[p]):
-                    right += 1
-            return right
-
-        return agreeing(grown) - agreeing(masks) >= rel.gain
+        spread = max(float(np.std(states[:, dim])), rel.floor)
+        wrong_apart, right_apart = [], []
+        for p in range(1, states.shape[0]):
+            best, best_d = 0, -np.inf
+            for q in range(p):
+                d = 1.0 - np.mean((states[q][masks[q]] - states[p][masks[q]]) ** 2)
+                if d >= best_d:  # the most recent among equals
+                    best, best_d = q, d
+            apart = abs(states[p][dim] - states[best][dim]) / spread >= rel.difference
+            if np.sign(rewards[best]) == np.sign(rewards[p]):
+                right_apart.append(apart)
+            else:
+                wrong_apart.append(apart)
+        if not wrong_apart:
+            return False
+        contrast = np.mean(wrong_apart) - (np.mean(right_apart) if right_apart else 0.0)
+        return bool(contrast >= rel.contrast and sum(wrong_apart) >= rel.votes)
 
     def _regrow(self, action: int) -> None:
         """Every growing instance of the action rests on the learned dimensions too; of two that

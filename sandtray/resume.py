@@ -93,6 +93,7 @@ def resume_point(
     pending: int | None = None
     running: str | None = None
     queued: str | None = None
+    child_ready = False
     round_events: list[dict[str, Any]] = []
     ev: dict[str, Any] = start
     try:
@@ -102,6 +103,7 @@ def resume_point(
             if kind == "round_start":
                 rnd, round_over = int(ev["round"]), False
                 last_prop_t, pending, running, queued = -math.inf, None, None, None
+                child_ready = False
                 round_events = []
             round_events.append(ev)
             if kind == "round_end":
@@ -113,6 +115,8 @@ def resume_point(
                 running = None
             elif kind == "queued":
                 queued = ev["action"]
+            elif kind == "child_ready":
+                child_ready = True
             elif kind == "proposal":
                 next_pid = max(next_pid, int(ev["id"]) + 1)
                 last_prop_t = float(ev["t"])
@@ -161,6 +165,7 @@ def resume_point(
         interrupted_action=running,
         round_over=round_over,
         entropy=len(events),
+        awaits_child=not child_ready,
     )
     return ResumePoint(
         events=events,
@@ -268,6 +273,8 @@ def rebuild_memory(
             elif kind in ("memory_remove", "undo"):  # a removed memory, a command taken back
                 if ev.get("instance") is not None:
                     learner.remove(int(ev["instance"]))
+                for other in ev.get("also") or ():  # what else the command taught
+                    learner.remove(int(other))
                 replayed += 1
             elif kind == "resumed":
                 _check_count(where, learner, ev, used)

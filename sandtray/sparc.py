@@ -28,18 +28,27 @@ no reaction (``none``) runs it     proposed action, on the proposal's partial st
 *Remove*               holds       none: the instance closest to the proposal is deleted
 a command (*Select*)   runs it     the commanded action, on the items it highlighted, +1
                                    (the proposal on screen ends ``corrected`` or
-                                   ``superseded``, unrated)
-*Undo* of a command    stops it    the command's rating is forgotten
+                                   ``superseded``, unrated); with ``command_unwaits``
+                                   also *wait*, -1, on wait's own partial state
+*Undo* of a command    stops it    the command's ratings are forgotten
 =====================  ==========  =======================================================
 
 "What the answer rests on" (:data:`ANSWER`) is the partial state of what the supervisor marked
 (items, feature names, reasons: :mod:`sandtray.reasons`) when any of it speaks of the proposed
 action, else the proposal's own: that is the paper's (2). Which dimensions a mark or a reason
-names is the learner mode's perspective's business (:mod:`sandtray.perspective`); the study's
-item view (``sparc-2019``) has no dimension for a reason, so there a reason changes nothing.
+names is the learner mode's perspective's business (:mod:`sandtray.perspective`,
+``marked_basis``); the study's item view (``sparc-2019``) has no dimension for a reason, so there
+a reason changes nothing. In ``sparc-relevance`` an item marked leaves the answer on the
+proposal's own partial state and points at the item's dimensions instead, for the learner's
+relevance rule (:mod:`partial_state.relevance`) to learn which of them matters. A command is
+taught in the state of the moment the mode's ``command_moment`` says (when it arrived, or when the
+supervisor began composing it).
 
 The session (:mod:`sandtray.session.proposals`) applies these lessons and nothing else: it asks
-:func:`lesson_of` for every answer and :func:`lesson_of_command` for every command.
+:func:`lesson_of` for every answer and :func:`lesson_of_command` for every command, and
+:func:`resting_on` / :func:`command_resting_on` for the partial state each rating rests on. A
+reader of the log (:mod:`sandtray.taught`) asks the same functions again to recompute every rating
+from the event it names as its cause.
 """
 
 from __future__ import annotations
@@ -52,12 +61,12 @@ import numpy as np
 
 from sandtray.contract.vocab import Response, RewardSource
 from sandtray.modes import NotNow
-from sandtray.perspective import Lesson as RestsOn
+from sandtray.perspective import Marked
 
 #: Whose action a rating is for: the one proposed, *wait*, or the supervisor's own command.
 Whose = Literal["proposed", "wait", "commanded"]
 #: The partial state a rating rests on.
-Basis = Literal["proposal", "answer", "quiet", "quiet_or_wait", "items"]
+Basis = Literal["proposal", "answer", "quiet", "quiet_or_wait", "items", "wait_own"]
 PROPOSAL: Basis = "proposal"
 """The proposal's own partial state (the closest instance's mask)."""
 ANSWER: Basis = "answer"
@@ -68,6 +77,8 @@ QUIET_OR_WAIT: Basis = "quiet_or_wait"
 """That moment, or without such a reason *wait*'s own default partial state."""
 ITEMS: Basis = "items"
 """The items the supervisor's command highlighted."""
+WAIT_OWN: Basis = "wait_own"
+"""*Wait*'s own default partial state."""
 
 
 @dataclass(frozen=True)
@@ -134,38 +145,60 @@ def _no_rule(value: Never) -> NoReturn:
     raise ValueError(f"the SPARC rule has no lesson for {value!r}, so nothing is taught")
 
 
+def lesson_of_command(unwaits: bool = False) -> Lesson:
+    """The lesson of the supervisor's own action: it runs, +1 on the items they highlighted; with
+    ``unwaits`` (the mode's ``command_unwaits``) also -1 for *wait* then: the supervisor acted, so
+    keeping quiet was wrong (the counterpart of *Not now*'s +1 for *wait*)."""
+    done = Rating("commanded", ITEMS, 1.0, "teacher")
+    if unwaits:
+        return Lesson(runs=True, ratings=(done, Rating("wait", WAIT_OWN, -1.0, "acted")))
+    return Lesson(runs=True, ratings=(done,))
+
+
 def resting_on(
     rating: Rating,
     *,
     own: np.ndarray,
-    answer: RestsOn,
+    answer: Marked,
     quiet: Callable[[], np.ndarray | None],
     wait_own: Callable[[], np.ndarray],
-) -> RestsOn | None:
+) -> Marked | None:
     """The partial state a rating of an answer rests on (:data:`Basis`), with what a learner with
     relevance needs of it (whether it grows, what was pointed at); None: this rating is not given
     (a "keep quiet" rating with no such reason marked). ``own``: the proposal's partial state;
-    ``answer``: what the answer rests on (the perspective's ``lesson`` of the marks); ``quiet``:
-    what the marked "keep quiet" reasons name (None: no such reason); ``wait_own``: *wait*'s own
-    partial state. The session rates by it and a reader of the log recomputes by it."""
+    ``answer``: what the answer rests on (the perspective's ``marked_basis`` of the marks);
+    ``quiet``: what the marked "keep quiet" reasons name (None: no such reason); ``wait_own``:
+    *wait*'s own partial state. The session rates by it and a reader of the log recomputes by it."""
     match rating.on:
         case "proposal":
-            return RestsOn(own)
+            return Marked(own)
         case "answer":
-            # the marks' lesson is for the proposed action; *wait* rests on the same dimensions
-            return answer if rating.action == "proposed" else RestsOn(answer.mask)
+            return answer
         case "quiet":
             moment = quiet()
-            return None if moment is None else RestsOn(moment, grows=False)
+            return None if moment is None else Marked(moment, grows=False)
         case "quiet_or_wait":
-            moment = quiet()
-            return RestsOn(wait_own()) if moment is None else RestsOn(moment, grows=False)
+            moment = quiet()  # a reason names exactly what it rests on
+            return Marked(wait_own()) if moment is None else Marked(moment, grows=False)
+        case "wait_own":
+            return Marked(wait_own())
         case "items":
-            raise ValueError("a command's rating rests on its items: see lesson_of_command")
+            raise ValueError("a command's rating rests on its items: see command_resting_on")
         case _:
             _no_rule(rating.on)
 
 
-def lesson_of_command() -> Lesson:
-    """The lesson of the supervisor's own action: it runs, +1 on the items they highlighted."""
-    return Lesson(runs=True, ratings=(Rating("commanded", ITEMS, 1.0, "teacher"),))
+def command_resting_on(
+    rating: Rating, *, items: Callable[[], np.ndarray], wait_own: Callable[[], np.ndarray]
+) -> Marked:
+    """The partial state a rating of the supervisor's own command rests on: the items it
+    highlighted (``items``) or *wait*'s own partial state (``wait_own``)."""
+    match rating.on:
+        case "items":
+            return Marked(items())
+        case "wait_own":
+            return Marked(wait_own())
+        case "proposal" | "answer" | "quiet" | "quiet_or_wait":
+            raise ValueError(f"a command's rating cannot rest on {rating.on!r}")
+        case _:
+            _no_rule(rating.on)

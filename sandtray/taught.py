@@ -25,9 +25,8 @@ import numpy as np
 
 from sandtray.actions import ActionCatalogue, RobotAction
 from sandtray.modes import LearnerMode
-from sandtray.perspective import Lesson as RestsOn
-from sandtray.perspective import Perspective
-from sandtray.sparc import lesson_of, lesson_of_command, resting_on
+from sandtray.perspective import Marked, Perspective
+from sandtray.sparc import command_resting_on, lesson_of, lesson_of_command, resting_on
 
 #: What a rating says, as the check compares it: (action key, reward, source, mask, exact,
 #: pointed), the last two as a learner with relevance logs them (None otherwise).
@@ -119,11 +118,11 @@ def _check_one(
     elif origin["type"] in ("execute", "queued") and cause not in owed:
         if origin["type"] == "execute" and origin.get("source") != "teacher":
             return f"its cause, line {cause + 1}, is the robot's own action: it teaches nothing"
+        # its first rating names the items it highlighted (the command's own rating comes first)
         items = tuple(map(str, ev.get("highlights") or ()))
-        action = catalogue.get(str(origin["action"]))
-        (rating,) = lesson_of_command().ratings
-        mask = perspective.mask_for(action, items)
-        owed[cause] = [_said(action, rating.reward, rating.source, RestsOn(mask), mode)]
+        owed[cause] = _command(
+            catalogue.get(str(origin["action"])), items, mode, perspective, catalogue
+        )
     lessons = owed.get(cause)
     if not lessons:
         what = "no more ratings than those before it" if cause in owed else "nothing"
@@ -163,7 +162,7 @@ def _answer(
     own = _mask(proposal["mask"], perspective.n_features)
     response = str(origin["response"])
     lesson = lesson_of(response, mode.not_now)  # type: ignore[arg-type]
-    rests = RestsOn(own) if response == "none" else perspective.lesson(proposed, marked, own)
+    rests = Marked(own) if response == "none" else perspective.marked_basis(proposed, marked, own)
     wait = catalogue.wait
     out = []
     for rating in lesson.ratings:
@@ -177,9 +176,27 @@ def _answer(
     return out
 
 
-def _said(
-    action: RobotAction, reward: float, source: str, rest: RestsOn, mode: LearnerMode
-) -> Said:
+def _command(
+    action: RobotAction,
+    items: tuple[str, ...],
+    mode: LearnerMode,
+    perspective: Perspective,
+    catalogue: ActionCatalogue,
+) -> list[Said]:
+    """The ratings a command teaches, as the session gave them (``Proposals._select``)."""
+    wait = catalogue.wait
+    out = []
+    for rating in lesson_of_command(mode.command_unwaits).ratings:
+        rest = command_resting_on(
+            rating, items=lambda: perspective.mask_for(action, items),
+            wait_own=lambda: perspective.mask_for(wait, ()),
+        )  # fmt: skip
+        who = wait if rating.action == "wait" else action
+        out.append(_said(who, rating.reward, rating.source, rest, mode))
+    return out
+
+
+def _said(action: RobotAction, reward: float, source: str, rest: Marked, mode: LearnerMode) -> Said:
     """A rating as the session logs it (:meth:`Proposals._reward`)."""
     relevant = mode.relevance is not None
     pointed = rest.pointed

@@ -23,7 +23,6 @@ from sandtray.api.access import MIN_TOKEN_LENGTH, is_loopback
 from sandtray.api.remote import RemoteHub
 from sandtray.api.server import ApiConfig, ApiServer
 from sandtray.bounds import number_option
-from sandtray.foodweb import FoodWeb
 from sandtray.session import Session
 
 logger = logging.getLogger("sandtray.api")
@@ -170,23 +169,3 @@ def listen_problem(host: str, port: int, e: OSError) -> str:
             "port (--api-port 0: any free one; -1: no API)"
         )
     return f"--api-port {port}: the API cannot listen on {host} ({e.strerror or e})"
-
-
-class TouchscreenChild:
-    """The child model when a real child plays on a touchscreen client: it never moves anything
-    itself (the touchscreen's ``child_move`` messages do), looks at the screen, and took no test."""
-
-    profile = "touchscreen"
-    gaze = "screen"
-
-    def begin(self, web: FoodWeb, rng: Any) -> None:
-        pass
-
-    def start_round(self, index: int) -> None:
-        pass
-
-    def act(self, perception: Any) -> None:
-        return None
-
-    def knowledge(self) -> Any:
-        return None  # no test taken: logged as null, and summaries show "-"

@@ -8,14 +8,14 @@ import csv
 import io
 import json
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from pathlib import Path
 from typing import Any
 
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from sandtray.atomic import write_atomic
+from sandtray.batch import BatchProgress, worker_pool
 from sandtray.cli import DOC_FORMAT, CliError, console, help_text
 from sandtray.cli.options import add_batch_options, check_batch_options, parse_seeds
 from sandtray.evaluation import (
@@ -109,18 +109,11 @@ def run(args: argparse.Namespace) -> int:
     logs = None if args.logs is None else str(args.logs)
     started = time.perf_counter()
     results: list[dict[str, Any]] = []
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, console=console) as progress, ProcessPoolExecutor(args.workers) as pool:
-        task = progress.add_task("sessions", total=len(jobs))
+    with BatchProgress(console, "runs", len(jobs)) as progress, worker_pool(args.workers) as pool:
         futures = [pool.submit(run_job, job, args.scenario, args.rounds, logs) for job in jobs]
         for done in as_completed(futures):
             results.append(done.result())
-            progress.advance(task)
+            progress.advance()
     elapsed = time.perf_counter() - started
     cells = aggregate(results)["cells"]
     targets = check_targets(cells)
@@ -253,6 +246,8 @@ def _command(args: argparse.Namespace, modes: list[str], teachers: list[str]) ->
 def _teachers() -> str:
     """One line per teacher bot, from its own description (so the page cannot drift from the code)."""
     from supervisor_ui.bot import PROFILES, RULE_PROFILES
+    from supervisor_ui.study_teacher import NAME as STUDY_TEACHER
+    from supervisor_ui.study_teacher import shipped as study_habits
     from supervisor_ui.teachers import TEACHERS
 
     lines = []
@@ -270,6 +265,16 @@ def _teachers() -> str:
             lines.append(
                 f"- `{name}`: {summary} Refuses after a median {tm.refuse_median_s:g} s, misses "
                 f"{1 - tm.attention:.0%} of proposals, lapses on {tm.lapse:.0%} of its reactions."
+            )
+        elif name == STUDY_TEACHER:
+            h = study_habits()[0]
+            lines.append(
+                f"- `{name}`: the 2019 study's teacher, its judgement written from the game's "
+                f"goals and its habits fitted to the real teacher's figures (`sandtray calibrate "
+                f"--teacher`): refuses after a median {h.refuse_median_s:g} s, misses "
+                f"{1 - h.attention:.0%} of proposals, refuses {h.play_safe:.0%} of the good ones "
+                f"to play safe, says no with Skip {h.skip_share:.0%} of the time whatever the "
+                f"reason, misses {h.miss_press:.0%} of its presses."
             )
         else:
             lines.append(f"- `{name}`.")

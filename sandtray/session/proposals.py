@@ -38,9 +38,9 @@ from sandtray.contract.events import (
     Undone,
 )
 from sandtray.contract.vocab import Outcome, RewardSource
-from sandtray.perspective import Lesson as RestsOn
+from sandtray.perspective import Marked, Moment
 from sandtray.session.robot import RobotExecution
-from sandtray.sparc import Lesson, lesson_of, lesson_of_command, resting_on
+from sandtray.sparc import Lesson, command_resting_on, lesson_of, lesson_of_command, resting_on
 
 #: A command is taught in the moment its composing began only if that is at most this long ago
 #: (a composition left open longer was not the decision the command carries out).
@@ -70,15 +70,7 @@ class Proposals(RobotExecution):
     """Part of :class:`~sandtray.session.Session`: proposing, answering and rating."""
 
     def _maybe_propose(self) -> None:
-        if self.condition == "passive" or self._running is not None or self._selecting:
-            return
-        if not self._attending:
-            return
-        if self._pending is not None or self._queued is not None:
-            return
-        if self._decided_lately():
-            return
-        if self.condition == "autonomous" and self.t < self._alone_next_t - 1e-9:
+        if not self._may_propose() or not self._time_to_decide(self.t):
             return
         # Actions involving a dead animal are not candidates: nobody is asked about them, and the
         # learner is never rewarded for them.
@@ -144,10 +136,26 @@ class Proposals(RobotExecution):
         )
         self._pending = _Pending(shown, action, state.copy(), proposal.mask.copy())
 
-    def _decided_lately(self) -> bool:
-        """The last decision is less than a proposal gap old, and no news since a wait lets the
-        robot decide again (the mode's ``wait_until_news``)."""
-        if self.t - self._last_proposal_t >= self.config.proposal_gap_s - 1e-9:
+    def _may_propose(self) -> bool:
+        """Whether the robot may decide at all now: a condition in which it acts, nothing running,
+        queued or on screen, the supervisor not composing, someone attending."""
+        if self.condition == "passive" or self._running is not None or self._selecting:
+            return False
+        if not self._attending:
+            return False
+        return self._pending is None and self._queued is None
+
+    def _time_to_decide(self, t: float) -> bool:
+        """Whether at game time ``t`` the robot's last decision is old enough for another (the
+        proposal gap, or news after a wait), and alone its rhythm lets it act."""
+        if self._decided_lately(t):
+            return False
+        return not (self.condition == "autonomous" and t < self._alone_next_t - 1e-9)
+
+    def _decided_lately(self, t: float) -> bool:
+        """The last decision is less than a proposal gap old at ``t``, and no news since a wait
+        lets the robot decide again (the mode's ``wait_until_news``)."""
+        if t - self._last_proposal_t >= self.config.proposal_gap_s - 1e-9:
             return False
         news = self._news_t > self._last_proposal_t + 1e-9
         return not (self._waited and self.config.mode.wait_until_news and news)
@@ -163,9 +171,14 @@ class Proposals(RobotExecution):
             and self.t < again[1] - 1e-9
         )
 
+    def _deadline_due(self, t: float) -> bool:
+        """Whether the countdown of the proposal on screen has run out at game time ``t``."""
+        p = self._pending
+        return p is not None and p.shown.deadline is not None and t >= p.shown.deadline - 1e-9
+
     def _check_deadline(self) -> None:
         p = self._pending
-        if p is None or p.shown.deadline is None or self.t < p.shown.deadline - 1e-9:
+        if p is None or not self._deadline_due(self.t):
             return
         if not self._attending:
             self._withdraw("no supervisor attending: the robot holds", response="withheld")
@@ -184,7 +197,7 @@ class Proposals(RobotExecution):
             )
         )
         lesson = lesson_of("none", self.config.mode.not_now)
-        self._learn(p, lesson, answer=RestsOn(p.mask), marked=(), cause=answered["seq"])
+        self._learn(p, lesson, answer=Marked(p.mask), marked=(), cause=answered["seq"])
 
     def _respond(self, cmd: Respond) -> None:
         p = self._pending
@@ -196,9 +209,8 @@ class Proposals(RobotExecution):
             )
         cmd.check()
         lesson = lesson_of(cmd.response, self.config.mode.not_now)
-        # what the answer rests on: what was marked (nothing of this action named: the proposal's
-        # own partial state); a bad mark is refused here, before anything is taught
-        answer = self.perspective.lesson(p.action, cmd.marked, p.mask)
+        # what the answer rests on: what was marked, if it speaks of this action
+        answer = self.perspective.marked_basis(p.action, cmd.marked, p.mask)
         self._pending = None
         answered = self._emit(
             Responded(
@@ -210,7 +222,7 @@ class Proposals(RobotExecution):
         self._learn(p, lesson, answer=answer, marked=cmd.marked, cause=answered["seq"])
 
     def _learn(
-        self, p: _Pending, lesson: Lesson, *, answer: RestsOn, marked: tuple[str, ...], cause: int
+        self, p: _Pending, lesson: Lesson, *, answer: Marked, marked: tuple[str, ...], cause: int
     ) -> None:
         """Apply the lesson of an answer to proposal ``p`` (:mod:`sandtray.sparc`): its ratings in
         order, each on its partial state (``answer``: what the answer rests on), then the removal
@@ -249,7 +261,7 @@ class Proposals(RobotExecution):
         u = self._undoable
         if u is None or u[0] != self.round or u[2].key != cmd.action:
             raise ValueError(f"{cmd.action} is not the last command; only that one can be undone")
-        _, at, action, instance = u
+        _, at, action, instance, also = u
         if self.t - at > UNDO_WINDOW_S + 1e-9:
             raise ValueError(f"{cmd.action} was sent more than {UNDO_WINDOW_S:g} s ago")
         self._undoable = None
@@ -266,8 +278,20 @@ class Proposals(RobotExecution):
             self.learner.remove(instance)
         except (KeyError, ValueError):
             instance = -1  # already gone (a memory reset or removal in between)
+        forgotten = []
+        for other in also:  # what else the command taught (its lesson to wait)
+            try:
+                self.learner.remove(other)
+                forgotten.append(other)
+            except (KeyError, ValueError):
+                pass
         self._emit(
-            Undone(action=action.key, instance=None if instance < 0 else instance, stopped=stopped)
+            Undone(
+                action=action.key,
+                instance=None if instance < 0 else instance,
+                stopped=stopped,
+                also=forgotten or None,
+            )
         )
 
     def _seen(self, cmd: Seen) -> None:
@@ -319,7 +343,8 @@ class Proposals(RobotExecution):
             raise ValueError(
                 "the robot is passive in this condition; switch to supervised to command it"
             )
-        state = self._command_state(action)
+        moment = self._command_moment()
+        state = self._state_then(action, moment)
         mask = self.perspective.mask_for(action, items)
         if self._pending is not None:
             p = self._pending
@@ -330,29 +355,50 @@ class Proposals(RobotExecution):
                     proposal=p.shown.id, response=how, latency=round(self.t - p.shown.offered_at, 9)
                 )
             )
-        at = self.t
+        at, wait = self.t, self.catalogue.wait
+        ratings = lesson_of_command(self.config.mode.command_unwaits).ratings
+        # the states are the moment's, taken before the robot starts
+        states = [self._state_then(wait, moment) if r.action == "wait" else state for r in ratings]
         if self._running is not None:
             self._queued = (action, items)
             done = self._emit(Queued(action=action.key, until=self._running.ends_at))
         else:
             done = self._execute(action, source="teacher")
-        # its rating follows the command's execution (or its place in the queue), which it names
-        (rating,) = lesson_of_command().ratings  # +1 on the items the supervisor highlighted
-        instance = self._reward(
-            action, state, mask, rating.reward, source=rating.source, cause=done["seq"],
-            highlights=list(items),
-        )  # fmt: skip
-        self._undoable = (self.round, at, action, instance)
+        # its ratings follow the command's execution (or its place in the queue), which they name:
+        # +1 on the items the supervisor highlighted (and, with command_unwaits, -1 for waiting)
+        instances = []
+        for rating, then in zip(ratings, states, strict=True):
+            rest = command_resting_on(
+                rating, items=lambda: mask, wait_own=lambda: self.perspective.mask_for(wait, ())
+            )
+            waits = rating.action == "wait"
+            instances.append(
+                self._reward(
+                    wait if waits else action,
+                    then,
+                    rest.mask,
+                    rating.reward,
+                    source=rating.source,
+                    cause=done["seq"],
+                    highlights=None if waits else list(items),
+                )
+            )
+        self._undoable = (self.round, at, action, instances[0], tuple(instances[1:]))
 
-    def _command_state(self, action: RobotAction) -> np.ndarray:
-        """The state a command is taught in: now, or with ``command_moment = "composing"`` the
-        moment the supervisor began composing it (in this round, at most
-        :data:`COMPOSING_WINDOW_S` ago)."""
+    def _command_moment(self) -> Moment | None:
+        """With ``command_moment = "composing"``, the moment the supervisor began composing the
+        command now arriving (in this round, at most :data:`COMPOSING_WINDOW_S` ago): what it is
+        taught in. None: now."""
         composed, self._composed = self._composed, None
         if composed is not None:
             round_, began, moment = composed
             if round_ == self.round and self.t - began <= COMPOSING_WINDOW_S + 1e-9:
-                return moment.state_of(action)
+                return moment
+        return None
+
+    def _state_then(self, action: RobotAction, moment: Moment | None) -> np.ndarray:
+        if moment is not None:
+            return moment.state_of(action)
         return self.perspective.state_of(action, self.state())
 
     def _withdraw(self, reason: str, *, response: Outcome = "withdrawn") -> None:

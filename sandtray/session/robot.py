@@ -51,6 +51,8 @@ class RobotExecution(SessionBase):
             return self._emit(Rejected(action=action.key, reason="dead animal", source=source))
         destination = self._destination(action)
         utterance = self._speech.say(action) if action.kind != "wait" else ""
+        link = self.robot_link
+        linked = link is not None and link.connected and action.duration_s > 0
         event = self._emit(
             Executed(
                 action=action.key,
@@ -59,6 +61,7 @@ class RobotExecution(SessionBase):
                 utterance=utterance,
                 duration=action.duration_s,
                 destination=None if destination is None else list(destination),
+                performed_by="robot" if linked else None,  # a robot bridge does it
             )
         )
         self.context.robot_acted(action.action_type, self.t)
@@ -72,8 +75,7 @@ class RobotExecution(SessionBase):
         self._state = None
         self._deeds.append(RobotDeed(action.kind, action.subject, action.target, self.t))
         self._running = _Running(action, source, round(self.t + action.duration_s, 9), destination)
-        link = self.robot_link
-        if link is not None and link.connected and action.duration_s > 0:
+        if linked:
             self._running.execution = int(event["seq"])
             limit = action.duration_s + self.config.robot_timeout_s
             self._running.ends_at = round(self.t + limit, 9)
@@ -105,12 +107,17 @@ class RobotExecution(SessionBase):
                     )
                 )
             return
-        if self.t < r.ends_at - 1e-9:
+        if not self._robot_done_at(self.t):
             return
         self._running = None
         self._complete_robot_action(r)
 
-    def _complete_robot_action(self, r: _Running) -> None:
+    def _robot_done_at(self, t: float) -> bool:
+        """Whether the action the robot performs (by its nominal duration) is over at ``t``."""
+        r = self._running
+        return r is not None and t >= r.ends_at - 1e-9
+
+    def _complete_robot_action(self, r: _Running, *, took_s: float | None = None) -> None:
         if r.action.is_move and r.destination is not None and r.action.subject is not None:
             if self.game.is_alive(r.action.subject):
                 self._state = None
@@ -118,7 +125,7 @@ class RobotExecution(SessionBase):
             else:
                 self._emit(RobotFailed(action=r.action.key, reason=f"{r.action.subject} died"))
                 return
-        self._emit(RobotDone(action=r.action.key))
+        self._emit(RobotDone(action=r.action.key, execution=r.execution, took_s=took_s))
 
     def _start_queued(self) -> None:
         if self._queued is None or self._running is not None:
@@ -137,7 +144,7 @@ class RobotExecution(SessionBase):
             )
         self._running = None
         if cmd.ok:
-            self._complete_robot_action(r)
+            self._complete_robot_action(r, took_s=cmd.took_s)
         else:
             self._emit(
                 RobotFailed(

@@ -14,8 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from sandtray.atomic import write_atomic
-from sandtray.calibration import normalised_gain
-from sandtray.metrics import ROUND_FIELDS
+from sandtray.metrics import ROUND_FIELDS, normalised_gain
 from sandtray.study.design import SessionSpec, Study
 
 SETTING_COLUMNS = (

@@ -13,6 +13,7 @@ right way up with no orbit singularity.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -23,36 +24,30 @@ import viser
 
 from sandtray.contract import Board
 from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
-from supervisor_ui.gui.pictures import BACKGROUND as PICTURE_BACKGROUND
-from supervisor_ui.gui.pictures import animal_picture
+from supervisor_ui.gui.controls import board_name
+from supervisor_ui.gui.pictures import item_colour, item_picture
 
 RGB = tuple[int, int, int]
 
 #: Where the child's gaze icon sits (above the board's top edge, tappable as a feature).
 GAZE_POSITION = (BOARD_WIDTH - 0.06, BOARD_HEIGHT + 0.05)
-#: The part of the world the camera must show (board plus the gaze icon and a margin).
-VIEW_MIN = (-0.02, -0.03)
-VIEW_MAX = (BOARD_WIDTH + 0.02, BOARD_HEIGHT + 0.085)
+#: How far outside the board an item may reach: its centre can be on the edge (the game keeps
+#: centres on the board), so its disc (radius up to 0.04) and its proposal's ring (0.013 further)
+#: reach this far out.
+EDGE_REACH = 0.055
+#: The part of the world the camera must show (the board, whole items on its edges and the gaze
+#: icon above it).
+VIEW_MIN = (-EDGE_REACH, -EDGE_REACH)
+VIEW_MAX = (BOARD_WIDTH + EDGE_REACH, BOARD_HEIGHT + 0.085)
 #: Seconds the child's last touch stays marked.
 TOUCH_SHOWN_S = 1.5
+#: The energy bars move in steps of this much, all together at most once every
+#: :data:`BAR_REFRESH_S` wall seconds (a meal or a death at once). Every scene update makes the
+#: page draw the board again for a while, and drawn in software that leaves a slow tablet too busy
+#: to show a proposal promptly; energies drain slowly, so nothing is lost.
+ENERGY_STEP = 0.05
+BAR_REFRESH_S = 2.0
 
-ANIMAL_COLOURS: dict[str, RGB] = {
-    "eagle": (150, 95, 45),
-    "wolf": (110, 115, 130),
-    "mouse": (205, 160, 150),
-    "snake": (60, 150, 70),
-    "bird": (65, 125, 225),
-    "frog": (135, 200, 55),
-    "dragonfly": (30, 175, 185),
-    "fly": (60, 60, 70),
-    "butterfly": (185, 95, 215),
-    "grasshopper": (185, 190, 35),
-}
-PLANT_COLOURS: dict[str, RGB] = {
-    "flower": (240, 110, 175),
-    "apple": (215, 40, 40),
-    "wheat": (225, 180, 60),
-}
 DEAD: RGB = (175, 175, 175)
 BOARD_COLOUR: RGB = (238, 226, 196)
 PROPOSAL_RING: RGB = (255, 140, 0)
@@ -64,22 +59,16 @@ ENERGY_BG: RGB = (70, 70, 70)
 _Z_RING, _Z_BODY, _Z_BAR, _Z_GHOST, _Z_HAND = 0.002, 0.004, 0.008, 0.010, 0.014
 
 
-def _colour_of(name: str, species: str, kind: str) -> RGB:
-    if kind == "animal" and name in ANIMAL_COLOURS:
-        return ANIMAL_COLOURS[name]
-    if species in PLANT_COLOURS:
-        return PLANT_COLOURS[species]
-    h = sum(ord(c) for c in name) * 47 % 360  # a stable colour for items of custom webs
-    r, g, b = (int(200 * max(0.0, math.cos(math.radians(h - off)))) + 40 for off in (0, 120, 240))
-    return r, g, b
+#: An energy bar's colour: the first whose floor the energy is above (the child's screen too).
+ENERGY_COLOURS: tuple[tuple[float, RGB], ...] = (
+    (0.5, (40, 180, 70)),
+    (0.25, (240, 170, 0)),
+    (-1.0, (220, 40, 40)),
+)
 
 
 def energy_colour(e: float) -> RGB:
-    if e > 0.5:
-        return (40, 180, 70)
-    if e > 0.25:
-        return (240, 170, 0)
-    return (220, 40, 40)
+    return next(colour for floor, colour in ENERGY_COLOURS if e > floor)
 
 
 # ------------------------------------------------------------------------------ geometry
@@ -103,30 +92,6 @@ def _ellipse(rx: float, ry: float, angle: float, offset: tuple[float, float]) ->
     m.apply_transform(trimesh.transformations.rotation_matrix(angle, (0, 0, 1)))
     m.apply_translation((offset[0], offset[1], 0.0))
     return m
-
-
-def _plant_parts(species: str, r: float) -> list[tuple[trimesh.Trimesh, RGB]]:
-    """A simple recognisable shape per plant species: petals, an apple with a leaf, ears of wheat."""
-    colour = PLANT_COLOURS.get(species, (120, 180, 90))
-    if species == "flower":
-        petals = [_ellipse(r * 0.42, r * 0.42, 0, (r * 0.55 * math.cos(a), r * 0.55 * math.sin(a)))
-                  for a in np.linspace(0, 2 * math.pi, 6)[:-1]]  # fmt: skip
-        return [
-            (_concat(petals), colour),
-            (_disc(r * 0.35, 0.003), (250, 210, 40)),
-        ]
-    if species == "apple":
-        return [
-            (_disc(r * 0.9), colour),
-            (_ellipse(r * 0.45, r * 0.2, 0.6, (r * 0.35, r * 0.95)), (60, 150, 40)),
-        ]
-    if species == "wheat":
-        ears = [
-            _ellipse(r * 0.22, r * 0.75, a, (r * 0.6 * math.sin(-a), 0.0))
-            for a in (-0.45, 0.0, 0.45)
-        ]
-        return [(_concat(ears), colour)]
-    return [(_disc(r * 0.9), colour)]
 
 
 def _hand() -> trimesh.Trimesh:
@@ -235,10 +200,16 @@ class BoardScene:
         on_item_tap: ItemTap,
         on_board_tap: BoardTap,
         on_drag: DragCallback,
+        bar_refresh_s: float = BAR_REFRESH_S,
     ) -> None:
+        """``bar_refresh_s``: how often the energy bars may move (0: at every update, for a
+        replay's scrubbing)."""
         self.server = server
         self.web = web
         self.push = Pusher()
+        self.bar_refresh_s = bar_refresh_s
+        self._bars: dict[str, float] = {}
+        self._bars_at = -math.inf
         scene = server.scene
         scene.set_up_direction("+y")
         # Flat, even light from everywhere: a board game seen from above should show its true colours.
@@ -341,45 +312,26 @@ class BoardScene:
         self, name: str, kind: str, species: str, r: float, home: tuple[float, float]
     ) -> _Item:
         scene = self.server.scene
-        colour = _colour_of(name, species, kind)
+        colour = item_colour(name, species, kind)
         frame = scene.add_frame(f"/items/{name}", show_axes=False, position=(home[0], home[1], 0.0))
         parts: list[tuple[viser.MeshHandle, RGB]] = []
-        if kind == "animal":
-            picture = animal_picture(name, r * 0.86)
-            outline = _disc(r, 0.0015)
-            out = scene.add_mesh_simple(
-                f"/items/{name}/outline", outline.vertices, outline.faces,
-                color=colour if picture is not None else (255, 255, 255),
-                position=(0, 0, _Z_BODY - 0.001),
+        clickable = []
+        for k, (m, c) in enumerate(item_picture(name, kind, species, r)):
+            # an animal: its outline under its disc under its picture; a plant: its parts
+            z = (
+                _Z_BODY + 0.0005 * k
+                if kind != "animal"
+                else (_Z_BODY - 0.001, _Z_BODY)[k]
+                if k < 2
+                else _Z_BODY + 0.0008 + 0.0004 * (k - 2)
+            )
+            h = scene.add_mesh_simple(
+                f"/items/{name}/part{k}", m.vertices, m.faces, color=c, position=(0, 0, z),
+                side="double",
             )  # fmt: skip
-            body = _disc(r * 0.86)
-            fill = PICTURE_BACKGROUND if picture is not None else colour
-            mesh = scene.add_mesh_simple(
-                f"/items/{name}/body", body.vertices, body.faces, color=fill,
-                position=(0, 0, _Z_BODY),
-            )  # fmt: skip
-            parts = [(out, colour if picture is not None else (255, 255, 255)), (mesh, fill)]
-            clickable = [out, mesh]
-            for k, (m, c) in enumerate(picture or []):
-                h = scene.add_mesh_simple(
-                    f"/items/{name}/picture{k}", m.vertices, m.faces, color=c,
-                    position=(0, 0, _Z_BODY + 0.0008 + 0.0004 * k), side="double",
-                )  # fmt: skip
-                parts.append((h, c))
-                clickable.append(h)
-        else:
-            clickable = []
-            for k, (m, c) in enumerate(_plant_parts(species, r)):
-                h = scene.add_mesh_simple(
-                    f"/items/{name}/part{k}",
-                    m.vertices,
-                    m.faces,
-                    color=c,
-                    position=(0, 0, _Z_BODY + 0.0005 * k),
-                )
-                parts.append((h, c))
-                clickable.append(h)
-        label_text = name if kind == "animal" else name.split("-")[0]
+            parts.append((h, c))
+            clickable.append(h)
+        label_text = board_name(name, animal=kind == "animal")
         font_scale = 0.95 if kind == "animal" else 0.75
         label = scene.add_label(
             f"/items/{name}/label", label_text, position=(0, -r - 0.004, _Z_BAR), anchor="top-center",
@@ -408,6 +360,13 @@ class BoardScene:
                 h.on_drag(self._item_dragged(name))
         return item
 
+    def proposal_nodes(self, items: Sequence[str], move: bool) -> list[str]:
+        """The scene nodes that show a proposal resting on ``items`` (its rings, and a move's
+        ghost): a page has drawn the proposal once these are visible (see
+        :mod:`supervisor_ui.gui.pagescript`)."""
+        nodes = [f"/items/{name}/proposal" for name in items if name in self.items]
+        return [*nodes, "/proposal/ghost"] if move else nodes
+
     # ------------------------------------------------------------------------ input
     def _item_clicked(self, name: str) -> Callable[[viser.SceneNodePointerEvent[Any]], None]:
         def cb(ev: viser.SceneNodePointerEvent[Any]) -> None:
@@ -433,6 +392,7 @@ class BoardScene:
         """Bring the scene up to date with ``s``, sending only what changed."""
         p = self.push
         tags, sizes = self._tags(s)
+        shown = self._energies_shown(s)
         for name, it in self.items.items():
             pos = s.board.positions.get(name)
             if pos is not None:
@@ -451,9 +411,8 @@ class BoardScene:
                 p.set(handle, "color", colour if alive else DEAD)
             p.set(it.label, "text", text)
             if it.bar is not None and it.bar_bg is not None:
-                e = max(0.0, min(1.0, s.board.energies.get(name, 0.0)))
                 w = 2 * it.radius
-                e_shown = round(e, 2)
+                e_shown = shown.get(name, 0.0)
                 p.set(it.bar, "visible", alive and e_shown > 0)
                 p.set(it.bar_bg, "visible", alive)
                 p.set(it.bar_bg, "position", (round(dx, 4), round(bar_y, 4), _Z_BAR))
@@ -473,10 +432,31 @@ class BoardScene:
         self._update_proposal(s)
         self._update_marks(s)
 
+    def _energies_shown(self, s: BoardState) -> dict[str, float]:
+        """The energy each bar shows: the energy in :data:`ENERGY_STEP` steps, changed for all
+        bars together every :attr:`bar_refresh_s` (at once for a meal, a death or a new round)."""
+        now = time.monotonic()
+        due = now - self._bars_at >= self.bar_refresh_s
+        moved = False
+        for name, it in self.items.items():
+            if it.bar is None:
+                continue
+            e = max(0.0, min(1.0, s.board.energies.get(name, 0.0)))
+            q = round(round(e / ENERGY_STEP) * ENERGY_STEP, 4)
+            if name not in s.board.alive:
+                q = 0.0
+            old = self._bars.get(name)
+            if old is None or (q != old and (due or abs(q - old) > 2 * ENERGY_STEP - 1e-9)):
+                self._bars[name] = q
+                moved = moved or old is not None
+        if moved and due:
+            self._bars_at = now
+        return self._bars
+
     @staticmethod
     def _label_text(it: _Item, alive: bool) -> str:
         if it.kind != "animal":
-            return it.name.split("-")[0]
+            return board_name(it.name, animal=False)
         return it.name if alive else f"{it.name} (dead)"
 
     def _tags(

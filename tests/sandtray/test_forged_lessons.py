@@ -177,3 +177,13 @@ def test_every_modes_log_agrees_with_its_own_rule(tmp_path: Path, mode: str) -> 
     assert result.ok, result.report()
     sources = {e["source"] for e in _lines(out) if e["type"] == "reward"}
     assert "teacher" in sources and len(sources) >= 2  # commands and answers both checked
+    if mode == "sparc-relevance":  # a command also teaches -1 for waiting (command_unwaits)
+        assert "acted" in sources
+
+        def unsay(events: list[dict[str, Any]]) -> list[dict[str, Any]]:
+            k = _first(events, type="reward", source="acted")
+            events[k]["reward"] = 1.0  # "keeping quiet was right" instead
+            return events
+
+        forged = _forge(out, tmp_path, unsay)
+        assert not replay(forged).ok

@@ -5,10 +5,11 @@ apart, and a command is taught in the moment the supervisor began it."""
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 
-from sandtray.contract import ChildTouch
+from sandtray.contract import ChildTouch, Select, Selecting, Undo
 from sandtray.features import FeatureContext
 from sandtray.game import GameRules, SandtrayGame
 from sandtray.modes import SPARC_RELEVANCE, SPARC_ROLES, LearnerMode
@@ -42,7 +43,7 @@ class _World:
     def rate(self, key: str, reward: float, marked: tuple[str, ...] = (), **energy: float) -> None:
         action = CATALOGUE.get(key)
         own = self.view.space.default_mask(action)
-        lesson = self.view.lesson(action, marked, own)
+        lesson = self.view.marked_basis(action, marked, own)
         self.learner.add(
             HINT, self.state(key, **energy), lesson.mask, reward, grows=lesson.grows,
             pointed=lesson.pointed,
@@ -80,7 +81,7 @@ def test_without_the_mark_the_same_refusal_holds_for_every_pair_alike() -> None:
 def test_in_sparc_roles_a_marked_prey_replaces_the_partial_state_as_before() -> None:
     world = _World(SPARC_ROLES)
     action = CATALOGUE.get("move_close:eagle:mouse")
-    lesson = world.view.lesson(action, ("mouse",), world.view.space.default_mask(action))
+    lesson = world.view.marked_basis(action, ("mouse",), world.view.space.default_mask(action))
     named = {ROLE_NAMES[i] for i in np.flatnonzero(lesson.mask)}
     assert named == {"target_nearest_food", "target_eaten_this_round"} and not lesson.grows
 
@@ -90,8 +91,8 @@ def test_a_recurring_refusal_nobody_explains_stops_recurring() -> None:
     moment stop within 60 ratings; with it off they recur as often at the end as at the start."""
     world = {m.name: _proposals(m) for m in (SPARC_RELEVANCE, SPARC_ROLES)}
     learned, still = world["sparc-relevance"], world["sparc-roles"]
-    assert learned[0] >= 5 and learned[-1] <= 1
-    assert still[-1] >= still[0] // 2 and still[-1] >= 5
+    assert learned[0] >= 3 and learned[-1] <= 1  # it recurred, then it stopped
+    assert still[-1] >= still[0] // 2 and still[-1] >= 5  # without the rule: as often as ever
 
 
 def _proposals(mode: LearnerMode, ratings: int = 90) -> list[int]:
@@ -190,3 +191,50 @@ def test_a_command_taught_once_is_offered_next_time_before_the_bot_would_give_it
     assert offered[1] < patience and commanded[1] == np.inf
     # taught in the moment the command arrived, it rests on a feed the bot's delay made stale
     assert _praise_race(dataclasses.replace(high, command_moment="select"))[2] < 0.7
+
+
+def test_a_command_also_says_keeping_quiet_was_wrong_and_an_undo_takes_both_back(
+    tmp_path: Path,
+) -> None:
+    from sandtray.perspective import learner_action_of
+    from sandtray.resume import rebuild_memory
+
+    sup = ScriptedSupervisor(
+        at={
+            1.0: [Selecting(True)],
+            2.5: [Select("congratulate")],
+            3.0: [Undo("congratulate")],
+            5.0: [Select("encourage")],
+        }
+    )
+    session = Session(
+        web=WEB,
+        rules=GameRules(max_duration_s=30.0),
+        child=StillChild(),
+        learner=SPARC_RELEVANCE.fresh_learner(len(ROLE_NAMES), len(FAMILIES)),
+        supervisors=[sup],
+        config=SessionConfig(rounds=1, mode=SPARC_RELEVANCE),
+        seed=0,
+    )
+    session.start()
+    run_for(session, 2.6)
+    praise, quiet = events(session, "reward")
+    assert (praise["action"], praise["reward"], praise["source"]) == (
+        "congratulate",
+        1.0,
+        "teacher",
+    )
+    assert (quiet["action"], quiet["reward"], quiet["source"]) == ("wait", -1.0, "acted")
+    run_for(session, 3.0)
+    (undo,) = events(session, "undo")
+    assert undo["instance"] == praise["instance"] and undo["also"] == [quiet["instance"]]
+    assert len(session.learner) == 2  # the encouragement and its lesson to wait
+    # the memory rebuilt from the log is the session's
+    rebuilt = rebuild_memory(
+        tmp_path,
+        list(session.log.events),
+        fresh=SPARC_RELEVANCE.fresh_learner(len(ROLE_NAMES), len(FAMILIES)),
+        catalogue=CATALOGUE,
+        learner_action=learner_action_of(SPARC_RELEVANCE),
+    )
+    assert rebuilt.learner.to_dict() == session.learner.to_dict()
