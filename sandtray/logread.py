@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from sandtray.chain import FIELD, ChainCheck
-from sandtray.eventlog import SCHEMA_VERSION
+from sandtray.contract.events import SCHEMA_VERSION
 from scenarios.schema import MAX_ROUND_S
 
 

@@ -18,12 +18,21 @@ what makes any edit detectable.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from sandtray.actions import ActionCatalogue, RobotAction
+from sandtray.contract.events import (
+    AnyEvent,
+    Executed,
+    Proposed,
+    Queued,
+    Responded,
+    Resumed,
+    Rewarded,
+)
 from sandtray.modes import LearnerMode
 from sandtray.perspective import Marked, Perspective
 from sandtray.sparc import command_resting_on, lesson_of, lesson_of_command, resting_on
@@ -33,8 +42,12 @@ from sandtray.sparc import command_resting_on, lesson_of, lesson_of_command, res
 Said = tuple[str, float, str, tuple[int, ...], bool | None, tuple[int, ...] | None]
 
 
+#: The answers that teach (the other ends of a proposal teach nothing).
+ANSWERS = ("none", "cancel", "skip", "do_it")
+
+
 def check_rewards(
-    events: Sequence[Mapping[str, Any]],
+    events: Sequence[AnyEvent],
     *,
     mode: LearnerMode,
     perspective: Perspective,
@@ -45,26 +58,24 @@ def check_rewards(
     fewer ratings, and an answer whose ratings are missing (unless a resume follows it, or the log
     ends there: a crash can cut a log between an answer and its ratings). A log older than the
     ``cause`` field (no reward has one) is not checked."""
-    if not any(e.get("type") == "reward" and "cause" in e for e in events):
+    if not any(isinstance(e, Rewarded) and e.cause is not None for e in events):
         return None
-    proposals: dict[int, Mapping[str, Any]] = {}
+    proposals: dict[int, Proposed] = {}
     owed: dict[int, list[Said] | None] = {}
     """Cause seq -> the ratings it still owes, in order (None: an answer none of whose ratings has
     come yet; its first one says what was marked, and so what it teaches)."""
     answer: tuple[int, str] | None = None
     """The newest answer whose ratings may still follow (they follow it at once)."""
-    by_seq: dict[int, Mapping[str, Any]] = {}
+    by_seq: dict[int, AnyEvent] = {}
     for ev in events:
-        seq, kind = ev.get("seq"), ev.get("type")
-        if not isinstance(seq, int) or isinstance(seq, bool):
-            return f"line ?: a {kind!r} event without a seq"
+        seq, kind = ev.seq, ev.type
         try:
-            if kind == "reward":
+            if isinstance(ev, Rewarded):
                 problem = _check_one(ev, seq, by_seq, proposals, owed, mode, perspective, catalogue)
                 if problem is not None:
                     return f"line {seq + 1}: {problem}"
                 continue
-            if answer is not None and kind != "resumed":
+            if answer is not None and not isinstance(ev, Resumed):
                 # a crash may cut a log between an answer and its ratings (a resume follows), but
                 # a log that goes on without them lost them
                 left = owed[answer[0]]
@@ -76,65 +87,58 @@ def check_rewards(
                     )
             answer = None
             by_seq[seq] = ev
-            if kind == "proposal":
-                proposals[int(ev["id"])] = ev
-            elif kind == "response" and ev.get("response") in ("none", "cancel", "skip", "do_it"):
-                if ev.get("proposal") not in proposals:
-                    return (
-                        f"line {seq + 1}: an answer to proposal {ev.get('proposal')!r}, never made"
-                    )
+            if isinstance(ev, Proposed):
+                proposals[ev.id] = ev
+            elif isinstance(ev, Responded) and ev.response in ANSWERS:
+                if ev.proposal not in proposals:
+                    return f"line {seq + 1}: an answer to proposal {ev.proposal!r}, never made"
                 owed[seq] = None
-                answer = (seq, str(ev["response"]))
+                answer = (seq, ev.response)
         except (KeyError, TypeError, ValueError, IndexError) as e:
             return f"line {seq + 1}: a {kind} event the rule cannot read ({e})"
     return None
 
 
 def _check_one(
-    ev: Mapping[str, Any],
+    ev: Rewarded,
     seq: int,
-    by_seq: Mapping[int, Mapping[str, Any]],
-    proposals: Mapping[int, Mapping[str, Any]],
+    by_seq: dict[int, AnyEvent],
+    proposals: dict[int, Proposed],
     owed: dict[int, list[Said] | None],
     mode: LearnerMode,
     perspective: Perspective,
     catalogue: ActionCatalogue,
 ) -> str | None:
     """What is wrong with one ``reward`` (None: it is what its cause teaches)."""
-    cause = ev.get("cause")
+    cause = ev.cause
     if not isinstance(cause, int) or isinstance(cause, bool) or cause not in by_seq or cause >= seq:
         return f"a reward that names no earlier event as its cause (cause {cause!r})"
     origin = by_seq[cause]
-    if origin["type"] == "response" and cause in owed:
-        if ev.get("proposal") != origin.get("proposal"):
-            return (
-                f"it names proposal {ev.get('proposal')!r}; its cause answered "
-                f"{origin.get('proposal')!r}"
-            )
+    if isinstance(origin, Responded) and cause in owed:
+        if ev.proposal != origin.proposal:
+            return f"it names proposal {ev.proposal!r}; its cause answered {origin.proposal!r}"
         if owed[cause] is None:  # its first rating: what was marked, so what the answer teaches
-            marked = tuple(map(str, ev.get("marked") or ()))
-            proposal = proposals[origin["proposal"]]
+            marked = tuple(map(str, ev.marked or ()))
+            proposal = proposals[origin.proposal]
             owed[cause] = _answer(origin, proposal, marked, mode, perspective, catalogue)
-    elif origin["type"] in ("execute", "queued") and cause not in owed:
-        if origin["type"] == "execute" and origin.get("source") != "teacher":
+    elif isinstance(origin, Executed | Queued) and cause not in owed:
+        if isinstance(origin, Executed) and origin.source != "teacher":
             return f"its cause, line {cause + 1}, is the robot's own action: it teaches nothing"
         # its first rating names the items it highlighted (the command's own rating comes first)
-        items = tuple(map(str, ev.get("highlights") or ()))
-        owed[cause] = _command(
-            catalogue.get(str(origin["action"])), items, mode, perspective, catalogue
-        )
+        items = tuple(map(str, ev.highlights or ()))
+        owed[cause] = _command(catalogue.get(origin.action), items, mode, perspective, catalogue)
     lessons = owed.get(cause)
     if not lessons:
         what = "no more ratings than those before it" if cause in owed else "nothing"
-        return f"its cause, line {cause + 1} (a {origin['type']}), teaches {what}"
+        return f"its cause, line {cause + 1} (a {origin.type}), teaches {what}"
     want = lessons.pop(0)
     got: Said = (
-        str(ev.get("action")),
-        float(ev["reward"]),
-        str(ev.get("source")),
-        tuple(sorted(int(i) for i in ev["mask"])),
-        ev.get("exact"),
-        None if ev.get("pointed") is None else tuple(sorted(int(i) for i in ev["pointed"])),
+        ev.action,
+        float(ev.reward),
+        ev.source,
+        tuple(sorted(int(i) for i in ev.mask)),
+        ev.exact,
+        None if ev.pointed is None else tuple(sorted(int(i) for i in ev.pointed)),
     )
     if got == want:
         return None
@@ -149,8 +153,8 @@ def _check_one(
 
 
 def _answer(
-    origin: Mapping[str, Any],
-    proposal: Mapping[str, Any],
+    origin: Responded,
+    proposal: Proposed,
     marked: tuple[str, ...],
     mode: LearnerMode,
     perspective: Perspective,
@@ -158,9 +162,9 @@ def _answer(
 ) -> list[Said]:
     """The ratings an answer teaches, as the session gave them (``Proposals._learn``): every
     rating of the answer carries its marks (``marked``)."""
-    proposed = catalogue.get(str(proposal["action"]))
-    own = _mask(proposal["mask"], perspective.n_features)
-    response = str(origin["response"])
+    proposed = catalogue.get(proposal.action)
+    own = _mask(proposal.mask, perspective.n_features)
+    response = origin.response
     lesson = lesson_of(response, mode.not_now)  # type: ignore[arg-type]
     rests = Marked(own) if response == "none" else perspective.marked_basis(proposed, marked, own)
     wait = catalogue.wait

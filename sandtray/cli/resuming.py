@@ -78,7 +78,7 @@ def resume_session(
         check = ChainCheck(chain_key)
         point = resume_point(folder, seal=check)
         try:
-            scenario = Scenario.model_validate(point.start.get("settings"))
+            scenario = Scenario.model_validate(point.start.meta.get("settings"))
         except ValidationError as e:
             why = "; ".join(explain("settings", e, Scenario).splitlines())
             raise ResumeError(
@@ -87,13 +87,13 @@ def resume_session(
         log = EventLog(
             folder / "events.jsonl",
             start_seq=point.next_seq,
-            last=point.events[-1],
+            last=point.lines[-1],
             fsync_every_s=fsync_every_s,
             # a sealed log goes on sealed, after its last line
             chain=None if check.kind is None else Chain(chain_key, previous=check.last),
         )
-        scenario_file = point.start.get("scenario_file")
-        if child is None and point.start.get("child") == ScreenChild.profile:
+        scenario_file = point.start.meta.get("scenario_file")
+        if child is None and point.start.meta.get("child") == ScreenChild.profile:
             child = ScreenChild()
         session = build_session(
             scenario,
@@ -115,9 +115,9 @@ def resume_session(
             try:
                 view.observe(ev)
             except (KeyError, TypeError, ValueError, IndexError) as e:
-                where = f"{folder / 'events.jsonl'}:{int(ev.get('seq', -1)) + 1}"
+                where = f"{folder / 'events.jsonl'}:{ev.seq + 1}"
                 raise ResumeError(
-                    f"{where}: a {ev.get('type')} event the learner cannot read: {e}"
+                    f"{where}: a {ev.type} event the learner cannot read: {e}"
                 ) from None
     except BaseException:
         lock.release()

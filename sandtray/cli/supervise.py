@@ -179,9 +179,7 @@ def start_supervised(
         api = None
         if api_args is not None:
             start, preload = (
-                (None, None)
-                if resumed is None
-                else (resumed.point.start, resumed.point.round_events)
+                (None, []) if resumed is None else (resumed.point.start, resumed.point.round_events)
             )
             api = start_api(session, api_args, hub=hub, session_start=start, preload=preload)
             if child_screen is not None and api is not None:

@@ -28,9 +28,11 @@ from sandtray.contract.events import (
     Composing,
     CountdownStarted,
     CountdownStopped,
+    Executed,
     MemoryRemoved,
     Proposed,
     Queued,
+    Rejected,
     Responded,
     Rewarded,
     RobotInterrupted,
@@ -97,43 +99,28 @@ class Proposals(RobotExecution):
         )
         if supervised and self.window_s is not None and not awaits_sight:
             deadline = round(self.t + self.window_s, 9)
-        self._emit(
-            Proposed(
-                id=pid,
-                action=action.key,
-                sentence=action.sentence,
-                similarity=proposal.similarity,
-                expected_reward=proposal.expected_reward,
-                reward=proposal.reward,
-                threshold=proposal.threshold,
-                highlights=list(highlights),
-                mask=np.flatnonzero(proposal.mask).tolist(),
-                features=list(self._feature_names(proposal.mask)),
-                state=state.tolist(),
-                deadline=deadline,
-                destination=None if destination is None else list(destination),
-                supervised=supervised,
-                awaits_sight=awaits_sight,
-            )
-        )
-        if not supervised:
-            self._execute(action, source="autonomous", proposal=pid)
-            return
-        shown = ProposalView(
+        event = Proposed(
             id=pid,
             action=action.key,
             sentence=action.sentence,
-            subject=action.subject,
-            target=action.target,
-            destination=destination,
-            highlights=highlights,
             similarity=proposal.similarity,
             expected_reward=proposal.expected_reward,
-            offered_at=self.t,
+            reward=proposal.reward,
+            threshold=proposal.threshold,
+            highlights=list(highlights),
+            mask=np.flatnonzero(proposal.mask).tolist(),
+            features=list(self._feature_names(proposal.mask)),
+            state=state.tolist(),
             deadline=deadline,
-            features=self._feature_names(proposal.mask),
+            destination=None if destination is None else list(destination),
+            supervised=supervised,
             awaits_sight=awaits_sight,
         )
+        self._emit(event)
+        if not supervised:
+            self._execute(action, source="autonomous", proposal=pid)
+            return
+        shown = ProposalView.from_event(event)  # what supervisors see of it: the event
         self._pending = _Pending(shown, action, state.copy(), proposal.mask.copy())
 
     def _may_propose(self) -> bool:
@@ -191,13 +178,12 @@ class Proposals(RobotExecution):
             )
             return
         self._pending = None
-        answered = self._emit(
-            Responded(
-                proposal=p.shown.id, response="none", latency=round(self.t - p.shown.offered_at, 9)
-            )
+        answered = Responded(
+            proposal=p.shown.id, response="none", latency=round(self.t - p.shown.offered_at, 9)
         )
+        self._emit(answered)
         lesson = lesson_of("none", self.config.mode.not_now)
-        self._learn(p, lesson, answer=Marked(p.mask), marked=(), cause=answered["seq"])
+        self._learn(p, lesson, answer=Marked(p.mask), marked=(), cause=answered.seq)
 
     def _respond(self, cmd: Respond) -> None:
         p = self._pending
@@ -212,14 +198,13 @@ class Proposals(RobotExecution):
         # what the answer rests on: what was marked, if it speaks of this action
         answer = self.perspective.marked_basis(p.action, cmd.marked, p.mask)
         self._pending = None
-        answered = self._emit(
-            Responded(
-                proposal=p.shown.id,
-                response=cmd.response,
-                latency=round(self.t - p.shown.offered_at, 9),
-            )
+        answered = Responded(
+            proposal=p.shown.id,
+            response=cmd.response,
+            latency=round(self.t - p.shown.offered_at, 9),
         )
-        self._learn(p, lesson, answer=answer, marked=cmd.marked, cause=answered["seq"])
+        self._emit(answered)
+        self._learn(p, lesson, answer=answer, marked=cmd.marked, cause=answered.seq)
 
     def _learn(
         self, p: _Pending, lesson: Lesson, *, answer: Marked, marked: tuple[str, ...], cause: int
@@ -359,9 +344,11 @@ class Proposals(RobotExecution):
         ratings = lesson_of_command(self.config.mode.command_unwaits).ratings
         # the states are the moment's, taken before the robot starts
         states = [self._state_then(wait, moment) if r.action == "wait" else state for r in ratings]
+        done: Queued | Executed | Rejected
         if self._running is not None:
             self._queued = (action, items)
-            done = self._emit(Queued(action=action.key, until=self._running.ends_at))
+            done = Queued(action=action.key, until=self._running.ends_at)
+            self._emit(done)
         else:
             done = self._execute(action, source="teacher")
         # its ratings follow the command's execution (or its place in the queue), which they name:
@@ -379,7 +366,7 @@ class Proposals(RobotExecution):
                     rest.mask,
                     rating.reward,
                     source=rating.source,
-                    cause=done["seq"],
+                    cause=done.seq,
                     highlights=None if waits else list(items),
                 )
             )

@@ -5,7 +5,6 @@ nominal duration does. A move lands on the board only when the action completes.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 from sandtray.actions import RobotAction
 from sandtray.child import RobotDeed
@@ -44,26 +43,28 @@ class RobotExecution(SessionBase):
 
     def _execute(
         self, action: RobotAction, *, source: ExecuteSource, proposal: int | None = None
-    ) -> dict[str, Any]:
-        """Start ``action``; its ``execute`` record (or the ``rejected`` one, for a dead animal)."""
+    ) -> Executed | Rejected:
+        """Start ``action``; its ``execute`` event (or the ``rejected`` one, for a dead animal),
+        logged (its ``seq`` is its line's)."""
         dead = set(self._dead_animals()).intersection(action.items)
         if dead:
-            return self._emit(Rejected(action=action.key, reason="dead animal", source=source))
+            rejected = Rejected(action=action.key, reason="dead animal", source=source)
+            self._emit(rejected)
+            return rejected
         destination = self._destination(action)
         utterance = self._speech.say(action) if action.kind != "wait" else ""
         link = self.robot_link
         linked = link is not None and link.connected and action.duration_s > 0
-        event = self._emit(
-            Executed(
-                action=action.key,
-                source=source,
-                proposal=proposal,
-                utterance=utterance,
-                duration=action.duration_s,
-                destination=None if destination is None else list(destination),
-                performed_by="robot" if linked else None,  # a robot bridge does it
-            )
+        executed = Executed(
+            action=action.key,
+            source=source,
+            proposal=proposal,
+            utterance=utterance,
+            duration=action.duration_s,
+            destination=None if destination is None else list(destination),
+            performed_by="robot" if linked else None,  # a robot bridge does it
         )
+        self._emit(executed)
         self.context.robot_acted(action.action_type, self.t)
         rhythm = self.config.mode.alone_rhythm
         if source == "autonomous" and rhythm != "immediate":
@@ -76,12 +77,12 @@ class RobotExecution(SessionBase):
         self._deeds.append(RobotDeed(action.kind, action.subject, action.target, self.t))
         self._running = _Running(action, source, round(self.t + action.duration_s, 9), destination)
         if linked:
-            self._running.execution = int(event["seq"])
+            self._running.execution = executed.seq
             limit = action.duration_s + self.config.robot_timeout_s
             self._running.ends_at = round(self.t + limit, 9)
         if action.duration_s <= 0:
             self._finish_robot_action()
-        return event
+        return executed
 
     def _finish_robot_action(self) -> None:
         r = self._running

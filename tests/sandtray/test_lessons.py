@@ -196,6 +196,7 @@ def test_a_command_taught_once_is_offered_next_time_before_the_bot_would_give_it
 def test_a_command_also_says_keeping_quiet_was_wrong_and_an_undo_takes_both_back(
     tmp_path: Path,
 ) -> None:
+    from sandtray.contract.events import parse_events
     from sandtray.perspective import learner_action_of
     from sandtray.resume import rebuild_memory
 
@@ -232,7 +233,7 @@ def test_a_command_also_says_keeping_quiet_was_wrong_and_an_undo_takes_both_back
     # the memory rebuilt from the log is the session's
     rebuilt = rebuild_memory(
         tmp_path,
-        list(session.log.events),
+        parse_events(session.log.events),
         fresh=SPARC_RELEVANCE.fresh_learner(len(ROLE_NAMES), len(FAMILIES)),
         catalogue=CATALOGUE,
         learner_action=learner_action_of(SPARC_RELEVANCE),
