@@ -45,16 +45,23 @@ taught in the state of the moment the mode's ``command_moment`` says (when it ar
 supervisor began composing it).
 
 The session (:mod:`sandtray.session.proposals`) applies these lessons and nothing else: it asks
-:func:`lesson_of` for every answer and :func:`lesson_of_command` for every command.
+:func:`lesson_of` for every answer and :func:`lesson_of_command` for every command, and
+:func:`resting_on` / :func:`command_resting_on` for the partial state each rating rests on. A
+reader of the log (:mod:`sandtray.taught`) asks the same functions again to recompute every rating
+from the event it names as its cause.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal, Never, NoReturn
 
+import numpy as np
+
 from sandtray.contract.vocab import Response, RewardSource
 from sandtray.modes import NotNow
+from sandtray.perspective import Marked
 
 #: Whose action a rating is for: the one proposed, *wait*, or the supervisor's own command.
 Whose = Literal["proposed", "wait", "commanded"]
@@ -146,3 +153,52 @@ def lesson_of_command(unwaits: bool = False) -> Lesson:
     if unwaits:
         return Lesson(runs=True, ratings=(done, Rating("wait", WAIT_OWN, -1.0, "acted")))
     return Lesson(runs=True, ratings=(done,))
+
+
+def resting_on(
+    rating: Rating,
+    *,
+    own: np.ndarray,
+    answer: Marked,
+    quiet: Callable[[], np.ndarray | None],
+    wait_own: Callable[[], np.ndarray],
+) -> Marked | None:
+    """The partial state a rating of an answer rests on (:data:`Basis`), with what a learner with
+    relevance needs of it (whether it grows, what was pointed at); None: this rating is not given
+    (a "keep quiet" rating with no such reason marked). ``own``: the proposal's partial state;
+    ``answer``: what the answer rests on (the perspective's ``marked_basis`` of the marks);
+    ``quiet``: what the marked "keep quiet" reasons name (None: no such reason); ``wait_own``:
+    *wait*'s own partial state. The session rates by it and a reader of the log recomputes by it."""
+    match rating.on:
+        case "proposal":
+            return Marked(own)
+        case "answer":
+            return answer
+        case "quiet":
+            moment = quiet()
+            return None if moment is None else Marked(moment, grows=False)
+        case "quiet_or_wait":
+            moment = quiet()  # a reason names exactly what it rests on
+            return Marked(wait_own()) if moment is None else Marked(moment, grows=False)
+        case "wait_own":
+            return Marked(wait_own())
+        case "items":
+            raise ValueError("a command's rating rests on its items: see command_resting_on")
+        case _:
+            _no_rule(rating.on)
+
+
+def command_resting_on(
+    rating: Rating, *, items: Callable[[], np.ndarray], wait_own: Callable[[], np.ndarray]
+) -> Marked:
+    """The partial state a rating of the supervisor's own command rests on: the items it
+    highlighted (``items``) or *wait*'s own partial state (``wait_own``)."""
+    match rating.on:
+        case "items":
+            return Marked(items())
+        case "wait_own":
+            return Marked(wait_own())
+        case "proposal" | "answer" | "quiet" | "quiet_or_wait":
+            raise ValueError(f"a command's rating cannot rest on {rating.on!r}")
+        case _:
+            _no_rule(rating.on)
