@@ -23,6 +23,7 @@ import numpy as np
 
 from partial_state import PartialStateLearner
 from sandtray.actions import ActionCatalogue, RobotAction
+from sandtray.chain import ChainCheck
 from sandtray.contract import Refusal, check_control, check_memory_name
 from sandtray.contract.events import (
     AnyEvent,
@@ -50,7 +51,7 @@ from sandtray.contract.events import (
 )
 from sandtray.durability import CHECKPOINT_FILE, CHECKPOINTS, event_digest
 from sandtray.logread import LogError, plausible_time, read_log
-from sandtray.replay import GameReplay
+from sandtray.replay import GameReplay, check_teaching
 from sandtray.session import Resumption
 from scenarios.schema import MAX_ROUND_S
 
@@ -93,11 +94,14 @@ def parsed(path: Path, lines: list[dict[str, Any]]) -> list[AnyEvent]:
     return out
 
 
-def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
-    """Read ``folder/events.jsonl`` and work out the state to continue from."""
+def resume_point(
+    folder: Path, *, repair: bool = True, seal: ChainCheck | None = None
+) -> ResumePoint:
+    """Read ``folder/events.jsonl`` (its hash chain checked, if sealed; ``seal`` says what is
+    required of it) and work out the state to continue from."""
     path = folder / "events.jsonl"
     try:
-        lines, torn = read_log(path, repair=repair)
+        lines, torn = read_log(path, repair=repair, seal=seal)
     except LogError as e:
         raise ResumeError(str(e)) from None
     if not lines or lines[0].get("type") != "session_start":
@@ -181,6 +185,9 @@ def resume_point(folder: Path, *, repair: bool = True) -> ResumePoint:
         line = int(ev.seq) + 1 if isinstance(ev.seq, int) else "?"
         raise ResumeError(f"{path}:{line}: a {ev.type} event the game cannot take ({e})") from None
 
+    taught = check_teaching(events, game.web)  # every rating is what its cause teaches
+    if taught is not None:
+        raise ResumeError(f"{path}:{taught.removeprefix('line ')}")
     if not round_over and not isinstance(events[-1], RoundStarted):
         replayed.advance(float(events[-1].t))
     if rnd == 0:
@@ -390,7 +397,7 @@ def _check_against_log(
     for ev in reversed(marks):
         if not isinstance(ev, Rewarded):
             break
-        if ev.instance not in ids and not any(
+        if not (isinstance(ev.instance, int) and ev.instance in ids) and not any(
             isinstance(e, MemoryRemoved | Undone) and e.instance == ev.instance
             for e in before[int(ev.seq) :]
         ):

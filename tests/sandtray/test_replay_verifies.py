@@ -108,7 +108,11 @@ def test_a_deleted_reward_fails_even_with_the_summary_rewritten(
     result = replay(folder)
     assert result.summary_matches is True and not result.ok
     assert result.mismatches[0].startswith("line ")
-    assert "disagrees with the log" in result.mismatches[0] or "instances" in result.mismatches[0]
+    problem = result.mismatches[0]  # a cause, the rule of its answer or the memory rebuilt: found
+    assert any(
+        found in problem
+        for found in ("as its cause", "does not follow it", "disagrees with the log")
+    )
 
 
 @pytest.mark.parametrize(
