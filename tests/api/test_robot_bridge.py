@@ -100,6 +100,7 @@ def test_an_action_the_session_ends_stops_the_body_and_is_not_reported() -> None
         # the body's gesture takes wall time; the session's timeout is in game time, so the game
         # waits (no tick) until the bridge has reported, however slow the machine is
         wait_for(lambda: [p[0] for p in bridge.run_info.performed] == [ex2["seq"]], timeout=60)
+        wait_for(lambda: s.hub.pending() > 0, timeout=60)  # its report has reached the server
         tick_until(s, lambda: bool(events_of(s, "robot_done")))
         assert events_of(s, "robot_done")[-1]["execution"] == ex2["seq"]
         bridge.close()
