@@ -14,6 +14,7 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from sandtray.build import build_session, new_learner
+from sandtray.chain import Chain, ChainCheck
 from sandtray.child import ChildModel, ScreenChild
 from sandtray.eventlog import EventLog
 from sandtray.folderlock import FolderBusy, FolderLock
@@ -56,6 +57,7 @@ def resume_session(
     supervisors: Sequence[Supervisor] = (),
     fsync_every_s: float | None = 0.1,
     restore: bool = True,
+    chain_key: bytes | None = None,
     child: ChildModel | None = None,
 ) -> Resumed:
     """A session that continues the one logged in ``folder`` (call ``restore`` before ticking).
@@ -73,7 +75,8 @@ def resume_session(
     except FolderBusy as e:
         raise ResumeError(str(e)) from None
     try:
-        point = resume_point(folder)
+        check = ChainCheck(chain_key)
+        point = resume_point(folder, seal=check)
         try:
             scenario = Scenario.model_validate(point.start.meta.get("settings"))
         except ValidationError as e:
@@ -86,6 +89,8 @@ def resume_session(
             start_seq=point.next_seq,
             last=point.lines[-1],
             fsync_every_s=fsync_every_s,
+            # a sealed log goes on sealed, after its last line
+            chain=None if check.kind is None else Chain(chain_key, previous=check.last),
         )
         scenario_file = point.start.meta.get("scenario_file")
         if child is None and point.start.meta.get("child") == ScreenChild.profile:

@@ -21,6 +21,8 @@ from sandtray.cli import (
     CliError,
     _prepare_out,
     add_session_options,
+    chain_key_of,
+    chain_of,
     console,
     discard_if_empty,
     err_console,
@@ -28,6 +30,7 @@ from sandtray.cli import (
     print_summary,
     save_results,
     scenario_from_args,
+    sealed_note,
     write_failure,
 )
 from sandtray.cli.options import add_resume
@@ -133,6 +136,7 @@ def start_supervised(
     resume: Path | None = None,
     token: str | None = None,
     name: str = "supervisor",
+    chain_key: bytes | None = None,
     child_screen: tuple[str, int] | None = None,
 ) -> Supervised:
     """Build the session with the tablet as its supervisor and start the tablet and the runner.
@@ -156,7 +160,9 @@ def start_supervised(
     resumed = (
         None
         if resume is None
-        else resume_session(resume, supervisors=[supervisor], restore=False, child=child)
+        else resume_session(
+            resume, supervisors=[supervisor], restore=False, chain_key=chain_key, child=child
+        )
     )
     if resumed is not None:
         session, log = resumed.session, resumed.log
@@ -236,7 +242,7 @@ def run(args: argparse.Namespace) -> int:
         )
         out, lock = _prepare_out(out, scenario.name, "supervise", scenario.seed, args.force)
         try:
-            log = open_log(out / "events.jsonl", fsync_every_s=0.1)
+            log = open_log(out / "events.jsonl", fsync_every_s=0.1, chain=chain_of(args))
         except CliError:
             lock.release()
             raise
@@ -251,7 +257,7 @@ def run(args: argparse.Namespace) -> int:
             scenario, scenario_file=path, log=log, memory=args.memory,
             memory_path=args.memory or out / "memory.npz", host=args.host, port=port, speed=args.speed,
             wait_for_start=not args.no_wait, api_args=args, resume=args.resume, token=args.token,
-            name=args.name,
+            name=args.name, chain_key=chain_key_of(args, create=False),
             child_screen=(args.host, args.screen_port) if args.child == "screen" else None,
         )  # fmt: skip
     except (ValueError, OSError, CliError) as e:  # a ResumeError is a ValueError
@@ -305,5 +311,8 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"the session stopped on an error: {error!r}")
     if problems:
         raise CliError("; ".join(problems))
-    console.print(f"Log: {out / 'events.jsonl'}; summary: {out / 'summary.json'}")
+    console.print(
+        f"Log: {out / 'events.jsonl'}; summary: {out / 'summary.json'}"
+        + sealed_note(running.session.log)
+    )
     return 0
