@@ -84,7 +84,8 @@ class Perspective(Protocol):
     ) -> int:
         """How many of the coming quiet ticks ``span`` (indices into ``ahead``), from its first,
         :meth:`choose` would certainly propose nothing at (:mod:`sandtray.ahead`); ``world`` is
-        (game, feature context) now."""
+        (game, feature context) now. Optional: a perspective without it has every tick due for a
+        decision played in full."""
 
     def state_of(self, action: RobotAction, state: np.ndarray) -> np.ndarray:
         """The learner-space state in which ``action`` is taken now (``state``: the 210 dims)."""

@@ -6,16 +6,19 @@ move, the supervisor has nothing to say, the robot is busy or not due to decide.
 once, with the same values as one tick at a time:
 
 * the session's own rules say when something of its own is next due (the robot's action ends, a
-  countdown runs out, the robot may decide again, the interlock would change its mind), each
-  evaluated at the coming ticks' times by the very checks :meth:`~sandtray.session.Session.tick`
-  makes;
+  countdown runs out, the interlock would change its mind), each evaluated at the coming ticks'
+  times by the very checks :meth:`~sandtray.session.Session.tick` makes;
+* once the robot may decide, a tick stays quiet while its learner certainly proposes nothing
+  (:mod:`sandtray.ahead`: the coming ticks' states made at once, one bound over all of them;
+  the perspective's optional ``silent_ticks``);
 * the game says how far the board stays calm (:meth:`~sandtray.game.SandtrayGame.calm`: no death,
   the round goes on);
 * each supervisor says until when it is quiet (its optional ``quiet_until``,
   :class:`~sandtray.supervision.Supervisor`), given how the energies go on
   (:class:`~sandtray.supervision.Forecast`);
 * the child plays through the quiet ticks it can (its optional ``quiet_ticks``,
-  :class:`~sandtray.child.ChildModel`), consuming exactly the random draws those ticks would have.
+  :class:`~sandtray.child.ChildModel`), consuming exactly the random draws those ticks would have
+  (and, with ``quiet_outcomes``, learning first from what the last tick brought).
 
 Anything that cannot promise (a supervisor or child without the method, a robot outside the
 process, a command waiting in the queue) makes the session tick as before. The log is the same byte
@@ -120,6 +123,9 @@ class QuietStrides(Controls):
         """How many of the coming ticks ``lo..hi-1`` of ``spell`` (each due for a decision) the
         learner certainly proposes nothing at (:mod:`sandtray.ahead`), asked about a few ticks
         first and about twice as many each time they were all silent."""
+        silent_ticks = getattr(self.perspective, "silent_ticks", None)
+        if silent_ticks is None:  # a perspective that cannot say: every decision is played
+            return 0
         dt = self.config.tick_s
         ahead = Ahead(
             spell.times, spell.energies, self.context.events_ahead(dt, hi), self.child.gaze
@@ -129,7 +135,7 @@ class QuietStrides(Controls):
         silent, size = 0, _FIRST_LOOK
         while lo + silent < hi:
             span = range(lo + silent, min(hi, lo + silent + size))
-            quiet = self.perspective.silent_ticks(self.learner, dead, world, ahead, span)
+            quiet = silent_ticks(self.learner, dead, world, ahead, span)
             silent += quiet
             if quiet < len(span):
                 break
