@@ -12,10 +12,11 @@ What a researcher scripts against, in one place (as ``examples/`` shows)::
 The world (:class:`SandtrayGame`, :class:`FoodWeb`), what the learner sees (:class:`FeatureSpace`)
 and what the robot can do (:class:`ActionCatalogue`); the session and its configuration; the one
 supervisor interface (:class:`Supervisor`, the views it reads and the commands it sends); the child
-interface (:class:`ChildModel`); the log and its metrics; the learner modes. ``load_scenario``,
-``with_overrides`` (a scenario with another seed, number of rounds, ...) and ``build_session`` bring
-scenarios, bots and the session together; they are imported on first use, because scenario files
-build on this package.
+interface (:class:`ChildModel`); the checks of a researcher's own child or supervisor
+(:func:`check_child`, :func:`check_supervisor`); the log and its metrics; the learner modes.
+``load_scenario``, ``with_overrides`` (a scenario with another seed, number of rounds, ...) and
+``build_session`` bring scenarios, bots and the session together; they are imported on first use,
+because scenario files build on this package.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 from sandtray.actions import ActionCatalogue, RobotAction
 from sandtray.child import ChildModel, ChildMove, ChildPerception, RobotDeed
+from sandtray.conformance import Conformance, ConformanceError, check_child, check_supervisor
 from sandtray.contract import (
     ChildTouch,
     Command,
@@ -55,6 +57,8 @@ __all__ = [
     "ChildPerception",
     "ChildTouch",
     "Command",
+    "Conformance",
+    "ConformanceError",
     "Control",
     "EventLog",
     "FeatureSpace",
@@ -73,6 +77,8 @@ __all__ = [
     "SessionView",
     "Supervisor",
     "build_session",
+    "check_child",
+    "check_supervisor",
     "learner_mode",
     "load_scenario",
     "read_events",

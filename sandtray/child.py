@@ -7,6 +7,7 @@ methods, so a researcher's own model in Python plugs in the same way.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -14,7 +15,8 @@ from typing import Protocol
 import numpy as np
 
 from sandtray.contract.views import Board
-from sandtray.foodweb import FoodWeb
+from sandtray.features import GAZE_TARGETS
+from sandtray.foodweb import BOARD_HEIGHT, BOARD_WIDTH, FoodWeb
 
 
 @dataclass(frozen=True)
@@ -89,6 +91,80 @@ class ChildModel(Protocol):
     def knowledge(self) -> float | None:
         """The child's score on the food-web test, in [0, 1] (fraction of links it knows); None
         for a child that takes the test itself (:class:`ScreenChild`: its answers are scored)."""
+
+
+# What the session takes from a child model, beside the protocol that promises it: the rules
+# ``sandtray.check_child`` (sandtray/conformance.py) holds a researcher's model to, each saying in
+# one line what an answer does wrong (None: nothing).
+
+
+def move_fault(move: object, perception: ChildPerception, web: FoodWeb) -> str | None:
+    """What is wrong with an answer of :meth:`ChildModel.act`: it is a :class:`ChildMove` or None,
+    of a living animal of the board, to a point on the board, meant for an item of it or nowhere."""
+    if move is None:
+        return None
+    if not isinstance(move, ChildMove):
+        return f"act() returned {shown(move)}, not a ChildMove or None"
+    if move.animal not in web.names:
+        return f"act() moved {move.animal!r}, which is no item of the board"
+    if move.animal not in web.animals:
+        return f"act() moved {move.animal!r}, a plant: only animals move"
+    if move.animal not in perception.board.alive:
+        return f"act() moved {move.animal!r}, which is dead"
+    if not all(_real(v) for v in (move.x, move.y)) or not (
+        0 <= move.x <= BOARD_WIDTH and 0 <= move.y <= BOARD_HEIGHT
+    ):
+        return (
+            f"act() moved {move.animal!r} to ({move.x!r}, {move.y!r}), off the board "
+            f"(x in [0, {BOARD_WIDTH:g}], y in [0, {BOARD_HEIGHT:g}])"
+        )
+    if move.target is not None and move.target not in web.names:
+        return f"act() meant {move.animal!r} for {move.target!r}, which is no item of the board"
+    return None
+
+
+def knowledge_fault(score: object) -> str | None:
+    """What is wrong with a simulated child's :meth:`ChildModel.knowledge`: a number in [0, 1]
+    (None is for a child who takes the test on the screen, :class:`ScreenChild`)."""
+    if not _real(score):
+        return f"knowledge() returned {shown(score)}, not a number in [0, 1]"
+    if not 0.0 <= score <= 1.0:  # type: ignore[operator]  # a real number, as checked
+        return f"knowledge() returned {score!r}, outside [0, 1]"
+    return None
+
+
+def gaze_fault(gaze: object) -> str | None:
+    """What is wrong with a :attr:`ChildModel.gaze`: one of the features' gaze targets."""
+    if gaze not in GAZE_TARGETS:
+        return f"gaze is {shown(gaze)}, not one of {', '.join(GAZE_TARGETS)}"
+    return None
+
+
+def quiet_ticks_fault(n: object, times: Sequence[float]) -> str | None:
+    """What is wrong with an answer of the optional ``quiet_ticks``: how many of the coming
+    ``times`` the child played through, an int from 0 to their number."""
+    if not isinstance(n, int | np.integer) or isinstance(n, bool):
+        return f"quiet_ticks() returned {shown(n)}, not an int"
+    if not 0 <= n <= len(times):
+        return (
+            f"quiet_ticks() returned {n}, not between 0 and the {len(times)} ticks it was offered"
+        )
+    return None
+
+
+def _real(value: object) -> bool:
+    return (
+        isinstance(value, int | float | np.integer | np.floating)
+        and not isinstance(value, bool)
+        and math.isfinite(value)
+    )
+
+
+def shown(value: object) -> str:
+    """A value as a one-line message shows it: its type, and its repr cut short."""
+    text = repr(value).replace("\n", " ")
+    text = text if len(text) <= 60 else text[:57] + "..."
+    return f"{text} ({type(value).__name__})"
 
 
 class ScreenChild:

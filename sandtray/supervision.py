@@ -16,7 +16,9 @@ from typing import Protocol
 
 import numpy as np
 
+from sandtray.child import shown
 from sandtray.contract import Command, SessionView
+from sandtray.contract.commands import COMMANDS
 from sandtray.contract.events import AnyEvent
 from sandtray.game import CalmSpell
 
@@ -55,6 +57,39 @@ class Supervisor(Protocol):
 
     def poll(self, view: SessionView) -> Sequence[Command]:
         """Called once per tick: the commands that are ready now."""
+
+
+# What the session takes from a supervisor, beside the protocol that promises it: the rules
+# ``sandtray.check_supervisor`` (sandtray/conformance.py) holds a researcher's bot to, each saying
+# in one line what an answer does wrong (None: nothing).
+
+
+def poll_fault(polled: object) -> str | None:
+    """What is wrong with an answer of :meth:`Supervisor.poll`: a list or tuple of commands
+    (:data:`~sandtray.contract.Command`; empty: nothing to say)."""
+    if not isinstance(polled, list | tuple):
+        return f"poll() returned {shown(polled)}, not a list of commands"
+    for item in polled:
+        if not isinstance(item, COMMANDS):
+            return f"poll() returned {shown(item)} in its list, not a Command"
+    return None
+
+
+def attending_fault(attending: object) -> str | None:
+    """What is wrong with a :attr:`Supervisor.attending`: a bool."""
+    if not isinstance(attending, bool):
+        return f"attending is {shown(attending)}, not a bool"
+    return None
+
+
+def quiet_until_fault(until: object) -> str | None:
+    """What is wrong with an answer of the optional ``quiet_until``: a game time, a number (inf:
+    quiet for as long as nothing happens), never NaN."""
+    if not isinstance(until, int | float | np.integer | np.floating) or isinstance(until, bool):
+        return f"quiet_until() returned {shown(until)}, not a game time"
+    if math.isnan(until):
+        return "quiet_until() returned nan, not a game time"
+    return None
 
 
 class RobotLink(Protocol):

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from pydantic import BaseModel, ValidationError
@@ -18,7 +18,9 @@ from sandtray.game import GameRules
 from scenarios.children import ScriptedChild
 from scenarios.population import Population, shipped_populations
 from scenarios.schema import ChildParams, Scenario
-from supervisor_ui.bot import Teacher, make_bot
+
+if TYPE_CHECKING:
+    from supervisor_ui.verdicts import Teacher
 
 SHIPPED_DIR = Path(__file__).parent / "shipped"
 PROFILES_DIR = Path(__file__).parent / "profiles"
@@ -213,7 +215,10 @@ def make_child(scenario: Scenario) -> ScriptedChild:
 
 def make_supervisor(scenario: Scenario, web: FoodWeb) -> Teacher:
     """The scenario's supervisor bot, with its own generator from the scenario's seed (so the child's
-    draws and the bot's do not depend on each other)."""
+    draws and the bot's do not depend on each other). The bots are imported here, when one is made,
+    so that loading a scenario loads no supervisor code."""
+    from supervisor_ui.bot import make_bot
+
     rng = np.random.default_rng(np.random.SeedSequence([scenario.seed, 1]))
     return make_bot(web, scenario.supervisor.profile, rng)
 

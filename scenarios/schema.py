@@ -28,7 +28,16 @@ from sandtray.contract import MAX_WINDOW_S
 from sandtray.contract.vocab import Condition
 from sandtray.features import GAZE
 from sandtray.modes import DEFAULT_MODE, LearnerMode, learner_mode
-from supervisor_ui.bot import check_profile
+
+
+def check_profile(profile: str) -> str:
+    """The supervisor bot's profile name, or a ValueError naming the allowed ones (the bots' own
+    rule, :func:`supervisor_ui.bot.check_profile`, imported when a scenario names one, so that
+    reading a log or a scenario's bounds loads no supervisor code)."""
+    from supervisor_ui.bot import check_profile as bots_check
+
+    return bots_check(profile)
+
 
 MIN_TICK_S = 0.01
 """The shortest time step (100 ticks per game second)."""

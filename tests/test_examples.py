@@ -25,7 +25,7 @@ def run(name: str, *args: str, timeout: float = 120) -> str:
 
 def test_every_example_has_a_test() -> None:
     tested = {"01_headless_session.py", "02_child_model.py", "03_supervisor.py"}
-    tested.add("04_remote_client.py")
+    tested |= {"04_remote_client.py", "05_check_child.py", "06_check_supervisor.py"}
     assert {p.name for p in EXAMPLES.glob("*.py")} == tested
 
 
@@ -62,3 +62,22 @@ def test_a_remote_client_supervises_over_the_websocket() -> None:
     assert m is not None, out
     proposals, do_it, skip, errors = map(int, m.groups())
     assert proposals > 0 and do_it + skip == proposals and errors == 0
+
+
+def test_a_child_model_is_checked_and_its_mistake_named_in_one_line() -> None:
+    out = run("05_check_child.py").splitlines()
+    assert out[0].startswith("Wanderer conforms as a child: the same log twice from seed 7")
+    assert re.fullmatch(
+        r"caught: CarelessWanderer: two sessions of seed 7 differ from event .*", out[1]
+    )
+    assert len(out) == 2
+
+
+def test_a_teacher_bot_is_checked_and_its_mistake_named_in_one_line() -> None:
+    out = run("06_check_supervisor.py").splitlines()
+    assert out[0].startswith("Hungriest conforms as a supervisor: the same log twice from seed 7")
+    assert re.fullmatch(
+        r"caught: HastyHungriest: poll\(\) returned Select\(.*\(Select\), not a list of commands",
+        out[1],
+    )
+    assert len(out) == 2

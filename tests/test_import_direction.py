@@ -10,6 +10,8 @@ import cannot hide a dependency.
 from __future__ import annotations
 
 import ast
+import os
+import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -132,3 +134,34 @@ def test_the_core_does_not_import_the_supervisors() -> None:
         and where.rsplit(":", 1)[0] not in SHIPS_SUPERVISOR_UI
     ]
     assert bad == []
+
+
+#: The core as a script or a client loads it: the package, the session, the learner, the
+#: contract, the checks, the API, and what reads, replays, resumes and builds sessions.
+CORE = (
+    "sandtray, sandtray.session, partial_state, sandtray.contract, sandtray.conformance, "
+    "sandtray.api.server, sandtray.api.remote, sandtray.api.protocol, sandtray.logread, "
+    "sandtray.replay, sandtray.resume, sandtray.build, sandtray.metrics, sandtray.evaluation"
+)
+
+
+def test_importing_the_core_loads_no_supervisor_code() -> None:
+    """What the scan cannot see: a module the core imports that imports the supervisors (a
+    scenario's schema once did, for the bots' names)."""
+    code = (
+        f"import {CORE}; import sys; "
+        "print(' '.join(sorted(m for m in sys.modules if m.split('.')[0] in "
+        "('supervisor_ui', 'viser'))))"
+    )
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env, timeout=60
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == []
+    # the probe sees them when they are loaded
+    code = code.replace(f"import {CORE};", "import sandtray.build, supervisor_ui.bot;")
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env, timeout=60
+    )
+    assert "supervisor_ui.bot" in done.stdout.split()
