@@ -13,8 +13,10 @@ evidence that someone watches, and:
   proposals, no autonomous actions), whatever the wall clock says.
 
 A supervisor that exposes ``signs_of_life`` (a counter that grows with every message from an
-attending person, e.g. :class:`~sandtray.api.remote.RemoteHub`, or of pongs from the tablet's
-seated page, :mod:`supervisor_ui.gui.pulse`) gives a sign of life at the tick its counter changes.
+attending person, e.g. :class:`~sandtray.api.remote.RemoteHub`, or with every report of the tablet's
+seated page that it is seen, :mod:`supervisor_ui.gui.presence`) gives a sign of life at the tick its
+counter changes. One that does not attend may say why in ``absence`` (the tablet: its seated page is
+hidden or frozen): the ``supervision_lost`` event then gives that reason.
 One without it (an in-process bot) is present continuously: every tick at which it attends is a
 sign of life. A lockstep
 client answers every tick, so a lockstep run sees the same evidence as an in-process bot.
@@ -36,12 +38,18 @@ class Attendance:
         self.last_sign = -math.inf
         """Game time of the tick that saw the newest sign of life."""
         self._marks: dict[int, int] = {}
+        self.absence: str | None = None
+        """Why nobody attends, as the first supervisor that says so put it (its optional
+        ``absence``, e.g. the tablet's "the supervisor's page is hidden"), at the last look."""
 
     def observe(self, supervisors: Iterable[object], t: float) -> bool:
         """Look at every supervisor at the tick at game time ``t``; whether some attends now."""
         attending = False
+        self.absence = None
         for sup in supervisors:
             if not getattr(sup, "attending", True):
+                if self.absence is None:
+                    self.absence = getattr(sup, "absence", None)
                 continue
             attending = True
             mark = getattr(sup, "signs_of_life", None)

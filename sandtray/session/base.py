@@ -346,7 +346,8 @@ class SessionBase:
                 )
             )
         else:
-            self._emit(SupervisionLost(reason="no supervisor attending: the robot holds"))
+            why = self._attendance.absence or "no supervisor attending"
+            self._emit(SupervisionLost(reason=f"{why}: the robot holds"))
 
     # ================================================================================ the child
     def _watch_screen(self) -> None:

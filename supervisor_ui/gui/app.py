@@ -83,7 +83,6 @@ from supervisor_ui.gui.ending import Ending
 from supervisor_ui.gui.layout import DESKTOP_PANEL_PX, Layout, board_band, layout_for
 from supervisor_ui.gui.pagescript import Drawn, Life, PageReport
 from supervisor_ui.gui.plot_stats import PlotStats
-from supervisor_ui.gui.pulse import Pulse
 from supervisor_ui.gui.served import PanelServer
 from supervisor_ui.gui.supervisor import GuiSupervisor
 
@@ -154,9 +153,7 @@ class TabletApp(PanelServer[ClientPanel]):
         self.supervisor.ready = self._acting_page_ready
         self.supervisor.confirms_sight = True
         self.radii = {i.name: i.radius for i in web.items}
-        self.pulse = Pulse(lambda: self.supervisor.roles.acting)
-        self.pulse.attach(self.server)
-        self.supervisor.pulse = self.pulse
+        self.supervisor.presence = self.presence  # the seat's sign of life: its page is seen
         pos, look = camera_pose(1.0, FOV)
         self.server.initial_camera.fov = FOV
         self.server.initial_camera.position = pos
@@ -196,7 +193,6 @@ class TabletApp(PanelServer[ClientPanel]):
         return ClientPanel(self, client)
 
     def stopping(self) -> None:
-        self.pulse.stop()
         self.inputs.shutdown(wait=False, cancel_futures=True)
 
     def camera_for(self, cam: viser.CameraHandle) -> tuple[tuple[float, float, float], ...]:
@@ -285,6 +281,7 @@ class TabletApp(PanelServer[ClientPanel]):
         frame the panel asks for (its card's current token) from the seated page makes the page
         ready (the interlock), and starts the countdown of the proposal it painted."""
         if isinstance(report, Life):
+            self.presence.life(panel.id, report)
             if (report.width, report.height) != (panel.layout_for_size or (0.0, 0.0)):
                 panel.layout_for_size = (report.width, report.height)
                 self.inputs.submit(self._fit_page, panel, report.width, report.height)

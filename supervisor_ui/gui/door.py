@@ -59,7 +59,6 @@ from sandtray.api.access import (
     token_matches,
     token_of,
 )
-from supervisor_ui.gui.pulse import note_connection
 
 logger = logging.getLogger("sandtray.tablet")
 
@@ -144,8 +143,6 @@ class Door:
                 del self.refused[:-100]
                 logger.warning("tablet: refused a request: %s", text)
                 return connection.respond(status, text + "\n")
-            if request.headers.get("Upgrade", "").lower() == "websocket":
-                note_connection(connection)  # for the seated page's pulse
             response = inner(connection, request) if inner is not None else None
             if isinstance(response, Response) and self._token_in_query(request.path):
                 name = cookie_name(request.headers.get("Host", ""))

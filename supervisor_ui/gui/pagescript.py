@@ -17,8 +17,9 @@ browser gets one small script (:data:`SCRIPT`) that reports, in order with its o
 * ``life``: every :data:`LIFE_MS` while the page paints frames, and at once when it is hidden or
   shown, gains or loses the focus or changes size: the frames painted since the script started,
   whether the page is visible and whether it has the focus (a hidden tab paints no frames: it then
-  says it is hidden, and nothing more until it is shown again), and its viewport's size (what its
-  layout is made for).
+  says it is hidden, and nothing more until it is shown again), its viewport's size (what its
+  layout is made for) and whether it is shown inside another page. These are the seat's sign of
+  life (:mod:`supervisor_ui.gui.presence`).
 
 The script also answers every press on the page at once (a ring where the finger went down, the
 pressed button marked, *sending...* on the card for an answer): the server's answer follows.
@@ -91,6 +92,9 @@ class Life:
     width: float = 0.0
     """The page's viewport (CSS px; 0: not said): what its layout is made for."""
     height: float = 0.0
+    framed: bool = False
+    """The page is shown inside another page (``window.top !== window``): it is not what the
+    supervisor sees (:mod:`supervisor_ui.gui.presence`)."""
 
 
 PageReport = Drawn | Press | Life
@@ -125,8 +129,9 @@ def parse_report(text: str) -> PageReport | None:
             if not (0.0 <= width <= 1e5 and 0.0 <= height <= 1e5):
                 return None
             return Life(
-                int(raw["frames"]), bool(raw["visible"]), bool(raw["focused"]), at, width, height
-            )
+                int(raw["frames"]), raw["visible"] is True, raw["focused"] is True, at, width,
+                height, raw.get("framed", False) is not False,
+            )  # fmt: skip
     except (KeyError, TypeError, ValueError, OverflowError):
         return None
     return None
@@ -264,7 +269,11 @@ SCRIPT = """(function (img) {
   function life() {
     lastLife = Date.now();
     send({kind: 'life', frames: me.frames, visible: document.visibilityState === 'visible',
-          focused: document.hasFocus(), width: window.innerWidth, height: window.innerHeight});
+          focused: document.hasFocus(), width: window.innerWidth, height: window.innerHeight,
+          framed: framed()});
+  }
+  function framed() {
+    try { return window.top !== window.self; } catch (e) { return true; }
   }
   function down(e) {
     var t = e.target && e.target.closest ? e.target : null;

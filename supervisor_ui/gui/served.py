@@ -22,6 +22,7 @@ import viser
 
 from supervisor_ui.gui.controls import Roles
 from supervisor_ui.gui.door import page_url, served_behind_door
+from supervisor_ui.gui.presence import Presence
 
 PanelT = TypeVar("PanelT")
 #: The brand colour of every page (the tablet's orange).
@@ -54,6 +55,9 @@ class PanelServer(Generic[PanelT]):
         self.server.gui.set_panel_label(label)
         self.server.gui.main_panel.dock_right()
         self.server.gui.main_panel.set_width(panel_width)
+        self.presence = Presence(lambda: roles.acting)
+        """Whether the page in the seat is seen (:mod:`supervisor_ui.gui.presence`): a panel's
+        page channel hands it the page's ``life`` reports."""
         self._panels: dict[int, PanelT] = {}
         self._panels_lock = threading.Lock()
         self.frames = 0
@@ -134,6 +138,7 @@ class PanelServer(Generic[PanelT]):
 
     def _disconnected(self, client: viser.ClientHandle) -> None:
         self._roles.disconnect(client.client_id)
+        self.presence.left(client.client_id)
         self.client_left(client.client_id)
         with self._panels_lock:
             self._panels.pop(client.client_id, None)

@@ -26,7 +26,7 @@ from sandtray.contract.events import (
     SessionEnded,
 )
 from supervisor_ui.gui.controls import ProposalTracker, Roles
-from supervisor_ui.gui.pulse import Pulse
+from supervisor_ui.gui.presence import Presence
 
 #: Events that change what the tablet must show at once: they wake the render thread.
 URGENT_EVENTS: tuple[type[Event], ...] = (
@@ -43,18 +43,19 @@ class GuiSupervisor:
     """The supervisor that the tablet's browsers share.
 
     ``attending`` is the safety interlock: true while a browser sits in the supervisor seat and is
-    connected (see :class:`~supervisor_ui.gui.controls.Roles` and :mod:`supervisor_ui.gui.seat`) and
-    :attr:`ready` (its page has drawn the panel): a browser that only connects never counts, and with
-    the seated one gone the robot holds. It changes only in :meth:`poll`, together with the commands
-    handed over, so a page that comes back and the :class:`~sandtray.contract.Seen` of the
+    connected (see :class:`~supervisor_ui.gui.controls.Roles` and :mod:`supervisor_ui.gui.seat`),
+    :attr:`ready` (its page has drawn the panel) and its page is seen (visible, painting frames:
+    :mod:`supervisor_ui.gui.presence`): a browser that only connects never counts, and with the
+    seated one gone, hidden or frozen the robot holds. It changes only in :meth:`poll`, together
+    with the commands handed over, so a page that comes back and the :class:`~sandtray.contract.Seen` of the
     proposal it shows reach the session in the same tick: nothing runs by itself before the
     supervisor has had a full window.
     """
 
     def __init__(self, roles: Roles | None = None) -> None:
         self.roles = roles or Roles()
-        self.pulse: Pulse | None = None
-        """The seated page's pings (set by the tablet): its pongs are the signs of life."""
+        self.presence: Presence | None = None
+        """Whether the seated page is seen (set by the tablet): its reports are the signs of life."""
         self.tracker = ProposalTracker()
         self.view: SessionView | None = None
         """The newest snapshot (replaced whole each tick)."""
@@ -83,9 +84,16 @@ class GuiSupervisor:
 
     @property
     def signs_of_life(self) -> int | None:
-        """Pongs of the seated page (:mod:`supervisor_ui.gui.pulse`); None without a tablet server
-        (then a seated client counts as present at every tick)."""
-        return None if self.pulse is None else self.pulse.beats
+        """The seated page's reports of being seen (:mod:`supervisor_ui.gui.presence`); None
+        without a tablet server (then a seated client counts as present at every tick)."""
+        return None if self.presence is None else self.presence.beats
+
+    @property
+    def absence(self) -> str | None:
+        """Why this supervisor does not attend, for the log (None: it does, or nobody sits)."""
+        if self._attending or self.roles.acting is None:
+            return None
+        return None if self.presence is None else self.presence.unseen()
 
     def observe(self, event: AnyEvent) -> None:
         if isinstance(event, Proposed):
@@ -101,7 +109,8 @@ class GuiSupervisor:
         t0 = time.perf_counter()
         now = time.time()
         self.view = view
-        self._attending = self.roles.attending and self.ready()
+        seen = self.presence is None or self.presence.unseen() is None
+        self._attending = self.roles.attending and self.ready() and seen
         out: list[Command] = []
         while True:
             try:

@@ -33,6 +33,8 @@ from supervisor_ui.gui.board import Pusher
 from supervisor_ui.gui.controls import Roles
 from supervisor_ui.gui.dom import uuid_of
 from supervisor_ui.gui.layout import Layout, layout_for
+from supervisor_ui.gui.pagescript import Life, PageChannel, PageReport
+from supervisor_ui.gui.presence import Presence
 from supervisor_ui.gui.questionnaire import TlxForm, add_tlx_form
 from supervisor_ui.gui.seat import add_seat_button
 from supervisor_ui.gui.served import PanelServer
@@ -66,6 +68,8 @@ class BrowserTeacher:
         self.roles = roles or Roles()
         self.holding = False
         """The seated page asks the person something (is Sophie ready?): she holds meanwhile."""
+        self.presence: Presence | None = None
+        """Whether the seated page is seen (set by the page's server)."""
         self.view: KitchenView | None = None
         self.wake = threading.Event()
         self._inputs: queue.SimpleQueue[Input] = queue.SimpleQueue()
@@ -73,7 +77,9 @@ class BrowserTeacher:
 
     @property
     def attending(self) -> bool:
-        return self.roles.attending
+        """Someone sits in the seat and their page is seen (visible, painting frames)."""
+        seen = self.presence is None or self.presence.unseen() is None
+        return self.roles.attending and seen
 
     def observe(self, event: Mapping[str, Any]) -> None:
         self._events.append(dict(event))
@@ -159,6 +165,12 @@ class KitchenPanel:
         self._sight_asked: tuple[int, bool] | None = None
         self.confirming: Any = None
         """The open *Is Sophie ready?* dialog, if any."""
+        # the page's own reports: its life reports say whether it is seen (the seat's sign of life)
+        self.channel = PageChannel(gui, self.id, self._report)
+
+    def _report(self, report: PageReport) -> None:
+        if isinstance(report, Life):
+            self.app.presence.life(self.id, report)
 
     def update(self, f: Frame) -> None:
         p = self.push
@@ -234,6 +246,7 @@ class KitchenApp(PanelServer[KitchenPanel]):
         self.server.initial_camera.position = pos
         self.server.initial_camera.look_at = look
         self.server.initial_camera.up = (0.0, 0.0, 1.0)
+        self.teacher.presence = self.presence  # Sophie acts only while the seated page is seen
         self.scene = KitchenScene(self.server, on_tap=self.tap)
         self.sight = SightProbe(name="kitchen-sight")
         self._log: deque[str] = deque(maxlen=60)

@@ -39,34 +39,47 @@ def test_a_page_that_only_connects_gets_no_seat_and_pressing_gives_it(
     assert t.errors == []
 
 
-def test_a_seated_page_that_stops_answering_pings_lets_nothing_of_the_robot_run(
+#: Headless Chromium keeps every page visible and painting: a minimised window (CDP
+#: ``Browser.setWindowBounds``), another tab in front (``Target.createTarget``) and
+#: ``Page.setWebLifecycleState("frozen")`` all leave ``document.visibilityState`` at "visible"
+#: (measured with Chromium 156). So the page is told it is hidden the way the browser would tell
+#: it: its ``visibilityState`` (and ``hidden``) say so and a ``visibilitychange`` event fires.
+HIDE_JS = """(hidden) => {
+  for (const [name, value] of [['visibilityState', hidden ? 'hidden' : 'visible'],
+                               ['hidden', hidden]]) {
+    Object.defineProperty(document, name, {configurable: true, get: () => value});
+  }
+  document.dispatchEvent(new Event('visibilitychange'));
+}"""
+
+
+def test_a_seated_page_that_is_hidden_lets_nothing_of_the_robot_run_until_it_is_shown(
     make_tablet: Any, browser: Any
 ) -> None:
     t = make_tablet(window_s=1.0, proposal_gap_s=0.5)
     page = t.open(browser)
-    client = t.client_of(page)
-    pulse = t.app.pulse
-    connection = pulse.connection_of(client)
-    assert connection is not None, "the door and viser no longer agree on the page's websocket"
-    beats = pulse.beats
-    wait_until(lambda: pulse.beats >= beats + 3, what="the seated page to answer pings")
     wait_until(lambda: t.events("execute", source="proposal"), what="the robot to act, watched")
-    # the page's network goes silent: the server reads nothing more from it (no pongs)
-    loop = pulse._loop
-    assert loop is not None
-    loop.call_soon_threadsafe(connection.transport.pause_reading)
-    silent_at = t.session.t
-    lost = wait_until(
-        lambda: [e for e in t.events("supervision_lost") if e["t"] > silent_at],
-        what="the interlock to notice the silence",
-    )[0]
-    assert "sign of life" in lost["reason"]
-    assert lost["t"] - silent_at <= 3.0 + 0.6
-    shown = {e["id"]: e["t"] for e in t.events("proposal")}
-    assert not [
-        e for e in t.events("execute", source="proposal") if shown[e["proposal"]] > silent_at
-    ]
-    loop.call_soon_threadsafe(connection.transport.resume_reading)
+
+    def after(at: float, kind: str) -> list[dict[str, Any]]:
+        return [e for e in t.events(kind) if e["t"] > at]
+
+    def own_actions_shown_after(at: float) -> list[dict[str, Any]]:
+        shown = {e["id"]: e["t"] for e in t.events("proposal")}
+        return [e for e in t.events("execute", source="proposal") if shown[e["proposal"]] > at]
+
+    hidden_at = t.session.t
+    page.evaluate(HIDE_JS, True)
+    lost = wait_until(lambda: after(hidden_at, "supervision_lost"), what="the robot to hold")[0]
+    assert "hidden" in lost["reason"], lost
+    assert lost["t"] - hidden_at <= 1.0  # at the page's next report, not after a timeout
+    # several windows pass while it is hidden: nothing of the robot's own runs
+    wait_until(lambda: t.session.t > lost["t"] + 3.0, what="several windows to pass")
+    assert own_actions_shown_after(hidden_at) == []
+    page.evaluate(HIDE_JS, False)
+    wait_until(lambda: after(lost["t"], "supervision_resumed"), what="the page to be seen again")
+    shown_at = t.session.t
+    wait_until(lambda: own_actions_shown_after(shown_at), what="the robot to act again, watched")
+    assert t.errors == []
 
 
 def test_with_a_token_the_printed_url_opens_the_tablet_and_a_bare_one_does_not(

@@ -6,6 +6,7 @@ from typing import Any
 
 from kitchen.session import KitchenConfig, KitchenSession, Ready, Reward, Seen, Tap
 from kitchen.world import INITIAL_STATE
+from supervisor_ui.gui.pagescript import Life
 from supervisor_ui.kitchen import BrowserTeacher, KitchenApp
 from supervisor_ui.kitchen.panels import bubble_html, describe_event, status_html
 
@@ -65,6 +66,10 @@ def test_only_the_teaching_browser_teaches_and_nobody_means_sophie_holds() -> No
         t.roles.connect(8)
         assert not t.attending  # connecting never seats a browser
         t.roles.take_over(7)  # the seat button, pressed in page 7
+        assert not t.attending  # ... whose page has not said that it is seen
+        app.presence.life(
+            7, Life(frames=1, visible=True, focused=True, at=0.0, width=800, height=600)
+        )
         assert t.attending
         s = KitchenSession(t, config=KitchenConfig(method="irl"), seed=1)
         s.tick()

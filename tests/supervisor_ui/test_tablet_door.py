@@ -127,13 +127,13 @@ def test_foreign_origin_no_origin_and_no_token_get_no_socket_no_seat_and_the_rob
     assert _own_executions(session) == []
     assert any(e["type"] == "supervision_lost" for e in session.log.events)
     # the same session does run the robot's proposals once someone is seated (the test can fail);
-    # without a page, that someone has no pulse: they count as present at every tick, and the test
-    # says what their page would: it shows the session and each proposal (Seen). The pulse, the
-    # panel and the Seen of a real page are in tests/browser/test_tablet_seat.py.
+    # without a page, that someone has no page to report it is seen: they count as present at every
+    # tick, and the test says what their page would: it shows the session and each proposal (Seen).
+    # The reports, the panel and the Seen of a real page are in tests/browser/test_tablet_seat.py.
     from sandtray.contract import Seen
 
     sup = app.supervisor
-    sup.pulse = None
+    sup.presence = None
     sup.ready = lambda: sup.roles.acting == 1000
     sup.roles.connect(1000)
     sup.roles.take_over(1000)
