@@ -237,7 +237,7 @@ def test_calibrate_writes_its_population_whole_or_not_at_all(
     from scenarios.catalog import load_population
 
     fitted = load_population("study-2019")
-    # the fits themselves are slow
+    # the fits themselves are slow: the children's two stages give the shipped population
     monkeypatch.setattr(calibration, "fit_passive", lambda **kw: fitted)
     monkeypatch.setattr(calibration, "fit_robot", lambda *a, **kw: fitted)
     out = tmp_path / "population.toml"
@@ -247,7 +247,7 @@ def test_calibrate_writes_its_population_whole_or_not_at_all(
     assert code == 2 and "the file is as it was" in _one_line(capsys.readouterr().err)
     assert out.read_text() == "the population someone relies on\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["population.toml"]
-    # a folder nobody may write: one line
+    # a folder nobody may write: one line, before the fit
     assert main(["calibrate", "--children", "--out", "/proc/sandtray-population.toml"]) == 2
     assert "Traceback" not in capsys.readouterr().err
 
