@@ -107,7 +107,13 @@ def test_an_added_reward_is_refused_at_its_line(carried: Path, tmp_path: Path) -
     k: list[int] = []
 
     def add(events: list[dict[str, Any]]) -> list[dict[str, Any]]:
-        i = _first(events, type="reward", source="cancel")
+        i = next(
+            i
+            for i, e in enumerate(events[:-1])
+            if e["type"] == "reward"
+            and e.get("proposal") is not None
+            and events[i + 1]["type"] != "reward"
+        )  # the last rating of an answer, given twice
         k.append(i + 1)
         return [*events[: i + 1], dict(events[i]), *events[i + 1 :]]
 
@@ -137,17 +143,22 @@ def test_an_answer_relabelled_is_refused(carried: Path, tmp_path: Path) -> None:
 
 
 def test_a_rating_removed_after_its_answer_is_refused(carried: Path, tmp_path: Path) -> None:
-    k: list[int] = []
+    k: list[tuple[int, str]] = []
 
     def drop(events: list[dict[str, Any]]) -> list[dict[str, Any]]:
-        i = _first(events, type="response", response="cancel")
-        k.append(i)
+        i = next(
+            i
+            for i, e in enumerate(events[:-2])
+            if e["type"] == "response"
+            and events[i + 1]["type"] == "reward"
+            and events[i + 2]["type"] != "reward"
+        )  # an answer, and the one rating that follows it
+        k.append((i, events[i]["response"]))
         return [e for j, e in enumerate(events) if j != i + 1]
 
     problem = _refused_at(_forge(carried, tmp_path, drop))
-    assert problem.startswith(
-        f"line {k[0] + 1}: the answer 'cancel' teaches a rating that does not"
-    )
+    ((i, answer),) = k
+    assert problem.startswith(f"line {i + 1}: the answer {answer!r} teaches a rating that does not")
 
 
 def test_resume_refuses_a_forged_lesson(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -108,8 +108,11 @@ def test_a_deleted_reward_fails_even_with_the_summary_rewritten(
     result = replay(folder)
     assert result.summary_matches is True and not result.ok
     assert result.mismatches[0].startswith("line ")
-    problem = result.mismatches[0]  # the rule of its answer, or the memory rebuilt, finds it
-    assert "does not follow it" in problem or "disagrees with the log" in problem
+    # the rule of its answer, the causes of the ratings after it, or the memory rebuilt finds it
+    problem = result.mismatches[0]
+    assert any(
+        why in problem for why in ("does not follow it", "as its cause", "disagrees with the log")
+    ), problem
 
 
 @pytest.mark.parametrize(
