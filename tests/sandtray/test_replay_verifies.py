@@ -108,11 +108,11 @@ def test_a_deleted_reward_fails_even_with_the_summary_rewritten(
     result = replay(folder)
     assert result.summary_matches is True and not result.ok
     assert result.mismatches[0].startswith("line ")
-    # the rule of its answer, the causes of the ratings after it, or the memory rebuilt finds it
-    problem = result.mismatches[0]
+    problem = result.mismatches[0]  # a cause, the rule of its answer or the memory rebuilt: found
     assert any(
-        why in problem for why in ("does not follow it", "as its cause", "disagrees with the log")
-    ), problem
+        found in problem
+        for found in ("as its cause", "does not follow it", "disagrees with the log")
+    )
 
 
 @pytest.mark.parametrize(
