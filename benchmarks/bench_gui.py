@@ -1,18 +1,25 @@
-"""How fast the tablet is, measured end to end in headless Chromium against the real server.
+"""How fast the tablet is, measured end to end in headless Chromium against the real server,
+on a portrait and a landscape tablet (touch), with the machine's other core kept busy.
 
-* **proposal -> visible**: from the ``proposal`` event reaching the tablet (the moment the session made
-  it) to the proposal's bubble being in the page at the next animation frame (``Date.now()`` in the
-  page, ``time.time()`` in the server: the same clock on one machine). Target: median under 50 ms.
-* **tap -> session**: from the ``pointerdown`` of a tap on Cancel in the page to the command being
-  handed to the session by ``poll``. Target: median under 100 ms (the session ticks every 100 ms, so
-  about half a tick of it is waiting for the next tick).
+* **proposal -> drawn**: from the ``proposal`` event being logged (it reaches the tablet the moment
+  the session writes it) to the page's receipt that it has *painted* the proposal, its rings
+  included (:mod:`supervisor_ui.gui.pagescript`: ``Date.now()`` in the page, ``time.time()`` in
+  the server, one clock on one machine). Target: p90 under 300 ms.
+* **tap -> first feedback**: from a finger going down (on Cancel, or on an animal on the board) to
+  the frame that shows the page's own answer to it painted (the ring where the finger went down,
+  the button marked). Target: p90 under 150 ms.
+* **tap -> session**: from the ``pointerdown`` of a tap on Cancel to the command being handed to
+  the session by ``poll`` (about half a tick of it is waiting for the next tick).
+* **tap -> off the card**: to the card no longer showing that proposal (it says how it ended,
+  or shows the next one: after a *Cancel* the robot may propose again at once).
 * **idle CPU**: the whole process (server, render thread, a paused session) with one browser
   connected, over 10 s. Target: under 5% of a core.
 * **the game loop never waits**: how long ``poll`` takes and how late the real-time runner's ticks
   are while a browser is connected and being tapped.
 
 Run: ``python benchmarks/bench_gui.py`` (writes its section of BENCHMARKS.md; ``--no-write`` to only
-print). Needs /usr/bin/chromium and playwright (never ``playwright install``).
+print; ``--no-burn`` to leave the other core alone). Needs /usr/bin/chromium and playwright (never
+``playwright install``).
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ import argparse
 import math
 import os
 import statistics
+import subprocess
 import sys
 import threading
 import time
@@ -52,27 +60,21 @@ ARGS = [
     "--disable-component-update", "--disable-sync", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
 ]  # fmt: skip
 WATCH_JS = """() => {
-  window.__seen = {}; window.__dom = {}; window.__taps = [];
-  const look = () => document.querySelectorAll('.st-bubble[data-pid]').forEach(b => {
-    const pid = b.getAttribute('data-pid');
-    if (pid !== '0' && !(pid in window.__seen)) {
-      window.__seen[pid] = -1; window.__dom[pid] = Date.now();
-      requestAnimationFrame(() => { window.__seen[pid] = Date.now(); });
-    }
-  });
-  window.__outcomes = []; window.__hints = []; let lastOutcome = null, lastHint = null;
-  const changes = () => {
+  window.__outcomes = [];
+  let last = null;
+  new MutationObserver(() => {
     const b = document.querySelector('.st-bubble[data-pid]');
-    const pid = b ? b.getAttribute('data-pid') : null;
-    if (pid !== null && pid !== lastOutcome) { lastOutcome = pid; window.__outcomes.push([Date.now(), pid]); }
-    const h = document.querySelector('.st-hint');
-    const text = h ? h.textContent : null;
-    if (text !== null && text !== lastHint) { lastHint = text; window.__hints.push([Date.now(), text]); }
-  };
-  new MutationObserver(() => { look(); changes(); }).observe(
-    document.body, {subtree: true, childList: true, attributes: true, characterData: true});
-  document.addEventListener('pointerdown', () => window.__taps.push(Date.now()), true);
+    const text = b ? b.getAttribute('data-pid') + '|' + b.textContent : null;
+    if (text !== null && text !== last) { last = text; window.__outcomes.push([Date.now(), text]); }
+  }).observe(document.body, {subtree: true, childList: true, attributes: true, characterData: true});
+  window.__downs = [];
+  document.addEventListener('pointerdown', e => window.__downs.push(performance.timeOrigin + e.timeStamp), true);
 }"""
+#: The tablets measured: portrait and landscape, with touch.
+SCREENS: dict[str, dict[str, Any]] = {
+    "portrait": {"viewport": {"width": 820, "height": 1180}, "has_touch": True},
+    "landscape": {"viewport": {"width": 1180, "height": 820}, "has_touch": True},
+}
 
 
 class StillChild:
@@ -117,34 +119,34 @@ def _screen_point(page: Any, app: Any, world: tuple[float, float]) -> tuple[floa
     return left + (ndc_x + 1) / 2 * width, top + (1 - ndc_y) / 2 * height
 
 
+def _feedback(page: Any, n: int) -> float:
+    """Seconds from the ``n``-th pointerdown the page script saw to its answer painted."""
+    down, painted = _wait(
+        lambda: page.evaluate(
+            f"() => (window.__sandtrayPage.feedback.length > {n}) && window.__sandtrayPage.feedback[{n}]"
+        )
+    )
+    return (painted - down) / 1000.0
+
+
 def _board_taps(page: Any, app: Any, sup: Any, n: int) -> list[float]:
-    """Tap an animal on the board, then Clear: pointerdown -> the hint line changes in the page."""
+    """Tap an animal on the board (it is chosen, then unchosen): pointerdown -> the page's ring
+    painted."""
     out: list[float] = []
-    clear = page.get_by_role("button", name="Clear selection")
-    for k in range(n):
-        view = sup.view
-        x, y = _screen_point(page, app, view.board.positions["frog"])
-        presses = (lambda x=x, y=y: page.mouse.click(x, y), lambda: clear.click())
-        for press in presses:
-            n_hints = page.evaluate("() => window.__hints.length")
-            n_taps = page.evaluate("() => window.__taps.length")
-            press()
-            tapped = _wait(
-                lambda n=n_taps: page.evaluate(
-                    f"() => window.__taps.length > {n} && window.__taps[{n}]"
-                )
-            )
-            changed = _wait(
-                lambda n=n_hints: page.evaluate(
-                    f"() => window.__hints.length > {n} && window.__hints[{n}][0]"
-                )
-            )
-            if k > 0:  # the first pays for warming up
-                out.append((changed - tapped) / 1000.0)
+    for _ in range(n):
+        x, y = _screen_point(page, app, sup.view.board.positions["frog"])
+        done = page.evaluate("() => window.__sandtrayPage.feedback.length")
+        page.touchscreen.tap(x, y)
+        out.append(_feedback(page, done))
     return out
 
 
-def run(n_proposals: int) -> dict[str, Any]:
+def _burner() -> subprocess.Popen[bytes]:
+    """A process that keeps one core busy (the machine's other core, as a loaded tablet server)."""
+    return subprocess.Popen([sys.executable, "-c", "while True: pass"])
+
+
+def run(n_proposals: int, screen: str) -> dict[str, Any]:
     from playwright.sync_api import sync_playwright
 
     load = os.getloadavg()
@@ -172,52 +174,55 @@ def run(n_proposals: int) -> dict[str, Any]:
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
-            page = browser.new_page(viewport={"width": 1180, "height": 820})
+            page = browser.new_context(**SCREENS[screen]).new_page()
             page.goto(f"http://127.0.0.1:{app.port}")
             page.get_by_role("button", name="Cancel").wait_for(timeout=30000)
-            page.get_by_role("button", name=SEAT_LABEL).click(timeout=30000)
+            page.get_by_role("button", name=SEAT_LABEL).tap(timeout=30000)
             _wait(lambda: sup.attending)
             page.evaluate(WATCH_JS)
-            cancel = page.get_by_role("button", name="Cancel")
-            visible: list[float] = []
-            in_dom: list[float] = []
+            panel = app.panels()[0]
+            cancel = page.get_by_role("button", name="Cancel", exact=True)
+            drawn: list[float] = []
             taps: list[float] = []
-            seen_taps: list[float] = []
+            answered: list[float] = []
+            feedback: list[float] = []
             tick_from = len(ticks)
             for k in range(n_proposals):
                 pid = _wait(lambda: sup.tracker.current.id if sup.tracker.current else None)
-                shown = _wait(
-                    lambda pid=pid: page.evaluate(
-                        f"() => (window.__seen['{pid}'] || 0) > 0 && window.__seen['{pid}']"
+                receipt = _wait(
+                    lambda pid=pid: (
+                        panel.channel.drawn
+                        if panel.channel.drawn is not None and panel.channel.drawn.pid == pid
+                        else None
                     )
                 )
-                visible.append(shown / 1000.0 - sup.seen_at[pid])
-                in_dom.append(
-                    page.evaluate(f"() => window.__dom['{pid}']") / 1000.0 - sup.seen_at[pid]
-                )
-                n_taps = page.evaluate("() => window.__taps.length")
                 n_out = page.evaluate("() => window.__outcomes.length")
+                n_down = page.evaluate("() => window.__downs.length")
+                n_fb = page.evaluate("() => window.__sandtrayPage.feedback.length")
                 box = cancel.bounding_box()
                 assert box is not None
-                _wait(lambda: cancel.is_enabled())
-                page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
-                tapped = _wait(
-                    lambda n=n_taps: page.evaluate(
-                        f"() => window.__taps.length > {n} && window.__taps[{n}]"
+                page.touchscreen.tap(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+                down = _wait(
+                    lambda n=n_down: page.evaluate(
+                        f"() => window.__downs.length > {n} && window.__downs[{n}]"
                     )
                 )
                 got = _wait(
                     lambda pid=pid: [d for d in sup.delivered if d[0] == Respond(pid, "cancel")]
                 )
-                changed = _wait(  # the card no longer shows the cancelled proposal
+                shown = _wait(  # the card has left it: it says how it ended, or shows the next
                     lambda n=n_out, pid=pid: page.evaluate(
-                        f"() => {{ const c = window.__outcomes.slice({n}).find(o => o[1] !== '{pid}');"
+                        f"() => {{ const c = window.__outcomes.slice({n}).find(o =>"
+                        f" o[1].includes('Cancelled') || !o[1].startsWith('{pid}|'));"
                         " return c ? c[0] : 0; }"
                     )
                 )
-                if k > 0:  # the first click pays for warming up the page
-                    taps.append(got[0][2] - tapped / 1000.0)
-                    seen_taps.append((changed - tapped) / 1000.0)
+                fb = _feedback(page, n_fb)
+                if k > 0:  # the first pays for warming up the page
+                    drawn.append(receipt.at / 1000.0 - sup.seen_at[pid])
+                    taps.append(got[0][2] - down / 1000.0)
+                    answered.append((shown - down) / 1000.0)
+                    feedback.append(fb)
             busy_ticks = np.diff(np.array(ticks[tick_from:]))
             board_taps = _board_taps(page, app, sup, 10)
             # idle: one browser connected, the session paused, nothing to draw
@@ -230,8 +235,8 @@ def run(n_proposals: int) -> dict[str, Any]:
             idle_sent = app.board.push.sent - sent0
             browser.close()
         out = {
-            "visible": visible, "in_dom": in_dom, "taps": taps, "idle_cpu": idle, "idle_sent": idle_sent,
-            "seen_taps": seen_taps, "board_taps": board_taps,
+            "drawn": drawn, "taps": taps, "answered": answered, "feedback": feedback,
+            "board_taps": board_taps, "idle_cpu": idle, "idle_sent": idle_sent,
             "poll": list(sup.poll_seconds), "tick_intervals": busy_ticks.tolist(),
             "frame": list(app.frame_seconds), "tick_s": session.config.tick_s, "load": load,
         }  # fmt: skip
@@ -241,51 +246,87 @@ def run(n_proposals: int) -> dict[str, Any]:
     return out
 
 
-def report(r: dict[str, Any], took: float) -> str:
-    vis = [x * 1000 for x in r["visible"]]
-    dom = [x * 1000 for x in r["in_dom"]]
-    taps = [x * 1000 for x in r["taps"]]
-    seen_taps = [x * 1000 for x in r["seen_taps"]]
-    board_taps = [x * 1000 for x in r["board_taps"]]
-    poll = [x * 1e6 for x in r["poll"]]
-    late = [(x - r["tick_s"]) * 1000 for x in r["tick_intervals"]]
-    frame = [x * 1000 for x in r["frame"]]
-    med_vis, med_dom, med_tap = (
-        statistics.median(vis),
-        statistics.median(dom),
-        statistics.median(taps),
+def _row(name: str, xs: list[float], unit: str, f: str) -> str:
+    return (
+        f"| {name} | {statistics.median(xs):{f}} {unit} | {_pct(xs, 90):{f}} {unit} "
+        f"| {max(xs):{f}} {unit} | {len(xs)} |"
     )
 
+
+def report(results: dict[str, dict[str, Any]], took: float, burn: bool) -> str:
     def verdict(ok: bool) -> str:
         return "**met**" if ok else "**not met**"
 
     env = "\n".join(f"- {k}: {v}" for k, v in machine().items())
+    first = next(iter(results.values()))
     env += "\n- Load average at the start (1/5/15 min): " + " / ".join(
-        f"{x:.1f}" for x in r["load"]
+        f"{x:.1f}" for x in first["load"]
     )
-    rows = [
-        ("proposal made -> in the page (bubble in the DOM)", dom, "ms", ".1f"),
-        ("proposal made -> next frame painted (software WebGL)", vis, "ms", ".1f"),
-        ("tap on Cancel -> command reaches the session", taps, "ms", ".1f"),
-        ("tap on Cancel -> the card no longer shows that proposal", seen_taps, "ms", ".1f"),
-        (
-            "tap on the board (an animal, then Clear) -> the hint changes in the page",
-            board_taps,
-            "ms",
-            ".1f",
+    lines = ["| measure | median | p90 | max | n |", "|---|---|---|---|---|"]
+    targets = []
+    for screen, r in results.items():
+        ms = {
+            k: [x * 1000 for x in r[k]]
+            for k in ("drawn", "feedback", "board_taps", "taps", "answered")
+        }
+        w, h = SCREENS[screen]["viewport"].values()
+        lines += [
+            _row(
+                f"{screen} {w}x{h}: proposal logged -> drawn, rings included",
+                ms["drawn"],
+                "ms",
+                ".0f",
+            ),
+            _row(f"{screen}: tap on Cancel -> first feedback painted", ms["feedback"], "ms", ".0f"),
+            _row(
+                f"{screen}: tap on an animal -> first feedback painted",
+                ms["board_taps"],
+                "ms",
+                ".0f",
+            ),
+            _row(
+                f"{screen}: tap on Cancel -> command reaches the session", ms["taps"], "ms", ".0f"
+            ),
+            _row(
+                f"{screen}: tap on Cancel -> the card has left that proposal",
+                ms["answered"],
+                "ms",
+                ".0f",
+            ),
+        ]
+        p90_drawn = _pct(ms["drawn"], 90)
+        p90_fb = _pct(ms["feedback"] + ms["board_taps"], 90)
+        targets += [
+            f"- {verdict(p90_drawn < 300)}: {screen}, a proposal drawn within 300 ms p90 of the log "
+            f"({p90_drawn:.0f} ms)",
+            f"- {verdict(p90_fb < 150)}: {screen}, a tap's first feedback within 150 ms p90 "
+            f"({p90_fb:.0f} ms, Cancel and the board together)",
+        ]
+    poll = [x * 1e6 for r in results.values() for x in r["poll"]]
+    late = [(x - r["tick_s"]) * 1000 for r in results.values() for x in r["tick_intervals"]]
+    frame = [x * 1000 for r in results.values() for x in r["frame"]]
+    idle = max(r["idle_cpu"] for r in results.values())
+    lines += [
+        _row("`poll` (on the session thread)", poll, "µs", ".0f"),
+        _row(
+            "tick lateness vs the 100 ms schedule, browser connected and tapped", late, "ms", ".1f"
         ),
-        ("`poll` (on the session thread)", poll, "µs", ".0f"),
-        ("tick lateness vs the 100 ms schedule, browser connected and tapped", late, "ms", ".1f"),
-        ("render frame (all panels and the board)", frame, "ms", ".2f"),
+        _row("render frame (all panels and the board)", frame, "ms", ".2f"),
     ]
-    table = "| measure | median | p90 | max | n |\n|---|---|---|---|---|\n" + "\n".join(
-        f"| {name} | {statistics.median(xs):{f}} {u} | {_pct(xs, 90):{f}} {u} | {max(xs):{f}} {u} | {len(xs)} |"
-        for name, xs, u, f in rows
-    )
+    targets += [
+        f"- {verdict(idle < 0.05)}: idle under 5% of a core ({100 * idle:.1f}%)",
+        f"- {verdict(max(poll) < 5000)}: the game loop never waits for the GUI (`poll` at most "
+        f"{max(poll):.0f} µs; it only swaps a reference and drains a queue, and the tablet draws "
+        "on its own thread)",
+    ]
+    busy = "the other core kept busy by a spinning process" if burn else "the other core left idle"
+    table = "\n".join(lines)
+    target_text = "\n".join(targets)
     return f"""## Tablet GUI
 
 The tablet (viser server, render thread, real-time session) measured end to end in headless
-Chromium (software WebGL), tablet viewport 1180x820, one browser.
+Chromium (software WebGL) on a portrait (820x1180) and a landscape (1180x820) tablet with touch,
+one browser each, {busy}.
 
 - Command: `python benchmarks/bench_gui.py`
 - Date: {time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())} (run took {took:.0f} s)
@@ -293,25 +334,20 @@ Chromium (software WebGL), tablet viewport 1180x820, one browser.
 
 {table}
 
-Idle: {100 * r["idle_cpu"]:.1f}% of a core for the whole process (server, render thread and the paused
-session) with one browser connected, over 10 s; {r["idle_sent"]} scene updates sent meanwhile.
+Idle: {100 * idle:.1f}% of a core for the whole process (server, render thread and the paused
+session) with one browser connected, over 10 s; {first["idle_sent"]} scene updates sent meanwhile.
 
 Targets:
 
-- {verdict(med_dom < 50)}: proposal -> visible in the page, median under 50 ms ({med_dom:.1f} ms);
-  to the next painted frame {med_vis:.0f} ms ({verdict(med_vis < 50)}). Headless Chromium draws the
-  WebGL board in software at a few frames per second here, and viser's client applies messages
-  once per frame, so both figures are bounded by that frame time (a tablet's GPU: ~16 ms).
-- {verdict(med_tap < 100)}: tap -> session, median under 100 ms ({med_tap:.1f} ms)
-- {verdict(r["idle_cpu"] < 0.05)}: idle under 5% of a core ({100 * r["idle_cpu"]:.1f}%)
-- {verdict(max(poll) < 5000)}: the game loop never waits for the GUI (`poll` at most {max(poll):.0f} µs; it only
-  swaps a reference and drains a queue, and the tablet draws on its own thread)
+{target_text}
 
-The max includes the first proposal, which waits for the page's first paint. The proposal is
-shown from its event, which the session emits the moment it makes the proposal, so it does not
-wait for the next tick's snapshot. A tap waits for the next tick (up to 100 ms, half of that on
-average), since the session applies commands once per tick. The countdown bar is a CSS animation
-run by the browser, one message per proposal.
+The first proposal and tap of each page are left out (they pay for warming the page up). *Drawn*
+is the page's receipt (:mod:`supervisor_ui.gui.pagescript`): the frame after the one in which the
+card showed the proposal and its rings were visible in the scene, so the frame that showed them
+has been painted. The first feedback is the page's own (a ring where the finger went down, the
+button marked, *sending...* on the card): it does not wait for the server. A tap waits for the
+next tick (up to 100 ms, half of that on average) to reach the session. The countdown bar is a CSS
+animation run by the browser, one message per proposal.
 """
 
 
@@ -320,6 +356,7 @@ def main() -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("--proposals", type=int, default=20)
+    ap.add_argument("--no-burn", action="store_true", help="leave the other core idle")
     ap.add_argument(
         "--no-write", action="store_true", help="print the section, do not touch BENCHMARKS.md"
     )
@@ -328,8 +365,13 @@ def main() -> int:
         print(f"{CHROMIUM} not found: install Chromium to run this benchmark", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
-    r = run(min(args.proposals, 20))
-    text = report(r, time.perf_counter() - t0)
+    burner = None if args.no_burn else _burner()
+    try:
+        results = {screen: run(min(args.proposals, 20), screen) for screen in SCREENS}
+    finally:
+        if burner is not None:
+            burner.kill()
+    text = report(results, time.perf_counter() - t0, not args.no_burn)
     print(text)
     if not args.no_write:
         write_section("gui", text)

@@ -96,27 +96,32 @@ def test_every_screen_shows_the_essentials_without_scrolling(
         targets = page.evaluate(TARGETS_JS)
         small = [tgt for tgt in targets if min(tgt[1], tgt[2]) < MIN_PX]
         assert small == [], f"{name}, {tab} tab: targets under {MIN_PX} px: {small}"
+    if name in VIEWPORTS:  # the tablets, by touch
+        _a_slider_answers_across_its_whole_height(t, page)
     assert t.errors == []
 
 
-def test_a_slider_answers_across_its_whole_height(make_tablet: Any, browser: Any) -> None:
-    t: Tablet = make_tablet(teach=None)
-    page = t.open(browser, context=VIEWPORTS["portrait"])
+def _a_slider_answers_across_its_whole_height(t: Tablet, page: Any) -> None:
+    """A tap near the top edge of the child's speed slider, well above its
+    thin track, at 90% of its width, sets the speed."""
     t.press(page, page.get_by_role("tab", name="Session"))
     slider = page.locator(".mantine-Slider-root").first
     slider.wait_for(timeout=MS)
     slider.scroll_into_view_if_needed(timeout=MS)  # in the Session tab, which scrolls inside
-    page.wait_for_timeout(300)
+    page.wait_for_function(  # laid out where it stays: its box no longer moves
+        """(el) => { const y = el.getBoundingClientRect().y;
+                     const same = el.__lastY === y; el.__lastY = y; return same; }""",
+        arg=slider.element_handle(),
+        polling=100,
+        timeout=MS,
+    )
     box = slider.bounding_box()
     assert box is not None and box["height"] >= MIN_PX
     track = page.locator(".mantine-Slider-track").first.bounding_box()
-    assert track is not None
-    # a tap near the top edge of the slider, well above its thin track, at 90% of its width
-    page.touchscreen.tap(box["x"] + 0.9 * box["width"], box["y"] + 3)
-    assert box["y"] + 3 < track["y"]
+    assert track is not None and box["y"] + 3 < track["y"]
+    t.tap(page, box["x"] + 0.9 * box["width"], box["y"] + 3)
     sent = wait_until(lambda: t.events("control", name="child_speed"), what="the new speed")[0]
     assert sent["value"] > 2.0
-    assert t.errors == []
 
 
 def test_a_phone_is_told_it_needs_a_tablet_and_cannot_take_the_seat(
