@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from sandtray.actions import ActionCatalogue
+from sandtray.chain import ChainCheck
 from sandtray.contract.events import (
     AnyEvent,
     ChildMoved,
@@ -50,6 +51,8 @@ class ReplayResult:
     """Whether the learner's memory was rebuilt from the log and agreed with every rating."""
     interrupted: str | None = None
     """How the session stopped before its end, and how to continue it (None: it ended)."""
+    sealed: str | None = None
+    """The kind of the log's hash chain, when it has one that holds (None: not sealed, or broken)."""
 
     @property
     def ok(self) -> bool:
@@ -59,6 +62,8 @@ class ReplayResult:
         lines = [f"replayed the game through {self.checked_states} logged round-end states"]
         if self.interrupted is not None:
             lines.append(f"interrupted: {self.interrupted}")
+        if self.sealed is not None:
+            lines.append(f"hash chain ({self.sealed}): holds on every line")
         if self.memory_checked:
             lines.append("memory: rebuilt from the log, every rating agrees")
         if self.summary_matches is None:
@@ -161,6 +166,30 @@ def _check_memory(start: SessionStarted, events: list[AnyEvent], game: SandtrayG
     return None
 
 
+def check_teaching(events: Sequence[AnyEvent], web: FoodWeb) -> str | None:
+    """Every rating of the log recomputed from its cause by the logged learner mode's rule
+    (:func:`sandtray.taught.check_rewards`): the first that disagrees, as ``line N: ...``."""
+    from sandtray.features import FeatureSpace
+    from sandtray.perspective import make_perspective
+    from sandtray.taught import check_rewards
+    from scenarios.schema import Scenario
+
+    start = events[0]
+    if not isinstance(start, SessionStarted):
+        return "line 1: the log does not start with a session_start event"
+    try:
+        mode = Scenario.model_validate(start.meta["settings"]).learner.resolved()
+    except Exception as e:  # a tampered session_start: name it, never a traceback
+        return f"line 1: the logged settings name no learner mode ({_one_line(e)})"
+    catalogue = ActionCatalogue(web)
+
+    def no_world() -> Any:
+        raise ValueError("the rule of a rating needs no game")
+
+    perspective = make_perspective(mode, FeatureSpace(web), catalogue, world=no_world)
+    return check_rewards(events, mode=mode, perspective=perspective, catalogue=catalogue)
+
+
 class GameReplay:
     """The one replay loop: a game advanced through a log's events on the logged time step.
 
@@ -241,10 +270,12 @@ def parse_log(lines: Sequence[Mapping[str, Any]]) -> tuple[list[AnyEvent], str |
     return out, None
 
 
-def replay(folder: Path) -> ReplayResult:
-    """Check a session folder: the log's structure, the game, the memory and summary.json."""
+def replay(folder: Path, *, seal: ChainCheck | None = None) -> ReplayResult:
+    """Check a session folder: the log's structure (and hash chain, if sealed), the game, every
+    rating against its cause, the memory and summary.json."""
+    check = seal or ChainCheck()
     try:
-        lines, faults = read_session_log(folder)
+        lines, faults = read_session_log(folder, seal=check)
     except LogError as e:
         raise ReplayError(str(e)) from None
     faults = list(faults)
@@ -266,6 +297,8 @@ def replay(folder: Path) -> ReplayResult:
     result = ReplayResult(
         summary=None, summary_matches=None, mismatches=faults, interrupted=interrupted
     )
+    if check.kind is not None and not faults:
+        result.sealed = check.kind
     try:
         board = game_from_start(start)
         log_tick(start)
@@ -290,6 +323,9 @@ def replay(folder: Path) -> ReplayResult:
     except ReplayError as e:
         result.mismatches.append(str(e))
         return result
+    problem = check_teaching(events, board.web)
+    if problem is not None:
+        result.mismatches.append(problem)
     if not faults and interrupted is None and start.memory_instances in (0, None):
         problem = _check_memory(start, events, board)
         if problem is None:

@@ -28,9 +28,11 @@ from sandtray.contract.events import (
     Composing,
     CountdownStarted,
     CountdownStopped,
+    Executed,
     MemoryRemoved,
     Proposed,
     Queued,
+    Rejected,
     Responded,
     Rewarded,
     RobotInterrupted,
@@ -40,7 +42,7 @@ from sandtray.contract.events import (
 from sandtray.contract.vocab import Outcome, RewardSource
 from sandtray.perspective import Marked, Moment
 from sandtray.session.robot import RobotExecution
-from sandtray.sparc import Lesson, lesson_of, lesson_of_command
+from sandtray.sparc import Lesson, command_resting_on, lesson_of, lesson_of_command, resting_on
 
 #: A command is taught in the moment its composing began only if that is at most this long ago
 #: (a composition left open longer was not the decision the command carries out).
@@ -176,14 +178,12 @@ class Proposals(RobotExecution):
             )
             return
         self._pending = None
-        self._emit(
-            Responded(
-                proposal=p.shown.id, response="none", latency=round(self.t - p.shown.offered_at, 9)
-            )
+        answered = Responded(
+            proposal=p.shown.id, response="none", latency=round(self.t - p.shown.offered_at, 9)
         )
-        self._learn(
-            p, lesson_of("none", self.config.mode.not_now), answer=Marked(p.mask), marked=()
-        )
+        self._emit(answered)
+        lesson = lesson_of("none", self.config.mode.not_now)
+        self._learn(p, lesson, answer=Marked(p.mask), marked=(), cause=answered.seq)
 
     def _respond(self, cmd: Respond) -> None:
         p = self._pending
@@ -198,41 +198,40 @@ class Proposals(RobotExecution):
         # what the answer rests on: what was marked, if it speaks of this action
         answer = self.perspective.marked_basis(p.action, cmd.marked, p.mask)
         self._pending = None
-        self._emit(
-            Responded(
-                proposal=p.shown.id,
-                response=cmd.response,
-                latency=round(self.t - p.shown.offered_at, 9),
-            )
+        answered = Responded(
+            proposal=p.shown.id,
+            response=cmd.response,
+            latency=round(self.t - p.shown.offered_at, 9),
         )
-        self._learn(p, lesson, answer=answer, marked=cmd.marked)
+        self._emit(answered)
+        self._learn(p, lesson, answer=answer, marked=cmd.marked, cause=answered.seq)
 
     def _learn(
-        self, p: _Pending, lesson: Lesson, *, answer: Marked, marked: tuple[str, ...]
+        self, p: _Pending, lesson: Lesson, *, answer: Marked, marked: tuple[str, ...], cause: int
     ) -> None:
         """Apply the lesson of an answer to proposal ``p`` (:mod:`sandtray.sparc`): its ratings in
         order, each on its partial state (``answer``: what the answer rests on), then the removal
         or the action itself."""
         wait = self.catalogue.wait
         logged_marks = list(marked) if marked else None
+        quiet: list[np.ndarray | None] = []  # computed once, if a rating needs it
+
+        def quiet_mask() -> np.ndarray | None:
+            if not quiet:
+                quiet.append(self.perspective.quiet_mask(wait, marked))
+            return quiet[0]
+
         for rating in lesson.ratings:
-            mask: np.ndarray | None
-            grows, pointed = True, None
-            if rating.on == "proposal":
-                mask = p.mask
-            elif rating.on == "answer":
-                mask, grows, pointed = answer.mask, answer.grows, answer.pointed
-            else:  # the moment the marked "keep quiet" reasons name, for a lesson to wait
-                mask = self.perspective.quiet_mask(wait, marked)
-                grows = mask is None  # a reason names exactly what it rests on
-                if mask is None and rating.on == "quiet_or_wait":
-                    mask = self.perspective.mask_for(wait, ())
-            if mask is None:
+            rest = resting_on(
+                rating, own=p.mask, answer=answer, quiet=quiet_mask,
+                wait_own=lambda: self.perspective.mask_for(wait, ()),
+            )  # fmt: skip
+            if rest is None:
                 continue
             action = p.action if rating.action == "proposed" else wait
             self._reward(
-                action, p.state, mask, rating.reward, source=rating.source,
-                proposal=p.shown.id, marked=logged_marks, grows=grows, pointed=pointed,
+                action, p.state, rest.mask, rating.reward, source=rating.source, cause=cause,
+                proposal=p.shown.id, marked=logged_marks, grows=rest.grows, pointed=rest.pointed,
             )  # fmt: skip
         if lesson.removes:
             removed = self.learner.remove_closest(
@@ -341,37 +340,37 @@ class Proposals(RobotExecution):
                     proposal=p.shown.id, response=how, latency=round(self.t - p.shown.offered_at, 9)
                 )
             )
-        # +1 on the items the supervisor highlighted (and, with command_unwaits, -1 for waiting)
-        instances = []
-        for rating in lesson_of_command(self.config.mode.command_unwaits).ratings:
-            if rating.action == "wait":
-                wait = self.catalogue.wait
-                instances.append(
-                    self._reward(
-                        wait,
-                        self._state_then(wait, moment),
-                        self.perspective.mask_for(wait, ()),
-                        rating.reward,
-                        source=rating.source,
-                    )
-                )
-            else:
-                instances.append(
-                    self._reward(
-                        action,
-                        state,
-                        mask,
-                        rating.reward,
-                        source=rating.source,
-                        highlights=list(items),
-                    )
-                )
-        self._undoable = (self.round, self.t, action, instances[0], tuple(instances[1:]))
+        at, wait = self.t, self.catalogue.wait
+        ratings = lesson_of_command(self.config.mode.command_unwaits).ratings
+        # the states are the moment's, taken before the robot starts
+        states = [self._state_then(wait, moment) if r.action == "wait" else state for r in ratings]
+        done: Queued | Executed | Rejected
         if self._running is not None:
             self._queued = (action, items)
-            self._emit(Queued(action=action.key, until=self._running.ends_at))
+            done = Queued(action=action.key, until=self._running.ends_at)
+            self._emit(done)
         else:
-            self._execute(action, source="teacher")
+            done = self._execute(action, source="teacher")
+        # its ratings follow the command's execution (or its place in the queue), which they name:
+        # +1 on the items the supervisor highlighted (and, with command_unwaits, -1 for waiting)
+        instances = []
+        for rating, then in zip(ratings, states, strict=True):
+            rest = command_resting_on(
+                rating, items=lambda: mask, wait_own=lambda: self.perspective.mask_for(wait, ())
+            )
+            waits = rating.action == "wait"
+            instances.append(
+                self._reward(
+                    wait if waits else action,
+                    then,
+                    rest.mask,
+                    rating.reward,
+                    source=rating.source,
+                    cause=done.seq,
+                    highlights=None if waits else list(items),
+                )
+            )
+        self._undoable = (self.round, at, action, instances[0], tuple(instances[1:]))
 
     def _command_moment(self) -> Moment | None:
         """With ``command_moment = "composing"``, the moment the supervisor began composing the
@@ -411,12 +410,15 @@ class Proposals(RobotExecution):
         reward: float,
         *,
         source: RewardSource,
+        cause: int,
         proposal: int | None = None,
         highlights: list[str] | None = None,
         marked: list[str] | None = None,
         grows: bool = True,
         pointed: np.ndarray | None = None,
     ) -> int:
+        """Add one rating to the memory and log it (the one place a ``reward`` is written), naming
+        its ``cause``: the ``seq`` of the event it follows from."""
         instance = self.learner.add(
             self.perspective.learner_action(action), state, mask, reward, grows=grows,
             pointed=pointed,
@@ -438,6 +440,7 @@ class Proposals(RobotExecution):
                 pointed=np.flatnonzero(pointed).tolist()
                 if relevant and pointed is not None
                 else None,
+                cause=cause,
             )
         )
         return instance

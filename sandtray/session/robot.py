@@ -43,11 +43,14 @@ class RobotExecution(SessionBase):
 
     def _execute(
         self, action: RobotAction, *, source: ExecuteSource, proposal: int | None = None
-    ) -> None:
+    ) -> Executed | Rejected:
+        """Start ``action``; its ``execute`` event (or the ``rejected`` one, for a dead animal),
+        logged (its ``seq`` is its line's)."""
         dead = set(self._dead_animals()).intersection(action.items)
         if dead:
-            self._emit(Rejected(action=action.key, reason="dead animal", source=source))
-            return
+            rejected = Rejected(action=action.key, reason="dead animal", source=source)
+            self._emit(rejected)
+            return rejected
         destination = self._destination(action)
         utterance = self._speech.say(action) if action.kind != "wait" else ""
         link = self.robot_link
@@ -79,6 +82,7 @@ class RobotExecution(SessionBase):
             self._running.ends_at = round(self.t + limit, 9)
         if action.duration_s <= 0:
             self._finish_robot_action()
+        return executed
 
     def _finish_robot_action(self) -> None:
         r = self._running

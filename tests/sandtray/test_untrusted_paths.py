@@ -110,10 +110,11 @@ def test_the_lock_file_is_never_truncated(tmp_path: Path) -> None:
 
 # ------------------------------------------------------------------------------ a log's memory path
 def _with_load_memory(finished: Path, tmp_path: Path, path: str) -> Path:
-    """The finished session's log with a ``load_memory`` of ``path`` before its last reward."""
+    """The finished session's log with a ``load_memory`` of ``path`` before its last proposal
+    (between two lessons, so that each rating still follows its answer)."""
 
     def edit(lines: list[str]) -> list[str]:
-        last = max(i for i, line in enumerate(lines) if json.loads(line)["type"] == "reward")
+        last = max(i for i, line in enumerate(lines) if json.loads(line)["type"] == "proposal")
         ev = json.loads(lines[last])
         forged = {k: ev[k] for k in ("v", "seq", "round", "t")}
         forged.update(type="control", name="load_memory", value=path)
@@ -236,7 +237,7 @@ def test_calibrate_writes_its_population_whole_or_not_at_all(
     from scenarios.catalog import load_population
 
     fitted = load_population("study-2019")
-    # the fits themselves are slow: the children's two stages give the shipped population
+    # the fits themselves are slow
     monkeypatch.setattr(calibration, "fit_passive", lambda **kw: fitted)
     monkeypatch.setattr(calibration, "fit_robot", lambda *a, **kw: fitted)
     out = tmp_path / "population.toml"
@@ -246,7 +247,7 @@ def test_calibrate_writes_its_population_whole_or_not_at_all(
     assert code == 2 and "the file is as it was" in _one_line(capsys.readouterr().err)
     assert out.read_text() == "the population someone relies on\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["population.toml"]
-    # a folder nobody may write: one line, before the fit
+    # a folder nobody may write: one line
     assert main(["calibrate", "--children", "--out", "/proc/sandtray-population.toml"]) == 2
     assert "Traceback" not in capsys.readouterr().err
 
