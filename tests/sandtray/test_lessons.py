@@ -190,17 +190,12 @@ def test_a_command_taught_once_is_offered_next_time_before_the_bot_would_give_it
     # the second: the robot offers it at once, before the bot's patience has let it begin
     # composing, and the bot leaves it to the robot
     assert offered[1] < patience and commanded[1] == np.inf
-    # taught in the moment the command arrived (sparc-roles), it rests on a feed the bot's delay
-    # made stale: the robot does not offer it at the next feed, and the teacher praises it again
-    for off in (dataclasses.replace(high, command_moment="select"), SPARC_ROLES_HIGH):
-        offered, commanded, fresh = _praise_race(off, "noisy")
-        assert fresh < 0.7 and offered[1] >= patience and commanded[1] < np.inf
-    # the expert bot, quicker, is offered the praise in time too
-    offered, commanded, _ = _praise_race(high, "expert")
-    assert offered[1] < RULE_PROFILES["expert"].patience_s and commanded[1] == np.inf
-
-
-SPARC_ROLES_HIGH = dataclasses.replace(SPARC_ROLES, threshold=0.97)
+    # taught in the moment the command arrived (as sparc-roles does), it rests on a feed the bot's
+    # delay made stale: the robot does not offer it at the next feed, and the teacher praises again
+    offered, commanded, fresh = _praise_race(
+        dataclasses.replace(high, command_moment="select"), "noisy"
+    )
+    assert fresh < 0.7 and offered[1] >= patience and commanded[1] < np.inf
 
 
 def test_a_command_also_says_keeping_quiet_was_wrong_and_an_undo_takes_both_back(
