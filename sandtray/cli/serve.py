@@ -23,6 +23,8 @@ from sandtray.cli import (
     CliError,
     _prepare_out,
     add_session_options,
+    chain_key_of,
+    chain_of,
     check_memory_path,
     console,
     discard_if_empty,
@@ -30,6 +32,7 @@ from sandtray.cli import (
     print_summary,
     save_results,
     scenario_from_args,
+    sealed_note,
     write_failure,
 )
 from sandtray.cli.options import add_overrides, add_resume
@@ -103,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             resumed = resume_session(
                 out, supervisors=[hub], fsync_every_s=fsync_s, restore=False,
+                chain_key=chain_key_of(args, create=False),
                 child=screen_child(hub) if args.child == "screen" else None,
             )  # fmt: skip
         except (ResumeError, OSError) as e:
@@ -215,6 +219,8 @@ def run(args: argparse.Namespace) -> int:
     print_summary(summary)
     if problems:
         raise CliError("; ".join(problems))
+    if log.chain is not None:
+        console.print(f"Log: {out / 'events.jsonl'}" + sealed_note(log))
     return 0
 
 
@@ -231,7 +237,7 @@ def _fresh(
     out, lock = _prepare_out(out, scenario.name, scenario.condition, scenario.seed, args.force)
     try:
         shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)
-        log = open_log(out / "events.jsonl", fsync_every_s=fsync_s)
+        log = open_log(out / "events.jsonl", fsync_every_s=fsync_s, chain=chain_of(args))
         try:
             session = build_session(
                 scenario, scenario_file=path, log=log, memory=args.memory, supervisors=[hub],
