@@ -281,6 +281,7 @@ def test_a_watching_page_moves_nothing_a_screen_that_goes_holds_the_round_and_th
     page = p.open(browser, TABLET)
     wait_until(lambda: p.hub.child_present, what="the page")
     p.session.submit(KnowledgeAnswers("pre", {}))  # the first test tapped everything already
+    wait_until(lambda: screen_is(page, "ready"), what="the ready screen")  # not the start's play
     page.locator("button.tap.play").tap()
     wait_until(lambda: p.events("child_ready"), what="the round to start")
     watch = p.open(browser, TABLET, "/watch")
@@ -294,7 +295,8 @@ def test_a_watching_page_moves_nothing_a_screen_that_goes_holds_the_round_and_th
     wait_until(lambda: screen_is(watch, "away"), what="the watcher told")
     page = p.open(browser, TABLET)
     wait_until(
-        lambda: p.events("child_screen", present=True)[-1]["seq"] > away[0]["seq"], what="back"
+        lambda: any(e["seq"] > away[0]["seq"] for e in p.events("child_screen", present=True)),
+        what="back",
     )
     assert p.session.view().t >= held_at
     assert not p.events("child_move")  # the watcher's drag moved nothing

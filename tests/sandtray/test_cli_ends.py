@@ -82,9 +82,9 @@ def test_a_resumed_lockstep_serve_gives_up_when_no_supervisor_comes(tmp_path: Pa
 def test_a_second_study_on_the_same_folder_is_refused(tmp_path: Path) -> None:
     out = tmp_path / "study"
     first = subprocess.Popen(
-        [*CLI, "study", str(SMOKE), "--out", str(out), "--seeds", "1-40", "--workers", "1"],
+        [*CLI, "study", str(SMOKE), "--out", str(out), "--seeds", "1-1000", "--workers", "1"],
         stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,  # its progress lines: a pipe nobody reads would fill and block it
         text=True,
         env=ENV,
     )
@@ -93,7 +93,7 @@ def test_a_second_study_on_the_same_folder_is_refused(tmp_path: Path) -> None:
         while not (out / "study.json").exists():
             assert first.poll() is None and time.monotonic() < deadline, "the first study ended"
             time.sleep(0.05)
-        done = sandtray("study", str(SMOKE), "--out", str(out), "--seeds", "1-40")
+        done = sandtray("study", str(SMOKE), "--out", str(out), "--seeds", "1-1000")
         assert first.poll() is None  # the first was still running when the second was refused
         assert done.returncode == 2
         line = one_line(done.stderr)
