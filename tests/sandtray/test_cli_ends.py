@@ -87,6 +87,9 @@ def test_a_second_study_on_the_same_folder_is_refused(tmp_path: Path) -> None:
         stderr=subprocess.DEVNULL,  # its progress lines: a pipe nobody reads would fill and block it
         text=True,
         env=ENV,
+        # Ctrl-C's SIGINT as a terminal gives it, even when this test runs where SIGINT is ignored
+        # (a background job of a shell), which the study would inherit and so never stop
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         deadline = time.monotonic() + 60
